@@ -1,0 +1,72 @@
+//! Readers that turn files into a [`scene::SceneDescription`].
+//!
+//! Every reader returns the same plain-data scene description, so the renderer knows nothing of
+//! file formats. Errors name the file and, for structured formats, where in it the problem is.
+//!
+//! [`load_scene`] is the one entry point: it picks the reader from the file.
+
+#![warn(missing_docs)]
+
+pub mod defaults;
+pub mod error;
+pub mod native;
+pub mod patches;
+pub mod scene;
+
+pub use error::ImportError;
+
+use scene::SceneDescription;
+use std::path::Path;
+
+/// Loads any supported scene file, choosing the reader from the file: `.json` is the native
+/// format ([`native`]), `.bpt` a Bezier patch file and an extension-less file in Newell's teaset
+/// index format a teaset file ([`patches`]; both framed by [`patches::patch_scene`]). glTF, OBJ
+/// and USD are named but not supported yet; anything else is an [`ImportError::Invalid`]. It
+/// exists so the renderer and tools need one call whatever the file is.
+pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let unsupported = |what: &str| ImportError::Invalid {
+        path: path.to_path_buf(),
+        location: "file format".to_string(),
+        message: format!("{what} files are not supported yet"),
+    };
+    let unrecognised = || ImportError::Invalid {
+        path: path.to_path_buf(),
+        location: "file format".to_string(),
+        message: "the format is not recognised: expected a native scene (.json), a patch file \
+                  (.bpt) or a Newell teaset index file (no extension)"
+            .to_string(),
+    };
+    match ext.as_deref() {
+        Some("json") => native::read(path),
+        Some("bpt") => Ok(patches::patch_scene(patches::read_bpt(path)?, path)),
+        Some("gltf" | "glb") => Err(unsupported("glTF")),
+        Some("obj") => Err(unsupported("OBJ")),
+        Some("usd" | "usda" | "usdc" | "usdz") => Err(unsupported("USD")),
+        Some(_) => Err(unrecognised()),
+        None => {
+            let text = match patches::read_text(path) {
+                Ok(text) => text,
+                Err(ImportError::Invalid { .. }) => return Err(unrecognised()),
+                Err(e) => return Err(e),
+            };
+            if patches::looks_like_teaset(&text) {
+                Ok(patches::patch_scene(
+                    patches::parse_teaset(&text, path)?,
+                    path,
+                ))
+            } else {
+                Err(unrecognised())
+            }
+        }
+    }
+}
+
+/// Parses native-format scene text (`"format": "reyes-scene/1"`) as if it had been read from
+/// `path`: messages name `path` and relative paths resolve against its folder. It exists for
+/// tests and for tools that build scenes in memory.
+pub fn load_scene_str(text: &str, path: &Path) -> Result<SceneDescription, ImportError> {
+    native::parse(text, path)
+}

@@ -1,0 +1,381 @@
+//! The scene description: what every importer produces and the renderer consumes.
+//!
+//! This is plain data in the world frame (right-handed, +Y up, metres — glTF's frame) with all
+//! references resolved: geometry arrays are loaded from their buffers, materials are indices into
+//! [`SceneDescription::materials`], transforms are matrices. File formats (the native JSON scene
+//! format, glTF, OBJ, USD output) differ only in how they fill it in; the renderer never sees a
+//! file. Every time-varying quantity is a list of [`TimeSample`]s so motion blur needs no new
+//! data model; a static value is a list of one sample.
+
+use glam::{Mat4, Vec3};
+
+/// A complete scene: render options, one camera, lights, materials and objects.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneDescription {
+    /// How to render: resolution, sampling, dicing and output settings.
+    pub options: Options,
+    /// The camera the image is rendered through.
+    pub camera: Camera,
+    /// Light sources, in world space.
+    pub lights: Vec<Light>,
+    /// Materials; objects refer to them by index.
+    pub materials: Vec<Material>,
+    /// The geometry to render.
+    pub objects: Vec<Object>,
+}
+
+/// Render options, named as RenderMan names them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Image width and height in pixels.
+    pub resolution: [u32; 2],
+    /// Stratified samples per pixel in x and y (RenderMan's `PixelSamples`).
+    pub pixel_samples: [u32; 2],
+    /// Target micropolygon area in pixels (RenderMan's `ShadingRate`).
+    pub shading_rate: f32,
+    /// Bucket edge length in pixels.
+    pub bucket_size: u32,
+    /// Most micropolygons one grid may hold.
+    pub max_grid_size: u32,
+    /// How many times a primitive crossing the eye plane may be split before it is culled.
+    pub eye_split_limit: u32,
+    /// The reconstruction filter applied to the samples.
+    pub pixel_filter: PixelFilter,
+    /// Whether colour is interpolated across micropolygons or taken from one vertex.
+    pub shading_interpolation: ShadingInterpolation,
+    /// Linear radiance seen where no surface is (it lights nothing).
+    pub background: [f32; 3],
+    /// Seed of the sample pattern; the same seed gives the same image.
+    pub seed: u32,
+    /// Images to write when the render ends.
+    pub outputs: Vec<Output>,
+}
+
+impl Default for Options {
+    /// RenderMan's defaults where it has them (shading rate 1, gaussian 2×2 filter, 16-pixel
+    /// buckets), with 4×4 pixel samples as film practice uses.
+    fn default() -> Self {
+        Options {
+            resolution: [640, 480],
+            pixel_samples: [4, 4],
+            shading_rate: 1.0,
+            bucket_size: 16,
+            max_grid_size: 256,
+            eye_split_limit: 10,
+            pixel_filter: PixelFilter::default(),
+            shading_interpolation: ShadingInterpolation::Smooth,
+            background: [0.0; 3],
+            seed: 0,
+            outputs: Vec::new(),
+        }
+    }
+}
+
+/// A separable reconstruction filter and its total width in pixels (RenderMan's `PixelFilter`;
+/// a width of 2 reaches one pixel either side of the pixel centre).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelFilter {
+    /// The filter's shape.
+    pub kind: FilterKind,
+    /// Total width in x and y, in pixels.
+    pub width: [f32; 2],
+}
+
+impl Default for PixelFilter {
+    /// RenderMan's default: gaussian, 2 pixels wide.
+    fn default() -> Self {
+        PixelFilter {
+            kind: FilterKind::Gaussian,
+            width: [2.0, 2.0],
+        }
+    }
+}
+
+/// The pixel filter shapes RenderMan and Cycles offer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FilterKind {
+    /// Every sample inside the width weighs the same.
+    Box,
+    /// Weight falls linearly to zero at the edge of the width.
+    Triangle,
+    /// RenderMan's gaussian: exp(-2 (2x/width)²) per axis.
+    Gaussian,
+    /// The Catmull-Rom cubic (negative lobes, sharp).
+    CatmullRom,
+    /// Mitchell-Netravali with B = C = 1/3.
+    Mitchell,
+    /// Four-term Blackman-Harris window (Cycles' default shape).
+    BlackmanHarris,
+}
+
+/// Colour interpolation across a micropolygon (RenderMan's `ShadingInterpolation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShadingInterpolation {
+    /// Colour interpolated from the micropolygon's vertices.
+    Smooth,
+    /// The colour of the micropolygon's first vertex.
+    Constant,
+}
+
+/// One image written at the end of the render; the file extension picks the format.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    /// Where to write: `.exr` (linear, with AOVs) or `.png` (sRGB-encoded RGBA).
+    pub path: std::path::PathBuf,
+    /// Extra channels for EXR output: `"Z"` (camera depth) and `"N"` (world-space normal).
+    pub aovs: Vec<String>,
+    /// Store EXR channels as 16-bit halves instead of 32-bit floats.
+    pub half_float: bool,
+}
+
+/// A value at one instant; lists of these are how everything that moves is described.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeSample<T> {
+    /// Time in seconds (the shutter is given in the same units).
+    pub time: f32,
+    /// The value at that time.
+    pub value: T,
+}
+
+/// A list of time samples sorted by time, at least one long.
+pub type TimeSamples<T> = Vec<TimeSample<T>>;
+
+/// A list of one sample at time 0: the way to say a value does not move.
+pub fn static_samples<T>(value: T) -> TimeSamples<T> {
+    vec![TimeSample { time: 0.0, value }]
+}
+
+/// The camera: projection, clipping, placement, lens and shutter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    /// How the camera's view volume maps to the image.
+    pub projection: Projection,
+    /// Near clipping distance along the view axis (RenderMan's hither), in metres.
+    pub near: f32,
+    /// Far clipping distance along the view axis (RenderMan's yon), in metres.
+    pub far: f32,
+    /// Camera-to-world transform over time. The camera looks down its −Z axis with +Y up, as in
+    /// glTF and USD.
+    pub camera_to_world: TimeSamples<Mat4>,
+    /// Lens f-stop; `None` is a pinhole (no depth of field).
+    pub fstop: Option<f32>,
+    /// Distance in metres to the plane in focus, along the view axis.
+    pub focus_distance: Option<f32>,
+    /// Lens focal length in millimetres, used with `fstop` for the aperture size.
+    pub focal_length_mm: Option<f32>,
+    /// Shutter open and close times in seconds; equal times mean no motion blur.
+    pub shutter: [f32; 2],
+}
+
+/// A camera projection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Projection {
+    /// Perspective with the given vertical field of view.
+    Perspective {
+        /// Full vertical field of view in degrees.
+        yfov_deg: f32,
+    },
+    /// Orthographic with the given half-height of the view volume in metres (glTF's `ymag`).
+    Orthographic {
+        /// Half the height of the view volume, in metres.
+        ymag: f32,
+    },
+}
+
+/// A light source. Units follow Blender so the same scene is equally bright in both.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Light {
+    /// Light from a point, emitting `power_w` watts evenly: radiant intensity `power_w / 4π`
+    /// W/sr.
+    Point {
+        /// Position in world space.
+        position: Vec3,
+        /// Emitted power in watts.
+        power_w: f32,
+        /// Linear RGB tint.
+        color: Vec3,
+    },
+    /// A point light masked by a cone with a smooth falloff between the inner and outer angles.
+    Spot {
+        /// Position in world space.
+        position: Vec3,
+        /// Direction the cone points (normalised on use).
+        direction: Vec3,
+        /// Power in watts of the unmasked point light.
+        power_w: f32,
+        /// Half-angle in degrees where the light reaches zero.
+        outer_deg: f32,
+        /// Half-angle in degrees inside which the light is at full strength.
+        inner_deg: f32,
+        /// Linear RGB tint.
+        color: Vec3,
+    },
+    /// Parallel light, like the sun.
+    Distant {
+        /// Direction the light travels (normalised on use).
+        direction: Vec3,
+        /// Irradiance in W/m² on a surface facing the light.
+        irradiance: f32,
+        /// Linear RGB tint.
+        color: Vec3,
+    },
+}
+
+/// A material: how a surface scatters light.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    /// The name objects use to refer to it.
+    pub name: String,
+    /// The scattering model and its parameters.
+    pub model: MaterialModel,
+    /// Linear opacity per channel, carried to the hider (1 is opaque).
+    pub opacity: Vec3,
+}
+
+impl Material {
+    /// The material objects get when they name none: Blender's default surface (the
+    /// metallic-roughness model with base colour 0.8, metallic 0, roughness 0.5).
+    pub fn default_surface() -> Material {
+        Material {
+            name: "default".to_string(),
+            model: MaterialModel::MetallicRoughness {
+                base_color: Vec3::splat(0.8),
+                metallic: 0.0,
+                roughness: 0.5,
+                emissive: Vec3::ZERO,
+            },
+            opacity: Vec3::ONE,
+        }
+    }
+}
+
+/// The closed set of scattering models.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MaterialModel {
+    /// Emits its colour, unlit (RenderMan's `constant`).
+    Constant {
+        /// Outgoing radiance.
+        color: Vec3,
+    },
+    /// Lambertian diffuse (RenderMan's `matte`).
+    Matte {
+        /// Diffuse albedo.
+        color: Vec3,
+    },
+    /// RenderMan's `plastic`: diffuse plus a glossy highlight.
+    Plastic {
+        /// Diffuse colour.
+        color: Vec3,
+        /// Highlight colour.
+        specular_color: Vec3,
+        /// Diffuse weight.
+        kd: f32,
+        /// Specular weight.
+        ks: f32,
+        /// Highlight roughness (RenderMan's, 0.1 by default).
+        roughness: f32,
+    },
+    /// glTF 2.0's metallic-roughness model.
+    MetallicRoughness {
+        /// Base colour (albedo for dielectrics, F0 for metals).
+        base_color: Vec3,
+        /// 0 for dielectrics, 1 for metals.
+        metallic: f32,
+        /// Perceptual roughness, squared to get GGX alpha.
+        roughness: f32,
+        /// Emitted radiance.
+        emissive: Vec3,
+    },
+}
+
+/// A piece of geometry placed in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    /// Name for messages and statistics.
+    pub name: String,
+    /// Index into [`SceneDescription::materials`]; `None` uses [`Material::default_surface`].
+    pub material: Option<usize>,
+    /// Object-to-world transform over time.
+    pub object_to_world: TimeSamples<Mat4>,
+    /// The surface itself, in object space.
+    pub primitive: Primitive,
+}
+
+/// A cubic basis as RenderMan defines it (`RiBezierBasis` and friends), with its step: how
+/// many control points one patch advances to the next in a patch mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Basis {
+    /// Bezier, step 3.
+    Bezier,
+    /// Uniform cubic B-spline, step 1.
+    BSpline,
+    /// Catmull-Rom, step 1.
+    CatmullRom,
+    /// Hermite (points and tangents interleaved: P0, R0, P1, R1), step 2.
+    Hermite,
+    /// Power basis (polynomial coefficients), step 4.
+    Power,
+}
+
+/// The closed set of primitive descriptions. Geometry is in object space.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Primitive {
+    /// Independent bicubic patches, 16 control points each, u varying fastest.
+    BicubicPatches {
+        /// Basis along u.
+        u_basis: Basis,
+        /// Basis along v.
+        v_basis: Basis,
+        /// 16 × patch-count control points.
+        points: Vec<Vec3>,
+    },
+    /// RenderMan's bicubic `PatchMesh`: a `nu` × `nv` control net, u varying fastest, which the
+    /// bases' steps cut into patches; a wrapped direction is periodic.
+    BicubicPatchMesh {
+        /// Basis along u.
+        u_basis: Basis,
+        /// Basis along v.
+        v_basis: Basis,
+        /// Control points along u.
+        nu: usize,
+        /// Control points along v.
+        nv: usize,
+        /// Whether the mesh is periodic in u.
+        u_wrap: bool,
+        /// Whether the mesh is periodic in v.
+        v_wrap: bool,
+        /// `nu × nv` control points.
+        points: Vec<Vec3>,
+    },
+    /// Independent bilinear patches, 4 corners each in RenderMan's order: (u,v) = (0,0), (1,0),
+    /// (0,1), (1,1).
+    BilinearPatches {
+        /// 4 × patch-count corner points.
+        points: Vec<Vec3>,
+    },
+    /// Polygons sharing vertices (USD's and OBJ's face-vertex layout).
+    PolygonMesh {
+        /// Vertex positions.
+        points: Vec<Vec3>,
+        /// Number of vertices of each face (3 or more).
+        face_vertex_counts: Vec<u32>,
+        /// Vertex indices, face after face.
+        face_vertex_indices: Vec<u32>,
+        /// Optional per-vertex normals (one per point).
+        normals: Option<Vec<Vec3>>,
+        /// Optional per-vertex texture coordinates (one per point).
+        st: Option<Vec<[f32; 2]>>,
+    },
+}
+
+impl Primitive {
+    /// A short name of the primitive type, for statistics and `reyes info`.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Primitive::BicubicPatches { .. } => "bicubic patches",
+            Primitive::BicubicPatchMesh { .. } => "bicubic patch mesh",
+            Primitive::BilinearPatches { .. } => "bilinear patches",
+            Primitive::PolygonMesh { .. } => "polygon mesh",
+        }
+    }
+}

@@ -1,0 +1,172 @@
+//! Patch files through `load_scene`: whole scenes from `.bpt` and teaset files, and errors that
+//! name the file and line.
+
+use glam::Vec3;
+use reyes_importers::scene::Primitive;
+use reyes_importers::{load_scene, ImportError};
+use std::path::{Path, PathBuf};
+
+fn bpt_text(degrees: &str) -> String {
+    let mut s = "2\n3 3\n".to_string();
+    for i in 0..16 {
+        s += &format!("{} {} {}\n", i % 4, i / 4, 0.5);
+    }
+    s += &format!("{degrees}\n");
+    for i in 0..16 {
+        s += &format!("{} {} {}\n", i % 4, i / 4, 1.5);
+    }
+    s
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn error_of(path: &Path) -> String {
+    let e = load_scene(path).expect_err("should fail").to_string();
+    assert!(
+        e.starts_with(&format!("{}: ", path.display())),
+        "message does not start with the file: {e}"
+    );
+    e
+}
+
+#[test]
+fn bpt_scene_has_all_patches() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "two.bpt", &bpt_text("3 3"));
+    let s = load_scene(&p).unwrap();
+    let Primitive::BicubicPatches { points, .. } = &s.objects[0].primitive else {
+        panic!()
+    };
+    assert_eq!(points.len(), 32);
+    assert_eq!(points[16], Vec3::new(0.0, 0.0, 1.5));
+    assert_eq!(s.objects[0].name, "two");
+    // Blank lines and CRLF endings are accepted.
+    let p = write(
+        dir.path(),
+        "crlf.bpt",
+        &bpt_text("3 3")
+            .replace('\n', "\r\n")
+            .replacen("\r\n", "\r\n\r\n", 2),
+    );
+    assert_eq!(
+        load_scene(&p).unwrap().objects[0].primitive,
+        s.objects[0].primitive
+    );
+}
+
+#[test]
+fn wrong_degree_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "deg.bpt", &bpt_text("2 3"));
+    let e = error_of(&p);
+    assert!(
+        e.contains(": line 19: ") && e.contains("patch 2 has degrees 2 3"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_bpt_lines_name_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: &[(&str, &str, &[&str])] = &[
+        ("1 1 0.5", "1 x 0.5", &[": line 8: ", "`x` is not a number"]),
+        ("1 1 0.5", "1 1", &[": line 8: ", "three numbers"]),
+        ("1 1 0.5", "1 1 0.5 7", &[": line 8: ", "three numbers"]),
+        (
+            "1 1 0.5",
+            "1 NaN 0.5",
+            &[": line 8: ", "not a finite number"],
+        ),
+        (
+            "1 1 0.5",
+            "1 inf 0.5",
+            &[": line 8: ", "not a finite number"],
+        ),
+        ("2\n", "two\n", &[": line 1: ", "patch count"]),
+        ("2\n", "3\n", &["ends early", "3 patches need 52"]),
+        ("2\n", "99999999999\n", &[": line 1: ", "patch count"]),
+        ("2\n", "4000000000\n", &["ends early"]),
+    ];
+    for (from, to, want) in cases {
+        let p = write(
+            dir.path(),
+            "bad.bpt",
+            &bpt_text("3 3").replacen(from, to, 1),
+        );
+        let e = error_of(&p);
+        for w in *want {
+            assert!(e.contains(w), "`{w}` not in: {e}");
+        }
+    }
+    let p = write(dir.path(), "empty.bpt", "\n\n");
+    assert!(error_of(&p).contains("empty"));
+    let p = write(dir.path(), "long.bpt", &(bpt_text("3 3") + "0 0 0\n"));
+    let e = error_of(&p);
+    assert!(
+        e.contains("line 36: ") && e.contains("after the last"),
+        "{e}"
+    );
+}
+
+#[test]
+fn teaset_files_load_and_report_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = "1\n".to_string();
+    text += &(1..=16)
+        .map(|i| i.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    text += "\n16\n";
+    for i in 0..16 {
+        text += &format!("{},{},{}\n", i % 4, 0.25, i / 4);
+    }
+    let p = write(dir.path(), "cup", &text);
+    let s = load_scene(&p).unwrap();
+    let Primitive::BicubicPatches { points, .. } = &s.objects[0].primitive else {
+        panic!()
+    };
+    assert_eq!(points[7], Vec3::new(3.0, 0.25, 1.0));
+
+    let p = write(dir.path(), "cup", &text.replace("3,0.25,3", "3,nan,3"));
+    let e = error_of(&p);
+    assert!(
+        e.contains(": line 19: ") && e.contains("not a finite"),
+        "{e}"
+    );
+    let p = write(dir.path(), "cup", &text.replace("\n16\n", "\n4000000000\n"));
+    let e = error_of(&p);
+    assert!(e.contains("vertex count on line 3 is 4000000000"), "{e}");
+    let p = write(dir.path(), "cup", &text.replacen("1\n", "5\n", 1));
+    let e = error_of(&p);
+    assert!(
+        e.contains("line 3: ") && e.contains("16 comma-separated"),
+        "{e}"
+    ); // the vertex count is read as a patch
+}
+
+#[test]
+fn unsupported_and_unknown_formats() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, want) in [
+        ("a.gltf", "glTF files are not supported yet"),
+        ("a.glb", "glTF files are not supported yet"),
+        ("a.obj", "OBJ files are not supported yet"),
+        ("a.usda", "USD files are not supported yet"),
+        ("a.usdz", "USD files are not supported yet"),
+        ("a.txt", "not recognised"),
+        ("notes", "not recognised"),
+    ] {
+        let p = write(dir.path(), name, "hello\n");
+        let e = error_of(&p);
+        assert!(e.contains(want), "{name}: {e}");
+    }
+    let p = write(dir.path(), "binary", "");
+    std::fs::write(&p, [0xff, 0xfe, 0x00]).unwrap();
+    assert!(error_of(&p).contains("not recognised"));
+    let missing = dir.path().join("missing.json");
+    assert!(matches!(load_scene(&missing), Err(ImportError::Io { .. })));
+}
