@@ -114,7 +114,10 @@ pub fn parse_bpt(text: &str, path: &Path) -> Result<Vec<Vec3>, ImportError> {
         return Err(invalid(path, first.0, "the patch count is 0"));
     }
     let per_patch = 1 + PATCH_POINTS;
-    let needed = count * per_patch + 1; // count < 2^32, cannot overflow usize on 64-bit
+    let needed = count
+        .checked_mul(per_patch)
+        .and_then(|n| n.checked_add(1))
+        .unwrap_or(usize::MAX);
     if lines.len() < needed {
         let last = lines.last().map_or(first.0, |l| l.0);
         return Err(invalid(
@@ -179,7 +182,7 @@ pub fn parse_teaset(text: &str, path: &Path) -> Result<Vec<Vec3>, ImportError> {
         return Err(invalid(path, first.0, "the patch count is 0"));
     }
     // The patch lines, then the vertex-count line.
-    if lines.len() < count + 2 {
+    if lines.len() < count.saturating_add(2) {
         let last = lines.last().map_or(first.0, |l| l.0);
         return Err(invalid(
             path,

@@ -915,3 +915,35 @@ fn patch_file_primitive_reads_bpt_and_teaset_relative_to_the_scene() {
     assert!(matches!(e, ImportError::Io { .. }));
     assert!(e.to_string().contains("missing.bpt"));
 }
+
+/// Every prefix of every bundled scene, and copies with single bytes changed, give an error or
+/// a scene, never a panic.
+#[test]
+fn mangled_scenes_never_panic() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    for name in [
+        "teapot.json",
+        "teacup.json",
+        "cornell-box.json",
+        "shapes.json",
+    ] {
+        let path = root.join(name);
+        let text = std::fs::read_to_string(&path).unwrap();
+        for cut in (0..text.len()).step_by(13) {
+            if text.is_char_boundary(cut) {
+                assert!(load_scene_str(&text[..cut], &path).is_err());
+            }
+        }
+        let bytes = text.as_bytes();
+        for (i, replacement) in (0..bytes.len())
+            .step_by(7)
+            .zip([b'0', b'-', b'"', b'[', b'}', b'9', b'e'].iter().cycle())
+        {
+            let mut m = bytes.to_vec();
+            m[i] = *replacement;
+            if let Ok(s) = std::str::from_utf8(&m) {
+                let _ = load_scene_str(s, &path);
+            }
+        }
+    }
+}

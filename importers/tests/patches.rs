@@ -170,3 +170,23 @@ fn unsupported_and_unknown_formats() {
     let missing = dir.path().join("missing.json");
     assert!(matches!(load_scene(&missing), Err(ImportError::Io { .. })));
 }
+
+/// Every prefix of the teapot's `.bpt` file is an error or a smaller valid file, never a panic.
+#[test]
+fn truncated_patch_files_never_panic() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/teapot.bpt");
+    let text = std::fs::read_to_string(&path).unwrap();
+    for cut in (0..text.len()).step_by(7) {
+        let _ = reyes_importers::patches::parse_bpt(&text[..cut], &path);
+        let _ = reyes_importers::patches::parse_teaset(&text[..cut], &path);
+    }
+    let teaset = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/assets/patches/newell_teaset/teacup");
+    if let Ok(text) = std::fs::read_to_string(&teaset) {
+        // Cutting inside the last line can leave a valid, slightly different number.
+        let last_line = text.trim_end().rfind('\n').unwrap();
+        for cut in (0..last_line).step_by(7) {
+            assert!(reyes_importers::patches::parse_teaset(&text[..cut], &teaset).is_err());
+        }
+    }
+}
