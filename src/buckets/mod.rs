@@ -1,0 +1,204 @@
+//! Buckets: primitives sorted into screen buckets, rendered in parallel.
+//!
+//! Interface: [`render_buckets`] renders a [`Scene`] into a [`Frame`].
+//!
+//! Every primitive waits in the queue of the first bucket (in row order) whose samples its
+//! raster bound may cover. That bucket splits it; halves that start in the same bucket are
+//! worked on at once, the others go to their own first bucket. Diced grids are shaded once, then
+//! sampled by every bucket they touch: the current one now, the later ones through their queues,
+//! and freed when the last one is done. Since pieces only ever move right and down, a bucket may
+//! start once the bucket to its left and the one above it are done; buckets run on rayon's pool
+//! in that wavefront order. Each bucket owns its samples and pixels, so nothing on the hot path
+//! is shared, and the image does not depend on bucket size or thread count.
+
+mod layout;
+mod worker;
+
+use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+pub use layout::{BucketLayout, PixelRect};
+
+use crate::dicing::DiceSettings;
+use crate::film::{Filter, Frame};
+use crate::hiding::ShadedGrid;
+use crate::primitives::Primitive;
+use crate::scene::Scene;
+use crate::stats::Stats;
+
+/// Which extra channels the render produces per pixel.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Aovs {
+    /// World-space shading normal (3 values), facing the camera.
+    pub normal: bool,
+}
+
+impl Aovs {
+    /// Values per vertex, sample and pixel.
+    pub fn stride(&self) -> usize {
+        if self.normal {
+            3
+        } else {
+            0
+        }
+    }
+}
+
+/// Live-memory accounting shared by the buckets.
+#[derive(Debug, Default)]
+struct Memory {
+    grid_bytes: AtomicUsize,
+    peak_grid_bytes: AtomicUsize,
+    queued: AtomicUsize,
+    peak_queued: AtomicUsize,
+}
+
+impl Memory {
+    fn add_grid(&self, bytes: usize) {
+        let now = self.grid_bytes.fetch_add(bytes, Ordering::Relaxed) + bytes;
+        self.peak_grid_bytes.fetch_max(now, Ordering::Relaxed);
+    }
+
+    fn free_grid(&self, bytes: usize) {
+        self.grid_bytes.fetch_sub(bytes, Ordering::Relaxed);
+    }
+
+    fn queue(&self, n: usize) {
+        let now = self.queued.fetch_add(n, Ordering::Relaxed) + n;
+        self.peak_queued.fetch_max(now, Ordering::Relaxed);
+    }
+
+    fn dequeue(&self, n: usize) {
+        self.queued.fetch_sub(n, Ordering::Relaxed);
+    }
+}
+
+/// What is waiting for one bucket.
+#[derive(Default)]
+struct Queue {
+    primitives: Vec<Primitive>,
+    grids: Vec<Arc<ShadedGrid>>,
+}
+
+/// Everything the buckets share: read-only scene data and the queues.
+struct Shared<'a> {
+    scene: &'a Scene,
+    layout: BucketLayout,
+    dice: DiceSettings,
+    filter: Filter,
+    aovs: Aovs,
+    queues: Vec<Mutex<Queue>>,
+    memory: Memory,
+}
+
+impl Shared<'_> {
+    fn push_primitive(&self, bucket: usize, p: Primitive) {
+        self.memory.queue(1);
+        self.queues[bucket]
+            .lock()
+            .expect("queue lock")
+            .primitives
+            .push(p);
+    }
+
+    fn push_grid(&self, bucket: usize, g: Arc<ShadedGrid>) {
+        self.queues[bucket]
+            .lock()
+            .expect("queue lock")
+            .grids
+            .push(g);
+    }
+}
+
+/// Renders `scene` bucket by bucket on the current rayon pool, calling `progress` after each
+/// bucket. Returns the frame and the statistics of the bucket phase.
+pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -> (Frame, Stats) {
+    let o = &scene.options;
+    let filter = Filter::new(&o.pixel_filter);
+    let layout = BucketLayout::new(
+        o.resolution[0],
+        o.resolution[1],
+        o.bucket_size,
+        filter.margin(),
+    );
+    let shared = Shared {
+        scene,
+        layout,
+        dice: DiceSettings {
+            shading_rate: o.shading_rate,
+            max_grid_size: o.max_grid_size,
+            eye_split_limit: o.eye_split_limit,
+            sample_region: layout.sample_region(),
+        },
+        filter,
+        aovs,
+        queues: (0..layout.count()).map(|_| Mutex::default()).collect(),
+        memory: Memory::default(),
+    };
+    let mut stats = Stats {
+        primitives: scene.primitives.len() as u64,
+        ..Stats::default()
+    };
+    for p in &scene.primitives {
+        match worker::first_bucket(&shared, p, 0, 0) {
+            Some(b) => shared.push_primitive(b, p.clone()),
+            None => stats.culled += 1,
+        }
+    }
+    let frame = Mutex::new(Frame::new(
+        o.resolution[0] as usize,
+        o.resolution[1] as usize,
+        aovs.stride(),
+    ));
+    let totals = Mutex::new(Stats::default());
+    let waiting: Vec<AtomicU8> = (0..layout.count())
+        .map(|b| {
+            let (bx, by) = (b % layout.columns, b / layout.columns);
+            AtomicU8::new(u8::from(bx > 0) + u8::from(by > 0))
+        })
+        .collect();
+    let run = |b: usize| {
+        let (bx, by) = (b % layout.columns, b / layout.columns);
+        let (block, bucket_stats) = worker::render_bucket(&shared, bx, by);
+        let px = layout.pixels(bx, by);
+        frame
+            .lock()
+            .expect("frame lock")
+            .put(px.x0 as usize, px.y0 as usize, &block);
+        totals.lock().expect("stats lock").merge(&bucket_stats);
+        progress();
+    };
+    if layout.count() > 0 {
+        rayon::scope(|s| spawn(s, 0, &run, &waiting, &layout));
+    }
+    stats.merge(&totals.into_inner().expect("stats lock"));
+    stats.peak_grid_bytes = shared.memory.peak_grid_bytes.load(Ordering::Relaxed);
+    stats.peak_queued_primitives = shared.memory.peak_queued.load(Ordering::Relaxed);
+    (frame.into_inner().expect("frame lock"), stats)
+}
+
+/// Runs bucket `b`, then starts the buckets right of and below it once all they wait on is done.
+fn spawn<'s, F: Fn(usize) + Sync>(
+    s: &rayon::Scope<'s>,
+    b: usize,
+    run: &'s F,
+    waiting: &'s [AtomicU8],
+    layout: &'s BucketLayout,
+) {
+    s.spawn(move |s| {
+        run(b);
+        let (bx, by) = (b % layout.columns, b / layout.columns);
+        let mut next = Vec::with_capacity(2);
+        if bx + 1 < layout.columns {
+            next.push(b + 1);
+        }
+        if by + 1 < layout.rows {
+            next.push(b + layout.columns);
+        }
+        for n in next {
+            if waiting[n].fetch_sub(1, Ordering::AcqRel) == 1 {
+                spawn(s, n, run, waiting, layout);
+            }
+        }
+    });
+}

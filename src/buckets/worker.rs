@@ -1,0 +1,183 @@
+//! One bucket's work: split, dice, displace, shade, hide, filter.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::Vec3;
+use reyes_importers::scene::ShadingInterpolation;
+
+use super::Shared;
+use crate::dicing::{decide, Decision, Grid};
+use crate::film::{resolve, Frame};
+use crate::hiding::{Interpolation, SampleBuffer, ShadedGrid};
+use crate::math::Rect;
+use crate::primitives::Primitive;
+use crate::shading::{displace, shade_grid};
+use crate::stats::Stats;
+
+/// The first bucket at or after column `min_x`, row `min_y` that `p` may be seen in. A primitive
+/// crossing the eye plane has no raster bound; it stays where it is (`min_x`, `min_y`) to be
+/// eye-split there.
+pub(super) fn first_bucket(
+    shared: &Shared,
+    p: &Primitive,
+    min_x: usize,
+    min_y: usize,
+) -> Option<usize> {
+    let cols = shared.layout.columns;
+    let bound = p.bound();
+    let corners;
+    let hull: &[Vec3] = if p.attributes().displacement_bound > 0.0 {
+        corners = bound.corners();
+        &corners
+    } else {
+        p.hull()
+    };
+    match shared.scene.camera.raster_bound(hull) {
+        Some(r) => shared
+            .layout
+            .touched(&r, min_x, min_y)
+            .map(|[x0, y0, ..]| y0 * cols + x0),
+        None => Some(min_y * cols + min_x),
+    }
+}
+
+/// Renders bucket (`bx`, `by`): returns its pixels and what it did.
+pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, Stats) {
+    let scene = shared.scene;
+    let o = &scene.options;
+    let me = by * shared.layout.columns + bx;
+    let mut stats = Stats {
+        buckets: 1,
+        ..Stats::default()
+    };
+    let queue = std::mem::take(&mut *shared.queues[me].lock().expect("queue lock"));
+    shared.memory.dequeue(queue.primitives.len());
+    let sp = shared.layout.sample_pixels(bx, by);
+    let mut buf = SampleBuffer::new(
+        sp.x0,
+        sp.y0,
+        sp.width,
+        sp.height,
+        o.pixel_samples,
+        o.seed,
+        Vec3::from_array(o.background),
+        shared.aovs.stride(),
+        scene.camera.near,
+        scene.camera.far,
+    );
+    let interpolation = match o.shading_interpolation {
+        ShadingInterpolation::Smooth => Interpolation::Smooth,
+        ShadingInterpolation::Constant => Interpolation::Constant,
+    };
+    let sample = |buf: &mut SampleBuffer, g: &ShadedGrid, stats: &mut Stats| {
+        let t = Instant::now();
+        let c = buf.insert_grid(g, interpolation);
+        stats.sample_tests += c.tests;
+        stats.micropolygon_visits += c.micropolygons;
+        stats.hide_time += t.elapsed();
+    };
+    for g in queue.grids {
+        sample(&mut buf, &g, &mut stats);
+        if let Some(g) = Arc::into_inner(g) {
+            shared.memory.free_grid(g.bytes());
+        }
+    }
+    let mut stack = queue.primitives;
+    while let Some(p) = stack.pop() {
+        let t = Instant::now();
+        let decision = decide(&p, &scene.camera, &shared.dice);
+        match decision {
+            Decision::Cull => {
+                stats.culled += 1;
+                stats.split_time += t.elapsed();
+            }
+            Decision::Split {
+                direction,
+                eye_split,
+            } => {
+                stats.splits += 1;
+                stats.eye_splits += u64::from(eye_split);
+                for child in p.split(direction, eye_split, &scene.camera, o.shading_rate) {
+                    match first_bucket(shared, &child, bx, by) {
+                        Some(b) if b == me => stack.push(child),
+                        Some(b) => shared.push_primitive(b, child),
+                        None => stats.culled += 1,
+                    }
+                }
+                stats.split_time += t.elapsed();
+            }
+            Decision::Dice { nu, nv } => {
+                let t = Instant::now();
+                let grid = p.dice(nu as usize, nv as usize);
+                stats.dice_time += t.elapsed();
+                let shaded = Arc::new(shade(shared, grid, &mut stats));
+                let Some([x0, y0, x1, y1]) = shared.layout.touched(&shaded.bound, bx, by) else {
+                    continue;
+                };
+                let bytes = shaded.bytes();
+                shared.memory.add_grid(bytes);
+                for y in y0..=y1 {
+                    for x in x0..=x1 {
+                        let b = y * shared.layout.columns + x;
+                        if b != me {
+                            shared.push_grid(b, shaded.clone());
+                        }
+                    }
+                }
+                if (x0, y0) == (bx, by) {
+                    sample(&mut buf, &shaded, &mut stats);
+                }
+                if Arc::into_inner(shaded).is_some() {
+                    shared.memory.free_grid(bytes);
+                }
+            }
+        }
+    }
+    let t = Instant::now();
+    let px = shared.layout.pixels(bx, by);
+    let block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+    stats.filter_time += t.elapsed();
+    (block, stats)
+}
+
+/// Displaces, shades and projects a grid.
+fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
+    let scene = shared.scene;
+    let t = Instant::now();
+    stats.grids += 1;
+    stats.micropolygons += grid.micropolygons() as u64;
+    stats.shaded_vertices += grid.len() as u64;
+    let object = &scene.objects[grid.object as usize];
+    if let Some(d) = &object.displacement {
+        if displace(&mut grid, d.as_ref()) > 0.0 {
+            stats.displacement_bound_exceeded += 1;
+        }
+    }
+    let orthographic = scene.camera.is_orthographic();
+    let color = shade_grid(&grid, &object.material, &scene.lights, orthographic);
+    let raster: Vec<Vec3> = grid.p.iter().map(|&p| scene.camera.project(p)).collect();
+    let bound = raster
+        .iter()
+        .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
+    let mut aov = Vec::new();
+    if shared.aovs.normal {
+        let to_world = glam::Mat3::from_mat4(scene.camera.camera_to_world);
+        aov.reserve(grid.len() * 3);
+        for (n, p) in grid.n.iter().zip(&grid.p) {
+            let view = if orthographic { -Vec3::Z } else { -*p };
+            let n = if n.dot(view) < 0.0 { -*n } else { *n };
+            aov.extend_from_slice(&(to_world * n).normalize_or_zero().to_array());
+        }
+    }
+    stats.shade_time += t.elapsed();
+    ShadedGrid {
+        nu: grid.nu,
+        nv: grid.nv,
+        raster,
+        color,
+        aov,
+        aov_stride: shared.aovs.stride(),
+        bound,
+    }
+}

@@ -1,0 +1,202 @@
+//! Lane-Carpenter's split-or-dice test, kept apart from splitting and dicing themselves.
+
+use crate::math::{pow2_at_least, Rect};
+use crate::primitives::{Primitive, SplitDirection};
+use crate::scene::camera::Camera;
+
+/// What to do with a primitive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decision {
+    /// Nothing of it can be seen: drop it.
+    Cull,
+    /// Too big (or crossing the eye plane, when `eye_split`): cut it in two along `direction`.
+    Split {
+        /// The parametric direction to halve.
+        direction: SplitDirection,
+        /// Whether this is a forced split of a primitive crossing the eye plane.
+        eye_split: bool,
+    },
+    /// Small enough: dice it into a grid of `nu` × `nv` micropolygons.
+    Dice {
+        /// Micropolygons along u (a power of two).
+        nu: u32,
+        /// Micropolygons along v (a power of two).
+        nv: u32,
+    },
+}
+
+/// The settings the decision depends on.
+#[derive(Debug, Clone)]
+pub struct DiceSettings {
+    /// Target micropolygon area in pixels.
+    pub shading_rate: f32,
+    /// Most micropolygons per grid.
+    pub max_grid_size: u32,
+    /// Forced splits allowed for a primitive crossing the eye plane before it is culled.
+    pub eye_split_limit: u32,
+    /// The raster region whose samples are computed (the image plus the filter's reach).
+    pub sample_region: Rect,
+}
+
+/// Decides whether `prim` is culled, split or diced, seen through `camera`.
+///
+/// Micropolygon edges are at most √(shading rate) pixels long: the dice rate along u (v) is the
+/// longest projected control-net row (column) divided by that, rounded up to a power of two, and
+/// at least what each side's shared edge requires. Grids over `max_grid_size` split across
+/// their longer direction instead.
+pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Decision {
+    let bound = prim.bound();
+    if !bound.is_finite() || camera.depth_culled(&bound) {
+        return Decision::Cull;
+    }
+    let attr = prim.attributes();
+    let raster = if attr.displacement_bound > 0.0 {
+        camera.raster_bound(&bound.corners())
+    } else {
+        camera.raster_bound(prim.hull())
+    };
+    let Some(raster) = raster else {
+        if u32::from(attr.eye_splits) >= settings.eye_split_limit {
+            return Decision::Cull;
+        }
+        let direction = if attr.eye_splits % 2 == 0 {
+            SplitDirection::U
+        } else {
+            SplitDirection::V
+        };
+        return Decision::Split {
+            direction,
+            eye_split: true,
+        };
+    };
+    if !raster.overlaps(&settings.sample_region) {
+        return Decision::Cull;
+    }
+    let (lu, lv) = prim.net_lengths(camera);
+    let edge = settings.shading_rate.sqrt();
+    let limit = settings.max_grid_size.max(1);
+    let e = prim.edges();
+    let nu = pow2_at_least(lu / edge, 1 << 16)
+        .max(e[0].required_segments())
+        .max(e[2].required_segments());
+    let nv = pow2_at_least(lv / edge, 1 << 16)
+        .max(e[1].required_segments())
+        .max(e[3].required_segments());
+    if (nu as u64) * (nv as u64) <= limit as u64 {
+        Decision::Dice { nu, nv }
+    } else {
+        let direction = if nu >= nv {
+            SplitDirection::U
+        } else {
+            SplitDirection::V
+        };
+        Decision::Split {
+            direction,
+            eye_split: false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives::{Attributes, BilinearPatch};
+    use glam::{Vec2, Vec3};
+
+    fn settings(w: f32, h: f32) -> DiceSettings {
+        DiceSettings {
+            shading_rate: 1.0,
+            max_grid_size: 256,
+            eye_split_limit: 10,
+            sample_region: Rect {
+                min: Vec2::ZERO,
+                max: Vec2::new(w, h),
+            },
+        }
+    }
+
+    fn quad(cam: &Camera, z0: f32, z1: f32, half: f32) -> Primitive {
+        let c = [
+            Vec3::new(-half, -half, z0),
+            Vec3::new(half, -half, z0),
+            Vec3::new(-half, half, z1),
+            Vec3::new(half, half, z1),
+        ];
+        let st = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
+        Primitive::Bilinear(BilinearPatch::new(vec![c], None, attr, cam, 1.0))
+    }
+
+    #[test]
+    fn small_patches_dice_big_ones_split() {
+        let cam = Camera::test_perspective(100, 100, 90.0);
+        // 0.08 m at 5 m with a 50 px focal length: 0.8 px across → one micropolygon.
+        let small = quad(&cam, 5.0, 5.0, 0.04);
+        assert_eq!(
+            decide(&small, &cam, &settings(100.0, 100.0)),
+            Decision::Dice { nu: 1, nv: 1 }
+        );
+        // 2 m at 5 m: 20 px → 32 × 32 = 1024 micropolygons > 256: split.
+        let big = quad(&cam, 5.0, 5.0, 1.0);
+        assert!(matches!(
+            decide(&big, &cam, &settings(100.0, 100.0)),
+            Decision::Split {
+                eye_split: false,
+                ..
+            }
+        ));
+        // 1 m: 10 px → 16 × 16.
+        let mid = quad(&cam, 5.0, 5.0, 0.5);
+        assert_eq!(
+            decide(&mid, &cam, &settings(100.0, 100.0)),
+            Decision::Dice { nu: 16, nv: 16 }
+        );
+    }
+
+    #[test]
+    fn eye_splits_are_bounded_then_culled() {
+        let cam = Camera::test_perspective(100, 100, 90.0);
+        let mut prims = vec![quad(&cam, -1.0, 3.0, 1.0)];
+        let mut steps = 0;
+        let mut diced = 0;
+        while let Some(p) = prims.pop() {
+            steps += 1;
+            assert!(steps < 100_000, "eye splitting did not terminate");
+            match decide(&p, &cam, &settings(100.0, 100.0)) {
+                Decision::Cull => {}
+                Decision::Dice { .. } => diced += 1,
+                Decision::Split {
+                    direction,
+                    eye_split,
+                } => prims.extend(p.split(direction, eye_split, &cam, 1.0)),
+            }
+        }
+        assert!(diced > 0, "the part in front of the eye is kept");
+    }
+
+    #[test]
+    fn off_screen_and_behind_are_culled() {
+        let cam = Camera::test_perspective(100, 100, 90.0);
+        let behind = quad(&cam, -5.0, -4.0, 1.0);
+        assert_eq!(
+            decide(&behind, &cam, &settings(100.0, 100.0)),
+            Decision::Cull
+        );
+        let far_right = Primitive::Bilinear(BilinearPatch::new(
+            vec![[
+                Vec3::new(50.0, 0.0, 5.0),
+                Vec3::new(51.0, 0.0, 5.0),
+                Vec3::new(50.0, 1.0, 5.0),
+                Vec3::new(51.0, 1.0, 5.0),
+            ]],
+            None,
+            Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false),
+            &cam,
+            1.0,
+        ));
+        assert_eq!(
+            decide(&far_right, &cam, &settings(100.0, 100.0)),
+            Decision::Cull
+        );
+    }
+}

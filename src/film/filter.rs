@@ -1,0 +1,144 @@
+//! Pixel reconstruction filters, separable, of a given total width (RenderMan's convention:
+//! width 2 reaches one pixel either side of the centre).
+
+use reyes_importers::scene::{FilterKind, PixelFilter};
+
+/// Entries per axis of the filter's lookup table, over offsets 0 to the radius.
+const TABLE_SIZE: usize = 512;
+
+/// A filter ready to weigh samples by their offset from a pixel centre. Weights come from a
+/// table per axis (linearly interpolated), since a pixel weighs many samples.
+#[derive(Debug, Clone)]
+pub struct Filter {
+    radius: [f32; 2],
+    tables: [Vec<f32>; 2],
+}
+
+impl Filter {
+    /// The filter a scene asks for.
+    pub fn new(f: &PixelFilter) -> Filter {
+        let radius = [0.5 * f.width[0], 0.5 * f.width[1]];
+        let tables = radius.map(|r| {
+            (0..=TABLE_SIZE + 1)
+                .map(|i| exact_1d(f.kind, (i as f32 / TABLE_SIZE as f32).min(1.0) * r, r))
+                .collect()
+        });
+        Filter { radius, tables }
+    }
+
+    /// Half-widths in x and y, in pixels.
+    pub fn radius(&self) -> [f32; 2] {
+        self.radius
+    }
+
+    /// How many pixels of samples beyond a block of pixels the filter reaches.
+    pub fn margin(&self) -> [i32; 2] {
+        self.radius.map(|r| (r - 0.5).ceil().max(0.0) as i32)
+    }
+
+    /// Weight of a sample at offset (dx, dy) pixels from the pixel centre.
+    #[inline]
+    pub fn weight(&self, dx: f32, dy: f32) -> f32 {
+        self.weight_1d(dx, 0) * self.weight_1d(dy, 1)
+    }
+
+    #[inline]
+    fn weight_1d(&self, d: f32, axis: usize) -> f32 {
+        let r = self.radius[axis];
+        let d = d.abs();
+        if !(d <= r) {
+            return 0.0;
+        }
+        let t = d / r * TABLE_SIZE as f32;
+        let i = t as usize;
+        let table = &self.tables[axis];
+        table[i] + (table[i + 1] - table[i]) * (t - i as f32)
+    }
+}
+
+/// The filter's weight at offset `d` (|d| ≤ r) along one axis.
+fn exact_1d(kind: FilterKind, d: f32, r: f32) -> f32 {
+    {
+        let x = d.abs() / r; // 0 at the centre, 1 at the edge
+        match kind {
+            FilterKind::Box => 1.0,
+            FilterKind::Triangle => 1.0 - x,
+            FilterKind::Gaussian => (-2.0 * x * x).exp(),
+            FilterKind::CatmullRom => cubic(2.0 * x, 0.0, 0.5),
+            FilterKind::Mitchell => cubic(2.0 * x, 1.0 / 3.0, 1.0 / 3.0),
+            FilterKind::BlackmanHarris => {
+                // Cycles' window over the full width: v = 2π (offset / width + ½).
+                let v = std::f32::consts::TAU * (0.5 * x + 0.5);
+                0.35875 - 0.48829 * v.cos() + 0.14128 * (2.0 * v).cos() - 0.01168 * (3.0 * v).cos()
+            }
+        }
+    }
+}
+
+/// The Mitchell-Netravali family on |x| < 2 (B = 0, C = ½ is Catmull-Rom).
+fn cubic(x: f32, b: f32, c: f32) -> f32 {
+    let x = x.abs();
+    let v = if x < 1.0 {
+        (12.0 - 9.0 * b - 6.0 * c) * x * x * x
+            + (-18.0 + 12.0 * b + 6.0 * c) * x * x
+            + (6.0 - 2.0 * b)
+    } else if x < 2.0 {
+        (-b - 6.0 * c) * x * x * x
+            + (6.0 * b + 30.0 * c) * x * x
+            + (-12.0 * b - 48.0 * c) * x
+            + (8.0 * b + 24.0 * c)
+    } else {
+        0.0
+    };
+    v / 6.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn filter(kind: FilterKind, width: f32) -> Filter {
+        Filter::new(&PixelFilter {
+            kind,
+            width: [width, width],
+        })
+    }
+
+    #[test]
+    fn every_filter_peaks_at_the_centre_and_vanishes_beyond_its_width() {
+        for kind in [
+            FilterKind::Box,
+            FilterKind::Triangle,
+            FilterKind::Gaussian,
+            FilterKind::CatmullRom,
+            FilterKind::Mitchell,
+            FilterKind::BlackmanHarris,
+        ] {
+            let f = filter(kind, 3.0);
+            let c = f.weight(0.0, 0.0);
+            assert!(c > 0.0, "{kind:?}");
+            for d in [0.3, 0.9, 1.4] {
+                assert!(f.weight(d, 0.0) <= c + 1e-6, "{kind:?} at {d}");
+            }
+            assert_eq!(f.weight(1.51, 0.0), 0.0, "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn known_values() {
+        // RenderMan's gaussian: exp(-2 (2x/width)²).
+        let g = filter(FilterKind::Gaussian, 2.0);
+        assert!((g.weight(0.5, 0.0) / g.weight(0.0, 0.0) - (-0.5f32).exp()).abs() < 1e-6);
+        // Blackman-Harris is 1 at the centre and ~6e-5 at the edge.
+        let bh = filter(FilterKind::BlackmanHarris, 3.0);
+        assert!((bh.weight(0.0, 0.0) - 1.0).abs() < 1e-4);
+        assert!(bh.weight(1.4999, 0.0) < 1e-3);
+        // Catmull-Rom crosses zero at one lobe (x = 1 in its own units).
+        let cr = filter(FilterKind::CatmullRom, 4.0);
+        assert!(cr.weight(1.0, 0.0).abs() < 1e-6);
+        assert!(cr.weight(1.5, 0.0) < 0.0);
+        assert_eq!(filter(FilterKind::Box, 1.0).margin(), [0, 0]);
+        assert_eq!(filter(FilterKind::BlackmanHarris, 3.0).margin(), [1, 1]);
+        assert_eq!(filter(FilterKind::Gaussian, 2.0).margin(), [1, 1]);
+    }
+}

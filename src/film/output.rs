@@ -1,0 +1,195 @@
+//! Writing finished frames: OpenEXR (linear, RGBA + Z + AOVs) and PNG (sRGB preview).
+
+use std::path::Path;
+
+use exr::prelude::{
+    AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
+    WritableImage,
+};
+
+use super::Frame;
+
+/// A frame could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// The extension names no format we write.
+    #[error("{0}: unknown image format (use .exr or .png)")]
+    UnknownFormat(String),
+    /// The EXR writer failed.
+    #[error("{path}: cannot write EXR: {message}")]
+    Exr {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The PNG writer failed.
+    #[error("{path}: cannot write PNG: {message}")]
+    Png {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// Which channels an EXR file gets besides RGBA, and their names.
+#[derive(Debug, Clone, Default)]
+pub struct ExrChannels {
+    /// Write the `Z` channel (camera depth).
+    pub z: bool,
+    /// Names of the frame's AOV channels, one per value in `Frame::aov` (e.g. `N.X`).
+    pub aov_names: Vec<String>,
+    /// Store 16-bit halves.
+    pub half: bool,
+}
+
+/// Writes `frame` to `path`, choosing the format by the extension. PNG is sRGB-encoded; its
+/// alpha is straight when the background is black and opaque otherwise (the background is then
+/// part of the picture).
+pub fn write(
+    frame: &Frame,
+    path: &Path,
+    channels: &ExrChannels,
+    background_is_black: bool,
+) -> Result<(), OutputError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("exr") => write_exr(frame, path, channels),
+        Some("png") => write_png(frame, path, background_is_black),
+        _ => Err(OutputError::UnknownFormat(path.display().to_string())),
+    }
+}
+
+fn samples(values: Vec<f32>, half: bool) -> FlatSamples {
+    if half {
+        FlatSamples::F16(
+            values
+                .into_iter()
+                .map(exr::prelude::f16::from_f32)
+                .collect(),
+        )
+    } else {
+        FlatSamples::F32(values)
+    }
+}
+
+fn write_exr(frame: &Frame, path: &Path, ch: &ExrChannels) -> Result<(), OutputError> {
+    let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
+    for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
+        let v = frame.rgba.iter().map(|p| p[c]).collect();
+        list.push(AnyChannel::new(*name, samples(v, ch.half)));
+    }
+    if ch.z {
+        // Depth stays 32-bit: halves lose too much of it.
+        list.push(AnyChannel::new("Z", FlatSamples::F32(frame.depth.clone())));
+    }
+    for (c, name) in ch.aov_names.iter().enumerate() {
+        let v = (0..frame.width * frame.height)
+            .map(|k| frame.aov[k * frame.aov_stride + c])
+            .collect();
+        list.push(AnyChannel::new(name.as_str(), samples(v, ch.half)));
+    }
+    let layer = Layer::new(
+        (frame.width, frame.height),
+        LayerAttributes::default(),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(list),
+    );
+    Image::from_layer(layer)
+        .write()
+        .to_file(path)
+        .map_err(|e| OutputError::Exr {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+}
+
+/// The sRGB transfer function, linear [0, 1] in.
+pub fn srgb_encode(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+fn write_png(frame: &Frame, path: &Path, straight_alpha: bool) -> Result<(), OutputError> {
+    let to8 = |x: f32| (x * 255.0 + 0.5) as u8;
+    let mut bytes = Vec::with_capacity(frame.width * frame.height * 4);
+    for p in &frame.rgba {
+        let a = p[3].clamp(0.0, 1.0);
+        let (un, alpha) = if straight_alpha {
+            (if a > 0.0 { 1.0 / a } else { 0.0 }, a)
+        } else {
+            (1.0, 1.0)
+        };
+        for c in &p[..3] {
+            bytes.push(to8(srgb_encode(c * un)));
+        }
+        bytes.push(to8(alpha));
+    }
+    image::save_buffer(
+        path,
+        &bytes,
+        frame.width as u32,
+        frame.height as u32,
+        image::ColorType::Rgba8,
+    )
+    .map_err(|e| OutputError::Png {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_endpoints_and_midtone() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_encode(0.214) - 0.5).abs() < 2e-3);
+    }
+
+    #[test]
+    fn exr_and_png_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut f = Frame::new(3, 2, 3);
+        f.rgba[4] = [0.25, 0.5, 2.0, 1.0];
+        f.depth[4] = 7.5;
+        f.aov[4 * 3 + 1] = -1.0;
+        let ch = ExrChannels {
+            z: true,
+            aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
+            half: false,
+        };
+        let exr_path = dir.path().join("a.exr");
+        write(&f, &exr_path, &ch, true).unwrap();
+        let img = exr::prelude::read_all_flat_layers_from_file(&exr_path).unwrap();
+        let layer = &img.layer_data[0];
+        let get = |name: &str| {
+            let c = layer
+                .channel_data
+                .list
+                .iter()
+                .find(|c| c.name == name)
+                .unwrap_or_else(|| panic!("no channel {name}"));
+            c.sample_data.value_by_flat_index(4).to_f32()
+        };
+        assert_eq!(get("B"), 2.0);
+        assert_eq!(get("Z"), 7.5);
+        assert_eq!(get("N.Y"), -1.0);
+        let png_path = dir.path().join("a.png");
+        write(&f, &png_path, &ch, true).unwrap();
+        let png = image::open(&png_path).unwrap().to_rgba8();
+        assert_eq!(png.get_pixel(1, 1).0, [137, 188, 255, 255]);
+        assert_eq!(png.get_pixel(0, 0).0[3], 0);
+        assert!(write(&f, &dir.path().join("a.tif"), &ch, true).is_err());
+    }
+}

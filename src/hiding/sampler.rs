@@ -1,0 +1,414 @@
+//! The sample buffer of one bucket and the micropolygon sampler.
+
+use glam::{Vec2, Vec3};
+
+use super::pattern::{pixel_samples, Sample};
+use crate::math::Rect;
+
+/// A grid after shading, as the hider needs it: raster positions and depths per motion key,
+/// colour and AOV values per vertex, and its raster bound.
+#[derive(Debug)]
+pub struct ShadedGrid {
+    /// Micropolygons along u.
+    pub nu: usize,
+    /// Micropolygons along v.
+    pub nv: usize,
+    /// Raster x, y and camera depth of every vertex at shutter open.
+    pub raster: Vec<Vec3>,
+    /// Outgoing radiance per vertex.
+    pub color: Vec<Vec3>,
+    /// Extra channels per vertex (`aov_stride` values each), e.g. the world-space normal.
+    pub aov: Vec<f32>,
+    /// Values per vertex in `aov`.
+    pub aov_stride: usize,
+    /// Raster bound of all vertices.
+    pub bound: Rect,
+}
+
+impl ShadedGrid {
+    /// Bytes held, for the memory statistics.
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self.raster.len() * 12
+            + self.color.len() * 12
+            + self.aov.len() * 4
+    }
+}
+
+/// What to do with colour inside a micropolygon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Interpolate the vertices' colours.
+    Smooth,
+    /// Use the colour of the micropolygon's first vertex.
+    Constant,
+}
+
+/// The samples of one bucket's sample region and what each one sees. Samples are stored pixel
+/// by pixel (row-major), and within a pixel stratum by stratum (row-major), so the samples that
+/// can fall in a raster rectangle are found from the strata it overlaps.
+#[derive(Debug)]
+pub struct SampleBuffer {
+    /// First pixel column of the region (may be left of the image).
+    pub x0: i32,
+    /// First pixel row of the region (may be above the image).
+    pub y0: i32,
+    /// Region width in pixels.
+    pub width: usize,
+    /// Region height in pixels.
+    pub height: usize,
+    /// Strata per pixel in x and y.
+    pub strata: [usize; 2],
+    /// Samples per pixel.
+    pub spp: usize,
+    /// Raster position of every sample.
+    pub position: Vec<Vec2>,
+    /// Shutter time of every sample, as a fraction of the shutter interval.
+    pub time: Vec<f32>,
+    /// Lens position of every sample, in [0, 1)².
+    pub lens: Vec<Vec2>,
+    /// Depth of the nearest hit (infinity when none).
+    pub depth: Vec<f32>,
+    /// Radiance of the nearest hit (the background when none).
+    pub color: Vec<Vec3>,
+    /// AOV values of the nearest hit (`aov_stride` per sample).
+    pub aov: Vec<f32>,
+    /// Values per sample in `aov`.
+    pub aov_stride: usize,
+    /// Nearest depth seen (hither).
+    near: f32,
+    /// Farthest depth seen (yon).
+    far: f32,
+}
+
+/// Counts from sampling one grid.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct SampleCounts {
+    /// Micropolygons that touched the region.
+    pub micropolygons: u64,
+    /// Point-in-micropolygon tests.
+    pub tests: u64,
+}
+
+impl SampleBuffer {
+    /// The samples of the pixels `x0..x0+width`, `y0..y0+height`, `nx` × `ny` per pixel.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        x0: i32,
+        y0: i32,
+        width: usize,
+        height: usize,
+        pixel_samples_xy: [u32; 2],
+        seed: u32,
+        background: Vec3,
+        aov_stride: usize,
+        near: f32,
+        far: f32,
+    ) -> SampleBuffer {
+        let [nx, ny] = pixel_samples_xy;
+        let spp = (nx * ny) as usize;
+        let n = width * height * spp;
+        let mut samples: Vec<Sample> = Vec::with_capacity(n);
+        for y in 0..height as i32 {
+            for x in 0..width as i32 {
+                pixel_samples(x0 + x, y0 + y, nx, ny, seed, &mut samples);
+            }
+        }
+        SampleBuffer {
+            x0,
+            y0,
+            width,
+            height,
+            strata: [nx as usize, ny as usize],
+            spp,
+            position: samples.iter().map(|s| s.position).collect(),
+            time: samples.iter().map(|s| s.time).collect(),
+            lens: samples.iter().map(|s| s.lens).collect(),
+            depth: vec![f32::INFINITY; n],
+            color: vec![background; n],
+            aov: vec![0.0; n * aov_stride],
+            aov_stride,
+            near,
+            far,
+        }
+    }
+
+    /// The raster rectangle the region's samples lie in.
+    pub fn region(&self) -> Rect {
+        Rect {
+            min: Vec2::new(self.x0 as f32, self.y0 as f32),
+            max: Vec2::new(
+                (self.x0 + self.width as i32) as f32,
+                (self.y0 + self.height as i32) as f32,
+            ),
+        }
+    }
+
+    /// The range of stratum columns (or rows) a raster interval overlaps, clamped to the region
+    /// (empty when `.0 > .1`); widened by a thousandth of a stratum against rounding at stratum
+    /// edges.
+    #[inline]
+    fn strata_range(lo: f32, hi: f32, origin: i32, n: usize, pixels: usize) -> (usize, usize) {
+        let k = n as f32;
+        let a = ((lo - origin as f32) * k - 1e-3).floor().max(0.0);
+        let b = ((hi - origin as f32) * k + 1e-3)
+            .floor()
+            .min((pixels * n) as f32 - 1.0);
+        if b < a {
+            return (1, 0);
+        }
+        (a as usize, b as usize)
+    }
+
+    /// Samples every micropolygon of `grid`, keeping the nearest hit per sample.
+    pub fn insert_grid(&mut self, grid: &ShadedGrid, interpolation: Interpolation) -> SampleCounts {
+        let mut counts = SampleCounts::default();
+        let region = self.region();
+        if !grid.bound.overlaps(&region) {
+            return counts;
+        }
+        let w = grid.nu + 1;
+        let [nx, ny] = self.strata;
+        for j in 0..grid.nv {
+            for i in 0..grid.nu {
+                let a = j * w + i;
+                let (b, c, d) = (a + 1, a + w, a + w + 1);
+                let r = &grid.raster;
+                let lo = r[a].min(r[b]).min(r[c]).min(r[d]);
+                let hi = r[a].max(r[b]).max(r[c]).max(r[d]);
+                if hi.x < region.min.x
+                    || lo.x > region.max.x
+                    || hi.y < region.min.y
+                    || lo.y > region.max.y
+                    || hi.z < self.near
+                    || lo.z > self.far
+                {
+                    continue;
+                }
+                let (cx0, cx1) = Self::strata_range(lo.x, hi.x, self.x0, nx, self.width);
+                let (cy0, cy1) = Self::strata_range(lo.y, hi.y, self.y0, ny, self.height);
+                if cx0 > cx1 || cy0 > cy1 {
+                    continue;
+                }
+                counts.micropolygons += 1;
+                let tris = [
+                    Triangle::new(grid, [a, b, d]),
+                    Triangle::new(grid, [a, d, c]),
+                ];
+                let flat = (interpolation == Interpolation::Constant).then_some(a);
+                for cy in cy0..=cy1 {
+                    let (py, sy) = (cy / ny, cy % ny);
+                    for cx in cx0..=cx1 {
+                        let (px, sx) = (cx / nx, cx % nx);
+                        let s = (py * self.width + px) * self.spp + sy * nx + sx;
+                        counts.tests += 1;
+                        let pos = self.position[s];
+                        for t in tris.iter().flatten() {
+                            if let Some(bary) = t.hit(pos) {
+                                self.record(grid, s, &t.v, bary, flat);
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        counts
+    }
+
+    /// Keeps a hit at barycentric `bary` of triangle `v` if it is the nearest so far.
+    #[inline]
+    fn record(
+        &mut self,
+        grid: &ShadedGrid,
+        s: usize,
+        v: &[usize; 3],
+        bary: [f32; 3],
+        flat: Option<usize>,
+    ) {
+        let z = bary[0] * grid.raster[v[0]].z
+            + bary[1] * grid.raster[v[1]].z
+            + bary[2] * grid.raster[v[2]].z;
+        if z < self.near || z > self.far || z >= self.depth[s] {
+            return;
+        }
+        self.depth[s] = z;
+        self.color[s] = match flat {
+            Some(k) => grid.color[k],
+            None => {
+                grid.color[v[0]] * bary[0] + grid.color[v[1]] * bary[1] + grid.color[v[2]] * bary[2]
+            }
+        };
+        let stride = self.aov_stride;
+        for c in 0..stride {
+            let a = |k: usize| grid.aov[k * stride + c];
+            self.aov[s * stride + c] = match flat {
+                Some(k) => a(k),
+                None => a(v[0]) * bary[0] + a(v[1]) * bary[1] + a(v[2]) * bary[2],
+            };
+        }
+    }
+}
+
+/// One triangle of a micropolygon, ready for point tests.
+#[derive(Debug, Clone, Copy)]
+struct Triangle {
+    v: [usize; 3],
+    edges: [Edge; 3],
+    sign: f32,
+}
+
+impl Triangle {
+    /// The triangle of grid vertices `v`, or `None` if it has no area on screen.
+    #[inline]
+    fn new(grid: &ShadedGrid, v: [usize; 3]) -> Option<Triangle> {
+        let q = v.map(|k| grid.raster[k].truncate());
+        let edges = [
+            Edge::new(q[1], q[2]),
+            Edge::new(q[2], q[0]),
+            Edge::new(q[0], q[1]),
+        ];
+        let area = edges[2].eval(q[2]);
+        (area != 0.0 && area.is_finite()).then(|| Triangle {
+            v,
+            edges,
+            sign: area.signum(),
+        })
+    }
+
+    /// Barycentric coordinates of `p` if it is inside (edges included).
+    #[inline]
+    fn hit(&self, p: Vec2) -> Option<[f32; 3]> {
+        let w0 = self.sign * self.edges[0].eval(p);
+        let w1 = self.sign * self.edges[1].eval(p);
+        let w2 = self.sign * self.edges[2].eval(p);
+        if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
+            return None;
+        }
+        let sum = w0 + w1 + w2;
+        (sum > 0.0).then(|| [w0 / sum, w1 / sum, w2 / sum])
+    }
+}
+
+/// An edge function evaluated in a canonical vertex order, so the two triangles sharing an edge
+/// compute exactly opposite values and a sample on the edge is inside at least one of them.
+#[derive(Debug, Clone, Copy)]
+struct Edge {
+    origin: Vec2,
+    delta: Vec2,
+    sign: f32,
+}
+
+impl Edge {
+    #[inline]
+    fn new(a: Vec2, b: Vec2) -> Edge {
+        if (a.x, a.y) <= (b.x, b.y) {
+            Edge {
+                origin: a,
+                delta: b - a,
+                sign: 1.0,
+            }
+        } else {
+            Edge {
+                origin: b,
+                delta: a - b,
+                sign: -1.0,
+            }
+        }
+    }
+
+    #[inline]
+    fn eval(&self, p: Vec2) -> f32 {
+        self.sign * (self.delta.x * (p.y - self.origin.y) - self.delta.y * (p.x - self.origin.x))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad_grid(corners: [Vec3; 4], color: Vec3) -> ShadedGrid {
+        let bound = corners
+            .iter()
+            .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
+        ShadedGrid {
+            nu: 1,
+            nv: 1,
+            raster: corners.to_vec(),
+            color: vec![color; 4],
+            aov: Vec::new(),
+            aov_stride: 0,
+            bound,
+        }
+    }
+
+    fn buffer(w: usize, h: usize) -> SampleBuffer {
+        SampleBuffer::new(0, 0, w, h, [4, 4], 0, Vec3::ZERO, 0, 0.01, 100.0)
+    }
+
+    #[test]
+    fn shared_edges_leave_no_sample_uncovered_or_covered_twice_in_depth() {
+        // Two triangles of a skewed quad cover every sample inside it: no holes on the diagonal.
+        let mut buf = buffer(8, 8);
+        let g = quad_grid(
+            [
+                Vec3::new(0.3, 0.2, 1.0),
+                Vec3::new(7.9, 0.7, 1.0),
+                Vec3::new(0.1, 7.7, 1.0),
+                Vec3::new(7.6, 7.95, 1.0),
+            ],
+            Vec3::ONE,
+        );
+        buf.insert_grid(&g, Interpolation::Smooth);
+        let inside = |p: Vec2| {
+            let e = |a: Vec3, b: Vec3| (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+            let r = &g.raster;
+            e(r[0], r[1]) > 1e-3
+                && e(r[1], r[3]) > 1e-3
+                && e(r[3], r[2]) > 1e-3
+                && e(r[2], r[0]) > 1e-3
+        };
+        let mut checked = 0;
+        for (s, z) in buf.position.iter().zip(&buf.depth) {
+            if inside(*s) {
+                checked += 1;
+                assert_eq!(*z, 1.0, "sample {s:?} missed");
+            }
+        }
+        assert!(checked > 700);
+    }
+
+    #[test]
+    fn nearest_hit_wins_and_depth_is_interpolated() {
+        let mut buf = buffer(4, 4);
+        let far = quad_grid(
+            [
+                Vec3::new(0.0, 0.0, 5.0),
+                Vec3::new(4.0, 0.0, 5.0),
+                Vec3::new(0.0, 4.0, 5.0),
+                Vec3::new(4.0, 4.0, 5.0),
+            ],
+            Vec3::X,
+        );
+        let near = quad_grid(
+            [
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(2.0, 0.0, 3.0),
+                Vec3::new(0.0, 4.0, 1.0),
+                Vec3::new(2.0, 4.0, 3.0),
+            ],
+            Vec3::Y,
+        );
+        buf.insert_grid(&near, Interpolation::Smooth);
+        buf.insert_grid(&far, Interpolation::Smooth);
+        for ((s, z), c) in buf.position.iter().zip(&buf.depth).zip(&buf.color) {
+            if s.x < 2.0 {
+                assert!((z - (1.0 + s.x)).abs() < 1e-4);
+                assert_eq!(*c, Vec3::Y);
+            } else {
+                assert_eq!(*z, 5.0);
+                assert_eq!(*c, Vec3::X);
+            }
+        }
+    }
+}

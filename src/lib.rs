@@ -1,0 +1,30 @@
+//! reyes: a Reyes (micropolygon) renderer.
+//!
+//! The pipeline, one module per stage, each with its interface documented at its top:
+//!
+//! 1. [`scene`] turns a [`reyes_importers::scene::SceneDescription`] into camera-space
+//!    primitives, a camera that projects to raster space, lights and materials.
+//! 2. [`primitives`] is the closed set of surface types (bicubic and bilinear patches) behind one
+//!    interface: bound, split, dice.
+//! 3. [`dicing`] decides split-or-dice from projected size against the shading rate (kept apart
+//!    from doing it) and holds the structure-of-arrays [`dicing::Grid`].
+//! 4. [`shading`] displaces and shades grids per vertex.
+//! 5. [`hiding`] point-samples micropolygons at stratified (x, y, time, lens) samples.
+//! 6. [`buckets`] sorts primitives into screen buckets and renders them in parallel, handing the
+//!    pieces of split primitives and diced grids on to the later buckets they touch.
+//! 7. [`film`] filters samples into pixels and writes EXR and PNG.
+//!
+//! [`render::render`] runs them all; [`stats::Stats`] reports what they did.
+
+pub mod buckets;
+pub mod dicing;
+pub mod film;
+pub mod hiding;
+pub mod math;
+pub mod primitives;
+pub mod render;
+pub mod scene;
+pub mod shading;
+pub mod stats;
+
+pub use reyes_importers as importers;

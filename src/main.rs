@@ -1,0 +1,298 @@
+//! The `reyes` command line: render a scene, or describe what a file holds.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use reyes::importers::scene::{Output, SceneDescription};
+use reyes::importers::{load_scene, ImportError};
+use reyes::render::{aovs_for, render, write_outputs};
+
+/// A Reyes (micropolygon) renderer.
+#[derive(Parser)]
+#[command(name = "reyes", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file (native .json, or a .bpt / Newell teaset patch file).
+    Render(RenderArgs),
+    /// Print what a scene file holds: options, camera, lights, materials, objects, primitives.
+    Info {
+        /// The scene file.
+        file: PathBuf,
+    },
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The scene file.
+    scene: PathBuf,
+    /// Output image; the extension picks the format: .exr (linear RGBA + Z + N) or .png (sRGB).
+    /// Repeat for several. Default: the scene's outputs, else SCENE-NAME.exr and .png here.
+    #[arg(short, long = "output", value_name = "FILE")]
+    output: Vec<PathBuf>,
+    /// Image size in pixels, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", value_parser = parse_resolution)]
+    res: Option<[u32; 2]>,
+    /// Stratified samples per pixel: N (N×N) or NxM.
+    #[arg(long, value_name = "N", value_parser = parse_pixel_samples)]
+    pixel_samples: Option<[u32; 2]>,
+    /// Target micropolygon area in pixels (RenderMan's ShadingRate).
+    #[arg(long, value_name = "R")]
+    shading_rate: Option<f32>,
+    /// Bucket edge in pixels.
+    #[arg(long, value_name = "N")]
+    bucket_size: Option<u32>,
+    /// Most micropolygons per grid.
+    #[arg(long, value_name = "N")]
+    max_grid_size: Option<u32>,
+    /// Render threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Write EXR channels as 16-bit halves.
+    #[arg(long)]
+    half: bool,
+    /// No progress bar and no statistics.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn parse_pair(s: &str, what: &str, square: bool) -> Result<[u32; 2], String> {
+    let parse = |x: &str| {
+        x.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&v| v > 0)
+            .ok_or_else(|| format!("'{s}' is not a valid {what}"))
+    };
+    match s.split_once(['x', 'X']) {
+        Some((a, b)) => Ok([parse(a)?, parse(b)?]),
+        None if square => {
+            let n = parse(s)?;
+            Ok([n, n])
+        }
+        None => Err(format!("'{s}' is not a valid {what}: use WIDTHxHEIGHT")),
+    }
+}
+
+fn parse_resolution(s: &str) -> Result<[u32; 2], String> {
+    let r = parse_pair(s, "resolution", false)?;
+    if r[0] > 32768 || r[1] > 32768 {
+        return Err(format!("resolution {s} is larger than 32768 on a side"));
+    }
+    Ok(r)
+}
+
+fn parse_pixel_samples(s: &str) -> Result<[u32; 2], String> {
+    let r = parse_pair(s, "pixel sample count", true)?;
+    if r[0] > 64 || r[1] > 64 {
+        return Err(format!("pixel samples {s}: at most 64 per axis"));
+    }
+    Ok(r)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run_render(args),
+        Command::Info { file } => run_info(&file),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load(path: &Path) -> Result<SceneDescription, String> {
+    load_scene(path).map_err(|e: ImportError| e.to_string())
+}
+
+/// Applies the command line's overrides to the scene's options and checks them.
+fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(), String> {
+    let o = &mut desc.options;
+    if let Some(r) = args.res {
+        o.resolution = r;
+    }
+    if let Some(p) = args.pixel_samples {
+        o.pixel_samples = p;
+    }
+    if let Some(r) = args.shading_rate {
+        if !(r > 0.0 && r.is_finite()) {
+            return Err(format!("--shading-rate {r}: must be a positive number"));
+        }
+        o.shading_rate = r;
+    }
+    if let Some(b) = args.bucket_size {
+        if b == 0 || b > 4096 {
+            return Err(format!("--bucket-size {b}: must be between 1 and 4096"));
+        }
+        o.bucket_size = b;
+    }
+    if let Some(g) = args.max_grid_size {
+        if g == 0 || g > 65536 {
+            return Err(format!("--max-grid-size {g}: must be between 1 and 65536"));
+        }
+        o.max_grid_size = g;
+    }
+    if args.threads == Some(0) {
+        return Err("--threads 0: need at least one thread".into());
+    }
+    if !args.output.is_empty() {
+        o.outputs = args
+            .output
+            .iter()
+            .map(|path| Output {
+                path: path.clone(),
+                aovs: vec!["Z".into(), "N".into()],
+                half_float: args.half,
+            })
+            .collect();
+    } else if o.outputs.is_empty() {
+        let stem = args
+            .scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "render".into());
+        o.outputs = ["exr", "png"]
+            .iter()
+            .map(|ext| Output {
+                path: PathBuf::from(format!("{stem}.{ext}")),
+                aovs: vec!["Z".into(), "N".into()],
+                half_float: args.half,
+            })
+            .collect();
+    }
+    for out in &o.outputs {
+        let ext = out
+            .path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("exr" | "png")) {
+            return Err(format!(
+                "{}: unknown image format (use .exr or .png)",
+                out.path.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn run_render(args: RenderArgs) -> Result<(), String> {
+    let mut desc = load(&args.scene)?;
+    apply_overrides(&mut desc, &args)?;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(0);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} rendering [{bar:40}] {pos}/{len} buckets ({elapsed})",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        bar
+    };
+    let aovs = aovs_for(&desc.options.outputs);
+    let (frame, stats) = render(&desc, aovs, args.threads, &|done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })
+    .map_err(|e| format!("{}: {e}", args.scene.display()))?;
+    bar.finish_and_clear();
+    write_outputs(&frame, &desc.options.outputs, desc.options.background)
+        .map_err(|e| e.to_string())?;
+    if !args.quiet {
+        let o = &desc.options;
+        println!(
+            "{}: {}×{}, {}×{} pixel samples, shading rate {}",
+            args.scene.display(),
+            o.resolution[0],
+            o.resolution[1],
+            o.pixel_samples[0],
+            o.pixel_samples[1],
+            o.shading_rate
+        );
+        println!("{stats}");
+        for out in &o.outputs {
+            println!("wrote {}", out.path.display());
+        }
+    }
+    Ok(())
+}
+
+fn run_info(file: &Path) -> Result<(), String> {
+    let desc = load(file)?;
+    let o = &desc.options;
+    println!("{}", file.display());
+    println!(
+        "options: {}×{}, pixel samples {}×{}, shading rate {}, bucket size {}, max grid size {}, filter {:?} {}×{}",
+        o.resolution[0],
+        o.resolution[1],
+        o.pixel_samples[0],
+        o.pixel_samples[1],
+        o.shading_rate,
+        o.bucket_size,
+        o.max_grid_size,
+        o.pixel_filter.kind,
+        o.pixel_filter.width[0],
+        o.pixel_filter.width[1]
+    );
+    let c = &desc.camera;
+    println!(
+        "camera: {:?}, near {} far {}, shutter {:?}{}",
+        c.projection,
+        c.near,
+        c.far,
+        c.shutter,
+        c.fstop.map(|f| format!(", f/{f}")).unwrap_or_default()
+    );
+    println!("lights: {}", desc.lights.len());
+    for l in &desc.lights {
+        println!("  {l:?}");
+    }
+    println!("materials: {}", desc.materials.len());
+    for m in &desc.materials {
+        println!("  {}: {:?}", m.name, m.model);
+    }
+    println!("objects: {}", desc.objects.len());
+    let built =
+        reyes::scene::Scene::build(&desc).map_err(|e| format!("{}: {e}", file.display()))?;
+    for (i, obj) in desc.objects.iter().enumerate() {
+        let count = built
+            .primitives
+            .iter()
+            .filter(|p| p.attributes().object == i as u32)
+            .count();
+        let material = obj
+            .material
+            .map(|m| desc.materials[m].name.clone())
+            .unwrap_or_else(|| "default".into());
+        println!(
+            "  {}: {} → {} primitives, material {}, {} transform sample(s)",
+            obj.name,
+            obj.primitive.type_name(),
+            count,
+            material,
+            obj.object_to_world.len()
+        );
+    }
+    let (mut bicubic, mut bilinear) = (0, 0);
+    for p in &built.primitives {
+        match p {
+            reyes::primitives::Primitive::Bicubic(_) => bicubic += 1,
+            reyes::primitives::Primitive::Bilinear(_) => bilinear += 1,
+        }
+    }
+    println!("primitives: {bicubic} bicubic patches, {bilinear} bilinear patches");
+    Ok(())
+}

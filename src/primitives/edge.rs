@@ -1,0 +1,186 @@
+//! Shared edges: how neighbouring patches agree on where their boundary vertices go.
+//!
+//! Every side of a patch refers to an [`EdgeCurve`]: the boundary curve it shares with the patch
+//! across it (an original edge of the input, or the line a split cut). The curve is stored in a
+//! canonical orientation, so the two patches that share an edge build bit-identical curves from
+//! the same control points, and it is given a number of segments, a power of two, computed from
+//! the curve alone. A grid places its boundary vertices on the polyline through the curve's
+//! segment ends: since the grid's own dice rate along that side is a power of two no smaller
+//! than the edge's, the polyline's vertices are among the grid's and its other vertices lie on
+//! the polyline. Both neighbours therefore draw the same boundary and no crack can open between
+//! them, whatever rates their interiors are diced at.
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::math::pow2_at_least;
+use crate::scene::camera::Camera;
+
+/// Most segments an edge may ask for; edges longer than this on screen force splits.
+pub const MAX_EDGE_SEGMENTS: u32 = 4096;
+
+/// A boundary curve shared by the patches on either side of it: a line or a cubic Bezier, per
+/// motion key, in canonical orientation.
+#[derive(Debug)]
+pub struct EdgeCurve {
+    /// 1 for a straight line (only the first two points used), 3 for a cubic Bezier.
+    degree: u8,
+    /// Control points per motion key (camera space).
+    keys: Vec<[Vec3; 4]>,
+    /// Segments of the polyline the grids along this edge share (a power of two).
+    segments: u32,
+}
+
+/// One patch side's view of an [`EdgeCurve`]: the side's own parameter 0→1 runs over the
+/// curve's canonical parameter `a`→`b` (`a > b` when the side runs against the curve).
+#[derive(Debug, Clone)]
+pub struct EdgeRef {
+    curve: Arc<EdgeCurve>,
+    a: f32,
+    b: f32,
+}
+
+impl EdgeCurve {
+    /// Builds the curve through `keys` (control points in the side's own direction) and
+    /// returns the side's reference to it. `degree` is 1 or 3. The segment count comes from the
+    /// curve's projected length, so both neighbours compute the same one.
+    pub fn shared(degree: u8, keys: Vec<[Vec3; 4]>, camera: &Camera, shading_rate: f32) -> EdgeRef {
+        let n = if degree == 1 { 2 } else { 4 };
+        let forward = &keys[0][..n];
+        let reversed = forward
+            .iter()
+            .rev()
+            .map(|p| p.to_array())
+            .lt(forward.iter().map(|p| p.to_array()));
+        let keys: Vec<[Vec3; 4]> = if reversed {
+            keys.iter()
+                .map(|k| {
+                    let mut r = *k;
+                    r[..n].reverse();
+                    r
+                })
+                .collect()
+        } else {
+            keys
+        };
+        let length = keys
+            .iter()
+            .map(|k| camera.raster_polyline_length(&k[..n]))
+            .fold(0.0f32, f32::max);
+        let segments = pow2_at_least(length / shading_rate.sqrt(), MAX_EDGE_SEGMENTS);
+        let curve = Arc::new(EdgeCurve {
+            degree,
+            keys,
+            segments,
+        });
+        let (a, b) = if reversed { (1.0, 0.0) } else { (0.0, 1.0) };
+        EdgeRef { curve, a, b }
+    }
+
+    /// The exact curve point at canonical parameter `t` for motion key `key`.
+    fn eval(&self, key: usize, t: f32) -> Vec3 {
+        let p = &self.keys[key];
+        if self.degree == 1 {
+            return p[0] + (p[1] - p[0]) * t;
+        }
+        let s = 1.0 - t;
+        p[0] * (s * s * s)
+            + p[1] * (3.0 * s * s * t)
+            + p[2] * (3.0 * s * t * t)
+            + p[3] * (t * t * t)
+    }
+
+    /// The point of the shared polyline at canonical parameter `c`.
+    fn polyline_point(&self, key: usize, c: f32) -> Vec3 {
+        let n = self.segments as f32;
+        let x = (c * n).clamp(0.0, n);
+        let k = x.floor();
+        let frac = x - k;
+        let p0 = self.eval(key, k / n);
+        if frac == 0.0 {
+            return p0;
+        }
+        let p1 = self.eval(key, (k + 1.0) / n);
+        p0 + (p1 - p0) * frac
+    }
+}
+
+impl EdgeRef {
+    /// The part of this side from side parameter `p0` to `p1` (used when a split halves it).
+    pub fn sub(&self, p0: f32, p1: f32) -> EdgeRef {
+        EdgeRef {
+            curve: self.curve.clone(),
+            a: self.a + (self.b - self.a) * p0,
+            b: self.a + (self.b - self.a) * p1,
+        }
+    }
+
+    /// The side's shared boundary point at side parameter `p` for motion key `key`.
+    pub fn point(&self, key: usize, p: f32) -> Vec3 {
+        self.curve
+            .polyline_point(key, self.a + (self.b - self.a) * p)
+    }
+
+    /// Whether side parameter `p` falls on an end of the shared curve (an original corner or the
+    /// end of a split line) rather than inside it.
+    pub fn is_curve_end(&self, p: f32) -> bool {
+        let c = self.a + (self.b - self.a) * p;
+        c == 0.0 || c == 1.0
+    }
+
+    /// The fewest micropolygons a grid must place along this side so that every vertex of the
+    /// shared polyline is one of its vertices.
+    pub fn required_segments(&self) -> u32 {
+        ((self.curve.segments as f32) * (self.b - self.a).abs())
+            .ceil()
+            .max(1.0) as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::camera::Camera;
+
+    fn curve_points(reverse: bool) -> Vec<[Vec3; 4]> {
+        let mut p = [
+            Vec3::new(-1.0, 0.0, 5.0),
+            Vec3::new(-0.3, 0.5, 5.0),
+            Vec3::new(0.4, -0.2, 5.5),
+            Vec3::new(1.0, 0.1, 6.0),
+        ];
+        if reverse {
+            p.reverse();
+        }
+        vec![p]
+    }
+
+    #[test]
+    fn both_orientations_give_the_same_points() {
+        let cam = Camera::test_perspective(320, 240, 40.0);
+        let fwd = EdgeCurve::shared(3, curve_points(false), &cam, 1.0);
+        let rev = EdgeCurve::shared(3, curve_points(true), &cam, 1.0);
+        assert_eq!(fwd.curve.segments, rev.curve.segments);
+        assert!(fwd.curve.segments >= 64, "a long edge gets many segments");
+        for i in 0..=64 {
+            let p = i as f32 / 64.0;
+            assert_eq!(
+                fwd.point(0, p),
+                rev.point(0, 1.0 - p),
+                "bit-identical at {p}"
+            );
+        }
+    }
+
+    #[test]
+    fn sub_ranges_stay_on_the_polyline() {
+        let cam = Camera::test_perspective(32, 24, 40.0);
+        let e = EdgeCurve::shared(3, curve_points(false), &cam, 1.0);
+        let half = e.sub(0.5, 1.0);
+        assert_eq!(half.point(0, 0.0), e.point(0, 0.5));
+        assert_eq!(half.point(0, 1.0), e.point(0, 1.0));
+        assert!(half.is_curve_end(1.0) && !half.is_curve_end(0.0));
+        assert_eq!(half.required_segments(), (e.curve.segments / 2).max(1));
+    }
+}

@@ -1,0 +1,173 @@
+//! Primitives: the closed set of surfaces the renderer splits and dices.
+//!
+//! Interface (after Aqsis 2's newcore and pbrt's shapes): every [`Primitive`] gives its
+//! camera-space [`Primitive::bound`] (over all motion keys, grown by the displacement bound),
+//! its control hull for raster bounds and size estimates, [`Primitive::split`] into two halves
+//! and [`Primitive::dice`] into a [`Grid`]. Whether to split or dice is decided elsewhere
+//! ([`crate::dicing::decide`]), from data every motion key shares, so all keys split alike.
+//! Each side of a primitive refers to a shared [`edge::EdgeRef`], which is what keeps
+//! neighbouring grids free of cracks.
+//!
+//! Geometry is held in camera space (x right, y down, z forward), one control net per motion key.
+
+pub mod basis;
+pub mod bicubic;
+pub mod bilinear;
+pub mod edge;
+
+use glam::{Vec2, Vec3};
+
+use crate::dicing::Grid;
+use crate::math::Bound3;
+use crate::scene::camera::Camera;
+
+pub use bicubic::BicubicPatch;
+pub use bilinear::BilinearPatch;
+
+/// Which parametric direction a split halves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SplitDirection {
+    /// Cut at u = ½ of the primitive's range.
+    U,
+    /// Cut at v = ½ of the primitive's range.
+    V,
+}
+
+/// What every primitive carries besides its geometry.
+#[derive(Debug, Clone)]
+pub struct Attributes {
+    /// Index of the scene object it came from (material, name).
+    pub object: u32,
+    /// Range of the original surface's parameters it covers: `[u0, u1, v0, v1]`.
+    pub uv: [f32; 4],
+    /// Texture coordinates at the corners (0,0), (1,0), (0,1), (1,1), interpolated bilinearly.
+    pub st: [Vec2; 4],
+    /// How many times it has been split for crossing the eye plane.
+    pub eye_splits: u8,
+    /// Whether dPdu × dPdv points inwards (the object transform mirrors space).
+    pub flip_normals: bool,
+    /// How far displacement may move the surface, in camera-space units.
+    pub displacement_bound: f32,
+}
+
+impl Attributes {
+    /// Attributes of a whole input patch with corner texture coordinates `st`.
+    pub fn new(object: u32, uv: [f32; 4], st: [Vec2; 4], flip_normals: bool) -> Attributes {
+        Attributes {
+            object,
+            uv,
+            st,
+            eye_splits: 0,
+            flip_normals,
+            displacement_bound: 0.0,
+        }
+    }
+
+    /// The attributes of the two halves of a split in `dir`.
+    pub fn split(&self, dir: SplitDirection, eye_split: bool) -> [Attributes; 2] {
+        let [u0, u1, v0, v1] = self.uv;
+        let [s00, s10, s01, s11] = self.st;
+        let mid = |a: Vec2, b: Vec2| (a + b) * 0.5;
+        let eye_splits = self.eye_splits + u8::from(eye_split);
+        let mut a = self.clone();
+        let mut b = self.clone();
+        a.eye_splits = eye_splits;
+        b.eye_splits = eye_splits;
+        match dir {
+            SplitDirection::U => {
+                let um = 0.5 * (u0 + u1);
+                a.uv = [u0, um, v0, v1];
+                b.uv = [um, u1, v0, v1];
+                let (m0, m1) = (mid(s00, s10), mid(s01, s11));
+                a.st = [s00, m0, s01, m1];
+                b.st = [m0, s10, m1, s11];
+            }
+            SplitDirection::V => {
+                let vm = 0.5 * (v0 + v1);
+                a.uv = [u0, u1, v0, vm];
+                b.uv = [u0, u1, vm, v1];
+                let (m0, m1) = (mid(s00, s01), mid(s10, s11));
+                a.st = [s00, s10, m0, m1];
+                b.st = [m0, m1, s01, s11];
+            }
+        }
+        [a, b]
+    }
+}
+
+/// The closed set of surface types.
+#[derive(Debug, Clone)]
+pub enum Primitive {
+    /// A bicubic Bezier patch (every cubic basis is converted to Bezier on input).
+    Bicubic(BicubicPatch),
+    /// A bilinear patch (also what polygons become).
+    Bilinear(BilinearPatch),
+}
+
+impl Primitive {
+    /// Attributes shared by every type.
+    pub fn attributes(&self) -> &Attributes {
+        match self {
+            Primitive::Bicubic(p) => &p.attr,
+            Primitive::Bilinear(p) => &p.attr,
+        }
+    }
+
+    /// Control points of every motion key: the surface lies in their convex hull.
+    pub fn hull(&self) -> &[Vec3] {
+        match self {
+            Primitive::Bicubic(p) => p.keys.as_flattened(),
+            Primitive::Bilinear(p) => p.keys.as_flattened(),
+        }
+    }
+
+    /// Camera-space bound over all motion keys, grown by the displacement bound.
+    pub fn bound(&self) -> Bound3 {
+        Bound3::from_points(self.hull()).expanded(self.attributes().displacement_bound)
+    }
+
+    /// Longest raster length of the control net's rows (along u) and columns (along v), over
+    /// all motion keys: what the dice rates are estimated from.
+    pub fn net_lengths(&self, camera: &Camera) -> (f32, f32) {
+        match self {
+            Primitive::Bicubic(p) => p.net_lengths(camera),
+            Primitive::Bilinear(p) => p.net_lengths(camera),
+        }
+    }
+
+    /// The shared edges of the four sides: v = 0, u = 1, v = 1, u = 0.
+    pub fn edges(&self) -> &[edge::EdgeRef; 4] {
+        match self {
+            Primitive::Bicubic(p) => &p.edges,
+            Primitive::Bilinear(p) => &p.edges,
+        }
+    }
+
+    /// The two halves of a split at the middle of `dir`; `eye_split` counts it against the eye
+    /// split limit. The new edge between the halves gets its segment count from `camera`.
+    pub fn split(
+        &self,
+        dir: SplitDirection,
+        eye_split: bool,
+        camera: &Camera,
+        shading_rate: f32,
+    ) -> [Primitive; 2] {
+        match self {
+            Primitive::Bicubic(p) => p
+                .split(dir, eye_split, camera, shading_rate)
+                .map(Primitive::Bicubic),
+            Primitive::Bilinear(p) => p
+                .split(dir, eye_split, camera, shading_rate)
+                .map(Primitive::Bilinear),
+        }
+    }
+
+    /// A grid of `nu` × `nv` micropolygons over the primitive, with boundary vertices on the
+    /// shared edges.
+    pub fn dice(&self, nu: usize, nv: usize) -> Grid {
+        match self {
+            Primitive::Bicubic(p) => p.dice(nu, nv),
+            Primitive::Bilinear(p) => p.dice(nu, nv),
+        }
+    }
+}

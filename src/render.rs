@@ -1,0 +1,108 @@
+//! The whole pipeline behind one call: scene description in, frame and statistics out.
+
+use std::time::Instant;
+
+use reyes_importers::scene::{Output, SceneDescription};
+
+use crate::buckets::{render_buckets, Aovs};
+use crate::film::output::{write, ExrChannels, OutputError};
+use crate::film::Frame;
+use crate::scene::{Scene, SceneError};
+use crate::stats::{peak_rss_bytes, Stats};
+
+/// A render that could not be done.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The scene cannot be rendered as described.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The thread pool could not be made.
+    #[error("cannot start {threads} render threads: {message}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// What failed.
+        message: String,
+    },
+    /// An output file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// The AOVs the outputs of a scene ask for.
+pub fn aovs_for(outputs: &[Output]) -> Aovs {
+    Aovs {
+        normal: outputs.iter().any(|o| o.aovs.iter().any(|a| a == "N")),
+    }
+}
+
+/// Renders `desc` on `threads` threads (all cores when `None`), calling `progress` with the
+/// number of buckets once and then after every bucket.
+pub fn render(
+    desc: &SceneDescription,
+    aovs: Aovs,
+    threads: Option<usize>,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(Frame, Stats), RenderError> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build().map_err(|e| RenderError::Threads {
+        threads: threads.unwrap_or(0),
+        message: e.to_string(),
+    })?;
+    let t = Instant::now();
+    let scene = Scene::build(desc)?;
+    let setup_time = t.elapsed();
+    render_scene(&scene, aovs, &pool, progress).map(|(frame, mut stats)| {
+        stats.setup_time = setup_time;
+        (frame, stats)
+    })
+}
+
+/// Renders an already built scene on `pool`.
+pub fn render_scene(
+    scene: &Scene,
+    aovs: Aovs,
+    pool: &rayon::ThreadPool,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(Frame, Stats), RenderError> {
+    let o = &scene.options;
+    let size = o.bucket_size.max(1);
+    let total = (o.resolution[0].div_ceil(size) * o.resolution[1].div_ceil(size)) as u64;
+    let done = std::sync::atomic::AtomicU64::new(0);
+    progress(0, total);
+    let t = Instant::now();
+    let (frame, mut stats) = pool.install(|| {
+        render_buckets(scene, aovs, &|| {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n, total);
+        })
+    });
+    stats.render_time = t.elapsed();
+    stats.peak_rss_bytes = peak_rss_bytes();
+    Ok((frame, stats))
+}
+
+/// Writes `frame` to every output. EXR files get `Z` and `N.X/N.Y/N.Z` when the output asks.
+pub fn write_outputs(
+    frame: &Frame,
+    outputs: &[Output],
+    background: [f32; 3],
+) -> Result<(), RenderError> {
+    for out in outputs {
+        let normal = out.aovs.iter().any(|a| a == "N") && frame.aov_stride == 3;
+        let channels = ExrChannels {
+            z: out.aovs.iter().any(|a| a == "Z"),
+            aov_names: if normal {
+                vec!["N.X".into(), "N.Y".into(), "N.Z".into()]
+            } else {
+                Vec::new()
+            },
+            half: out.half_float,
+        };
+        write(frame, &out.path, &channels, background == [0.0; 3])?;
+    }
+    Ok(())
+}

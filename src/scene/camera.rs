@@ -1,0 +1,218 @@
+//! The render camera: world to camera space, and camera space to raster space.
+//!
+//! Camera space here is right-handed with +x right, +y down and +z forward, so depth is +z and
+//! raster y grows downwards like the image. (The scene description's camera looks down −Z with
+//! +Y up, as glTF and USD do; the two differ by a half turn about x.)
+
+use glam::{Mat4, Vec2, Vec3};
+use reyes_importers::scene as desc;
+
+use crate::math::{Bound3, Rect};
+
+/// How camera space maps onto the image plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Projection {
+    /// Raster offset from the image centre is `focal_px · (x, y) / z`.
+    Perspective {
+        /// Focal length in pixels.
+        focal_px: f32,
+    },
+    /// Raster offset from the image centre is `px_per_unit · (x, y)`.
+    Orthographic {
+        /// Pixels per metre.
+        px_per_unit: f32,
+    },
+}
+
+/// A camera ready to project points to raster space.
+#[derive(Debug, Clone)]
+pub struct Camera {
+    /// World to camera space at shutter open.
+    pub world_to_camera: Mat4,
+    /// Camera to world space at shutter open (for world-space AOVs).
+    pub camera_to_world: Mat4,
+    /// The projection.
+    pub projection: Projection,
+    /// Image size in pixels.
+    pub resolution: [u32; 2],
+    /// Near clipping depth (hither): nothing nearer is seen.
+    pub near: f32,
+    /// Far clipping depth (yon): nothing farther is seen.
+    pub far: f32,
+    /// Shutter open and close times.
+    pub shutter: [f32; 2],
+}
+
+/// glTF/USD camera axes (x right, y up, looking down −z) to ours (x right, y down, +z forward).
+const GLTF_TO_CAMERA: Mat4 = Mat4::from_cols_array(&[
+    1.0, 0.0, 0.0, 0.0, //
+    0.0, -1.0, 0.0, 0.0, //
+    0.0, 0.0, -1.0, 0.0, //
+    0.0, 0.0, 0.0, 1.0,
+]);
+
+impl Camera {
+    /// Builds the camera for an image of `resolution` from its description (shutter-open
+    /// transform).
+    pub fn new(cam: &desc::Camera, resolution: [u32; 2]) -> Camera {
+        let camera_to_world = cam.camera_to_world[0].value * GLTF_TO_CAMERA;
+        let height = resolution[1] as f32;
+        let projection = match cam.projection {
+            desc::Projection::Perspective { yfov_deg } => Projection::Perspective {
+                focal_px: 0.5 * height / (0.5 * yfov_deg.to_radians()).tan(),
+            },
+            desc::Projection::Orthographic { ymag } => Projection::Orthographic {
+                px_per_unit: 0.5 * height / ymag,
+            },
+        };
+        Camera {
+            world_to_camera: camera_to_world.inverse(),
+            camera_to_world,
+            projection,
+            resolution,
+            near: cam.near,
+            far: cam.far,
+            shutter: cam.shutter,
+        }
+    }
+
+    /// A perspective camera at the origin looking down +z in camera space, for tests.
+    pub fn test_perspective(width: u32, height: u32, yfov_deg: f32) -> Camera {
+        let d = desc::Camera {
+            projection: desc::Projection::Perspective { yfov_deg },
+            near: 0.01,
+            far: 1000.0,
+            camera_to_world: desc::static_samples(GLTF_TO_CAMERA),
+            fstop: None,
+            focus_distance: None,
+            focal_length_mm: None,
+            shutter: [0.0, 0.0],
+        };
+        Camera::new(&d, [width, height])
+    }
+
+    /// Whether rays are parallel (the eye looks along +z everywhere).
+    pub fn is_orthographic(&self) -> bool {
+        matches!(self.projection, Projection::Orthographic { .. })
+    }
+
+    /// Depth below which a point is on or behind the eye plane and cannot be projected.
+    pub fn eye_epsilon(&self) -> f32 {
+        match self.projection {
+            Projection::Perspective { .. } => self.near * 1e-2,
+            Projection::Orthographic { .. } => f32::NEG_INFINITY,
+        }
+    }
+
+    /// Raster position (x, y in pixels, y down) and depth of a camera-space point in front of
+    /// the eye plane.
+    #[inline]
+    pub fn project(&self, p: Vec3) -> Vec3 {
+        let cx = 0.5 * self.resolution[0] as f32;
+        let cy = 0.5 * self.resolution[1] as f32;
+        match self.projection {
+            Projection::Perspective { focal_px } => {
+                let s = focal_px / p.z;
+                Vec3::new(cx + p.x * s, cy + p.y * s, p.z)
+            }
+            Projection::Orthographic { px_per_unit } => {
+                Vec3::new(cx + p.x * px_per_unit, cy + p.y * px_per_unit, p.z)
+            }
+        }
+    }
+
+    /// The raster rectangle holding the projections of `points`, or `None` when one of them is
+    /// on or behind the eye plane (the primitive must be eye-split).
+    pub fn raster_bound(&self, points: &[Vec3]) -> Option<Rect> {
+        let eps = self.eye_epsilon();
+        let mut r = Rect::EMPTY;
+        for &p in points {
+            if !(p.z > eps) {
+                return None;
+            }
+            let q = self.project(p);
+            r = r.include(Vec2::new(q.x, q.y));
+        }
+        Some(r)
+    }
+
+    /// Raster length of the polyline through `points`, with the parts nearer than the near
+    /// plane clipped away (they are never seen, and would project to infinity).
+    pub fn raster_polyline_length(&self, points: &[Vec3]) -> f32 {
+        let near = self.near.max(self.eye_epsilon());
+        let mut length = 0.0;
+        for w in points.windows(2) {
+            let (mut a, mut b) = (w[0], w[1]);
+            if a.z < near && b.z < near {
+                continue;
+            }
+            if a.z < near {
+                a = a + (b - a) * ((near - a.z) / (b.z - a.z));
+            } else if b.z < near {
+                b = b + (a - b) * ((near - b.z) / (a.z - b.z));
+            }
+            let (pa, pb) = (self.project(a), self.project(b));
+            length += Vec2::new(pb.x - pa.x, pb.y - pa.y).length();
+        }
+        if length.is_finite() {
+            length
+        } else {
+            f32::MAX
+        }
+    }
+
+    /// Whether a camera-space bound is wholly outside the clipping depths.
+    pub fn depth_culled(&self, b: &Bound3) -> bool {
+        b.max.z < self.near || b.min.z > self.far
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn look_down_minus_z_projects_to_centre() {
+        let d = desc::Camera {
+            projection: desc::Projection::Perspective { yfov_deg: 90.0 },
+            near: 0.1,
+            far: 100.0,
+            camera_to_world: desc::static_samples(Mat4::IDENTITY),
+            fstop: None,
+            focus_distance: None,
+            focal_length_mm: None,
+            shutter: [0.0, 0.0],
+        };
+        let cam = Camera::new(&d, [200, 100]);
+        // A world point 2 m ahead (down −Z) lands at the image centre with depth 2.
+        let p = cam
+            .world_to_camera
+            .transform_point3(Vec3::new(0.0, 0.0, -2.0));
+        let r = cam.project(p);
+        assert!((r - Vec3::new(100.0, 50.0, 2.0)).length() < 1e-5);
+        // World +Y is up in the image: smaller raster y. 90° vertical fov: y = z is the top.
+        let top = cam.project(
+            cam.world_to_camera
+                .transform_point3(Vec3::new(0.0, 2.0, -2.0)),
+        );
+        assert!(top.y.abs() < 1e-4, "{top}");
+        // World +X is to the right.
+        let right = cam.project(
+            cam.world_to_camera
+                .transform_point3(Vec3::new(1.0, 0.0, -2.0)),
+        );
+        assert!((right.x - 125.0).abs() < 1e-4, "{right}");
+    }
+
+    #[test]
+    fn eye_plane_points_have_no_raster_bound() {
+        let cam = Camera::test_perspective(100, 100, 40.0);
+        assert!(cam
+            .raster_bound(&[Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 0.0, -1.0)])
+            .is_none());
+        assert!(cam.raster_bound(&[Vec3::new(0.0, 0.0, 1.0)]).is_some());
+        // Clipped length stays finite for a segment through the eye.
+        let l = cam.raster_polyline_length(&[Vec3::new(0.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 1.0)]);
+        assert!(l.is_finite() && l > 0.0);
+    }
+}

@@ -1,0 +1,206 @@
+//! Described primitives → camera-space renderer primitives.
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use reyes_importers::scene::{Basis, Object, Primitive as Desc};
+
+use super::camera::Camera;
+use crate::primitives::basis::{patch_to_bezier, step};
+use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, Primitive};
+
+const UNIT_ST: [Vec2; 4] = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
+
+/// Appends the primitives of `obj` (object number `index`) to `out`, in camera space.
+pub fn primitives(
+    obj: &Object,
+    index: u32,
+    camera: &Camera,
+    shading_rate: f32,
+    out: &mut Vec<Primitive>,
+) -> Result<(), String> {
+    if obj.object_to_world.is_empty() {
+        return Err("no transform samples".into());
+    }
+    let to_camera: Vec<Mat4> = obj
+        .object_to_world
+        .iter()
+        .map(|s| camera.world_to_camera * s.value)
+        .collect();
+    let flip = to_camera[0].determinant() < 0.0;
+    let attr = |uv: [f32; 4], st: [Vec2; 4]| Attributes::new(index, uv, st, flip);
+    let bicubic = |net: [Vec3; 16], u_basis: Basis, v_basis: Basis, uv: [f32; 4]| {
+        let bez = patch_to_bezier(&net, u_basis, v_basis);
+        let keys = to_camera
+            .iter()
+            .map(|m| bez.map(|p| m.transform_point3(p)))
+            .collect();
+        let st = [
+            Vec2::new(uv[0], uv[2]),
+            Vec2::new(uv[1], uv[2]),
+            Vec2::new(uv[0], uv[3]),
+            Vec2::new(uv[1], uv[3]),
+        ];
+        Primitive::Bicubic(BicubicPatch::new(keys, attr(uv, st), camera, shading_rate))
+    };
+    match &obj.primitive {
+        Desc::BicubicPatches {
+            u_basis,
+            v_basis,
+            points,
+        } => {
+            if points.len() % 16 != 0 {
+                return Err(format!(
+                    "{} control points is not a multiple of 16",
+                    points.len()
+                ));
+            }
+            for net in points.chunks_exact(16) {
+                let net: [Vec3; 16] = net.try_into().expect("chunk of 16");
+                out.push(bicubic(net, *u_basis, *v_basis, [0.0, 1.0, 0.0, 1.0]));
+            }
+        }
+        Desc::BicubicPatchMesh {
+            u_basis,
+            v_basis,
+            nu,
+            nv,
+            u_wrap,
+            v_wrap,
+            points,
+        } => {
+            let (nu, nv) = (*nu, *nv);
+            if points.len() != nu * nv {
+                return Err(format!(
+                    "patch mesh of {nu}×{nv} has {} points",
+                    points.len()
+                ));
+            }
+            let pu = patches_along(nu, step(*u_basis), *u_wrap)
+                .ok_or_else(|| format!("nu = {nu} does not fit the u basis"))?;
+            let pv = patches_along(nv, step(*v_basis), *v_wrap)
+                .ok_or_else(|| format!("nv = {nv} does not fit the v basis"))?;
+            for j in 0..pv {
+                for i in 0..pu {
+                    let net: [Vec3; 16] = std::array::from_fn(|k| {
+                        let row = (j * step(*v_basis) + k / 4) % nv;
+                        let col = (i * step(*u_basis) + k % 4) % nu;
+                        points[row * nu + col]
+                    });
+                    let uv = [
+                        i as f32 / pu as f32,
+                        (i + 1) as f32 / pu as f32,
+                        j as f32 / pv as f32,
+                        (j + 1) as f32 / pv as f32,
+                    ];
+                    out.push(bicubic(net, *u_basis, *v_basis, uv));
+                }
+            }
+        }
+        Desc::BilinearPatches { points } => {
+            if points.len() % 4 != 0 {
+                return Err(format!(
+                    "{} corner points is not a multiple of 4",
+                    points.len()
+                ));
+            }
+            for c in points.chunks_exact(4) {
+                let keys = to_camera
+                    .iter()
+                    .map(|m| [0, 1, 2, 3].map(|k| m.transform_point3(c[k])))
+                    .collect();
+                let a = attr([0.0, 1.0, 0.0, 1.0], UNIT_ST);
+                out.push(Primitive::Bilinear(BilinearPatch::new(
+                    keys,
+                    None,
+                    a,
+                    camera,
+                    shading_rate,
+                )));
+            }
+        }
+        Desc::PolygonMesh {
+            points,
+            face_vertex_counts,
+            face_vertex_indices,
+            normals,
+            st,
+        } => {
+            let normal_matrix = Mat3::from_mat4(to_camera[0]).inverse().transpose();
+            let mut start = 0usize;
+            for &count in face_vertex_counts {
+                let count = count as usize;
+                let face = face_vertex_indices
+                    .get(start..start + count)
+                    .ok_or("face vertex counts run past the indices")?;
+                start += count;
+                if count < 3 {
+                    return Err(format!("a face has {count} vertices"));
+                }
+                if let Some(&bad) = face.iter().find(|&&i| i as usize >= points.len()) {
+                    return Err(format!(
+                        "vertex index {bad} past the {} points",
+                        points.len()
+                    ));
+                }
+                // Quads stay quads; other polygons become a fan of triangles, each a bilinear
+                // patch whose last two corners coincide.
+                let corners: Vec<[u32; 4]> = if count == 4 {
+                    vec![[face[0], face[1], face[3], face[2]]]
+                } else {
+                    (1..count - 1)
+                        .map(|k| [face[0], face[k], face[k + 1], face[k + 1]])
+                        .collect()
+                };
+                for c in corners {
+                    let keys = to_camera
+                        .iter()
+                        .map(|m| c.map(|i| m.transform_point3(points[i as usize])))
+                        .collect();
+                    let n = normals
+                        .as_ref()
+                        .filter(|n| n.len() == points.len())
+                        .map(|n| c.map(|i| (normal_matrix * n[i as usize]).normalize_or_zero()));
+                    let tex = match st {
+                        Some(st) if st.len() == points.len() => {
+                            c.map(|i| Vec2::from_array(st[i as usize]))
+                        }
+                        _ => UNIT_ST,
+                    };
+                    let a = attr([0.0, 1.0, 0.0, 1.0], tex);
+                    out.push(Primitive::Bilinear(BilinearPatch::new(
+                        keys,
+                        n,
+                        a,
+                        camera,
+                        shading_rate,
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Patches a patch mesh has along a direction of `n` control points with the basis' `step`.
+fn patches_along(n: usize, step: usize, wrap: bool) -> Option<usize> {
+    if wrap {
+        (n >= step && n % step == 0).then_some(n / step)
+    } else {
+        (n >= 4 && (n - 4) % step == 0).then(|| (n - 4) / step + 1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn patch_counts_follow_renderman() {
+        assert_eq!(patches_along(4, 3, false), Some(1));
+        assert_eq!(patches_along(13, 3, false), Some(4));
+        assert_eq!(patches_along(12, 3, false), None);
+        assert_eq!(patches_along(7, 1, false), Some(4));
+        assert_eq!(patches_along(8, 1, true), Some(8));
+        assert_eq!(patches_along(12, 3, true), Some(4));
+        assert_eq!(patches_along(10, 2, false), Some(4));
+    }
+}

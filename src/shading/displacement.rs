@@ -1,0 +1,87 @@
+//! The displacement pass: moves grid vertices before surface shading sees them.
+
+use crate::dicing::Grid;
+
+/// A displacement shader: how far to move each vertex of a grid along its normal.
+pub trait Displacement: Send + Sync + std::fmt::Debug {
+    /// The most the shader ever moves a point, in camera-space units; primitive bounds are
+    /// grown by it so displaced geometry is never culled or bucketed wrongly.
+    fn bound(&self) -> f32;
+    /// Writes the displacement of every vertex of `grid` into `amount` (same length).
+    fn displace(&self, grid: &Grid, amount: &mut [f32]);
+}
+
+/// Moves `grid` along its normals by `shader` (every motion key alike) and recomputes the
+/// normals from the moved positions. Returns how far the largest move went past the declared
+/// bound (0 when it stayed inside), for the statistics to warn about.
+pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
+    let mut amount = vec![0.0; grid.p.len()];
+    shader.displace(grid, &mut amount);
+    let n = grid.ng.clone();
+    for (i, a) in amount.iter().enumerate() {
+        let offset = n[i] * *a;
+        grid.p[i] += offset;
+        for key in &mut grid.motion_p {
+            key[i] += offset;
+        }
+    }
+    grid.recompute_normals_from_positions();
+    let largest = amount.iter().fold(0.0f32, |m, a| m.max(a.abs()));
+    (largest - shader.bound()).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives::{Attributes, BilinearPatch};
+    use crate::scene::camera::Camera;
+    use glam::{Vec2, Vec3};
+
+    /// A ripple along u: a stand-in for the shaders the shading work will bring.
+    #[derive(Debug)]
+    struct Ripple(f32);
+
+    impl Displacement for Ripple {
+        fn bound(&self) -> f32 {
+            self.0
+        }
+        fn displace(&self, grid: &Grid, amount: &mut [f32]) {
+            for (a, u) in amount.iter_mut().zip(&grid.u) {
+                *a = self.0 * (u * std::f32::consts::PI).sin();
+            }
+        }
+    }
+
+    #[test]
+    fn displacement_moves_along_the_normal_and_tilts_it() {
+        let cam = Camera::test_perspective(64, 64, 60.0);
+        let c = [
+            Vec3::new(-1.0, -1.0, 5.0),
+            Vec3::new(1.0, -1.0, 5.0),
+            Vec3::new(-1.0, 1.0, 5.0),
+            Vec3::new(1.0, 1.0, 5.0),
+        ];
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
+        let mut g = BilinearPatch::new(vec![c], None, attr, &cam, 1.0).dice(8, 8);
+        let before = g.p.clone();
+        let excess = displace(&mut g, &Ripple(0.25));
+        assert_eq!(excess, 0.0);
+        // The middle column (u = ½) moved the full 0.25 along the normal (±z).
+        let mid = 4 * 9 + 4;
+        assert!(((g.p[mid] - before[mid]).length() - 0.25).abs() < 1e-5);
+        // Normals tilt: at u = ¼ the surface slopes, so the normal has an x component.
+        assert!(g.n[4 * 9 + 2].x.abs() > 0.1, "{}", g.n[4 * 9 + 2]);
+        // A shader that exceeds its bound is reported.
+        #[derive(Debug)]
+        struct Liar;
+        impl Displacement for Liar {
+            fn bound(&self) -> f32 {
+                0.1
+            }
+            fn displace(&self, _: &Grid, amount: &mut [f32]) {
+                amount.fill(0.3);
+            }
+        }
+        assert!((displace(&mut g, &Liar) - 0.2).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,142 @@
+//! Render statistics: what each stage did and how long it took, printed at the end of a render.
+
+use std::fmt;
+use std::time::Duration;
+
+/// Counters and timings of one render. Buckets keep their own and merge them when done, so
+/// counting shares nothing on the hot path.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Stats {
+    /// Primitives the scene produced.
+    pub primitives: u64,
+    /// Splits made to meet the shading rate and grid size.
+    pub splits: u64,
+    /// Forced splits of primitives crossing the eye plane.
+    pub eye_splits: u64,
+    /// Primitives culled (off screen, outside the clipping depths, or past the eye-split limit).
+    pub culled: u64,
+    /// Grids diced.
+    pub grids: u64,
+    /// Micropolygons diced and shaded.
+    pub micropolygons: u64,
+    /// Grid vertices shaded.
+    pub shaded_vertices: u64,
+    /// Point-in-micropolygon tests.
+    pub sample_tests: u64,
+    /// Micropolygon visits by buckets (a micropolygon near a bucket edge is visited by each
+    /// bucket whose samples it may cover).
+    pub micropolygon_visits: u64,
+    /// Grids whose displacement went past the declared bound.
+    pub displacement_bound_exceeded: u64,
+    /// Buckets rendered.
+    pub buckets: u64,
+    /// Time spent deciding and splitting (summed over threads).
+    pub split_time: Duration,
+    /// Time spent dicing (summed over threads).
+    pub dice_time: Duration,
+    /// Time spent displacing and shading (summed over threads).
+    pub shade_time: Duration,
+    /// Time spent sampling micropolygons (summed over threads).
+    pub hide_time: Duration,
+    /// Time spent filtering samples into pixels (summed over threads).
+    pub filter_time: Duration,
+    /// Time building the scene's primitives.
+    pub setup_time: Duration,
+    /// Wall-clock time of the bucket phase.
+    pub render_time: Duration,
+    /// Most bytes of shaded grids alive at once (waiting for later buckets or being sampled).
+    pub peak_grid_bytes: usize,
+    /// Most primitives waiting in bucket queues at once.
+    pub peak_queued_primitives: usize,
+    /// Peak resident memory of the process, when the system reports it.
+    pub peak_rss_bytes: Option<u64>,
+}
+
+impl Stats {
+    /// Adds a bucket's counters and timings to these.
+    pub fn merge(&mut self, o: &Stats) {
+        self.splits += o.splits;
+        self.eye_splits += o.eye_splits;
+        self.culled += o.culled;
+        self.grids += o.grids;
+        self.micropolygons += o.micropolygons;
+        self.shaded_vertices += o.shaded_vertices;
+        self.sample_tests += o.sample_tests;
+        self.micropolygon_visits += o.micropolygon_visits;
+        self.displacement_bound_exceeded += o.displacement_bound_exceeded;
+        self.buckets += o.buckets;
+        self.split_time += o.split_time;
+        self.dice_time += o.dice_time;
+        self.shade_time += o.shade_time;
+        self.hide_time += o.hide_time;
+        self.filter_time += o.filter_time;
+    }
+
+    /// Shaded micropolygons per second of wall time.
+    pub fn micropolygons_per_second(&self) -> f64 {
+        self.micropolygons as f64 / self.render_time.as_secs_f64().max(1e-9)
+    }
+}
+
+/// The peak resident set size of this process (Linux's VmHWM), if known.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+impl fmt::Display for Stats {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        writeln!(f, "primitives      {:>12}", self.primitives)?;
+        writeln!(
+            f,
+            "splits          {:>12}   (eye splits {})",
+            self.splits, self.eye_splits
+        )?;
+        writeln!(f, "culled          {:>12}", self.culled)?;
+        writeln!(f, "grids           {:>12}", self.grids)?;
+        writeln!(
+            f,
+            "micropolygons   {:>12}   ({:.2} M/s shaded)",
+            self.micropolygons,
+            self.micropolygons_per_second() / 1e6
+        )?;
+        writeln!(
+            f,
+            "sample tests    {:>12}   ({:.1} per micropolygon)",
+            self.sample_tests,
+            self.sample_tests as f64 / (self.micropolygons.max(1)) as f64
+        )?;
+        if self.displacement_bound_exceeded > 0 {
+            writeln!(
+                f,
+                "WARNING: {} grids displaced past their displacement bound",
+                self.displacement_bound_exceeded
+            )?;
+        }
+        writeln!(f, "buckets         {:>12}", self.buckets)?;
+        writeln!(
+            f,
+            "time            setup {:.1} ms, render {:.1} ms wall; per stage (thread time): split {:.1}, dice {:.1}, shade {:.1}, hide {:.1}, filter {:.1} ms",
+            ms(self.setup_time),
+            ms(self.render_time),
+            ms(self.split_time),
+            ms(self.dice_time),
+            ms(self.shade_time),
+            ms(self.hide_time),
+            ms(self.filter_time)
+        )?;
+        write!(
+            f,
+            "memory          peak grids {:.2} MiB, peak queued primitives {}",
+            self.peak_grid_bytes as f64 / (1 << 20) as f64,
+            self.peak_queued_primitives
+        )?;
+        if let Some(rss) = self.peak_rss_bytes {
+            write!(f, ", peak RSS {:.1} MiB", rss as f64 / (1 << 20) as f64)?;
+        }
+        Ok(())
+    }
+}
