@@ -103,7 +103,7 @@ impl Rect {
 
 /// The smallest power of two that is at least `x` (and at least 1), saturating at `limit`.
 pub fn pow2_at_least(x: f32, limit: u32) -> u32 {
-    if !(x > 1.0) {
+    if x.is_nan() || x <= 1.0 {
         return 1;
     }
     if x >= limit as f32 {

@@ -91,6 +91,9 @@ impl BucketLayout {
     /// The buckets (columns `x0..=x1`, rows `y0..=y1`) whose samples a raster bound may cover,
     /// starting no earlier than column `min_x` and row `min_y`; `None` if there are none.
     pub fn touched(&self, r: &Rect, min_x: usize, min_y: usize) -> Option<[usize; 4]> {
+        if r.min.is_nan() || r.max.is_nan() {
+            return None;
+        }
         let s = self.size as f32;
         let [mx, my] = self.margin.map(|m| m as f32);
         let last = |n: usize| n as f32 - 1.0;
@@ -98,7 +101,6 @@ impl BucketLayout {
         let y0 = ((r.min.y - my) / s).floor().max(min_y as f32);
         let x1 = ((r.max.x + mx) / s).floor().min(last(self.columns));
         let y1 = ((r.max.y + my) / s).floor().min(last(self.rows));
-        // NaN bounds fail these comparisons and touch nothing.
         if x0 <= x1 && y0 <= y1 {
             Some([x0 as usize, y0 as usize, x1 as usize, y1 as usize])
         } else {

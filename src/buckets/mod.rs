@@ -20,7 +20,8 @@ use std::sync::{Arc, Mutex};
 pub use layout::{BucketLayout, PixelRect};
 
 use crate::dicing::DiceSettings;
-use crate::film::{Filter, Frame};
+use crate::film::{Filter, FilterTaps, Frame};
+use crate::hiding::pattern::SamplePattern;
 use crate::hiding::ShadedGrid;
 use crate::primitives::Primitive;
 use crate::scene::Scene;
@@ -85,7 +86,8 @@ struct Shared<'a> {
     scene: &'a Scene,
     layout: BucketLayout,
     dice: DiceSettings,
-    filter: Filter,
+    pattern: SamplePattern,
+    taps: FilterTaps,
     aovs: Aovs,
     queues: Vec<Mutex<Queue>>,
     memory: Memory,
@@ -121,6 +123,8 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
         o.bucket_size,
         filter.margin(),
     );
+    let pattern = SamplePattern::new(o.pixel_samples, o.seed);
+    let taps = FilterTaps::new(&filter, &pattern);
     let shared = Shared {
         scene,
         layout,
@@ -130,7 +134,8 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
             eye_split_limit: o.eye_split_limit,
             sample_region: layout.sample_region(),
         },
-        filter,
+        pattern,
+        taps,
         aovs,
         queues: (0..layout.count()).map(|_| Mutex::default()).collect(),
         memory: Memory::default(),

@@ -59,8 +59,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
         sp.y0,
         sp.width,
         sp.height,
-        o.pixel_samples,
-        o.seed,
+        &shared.pattern,
         Vec3::from_array(o.background),
         shared.aovs.stride(),
         scene.camera.near,
@@ -136,7 +135,15 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
     }
     let t = Instant::now();
     let px = shared.layout.pixels(bx, by);
-    let block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+    let block = resolve(
+        &buf,
+        &shared.taps,
+        &shared.pattern,
+        px.x0,
+        px.y0,
+        px.width,
+        px.height,
+    );
     stats.filter_time += t.elapsed();
     (block, stats)
 }

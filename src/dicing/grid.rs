@@ -118,7 +118,9 @@ impl Grid {
                 g.t.push(st.y);
                 let idx = j * (nu + 1) + i;
                 let mut n = surface.dpdu[idx].cross(surface.dpdv[idx]);
-                if !(n.length_squared() > 1e-24 * scale2(surface.dpdu[idx], surface.dpdv[idx])) {
+                let threshold = 1e-24 * scale2(surface.dpdu[idx], surface.dpdv[idx]);
+                let len2 = n.length_squared();
+                if len2.is_nan() || len2 <= threshold {
                     // Degenerate: take the normal just inside the patch, towards its centre.
                     let nudge = |x: f32| x + (0.5 - x) * 1e-3;
                     let (a, b) = (surface.derivatives_at)(nudge(lu), nudge(lv));

@@ -8,10 +8,12 @@
 pub mod filter;
 pub mod output;
 
-use glam::Vec3;
+pub use filter::{Filter, FilterTaps};
 
-pub use filter::Filter;
+/// Most AOV values per pixel the film carries (the world-space normal's three).
+pub const MAX_AOV_VALUES: usize = 3;
 
+use crate::hiding::pattern::SamplePattern;
 use crate::hiding::SampleBuffer;
 
 /// Filtered pixels of one bucket (or a whole frame), row-major.
@@ -60,63 +62,87 @@ impl Frame {
 }
 
 /// Filters the samples of `buf` into the pixels `x0..x0+width`, `y0..y0+height`, which must lie
-/// inside `buf` shrunk by the filter's margin. Each pixel sums its samples in a fixed order, so
-/// the result is the same whichever bucket computes it.
+/// inside `buf` shrunk by the filter's margin. Every sample is splatted onto the pixels it
+/// reaches, with separable weights; a pixel receives its samples in raster order whichever
+/// bucket computes it, so the result does not depend on the bucket size.
 pub fn resolve(
     buf: &SampleBuffer,
-    filter: &Filter,
+    taps: &FilterTaps,
+    pattern: &SamplePattern,
     x0: i32,
     y0: i32,
     width: usize,
     height: usize,
 ) -> Frame {
-    let mut out = Frame::new(width, height, buf.aov_stride);
-    let [mx, my] = filter.margin();
+    let n = width * height;
     let stride = buf.aov_stride;
-    let mut aov = vec![0.0f32; stride];
-    for y in 0..height {
-        for x in 0..width {
-            let (px, py) = (x0 + x as i32, y0 + y as i32);
-            let centre = glam::Vec2::new(px as f32 + 0.5, py as f32 + 0.5);
-            let mut sum_w = 0.0f32;
-            let mut color = Vec3::ZERO;
-            let mut alpha = 0.0f32;
-            aov.fill(0.0);
-            for sy in (py - my)..=(py + my) {
-                for sx in (px - mx)..=(px + mx) {
-                    let bx = (sx - buf.x0) as usize;
-                    let by = (sy - buf.y0) as usize;
-                    let base = (by * buf.width + bx) * buf.spp;
-                    for s in base..base + buf.spp {
-                        let d = buf.position[s] - centre;
-                        let w = filter.weight(d.x, d.y);
-                        if w == 0.0 {
+    let [mx, my] = taps.margin();
+    // Per pixel: weight sum, weighted radiance, weighted coverage, weighted AOVs (fixed size, so
+    // the accumulation is two SIMD multiply-adds).
+    assert!(
+        stride <= MAX_AOV_VALUES,
+        "at most {MAX_AOV_VALUES} AOV values"
+    );
+    let mut acc = vec![[0.0f32; 8]; n];
+    let mut value = [0.0f32; 8];
+    let (x1, y1) = (x0 + width as i32, y0 + height as i32);
+    for spy in (y0 - my)..(y1 + my) {
+        // The output rows and columns this pixel's samples reach.
+        let (ty0, ty1) = ((spy - my).max(y0), (spy + my).min(y1 - 1));
+        let rows = (ty1 - ty0 + 1) as usize;
+        for spx in (x0 - mx)..(x1 + mx) {
+            let (tx0, tx1) = ((spx - mx).max(x0), (spx + mx).min(x1 - 1));
+            let cols = (tx1 - tx0 + 1) as usize;
+            let base = ((spy - buf.y0) as usize * buf.width + (spx - buf.x0) as usize) * buf.spp;
+            let first_tap = pattern.first_sample(spx, spy);
+            // Offsets of the reached pixels within the taps (clipped at the block's edges).
+            let (kx, ky) = ((tx0 - (spx - mx)) as usize, (ty0 - (spy - my)) as usize);
+            for (i, s) in (base..base + buf.spp).enumerate() {
+                let (wx, wy) = taps.of(first_tap + i);
+                let (wx, wy) = (&wx[kx..kx + cols], &wy[ky..ky + rows]);
+                let c = buf.color[s];
+                value[..5].copy_from_slice(&[
+                    1.0,
+                    c.x,
+                    c.y,
+                    c.z,
+                    f32::from(buf.depth[s].is_finite()),
+                ]);
+                value[5..5 + stride].copy_from_slice(&buf.aov[s * stride..(s + 1) * stride]);
+                for (i, &wy) in wy.iter().enumerate() {
+                    if wy == 0.0 {
+                        continue;
+                    }
+                    let row = (ty0 - y0) as usize + i;
+                    let first = row * width + (tx0 - x0) as usize;
+                    for (target, &wx) in acc[first..first + cols].iter_mut().zip(wx) {
+                        if wx == 0.0 {
                             continue;
                         }
-                        sum_w += w;
-                        color += buf.color[s] * w;
-                        if buf.depth[s].is_finite() {
-                            alpha += w;
-                        }
-                        for (c, a) in aov.iter_mut().enumerate() {
-                            *a += buf.aov[s * stride + c] * w;
+                        let w = wx * wy;
+                        for j in 0..8 {
+                            target[j] += value[j] * w;
                         }
                     }
                 }
             }
-            let own = ((py - buf.y0) as usize * buf.width + (px - buf.x0) as usize) * buf.spp;
-            let depth = buf.depth[own..own + buf.spp]
-                .iter()
-                .fold(f32::INFINITY, |m, &z| m.min(z));
-            let k = y * width + x;
-            let inv = if sum_w != 0.0 { 1.0 / sum_w } else { 0.0 };
-            let c = color * inv;
-            out.rgba[k] = [c.x, c.y, c.z, alpha * inv];
-            out.depth[k] = depth;
-            for (c, a) in aov.iter().enumerate() {
-                out.aov[k * stride + c] = a * inv;
-            }
         }
+    }
+    let mut out = Frame::new(width, height, stride);
+    for (t, a) in acc.iter().enumerate() {
+        let inv = if a[0] != 0.0 { 1.0 / a[0] } else { 0.0 };
+        out.rgba[t] = [a[1] * inv, a[2] * inv, a[3] * inv, a[4] * inv];
+        for (o, v) in out.aov[t * stride..(t + 1) * stride]
+            .iter_mut()
+            .zip(&a[5..])
+        {
+            *o = v * inv;
+        }
+        let (px, py) = (x0 + (t % width) as i32, y0 + (t / width) as i32);
+        let own = ((py - buf.y0) as usize * buf.width + (px - buf.x0) as usize) * buf.spp;
+        out.depth[t] = buf.depth[own..own + buf.spp]
+            .iter()
+            .fold(f32::INFINITY, |m, &z| m.min(z));
     }
     out
 }

@@ -178,7 +178,7 @@ mod tests {
                 .channel_data
                 .list
                 .iter()
-                .find(|c| c.name == name)
+                .find(|c| c.name.to_string() == name)
                 .unwrap_or_else(|| panic!("no channel {name}"));
             c.sample_data.value_by_flat_index(4).to_f32()
         };

@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 
-use super::pattern::{pixel_samples, Sample};
+use super::pattern::SamplePattern;
 use crate::math::Rect;
 
 /// A grid after shading, as the hider needs it: raster positions and depths per motion key,
@@ -91,27 +91,34 @@ pub struct SampleCounts {
 }
 
 impl SampleBuffer {
-    /// The samples of the pixels `x0..x0+width`, `y0..y0+height`, `nx` × `ny` per pixel.
+    /// The samples of the pixels `x0..x0+width`, `y0..y0+height`, taken from `pattern`; missed
+    /// samples see `background`; hits are kept between depths `near` and `far`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         x0: i32,
         y0: i32,
         width: usize,
         height: usize,
-        pixel_samples_xy: [u32; 2],
-        seed: u32,
+        pattern: &SamplePattern,
         background: Vec3,
         aov_stride: usize,
         near: f32,
         far: f32,
     ) -> SampleBuffer {
-        let [nx, ny] = pixel_samples_xy;
-        let spp = (nx * ny) as usize;
+        let [nx, ny] = pattern.strata();
+        let spp = pattern.samples_per_pixel();
         let n = width * height * spp;
-        let mut samples: Vec<Sample> = Vec::with_capacity(n);
-        for y in 0..height as i32 {
-            for x in 0..width as i32 {
-                pixel_samples(x0 + x, y0 + y, nx, ny, seed, &mut samples);
+        let mut position = Vec::with_capacity(n);
+        let mut time = Vec::with_capacity(n);
+        let mut lens = Vec::with_capacity(n);
+        for y in y0..y0 + height as i32 {
+            for x in x0..x0 + width as i32 {
+                let corner = Vec2::new(x as f32, y as f32);
+                for s in pattern.pixel(x, y) {
+                    position.push(corner + s.position);
+                    time.push(s.time);
+                    lens.push(s.lens);
+                }
             }
         }
         SampleBuffer {
@@ -121,9 +128,9 @@ impl SampleBuffer {
             height,
             strata: [nx as usize, ny as usize],
             spp,
-            position: samples.iter().map(|s| s.position).collect(),
-            time: samples.iter().map(|s| s.time).collect(),
-            lens: samples.iter().map(|s| s.lens).collect(),
+            position,
+            time,
+            lens,
             depth: vec![f32::INFINITY; n],
             color: vec![background; n],
             aov: vec![0.0; n * aov_stride],
@@ -343,7 +350,8 @@ mod tests {
     }
 
     fn buffer(w: usize, h: usize) -> SampleBuffer {
-        SampleBuffer::new(0, 0, w, h, [4, 4], 0, Vec3::ZERO, 0, 0.01, 100.0)
+        let pattern = SamplePattern::new([4, 4], 0);
+        SampleBuffer::new(0, 0, w, h, &pattern, Vec3::ZERO, 0, 0.01, 100.0)
     }
 
     #[test]
@@ -372,7 +380,7 @@ mod tests {
         for (s, z) in buf.position.iter().zip(&buf.depth) {
             if inside(*s) {
                 checked += 1;
-                assert_eq!(*z, 1.0, "sample {s:?} missed");
+                assert!((z - 1.0).abs() < 1e-5, "sample {s:?} missed");
             }
         }
         assert!(checked > 700);
@@ -406,7 +414,7 @@ mod tests {
                 assert!((z - (1.0 + s.x)).abs() < 1e-4);
                 assert_eq!(*c, Vec3::Y);
             } else {
-                assert_eq!(*z, 5.0);
+                assert!((z - 5.0).abs() < 1e-5);
                 assert_eq!(*c, Vec3::X);
             }
         }

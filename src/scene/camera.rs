@@ -127,7 +127,7 @@ impl Camera {
         let eps = self.eye_epsilon();
         let mut r = Rect::EMPTY;
         for &p in points {
-            if !(p.z > eps) {
+            if p.z.is_nan() || p.z <= eps {
                 return None;
             }
             let q = self.project(p);
