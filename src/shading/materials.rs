@@ -206,8 +206,10 @@ mod tests {
                         albedo += brdf.eval(n, v, l) * w;
                     }
                 }
+                // The glTF model's (1 − F) diffuse weighting lets a white dielectric reflect a
+                // few per cent more than it receives; a wrong π or a doubled lobe is far more.
                 assert!(
-                    albedo.max_element() <= 1.02,
+                    albedo.max_element() <= 1.05,
                     "albedo {albedo} > 1 at {metallic} {roughness}"
                 );
                 assert!(
