@@ -1651,7 +1651,7 @@ pub fn default_filter_width(kind: FilterKind) -> f32 {
         FilterKind::Box => 1.0,
         FilterKind::Triangle | FilterKind::Gaussian => 2.0,
         FilterKind::CatmullRom | FilterKind::Mitchell => 4.0,
-        FilterKind::BlackmanHarris => 1.5,
+        FilterKind::BlackmanHarris => 3.0,
     }
 }
 

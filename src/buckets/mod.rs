@@ -74,11 +74,28 @@ impl Memory {
     }
 }
 
+/// Where a handed-on piece came from: the bucket that made it and its number there. Queues are
+/// sorted by it before use, so a bucket works in the same order whatever the threads' timing.
+type Origin = (usize, u64);
+
 /// What is waiting for one bucket.
 #[derive(Default)]
 struct Queue {
-    primitives: Vec<Primitive>,
-    grids: Vec<Arc<ShadedGrid>>,
+    primitives: Vec<(Origin, Primitive)>,
+    grids: Vec<(Origin, Arc<ShadedGrid>)>,
+}
+
+impl Queue {
+    /// The primitives (in the order they are to be popped) and grids, in origin order.
+    fn into_sorted(mut self) -> (Vec<Primitive>, Vec<Arc<ShadedGrid>>) {
+        self.primitives
+            .sort_unstable_by_key(|(o, _)| std::cmp::Reverse(*o));
+        self.grids.sort_unstable_by_key(|(o, _)| *o);
+        (
+            self.primitives.into_iter().map(|(_, p)| p).collect(),
+            self.grids.into_iter().map(|(_, g)| g).collect(),
+        )
+    }
 }
 
 /// Everything the buckets share: read-only scene data and the queues.
@@ -94,21 +111,15 @@ struct Shared<'a> {
 }
 
 impl Shared<'_> {
-    fn push_primitive(&self, bucket: usize, p: Primitive) {
+    fn push_primitive(&self, bucket: usize, origin: Origin, p: Primitive) {
         self.memory.queue(1);
-        self.queues[bucket]
-            .lock()
-            .expect("queue lock")
-            .primitives
-            .push(p);
+        let mut q = self.queues[bucket].lock().expect("queue lock");
+        q.primitives.push((origin, p));
     }
 
-    fn push_grid(&self, bucket: usize, g: Arc<ShadedGrid>) {
-        self.queues[bucket]
-            .lock()
-            .expect("queue lock")
-            .grids
-            .push(g);
+    fn push_grid(&self, bucket: usize, origin: Origin, g: Arc<ShadedGrid>) {
+        let mut q = self.queues[bucket].lock().expect("queue lock");
+        q.grids.push((origin, g));
     }
 }
 
@@ -144,9 +155,9 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
         primitives: scene.primitives.len() as u64,
         ..Stats::default()
     };
-    for p in &scene.primitives {
+    for (i, p) in scene.primitives.iter().enumerate() {
         match worker::first_bucket(&shared, p, 0, 0) {
-            Some(b) => shared.push_primitive(b, p.clone()),
+            Some(b) => shared.push_primitive(b, (0, i as u64), p.clone()),
             None => stats.culled += 1,
         }
     }

@@ -53,6 +53,13 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
     };
     let queue = std::mem::take(&mut *shared.queues[me].lock().expect("queue lock"));
     shared.memory.dequeue(queue.primitives.len());
+    let (mut stack, grids) = queue.into_sorted();
+    // Pieces handed on from here are numbered in the order they are made.
+    let mut made = 0u64;
+    let mut origin = || {
+        made += 1;
+        (me + 1, made)
+    };
     let sp = shared.layout.sample_pixels(bx, by);
     let mut buf = SampleBuffer::new(
         sp.x0,
@@ -76,13 +83,12 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
         stats.micropolygon_visits += c.micropolygons;
         stats.hide_time += t.elapsed();
     };
-    for g in queue.grids {
+    for g in grids {
         sample(&mut buf, &g, &mut stats);
         if let Some(g) = Arc::into_inner(g) {
             shared.memory.free_grid(g.bytes());
         }
     }
-    let mut stack = queue.primitives;
     while let Some(p) = stack.pop() {
         let t = Instant::now();
         let decision = decide(&p, &scene.camera, &shared.dice);
@@ -100,7 +106,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
                 for child in p.split(direction, eye_split, &scene.camera, o.shading_rate) {
                     match first_bucket(shared, &child, bx, by) {
                         Some(b) if b == me => stack.push(child),
-                        Some(b) => shared.push_primitive(b, child),
+                        Some(b) => shared.push_primitive(b, origin(), child),
                         None => stats.culled += 1,
                     }
                 }
@@ -116,11 +122,12 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
                 };
                 let bytes = shaded.bytes();
                 shared.memory.add_grid(bytes);
+                let id = origin();
                 for y in y0..=y1 {
                     for x in x0..=x1 {
                         let b = y * shared.layout.columns + x;
                         if b != me {
-                            shared.push_grid(b, shaded.clone());
+                            shared.push_grid(b, id, shaded.clone());
                         }
                     }
                 }

@@ -99,8 +99,10 @@ fn write_exr(frame: &Frame, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
         Encoding::FAST_LOSSLESS,
         AnyChannels::sort(list),
     );
+    // Sequential writing keeps the file's block order, so equal images give equal files.
     Image::from_layer(layer)
         .write()
+        .non_parallel()
         .to_file(path)
         .map_err(|e| OutputError::Exr {
             path: path.display().to_string(),
