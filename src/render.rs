@@ -117,6 +117,7 @@ pub fn render_scene(
         })
     });
     stats.render_time = t.elapsed();
+    stats.covered_pixels = frame.rgba.iter().map(|p| p[3] as f64).sum();
     stats.peak_rss_bytes = peak_rss_bytes();
     Ok((frame, stats))
 }

@@ -30,6 +30,8 @@ pub struct Stats {
     pub displacement_bound_exceeded: u64,
     /// Buckets rendered.
     pub buckets: u64,
+    /// Pixels covered by surfaces (the frame's summed alpha).
+    pub covered_pixels: f64,
     /// Time spent deciding and splitting (summed over threads).
     pub split_time: Duration,
     /// Time spent dicing (summed over threads).
@@ -116,6 +118,12 @@ impl fmt::Display for Stats {
                 self.displacement_bound_exceeded
             )?;
         }
+        writeln!(
+            f,
+            "coverage        {:>12.0}   pixels ({:.2} micropolygons per covered pixel)",
+            self.covered_pixels,
+            self.micropolygons as f64 / self.covered_pixels.max(1.0)
+        )?;
         writeln!(f, "buckets         {:>12}", self.buckets)?;
         writeln!(
             f,
