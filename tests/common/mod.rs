@@ -1,0 +1,116 @@
+//! Helpers shared by the integration tests: scene descriptions built in Rust, renders, and
+//! image checks. Each test file uses only some of them.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec3};
+use reyes::buckets::Aovs;
+use reyes::film::Frame;
+use reyes::importers::scene::{
+    static_samples, Camera, FilterKind, Material, MaterialModel, Object, Options, PixelFilter,
+    Primitive, Projection, SceneDescription,
+};
+use reyes::stats::Stats;
+
+/// The workspace root (where `scenes/` lives).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A file under `scenes/`.
+pub fn scene_path(name: &str) -> PathBuf {
+    root().join("scenes").join(name)
+}
+
+/// A camera at `eye` looking at `target` with +Y up.
+pub fn look_at(projection: Projection, eye: Vec3, target: Vec3, near: f32, far: f32) -> Camera {
+    Camera {
+        projection,
+        near,
+        far,
+        camera_to_world: static_samples(
+            glam::camera::rh::view::look_at_mat4(eye, target, Vec3::Y).inverse(),
+        ),
+        fstop: None,
+        focus_distance: None,
+        focal_length_mm: None,
+        shutter: [0.0, 0.0],
+    }
+}
+
+/// A camera at the origin looking down −Z with +Y up.
+pub fn camera_at_origin(projection: Projection, near: f32, far: f32) -> Camera {
+    Camera {
+        projection,
+        near,
+        far,
+        camera_to_world: static_samples(Mat4::IDENTITY),
+        fstop: None,
+        focus_distance: None,
+        focal_length_mm: None,
+        shutter: [0.0, 0.0],
+    }
+}
+
+/// A constant (unlit) material.
+pub fn constant(name: &str, color: Vec3) -> Material {
+    Material {
+        name: name.to_string(),
+        model: MaterialModel::Constant { color },
+        opacity: Vec3::ONE,
+    }
+}
+
+/// An object with material index `material` and transform `object_to_world`.
+pub fn object(name: &str, material: usize, object_to_world: Mat4, primitive: Primitive) -> Object {
+    Object {
+        name: name.to_string(),
+        material: Some(material),
+        object_to_world: static_samples(object_to_world),
+        primitive,
+    }
+}
+
+/// Options for a test render: `width`×`height`, `samples`×`samples` pixel samples, a box
+/// filter of width 1, black background.
+pub fn options(width: u32, height: u32, samples: u32, shading_rate: f32) -> Options {
+    Options {
+        resolution: [width, height],
+        pixel_samples: [samples, samples],
+        shading_rate,
+        pixel_filter: PixelFilter {
+            kind: FilterKind::Box,
+            width: [1.0, 1.0],
+        },
+        background: [0.0; 3],
+        ..Options::default()
+    }
+}
+
+/// A scene of one constant-white material (index 0) and the given objects.
+pub fn white_scene(options: Options, camera: Camera, objects: Vec<Object>) -> SceneDescription {
+    SceneDescription {
+        options,
+        camera,
+        lights: Vec::new(),
+        materials: vec![constant("white", Vec3::ONE)],
+        objects,
+    }
+}
+
+/// Renders `desc` with no AOVs on `threads` threads.
+pub fn render(desc: &SceneDescription, threads: usize) -> (Frame, Stats) {
+    reyes::render::render(desc, Aovs { normal: false }, Some(threads), &|_, _| {})
+        .unwrap_or_else(|e| panic!("render failed: {e}"))
+}
+
+/// Sum of the alpha channel.
+pub fn alpha_sum(frame: &Frame) -> f64 {
+    frame.rgba.iter().map(|p| p[3] as f64).sum()
+}
+
+/// Loads a scene file, panicking with the importer's message on failure.
+pub fn load(path: &Path) -> SceneDescription {
+    reyes::importers::load_scene(path).unwrap_or_else(|e| panic!("{e}"))
+}
