@@ -11,7 +11,15 @@ use reyes::render::{aovs_for, render, write_outputs};
 
 /// A Reyes (micropolygon) renderer.
 #[derive(Parser)]
-#[command(name = "reyes", version, about, long_about = None)]
+#[command(
+    name = "reyes",
+    version,
+    about,
+    long_about = None,
+    after_help = "Render options (see `reyes render --help`):\n  \
+        reyes render SCENE [-o OUT.exr|OUT.png]... [--res WxH] [--pixel-samples N|NxM]\n               \
+        [--shading-rate R] [--bucket-size N] [--max-grid-size N] [--threads N] [--half] [--quiet]"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

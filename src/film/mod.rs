@@ -25,7 +25,8 @@ pub struct Frame {
     pub height: usize,
     /// Linear RGB radiance and coverage alpha.
     pub rgba: Vec<[f32; 4]>,
-    /// Camera depth of the nearest surface seen by the pixel's own samples (infinity if none).
+    /// Camera depth of the nearest surface seen by the samples the pixel's filter weighs
+    /// (infinity if none), so every pixel with coverage has a depth.
     pub depth: Vec<f32>,
     /// Filtered AOV values, `aov_stride` per pixel.
     pub aov: Vec<f32>,
@@ -84,6 +85,7 @@ pub fn resolve(
         "at most {MAX_AOV_VALUES} AOV values"
     );
     let mut acc = vec![[0.0f32; 8]; n];
+    let mut depth = vec![f32::INFINITY; n];
     let mut value = [0.0f32; 8];
     let (x1, y1) = (x0 + width as i32, y0 + height as i32);
     for spy in (y0 - my)..(y1 + my) {
@@ -100,14 +102,8 @@ pub fn resolve(
             for (i, s) in (base..base + buf.spp).enumerate() {
                 let (wx, wy) = taps.of(first_tap + i);
                 let (wx, wy) = (&wx[kx..kx + cols], &wy[ky..ky + rows]);
-                let c = buf.color[s];
-                value[..5].copy_from_slice(&[
-                    1.0,
-                    c.x,
-                    c.y,
-                    c.z,
-                    f32::from(buf.depth[s].is_finite()),
-                ]);
+                let (c, z) = (buf.color[s], buf.depth[s]);
+                value[..5].copy_from_slice(&[1.0, c.x, c.y, c.z, f32::from(z.is_finite())]);
                 value[5..5 + stride].copy_from_slice(&buf.aov[s * stride..(s + 1) * stride]);
                 for (i, &wy) in wy.iter().enumerate() {
                     if wy == 0.0 {
@@ -115,10 +111,13 @@ pub fn resolve(
                     }
                     let row = (ty0 - y0) as usize + i;
                     let first = row * width + (tx0 - x0) as usize;
-                    for (target, &wx) in acc[first..first + cols].iter_mut().zip(wx) {
+                    let targets = acc[first..first + cols].iter_mut();
+                    let depths = depth[first..first + cols].iter_mut();
+                    for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
                         if wx == 0.0 {
                             continue;
                         }
+                        *nearest = nearest.min(z);
                         let w = wx * wy;
                         for j in 0..8 {
                             target[j] += value[j] * w;
@@ -138,11 +137,7 @@ pub fn resolve(
         {
             *o = v * inv;
         }
-        let (px, py) = (x0 + (t % width) as i32, y0 + (t / width) as i32);
-        let own = ((py - buf.y0) as usize * buf.width + (px - buf.x0) as usize) * buf.spp;
-        out.depth[t] = buf.depth[own..own + buf.spp]
-            .iter()
-            .fold(f32::INFINITY, |m, &z| m.min(z));
     }
+    out.depth = depth;
     out
 }

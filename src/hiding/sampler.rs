@@ -233,9 +233,11 @@ impl SampleBuffer {
         bary: [f32; 3],
         flat: Option<usize>,
     ) {
-        let z = bary[0] * grid.raster[v[0]].z
-            + bary[1] * grid.raster[v[1]].z
-            + bary[2] * grid.raster[v[2]].z;
+        // Written as a vertex plus weighted differences, so a constant is reproduced exactly.
+        let [_, b1, b2] = bary;
+        let lerp3 = |x0: f32, x1: f32, x2: f32| x0 + b1 * (x1 - x0) + b2 * (x2 - x0);
+        let r = &grid.raster;
+        let z = lerp3(r[v[0]].z, r[v[1]].z, r[v[2]].z);
         if z < self.near || z > self.far || z >= self.depth[s] {
             return;
         }
@@ -243,7 +245,8 @@ impl SampleBuffer {
         self.color[s] = match flat {
             Some(k) => grid.color[k],
             None => {
-                grid.color[v[0]] * bary[0] + grid.color[v[1]] * bary[1] + grid.color[v[2]] * bary[2]
+                let c = &grid.color;
+                c[v[0]] + (c[v[1]] - c[v[0]]) * b1 + (c[v[2]] - c[v[0]]) * b2
             }
         };
         let stride = self.aov_stride;
@@ -251,7 +254,7 @@ impl SampleBuffer {
             let a = |k: usize| grid.aov[k * stride + c];
             self.aov[s * stride + c] = match flat {
                 Some(k) => a(k),
-                None => a(v[0]) * bary[0] + a(v[1]) * bary[1] + a(v[2]) * bary[2],
+                None => lerp3(a(v[0]), a(v[1]), a(v[2])),
             };
         }
     }
