@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 
-use super::pattern::SamplePattern;
+use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 
 /// A grid after shading, as the hider needs it: raster positions and depths per motion key,
@@ -44,11 +44,14 @@ pub enum Interpolation {
     Constant,
 }
 
-/// The samples of one bucket's sample region and what each one sees. Samples are stored pixel
+/// The samples of one bucket's sample region and what each one sees. Positions are held here;
+/// each sample's time and lens position are read from the pattern ([`SampleBuffer::sample`]). Samples are stored pixel
 /// by pixel (row-major), and within a pixel stratum by stratum (row-major), so the samples that
 /// can fall in a raster rectangle are found from the strata it overlaps.
 #[derive(Debug)]
-pub struct SampleBuffer {
+pub struct SampleBuffer<'p> {
+    /// Where the samples' coordinates come from.
+    pattern: &'p SamplePattern,
     /// First pixel column of the region (may be left of the image).
     pub x0: i32,
     /// First pixel row of the region (may be above the image).
@@ -63,10 +66,6 @@ pub struct SampleBuffer {
     pub spp: usize,
     /// Raster position of every sample.
     pub position: Vec<Vec2>,
-    /// Shutter time of every sample, as a fraction of the shutter interval.
-    pub time: Vec<f32>,
-    /// Lens position of every sample, in [0, 1)².
-    pub lens: Vec<Vec2>,
     /// Depth of the nearest hit (infinity when none).
     pub depth: Vec<f32>,
     /// Radiance of the nearest hit (the background when none).
@@ -90,7 +89,7 @@ pub struct SampleCounts {
     pub tests: u64,
 }
 
-impl SampleBuffer {
+impl<'p> SampleBuffer<'p> {
     /// The samples of the pixels `x0..x0+width`, `y0..y0+height`, taken from `pattern`; missed
     /// samples see `background`; hits are kept between depths `near` and `far`.
     #[allow(clippy::too_many_arguments)]
@@ -99,26 +98,20 @@ impl SampleBuffer {
         y0: i32,
         width: usize,
         height: usize,
-        pattern: &SamplePattern,
+        pattern: &'p SamplePattern,
         background: Vec3,
         aov_stride: usize,
         near: f32,
         far: f32,
-    ) -> SampleBuffer {
+    ) -> SampleBuffer<'p> {
         let [nx, ny] = pattern.strata();
         let spp = pattern.samples_per_pixel();
         let n = width * height * spp;
         let mut position = Vec::with_capacity(n);
-        let mut time = Vec::with_capacity(n);
-        let mut lens = Vec::with_capacity(n);
         for y in y0..y0 + height as i32 {
             for x in x0..x0 + width as i32 {
                 let corner = Vec2::new(x as f32, y as f32);
-                for s in pattern.pixel(x, y) {
-                    position.push(corner + s.position);
-                    time.push(s.time);
-                    lens.push(s.lens);
-                }
+                position.extend(pattern.pixel(x, y).iter().map(|s| corner + s.position));
             }
         }
         SampleBuffer {
@@ -129,8 +122,7 @@ impl SampleBuffer {
             strata: [nx as usize, ny as usize],
             spp,
             position,
-            time,
-            lens,
+            pattern,
             depth: vec![f32::INFINITY; n],
             color: vec![background; n],
             aov: vec![0.0; n * aov_stride],
@@ -138,6 +130,15 @@ impl SampleBuffer {
             near,
             far,
         }
+    }
+
+    /// Sample `s` with its time and lens position (its position as a raster position).
+    pub fn sample(&self, s: usize) -> Sample {
+        let pixel = s / self.spp;
+        let (px, py) = ((pixel % self.width) as i32, (pixel / self.width) as i32);
+        let mut sample = self.pattern.pixel(self.x0 + px, self.y0 + py)[s % self.spp];
+        sample.position = self.position[s];
+        sample
     }
 
     /// The raster rectangle the region's samples lie in.
@@ -198,23 +199,24 @@ impl SampleBuffer {
                     continue;
                 }
                 counts.micropolygons += 1;
-                let tris = [
-                    Triangle::new(grid, [a, b, d]),
-                    Triangle::new(grid, [a, d, c]),
-                ];
+                let quad = Micropolygon::new(grid, [a, b, c, d]);
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
+                let (px0, sx0) = (cx0 / nx, cx0 % nx);
+                counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
                 for cy in cy0..=cy1 {
                     let (py, sy) = (cy / ny, cy % ny);
-                    for cx in cx0..=cx1 {
-                        let (px, sx) = (cx / nx, cx % nx);
-                        let s = (py * self.width + px) * self.spp + sy * nx + sx;
-                        counts.tests += 1;
-                        let pos = self.position[s];
-                        for t in tris.iter().flatten() {
-                            if let Some(bary) = t.hit(pos) {
-                                self.record(grid, s, &t.v, bary, flat);
-                                break;
-                            }
+                    let row = py * self.width;
+                    // Walk the strata of the row without dividing: pixel and stratum counters.
+                    let (mut px, mut sx) = (px0, sx0);
+                    for _ in cx0..=cx1 {
+                        let s = (row + px) * self.spp + sy * nx + sx;
+                        sx += 1;
+                        if sx == nx {
+                            sx = 0;
+                            px += 1;
+                        }
+                        if let Some((t, bary)) = quad.hit(self.position[s]) {
+                            self.record(grid, s, &t.v, bary, flat);
                         }
                     }
                 }
@@ -289,14 +291,77 @@ impl Triangle {
     /// Barycentric coordinates of `p` if it is inside (edges included).
     #[inline]
     fn hit(&self, p: Vec2) -> Option<[f32; 3]> {
-        let w0 = self.sign * self.edges[0].eval(p);
-        let w1 = self.sign * self.edges[1].eval(p);
-        let w2 = self.sign * self.edges[2].eval(p);
-        if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
+        let w = self.edges.map(|e| self.sign * e.eval(p));
+        Self::inside(w)
+    }
+
+    /// As [`Triangle::hit`], with the oriented value of edge `k` at `p` already known.
+    #[inline]
+    fn hit_knowing(&self, p: Vec2, k: usize, wk: f32) -> Option<[f32; 3]> {
+        let mut w = [wk; 3];
+        for (i, e) in self.edges.iter().enumerate() {
+            if i != k {
+                w[i] = self.sign * e.eval(p);
+            }
+        }
+        Self::inside(w)
+    }
+
+    #[inline]
+    fn inside(w: [f32; 3]) -> Option<[f32; 3]> {
+        if w[0] < 0.0 || w[1] < 0.0 || w[2] < 0.0 {
             return None;
         }
-        let sum = w0 + w1 + w2;
-        (sum > 0.0).then(|| [w0 / sum, w1 / sum, w2 / sum])
+        let sum = w[0] + w[1] + w[2];
+        (sum > 0.0).then(|| [w[0] / sum, w[1] / sum, w[2] / sum])
+    }
+}
+
+/// A micropolygon as two triangles (a, b, d) and (a, d, c) sharing the diagonal a–d. When both
+/// face the same way, the diagonal's edge function alone says which one a sample can be in.
+#[derive(Debug, Clone, Copy)]
+struct Micropolygon {
+    tris: [Option<Triangle>; 2],
+    /// The diagonal a → d, when the two triangles face the same way.
+    diagonal: Option<Edge>,
+}
+
+impl Micropolygon {
+    /// The micropolygon of grid vertices `[a, b, c, d]` ((i,j), (i+1,j), (i,j+1), (i+1,j+1)).
+    #[inline]
+    fn new(grid: &ShadedGrid, [a, b, c, d]: [usize; 4]) -> Micropolygon {
+        let tris = [
+            Triangle::new(grid, [a, b, d]),
+            Triangle::new(grid, [a, d, c]),
+        ];
+        let diagonal = match tris {
+            [Some(t1), Some(t2)] if t1.sign == t2.sign => Some(Edge::new(
+                grid.raster[a].truncate(),
+                grid.raster[d].truncate(),
+            )),
+            _ => None,
+        };
+        Micropolygon { tris, diagonal }
+    }
+
+    /// The triangle `p` is in and its barycentric coordinates there.
+    #[inline]
+    fn hit(&self, p: Vec2) -> Option<(&Triangle, [f32; 3])> {
+        if let (Some(diag), [Some(t1), Some(t2)]) = (self.diagonal, &self.tris) {
+            // Triangle (a, d, c) has a → d as edge 2; (a, b, d) has d → a, exactly opposite,
+            // as edge 1 (canonical evaluation).
+            let e = t2.sign * diag.eval(p);
+            if e > 0.0 {
+                return t2.hit_knowing(p, 2, e).map(|b| (t2, b));
+            }
+            if e < 0.0 {
+                return t1.hit_knowing(p, 1, -e).map(|b| (t1, b));
+            }
+        }
+        self.tris
+            .iter()
+            .flatten()
+            .find_map(|t| t.hit(p).map(|b| (t, b)))
     }
 }
 
@@ -352,15 +417,15 @@ mod tests {
         }
     }
 
-    fn buffer(w: usize, h: usize) -> SampleBuffer {
-        let pattern = SamplePattern::new([4, 4], 0);
-        SampleBuffer::new(0, 0, w, h, &pattern, Vec3::ZERO, 0, 0.01, 100.0)
+    fn buffer(pattern: &SamplePattern, w: usize, h: usize) -> SampleBuffer<'_> {
+        SampleBuffer::new(0, 0, w, h, pattern, Vec3::ZERO, 0, 0.01, 100.0)
     }
 
     #[test]
     fn shared_edges_leave_no_sample_uncovered_or_covered_twice_in_depth() {
         // Two triangles of a skewed quad cover every sample inside it: no holes on the diagonal.
-        let mut buf = buffer(8, 8);
+        let pattern = SamplePattern::new([4, 4], 0);
+        let mut buf = buffer(&pattern, 8, 8);
         let g = quad_grid(
             [
                 Vec3::new(0.3, 0.2, 1.0),
@@ -390,8 +455,19 @@ mod tests {
     }
 
     #[test]
+    fn samples_carry_the_pattern_time_and_lens() {
+        let pattern = SamplePattern::new([2, 2], 5);
+        let buf = SampleBuffer::new(-3, 2, 4, 3, &pattern, Vec3::ZERO, 0, 0.01, 100.0);
+        let s = buf.sample(4 * 5 + 3); // pixel (1, 1) of the region, its fourth sample
+        let want = pattern.pixel(-2, 3)[3];
+        assert_eq!((s.time, s.lens), (want.time, want.lens));
+        assert_eq!(s.position, want.position + Vec2::new(-2.0, 3.0));
+    }
+
+    #[test]
     fn nearest_hit_wins_and_depth_is_interpolated() {
-        let mut buf = buffer(4, 4);
+        let pattern = SamplePattern::new([4, 4], 0);
+        let mut buf = buffer(&pattern, 4, 4);
         let far = quad_grid(
             [
                 Vec3::new(0.0, 0.0, 5.0),

@@ -78,14 +78,27 @@ impl BicubicPatch {
         BicubicPatch { keys, edges, attr }
     }
 
-    /// Longest raster length of the control rows and columns over all keys.
+    /// Longest raster length of the surface's rows (along u) and columns (along v) over all keys,
+    /// measured through a 5 × 5 lattice of surface points: the control net itself overstates
+    /// the length of curved patches, and so the dice rate.
     pub fn net_lengths(&self, camera: &Camera) -> (f32, f32) {
+        const N: usize = 5;
+        let w: [[f32; 4]; N] = std::array::from_fn(|i| bernstein(i as f32 / (N - 1) as f32).0);
         let mut lu = 0.0f32;
         let mut lv = 0.0f32;
         for net in &self.keys {
-            for k in 0..4 {
-                lu = lu.max(camera.raster_polyline_length(&row(net, k)));
-                lv = lv.max(camera.raster_polyline_length(&column(net, k)));
+            let cols: [[Vec3; 4]; 4] = std::array::from_fn(|i| column(net, i));
+            let mut lattice = [[Vec3::ZERO; N]; N];
+            for (j, wv) in w.iter().enumerate() {
+                let c: [Vec3; 4] = std::array::from_fn(|i| combine(wv, &cols[i]));
+                for (i, wu) in w.iter().enumerate() {
+                    lattice[j][i] = combine(wu, &c);
+                }
+            }
+            for (k, row) in lattice.iter().enumerate() {
+                lu = lu.max(camera.raster_polyline_length(row));
+                let col: [Vec3; N] = std::array::from_fn(|j| lattice[j][k]);
+                lv = lv.max(camera.raster_polyline_length(&col));
             }
         }
         (lu, lv)
