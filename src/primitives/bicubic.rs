@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 
-use super::edge::{EdgeCurve, EdgeRef};
+use super::edge::{split_sides, EdgeCurve, EdgeRef};
 use super::{Attributes, SplitDirection};
 use crate::dicing::{DicedSurface, Grid};
 use crate::scene::camera::Camera;
@@ -136,43 +136,12 @@ impl BicubicPatch {
             b.push(nb);
         }
         let [attr_a, attr_b] = self.attr.split(dir, eye_split);
-        let e = &self.edges;
-        let edges = match dir {
-            SplitDirection::U => {
-                let cut = EdgeCurve::shared(
-                    3,
-                    a.iter().map(|n| column(n, 3)).collect(),
-                    camera,
-                    shading_rate,
-                );
-                [
-                    [
-                        e[0].sub(0.0, 0.5),
-                        cut.clone(),
-                        e[2].sub(0.0, 0.5),
-                        e[3].clone(),
-                    ],
-                    [e[0].sub(0.5, 1.0), e[1].clone(), e[2].sub(0.5, 1.0), cut],
-                ]
-            }
-            SplitDirection::V => {
-                let cut = EdgeCurve::shared(
-                    3,
-                    a.iter().map(|n| row(n, 3)).collect(),
-                    camera,
-                    shading_rate,
-                );
-                [
-                    [
-                        e[0].clone(),
-                        e[1].sub(0.0, 0.5),
-                        cut.clone(),
-                        e[3].sub(0.0, 0.5),
-                    ],
-                    [cut, e[1].sub(0.5, 1.0), e[2].clone(), e[3].sub(0.5, 1.0)],
-                ]
-            }
+        let cut_points = match dir {
+            SplitDirection::U => a.iter().map(|n| column(n, 3)).collect(),
+            SplitDirection::V => a.iter().map(|n| row(n, 3)).collect(),
         };
+        let cut = EdgeCurve::shared(3, cut_points, camera, shading_rate);
+        let edges = split_sides(&self.edges, dir, cut);
         let [ea, eb] = edges;
         [
             BicubicPatch {

@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 
-use super::edge::{EdgeCurve, EdgeRef};
+use super::edge::{split_sides, EdgeCurve, EdgeRef};
 use super::{Attributes, SplitDirection};
 use crate::dicing::{DicedSurface, Grid};
 use crate::scene::camera::Camera;
@@ -104,7 +104,6 @@ impl BilinearPatch {
             None => (None, None),
         };
         let [attr_a, attr_b] = self.attr.split(dir, eye_split);
-        let e = &self.edges;
         let cut_side = match dir {
             SplitDirection::U => SIDES[1],
             SplitDirection::V => SIDES[2],
@@ -117,26 +116,7 @@ impl BilinearPatch {
             camera,
             shading_rate,
         );
-        let [ea, eb] = match dir {
-            SplitDirection::U => [
-                [
-                    e[0].sub(0.0, 0.5),
-                    cut.clone(),
-                    e[2].sub(0.0, 0.5),
-                    e[3].clone(),
-                ],
-                [e[0].sub(0.5, 1.0), e[1].clone(), e[2].sub(0.5, 1.0), cut],
-            ],
-            SplitDirection::V => [
-                [
-                    e[0].clone(),
-                    e[1].sub(0.0, 0.5),
-                    cut.clone(),
-                    e[3].sub(0.0, 0.5),
-                ],
-                [cut, e[1].sub(0.5, 1.0), e[2].clone(), e[3].sub(0.5, 1.0)],
-            ],
-        };
+        let [ea, eb] = split_sides(&self.edges, dir, cut);
         [
             BilinearPatch {
                 keys: a,

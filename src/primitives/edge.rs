@@ -14,6 +14,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use super::SplitDirection;
 use crate::math::pow2_at_least;
 use crate::scene::camera::Camera;
 
@@ -135,6 +136,31 @@ impl EdgeRef {
         ((self.curve.segments as f32) * (self.b - self.a).abs())
             .ceil()
             .max(1.0) as u32
+    }
+}
+
+/// The sides of the two halves of a split in `dir` of a patch with sides `e` (v = 0, u = 1,
+/// v = 1, u = 0): the sides across the cut are halved, and `cut` is the new side both share.
+pub fn split_sides(e: &[EdgeRef; 4], dir: SplitDirection, cut: EdgeRef) -> [[EdgeRef; 4]; 2] {
+    match dir {
+        SplitDirection::U => [
+            [
+                e[0].sub(0.0, 0.5),
+                cut.clone(),
+                e[2].sub(0.0, 0.5),
+                e[3].clone(),
+            ],
+            [e[0].sub(0.5, 1.0), e[1].clone(), e[2].sub(0.5, 1.0), cut],
+        ],
+        SplitDirection::V => [
+            [
+                e[0].clone(),
+                e[1].sub(0.0, 0.5),
+                cut.clone(),
+                e[3].sub(0.0, 0.5),
+            ],
+            [cut, e[1].sub(0.5, 1.0), e[2].clone(), e[3].sub(0.5, 1.0)],
+        ],
     }
 }
 
