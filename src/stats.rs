@@ -74,9 +74,15 @@ impl Stats {
         self.filter_time += o.filter_time;
     }
 
-    /// Shaded micropolygons per second of wall time.
+    /// Shaded micropolygons per second of wall time (the whole bucket phase).
     pub fn micropolygons_per_second(&self) -> f64 {
         self.micropolygons as f64 / self.render_time.as_secs_f64().max(1e-9)
+    }
+
+    /// Micropolygons diced and shaded per second of one thread's dicing and shading time.
+    pub fn shading_rate_per_thread(&self) -> f64 {
+        let t = (self.dice_time + self.shade_time).as_secs_f64();
+        self.micropolygons as f64 / t.max(1e-9)
     }
 }
 
@@ -101,9 +107,10 @@ impl fmt::Display for Stats {
         writeln!(f, "grids           {:>12}", self.grids)?;
         writeln!(
             f,
-            "micropolygons   {:>12}   ({:.2} M/s shaded)",
+            "micropolygons   {:>12}   ({:.2} M/s overall; {:.2} M/s per thread diced and shaded)",
             self.micropolygons,
-            self.micropolygons_per_second() / 1e6
+            self.micropolygons_per_second() / 1e6,
+            self.shading_rate_per_thread() / 1e6
         )?;
         writeln!(
             f,

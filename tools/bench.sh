@@ -91,13 +91,14 @@ for scene in "${scenes[@]}"; do
     cat "$best_log" >&2
     stats_rss="$(sed -n 's/.*peak RSS \([0-9.]*\) MiB.*/\1/p' "$best_log")"
     mpolys="$(awk '/^micropolygons/ { print $2; exit }' "$best_log")"
+    shade_rate="$(sed -n 's/.*; \([0-9.]*\) M\/s per thread diced and shaded.*/\1/p' "$best_log")"
     tests_per="$(sed -n 's/^sample tests.*(\([0-9.]*\) per micropolygon).*/\1/p' "$best_log")"
     render_ms="$(sed -n 's/.*render \([0-9.]*\) ms wall.*/\1/p' "$best_log")"
     rows+=("$(awk -v name="$name" -v wall="$best_wall" -v render_ms="$render_ms" \
-        -v mp="$mpolys" -v tp="$tests_per" -v cores="$cores" -v rss="$max_rss_kib" -v srss="${stats_rss:-0}" 'BEGIN {
+        -v mp="$mpolys" -v sr="$shade_rate" -v tp="$tests_per" -v cores="$cores" -v rss="$max_rss_kib" -v srss="${stats_rss:-0}" 'BEGIN {
             rate = mp / (render_ms / 1000) / 1e6
-            printf "| %-12s | %8.2f | %8.2f | %13d | %9.2f | %9.2f | %9s | %8.1f | %10.1f |",
-                name, wall, render_ms / 1000, mp, rate, rate / cores, tp, rss / 1024, srss
+            printf "| %-12s | %8.2f | %8.2f | %13d | %9.2f | %9.2f | %11s | %9s | %8.1f | %10.1f |",
+                name, wall, render_ms / 1000, mp, rate, rate / cores, sr, tp, rss / 1024, srss
         }')")
 done
 
@@ -105,14 +106,15 @@ echo
 echo "reyes render --res $res --pixel-samples $pixel_samples --shading-rate $shading_rate," \
      "$cores cores ($(uname -m)), best of $runs runs"
 echo
-echo "| scene        |   wall s | render s | micropolygons | Mµpoly/s  | per core  | tests/µp  | RSS MiB  | render RSS |"
-echo "| ------------ | -------- | -------- | ------------- | --------- | --------- | --------- | -------- | ---------- |"
+echo "| scene        |   wall s | render s | micropolygons | Mµpoly/s  | per core  | shade M/s/t | tests/µp  | RSS MiB  | render RSS |"
+echo "| ------------ | -------- | -------- | ------------- | --------- | --------- | ----------- | --------- | -------- | ---------- |"
 for row in "${rows[@]}"; do
     echo "$row"
 done
 echo
 echo "wall s: whole command (load, render, write EXR); render s: the bucket phase, over which"
 echo "Mµpoly/s (shaded micropolygons per second) is measured; per core: divided by nproc = $cores;"
+echo "shade M/s/t: micropolygons diced and shaded per second of one thread's dice + shade time;"
 echo "tests/µp: point-in-micropolygon sample tests per micropolygon; RSS MiB: peak resident set"
 echo "size of the whole command (GNU time when present, else as the renderer reports it); render"
 echo "RSS: the peak the renderer reports at the end of the render, before the EXR is written."
