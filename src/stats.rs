@@ -23,6 +23,8 @@ pub struct Stats {
     pub shaded_vertices: u64,
     /// Point-in-micropolygon tests.
     pub sample_tests: u64,
+    /// Grids a bucket skipped because what it had already sampled hid them.
+    pub grids_occluded: u64,
     /// Micropolygon visits by buckets (a micropolygon near a bucket edge is visited by each
     /// bucket whose samples it may cover).
     pub micropolygon_visits: u64,
@@ -64,6 +66,7 @@ impl Stats {
         self.micropolygons += o.micropolygons;
         self.shaded_vertices += o.shaded_vertices;
         self.sample_tests += o.sample_tests;
+        self.grids_occluded += o.grids_occluded;
         self.micropolygon_visits += o.micropolygon_visits;
         self.displacement_bound_exceeded += o.displacement_bound_exceeded;
         self.buckets += o.buckets;
@@ -104,7 +107,11 @@ impl fmt::Display for Stats {
             self.splits, self.eye_splits
         )?;
         writeln!(f, "culled          {:>12}", self.culled)?;
-        writeln!(f, "grids           {:>12}", self.grids)?;
+        writeln!(
+            f,
+            "grids           {:>12}   ({} bucket visits skipped as hidden)",
+            self.grids, self.grids_occluded
+        )?;
         writeln!(
             f,
             "micropolygons   {:>12}   ({:.2} M/s overall; {:.2} M/s per thread diced and shaded)",

@@ -86,14 +86,15 @@ struct Queue {
 }
 
 impl Queue {
-    /// The primitives (in the order they are to be popped) and grids, in origin order.
-    fn into_sorted(mut self) -> (Vec<Primitive>, Vec<Arc<ShadedGrid>>) {
+    /// The primitives in origin order (the order they are to be popped), and the grids with
+    /// their origins.
+    #[allow(clippy::type_complexity)]
+    fn into_sorted(mut self) -> (Vec<Primitive>, Vec<(Origin, Arc<ShadedGrid>)>) {
         self.primitives
             .sort_unstable_by_key(|(o, _)| std::cmp::Reverse(*o));
-        self.grids.sort_unstable_by_key(|(o, _)| *o);
         (
             self.primitives.into_iter().map(|(_, p)| p).collect(),
-            self.grids.into_iter().map(|(_, g)| g).collect(),
+            self.grids,
         )
     }
 }

@@ -76,19 +76,9 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
         ShadingInterpolation::Smooth => Interpolation::Smooth,
         ShadingInterpolation::Constant => Interpolation::Constant,
     };
-    let sample = |buf: &mut SampleBuffer, g: &ShadedGrid, stats: &mut Stats| {
-        let t = Instant::now();
-        let c = buf.insert_grid(g, interpolation);
-        stats.sample_tests += c.tests;
-        stats.micropolygon_visits += c.micropolygons;
-        stats.hide_time += t.elapsed();
-    };
-    for g in grids {
-        sample(&mut buf, &g, &mut stats);
-        if let Some(g) = Arc::into_inner(g) {
-            shared.memory.free_grid(g.bytes());
-        }
-    }
+    // Grids to sample here: those handed on from earlier buckets and those diced here. They are
+    // sampled once all are known, nearest first, so grids hidden behind them can be skipped.
+    let mut to_sample = grids;
     while let Some(p) = stack.pop() {
         let t = Instant::now();
         let decision = decide(&p, &scene.camera, &shared.dice);
@@ -132,14 +122,29 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
                     }
                 }
                 if (x0, y0) == (bx, by) {
-                    sample(&mut buf, &shaded, &mut stats);
-                }
-                if Arc::into_inner(shaded).is_some() {
+                    to_sample.push((id, shaded));
+                } else if Arc::into_inner(shaded).is_some() {
                     shared.memory.free_grid(bytes);
                 }
             }
         }
     }
+    let t = Instant::now();
+    to_sample
+        .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
+    for (_, g) in to_sample {
+        if buf.occludes(&g.bound, g.depth_min) {
+            stats.grids_occluded += 1;
+        } else {
+            let c = buf.insert_grid(&g, interpolation);
+            stats.sample_tests += c.tests;
+            stats.micropolygon_visits += c.micropolygons;
+        }
+        if let Some(g) = Arc::into_inner(g) {
+            shared.memory.free_grid(g.bytes());
+        }
+    }
+    stats.hide_time += t.elapsed();
     let t = Instant::now();
     let px = shared.layout.pixels(bx, by);
     let block = resolve(
@@ -174,6 +179,7 @@ fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
     let bound = raster
         .iter()
         .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
+    let depth_min = raster.iter().fold(f32::INFINITY, |m, p| m.min(p.z));
     let mut aov = Vec::new();
     if shared.aovs.normal {
         let to_world = glam::Mat3::from_mat4(scene.camera.camera_to_world);
@@ -193,5 +199,6 @@ fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
         aov,
         aov_stride: shared.aovs.stride(),
         bound,
+        depth_min,
     }
 }

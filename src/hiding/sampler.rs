@@ -23,6 +23,8 @@ pub struct ShadedGrid {
     pub aov_stride: usize,
     /// Raster bound of all vertices.
     pub bound: Rect,
+    /// Nearest depth of any vertex.
+    pub depth_min: f32,
 }
 
 impl ShadedGrid {
@@ -166,6 +168,24 @@ impl<'p> SampleBuffer<'p> {
             return (1, 0);
         }
         (a as usize, b as usize)
+    }
+
+    /// Whether every sample in the pixels under `bound` already sees something no farther than
+    /// `depth`: then nothing at `depth` or beyond there can change the image.
+    pub fn occludes(&self, bound: &Rect, depth: f32) -> bool {
+        let region = self.region();
+        if !bound.overlaps(&region) {
+            return true;
+        }
+        let px0 = ((bound.min.x.floor() as i32).max(self.x0) - self.x0) as usize;
+        let py0 = ((bound.min.y.floor() as i32).max(self.y0) - self.y0) as usize;
+        let px1 = ((bound.max.x.floor() as i32 - self.x0) as usize).min(self.width - 1);
+        let py1 = ((bound.max.y.floor() as i32 - self.y0) as usize).min(self.height - 1);
+        (py0..=py1).all(|py| {
+            let first = (py * self.width + px0) * self.spp;
+            let last = (py * self.width + px1 + 1) * self.spp;
+            self.depth[first..last].iter().all(|&z| z <= depth)
+        })
     }
 
     /// Samples every micropolygon of `grid`, keeping the nearest hit per sample.
@@ -414,6 +434,7 @@ mod tests {
             aov: Vec::new(),
             aov_stride: 0,
             bound,
+            depth_min: corners.iter().fold(f32::INFINITY, |m, p| m.min(p.z)),
         }
     }
 
