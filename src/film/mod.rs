@@ -10,8 +10,7 @@ pub mod output;
 
 pub use filter::{Filter, FilterTaps};
 
-/// Most AOV values per pixel the film carries (the world-space normal's three).
-pub const MAX_AOV_VALUES: usize = 3;
+use glam::Vec4;
 
 use crate::hiding::pattern::SamplePattern;
 use crate::hiding::SampleBuffer;
@@ -78,15 +77,9 @@ pub fn resolve(
     let n = width * height;
     let stride = buf.aov_stride;
     let [mx, my] = taps.margin();
-    // Per pixel: weight sum, weighted radiance, weighted coverage, weighted AOVs (fixed size, so
-    // the accumulation is two SIMD multiply-adds).
-    assert!(
-        stride <= MAX_AOV_VALUES,
-        "at most {MAX_AOV_VALUES} AOV values"
-    );
-    let mut acc = vec![[0.0f32; 8]; n];
+    // Per pixel: the weighted sum of its samples' values (radiance, coverage, AOVs, weight).
+    let mut acc = vec![[Vec4::ZERO; 2]; n];
     let mut depth = vec![f32::INFINITY; n];
-    let mut value = [0.0f32; 8];
     let (x1, y1) = (x0 + width as i32, y0 + height as i32);
     for spy in (y0 - my)..(y1 + my) {
         // The output rows and columns this pixel's samples reach.
@@ -102,9 +95,7 @@ pub fn resolve(
             for (i, s) in (base..base + buf.spp).enumerate() {
                 let (wx, wy) = taps.of(first_tap + i);
                 let (wx, wy) = (&wx[kx..kx + cols], &wy[ky..ky + rows]);
-                let (c, z) = (buf.color[s], buf.depth[s]);
-                value[..5].copy_from_slice(&[1.0, c.x, c.y, c.z, f32::from(z.is_finite())]);
-                value[5..5 + stride].copy_from_slice(&buf.aov[s * stride..(s + 1) * stride]);
+                let (value, z) = (&buf.values[s], buf.depth[s]);
                 for (i, &wy) in wy.iter().enumerate() {
                     if wy == 0.0 {
                         continue;
@@ -119,21 +110,20 @@ pub fn resolve(
                         }
                         *nearest = nearest.min(z);
                         let w = wx * wy;
-                        for j in 0..8 {
-                            target[j] += value[j] * w;
-                        }
+                        target[0] += value[0] * w;
+                        target[1] += value[1] * w;
                     }
                 }
             }
         }
     }
     let mut out = Frame::new(width, height, stride);
-    for (t, a) in acc.iter().enumerate() {
-        let inv = if a[0] != 0.0 { 1.0 / a[0] } else { 0.0 };
-        out.rgba[t] = [a[1] * inv, a[2] * inv, a[3] * inv, a[4] * inv];
+    for (t, [main, extra]) in acc.iter().enumerate() {
+        let inv = if extra.w != 0.0 { 1.0 / extra.w } else { 0.0 };
+        out.rgba[t] = (*main * inv).to_array();
         for (o, v) in out.aov[t * stride..(t + 1) * stride]
             .iter_mut()
-            .zip(&a[5..])
+            .zip(extra.to_array())
         {
             *o = v * inv;
         }

@@ -1,6 +1,6 @@
 //! The sample buffer of one bucket and the micropolygon sampler.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
@@ -70,11 +70,11 @@ pub struct SampleBuffer<'p> {
     pub position: Vec<Vec2>,
     /// Depth of the nearest hit (infinity when none).
     pub depth: Vec<f32>,
-    /// Radiance of the nearest hit (the background when none).
-    pub color: Vec<Vec3>,
-    /// AOV values of the nearest hit (`aov_stride` per sample).
-    pub aov: Vec<f32>,
-    /// Values per sample in `aov`.
+    /// What the nearest hit carries, laid out for the film: radiance (r, g, b; the background
+    /// when nothing was hit), coverage (1 or 0), up to three AOV values, and a constant 1 (so
+    /// weighting a sample's values also sums its weight).
+    pub values: Vec<[Vec4; 2]>,
+    /// AOV values per sample in `values` (0 to 3).
     pub aov_stride: usize,
     /// Nearest depth seen (hither).
     near: f32,
@@ -106,6 +106,7 @@ impl<'p> SampleBuffer<'p> {
         near: f32,
         far: f32,
     ) -> SampleBuffer<'p> {
+        assert!(aov_stride <= 3, "a sample carries at most three AOV values");
         let [nx, ny] = pattern.strata();
         let spp = pattern.samples_per_pixel();
         let n = width * height * spp;
@@ -126,8 +127,7 @@ impl<'p> SampleBuffer<'p> {
             position,
             pattern,
             depth: vec![f32::INFINITY; n],
-            color: vec![background; n],
-            aov: vec![0.0; n * aov_stride],
+            values: vec![[background.extend(0.0), Vec4::W]; n],
             aov_stride,
             near,
             far,
@@ -141,6 +141,11 @@ impl<'p> SampleBuffer<'p> {
         let mut sample = self.pattern.pixel(self.x0 + px, self.y0 + py)[s % self.spp];
         sample.position = self.position[s];
         sample
+    }
+
+    /// Radiance seen by sample `s`.
+    pub fn color(&self, s: usize) -> Vec3 {
+        self.values[s][0].truncate()
     }
 
     /// The raster rectangle the region's samples lie in.
@@ -264,21 +269,23 @@ impl<'p> SampleBuffer<'p> {
             return;
         }
         self.depth[s] = z;
-        self.color[s] = match flat {
+        let color = match flat {
             Some(k) => grid.color[k],
             None => {
                 let c = &grid.color;
                 c[v[0]] + (c[v[1]] - c[v[0]]) * b1 + (c[v[2]] - c[v[0]]) * b2
             }
         };
+        let mut extra = Vec4::W;
         let stride = self.aov_stride;
         for c in 0..stride {
             let a = |k: usize| grid.aov[k * stride + c];
-            self.aov[s * stride + c] = match flat {
+            extra[c] = match flat {
                 Some(k) => a(k),
                 None => lerp3(a(v[0]), a(v[1]), a(v[2])),
             };
         }
+        self.values[s] = [color.extend(1.0), extra];
     }
 }
 
@@ -509,7 +516,8 @@ mod tests {
         );
         buf.insert_grid(&near, Interpolation::Smooth);
         buf.insert_grid(&far, Interpolation::Smooth);
-        for ((s, z), c) in buf.position.iter().zip(&buf.depth).zip(&buf.color) {
+        let colors: Vec<Vec3> = (0..buf.depth.len()).map(|s| buf.color(s)).collect();
+        for ((s, z), c) in buf.position.iter().zip(&buf.depth).zip(&colors) {
             if s.x < 2.0 {
                 assert!((z - (1.0 + s.x)).abs() < 1e-4);
                 assert_eq!(*c, Vec3::Y);
