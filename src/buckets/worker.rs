@@ -60,18 +60,6 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
         made += 1;
         (me + 1, made)
     };
-    let sp = shared.layout.sample_pixels(bx, by);
-    let mut buf = SampleBuffer::new(
-        sp.x0,
-        sp.y0,
-        sp.width,
-        sp.height,
-        &shared.pattern,
-        Vec3::from_array(o.background),
-        shared.aovs.stride(),
-        scene.camera.near,
-        scene.camera.far,
-    );
     let interpolation = match o.shading_interpolation {
         ShadingInterpolation::Smooth => Interpolation::Smooth,
         ShadingInterpolation::Constant => Interpolation::Constant,
@@ -129,7 +117,25 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
             }
         }
     }
+    let px = shared.layout.pixels(bx, by);
+    let background = Vec3::from_array(o.background);
+    if to_sample.is_empty() {
+        let block = Frame::background(px.width, px.height, shared.aovs.stride(), background);
+        return (block, stats);
+    }
     let t = Instant::now();
+    let sp = shared.layout.sample_pixels(bx, by);
+    let mut buf = SampleBuffer::new(
+        sp.x0,
+        sp.y0,
+        sp.width,
+        sp.height,
+        &shared.pattern,
+        background,
+        shared.aovs.stride(),
+        scene.camera.near,
+        scene.camera.far,
+    );
     to_sample
         .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
     for (_, g) in to_sample {
@@ -146,7 +152,6 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
     }
     stats.hide_time += t.elapsed();
     let t = Instant::now();
-    let px = shared.layout.pixels(bx, by);
     let block = resolve(
         &buf,
         &shared.taps,

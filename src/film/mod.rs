@@ -10,7 +10,7 @@ pub mod output;
 
 pub use filter::{Filter, FilterTaps};
 
-use glam::Vec4;
+use glam::{Vec3, Vec4};
 
 use crate::hiding::pattern::SamplePattern;
 use crate::hiding::SampleBuffer;
@@ -36,10 +36,15 @@ pub struct Frame {
 impl Frame {
     /// An empty (transparent black, infinitely deep) frame.
     pub fn new(width: usize, height: usize, aov_stride: usize) -> Frame {
+        Frame::background(width, height, aov_stride, Vec3::ZERO)
+    }
+
+    /// A frame where nothing was hit: every pixel sees `background`, with zero coverage.
+    pub fn background(width: usize, height: usize, aov_stride: usize, background: Vec3) -> Frame {
         Frame {
             width,
             height,
-            rgba: vec![[0.0; 4]; width * height],
+            rgba: vec![background.extend(0.0).to_array(); width * height],
             depth: vec![f32::INFINITY; width * height],
             aov: vec![0.0; width * height * aov_stride],
             aov_stride,
@@ -64,7 +69,8 @@ impl Frame {
 /// Filters the samples of `buf` into the pixels `x0..x0+width`, `y0..y0+height`, which must lie
 /// inside `buf` shrunk by the filter's margin. Every sample is splatted onto the pixels it
 /// reaches, with separable weights; a pixel receives its samples in raster order whichever
-/// bucket computes it, so the result does not depend on the bucket size.
+/// bucket computes it, so the result does not depend on the bucket size. A pixel that no hit
+/// reaches is exactly the background with zero coverage, as [`Frame::background`] makes it.
 pub fn resolve(
     buf: &SampleBuffer,
     taps: &FilterTaps,
@@ -118,7 +124,13 @@ pub fn resolve(
         }
     }
     let mut out = Frame::new(width, height, stride);
+    let background = buf.background.extend(0.0).to_array();
     for (t, [main, extra]) in acc.iter().enumerate() {
+        if depth[t] == f32::INFINITY {
+            // No hit reached this pixel: exactly the background, as an empty bucket gives.
+            out.rgba[t] = background;
+            continue;
+        }
         let inv = if extra.w != 0.0 { 1.0 / extra.w } else { 0.0 };
         out.rgba[t] = (*main * inv).to_array();
         for (o, v) in out.aov[t * stride..(t + 1) * stride]

@@ -76,6 +76,8 @@ pub struct SampleBuffer<'p> {
     pub values: Vec<[Vec4; 2]>,
     /// AOV values per sample in `values` (0 to 3).
     pub aov_stride: usize,
+    /// What a sample that hits nothing sees.
+    pub background: Vec3,
     /// Nearest depth seen (hither).
     near: f32,
     /// Farthest depth seen (yon).
@@ -129,6 +131,7 @@ impl<'p> SampleBuffer<'p> {
             depth: vec![f32::INFINITY; n],
             values: vec![[background.extend(0.0), Vec4::W]; n],
             aov_stride,
+            background,
             near,
             far,
         }
