@@ -58,7 +58,10 @@ fn image_does_not_depend_on_buckets_threads_or_filter_reach() {
     ];
     let mut failures = Vec::new();
     for (kind, width) in filters {
-        let desc = teapot(kind, width);
+        let mut desc = teapot(kind, width);
+        // A background that is not black: pixels no hit reaches must match it exactly however
+        // the buckets fall (an empty bucket writes it without filtering).
+        desc.options.background = [0.2, 0.3, 0.45];
         let reference = render_with(&desc, 16, 1);
         let covered = reference.rgba.iter().filter(|p| p[3] > 0.0).count();
         assert!(
