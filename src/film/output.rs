@@ -3,8 +3,8 @@
 use std::path::Path;
 
 use exr::prelude::{
-    AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
-    WritableImage,
+    AnyChannel, AnyChannels, Blocks, Compression, Encoding, FlatSamples, Image, Layer,
+    LayerAttributes, LineOrder, SmallVec, WritableImage,
 };
 
 use super::Frame;
@@ -96,13 +96,17 @@ fn write_exr(frame: &Frame, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
     let layer = Layer::new(
         (frame.width, frame.height),
         LayerAttributes::default(),
-        Encoding::FAST_LOSSLESS,
+        // ZIP over 16 scanlines (OpenEXR's usual choice for renders), blocks stored in order, so
+        // compressing in parallel still gives the same file for the same image.
+        Encoding {
+            compression: Compression::ZIP16,
+            blocks: Blocks::ScanLines,
+            line_order: LineOrder::Increasing,
+        },
         AnyChannels::sort(list),
     );
-    // Sequential writing keeps the file's block order, so equal images give equal files.
     Image::from_layer(layer)
         .write()
-        .non_parallel()
         .to_file(path)
         .map_err(|e| OutputError::Exr {
             path: path.display().to_string(),
