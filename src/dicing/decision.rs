@@ -25,6 +25,11 @@ pub enum Decision {
     },
 }
 
+/// Most splits from an input primitive to a grid. Parameter ranges halve at each split, so 48
+/// splits leave pieces 2⁻²⁴ of a patch across in both directions: a primitive still too big
+/// then is degenerate (or absurdly large) and is culled rather than split forever.
+pub const MAX_SPLIT_DEPTH: u8 = 48;
+
 /// The settings the decision depends on.
 #[derive(Debug, Clone)]
 pub struct DiceSettings {
@@ -50,6 +55,10 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
         return Decision::Cull;
     }
     let attr = prim.attributes();
+    if attr.splits >= MAX_SPLIT_DEPTH || camera.outside_view_volume(&bound, &settings.sample_region)
+    {
+        return Decision::Cull;
+    }
     let raster = if attr.displacement_bound > 0.0 {
         camera.raster_bound(&bound.corners())
     } else {
@@ -59,7 +68,10 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
         if u32::from(attr.eye_splits) >= settings.eye_split_limit {
             return Decision::Cull;
         }
-        let direction = if attr.eye_splits % 2 == 0 {
+        // Cut across the direction in which depth changes most, which separates the part in
+        // front of the eye from the part behind it fastest.
+        let (du, dv) = prim.depth_variation();
+        let direction = if du >= dv {
             SplitDirection::U
         } else {
             SplitDirection::V
@@ -172,6 +184,17 @@ mod tests {
             }
         }
         assert!(diced > 0, "the part in front of the eye is kept");
+    }
+
+    #[test]
+    fn splitting_stops_at_the_depth_limit() {
+        let cam = Camera::test_perspective(100, 100, 90.0);
+        let mut p = quad(&cam, 5.0, 5.0, 1.0);
+        match &mut p {
+            Primitive::Bilinear(b) => b.attr.splits = MAX_SPLIT_DEPTH,
+            Primitive::Bicubic(_) => unreachable!(),
+        }
+        assert_eq!(decide(&p, &cam, &settings(100.0, 100.0)), Decision::Cull);
     }
 
     #[test]

@@ -7,5 +7,5 @@
 mod decision;
 mod grid;
 
-pub use decision::{decide, Decision, DiceSettings};
+pub use decision::{decide, Decision, DiceSettings, MAX_SPLIT_DEPTH};
 pub use grid::{DicedSurface, Grid};

@@ -44,6 +44,9 @@ pub struct Attributes {
     pub st: [Vec2; 4],
     /// How many times it has been split for crossing the eye plane.
     pub eye_splits: u8,
+    /// How many times it has been split in all (a primitive past
+    /// [`crate::dicing::MAX_SPLIT_DEPTH`] is culled, so no input can split forever).
+    pub splits: u8,
     /// Whether dPdu × dPdv points inwards (the object transform mirrors space).
     pub flip_normals: bool,
     /// How far displacement may move the surface, in camera-space units.
@@ -58,6 +61,7 @@ impl Attributes {
             uv,
             st,
             eye_splits: 0,
+            splits: 0,
             flip_normals,
             displacement_bound: 0.0,
         }
@@ -73,6 +77,8 @@ impl Attributes {
         let mut b = self.clone();
         a.eye_splits = eye_splits;
         b.eye_splits = eye_splits;
+        a.splits = self.splits.saturating_add(1);
+        b.splits = a.splits;
         match dir {
             SplitDirection::U => {
                 let um = 0.5 * (u0 + u1);
@@ -133,6 +139,29 @@ impl Primitive {
             Primitive::Bicubic(p) => p.net_lengths(camera),
             Primitive::Bilinear(p) => p.net_lengths(camera),
         }
+    }
+
+    /// How much depth (camera z) changes along u and along v over the control net of the first
+    /// motion key: the larger says which way an eye split should cut.
+    pub fn depth_variation(&self) -> (f32, f32) {
+        let (points, n): (&[Vec3], usize) = match self {
+            Primitive::Bicubic(p) => (&p.keys[0], 4),
+            Primitive::Bilinear(p) => (&p.keys[0], 2),
+        };
+        let z = |i: usize, j: usize| points[j * n + i].z;
+        let range = |f: &dyn Fn(usize) -> f32| {
+            let (lo, hi) = (0..n).fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), k| {
+                (lo.min(f(k)), hi.max(f(k)))
+            });
+            hi - lo
+        };
+        let mut du = 0.0f32;
+        let mut dv = 0.0f32;
+        for k in 0..n {
+            du = du.max(range(&|i| z(i, k)));
+            dv = dv.max(range(&|j| z(k, j)));
+        }
+        (du, dv)
     }
 
     /// The shared edges of the four sides: v = 0, u = 1, v = 1, u = 0.

@@ -161,6 +161,35 @@ impl Camera {
         }
     }
 
+    /// Whether a camera-space bound lies wholly outside the perspective view volume through the
+    /// raster rectangle `region` (one of its side planes, through the eye, has the whole box on
+    /// its outer side). Unlike a raster bound this needs no projection, so it also culls pieces
+    /// that cross the eye plane.
+    pub fn outside_view_volume(&self, b: &Bound3, region: &Rect) -> bool {
+        let Projection::Perspective { focal_px } = self.projection else {
+            return false;
+        };
+        let cx = 0.5 * self.resolution[0] as f32;
+        let cy = 0.5 * self.resolution[1] as f32;
+        let (left, right) = (
+            (region.min.x - cx) / focal_px,
+            (region.max.x - cx) / focal_px,
+        );
+        let (top, bottom) = (
+            (region.min.y - cy) / focal_px,
+            (region.max.y - cy) / focal_px,
+        );
+        // The least value over the box of a·x + c·z (or a·y + c·z).
+        let least = |a: f32, lo: f32, hi: f32, c: f32| {
+            (a * lo).min(a * hi) + (c * b.min.z).min(c * b.max.z)
+        };
+        // Outside x ≤ right·z, x ≥ left·z, y ≤ bottom·z, y ≥ top·z.
+        least(1.0, b.min.x, b.max.x, -right) > 0.0
+            || least(-1.0, b.min.x, b.max.x, left) > 0.0
+            || least(1.0, b.min.y, b.max.y, -bottom) > 0.0
+            || least(-1.0, b.min.y, b.max.y, top) > 0.0
+    }
+
     /// Whether a camera-space bound is wholly outside the clipping depths.
     pub fn depth_culled(&self, b: &Bound3) -> bool {
         b.max.z < self.near || b.min.z > self.far
@@ -202,6 +231,33 @@ mod tests {
                 .transform_point3(Vec3::new(1.0, 0.0, -2.0)),
         );
         assert!((right.x - 125.0).abs() < 1e-4, "{right}");
+    }
+
+    #[test]
+    fn view_volume_culls_boxes_beside_it_even_across_the_eye_plane() {
+        let cam = Camera::test_perspective(100, 100, 90.0);
+        let region = Rect {
+            min: Vec2::ZERO,
+            max: Vec2::new(100.0, 100.0),
+        };
+        let bx = |min: Vec3, max: Vec3| Bound3 { min, max };
+        // In front, inside.
+        assert!(!cam.outside_view_volume(&bx(Vec3::new(-1.0, -1.0, 4.0), Vec3::ONE * 5.0), &region));
+        // Crossing the eye plane well to the right (x > z everywhere it is in front).
+        assert!(cam.outside_view_volume(
+            &bx(Vec3::new(3.0, -1.0, -1.0), Vec3::new(4.0, 1.0, 2.0)),
+            &region
+        ));
+        // Crossing the eye plane and reaching into the view: kept.
+        assert!(!cam.outside_view_volume(
+            &bx(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 2.0)),
+            &region
+        ));
+        // Below: y > z everywhere.
+        assert!(cam.outside_view_volume(
+            &bx(Vec3::new(-9.0, 3.0, 0.5), Vec3::new(9.0, 4.0, 2.0)),
+            &region
+        ));
     }
 
     #[test]
