@@ -9,7 +9,9 @@
 
 pub mod defaults;
 pub mod error;
+pub mod gltf;
 pub mod native;
+pub mod obj;
 pub mod patches;
 pub mod scene;
 
@@ -42,8 +44,8 @@ pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
     match ext.as_deref() {
         Some("json") => native::read(path),
         Some("bpt") => Ok(patches::patch_scene(patches::read_bpt(path)?, path)),
-        Some("gltf" | "glb") => Err(unsupported("glTF")),
-        Some("obj") => Err(unsupported("OBJ")),
+        Some("gltf" | "glb") => gltf::read(path),
+        Some("obj") => obj::read(path),
         Some("usd" | "usda" | "usdc" | "usdz") => Err(unsupported("USD")),
         Some(_) => Err(unrecognised()),
         None => {
