@@ -25,15 +25,7 @@ pub(super) fn first_bucket(
     min_y: usize,
 ) -> Option<usize> {
     let cols = shared.layout.columns;
-    let bound = p.bound();
-    let corners;
-    let hull: &[Vec3] = if p.attributes().displacement_bound > 0.0 {
-        corners = bound.corners();
-        &corners
-    } else {
-        p.hull()
-    };
-    match shared.scene.camera.raster_bound(hull) {
+    match p.raster_bound(&shared.scene.camera) {
         Some(r) => shared
             .layout
             .touched(&r, min_x, min_y)

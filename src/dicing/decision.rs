@@ -59,12 +59,7 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
     {
         return Decision::Cull;
     }
-    let raster = if attr.displacement_bound > 0.0 {
-        camera.raster_bound(&bound.corners())
-    } else {
-        camera.raster_bound(prim.hull())
-    };
-    let Some(raster) = raster else {
+    let Some(raster) = prim.raster_bound(camera) else {
         if u32::from(attr.eye_splits) >= settings.eye_split_limit {
             return Decision::Cull;
         }

@@ -132,6 +132,16 @@ impl Primitive {
         Bound3::from_points(self.hull()).expanded(self.attributes().displacement_bound)
     }
 
+    /// Raster bound of everything the primitive may cover (its hull, or its bound's corners when
+    /// displacement may move it), or `None` when part of it is on or behind the eye plane.
+    pub fn raster_bound(&self, camera: &Camera) -> Option<crate::math::Rect> {
+        if self.attributes().displacement_bound > 0.0 {
+            camera.raster_bound(&self.bound().corners())
+        } else {
+            camera.raster_bound(self.hull())
+        }
+    }
+
     /// Longest raster length of the control net's rows (along u) and columns (along v), over
     /// all motion keys: what the dice rates are estimated from.
     pub fn net_lengths(&self, camera: &Camera) -> (f32, f32) {
