@@ -1,15 +1,816 @@
 //! glTF 2.0 (.gltf, .glb) → scene description.
+//!
+//! What is read:
+//! - **Geometry**: the chosen scene's node hierarchy (each node's `matrix` or TRS, composed
+//!   parent · child) gives one [`Object`] per mesh primitive, named `node/mesh/primitive-index`
+//!   (a missing name is written `node<i>` or `mesh<i>`). TRIANGLES, TRIANGLE_STRIP and
+//!   TRIANGLE_FAN primitives, indexed or not, become triangle [`Primitive::PolygonMesh`]es (strip
+//!   winding alternates as the glTF specification says so every triangle keeps the same facing;
+//!   triangles that repeat a vertex, as strip stitching makes, are dropped). POINTS and LINES
+//!   modes are skipped with a warning. The transform is one static sample at time 0; animation,
+//!   skins and morph targets are ignored (with a warning).
+//! - **Normals**: `NORMAL` when present; otherwise per-vertex area-weighted face normals. For an
+//!   indexed primitive that is a smooth normal; a non-indexed TRIANGLES primitive shares no
+//!   vertices, so each vertex gets its own triangle's normal (flat shading).
+//! - **Texture coordinates**: `TEXCOORD_0` is stored as `st` exactly as glTF gives it, that is
+//!   `(u, v)` with `v = 0` at the *top* of the image (glTF's convention, not RenderMan's).
+//! - **Materials**: one [`Material`] per glTF material used: metallic-roughness with base colour,
+//!   metallic, roughness and emissive (`emissiveFactor` × `KHR_materials_emissive_strength`);
+//!   opacity is the base colour's alpha under `alphaMode: BLEND`, else 1. Textures are ignored
+//!   (one warning per texture kind). A primitive without a material gets `material: None`.
+//! - **Camera**: the first camera met walking the hierarchy depth-first; it keeps its vertical
+//!   field of view (its `aspectRatio` is ignored) and an infinite `zfar` becomes [`INFINITE_FAR`].
+//!   Without one, [`defaults::auto_camera`] frames the geometry.
+//! - **Lights**: `KHR_lights_punctual` lights on nodes, converted as Blender's importer does:
+//!   point and spot `power_w = intensity (cd) · 4π / 683`, directional `irradiance = intensity
+//!   (lux) / 683`; they shine down the node's −Z. Without any, [`defaults::default_lights`].
+//!
+//! Required extensions other than `KHR_lights_punctual`, `KHR_materials_emissive_strength`,
+//! `KHR_texture_transform` and the shading-only `KHR_materials_*` make the file an error; used
+//! extensions that are not implemented give a warning. Every problem in the file (bad container,
+//! bad JSON, a buffer that cannot be loaded, an accessor out of range, an index past the vertex
+//! count, a position that is not finite) is an [`ImportError`] naming the file and a location.
 
+use std::collections::HashMap;
 use std::path::Path;
 
-use crate::scene::SceneDescription;
+use glam::{Mat4, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::Mode;
+
+use crate::defaults;
+use crate::scene::{
+    static_samples, Camera, Light, Material, MaterialModel, Object, Options, Primitive, Projection,
+    SceneDescription,
+};
 use crate::ImportError;
 
-/// Reads a glTF file into a scene description.
+/// Far clipping distance, in metres, given to a perspective camera whose `zfar` is infinite.
+pub const INFINITE_FAR: f32 = 1.0e6;
+
+/// Luminous efficacy used to turn photometric glTF light units into watts (lm/W), as Blender's
+/// glTF importer does.
+pub const LUMENS_PER_WATT: f32 = 683.0;
+
+/// Which scene and camera of a glTF file to read.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GltfOptions {
+    /// Index into the file's `scenes`; `None`: the default scene, else scene 0.
+    pub scene: Option<usize>,
+    /// Index into the file's `cameras`, placed by the first node of the scene that uses it;
+    /// `None`: the first camera node met walking the scene depth-first.
+    pub camera: Option<usize>,
+}
+
+/// Reads a glTF file (its default scene, else scene 0) into a scene description; warnings are
+/// dropped (see [`read_with_warnings`]).
 pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {
-    Err(ImportError::Invalid {
+    read_scene(path, None)
+}
+
+/// Reads scene `scene_index` of a glTF file (`None`: the default scene, else scene 0) into a
+/// scene description; warnings are dropped.
+pub fn read_scene(
+    path: &Path,
+    scene_index: Option<usize>,
+) -> Result<SceneDescription, ImportError> {
+    let options = GltfOptions {
+        scene: scene_index,
+        camera: None,
+    };
+    read_with_options(path, &options).map(|(scene, _)| scene)
+}
+
+/// Like [`read`], also returning the warnings: what the file holds that is skipped or ignored
+/// (points and lines, empty meshes, textures, animation, skins, unknown extensions).
+pub fn read_with_warnings(path: &Path) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    read_with_options(path, &GltfOptions::default())
+}
+
+/// Reads the scene and camera `options` choose, returning the scene description and the
+/// warnings (see [`read_with_warnings`]).
+pub fn read_with_options(
+    path: &Path,
+    options: &GltfOptions,
+) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    let bytes = std::fs::read(path).map_err(|source| ImportError::Io {
         path: path.to_path_buf(),
-        location: "file format".to_string(),
-        message: "glTF files are not supported yet".to_string(),
-    })
+        source,
+    })?;
+    let mut reader = Reader {
+        path,
+        warnings: Vec::new(),
+    };
+    // The gltf crate checks its accessors but may still panic on data it does not expect; the
+    // reader checks everything it uses first, and this turns anything left into an error.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        reader.read(&bytes, options)
+    }));
+    match result {
+        Ok(Ok(scene)) => Ok((scene, reader.warnings)),
+        Ok(Err(e)) => Err(e),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unexpected data".to_string());
+            Err(ImportError::Invalid {
+                path: path.to_path_buf(),
+                location: "file".to_string(),
+                message: format!("the glTF data could not be read: {what}"),
+            })
+        }
+    }
+}
+
+/// Extensions this reader implements.
+const IMPLEMENTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+
+/// Whether a required extension can be ignored without changing the geometry or placement.
+fn tolerated_extension(name: &str) -> bool {
+    IMPLEMENTED_EXTENSIONS.contains(&name)
+        || name == "KHR_texture_transform"
+        || name.starts_with("KHR_materials_")
+}
+
+/// The state of one file being read.
+struct Reader<'p> {
+    path: &'p Path,
+    warnings: Vec<String>,
+}
+
+/// A node met walking the hierarchy, with its world matrix.
+struct Placed<'a> {
+    node: gltf::Node<'a>,
+    world: Mat4,
+}
+
+impl Reader<'_> {
+    fn invalid(&self, location: impl Into<String>, message: impl Into<String>) -> ImportError {
+        ImportError::Invalid {
+            path: self.path.to_path_buf(),
+            location: location.into(),
+            message: message.into(),
+        }
+    }
+
+    fn map_gltf_error(&self, error: gltf::Error) -> ImportError {
+        match error {
+            gltf::Error::Io(source) => ImportError::Io {
+                path: self.path.to_path_buf(),
+                source,
+            },
+            gltf::Error::Binary(e) => self.invalid("GLB container", e.to_string()),
+            gltf::Error::Deserialize(e) => self.invalid("JSON", e.to_string()),
+            gltf::Error::Validation(errors) => {
+                let location = errors
+                    .first()
+                    .map_or_else(|| "JSON".to_string(), |(p, _)| p.to_string());
+                let message = errors
+                    .iter()
+                    .map(|(p, e)| format!("{p}: {e}"))
+                    .collect::<Vec<_>>()
+                    .join("; ");
+                self.invalid(location, format!("invalid glTF: {message}"))
+            }
+            other => self.invalid("file", other.to_string()),
+        }
+    }
+
+    fn read(
+        &mut self,
+        bytes: &[u8],
+        choice: &GltfOptions,
+    ) -> Result<SceneDescription, ImportError> {
+        let gltf::Gltf { document, mut blob } =
+            gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| self.map_gltf_error(e))?;
+        let mut root = document.into_json();
+
+        // Extensions: refuse what would change the geometry, warn about what is ignored.
+        let unsupported: Vec<&String> = root
+            .extensions_required
+            .iter()
+            .filter(|e| !tolerated_extension(e))
+            .collect();
+        if !unsupported.is_empty() {
+            let names: Vec<&str> = unsupported.iter().map(|s| s.as_str()).collect();
+            return Err(self.invalid(
+                "extensionsRequired",
+                format!(
+                    "the file requires unsupported glTF extensions: {}",
+                    names.join(", ")
+                ),
+            ));
+        }
+        for name in &root.extensions_used {
+            if !IMPLEMENTED_EXTENSIONS.contains(&name.as_str()) {
+                self.warnings.push(format!(
+                    "glTF extension {name} is not supported and is ignored"
+                ));
+            }
+        }
+        // The tolerated extensions are accepted here; the gltf crate would refuse some of them.
+        root.extensions_required.clear();
+        let document = gltf::Document::from_json(root).map_err(|e| self.map_gltf_error(e))?;
+
+        // Buffers, one by one so that a failure names the buffer and its file.
+        let base = self.path.parent();
+        let mut buffers = Vec::new();
+        for buffer in document.buffers() {
+            let location = format!("buffers[{}]", buffer.index());
+            let what = match buffer.source() {
+                gltf::buffer::Source::Bin => "the GLB binary chunk".to_string(),
+                gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                    "its data: URI".to_string()
+                }
+                gltf::buffer::Source::Uri(uri) => format!("\"{uri}\""),
+            };
+            let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), base, &mut blob)
+                .map_err(|e| {
+                self.invalid(location.as_str(), format!("cannot load {what}: {e}"))
+            })?;
+            if data.len() < buffer.length() {
+                return Err(self.invalid(
+                    location,
+                    format!(
+                        "{what} holds {} bytes but the buffer is declared {} bytes long",
+                        data.len(),
+                        buffer.length()
+                    ),
+                ));
+            }
+            buffers.push(data);
+        }
+
+        // The scene and its nodes.
+        let placed = self.walk_scene(&document, choice.scene)?;
+
+        // Geometry and materials.
+        let mut objects = Vec::new();
+        let mut materials = Vec::new();
+        let mut material_map: HashMap<usize, usize> = HashMap::new();
+        let mut texture_kinds: Vec<&'static str> = Vec::new();
+        let mut skin_warned = false;
+        for p in &placed {
+            let Some(mesh) = p.node.mesh() else {
+                continue;
+            };
+            if p.node.skin().is_some() && !skin_warned {
+                skin_warned = true;
+                self.warnings
+                    .push("skins are ignored: skinned meshes are drawn in their bind pose".into());
+            }
+            let node_name = p
+                .node
+                .name()
+                .map_or_else(|| format!("node{}", p.node.index()), str::to_string);
+            let mesh_name = mesh
+                .name()
+                .map_or_else(|| format!("mesh{}", mesh.index()), str::to_string);
+            for primitive in mesh.primitives() {
+                let location =
+                    format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
+                let Some(geometry) = self.read_primitive(&primitive, &buffers, &location)? else {
+                    continue;
+                };
+                let material = primitive.material().index().map(|index| {
+                    *material_map.entry(index).or_insert_with(|| {
+                        materials.push(convert_material(&primitive.material(), &mut texture_kinds));
+                        materials.len() - 1
+                    })
+                });
+                objects.push(Object {
+                    name: format!("{node_name}/{mesh_name}/{}", primitive.index()),
+                    material,
+                    object_to_world: static_samples(p.world),
+                    primitive: geometry,
+                });
+            }
+        }
+        for kind in texture_kinds {
+            self.warnings
+                .push(format!("{kind} textures are ignored; the factors are used"));
+        }
+        if document.animations().next().is_some() {
+            self.warnings
+                .push("animations are ignored: the scene is read at rest".into());
+        }
+
+        let options = Options::default();
+        let bound = defaults::world_bound(&objects);
+        let camera_node = match choice.camera {
+            None => placed.iter().find(|p| p.node.camera().is_some()),
+            Some(i) => Some(
+                placed
+                    .iter()
+                    .find(|p| p.node.camera().is_some_and(|c| c.index() == i))
+                    .ok_or_else(|| {
+                        self.invalid(
+                            format!("cameras[{i}]"),
+                            "the camera asked for is not used by any node of the scene",
+                        )
+                    })?,
+            ),
+        };
+        let camera = match camera_node {
+            Some(p) => self.convert_camera(p)?,
+            None => {
+                let (min, max) = bound.unwrap_or((Vec3::ZERO, Vec3::ZERO));
+                let aspect = options.resolution[0] as f32 / options.resolution[1] as f32;
+                defaults::auto_camera(min, max, aspect)
+            }
+        };
+        let mut lights: Vec<Light> = placed
+            .iter()
+            .filter_map(|p| p.node.light().map(|l| convert_light(&l, p.world)))
+            .collect();
+        if lights.is_empty() {
+            lights = defaults::default_lights();
+        }
+        Ok(SceneDescription {
+            options,
+            camera,
+            lights,
+            materials,
+            objects,
+        })
+    }
+
+    /// The nodes of the chosen scene in depth-first order, each with its world matrix.
+    fn walk_scene<'a>(
+        &mut self,
+        document: &'a gltf::Document,
+        scene_index: Option<usize>,
+    ) -> Result<Vec<Placed<'a>>, ImportError> {
+        let roots: Vec<gltf::Node<'a>> = match scene_index {
+            Some(i) => match document.scenes().nth(i) {
+                Some(scene) => scene.nodes().collect(),
+                None => {
+                    return Err(self.invalid(
+                        "scenes",
+                        format!(
+                            "scene {i} was asked for but the file has {} scenes",
+                            document.scenes().len()
+                        ),
+                    ))
+                }
+            },
+            None => match document
+                .default_scene()
+                .or_else(|| document.scenes().next())
+            {
+                Some(scene) => scene.nodes().collect(),
+                None => {
+                    // No scene: every node that is nobody's child.
+                    let mut is_child = vec![false; document.nodes().len()];
+                    for node in document.nodes() {
+                        for child in node.children() {
+                            is_child[child.index()] = true;
+                        }
+                    }
+                    if document.nodes().len() > 0 {
+                        self.warnings
+                            .push("the file has no scene: all root nodes are read".into());
+                    }
+                    document.nodes().filter(|n| !is_child[n.index()]).collect()
+                }
+            },
+        };
+        let mut placed = Vec::new();
+        let mut ancestors = Vec::new();
+        for root in roots {
+            self.walk_node(root, Mat4::IDENTITY, &mut ancestors, &mut placed)?;
+        }
+        Ok(placed)
+    }
+
+    fn walk_node<'a>(
+        &mut self,
+        node: gltf::Node<'a>,
+        parent: Mat4,
+        ancestors: &mut Vec<usize>,
+        placed: &mut Vec<Placed<'a>>,
+    ) -> Result<(), ImportError> {
+        let index = node.index();
+        if ancestors.contains(&index) {
+            return Err(self.invalid(
+                format!("nodes[{index}]"),
+                "the node hierarchy has a cycle: the node is its own ancestor",
+            ));
+        }
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !local.is_finite() {
+            return Err(self.invalid(
+                format!("nodes[{index}]"),
+                "the node's transform is not finite",
+            ));
+        }
+        let world = parent * local;
+        ancestors.push(index);
+        let children: Vec<gltf::Node<'a>> = node.children().collect();
+        placed.push(Placed { node, world });
+        for child in children {
+            self.walk_node(child, world, ancestors, placed)?;
+        }
+        ancestors.pop();
+        Ok(())
+    }
+
+    /// Checks that an accessor has one of the allowed shapes and can be read safely.
+    fn check_accessor(
+        &self,
+        accessor: &gltf::Accessor,
+        location: &str,
+        dimensions: Dimensions,
+        types: &[DataType],
+        expected_count: Option<usize>,
+    ) -> Result<(), ImportError> {
+        let here = format!("{location} (accessors[{}])", accessor.index());
+        if accessor.dimensions() != dimensions || !types.contains(&accessor.data_type()) {
+            return Err(self.invalid(
+                here,
+                format!(
+                    "expected a {dimensions:?} of {types:?}, found a {:?} of {:?}",
+                    accessor.dimensions(),
+                    accessor.data_type()
+                ),
+            ));
+        }
+        if accessor.count() == 0 {
+            return Err(self.invalid(here, "the accessor has no elements"));
+        }
+        if let Some(n) = expected_count {
+            if accessor.count() != n {
+                return Err(self.invalid(
+                    here,
+                    format!(
+                        "the accessor has {} elements but the primitive has {n} vertices",
+                        accessor.count()
+                    ),
+                ));
+            }
+        }
+        if accessor.view().is_none() && accessor.sparse().is_none() {
+            // All zeros by the specification; the gltf crate cannot read that.
+            return Err(self.invalid(here, "accessors without a buffer view are not supported"));
+        }
+        if let Some(view) = accessor.view() {
+            if let Some(stride) = view.stride() {
+                if stride < accessor.size() {
+                    return Err(self.invalid(
+                        here,
+                        format!(
+                            "the buffer view's stride {stride} is smaller than an element ({} bytes)",
+                            accessor.size()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One primitive as a triangle mesh, `None` (with a warning) when it is skipped.
+    fn read_primitive(
+        &mut self,
+        primitive: &gltf::Primitive,
+        buffers: &[gltf::buffer::Data],
+        location: &str,
+    ) -> Result<Option<Primitive>, ImportError> {
+        let mode = primitive.mode();
+        match mode {
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip => {
+                self.warnings.push(format!(
+                    "{location}: {mode:?} primitives are not rendered and are skipped"
+                ));
+                return Ok(None);
+            }
+        }
+        if primitive.morph_targets().next().is_some() {
+            self.warnings.push(format!(
+                "{location}: morph targets are ignored; the base shape is used"
+            ));
+        }
+        let Some(position_accessor) = primitive.get(&gltf::Semantic::Positions) else {
+            self.warnings.push(format!(
+                "{location}: the primitive has no POSITION and is skipped"
+            ));
+            return Ok(None);
+        };
+        if position_accessor.count() == 0 {
+            self.warnings
+                .push(format!("{location}: the primitive is empty and is skipped"));
+            return Ok(None);
+        }
+        let path = self.path;
+        let out_of_range = |what: &str, accessor: &gltf::Accessor| ImportError::Invalid {
+            path: path.to_path_buf(),
+            location: format!("{location}.{what} (accessors[{}])", accessor.index()),
+            message: "the accessor reaches past the end of its buffer view or buffer".to_string(),
+        };
+        let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+
+        let positions_at = format!("{location}.attributes.POSITION");
+        self.check_accessor(
+            &position_accessor,
+            &positions_at,
+            Dimensions::Vec3,
+            &[DataType::F32],
+            None,
+        )?;
+        let points: Vec<Vec3> = reader
+            .read_positions()
+            .ok_or_else(|| out_of_range("attributes.POSITION", &position_accessor))?
+            .map(Vec3::from)
+            .collect();
+        let n = position_accessor.count();
+        if points.len() != n {
+            return Err(out_of_range("attributes.POSITION", &position_accessor));
+        }
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            return Err(self.invalid(
+                positions_at,
+                format!("position {i} is not finite: {}", points[i]),
+            ));
+        }
+
+        let vertex_list: Vec<u32> = match primitive.indices() {
+            Some(accessor) => {
+                self.check_accessor(
+                    &accessor,
+                    &format!("{location}.indices"),
+                    Dimensions::Scalar,
+                    &[DataType::U8, DataType::U16, DataType::U32],
+                    None,
+                )?;
+                let indices: Vec<u32> = reader
+                    .read_indices()
+                    .ok_or_else(|| out_of_range("indices", &accessor))?
+                    .into_u32()
+                    .collect();
+                if indices.len() != accessor.count() {
+                    return Err(out_of_range("indices", &accessor));
+                }
+                if let Some(k) = indices.iter().position(|&i| i as usize >= n) {
+                    return Err(self.invalid(
+                        format!("{location}.indices (accessors[{}])", accessor.index()),
+                        format!(
+                            "index {k} is {} but the primitive has only {n} vertices",
+                            indices[k]
+                        ),
+                    ));
+                }
+                indices
+            }
+            None => (0..n as u32).collect(),
+        };
+        let face_vertex_indices = triangulate(mode, &vertex_list);
+        if mode == Mode::Triangles && vertex_list.len() % 3 != 0 {
+            self.warnings.push(format!(
+                "{location}: {} vertices do not make whole triangles; the last {} are ignored",
+                vertex_list.len(),
+                vertex_list.len() % 3
+            ));
+        }
+        if face_vertex_indices.is_empty() {
+            self.warnings.push(format!(
+                "{location}: the primitive has no triangles and is skipped"
+            ));
+            return Ok(None);
+        }
+
+        let normals = match primitive.get(&gltf::Semantic::Normals) {
+            Some(accessor) => {
+                self.check_accessor(
+                    &accessor,
+                    &format!("{location}.attributes.NORMAL"),
+                    Dimensions::Vec3,
+                    &[DataType::F32],
+                    Some(n),
+                )?;
+                let normals: Vec<Vec3> = reader
+                    .read_normals()
+                    .ok_or_else(|| out_of_range("attributes.NORMAL", &accessor))?
+                    .map(Vec3::from)
+                    .collect();
+                if normals.len() != n {
+                    return Err(out_of_range("attributes.NORMAL", &accessor));
+                }
+                if let Some(i) = normals.iter().position(|v| !v.is_finite()) {
+                    return Err(self.invalid(
+                        format!("{location}.attributes.NORMAL"),
+                        format!("normal {i} is not finite"),
+                    ));
+                }
+                normals
+            }
+            None => vertex_normals(&points, &face_vertex_indices),
+        };
+
+        let st = match primitive.get(&gltf::Semantic::TexCoords(0)) {
+            Some(accessor) => {
+                self.check_accessor(
+                    &accessor,
+                    &format!("{location}.attributes.TEXCOORD_0"),
+                    Dimensions::Vec2,
+                    &[DataType::F32, DataType::U8, DataType::U16],
+                    Some(n),
+                )?;
+                let st: Vec<[f32; 2]> = reader
+                    .read_tex_coords(0)
+                    .ok_or_else(|| out_of_range("attributes.TEXCOORD_0", &accessor))?
+                    .into_f32()
+                    .collect();
+                if st.len() != n {
+                    return Err(out_of_range("attributes.TEXCOORD_0", &accessor));
+                }
+                Some(st)
+            }
+            None => None,
+        };
+
+        Ok(Some(Primitive::PolygonMesh {
+            face_vertex_counts: vec![3; face_vertex_indices.len() / 3],
+            points,
+            face_vertex_indices,
+            normals: Some(normals),
+            st,
+        }))
+    }
+
+    fn convert_camera(&mut self, placed: &Placed) -> Result<Camera, ImportError> {
+        let Some(camera) = placed.node.camera() else {
+            unreachable!("only camera nodes are converted");
+        };
+        let location = format!("cameras[{}]", camera.index());
+        let (projection, near, far) = match camera.projection() {
+            gltf::camera::Projection::Perspective(p) => (
+                Projection::Perspective {
+                    yfov_deg: p.yfov().to_degrees(),
+                },
+                p.znear(),
+                p.zfar().unwrap_or(INFINITE_FAR),
+            ),
+            gltf::camera::Projection::Orthographic(o) => (
+                Projection::Orthographic { ymag: o.ymag() },
+                o.znear(),
+                o.zfar(),
+            ),
+        };
+        let valid_projection = match projection {
+            Projection::Perspective { yfov_deg } => yfov_deg > 0.0 && yfov_deg < 180.0,
+            Projection::Orthographic { ymag } => ymag.is_finite() && ymag != 0.0,
+        };
+        if !valid_projection {
+            return Err(self.invalid(location, format!("invalid projection {projection:?}")));
+        }
+        if !(near.is_finite() && near >= 0.0 && far.is_finite() && far > near) {
+            return Err(self.invalid(
+                location,
+                format!("invalid clipping range: znear {near}, zfar {far}"),
+            ));
+        }
+        // The camera keeps its node's position and orientation; a scale would change the
+        // clipping distances and the view, which glTF's camera model does not allow.
+        let (scale, rotation, translation) = placed.world.to_scale_rotation_translation();
+        if (scale - Vec3::ONE).abs().max_element() > 1e-4 {
+            self.warnings.push(format!(
+                "{location}: the camera node's scale {scale} is ignored"
+            ));
+        }
+        let camera_to_world = Mat4::from_rotation_translation(rotation.normalize(), translation);
+        Ok(Camera {
+            projection,
+            near,
+            far,
+            camera_to_world: static_samples(camera_to_world),
+            ..defaults::default_camera()
+        })
+    }
+}
+
+/// Triangles (3 vertex indices each) of a triangle-list, -strip or -fan vertex sequence, in the
+/// winding the glTF specification gives; triangles repeating a vertex are dropped.
+fn triangulate(mode: Mode, v: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(v.len() * 3);
+    let mut push = |a: u32, b: u32, c: u32| {
+        if a != b && b != c && a != c {
+            out.extend_from_slice(&[a, b, c]);
+        }
+    };
+    match mode {
+        Mode::TriangleStrip => {
+            for i in 0..v.len().saturating_sub(2) {
+                if i % 2 == 0 {
+                    push(v[i], v[i + 1], v[i + 2]);
+                } else {
+                    push(v[i], v[i + 2], v[i + 1]);
+                }
+            }
+        }
+        Mode::TriangleFan => {
+            for i in 0..v.len().saturating_sub(2) {
+                push(v[i + 1], v[i + 2], v[0]);
+            }
+        }
+        _ => {
+            for t in v.chunks_exact(3) {
+                push(t[0], t[1], t[2]);
+            }
+        }
+    }
+    out
+}
+
+/// Per-vertex normals: the area-weighted sum of the normals of the triangles using each vertex.
+/// A vertex no triangle gives a direction gets +Y.
+fn vertex_normals(points: &[Vec3], triangles: &[u32]) -> Vec<Vec3> {
+    let mut normals = vec![Vec3::ZERO; points.len()];
+    for t in triangles.chunks_exact(3) {
+        let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
+        // Twice the triangle's area times its unit normal.
+        let n = (points[b] - points[a]).cross(points[c] - points[a]);
+        normals[a] += n;
+        normals[b] += n;
+        normals[c] += n;
+    }
+    normals
+        .into_iter()
+        .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
+        .collect()
+}
+
+/// A glTF material as a metallic-roughness material; the texture kinds it uses are added to
+/// `texture_kinds` (once each).
+fn convert_material(m: &gltf::Material, texture_kinds: &mut Vec<&'static str>) -> Material {
+    let pbr = m.pbr_metallic_roughness();
+    let mut note = |kind: &'static str, used: bool| {
+        if used && !texture_kinds.contains(&kind) {
+            texture_kinds.push(kind);
+        }
+    };
+    note("baseColorTexture", pbr.base_color_texture().is_some());
+    note(
+        "metallicRoughnessTexture",
+        pbr.metallic_roughness_texture().is_some(),
+    );
+    note("normalTexture", m.normal_texture().is_some());
+    note("occlusionTexture", m.occlusion_texture().is_some());
+    note("emissiveTexture", m.emissive_texture().is_some());
+    let [r, g, b, a] = pbr.base_color_factor();
+    let strength = m.emissive_strength().unwrap_or(1.0);
+    let opacity = match m.alpha_mode() {
+        gltf::material::AlphaMode::Blend => a,
+        _ => 1.0,
+    };
+    Material {
+        name: m.name().map_or_else(
+            || format!("material{}", m.index().unwrap_or(0)),
+            str::to_string,
+        ),
+        model: MaterialModel::MetallicRoughness {
+            base_color: Vec3::new(r, g, b),
+            metallic: pbr.metallic_factor(),
+            roughness: pbr.roughness_factor(),
+            emissive: Vec3::from(m.emissive_factor()) * strength,
+        },
+        opacity: Vec3::splat(opacity),
+    }
+}
+
+/// A `KHR_lights_punctual` light placed by the world matrix of its node.
+fn convert_light(light: &gltf::khr_lights_punctual::Light, world: Mat4) -> Light {
+    let color = Vec3::from(light.color());
+    let intensity = light.intensity();
+    let position = world.transform_point3(Vec3::ZERO);
+    let direction = world
+        .transform_vector3(Vec3::NEG_Z)
+        .try_normalize()
+        .unwrap_or(Vec3::NEG_Z);
+    let power_w = intensity * 4.0 * std::f32::consts::PI / LUMENS_PER_WATT;
+    match light.kind() {
+        gltf::khr_lights_punctual::Kind::Point => Light::Point {
+            position,
+            power_w,
+            color,
+        },
+        gltf::khr_lights_punctual::Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => Light::Spot {
+            position,
+            direction,
+            power_w,
+            outer_deg: outer_cone_angle.to_degrees(),
+            inner_deg: inner_cone_angle.to_degrees(),
+            color,
+        },
+        gltf::khr_lights_punctual::Kind::Directional => Light::Distant {
+            direction,
+            irradiance: intensity / LUMENS_PER_WATT,
+            color,
+        },
+    }
 }

@@ -1,0 +1,718 @@
+//! The glTF reader against the shared Khronos and Blender sample files, and against broken
+//! copies of them.
+
+use std::f32::consts::PI;
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec3};
+use reyes_importers::gltf::{self, GltfOptions};
+use reyes_importers::scene::{Light, MaterialModel, Primitive, Projection, SceneDescription};
+use reyes_importers::{defaults, ImportError};
+
+fn assets() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/assets/gltf")
+}
+
+fn asset(rel: &str) -> PathBuf {
+    assets().join(rel)
+}
+
+fn load(rel: &str) -> SceneDescription {
+    let path = asset(rel);
+    gltf::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn json(rel: &str) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(asset(rel)).unwrap()).unwrap()
+}
+
+/// A polygon mesh's points, face vertex counts, face vertex indices, normals and st.
+type MeshView<'a> = (
+    &'a [Vec3],
+    &'a [u32],
+    &'a [u32],
+    &'a [Vec3],
+    Option<&'a [[f32; 2]]>,
+);
+
+fn mesh(p: &Primitive) -> MeshView<'_> {
+    match p {
+        Primitive::PolygonMesh {
+            points,
+            face_vertex_counts,
+            face_vertex_indices,
+            normals,
+            st,
+        } => (
+            points,
+            face_vertex_counts,
+            face_vertex_indices,
+            normals.as_deref().expect("normals"),
+            st.as_deref(),
+        ),
+        other => panic!("not a mesh: {other:?}"),
+    }
+}
+
+fn close(a: f32, b: f32) -> bool {
+    (a - b).abs() <= 1e-5 * (1.0 + a.abs().max(b.abs()))
+}
+
+fn close3(a: Vec3, b: Vec3) -> bool {
+    (a - b).length() <= 1e-5 * (1.0 + a.length().max(b.length()))
+}
+
+/// The node matrices of a glTF file or of the JSON chunk of a GLB file.
+fn node_matrix(rel: &str, node: usize) -> Vec<f32> {
+    let bytes = std::fs::read(asset(rel)).unwrap();
+    let doc: serde_json::Value = if bytes.starts_with(b"glTF") {
+        let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+        serde_json::from_slice(&bytes[20..20 + len]).unwrap()
+    } else {
+        serde_json::from_slice(&bytes).unwrap()
+    };
+    doc["nodes"][node]["matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap() as f32)
+        .collect()
+}
+
+#[test]
+fn box_gltf_and_glb_agree_and_apply_the_node_matrix() {
+    let a = load("khronos/Box/glTF/Box.gltf");
+    let b = load("khronos/Box/glTF-Binary/Box.glb");
+    // The shared copies (from google/draco's test data) differ in node 0's matrix: the .gltf
+    // translates by (0, 0, 2), the .glb turns Z-up into Y-up. Everything else is the same.
+    assert_eq!(a.objects.len(), b.objects.len());
+    for (oa, ob) in a.objects.iter().zip(&b.objects) {
+        assert_eq!(oa.name, ob.name);
+        assert_eq!(oa.material, ob.material);
+        assert_eq!(oa.primitive, ob.primitive);
+    }
+    assert_eq!(a.materials, b.materials);
+    assert_eq!(a.lights, b.lights);
+    assert_eq!(a.options, b.options);
+    for (scene, rel) in [
+        (&a, "khronos/Box/glTF/Box.gltf"),
+        (&b, "khronos/Box/glTF-Binary/Box.glb"),
+    ] {
+        // Node 0's matrix (column-major in the file) places node 1's mesh.
+        let m = node_matrix(rel, 0);
+        let object = &scene.objects[0];
+        let (points, _, _, _, _) = mesh(&object.primitive);
+        assert_eq!(object.object_to_world.len(), 1);
+        assert_eq!(object.object_to_world[0].time, 0.0);
+        let world = object.object_to_world[0].value;
+        assert!(world.abs_diff_eq(Mat4::from_cols_slice(&m), 1e-6), "{rel}");
+        let p = points[0];
+        let by_hand = Vec3::new(
+            m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12],
+            m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13],
+            m[2] * p.x + m[6] * p.y + m[10] * p.z + m[14],
+        );
+        assert!(close3(world.transform_point3(p), by_hand), "{rel}");
+    }
+    // The .gltf's translation: the first vertex (-0.5, -0.5, 0.5) lands at z = 2.5.
+    let world = a.objects[0].object_to_world[0].value;
+    assert!(close3(
+        world.transform_point3(Vec3::new(-0.5, -0.5, 0.5)),
+        Vec3::new(-0.5, -0.5, 2.5)
+    ));
+    // The .glb's turn: (x, y, z) → (x, z, −y).
+    let world = b.objects[0].object_to_world[0].value;
+    assert!(close3(
+        world.transform_point3(Vec3::new(-0.5, -0.5, 0.5)),
+        Vec3::new(-0.5, 0.5, 0.5)
+    ));
+
+    let object = &a.objects[0];
+    assert_eq!(object.name, "node1/Mesh/0");
+    let (points, counts, indices, normals, st) = mesh(&object.primitive);
+    // From the file: 36 indices (12 triangles) over 24 vertices, with normals.
+    assert_eq!(points.len(), 24);
+    assert_eq!(normals.len(), 24);
+    assert_eq!(counts.len(), 12);
+    assert!(counts.iter().all(|&c| c == 3));
+    assert_eq!(indices.len(), 36);
+    assert!(st.is_none());
+    for p in points {
+        assert!(p.abs().max_element() <= 0.5 + 1e-6);
+    }
+    // The material: "Red", base colour (0.8, 0, 0), metallic 0, default roughness 1.
+    assert_eq!(a.materials.len(), 1);
+    assert_eq!(object.material, Some(0));
+    assert_eq!(a.materials[0].name, "Red");
+    match a.materials[0].model {
+        MaterialModel::MetallicRoughness {
+            base_color,
+            metallic,
+            roughness,
+            emissive,
+        } => {
+            assert!(close3(base_color, Vec3::new(0.8, 0.0, 0.0)));
+            assert_eq!(metallic, 0.0);
+            assert_eq!(roughness, 1.0);
+            assert_eq!(emissive, Vec3::ZERO);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(a.materials[0].opacity, Vec3::ONE);
+    assert_eq!(a.options, reyes_importers::scene::Options::default());
+}
+
+#[test]
+fn box_without_camera_or_lights_gets_the_auto_camera_and_default_lights() {
+    let scene = load("khronos/Box/glTF/Box.gltf");
+    let (min, max) = defaults::world_bound(&scene.objects).unwrap();
+    assert_eq!(scene.camera, defaults::auto_camera(min, max, 640.0 / 480.0));
+    assert_eq!(scene.lights, defaults::default_lights());
+}
+
+#[test]
+fn box_textured_embedded_loads_and_warns_about_its_texture() {
+    let (scene, warnings) =
+        gltf::read_with_warnings(&asset("khronos/BoxTextured/glTF-Embedded/BoxTextured.gltf"))
+            .unwrap();
+    let (points, counts, _, _, st) = mesh(&scene.objects[0].primitive);
+    assert_eq!(points.len(), 24);
+    assert_eq!(counts.len(), 12);
+    let st = st.expect("TEXCOORD_0");
+    assert_eq!(st.len(), 24);
+    assert!(st.iter().all(|t| t[0].is_finite() && t[1].is_finite()));
+    assert_eq!(
+        warnings
+            .iter()
+            .filter(|w| w.contains("baseColorTexture"))
+            .count(),
+        1,
+        "{warnings:?}"
+    );
+    // The same box as the .glb and the .gltf with a separate .bin.
+    assert_eq!(
+        scene,
+        load("khronos/BoxTextured/glTF-Binary/BoxTextured.glb")
+    );
+    assert_eq!(scene, load("khronos/BoxTextured/glTF/BoxTextured.gltf"));
+}
+
+#[test]
+fn duck_has_the_files_camera() {
+    let scene = load("khronos/Duck/glTF/Duck.gltf");
+    let camera = &json("khronos/Duck/glTF/Duck.gltf")["cameras"][0]["perspective"];
+    let yfov = camera["yfov"].as_f64().unwrap() as f32;
+    match scene.camera.projection {
+        Projection::Perspective { yfov_deg } => assert!(close(yfov_deg, yfov.to_degrees())),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(scene.camera.near, 1.0);
+    assert_eq!(scene.camera.far, 10000.0);
+    // Node 1 (the camera) under node 0, which scales by 0.01: the eye moves, the scale is
+    // dropped from the camera's frame.
+    let m = scene.camera.camera_to_world[0].value;
+    let eye = m.transform_point3(Vec3::ZERO);
+    assert!(
+        close3(eye, 0.01 * Vec3::new(400.113, 463.264, -431.078)),
+        "{eye}"
+    );
+    assert!(close(m.determinant(), 1.0));
+    // It looks at the duck, near the origin.
+    let ahead = m.transform_vector3(Vec3::NEG_Z);
+    assert!(ahead.dot(-eye.normalize()) > 0.9);
+    let duck = &scene.objects[0];
+    let (points, _, _, _, st) = mesh(&duck.primitive);
+    assert_eq!(points.len(), 2399);
+    assert_eq!(st.unwrap().len(), 2399);
+}
+
+#[test]
+fn non_indexed_triangles_get_flat_normals_and_strips_keep_their_facing() {
+    let dir = tempfile::tempdir().unwrap();
+    // A bent strip of 4 vertices: two triangles that are not coplanar.
+    let points = [
+        [0.0f32, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 1.0],
+    ];
+    // Non-indexed TRIANGLES: 2 triangles of 3 own vertices each.
+    let tris = [
+        points[0], points[1], points[2], points[2], points[1], points[3],
+    ];
+    let path = write_gltf(dir.path(), "tris", &tris, None, 4);
+    let scene = gltf::read(&path).unwrap();
+    let (pts, counts, indices, normals, _) = mesh(&scene.objects[0].primitive);
+    assert_eq!(pts.len(), 6);
+    assert_eq!(counts, &[3, 3]);
+    assert_eq!(indices, &[0, 1, 2, 3, 4, 5]);
+    for t in 0..2 {
+        let [a, b, c] = [pts[3 * t], pts[3 * t + 1], pts[3 * t + 2]];
+        let face = (b - a).cross(c - a).normalize();
+        for v in 0..3 {
+            assert!(close3(normals[3 * t + v], face), "{t} {v}");
+        }
+    }
+    assert!(!close3(normals[0], normals[3]));
+
+    // The same two triangles as a strip: the second is wound (1, 3, 2) so both face +Z-ish.
+    let path = write_gltf(dir.path(), "strip", &points, None, 5);
+    let scene = gltf::read(&path).unwrap();
+    let (pts, counts, indices, normals, _) = mesh(&scene.objects[0].primitive);
+    assert_eq!(pts.len(), 4);
+    assert_eq!(counts, &[3, 3]);
+    assert_eq!(indices, &[0, 1, 2, 1, 3, 2]);
+    for t in indices.chunks(3) {
+        let n = (pts[t[1] as usize] - pts[t[0] as usize])
+            .cross(pts[t[2] as usize] - pts[t[0] as usize]);
+        assert!(n.z > 0.0);
+    }
+    // Shared vertices 1 and 2 get smooth (averaged) normals.
+    assert!(normals[1].z > 0.0 && normals[1].x < 0.0);
+
+    // A fan around vertex 0: (1, 2, 0), (2, 3, 0).
+    let path = write_gltf(dir.path(), "fan", &points, Some(&[0, 1, 3, 2]), 6);
+    let scene = gltf::read(&path).unwrap();
+    let (_, counts, indices, _, _) = mesh(&scene.objects[0].primitive);
+    assert_eq!(counts, &[3, 3]);
+    assert_eq!(indices, &[1, 3, 0, 3, 2, 0]);
+}
+
+#[test]
+fn triangle_without_normals_gets_computed_ones() {
+    let scene = load("khronos/Triangle/glTF/Triangle.gltf");
+    let (points, counts, _, normals, _) = mesh(&scene.objects[0].primitive);
+    assert_eq!(points.len(), 3);
+    assert_eq!(counts, &[3]);
+    for n in normals {
+        assert!(close3(*n, Vec3::Z), "{n}");
+    }
+    assert_eq!(scene.objects[0].material, None);
+    assert!(scene.materials.is_empty());
+}
+
+#[test]
+fn cameras_sample_perspective_and_orthographic() {
+    let path = asset("khronos/Cameras/glTF/Cameras.gltf");
+    let scene = gltf::read(&path).unwrap();
+    match scene.camera.projection {
+        Projection::Perspective { yfov_deg } => assert!(close(yfov_deg, 0.7f32.to_degrees())),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!((scene.camera.near, scene.camera.far), (0.01, 100.0));
+    let eye = scene.camera.camera_to_world[0]
+        .value
+        .transform_point3(Vec3::ZERO);
+    assert!(close3(eye, Vec3::new(0.5, 0.5, 3.0)));
+
+    let options = GltfOptions {
+        scene: None,
+        camera: Some(1),
+    };
+    let (ortho, _) = gltf::read_with_options(&path, &options).unwrap();
+    assert_eq!(
+        ortho.camera.projection,
+        Projection::Orthographic { ymag: 1.0 }
+    );
+    assert_eq!((ortho.camera.near, ortho.camera.far), (0.01, 100.0));
+    let options = GltfOptions {
+        scene: None,
+        camera: Some(7),
+    };
+    let err = gltf::read_with_options(&path, &options).unwrap_err();
+    assert!(err.to_string().contains("cameras[7]"), "{err}");
+    // Scene 0 is the only scene.
+    assert_eq!(gltf::read_scene(&path, Some(0)).unwrap(), scene);
+    let err = gltf::read_scene(&path, Some(1)).unwrap_err();
+    assert!(err.to_string().contains("Cameras.gltf"), "{err}");
+}
+
+#[test]
+fn khr_lights_punctual_are_converted_as_blender_does() {
+    let (scene, warnings) =
+        gltf::read_with_warnings(&asset("other/draco-sphere_lights/sphere_lights.gltf")).unwrap();
+    assert_eq!(scene.lights.len(), 4, "{:?}", scene.lights);
+    // Node 1 carries the spot (light 0) and is rotated; node 2 (directional, light 2) and node
+    // 3 (spot, light 3) are its children, node 4 (point, light 1) is node 3's child. All sit at
+    // the origin.
+    let q =
+        glam::Quat::from_xyzw(-0.139_590_8, -0.659_006_4, -0.126_327_9, 0.728_193_8).normalize();
+    let down = q * Vec3::NEG_Z;
+    let watts = |cd: f32| cd * 4.0 * PI / 683.0;
+    match scene.lights[0] {
+        Light::Spot {
+            position,
+            direction,
+            power_w,
+            outer_deg,
+            inner_deg,
+            color,
+        } => {
+            assert!(close3(position, Vec3::ZERO));
+            assert!(close3(direction, down), "{direction} {down}");
+            assert!(close(power_w, watts(3.0)));
+            assert!(close(power_w, 0.055_195));
+            assert!(close(outer_deg, 0.8f32.to_degrees()));
+            assert!(close(inner_deg, 0.2f32.to_degrees()));
+            assert!(close3(color, Vec3::new(0.72, 0.71, 1.0)));
+        }
+        other => panic!("{other:?}"),
+    }
+    match scene.lights[1] {
+        Light::Distant {
+            direction,
+            irradiance,
+            color,
+        } => {
+            assert!(close3(direction, down));
+            // No intensity: 1 lux.
+            assert!(close(irradiance, 1.0 / 683.0));
+            assert!(close3(color, Vec3::splat(0.9)));
+        }
+        other => panic!("{other:?}"),
+    }
+    match scene.lights[2] {
+        Light::Spot {
+            power_w,
+            outer_deg,
+            inner_deg,
+            color,
+            ..
+        } => {
+            // Every default: 1 cd, cone 0 to π/4, white.
+            assert!(close(power_w, watts(1.0)));
+            assert!(close(outer_deg, 45.0));
+            assert_eq!(inner_deg, 0.0);
+            assert_eq!(color, Vec3::ONE);
+        }
+        other => panic!("{other:?}"),
+    }
+    match scene.lights[3] {
+        Light::Point {
+            position,
+            power_w,
+            color,
+        } => {
+            assert!(close3(position, Vec3::ZERO));
+            assert!(close(power_w, watts(5.0)));
+            assert!(close(power_w, 0.091_991_6));
+            assert!(close3(color, Vec3::new(0.9, 0.97, 1.0)));
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(!scene.objects.is_empty());
+    // Its textures are ignored, once per kind.
+    assert!(warnings.iter().any(|w| w.contains("baseColorTexture")));
+    assert!(warnings.iter().any(|w| w.contains("normalTexture")));
+}
+
+#[test]
+fn alpha_blend_gives_opacity() {
+    let scene = load("blender-io-tests/01_alpha_blend/01_alpha_blend.gltf");
+    let doc = json("blender-io-tests/01_alpha_blend/01_alpha_blend.gltf");
+    for (i, m) in doc["materials"].as_array().unwrap().iter().enumerate() {
+        let Some(material) = scene
+            .materials
+            .iter()
+            .find(|s| Some(s.name.as_str()) == m["name"].as_str())
+        else {
+            continue;
+        };
+        let alpha = m["pbrMetallicRoughness"]["baseColorFactor"][3]
+            .as_f64()
+            .unwrap_or(1.0) as f32;
+        let want = if m["alphaMode"] == "BLEND" {
+            alpha
+        } else {
+            1.0
+        };
+        assert!(close3(material.opacity, Vec3::splat(want)), "material {i}");
+    }
+}
+
+/// Every sample file loads or fails with an error; nothing panics.
+#[test]
+fn every_sample_file_loads_or_fails_cleanly() {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else if matches!(
+                path.extension().and_then(|e| e.to_str()),
+                Some("gltf" | "glb")
+            ) {
+                out.push(path);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&assets(), &mut files);
+    files.sort();
+    assert!(files.len() >= 20, "{files:?}");
+    let mut loaded = 0;
+    for file in &files {
+        let result = std::panic::catch_unwind(|| gltf::read_with_warnings(file));
+        match result {
+            Ok(Ok((scene, _))) => {
+                loaded += 1;
+                assert!(scene.camera.camera_to_world[0].value.is_finite());
+                assert!(!scene.lights.is_empty());
+                for object in &scene.objects {
+                    let (points, counts, indices, normals, st) = mesh(&object.primitive);
+                    assert_eq!(indices.len(), 3 * counts.len());
+                    assert!(indices.iter().all(|&i| (i as usize) < points.len()));
+                    assert_eq!(normals.len(), points.len());
+                    assert!(st.is_none_or(|st| st.len() == points.len()));
+                    if let Some(m) = object.material {
+                        assert!(m < scene.materials.len());
+                    }
+                }
+            }
+            Ok(Err(e)) => {
+                let text = e.to_string();
+                let name = file.file_name().unwrap().to_string_lossy();
+                assert!(text.contains(name.as_ref()), "{text}");
+            }
+            Err(_) => panic!("{} panicked", file.display()),
+        }
+    }
+    assert!(loaded >= files.len() - 2, "{loaded} of {}", files.len());
+}
+
+fn assert_names(err: ImportError, file: &Path, words: &[&str]) {
+    let text = err.to_string();
+    let name = file.file_name().unwrap().to_string_lossy();
+    assert!(text.contains(name.as_ref()), "{text}");
+    for w in words {
+        assert!(text.contains(w), "{text} lacks {w}");
+    }
+}
+
+#[test]
+fn malformed_glb_files_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = std::fs::read(asset("khronos/Box/glTF-Binary/Box.glb")).unwrap();
+    for len in [0, 3, 12, 20, 100, glb.len() / 2, glb.len() - 4] {
+        let path = dir.path().join(format!("truncated{len}.glb"));
+        std::fs::write(&path, &glb[..len]).unwrap();
+        let err = gltf::read(&path).unwrap_err();
+        assert_names(err, &path, &[]);
+    }
+    let mut wrong = glb.clone();
+    wrong[..4].copy_from_slice(b"glTX");
+    let path = dir.path().join("magic.glb");
+    std::fs::write(&path, &wrong).unwrap();
+    assert_names(gltf::read(&path).unwrap_err(), &path, &[]);
+    let err = gltf::read(&dir.path().join("absent.glb")).unwrap_err();
+    assert!(matches!(err, ImportError::Io { .. }));
+    assert!(err.to_string().contains("absent.glb"));
+}
+
+/// Box.gltf and its buffer copied into a temporary folder, with the JSON edited.
+fn edited_box(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> PathBuf {
+    let mut doc = json("khronos/Box/glTF/Box.gltf");
+    edit(&mut doc);
+    std::fs::copy(asset("khronos/Box/glTF/Box0.bin"), dir.join("Box0.bin")).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn malformed_gltf_files_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+
+    let path = d.join("bad_json.gltf");
+    std::fs::write(&path, b"{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [").unwrap();
+    assert_names(gltf::read(&path).unwrap_err(), &path, &["JSON"]);
+
+    let path = edited_box(d, "missing_bin.gltf", |doc| {
+        doc["buffers"][0]["uri"] = "nowhere.bin".into();
+    });
+    assert_names(
+        gltf::read(&path).unwrap_err(),
+        &path,
+        &["buffers[0]", "nowhere.bin"],
+    );
+
+    let path = edited_box(d, "short_bin.gltf", |doc| {
+        doc["buffers"][0]["byteLength"] = 100_000.into();
+    });
+    assert_names(gltf::read(&path).unwrap_err(), &path, &["buffers[0]"]);
+
+    let path = edited_box(d, "accessor_range.gltf", |doc| {
+        doc["accessors"][2]["count"] = 1000.into();
+    });
+    assert_names(
+        gltf::read(&path).unwrap_err(),
+        &path,
+        &["meshes[0].primitives[0]"],
+    );
+
+    let path = edited_box(d, "accessor_offset.gltf", |doc| {
+        doc["accessors"][1]["byteOffset"] = 10_000.into();
+    });
+    assert_names(gltf::read(&path).unwrap_err(), &path, &[]);
+
+    let path = edited_box(d, "dangling.gltf", |doc| {
+        doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 17.into();
+    });
+    assert_names(gltf::read(&path).unwrap_err(), &path, &[]);
+
+    let path = edited_box(d, "wrong_type.gltf", |doc| {
+        doc["accessors"][2]["type"] = "VEC2".into();
+    });
+    assert_names(
+        gltf::read(&path).unwrap_err(),
+        &path,
+        &["meshes[0].primitives[0]"],
+    );
+
+    let path = edited_box(d, "required.gltf", |doc| {
+        doc["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression", "EXT_foo"]);
+        doc["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+    });
+    assert_names(
+        gltf::read(&path).unwrap_err(),
+        &path,
+        &["extensionsRequired", "KHR_draco_mesh_compression"],
+    );
+
+    let path = edited_box(d, "used.gltf", |doc| {
+        doc["extensionsUsed"] = serde_json::json!(["EXT_foo", "KHR_texture_transform"]);
+        doc["extensionsRequired"] = serde_json::json!(["KHR_texture_transform"]);
+    });
+    let (_, warnings) = gltf::read_with_warnings(&path).unwrap();
+    assert!(
+        warnings.iter().any(|w| w.contains("EXT_foo")),
+        "{warnings:?}"
+    );
+
+    let path = edited_box(d, "cycle.gltf", |doc| {
+        doc["nodes"][1]["children"] = serde_json::json!([0]);
+    });
+    assert_names(gltf::read(&path).unwrap_err(), &path, &[]);
+}
+
+#[test]
+fn bad_indices_and_positions_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let points = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let path = write_gltf(dir.path(), "past", &points, Some(&[0, 1, 3]), 4);
+    assert_names(
+        gltf::read(&path).unwrap_err(),
+        &path,
+        &["meshes[0].primitives[0].indices", "3"],
+    );
+    let nan = [[0.0f32, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let path = write_gltf(dir.path(), "nan", &nan, None, 4);
+    assert_names(
+        gltf::read(&path).unwrap_err(),
+        &path,
+        &["meshes[0].primitives[0].attributes.POSITION", "not finite"],
+    );
+    let inf = [
+        [0.0f32, 0.0, f32::INFINITY],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let path = write_gltf(dir.path(), "inf", &inf, None, 4);
+    assert_names(gltf::read(&path).unwrap_err(), &path, &["not finite"]);
+}
+
+#[test]
+fn points_lines_and_empty_meshes_are_skipped_with_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let points = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    for mode in [0, 1, 2, 3] {
+        let path = write_gltf(dir.path(), &format!("mode{mode}"), &points, None, mode);
+        let (scene, warnings) = gltf::read_with_warnings(&path).unwrap();
+        assert!(scene.objects.is_empty());
+        assert!(
+            warnings.iter().any(|w| w.contains("skipped")),
+            "{warnings:?}"
+        );
+        // Nothing to frame: the auto camera still comes out finite.
+        assert!(scene.camera.camera_to_world[0].value.is_finite());
+    }
+    // Two triangle vertices: no triangle.
+    let path = write_gltf(dir.path(), "short", &points[..2], None, 4);
+    let (scene, warnings) = gltf::read_with_warnings(&path).unwrap();
+    assert!(scene.objects.is_empty());
+    assert!(
+        warnings.iter().any(|w| w.contains("no triangles")),
+        "{warnings:?}"
+    );
+}
+
+/// Writes a one-mesh glTF with an external buffer: `points` as POSITION, optional u16
+/// `indices`, primitive `mode`.
+fn write_gltf(
+    dir: &Path,
+    name: &str,
+    points: &[[f32; 3]],
+    indices: Option<&[u16]>,
+    mode: u32,
+) -> PathBuf {
+    let mut bin = Vec::new();
+    for p in points {
+        for c in p {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let positions_len = bin.len();
+    let mut views =
+        vec![serde_json::json!({"buffer": 0, "byteOffset": 0, "byteLength": positions_len})];
+    let finite: Vec<[f32; 3]> = points
+        .iter()
+        .map(|p| p.map(|c| if c.is_finite() { c } else { 0.0 }))
+        .collect();
+    let min: Vec<f32> = (0..3)
+        .map(|k| finite.iter().map(|p| p[k]).fold(f32::INFINITY, f32::min))
+        .collect();
+    let max: Vec<f32> = (0..3)
+        .map(|k| {
+            finite
+                .iter()
+                .map(|p| p[k])
+                .fold(f32::NEG_INFINITY, f32::max)
+        })
+        .collect();
+    let mut accessors = vec![serde_json::json!({
+        "bufferView": 0, "componentType": 5126, "count": points.len(), "type": "VEC3",
+        "min": min, "max": max
+    })];
+    let mut primitive = serde_json::json!({"attributes": {"POSITION": 0}, "mode": mode});
+    if let Some(indices) = indices {
+        for i in indices {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        views.push(serde_json::json!({
+            "buffer": 0, "byteOffset": positions_len, "byteLength": 2 * indices.len()
+        }));
+        accessors.push(serde_json::json!({
+            "bufferView": 1, "componentType": 5123, "count": indices.len(), "type": "SCALAR"
+        }));
+        primitive["indices"] = 1.into();
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let bin_name = format!("{name}.bin");
+    std::fs::write(dir.join(&bin_name), &bin).unwrap();
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [primitive]}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"uri": bin_name, "byteLength": bin.len()}]
+    });
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    path
+}
