@@ -477,7 +477,8 @@ fn every_sample_file_loads_or_fails_cleanly() {
             Err(_) => panic!("{} panicked", file.display()),
         }
     }
-    assert!(loaded >= files.len() - 2, "{loaded} of {}", files.len());
+    // Every shared sample is valid glTF and loads.
+    assert_eq!(loaded, files.len());
 }
 
 fn assert_names(err: ImportError, file: &Path, words: &[&str]) {
@@ -715,4 +716,129 @@ fn write_gltf(
     let path = dir.join(format!("{name}.gltf"));
     std::fs::write(&path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
     path
+}
+
+#[test]
+fn materials_emissive_strength_alpha_modes_and_sharing() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = edited_box(dir.path(), "materials.gltf", |doc| {
+        doc["extensionsUsed"] = serde_json::json!(["KHR_materials_emissive_strength"]);
+        doc["materials"] = serde_json::json!([
+            {"name": "unused"},
+            {
+                "name": "glow",
+                "pbrMetallicRoughness": {
+                    "baseColorFactor": [0.1, 0.2, 0.3, 0.25],
+                    "metallicFactor": 0.75,
+                    "roughnessFactor": 0.125
+                },
+                "emissiveFactor": [1.0, 0.5, 0.25],
+                "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}},
+                "alphaMode": "BLEND"
+            },
+            {
+                "name": "masked",
+                "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 0.25]},
+                "alphaMode": "MASK"
+            }
+        ]);
+        let primitive = doc["meshes"][0]["primitives"][0].clone();
+        let mut second = primitive.clone();
+        second["material"] = 2.into();
+        let mut third = primitive.clone();
+        third["material"] = 1.into();
+        let mut bare = primitive.clone();
+        bare.as_object_mut().unwrap().remove("material");
+        let mut first = primitive;
+        first["material"] = 1.into();
+        doc["meshes"][0]["primitives"] = serde_json::json!([first, second, third, bare]);
+    });
+    let (scene, warnings) = gltf::read_with_warnings(&path).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "node1/Mesh/0",
+            "node1/Mesh/1",
+            "node1/Mesh/2",
+            "node1/Mesh/3"
+        ]
+    );
+    let materials: Vec<Option<usize>> = scene.objects.iter().map(|o| o.material).collect();
+    // Only the materials used, in order of first use, shared between primitives.
+    assert_eq!(materials, [Some(0), Some(1), Some(0), None]);
+    assert_eq!(scene.materials.len(), 2);
+    let glow = &scene.materials[0];
+    assert_eq!(glow.name, "glow");
+    assert_eq!(glow.opacity, Vec3::splat(0.25));
+    assert_eq!(
+        glow.model,
+        MaterialModel::MetallicRoughness {
+            base_color: Vec3::new(0.1, 0.2, 0.3),
+            metallic: 0.75,
+            roughness: 0.125,
+            emissive: Vec3::new(4.0, 2.0, 1.0),
+        }
+    );
+    let masked = &scene.materials[1];
+    assert_eq!(masked.name, "masked");
+    assert_eq!(masked.opacity, Vec3::ONE);
+}
+
+#[test]
+fn textures_warn_once_per_kind_and_load_scene_dispatches_here() {
+    let path = asset("khronos/InterpolationTest/glTF/InterpolationTest.gltf");
+    let (scene, warnings) = gltf::read_with_warnings(&path).unwrap();
+    assert!(scene.materials.len() > 1);
+    assert_eq!(
+        warnings
+            .iter()
+            .filter(|w| w.contains("baseColorTexture"))
+            .count(),
+        1,
+        "{warnings:?}"
+    );
+    assert_eq!(reyes_importers::load_scene(&path).unwrap(), scene);
+    let glb = asset("khronos/Duck/glTF-Binary/Duck.glb");
+    assert_eq!(
+        reyes_importers::load_scene(&glb).unwrap(),
+        gltf::read(&glb).unwrap()
+    );
+}
+
+#[test]
+fn a_file_without_scenes_reads_its_root_nodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = edited_box(dir.path(), "no_scene.gltf", |doc| {
+        let doc = doc.as_object_mut().unwrap();
+        doc.remove("scene");
+        doc.remove("scenes");
+    });
+    let (scene, warnings) = gltf::read_with_warnings(&path).unwrap();
+    assert_eq!(scene, load("khronos/Box/glTF/Box.gltf"));
+    assert!(
+        warnings.iter().any(|w| w.contains("no scene")),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn an_infinite_perspective_gets_a_far_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut doc = json("khronos/Cameras/glTF/Cameras.gltf");
+    doc["cameras"][0]["perspective"]
+        .as_object_mut()
+        .unwrap()
+        .remove("zfar");
+    std::fs::copy(
+        asset("khronos/Cameras/glTF/simpleSquare.bin"),
+        dir.path().join("simpleSquare.bin"),
+    )
+    .unwrap();
+    let path = dir.path().join("infinite.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let scene = gltf::read(&path).unwrap();
+    assert_eq!(scene.camera.near, 0.01);
+    assert_eq!(scene.camera.far, gltf::INFINITE_FAR);
 }
