@@ -232,7 +232,16 @@ fn normalise(text: &str) -> String {
         if let Some((keyword, rest)) = line.split_once(char::is_whitespace) {
             out.push_str(keyword);
             out.push(' ');
-            out.push_str(rest.trim());
+            let rest = rest.trim();
+            // Vertex colours are not used, and tobj rejects a file where only some vertices
+            // have them: keep x y z (and w).
+            let words = rest.split_whitespace().count();
+            if keyword == "v" && words == 6 {
+                let xyz: Vec<&str> = rest.split_whitespace().take(3).collect();
+                out.push_str(&xyz.join(" "));
+            } else {
+                out.push_str(rest);
+            }
         } else {
             out.push_str(line);
         }
@@ -715,7 +724,10 @@ fn parse_tags(text: &str, path: &Path) -> Result<SubdivisionTags, ImportError> {
                 )
             })?;
         let args: Vec<&str> = words.collect();
-        if args.len() as u64 != counts.iter().map(|&c| c as u64).sum::<u64>() {
+        let announced = counts
+            .iter()
+            .try_fold(0u64, |sum, &c| sum.checked_add(c as u64));
+        if announced != Some(args.len() as u64) {
             return Err(at_line(
                 path,
                 n,

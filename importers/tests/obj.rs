@@ -359,6 +359,20 @@ fn malformed_files_are_errors_naming_the_file() {
 }
 
 #[test]
+fn vertex_colours_w_and_comments_are_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(
+        dir.path(),
+        "colours.obj",
+        "v 0 0 0 1 0 0\nv 2 0 0 2\n\tv 0 1 0 # trailing comment\no\ttri \nf 1 2 3 # done\n",
+    );
+    let scene = obj::read(&path).unwrap();
+    let (points, _, _) = mesh(&scene, 0);
+    assert_eq!(points, [Vec3::ZERO, Vec3::X, Vec3::Y]);
+    assert_eq!(scene.objects[0].name, "tri");
+}
+
+#[test]
 fn missing_mtl_is_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     let path = write(
@@ -463,6 +477,12 @@ fn malformed_tags_are_errors() {
         ("hole.obj", "t hole 1/0/0 3\n"),
         ("huge.obj", "t crease 4000000000/1/0 0 1 2.0\n"),
         ("nan.obj", "t corner 1/1/0 0 nan\n"),
+        (
+            "overflow.obj",
+            "t crease 18446744073709551615/18446744073709551615/2 0 1 2.0\n",
+        ),
+        ("odd.obj", "t crease 3/1/0 0 1 2 2.0\n"),
+        ("values.obj", "t corner 2/3/0 0 1 2.0 3.0 4.0\n"),
     ] {
         let path = write(dir.path(), name, &format!("{cube}{tag}"));
         let message = obj::read_tags(&path).unwrap_err().to_string();
