@@ -494,3 +494,35 @@ fn malformed_tags_are_errors() {
         obj::read(&path).unwrap();
     }
 }
+
+/// Every prefix of the Cornell box and its MTL library is a scene or an error, never a panic.
+#[test]
+fn truncated_files_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj_text = std::fs::read_to_string(asset("cornell-box/cornell_box.obj")).unwrap();
+    let mtl_text = std::fs::read_to_string(asset("cornell-box/cornell_box.mtl")).unwrap();
+    let obj_path = dir.path().join("cornell_box.obj");
+    let mtl_path = dir.path().join("cornell_box.mtl");
+    std::fs::write(&mtl_path, &mtl_text).unwrap();
+    for cut in (0..obj_text.len()).step_by(11) {
+        std::fs::write(&obj_path, &obj_text[..cut]).unwrap();
+        let _ = obj::read(&obj_path);
+        let _ = obj::read_tags(&obj_path);
+    }
+    std::fs::write(&obj_path, &obj_text).unwrap();
+    for cut in 0..mtl_text.len() {
+        std::fs::write(&mtl_path, &mtl_text[..cut]).unwrap();
+        let _ = obj::read(&obj_path);
+    }
+    // Corrupt single characters of the face and vertex lines.
+    std::fs::write(&mtl_path, &mtl_text).unwrap();
+    let bytes = obj_text.as_bytes();
+    for i in (0..bytes.len()).step_by(17) {
+        for c in [b'-', b'/', b'0', b'e', b' '] {
+            let mut b = bytes.to_vec();
+            b[i] = c;
+            std::fs::write(&obj_path, &b).unwrap();
+            let _ = obj::read(&obj_path);
+        }
+    }
+}
