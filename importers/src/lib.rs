@@ -21,10 +21,11 @@ use scene::SceneDescription;
 use std::path::Path;
 
 /// Loads any supported scene file, choosing the reader from the file: `.json` is the native
-/// format ([`native`]), `.bpt` a Bezier patch file and an extension-less file in Newell's teaset
-/// index format a teaset file ([`patches`]; both framed by [`patches::patch_scene`]). glTF, OBJ
-/// and USD are named but not supported yet; anything else is an [`ImportError::Invalid`]. It
-/// exists so the renderer and tools need one call whatever the file is.
+/// format ([`native`]), `.gltf`/`.glb` glTF 2.0 ([`gltf`]), `.obj` Wavefront OBJ with its MTL
+/// files ([`obj`]), `.bpt` a Bezier patch file and an extension-less file in Newell's teaset
+/// index format a teaset file ([`patches`]; both framed by [`patches::patch_scene`]). USD is
+/// named but not supported yet; anything else is an [`ImportError::Invalid`]. It exists so the
+/// renderer and tools need one call whatever the file is.
 pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
     let ext = path
         .extension()

@@ -149,12 +149,13 @@ fn teaset_files_load_and_report_lines() {
 }
 
 #[test]
-fn unsupported_and_unknown_formats() {
+fn unsupported_unknown_and_malformed_formats() {
     let dir = tempfile::tempdir().unwrap();
     for (name, want) in [
-        ("a.gltf", "glTF files are not supported yet"),
-        ("a.glb", "glTF files are not supported yet"),
-        ("a.obj", "OBJ files are not supported yet"),
+        // glTF and OBJ are read by their own readers, which reject this text.
+        ("a.gltf", "a.gltf"),
+        ("a.glb", "a.glb"),
+        ("a.obj", "no faces"),
         ("a.usda", "USD files are not supported yet"),
         ("a.usdz", "USD files are not supported yet"),
         ("a.txt", "not recognised"),
