@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use reyes::importers::load_scene_with_warnings;
 use reyes::importers::scene::{Output, SceneDescription};
-use reyes::importers::{load_scene, ImportError};
 use reyes::render::{aovs_for, render, write_outputs};
 
 /// A Reyes (micropolygon) renderer.
@@ -27,7 +27,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene file (native .json, or a .bpt / Newell teaset patch file).
+    /// Render a scene or asset file: native .json, .gltf/.glb, .obj, or a .bpt / Newell teaset patch file.
     Render(RenderArgs),
     /// Print what a scene file holds: options, camera, lights, materials, objects, primitives.
     Info {
@@ -119,8 +119,13 @@ fn main() -> ExitCode {
     }
 }
 
+/// Loads a scene or asset file, printing the reader's warnings to standard error.
 fn load(path: &Path) -> Result<SceneDescription, String> {
-    load_scene(path).map_err(|e: ImportError| e.to_string())
+    let (scene, warnings) = load_scene_with_warnings(path).map_err(|e| e.to_string())?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(scene)
 }
 
 /// Applies the command line's overrides to the scene's options and checks them.

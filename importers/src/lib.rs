@@ -27,6 +27,15 @@ use std::path::Path;
 /// named but not supported yet; anything else is an [`ImportError::Invalid`]. It exists so the
 /// renderer and tools need one call whatever the file is.
 pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
+    load_scene_with_warnings(path).map(|(scene, _)| scene)
+}
+
+/// As [`load_scene`], with the warnings the reader gave about what it skipped or could not use
+/// (glTF textures, OBJ maps, a missing MTL file, ...), for the command line to print.
+pub fn load_scene_with_warnings(
+    path: &Path,
+) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    let quiet = |scene: Result<SceneDescription, ImportError>| scene.map(|s| (s, Vec::new()));
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
@@ -43,10 +52,10 @@ pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
             .to_string(),
     };
     match ext.as_deref() {
-        Some("json") => native::read(path),
-        Some("bpt") => Ok(patches::patch_scene(patches::read_bpt(path)?, path)),
-        Some("gltf" | "glb") => gltf::read(path),
-        Some("obj") => obj::read(path),
+        Some("json") => quiet(native::read(path)),
+        Some("bpt") => quiet(Ok(patches::patch_scene(patches::read_bpt(path)?, path))),
+        Some("gltf" | "glb") => gltf::read_with_warnings(path),
+        Some("obj") => obj::read_with(path, &obj::ObjOptions::default()),
         Some("usd" | "usda" | "usdc" | "usdz") => Err(unsupported("USD")),
         Some(_) => Err(unrecognised()),
         None => {
@@ -56,10 +65,10 @@ pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
                 Err(e) => return Err(e),
             };
             if patches::looks_like_teaset(&text) {
-                Ok(patches::patch_scene(
+                quiet(Ok(patches::patch_scene(
                     patches::parse_teaset(&text, path)?,
                     path,
-                ))
+                )))
             } else {
                 Err(unrecognised())
             }
