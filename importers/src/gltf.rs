@@ -7,8 +7,17 @@
 //!   TRIANGLE_FAN primitives, indexed or not, become triangle [`Primitive::PolygonMesh`]es (strip
 //!   winding alternates as the glTF specification says so every triangle keeps the same facing;
 //!   triangles that repeat a vertex, as strip stitching makes, are dropped). POINTS and LINES
-//!   modes are skipped with a warning. The transform is one static sample at time 0; animation,
-//!   skins and morph targets are ignored (with a warning).
+//!   modes are skipped with a warning. Skins and morph targets are ignored (with a warning).
+//! - **Animation**: the scene is evaluated at [`GltfOptions::times`] (time 0 by default), each
+//!   object's `object_to_world` and the camera's `camera_to_world` getting one sample per time.
+//!   Translation, rotation and scale channels of the chosen animation (all by default) drive
+//!   their nodes with STEP, LINEAR (shortest-path slerp for rotations) or CUBICSPLINE (the
+//!   specification's Hermite spline, tangents scaled by the key interval; rotations
+//!   normalised) interpolation, holding the first value before the first key and the last
+//!   after the last. A node given by a `matrix` cannot be animated (its channels are ignored
+//!   with a warning). Lights are placed at the first requested time. A sampler whose input
+//!   times are not finite and non-decreasing, or whose output count does not match them, is an
+//!   error naming `animations[i].samplers[j]`. [`animation_ranges`] lists the animations.
 //! - **Normals**: `NORMAL` when present; otherwise per-vertex area-weighted face normals. For an
 //!   indexed primitive that is a smooth normal; a non-indexed TRIANGLES primitive shares no
 //!   vertices, so each vertex gets its own triangle's normal (flat shading).
@@ -34,14 +43,14 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Quat, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 
 use crate::defaults;
 use crate::scene::{
-    static_samples, Camera, Light, Material, MaterialModel, Object, Options, Primitive, Projection,
-    SceneDescription,
+    Camera, Light, Material, MaterialModel, Object, Options, Primitive, Projection,
+    SceneDescription, TimeSample, TimeSamples,
 };
 use crate::ImportError;
 
@@ -52,14 +61,21 @@ pub const INFINITE_FAR: f32 = 1.0e6;
 /// glTF importer does.
 pub const LUMENS_PER_WATT: f32 = 683.0;
 
-/// Which scene and camera of a glTF file to read.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// Which scene, camera, animation and times of a glTF file to read.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct GltfOptions {
     /// Index into the file's `scenes`; `None`: the default scene, else scene 0.
     pub scene: Option<usize>,
     /// Index into the file's `cameras`, placed by the first node of the scene that uses it;
     /// `None`: the first camera node met walking the scene depth-first.
     pub camera: Option<usize>,
+    /// The times, in seconds, at which the scene is evaluated: every object's
+    /// `object_to_world` and the camera's `camera_to_world` get one sample per time (sorted,
+    /// repeated times dropped). Empty (the default) means the single time 0.
+    pub times: Vec<f32>,
+    /// Index into the file's `animations` of the one to play; `None`: all of them together
+    /// (as Blender plays them; where two drive the same property the later one wins).
+    pub animation: Option<usize>,
 }
 
 /// Reads a glTF file (its default scene, else scene 0) into a scene description; warnings are
@@ -76,23 +92,61 @@ pub fn read_scene(
 ) -> Result<SceneDescription, ImportError> {
     let options = GltfOptions {
         scene: scene_index,
-        camera: None,
+        ..Default::default()
     };
     read_with_options(path, &options).map(|(scene, _)| scene)
 }
 
 /// Like [`read`], also returning the warnings: what the file holds that is skipped or ignored
-/// (points and lines, empty meshes, textures, animation, skins, unknown extensions).
+/// (points and lines, empty meshes, textures, skins, morph targets, unknown extensions).
 pub fn read_with_warnings(path: &Path) -> Result<(SceneDescription, Vec<String>), ImportError> {
     read_with_options(path, &GltfOptions::default())
 }
 
-/// Reads the scene and camera `options` choose, returning the scene description and the
-/// warnings (see [`read_with_warnings`]).
+/// Reads the scene and camera `options` choose, evaluated at its times with its animation,
+/// returning the scene description and the warnings (see [`read_with_warnings`]).
 pub fn read_with_options(
     path: &Path,
     options: &GltfOptions,
 ) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    run(path, |reader, bytes| reader.read(bytes, options))
+}
+
+/// Each animation of a glTF file with its time range: its name (`animation<i>` when it has
+/// none) and the earliest and latest key time, in seconds, over the inputs of its channels'
+/// samplers (an animation without channels gets `[0, 0]`). The samplers are checked as
+/// [`read_with_options`] checks them. It exists for `reyes info` and for choosing the times
+/// of a turntable.
+pub fn animation_ranges(path: &Path) -> Result<Vec<(String, f32, f32)>, ImportError> {
+    run(path, |reader, bytes| {
+        let (document, buffers) = reader.load(bytes)?;
+        let mut ranges = Vec::new();
+        for animation in document.animations() {
+            let tracks = reader.read_animation(&animation, &buffers)?;
+            let (start, end) = tracks
+                .iter()
+                .flat_map(|t| t.curve.times.iter().copied())
+                .fold(None, |range: Option<(f32, f32)>, t| match range {
+                    None => Some((t, t)),
+                    Some((a, b)) => Some((a.min(t), b.max(t))),
+                })
+                .unwrap_or((0.0, 0.0));
+            let name = animation
+                .name()
+                .map_or_else(|| format!("animation{}", animation.index()), str::to_string);
+            ranges.push((name, start, end));
+        }
+        Ok(ranges)
+    })
+    .map(|(ranges, _)| ranges)
+}
+
+/// Reads the file and runs `f` on its bytes, turning a panic inside the gltf crate into an
+/// error; returns `f`'s result and the warnings.
+fn run<T>(
+    path: &Path,
+    f: impl FnOnce(&mut Reader, &[u8]) -> Result<T, ImportError>,
+) -> Result<(T, Vec<String>), ImportError> {
     let bytes = std::fs::read(path).map_err(|source| ImportError::Io {
         path: path.to_path_buf(),
         source,
@@ -103,11 +157,9 @@ pub fn read_with_options(
     };
     // The gltf crate checks its accessors but may still panic on data it does not expect; the
     // reader checks everything it uses first, and this turns anything left into an error.
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        reader.read(&bytes, options)
-    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&mut reader, &bytes)));
     match result {
-        Ok(Ok(scene)) => Ok((scene, reader.warnings)),
+        Ok(Ok(value)) => Ok((value, reader.warnings)),
         Ok(Err(e)) => Err(e),
         Err(panic) => {
             let what = panic
@@ -140,10 +192,17 @@ struct Reader<'p> {
     warnings: Vec<String>,
 }
 
-/// A node met walking the hierarchy, with its world matrix.
+/// A node met walking the hierarchy, with its world matrix at each requested time.
 struct Placed<'a> {
     node: gltf::Node<'a>,
-    world: Mat4,
+    worlds: Vec<Mat4>,
+}
+
+impl Placed<'_> {
+    /// The world matrix at the first requested time.
+    fn world(&self) -> Mat4 {
+        self.worlds[0]
+    }
 }
 
 impl Reader<'_> {
@@ -178,11 +237,11 @@ impl Reader<'_> {
         }
     }
 
-    fn read(
+    /// Parses the file, checks its extensions and loads its buffers.
+    fn load(
         &mut self,
         bytes: &[u8],
-        choice: &GltfOptions,
-    ) -> Result<SceneDescription, ImportError> {
+    ) -> Result<(gltf::Document, Vec<gltf::buffer::Data>), ImportError> {
         let gltf::Gltf { document, mut blob } =
             gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| self.map_gltf_error(e))?;
         let mut root = document.into_json();
@@ -242,9 +301,20 @@ impl Reader<'_> {
             }
             buffers.push(data);
         }
+        Ok((document, buffers))
+    }
+
+    fn read(
+        &mut self,
+        bytes: &[u8],
+        choice: &GltfOptions,
+    ) -> Result<SceneDescription, ImportError> {
+        let (document, buffers) = self.load(bytes)?;
+        let times = self.requested_times(&choice.times)?;
+        let tracks = self.read_tracks(&document, &buffers, choice.animation)?;
 
         // The scene and its nodes.
-        let placed = self.walk_scene(&document, choice.scene)?;
+        let placed = self.walk_scene(&document, choice.scene, &times, &tracks)?;
 
         // Geometry and materials.
         let mut objects = Vec::new();
@@ -283,7 +353,7 @@ impl Reader<'_> {
                 objects.push(Object {
                     name: format!("{node_name}/{mesh_name}/{}", primitive.index()),
                     material,
-                    object_to_world: static_samples(p.world),
+                    object_to_world: samples(&times, &p.worlds),
                     primitive: geometry,
                 });
             }
@@ -291,10 +361,6 @@ impl Reader<'_> {
         for kind in texture_kinds {
             self.warnings
                 .push(format!("{kind} textures are ignored; the factors are used"));
-        }
-        if document.animations().next().is_some() {
-            self.warnings
-                .push("animations are ignored: the scene is read at rest".into());
         }
 
         let options = Options::default();
@@ -314,16 +380,20 @@ impl Reader<'_> {
             ),
         };
         let camera = match camera_node {
-            Some(p) => self.convert_camera(p)?,
+            Some(p) => self.convert_camera(p, &times)?,
             None => {
                 let (min, max) = bound.unwrap_or((Vec3::ZERO, Vec3::ZERO));
                 let aspect = options.resolution[0] as f32 / options.resolution[1] as f32;
-                defaults::auto_camera(min, max, aspect)
+                let mut camera = defaults::auto_camera(min, max, aspect);
+                // A still camera, sampled at the same times as everything else.
+                let frame = camera.camera_to_world[0].value;
+                camera.camera_to_world = samples(&times, &vec![frame; times.len()]);
+                camera
             }
         };
         let mut lights: Vec<Light> = placed
             .iter()
-            .filter_map(|p| p.node.light().map(|l| convert_light(&l, p.world)))
+            .filter_map(|p| p.node.light().map(|l| convert_light(&l, p.world())))
             .collect();
         if lights.is_empty() {
             lights = defaults::default_lights();
@@ -342,6 +412,8 @@ impl Reader<'_> {
         &mut self,
         document: &'a gltf::Document,
         scene_index: Option<usize>,
+        times: &[f32],
+        tracks: &[Track],
     ) -> Result<Vec<Placed<'a>>, ImportError> {
         let roots: Vec<gltf::Node<'a>> = match scene_index {
             Some(i) => match document.scenes().nth(i) {
@@ -380,7 +452,14 @@ impl Reader<'_> {
         let mut placed = Vec::new();
         let mut ancestors = Vec::new();
         for root in roots {
-            self.walk_node(root, Mat4::IDENTITY, &mut ancestors, &mut placed)?;
+            let parents = vec![Mat4::IDENTITY; times.len()];
+            let mut walk = Walk {
+                times,
+                tracks,
+                ancestors: &mut ancestors,
+                placed: &mut placed,
+            };
+            self.walk_node(root, &parents, &mut walk)?;
         }
         Ok(placed)
     }
@@ -388,33 +467,254 @@ impl Reader<'_> {
     fn walk_node<'a>(
         &mut self,
         node: gltf::Node<'a>,
-        parent: Mat4,
-        ancestors: &mut Vec<usize>,
-        placed: &mut Vec<Placed<'a>>,
+        parents: &[Mat4],
+        walk: &mut Walk<'a, '_>,
     ) -> Result<(), ImportError> {
         let index = node.index();
-        if ancestors.contains(&index) {
+        if walk.ancestors.contains(&index) {
             return Err(self.invalid(
                 format!("nodes[{index}]"),
                 "the node hierarchy has a cycle: the node is its own ancestor",
             ));
         }
-        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
-        if !local.is_finite() {
+        let mut worlds = Vec::with_capacity(parents.len());
+        for (&parent, &time) in parents.iter().zip(walk.times) {
+            let local = local_matrix(&node, walk.tracks, time);
+            if !local.is_finite() {
+                return Err(self.invalid(
+                    format!("nodes[{index}]"),
+                    format!("the node's transform is not finite at time {time}"),
+                ));
+            }
+            worlds.push(parent * local);
+        }
+        walk.ancestors.push(index);
+        let children: Vec<gltf::Node<'a>> = node.children().collect();
+        walk.placed.push(Placed {
+            node,
+            worlds: worlds.clone(),
+        });
+        for child in children {
+            self.walk_node(child, &worlds, walk)?;
+        }
+        walk.ancestors.pop();
+        Ok(())
+    }
+
+    /// The requested times, sorted and without repeats; `[0]` when none are given.
+    fn requested_times(&self, times: &[f32]) -> Result<Vec<f32>, ImportError> {
+        if let Some(t) = times.iter().find(|t| !t.is_finite()) {
             return Err(self.invalid(
-                format!("nodes[{index}]"),
-                "the node's transform is not finite",
+                "options.times",
+                format!("the requested time {t} is not finite"),
             ));
         }
-        let world = parent * local;
-        ancestors.push(index);
-        let children: Vec<gltf::Node<'a>> = node.children().collect();
-        placed.push(Placed { node, world });
-        for child in children {
-            self.walk_node(child, world, ancestors, placed)?;
+        let mut sorted = if times.is_empty() {
+            vec![0.0]
+        } else {
+            times.to_vec()
+        };
+        sorted.sort_by(f32::total_cmp);
+        sorted.dedup();
+        Ok(sorted)
+    }
+
+    /// The channels of the animation `choice` names, or of every animation, in file order.
+    fn read_tracks(
+        &mut self,
+        document: &gltf::Document,
+        buffers: &[gltf::buffer::Data],
+        choice: Option<usize>,
+    ) -> Result<Vec<Track>, ImportError> {
+        let mut tracks = Vec::new();
+        match choice {
+            Some(i) => {
+                let Some(animation) = document.animations().nth(i) else {
+                    return Err(self.invalid(
+                        format!("animations[{i}]"),
+                        format!(
+                            "animation {i} was asked for but the file has {} animations",
+                            document.animations().len()
+                        ),
+                    ));
+                };
+                tracks = self.read_animation(&animation, buffers)?;
+            }
+            None => {
+                for animation in document.animations() {
+                    tracks.extend(self.read_animation(&animation, buffers)?);
+                }
+            }
         }
-        ancestors.pop();
-        Ok(())
+        Ok(tracks)
+    }
+
+    /// The channels of one animation, each with its sampler's keys read and checked.
+    fn read_animation(
+        &mut self,
+        animation: &gltf::Animation,
+        buffers: &[gltf::buffer::Data],
+    ) -> Result<Vec<Track>, ImportError> {
+        let mut tracks = Vec::new();
+        for channel in animation.channels() {
+            let node = channel.target().node();
+            let here = format!(
+                "animations[{}].samplers[{}]",
+                animation.index(),
+                channel.sampler().index()
+            );
+            let curve = self.read_sampler(&channel, buffers, &here)?;
+            if matches!(node.transform(), gltf::scene::Transform::Matrix { .. })
+                && curve.path != AnimatedPath::Weights
+            {
+                self.warnings.push(format!(
+                    "animations[{}].channels[{}]: node {} has a matrix, which cannot be \
+                     animated; the channel is ignored",
+                    animation.index(),
+                    channel.index(),
+                    node.index()
+                ));
+                continue;
+            }
+            tracks.push(Track {
+                node: node.index(),
+                curve,
+            });
+        }
+        Ok(tracks)
+    }
+
+    /// One channel's sampler: its input times (finite, non-decreasing) and output values
+    /// (one per key, three for CUBICSPLINE: in-tangent, value, out-tangent).
+    fn read_sampler(
+        &self,
+        channel: &gltf::animation::Channel,
+        buffers: &[gltf::buffer::Data],
+        here: &str,
+    ) -> Result<Curve, ImportError> {
+        use gltf::animation::util::ReadOutputs;
+        use gltf::animation::{Interpolation, Property};
+        let sampler = channel.sampler();
+        let interpolation = match sampler.interpolation() {
+            Interpolation::Step => Interp::Step,
+            Interpolation::Linear => Interp::Linear,
+            Interpolation::CubicSpline => Interp::CubicSpline,
+        };
+        let path = match channel.target().property() {
+            Property::Translation => AnimatedPath::Translation,
+            Property::Rotation => AnimatedPath::Rotation,
+            Property::Scale => AnimatedPath::Scale,
+            Property::MorphTargetWeights => AnimatedPath::Weights,
+        };
+        let ints = [
+            DataType::F32,
+            DataType::I8,
+            DataType::U8,
+            DataType::I16,
+            DataType::U16,
+        ];
+        let (dimensions, types): (Dimensions, &[DataType]) = match path {
+            AnimatedPath::Translation | AnimatedPath::Scale => (Dimensions::Vec3, &[DataType::F32]),
+            AnimatedPath::Rotation => (Dimensions::Vec4, &ints),
+            AnimatedPath::Weights => (Dimensions::Scalar, &ints),
+        };
+        let input = sampler.input();
+        let output = sampler.output();
+        self.check_accessor(
+            &input,
+            &format!("{here}.input"),
+            Dimensions::Scalar,
+            &[DataType::F32],
+            None,
+        )?;
+        self.check_accessor(&output, &format!("{here}.output"), dimensions, types, None)?;
+        let reader = channel.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+        let out_of_range = |what: &str, accessor: &gltf::Accessor| {
+            self.invalid(
+                format!("{here}.{what} (accessors[{}])", accessor.index()),
+                "the accessor reaches past the end of its buffer view or buffer",
+            )
+        };
+        let times: Vec<f32> = reader
+            .read_inputs()
+            .ok_or_else(|| out_of_range("input", &input))?
+            .collect();
+        if times.len() != input.count() {
+            return Err(out_of_range("input", &input));
+        }
+        if let Some(k) = times.iter().position(|t| !t.is_finite()) {
+            return Err(self.invalid(here, format!("input time {k} is not finite: {}", times[k])));
+        }
+        if let Some(k) = times.windows(2).position(|w| w[1] < w[0]) {
+            return Err(self.invalid(
+                here,
+                format!(
+                    "the input times decrease: key {} is at {} s, after key {k} at {} s",
+                    k + 1,
+                    times[k + 1],
+                    times[k]
+                ),
+            ));
+        }
+        let values: Vec<f32> = match reader
+            .read_outputs()
+            .ok_or_else(|| out_of_range("output", &output))?
+        {
+            ReadOutputs::Translations(it) | ReadOutputs::Scales(it) => it.flatten().collect(),
+            ReadOutputs::Rotations(it) => it.into_f32().flatten().collect(),
+            ReadOutputs::MorphTargetWeights(it) => it.into_f32().collect(),
+        };
+        let per_element = match path {
+            AnimatedPath::Translation | AnimatedPath::Scale => 3,
+            AnimatedPath::Rotation => 4,
+            AnimatedPath::Weights => 1,
+        };
+        if values.len() != output.count() * per_element {
+            return Err(out_of_range("output", &output));
+        }
+        let per_key = if interpolation == Interp::CubicSpline {
+            3
+        } else {
+            1
+        };
+        let keys = times.len();
+        let width = match path {
+            AnimatedPath::Weights => {
+                let targets = channel
+                    .target()
+                    .node()
+                    .mesh()
+                    .and_then(|m| m.primitives().next())
+                    .map(|p| p.morph_targets().len());
+                match targets {
+                    Some(n) if n > 0 => n,
+                    _ => (output.count() / (keys * per_key)).max(1),
+                }
+            }
+            _ => per_element,
+        };
+        let elements_per_key = per_key * width / per_element;
+        if output.count() != keys * elements_per_key {
+            return Err(self.invalid(
+                here,
+                format!(
+                    "the output has {} elements but {keys} {:?} keys need {}",
+                    output.count(),
+                    interpolation,
+                    keys * elements_per_key
+                ),
+            ));
+        }
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(self.invalid(here, "an output value is not finite"));
+        }
+        Ok(Curve {
+            interpolation,
+            path,
+            times,
+            values,
+            width,
+        })
     }
 
     /// Checks that an accessor has one of the allowed shapes and can be read safely.
@@ -640,7 +940,7 @@ impl Reader<'_> {
         }))
     }
 
-    fn convert_camera(&mut self, placed: &Placed) -> Result<Camera, ImportError> {
+    fn convert_camera(&mut self, placed: &Placed, times: &[f32]) -> Result<Camera, ImportError> {
         let Some(camera) = placed.node.camera() else {
             unreachable!("only camera nodes are converted");
         };
@@ -674,20 +974,210 @@ impl Reader<'_> {
         }
         // The camera keeps its node's position and orientation; a scale would change the
         // clipping distances and the view, which glTF's camera model does not allow.
-        let (scale, rotation, translation) = placed.world.to_scale_rotation_translation();
+        let (scale, _, _) = placed.world().to_scale_rotation_translation();
         if (scale - Vec3::ONE).abs().max_element() > 1e-4 {
             self.warnings.push(format!(
                 "{location}: the camera node's scale {scale} is ignored"
             ));
         }
-        let camera_to_world = Mat4::from_rotation_translation(rotation.normalize(), translation);
+        let frames: Vec<Mat4> = placed
+            .worlds
+            .iter()
+            .map(|world| {
+                let (_, rotation, translation) = world.to_scale_rotation_translation();
+                Mat4::from_rotation_translation(rotation.normalize(), translation)
+            })
+            .collect();
         Ok(Camera {
             projection,
             near,
             far,
-            camera_to_world: static_samples(camera_to_world),
+            camera_to_world: samples(times, &frames),
             ..defaults::default_camera()
         })
+    }
+}
+
+/// What a walk down the node hierarchy carries along.
+struct Walk<'a, 'w> {
+    times: &'w [f32],
+    tracks: &'w [Track],
+    ancestors: &'w mut Vec<usize>,
+    placed: &'w mut Vec<Placed<'a>>,
+}
+
+/// One value per time as time samples.
+fn samples<T: Copy>(times: &[f32], values: &[T]) -> TimeSamples<T> {
+    times
+        .iter()
+        .zip(values)
+        .map(|(&time, &value)| TimeSample { time, value })
+        .collect()
+}
+
+/// How a sampler interpolates between its keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Interp {
+    Step,
+    Linear,
+    CubicSpline,
+}
+
+/// The node property an animation channel drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AnimatedPath {
+    Translation,
+    Rotation,
+    Scale,
+    Weights,
+}
+
+/// An animation channel: the node it drives and its keys.
+struct Track {
+    node: usize,
+    curve: Curve,
+}
+
+/// A sampler's keys: `times`, and `width` floats per output element in `values` (one element
+/// per key, three for CUBICSPLINE: in-tangent, value, out-tangent).
+struct Curve {
+    interpolation: Interp,
+    path: AnimatedPath,
+    times: Vec<f32>,
+    values: Vec<f32>,
+    width: usize,
+}
+
+impl Curve {
+    /// Output element `e`.
+    fn element(&self, e: usize) -> &[f32] {
+        &self.values[e * self.width..(e + 1) * self.width]
+    }
+
+    /// The value of key `k` (the middle element of a CUBICSPLINE key).
+    fn key(&self, k: usize) -> &[f32] {
+        match self.interpolation {
+            Interp::CubicSpline => self.element(3 * k + 1),
+            _ => self.element(k),
+        }
+    }
+
+    /// The value at time `t`: the first key's before it, the last key's after the end, else
+    /// interpolated; rotations are normalised.
+    fn sample(&self, t: f32) -> Vec<f32> {
+        let times = &self.times;
+        let n = times.len();
+        let mut out: Vec<f32> = if t <= times[0] {
+            self.key(0).to_vec()
+        } else if t >= times[n - 1] {
+            self.key(n - 1).to_vec()
+        } else {
+            // times[k] <= t < times[k + 1], so the interval is not empty.
+            let k = times.partition_point(|&x| x <= t) - 1;
+            let dt = times[k + 1] - times[k];
+            let s = (t - times[k]) / dt;
+            match self.interpolation {
+                Interp::Step => self.key(k).to_vec(),
+                Interp::Linear if self.path == AnimatedPath::Rotation => {
+                    let a = Quat::from_slice(self.key(k));
+                    let b = Quat::from_slice(self.key(k + 1));
+                    slerp(a, b, s).to_array().to_vec()
+                }
+                Interp::Linear => self
+                    .key(k)
+                    .iter()
+                    .zip(self.key(k + 1))
+                    .map(|(a, b)| a + (b - a) * s)
+                    .collect(),
+                Interp::CubicSpline => {
+                    // The glTF specification's Hermite spline: value v, out-tangent b of key k,
+                    // in-tangent a and value of key k + 1, tangents scaled by the interval.
+                    let (s2, s3) = (s * s, s * s * s);
+                    let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+                    let h10 = s3 - 2.0 * s2 + s;
+                    let h01 = -2.0 * s3 + 3.0 * s2;
+                    let h11 = s3 - s2;
+                    let v0 = self.element(3 * k + 1);
+                    let b0 = self.element(3 * k + 2);
+                    let a1 = self.element(3 * (k + 1));
+                    let v1 = self.element(3 * (k + 1) + 1);
+                    (0..self.width)
+                        .map(|i| h00 * v0[i] + h10 * dt * b0[i] + h01 * v1[i] + h11 * dt * a1[i])
+                        .collect()
+                }
+            }
+        };
+        if self.path == AnimatedPath::Rotation {
+            let q = Quat::from_slice(&out);
+            out = q.try_normalize_quat().to_array().to_vec();
+        }
+        out
+    }
+}
+
+/// Normalisation that keeps a degenerate quaternion as the identity.
+trait TryNormalizeQuat {
+    fn try_normalize_quat(self) -> Quat;
+}
+
+impl TryNormalizeQuat for Quat {
+    fn try_normalize_quat(self) -> Quat {
+        let len = self.length();
+        if len > 1e-12 && len.is_finite() {
+            self / len
+        } else {
+            Quat::IDENTITY
+        }
+    }
+}
+
+/// Spherical linear interpolation along the shorter arc, normalised.
+fn slerp(a: Quat, b: Quat, s: f32) -> Quat {
+    let (a, mut b) = (a.try_normalize_quat(), b.try_normalize_quat());
+    let mut d = a.dot(b);
+    if d < 0.0 {
+        b = -b;
+        d = -d;
+    }
+    if d > 0.9995 {
+        return (a + (b - a) * s).try_normalize_quat();
+    }
+    let theta = d.min(1.0).acos();
+    let sin = theta.sin();
+    (a * (((1.0 - s) * theta).sin() / sin) + b * ((s * theta).sin() / sin)).try_normalize_quat()
+}
+
+/// A node's local matrix at time `t`, its translation, rotation and scale driven by the
+/// tracks aimed at it (a node given by a `matrix` is never animated).
+fn local_matrix(node: &gltf::Node, tracks: &[Track], t: f32) -> Mat4 {
+    let mine = || {
+        tracks
+            .iter()
+            .filter(|k| k.node == node.index() && k.curve.path != AnimatedPath::Weights)
+    };
+    match node.transform() {
+        gltf::scene::Transform::Decomposed {
+            translation,
+            rotation,
+            scale,
+        } if mine().next().is_some() => {
+            let (mut tr, mut rot, mut sc) = (
+                Vec3::from(translation),
+                Quat::from_array(rotation),
+                Vec3::from(scale),
+            );
+            for track in mine() {
+                let v = track.curve.sample(t);
+                match track.curve.path {
+                    AnimatedPath::Translation => tr = Vec3::from_slice(&v),
+                    AnimatedPath::Rotation => rot = Quat::from_slice(&v),
+                    AnimatedPath::Scale => sc = Vec3::from_slice(&v),
+                    AnimatedPath::Weights => {}
+                }
+            }
+            Mat4::from_scale_rotation_translation(sc, rot.try_normalize_quat(), tr)
+        }
+        other => Mat4::from_cols_array_2d(&other.matrix()),
     }
 }
 

@@ -1,7 +1,7 @@
 //! The glTF reader against the shared Khronos and Blender sample files, and against broken
 //! copies of them.
 
-use std::f32::consts::PI;
+use std::f32::consts::{FRAC_1_SQRT_2, PI};
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
@@ -306,8 +306,8 @@ fn cameras_sample_perspective_and_orthographic() {
     assert!(close3(eye, Vec3::new(0.5, 0.5, 3.0)));
 
     let options = GltfOptions {
-        scene: None,
         camera: Some(1),
+        ..Default::default()
     };
     let (ortho, _) = gltf::read_with_options(&path, &options).unwrap();
     assert_eq!(
@@ -316,8 +316,8 @@ fn cameras_sample_perspective_and_orthographic() {
     );
     assert_eq!((ortho.camera.near, ortho.camera.far), (0.01, 100.0));
     let options = GltfOptions {
-        scene: None,
         camera: Some(7),
+        ..Default::default()
     };
     let err = gltf::read_with_options(&path, &options).unwrap_err();
     assert!(err.to_string().contains("cameras[7]"), "{err}");
@@ -841,4 +841,465 @@ fn an_infinite_perspective_gets_a_far_plane() {
     let scene = gltf::read(&path).unwrap();
     assert_eq!(scene.camera.near, 0.01);
     assert_eq!(scene.camera.far, gltf::INFINITE_FAR);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Animation.
+
+/// Reads `rel` evaluated at `times` with every animation playing.
+fn at_times(rel: &str, times: &[f32]) -> SceneDescription {
+    at_times_path(&asset(rel), times, None)
+}
+
+fn at_times_path(path: &Path, times: &[f32], animation: Option<usize>) -> SceneDescription {
+    let options = GltfOptions {
+        times: times.to_vec(),
+        animation,
+        ..Default::default()
+    };
+    gltf::read_with_options(path, &options)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .0
+}
+
+/// The world matrix at sample `i` of the first object whose node is named `node`.
+fn world_of(scene: &SceneDescription, node: &str, i: usize) -> Mat4 {
+    let prefix = format!("{node}/");
+    let object = scene
+        .objects
+        .iter()
+        .find(|o| o.name.starts_with(&prefix))
+        .unwrap_or_else(|| panic!("no object of node {node}"));
+    object.object_to_world[i].value
+}
+
+/// The node's static translation (zero when absent) from the file's JSON.
+fn json_translation(doc: &serde_json::Value, node: usize) -> Vec3 {
+    match doc["nodes"][node]["translation"].as_array() {
+        Some(t) => Vec3::new(
+            t[0].as_f64().unwrap() as f32,
+            t[1].as_f64().unwrap() as f32,
+            t[2].as_f64().unwrap() as f32,
+        ),
+        None => Vec3::ZERO,
+    }
+}
+
+fn assert_mat(a: Mat4, b: Mat4, what: &str) {
+    assert!(a.abs_diff_eq(b, 2e-5), "{what}:\n{a}\n!=\n{b}");
+}
+
+/// The Hermite basis of the glTF specification's appendix at `s`: (h00, h10, h01, h11).
+fn hermite(s: f32) -> (f32, f32, f32, f32) {
+    let (s2, s3) = (s * s, s * s * s);
+    (
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        s3 - 2.0 * s2 + s,
+        -2.0 * s3 + 3.0 * s2,
+        s3 - s2,
+    )
+}
+
+const INTERPOLATION: &str = "khronos/InterpolationTest/glTF/InterpolationTest.gltf";
+
+#[test]
+fn interpolation_test_scales() {
+    let doc = json(INTERPOLATION);
+    // Scale keys (accessors 40/41, 44/45): 1, 0.5, 1, 0.5, 1 at these times.
+    let keys = [0.041_666_668f32, 0.416_666_66, 0.875, 1.25, 1.666_666_6];
+    let mid01 = 0.5 * (keys[0] + keys[1]);
+    let quarter01 = keys[0] + 0.25 * (keys[1] - keys[0]);
+    let t_step = 0.6; // between keys 1 and 2
+    let times = [0.0, quarter01, mid01, t_step, keys[2], 3.0];
+    let scene = at_times(INTERPOLATION, &times);
+    let mut sorted = times.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    let index = |t: f32| sorted.iter().position(|&x| x == t).unwrap();
+    let scaled = |node: usize, s: f32| {
+        Mat4::from_translation(json_translation(&doc, node)) * Mat4::from_scale(Vec3::splat(s))
+    };
+    // STEP (node 0, "Cube"): the earlier key's value; exactly at a key, that key's.
+    for (t, s) in [
+        (0.0, 1.0),
+        (quarter01, 1.0),
+        (t_step, 0.5),
+        (keys[2], 1.0),
+        (3.0, 1.0),
+    ] {
+        assert_mat(world_of(&scene, "Cube", index(t)), scaled(0, s), "step");
+    }
+    // LINEAR (node 3): halfway between 1 and 0.5 is 0.75; a quarter is 0.875.
+    for (t, s) in [
+        (0.0, 1.0),
+        (quarter01, 0.875),
+        (mid01, 0.75),
+        (t_step, 0.5 + 0.5 * (t_step - keys[1]) / (keys[2] - keys[1])),
+        (3.0, 1.0),
+    ] {
+        assert_mat(
+            world_of(&scene, "Cube.001", index(t)),
+            scaled(3, s),
+            "linear",
+        );
+    }
+    // CUBICSPLINE (node 4), zero tangents: h00·1 + h01·0.5.
+    let cubic = |s: f32| {
+        let (h00, _, h01, _) = hermite(s);
+        h00 * 1.0 + h01 * 0.5
+    };
+    assert!(close(cubic(0.5), 0.75));
+    assert!(close(cubic(0.25), 0.921_875));
+    for (t, s) in [
+        (0.0, 1.0),
+        (quarter01, 0.921_875),
+        (mid01, 0.75),
+        (keys[2], 1.0),
+        (3.0, 1.0),
+    ] {
+        assert_mat(
+            world_of(&scene, "Cube.002", index(t)),
+            scaled(4, s),
+            "cubic",
+        );
+    }
+}
+
+#[test]
+fn interpolation_test_rotations() {
+    let doc = json(INTERPOLATION);
+    // Rotation keys (accessors 46..51): 0°, −45°, −90°, −135°, −180° about Z.
+    let keys = [0.0f32, 0.416_666_66, 0.875, 1.25, 1.708_333_4];
+    let mid12 = 0.5 * (keys[1] + keys[2]);
+    let mid34 = 0.5 * (keys[3] + keys[4]);
+    let mid01 = 0.5 * (keys[0] + keys[1]);
+    let times = [mid01, mid12, 1.0, mid34, 5.0];
+    let scene = at_times(INTERPOLATION, &times);
+    let placed = |node: usize, q: glam::Quat| {
+        Mat4::from_translation(json_translation(&doc, node)) * Mat4::from_quat(q)
+    };
+    let z = |deg: f32| glam::Quat::from_rotation_z(deg.to_radians());
+    // STEP (node 5): between keys 2 and 3 the value of key 2.
+    assert_mat(world_of(&scene, "Cube.003", 2), placed(5, z(-90.0)), "step");
+    assert_mat(world_of(&scene, "Cube.003", 1), placed(5, z(-45.0)), "step");
+    // LINEAR (node 7): slerp halfway between −45° and −90° is −67.5°, and between −135° and
+    // −180° is −157.5°; after the end, −180°.
+    assert_mat(
+        world_of(&scene, "Cube.005", 1),
+        placed(7, z(-67.5)),
+        "slerp",
+    );
+    assert_mat(
+        world_of(&scene, "Cube.005", 3),
+        placed(7, z(-157.5)),
+        "slerp",
+    );
+    assert_mat(
+        world_of(&scene, "Cube.005", 4),
+        placed(7, z(-180.0)),
+        "slerp",
+    );
+    // CUBICSPLINE (node 6) halfway between keys 0 and 1, componentwise Hermite then
+    // normalised: key 0 value (0,0,0,1), out-tangent (0,0,0,1); key 1 in-tangent
+    // (0,0,−0.04789090,0.99885267), value (0,0,−0.38268346,0.92387956).
+    let dt = keys[1] - keys[0];
+    let (h00, h10, h01, h11) = hermite(0.5);
+    let zc = h01 * -0.382_683_46 + h11 * dt * -0.047_890_9;
+    let wc = h00 + h10 * dt + h01 * 0.923_879_56 + h11 * dt * 0.998_852_67;
+    let q = glam::Quat::from_xyzw(0.0, 0.0, zc, wc).normalize();
+    assert_mat(
+        world_of(&scene, "Cube.004", 0),
+        placed(6, q),
+        "cubic rotation",
+    );
+}
+
+#[test]
+fn interpolation_test_translations() {
+    let doc = json(INTERPOLATION);
+    let keys = [0.0f32, 0.416_666_66, 0.833_333_3, 1.25, 1.666_666_6];
+    let step_keys = [0.0f32, 0.458_333_34, 0.833_333_3, 1.291_666_6, 1.708_333_4];
+    let mid01 = 0.5 * (keys[0] + keys[1]);
+    let mid12 = 0.5 * (keys[1] + keys[2]);
+    let times = [mid01, 0.6, mid12, 9.0];
+    let scene = at_times(INTERPOLATION, &times);
+    let t = |x: f32, y: f32| Mat4::from_translation(Vec3::new(x, y, 0.0));
+    // STEP (node 8): y = 6.665226, 10, 6, ...; 0.6 lies between step keys 1 and 2.
+    assert!(step_keys[1] < 0.6 && 0.6 < step_keys[2]);
+    assert_mat(world_of(&scene, "Cube.006", 1), t(0.0, 10.0), "step");
+    assert_mat(world_of(&scene, "Cube.006", 0), t(0.0, 6.665_226_5), "step");
+    assert_mat(world_of(&scene, "Cube.006", 3), t(0.0, 6.0), "step end");
+    // LINEAR (node 10): y from 6.6210146 to 10 at keys 0 and 1.
+    let x = -3.297_580_7;
+    assert_mat(
+        world_of(&scene, "Cube.009", 0),
+        t(x, 0.5 * (6.621_014_6 + 10.0)),
+        "linear",
+    );
+    assert_mat(world_of(&scene, "Cube.009", 3), t(x, 6.0), "linear end");
+    // CUBICSPLINE (node 9), zero tangents: halfway between y = 10 and y = 6 is 8.
+    let x = 3.305_18;
+    assert_mat(world_of(&scene, "Cube.008", 2), t(x, 8.0), "cubic");
+    let (h00, _, h01, _) = hermite(0.5);
+    assert_mat(
+        world_of(&scene, "Cube.008", 0),
+        t(x, h00 * 6.640_117 + h01 * 10.0),
+        "cubic",
+    );
+    // The translation replaces the node's own: the rest pose is not added.
+    assert!(json_translation(&doc, 9).y != 0.0);
+}
+
+#[test]
+fn box_animated_channels_of_different_lengths() {
+    // Node 0 (translation, keys 0, 1.25, 2.5, 3.708: y 0, 2.52, 2.52, 0) → node 1 → node 2
+    // (the box; rotation keys 1.25, 2.5: identity to 180° about X).
+    let times = [0.625, 1.875, 3.0, 5.0];
+    let scene = at_times("khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf", &times);
+    let object = scene
+        .objects
+        .iter()
+        .find(|o| o.name.starts_with("node2/"))
+        .unwrap();
+    let w = |i: usize| object.object_to_world[i].value;
+    let x = |deg: f32| Mat4::from_rotation_x(deg.to_radians());
+    let up = |y: f32| Mat4::from_translation(Vec3::new(0.0, y, 0.0));
+    // Before the rotation's first key: its first value; halfway up the translation.
+    assert_mat(w(0), up(1.26), "t = 0.625");
+    // Both channels running: halfway through the rotation (the shorter arc from −identity to
+    // (1, 0, 0, ~0) goes through +90°), translation held at 2.52.
+    assert_mat(w(1), up(2.52) * x(90.0), "t = 1.875");
+    // The rotation has ended (clamped at 180°), the translation comes down.
+    let s = (3.0 - 2.5) / (3.708_33 - 2.5);
+    assert_mat(w(2), up(2.52 * (1.0 - s)) * x(180.0), "t = 3");
+    // After every key: the last values.
+    assert_mat(w(3), x(180.0), "t = 5");
+    // The static box (node 3) is the same at every time.
+    let other = scene
+        .objects
+        .iter()
+        .find(|o| o.name.starts_with("node3/"))
+        .unwrap();
+    assert_eq!(other.object_to_world.len(), 4);
+    assert!(other
+        .object_to_world
+        .iter()
+        .all(|s| s.value == other.object_to_world[0].value));
+}
+
+#[test]
+fn animated_triangle_turns_about_z() {
+    let scene = at_times(
+        "khronos/AnimatedTriangle/glTF-Embedded/AnimatedTriangle.gltf",
+        &[0.125, 0.375, 0.5, 2.0],
+    );
+    let w = &scene.objects[0].object_to_world;
+    let z = |deg: f32| Mat4::from_rotation_z(deg.to_radians());
+    // Keys every 0.25 s: 0°, 90° (stored as 0.707, 0.707, not quite unit), 180°, 270°, 360°.
+    assert_mat(w[0].value, z(45.0), "0.125");
+    assert_mat(w[1].value, z(135.0), "0.375");
+    assert_mat(w[2].value, z(180.0), "0.5");
+    assert_mat(w[3].value, Mat4::IDENTITY, "after the end");
+}
+
+#[test]
+fn blender_cubic_spline_rotate_and_translate() {
+    // Keys at 0, 1, 2 s with zero tangents: rotation identity, 90° about X, identity.
+    let scene = at_times(
+        "blender-io-tests/01_cs_rotate/01_cs_rotate.gltf",
+        &[0.5, 1.0, 1.5, 4.0],
+    );
+    let w = &world_of(&scene, "Cube", 0);
+    let (h00, _, h01, _) = hermite(0.5);
+    let q =
+        glam::Quat::from_xyzw(h01 * FRAC_1_SQRT_2, 0.0, 0.0, h00 + h01 * FRAC_1_SQRT_2).normalize();
+    assert_mat(*w, Mat4::from_quat(q), "0.5 s");
+    // That is 45° about X.
+    assert_mat(*w, Mat4::from_rotation_x(PI / 4.0), "45°");
+    assert_mat(
+        world_of(&scene, "Cube", 1),
+        Mat4::from_rotation_x(PI / 2.0),
+        "1 s",
+    );
+    assert_mat(
+        world_of(&scene, "Cube", 2),
+        Mat4::from_rotation_x(PI / 4.0),
+        "1.5 s",
+    );
+    assert_mat(world_of(&scene, "Cube", 3), Mat4::IDENTITY, "after the end");
+
+    // Translation keys (0,0,0), (2,1,0), (0,0,0).
+    let scene = at_times(
+        "blender-io-tests/01_cs_translate/01_cs_translate.gltf",
+        &[0.25, 0.5, 1.0, -1.0],
+    );
+    let t = |v: Vec3| Mat4::from_translation(v);
+    let (_, _, h01, _) = hermite(0.25);
+    assert!(close(h01, 0.156_25));
+    assert_mat(
+        world_of(&scene, "Cube", 0),
+        Mat4::IDENTITY,
+        "before the start",
+    );
+    assert_mat(
+        world_of(&scene, "Cube", 1),
+        t(Vec3::new(2.0, 1.0, 0.0) * h01),
+        "0.25 s",
+    );
+    assert_mat(
+        world_of(&scene, "Cube", 2),
+        t(Vec3::new(1.0, 0.5, 0.0)),
+        "0.5 s",
+    );
+    assert_mat(
+        world_of(&scene, "Cube", 3),
+        t(Vec3::new(2.0, 1.0, 0.0)),
+        "1 s",
+    );
+}
+
+#[test]
+fn animation_ranges_name_and_bound_each_animation() {
+    let ranges = gltf::animation_ranges(&asset(INTERPOLATION)).unwrap();
+    assert_eq!(ranges.len(), 9);
+    assert_eq!(ranges[0].0, "Step Scale");
+    assert!(close(ranges[0].1, 0.041_666_668) && close(ranges[0].2, 1.666_666_6));
+    assert_eq!(ranges[3].0, "Step Rotation");
+    assert!(close(ranges[3].1, 0.0) && close(ranges[3].2, 1.708_333_4));
+    let ranges =
+        gltf::animation_ranges(&asset("khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf"))
+            .unwrap();
+    // Unnamed: animation0; over both channels (1.25–2.5 and 0–3.708).
+    assert_eq!(ranges.len(), 1);
+    assert_eq!(ranges[0].0, "animation0");
+    assert!(
+        close(ranges[0].1, 0.0) && close(ranges[0].2, 3.708_33),
+        "{ranges:?}"
+    );
+    let ranges = gltf::animation_ranges(&asset(
+        "khronos/AnimatedTriangle/glTF-Embedded/AnimatedTriangle.gltf",
+    ))
+    .unwrap();
+    assert_eq!(ranges, [("animation0".to_string(), 0.0, 1.0)]);
+    for file in [
+        "blender-io-tests/01_cs_rotate/01_cs_rotate.gltf",
+        "blender-io-tests/01_cs_translate/01_cs_translate.gltf",
+    ] {
+        let ranges = gltf::animation_ranges(&asset(file)).unwrap();
+        assert_eq!(ranges, [("CubeAction".to_string(), 0.0, 2.0)]);
+    }
+    assert!(gltf::animation_ranges(&asset("khronos/Box/glTF/Box.gltf"))
+        .unwrap()
+        .is_empty());
+}
+
+#[test]
+fn requested_times_give_sorted_samples_and_one_animation_can_be_chosen() {
+    let path = asset("blender-io-tests/01_cs_translate/01_cs_translate.gltf");
+    let scene = at_times_path(&path, &[1.0, 0.0, 0.5, 0.5], None);
+    let times: Vec<f32> = scene.objects[0]
+        .object_to_world
+        .iter()
+        .map(|s| s.time)
+        .collect();
+    assert_eq!(times, [0.0, 0.5, 1.0]);
+    let camera_times: Vec<f32> = scene
+        .camera
+        .camera_to_world
+        .iter()
+        .map(|s| s.time)
+        .collect();
+    assert_eq!(camera_times, [0.0, 0.5, 1.0]);
+    // The camera does not move.
+    assert!(scene
+        .camera
+        .camera_to_world
+        .iter()
+        .all(|s| s.value == scene.camera.camera_to_world[0].value));
+    // The default is one sample at time 0, as before.
+    let scene = gltf::read(&path).unwrap();
+    assert_eq!(scene.objects[0].object_to_world.len(), 1);
+    assert_eq!(scene.objects[0].object_to_world[0].time, 0.0);
+    // Only the "Step Scale" animation: the linear-scale cube stays at rest.
+    let scene = at_times_path(&asset(INTERPOLATION), &[0.6], Some(0));
+    let doc = json(INTERPOLATION);
+    assert_mat(
+        world_of(&scene, "Cube.001", 0),
+        Mat4::from_translation(json_translation(&doc, 3)),
+        "not animated",
+    );
+    assert_mat(
+        world_of(&scene, "Cube", 0),
+        Mat4::from_scale(Vec3::splat(0.5)),
+        "animated",
+    );
+    let options = GltfOptions {
+        animation: Some(99),
+        ..Default::default()
+    };
+    let err = gltf::read_with_options(&asset(INTERPOLATION), &options).unwrap_err();
+    assert!(err.to_string().contains("animations[99]"), "{err}");
+    let options = GltfOptions {
+        times: vec![f32::NAN],
+        ..Default::default()
+    };
+    assert!(gltf::read_with_options(&path, &options).is_err());
+}
+
+/// InterpolationTest copied into `dir` with its JSON edited and its buffer patched.
+fn edited_interpolation(
+    dir: &Path,
+    name: &str,
+    edit: impl FnOnce(&mut serde_json::Value, &mut Vec<u8>),
+) -> PathBuf {
+    let mut doc = json(INTERPOLATION);
+    let mut bin = std::fs::read(asset("khronos/InterpolationTest/glTF/interpolation.bin")).unwrap();
+    edit(&mut doc, &mut bin);
+    std::fs::write(dir.join("interpolation.bin"), &bin).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn invalid_samplers_are_errors_naming_the_sampler() {
+    let dir = tempfile::tempdir().unwrap();
+    // Animation 5 ("Linear Rotation") reads its times from accessor 50: make key 2 earlier
+    // than key 1.
+    let path = edited_interpolation(dir.path(), "decreasing.gltf", |doc, bin| {
+        let accessor = &doc["accessors"][50];
+        let view = &doc["bufferViews"][accessor["bufferView"].as_u64().unwrap() as usize];
+        let offset =
+            view["byteOffset"].as_u64().unwrap_or(0) + accessor["byteOffset"].as_u64().unwrap_or(0);
+        let at = offset as usize + 2 * 4;
+        bin[at..at + 4].copy_from_slice(&0.1f32.to_le_bytes());
+    });
+    let err = gltf::read(&path).unwrap_err();
+    assert_names(err, &path, &["animations[5].samplers[0]", "decrease"]);
+    let err = gltf::animation_ranges(&path).unwrap_err();
+    assert_names(err, &path, &["animations[5].samplers[0]"]);
+
+    // Animation 2 ("CubicSpline Scale") given the 5-element output of the linear one: a cubic
+    // spline needs 3 per key.
+    let path = edited_interpolation(dir.path(), "count.gltf", |doc, _| {
+        doc["animations"][2]["samplers"][0]["output"] = 41.into();
+    });
+    let err = gltf::read(&path).unwrap_err();
+    assert_names(err, &path, &["animations[2].samplers[0]", "15"]);
+
+    // Animation 8 ("Linear Translation"): 4 input times for 5 outputs.
+    let path = edited_interpolation(dir.path(), "short_input.gltf", |doc, _| {
+        let input = doc["animations"][8]["samplers"][0]["input"]
+            .as_u64()
+            .unwrap() as usize;
+        doc["accessors"][input]["count"] = 4.into();
+    });
+    let err = gltf::read(&path).unwrap_err();
+    assert_names(err, &path, &["animations[8].samplers[0]"]);
+
+    // A rotation channel whose output is a VEC3.
+    let path = edited_interpolation(dir.path(), "vec3.gltf", |doc, _| {
+        doc["animations"][5]["samplers"][0]["output"] = 57.into();
+    });
+    let err = gltf::read(&path).unwrap_err();
+    assert_names(err, &path, &["animations[5].samplers[0]"]);
 }
