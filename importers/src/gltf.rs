@@ -7,7 +7,15 @@
 //!   TRIANGLE_FAN primitives, indexed or not, become triangle [`Primitive::PolygonMesh`]es (strip
 //!   winding alternates as the glTF specification says so every triangle keeps the same facing;
 //!   triangles that repeat a vertex, as strip stitching makes, are dropped). POINTS and LINES
-//!   modes are skipped with a warning. Skins and morph targets are ignored (with a warning).
+//!   modes are skipped with a warning.
+//! - **Morph targets and skins**, evaluated at the first requested time only (the scene
+//!   description has one set of points per mesh; a warning says so when more times are asked
+//!   for): the morph target weights (an animated "weights" channel, else the node's, else the
+//!   mesh's `weights`) add their targets' POSITION and NORMAL offsets; then a skinned mesh's
+//!   vertices are blended by `JOINTS_n`/`WEIGHTS_n` over its joints' world matrices times
+//!   their inverse bind matrices (normals by the blend's inverse transpose). A skinned mesh's
+//!   vertices are then in world space and its `object_to_world` is the identity (the
+//!   specification ignores the mesh node's own transform).
 //! - **Animation**: the scene is evaluated at [`GltfOptions::times`] (time 0 by default), each
 //!   object's `object_to_world` and the camera's `camera_to_world` getting one sample per time.
 //!   Translation, rotation and scale channels of the chosen animation (all by default) drive
@@ -98,7 +106,8 @@ pub fn read_scene(
 }
 
 /// Like [`read`], also returning the warnings: what the file holds that is skipped or ignored
-/// (points and lines, empty meshes, textures, skins, morph targets, unknown extensions).
+/// (points and lines, empty meshes, textures, unknown extensions, shapes frozen at the first
+/// time).
 pub fn read_with_warnings(path: &Path) -> Result<(SceneDescription, Vec<String>), ImportError> {
     read_with_options(path, &GltfOptions::default())
 }
@@ -321,16 +330,42 @@ impl Reader<'_> {
         let mut materials = Vec::new();
         let mut material_map: HashMap<usize, usize> = HashMap::new();
         let mut texture_kinds: Vec<&'static str> = Vec::new();
-        let mut skin_warned = false;
+        let mut shape_warned = false;
+        let parents = parent_indices(&document);
+        let t0 = times[0];
         for p in &placed {
             let Some(mesh) = p.node.mesh() else {
                 continue;
             };
-            if p.node.skin().is_some() && !skin_warned {
-                skin_warned = true;
-                self.warnings
-                    .push("skins are ignored: skinned meshes are drawn in their bind pose".into());
+            let skin = p.node.skin();
+            let morphed = mesh
+                .primitives()
+                .any(|q| q.morph_targets().next().is_some());
+            if (skin.is_some() || morphed) && times.len() > 1 && !shape_warned {
+                shape_warned = true;
+                self.warnings.push(format!(
+                    "skinned and morphed shapes are evaluated at the first requested time \
+                     ({t0} s) only; at the other times they keep that shape"
+                ));
             }
+            let joints = match &skin {
+                Some(skin) => {
+                    Some(self.joint_matrices(skin, &document, &buffers, &tracks, &parents, t0)?)
+                }
+                None => None,
+            };
+            let deform = Deform {
+                weights: morph_weights(&p.node, &mesh, &tracks, t0),
+                joints,
+                rest: p.world(),
+            };
+            // A skinned mesh is placed by its joints alone; its node's transform is ignored,
+            // as the specification says.
+            let object_to_world = if deform.joints.is_some() {
+                samples(&times, &vec![Mat4::IDENTITY; times.len()])
+            } else {
+                samples(&times, &p.worlds)
+            };
             let node_name = p
                 .node
                 .name()
@@ -341,7 +376,9 @@ impl Reader<'_> {
             for primitive in mesh.primitives() {
                 let location =
                     format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
-                let Some(geometry) = self.read_primitive(&primitive, &buffers, &location)? else {
+                let Some(geometry) =
+                    self.read_primitive(&primitive, &buffers, &location, &deform)?
+                else {
                     continue;
                 };
                 let material = primitive.material().index().map(|index| {
@@ -353,7 +390,7 @@ impl Reader<'_> {
                 objects.push(Object {
                     name: format!("{node_name}/{mesh_name}/{}", primitive.index()),
                     material,
-                    object_to_world: samples(&times, &p.worlds),
+                    object_to_world: object_to_world.clone(),
                     primitive: geometry,
                 });
             }
@@ -777,6 +814,7 @@ impl Reader<'_> {
         primitive: &gltf::Primitive,
         buffers: &[gltf::buffer::Data],
         location: &str,
+        deform: &Deform,
     ) -> Result<Option<Primitive>, ImportError> {
         let mode = primitive.mode();
         match mode {
@@ -787,11 +825,6 @@ impl Reader<'_> {
                 ));
                 return Ok(None);
             }
-        }
-        if primitive.morph_targets().next().is_some() {
-            self.warnings.push(format!(
-                "{location}: morph targets are ignored; the base shape is used"
-            ));
         }
         let Some(position_accessor) = primitive.get(&gltf::Semantic::Positions) else {
             self.warnings.push(format!(
@@ -833,6 +866,28 @@ impl Reader<'_> {
             return Err(self.invalid(
                 positions_at,
                 format!("position {i} is not finite: {}", points[i]),
+            ));
+        }
+        let mut points = points;
+        let morph = self.morph_deltas(primitive, buffers, location, &deform.weights, n)?;
+        for (p, d) in points.iter_mut().zip(&morph.positions) {
+            *p += *d;
+        }
+        let skinning = match &deform.joints {
+            Some(joints) => {
+                Some(self.skinning(primitive, buffers, location, joints, deform.rest, n)?)
+            }
+            None => None,
+        };
+        if let Some(blend) = &skinning {
+            for (p, m) in points.iter_mut().zip(blend) {
+                *p = m.transform_point3(*p);
+            }
+        }
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            return Err(self.invalid(
+                positions_at,
+                format!("deformed position {i} is not finite: {}", points[i]),
             ));
         }
 
@@ -904,6 +959,16 @@ impl Reader<'_> {
                         format!("normal {i} is not finite"),
                     ));
                 }
+                let mut normals = normals;
+                if !morph.normals.is_empty() || skinning.is_some() {
+                    for (i, nrm) in normals.iter_mut().enumerate() {
+                        let mut v = *nrm + morph.normals.get(i).copied().unwrap_or(Vec3::ZERO);
+                        if let Some(blend) = &skinning {
+                            v = normal_matrix(blend[i]) * v;
+                        }
+                        *nrm = v.try_normalize().unwrap_or(*nrm);
+                    }
+                }
                 normals
             }
             None => vertex_normals(&points, &face_vertex_indices),
@@ -938,6 +1003,224 @@ impl Reader<'_> {
             normals: Some(normals),
             st,
         }))
+    }
+
+    /// The summed, weighted morph target offsets of a primitive's positions and normals (empty
+    /// lists when no target has a non-zero weight).
+    fn morph_deltas(
+        &self,
+        primitive: &gltf::Primitive,
+        buffers: &[gltf::buffer::Data],
+        location: &str,
+        weights: &[f32],
+        n: usize,
+    ) -> Result<MorphDeltas, ImportError> {
+        let mut deltas = MorphDeltas::default();
+        let targets: Vec<gltf::mesh::MorphTarget> = primitive.morph_targets().collect();
+        if targets.is_empty() || weights.iter().all(|&w| w == 0.0) {
+            return Ok(deltas);
+        }
+        let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+        let mut read_targets = reader.read_morph_targets();
+        for (k, target) in targets.iter().enumerate() {
+            let read = read_targets.next();
+            let w = weights.get(k).copied().unwrap_or(0.0);
+            if w == 0.0 {
+                continue;
+            }
+            let (positions, normals, _) = read.unwrap_or((None, None, None));
+            for (what, accessor, values, out) in [
+                (
+                    "POSITION",
+                    target.positions(),
+                    positions,
+                    &mut deltas.positions,
+                ),
+                ("NORMAL", target.normals(), normals, &mut deltas.normals),
+            ] {
+                let Some(accessor) = accessor else {
+                    continue;
+                };
+                let here = format!("{location}.targets[{k}].{what}");
+                self.check_accessor(
+                    &accessor,
+                    &here,
+                    Dimensions::Vec3,
+                    &[DataType::F32],
+                    Some(n),
+                )?;
+                let values: Vec<Vec3> = values
+                    .ok_or_else(|| {
+                        self.invalid(
+                            format!("{here} (accessors[{}])", accessor.index()),
+                            "the accessor reaches past the end of its buffer view or buffer",
+                        )
+                    })?
+                    .map(Vec3::from)
+                    .collect();
+                if values.len() != n || values.iter().any(|v| !v.is_finite()) {
+                    return Err(self.invalid(
+                        format!("{here} (accessors[{}])", accessor.index()),
+                        "the morph target's offsets are short or not finite",
+                    ));
+                }
+                if out.is_empty() {
+                    *out = vec![Vec3::ZERO; n];
+                }
+                for (o, v) in out.iter_mut().zip(values) {
+                    *o += w * v;
+                }
+            }
+        }
+        Ok(deltas)
+    }
+
+    /// Each vertex's skinning matrix: its joints' matrices blended by its weights (sets
+    /// `JOINTS_n`/`WEIGHTS_n` from 0 on); a vertex without weight keeps `rest`.
+    fn skinning(
+        &self,
+        primitive: &gltf::Primitive,
+        buffers: &[gltf::buffer::Data],
+        location: &str,
+        joints: &[Mat4],
+        rest: Mat4,
+        n: usize,
+    ) -> Result<Vec<Mat4>, ImportError> {
+        let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+        let mut blend = vec![Mat4::ZERO; n];
+        let mut total = vec![0.0f32; n];
+        for set in 0u32.. {
+            let (Some(ja), Some(wa)) = (
+                primitive.get(&gltf::Semantic::Joints(set)),
+                primitive.get(&gltf::Semantic::Weights(set)),
+            ) else {
+                break;
+            };
+            let joints_at = format!("{location}.attributes.JOINTS_{set}");
+            let weights_at = format!("{location}.attributes.WEIGHTS_{set}");
+            self.check_accessor(
+                &ja,
+                &joints_at,
+                Dimensions::Vec4,
+                &[DataType::U8, DataType::U16],
+                Some(n),
+            )?;
+            self.check_accessor(
+                &wa,
+                &weights_at,
+                Dimensions::Vec4,
+                &[DataType::F32, DataType::U8, DataType::U16],
+                Some(n),
+            )?;
+            let short = |at: &str, a: &gltf::Accessor| {
+                self.invalid(
+                    format!("{at} (accessors[{}])", a.index()),
+                    "the accessor reaches past the end of its buffer view or buffer",
+                )
+            };
+            let js: Vec<[u16; 4]> = reader
+                .read_joints(set)
+                .ok_or_else(|| short(&joints_at, &ja))?
+                .into_u16()
+                .collect();
+            let ws: Vec<[f32; 4]> = reader
+                .read_weights(set)
+                .ok_or_else(|| short(&weights_at, &wa))?
+                .into_f32()
+                .collect();
+            if js.len() != n {
+                return Err(short(&joints_at, &ja));
+            }
+            if ws.len() != n {
+                return Err(short(&weights_at, &wa));
+            }
+            for v in 0..n {
+                for c in 0..4 {
+                    let w = ws[v][c];
+                    if !w.is_finite() {
+                        return Err(self.invalid(weights_at, format!("weight {v} is not finite")));
+                    }
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let j = js[v][c] as usize;
+                    let Some(m) = joints.get(j) else {
+                        return Err(self.invalid(
+                            joints_at,
+                            format!(
+                                "vertex {v} uses joint {j} but the skin has {} joints",
+                                joints.len()
+                            ),
+                        ));
+                    };
+                    blend[v] += *m * w;
+                    total[v] += w;
+                }
+            }
+        }
+        Ok(blend
+            .into_iter()
+            .zip(total)
+            .map(|(m, t)| if t > 0.0 { m * (1.0 / t) } else { rest })
+            .collect())
+    }
+
+    /// A skin's joint matrices at time `t`: each joint's world matrix times its inverse bind
+    /// matrix.
+    fn joint_matrices(
+        &self,
+        skin: &gltf::Skin,
+        document: &gltf::Document,
+        buffers: &[gltf::buffer::Data],
+        tracks: &[Track],
+        parents: &[Option<usize>],
+        t: f32,
+    ) -> Result<Vec<Mat4>, ImportError> {
+        let here = format!("skins[{}]", skin.index());
+        let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+        let inverse_binds: Vec<Mat4> = match skin.inverse_bind_matrices() {
+            Some(accessor) => {
+                let at = format!("{here}.inverseBindMatrices");
+                self.check_accessor(&accessor, &at, Dimensions::Mat4, &[DataType::F32], None)?;
+                let reader = skin.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+                let matrices: Vec<Mat4> = reader
+                    .read_inverse_bind_matrices()
+                    .map(|it| it.map(|m| Mat4::from_cols_array_2d(&m)).collect())
+                    .unwrap_or_default();
+                if matrices.len() != joints.len() || matrices.iter().any(|m| !m.is_finite()) {
+                    return Err(self.invalid(
+                        format!("{at} (accessors[{}])", accessor.index()),
+                        format!(
+                            "expected {} finite matrices, one per joint, found {}",
+                            joints.len(),
+                            matrices.len()
+                        ),
+                    ));
+                }
+                matrices
+            }
+            None => vec![Mat4::IDENTITY; joints.len()],
+        };
+        let nodes: Vec<gltf::Node> = document.nodes().collect();
+        let mut out = Vec::with_capacity(joints.len());
+        for (&joint, inverse_bind) in joints.iter().zip(inverse_binds) {
+            let mut world = Mat4::IDENTITY;
+            let mut current = Some(joint);
+            let mut steps = 0;
+            while let Some(i) = current {
+                steps += 1;
+                if steps > nodes.len() {
+                    return Err(self.invalid(
+                        format!("nodes[{joint}]"),
+                        "the node hierarchy has a cycle above this joint",
+                    ));
+                }
+                world = local_matrix(&nodes[i], tracks, t) * world;
+                current = parents[i];
+            }
+            out.push(world * inverse_bind);
+        }
+        Ok(out)
     }
 
     fn convert_camera(&mut self, placed: &Placed, times: &[f32]) -> Result<Camera, ImportError> {
@@ -1013,6 +1296,61 @@ fn samples<T: Copy>(times: &[f32], values: &[T]) -> TimeSamples<T> {
         .zip(values)
         .map(|(&time, &value)| TimeSample { time, value })
         .collect()
+}
+
+/// How a primitive's shape is deformed at the first requested time.
+struct Deform {
+    /// Morph target weights (missing ones are 0).
+    weights: Vec<f32>,
+    /// The skin's joint matrices, for a skinned mesh.
+    joints: Option<Vec<Mat4>>,
+    /// The mesh node's world matrix, for skinned vertices without weights.
+    rest: Mat4,
+}
+
+/// Weighted morph target offsets per vertex; empty when none apply.
+#[derive(Default)]
+struct MorphDeltas {
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+}
+
+/// Each node's parent, if any.
+fn parent_indices(document: &gltf::Document) -> Vec<Option<usize>> {
+    let mut parents = vec![None; document.nodes().len()];
+    for node in document.nodes() {
+        for child in node.children() {
+            parents[child.index()] = Some(node.index());
+        }
+    }
+    parents
+}
+
+/// The morph target weights of a node's mesh at time `t`: a "weights" channel's value, else
+/// the node's `weights`, else the mesh's, else zeros.
+fn morph_weights(node: &gltf::Node, mesh: &gltf::Mesh, tracks: &[Track], t: f32) -> Vec<f32> {
+    let mut weights: Vec<f32> = node
+        .weights()
+        .or_else(|| mesh.weights())
+        .map(<[f32]>::to_vec)
+        .unwrap_or_default();
+    for track in tracks {
+        if track.node == node.index() && track.curve.path == AnimatedPath::Weights {
+            weights = track.curve.sample(t);
+        }
+    }
+    weights
+}
+
+/// The matrix that carries normals through `m`: the inverse transpose of its linear part (the
+/// linear part itself when that is singular).
+fn normal_matrix(m: Mat4) -> glam::Mat3 {
+    let linear = glam::Mat3::from_mat4(m);
+    if linear.determinant().abs() > 1e-12 {
+        linear.inverse().transpose()
+    } else {
+        linear
+    }
 }
 
 /// How a sampler interpolates between its keys.

@@ -1303,3 +1303,117 @@ fn invalid_samplers_are_errors_naming_the_sampler() {
     let err = gltf::read(&path).unwrap_err();
     assert_names(err, &path, &["animations[5].samplers[0]"]);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Morph targets and skins, at the first requested time.
+
+#[test]
+fn simple_morph_weights_from_the_animation_or_the_mesh() {
+    let rel = "khronos/SimpleMorph/glTF/SimpleMorph.gltf";
+    // Base triangle (0,0,0), (1,0,0), (0.5,0.5,0); target 0 moves vertex 2 by (−1, 1, 0),
+    // target 1 by (1, 1, 0). Weight keys at 0, 1, 2, 3, 4 s: (0,0), (0,1), (1,1), (1,0), (0,0).
+    let (scene, warnings) = gltf::read_with_options(
+        &asset(rel),
+        &GltfOptions {
+            times: vec![1.5, 2.0],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (points, _, _, _, _) = mesh(&scene.objects[0].primitive);
+    // At 1.5 s (the first time): weights (0.5, 1).
+    let by_hand =
+        Vec3::new(0.5, 0.5, 0.0) + 0.5 * Vec3::new(-1.0, 1.0, 0.0) + Vec3::new(1.0, 1.0, 0.0);
+    assert!(close3(points[2], by_hand), "{}", points[2]);
+    assert!(close3(points[0], Vec3::ZERO));
+    assert!(
+        warnings.iter().any(|w| w.contains("first requested time")),
+        "{warnings:?}"
+    );
+    // At time 0 the animation gives (0, 0): the base shape, with no warning.
+    let (scene, warnings) = gltf::read_with_warnings(&asset(rel)).unwrap();
+    let (points, _, _, _, _) = mesh(&scene.objects[0].primitive);
+    assert!(close3(points[2], Vec3::new(0.5, 0.5, 0.0)));
+    assert!(
+        !warnings.iter().any(|w| w.contains("morph")),
+        "{warnings:?}"
+    );
+    // Without the animation, the mesh's weights (0.5, 0.5).
+    let dir = tempfile::tempdir().unwrap();
+    for bin in ["simpleMorphGeometry.bin", "simpleMorphAnimation.bin"] {
+        std::fs::copy(
+            asset(&format!("khronos/SimpleMorph/glTF/{bin}")),
+            dir.path().join(bin),
+        )
+        .unwrap();
+    }
+    let mut doc = json(rel);
+    doc.as_object_mut().unwrap().remove("animations");
+    let path = dir.path().join("still.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let scene = gltf::read(&path).unwrap();
+    let (points, _, _, _, _) = mesh(&scene.objects[0].primitive);
+    let by_hand =
+        Vec3::new(0.5, 0.5, 0.0) + 0.5 * Vec3::new(-1.0, 1.0, 0.0) + 0.5 * Vec3::new(1.0, 1.0, 0.0);
+    assert!(close3(points[2], by_hand), "{}", points[2]);
+}
+
+#[test]
+fn animated_morph_cube_at_a_key() {
+    let rel = "khronos/AnimatedMorphCube/glTF/AnimatedMorphCube.gltf";
+    // Key 30 of the weights sampler is at 1.0000004 s with weights (0.683594, 0); vertex 5 is
+    // (−0.01, −0.01, −0.01) and target 0 moves it by (0, 0.0189325, 0).
+    let t = 1.000_000_4f32;
+    let scene = at_times(rel, &[t]);
+    let (points, _, _, normals, _) = mesh(&scene.objects[0].primitive);
+    let base = Vec3::new(-0.009_999_993, -0.010_000_005, -0.01);
+    let by_hand = base + 0.683_594 * Vec3::new(0.0, 0.018_932_53, 0.0);
+    assert!(
+        (points[5] - by_hand).length() < 1e-7,
+        "{} {by_hand}",
+        points[5]
+    );
+    // Its targets have no normal offsets.
+    assert!(close3(normals[5], Vec3::NEG_Z));
+    // Not skinned: the node's scale 100 and rotation still place it.
+    let m = scene.objects[0].object_to_world[0].value;
+    assert!(close(m.determinant(), 1.0e6));
+}
+
+#[test]
+fn simple_skin_blends_its_joints() {
+    let rel = "khronos/SimpleSkin/glTF-Embedded/SimpleSkin.gltf";
+    // Joints: node 1 (translation (0, 1, 0)) and its child node 2, whose rotation reaches 90°
+    // about Z at 1 s. Both inverse bind matrices translate by (−0.5, −1, 0).
+    let scene = at_times(rel, &[1.0]);
+    let object = &scene.objects[0];
+    assert_eq!(object.object_to_world[0].value, Mat4::IDENTITY);
+    let (points, _, _, normals, _) = mesh(&object.primitive);
+    let j0 = Mat4::from_translation(Vec3::Y) * Mat4::from_translation(Vec3::new(-0.5, -1.0, 0.0));
+    let j1 = Mat4::from_translation(Vec3::Y)
+        * Mat4::from_rotation_z(PI / 2.0)
+        * Mat4::from_translation(Vec3::new(-0.5, -1.0, 0.0));
+    // Vertex 8 (0, 2, 0): all joint 1 → (−1, 0.5, 0).
+    assert!(
+        close3(points[8], Vec3::new(-1.0, 0.5, 0.0)),
+        "{}",
+        points[8]
+    );
+    assert!(close3(
+        points[8],
+        j1.transform_point3(Vec3::new(0.0, 2.0, 0.0))
+    ));
+    // Vertex 4 (0, 1, 0): half each → ½(−0.5, 1, 0) + ½(0, 0.5, 0).
+    let p = Vec3::new(0.0, 1.0, 0.0);
+    let blended = 0.5 * j0.transform_point3(p) + 0.5 * j1.transform_point3(p);
+    assert!(close3(blended, Vec3::new(-0.25, 0.75, 0.0)));
+    assert!(close3(points[4], blended), "{}", points[4]);
+    // Vertex 0 (0, 0, 0): all joint 0, which has not turned.
+    assert!(close3(points[0], Vec3::new(-0.5, 0.0, 0.0)));
+    // The normals are computed from the skinned shape, which stays in the z = 0 plane.
+    assert!(normals.iter().all(|n| close(n.z.abs(), 1.0)));
+    // At rest (time 0) every joint matrix is the same translation.
+    let scene = gltf::read(&asset(rel)).unwrap();
+    let (points, _, _, _, _) = mesh(&scene.objects[0].primitive);
+    assert!(close3(points[8], Vec3::new(-0.5, 2.0, 0.0)));
+}
