@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use reyes::importers::load_scene_with_warnings;
-use reyes::importers::scene::{Output, SceneDescription};
+use reyes::importers::scene::{Output, Primitive, SceneDescription};
+use reyes::importers::{load_scene_with, LoadOptions};
 use reyes::render::{aovs_for, render, write_outputs};
 
 /// A Reyes (micropolygon) renderer.
@@ -33,13 +33,51 @@ enum Command {
     Info {
         /// The scene file.
         file: PathBuf,
+        #[command(flatten)]
+        asset: AssetArgs,
     },
+}
+
+/// Choices an asset file leaves open.
+#[derive(Args)]
+struct AssetArgs {
+    /// glTF: which scene of the file to read (index; default: the file's default scene).
+    #[arg(long, value_name = "N")]
+    scene: Option<usize>,
+    /// glTF: which camera to look through (index into the file's cameras; default: the first).
+    #[arg(long, value_name = "INDEX")]
+    camera: Option<usize>,
+    /// OBJ: the file's up axis, y (default) or z.
+    #[arg(long, value_name = "AXIS", value_parser = ["y", "z"])]
+    up: Option<String>,
+    /// OBJ: metres per file unit (default 1).
+    #[arg(long, value_name = "S")]
+    scale: Option<f32>,
+}
+
+impl AssetArgs {
+    /// The importer options these flags ask for.
+    fn load_options(&self) -> Result<LoadOptions, String> {
+        if let Some(s) = self.scale {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(format!("--scale {s}: must be a positive number"));
+            }
+        }
+        Ok(LoadOptions {
+            scene: self.scene,
+            camera: self.camera,
+            up_z: self.up.as_deref() == Some("z"),
+            scale: self.scale,
+        })
+    }
 }
 
 #[derive(Args)]
 struct RenderArgs {
     /// The scene file.
     scene: PathBuf,
+    #[command(flatten)]
+    asset: AssetArgs,
     /// Output image; the extension picks the format: .exr (linear RGBA + Z + N) or .png (sRGB).
     /// Repeat for several. Default: the scene's outputs, else SCENE-NAME.exr and .png here.
     #[arg(short, long = "output", value_name = "FILE")]
@@ -108,7 +146,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
-        Command::Info { file } => run_info(&file),
+        Command::Info { file, asset } => run_info(&file, &asset),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -120,8 +158,8 @@ fn main() -> ExitCode {
 }
 
 /// Loads a scene or asset file, printing the reader's warnings to standard error.
-fn load(path: &Path) -> Result<SceneDescription, String> {
-    let (scene, warnings) = load_scene_with_warnings(path).map_err(|e| e.to_string())?;
+fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, String> {
+    let (scene, warnings) = load_scene_with(path, options).map_err(|e| e.to_string())?;
     for w in warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
@@ -200,7 +238,7 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
 }
 
 fn run_render(args: RenderArgs) -> Result<(), String> {
-    let mut desc = load(&args.scene)?;
+    let mut desc = load(&args.scene, &args.asset.load_options()?)?;
     apply_overrides(&mut desc, &args)?;
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -243,8 +281,8 @@ fn run_render(args: RenderArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_info(file: &Path) -> Result<(), String> {
-    let desc = load(file)?;
+fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
+    let desc = load(file, &asset.load_options()?)?;
     let o = &desc.options;
     println!("{}", file.display());
     println!(
@@ -280,18 +318,29 @@ fn run_info(file: &Path) -> Result<(), String> {
     println!("objects: {}", desc.objects.len());
     let built =
         reyes::scene::Scene::build(&desc).map_err(|e| format!("{}: {e}", file.display()))?;
-    for (i, obj) in desc.objects.iter().enumerate() {
-        let count = built
-            .primitives
-            .iter()
-            .filter(|p| p.attributes().object == i as u32)
-            .count();
+    let mut counts = vec![0usize; desc.objects.len()];
+    for p in &built.primitives {
+        counts[p.attributes().object as usize] += 1;
+    }
+    for (obj, count) in desc.objects.iter().zip(counts) {
         let material = obj
             .material
             .map(|m| desc.materials[m].name.clone())
             .unwrap_or_else(|| "default".into());
+        let size = match &obj.primitive {
+            Primitive::PolygonMesh {
+                points,
+                face_vertex_counts,
+                ..
+            } => format!(
+                " ({} faces, {} points)",
+                face_vertex_counts.len(),
+                points.len()
+            ),
+            _ => String::new(),
+        };
         println!(
-            "  {}: {} → {} primitives, material {}, {} transform sample(s)",
+            "  {}: {}{size} → {} primitives, material {}, {} transform sample(s)",
             obj.name,
             obj.primitive.type_name(),
             count,

@@ -438,3 +438,39 @@ fn bad_bpt_line_fails_cleanly() {
     let out = reyes(&["info", path_str(&scene)]);
     assert_clean_failure("info on a bad .bpt line", &out, &["bad-line.bpt", "5"]);
 }
+
+/// The asset flags reach the importers: `--camera` picks a glTF camera, `--up z` and `--scale`
+/// place an OBJ, and flags that do not apply to a format are reported, not silently dropped.
+#[test]
+fn asset_flags_reach_the_importers() {
+    let cameras = "../shared/assets/gltf/khronos/Cameras/glTF/Cameras.gltf";
+    let first = text(&reyes(&["info", cameras]).stdout);
+    let second = reyes(&["info", cameras, "--camera", "1"]);
+    assert!(second.status.success(), "{}", text(&second.stderr));
+    let second = text(&second.stdout);
+    let camera_line = |info: &str| {
+        info.lines()
+            .find(|l| l.starts_with("camera:"))
+            .unwrap_or("")
+            .to_string()
+    };
+    assert!(camera_line(&first).contains("Perspective"), "{first}");
+    assert!(camera_line(&second).contains("Orthographic"), "{second}");
+    let missing = reyes(&["info", cameras, "--camera", "7"]);
+    assert_clean_failure(
+        "camera index out of range",
+        &missing,
+        &["Cameras.gltf", "cameras[7]"],
+    );
+
+    let bad_scale = reyes(&[
+        "info",
+        "../shared/assets/obj/suzanne/suzanne.obj",
+        "--scale",
+        "0",
+    ]);
+    assert_clean_failure("negative scale", &bad_scale, &["--scale"]);
+    let not_gltf = reyes(&["info", "scenes/teapot.json", "--camera", "0"]);
+    assert!(not_gltf.status.success());
+    assert!(text(&not_gltf.stderr).contains("apply to glTF files only"));
+}

@@ -35,7 +35,45 @@ pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
 pub fn load_scene_with_warnings(
     path: &Path,
 ) -> Result<(SceneDescription, Vec<String>), ImportError> {
-    let quiet = |scene: Result<SceneDescription, ImportError>| scene.map(|s| (s, Vec::new()));
+    load_scene_with(path, &LoadOptions::default())
+}
+
+/// Choices an asset file leaves open, as the command line names them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoadOptions {
+    /// glTF: the index of the scene to read (`--scene`); default: the file's default scene.
+    pub scene: Option<usize>,
+    /// glTF: the index of the camera to look through (`--camera`); default: the first one.
+    pub camera: Option<usize>,
+    /// OBJ: the file is Z-up (`--up z`); default: Y-up.
+    pub up_z: bool,
+    /// OBJ: file units to metres (`--scale`); default 1.
+    pub scale: Option<f32>,
+}
+
+/// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not
+/// apply to the file's format is reported as a warning.
+pub fn load_scene_with(
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    let mut ignored = Vec::new();
+    let is_gltf = matches!(
+        path.extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .as_deref(),
+        Some("gltf" | "glb")
+    );
+    let is_obj = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    if !is_gltf && (options.scene.is_some() || options.camera.is_some()) {
+        ignored.push("--scene and --camera apply to glTF files only: ignored".to_string());
+    }
+    if !is_obj && (options.up_z || options.scale.is_some()) {
+        ignored.push("--up and --scale apply to OBJ files only: ignored".to_string());
+    }
+    let quiet = |scene: Result<SceneDescription, ImportError>| scene.map(|s| (s, ignored.clone()));
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
@@ -54,8 +92,25 @@ pub fn load_scene_with_warnings(
     match ext.as_deref() {
         Some("json") => quiet(native::read(path)),
         Some("bpt") => quiet(Ok(patches::patch_scene(patches::read_bpt(path)?, path))),
-        Some("gltf" | "glb") => gltf::read_with_warnings(path),
-        Some("obj") => obj::read_with(path, &obj::ObjOptions::default()),
+        Some("gltf" | "glb") => {
+            let gltf_options = gltf::GltfOptions {
+                scene: options.scene,
+                camera: options.camera,
+                ..Default::default()
+            };
+            let (scene, mut warnings) = gltf::read_with_options(path, &gltf_options)?;
+            warnings.extend(ignored);
+            Ok((scene, warnings))
+        }
+        Some("obj") => {
+            let obj_options = obj::ObjOptions {
+                up_z: options.up_z,
+                scale: options.scale.unwrap_or(1.0),
+            };
+            let (scene, mut warnings) = obj::read_with(path, &obj_options)?;
+            warnings.extend(ignored);
+            Ok((scene, warnings))
+        }
         Some("usd" | "usda" | "usdc" | "usdz") => Err(unsupported("USD")),
         Some(_) => Err(unrecognised()),
         None => {

@@ -526,3 +526,26 @@ fn truncated_files_never_panic() {
         }
     }
 }
+
+/// `load_scene_with` passes `--up z` and `--scale` through to the OBJ reader.
+#[test]
+fn load_options_reach_the_obj_reader() {
+    use reyes_importers::{load_scene_with, LoadOptions};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/assets/obj/suzanne/suzanne.obj");
+    let (plain, _) = load_scene_with(&path, &LoadOptions::default()).unwrap();
+    let options = LoadOptions {
+        up_z: true,
+        scale: Some(2.0),
+        ..LoadOptions::default()
+    };
+    let (moved, _) = load_scene_with(&path, &options).unwrap();
+    let m = moved.objects[0].object_to_world[0].value;
+    assert_eq!(
+        plain.objects[0].object_to_world[0].value,
+        glam::Mat4::IDENTITY
+    );
+    // Z-up to Y-up and doubled: (x, y, z) -> 2 (x, z, -y).
+    let p = m.transform_point3(glam::Vec3::new(1.0, 2.0, 3.0));
+    assert!((p - glam::Vec3::new(2.0, 6.0, -4.0)).length() < 1e-5, "{p}");
+}
