@@ -38,6 +38,9 @@ enum Command {
     },
 }
 
+/// Frame rate for `--frame` on glTF files, which count time in seconds.
+const FRAMES_PER_SECOND: f32 = 24.0;
+
 /// Choices an asset file leaves open.
 #[derive(Args)]
 struct AssetArgs {
@@ -53,6 +56,10 @@ struct AssetArgs {
     /// OBJ: metres per file unit (default 1).
     #[arg(long, value_name = "S")]
     scale: Option<f32>,
+    /// glTF: the frame to show, at 24 frames per second from frame 1 (time = (F − 1) / 24 s, as
+    /// the reference cases count frames); default: time 0.
+    #[arg(long, value_name = "F")]
+    frame: Option<f32>,
 }
 
 impl AssetArgs {
@@ -63,11 +70,17 @@ impl AssetArgs {
                 return Err(format!("--scale {s}: must be a positive number"));
             }
         }
+        if let Some(f) = self.frame {
+            if !f.is_finite() {
+                return Err(format!("--frame {f}: must be a number"));
+            }
+        }
         Ok(LoadOptions {
             scene: self.scene,
             camera: self.camera,
             up_z: self.up.as_deref() == Some("z"),
             scale: self.scale,
+            time: self.frame.map(|f| (f - 1.0) / FRAMES_PER_SECOND),
         })
     }
 }
@@ -347,6 +360,20 @@ fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
             material,
             obj.object_to_world.len()
         );
+    }
+    let is_gltf = file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    if is_gltf {
+        let ranges = reyes::importers::gltf::animation_ranges(file).map_err(|e| e.to_string())?;
+        println!("animations: {}", ranges.len());
+        for (name, start, end) in ranges {
+            println!(
+                "  {name}: {start:.3} s to {end:.3} s (frames {:.1} to {:.1} at {FRAMES_PER_SECOND} fps)",
+                start * FRAMES_PER_SECOND + 1.0,
+                end * FRAMES_PER_SECOND + 1.0
+            );
+        }
     }
     let (mut bicubic, mut bilinear) = (0, 0);
     for p in &built.primitives {

@@ -474,3 +474,34 @@ fn asset_flags_reach_the_importers() {
     assert!(not_gltf.status.success());
     assert!(text(&not_gltf.stderr).contains("apply to glTF files only"));
 }
+
+/// `--frame` evaluates a glTF animation at (F − 1)/24 s, and `info` lists animation ranges.
+#[test]
+fn frame_flag_poses_a_gltf_animation() {
+    let file = "../shared/assets/gltf/khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
+    let info = reyes(&["info", file]);
+    assert!(info.status.success(), "{}", text(&info.stderr));
+    let info = text(&info.stdout);
+    assert!(info.contains("animations: 1"), "{info}");
+    assert!(info.contains("to 3.708 s"), "{info}");
+    let dir = tempdir();
+    let render_frame = |frame: &str| {
+        let out = dir.path().join(format!("f{frame}.png"));
+        let run = reyes(&[
+            "render",
+            file,
+            "--frame",
+            frame,
+            "-o",
+            path_str(&out),
+            "--res",
+            "64x48",
+            "-q",
+        ]);
+        assert!(run.status.success(), "{}", text(&run.stderr));
+        image::open(&out).expect("png").to_rgba8().into_raw()
+    };
+    let (first, later, again) = (render_frame("1"), render_frame("30"), render_frame("1"));
+    assert_eq!(first, again, "the same frame renders the same");
+    assert_ne!(first, later, "the animation moves the inner box");
+}

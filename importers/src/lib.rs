@@ -49,6 +49,9 @@ pub struct LoadOptions {
     pub up_z: bool,
     /// OBJ: file units to metres (`--scale`); default 1.
     pub scale: Option<f32>,
+    /// glTF: the time in seconds at which animations, skins and morph targets are evaluated
+    /// (`--frame`); default 0.
+    pub time: Option<f32>,
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not
@@ -67,8 +70,8 @@ pub fn load_scene_with(
     let is_obj = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-    if !is_gltf && (options.scene.is_some() || options.camera.is_some()) {
-        ignored.push("--scene and --camera apply to glTF files only: ignored".to_string());
+    if !is_gltf && (options.scene.is_some() || options.camera.is_some() || options.time.is_some()) {
+        ignored.push("--scene, --camera and --frame apply to glTF files only: ignored".to_string());
     }
     if !is_obj && (options.up_z || options.scale.is_some()) {
         ignored.push("--up and --scale apply to OBJ files only: ignored".to_string());
@@ -96,6 +99,7 @@ pub fn load_scene_with(
             let gltf_options = gltf::GltfOptions {
                 scene: options.scene,
                 camera: options.camera,
+                times: options.time.into_iter().collect(),
                 ..Default::default()
             };
             let (scene, mut warnings) = gltf::read_with_options(path, &gltf_options)?;
