@@ -52,16 +52,6 @@ fn matrix(basis: Basis) -> M4 {
     }
 }
 
-/// How many control points a patch mesh advances from one patch to the next.
-pub fn step(basis: Basis) -> usize {
-    match basis {
-        Basis::Bezier => 3,
-        Basis::BSpline | Basis::CatmullRom => 1,
-        Basis::Hermite => 2,
-        Basis::Power => 4,
-    }
-}
-
 fn scale(m: M4, s: f64) -> M4 {
     m.map(|row| row.map(|x| x * s))
 }

@@ -1,10 +1,11 @@
 //! Described primitives → camera-space renderer primitives.
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
+use reyes_importers::native::{basis_step, patch_mesh_patches};
 use reyes_importers::scene::{Basis, Object, Primitive as Desc};
 
 use super::camera::Camera;
-use crate::primitives::basis::{patch_to_bezier, step};
+use crate::primitives::basis::patch_to_bezier;
 use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, Primitive};
 
 const UNIT_ST: [Vec2; 4] = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
@@ -74,15 +75,13 @@ pub fn primitives(
                     points.len()
                 ));
             }
-            let pu = patches_along(nu, step(*u_basis), *u_wrap)
-                .ok_or_else(|| format!("nu = {nu} does not fit the u basis"))?;
-            let pv = patches_along(nv, step(*v_basis), *v_wrap)
-                .ok_or_else(|| format!("nv = {nv} does not fit the v basis"))?;
+            let pu = patch_mesh_patches(nu, *u_basis, *u_wrap).map_err(|e| format!("nu: {e}"))?;
+            let pv = patch_mesh_patches(nv, *v_basis, *v_wrap).map_err(|e| format!("nv: {e}"))?;
             for j in 0..pv {
                 for i in 0..pu {
                     let net: [Vec3; 16] = std::array::from_fn(|k| {
-                        let row = (j * step(*v_basis) + k / 4) % nv;
-                        let col = (i * step(*u_basis) + k % 4) % nu;
+                        let row = (j * basis_step(*v_basis) + k / 4) % nv;
+                        let col = (i * basis_step(*u_basis) + k % 4) % nu;
                         points[row * nu + col]
                     });
                     let uv = [
@@ -178,29 +177,4 @@ pub fn primitives(
         }
     }
     Ok(())
-}
-
-/// Patches a patch mesh has along a direction of `n` control points with the basis' `step`.
-fn patches_along(n: usize, step: usize, wrap: bool) -> Option<usize> {
-    if wrap {
-        (n >= step && n % step == 0).then_some(n / step)
-    } else {
-        (n >= 4 && (n - 4) % step == 0).then(|| (n - 4) / step + 1)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn patch_counts_follow_renderman() {
-        assert_eq!(patches_along(4, 3, false), Some(1));
-        assert_eq!(patches_along(13, 3, false), Some(4));
-        assert_eq!(patches_along(12, 3, false), None);
-        assert_eq!(patches_along(7, 1, false), Some(4));
-        assert_eq!(patches_along(8, 1, true), Some(8));
-        assert_eq!(patches_along(12, 3, true), Some(4));
-        assert_eq!(patches_along(10, 2, false), Some(4));
-    }
 }
