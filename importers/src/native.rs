@@ -49,6 +49,16 @@ pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {
 /// paths (buffers, patch files, outputs). It exists so tests and tools can load a scene held in
 /// memory.
 pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, ImportError> {
+    parse_in(text, path, Vec::new())
+}
+
+/// As [`parse`], for a file read while the files of `chain` (outermost first, as [`file_key`]
+/// names them) are being read: it is how include cycles are found.
+fn parse_in(
+    text: &str,
+    path: &Path,
+    mut chain: Vec<PathBuf>,
+) -> Result<SceneDescription, ImportError> {
     check_format(text, path)?;
     let mut de = serde_json::Deserializer::from_str(text);
     let raw: RawScene =
@@ -63,8 +73,26 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, ImportError> {
         file: path.to_path_buf(),
         dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         buffers: HashMap::new(),
+        chain: {
+            chain.push(file_key(path));
+            chain
+        },
     };
     ctx.scene(raw)
+}
+
+/// The name a file has in an include chain: its canonical path, or (for a file that does not
+/// exist, such as the path given to [`parse`] for text held in memory) its absolute path.
+fn file_key(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path)
+        .or_else(|_| std::path::absolute(path))
+        .unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// Whether `path` is read by this module when `load_scene` is given it.
+fn is_native(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
 }
 
 /// Checks `format` before anything else, so a file of another format or version gets that
@@ -496,7 +524,8 @@ struct RawObject {
     material: Option<String>,
     transform: Option<RawTransform>,
     transform_samples: Option<Vec<RawTransform>>,
-    primitive: RawPrimitive,
+    include: Option<String>,
+    primitive: Option<RawPrimitive>,
 }
 
 /// Every primitive type's fields; which belong to which type is checked after parsing (an
@@ -633,6 +662,9 @@ struct Ctx {
     dir: PathBuf,
     /// Buffer files read so far, each once per load.
     buffers: HashMap<PathBuf, Vec<u8>>,
+    /// The scene files being read, outermost first and ending with this one ([`file_key`]s), so
+    /// an include cycle is an error rather than endless recursion.
+    chain: Vec<PathBuf>,
 }
 
 type Res<T> = Result<T, ImportError>;
@@ -687,12 +719,15 @@ impl Ctx {
             }
             materials.push(self.material(m, &loc)?);
         }
-        let objects = raw
-            .objects
-            .into_iter()
-            .enumerate()
-            .map(|(i, o)| self.object(o, &idx("objects", i), i, &names))
-            .collect::<Res<Vec<_>>>()?;
+        let mut objects = Vec::with_capacity(raw.objects.len());
+        for (i, o) in raw.objects.into_iter().enumerate() {
+            let loc = idx("objects", i);
+            if o.include.is_some() {
+                self.include(o, &loc, i, &names, &mut materials, &mut objects)?;
+            } else {
+                objects.push(self.object(o, &loc, i, &names)?);
+            }
+        }
         Ok(SceneDescription {
             options,
             camera,
@@ -1318,7 +1353,31 @@ impl Ctx {
         index: usize,
         materials: &HashMap<String, usize>,
     ) -> Res<Object> {
-        let material = match &o.material {
+        let material = self.material_ref(o.material.as_deref(), loc, materials)?;
+        let object_to_world = self.transform_samples(o.transform, o.transform_samples, loc)?;
+        let Some(primitive) = o.primitive else {
+            return Err(self.err(
+                loc,
+                "missing field `primitive` (or `include` to place an asset file)",
+            ));
+        };
+        let primitive = self.primitive(primitive, &at(loc, "primitive"))?;
+        Ok(Object {
+            name: o.name.unwrap_or_else(|| format!("object{index}")),
+            material,
+            object_to_world,
+            primitive,
+        })
+    }
+
+    /// Resolves an object's `material` name to its index in the scene's own materials.
+    fn material_ref(
+        &self,
+        name: Option<&str>,
+        loc: &str,
+        materials: &HashMap<String, usize>,
+    ) -> Res<Option<usize>> {
+        Ok(match name {
             None => None,
             Some(name) => Some(*materials.get(name).ok_or_else(|| {
                 let mut known: Vec<&str> = materials.keys().map(String::as_str).collect();
@@ -1335,15 +1394,90 @@ impl Ctx {
                     ),
                 )
             })?),
-        };
-        let object_to_world = self.transform_samples(o.transform, o.transform_samples, loc)?;
-        let primitive = self.primitive(o.primitive, &at(loc, "primitive"))?;
-        Ok(Object {
-            name: o.name.unwrap_or_else(|| format!("object{index}")),
-            material,
-            object_to_world,
-            primitive,
         })
+    }
+
+    /// Places an asset file (`include`): its objects are appended to `objects`, placed by the
+    /// entry's transform and named `<name>/<asset object>`, and its materials to `materials`
+    /// (indices remapped) unless the entry's `material` overrides them all. The asset's camera,
+    /// lights and options are not used.
+    fn include(
+        &mut self,
+        o: RawObject,
+        loc: &str,
+        index: usize,
+        names: &HashMap<String, usize>,
+        materials: &mut Vec<Material>,
+        objects: &mut Vec<Object>,
+    ) -> Res<()> {
+        let file = o.include.unwrap_or_default();
+        let iloc = at(loc, "include");
+        if o.primitive.is_some() {
+            return Err(self.err(
+                loc,
+                "give either `include` (an asset file) or `primitive`, not both",
+            ));
+        }
+        if file.is_empty() {
+            return Err(self.err(iloc, "the include path must not be empty"));
+        }
+        let material = self.material_ref(o.material.as_deref(), loc, names)?;
+        let timed = o.transform_samples.is_some();
+        let placement = self.transform_samples(o.transform, o.transform_samples, loc)?;
+        let path = self.dir.join(&file);
+        let asset = if is_native(&path) {
+            let key = file_key(&path);
+            if let Some(start) = self.chain.iter().position(|k| *k == key) {
+                let cycle: Vec<String> = self.chain[start..]
+                    .iter()
+                    .chain([&key])
+                    .map(|k| k.display().to_string())
+                    .collect();
+                return Err(self.err(iloc, format!("include cycle: {}", cycle.join(" includes "))));
+            }
+            patches::read_text(&path).and_then(|text| parse_in(&text, &path, self.chain.clone()))
+        } else {
+            // Warnings about what the asset reader skipped have nowhere to go from here.
+            crate::load_scene_with(&path, &crate::LoadOptions::default()).map(|(s, _)| s)
+        }
+        .map_err(|e| self.err(&iloc, format!("cannot read `{file}`: {e}")))?;
+        let prefix = o.name.unwrap_or_else(|| format!("object{index}"));
+        let offset = materials.len();
+        if material.is_none() {
+            materials.extend(asset.materials);
+        }
+        objects.reserve(asset.objects.len());
+        for a in asset.objects {
+            let object_to_world = if timed {
+                // One sample per placement time; the asset's own motion is not kept.
+                let first = a
+                    .object_to_world
+                    .first()
+                    .map_or(Mat4::IDENTITY, |s| s.value);
+                placement
+                    .iter()
+                    .map(|p| TimeSample {
+                        time: p.time,
+                        value: p.value * first,
+                    })
+                    .collect()
+            } else {
+                a.object_to_world
+                    .iter()
+                    .map(|s| TimeSample {
+                        time: s.time,
+                        value: placement[0].value * s.value,
+                    })
+                    .collect()
+            };
+            objects.push(Object {
+                name: format!("{prefix}/{}", a.name),
+                material: material.or(a.material.map(|m| m + offset)),
+                object_to_world,
+                primitive: a.primitive,
+            });
+        }
+        Ok(())
     }
 
     fn primitive(&mut self, p: RawPrimitive, loc: &str) -> Res<Primitive> {

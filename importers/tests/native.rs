@@ -947,3 +947,366 @@ fn mangled_scenes_never_panic() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// `include`: asset files placed by a native scene
+// ---------------------------------------------------------------------------------------------
+
+/// The Khronos Box sample as a glTF binary, by absolute path.
+fn box_glb() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/assets/gltf/khronos/Box/glTF-Binary/Box.glb")
+        .canonicalize()
+        .expect("the Box sample asset")
+}
+
+/// Writes `text` as `name` in `dir` and returns its path.
+fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A scene with one material of its own (`red`) and the given `objects` entries (JSON text).
+fn scene_with_objects(objects: &str) -> String {
+    format!(
+        r#"{{"format": "reyes-scene/1",
+             "materials": [{{"name": "red", "type": "matte", "color": [1, 0, 0]}}],
+             "objects": [{objects}]}}"#
+    )
+}
+
+/// A JSON string literal holding `p`.
+fn json_path(p: &Path) -> String {
+    serde_json::to_string(&p.to_string_lossy()).unwrap()
+}
+
+#[test]
+fn include_places_a_gltf_asset_and_remaps_its_materials() {
+    let glb = box_glb();
+    let (asset, _) = reyes_importers::load_scene_with(&glb, &Default::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(!asset.objects.is_empty() && !asset.materials.is_empty());
+
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_file(
+        dir.path(),
+        "scene.json",
+        &scene_with_objects(&format!(
+            r#"{{"name": "ground", "material": "red",
+                 "primitive": {{"type": "bilinear_patches", "points": [[0,0,0],[1,0,0],[0,1,0],[1,1,0]]}}}},
+               {{"name": "box", "include": {}, "transform": {{"translation": [1, 2, 3]}}}}"#,
+            json_path(&glb)
+        )),
+    );
+    let s = load_scene(&scene).unwrap_or_else(|e| panic!("{e}"));
+    // The scene's own camera and lights win: none given, so the defaults, not the asset's.
+    assert_eq!(s.camera, defaults::default_camera());
+    assert!(s.lights.is_empty());
+    assert_eq!(s.objects.len(), 1 + asset.objects.len());
+    assert_eq!(s.materials.len(), 1 + asset.materials.len());
+    assert_eq!(s.materials[0].name, "red");
+    assert_eq!(s.materials[1..], asset.materials[..]);
+    assert_eq!(s.objects[0].material, Some(0));
+    let placement = Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0));
+    for (got, a) in s.objects[1..].iter().zip(&asset.objects) {
+        assert_eq!(got.name, format!("box/{}", a.name));
+        assert_eq!(got.material, a.material.map(|m| m + 1));
+        assert_eq!(got.object_to_world.len(), a.object_to_world.len());
+        for (g, w) in got.object_to_world.iter().zip(&a.object_to_world) {
+            assert_eq!(g.time, w.time);
+            assert!(
+                g.value.abs_diff_eq(placement * w.value, 1e-6),
+                "{}",
+                g.value
+            );
+        }
+        assert_eq!(got.primitive, a.primitive);
+    }
+    assert!(s.objects[1].material.is_some_and(|m| m >= 1));
+}
+
+#[test]
+fn include_with_transform_samples_gets_one_sample_per_time() {
+    let glb = box_glb();
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_file(
+        dir.path(),
+        "scene.json",
+        &scene_with_objects(&format!(
+            r#"{{"name": "box", "include": {}, "transform_samples": [
+                   {{"time": 0, "translation": [0, 0, 0]}}, {{"time": 0.5, "translation": [1, 0, 0]}}]}}"#,
+            json_path(&glb)
+        )),
+    );
+    let s = load_scene(&scene).unwrap_or_else(|e| panic!("{e}"));
+    let (asset, _) = reyes_importers::load_scene_with(&glb, &Default::default()).unwrap();
+    let first = asset.objects[0].object_to_world[0].value;
+    let samples = &s.objects[0].object_to_world;
+    assert_eq!(samples.len(), 2);
+    assert_eq!((samples[0].time, samples[1].time), (0.0, 0.5));
+    assert!(samples[0].value.abs_diff_eq(first, 1e-6));
+    assert!(samples[1]
+        .value
+        .abs_diff_eq(Mat4::from_translation(Vec3::X) * first, 1e-6));
+}
+
+#[test]
+fn include_material_override_replaces_every_material() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_file(
+        dir.path(),
+        "scene.json",
+        &scene_with_objects(&format!(
+            r#"{{"name": "box", "include": {}, "material": "red"}}"#,
+            json_path(&box_glb())
+        )),
+    );
+    let s = load_scene(&scene).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!s.objects.is_empty());
+    assert!(s.objects.iter().all(|o| o.material == Some(0)));
+    // The asset's materials are not needed, so not appended.
+    assert_eq!(s.materials.len(), 1);
+
+    let e = load_scene(&write_file(
+        dir.path(),
+        "unknown.json",
+        &scene_with_objects(&format!(
+            r#"{{"include": {}, "material": "blue"}}"#,
+            json_path(&box_glb())
+        )),
+    ))
+    .expect_err("unknown material")
+    .to_string();
+    assert_has(
+        &e,
+        &[
+            "unknown.json",
+            "objects[0].material",
+            "unknown material `blue`",
+        ],
+    );
+}
+
+#[test]
+fn include_a_bpt_relative_to_the_scene_and_a_native_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("assets")).unwrap();
+    // One bicubic patch: a count line, then the degrees and 16 points.
+    let mut bpt = String::from("1\n3 3\n");
+    for v in 0..4 {
+        for u in 0..4 {
+            bpt.push_str(&format!("{u} {v} 0\n"));
+        }
+    }
+    write_file(&dir.path().join("assets"), "patch.bpt", &bpt);
+    let (asset, _) =
+        reyes_importers::load_scene_with(&dir.path().join("assets/patch.bpt"), &Default::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+    let scene = write_file(
+        dir.path(),
+        "scene.json",
+        &scene_with_objects(
+            r#"{"name": "teapot", "include": "assets/patch.bpt", "transform": {"scale": [2, 2, 2]}}"#,
+        ),
+    );
+    let s = load_scene(&scene).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.objects.len(), 1);
+    assert_eq!(
+        s.objects[0].name,
+        format!("teapot/{}", asset.objects[0].name)
+    );
+    assert_eq!(s.objects[0].primitive, asset.objects[0].primitive);
+    assert!(matches!(
+        s.objects[0].primitive,
+        Primitive::BicubicPatches { .. }
+    ));
+    assert!(s.objects[0].object_to_world[0].value.abs_diff_eq(
+        Mat4::from_scale(Vec3::splat(2.0)) * asset.objects[0].object_to_world[0].value,
+        1e-6
+    ));
+    // The .bpt scene's camera and lights are not used.
+    assert!(s.lights.is_empty());
+
+    // A native scene including that scene: names nest, transforms compose, materials remap.
+    let outer = write_file(
+        dir.path(),
+        "outer.json",
+        &scene_with_objects(
+            r#"{"name": "set", "include": "scene.json", "transform": {"translation": [0, 1, 0]}}"#,
+        ),
+    );
+    let o = load_scene(&outer).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(o.objects.len(), 1);
+    assert_eq!(o.objects[0].name, format!("set/{}", s.objects[0].name));
+    assert_eq!(o.materials.len(), 2);
+    assert!(o.objects[0].object_to_world[0].value.abs_diff_eq(
+        Mat4::from_translation(Vec3::Y) * s.objects[0].object_to_world[0].value,
+        1e-6
+    ));
+}
+
+#[test]
+fn include_of_a_missing_asset_names_scene_path_and_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_file(
+        dir.path(),
+        "scene.json",
+        &scene_with_objects(
+            r#"{"primitive": {"type": "bilinear_patches", "points": [[0,0,0],[1,0,0],[0,1,0],[1,1,0]]}},
+               {"include": "nowhere/duck.glb"}"#,
+        ),
+    );
+    let e = load_scene(&scene).expect_err("missing asset").to_string();
+    assert_has(
+        &e,
+        &[
+            "scene.json: objects[1].include: ",
+            "nowhere/duck.glb",
+            "cannot read",
+        ],
+    );
+    let e = load_scene(&write_file(
+        dir.path(),
+        "empty.json",
+        &scene_with_objects(r#"{"include": ""}"#),
+    ))
+    .expect_err("empty path")
+    .to_string();
+    assert_has(&e, &["objects[0].include: ", "must not be empty"]);
+}
+
+#[test]
+fn include_of_a_malformed_asset_gives_the_assets_error() {
+    let dir = tempfile::tempdir().unwrap();
+    write_file(dir.path(), "bad.glb", "this is not a glTF binary");
+    write_file(
+        dir.path(),
+        "bad.json",
+        r#"{"format": "reyes-scene/1", "objects": [{}]}"#,
+    );
+    let scene = write_file(
+        dir.path(),
+        "scene.json",
+        &scene_with_objects(r#"{"include": "bad.glb"}"#),
+    );
+    let e = load_scene(&scene).expect_err("malformed glb").to_string();
+    assert_has(
+        &e,
+        &[
+            "scene.json: objects[0].include: ",
+            "cannot read `bad.glb`",
+            "bad.glb: ",
+        ],
+    );
+
+    let scene = write_file(
+        dir.path(),
+        "scene2.json",
+        &scene_with_objects(r#"{"include": "bad.json"}"#),
+    );
+    let e = load_scene(&scene).expect_err("malformed json").to_string();
+    assert_has(
+        &e,
+        &[
+            "scene2.json: objects[0].include: ",
+            "bad.json: objects[0]: missing field `primitive`",
+        ],
+    );
+}
+
+#[test]
+fn include_cycles_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let me = write_file(
+        dir.path(),
+        "me.json",
+        r#"{"format": "reyes-scene/1", "objects": [{"include": "me.json"}]}"#,
+    );
+    let e = load_scene(&me).expect_err("self include").to_string();
+    assert_has(&e, &["me.json: objects[0].include: ", "include cycle"]);
+
+    // Indirectly, and through a different spelling of the same file.
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    write_file(
+        dir.path(),
+        "a.json",
+        r#"{"format": "reyes-scene/1", "objects": [{"include": "sub/b.json"}]}"#,
+    );
+    write_file(
+        &dir.path().join("sub"),
+        "b.json",
+        r#"{"format": "reyes-scene/1", "objects": [{"include": "../sub/../a.json"}]}"#,
+    );
+    let e = load_scene(&dir.path().join("a.json"))
+        .expect_err("indirect cycle")
+        .to_string();
+    assert_has(
+        &e,
+        &[
+            "a.json: objects[0].include: ",
+            "b.json: objects[0].include: ",
+            "include cycle",
+        ],
+    );
+
+    // Text held in memory under a scene's path is in the chain too.
+    let e = load_scene_str(
+        r#"{"format": "reyes-scene/1", "objects": [{"include": "me.json"}]}"#,
+        &me,
+    )
+    .expect_err("in-memory self include")
+    .to_string();
+    assert_has(&e, &["include cycle"]);
+
+    // The same file included twice, not in a cycle, is fine.
+    let twice = write_file(
+        dir.path(),
+        "twice.json",
+        &scene_with_objects(&format!(
+            r#"{{"name": "a", "include": {0}}}, {{"name": "b", "include": {0}}}"#,
+            json_path(&box_glb())
+        )),
+    );
+    let s = load_scene(&twice).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.objects.iter().any(|o| o.name.starts_with("a/")));
+    assert!(s.objects.iter().any(|o| o.name.starts_with("b/")));
+}
+
+#[test]
+fn include_with_primitive_is_an_error() {
+    let e = err(&scene_with_objects(
+        r#"{"name": "x"},
+           {"include": "duck.glb", "primitive": {"type": "bilinear_patches", "points": [[0,0,0],[1,0,0],[0,1,0],[1,1,0]]}}"#,
+    ));
+    assert_has(&e, &["objects[0]: ", "missing field `primitive`"]);
+    let e = err(&scene_with_objects(
+        r#"{"include": "duck.glb", "primitive": {"type": "bilinear_patches", "points": [[0,0,0],[1,0,0],[0,1,0],[1,1,0]]}}"#,
+    ));
+    assert_has(
+        &e,
+        &["objects[0]: ", "`include`", "`primitive`", "not both"],
+    );
+}
+/// The bundled example places the Khronos duck (from the shared asset folder beside the
+/// repository) on the teapot's lid, with a material of its own.
+#[test]
+fn duck_on_teapot_example_loads() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/duck-on-teapot.json");
+    let s = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.objects.len(), 2);
+    assert!(
+        s.objects[1].name.starts_with("duck/"),
+        "{}",
+        s.objects[1].name
+    );
+    let yellow = s.materials.iter().position(|m| m.name == "duck-yellow");
+    assert!(yellow.is_some() && s.objects[1].material == yellow);
+    assert_eq!(s.materials.len(), 2);
+    let (_, max) = defaults::world_bound(&s.objects[..1]).unwrap();
+    let (duck_min, _) = defaults::world_bound(&s.objects[1..]).unwrap();
+    assert!(
+        duck_min.y > max.y - 0.1 && duck_min.y < max.y + 0.1,
+        "{duck_min} {max}"
+    );
+}
