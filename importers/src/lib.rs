@@ -7,6 +7,7 @@
 
 #![warn(missing_docs)]
 
+pub mod case;
 pub mod defaults;
 pub mod error;
 pub mod gltf;
