@@ -1,0 +1,529 @@
+//! Reference cases (`reyes-case/1`): reading the example cases in `../shared/cases` and
+//! applying them to their scenes.
+
+use glam::{Mat3, Vec3};
+use reyes_importers::case::{
+    case_scene, parse_case, read_case, Case, CaseCamera, CaseFilter, CaseMaterials,
+    ShutterPosition, Subdivision, DEFAULT_DIFFUSE_MATERIAL,
+};
+use reyes_importers::defaults;
+use reyes_importers::scene::{FilterKind, Light, MaterialModel, Projection, SceneDescription};
+use reyes_importers::ImportError;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn cases_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/cases"))
+}
+
+fn assets_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/assets"))
+}
+
+fn example_cases() -> Vec<PathBuf> {
+    let mut cases: Vec<PathBuf> = std::fs::read_dir(cases_dir())
+        .expect("the shared cases folder")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    cases.sort();
+    cases
+}
+
+fn eye_of(scene: &SceneDescription) -> Vec3 {
+    scene.camera.camera_to_world[0]
+        .value
+        .transform_point3(Vec3::ZERO)
+}
+
+fn close(a: Vec3, b: Vec3, eps: f32) -> bool {
+    (a - b).length() <= eps * (1.0 + b.length())
+}
+
+fn v3(v: &Value) -> Vec3 {
+    let a = v.as_array().unwrap();
+    Vec3::new(
+        a[0].as_f64().unwrap() as f32,
+        a[1].as_f64().unwrap() as f32,
+        a[2].as_f64().unwrap() as f32,
+    )
+}
+
+/// Writes `json` as `name` in a temporary folder and reads it.
+fn case_in(dir: &Path, name: &str, json: &Value) -> Result<Case, ImportError> {
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string_pretty(json).unwrap()).unwrap();
+    read_case(&path)
+}
+
+/// A minimal case on Khronos' Box.glb (a unit cube centred on the origin).
+fn box_case() -> Value {
+    let glb = assets_dir().join("gltf/khronos/Box/glTF-Binary/Box.glb");
+    serde_json::json!({
+        "format": "reyes-case/1",
+        "name": "box",
+        "scene": glb,
+        "resolution": [320, 240],
+        "camera": "auto",
+        "lights": [],
+        "file_lights": false,
+        "materials": "file",
+        "background": [0, 0, 0],
+        "frame": null,
+        "motion_blur": null,
+        "depth_of_field": null,
+        "turntable": null,
+        "subdivision": "auto",
+        "reference_samples": 16,
+        "tolerance": {"flip_mean": 0.06}
+    })
+}
+
+#[test]
+fn every_example_case_reads_and_applies() {
+    let cases = example_cases();
+    assert!(cases.len() >= 5, "found {cases:?}");
+    let mut applied = 0;
+    for path in &cases {
+        let case = read_case(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let json: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        assert_eq!(case.name, json["name"].as_str().unwrap());
+        assert!(case.warnings.is_empty(), "{:?}", case.warnings);
+        assert_eq!(
+            case.scene,
+            path.parent().unwrap().join(json["scene"].as_str().unwrap())
+        );
+        let res = &json["resolution"];
+        let resolution = [
+            res[0].as_u64().unwrap() as u32,
+            res[1].as_u64().unwrap() as u32,
+        ];
+        assert_eq!(case.resolution, resolution);
+        assert_eq!(
+            case.reference_samples,
+            json["reference_samples"].as_u64().map(|n| n as u32)
+        );
+        assert_eq!(
+            case.tolerance.flip_mean,
+            json["tolerance"]["flip_mean"].as_f64().map(|v| v as f32)
+        );
+        if !case.scene.is_file() {
+            eprintln!("{}: scene file missing, not applied", path.display());
+            continue;
+        }
+        let (scene, _warnings) =
+            case_scene(&case).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        applied += 1;
+        assert_eq!(scene.options.resolution, resolution);
+        assert_eq!(
+            scene.options.background.to_vec(),
+            v3(&json["background"]).to_array().to_vec()
+        );
+        assert_eq!(scene.options.pixel_filter.kind, FilterKind::BlackmanHarris);
+        assert_eq!(scene.options.pixel_filter.width, [3.0, 3.0]);
+
+        // Lights: every example drops the file's and lists its own, converted one to one.
+        let lights = json["lights"].as_array().unwrap();
+        assert_eq!(json["file_lights"], Value::Bool(false));
+        assert_eq!(scene.lights.len(), lights.len(), "{}", path.display());
+        for (got, want) in scene.lights.iter().zip(lights) {
+            match (want["type"].as_str().unwrap(), got) {
+                (
+                    "point",
+                    Light::Point {
+                        position,
+                        power_w,
+                        color,
+                    },
+                ) => {
+                    assert_eq!(*position, v3(&want["position"]));
+                    assert_eq!(*power_w, want["power_w"].as_f64().unwrap() as f32);
+                    assert_eq!(*color, v3(&want["color"]));
+                }
+                (
+                    "distant",
+                    Light::Distant {
+                        direction,
+                        irradiance,
+                        color,
+                    },
+                ) => {
+                    assert!(close(*direction, v3(&want["direction"]).normalize(), 1e-6));
+                    assert_eq!(*irradiance, want["irradiance"].as_f64().unwrap() as f32);
+                    assert_eq!(*color, v3(&want["color"]));
+                }
+                (kind, got) => panic!("{}: {kind} became {got:?}", path.display()),
+            }
+        }
+
+        // The explicit camera: eye where the case says, looking at the target, 40° vertical.
+        let cam = &json["camera"];
+        let eye = v3(&cam["eye"]);
+        let target = v3(&cam["target"]);
+        assert!(close(eye_of(&scene), eye, 1e-5), "{}", path.display());
+        let m = scene.camera.camera_to_world[0].value;
+        let t = m.inverse().transform_point3(target);
+        assert!(t.x.abs() < 1e-3 * t.z.abs() && t.y.abs() < 1e-3 * t.z.abs() && t.z < 0.0);
+        assert!(scene.camera.near > 0.0 && scene.camera.near < (eye - target).length());
+        assert!(scene.camera.far > 10.0 * (eye - target).length());
+        assert_eq!(
+            scene.camera.projection,
+            Projection::Perspective {
+                yfov_deg: cam["yfov_deg"].as_f64().unwrap() as f32
+            }
+        );
+
+        // Materials.
+        if case.materials == CaseMaterials::Diffuse {
+            assert!(scene
+                .materials
+                .iter()
+                .all(|m| matches!(m.model, MaterialModel::Matte { .. }) && m.opacity == Vec3::ONE));
+            assert!(scene.objects.iter().all(|o| o.material.is_some()));
+        }
+    }
+    assert!(applied >= 1, "no example case has its scene file");
+}
+
+#[test]
+fn example_specifics() {
+    let read = |name: &str| read_case(&cases_dir().join(name)).unwrap();
+    let blur = read("boxanimated-motion-blur.json");
+    assert_eq!(blur.frame, Some(16.0));
+    let m = blur.motion_blur.unwrap();
+    assert_eq!(m.shutter_frames, 1.0);
+    assert_eq!(m.position, ShutterPosition::Center);
+    let t = 15.0 / 24.0;
+    assert!((blur.time() - t).abs() < 1e-6);
+    let [open, close] = blur.shutter();
+    assert!((open - (t - 1.0 / 48.0)).abs() < 1e-6 && (close - (t + 1.0 / 48.0)).abs() < 1e-6);
+    if blur.scene.is_file() {
+        let (scene, warnings) = case_scene(&blur).unwrap();
+        assert_eq!(scene.camera.shutter, [open, close]);
+        assert!(warnings.iter().any(|w| w.contains("motion blur")));
+    }
+
+    let subdiv = read("suzanne-subdiv.json");
+    assert_eq!(subdiv.subdivision, Subdivision::CatmullClark);
+    assert_eq!(subdiv.materials, CaseMaterials::Diffuse);
+    if subdiv.scene.is_file() {
+        let (_, warnings) = case_scene(&subdiv).unwrap();
+        assert!(warnings.iter().any(|w| w.contains("catmullClark")));
+    }
+
+    let duck = read("duck-key-light.json");
+    assert_eq!(duck.filter, CaseFilter::BlackmanHarris);
+    assert!(duck.motion_blur.is_none() && duck.depth_of_field.is_none());
+    assert_eq!(duck.shutter(), [0.0, 0.0]);
+}
+
+#[test]
+fn auto_camera_follows_the_readme_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = case_in(dir.path(), "auto.json", &box_case()).unwrap();
+    assert_eq!(case.camera, CaseCamera::Auto);
+    let (scene, _) = case_scene(&case).unwrap();
+    let (min, max) = defaults::world_bound(&scene.objects).unwrap();
+    // Box.glb is the unit cube about the origin.
+    assert!(close(min, Vec3::splat(-0.5), 1e-5) && close(max, Vec3::splat(0.5), 1e-5));
+    let c = 0.5 * (min + max);
+    let r = 0.5 * (max - min).length();
+    // 320×240 is landscape: the 40° vertical field is the smaller one.
+    let d = r / 20f32.to_radians().sin();
+    let (s45, c45) = 45f32.to_radians().sin_cos();
+    let (s30, c30) = 30f32.to_radians().sin_cos();
+    let want = c + d * Vec3::new(s45 * c30, s30, c45 * c30);
+    assert!(
+        close(eye_of(&scene), want, 1e-5),
+        "{} vs {want}",
+        eye_of(&scene)
+    );
+    assert_eq!(
+        scene.camera.projection,
+        Projection::Perspective { yfov_deg: 40.0 }
+    );
+
+    // Portrait: the horizontal field is the smaller one.
+    let mut json = box_case();
+    json["resolution"] = serde_json::json!([120, 240]);
+    let case = case_in(dir.path(), "portrait.json", &json).unwrap();
+    let (scene, _) = case_scene(&case).unwrap();
+    let half_h = (20f32.to_radians().tan() * 0.5).atan();
+    let want = c + r / half_h.sin() * Vec3::new(s45 * c30, s30, c45 * c30);
+    assert!(
+        close(eye_of(&scene), want, 1e-5),
+        "{} vs {want}",
+        eye_of(&scene)
+    );
+}
+
+#[test]
+fn turntable_frame_13_of_48_is_a_quarter_turn_towards_plus_x() {
+    // The sense of the turn: a positive rotation about +Y takes +Z to +X.
+    assert!(close(
+        Mat3::from_rotation_y(90f32.to_radians()) * Vec3::Z,
+        Vec3::X,
+        1e-6
+    ));
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    json["camera"] = serde_json::json!({
+        "eye": [1, 2, 5], "target": [1, 0, 0], "up": [0, 1, 0], "yfov_deg": 30
+    });
+    json["turntable"] = serde_json::json!({"frames": 48});
+    json["frame"] = serde_json::json!(13);
+    let case = case_in(dir.path(), "turntable.json", &json).unwrap();
+    let (scene, _) = case_scene(&case).unwrap();
+    // eye − target = (0, 2, 5): a quarter turn takes its +Z part to +X.
+    assert!(
+        close(eye_of(&scene), Vec3::new(6.0, 2.0, 0.0), 1e-5),
+        "{}",
+        eye_of(&scene)
+    );
+    // Still looking at the target, up still up.
+    let m = scene.camera.camera_to_world[0].value;
+    let t = m.inverse().transform_point3(Vec3::new(1.0, 0.0, 0.0));
+    assert!(t.x.abs() < 1e-4 && t.y.abs() < 1e-4 && t.z < 0.0, "{t}");
+    assert!(m.transform_vector3(Vec3::Y).y > 0.0);
+
+    // Frame 1 is the case's eye; frame 49 is a full turn.
+    for (frame, want) in [
+        (1, Vec3::new(1.0, 2.0, 5.0)),
+        (49, Vec3::new(1.0, 2.0, 5.0)),
+    ] {
+        json["frame"] = serde_json::json!(frame);
+        let case = case_in(dir.path(), "turntable.json", &json).unwrap();
+        let (scene, _) = case_scene(&case).unwrap();
+        assert!(
+            close(eye_of(&scene), want, 1e-5),
+            "frame {frame}: {}",
+            eye_of(&scene)
+        );
+    }
+}
+
+#[test]
+fn diffuse_replaces_every_material() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    json["materials"] = serde_json::json!("diffuse");
+    let case = case_in(dir.path(), "diffuse.json", &json).unwrap();
+    let (file_scene, _) = case_scene(&{
+        let mut c = case.clone();
+        c.materials = CaseMaterials::File;
+        c
+    })
+    .unwrap();
+    let (scene, _) = case_scene(&case).unwrap();
+    assert!(!scene.materials.is_empty());
+    for (before, after) in file_scene.materials.iter().zip(&scene.materials) {
+        let base = match before.model {
+            MaterialModel::MetallicRoughness { base_color, .. } => base_color,
+            MaterialModel::Matte { color }
+            | MaterialModel::Plastic { color, .. }
+            | MaterialModel::Constant { color } => color,
+        };
+        assert_eq!(after.model, MaterialModel::Matte { color: base });
+        assert_eq!(after.opacity, Vec3::ONE);
+        assert_eq!(after.name, before.name);
+    }
+
+    // An OBJ without MTL: objects without material get Lambert 0.8.
+    let obj = dir.path().join("tri.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    json["scene"] = serde_json::json!("tri.obj");
+    let case = case_in(dir.path(), "tri.json", &json).unwrap();
+    let (scene, _) = case_scene(&case).unwrap();
+    let index = scene.objects[0].material.expect("a material");
+    let m = &scene.materials[index];
+    assert_eq!(m.name, DEFAULT_DIFFUSE_MATERIAL);
+    assert_eq!(
+        m.model,
+        MaterialModel::Matte {
+            color: Vec3::splat(0.8)
+        }
+    );
+}
+
+#[test]
+fn filter_box_and_lights_and_file_lights() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    json["filter"] = serde_json::json!("box");
+    json["background"] = serde_json::json!([0.1, 0.2, 0.3]);
+    json["resolution"] = serde_json::json!([64, 32]);
+    json["lights"] = serde_json::json!([
+        {"type": "spot", "position": [0, 3, 0], "direction": [0, -2, 0], "power_w": 100,
+         "outer_deg": 30, "inner_deg": 20, "color": [1, 0.5, 0.25]}
+    ]);
+    let case = case_in(dir.path(), "box-filter.json", &json).unwrap();
+    assert_eq!(case.filter, CaseFilter::Box);
+    let (scene, _) = case_scene(&case).unwrap();
+    assert_eq!(scene.options.pixel_filter.kind, FilterKind::Box);
+    assert_eq!(scene.options.pixel_filter.width, [1.0, 1.0]);
+    assert_eq!(scene.options.background, [0.1, 0.2, 0.3]);
+    assert_eq!(scene.options.resolution, [64, 32]);
+    assert_eq!(
+        scene.lights,
+        vec![Light::Spot {
+            position: Vec3::new(0.0, 3.0, 0.0),
+            direction: Vec3::NEG_Y,
+            power_w: 100.0,
+            outer_deg: 30.0,
+            inner_deg: 20.0,
+            color: Vec3::new(1.0, 0.5, 0.25),
+        }]
+    );
+
+    // Box.glb has no lights: keeping the file's lights keeps none (not the reader's rig).
+    json["file_lights"] = serde_json::json!(true);
+    let case = case_in(dir.path(), "keep.json", &json).unwrap();
+    let (scene, _) = case_scene(&case).unwrap();
+    assert_eq!(scene.lights.len(), 1);
+}
+
+#[test]
+fn focal_length_depth_of_field_and_bounces() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    json["camera"] = serde_json::json!({
+        "eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "focal_length_mm": 50
+    });
+    json["depth_of_field"] = serde_json::json!({"fstop": 2.8, "focus_distance": 5.0});
+    json["motion_blur"] = serde_json::json!({"shutter": 0.5, "position": "start"});
+    json["frame"] = serde_json::json!(25);
+    json["bounces"] = serde_json::json!(2);
+    let case = case_in(dir.path(), "lens.json", &json).unwrap();
+    let (scene, warnings) = case_scene(&case).unwrap();
+    let want = 2.0 * (12.0f32 / 50.0).atan().to_degrees();
+    match scene.camera.projection {
+        Projection::Perspective { yfov_deg } => assert!((yfov_deg - want).abs() < 1e-4),
+        p => panic!("{p:?}"),
+    }
+    assert_eq!(scene.camera.fstop, Some(2.8));
+    assert_eq!(scene.camera.focus_distance, Some(5.0));
+    assert_eq!(scene.camera.focal_length_mm, Some(50.0));
+    let [open, close] = scene.camera.shutter;
+    assert!((open - 1.0).abs() < 1e-6 && (close - (1.0 + 0.5 / 24.0)).abs() < 1e-6);
+    assert!(warnings.iter().any(|w| w.contains("depth of field")));
+    assert!(warnings.iter().any(|w| w.contains("motion blur")));
+    assert!(warnings.iter().any(|w| w.contains("bounces")));
+
+    // yfov_deg with a 24 mm film gives the focal length for the lens.
+    json["camera"] = serde_json::json!({
+        "eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "yfov_deg": 40
+    });
+    let case = case_in(dir.path(), "lens2.json", &json).unwrap();
+    let (scene, _) = case_scene(&case).unwrap();
+    let f = scene.camera.focal_length_mm.unwrap();
+    assert!((f - 12.0 / 20f32.to_radians().tan()).abs() < 1e-3, "{f}");
+}
+
+#[test]
+fn unknown_fields_are_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    json["future_field"] = serde_json::json!({"x": 1});
+    json["tolerance"]["ssim"] = serde_json::json!(0.9);
+    json["lights"] = serde_json::json!([
+        {"type": "point", "position": [0, 3, 0], "power_w": 100, "color": [1, 1, 1], "radius": 0}
+    ]);
+    let case = case_in(dir.path(), "grown.json", &json).unwrap();
+    let all = case.warnings.join("\n");
+    assert!(all.contains("future_field"), "{all}");
+    assert!(all.contains("tolerance.ssim"), "{all}");
+    assert!(all.contains("lights[0].radius"), "{all}");
+    assert!(all.contains("grown.json"), "{all}");
+}
+
+fn assert_names_case(result: Result<Case, ImportError>, file: &str, what: &str) {
+    let err = result.expect_err("should fail");
+    let text = err.to_string();
+    assert!(text.contains(file), "{text}");
+    assert!(text.contains(what), "{text}");
+}
+
+#[test]
+fn malformed_cases_are_errors_naming_the_case_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{\"format\": \"reyes-case/1\",").unwrap();
+    assert_names_case(read_case(&bad), "bad.json", "top level");
+
+    let mut json = box_case();
+    json["format"] = serde_json::json!("reyes-case/2");
+    assert_names_case(case_in(dir.path(), "fmt.json", &json), "fmt.json", "format");
+
+    let mut json = box_case();
+    json["resolution"] = serde_json::json!([320]);
+    assert_names_case(
+        case_in(dir.path(), "res.json", &json),
+        "res.json",
+        "resolution",
+    );
+
+    let mut json = box_case();
+    json["lights"] = serde_json::json!([{"type": "point", "position": [0, 0], "power_w": 1,
+                                         "color": [1, 1, 1]}]);
+    assert_names_case(
+        case_in(dir.path(), "light.json", &json),
+        "light.json",
+        "lights[0].position",
+    );
+
+    let mut json = box_case();
+    json["camera"] = serde_json::json!("front");
+    assert_names_case(case_in(dir.path(), "cam.json", &json), "cam.json", "camera");
+
+    let mut json = box_case();
+    json["scene"] = serde_json::json!("nowhere.glb");
+    let case = case_in(dir.path(), "missing.json", &json).unwrap();
+    let err = case_scene(&case).expect_err("a missing scene");
+    let text = err.to_string();
+    assert!(
+        text.contains("missing.json") && text.contains("nowhere.glb"),
+        "{text}"
+    );
+
+    let err = read_case(&dir.path().join("absent.json")).expect_err("no case file");
+    assert!(err.to_string().contains("absent.json"));
+
+    let err = parse_case("[1, 2]", Path::new("list.json")).expect_err("not an object");
+    assert!(err.to_string().contains("list.json"));
+}
+#[test]
+fn file_camera_is_the_scenes_own_or_the_auto_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let gltf = assets_dir().join("gltf/khronos/Cameras/glTF/Cameras.gltf");
+    let mut json = box_case();
+    json["camera"] = serde_json::json!("file");
+    json["scene"] = serde_json::json!(gltf);
+    let case = case_in(dir.path(), "cameras.json", &json).unwrap();
+    assert_eq!(case.camera, CaseCamera::File);
+    let (scene, _) = case_scene(&case).unwrap();
+    let (loaded, _) = reyes_importers::load_scene_with(
+        &gltf,
+        &reyes_importers::LoadOptions {
+            time: Some(0.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(scene.camera, loaded.camera);
+
+    // Box.glb has no camera: "file" falls back to the auto rule for the case's aspect.
+    let mut json = box_case();
+    json["camera"] = serde_json::json!("file");
+    json["resolution"] = serde_json::json!([100, 200]);
+    let case = case_in(dir.path(), "nocam.json", &json).unwrap();
+    let (scene, warnings) = case_scene(&case).unwrap();
+    json["camera"] = serde_json::json!("auto");
+    let auto = case_in(dir.path(), "auto.json", &json).unwrap();
+    let (auto_scene, _) = case_scene(&auto).unwrap();
+    assert_eq!(scene.camera, auto_scene.camera);
+    assert!(
+        warnings.iter().any(|w| w.contains("no camera")),
+        "{warnings:?}"
+    );
+}
