@@ -87,8 +87,13 @@ impl AssetArgs {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// The scene file.
-    scene: PathBuf,
+    /// The scene or asset file (not with --case).
+    #[arg(required_unless_present = "case", conflicts_with = "case")]
+    scene: Option<PathBuf>,
+    /// Render a reference case (`reyes-case/1`, see ../shared/cases/README.md): its scene,
+    /// camera, lights, materials, background, frame and filter. Other flags still override it.
+    #[arg(long, value_name = "CASE")]
+    case: Option<PathBuf>,
     #[command(flatten)]
     asset: AssetArgs,
     /// Output image; the extension picks the format: .exr (linear RGBA + Z + N) or .png (sRGB).
@@ -221,7 +226,7 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
             .collect();
     } else if o.outputs.is_empty() {
         let stem = args
-            .scene
+            .input()
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "render".into());
@@ -250,8 +255,33 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
     Ok(())
 }
 
+impl RenderArgs {
+    /// The file the render reads: the case or the scene.
+    fn input(&self) -> &Path {
+        self.case
+            .as_deref()
+            .or(self.scene.as_deref())
+            .expect("clap requires a scene or a case")
+    }
+}
+
+/// Loads a reference case's scene with the case applied, printing warnings.
+fn load_case(path: &Path) -> Result<SceneDescription, String> {
+    let case = reyes::importers::case::read_case(path).map_err(|e| e.to_string())?;
+    let (scene, warnings) = reyes::importers::case::case_scene(&case).map_err(|e| e.to_string())?;
+    let prefix = format!("{}: ", path.display());
+    for w in case.warnings.iter().chain(&warnings) {
+        // Some warnings name the case file already.
+        eprintln!("warning: {prefix}{}", w.strip_prefix(&prefix).unwrap_or(w));
+    }
+    Ok(scene)
+}
+
 fn run_render(args: RenderArgs) -> Result<(), String> {
-    let mut desc = load(&args.scene, &args.asset.load_options()?)?;
+    let mut desc = match &args.case {
+        Some(case) => load_case(case)?,
+        None => load(args.input(), &args.asset.load_options()?)?,
+    };
     apply_overrides(&mut desc, &args)?;
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -271,7 +301,7 @@ fn run_render(args: RenderArgs) -> Result<(), String> {
         bar.set_length(total);
         bar.set_position(done);
     })
-    .map_err(|e| format!("{}: {e}", args.scene.display()))?;
+    .map_err(|e| format!("{}: {e}", args.input().display()))?;
     bar.finish_and_clear();
     write_outputs(&frame, &desc.options.outputs, desc.options.background)
         .map_err(|e| e.to_string())?;
@@ -279,7 +309,7 @@ fn run_render(args: RenderArgs) -> Result<(), String> {
         let o = &desc.options;
         println!(
             "{}: {}×{}, {}×{} pixel samples, shading rate {}",
-            args.scene.display(),
+            args.input().display(),
             o.resolution[0],
             o.resolution[1],
             o.pixel_samples[0],

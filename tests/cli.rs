@@ -505,3 +505,52 @@ fn frame_flag_poses_a_gltf_animation() {
     assert_eq!(first, again, "the same frame renders the same");
     assert_ne!(first, later, "the animation moves the inner box");
 }
+
+/// `--case` renders a reference case: its resolution, camera and lights, with flags on top.
+#[test]
+fn case_flag_renders_a_reference_case() {
+    let dir = tempdir();
+    let case = "../shared/cases/cornell-box.json";
+    let out = dir.path().join("case.png");
+    let run = reyes(&["render", "--case", case, "-o", path_str(&out), "-q"]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let png = image::open(&out).expect("png").to_rgba8();
+    assert_eq!(png.dimensions(), (320, 240), "the case's resolution");
+    assert!(
+        png.pixels().any(|p| p.0[0] > 100 && p.0[1] < 60),
+        "the red wall is seen"
+    );
+    let small = dir.path().join("small.png");
+    let run = reyes(&[
+        "render",
+        "--case",
+        case,
+        "--res",
+        "80x60",
+        "-o",
+        path_str(&small),
+        "-q",
+    ]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    assert_eq!(
+        image::open(&small).expect("png").to_rgba8().dimensions(),
+        (80, 60)
+    );
+    let both = reyes(&[
+        "render",
+        "scenes/teapot.json",
+        "--case",
+        case,
+        "-o",
+        path_str(&out),
+    ]);
+    assert_clean_failure("a scene and a case", &both, &["--case"]);
+    let missing = reyes(&[
+        "render",
+        "--case",
+        "nowhere/case.json",
+        "-o",
+        path_str(&out),
+    ]);
+    assert_clean_failure("missing case", &missing, &["nowhere/case.json"]);
+}
