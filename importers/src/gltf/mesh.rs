@@ -1,0 +1,315 @@
+//! Mesh primitives: checking accessors before they are read, turning a primitive into a
+//! triangle mesh (triangulating strips and fans), and computing normals when the file has none.
+
+use glam::Vec3;
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::Mode;
+
+use super::deform::{normal_matrix, Deform};
+use super::Reader;
+use crate::scene::Primitive;
+use crate::ImportError;
+
+impl Reader<'_> {
+    /// Checks that an accessor has one of the allowed shapes and can be read safely.
+    pub(super) fn check_accessor(
+        &self,
+        accessor: &gltf::Accessor,
+        location: &str,
+        dimensions: Dimensions,
+        types: &[DataType],
+        expected_count: Option<usize>,
+    ) -> Result<(), ImportError> {
+        let here = format!("{location} (accessors[{}])", accessor.index());
+        if accessor.dimensions() != dimensions || !types.contains(&accessor.data_type()) {
+            return Err(self.invalid(
+                here,
+                format!(
+                    "expected a {dimensions:?} of {types:?}, found a {:?} of {:?}",
+                    accessor.dimensions(),
+                    accessor.data_type()
+                ),
+            ));
+        }
+        if accessor.count() == 0 {
+            return Err(self.invalid(here, "the accessor has no elements"));
+        }
+        if let Some(n) = expected_count {
+            if accessor.count() != n {
+                return Err(self.invalid(
+                    here,
+                    format!(
+                        "the accessor has {} elements but the primitive has {n} vertices",
+                        accessor.count()
+                    ),
+                ));
+            }
+        }
+        if accessor.view().is_none() && accessor.sparse().is_none() {
+            // All zeros by the specification; the gltf crate cannot read that.
+            return Err(self.invalid(here, "accessors without a buffer view are not supported"));
+        }
+        if let Some(view) = accessor.view() {
+            if let Some(stride) = view.stride() {
+                if stride < accessor.size() {
+                    return Err(self.invalid(
+                        here,
+                        format!(
+                            "the buffer view's stride {stride} is smaller than an element ({} bytes)",
+                            accessor.size()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One primitive as a triangle mesh, `None` (with a warning) when it is skipped.
+    pub(super) fn read_primitive(
+        &mut self,
+        primitive: &gltf::Primitive,
+        buffers: &[gltf::buffer::Data],
+        location: &str,
+        deform: &Deform,
+    ) -> Result<Option<Primitive>, ImportError> {
+        let mode = primitive.mode();
+        match mode {
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip => {
+                self.warnings.push(format!(
+                    "{location}: {mode:?} primitives are not rendered and are skipped"
+                ));
+                return Ok(None);
+            }
+        }
+        let Some(position_accessor) = primitive.get(&gltf::Semantic::Positions) else {
+            self.warnings.push(format!(
+                "{location}: the primitive has no POSITION and is skipped"
+            ));
+            return Ok(None);
+        };
+        if position_accessor.count() == 0 {
+            self.warnings
+                .push(format!("{location}: the primitive is empty and is skipped"));
+            return Ok(None);
+        }
+        let path = self.path;
+        let out_of_range = |what: &str, accessor: &gltf::Accessor| ImportError::Invalid {
+            path: path.to_path_buf(),
+            location: format!("{location}.{what} (accessors[{}])", accessor.index()),
+            message: "the accessor reaches past the end of its buffer view or buffer".to_string(),
+        };
+        let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+
+        let positions_at = format!("{location}.attributes.POSITION");
+        self.check_accessor(
+            &position_accessor,
+            &positions_at,
+            Dimensions::Vec3,
+            &[DataType::F32],
+            None,
+        )?;
+        let points: Vec<Vec3> = reader
+            .read_positions()
+            .ok_or_else(|| out_of_range("attributes.POSITION", &position_accessor))?
+            .map(Vec3::from)
+            .collect();
+        let n = position_accessor.count();
+        if points.len() != n {
+            return Err(out_of_range("attributes.POSITION", &position_accessor));
+        }
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            return Err(self.invalid(
+                positions_at,
+                format!("position {i} is not finite: {}", points[i]),
+            ));
+        }
+        let mut points = points;
+        let morph = self.morph_deltas(primitive, buffers, location, &deform.weights, n)?;
+        for (p, d) in points.iter_mut().zip(&morph.positions) {
+            *p += *d;
+        }
+        let skinning = match &deform.joints {
+            Some(joints) => {
+                Some(self.skinning(primitive, buffers, location, joints, deform.rest, n)?)
+            }
+            None => None,
+        };
+        if let Some(blend) = &skinning {
+            for (p, m) in points.iter_mut().zip(blend) {
+                *p = m.transform_point3(*p);
+            }
+        }
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            return Err(self.invalid(
+                positions_at,
+                format!("deformed position {i} is not finite: {}", points[i]),
+            ));
+        }
+
+        let vertex_list: Vec<u32> = match primitive.indices() {
+            Some(accessor) => {
+                self.check_accessor(
+                    &accessor,
+                    &format!("{location}.indices"),
+                    Dimensions::Scalar,
+                    &[DataType::U8, DataType::U16, DataType::U32],
+                    None,
+                )?;
+                let indices: Vec<u32> = reader
+                    .read_indices()
+                    .ok_or_else(|| out_of_range("indices", &accessor))?
+                    .into_u32()
+                    .collect();
+                if indices.len() != accessor.count() {
+                    return Err(out_of_range("indices", &accessor));
+                }
+                if let Some(k) = indices.iter().position(|&i| i as usize >= n) {
+                    return Err(self.invalid(
+                        format!("{location}.indices (accessors[{}])", accessor.index()),
+                        format!(
+                            "index {k} is {} but the primitive has only {n} vertices",
+                            indices[k]
+                        ),
+                    ));
+                }
+                indices
+            }
+            None => (0..n as u32).collect(),
+        };
+        let face_vertex_indices = triangulate(mode, &vertex_list);
+        if mode == Mode::Triangles && vertex_list.len() % 3 != 0 {
+            self.warnings.push(format!(
+                "{location}: {} vertices do not make whole triangles; the last {} are ignored",
+                vertex_list.len(),
+                vertex_list.len() % 3
+            ));
+        }
+        if face_vertex_indices.is_empty() {
+            self.warnings.push(format!(
+                "{location}: the primitive has no triangles and is skipped"
+            ));
+            return Ok(None);
+        }
+
+        let normals = match primitive.get(&gltf::Semantic::Normals) {
+            Some(accessor) => {
+                self.check_accessor(
+                    &accessor,
+                    &format!("{location}.attributes.NORMAL"),
+                    Dimensions::Vec3,
+                    &[DataType::F32],
+                    Some(n),
+                )?;
+                let normals: Vec<Vec3> = reader
+                    .read_normals()
+                    .ok_or_else(|| out_of_range("attributes.NORMAL", &accessor))?
+                    .map(Vec3::from)
+                    .collect();
+                if normals.len() != n {
+                    return Err(out_of_range("attributes.NORMAL", &accessor));
+                }
+                if let Some(i) = normals.iter().position(|v| !v.is_finite()) {
+                    return Err(self.invalid(
+                        format!("{location}.attributes.NORMAL"),
+                        format!("normal {i} is not finite"),
+                    ));
+                }
+                let mut normals = normals;
+                if !morph.normals.is_empty() || skinning.is_some() {
+                    for (i, nrm) in normals.iter_mut().enumerate() {
+                        let mut v = *nrm + morph.normals.get(i).copied().unwrap_or(Vec3::ZERO);
+                        if let Some(blend) = &skinning {
+                            v = normal_matrix(blend[i]) * v;
+                        }
+                        *nrm = v.try_normalize().unwrap_or(*nrm);
+                    }
+                }
+                normals
+            }
+            None => vertex_normals(&points, &face_vertex_indices),
+        };
+
+        let st = match primitive.get(&gltf::Semantic::TexCoords(0)) {
+            Some(accessor) => {
+                self.check_accessor(
+                    &accessor,
+                    &format!("{location}.attributes.TEXCOORD_0"),
+                    Dimensions::Vec2,
+                    &[DataType::F32, DataType::U8, DataType::U16],
+                    Some(n),
+                )?;
+                let st: Vec<[f32; 2]> = reader
+                    .read_tex_coords(0)
+                    .ok_or_else(|| out_of_range("attributes.TEXCOORD_0", &accessor))?
+                    .into_f32()
+                    .collect();
+                if st.len() != n {
+                    return Err(out_of_range("attributes.TEXCOORD_0", &accessor));
+                }
+                Some(st)
+            }
+            None => None,
+        };
+
+        Ok(Some(Primitive::PolygonMesh {
+            face_vertex_counts: vec![3; face_vertex_indices.len() / 3],
+            points,
+            face_vertex_indices,
+            normals: Some(normals),
+            st,
+        }))
+    }
+}
+
+/// Triangles (3 vertex indices each) of a triangle-list, -strip or -fan vertex sequence, in the
+/// winding the glTF specification gives; triangles repeating a vertex are dropped.
+fn triangulate(mode: Mode, v: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(v.len() * 3);
+    let mut push = |a: u32, b: u32, c: u32| {
+        if a != b && b != c && a != c {
+            out.extend_from_slice(&[a, b, c]);
+        }
+    };
+    match mode {
+        Mode::TriangleStrip => {
+            for i in 0..v.len().saturating_sub(2) {
+                if i % 2 == 0 {
+                    push(v[i], v[i + 1], v[i + 2]);
+                } else {
+                    push(v[i], v[i + 2], v[i + 1]);
+                }
+            }
+        }
+        Mode::TriangleFan => {
+            for i in 0..v.len().saturating_sub(2) {
+                push(v[i + 1], v[i + 2], v[0]);
+            }
+        }
+        _ => {
+            for t in v.chunks_exact(3) {
+                push(t[0], t[1], t[2]);
+            }
+        }
+    }
+    out
+}
+
+/// Per-vertex normals: the area-weighted sum of the normals of the triangles using each vertex.
+/// A vertex no triangle gives a direction gets +Y.
+fn vertex_normals(points: &[Vec3], triangles: &[u32]) -> Vec<Vec3> {
+    let mut normals = vec![Vec3::ZERO; points.len()];
+    for t in triangles.chunks_exact(3) {
+        let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
+        // Twice the triangle's area times its unit normal.
+        let n = (points[b] - points[a]).cross(points[c] - points[a]);
+        normals[a] += n;
+        normals[b] += n;
+        normals[c] += n;
+    }
+    normals
+        .into_iter()
+        .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
+        .collect()
+}

@@ -1,0 +1,451 @@
+//! glTF 2.0 (.gltf, .glb) → scene description.
+//!
+//! What is read:
+//! - **Geometry**: the chosen scene's node hierarchy (each node's `matrix` or TRS, composed
+//!   parent · child) gives one [`Object`] per mesh primitive, named `node/mesh/primitive-index`
+//!   (a missing name is written `node<i>` or `mesh<i>`). TRIANGLES, TRIANGLE_STRIP and
+//!   TRIANGLE_FAN primitives, indexed or not, become triangle [`Primitive::PolygonMesh`]es (strip
+//!   winding alternates as the glTF specification says so every triangle keeps the same facing;
+//!   triangles that repeat a vertex, as strip stitching makes, are dropped). POINTS and LINES
+//!   modes are skipped with a warning.
+//! - **Morph targets and skins**, evaluated at the first requested time only (the scene
+//!   description has one set of points per mesh; a warning says so when more times are asked
+//!   for): the morph target weights (an animated "weights" channel, else the node's, else the
+//!   mesh's `weights`) add their targets' POSITION and NORMAL offsets; then a skinned mesh's
+//!   vertices are blended by `JOINTS_n`/`WEIGHTS_n` over its joints' world matrices times
+//!   their inverse bind matrices (normals by the blend's inverse transpose). A skinned mesh's
+//!   vertices are then in world space and its `object_to_world` is the identity (the
+//!   specification ignores the mesh node's own transform).
+//! - **Animation**: the scene is evaluated at [`GltfOptions::times`] (time 0 by default), each
+//!   object's `object_to_world` and the camera's `camera_to_world` getting one sample per time.
+//!   Translation, rotation and scale channels of the chosen animation (all by default) drive
+//!   their nodes with STEP, LINEAR (shortest-path slerp for rotations) or CUBICSPLINE (the
+//!   specification's Hermite spline, tangents scaled by the key interval; rotations
+//!   normalised) interpolation, holding the first value before the first key and the last
+//!   after the last. A node given by a `matrix` cannot be animated (its channels are ignored
+//!   with a warning). Lights are placed at the first requested time. A sampler whose input
+//!   times are not finite and non-decreasing, or whose output count does not match them, is an
+//!   error naming `animations[i].samplers[j]`. [`animation_ranges`] lists the animations.
+//! - **Normals**: `NORMAL` when present; otherwise per-vertex area-weighted face normals. For an
+//!   indexed primitive that is a smooth normal; a non-indexed TRIANGLES primitive shares no
+//!   vertices, so each vertex gets its own triangle's normal (flat shading).
+//! - **Texture coordinates**: `TEXCOORD_0` is stored as `st` exactly as glTF gives it, that is
+//!   `(u, v)` with `v = 0` at the *top* of the image (glTF's convention, not RenderMan's).
+//! - **Materials**: one [`Material`] per glTF material used: metallic-roughness with base colour,
+//!   metallic, roughness and emissive (`emissiveFactor` × `KHR_materials_emissive_strength`);
+//!   opacity is the base colour's alpha under `alphaMode: BLEND`, else 1. Textures are ignored
+//!   (one warning per texture kind). A primitive without a material gets `material: None`.
+//! - **Camera**: the first camera met walking the hierarchy depth-first; it keeps its vertical
+//!   field of view (its `aspectRatio` is ignored) and an infinite `zfar` becomes [`INFINITE_FAR`].
+//!   Without one, [`defaults::auto_camera`] frames the geometry.
+//! - **Lights**: `KHR_lights_punctual` lights on nodes, converted as Blender's importer does:
+//!   point and spot `power_w = intensity (cd) · 4π / 683`, directional `irradiance = intensity
+//!   (lux) / 683`; they shine down the node's −Z. Without any, [`defaults::default_lights`].
+//!
+//! Required extensions other than `KHR_lights_punctual`, `KHR_materials_emissive_strength`,
+//! `KHR_texture_transform` and the shading-only `KHR_materials_*` make the file an error; used
+//! extensions that are not implemented give a warning. Every problem in the file (bad container,
+//! bad JSON, a buffer that cannot be loaded, an accessor out of range, an index past the vertex
+//! count, a position that is not finite) is an [`ImportError`] naming the file and a location.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::{Mat4, Vec3};
+
+use crate::defaults;
+use crate::scene::{Light, Object, Options, SceneDescription, TimeSample, TimeSamples};
+#[cfg(doc)]
+use crate::scene::{Material, Primitive};
+use crate::ImportError;
+
+mod animation;
+mod camera_light;
+mod deform;
+mod material;
+mod mesh;
+mod nodes;
+
+use camera_light::convert_light;
+use deform::{morph_weights, Deform};
+use material::convert_material;
+use nodes::parent_indices;
+
+/// Far clipping distance, in metres, given to a perspective camera whose `zfar` is infinite.
+pub const INFINITE_FAR: f32 = 1.0e6;
+
+/// Luminous efficacy used to turn photometric glTF light units into watts (lm/W), as Blender's
+/// glTF importer does.
+pub const LUMENS_PER_WATT: f32 = 683.0;
+
+/// Which scene, camera, animation and times of a glTF file to read.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GltfOptions {
+    /// Index into the file's `scenes`; `None`: the default scene, else scene 0.
+    pub scene: Option<usize>,
+    /// Index into the file's `cameras`, placed by the first node of the scene that uses it;
+    /// `None`: the first camera node met walking the scene depth-first.
+    pub camera: Option<usize>,
+    /// The times, in seconds, at which the scene is evaluated: every object's
+    /// `object_to_world` and the camera's `camera_to_world` get one sample per time (sorted,
+    /// repeated times dropped). Empty (the default) means the single time 0.
+    pub times: Vec<f32>,
+    /// Index into the file's `animations` of the one to play; `None`: all of them together
+    /// (as Blender plays them; where two drive the same property the later one wins).
+    pub animation: Option<usize>,
+}
+
+/// Reads a glTF file (its default scene, else scene 0) into a scene description; warnings are
+/// dropped (see [`read_with_warnings`]).
+pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {
+    read_scene(path, None)
+}
+
+/// Reads scene `scene_index` of a glTF file (`None`: the default scene, else scene 0) into a
+/// scene description; warnings are dropped.
+pub fn read_scene(
+    path: &Path,
+    scene_index: Option<usize>,
+) -> Result<SceneDescription, ImportError> {
+    let options = GltfOptions {
+        scene: scene_index,
+        ..Default::default()
+    };
+    read_with_options(path, &options).map(|(scene, _)| scene)
+}
+
+/// Like [`read`], also returning the warnings: what the file holds that is skipped or ignored
+/// (points and lines, empty meshes, textures, unknown extensions, shapes frozen at the first
+/// time).
+pub fn read_with_warnings(path: &Path) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    read_with_options(path, &GltfOptions::default())
+}
+
+/// Reads the scene and camera `options` choose, evaluated at its times with its animation,
+/// returning the scene description and the warnings (see [`read_with_warnings`]).
+pub fn read_with_options(
+    path: &Path,
+    options: &GltfOptions,
+) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    run(path, |reader, bytes| reader.read(bytes, options))
+}
+
+/// Each animation of a glTF file with its time range: its name (`animation<i>` when it has
+/// none) and the earliest and latest key time, in seconds, over the inputs of its channels'
+/// samplers (an animation without channels gets `[0, 0]`). The samplers are checked as
+/// [`read_with_options`] checks them. It exists for `reyes info` and for choosing the times
+/// of a turntable.
+pub fn animation_ranges(path: &Path) -> Result<Vec<(String, f32, f32)>, ImportError> {
+    run(path, |reader, bytes| {
+        let (document, buffers) = reader.load(bytes)?;
+        let mut ranges = Vec::new();
+        for animation in document.animations() {
+            let tracks = reader.read_animation(&animation, &buffers)?;
+            let (start, end) = tracks
+                .iter()
+                .flat_map(|t| t.curve.times.iter().copied())
+                .fold(None, |range: Option<(f32, f32)>, t| match range {
+                    None => Some((t, t)),
+                    Some((a, b)) => Some((a.min(t), b.max(t))),
+                })
+                .unwrap_or((0.0, 0.0));
+            let name = animation
+                .name()
+                .map_or_else(|| format!("animation{}", animation.index()), str::to_string);
+            ranges.push((name, start, end));
+        }
+        Ok(ranges)
+    })
+    .map(|(ranges, _)| ranges)
+}
+
+/// Reads the file and runs `f` on its bytes, turning a panic inside the gltf crate into an
+/// error; returns `f`'s result and the warnings.
+fn run<T>(
+    path: &Path,
+    f: impl FnOnce(&mut Reader, &[u8]) -> Result<T, ImportError>,
+) -> Result<(T, Vec<String>), ImportError> {
+    let bytes = std::fs::read(path).map_err(|source| ImportError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut reader = Reader {
+        path,
+        warnings: Vec::new(),
+    };
+    // The gltf crate checks its accessors but may still panic on data it does not expect; the
+    // reader checks everything it uses first, and this turns anything left into an error.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&mut reader, &bytes)));
+    match result {
+        Ok(Ok(value)) => Ok((value, reader.warnings)),
+        Ok(Err(e)) => Err(e),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unexpected data".to_string());
+            Err(ImportError::Invalid {
+                path: path.to_path_buf(),
+                location: "file".to_string(),
+                message: format!("the glTF data could not be read: {what}"),
+            })
+        }
+    }
+}
+
+/// Extensions this reader implements.
+const IMPLEMENTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+
+/// Whether a required extension can be ignored without changing the geometry or placement.
+fn tolerated_extension(name: &str) -> bool {
+    IMPLEMENTED_EXTENSIONS.contains(&name)
+        || name == "KHR_texture_transform"
+        || name.starts_with("KHR_materials_")
+}
+
+/// The state of one file being read.
+struct Reader<'p> {
+    path: &'p Path,
+    warnings: Vec<String>,
+}
+
+impl Reader<'_> {
+    fn invalid(&self, location: impl Into<String>, message: impl Into<String>) -> ImportError {
+        ImportError::Invalid {
+            path: self.path.to_path_buf(),
+            location: location.into(),
+            message: message.into(),
+        }
+    }
+
+    fn map_gltf_error(&self, error: gltf::Error) -> ImportError {
+        match error {
+            gltf::Error::Io(source) => ImportError::Io {
+                path: self.path.to_path_buf(),
+                source,
+            },
+            gltf::Error::Binary(e) => self.invalid("GLB container", e.to_string()),
+            gltf::Error::Deserialize(e) => self.invalid("JSON", e.to_string()),
+            gltf::Error::Validation(errors) => {
+                let location = errors
+                    .first()
+                    .map_or_else(|| "JSON".to_string(), |(p, _)| p.to_string());
+                let message = errors
+                    .iter()
+                    .map(|(p, e)| format!("{p}: {e}"))
+                    .collect::<Vec<_>>()
+                    .join("; ");
+                self.invalid(location, format!("invalid glTF: {message}"))
+            }
+            other => self.invalid("file", other.to_string()),
+        }
+    }
+
+    /// Parses the file, checks its extensions and loads its buffers.
+    fn load(
+        &mut self,
+        bytes: &[u8],
+    ) -> Result<(gltf::Document, Vec<gltf::buffer::Data>), ImportError> {
+        let gltf::Gltf { document, mut blob } =
+            gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| self.map_gltf_error(e))?;
+        let mut root = document.into_json();
+
+        // Extensions: refuse what would change the geometry, warn about what is ignored.
+        let unsupported: Vec<&String> = root
+            .extensions_required
+            .iter()
+            .filter(|e| !tolerated_extension(e))
+            .collect();
+        if !unsupported.is_empty() {
+            let names: Vec<&str> = unsupported.iter().map(|s| s.as_str()).collect();
+            return Err(self.invalid(
+                "extensionsRequired",
+                format!(
+                    "the file requires unsupported glTF extensions: {}",
+                    names.join(", ")
+                ),
+            ));
+        }
+        for name in &root.extensions_used {
+            if !IMPLEMENTED_EXTENSIONS.contains(&name.as_str()) {
+                self.warnings.push(format!(
+                    "glTF extension {name} is not supported and is ignored"
+                ));
+            }
+        }
+        // The tolerated extensions are accepted here; the gltf crate would refuse some of them.
+        root.extensions_required.clear();
+        let document = gltf::Document::from_json(root).map_err(|e| self.map_gltf_error(e))?;
+
+        // Buffers, one by one so that a failure names the buffer and its file.
+        let base = self.path.parent();
+        let mut buffers = Vec::new();
+        for buffer in document.buffers() {
+            let location = format!("buffers[{}]", buffer.index());
+            let what = match buffer.source() {
+                gltf::buffer::Source::Bin => "the GLB binary chunk".to_string(),
+                gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                    "its data: URI".to_string()
+                }
+                gltf::buffer::Source::Uri(uri) => format!("\"{uri}\""),
+            };
+            let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), base, &mut blob)
+                .map_err(|e| {
+                self.invalid(location.as_str(), format!("cannot load {what}: {e}"))
+            })?;
+            if data.len() < buffer.length() {
+                return Err(self.invalid(
+                    location,
+                    format!(
+                        "{what} holds {} bytes but the buffer is declared {} bytes long",
+                        data.len(),
+                        buffer.length()
+                    ),
+                ));
+            }
+            buffers.push(data);
+        }
+        Ok((document, buffers))
+    }
+
+    fn read(
+        &mut self,
+        bytes: &[u8],
+        choice: &GltfOptions,
+    ) -> Result<SceneDescription, ImportError> {
+        let (document, buffers) = self.load(bytes)?;
+        let times = self.requested_times(&choice.times)?;
+        let tracks = self.read_tracks(&document, &buffers, choice.animation)?;
+
+        // The scene and its nodes.
+        let placed = self.walk_scene(&document, choice.scene, &times, &tracks)?;
+
+        // Geometry and materials.
+        let mut objects = Vec::new();
+        let mut materials = Vec::new();
+        let mut material_map: HashMap<usize, usize> = HashMap::new();
+        let mut texture_kinds: Vec<&'static str> = Vec::new();
+        let mut shape_warned = false;
+        let parents = parent_indices(&document);
+        let t0 = times[0];
+        for p in &placed {
+            let Some(mesh) = p.node.mesh() else {
+                continue;
+            };
+            let skin = p.node.skin();
+            let morphed = mesh
+                .primitives()
+                .any(|q| q.morph_targets().next().is_some());
+            if (skin.is_some() || morphed) && times.len() > 1 && !shape_warned {
+                shape_warned = true;
+                self.warnings.push(format!(
+                    "skinned and morphed shapes are evaluated at the first requested time \
+                     ({t0} s) only; at the other times they keep that shape"
+                ));
+            }
+            let joints = match &skin {
+                Some(skin) => {
+                    Some(self.joint_matrices(skin, &document, &buffers, &tracks, &parents, t0)?)
+                }
+                None => None,
+            };
+            let deform = Deform {
+                weights: morph_weights(&p.node, &mesh, &tracks, t0),
+                joints,
+                rest: p.world(),
+            };
+            // A skinned mesh is placed by its joints alone; its node's transform is ignored,
+            // as the specification says.
+            let object_to_world = if deform.joints.is_some() {
+                samples(&times, &vec![Mat4::IDENTITY; times.len()])
+            } else {
+                samples(&times, &p.worlds)
+            };
+            let node_name = p
+                .node
+                .name()
+                .map_or_else(|| format!("node{}", p.node.index()), str::to_string);
+            let mesh_name = mesh
+                .name()
+                .map_or_else(|| format!("mesh{}", mesh.index()), str::to_string);
+            for primitive in mesh.primitives() {
+                let location =
+                    format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
+                let Some(geometry) =
+                    self.read_primitive(&primitive, &buffers, &location, &deform)?
+                else {
+                    continue;
+                };
+                let material = primitive.material().index().map(|index| {
+                    *material_map.entry(index).or_insert_with(|| {
+                        materials.push(convert_material(&primitive.material(), &mut texture_kinds));
+                        materials.len() - 1
+                    })
+                });
+                objects.push(Object {
+                    name: format!("{node_name}/{mesh_name}/{}", primitive.index()),
+                    material,
+                    object_to_world: object_to_world.clone(),
+                    primitive: geometry,
+                });
+            }
+        }
+        for kind in texture_kinds {
+            self.warnings
+                .push(format!("{kind} textures are ignored; the factors are used"));
+        }
+
+        let options = Options::default();
+        let bound = defaults::world_bound(&objects);
+        let camera_node = match choice.camera {
+            None => placed.iter().find(|p| p.node.camera().is_some()),
+            Some(i) => Some(
+                placed
+                    .iter()
+                    .find(|p| p.node.camera().is_some_and(|c| c.index() == i))
+                    .ok_or_else(|| {
+                        self.invalid(
+                            format!("cameras[{i}]"),
+                            "the camera asked for is not used by any node of the scene",
+                        )
+                    })?,
+            ),
+        };
+        let camera = match camera_node {
+            Some(p) => self.convert_camera(p, &times)?,
+            None => {
+                let (min, max) = bound.unwrap_or((Vec3::ZERO, Vec3::ZERO));
+                let aspect = options.resolution[0] as f32 / options.resolution[1] as f32;
+                let mut camera = defaults::auto_camera(min, max, aspect);
+                // A still camera, sampled at the same times as everything else.
+                let frame = camera.camera_to_world[0].value;
+                camera.camera_to_world = samples(&times, &vec![frame; times.len()]);
+                camera
+            }
+        };
+        let mut lights: Vec<Light> = placed
+            .iter()
+            .filter_map(|p| p.node.light().map(|l| convert_light(&l, p.world())))
+            .collect();
+        if lights.is_empty() {
+            lights = defaults::default_lights();
+        }
+        Ok(SceneDescription {
+            options,
+            camera,
+            lights,
+            materials,
+            objects,
+        })
+    }
+}
+
+/// One value per time as time samples.
+fn samples<T: Copy>(times: &[f32], values: &[T]) -> TimeSamples<T> {
+    times
+        .iter()
+        .zip(values)
+        .map(|(&time, &value)| TimeSample { time, value })
+        .collect()
+}
