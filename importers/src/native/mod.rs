@@ -1,0 +1,354 @@
+//! The native JSON scene format, `"format": "reyes-scene/1"` (documented in
+//! `docs/scene-format.md`).
+//!
+//! Reading happens in two passes. The first deserialises the text into `Raw*` mirror structs
+//! (every struct denies unknown fields, every number must be finite) through
+//! `serde_path_to_error`, so a syntax or type error names its JSON path. The second resolves
+//! references (material names, external buffers, patch files), applies defaults and checks every
+//! value, again naming the JSON path of whatever is wrong. Nothing is allocated from a count in
+//! the file before that count has been checked against the data that backs it.
+
+use crate::defaults;
+use crate::patches;
+use crate::scene::{Basis, FilterKind, Options, SceneDescription};
+use crate::ImportError;
+use glam::Vec3;
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+mod arrays;
+mod camera;
+mod lights;
+mod materials;
+mod objects;
+mod options;
+mod raw;
+mod transform;
+
+use raw::{v3, Num, RawScene};
+
+/// The value of the required top-level `format` field.
+pub const FORMAT: &str = "reyes-scene/1";
+
+/// Largest image side accepted, in pixels.
+pub const MAX_RESOLUTION: u32 = 32768;
+/// Largest pixel-sample count accepted per axis.
+pub const MAX_PIXEL_SAMPLES: u32 = 64;
+/// Largest bucket edge accepted, in pixels.
+pub const MAX_BUCKET_SIZE: u32 = 4096;
+/// Largest grid accepted, in micropolygons.
+pub const MAX_GRID_SIZE: u32 = 65536;
+/// Largest eye-split limit accepted (each split halves a primitive; more is pointless).
+pub const MAX_EYE_SPLIT_LIMIT: u32 = 64;
+/// Largest pixel-filter width accepted, in pixels.
+pub const MAX_FILTER_WIDTH: f32 = 64.0;
+
+/// Reads a native scene file. It exists as the `.json` branch of [`crate::load_scene`].
+pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {
+    parse(&patches::read_text(path)?, path)
+}
+
+/// Parses native scene text; `path` names the file in messages and its folder anchors relative
+/// paths (buffers, patch files, outputs). It exists so tests and tools can load a scene held in
+/// memory.
+pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, ImportError> {
+    parse_in(text, path, Vec::new())
+}
+
+/// As [`parse`], for a file read while the files of `chain` (outermost first, as [`file_key`]
+/// names them) are being read: it is how include cycles are found.
+fn parse_in(
+    text: &str,
+    path: &Path,
+    mut chain: Vec<PathBuf>,
+) -> Result<SceneDescription, ImportError> {
+    check_format(text, path)?;
+    let mut de = serde_json::Deserializer::from_str(text);
+    let raw: RawScene =
+        serde_path_to_error::deserialize(&mut de).map_err(|e| serde_error(path, e))?;
+    // Trailing content after the scene object is an error too.
+    de.end().map_err(|e| ImportError::Invalid {
+        path: path.to_path_buf(),
+        location: "top level".to_string(),
+        message: e.to_string(),
+    })?;
+    let mut ctx = Ctx {
+        file: path.to_path_buf(),
+        dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        buffers: HashMap::new(),
+        chain: {
+            chain.push(file_key(path));
+            chain
+        },
+    };
+    ctx.scene(raw)
+}
+
+/// The name a file has in an include chain: its canonical path, or (for a file that does not
+/// exist, such as the path given to [`parse`] for text held in memory) its absolute path.
+fn file_key(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path)
+        .or_else(|_| std::path::absolute(path))
+        .unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// Whether `path` is read by this module when `load_scene` is given it.
+fn is_native(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+}
+
+/// Checks `format` before anything else, so a file of another format or version gets that
+/// message rather than a complaint about a field it has and this version lacks.
+fn check_format(text: &str, path: &Path) -> Result<(), ImportError> {
+    #[derive(Deserialize)]
+    struct Probe {
+        format: Option<serde_json::Value>,
+    }
+    // A file that does not parse gets its syntax error, with a path, from the full pass.
+    let Ok(probe) = serde_json::from_str::<Probe>(text) else {
+        return Ok(());
+    };
+    let bad = |message: String| ImportError::Invalid {
+        path: path.to_path_buf(),
+        location: "format".to_string(),
+        message,
+    };
+    match probe.format {
+        None => Err(bad(format!(
+            "missing field `format` (a native scene starts with \"format\": \"{FORMAT}\")"
+        ))),
+        Some(serde_json::Value::String(s)) if s == FORMAT => Ok(()),
+        Some(other) => Err(bad(format!("expected \"{FORMAT}\", found {other}"))),
+    }
+}
+
+/// Turns a deserialisation error into an [`ImportError`] naming the JSON path.
+fn serde_error(path: &Path, e: serde_path_to_error::Error<serde_json::Error>) -> ImportError {
+    let json_path = e.path().to_string();
+    let inner = e.into_inner();
+    let location = if json_path == "." {
+        "top level".to_string()
+    } else {
+        json_path
+    };
+    ImportError::Invalid {
+        path: path.to_path_buf(),
+        location,
+        message: inner.to_string(),
+    }
+}
+
+/// How many control points a basis advances from one patch to the next in a patch mesh
+/// (RenderMan's `RiBasis` steps).
+pub fn basis_step(basis: Basis) -> usize {
+    match basis {
+        Basis::Bezier => 3,
+        Basis::BSpline | Basis::CatmullRom => 1,
+        Basis::Hermite => 2,
+        Basis::Power => 4,
+    }
+}
+
+/// How many patches a patch-mesh direction of `n` control points holds, or why it cannot be cut
+/// into patches (RenderMan's rule: unwrapped `(n − 4) / step + 1` with `n ≥ 4` and
+/// `(n − 4) % step == 0`; wrapped `n / step` with `n % step == 0`). It exists so importers and
+/// the renderer agree on the rule.
+pub fn patch_mesh_patches(n: usize, basis: Basis, wrap: bool) -> Result<usize, String> {
+    let step = basis_step(basis);
+    if wrap {
+        if n == 0 || n % step != 0 {
+            Err(format!(
+                "a wrapped mesh with step {step} needs a positive multiple of {step} points, \
+                 not {n}"
+            ))
+        } else {
+            Ok(n / step)
+        }
+    } else if n < 4 || (n - 4) % step != 0 {
+        Err(format!(
+            "an unwrapped mesh with step {step} needs 4 + k·{step} points, not {n}"
+        ))
+    } else {
+        Ok((n - 4) / step + 1)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Resolution and validation
+// ---------------------------------------------------------------------------------------------
+
+/// JSON path of a field inside `base`.
+fn at(base: &str, field: &str) -> String {
+    if base.is_empty() {
+        field.to_string()
+    } else {
+        format!("{base}.{field}")
+    }
+}
+
+/// JSON path of an element of the array at `base`.
+fn idx(base: &str, i: usize) -> String {
+    format!("{base}[{i}]")
+}
+
+struct Ctx {
+    /// The scene file, for messages.
+    file: PathBuf,
+    /// Its folder, which relative paths are resolved against.
+    dir: PathBuf,
+    /// Buffer files read so far, each once per load.
+    buffers: HashMap<PathBuf, Vec<u8>>,
+    /// The scene files being read, outermost first and ending with this one ([`file_key`]s), so
+    /// an include cycle is an error rather than endless recursion.
+    chain: Vec<PathBuf>,
+}
+
+type Res<T> = Result<T, ImportError>;
+
+impl Ctx {
+    fn err(&self, location: impl Into<String>, message: impl Into<String>) -> ImportError {
+        ImportError::Invalid {
+            path: self.file.clone(),
+            location: location.into(),
+            message: message.into(),
+        }
+    }
+
+    fn check(&self, ok: bool, location: impl FnOnce() -> String, message: &str) -> Res<()> {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.err(location(), message))
+        }
+    }
+
+    fn scene(&mut self, raw: RawScene) -> Res<SceneDescription> {
+        let options = match raw.options {
+            Some(o) => self.options(o, "options")?,
+            None => Options::default(),
+        };
+        let camera = match raw.camera {
+            Some(c) => self.camera(c, "camera")?,
+            None => defaults::default_camera(),
+        };
+        let lights = raw
+            .lights
+            .into_iter()
+            .enumerate()
+            .map(|(i, l)| self.light(l, &idx("lights", i)))
+            .collect::<Res<Vec<_>>>()?;
+        let mut names = HashMap::new();
+        let mut materials = Vec::with_capacity(raw.materials.len());
+        for (i, m) in raw.materials.into_iter().enumerate() {
+            let loc = idx("materials", i);
+            if m.name.is_empty() {
+                return Err(self.err(at(&loc, "name"), "a material name must not be empty"));
+            }
+            if let Some(first) = names.insert(m.name.clone(), i) {
+                return Err(self.err(
+                    at(&loc, "name"),
+                    format!(
+                        "material `{}` is already defined at materials[{first}]",
+                        m.name
+                    ),
+                ));
+            }
+            materials.push(self.material(m, &loc)?);
+        }
+        let mut objects = Vec::with_capacity(raw.objects.len());
+        for (i, o) in raw.objects.into_iter().enumerate() {
+            let loc = idx("objects", i);
+            if o.include.is_some() {
+                self.include(o, &loc, i, &names, &mut materials, &mut objects)?;
+            } else {
+                objects.push(self.object(o, &loc, i, &names)?);
+            }
+        }
+        Ok(SceneDescription {
+            options,
+            camera,
+            lights,
+            materials,
+            objects,
+        })
+    }
+
+    fn color(&self, c: Option<[Num; 3]>, default: Vec3, loc: impl FnOnce() -> String) -> Res<Vec3> {
+        let c = c.map_or(default, v3);
+        self.check(
+            c.cmpge(Vec3::ZERO).all(),
+            loc,
+            "colour components must not be negative",
+        )?;
+        Ok(c)
+    }
+
+    /// Rejects fields that exist in the union struct but not for this type.
+    fn only_fields(
+        &self,
+        present: &[(&str, bool)],
+        allowed: &[&str],
+        type_name: &str,
+        what: &str,
+        loc: &str,
+    ) -> Res<()> {
+        for &(field, is) in present {
+            if is && !allowed.contains(&field) {
+                return Err(self.err(
+                    at(loc, field),
+                    format!(
+                        "`{field}` is not a field of a {type_name} {what} (its fields: {})",
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Power of a point or spot light that gives none, in watts.
+pub const DEFAULT_POWER_W: f32 = 100.0;
+/// Irradiance of a distant light that gives none, in W/m².
+pub const DEFAULT_IRRADIANCE: f32 = 1.0;
+/// Cone half-angle of a spot light that gives none, in degrees.
+pub const DEFAULT_OUTER_DEG: f32 = 30.0;
+/// A spot light's `inner_deg` defaults to this fraction of `outer_deg` (Blender's default spot
+/// blend of 0.15).
+pub const DEFAULT_INNER_FRACTION: f32 = 0.85;
+/// Diffuse colour of matte, plastic and metallic-roughness materials that give none (Blender's
+/// default surface).
+pub const DEFAULT_ALBEDO: f32 = 0.8;
+
+/// The width, in pixels, a pixel filter gets when the file names only its type: each shape's
+/// natural support (box 1, triangle 2, gaussian 2 as RenderMan, Catmull-Rom and Mitchell 4,
+/// Blackman-Harris 1.5 as Cycles). It exists so a bare `{"type": ...}` is well defined.
+pub fn default_filter_width(kind: FilterKind) -> f32 {
+    match kind {
+        FilterKind::Box => 1.0,
+        FilterKind::Triangle | FilterKind::Gaussian => 2.0,
+        FilterKind::CatmullRom | FilterKind::Mitchell => 4.0,
+        FilterKind::BlackmanHarris => 3.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn patch_mesh_rule() {
+        assert_eq!(patch_mesh_patches(4, Basis::Bezier, false), Ok(1));
+        assert_eq!(patch_mesh_patches(13, Basis::Bezier, false), Ok(4));
+        assert!(patch_mesh_patches(12, Basis::Bezier, false).is_err());
+        assert!(patch_mesh_patches(3, Basis::BSpline, false).is_err());
+        assert_eq!(patch_mesh_patches(7, Basis::BSpline, false), Ok(4));
+        assert_eq!(patch_mesh_patches(8, Basis::CatmullRom, true), Ok(8));
+        assert_eq!(patch_mesh_patches(6, Basis::Hermite, true), Ok(3));
+        assert!(patch_mesh_patches(5, Basis::Hermite, true).is_err());
+        assert!(patch_mesh_patches(0, Basis::BSpline, true).is_err());
+        assert_eq!(patch_mesh_patches(8, Basis::Power, false), Ok(2));
+    }
+}
