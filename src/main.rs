@@ -279,7 +279,22 @@ fn load_case(path: &Path) -> Result<SceneDescription, String> {
 
 fn run_render(args: RenderArgs) -> Result<(), String> {
     let mut desc = match &args.case {
-        Some(case) => load_case(case)?,
+        Some(case) => {
+            let a = &args.asset;
+            if a.scene.is_some()
+                || a.camera.is_some()
+                || a.frame.is_some()
+                || a.up.is_some()
+                || a.scale.is_some()
+            {
+                return Err(format!(
+                    "{}: --scene, --camera, --frame, --up and --scale do not apply with --case: \
+                     the case says which frame and camera to render",
+                    case.display()
+                ));
+            }
+            load_case(case)?
+        }
         None => load(args.input(), &args.asset.load_options()?)?,
     };
     apply_overrides(&mut desc, &args)?;

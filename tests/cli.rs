@@ -553,4 +553,18 @@ fn case_flag_renders_a_reference_case() {
         path_str(&out),
     ]);
     assert_clean_failure("missing case", &missing, &["nowhere/case.json"]);
+    let framed = reyes(&[
+        "render",
+        "--case",
+        case,
+        "--frame",
+        "3",
+        "-o",
+        path_str(&out),
+    ]);
+    assert_clean_failure(
+        "asset flags with a case",
+        &framed,
+        &["--frame", "cornell-box.json"],
+    );
 }
