@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use reyes::importers::gltf::CameraChoice;
 use reyes::importers::scene::{Output, Primitive, SceneDescription};
 use reyes::importers::{load_scene_with, LoadOptions};
 use reyes::render::{aovs_for, render, write_outputs};
@@ -47,9 +48,10 @@ struct AssetArgs {
     /// glTF: which scene of the file to read (index; default: the file's default scene).
     #[arg(long, value_name = "N")]
     scene: Option<usize>,
-    /// glTF: which camera to look through (index into the file's cameras; default: the first).
-    #[arg(long, value_name = "INDEX")]
-    camera: Option<usize>,
+    /// glTF: which camera to look through: its name (or its node's), or an index into the file's
+    /// cameras; default: the first.
+    #[arg(long, value_name = "NAME|INDEX")]
+    camera: Option<String>,
     /// OBJ: the file's up axis, y (default) or z.
     #[arg(long, value_name = "AXIS", value_parser = ["y", "z"])]
     up: Option<String>,
@@ -77,7 +79,7 @@ impl AssetArgs {
         }
         Ok(LoadOptions {
             scene: self.scene,
-            camera: self.camera,
+            camera: self.camera.as_deref().map(CameraChoice::parse),
             up_z: self.up.as_deref() == Some("z"),
             scale: self.scale,
             time: self.frame.map(|f| (f - 1.0) / FRAMES_PER_SECOND),

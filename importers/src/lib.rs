@@ -44,8 +44,8 @@ pub fn load_scene_with_warnings(
 pub struct LoadOptions {
     /// glTF: the index of the scene to read (`--scene`); default: the file's default scene.
     pub scene: Option<usize>,
-    /// glTF: the index of the camera to look through (`--camera`); default: the first one.
-    pub camera: Option<usize>,
+    /// glTF: the camera to look through (`--camera`, by name or index); default: the first one.
+    pub camera: Option<gltf::CameraChoice>,
     /// OBJ: the file is Z-up (`--up z`); default: Y-up.
     pub up_z: bool,
     /// OBJ: file units to metres (`--scale`); default 1.
@@ -99,7 +99,7 @@ pub fn load_scene_with(
         Some("gltf" | "glb") => {
             let gltf_options = gltf::GltfOptions {
                 scene: options.scene,
-                camera: options.camera,
+                camera: options.camera.clone(),
                 times: options.time.into_iter().collect(),
                 ..Default::default()
             };

@@ -5,7 +5,7 @@ use std::f32::consts::{FRAC_1_SQRT_2, PI};
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
-use reyes_importers::gltf::{self, GltfOptions};
+use reyes_importers::gltf::{self, CameraChoice, GltfOptions};
 use reyes_importers::scene::{Light, MaterialModel, Primitive, Projection, SceneDescription};
 use reyes_importers::{defaults, ImportError};
 
@@ -306,7 +306,7 @@ fn cameras_sample_perspective_and_orthographic() {
     assert!(close3(eye, Vec3::new(0.5, 0.5, 3.0)));
 
     let options = GltfOptions {
-        camera: Some(1),
+        camera: Some(CameraChoice::Index(1)),
         ..Default::default()
     };
     let (ortho, _) = gltf::read_with_options(&path, &options).unwrap();
@@ -316,7 +316,7 @@ fn cameras_sample_perspective_and_orthographic() {
     );
     assert_eq!((ortho.camera.near, ortho.camera.far), (0.01, 100.0));
     let options = GltfOptions {
-        camera: Some(7),
+        camera: Some(CameraChoice::Index(7)),
         ..Default::default()
     };
     let err = gltf::read_with_options(&path, &options).unwrap_err();
@@ -325,6 +325,37 @@ fn cameras_sample_perspective_and_orthographic() {
     assert_eq!(gltf::read_scene(&path, Some(0)).unwrap(), scene);
     let err = gltf::read_scene(&path, Some(1)).unwrap_err();
     assert!(err.to_string().contains("Cameras.gltf"), "{err}");
+}
+
+#[test]
+fn cameras_are_chosen_by_camera_or_node_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut doc = json("khronos/Cameras/glTF/Cameras.gltf");
+    doc["cameras"][1]["name"] = "Side.001".into();
+    doc["nodes"][2]["name"] = "Side".into();
+    std::fs::copy(
+        asset("khronos/Cameras/glTF/simpleSquare.bin"),
+        dir.path().join("simpleSquare.bin"),
+    )
+    .unwrap();
+    let path = dir.path().join("named.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let ortho = Projection::Orthographic { ymag: 1.0 };
+    for name in ["Side", "Side.001"] {
+        let options = GltfOptions {
+            camera: Some(CameraChoice::parse(name)),
+            ..Default::default()
+        };
+        let (scene, _) = gltf::read_with_options(&path, &options).unwrap();
+        assert_eq!(scene.camera.projection, ortho, "{name}");
+    }
+    assert_eq!(CameraChoice::parse("1"), CameraChoice::Index(1));
+    let options = GltfOptions {
+        camera: Some(CameraChoice::parse("Front")),
+        ..Default::default()
+    };
+    let err = gltf::read_with_options(&path, &options).unwrap_err();
+    assert!(err.to_string().contains("camera `Front`"), "{err}");
 }
 
 #[test]
@@ -1416,4 +1447,50 @@ fn simple_skin_blends_its_joints() {
     let scene = gltf::read(&asset(rel)).unwrap();
     let (points, _, _, _, _) = mesh(&scene.objects[0].primitive);
     assert!(close3(points[8], Vec3::new(-0.5, 2.0, 0.0)));
+}
+
+#[test]
+fn fox_walk_cycle_deforms_its_skin_and_loops() {
+    let path = asset("khronos/Fox/glTF-Binary/Fox.glb");
+    let walk = 1; // animations: Survey, Walk, Run
+    let points_at = |t: f32| {
+        let scene = at_times_path(&path, &[t], Some(walk));
+        let (points, ..) = mesh(&scene.objects[0].primitive);
+        points.to_vec()
+    };
+    let (start, mid, end) = (points_at(0.0), points_at(0.354), points_at(0.708));
+    let rest = {
+        let scene = gltf::read(&path).unwrap();
+        let (points, ..) = mesh(&scene.objects[0].primitive);
+        points.to_vec()
+    };
+    let size = |p: &[Vec3]| {
+        let (lo, hi) = p.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), q| {
+            (lo.min(*q), hi.max(*q))
+        });
+        hi - lo
+    };
+    let largest_move = |a: &[Vec3], b: &[Vec3]| {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| (*p - *q).length())
+            .fold(0.0f32, f32::max)
+    };
+    let extent = size(&rest).max_element();
+    // Half a stride apart the legs have swung: some vertices move by a tenth of the fox's size.
+    assert!(
+        largest_move(&start, &mid) > 0.1 * extent,
+        "{}",
+        largest_move(&start, &mid)
+    );
+    // The cycle loops: its first and last poses agree far more closely than mid-cycle ones.
+    assert!(largest_move(&start, &end) < 0.2 * largest_move(&start, &mid));
+    // Skinning moves limbs; it does not blow the mesh up.
+    for p in [&start, &mid, &end] {
+        let s = size(p);
+        assert!(
+            s.max_element() < 1.5 * extent && s.max_element() > 0.6 * extent,
+            "{s}"
+        );
+    }
 }

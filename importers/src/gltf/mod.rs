@@ -83,9 +83,9 @@ pub const LUMENS_PER_WATT: f32 = 683.0;
 pub struct GltfOptions {
     /// Index into the file's `scenes`; `None`: the default scene, else scene 0.
     pub scene: Option<usize>,
-    /// Index into the file's `cameras`, placed by the first node of the scene that uses it;
-    /// `None`: the first camera node met walking the scene depth-first.
-    pub camera: Option<usize>,
+    /// Which of the file's cameras to look through, placed by the first node of the scene that
+    /// uses it; `None`: the first camera node met walking the scene depth-first.
+    pub camera: Option<CameraChoice>,
     /// The times, in seconds, at which the scene is evaluated: every object's
     /// `object_to_world` and the camera's `camera_to_world` get one sample per time (sorted,
     /// repeated times dropped). Empty (the default) means the single time 0.
@@ -93,6 +93,44 @@ pub struct GltfOptions {
     /// Index into the file's `animations` of the one to play; `None`: all of them together
     /// (as Blender plays them; where two drive the same property the later one wins).
     pub animation: Option<usize>,
+}
+
+/// A camera asked for on the command line (`--camera NAME|INDEX`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CameraChoice {
+    /// Index into the file's `cameras`.
+    Index(usize),
+    /// The name of the camera, or of a node that carries one (Blender's exporter names the node
+    /// after the camera object and the camera after its data, so users know either).
+    Name(String),
+}
+
+impl CameraChoice {
+    /// Reads a command-line value: a number is an index, anything else a name.
+    pub fn parse(value: &str) -> CameraChoice {
+        match value.parse() {
+            Ok(i) => CameraChoice::Index(i),
+            Err(_) => CameraChoice::Name(value.to_string()),
+        }
+    }
+
+    /// Whether the camera `camera` placed by `node` is the one asked for.
+    fn matches(&self, node: &gltf::Node, camera: &gltf::Camera) -> bool {
+        match self {
+            CameraChoice::Index(i) => camera.index() == *i,
+            CameraChoice::Name(name) => {
+                camera.name() == Some(name.as_str()) || node.name() == Some(name.as_str())
+            }
+        }
+    }
+
+    /// Where the choice points, for messages.
+    fn describe(&self) -> String {
+        match self {
+            CameraChoice::Index(i) => format!("cameras[{i}]"),
+            CameraChoice::Name(name) => format!("camera `{name}`"),
+        }
+    }
 }
 
 /// Reads a glTF file (its default scene, else scene 0) into a scene description; warnings are
@@ -398,15 +436,15 @@ impl Reader<'_> {
 
         let options = Options::default();
         let bound = defaults::world_bound(&objects);
-        let camera_node = match choice.camera {
+        let camera_node = match &choice.camera {
             None => placed.iter().find(|p| p.node.camera().is_some()),
-            Some(i) => Some(
+            Some(wanted) => Some(
                 placed
                     .iter()
-                    .find(|p| p.node.camera().is_some_and(|c| c.index() == i))
+                    .find(|p| p.node.camera().is_some_and(|c| wanted.matches(&p.node, &c)))
                     .ok_or_else(|| {
                         self.invalid(
-                            format!("cameras[{i}]"),
+                            wanted.describe(),
                             "the camera asked for is not used by any node of the scene",
                         )
                     })?,
