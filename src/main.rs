@@ -412,6 +412,18 @@ fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
     if is_gltf {
+        let inv = reyes::importers::gltf::inventory(file).map_err(|e| e.to_string())?;
+        println!(
+            "file: {} nodes, {} meshes, {} skins, {} images, {} textures",
+            inv.nodes, inv.meshes, inv.skins, inv.images, inv.textures
+        );
+        if !inv.extensions_used.is_empty() {
+            println!("extensions used: {}", inv.extensions_used.join(", "));
+        }
+        println!("cameras in the file: {}", inv.cameras.len());
+        for c in &inv.cameras {
+            println!("  {c}");
+        }
         let ranges = reyes::importers::gltf::animation_ranges(file).map_err(|e| e.to_string())?;
         println!("animations: {}", ranges.len());
         for (name, start, end) in ranges {

@@ -264,6 +264,33 @@ fn info_describes_the_teapot() {
     );
 }
 
+#[test]
+fn info_lists_a_gltf_files_cameras_animations_and_contents() {
+    let out = reyes(&[
+        "info",
+        "../shared/assets/gltf/khronos/Fox/glTF-Binary/Fox.glb",
+    ]);
+    assert!(out.status.success(), "info failed: {}", text(&out.stderr));
+    let info = text(&out.stdout);
+    for expected in [
+        "1 skins",
+        "1 images",
+        "576 faces",
+        "animations: 3",
+        "Walk: 0.000 s to 0.708 s",
+        "cameras in the file: 0",
+    ] {
+        assert!(info.contains(expected), "no `{expected}` in:\n{info}");
+    }
+    let out = reyes(&[
+        "info",
+        "../shared/assets/gltf/khronos/Cameras/glTF/Cameras.gltf",
+    ]);
+    let info = text(&out.stdout);
+    assert!(info.contains("cameras in the file: 2"), "{info}");
+    assert!(info.contains("[1] unnamed (orthographic)"), "{info}");
+}
+
 /// A small valid scene, and variants of it broken in one way each.
 const GOOD: &str = r#"{
   "format": "reyes-scene/1",

@@ -25,7 +25,8 @@
 //!   after the last. A node given by a `matrix` cannot be animated (its channels are ignored
 //!   with a warning). Lights are placed at the first requested time. A sampler whose input
 //!   times are not finite and non-decreasing, or whose output count does not match them, is an
-//!   error naming `animations[i].samplers[j]`. [`animation_ranges`] lists the animations.
+//!   error naming `animations[i].samplers[j]`. [`animation_ranges`] lists the animations;
+//!   [`inventory`] counts the rest of the file for `reyes info`.
 //! - **Normals**: `NORMAL` when present; otherwise per-vertex area-weighted face normals. For an
 //!   indexed primitive that is a smooth normal; a non-indexed TRIANGLES primitive shares no
 //!   vertices, so each vertex gets its own triangle's normal (flat shading).
@@ -195,6 +196,53 @@ pub fn animation_ranges(path: &Path) -> Result<Vec<(String, f32, f32)>, ImportEr
         Ok(ranges)
     })
     .map(|(ranges, _)| ranges)
+}
+
+/// What a glTF file holds besides the scene it renders, for `reyes info`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Inventory {
+    /// Number of nodes in the file (all scenes).
+    pub nodes: usize,
+    /// Number of meshes.
+    pub meshes: usize,
+    /// Number of skins.
+    pub skins: usize,
+    /// Number of images.
+    pub images: usize,
+    /// Number of textures (image + sampler pairs).
+    pub textures: usize,
+    /// Each camera as `--camera` may name it: index, name and projection type.
+    pub cameras: Vec<String>,
+    /// The extensions the file declares it uses.
+    pub extensions_used: Vec<String>,
+}
+
+/// Counts what `path` holds (nodes, meshes, skins, images, textures, cameras, extensions)
+/// without converting its geometry.
+pub fn inventory(path: &Path) -> Result<Inventory, ImportError> {
+    run(path, |reader, bytes| {
+        let (document, _) = reader.load(bytes)?;
+        let cameras = document
+            .cameras()
+            .map(|c| {
+                let kind = match c.projection() {
+                    gltf::camera::Projection::Perspective(_) => "perspective",
+                    gltf::camera::Projection::Orthographic(_) => "orthographic",
+                };
+                format!("[{}] {} ({kind})", c.index(), c.name().unwrap_or("unnamed"))
+            })
+            .collect();
+        Ok(Inventory {
+            nodes: document.nodes().len(),
+            meshes: document.meshes().len(),
+            skins: document.skins().len(),
+            images: document.images().len(),
+            textures: document.textures().len(),
+            cameras,
+            extensions_used: document.extensions_used().map(str::to_string).collect(),
+        })
+    })
+    .map(|(inventory, _)| inventory)
 }
 
 /// Reads the file and runs `f` on its bytes, turning a panic inside the gltf crate into an
