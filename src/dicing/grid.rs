@@ -41,6 +41,9 @@ pub struct Grid {
     pub du: f32,
     /// Step in v between neighbouring vertices (RenderMan's `dv`).
     pub dv: f32,
+    /// For each side (v = 0, u = 1, v = 1, u = 0), which of its vertices are vertices of the
+    /// shared edge polyline: `(first, stride)` (see [`EdgeRef::polyline_vertices`]).
+    pub polylines: [Option<(usize, usize)>; 4],
 }
 
 /// What a surface type provides for dicing: its values at the grid's parameters.
@@ -97,6 +100,13 @@ impl Grid {
             object: attr.object,
             du: (u1 - u0) / nu as f32,
             dv: (v1 - v0) / nv as f32,
+            polylines: [nu, nv, nu, nv]
+                .iter()
+                .zip(edges)
+                .map(|(&n, e)| e.polyline_vertices(n))
+                .collect::<Vec<_>>()
+                .try_into()
+                .expect("four sides"),
             u: Vec::with_capacity(count),
             v: Vec::with_capacity(count),
             s: Vec::with_capacity(count),
@@ -136,6 +146,42 @@ impl Grid {
         g.p = surface.p;
         g.motion_p = surface.motion_p;
         g
+    }
+
+    /// Puts every boundary vertex that lies between two vertices of its side's shared polyline
+    /// back on the straight line between them (at every motion key), after displacement has
+    /// moved each vertex on its own. The polyline vertices themselves are displaced alike by the
+    /// grids on both sides of the edge, so a grid diced more finely along an edge than its
+    /// neighbour keeps meeting it: no crack opens at a T-junction.
+    pub fn follow_boundary_polylines(&mut self) {
+        let (nu, nv) = (self.nu, self.nv);
+        let w = nu + 1;
+        let index = |side: usize, i: usize| match side {
+            0 => i,
+            1 => i * w + nu,
+            2 => nv * w + i,
+            _ => i * w,
+        };
+        for (side, spacing) in self.polylines.into_iter().enumerate() {
+            let Some((first, stride)) = spacing else {
+                continue;
+            };
+            let n = if side % 2 == 0 { nu } else { nv };
+            let mut k0 = first;
+            while k0 + stride <= n {
+                let k1 = k0 + stride;
+                let (a, b) = (index(side, k0), index(side, k1));
+                for i in k0 + 1..k1 {
+                    let f = (i - k0) as f32 / stride as f32;
+                    let at = index(side, i);
+                    self.p[at] = self.p[a].lerp(self.p[b], f);
+                    for key in &mut self.motion_p {
+                        key[at] = key[a].lerp(key[b], f);
+                    }
+                }
+                k0 = k1;
+            }
+        }
     }
 
     /// Recomputes the geometric normals from the positions by differences across the grid

@@ -130,6 +130,30 @@ impl EdgeRef {
         c == 0.0 || c == 1.0
     }
 
+    /// Where the shared polyline's vertices fall among the `n + 1` vertices of a grid side diced
+    /// into `n` micropolygons: `Some((first, stride))` when vertex `first` and every `stride`-th
+    /// after it are polyline vertices, `None` when none is (a side shorter than one segment).
+    /// Displacement keeps the vertices between them on the straight line joining them, so a
+    /// neighbour diced more coarsely along the edge still meets this grid exactly.
+    pub fn polyline_vertices(&self, n: usize) -> Option<(usize, usize)> {
+        let segments = f64::from(self.curve.segments);
+        let (a, b) = (f64::from(self.a), f64::from(self.b));
+        // Canonical polyline coordinate of side vertex i: (a + (b − a)·i/n)·segments. All the
+        // values are dyadic, so this is exact in f64.
+        let x = |i: usize| (a + (b - a) * i as f64 / n as f64) * segments;
+        let step = ((b - a) * segments / n as f64).abs();
+        if step == 0.0 || step > 1.0 {
+            return None;
+        }
+        let stride = (1.0 / step).round() as usize;
+        if stride as f64 * step != 1.0 {
+            return None;
+        }
+        (0..stride.min(n + 1))
+            .find(|&i| x(i).fract() == 0.0)
+            .map(|first| (first, stride))
+    }
+
     /// The fewest micropolygons a grid must place along this side so that every vertex of the
     /// shared polyline is one of its vertices.
     pub fn required_segments(&self) -> u32 {
@@ -208,5 +232,17 @@ mod tests {
         assert_eq!(half.point(0, 1.0), e.point(0, 1.0));
         assert!(half.is_curve_end(1.0) && !half.is_curve_end(0.0));
         assert_eq!(half.required_segments(), (e.curve.segments / 2).max(1));
+        // Polyline vertices among a side's grid vertices: all of them at the edge's own rate,
+        // every fourth at four times it, and on a reversed half as well.
+        let n = e.curve.segments as usize;
+        assert_eq!(e.polyline_vertices(n), Some((0, 1)));
+        assert_eq!(e.polyline_vertices(4 * n), Some((0, 4)));
+        assert_eq!(half.polyline_vertices(2 * n), Some((0, 4)));
+        assert_eq!(e.sub(1.0, 0.5).polyline_vertices(n / 2), Some((0, 1)));
+        // A side a quarter of a segment long holds no polyline vertex but its start.
+        let sliver = e.sub(0.0, 0.25 / n as f32);
+        assert_eq!(sliver.polyline_vertices(1), Some((0, 4)));
+        let inner = e.sub(0.25 / n as f32, 0.5 / n as f32);
+        assert_eq!(inner.polyline_vertices(1), None);
     }
 }

@@ -11,13 +11,16 @@ pub trait Displacement: Send + Sync + std::fmt::Debug {
     fn displace(&self, grid: &Grid, amount: &mut [f32]);
 }
 
-/// Moves `grid` along its normals by `shader` (every motion key alike) and recomputes the
-/// normals from the moved positions. Returns how far the largest move went past the declared
+/// Moves `grid` along its shading normals by `shader` (every motion key alike), keeps its
+/// boundary on the shared edges' polylines, and recomputes the normals from the moved
+/// positions. Returns how far the largest move went past the declared
 /// bound (0 when it stayed inside), for the statistics to warn about.
 pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
     let mut amount = vec![0.0; grid.p.len()];
     shader.displace(grid, &mut amount);
-    let n = grid.ng.clone();
+    // Along the shading normal, as RenderMan displaces: with a mesh's vertex normals the
+    // vertices its faces share move alike.
+    let n = grid.n.clone();
     for (i, a) in amount.iter().enumerate() {
         let offset = n[i] * *a;
         grid.p[i] += offset;
@@ -25,6 +28,7 @@ pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
             key[i] += offset;
         }
     }
+    grid.follow_boundary_polylines();
     grid.recompute_normals_from_positions();
     let largest = amount.iter().fold(0.0f32, |m, a| m.max(a.abs()));
     (largest - shader.bound()).max(0.0)
@@ -50,6 +54,62 @@ mod tests {
                 *a = self.0 * (u * std::f32::consts::PI).sin();
             }
         }
+    }
+
+    /// Waves along y: varies along a vertical shared edge.
+    #[derive(Debug)]
+    struct WaveInY;
+
+    impl Displacement for WaveInY {
+        fn bound(&self) -> f32 {
+            0.2
+        }
+        fn displace(&self, grid: &Grid, amount: &mut [f32]) {
+            for (a, p) in amount.iter_mut().zip(&grid.p) {
+                *a = 0.2 * (7.0 * p.y).sin();
+            }
+        }
+    }
+
+    #[test]
+    fn a_finely_diced_neighbour_stays_on_the_coarse_sides_boundary() {
+        let cam = Camera::test_perspective(64, 64, 60.0);
+        let quad = |x0: f32| {
+            let c = [
+                Vec3::new(x0, -1.0, 5.0),
+                Vec3::new(x0 + 2.0, -1.0, 5.0),
+                Vec3::new(x0, 1.0, 5.0),
+                Vec3::new(x0 + 2.0, 1.0, 5.0),
+            ];
+            let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
+            // A large shading rate gives the shared edge (x = 1) only a few segments.
+            BilinearPatch::new(vec![c], None, attr, &cam, 100.0)
+        };
+        let (left, right) = (quad(-1.0), quad(1.0));
+        let segments = left.edges[1].required_segments() as usize;
+        assert!((2..=8).contains(&segments), "{segments} segments");
+        // The left patch meets the edge with exactly its polyline, the right one 4× finer.
+        let mut coarse = left.dice(segments, segments);
+        let mut fine = right.dice(4 * segments, 4 * segments);
+        assert_eq!(fine.polylines[3], Some((0, 4)));
+        displace(&mut coarse, &WaveInY);
+        displace(&mut fine, &WaveInY);
+        let w = (coarse.nu + 1, fine.nu + 1);
+        for j in 0..=fine.nv {
+            // Fine vertex j of side u = 0 against the coarse side u = 1 at the same height.
+            let at = fine.p[j * w.1];
+            let x = j as f32 / 4.0;
+            let (k, f) = (x.floor() as usize, x.fract());
+            let a = coarse.p[k * w.0 + coarse.nu];
+            let b = coarse.p[(k + 1).min(coarse.nv) * w.0 + coarse.nu];
+            let on_coarse = a.lerp(b, f);
+            assert!(
+                (at - on_coarse).length() < 1e-5,
+                "vertex {j}: {at} is off the coarse boundary ({on_coarse})"
+            );
+        }
+        // And the wave did move the fine grid's interior off the plane.
+        assert!(fine.p.iter().any(|p| (p.z - 5.0).abs() > 0.1));
     }
 
     #[test]
