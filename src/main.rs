@@ -397,6 +397,11 @@ fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
                 face_vertex_counts.len(),
                 points.len()
             ),
+            Primitive::SubdivisionMesh(m) => format!(
+                " ({} faces, {} points)",
+                m.face_vertex_counts.len(),
+                m.points.len()
+            ),
             _ => String::new(),
         };
         println!(

@@ -117,6 +117,9 @@ pub fn render_scene(
         })
     });
     stats.render_time = t.elapsed();
+    stats.subdivision_patches = scene.subdivision.patches;
+    stats.patch_table_time = scene.subdivision.patch_table_time;
+    stats.warnings.clone_from(&scene.warnings);
     stats.covered_pixels = frame.rgba.iter().map(|p| p[3] as f64).sum();
     stats.peak_rss_bytes = peak_rss_bytes();
     Ok((frame, stats))

@@ -46,6 +46,12 @@ pub struct Stats {
     pub filter_time: Duration,
     /// Time building the scene's primitives.
     pub setup_time: Duration,
+    /// Patches made from subdivision meshes (part of `primitives`).
+    pub subdivision_patches: u64,
+    /// Time building OpenSubdiv patch tables (part of `setup_time`).
+    pub patch_table_time: Duration,
+    /// Warnings from building the scene's primitives.
+    pub warnings: Vec<String>,
     /// Wall-clock time of the bucket phase.
     pub render_time: Duration,
     /// Most bytes of shaded grids alive at once (waiting for later buckets or being sampled).
@@ -101,6 +107,17 @@ impl fmt::Display for Stats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
         writeln!(f, "primitives      {:>12}", self.primitives)?;
+        if self.subdivision_patches > 0 {
+            writeln!(
+                f,
+                "subdiv patches  {:>12}   (patch tables built in {:.1} ms)",
+                self.subdivision_patches,
+                ms(self.patch_table_time)
+            )?;
+        }
+        for w in &self.warnings {
+            writeln!(f, "WARNING: {w}")?;
+        }
         writeln!(
             f,
             "splits          {:>12}   (eye splits {})",

@@ -121,6 +121,7 @@ pub fn primitive_points(primitive: &Primitive) -> &[Vec3] {
         | Primitive::BicubicPatchMesh { points, .. }
         | Primitive::BilinearPatches { points }
         | Primitive::PolygonMesh { points, .. } => points,
+        Primitive::SubdivisionMesh(m) => &m.points,
     }
 }
 

@@ -366,6 +366,67 @@ pub enum Primitive {
         /// Optional per-vertex texture coordinates (one per point).
         st: Option<Vec<[f32; 2]>>,
     },
+    /// A Catmull-Clark subdivision surface: the limit surface of the cage is rendered.
+    SubdivisionMesh(SubdivisionMesh),
+}
+
+/// A Catmull-Clark control cage with its tags (USD's `Mesh` with `subdivisionScheme =
+/// "catmullClark"`, OpenSubdiv's topology descriptor).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SubdivisionMesh {
+    /// Cage vertex positions.
+    pub points: Vec<Vec3>,
+    /// Number of vertices of each face (3 or more).
+    pub face_vertex_counts: Vec<u32>,
+    /// Vertex indices, face after face.
+    pub face_vertex_indices: Vec<u32>,
+    /// Sharp edges: the two vertex indices and the sharpness (0 smooth, 10 or more infinitely
+    /// sharp; semi-sharp values in between).
+    pub creases: Vec<([u32; 2], f32)>,
+    /// Sharp vertices: vertex index and sharpness.
+    pub corners: Vec<(u32, f32)>,
+    /// Indices of faces that are holes (not rendered; they still shape their neighbours).
+    pub holes: Vec<u32>,
+    /// How boundary edges and corners are interpolated.
+    pub interpolate_boundary: InterpolateBoundary,
+    /// How the texture coordinates are interpolated.
+    pub face_varying_interpolation: FaceVaryingInterpolation,
+    /// Optional texture coordinates: one per point, one per face-vertex, or indexed by
+    /// `st_indices`.
+    pub st: Option<Vec<[f32; 2]>>,
+    /// Optional index into `st` per face-vertex (face-varying texture coordinates).
+    pub st_indices: Option<Vec<u32>>,
+}
+
+/// Boundary interpolation of a subdivision mesh (USD's `interpolateBoundary`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InterpolateBoundary {
+    /// Faces on the boundary are not rendered.
+    None,
+    /// Boundary edges are sharp; corners smooth.
+    EdgeOnly,
+    /// Boundary edges and corners are sharp (USD's default).
+    #[default]
+    EdgeAndCorner,
+}
+
+/// Face-varying interpolation of a subdivision mesh's texture coordinates (USD's
+/// `faceVaryingLinearInterpolation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FaceVaryingInterpolation {
+    /// Smooth everywhere.
+    None,
+    /// Linear at corners.
+    CornersOnly,
+    /// Linear at corners and where three or more regions meet (USD's default).
+    #[default]
+    CornersPlus1,
+    /// As `CornersPlus1`, and more.
+    CornersPlus2,
+    /// Linear along boundaries.
+    Boundaries,
+    /// Linear everywhere.
+    All,
 }
 
 impl Primitive {
@@ -376,6 +437,7 @@ impl Primitive {
             Primitive::BicubicPatchMesh { .. } => "bicubic patch mesh",
             Primitive::BilinearPatches { .. } => "bilinear patches",
             Primitive::PolygonMesh { .. } => "polygon mesh",
+            Primitive::SubdivisionMesh(_) => "subdivision mesh",
         }
     }
 }

@@ -5,18 +5,21 @@ use reyes_importers::native::{basis_step, patch_mesh_patches};
 use reyes_importers::scene::{Basis, Object, Primitive as Desc};
 
 use super::camera::Camera;
+use super::subdivision::{subdivision_primitives, SubdivisionStats};
 use crate::primitives::basis::patch_to_bezier;
 use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, Primitive};
 
 const UNIT_ST: [Vec2; 4] = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
 
-/// Appends the primitives of `obj` (object number `index`) to `out`, in camera space.
+/// Appends the primitives of `obj` (object number `index`) to `out`, in camera space. A
+/// subdivision mesh adds its figures and warnings to `subdivision`.
 pub fn primitives(
     obj: &Object,
     index: u32,
     camera: &Camera,
     shading_rate: f32,
     out: &mut Vec<Primitive>,
+    subdivision: &mut (SubdivisionStats, Vec<String>),
 ) -> Result<(), String> {
     if obj.object_to_world.is_empty() {
         return Err("no transform samples".into());
@@ -174,6 +177,14 @@ pub fn primitives(
                     )));
                 }
             }
+        }
+        Desc::SubdivisionMesh(mesh) => {
+            let (stats, warnings) =
+                subdivision_primitives(mesh, &to_camera, flip, index, camera, shading_rate, out)?;
+            subdivision.0.add(&stats);
+            subdivision
+                .1
+                .extend(warnings.into_iter().map(|w| format!("{}: {w}", obj.name)));
         }
     }
     Ok(())

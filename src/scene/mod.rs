@@ -6,6 +6,7 @@
 
 pub mod camera;
 mod geometry;
+pub mod subdivision;
 
 use std::sync::Arc;
 
@@ -40,6 +41,10 @@ pub struct Scene {
     pub objects: Vec<RenderObject>,
     /// Top-level primitives in camera space.
     pub primitives: Vec<Primitive>,
+    /// What converting subdivision meshes took.
+    pub subdivision: subdivision::SubdivisionStats,
+    /// What building the primitives warned about (cage problems OpenSubdiv works around).
+    pub warnings: Vec<String>,
 }
 
 /// A scene description that cannot be rendered.
@@ -65,6 +70,7 @@ impl Scene {
         let default = MaterialDesc::default_surface();
         let mut objects = Vec::with_capacity(desc.objects.len());
         let mut primitives = Vec::new();
+        let mut subdivision = Default::default();
         for (index, obj) in desc.objects.iter().enumerate() {
             let material = match obj.material {
                 None => &default,
@@ -84,6 +90,7 @@ impl Scene {
                 &camera,
                 options.shading_rate,
                 &mut primitives,
+                &mut subdivision,
             )
             .map_err(|message| SceneError {
                 object: obj.name.clone(),
@@ -96,6 +103,8 @@ impl Scene {
             lights,
             objects,
             primitives,
+            subdivision: subdivision.0,
+            warnings: subdivision.1,
         })
     }
 

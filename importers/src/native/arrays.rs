@@ -53,6 +53,19 @@ impl Elem for [f32; 2] {
     }
 }
 
+impl Elem for f32 {
+    type Json = Num;
+    const BYTES: usize = 4;
+    const WHAT: &'static str = "f32";
+    fn from_json(j: Num) -> f32 {
+        j.0
+    }
+    fn from_le(b: &[u8]) -> Option<f32> {
+        let v = f32_le(b, 0);
+        v.is_finite().then_some(v)
+    }
+}
+
 impl Elem for u32 {
     type Json = u32;
     const BYTES: usize = 4;

@@ -24,6 +24,7 @@ mod materials;
 mod objects;
 mod options;
 mod raw;
+mod subdivision;
 mod transform;
 
 use raw::{v3, Num, RawScene};

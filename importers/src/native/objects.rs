@@ -1,11 +1,12 @@
 //! Conversion and validation of the `objects` entries: material references, `include`d asset
 //! files and the primitives themselves.
 
+use super::arrays::Array;
 use super::raw::{RawObject, RawPrimitive, RawPrimitiveKind};
 use super::{at, file_key, idx, is_native, parse_in, patch_mesh_patches, Ctx, Res};
 use crate::patches;
 use crate::scene::{Basis, Material, Object, Primitive, TimeSample};
-use glam::Mat4;
+use glam::{Mat4, Vec3};
 use std::collections::HashMap;
 
 impl Ctx {
@@ -143,6 +144,67 @@ impl Ctx {
         Ok(())
     }
 
+    /// The required `points`, `face_vertex_counts` and `face_vertex_indices` of a mesh, checked:
+    /// counts of at least 3 adding up to the indices, indices within the points.
+    pub(super) fn faces(
+        &mut self,
+        points: Option<Array<Vec3>>,
+        counts: Option<Array<u32>>,
+        indices: Option<Array<u32>>,
+        loc: &str,
+        kind: RawPrimitiveKind,
+    ) -> Res<(Vec<Vec3>, Vec<u32>, Vec<u32>)> {
+        let required = |field: &str| {
+            self.err(
+                loc,
+                format!("missing field `{field}` ({} primitive)", kind.name()),
+            )
+        };
+        let points_raw = points.ok_or_else(|| required("points"))?;
+        let counts_raw = counts.ok_or_else(|| required("face_vertex_counts"))?;
+        let indices_raw = indices.ok_or_else(|| required("face_vertex_indices"))?;
+        let ploc = at(loc, "points");
+        let points = self.array(points_raw, &ploc)?;
+        self.check(!points.is_empty(), || ploc.clone(), "a mesh needs points")?;
+        let cloc = at(loc, "face_vertex_counts");
+        let face_vertex_counts = self.array(counts_raw, &cloc)?;
+        self.check(
+            !face_vertex_counts.is_empty(),
+            || cloc.clone(),
+            "a mesh needs at least one face",
+        )?;
+        let mut total: u64 = 0;
+        for (i, &c) in face_vertex_counts.iter().enumerate() {
+            self.check(
+                c >= 3,
+                || idx(&cloc, i),
+                &format!("a face needs at least 3 vertices, got {c}"),
+            )?;
+            total += u64::from(c);
+        }
+        let iloc = at(loc, "face_vertex_indices");
+        let face_vertex_indices = self.array(indices_raw, &iloc)?;
+        self.check(
+            face_vertex_indices.len() as u64 == total,
+            || iloc.clone(),
+            &format!(
+                "the face vertex counts add up to {total} but there are {} indices",
+                face_vertex_indices.len()
+            ),
+        )?;
+        for (i, &v) in face_vertex_indices.iter().enumerate() {
+            self.check(
+                (v as usize) < points.len(),
+                || idx(&iloc, i),
+                &format!(
+                    "vertex index {v} is out of range: there are {} points",
+                    points.len()
+                ),
+            )?;
+        }
+        Ok((points, face_vertex_counts, face_vertex_indices))
+    }
+
     pub(super) fn primitive(&mut self, p: RawPrimitive, loc: &str) -> Res<Primitive> {
         use RawPrimitiveKind as K;
         let allowed: &[&str] = match p.kind {
@@ -159,6 +221,21 @@ impl Ctx {
                 "st",
             ],
             K::PatchFile => &["path"],
+            K::SubdivisionMesh => &[
+                "points",
+                "face_vertex_counts",
+                "face_vertex_indices",
+                "crease_indices",
+                "crease_lengths",
+                "crease_sharpnesses",
+                "corner_indices",
+                "corner_sharpnesses",
+                "hole_indices",
+                "interpolate_boundary",
+                "face_varying_linear_interpolation",
+                "st",
+                "st_indices",
+            ],
         };
         let present = [
             ("basis", p.basis.is_some()),
@@ -174,6 +251,18 @@ impl Ctx {
             ("normals", p.normals.is_some()),
             ("st", p.st.is_some()),
             ("path", p.path.is_some()),
+            ("st_indices", p.st_indices.is_some()),
+            ("crease_indices", p.crease_indices.is_some()),
+            ("crease_lengths", p.crease_lengths.is_some()),
+            ("crease_sharpnesses", p.crease_sharpnesses.is_some()),
+            ("corner_indices", p.corner_indices.is_some()),
+            ("corner_sharpnesses", p.corner_sharpnesses.is_some()),
+            ("hole_indices", p.hole_indices.is_some()),
+            ("interpolate_boundary", p.interpolate_boundary.is_some()),
+            (
+                "face_varying_linear_interpolation",
+                p.face_varying_linear_interpolation.is_some(),
+            ),
         ];
         self.only_fields(&present, allowed, p.kind.name(), "primitive", loc)?;
         let (u_basis, v_basis) = match (p.basis, p.u_basis, p.v_basis) {
@@ -257,52 +346,13 @@ impl Ctx {
                 Ok(Primitive::BilinearPatches { points })
             }
             K::PolygonMesh => {
-                let points_raw = p.points.ok_or_else(|| required("points"))?;
-                let counts_raw = p
-                    .face_vertex_counts
-                    .ok_or_else(|| required("face_vertex_counts"))?;
-                let indices_raw = p
-                    .face_vertex_indices
-                    .ok_or_else(|| required("face_vertex_indices"))?;
-                let ploc = at(loc, "points");
-                let points = self.array(points_raw, &ploc)?;
-                self.check(!points.is_empty(), || ploc.clone(), "a mesh needs points")?;
-                let cloc = at(loc, "face_vertex_counts");
-                let face_vertex_counts = self.array(counts_raw, &cloc)?;
-                self.check(
-                    !face_vertex_counts.is_empty(),
-                    || cloc.clone(),
-                    "a mesh needs at least one face",
+                let (points, face_vertex_counts, face_vertex_indices) = self.faces(
+                    p.points,
+                    p.face_vertex_counts,
+                    p.face_vertex_indices,
+                    loc,
+                    kind,
                 )?;
-                let mut total: u64 = 0;
-                for (i, &c) in face_vertex_counts.iter().enumerate() {
-                    self.check(
-                        c >= 3,
-                        || idx(&cloc, i),
-                        &format!("a face needs at least 3 vertices, got {c}"),
-                    )?;
-                    total += u64::from(c);
-                }
-                let iloc = at(loc, "face_vertex_indices");
-                let face_vertex_indices = self.array(indices_raw, &iloc)?;
-                self.check(
-                    face_vertex_indices.len() as u64 == total,
-                    || iloc.clone(),
-                    &format!(
-                        "the face vertex counts add up to {total} but there are {} indices",
-                        face_vertex_indices.len()
-                    ),
-                )?;
-                for (i, &v) in face_vertex_indices.iter().enumerate() {
-                    self.check(
-                        (v as usize) < points.len(),
-                        || idx(&iloc, i),
-                        &format!(
-                            "vertex index {v} is out of range: there are {} points",
-                            points.len()
-                        ),
-                    )?;
-                }
                 let normals = match p.normals {
                     None => None,
                     Some(n) => {
@@ -345,6 +395,9 @@ impl Ctx {
                     st,
                 })
             }
+            K::SubdivisionMesh => self
+                .subdivision_mesh(p, loc)
+                .map(Primitive::SubdivisionMesh),
             K::PatchFile => {
                 let rel = p.path.ok_or_else(|| required("path"))?;
                 if rel.is_empty() {

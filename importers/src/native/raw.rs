@@ -301,6 +301,15 @@ pub(super) struct RawPrimitive {
     pub(super) face_vertex_indices: Option<Array<u32>>,
     pub(super) normals: Option<Array<Vec3>>,
     pub(super) st: Option<Array<[f32; 2]>>,
+    pub(super) st_indices: Option<Array<u32>>,
+    pub(super) crease_indices: Option<Array<u32>>,
+    pub(super) crease_lengths: Option<Array<u32>>,
+    pub(super) crease_sharpnesses: Option<Array<f32>>,
+    pub(super) corner_indices: Option<Array<u32>>,
+    pub(super) corner_sharpnesses: Option<Array<f32>>,
+    pub(super) hole_indices: Option<Array<u32>>,
+    pub(super) interpolate_boundary: Option<String>,
+    pub(super) face_varying_linear_interpolation: Option<String>,
     pub(super) path: Option<String>,
 }
 
@@ -316,6 +325,8 @@ pub(super) enum RawPrimitiveKind {
     PolygonMesh,
     #[serde(rename = "patch_file")]
     PatchFile,
+    #[serde(rename = "subdivision_mesh")]
+    SubdivisionMesh,
 }
 
 impl RawPrimitiveKind {
@@ -326,6 +337,7 @@ impl RawPrimitiveKind {
             RawPrimitiveKind::BilinearPatches => "bilinear_patches",
             RawPrimitiveKind::PolygonMesh => "polygon_mesh",
             RawPrimitiveKind::PatchFile => "patch_file",
+            RawPrimitiveKind::SubdivisionMesh => "subdivision_mesh",
         }
     }
 }

@@ -1,0 +1,316 @@
+// Thin C shim over OpenSubdiv 3 (Far): topology refiner from a descriptor, feature-adaptive
+// refinement, a patch table with B-spline-basis end caps and a face-varying channel, the
+// refined and end-cap points, and OpenSubdiv's own evaluation (for checks). No exception and
+// no OpenSubdiv error message crosses the C boundary: both become an error string.
+
+#include "osd_shim.h"
+
+#include <opensubdiv/far/error.h>
+#include <opensubdiv/far/patchTable.h>
+#include <opensubdiv/far/patchTableFactory.h>
+#include <opensubdiv/far/primvarRefiner.h>
+#include <opensubdiv/far/stencilTable.h>
+#include <opensubdiv/far/stencilTableFactory.h>
+#include <opensubdiv/far/topologyDescriptor.h>
+#include <opensubdiv/far/topologyRefinerFactory.h>
+
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <string>
+#include <vector>
+
+using namespace OpenSubdiv;
+
+namespace {
+
+struct Point3 {
+    float p[3];
+    void Clear(void * = 0) { p[0] = p[1] = p[2] = 0.0f; }
+    void AddWithWeight(Point3 const &s, float w) {
+        p[0] += w * s.p[0];
+        p[1] += w * s.p[1];
+        p[2] += w * s.p[2];
+    }
+};
+
+struct Point2 {
+    float p[2];
+    void Clear(void * = 0) { p[0] = p[1] = 0.0f; }
+    void AddWithWeight(Point2 const &s, float w) {
+        p[0] += w * s.p[0];
+        p[1] += w * s.p[1];
+    }
+};
+
+// OpenSubdiv reports topology errors through a global callback; the message of the last one
+// on this thread is kept for the caller.
+thread_local std::string g_error;
+
+void on_error(Far::ErrorType, const char *message) {
+    if (g_error.empty()) g_error = message ? message : "unknown OpenSubdiv error";
+}
+
+void on_warning(const char *) {}
+
+void set_err(char *err, int len, const std::string &msg) {
+    if (!err || len <= 0) return;
+    std::snprintf(err, (size_t)len, "%s", msg.c_str());
+}
+
+Far::TopologyRefiner *make_refiner(const osd_desc *d, Far::TopologyDescriptor::FVarChannel *fvar) {
+    Far::SetErrorCallback(on_error);
+    Far::SetWarningCallback(on_warning);
+    typedef Far::TopologyDescriptor Descriptor;
+    Sdc::Options sdc;
+    sdc.SetVtxBoundaryInterpolation((Sdc::Options::VtxBoundaryInterpolation)d->boundary);
+    sdc.SetFVarLinearInterpolation((Sdc::Options::FVarLinearInterpolation)d->fvar_interpolation);
+    Descriptor desc;
+    desc.numVertices = d->num_vertices;
+    desc.numFaces = d->num_faces;
+    desc.numVertsPerFace = d->verts_per_face;
+    desc.vertIndicesPerFace = d->vert_indices;
+    desc.numCreases = d->num_creases;
+    desc.creaseVertexIndexPairs = d->crease_pairs;
+    desc.creaseWeights = d->crease_weights;
+    desc.numCorners = d->num_corners;
+    desc.cornerVertexIndices = d->corner_indices;
+    desc.cornerWeights = d->corner_weights;
+    desc.numHoles = d->num_holes;
+    desc.holeIndices = d->hole_indices;
+    if (fvar && d->num_fvar_values > 0) {
+        fvar->numValues = d->num_fvar_values;
+        fvar->valueIndices = d->fvar_indices;
+        desc.numFVarChannels = 1;
+        desc.fvarChannels = fvar;
+    }
+    Far::TopologyRefinerFactory<Descriptor>::Options options(Sdc::SCHEME_CATMARK, sdc);
+    return Far::TopologyRefinerFactory<Descriptor>::Create(desc, options);
+}
+
+}  // namespace
+
+struct osd_mesh {
+    std::unique_ptr<Far::TopologyRefiner> refiner;
+    std::unique_ptr<Far::PatchTable> patches;
+    std::vector<Far::PatchTable::PatchHandle> handles;
+    std::vector<Point3> points;
+    std::vector<Point2> fvar;
+    std::vector<float> cage;  // the cage points, for limit stencils
+};
+
+extern "C" {
+
+osd_mesh *osd_build(const osd_desc *d, const float *points, const float *fvar_values, char *err,
+                    int err_len) {
+    g_error.clear();
+    try {
+        std::unique_ptr<osd_mesh> m(new osd_mesh);
+        Far::TopologyDescriptor::FVarChannel channel;
+        bool has_fvar = d->num_fvar_values > 0 && fvar_values && d->fvar_indices;
+        m->refiner.reset(make_refiner(d, has_fvar ? &channel : nullptr));
+        if (!m->refiner) {
+            set_err(err, err_len, g_error.empty() ? "OpenSubdiv rejected the topology" : g_error);
+            return nullptr;
+        }
+        Far::PatchTableFactory::Options options(d->isolation_level);
+        options.SetEndCapType(Far::PatchTableFactory::Options::ENDCAP_BSPLINE_BASIS);
+        options.useInfSharpPatch = true;
+        options.generateVaryingTables = false;
+        options.generateFVarTables = has_fvar;
+        options.generateFVarLegacyLinearPatches = false;
+        m->refiner->RefineAdaptive(options.GetRefineAdaptiveOptions());
+        m->patches.reset(Far::PatchTableFactory::Create(*m->refiner, options));
+        if (!m->patches) {
+            set_err(err, err_len, g_error.empty() ? "no patch table" : g_error);
+            return nullptr;
+        }
+        if (!g_error.empty()) {
+            set_err(err, err_len, g_error);
+            return nullptr;
+        }
+        const Far::PatchTable &pt = *m->patches;
+        // Handles as Far::PatchMap makes them: absolute patch index, offset within the array.
+        for (int a = 0, k = 0; a < pt.GetNumPatchArrays(); ++a) {
+            int ncv = pt.GetPatchArrayDescriptor(a).GetNumControlVertices();
+            for (int i = 0; i < pt.GetNumPatches(a); ++i, ++k) {
+                Far::PatchTable::PatchHandle h;
+                h.arrayIndex = a;
+                h.patchIndex = k;
+                h.vertIndex = i * ncv;
+                m->handles.push_back(h);
+            }
+        }
+        Far::TopologyRefiner &r = *m->refiner;
+        int nrefined = r.GetNumVerticesTotal();
+        int nlocal = pt.GetNumLocalPoints();
+        m->points.resize((size_t)nrefined + (size_t)nlocal);
+        std::memcpy(&m->points[0], points, sizeof(float) * 3 * (size_t)d->num_vertices);
+        m->cage.assign(points, points + 3 * (size_t)d->num_vertices);
+        Far::PrimvarRefiner primvar(r);
+        Point3 *src = &m->points[0];
+        for (int level = 1; level <= r.GetMaxLevel(); ++level) {
+            Point3 *dst = src + r.GetLevel(level - 1).GetNumVertices();
+            primvar.Interpolate(level, src, dst);
+            src = dst;
+        }
+        if (nlocal) pt.ComputeLocalPointValues(&m->points[0], &m->points[nrefined]);
+        if (has_fvar) {
+            int nfv = r.GetNumFVarValuesTotal(0);
+            int nfl = pt.GetNumLocalPointsFaceVarying(0);
+            m->fvar.resize((size_t)nfv + (size_t)nfl);
+            std::memcpy(&m->fvar[0], fvar_values, sizeof(float) * 2 * (size_t)d->num_fvar_values);
+            Point2 *fs = &m->fvar[0];
+            for (int level = 1; level <= r.GetMaxLevel(); ++level) {
+                Point2 *fd = fs + r.GetLevel(level - 1).GetNumFVarValues(0);
+                primvar.InterpolateFaceVarying(level, fs, fd, 0);
+                fs = fd;
+            }
+            if (nfl) pt.ComputeLocalPointValuesFaceVarying(&m->fvar[0], &m->fvar[nfv], 0);
+        }
+        if (!g_error.empty()) {
+            set_err(err, err_len, g_error);
+            return nullptr;
+        }
+        return m.release();
+    } catch (const std::exception &e) {
+        set_err(err, err_len, std::string("OpenSubdiv: ") + e.what());
+    } catch (...) {
+        set_err(err, err_len, "OpenSubdiv threw an unknown exception");
+    }
+    return nullptr;
+}
+
+void osd_free(osd_mesh *m) { delete m; }
+
+int osd_num_patches(const osd_mesh *m) { return (int)m->handles.size(); }
+
+int osd_num_points(const osd_mesh *m) { return (int)m->points.size(); }
+
+void osd_points(const osd_mesh *m, float *out) {
+    if (!m->points.empty()) std::memcpy(out, &m->points[0], sizeof(float) * 3 * m->points.size());
+}
+
+void osd_get_patch(const osd_mesh *m, int i, osd_patch *out) {
+    const Far::PatchTable &pt = *m->patches;
+    const Far::PatchTable::PatchHandle &h = m->handles[(size_t)i];
+    Far::ConstIndexArray cvs = pt.GetPatchVertices(h);
+    Far::PatchParam param = pt.GetPatchParam(h);
+    out->num_cvs = cvs.size() < 16 ? cvs.size() : 16;
+    for (int k = 0; k < 16; ++k) out->cvs[k] = k < cvs.size() ? cvs[k] : -1;
+    out->ptex_face = param.GetFaceId();
+    out->u = param.GetU();
+    out->v = param.GetV();
+    out->depth = param.GetDepth();
+    out->non_quad_root = param.NonQuadRoot() ? 1 : 0;
+    out->boundary = param.GetBoundary();
+    out->regular = param.IsRegular() ? 1 : 0;
+}
+
+int osd_eval_patch(const osd_mesh *m, int i, float s, float t, float *p, float *ds, float *dt) {
+    try {
+        float wp[20], wu[20], wv[20];
+        const Far::PatchTable::PatchHandle &h = m->handles[(size_t)i];
+        m->patches->EvaluateBasis(h, s, t, wp, wu, wv);
+        Far::ConstIndexArray cvs = m->patches->GetPatchVertices(h);
+        for (int c = 0; c < 3; ++c) p[c] = ds[c] = dt[c] = 0.0f;
+        for (int k = 0; k < cvs.size(); ++k) {
+            const float *q = m->points[(size_t)cvs[k]].p;
+            for (int c = 0; c < 3; ++c) {
+                p[c] += wp[k] * q[c];
+                ds[c] += wu[k] * q[c];
+                dt[c] += wv[k] * q[c];
+            }
+        }
+        return 1;
+    } catch (...) {
+        return 0;
+    }
+}
+
+int osd_eval_fvar(const osd_mesh *m, int i, float s, float t, float *st) {
+    if (m->fvar.empty()) return 0;
+    try {
+        float wp[20], wu[20], wv[20];
+        const Far::PatchTable::PatchHandle &h = m->handles[(size_t)i];
+        m->patches->EvaluateBasisFaceVarying(h, s, t, wp, wu, wv, 0, 0, 0, 0);
+        Far::ConstIndexArray cvs = m->patches->GetPatchFVarValues(h, 0);
+        st[0] = st[1] = 0.0f;
+        for (int k = 0; k < cvs.size(); ++k) {
+            const float *q = m->fvar[(size_t)cvs[k]].p;
+            st[0] += wp[k] * q[0];
+            st[1] += wp[k] * q[1];
+        }
+        return 1;
+    } catch (...) {
+        return 0;
+    }
+}
+
+int osd_limit_stencil(const osd_mesh *m, int ptex, float s, float t, float *p, float *ds,
+                      float *dt, char *err, int err_len) {
+    g_error.clear();
+    try {
+        Far::LimitStencilTableFactory::LocationArray loc;
+        loc.ptexIdx = ptex;
+        loc.numLocations = 1;
+        loc.s = &s;
+        loc.t = &t;
+        Far::LimitStencilTableFactory::LocationArrayVec locs(1, loc);
+        std::unique_ptr<const Far::LimitStencilTable> table(
+            Far::LimitStencilTableFactory::Create(*m->refiner, locs));
+        if (!table || table->GetNumStencils() != 1) {
+            set_err(err, err_len, g_error.empty() ? "no limit stencil" : g_error);
+            return 0;
+        }
+        Far::LimitStencil st = table->GetLimitStencil(0);
+        for (int c = 0; c < 3; ++c) p[c] = ds[c] = dt[c] = 0.0f;
+        for (int k = 0; k < st.GetSize(); ++k) {
+            const float *q = &m->cage[3 * (size_t)st.GetVertexIndices()[k]];
+            for (int c = 0; c < 3; ++c) {
+                p[c] += st.GetWeights()[k] * q[c];
+                ds[c] += st.GetDuWeights()[k] * q[c];
+                dt[c] += st.GetDvWeights()[k] * q[c];
+            }
+        }
+        return 1;
+    } catch (const std::exception &e) {
+        set_err(err, err_len, std::string("OpenSubdiv: ") + e.what());
+    } catch (...) {
+        set_err(err, err_len, "OpenSubdiv threw an unknown exception");
+    }
+    return 0;
+}
+
+int osd_uniform_points(const osd_desc *d, const float *points, int level, float *out, int max,
+                       char *err, int err_len) {
+    g_error.clear();
+    try {
+        std::unique_ptr<Far::TopologyRefiner> r(make_refiner(d, nullptr));
+        if (!r) {
+            set_err(err, err_len, g_error.empty() ? "OpenSubdiv rejected the topology" : g_error);
+            return -1;
+        }
+        r->RefineUniform(Far::TopologyRefiner::UniformOptions(level));
+        std::vector<Point3> v((size_t)r->GetNumVerticesTotal());
+        std::memcpy(&v[0], points, sizeof(float) * 3 * (size_t)d->num_vertices);
+        Far::PrimvarRefiner primvar(*r);
+        Point3 *src = &v[0];
+        for (int l = 1; l <= level; ++l) {
+            Point3 *dst = src + r->GetLevel(l - 1).GetNumVertices();
+            primvar.Interpolate(l, src, dst);
+            src = dst;
+        }
+        int n = r->GetLevel(level).GetNumVertices();
+        for (int k = 0; k < n && k < max; ++k) std::memcpy(out + 3 * k, src[k].p, sizeof(float) * 3);
+        return n;
+    } catch (const std::exception &e) {
+        set_err(err, err_len, std::string("OpenSubdiv: ") + e.what());
+    } catch (...) {
+        set_err(err, err_len, "OpenSubdiv threw an unknown exception");
+    }
+    return -1;
+}
+
+}  // extern "C"

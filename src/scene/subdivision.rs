@@ -1,0 +1,387 @@
+//! Subdivision meshes → bicubic patches, through OpenSubdiv.
+//!
+//! [`subdivision_primitives`] builds the cage's OpenSubdiv patch table (feature-adaptive
+//! refinement to [`reyes_osd::ISOLATION_LEVEL`], B-spline-basis end caps: see `reyes-osd`), so
+//! every patch is a bicubic B-spline patch; points past a boundary or an infinitely sharp crease
+//! are extrapolated as OpenSubdiv's boundary masks say, and the net is converted to Bezier
+//! ([`patch_to_bezier`]). The renderer then splits and dices these patches by exact
+//! evaluation, normals from their derivatives.
+//!
+//! **No cracks.** Adaptive refinement puts patches of different depths side by side (T-junctions)
+//! and end caps beside regular patches; their boundary curves agree only up to rounding (or up
+//! to the end caps' approximation). So the patch sides are matched *topologically*: every side
+//! lies on a line of the cage's parameter space (a cage edge, a spoke of an n-gon from an edge
+//! midpoint to the centre, or a line inside a ptex face), covering a dyadic interval of it. On
+//! each line the largest intervals get an [`EdgeCurve`] from one of their patches, and every
+//! side within such an interval refers to that curve's sub-range. Neighbours therefore place
+//! their boundary vertices on the very same polyline (see [`crate::primitives::edge`]).
+//!
+//! Texture coordinates follow OpenSubdiv's face-varying rules: `st` is the face-varying limit
+//! surface evaluated at each patch's corners (the renderer interpolates st bilinearly across a
+//! patch, see [`Attributes::st`]).
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use glam::{Mat4, Vec2, Vec3};
+use reyes_importers::scene::{
+    Basis, FaceVaryingInterpolation as FvarDesc, InterpolateBoundary, SubdivisionMesh,
+};
+use reyes_osd::{Boundary, Cage, FaceVarying, FaceVaryingInterpolation, Patch, PatchTable};
+
+use super::camera::Camera;
+use crate::primitives::basis::patch_to_bezier;
+use crate::primitives::edge::{EdgeCurve, EdgeRef};
+use crate::primitives::{Attributes, BicubicPatch, Primitive};
+
+/// Parameter units of a line: a side's interval is exact in these at any isolation depth.
+const UNIT: u32 = 1 << 16;
+
+/// What building one mesh's patches took, for statistics and the benchmark.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SubdivisionStats {
+    /// Subdivision meshes converted.
+    pub meshes: u64,
+    /// Patches OpenSubdiv made.
+    pub patches: u64,
+    /// Time building topology refiners and patch tables.
+    pub patch_table_time: Duration,
+}
+
+impl SubdivisionStats {
+    /// Adds another mesh's figures.
+    pub fn add(&mut self, other: &SubdivisionStats) {
+        self.meshes += other.meshes;
+        self.patches += other.patches;
+        self.patch_table_time += other.patch_table_time;
+    }
+}
+
+/// A line of the cage's parameter space that patch sides lie on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Line {
+    /// The cage edge between two vertices (lower index first), parameter from the lower one.
+    Edge(u32, u32),
+    /// In face `0`, the segment from the midpoint of its edge `1` (vertex 1 to 1 + 1) to the
+    /// face's centre.
+    Spoke(u32, u32),
+    /// Inside ptex face `0`: the line of constant v (`true`) or u (`false`) at coordinate `2`.
+    Inner(u32, bool, u32),
+}
+
+/// Where a patch side lies: its line and the interval `[lo, hi]` of it, and whether the side
+/// runs from `hi` to `lo`.
+#[derive(Debug, Clone, Copy)]
+struct Place {
+    line: Line,
+    lo: u32,
+    hi: u32,
+    reversed: bool,
+}
+
+/// The base face and sub-face (for n-gons) of every ptex face, in OpenSubdiv's ptex order.
+struct Ptex {
+    /// (base face, sub-face or `None` for a quad, first face-vertex of the base face).
+    faces: Vec<(u32, Option<u32>, usize)>,
+}
+
+impl Ptex {
+    fn new(counts: &[u32]) -> Ptex {
+        let mut faces = Vec::new();
+        let mut start = 0usize;
+        for (f, &c) in counts.iter().enumerate() {
+            if c == 4 {
+                faces.push((f as u32, None, start));
+            } else {
+                faces.extend((0..c).map(|k| (f as u32, Some(k), start)));
+            }
+            start += c as usize;
+        }
+        Ptex { faces }
+    }
+}
+
+/// The line under ptex face `ptex`'s side `side` (0: v = 0, 1: u = 1, 2: v = 1, 3: u = 0) and
+/// the affine map from the side's coordinate x (along u for sides 0 and 2, along v for 1 and 3,
+/// in [`UNIT`]s) to the line's parameter.
+fn ptex_side(mesh: &SubdivisionMesh, ptex: &Ptex, face: usize, side: usize, x: u32) -> (Line, u32) {
+    let (f, sub, start) = ptex.faces[face];
+    let count = mesh.face_vertex_counts[f as usize] as usize;
+    let vert = |k: usize| mesh.face_vertex_indices[start + k % count];
+    // Along the cage edge from vertex a (x = 0) to b, covering the fraction `1 / div` of it.
+    let edge = |a: u32, b: u32, div: u32| {
+        let t = x / div;
+        if a < b {
+            (Line::Edge(a, b), t)
+        } else {
+            (Line::Edge(b, a), UNIT - t)
+        }
+    };
+    match sub {
+        None => match side {
+            0 => edge(vert(0), vert(1), 1),
+            1 => edge(vert(1), vert(2), 1),
+            2 => edge(vert(3), vert(2), 1),
+            _ => edge(vert(0), vert(3), 1),
+        },
+        Some(k) => {
+            let k = k as usize;
+            match side {
+                0 => edge(vert(k), vert(k + 1), 2),
+                3 => edge(vert(k), vert(k + count - 1), 2),
+                1 => (Line::Spoke(f, k as u32), x),
+                _ => (Line::Spoke(f, ((k + count - 1) % count) as u32), x),
+            }
+        }
+    }
+}
+
+/// The places of a patch's four sides.
+fn side_places(mesh: &SubdivisionMesh, ptex: &Ptex, patch: &Patch) -> [Place; 4] {
+    let [s0, s1, t0, t1] = patch.domain().map(|x| (x * UNIT as f32) as u32);
+    let face = patch.ptex_face as usize;
+    // (constant coordinate, along-u?, from, to) per side.
+    let sides = [
+        (t0, true, s0, s1),
+        (s1, false, t0, t1),
+        (t1, true, s0, s1),
+        (s0, false, t0, t1),
+    ];
+    std::array::from_fn(|k| {
+        let (c, along_u, a, b) = sides[k];
+        let (line, la, lb) = if c == 0 || c == UNIT {
+            let ptex_side_index = match (along_u, c == 0) {
+                (true, true) => 0,
+                (false, false) => 1,
+                (true, false) => 2,
+                (false, true) => 3,
+            };
+            let (line, la) = ptex_side(mesh, ptex, face, ptex_side_index, a);
+            let (_, lb) = ptex_side(mesh, ptex, face, ptex_side_index, b);
+            (line, la, lb)
+        } else {
+            (Line::Inner(patch.ptex_face, along_u, c), a, b)
+        };
+        Place {
+            line,
+            lo: la.min(lb),
+            hi: la.max(lb),
+            reversed: la > lb,
+        }
+    })
+}
+
+/// The patch's B-spline net with the points past masked sides extrapolated.
+fn bspline_net(points: &[[f32; 3]], patch: &Patch) -> [Vec3; 16] {
+    let mut n: [Vec3; 16] = patch.cvs.map(|i| Vec3::from_array(points[i as usize]));
+    let m = patch.boundary;
+    for j in 0..4 {
+        if m & 8 != 0 {
+            n[4 * j] = 2.0 * n[4 * j + 1] - n[4 * j + 2];
+        }
+        if m & 2 != 0 {
+            n[4 * j + 3] = 2.0 * n[4 * j + 2] - n[4 * j + 1];
+        }
+    }
+    for i in 0..4 {
+        if m & 1 != 0 {
+            n[i] = 2.0 * n[4 + i] - n[8 + i];
+        }
+        if m & 4 != 0 {
+            n[12 + i] = 2.0 * n[8 + i] - n[4 + i];
+        }
+    }
+    n
+}
+
+/// The Bezier net of `patch` (object space).
+pub fn bezier_net(points: &[[f32; 3]], patch: &Patch) -> [Vec3; 16] {
+    patch_to_bezier(&bspline_net(points, patch), Basis::BSpline, Basis::BSpline)
+}
+
+/// The cage as OpenSubdiv takes it.
+fn cage<'a>(
+    mesh: &'a SubdivisionMesh,
+    points: &'a [[f32; 3]],
+    st: Option<(&'a [[f32; 2]], &'a [u32])>,
+) -> Cage<'a> {
+    Cage {
+        points,
+        face_vertex_counts: &mesh.face_vertex_counts,
+        face_vertex_indices: &mesh.face_vertex_indices,
+        creases: &mesh.creases,
+        corners: &mesh.corners,
+        holes: &mesh.holes,
+        boundary: match mesh.interpolate_boundary {
+            InterpolateBoundary::None => Boundary::None,
+            InterpolateBoundary::EdgeOnly => Boundary::EdgeOnly,
+            InterpolateBoundary::EdgeAndCorner => Boundary::EdgeAndCorner,
+        },
+        face_varying_interpolation: match mesh.face_varying_interpolation {
+            FvarDesc::None => FaceVaryingInterpolation::None,
+            FvarDesc::CornersOnly => FaceVaryingInterpolation::CornersOnly,
+            FvarDesc::CornersPlus1 => FaceVaryingInterpolation::CornersPlus1,
+            FvarDesc::CornersPlus2 => FaceVaryingInterpolation::CornersPlus2,
+            FvarDesc::Boundaries => FaceVaryingInterpolation::Boundaries,
+            FvarDesc::All => FaceVaryingInterpolation::All,
+        },
+        st: st.map(|(values, indices)| FaceVarying { values, indices }),
+    }
+}
+
+/// The face-varying st table of the mesh (per-vertex st made face-varying), if it has st.
+fn face_varying_st(mesh: &SubdivisionMesh) -> Result<Option<(Vec<[f32; 2]>, Vec<u32>)>, String> {
+    let Some(st) = &mesh.st else {
+        return Ok(None);
+    };
+    let indices = match &mesh.st_indices {
+        Some(ix) => ix.clone(),
+        None if st.len() == mesh.points.len() => mesh.face_vertex_indices.clone(),
+        None if st.len() == mesh.face_vertex_indices.len() => (0..st.len() as u32).collect(),
+        None => {
+            return Err(format!(
+                "{} st values: neither one per point ({}) nor one per face-vertex ({})",
+                st.len(),
+                mesh.points.len(),
+                mesh.face_vertex_indices.len()
+            ))
+        }
+    };
+    Ok(Some((st.clone(), indices)))
+}
+
+/// Builds the OpenSubdiv patch table of `mesh` (object space).
+pub fn patch_table(mesh: &SubdivisionMesh) -> Result<PatchTable, String> {
+    let points: Vec<[f32; 3]> = mesh.points.iter().map(|p| p.to_array()).collect();
+    let st = face_varying_st(mesh)?;
+    let cage = cage(
+        mesh,
+        &points,
+        st.as_ref().map(|(v, i)| (v.as_slice(), i.as_slice())),
+    );
+    PatchTable::build(&cage)
+}
+
+/// Appends the camera-space bicubic patches of `mesh` to `out`, with shared edges; returns the
+/// figures and OpenSubdiv's warnings about the cage.
+#[allow(clippy::too_many_arguments)]
+pub fn subdivision_primitives(
+    mesh: &SubdivisionMesh,
+    to_camera: &[Mat4],
+    flip: bool,
+    object: u32,
+    camera: &Camera,
+    shading_rate: f32,
+    out: &mut Vec<Primitive>,
+) -> Result<(SubdivisionStats, Vec<String>), String> {
+    let start = Instant::now();
+    let table = patch_table(mesh)?;
+    let stats = SubdivisionStats {
+        meshes: 1,
+        patches: table.patches().len() as u64,
+        patch_table_time: start.elapsed(),
+    };
+    let ptex = Ptex::new(&mesh.face_vertex_counts);
+    let has_st = mesh.st.is_some();
+    let first = out.len();
+    let mut places = Vec::with_capacity(table.patches().len());
+    let mut nets: Vec<Vec<[Vec3; 16]>> = Vec::with_capacity(table.patches().len());
+    let mut attrs = Vec::with_capacity(table.patches().len());
+    for (i, patch) in table.patches().iter().enumerate() {
+        if patch.ptex_face as usize >= ptex.faces.len() {
+            return Err(format!("OpenSubdiv named ptex face {}", patch.ptex_face));
+        }
+        let bez = bezier_net(table.points(), patch);
+        if !bez.iter().all(|p| p.is_finite()) {
+            return Err("a patch has non-finite control points".into());
+        }
+        nets.push(
+            to_camera
+                .iter()
+                .map(|m| bez.map(|p| m.transform_point3(p)))
+                .collect(),
+        );
+        let [s0, s1, t0, t1] = patch.domain();
+        let corners = [(s0, t0), (s1, t0), (s0, t1), (s1, t1)];
+        let st = corners.map(|(s, t)| {
+            has_st
+                .then(|| table.eval_st(i, s, t))
+                .flatten()
+                .map_or(Vec2::new(s, t), Vec2::from_array)
+        });
+        attrs.push(Attributes::new(object, [s0, s1, t0, t1], st, flip));
+        places.push(side_places(mesh, &ptex, patch));
+    }
+    let edges = shared_edges(&places, &nets, camera, shading_rate);
+    for ((keys, attr), edges) in nets.into_iter().zip(attrs).zip(edges) {
+        out.push(Primitive::Bicubic(BicubicPatch { keys, edges, attr }));
+    }
+    debug_assert_eq!(out.len() - first, table.patches().len());
+    Ok((stats, table.warnings().to_vec()))
+}
+
+/// Control points of side `side` of a Bezier net, in the side's direction.
+fn side_points(net: &[Vec3; 16], side: usize) -> [Vec3; 4] {
+    match side {
+        0 => [net[0], net[1], net[2], net[3]],
+        1 => [net[3], net[7], net[11], net[15]],
+        2 => [net[12], net[13], net[14], net[15]],
+        _ => [net[0], net[4], net[8], net[12]],
+    }
+}
+
+/// The four shared edges of every patch: on each line, the largest intervals own a curve and
+/// every side within one refers to its sub-range.
+fn shared_edges(
+    places: &[[Place; 4]],
+    nets: &[Vec<[Vec3; 16]>],
+    camera: &Camera,
+    shading_rate: f32,
+) -> Vec<[EdgeRef; 4]> {
+    let mut lines: HashMap<Line, Vec<(usize, usize)>> = HashMap::new();
+    for (p, sides) in places.iter().enumerate() {
+        for (s, place) in sides.iter().enumerate() {
+            lines.entry(place.line).or_default().push((p, s));
+        }
+    }
+    let mut refs: Vec<[Option<EdgeRef>; 4]> = vec![Default::default(); places.len()];
+    for (_, mut sides) in lines {
+        // Longest first at each start: dyadic intervals nest, so a sweep finds the owners.
+        sides.sort_by_key(|&(p, s)| {
+            let pl = places[p][s];
+            (pl.lo, std::cmp::Reverse(pl.hi), p, s)
+        });
+        let mut owner: Option<(Place, EdgeRef)> = None;
+        for (p, s) in sides {
+            let pl = places[p][s];
+            let inside = owner.as_ref().is_some_and(|(o, _)| pl.hi <= o.hi);
+            if !inside {
+                let keys = nets[p].iter().map(|n| side_points(n, s)).collect();
+                let r = EdgeCurve::shared(3, keys, camera, shading_rate);
+                owner = Some((pl, r.clone()));
+                refs[p][s] = Some(r);
+                continue;
+            }
+            let (o, oref) = owner.as_ref().expect("inside an owner");
+            // Line parameter → the owner side's parameter.
+            let len = (o.hi - o.lo) as f32;
+            let q = |l: u32| {
+                let f = (l - o.lo) as f32 / len;
+                if o.reversed {
+                    1.0 - f
+                } else {
+                    f
+                }
+            };
+            let (from, to) = if pl.reversed {
+                (pl.hi, pl.lo)
+            } else {
+                (pl.lo, pl.hi)
+            };
+            refs[p][s] = Some(oref.sub(q(from), q(to)));
+        }
+    }
+    refs.into_iter()
+        .map(|r| r.map(|e| e.expect("every side is on a line")))
+        .collect()
+}
