@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use reyes::importers::gltf::CameraChoice;
 use reyes::importers::scene::{Output, Primitive, SceneDescription};
+use reyes::importers::subdivision::{self, Subdivision};
 use reyes::importers::{load_scene_with, LoadOptions};
 use reyes::render::{aovs_for, render, write_outputs};
 
@@ -62,6 +63,9 @@ struct AssetArgs {
     /// the reference cases count frames); default: time 0.
     #[arg(long, value_name = "F")]
     frame: Option<f32>,
+    /// Render every polygon mesh as a Catmull-Clark subdivision surface (its limit surface).
+    #[arg(long)]
+    subdivide: bool,
 }
 
 impl AssetArgs {
@@ -83,6 +87,11 @@ impl AssetArgs {
             up_z: self.up.as_deref() == Some("z"),
             scale: self.scale,
             time: self.frame.map(|f| (f - 1.0) / FRAMES_PER_SECOND),
+            subdivision: if self.subdivide {
+                Subdivision::CatmullClark
+            } else {
+                Subdivision::Auto
+            },
         })
     }
 }
@@ -295,7 +304,15 @@ fn run_render(args: RenderArgs) -> Result<(), String> {
                     case.display()
                 ));
             }
-            load_case(case)?
+            let mut desc = load_case(case)?;
+            if a.subdivide {
+                let mut warnings = Vec::new();
+                subdivision::apply(&mut desc, Subdivision::CatmullClark, &mut warnings);
+                for w in warnings {
+                    eprintln!("warning: {w}");
+                }
+            }
+            desc
         }
         None => load(args.input(), &args.asset.load_options()?)?,
     };

@@ -548,3 +548,72 @@ fn cornell_boxes_have_no_cracks() {
     ];
     check_all(&views, 5_000);
 }
+
+/// A control cage as a subdivision mesh (tags applied), framed from direction `dir`: the eye and
+/// the centre looked at. Unless `keep_all`, every face facing away from the eye is made a hole,
+/// so the rest is an open shell whose cracks show the background.
+fn open_subdivision_shell(file: &str, dir: Vec3, keep_all: bool) -> (Primitive, Vec3, Vec3) {
+    use reyes::importers::subdivision::Subdivision;
+    let path = PathBuf::from("../shared/assets/obj/opensubdiv/control_cages").join(file);
+    let options = reyes::importers::LoadOptions {
+        subdivision: Subdivision::CatmullClark,
+        ..Default::default()
+    };
+    let (scene, _) = reyes::importers::load_scene_with(&path, &options).expect("cage loads");
+    let Primitive::SubdivisionMesh(mut mesh) = scene.objects[0].primitive.clone() else {
+        panic!("{file} is not a subdivision mesh");
+    };
+    let (lo, hi) = mesh.points.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let centre = (lo + hi) * 0.5;
+    let eye = centre + dir.normalize() * (hi - lo).length() * 1.3;
+    let mut start = 0usize;
+    for (f, &c) in mesh.face_vertex_counts.iter().enumerate() {
+        let v: Vec<Vec3> = mesh.face_vertex_indices[start..start + c as usize]
+            .iter()
+            .map(|&i| mesh.points[i as usize])
+            .collect();
+        start += c as usize;
+        let mid = v.iter().copied().sum::<Vec3>() / c as f32;
+        let n = (0..v.len()).fold(Vec3::ZERO, |n, k| n + v[k].cross(v[(k + 1) % v.len()]));
+        // Holes where the face turns from the eye (keeping a margin for the limit surface,
+        // which bulges past its cage faces).
+        let away = n.normalize_or_zero().dot((eye - mid).normalize()) < 0.3;
+        if !keep_all && away && !mesh.holes.contains(&(f as u32)) {
+            mesh.holes.push(f as u32);
+        }
+    }
+    (Primitive::SubdivisionMesh(mesh), eye, centre)
+}
+
+#[test]
+fn subdivision_surfaces_have_no_cracks() {
+    // Extraordinary vertices (cube), creases and corners (cube_creases1), n-gons and triangles
+    // (pyramid), and boundaries (flap, tent): patches of every depth and end caps meet. (The
+    // open-shell trick needs convex cages; concave ones are rendered by tests/subdivision.rs.)
+    let mut views = Vec::new();
+    for (file, dir, keep_all) in [
+        ("catmark_cube.obj", Vec3::new(2.0, 1.6, 2.4), false),
+        ("catmark_cube_creases1.obj", Vec3::new(2.0, 1.6, 2.4), false),
+        ("catmark_pyramid.obj", Vec3::new(1.5, 2.0, 2.2), false),
+        ("catmark_flap.obj", Vec3::new(1.0, 0.6, 0.3), true),
+        ("catmark_tent.obj", Vec3::new(0.6, 1.0, 0.8), true),
+    ] {
+        let (shell, eye, centre) = open_subdivision_shell(file, dir, keep_all);
+        let camera = look_at(
+            Projection::Perspective { yfov_deg: 40.0 },
+            eye,
+            centre,
+            0.01,
+            100.0,
+        );
+        let o = object("shell", 0, Mat4::IDENTITY, shell);
+        views.push((
+            file,
+            white_scene(options(WIDTH, HEIGHT, 2, 1.0), camera, vec![o]),
+        ));
+    }
+    check_all(&views, 300);
+}

@@ -7,8 +7,8 @@
 //! know are accepted and reported as warnings; a field it knows with a wrong value is an error.
 //!
 //! Fields read but not rendered yet (each gives a warning from [`case_scene`]): `motion_blur`
-//! and `depth_of_field` (carried into the [`Camera`]'s shutter and lens), `subdivision:
-//! "catmullClark"` (meshes stay polygons), `bounces` above 0 (direct lighting only), and the
+//! and `depth_of_field` (carried into the [`Camera`]'s shutter and lens), `bounces` above 0
+//! (direct lighting only), and the
 //! base-colour texture of `materials: "diffuse"` (textures are not read).
 
 use crate::defaults;
@@ -16,6 +16,7 @@ use crate::scene::{
     static_samples, Camera, FilterKind, Light, Material, MaterialModel, PixelFilter, Projection,
     SceneDescription,
 };
+pub use crate::subdivision::Subdivision;
 use crate::{load_scene_with, ImportError, LoadOptions};
 use glam::{Mat4, Vec3};
 use serde::de::DeserializeOwned;
@@ -148,17 +149,6 @@ pub struct DepthOfField {
 pub struct Turntable {
     /// Frames for one full turn.
     pub frames: u32,
-}
-
-/// A case's `subdivision`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Subdivision {
-    /// `"auto"`: as the file says.
-    Auto,
-    /// `"off"`: meshes are polygons.
-    Off,
-    /// `"catmullClark"`: every mesh a Catmull-Clark cage (not supported yet).
-    CatmullClark,
 }
 
 /// A case's `filter`.
@@ -738,6 +728,7 @@ pub fn case_scene(case: &Case) -> Result<(SceneDescription, Vec<String>), Import
     let mut warnings = Vec::new();
     let options = LoadOptions {
         time: is_gltf.then_some(time),
+        subdivision: case.subdivision,
         ..LoadOptions::default()
     };
     if !is_gltf && case.frame.is_some_and(|f| f != 1.0) {
@@ -912,13 +903,6 @@ pub fn case_scene(case: &Case) -> Result<(SceneDescription, Vec<String>), Import
         }
     }
 
-    if case.subdivision == Subdivision::CatmullClark {
-        warnings.push(format!(
-            "{}: subdivision \"catmullClark\": subdivision surfaces are not supported yet; \
-             meshes render as polygons",
-            case.path.display()
-        ));
-    }
     if case.bounces > 0 {
         warnings.push(format!(
             "{}: bounces {}: this renderer lights directly only",

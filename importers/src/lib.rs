@@ -15,6 +15,7 @@ pub mod native;
 pub mod obj;
 pub mod patches;
 pub mod scene;
+pub mod subdivision;
 
 pub use error::ImportError;
 
@@ -53,6 +54,9 @@ pub struct LoadOptions {
     /// glTF: the time in seconds at which animations, skins and morph targets are evaluated
     /// (`--frame`); default 0.
     pub time: Option<f32>,
+    /// Which meshes are Catmull-Clark cages (`--subdivide`, a case's `subdivision`); default
+    /// as the file says.
+    pub subdivision: subdivision::Subdivision,
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not
@@ -93,7 +97,7 @@ pub fn load_scene_with(
                   (.bpt) or a Newell teaset index file (no extension)"
             .to_string(),
     };
-    match ext.as_deref() {
+    let loaded = match ext.as_deref() {
         Some("json") => quiet(native::read(path)),
         Some("bpt") => quiet(Ok(patches::patch_scene(patches::read_bpt(path)?, path))),
         Some("gltf" | "glb") => {
@@ -133,7 +137,11 @@ pub fn load_scene_with(
                 Err(unrecognised())
             }
         }
-    }
+    };
+    loaded.map(|(mut scene, mut warnings)| {
+        subdivision::apply(&mut scene, options.subdivision, &mut warnings);
+        (scene, warnings)
+    })
 }
 
 /// Parses native-format scene text (`"format": "reyes-scene/1"`) as if it had been read from

@@ -18,8 +18,10 @@ use glam::{Mat4, Vec3};
 
 use crate::defaults;
 use crate::scene::{
-    static_samples, Material, MaterialModel, Object, Options, Primitive, SceneDescription,
+    static_samples, InterpolateBoundary, Material, MaterialModel, Object, Options, Primitive,
+    SceneDescription,
 };
+use crate::subdivision;
 use crate::ImportError;
 
 /// How [`read_with`] places the file's geometry in the world.
@@ -56,8 +58,8 @@ pub struct SubdivisionTags {
     pub corners: Vec<(u32, f32)>,
     /// Faces that are holes (not rendered, but shaping their neighbours).
     pub holes: Vec<u32>,
-    /// OpenSubdiv's boundary interpolation rule (0 none, 1 edges only, 2 edges and corners), when
-    /// the file gives one.
+    /// The boundary interpolation rule as OpenSubdiv's files and RenderMan number it (0 none,
+    /// 1 edges and corners, 2 edges only), when the file gives one.
     pub interpolate_boundary: Option<u32>,
 }
 
@@ -178,6 +180,10 @@ pub fn read_with(
     }
     if objects.is_empty() {
         return Err(invalid(path, "file", "the file has no faces".to_string()));
+    }
+    let tags = parse_tags(&clean, path)?;
+    if tags != SubdivisionTags::default() {
+        objects = tagged_cages(objects, &tags, &file_positions(&clean), &mut warnings);
     }
 
     let options = Options::default();
@@ -686,6 +692,103 @@ fn mesh_primitive(
         normals,
         st,
     })
+}
+
+/// The positions of the `v` lines of normalised text, parsed as `tobj` parses them (unparsable
+/// ones, already reported by [`check`], are NaN and match nothing).
+fn file_positions(text: &str) -> Vec<Vec3> {
+    text.lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|rest| {
+            let mut w = rest
+                .split_whitespace()
+                .map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
+            let mut next = || w.next().unwrap_or(f32::NAN);
+            Vec3::new(next(), next(), next())
+        })
+        .collect()
+}
+
+/// The objects as Catmull-Clark cages carrying the file's subdivision tags. Tags name the
+/// file's vertices and faces; the objects' vertices are `tobj`'s (split where texture
+/// coordinates differ), so each object is welded by position ([`subdivision::cage_from_polygons`])
+/// and a tag vertex is found by its position, a tag face by counting faces through the objects.
+fn tagged_cages(
+    objects: Vec<Object>,
+    tags: &SubdivisionTags,
+    positions: &[Vec3],
+    warnings: &mut Vec<String>,
+) -> Vec<Object> {
+    let mut first_face = 0u32;
+    let mut out = Vec::with_capacity(objects.len());
+    for mut object in objects {
+        let Primitive::PolygonMesh {
+            points,
+            face_vertex_counts,
+            face_vertex_indices,
+            st,
+            ..
+        } = &object.primitive
+        else {
+            out.push(object);
+            continue;
+        };
+        let mut w = Vec::new();
+        let welded = subdivision::cage_from_polygons(
+            points,
+            face_vertex_counts,
+            face_vertex_indices,
+            st.as_deref(),
+            &mut w,
+        );
+        warnings.extend(
+            w.into_iter()
+                .map(|m| format!("object `{}`: {m}", object.name)),
+        );
+        let by_position: std::collections::HashMap<[u32; 3], u32> = points
+            .iter()
+            .zip(&welded.vertex_map)
+            .map(|(p, &v)| ((*p + Vec3::ZERO).to_array().map(f32::to_bits), v))
+            .collect();
+        let vertex = |file_index: u32| {
+            positions
+                .get(file_index as usize)
+                .and_then(|p| by_position.get(&(*p + Vec3::ZERO).to_array().map(f32::to_bits)))
+                .copied()
+        };
+        let faces = face_vertex_counts.len() as u32;
+        let mut mesh = welded.mesh;
+        mesh.creases = tags
+            .creases
+            .iter()
+            .filter_map(|&([a, b], s)| Some(([vertex(a)?, vertex(b)?], s)))
+            .collect();
+        mesh.corners = tags
+            .corners
+            .iter()
+            .filter_map(|&(v, s)| Some((vertex(v)?, s)))
+            .collect();
+        mesh.holes = tags
+            .holes
+            .iter()
+            .filter(|&&f| f >= first_face && f < first_face + faces)
+            .filter_map(|&f| welded.face_map[(f - first_face) as usize])
+            .collect();
+        if let Some(rule) = tags.interpolate_boundary {
+            mesh.interpolate_boundary = match rule {
+                0 => InterpolateBoundary::None,
+                2 => InterpolateBoundary::EdgeOnly,
+                _ => InterpolateBoundary::EdgeAndCorner,
+            };
+        }
+        first_face += faces;
+        if mesh.face_vertex_counts.is_empty() {
+            continue;
+        }
+        object.primitive = Primitive::SubdivisionMesh(mesh);
+        out.push(object);
+    }
+    out
 }
 
 /// Parses the `t` lines of normalised OBJ text.

@@ -58,6 +58,7 @@ use crate::defaults;
 use crate::scene::{Light, Object, Options, SceneDescription, TimeSample, TimeSamples};
 #[cfg(doc)]
 use crate::scene::{Material, Primitive};
+use crate::subdivision;
 use crate::ImportError;
 
 mod animation;
@@ -455,14 +456,23 @@ impl Reader<'_> {
             let mesh_name = mesh
                 .name()
                 .map_or_else(|| format!("mesh{}", mesh.index()), str::to_string);
+            let extras =
+                |e: &gltf::json::Extras| subdivision::extras_ask(e.as_deref().map(|r| r.get()));
+            let subdivide = extras(mesh.extras()) || extras(p.node.extras());
             for primitive in mesh.primitives() {
                 let location =
                     format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
-                let Some(geometry) =
+                let Some(mut geometry) =
                     self.read_primitive(&primitive, &buffers, &location, &deform)?
                 else {
                     continue;
                 };
+                if subdivide {
+                    let Some(cage) = subdivision::to_cage(geometry, &mut self.warnings) else {
+                        continue;
+                    };
+                    geometry = cage;
+                }
                 let material = primitive.material().index().map(|index| {
                     *material_map.entry(index).or_insert_with(|| {
                         materials.push(convert_material(&primitive.material(), &mut texture_kinds));
