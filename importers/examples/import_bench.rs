@@ -44,6 +44,7 @@ fn main() -> Result<(), String> {
                     Primitive::BicubicPatches { points, .. } => (points.len() / 16, points.len()),
                     Primitive::BilinearPatches { points } => (points.len() / 4, points.len()),
                     Primitive::BicubicPatchMesh { points, .. } => (0, points.len()),
+                    Primitive::SubdivisionMesh(m) => (m.face_vertex_counts.len(), m.points.len()),
                 };
                 (o + 1, f + faces, p + points)
             });

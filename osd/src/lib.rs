@@ -279,7 +279,7 @@ fn describe(cage: &Cage) -> Result<(Descriptor, Vec<String>), String> {
         if a as usize >= n || b as usize >= n {
             return Err(format!("crease ({a}, {b}): vertex index out of range"));
         }
-        if !(s.is_finite() || s == f32::INFINITY) || s < 0.0 || s.is_nan() {
+        if s.is_nan() || s < 0.0 {
             return Err(format!("crease ({a}, {b}): sharpness {s} is not ≥ 0"));
         }
         if !edges.contains_key(&(a.min(b), a.max(b))) {

@@ -229,8 +229,11 @@ fn cage<'a>(
     }
 }
 
+/// Face-varying st: the values and one index into them per face-vertex.
+type StTable = (Vec<[f32; 2]>, Vec<u32>);
+
 /// The face-varying st table of the mesh (per-vertex st made face-varying), if it has st.
-fn face_varying_st(mesh: &SubdivisionMesh) -> Result<Option<(Vec<[f32; 2]>, Vec<u32>)>, String> {
+fn face_varying_st(mesh: &SubdivisionMesh) -> Result<Option<StTable>, String> {
     let Some(st) = &mesh.st else {
         return Ok(None);
     };
