@@ -181,9 +181,13 @@ pub fn read_with(
     if objects.is_empty() {
         return Err(invalid(path, "file", "the file has no faces".to_string()));
     }
-    let tags = parse_tags(&clean, path)?;
-    if tags != SubdivisionTags::default() {
-        objects = tagged_cages(objects, &tags, &file_positions(&clean), &mut warnings);
+    // Subdivision tags make the meshes cages; tags that cannot be read leave them polygons.
+    match parse_tags(&clean, path) {
+        Ok(tags) if tags != SubdivisionTags::default() => {
+            objects = tagged_cages(objects, &tags, &file_positions(&clean), &mut warnings);
+        }
+        Ok(_) => {}
+        Err(e) => warnings.push(format!("{e}; the subdivision tags are ignored")),
     }
 
     let options = Options::default();

@@ -207,8 +207,11 @@ fn example_specifics() {
     assert_eq!(subdiv.subdivision, Subdivision::CatmullClark);
     assert_eq!(subdiv.materials, CaseMaterials::Diffuse);
     if subdiv.scene.is_file() {
-        let (_, warnings) = case_scene(&subdiv).unwrap();
-        assert!(warnings.iter().any(|w| w.contains("catmullClark")));
+        let (scene, _) = case_scene(&subdiv).unwrap();
+        assert!(scene.objects.iter().all(|o| matches!(
+            o.primitive,
+            reyes_importers::scene::Primitive::SubdivisionMesh(_)
+        )));
     }
 
     let duck = read("duck-key-light.json");

@@ -18,15 +18,24 @@ fn face_counts(scene: &SceneDescription) -> (usize, [usize; 3]) {
     let mut faces = 0;
     let mut hist = [0; 3];
     for object in &scene.objects {
-        let Primitive::PolygonMesh {
-            points,
-            face_vertex_counts,
-            face_vertex_indices,
-            normals,
-            st,
-        } = &object.primitive
-        else {
-            panic!("{} is not a polygon mesh", object.name);
+        // Files with subdivision tags become cages (welded, st face-varying).
+        let (points, face_vertex_counts, face_vertex_indices, normals, st) = match &object.primitive
+        {
+            Primitive::PolygonMesh {
+                points,
+                face_vertex_counts,
+                face_vertex_indices,
+                normals,
+                st,
+            } => (points, face_vertex_counts, face_vertex_indices, normals, st),
+            Primitive::SubdivisionMesh(m) => (
+                &m.points,
+                &m.face_vertex_counts,
+                &m.face_vertex_indices,
+                &None,
+                &None,
+            ),
+            _ => panic!("{} is not a mesh", object.name),
         };
         let total: u32 = face_vertex_counts.iter().sum();
         assert_eq!(total as usize, face_vertex_indices.len());
@@ -490,7 +499,7 @@ fn malformed_tags_are_errors() {
             message.contains(name) && message.contains("line 6"),
             "{message}"
         );
-        // The geometry reader ignores the tags.
+        // The geometry reader warns and keeps the polygons.
         obj::read(&path).unwrap();
     }
 }
