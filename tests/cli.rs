@@ -90,11 +90,14 @@ fn render_help_lists_every_flag() {
     let out = reyes(&["render", "--help"]);
     assert!(out.status.success(), "reyes render --help failed");
     let help = text(&out.stdout);
-    for flag in
-        RENDER_FLAGS
-            .iter()
-            .chain(&["--output", "--max-grid-size", "--half", "--quiet", "-q"])
-    {
+    for flag in RENDER_FLAGS.iter().chain(&[
+        "--output",
+        "--max-grid-size",
+        "--half",
+        "--quiet",
+        "-q",
+        "--subdivide",
+    ]) {
         assert!(
             help.contains(flag),
             "reyes render --help does not list `{flag}`:\n{help}"
@@ -250,6 +253,34 @@ fn read_alpha_and_depth(path: &Path) -> (Vec<f32>, Vec<f32>) {
             .collect()
     };
     (channel("A"), channel("Z"))
+}
+
+#[test]
+fn subdivide_turns_polygon_meshes_into_subdivision_surfaces() {
+    let cube = "../shared/assets/obj/opensubdiv/control_cages/catmark_cube.obj";
+    let plain = text(&reyes(&["info", cube]).stdout);
+    assert!(plain.contains("polygon mesh"), "{plain}");
+    let info = reyes(&["info", cube, "--subdivide"]);
+    assert!(info.status.success(), "{}", text(&info.stderr));
+    let info = text(&info.stdout);
+    assert!(
+        info.contains("subdivision mesh (6 faces, 8 points)"),
+        "{info}"
+    );
+    let dir = tempdir();
+    let png = dir.path().join("cube.png");
+    let out = reyes(&[
+        "render",
+        cube,
+        "--subdivide",
+        "--res",
+        "64x48",
+        "-o",
+        path_str(&png),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stats = text(&out.stdout);
+    assert!(stats.contains("subdiv patches"), "{stats}");
 }
 
 #[test]
