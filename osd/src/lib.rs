@@ -114,7 +114,12 @@ pub struct Patch {
 impl Patch {
     /// The patch's square in its ptex face's (s, t) domain: `[s0, s1, t0, t1]`.
     pub fn domain(&self) -> [f32; 4] {
-        let frac = 1.0 / (1u32 << (self.depth - u32::from(self.non_quad_root))) as f32;
+        let frac = 1.0
+            / (1u32
+                << self
+                    .depth
+                    .saturating_sub(u32::from(self.non_quad_root))
+                    .min(15)) as f32;
         [
             self.u as f32 * frac,
             (self.u + 1) as f32 * frac,
