@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 use reyes::importers::scene::{Primitive, SubdivisionMesh};
 use reyes::importers::subdivision::Subdivision;
 use reyes::importers::{load_scene_with, LoadOptions};
@@ -369,5 +369,4 @@ fn bad_cages_are_errors_not_panics() {
     };
     let table = patch_table(&fan).expect("non-manifold cages are handled");
     assert!(table.warnings().iter().any(|w| w.contains("non-manifold")));
-    let _ = Mat4::IDENTITY;
 }
