@@ -8,7 +8,8 @@
 //!    interface: bound, split, dice.
 //! 3. [`dicing`] decides split-or-dice from projected size against the shading rate (kept apart
 //!    from doing it) and holds the structure-of-arrays [`dicing::Grid`].
-//! 4. [`shading`] displaces and shades grids per vertex.
+//! 4. [`shading`] displaces and shades grids per vertex; lights trace shadow rays through
+//!    [`raytrace`], a BVH over the scene tessellated once per frame.
 //! 5. [`hiding`] point-samples micropolygons at stratified (x, y, time, lens) samples.
 //! 6. [`buckets`] sorts primitives into screen buckets and renders them in parallel, handing the
 //!    pieces of split primitives and diced grids on to the later buckets they touch.
@@ -22,6 +23,7 @@ pub mod film;
 pub mod hiding;
 pub mod math;
 pub mod primitives;
+pub mod raytrace;
 pub mod render;
 pub mod scene;
 pub mod shading;

@@ -32,6 +32,14 @@ pub struct Stats {
     pub displacement_bound_exceeded: u64,
     /// Buckets rendered.
     pub buckets: u64,
+    /// Shadow rays traced (one per shadowed light sample).
+    pub shadow_rays: u64,
+    /// Triangles in the shadow-ray BVH (0 when no light casts shadows).
+    pub bvh_triangles: u64,
+    /// Bytes held by the shadow-ray BVH.
+    pub bvh_bytes: usize,
+    /// Time tessellating the scene and building the shadow-ray BVH (before the buckets).
+    pub bvh_build_time: Duration,
     /// Pixels covered by surfaces (the frame's summed alpha).
     pub covered_pixels: f64,
     /// Time spent deciding and splitting (summed over threads).
@@ -76,6 +84,7 @@ impl Stats {
         self.micropolygon_visits += o.micropolygon_visits;
         self.displacement_bound_exceeded += o.displacement_bound_exceeded;
         self.buckets += o.buckets;
+        self.shadow_rays += o.shadow_rays;
         self.split_time += o.split_time;
         self.dice_time += o.dice_time;
         self.shade_time += o.shade_time;
@@ -156,6 +165,17 @@ impl fmt::Display for Stats {
             self.micropolygons as f64 / self.covered_pixels.max(1.0)
         )?;
         writeln!(f, "buckets         {:>12}", self.buckets)?;
+        if self.bvh_triangles > 0 {
+            writeln!(
+                f,
+                "shadows         {:>12}   rays ({:.2} per micropolygon); BVH {} triangles, {:.2} MiB, built in {:.1} ms",
+                self.shadow_rays,
+                self.shadow_rays as f64 / (self.micropolygons.max(1)) as f64,
+                self.bvh_triangles,
+                self.bvh_bytes as f64 / (1 << 20) as f64,
+                ms(self.bvh_build_time)
+            )?;
+        }
         writeln!(
             f,
             "time            setup {:.1} ms, render {:.1} ms wall; per stage (thread time): split {:.1}, dice {:.1}, shade {:.1}, hide {:.1}, filter {:.1} ms",

@@ -504,6 +504,8 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
                     position: vec3(l.position, path, &format!("{loc}.position"))?,
                     power_w: non_negative(l.power_w, path, &format!("{loc}.power_w"))?,
                     color: vec3(l.color, path, &format!("{loc}.color"))?,
+                    radius: 0.0,
+                    shadows: true,
                 }
             }
             Some("distant") => {
@@ -513,6 +515,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
                     direction: direction(l.direction, path, &format!("{loc}.direction"))?,
                     irradiance: non_negative(l.irradiance, path, &format!("{loc}.irradiance"))?,
                     color: vec3(l.color, path, &format!("{loc}.color"))?,
+                    shadows: true,
                 }
             }
             Some("spot") => {
@@ -539,6 +542,8 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
                     outer_deg: outer,
                     inner_deg: inner,
                     color: vec3(l.color, path, &format!("{loc}.color"))?,
+                    radius: 0.0,
+                    shadows: true,
                 }
             }
             Some(other) => {
@@ -873,7 +878,7 @@ pub fn case_scene(case: &Case) -> Result<(SceneDescription, Vec<String>), Import
     if !case.file_lights || lights_are_made_up {
         scene.lights.clear();
     }
-    scene.lights.extend(case.lights.iter().copied());
+    scene.lights.extend(case.lights.iter().cloned());
 
     if case.materials == CaseMaterials::Diffuse {
         for material in &mut scene.materials {

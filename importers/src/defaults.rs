@@ -91,11 +91,13 @@ pub fn default_lights() -> Vec<Light> {
             direction: Vec3::new(-0.5, -1.0, -0.6).normalize(),
             irradiance: 3.0,
             color: Vec3::ONE,
+            shadows: true,
         },
         Light::Distant {
             direction: Vec3::new(0.6, -0.3, 0.7).normalize(),
             irradiance: 0.5,
             color: Vec3::ONE,
+            shadows: true,
         },
     ]
 }

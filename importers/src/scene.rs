@@ -47,6 +47,9 @@ pub struct Options {
     pub background: [f32; 3],
     /// Seed of the sample pattern; the same seed gives the same image.
     pub seed: u32,
+    /// Samples per shading point of each area (sphere, rect, disk) and dome light, stratified
+    /// (Cycles' per-light samples of its branched path tracing).
+    pub light_samples: u32,
     /// Images to write when the render ends.
     pub outputs: Vec<Output>,
 }
@@ -66,6 +69,7 @@ impl Default for Options {
             shading_interpolation: ShadingInterpolation::Smooth,
             background: [0.0; 3],
             seed: 0,
+            light_samples: 16,
             outputs: Vec::new(),
         }
     }
@@ -182,11 +186,14 @@ pub enum Projection {
     },
 }
 
-/// A light source. Units follow Blender so the same scene is equally bright in both.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A light source. Units follow Blender (and Cycles' conversions of them) so the same scene is
+/// equally bright in both. Every light has `shadows`: whether its light is blocked by the scene
+/// (ray-traced shadows).
+#[derive(Debug, Clone, PartialEq)]
 pub enum Light {
     /// Light from a point, emitting `power_w` watts evenly: radiant intensity `power_w / 4π`
-    /// W/sr.
+    /// W/sr. With `radius` > 0 it is a sphere of that radius (Blender's point radius, USD's
+    /// SphereLight), of the same power and soft shadows.
     Point {
         /// Position in world space.
         position: Vec3,
@@ -194,6 +201,10 @@ pub enum Light {
         power_w: f32,
         /// Linear RGB tint.
         color: Vec3,
+        /// Radius of the emitting sphere in metres (0: a point).
+        radius: f32,
+        /// Whether the scene casts shadows from it.
+        shadows: bool,
     },
     /// A point light masked by a cone with a smooth falloff between the inner and outer angles.
     Spot {
@@ -209,6 +220,10 @@ pub enum Light {
         inner_deg: f32,
         /// Linear RGB tint.
         color: Vec3,
+        /// Radius of the emitting sphere in metres (0: a point).
+        radius: f32,
+        /// Whether the scene casts shadows from it.
+        shadows: bool,
     },
     /// Parallel light, like the sun.
     Distant {
@@ -218,6 +233,53 @@ pub enum Light {
         irradiance: f32,
         /// Linear RGB tint.
         color: Vec3,
+        /// Whether the scene casts shadows from it.
+        shadows: bool,
+    },
+    /// A rectangle of `width` × `height` in the XY plane of `transform`, centred at its origin,
+    /// emitting `power_w` watts towards its −Z as Blender's square/rectangle area light: radiance
+    /// `power_w / (4 · area)` (Cycles' convention).
+    Rect {
+        /// Light-to-world transform.
+        transform: Mat4,
+        /// Extent along the light's X, in metres.
+        width: f32,
+        /// Extent along the light's Y, in metres.
+        height: f32,
+        /// Blender power in watts.
+        power_w: f32,
+        /// Linear RGB tint.
+        color: Vec3,
+        /// Whether the scene casts shadows from it.
+        shadows: bool,
+    },
+    /// A disk of `radius` in the XY plane of `transform`, emitting towards its −Z as Blender's
+    /// disk area light: radiance `power_w / (4 · π radius²)`.
+    Disk {
+        /// Light-to-world transform.
+        transform: Mat4,
+        /// Radius in metres.
+        radius: f32,
+        /// Blender power in watts.
+        power_w: f32,
+        /// Linear RGB tint.
+        color: Vec3,
+        /// Whether the scene casts shadows from it.
+        shadows: bool,
+    },
+    /// Light from every direction, as Blender's world background: radiance `color × strength`,
+    /// times the lat-long `texture` when there is one.
+    Dome {
+        /// Linear RGB radiance before `strength`.
+        color: Vec3,
+        /// Multiplies `color` (Blender's background strength).
+        strength: f32,
+        /// A lat-long (equirectangular) image, as an absolute path.
+        texture: Option<std::path::PathBuf>,
+        /// Rotation of the dome: dome-to-world.
+        transform: Mat4,
+        /// Whether the scene occludes it (ambient occlusion).
+        shadows: bool,
     },
 }
 

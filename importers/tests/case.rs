@@ -134,6 +134,7 @@ fn every_example_case_reads_and_applies() {
                         position,
                         power_w,
                         color,
+                        ..
                     },
                 ) => {
                     assert_eq!(*position, v3(&want["position"]));
@@ -146,6 +147,7 @@ fn every_example_case_reads_and_applies() {
                         direction,
                         irradiance,
                         color,
+                        ..
                     },
                 ) => {
                     assert!(close(*direction, v3(&want["direction"]).normalize(), 1e-6));
@@ -376,6 +378,8 @@ fn filter_box_and_lights_and_file_lights() {
             outer_deg: 30.0,
             inner_deg: 20.0,
             color: Vec3::new(1.0, 0.5, 0.25),
+            radius: 0.0,
+            shadows: true,
         }]
     );
 

@@ -370,7 +370,7 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
         glam::Quat::from_xyzw(-0.139_590_8, -0.659_006_4, -0.126_327_9, 0.728_193_8).normalize();
     let down = q * Vec3::NEG_Z;
     let watts = |cd: f32| cd * 4.0 * PI / 683.0;
-    match scene.lights[0] {
+    match scene.lights[0].clone() {
         Light::Spot {
             position,
             direction,
@@ -378,7 +378,12 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
             outer_deg,
             inner_deg,
             color,
+            radius,
+            shadows,
         } => {
+            // Punctual: no radius, and shadows as Blender's importer leaves them (on).
+            assert_eq!(radius, 0.0);
+            assert!(shadows);
             assert!(close3(position, Vec3::ZERO));
             assert!(close3(direction, down), "{direction} {down}");
             assert!(close(power_w, watts(3.0)));
@@ -389,12 +394,14 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
         }
         other => panic!("{other:?}"),
     }
-    match scene.lights[1] {
+    match scene.lights[1].clone() {
         Light::Distant {
             direction,
             irradiance,
             color,
+            shadows,
         } => {
+            assert!(shadows);
             assert!(close3(direction, down));
             // No intensity: 1 lux.
             assert!(close(irradiance, 1.0 / 683.0));
@@ -402,7 +409,7 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
         }
         other => panic!("{other:?}"),
     }
-    match scene.lights[2] {
+    match scene.lights[2].clone() {
         Light::Spot {
             power_w,
             outer_deg,
@@ -418,12 +425,15 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
         }
         other => panic!("{other:?}"),
     }
-    match scene.lights[3] {
+    match scene.lights[3].clone() {
         Light::Point {
             position,
             power_w,
             color,
+            radius,
+            ..
         } => {
+            assert_eq!(radius, 0.0);
             assert!(close3(position, Vec3::ZERO));
             assert!(close(power_w, watts(5.0)));
             assert!(close(power_w, 0.091_991_6));

@@ -82,7 +82,9 @@ fn defaults_when_fields_are_absent() {
             power_w: 100.0,
             outer_deg: 30.0,
             inner_deg: 25.5,
-            color: Vec3::ONE
+            color: Vec3::ONE,
+            radius: 0.0,
+            shadows: true,
         }
     );
     assert!(matches!(s.lights[1], Light::Distant { irradiance, .. } if irradiance == 1.0));

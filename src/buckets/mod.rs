@@ -24,7 +24,9 @@ use crate::film::{Filter, FilterTaps, Frame};
 use crate::hiding::pattern::SamplePattern;
 use crate::hiding::ShadedGrid;
 use crate::primitives::Primitive;
+use crate::raytrace::Occluders;
 use crate::scene::Scene;
+use crate::shading::Light;
 use crate::stats::Stats;
 
 /// Which extra channels the render produces per pixel.
@@ -102,6 +104,8 @@ impl Queue {
 /// Everything the buckets share: read-only scene data and the queues.
 struct Shared<'a> {
     scene: &'a Scene,
+    /// The scene's lights, shadowed by this frame's occluders.
+    lights: Vec<Light>,
     layout: BucketLayout,
     dice: DiceSettings,
     pattern: SamplePattern,
@@ -137,8 +141,14 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
     );
     let pattern = SamplePattern::new(o.pixel_samples, o.seed);
     let taps = FilterTaps::new(&filter, &pattern);
+    let mut stats = Stats {
+        primitives: scene.primitives.len() as u64,
+        ..Stats::default()
+    };
+    let lights = shadowed_lights(scene, &mut stats);
     let shared = Shared {
         scene,
+        lights,
         layout,
         dice: DiceSettings {
             shading_rate: o.shading_rate,
@@ -151,10 +161,6 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
         aovs,
         queues: (0..layout.count()).map(|_| Mutex::default()).collect(),
         memory: Memory::default(),
-    };
-    let mut stats = Stats {
-        primitives: scene.primitives.len() as u64,
-        ..Stats::default()
     };
     for (i, p) in scene.primitives.iter().enumerate() {
         match worker::first_bucket(&shared, p, 0, 0) {
@@ -192,6 +198,23 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
     stats.peak_grid_bytes = shared.memory.peak_grid_bytes.load(Ordering::Relaxed);
     stats.peak_queued_primitives = shared.memory.peak_queued.load(Ordering::Relaxed);
     (frame.into_inner().expect("frame lock"), stats)
+}
+
+/// The scene's lights, those with shadows sharing one BVH of the scene built here (once per
+/// frame, before any bucket runs), with its figures in `stats`.
+fn shadowed_lights(scene: &Scene, stats: &mut Stats) -> Vec<Light> {
+    if !scene.lights.iter().any(Light::casts_shadows) {
+        return scene.lights.clone();
+    }
+    let occluders = Arc::new(Occluders::build(scene));
+    stats.bvh_triangles = occluders.triangles() as u64;
+    stats.bvh_bytes = occluders.bytes();
+    stats.bvh_build_time = occluders.build_time;
+    scene
+        .lights
+        .iter()
+        .map(|l| l.clone().with_occluders(&occluders))
+        .collect()
 }
 
 /// Runs bucket `b`, then starts the buckets right of and below it once all they wait on is done.

@@ -12,6 +12,7 @@ use crate::film::{resolve, Frame};
 use crate::hiding::{Interpolation, SampleBuffer, ShadedGrid};
 use crate::math::Rect;
 use crate::primitives::Primitive;
+use crate::raytrace::take_shadow_rays;
 use crate::shading::{displace, shade_grid};
 use crate::stats::Stats;
 
@@ -171,7 +172,8 @@ fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
         }
     }
     let orthographic = scene.camera.is_orthographic();
-    let color = shade_grid(&grid, &object.material, &scene.lights, orthographic);
+    let color = shade_grid(&grid, &object.material, &shared.lights, orthographic);
+    stats.shadow_rays += take_shadow_rays();
     let raster: Vec<Vec3> = grid.p.iter().map(|&p| scene.camera.project(p)).collect();
     let bound = raster
         .iter()

@@ -26,6 +26,8 @@ pub struct RenderObject {
     pub material: Material,
     /// Its displacement shader, run on every grid before surface shading.
     pub displacement: Option<Arc<dyn Displacement>>,
+    /// Its material's opacity per channel (1 opaque): how much it blocks shadow rays.
+    pub opacity: glam::Vec3,
 }
 
 /// A scene ready for the buckets.
@@ -65,8 +67,16 @@ impl Scene {
         let lights = desc
             .lights
             .iter()
-            .map(|l| Light::new(l, &camera.world_to_camera))
-            .collect();
+            .enumerate()
+            .map(|(i, l)| {
+                Light::new(l, &camera.world_to_camera)
+                    .map(|l| l.with_samples(options.light_samples))
+                    .map_err(|message| SceneError {
+                        object: format!("lights[{i}]"),
+                        message,
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let default = MaterialDesc::default_surface();
         let mut objects = Vec::with_capacity(desc.objects.len());
         let mut primitives = Vec::new();
@@ -83,6 +93,7 @@ impl Scene {
                 name: obj.name.clone(),
                 material: material.model,
                 displacement: None,
+                opacity: material.opacity,
             });
             geometry::primitives(
                 obj,

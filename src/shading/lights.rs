@@ -1,169 +1,475 @@
-//! Lights in camera space, in the units of the scene description (Blender's).
+//! Lights in camera space, in the units of the scene description (Blender's, converted as
+//! Cycles converts them), with their shadows.
+//!
+//! Interface: [`Light::illuminate`] gives, for a shading point and its normal, the directions
+//! light arrives from and the irradiance each delivers (already shadowed): one sample for point,
+//! spot and distant lights, `light_samples` stratified samples for sphere, rect, disk and dome
+//! lights. Shadows are ray traced against the frame's [`Occluders`] when the light has them
+//! ([`Light::with_occluders`]), so materials never see how shadows are computed.
 
 use std::f32::consts::PI;
+use std::sync::Arc;
 
-use glam::{Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 use reyes_importers::scene as desc;
 
-/// A light moved to camera space, ready to illuminate points.
-#[derive(Debug, Clone, Copy)]
-pub enum Light {
-    /// Radiant intensity `intensity` (W/sr per channel) from `position`.
+use super::area_lights::{sample_sphere, LightSample, Planar};
+use super::dome::{Dome, LatLong};
+use crate::raytrace::Occluders;
+
+/// Samples per shading vertex of area and dome lights when the options give none.
+pub const DEFAULT_LIGHT_SAMPLES: u32 = 16;
+
+/// What emits, in camera space.
+#[derive(Debug, Clone)]
+enum Emitter {
+    /// Radiant intensity `intensity` (W/sr per channel) from `position`, optionally a sphere of
+    /// `radius`, optionally masked by a spot cone.
     Point {
-        /// Camera-space position.
         position: Vec3,
-        /// Radiant intensity: power / 4π, times colour.
         intensity: Vec3,
-    },
-    /// A point light masked by a cone.
-    Spot {
-        /// Camera-space position.
-        position: Vec3,
-        /// Unit direction the cone points.
-        axis: Vec3,
-        /// Radiant intensity on the axis.
-        intensity: Vec3,
-        /// Cosine of the outer half-angle (zero light beyond).
-        cos_outer: f32,
-        /// Cosine of the inner half-angle (full light within).
-        cos_inner: f32,
+        radius: f32,
+        cone: Option<Cone>,
     },
     /// Parallel light.
-    Distant {
-        /// Unit direction towards the light.
-        to_light: Vec3,
-        /// Irradiance on a surface facing the light, times colour.
-        irradiance: Vec3,
-    },
+    Distant { to_light: Vec3, irradiance: Vec3 },
+    /// A rectangle or disk.
+    Planar(Planar),
+    /// Light from every direction.
+    Dome(Dome),
+}
+
+/// A spot light's cone.
+#[derive(Debug, Clone, Copy)]
+struct Cone {
+    /// Unit direction the cone points.
+    axis: Vec3,
+    /// Cosine of the outer half-angle (zero light beyond).
+    cos_outer: f32,
+    /// Cosine of the inner half-angle (full light within).
+    cos_inner: f32,
+}
+
+impl Cone {
+    /// The cone's smooth mask for light leaving along unit `dir`.
+    fn mask(&self, dir: Vec3) -> f32 {
+        let cos = dir.dot(self.axis);
+        if cos <= self.cos_outer {
+            0.0
+        } else if cos >= self.cos_inner {
+            1.0
+        } else {
+            let x = (cos - self.cos_outer) / (self.cos_inner - self.cos_outer);
+            x * x * (3.0 - 2.0 * x)
+        }
+    }
+}
+
+/// A light moved to camera space, ready to illuminate points.
+#[derive(Debug, Clone)]
+pub struct Light {
+    emitter: Emitter,
+    /// Samples per shading point (1 for lights without extent).
+    samples: u32,
+    /// What casts shadows from it, when it has shadows.
+    occluders: Option<Arc<Occluders>>,
+    /// Whether the description asks for shadows.
+    shadows: bool,
+    /// Decorrelates the sample patterns of different lights.
+    salt: u32,
 }
 
 impl Light {
-    /// Moves a described light into camera space.
-    pub fn new(light: &desc::Light, world_to_camera: &Mat4) -> Light {
+    /// Moves a described light into camera space (reading a dome's image), with
+    /// [`DEFAULT_LIGHT_SAMPLES`] samples and no shadows until [`Light::with_occluders`].
+    pub fn new(light: &desc::Light, world_to_camera: &Mat4) -> Result<Light, String> {
         let point = |p: Vec3| world_to_camera.transform_point3(p);
         let dir = |d: Vec3| world_to_camera.transform_vector3(d).normalize_or_zero();
-        match *light {
-            desc::Light::Point {
+        let power_intensity = |power_w: f32, color: Vec3| color * (power_w / (4.0 * PI));
+        let (emitter, shadows) = match light {
+            &desc::Light::Point {
                 position,
                 power_w,
                 color,
-            } => Light::Point {
-                position: point(position),
-                intensity: color * (power_w / (4.0 * PI)),
-            },
-            desc::Light::Spot {
+                radius,
+                shadows,
+            } => (
+                Emitter::Point {
+                    position: point(position),
+                    intensity: power_intensity(power_w, color),
+                    radius,
+                    cone: None,
+                },
+                shadows,
+            ),
+            &desc::Light::Spot {
                 position,
                 direction,
                 power_w,
                 outer_deg,
                 inner_deg,
                 color,
-            } => Light::Spot {
-                position: point(position),
-                axis: dir(direction),
-                intensity: color * (power_w / (4.0 * PI)),
-                cos_outer: outer_deg.to_radians().cos(),
-                cos_inner: inner_deg.min(outer_deg).to_radians().cos(),
-            },
-            desc::Light::Distant {
+                radius,
+                shadows,
+            } => (
+                Emitter::Point {
+                    position: point(position),
+                    intensity: power_intensity(power_w, color),
+                    radius,
+                    cone: Some(Cone {
+                        axis: dir(direction),
+                        cos_outer: outer_deg.to_radians().cos(),
+                        cos_inner: inner_deg.min(outer_deg).to_radians().cos(),
+                    }),
+                },
+                shadows,
+            ),
+            &desc::Light::Distant {
                 direction,
                 irradiance,
                 color,
-            } => Light::Distant {
-                to_light: -dir(direction),
-                irradiance: color * irradiance,
-            },
+                shadows,
+            } => (
+                Emitter::Distant {
+                    to_light: -dir(direction),
+                    irradiance: color * irradiance,
+                },
+                shadows,
+            ),
+            &desc::Light::Rect {
+                transform,
+                width,
+                height,
+                power_w,
+                color,
+                shadows,
+            } => (
+                planar(
+                    world_to_camera,
+                    transform,
+                    width / 2.0,
+                    height / 2.0,
+                    false,
+                    color * power_w,
+                ),
+                shadows,
+            ),
+            &desc::Light::Disk {
+                transform,
+                radius,
+                power_w,
+                color,
+                shadows,
+            } => (
+                planar(
+                    world_to_camera,
+                    transform,
+                    radius,
+                    radius,
+                    true,
+                    color * power_w,
+                ),
+                shadows,
+            ),
+            desc::Light::Dome {
+                color,
+                strength,
+                texture,
+                transform,
+                shadows,
+            } => {
+                let map = match texture {
+                    None => None,
+                    Some(path) => Some(Arc::new(LatLong::read(path)?)),
+                };
+                let camera_to_world = Mat3::from_mat4(world_to_camera.inverse());
+                let world_to_dome = Mat3::from_mat4(*transform).inverse();
+                (
+                    Emitter::Dome(Dome {
+                        radiance: *color * *strength,
+                        map,
+                        camera_to_dome: world_to_dome * camera_to_world,
+                    }),
+                    *shadows,
+                )
+            }
+        };
+        let salt = hash(
+            format!("{light:?}")
+                .bytes()
+                .fold(0u32, |h, b| h.rotate_left(5) ^ u32::from(b)),
+        );
+        Ok(Light {
+            emitter,
+            samples: DEFAULT_LIGHT_SAMPLES,
+            occluders: None,
+            shadows,
+            salt,
+        })
+    }
+
+    /// The light taking `samples` (≥ 1) samples per shading point when it has extent.
+    pub fn with_samples(mut self, samples: u32) -> Light {
+        self.samples = samples.max(1);
+        self
+    }
+
+    /// The light shadowed by `occluders` (unless its description turns shadows off).
+    pub fn with_occluders(mut self, occluders: &Arc<Occluders>) -> Light {
+        if self.shadows {
+            self.occluders = Some(occluders.clone());
+        }
+        self
+    }
+
+    /// Whether the light asks for shadows.
+    pub fn casts_shadows(&self) -> bool {
+        self.shadows
+    }
+
+    /// Samples taken per shading point.
+    fn sample_count(&self) -> u32 {
+        match &self.emitter {
+            Emitter::Point { radius, .. } if *radius > 0.0 => self.samples,
+            Emitter::Point { .. } | Emitter::Distant { .. } => 1,
+            Emitter::Planar(_) | Emitter::Dome(_) => self.samples,
         }
     }
 
-    /// Unit direction from `p` towards the light and the irradiance it delivers at `p` on a
-    /// surface facing it (no cosine term), or `None` where it delivers nothing.
+    /// The light arriving at `p`, whose unit normal facing the viewer is `n`: for each sample,
+    /// the unit direction towards the light and the irradiance it delivers on a surface facing
+    /// it (no cosine term; shadowed; divided by the number of samples). Directions below the
+    /// horizon of `n` are not given: they light nothing, and skipping them saves shadow rays.
     #[inline]
-    pub fn illuminate(&self, p: Vec3) -> Option<(Vec3, Vec3)> {
-        match *self {
-            Light::Point {
-                position,
-                intensity,
-            } => {
-                let d = position - p;
-                let d2 = d.length_squared();
-                (d2 > 0.0).then(|| (d / d2.sqrt(), intensity / d2))
+    pub fn illuminate(&self, p: Vec3, n: Vec3) -> impl Iterator<Item = (Vec3, Vec3)> + '_ {
+        let count = self.sample_count();
+        let weight = 1.0 / count as f32;
+        // One random shift per point and light of a stratified pattern (Cranley-Patterson).
+        let seed = hash(p.x.to_bits() ^ hash(p.y.to_bits() ^ hash(p.z.to_bits() ^ self.salt)));
+        let shift = Vec2::new(unit(seed), unit(hash(seed)));
+        (0..count).filter_map(move |k| {
+            let u = Vec2::new(
+                ((k as f32 + 0.5) * weight + shift.x).fract(),
+                (radical_inverse(k) + shift.y).fract(),
+            );
+            let s = self.sample(p, n, u)?;
+            if s.l.dot(n) <= 0.0 {
+                return None;
             }
-            Light::Spot {
+            let mut e = s.e * weight;
+            if let Some(occ) = &self.occluders {
+                let origin = occ.shadow_origin(p, n);
+                // Stop short of the light's own surface.
+                let t_max = (s.distance - (origin - p).length()) * (1.0 - 1e-4);
+                e *= occ.transmission(origin, s.l, t_max);
+            }
+            (e.max_element() > 0.0).then_some((s.l, e))
+        })
+    }
+
+    /// One unshadowed sample for `u` in [0, 1)².
+    #[inline]
+    fn sample(&self, p: Vec3, n: Vec3, u: Vec2) -> Option<LightSample> {
+        match &self.emitter {
+            &Emitter::Point {
                 position,
-                axis,
                 intensity,
-                cos_outer,
-                cos_inner,
+                radius,
+                cone,
             } => {
                 let d = position - p;
                 let d2 = d.length_squared();
                 if d2 <= 0.0 {
                     return None;
                 }
-                let l = d / d2.sqrt();
-                let cos = -l.dot(axis);
-                if cos <= cos_outer {
+                let mask = match cone {
+                    Some(c) => c.mask(-d / d2.sqrt()),
+                    None => 1.0,
+                };
+                if mask <= 0.0 {
                     return None;
                 }
-                let mask = if cos >= cos_inner {
-                    1.0
+                if radius > 0.0 {
+                    // Radiance of a sphere whose radiant intensity is `intensity`.
+                    let radiance = intensity * (mask / (PI * radius * radius));
+                    sample_sphere(position, radius, radiance, p, u)
                 } else {
-                    let x = (cos - cos_outer) / (cos_inner - cos_outer);
-                    x * x * (3.0 - 2.0 * x)
-                };
-                Some((l, intensity * (mask / d2)))
+                    let distance = d2.sqrt();
+                    Some(LightSample {
+                        l: d / distance,
+                        e: intensity * (mask / d2),
+                        distance,
+                    })
+                }
             }
-            Light::Distant {
+            &Emitter::Distant {
                 to_light,
                 irradiance,
-            } => Some((to_light, irradiance)),
+            } => Some(LightSample {
+                l: to_light,
+                e: irradiance,
+                distance: f32::INFINITY,
+            }),
+            Emitter::Planar(planar) => planar.sample(p, u),
+            Emitter::Dome(dome) => dome.sample(n, u).map(|(l, e)| LightSample {
+                l,
+                e,
+                distance: f32::INFINITY,
+            }),
         }
     }
+}
+
+/// A rectangle (`disk` false) or disk of half extents `hx`, `hy` in the XY plane of
+/// `light_to_world`, emitting `power` towards its −Z, in camera space.
+fn planar(
+    world_to_camera: &Mat4,
+    light_to_world: Mat4,
+    hx: f32,
+    hy: f32,
+    disk: bool,
+    power: Vec3,
+) -> Emitter {
+    let m = *world_to_camera * light_to_world;
+    let x = m.transform_vector3(Vec3::X * hx);
+    let y = m.transform_vector3(Vec3::Y * hy);
+    // The emitting side: −Z of the light, as the light's own axes turn it (mirroring included).
+    let normal =
+        -x.cross(y).normalize_or_zero() * m.transform_vector3(Vec3::Z).dot(x.cross(y)).signum();
+    Emitter::Planar(Planar::new(
+        m.transform_point3(Vec3::ZERO),
+        x,
+        y,
+        normal,
+        disk,
+        power,
+    ))
+}
+
+/// A 32-bit integer hash (Wellons' lowbias32).
+fn hash(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^ (x >> 16)
+}
+
+/// A hash as a number in [0, 1).
+fn unit(x: u32) -> f32 {
+    (x >> 8) as f32 / (1u32 << 24) as f32
+}
+
+/// Van der Corput's radical inverse in base 2: with (k + ½)/N it makes a Hammersley set,
+/// stratified in every elementary interval when N is a power of two.
+fn radical_inverse(k: u32) -> f32 {
+    (k.reverse_bits() >> 8) as f32 / (1u32 << 24) as f32
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn light(l: desc::Light) -> Light {
+        Light::new(&l, &Mat4::IDENTITY).expect("light")
+    }
+
+    /// Mean of the irradiance times cosine over the samples: what a white surface receives.
+    fn received(l: &Light, p: Vec3, n: Vec3) -> f32 {
+        l.illuminate(p, n).map(|(dir, e)| e.x * dir.dot(n)).sum()
+    }
+
     #[test]
     fn point_light_follows_the_inverse_square_law_in_watts() {
-        let l = Light::new(
-            &desc::Light::Point {
-                position: Vec3::new(0.0, 2.0, 0.0),
-                power_w: 4.0 * PI * 8.0,
-                color: Vec3::ONE,
-            },
-            &Mat4::IDENTITY,
-        );
-        let (dir, e) = l.illuminate(Vec3::ZERO).unwrap();
+        let l = light(desc::Light::Point {
+            position: Vec3::new(0.0, 2.0, 0.0),
+            power_w: 4.0 * PI * 8.0,
+            color: Vec3::ONE,
+            radius: 0.0,
+            shadows: true,
+        });
+        let got: Vec<_> = l.illuminate(Vec3::ZERO, Vec3::Y).collect();
+        assert_eq!(got.len(), 1);
+        let (dir, e) = got[0];
         assert!((dir - Vec3::Y).length() < 1e-6);
         // I = P / 4π = 8 W/sr; at 2 m: 2 W/m².
         assert!((e - Vec3::splat(2.0)).length() < 1e-5);
+        // Below the horizon: nothing.
+        assert_eq!(l.illuminate(Vec3::ZERO, -Vec3::Y).count(), 0);
+    }
+
+    #[test]
+    fn a_small_sphere_light_is_as_bright_as_the_point_light() {
+        let point = |radius| {
+            light(desc::Light::Point {
+                position: Vec3::new(0.3, 3.0, 0.0),
+                power_w: 100.0,
+                color: Vec3::ONE,
+                radius,
+                shadows: true,
+            })
+        };
+        let p = received(&point(0.0), Vec3::ZERO, Vec3::Y);
+        let s = received(&point(0.05), Vec3::ZERO, Vec3::Y);
+        assert!((s / p - 1.0).abs() < 2e-3, "{s} vs {p}");
     }
 
     #[test]
     fn spot_cone_masks_outside_and_is_full_inside() {
-        let l = Light::new(
-            &desc::Light::Spot {
-                position: Vec3::ZERO,
-                direction: -Vec3::Y,
-                power_w: 4.0 * PI,
-                outer_deg: 30.0,
-                inner_deg: 20.0,
-                color: Vec3::ONE,
-            },
-            &Mat4::IDENTITY,
-        );
+        let l = light(desc::Light::Spot {
+            position: Vec3::ZERO,
+            direction: -Vec3::Y,
+            power_w: 4.0 * PI,
+            outer_deg: 30.0,
+            inner_deg: 20.0,
+            color: Vec3::ONE,
+            radius: 0.0,
+            shadows: true,
+        });
         let at = |deg: f32| {
             let r = deg.to_radians();
-            l.illuminate(Vec3::new(r.sin(), -r.cos(), 0.0))
-                .map(|(_, e)| e.x)
+            let p = Vec3::new(r.sin(), -r.cos(), 0.0);
+            l.illuminate(p, -p).next().map(|(_, e)| e.x)
         };
         assert!((at(0.0).unwrap() - 1.0).abs() < 1e-5);
         assert!((at(19.0).unwrap() - 1.0).abs() < 1e-5);
         let mid = at(25.0).unwrap();
         assert!(mid > 0.0 && mid < 1.0);
         assert!(at(31.0).is_none());
+    }
+
+    #[test]
+    fn rect_light_emits_from_its_minus_z_side_only() {
+        // A 1 × 1 m rect 2 m above the origin, its −Z turned to face down (−Y).
+        let transform = Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0))
+            * Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2);
+        let l = light(desc::Light::Rect {
+            transform,
+            width: 1.0,
+            height: 1.0,
+            power_w: 100.0,
+            color: Vec3::ONE,
+            shadows: true,
+        })
+        .with_samples(64);
+        let below = received(&l, Vec3::ZERO, Vec3::Y);
+        // L = P / 4A = 25; E = π L F with the square's form factor (four quarters of
+        // a = b = 0.25, see area_lights' tests).
+        let a: f32 = 0.25;
+        let s = (1.0 + a * a).sqrt();
+        let exact = PI * 25.0 * 4.0 * (a / s) * (a / s).atan() / PI;
+        assert!((below / exact - 1.0).abs() < 0.01, "{below} vs {exact}");
+        assert_eq!(received(&l, Vec3::new(0.0, 4.0, 0.0), -Vec3::Y), 0.0);
+    }
+
+    #[test]
+    fn stratified_samples_cover_the_square_evenly() {
+        // Every 4 × 4 cell of the unit square gets exactly one of 16 samples.
+        let mut cells = [0; 16];
+        for k in 0..16u32 {
+            let u = Vec2::new((k as f32 + 0.5) / 16.0, radical_inverse(k));
+            cells[(u.y * 4.0) as usize * 4 + (u.x * 4.0) as usize] += 1;
+        }
+        assert!(cells.iter().all(|&c| c == 1), "{cells:?}");
     }
 }

@@ -36,11 +36,23 @@ pub fn shade_grid(
             }
         })
         .collect();
+    // The side seen is told by the geometric normal: a smooth normal near a silhouette may
+    // face away from the eye on a surface that faces it, and turning it would light (and
+    // shadow) the surface from inside. The shading normal is first put on the geometric
+    // normal's side (user normals need not follow the winding).
     let n: Vec<Vec3> = grid
         .n
         .iter()
+        .zip(&grid.ng)
         .zip(&v)
-        .map(|(&n, &v)| if n.dot(v) < 0.0 { -n } else { n })
+        .map(|((&n, &ng), &v)| {
+            let n = if n.dot(ng) < 0.0 { -n } else { n };
+            if ng.dot(v) < 0.0 {
+                -n
+            } else {
+                n
+            }
+        })
         .collect();
     let mut ci = vec![Vec3::ZERO; count];
     match *material {
@@ -48,7 +60,7 @@ pub fn shade_grid(
         MaterialModel::Matte { color } => {
             for light in lights {
                 for i in 0..count {
-                    if let Some((l, e)) = light.illuminate(grid.p[i]) {
+                    for (l, e) in light.illuminate(grid.p[i], n[i]) {
                         ci[i] += color * (e * (n[i].dot(l).max(0.0) / PI));
                     }
                 }
@@ -65,7 +77,7 @@ pub fn shade_grid(
             let norm = (exponent + 8.0) / (8.0 * PI);
             for light in lights {
                 for i in 0..count {
-                    if let Some((l, e)) = light.illuminate(grid.p[i]) {
+                    for (l, e) in light.illuminate(grid.p[i], n[i]) {
                         let cos = n[i].dot(l);
                         if cos <= 0.0 {
                             continue;
@@ -87,7 +99,7 @@ pub fn shade_grid(
             let brdf = MetallicRoughness::new(base_color, metallic, roughness);
             for light in lights {
                 for i in 0..count {
-                    if let Some((l, e)) = light.illuminate(grid.p[i]) {
+                    for (l, e) in light.illuminate(grid.p[i], n[i]) {
                         let cos = n[i].dot(l);
                         if cos > 0.0 {
                             ci[i] += brdf.eval(n[i], v[i], l) * (e * cos);
@@ -160,9 +172,11 @@ mod tests {
                 direction: Vec3::Z,
                 irradiance: 2.0,
                 color: Vec3::ONE,
+                shadows: true,
             },
             &glam::Mat4::IDENTITY,
         )
+        .expect("a distant light")
     }
 
     #[test]

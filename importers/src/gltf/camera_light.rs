@@ -86,6 +86,8 @@ pub(super) fn convert_light(light: &gltf::khr_lights_punctual::Light, world: Mat
             position,
             power_w,
             color,
+            radius: 0.0,
+            shadows: true,
         },
         gltf::khr_lights_punctual::Kind::Spot {
             inner_cone_angle,
@@ -97,11 +99,14 @@ pub(super) fn convert_light(light: &gltf::khr_lights_punctual::Light, world: Mat
             outer_deg: outer_cone_angle.to_degrees(),
             inner_deg: inner_cone_angle.to_degrees(),
             color,
+            radius: 0.0,
+            shadows: true,
         },
         gltf::khr_lights_punctual::Kind::Directional => Light::Distant {
             direction,
             irradiance: intensity / LUMENS_PER_WATT,
             color,
+            shadows: true,
         },
     }
 }

@@ -5,12 +5,15 @@ use super::{
     at, Ctx, Res, DEFAULT_INNER_FRACTION, DEFAULT_IRRADIANCE, DEFAULT_OUTER_DEG, DEFAULT_POWER_W,
 };
 use crate::scene::Light;
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 impl Ctx {
     pub(super) fn light(&self, l: RawLight, loc: &str) -> Res<Light> {
         let (type_name, allowed): (&str, &[&str]) = match l.kind {
-            RawLightKind::Point => ("point", &["position", "power_w", "color"]),
+            RawLightKind::Point => (
+                "point",
+                &["position", "power_w", "color", "radius", "shadows"],
+            ),
             RawLightKind::Spot => (
                 "spot",
                 &[
@@ -20,9 +23,34 @@ impl Ctx {
                     "outer_deg",
                     "inner_deg",
                     "color",
+                    "radius",
+                    "shadows",
                 ],
             ),
-            RawLightKind::Distant => ("distant", &["direction", "irradiance", "color"]),
+            RawLightKind::Distant => ("distant", &["direction", "irradiance", "color", "shadows"]),
+            RawLightKind::Sphere => (
+                "sphere",
+                &["position", "radius", "power_w", "color", "shadows"],
+            ),
+            RawLightKind::Rect => (
+                "rect",
+                &[
+                    "transform",
+                    "width",
+                    "height",
+                    "power_w",
+                    "color",
+                    "shadows",
+                ],
+            ),
+            RawLightKind::Disk => (
+                "disk",
+                &["transform", "radius", "power_w", "color", "shadows"],
+            ),
+            RawLightKind::Dome => (
+                "dome",
+                &["color", "strength", "texture", "transform", "shadows"],
+            ),
         };
         let present = [
             ("position", l.position.is_some()),
@@ -32,9 +60,17 @@ impl Ctx {
             ("outer_deg", l.outer_deg.is_some()),
             ("inner_deg", l.inner_deg.is_some()),
             ("color", l.color.is_some()),
+            ("radius", l.radius.is_some()),
+            ("shadows", l.shadows.is_some()),
+            ("transform", l.transform.is_some()),
+            ("width", l.width.is_some()),
+            ("height", l.height.is_some()),
+            ("strength", l.strength.is_some()),
+            ("texture", l.texture.is_some()),
         ];
         self.only_fields(&present, allowed, type_name, "light", loc)?;
         let color = self.color(l.color, Vec3::ONE, || at(loc, "color"))?;
+        let shadows = l.shadows.unwrap_or(true);
         let position = |s: &Self| -> Res<Vec3> {
             l.position
                 .map(v3)
@@ -59,11 +95,32 @@ impl Ctx {
             s.check(p >= 0.0, || at(loc, "power_w"), "must not be negative")?;
             Ok(p)
         };
+        // A size: finite, at least `min` (0 for radii that may vanish) and `default` when absent.
+        let size = |s: &Self, v: Option<super::raw::Num>, field: &str, default: f32, positive| {
+            let x = v.map_or(default, |n| n.0);
+            let ok = x.is_finite() && if positive { x > 0.0 } else { x >= 0.0 };
+            let want = if positive { "positive" } else { "≥ 0" };
+            s.check(ok, || at(loc, field), &format!("must be {want}, got {x}"))?;
+            Ok::<f32, crate::ImportError>(x)
+        };
+        let transform = match l.transform {
+            None => Mat4::IDENTITY,
+            Some(t) => self.transform(t, &at(loc, "transform"), false)?,
+        };
         Ok(match l.kind {
             RawLightKind::Point => Light::Point {
                 position: position(self)?,
                 power_w: power(self)?,
                 color,
+                radius: size(self, l.radius, "radius", 0.0, false)?,
+                shadows,
+            },
+            RawLightKind::Sphere => Light::Point {
+                position: position(self)?,
+                power_w: power(self)?,
+                color,
+                radius: size(self, l.radius, "radius", DEFAULT_SPHERE_RADIUS, false)?,
+                shadows,
             },
             RawLightKind::Spot => {
                 let outer_deg = l.outer_deg.map_or(DEFAULT_OUTER_DEG, |n| n.0);
@@ -87,6 +144,8 @@ impl Ctx {
                     outer_deg,
                     inner_deg,
                     color,
+                    radius: size(self, l.radius, "radius", 0.0, false)?,
+                    shadows,
                 }
             }
             RawLightKind::Distant => {
@@ -100,8 +159,52 @@ impl Ctx {
                     direction: direction(self)?,
                     irradiance,
                     color,
+                    shadows,
+                }
+            }
+            RawLightKind::Rect => Light::Rect {
+                transform,
+                width: size(self, l.width, "width", 1.0, true)?,
+                height: size(self, l.height, "height", 1.0, true)?,
+                power_w: power(self)?,
+                color,
+                shadows,
+            },
+            RawLightKind::Disk => Light::Disk {
+                transform,
+                radius: size(self, l.radius, "radius", DEFAULT_DISK_RADIUS, true)?,
+                power_w: power(self)?,
+                color,
+                shadows,
+            },
+            RawLightKind::Dome => {
+                let strength = l.strength.map_or(1.0, |n| n.0);
+                self.check(
+                    strength.is_finite() && strength >= 0.0,
+                    || at(loc, "strength"),
+                    "must not be negative",
+                )?;
+                let texture = match &l.texture {
+                    None => None,
+                    Some(p) if p.is_empty() => {
+                        return Err(self.err(at(loc, "texture"), "the path must not be empty"))
+                    }
+                    Some(p) => Some(self.dir.join(p)),
+                };
+                Light::Dome {
+                    color,
+                    strength,
+                    texture,
+                    transform,
+                    shadows,
                 }
             }
         })
     }
 }
+
+/// Radius of a `sphere` light that gives none, in metres (USD SphereLight's 0.5 scaled to
+/// Blender's 0.1 default point radius).
+pub const DEFAULT_SPHERE_RADIUS: f32 = 0.1;
+/// Radius of a `disk` light that gives none, in metres (Blender's default 1 m disk diameter).
+pub const DEFAULT_DISK_RADIUS: f32 = 0.5;

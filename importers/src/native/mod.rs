@@ -44,6 +44,8 @@ pub const MAX_GRID_SIZE: u32 = 65536;
 pub const MAX_EYE_SPLIT_LIMIT: u32 = 64;
 /// Largest pixel-filter width accepted, in pixels.
 pub const MAX_FILTER_WIDTH: f32 = 64.0;
+/// Largest `light_samples` (samples per shading point of each area and dome light).
+pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
 /// Reads a native scene file. It exists as the `.json` branch of [`crate::load_scene`].
 pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {

@@ -3,7 +3,7 @@
 use super::raw::{RawFilter, RawFilterKind, RawInterpolation, RawOptions, RawOutput};
 use super::{
     at, default_filter_width, idx, Ctx, Res, MAX_BUCKET_SIZE, MAX_EYE_SPLIT_LIMIT,
-    MAX_FILTER_WIDTH, MAX_GRID_SIZE, MAX_PIXEL_SAMPLES, MAX_RESOLUTION,
+    MAX_FILTER_WIDTH, MAX_GRID_SIZE, MAX_LIGHT_SAMPLES, MAX_PIXEL_SAMPLES, MAX_RESOLUTION,
 };
 use crate::scene::{FilterKind, Options, Output, PixelFilter, ShadingInterpolation};
 
@@ -67,6 +67,12 @@ impl Ctx {
             || at(loc, "background"),
             "colour components must not be negative",
         )?;
+        let light_samples = o.light_samples.unwrap_or(d.light_samples);
+        self.check(
+            (1..=MAX_LIGHT_SAMPLES).contains(&light_samples),
+            || at(loc, "light_samples"),
+            &format!("must be 1 to {MAX_LIGHT_SAMPLES}, got {light_samples}"),
+        )?;
         let outputs = o
             .outputs
             .unwrap_or_default()
@@ -85,6 +91,7 @@ impl Ctx {
             shading_interpolation,
             background,
             seed: o.seed.unwrap_or(d.seed),
+            light_samples,
             outputs,
         })
     }

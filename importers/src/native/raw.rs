@@ -117,6 +117,7 @@ pub(super) struct RawOptions {
     pub(super) shading_interpolation: Option<RawInterpolation>,
     pub(super) background: Option<[Num; 3]>,
     pub(super) seed: Option<u32>,
+    pub(super) light_samples: Option<u32>,
     pub(super) outputs: Option<Vec<RawOutput>>,
 }
 
@@ -229,6 +230,13 @@ pub(super) struct RawLight {
     pub(super) outer_deg: Option<Num>,
     pub(super) inner_deg: Option<Num>,
     pub(super) color: Option<[Num; 3]>,
+    pub(super) radius: Option<Num>,
+    pub(super) shadows: Option<bool>,
+    pub(super) transform: Option<RawTransform>,
+    pub(super) width: Option<Num>,
+    pub(super) height: Option<Num>,
+    pub(super) strength: Option<Num>,
+    pub(super) texture: Option<String>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -239,6 +247,14 @@ pub(super) enum RawLightKind {
     Spot,
     #[serde(rename = "distant")]
     Distant,
+    #[serde(rename = "sphere")]
+    Sphere,
+    #[serde(rename = "rect")]
+    Rect,
+    #[serde(rename = "disk")]
+    Disk,
+    #[serde(rename = "dome")]
+    Dome,
 }
 
 /// Every material type's fields; which belong to which type is checked after parsing.

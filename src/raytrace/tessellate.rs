@@ -1,0 +1,122 @@
+//! The scene's primitives as triangles for shadow rays: every top-level primitive diced at a
+//! coarse rate (the same `dice` as the camera view, so triangles follow the rendered surface)
+//! and displaced like the camera's grids.
+//!
+//! The rate comes from a chord-error bound on the control net: a Bezier curve of degree d and
+//! its n-segment polyline differ by at most d(d−1)/8 · max‖Δ²P‖ / n². Every primitive of an
+//! object is diced at the object's largest rate, so neighbouring patches put the same vertices
+//! on their shared edges and the triangles have no cracks for rays to leak through.
+
+use glam::Vec3;
+
+use crate::primitives::Primitive;
+use crate::scene::camera::{Camera, Projection};
+use crate::scene::Scene;
+use crate::shading::displace;
+
+/// Largest distance, in pixels at the surface's depth, the triangles may stray from the
+/// surface. Half a pixel keeps hard shadow edges within a pixel of where the geometry puts them.
+pub const TOLERANCE_PX: f32 = 0.5;
+/// Most segments along each side of one primitive.
+pub const MAX_RATE: usize = 16;
+/// Most triangles for the whole scene; rates are lowered to fit.
+pub const MAX_TRIANGLES: usize = 1 << 23;
+
+/// Metres one pixel spans at `distance` from the eye.
+pub fn footprint(camera: &Camera, distance: f32) -> f32 {
+    match camera.projection {
+        Projection::Perspective { focal_px } => distance.max(camera.near) / focal_px,
+        Projection::Orthographic { px_per_unit } => 1.0 / px_per_unit,
+    }
+}
+
+/// Triangles of the scene, each tagged with its object index, and the largest distance from
+/// the surface found among them, in pixels at the surface's depth.
+pub fn triangles(scene: &Scene) -> (Vec<[Vec3; 3]>, Vec<u32>, f32) {
+    let objects = scene.objects.len();
+    let mut rate = vec![1usize; objects];
+    let mut patches = vec![0usize; objects];
+    for p in &scene.primitives {
+        let o = p.attributes().object as usize;
+        rate[o] = rate[o].max(needed_rate(p, scene, TOLERANCE_PX));
+        patches[o] += 1;
+    }
+    let total: usize = (0..objects)
+        .map(|o| 2 * rate[o] * rate[o] * patches[o])
+        .sum();
+    if total > MAX_TRIANGLES {
+        let shrink = (MAX_TRIANGLES as f32 / total as f32).sqrt();
+        for r in &mut rate {
+            *r = ((*r as f32 * shrink) as usize).max(1);
+        }
+    }
+    let mut tris = Vec::new();
+    let mut tags = Vec::new();
+    let mut error_px = 0.0f32;
+    for p in &scene.primitives {
+        let o = p.attributes().object;
+        let n = rate[o as usize];
+        error_px = error_px.max(chord_error(p, n) / footprint(&scene.camera, nearest(p)));
+        let mut grid = p.dice(n, n);
+        if let Some(d) = &scene.objects[o as usize].displacement {
+            displace(&mut grid, d.as_ref());
+        }
+        let w = n + 1;
+        for j in 0..n {
+            for i in 0..n {
+                let q = |a: usize, b: usize| grid.p[(j + b) * w + i + a];
+                for t in [[q(0, 0), q(1, 0), q(0, 1)], [q(1, 0), q(1, 1), q(0, 1)]] {
+                    if (t[1] - t[0]).cross(t[2] - t[0]).length_squared() > 0.0 {
+                        tris.push(t);
+                        tags.push(o);
+                    }
+                }
+            }
+        }
+    }
+    (tris, tags, error_px)
+}
+
+/// Distance from the eye to the nearest control point (the primitive's own scale of detail).
+fn nearest(p: &Primitive) -> f32 {
+    p.hull()
+        .iter()
+        .map(|q| q.length())
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// Segments per side that keep `p` within `tolerance_px` pixels of its triangles.
+fn needed_rate(p: &Primitive, scene: &Scene, tolerance_px: f32) -> usize {
+    let tol = tolerance_px * footprint(&scene.camera, nearest(p));
+    let e1 = chord_error(p, 1);
+    if e1.partial_cmp(&tol) != Some(std::cmp::Ordering::Greater) {
+        return 1;
+    }
+    // The error falls as 1/n².
+    ((e1 / tol).sqrt().ceil() as usize).clamp(1, MAX_RATE)
+}
+
+/// Bound on the distance between `p` and its `n` × `n` triangulation (first motion key).
+fn chord_error(p: &Primitive, n: usize) -> f32 {
+    let n2 = (n * n) as f32;
+    match p {
+        Primitive::Bicubic(b) => {
+            let k = &b.keys[0];
+            let at = |i: usize, j: usize| k[j * 4 + i];
+            let mut mu = 0.0f32;
+            let mut mv = 0.0f32;
+            for a in 0..4 {
+                for s in 0..2 {
+                    mu = mu.max((at(s + 2, a) - 2.0 * at(s + 1, a) + at(s, a)).length());
+                    mv = mv.max((at(a, s + 2) - 2.0 * at(a, s + 1) + at(a, s)).length());
+                }
+            }
+            let twist = (at(0, 0) - at(3, 0) - at(0, 3) + at(3, 3)).length();
+            (0.75 * (mu + mv) + 0.25 * twist) / n2
+        }
+        Primitive::Bilinear(b) => {
+            let k = &b.keys[0];
+            0.25 * (k[0] - k[1] - k[2] + k[3]).length() / n2
+        }
+    }
+}
