@@ -321,3 +321,65 @@ fn a_sphere_on_the_ground_occludes_the_dome_near_its_contact() {
     // Ambient occlusion falls off with distance from the ball.
     assert!(at(0.55) < at(0.8) && at(0.8) < at(1.3), "not monotonic");
 }
+
+/// The ground seen from above under a dome with lat-long image `texture` turned by `transform`.
+fn dome_over_ground(texture: &std::path::Path, transform: Mat4) -> SceneDescription {
+    let mut options = options(40, 30, 1, 4.0);
+    options.light_samples = 64;
+    SceneDescription {
+        options,
+        camera: top_view(),
+        lights: vec![Light::Dome {
+            color: Vec3::ONE,
+            strength: 2.0,
+            texture: Some(texture.to_path_buf()),
+            transform,
+            shadows: true,
+        }],
+        materials: vec![matte("ground", 1.0)],
+        objects: vec![object(
+            "ground",
+            0,
+            Mat4::IDENTITY,
+            slab(-4.0, 4.0, -4.0, 4.0, 0.0),
+        )],
+    }
+}
+
+#[test]
+fn dome_texture_is_mapped_lat_long_with_up_at_the_top_and_turns_with_its_transform() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sky.exr");
+    // Upper half of the image white, lower half black.
+    let (w, h) = (64usize, 32usize);
+    exr::prelude::write_rgba_file(&path, w, h, |_x, y| {
+        let v = if y < h / 2 { 1.0f32 } else { 0.0 };
+        (v, v, v, 1.0f32)
+    })
+    .unwrap();
+    let mean_red =
+        |frame: &Frame| frame.rgba.iter().map(|p| p[0]).sum::<f32>() / frame.rgba.len() as f32;
+    let (up, _) = render(&dome_over_ground(&path, Mat4::IDENTITY), 2);
+    let sky = mean_red(&up);
+    assert!((sky - 2.0).abs() < 0.04, "ground under a white sky: {sky}");
+    let (down, _) = render(&dome_over_ground(&path, Mat4::from_rotation_z(PI)), 2);
+    let dark = mean_red(&down);
+    assert!(dark < 0.04, "ground under the turned (black) sky: {dark}");
+}
+
+#[test]
+fn a_missing_dome_texture_is_an_error_naming_it() {
+    let desc = dome_over_ground(std::path::Path::new("/nonexistent/sky.exr"), Mat4::IDENTITY);
+    let e = reyes::render::render(
+        &desc,
+        reyes::buckets::Aovs { normal: false },
+        Some(1),
+        &|_, _| {},
+    )
+    .expect_err("the texture does not exist");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("lights[0]") && msg.contains("/nonexistent/sky.exr"),
+        "{msg}"
+    );
+}

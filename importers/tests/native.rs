@@ -832,6 +832,27 @@ fn camera_and_light_ranges_are_checked() {
             r#"{"type": "spot", "position": [0,0,0], "direction": [0,-1,0], "outer_deg": 20, "inner_deg": 25}"#,
             "lights[0].inner_deg: ",
         ),
+        (
+            r#"{"type": "point", "position": [0,0,0], "radius": -0.1}"#,
+            "lights[0].radius: ",
+        ),
+        (r#"{"type": "sphere"}"#, "lights[0]: "),
+        (r#"{"type": "rect", "width": 0}"#, "lights[0].width: "),
+        (r#"{"type": "rect", "radius": 1}"#, "lights[0].radius: "),
+        (r#"{"type": "disk", "radius": 0}"#, "lights[0].radius: "),
+        (
+            r#"{"type": "dome", "strength": -1}"#,
+            "lights[0].strength: ",
+        ),
+        (r#"{"type": "dome", "texture": ""}"#, "lights[0].texture: "),
+        (
+            r#"{"type": "dome", "position": [0,0,0]}"#,
+            "lights[0].position: ",
+        ),
+        (
+            r#"{"type": "distant", "direction": [0,-1,0], "shadows": 1}"#,
+            "lights[0].shadows",
+        ),
     ];
     for (light, loc) in lights {
         let e = err(&format!(
@@ -1311,4 +1332,69 @@ fn duck_on_teapot_example_loads() {
         duck_min.y > max.y - 0.1 && duck_min.y < max.y + 0.1,
         "{duck_min} {max}"
     );
+}
+
+#[test]
+fn area_and_dome_lights_and_shadow_switches() {
+    let s = load(
+        r#"{"format": "reyes-scene/1",
+            "options": {"light_samples": 8},
+            "lights": [
+              {"type": "sphere", "position": [0, 2, 0]},
+              {"type": "point", "position": [0, 2, 0], "radius": 0.25, "shadows": false},
+              {"type": "rect", "transform": {"translation": [0, 3, 0]}, "width": 2, "power_w": 50},
+              {"type": "disk", "color": [1, 0.5, 0.5]},
+              {"type": "dome", "strength": 0.5, "texture": "sky.exr"},
+              {"type": "distant", "direction": [0, -1, 0]}
+            ]}"#,
+    );
+    assert_eq!(s.options.light_samples, 8);
+    assert_eq!(Options::default().light_samples, 16);
+    assert_eq!(
+        s.lights[0],
+        Light::Point {
+            position: Vec3::new(0.0, 2.0, 0.0),
+            power_w: 100.0,
+            color: Vec3::ONE,
+            radius: 0.1,
+            shadows: true,
+        }
+    );
+    assert!(matches!(
+        s.lights[1],
+        Light::Point { radius, shadows: false, .. } if radius == 0.25
+    ));
+    assert_eq!(
+        s.lights[2],
+        Light::Rect {
+            transform: Mat4::from_translation(Vec3::new(0.0, 3.0, 0.0)),
+            width: 2.0,
+            height: 1.0,
+            power_w: 50.0,
+            color: Vec3::ONE,
+            shadows: true,
+        }
+    );
+    assert!(matches!(
+        s.lights[3],
+        Light::Disk { radius, power_w, transform, .. }
+            if radius == 0.5 && power_w == 100.0 && transform == Mat4::IDENTITY
+    ));
+    match &s.lights[4] {
+        Light::Dome {
+            color,
+            strength,
+            texture,
+            shadows,
+            ..
+        } => {
+            assert_eq!((*color, *strength, *shadows), (Vec3::ONE, 0.5, true));
+            // Relative to the scene file.
+            assert_eq!(texture.as_deref(), Some(Path::new("scenes/sky.exr")));
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(s.lights[5], Light::Distant { shadows: true, .. }));
+    let e = err(r#"{"format": "reyes-scene/1", "options": {"light_samples": 0}}"#);
+    assert_has(&e, &["options.light_samples: "]);
 }
