@@ -54,7 +54,9 @@ impl Ray {
     pub fn hit_triangle(&self, a: Vec3, b: Vec3, c: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
         let [kx, ky, kz] = self.k;
         let (sx, sy, sz) = (self.shear.x, self.shear.y, self.shear.z);
-        let (a, b, c) = (a - self.origin, b - self.origin, c - self.origin);
+        let a = (a - self.origin).to_array();
+        let b = (b - self.origin).to_array();
+        let c = (c - self.origin).to_array();
         let ax = a[kx] - sx * a[kz];
         let ay = a[ky] - sy * a[kz];
         let bx = b[kx] - sx * b[kz];
