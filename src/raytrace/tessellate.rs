@@ -20,7 +20,7 @@ pub const TOLERANCE_PX: f32 = 0.5;
 /// Most segments along each side of one primitive.
 pub const MAX_RATE: usize = 16;
 /// Most triangles for the whole scene; rates are lowered to fit.
-pub const MAX_TRIANGLES: usize = 1 << 23;
+pub const MAX_TRIANGLES: usize = 1 << 22;
 
 /// Metres one pixel spans at `distance` from the eye.
 pub fn footprint(camera: &Camera, distance: f32) -> f32 {
