@@ -14,6 +14,8 @@
 //!    pieces of split primitives and diced grids on to the later buckets they touch.
 //! 7. [`film`] filters samples into pixels and writes EXR and PNG.
 //!
+//! [`texture`] holds the mip-mapped, filtered textures shaders read.
+//!
 //! [`render::render`] runs them all; [`stats::Stats`] reports what they did.
 
 pub mod buckets;
@@ -26,5 +28,6 @@ pub mod render;
 pub mod scene;
 pub mod shading;
 pub mod stats;
+pub mod texture;
 
 pub use reyes_importers as importers;

@@ -391,10 +391,16 @@ fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
     println!("materials: {}", desc.materials.len());
     for m in &desc.materials {
         println!("  {}: {:?}", m.name, m.model);
+        for (slot, t) in m.textures.iter() {
+            println!("    {slot} texture: {} (uv set {})", t.image, t.uv_set);
+        }
     }
     println!("objects: {}", desc.objects.len());
     let built =
         reyes::scene::Scene::build(&desc).map_err(|e| format!("{}: {e}", file.display()))?;
+    for w in &built.warnings {
+        eprintln!("warning: {}: {w}", file.display());
+    }
     let mut counts = vec![0usize; desc.objects.len()];
     for p in &built.primitives {
         counts[p.attributes().object as usize] += 1;

@@ -120,6 +120,8 @@ pub fn render_scene(
     stats.subdivision_patches = scene.subdivision.patches;
     stats.patch_table_time = scene.subdivision.patch_table_time;
     stats.warnings.clone_from(&scene.warnings);
+    stats.texture_bytes = scene.texture_bytes;
+    stats.texture_images = scene.texture_images;
     stats.covered_pixels = frame.rgba.iter().map(|p| p[3] as f64).sum();
     stats.peak_rss_bytes = peak_rss_bytes();
     Ok((frame, stats))

@@ -50,7 +50,8 @@ pub struct Stats {
     pub subdivision_patches: u64,
     /// Time building OpenSubdiv patch tables (part of `setup_time`).
     pub patch_table_time: Duration,
-    /// Warnings from building the scene's primitives.
+    /// Warnings from building the scene (subdivision cage problems, textures that could not be
+    /// read, ...).
     pub warnings: Vec<String>,
     /// Wall-clock time of the bucket phase.
     pub render_time: Duration,
@@ -60,6 +61,11 @@ pub struct Stats {
     pub peak_queued_primitives: usize,
     /// Peak resident memory of the process, when the system reports it.
     pub peak_rss_bytes: Option<u64>,
+    /// Bytes the frame's textures take (mip-map pyramids; kept under
+    /// [`crate::texture::TEXTURE_MEMORY_LIMIT`]).
+    pub texture_bytes: usize,
+    /// Distinct texture images loaded.
+    pub texture_images: usize,
 }
 
 impl Stats {
@@ -175,6 +181,14 @@ impl fmt::Display for Stats {
         )?;
         if let Some(rss) = self.peak_rss_bytes {
             write!(f, ", peak RSS {:.1} MiB", rss as f64 / (1 << 20) as f64)?;
+        }
+        if self.texture_images > 0 {
+            write!(
+                f,
+                "\ntextures        {:>12}   images, {:.2} MiB",
+                self.texture_images,
+                self.texture_bytes as f64 / (1 << 20) as f64
+            )?;
         }
         Ok(())
     }

@@ -78,6 +78,9 @@ fn scene(shape: Shape, view: View) -> SceneDescription {
             face_vertex_indices: vec![0, 1, 2, 3],
             normals: None,
             st: None,
+            st_indices: None,
+            st1: None,
+            colors: None,
         },
     };
     let projection = match view {

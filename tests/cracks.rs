@@ -416,6 +416,9 @@ fn split_cube(keep: impl Fn(Vec3) -> bool) -> Primitive {
         face_vertex_indices: indices,
         normals: None,
         st: None,
+        st_indices: None,
+        st1: None,
+        colors: None,
     }
 }
 

@@ -888,13 +888,12 @@ pub fn case_scene(case: &Case) -> Result<(SceneDescription, Vec<String>), Import
         }
         if scene.objects.iter().any(|o| o.material.is_none()) {
             let index = scene.materials.len();
-            scene.materials.push(Material {
-                name: DEFAULT_DIFFUSE_MATERIAL.to_string(),
-                model: MaterialModel::Matte {
+            scene.materials.push(Material::new(
+                DEFAULT_DIFFUSE_MATERIAL,
+                MaterialModel::Matte {
                     color: Vec3::splat(0.8),
                 },
-                opacity: Vec3::ONE,
-            });
+            ));
             for object in &mut scene.objects {
                 if object.material.is_none() {
                     object.material = Some(index);

@@ -18,8 +18,8 @@ use glam::{Mat4, Vec3};
 
 use crate::defaults;
 use crate::scene::{
-    static_samples, InterpolateBoundary, Material, MaterialModel, Object, Options, Primitive,
-    SceneDescription,
+    static_samples, Channel, ImageSource, InterpolateBoundary, Material, MaterialModel,
+    MaterialTextures, Object, Options, Primitive, SceneDescription, TextureRef, Wrap,
 };
 use crate::subdivision;
 use crate::ImportError;
@@ -75,15 +75,22 @@ pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {
 /// Each `o`/`g` group (split further where `usemtl` changes) becomes one object with a
 /// [`Primitive::PolygonMesh`] holding the faces as written (no triangulation), per-vertex normals
 /// when the file has them for every vertex (otherwise none, and the renderer shades each face
-/// flat) and `st` from the texture coordinates, as written (v up), when every vertex has them.
+/// flat) and `st` from the texture coordinates when every vertex has them, turned to the scene
+/// description's convention (t = 1 − v: OBJ's v = 0 is the bottom of the image, glTF's the top).
 /// Points and lines (`f` with fewer than three vertices, `l`) are ignored with a warning.
 ///
 /// Materials: `Kd` (0.8 when absent) gives [`MaterialModel::Matte`] when `Ks` is absent or black
 /// and [`MaterialModel::Plastic`] (kd = ks = 1) otherwise; a non-black `Ke` gives
 /// [`MaterialModel::MetallicRoughness`] with that emission, base colour `Kd` and metallic 0.
-/// Roughness is 2/(`Ns`+2) clamped to [0.01, 1]; opacity is `d`, else 1 − `Tr`, else 1. Texture
-/// maps are ignored with one warning per keyword and library. A library that cannot be read is
-/// a warning and its materials are missing; objects without a (known) material get none.
+/// Roughness is 2/(`Ns`+2) clamped to [0.01, 1]; opacity is `d`, else 1 − `Tr`, else 1.
+/// Texture maps, as Blender's OBJ importer reads them: `map_Kd` is the colour (base colour)
+/// texture, `map_Ks` the specular colour (it makes the material plastic), `bump`, `map_Bump`
+/// and `norm` a tangent-space normal map (`-bm` its scale), `map_d` the opacity (its alpha
+/// channel when the image has one, else red; `-imfchan` picks another). Paths are relative to
+/// the MTL file; the options `-s` (scale), `-o` (offset) and `-clamp on` are applied, others
+/// skipped. Other maps (`map_Ka`, `map_Ns`, `disp`, `decal`, `refl`, ...) are ignored with one
+/// warning per keyword and library. A library that cannot be read is a warning and its
+/// materials are missing; objects without a (known) material get none.
 ///
 /// The camera is [`defaults::auto_camera`] over the scene's bound, the lights
 /// [`defaults::default_lights`], the options [`Options::default`].
@@ -492,6 +499,7 @@ struct RawMaterial {
     ns: Option<f32>,
     d: Option<f32>,
     tr: Option<f32>,
+    textures: MaterialTextures,
 }
 
 impl RawMaterial {
@@ -507,10 +515,10 @@ impl RawMaterial {
                 roughness,
                 emissive: ke,
             }
-        } else if ks != Vec3::ZERO {
+        } else if ks != Vec3::ZERO || self.textures.specular.is_some() {
             MaterialModel::Plastic {
                 color,
-                specular_color: ks,
+                specular_color: if self.ks.is_some() { ks } else { Vec3::ONE },
                 kd: 1.0,
                 ks: 1.0,
                 roughness,
@@ -520,9 +528,9 @@ impl RawMaterial {
         };
         let opacity = self.d.or(self.tr.map(|t| 1.0 - t)).unwrap_or(1.0);
         Material {
-            name: self.name,
-            model,
             opacity: Vec3::splat(opacity.clamp(0.0, 1.0)),
+            textures: self.textures,
+            ..Material::new(self.name, model)
         }
     }
 }
@@ -558,6 +566,11 @@ fn parse_mtl(
             continue;
         }
         let lower = keyword.to_ascii_lowercase();
+        if let Some(m) = current.as_mut() {
+            if texture_map(m, &lower, line[keyword.len()..].trim(), path) {
+                continue;
+            }
+        }
         if lower.starts_with("map_")
             || matches!(lower.as_str(), "bump" | "disp" | "decal" | "refl" | "norm")
         {
@@ -622,6 +635,83 @@ fn parse_mtl(
     Ok(materials)
 }
 
+/// Reads a texture map line (`keyword` lower-cased, `rest` its options and file name) into the
+/// material's slot; returns whether the keyword is one this reader maps.
+fn texture_map(m: &mut RawMaterial, keyword: &str, rest: &str, mtl: &Path) -> bool {
+    let slot = match keyword {
+        "map_kd" => &mut m.textures.base_color,
+        "map_ks" => &mut m.textures.specular,
+        "bump" | "map_bump" | "norm" => &mut m.textures.normal,
+        "map_d" => &mut m.textures.opacity,
+        _ => return false,
+    };
+    let words: Vec<&str> = rest.split_whitespace().collect();
+    let mut texture = TextureRef::new(ImageSource::File(PathBuf::new()));
+    let mut bump_scale = None;
+    let mut i = 0;
+    let numbers = |from: usize, most: usize| {
+        words[from..]
+            .iter()
+            .take(most)
+            .map_while(|w| w.parse::<f32>().ok().filter(|x| x.is_finite()))
+            .collect::<Vec<f32>>()
+    };
+    while i < words.len() && words[i].starts_with('-') && words[i].len() > 1 {
+        let option = words[i].to_ascii_lowercase();
+        i += 1;
+        match option.as_str() {
+            "-s" | "-o" | "-t" => {
+                let v = numbers(i, 3);
+                i += v.len();
+                let xy = glam::Vec2::new(
+                    v.first().copied().unwrap_or(0.0),
+                    v.get(1).copied().unwrap_or(0.0),
+                );
+                match option.as_str() {
+                    "-s" => texture.scale = xy,
+                    "-o" => texture.offset = xy,
+                    _ => {}
+                }
+            }
+            "-mm" => i += numbers(i, 2).len(),
+            "-bm" => {
+                let v = numbers(i, 1);
+                i += v.len();
+                bump_scale = v.first().copied();
+            }
+            "-clamp" => {
+                if words.get(i).is_some_and(|w| w.eq_ignore_ascii_case("on")) {
+                    texture.wrap = [Wrap::Clamp; 2];
+                }
+                i += 1;
+            }
+            "-imfchan" => {
+                texture.channel = match words.get(i).map(|w| w.to_ascii_lowercase()).as_deref() {
+                    Some("r") => Some(Channel::R),
+                    Some("g") => Some(Channel::G),
+                    Some("b") => Some(Channel::B),
+                    Some("m") | Some("l") | Some("z") => Some(Channel::A),
+                    _ => None,
+                };
+                i += 1;
+            }
+            // Options with one word of argument: -blendu, -blendv, -cc, -boost, -texres, -type.
+            _ => i += 1,
+        }
+    }
+    let file = words.get(i..).unwrap_or_default().join(" ");
+    if file.is_empty() {
+        return true;
+    }
+    let dir = mtl.parent().unwrap_or(Path::new(""));
+    texture.image = ImageSource::File(dir.join(file.replace('\\', "/")));
+    if let Some(scale) = bump_scale {
+        m.textures.normal_scale = scale;
+    }
+    *slot = Some(texture);
+    true
+}
+
 /// Turns one `tobj` mesh into a polygon mesh, checking what `tobj` produced.
 fn mesh_primitive(
     mesh: tobj::Mesh,
@@ -679,7 +769,7 @@ fn mesh_primitive(
         Some(
             mesh.texcoords
                 .chunks_exact(2)
-                .map(|t| [t[0], t[1]])
+                .map(|t| [t[0], 1.0 - t[1]])
                 .collect(),
         )
     } else {
@@ -695,6 +785,9 @@ fn mesh_primitive(
         face_vertex_indices: mesh.indices,
         normals,
         st,
+        st_indices: None,
+        st1: None,
+        colors: None,
     })
 }
 

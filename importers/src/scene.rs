@@ -7,7 +7,10 @@
 //! file. Every time-varying quantity is a list of [`TimeSample`]s so motion blur needs no new
 //! data model; a static value is a list of one sample.
 
-use glam::{Mat4, Vec3};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use glam::{Mat4, Vec2, Vec3};
 
 /// A complete scene: render options, one camera, lights, materials and objects.
 #[derive(Debug, Clone, PartialEq)]
@@ -230,21 +233,233 @@ pub struct Material {
     pub model: MaterialModel,
     /// Linear opacity per channel, carried to the hider (1 is opaque).
     pub opacity: Vec3,
+    /// Texture maps multiplying the model's factors, as glTF's do.
+    pub textures: MaterialTextures,
+    /// Whether back faces are rendered (true) or culled (false), as glTF's `doubleSided`.
+    pub double_sided: bool,
+    /// How opacity is used (glTF's `alphaMode`).
+    pub alpha_mode: AlphaMode,
+    /// Under [`AlphaMode::Mask`], surfaces whose opacity is below this are not there.
+    pub alpha_cutoff: f32,
+    /// Displacement along the normal, run on every grid before shading.
+    pub displacement: Option<DisplacementDesc>,
+}
+
+/// Scalar displacement along the surface normal: the surface moves by
+/// `offset + scale × (texture value, or amount)`, in object-space units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DisplacementDesc {
+    /// The constant value displaced by when there is no texture.
+    pub amount: f32,
+    /// A scalar texture (channel default R, linear by default) giving the value instead.
+    pub texture: Option<TextureRef>,
+    /// Multiplies the value.
+    pub scale: f32,
+    /// Added to the scaled value.
+    pub offset: f32,
+    /// The most the surface moves, object-space units (primitive bounds grow by it).
+    pub bound: f32,
 }
 
 impl Material {
+    /// A material with `model` and the defaults of every other field: opaque, double-sided,
+    /// untextured.
+    pub fn new(name: impl Into<String>, model: MaterialModel) -> Material {
+        Material {
+            name: name.into(),
+            model,
+            opacity: Vec3::ONE,
+            textures: MaterialTextures::default(),
+            double_sided: true,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
+            displacement: None,
+        }
+    }
+
     /// The material objects get when they name none: Blender's default surface (the
     /// metallic-roughness model with base colour 0.8, metallic 0, roughness 0.5).
     pub fn default_surface() -> Material {
-        Material {
-            name: "default".to_string(),
-            model: MaterialModel::MetallicRoughness {
+        Material::new(
+            "default",
+            MaterialModel::MetallicRoughness {
                 base_color: Vec3::splat(0.8),
                 metallic: 0.0,
                 roughness: 0.5,
                 emissive: Vec3::ZERO,
             },
-            opacity: Vec3::ONE,
+        )
+    }
+}
+
+/// glTF's `alphaMode`: what opacity does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AlphaMode {
+    /// Opacity is ignored: the surface is opaque.
+    #[default]
+    Opaque,
+    /// The surface is there where opacity reaches the cutoff and absent elsewhere.
+    Mask,
+    /// Opacity blends the surface over what is behind it (carried to the hider).
+    Blend,
+}
+
+/// The texture maps of a material, each optional. Factors of the model multiply them, as in
+/// glTF; `matte` and `plastic` use `base_color` as their `color_texture`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialTextures {
+    /// Base (diffuse) colour, RGB; its alpha multiplies opacity.
+    pub base_color: Option<TextureRef>,
+    /// glTF's packed map: G roughness, B metallic.
+    pub metallic_roughness: Option<TextureRef>,
+    /// Metallic alone (scalar, channel default B).
+    pub metallic: Option<TextureRef>,
+    /// Roughness alone (scalar, channel default G).
+    pub roughness: Option<TextureRef>,
+    /// Tangent-space normal map.
+    pub normal: Option<TextureRef>,
+    /// Scale of the normal map's X and Y (glTF's `normalTexture.scale`).
+    pub normal_scale: f32,
+    /// Ambient occlusion (R), which darkens the light a surface receives.
+    pub occlusion: Option<TextureRef>,
+    /// How much of the occlusion map applies (glTF's `occlusionTexture.strength`).
+    pub occlusion_strength: f32,
+    /// Emitted colour, RGB, times the model's emissive factor.
+    pub emissive: Option<TextureRef>,
+    /// Opacity (scalar, channel default R), times the material's opacity.
+    pub opacity: Option<TextureRef>,
+    /// Specular colour, RGB, times `plastic`'s `specular_color` (OBJ's `map_Ks`).
+    pub specular: Option<TextureRef>,
+}
+
+impl Default for MaterialTextures {
+    /// No textures; normal scale and occlusion strength 1 (glTF's defaults).
+    fn default() -> Self {
+        MaterialTextures {
+            base_color: None,
+            metallic_roughness: None,
+            metallic: None,
+            roughness: None,
+            normal: None,
+            normal_scale: 1.0,
+            occlusion: None,
+            occlusion_strength: 1.0,
+            emissive: None,
+            opacity: None,
+            specular: None,
+        }
+    }
+}
+
+impl MaterialTextures {
+    /// Every texture present, with the name of its slot.
+    pub fn iter(&self) -> impl Iterator<Item = (&'static str, &TextureRef)> {
+        [
+            ("base_color", &self.base_color),
+            ("metallic_roughness", &self.metallic_roughness),
+            ("metallic", &self.metallic),
+            ("roughness", &self.roughness),
+            ("normal", &self.normal),
+            ("occlusion", &self.occlusion),
+            ("emissive", &self.emissive),
+            ("opacity", &self.opacity),
+            ("specular", &self.specular),
+        ]
+        .into_iter()
+        .filter_map(|(name, t)| t.as_ref().map(|t| (name, t)))
+    }
+}
+
+/// Where a texture's image comes from. Images are decoded by the renderer, once per frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ImageSource {
+    /// A PNG, JPEG or EXR file.
+    File(PathBuf),
+    /// Encoded image bytes held in the asset (a glTF data: URI or a .glb buffer view).
+    Embedded {
+        /// A name for messages (the glTF image's name or `images[i]`).
+        name: String,
+        /// The encoded file (PNG or JPEG).
+        bytes: Arc<[u8]>,
+    },
+}
+
+impl std::fmt::Display for ImageSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ImageSource::File(p) => write!(f, "{}", p.display()),
+            ImageSource::Embedded { name, .. } => write!(f, "{name} (embedded)"),
+        }
+    }
+}
+
+/// What a lookup outside [0, 1] reads (glTF's sampler wrap modes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// The image tiles.
+    #[default]
+    Repeat,
+    /// The edge texels extend.
+    Clamp,
+    /// The image tiles, every other copy mirrored.
+    Mirror,
+}
+
+/// One channel of an image, for scalar slots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channel {
+    /// Red.
+    R,
+    /// Green.
+    G,
+    /// Blue.
+    B,
+    /// Alpha.
+    A,
+}
+
+/// How an image's values are encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColorSpace {
+    /// sRGB-encoded (decoded to linear on load); colour images usually are.
+    Srgb,
+    /// Linear values (data maps, EXR).
+    Linear,
+}
+
+/// A texture map in a material slot: its image, which texture coordinates it reads and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureRef {
+    /// The image.
+    pub image: ImageSource,
+    /// Which texture coordinate set (0: `st`, 1: glTF's `TEXCOORD_1`).
+    pub uv_set: u32,
+    /// Wrap modes along s and t.
+    pub wrap: [Wrap; 2],
+    /// KHR_texture_transform: lookup = offset + R(rotation) · (scale ⊙ st), glTF's order.
+    pub offset: Vec2,
+    /// KHR_texture_transform rotation in radians (counter-clockwise in the image).
+    pub rotation: f32,
+    /// KHR_texture_transform scale.
+    pub scale: Vec2,
+    /// For scalar slots: which channel; `None` is the slot's default.
+    pub channel: Option<Channel>,
+    /// How the image is encoded; `None` is the slot's default (sRGB for colour slots).
+    pub color_space: Option<ColorSpace>,
+}
+
+impl TextureRef {
+    /// A texture reading `image` with texture coordinate set 0, repeating, untransformed.
+    pub fn new(image: ImageSource) -> TextureRef {
+        TextureRef {
+            image,
+            uv_set: 0,
+            wrap: [Wrap::Repeat; 2],
+            offset: Vec2::ZERO,
+            rotation: 0.0,
+            scale: Vec2::ONE,
+            channel: None,
+            color_space: None,
         }
     }
 }
@@ -363,8 +578,16 @@ pub enum Primitive {
         face_vertex_indices: Vec<u32>,
         /// Optional per-vertex normals (one per point).
         normals: Option<Vec<Vec3>>,
-        /// Optional per-vertex texture coordinates (one per point).
+        /// Optional texture coordinates: one per point, or one per face-vertex (face-varying)
+        /// when `st_indices` is absent and the length says so, or indexed by `st_indices`. They
+        /// follow glTF's convention: t = 0 is the top row of an image.
         st: Option<Vec<[f32; 2]>>,
+        /// Optional indices into `st`, one per face-vertex.
+        st_indices: Option<Vec<u32>>,
+        /// Optional second texture coordinate set (glTF's `TEXCOORD_1`), one per point.
+        st1: Option<Vec<[f32; 2]>>,
+        /// Optional vertex colours (linear RGB, one per point), multiplying the base colour.
+        colors: Option<Vec<Vec3>>,
     },
     /// A Catmull-Clark subdivision surface: the limit surface of the cage is rendered.
     SubdivisionMesh(SubdivisionMesh),

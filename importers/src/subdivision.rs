@@ -134,18 +134,18 @@ pub fn to_cage(primitive: Primitive, warnings: &mut Vec<String>) -> Option<Primi
     }
 }
 
-/// The cage of a subdivision mesh as a polygon mesh (for `Subdivision::Off`); per-vertex st is
-/// kept, face-varying st is dropped.
+/// The cage of a subdivision mesh as a polygon mesh (for `Subdivision::Off`), its st (per
+/// vertex, face-varying or indexed) kept.
 fn to_polygons(mesh: SubdivisionMesh) -> Primitive {
-    let st = mesh
-        .st
-        .filter(|s| mesh.st_indices.is_none() && s.len() == mesh.points.len());
     Primitive::PolygonMesh {
         points: mesh.points,
         face_vertex_counts: mesh.face_vertex_counts,
         face_vertex_indices: mesh.face_vertex_indices,
         normals: None,
-        st,
+        st: mesh.st,
+        st_indices: mesh.st_indices,
+        st1: None,
+        colors: None,
     }
 }
 

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 use reyes_importers::gltf::{self, CameraChoice, GltfOptions};
-use reyes_importers::scene::{Light, MaterialModel, Primitive, Projection, SceneDescription};
+use reyes_importers::scene::{
+    AlphaMode, ImageSource, Light, MaterialModel, Primitive, Projection, SceneDescription, Wrap,
+};
 use reyes_importers::{defaults, ImportError};
 
 fn assets() -> PathBuf {
@@ -43,6 +45,7 @@ fn mesh(p: &Primitive) -> MeshView<'_> {
             face_vertex_indices,
             normals,
             st,
+            ..
         } => (
             points,
             face_vertex_counts,
@@ -171,7 +174,7 @@ fn box_without_camera_or_lights_gets_the_auto_camera_and_default_lights() {
 }
 
 #[test]
-fn box_textured_embedded_loads_and_warns_about_its_texture() {
+fn box_textured_loads_its_texture_and_sampler_from_every_variant() {
     let (scene, warnings) =
         gltf::read_with_warnings(&asset("khronos/BoxTextured/glTF-Embedded/BoxTextured.gltf"))
             .unwrap();
@@ -181,20 +184,44 @@ fn box_textured_embedded_loads_and_warns_about_its_texture() {
     let st = st.expect("TEXCOORD_0");
     assert_eq!(st.len(), 24);
     assert!(st.iter().all(|t| t[0].is_finite() && t[1].is_finite()));
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let png = std::fs::read(asset("khronos/BoxTextured/glTF/CesiumLogoFlat.png")).unwrap();
+    let texture = |scene: &SceneDescription| {
+        scene.materials[0]
+            .textures
+            .base_color
+            .clone()
+            .expect("base colour texture")
+    };
+    let t = texture(&scene);
+    // This file's sampler repeats (wrapS = wrapT = 10497).
+    assert_eq!(t.wrap, [Wrap::Repeat; 2]);
+    assert_eq!(t.uv_set, 0);
+    // The data: URI decodes to the very bytes of the separate file (padded to 4 bytes, as
+    // buffers are), as does the .glb's view.
+    let same_bytes = |image: &ImageSource| match image {
+        ImageSource::Embedded { bytes, .. } => {
+            bytes.starts_with(&png) && bytes.len() - png.len() < 4
+        }
+        ImageSource::File(_) => false,
+    };
+    assert!(same_bytes(&t.image));
+    let glb = load("khronos/BoxTextured/glTF-Binary/BoxTextured.glb");
+    assert!(same_bytes(&texture(&glb).image));
+    let external = load("khronos/BoxTextured/glTF/BoxTextured.gltf");
     assert_eq!(
-        warnings
-            .iter()
-            .filter(|w| w.contains("baseColorTexture"))
-            .count(),
-        1,
-        "{warnings:?}"
+        texture(&external).image,
+        ImageSource::File(asset("khronos/BoxTextured/glTF/CesiumLogoFlat.png"))
     );
-    // The same box as the .glb and the .gltf with a separate .bin.
-    assert_eq!(
-        scene,
-        load("khronos/BoxTextured/glTF-Binary/BoxTextured.glb")
-    );
-    assert_eq!(scene, load("khronos/BoxTextured/glTF/BoxTextured.gltf"));
+    // That one's sampler: wrapS 33648 (mirrored repeat), wrapT 33071 (clamp to edge).
+    assert_eq!(texture(&external).wrap, [Wrap::Mirror, Wrap::Clamp]);
+    // Apart from where the image lives, the three files are the same scene.
+    let mut same = [scene, glb, external];
+    for s in &mut same {
+        s.materials[0].textures.base_color = None;
+    }
+    assert_eq!(same[0], same[1]);
+    assert_eq!(same[0], same[2]);
 }
 
 #[test]
@@ -432,9 +459,16 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
         other => panic!("{other:?}"),
     }
     assert!(!scene.objects.is_empty());
-    // Its textures are ignored, once per kind.
-    assert!(warnings.iter().any(|w| w.contains("baseColorTexture")));
-    assert!(warnings.iter().any(|w| w.contains("normalTexture")));
+    // Its textures are kept: base colour and normal maps.
+    assert!(scene
+        .materials
+        .iter()
+        .any(|m| m.textures.base_color.is_some()));
+    assert!(scene.materials.iter().any(|m| m.textures.normal.is_some()));
+    assert!(
+        !warnings.iter().any(|w| w.contains("Texture")),
+        "{warnings:?}"
+    );
 }
 
 #[test]
@@ -452,7 +486,7 @@ fn alpha_blend_gives_opacity() {
         let alpha = m["pbrMetallicRoughness"]["baseColorFactor"][3]
             .as_f64()
             .unwrap_or(1.0) as f32;
-        let want = if m["alphaMode"] == "BLEND" {
+        let want = if m["alphaMode"] == "BLEND" || m["alphaMode"] == "MASK" {
             alpha
         } else {
             1.0
@@ -812,29 +846,29 @@ fn materials_emissive_strength_alpha_modes_and_sharing() {
             emissive: Vec3::new(4.0, 2.0, 1.0),
         }
     );
+    assert_eq!(glow.alpha_mode, AlphaMode::Blend);
     let masked = &scene.materials[1];
     assert_eq!(masked.name, "masked");
-    assert_eq!(masked.opacity, Vec3::ONE);
+    assert_eq!(masked.opacity, Vec3::splat(0.25));
+    assert_eq!(masked.alpha_mode, AlphaMode::Mask);
+    assert_eq!(masked.alpha_cutoff, 0.5);
+    assert!(!masked.double_sided);
 }
 
 #[test]
-fn textures_warn_once_per_kind_and_load_scene_dispatches_here() {
+fn textures_are_kept_and_load_scene_dispatches_here() {
     let path = asset("khronos/InterpolationTest/glTF/InterpolationTest.gltf");
     let (scene, warnings) = gltf::read_with_warnings(&path).unwrap();
     assert!(scene.materials.len() > 1);
-    assert_eq!(
-        warnings
-            .iter()
-            .filter(|w| w.contains("baseColorTexture"))
-            .count(),
-        1,
-        "{warnings:?}"
-    );
+    assert!(warnings.is_empty(), "{warnings:?}");
     assert_eq!(reyes_importers::load_scene(&path).unwrap(), scene);
     let glb = asset("khronos/Duck/glTF-Binary/Duck.glb");
-    assert_eq!(
-        reyes_importers::load_scene(&glb).unwrap(),
-        gltf::read(&glb).unwrap()
+    let duck = gltf::read(&glb).unwrap();
+    assert_eq!(reyes_importers::load_scene(&glb).unwrap(), duck);
+    // The Duck's texture lives in the .glb's binary chunk.
+    let base = duck.materials[0].textures.base_color.as_ref().unwrap();
+    assert!(
+        matches!(&base.image, ImageSource::Embedded { bytes, .. } if bytes.starts_with(b"\x89PNG"))
     );
 }
 

@@ -3,7 +3,8 @@
 
 use glam::{Mat4, Quat, Vec3};
 use reyes_importers::scene::{
-    FilterKind, Light, MaterialModel, Options, Primitive, Projection, ShadingInterpolation,
+    AlphaMode, Channel, ColorSpace, FilterKind, ImageSource, Light, MaterialModel, Options,
+    Primitive, Projection, ShadingInterpolation, Wrap,
 };
 use reyes_importers::{defaults, load_scene, load_scene_str, ImportError};
 use std::path::{Path, PathBuf};
@@ -255,6 +256,108 @@ fn materials_resolve_by_name() {
         s.materials[0].model,
         MaterialModel::Constant { color: Vec3::X }
     );
+}
+
+#[test]
+fn material_textures_alpha_and_sides() {
+    let s = load(
+        r#"{"format": "reyes-scene/1", "materials": [
+            {"name": "pbr", "type": "metallic_roughness", "double_sided": false,
+             "alpha_mode": "mask", "alpha_cutoff": 0.3, "emissive": [1, 1, 1],
+             "emissive_strength": 2,
+             "base_color_texture": {"path": "tex/albedo.png", "wrap_s": "clamp",
+                                    "wrap_t": "mirror", "offset": [0.5, 0], "rotation": 1.5,
+                                    "scale": [2, 2], "uv_set": 1},
+             "roughness_texture": {"path": "r.exr", "channel": "a", "color_space": "linear"},
+             "normal_texture": {"path": "n.png"}, "normal_scale": 0.5,
+             "occlusion_texture": {"path": "ao.png"}, "occlusion_strength": 0.25},
+            {"name": "wood", "type": "matte", "color_texture": {"path": "wood.jpg"}}
+        ]}"#,
+    );
+    let pbr = &s.materials[0];
+    assert!(!pbr.double_sided);
+    assert_eq!(pbr.alpha_mode, AlphaMode::Mask);
+    assert_eq!(pbr.alpha_cutoff, 0.3);
+    let MaterialModel::MetallicRoughness { emissive, .. } = pbr.model else {
+        panic!()
+    };
+    assert_eq!(emissive, Vec3::splat(2.0));
+    let t = pbr.textures.base_color.as_ref().unwrap();
+    // Paths are relative to the scene file (here the working directory's "scene.json").
+    assert!(matches!(&t.image, ImageSource::File(p) if p.ends_with("tex/albedo.png")));
+    assert_eq!(t.wrap, [Wrap::Clamp, Wrap::Mirror]);
+    assert_eq!(
+        (t.offset, t.rotation, t.scale, t.uv_set),
+        (glam::Vec2::new(0.5, 0.0), 1.5, glam::Vec2::splat(2.0), 1)
+    );
+    let r = pbr.textures.roughness.as_ref().unwrap();
+    assert_eq!(
+        (r.channel, r.color_space),
+        (Some(Channel::A), Some(ColorSpace::Linear))
+    );
+    assert_eq!(pbr.textures.normal_scale, 0.5);
+    assert_eq!(pbr.textures.occlusion_strength, 0.25);
+    assert!(s.materials[1].textures.base_color.is_some());
+    assert!(s.materials[1].double_sided);
+    assert_eq!(s.materials[1].alpha_mode, AlphaMode::Opaque);
+
+    let e = err(r#"{"format": "reyes-scene/1", "materials": [
+            {"name": "c", "type": "constant", "color_texture": {"path": "x.png"}}]}"#);
+    assert_has(
+        &e,
+        &[
+            "materials[0].color_texture",
+            "not a field of a constant material",
+        ],
+    );
+    let e = err(r#"{"format": "reyes-scene/1", "materials": [
+            {"name": "m", "type": "matte", "color_texture": {"path": "x.png", "wrap": "clamp"}}]}"#);
+    assert_has(&e, &["materials[0].color_texture", "wrap"]);
+    let e = err(r#"{"format": "reyes-scene/1", "materials": [
+            {"name": "m", "type": "matte", "color_texture": {"path": ""}}]}"#);
+    assert_has(
+        &e,
+        &["materials[0].color_texture.path", "must not be empty"],
+    );
+    let e = err(r#"{"format": "reyes-scene/1", "materials": [
+            {"name": "m", "type": "matte", "alpha_cutoff": 2}]}"#);
+    assert_has(&e, &["materials[0].alpha_cutoff", "between 0 and 1"]);
+}
+
+#[test]
+fn polygon_mesh_colours_and_indexed_st() {
+    let s = load(&with_primitive(
+        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]],
+            "face_vertex_counts": [4], "face_vertex_indices": [0,1,2,3],
+            "colors": [[1,0,0],[0,1,0],[0,0,1],[1,1,1]],
+            "st": [[0,0],[1,1]], "st_indices": [0,1,1,0]}"#,
+    ));
+    let Primitive::PolygonMesh {
+        colors, st_indices, ..
+    } = &s.objects[0].primitive
+    else {
+        panic!()
+    };
+    assert_eq!(colors.as_ref().unwrap()[1], Vec3::Y);
+    assert_eq!(st_indices.as_deref(), Some(&[0, 1, 1, 0][..]));
+    // Face-varying st without indices: one per face-vertex.
+    load(&with_primitive(
+        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            "face_vertex_counts": [3, 3], "face_vertex_indices": [0,1,2, 0,2,1],
+            "st": [[0,0],[1,0],[1,1],[0,0],[1,1],[1,0]]}"#,
+    ));
+    let e = err(&with_primitive(
+        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            "face_vertex_counts": [3], "face_vertex_indices": [0,1,2],
+            "st": [[0,0]], "st_indices": [0,0,1]}"#,
+    ));
+    assert_has(&e, &["objects[0].primitive.st_indices[2]", "out of range"]);
+    let e = err(&with_primitive(
+        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            "face_vertex_counts": [3], "face_vertex_indices": [0,1,2],
+            "colors": [[0,0,0]]}"#,
+    ));
+    assert_has(&e, &["objects[0].primitive.colors", "one colour per point"]);
 }
 
 #[test]

@@ -2,9 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use reyes_importers::obj::{self, ObjOptions};
-use reyes_importers::scene::{MaterialModel, Primitive, SceneDescription};
+use reyes_importers::scene::{
+    Channel, ImageSource, MaterialModel, Primitive, SceneDescription, Wrap,
+};
 use reyes_importers::ImportError;
 
 fn asset(rel: &str) -> PathBuf {
@@ -27,6 +29,7 @@ fn face_counts(scene: &SceneDescription) -> (usize, [usize; 3]) {
                 face_vertex_indices,
                 normals,
                 st,
+                ..
             } => (points, face_vertex_counts, face_vertex_indices, normals, st),
             Primitive::SubdivisionMesh(m) => (
                 &m.points,
@@ -400,6 +403,53 @@ fn missing_mtl_is_a_warning() {
 }
 
 #[test]
+fn mtl_texture_maps_and_their_options() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "t.mtl",
+        "newmtl t\nKd 1 1 1\nmap_Kd -s 2 3 1 -o 0.5 0.25 -clamp on tex/my wood.png\n\
+         map_Ks spec.png\nbump -bm 0.5 n.png\nmap_d -imfchan r cut.png\nmap_Ka ambient.png\n",
+    );
+    let path = write(
+        dir.path(),
+        "t.obj",
+        "mtllib t.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 0.25\n\
+         usemtl t\nf 1/1 2/2 3/3\n",
+    );
+    let (scene, warnings) = obj::read_with(&path, &ObjOptions::default()).unwrap();
+    let t = &scene.materials[0].textures;
+    let kd = t.base_color.as_ref().unwrap();
+    assert_eq!(
+        kd.image,
+        ImageSource::File(dir.path().join("tex/my wood.png"))
+    );
+    assert_eq!(
+        (kd.scale, kd.offset),
+        (Vec2::new(2.0, 3.0), Vec2::new(0.5, 0.25))
+    );
+    assert_eq!(kd.wrap, [Wrap::Clamp; 2]);
+    assert!(t.specular.is_some());
+    // map_Ks makes the material plastic with the map as its specular colour.
+    assert!(matches!(
+        scene.materials[0].model,
+        MaterialModel::Plastic { specular_color, .. } if specular_color == Vec3::ONE
+    ));
+    assert_eq!(t.normal_scale, 0.5);
+    assert!(t.normal.is_some());
+    assert_eq!(t.opacity.as_ref().unwrap().channel, Some(Channel::R));
+    assert!(
+        warnings.iter().any(|w| w.contains("map_Ka")),
+        "{warnings:?}"
+    );
+    // OBJ's v is flipped to the description's t (0 at the image's top).
+    let Primitive::PolygonMesh { st: Some(st), .. } = &scene.objects[0].primitive else {
+        panic!()
+    };
+    assert!(st.contains(&[0.0, 0.75]), "{st:?}");
+}
+
+#[test]
 fn mtl_models_and_maps() {
     let dir = tempfile::tempdir().unwrap();
     write(
@@ -446,8 +496,21 @@ fn mtl_models_and_maps() {
     );
     let materials: Vec<Option<usize>> = scene.objects.iter().map(|o| o.material).collect();
     assert_eq!(materials, [Some(0), Some(1), Some(2), None]);
-    let map_warnings = warnings.iter().filter(|w| w.contains("map_Kd")).count();
-    assert_eq!(map_warnings, 1, "{warnings:?}");
+    // map_Kd is the base colour texture, relative to the MTL file.
+    let base = |i: usize| {
+        scene.materials[i]
+            .textures
+            .base_color
+            .clone()
+            .map(|t| t.image)
+    };
+    assert_eq!(base(0), Some(ImageSource::File(dir.path().join("a.png"))));
+    assert_eq!(base(1), Some(ImageSource::File(dir.path().join("b.png"))));
+    assert_eq!(base(2), None);
+    assert!(
+        !warnings.iter().any(|w| w.contains("map_Kd")),
+        "{warnings:?}"
+    );
     assert!(
         warnings.iter().any(|w| w.contains("nothing")),
         "{warnings:?}"

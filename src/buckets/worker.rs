@@ -12,7 +12,7 @@ use crate::film::{resolve, Frame};
 use crate::hiding::{Interpolation, SampleBuffer, ShadedGrid};
 use crate::math::Rect;
 use crate::primitives::Primitive;
-use crate::shading::{displace, shade_grid};
+use crate::shading::{displace, shade_grid, ShadingContext};
 use crate::stats::Stats;
 
 /// The first bucket at or after column `min_x`, row `min_y` that `p` may be seen in. A primitive
@@ -171,8 +171,18 @@ fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
         }
     }
     let orthographic = scene.camera.is_orthographic();
-    let color = shade_grid(&grid, &object.material, &scene.lights, orthographic);
     let raster: Vec<Vec3> = grid.p.iter().map(|&p| scene.camera.project(p)).collect();
+    let ctx = ShadingContext {
+        lights: &scene.lights,
+        orthographic,
+        raster: &raster,
+    };
+    let surface = shade_grid(&grid, object.surface.as_ref(), &ctx);
+    let culled = if surface.cull_back_faces {
+        back_faces(&grid, &ctx)
+    } else {
+        Vec::new()
+    };
     let bound = raster
         .iter()
         .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
@@ -192,10 +202,34 @@ fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
         nu: grid.nu,
         nv: grid.nv,
         raster,
-        color,
+        color: surface.color,
+        opacity: surface.opacity,
+        cutoff: surface.cutoff,
+        culled,
         aov,
         aov_stride: shared.aovs.stride(),
         bound,
         depth_min,
     }
+}
+
+/// Which micropolygons of `grid` face away from the eye: their geometric normal (the mean of
+/// their corners', which keeps the surface's orientation) points away from the view.
+fn back_faces(grid: &Grid, ctx: &ShadingContext) -> Vec<bool> {
+    let w = grid.nu + 1;
+    let mut culled = Vec::with_capacity(grid.micropolygons());
+    for j in 0..grid.nv {
+        for i in 0..grid.nu {
+            let k = [
+                j * w + i,
+                j * w + i + 1,
+                (j + 1) * w + i,
+                (j + 1) * w + i + 1,
+            ];
+            let ng: Vec3 = k.iter().map(|&k| grid.ng[k]).sum();
+            let centre: Vec3 = k.iter().map(|&k| grid.p[k]).sum::<Vec3>() * 0.25;
+            culled.push(ng.dot(ctx.to_eye(centre)) < 0.0);
+        }
+    }
+    culled
 }

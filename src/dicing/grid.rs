@@ -37,6 +37,11 @@ pub struct Grid {
     pub s: Vec<f32>,
     /// Texture coordinate t.
     pub t: Vec<f32>,
+    /// The second texture coordinate set (glTF's `TEXCOORD_1`); empty when the primitive has
+    /// none.
+    pub st1: Vec<Vec2>,
+    /// Vertex colours (linear RGB); empty when the primitive has none.
+    pub color: Vec<Vec3>,
     /// Step in u between neighbouring vertices (RenderMan's `du`).
     pub du: f32,
     /// Step in v between neighbouring vertices (RenderMan's `dv`).
@@ -115,6 +120,8 @@ impl Grid {
             ..Grid::default()
         };
         let [st00, st10, st01, st11] = attr.st;
+        let bilerp =
+            |c: [Vec3; 4], lu: f32, lv: f32| c[0].lerp(c[2], lv).lerp(c[1].lerp(c[3], lv), lu);
         for j in 0..=nv {
             let lv = j as f32 / nv as f32;
             let st0 = st00.lerp(st01, lv);
@@ -126,6 +133,13 @@ impl Grid {
                 let st: Vec2 = st0.lerp(st1, lu);
                 g.s.push(st.x);
                 g.t.push(st.y);
+                if let Some(c) = attr.st1 {
+                    let c = c.map(|x| x.extend(0.0));
+                    g.st1.push(bilerp(c, lu, lv).truncate());
+                }
+                if let Some(c) = attr.color {
+                    g.color.push(bilerp(c, lu, lv));
+                }
                 let idx = j * (nu + 1) + i;
                 let mut n = surface.dpdu[idx].cross(surface.dpdv[idx]);
                 let threshold = 1e-24 * scale2(surface.dpdu[idx], surface.dpdv[idx]);

@@ -17,6 +17,14 @@ pub struct ShadedGrid {
     pub raster: Vec<Vec3>,
     /// Outgoing radiance per vertex.
     pub color: Vec<Vec3>,
+    /// Opacity per vertex (for the transparency the A-buffer will composite; only the alpha
+    /// test below reads it yet).
+    pub opacity: Vec<Vec3>,
+    /// Alpha test: a sample where the interpolated mean opacity is below this misses.
+    pub cutoff: Option<f32>,
+    /// Micropolygons not rendered (back faces of single-sided surfaces), `nu · nv` of them in
+    /// row order, or empty when all are.
+    pub culled: Vec<bool>,
     /// Extra channels per vertex (`aov_stride` values each), e.g. the world-space normal.
     pub aov: Vec<f32>,
     /// Values per vertex in `aov`.
@@ -33,6 +41,8 @@ impl ShadedGrid {
         std::mem::size_of::<Self>()
             + self.raster.len() * 12
             + self.color.len() * 12
+            + self.opacity.len() * 12
+            + self.culled.len()
             + self.aov.len() * 4
     }
 }
@@ -207,8 +217,17 @@ impl<'p> SampleBuffer<'p> {
         let [nx, ny] = self.strata;
         for j in 0..grid.nv {
             for i in 0..grid.nu {
+                if grid.culled.get(j * grid.nu + i) == Some(&true) {
+                    continue;
+                }
                 let a = j * w + i;
                 let (b, c, d) = (a + 1, a + w, a + w + 1);
+                if let Some(cutoff) = grid.cutoff {
+                    let o = &grid.opacity;
+                    if [a, b, c, d].iter().all(|&k| mean(o[k]) < cutoff) {
+                        continue;
+                    }
+                }
                 let r = &grid.raster;
                 let lo = r[a].min(r[b]).min(r[c]).min(r[d]);
                 let hi = r[a].max(r[b]).max(r[c]).max(r[d]);
@@ -271,6 +290,12 @@ impl<'p> SampleBuffer<'p> {
         if z < self.near || z > self.far || z >= self.depth[s] {
             return;
         }
+        if let Some(cutoff) = grid.cutoff {
+            let o = |k: usize| mean(grid.opacity[v[k]]);
+            if lerp3(o(0), o(1), o(2)) < cutoff {
+                return;
+            }
+        }
         self.depth[s] = z;
         let color = match flat {
             Some(k) => grid.color[k],
@@ -290,6 +315,12 @@ impl<'p> SampleBuffer<'p> {
         }
         self.values[s] = [color.extend(1.0), extra];
     }
+}
+
+/// The mean of an opacity's channels, what the alpha test compares.
+#[inline]
+fn mean(o: Vec3) -> f32 {
+    (o.x + o.y + o.z) / 3.0
 }
 
 /// One triangle of a micropolygon, ready for point tests.
@@ -441,6 +472,9 @@ mod tests {
             nv: 1,
             raster: corners.to_vec(),
             color: vec![color; 4],
+            opacity: vec![Vec3::ONE; 4],
+            cutoff: None,
+            culled: Vec::new(),
             aov: Vec::new(),
             aov_stride: 0,
             bound,
@@ -483,6 +517,40 @@ mod tests {
             }
         }
         assert!(checked > 700);
+    }
+
+    #[test]
+    fn alpha_test_and_culled_micropolygons_let_samples_through() {
+        let pattern = SamplePattern::new([4, 4], 0);
+        let square = [
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(4.0, 0.0, 1.0),
+            Vec3::new(0.0, 4.0, 1.0),
+            Vec3::new(4.0, 4.0, 1.0),
+        ];
+        // Opacity 1 on the left edge, 0 on the right: the 0.25 cutoff is crossed at x = 3.
+        let mut g = quad_grid(square, Vec3::ONE);
+        g.opacity = vec![Vec3::ONE, Vec3::ZERO, Vec3::ONE, Vec3::ZERO];
+        g.cutoff = Some(0.25);
+        let mut buf = buffer(&pattern, 4, 4);
+        buf.insert_grid(&g, Interpolation::Smooth);
+        for (p, z) in buf.position.iter().zip(&buf.depth) {
+            if p.x < 2.95 {
+                assert_eq!(*z, 1.0, "{p} should be hit");
+            } else if p.x > 3.05 {
+                assert!(z.is_infinite(), "{p} should be cut away");
+            }
+        }
+        // Without the cutoff, opacity does not change coverage yet.
+        g.cutoff = None;
+        let mut buf = buffer(&pattern, 4, 4);
+        buf.insert_grid(&g, Interpolation::Smooth);
+        assert!(buf.depth.iter().all(|&z| z == 1.0));
+        // A culled micropolygon is not hit.
+        g.culled = vec![true];
+        let mut buf = buffer(&pattern, 4, 4);
+        buf.insert_grid(&g, Interpolation::Smooth);
+        assert!(buf.depth.iter().all(|z| z.is_infinite()));
     }
 
     #[test]

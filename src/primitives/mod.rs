@@ -42,6 +42,10 @@ pub struct Attributes {
     pub uv: [f32; 4],
     /// Texture coordinates at the corners (0,0), (1,0), (0,1), (1,1), interpolated bilinearly.
     pub st: [Vec2; 4],
+    /// A second set of texture coordinates at the corners (glTF's `TEXCOORD_1`), if any.
+    pub st1: Option<[Vec2; 4]>,
+    /// Vertex colours (linear RGB) at the corners, if any.
+    pub color: Option<[Vec3; 4]>,
     /// How many times it has been split for crossing the eye plane.
     pub eye_splits: u8,
     /// How many times it has been split in all (a primitive past
@@ -60,6 +64,8 @@ impl Attributes {
             object,
             uv,
             st,
+            st1: None,
+            color: None,
             eye_splits: 0,
             splits: 0,
             flip_normals,
@@ -70,8 +76,6 @@ impl Attributes {
     /// The attributes of the two halves of a split in `dir`.
     pub fn split(&self, dir: SplitDirection, eye_split: bool) -> [Attributes; 2] {
         let [u0, u1, v0, v1] = self.uv;
-        let [s00, s10, s01, s11] = self.st;
-        let mid = |a: Vec2, b: Vec2| (a + b) * 0.5;
         let eye_splits = self.eye_splits + u8::from(eye_split);
         let mut a = self.clone();
         let mut b = self.clone();
@@ -84,20 +88,43 @@ impl Attributes {
                 let um = 0.5 * (u0 + u1);
                 a.uv = [u0, um, v0, v1];
                 b.uv = [um, u1, v0, v1];
-                let (m0, m1) = (mid(s00, s10), mid(s01, s11));
-                a.st = [s00, m0, s01, m1];
-                b.st = [m0, s10, m1, s11];
             }
             SplitDirection::V => {
                 let vm = 0.5 * (v0 + v1);
                 a.uv = [u0, u1, v0, vm];
                 b.uv = [u0, u1, vm, v1];
-                let (m0, m1) = (mid(s00, s01), mid(s10, s11));
-                a.st = [s00, s10, m0, m1];
-                b.st = [m0, m1, s01, s11];
             }
         }
+        [a.st, b.st] = split_corners(self.st, dir);
+        if let Some(st1) = self.st1 {
+            let [x, y] = split_corners(st1, dir);
+            (a.st1, b.st1) = (Some(x), Some(y));
+        }
+        if let Some(color) = self.color {
+            let [x, y] = split_corners(color, dir);
+            (a.color, b.color) = (Some(x), Some(y));
+        }
         [a, b]
+    }
+}
+
+/// Values at the corners (0,0), (1,0), (0,1), (1,1) of the two halves of a split in `dir`,
+/// interpolated bilinearly.
+fn split_corners<T>(c: [T; 4], dir: SplitDirection) -> [[T; 4]; 2]
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T>,
+{
+    let [c00, c10, c01, c11] = c;
+    let mid = |a: T, b: T| (a + b) * 0.5;
+    match dir {
+        SplitDirection::U => {
+            let (m0, m1) = (mid(c00, c10), mid(c01, c11));
+            [[c00, m0, c01, m1], [m0, c10, m1, c11]]
+        }
+        SplitDirection::V => {
+            let (m0, m1) = (mid(c00, c01), mid(c10, c11));
+            [[c00, c10, m0, m1], [m0, m1, c01, c11]]
+        }
     }
 }
 
@@ -116,6 +143,14 @@ impl Primitive {
         match self {
             Primitive::Bicubic(p) => &p.attr,
             Primitive::Bilinear(p) => &p.attr,
+        }
+    }
+
+    /// Attributes shared by every type, to change (the displacement bound).
+    pub fn attributes_mut(&mut self) -> &mut Attributes {
+        match self {
+            Primitive::Bicubic(p) => &mut p.attr,
+            Primitive::Bilinear(p) => &mut p.attr,
         }
     }
 

@@ -125,14 +125,33 @@ pub fn primitives(
             face_vertex_indices,
             normals,
             st,
+            st_indices,
+            st1,
+            colors,
         } => {
             let normal_matrix = Mat3::from_mat4(to_camera[0]).inverse().transpose();
+            let per_point = |n: usize| n == points.len();
+            let normals = normals.as_ref().filter(|n| per_point(n.len()));
+            let st1 = st1.as_ref().filter(|s| per_point(s.len()));
+            let colors = colors.as_ref().filter(|c| per_point(c.len()));
+            // The st of face-vertex `k` (vertex `v`): indexed, face-varying or per point.
+            let st_at = |k: usize, v: usize| -> Option<Vec2> {
+                let st = st.as_ref()?;
+                let i = match st_indices {
+                    Some(ix) => *ix.get(k)? as usize,
+                    None if st.len() == points.len() => v,
+                    None if st.len() == face_vertex_indices.len() => k,
+                    None => return None,
+                };
+                st.get(i).map(|&x| Vec2::from_array(x))
+            };
             let mut start = 0usize;
             for &count in face_vertex_counts {
                 let count = count as usize;
                 let face = face_vertex_indices
                     .get(start..start + count)
                     .ok_or("face vertex counts run past the indices")?;
+                let first = start;
                 start += count;
                 if count < 3 {
                     return Err(format!("a face has {count} vertices"));
@@ -144,30 +163,26 @@ pub fn primitives(
                     ));
                 }
                 // Quads stay quads; other polygons become a fan of triangles, each a bilinear
-                // patch whose last two corners coincide.
-                let corners: Vec<[u32; 4]> = if count == 4 {
-                    vec![[face[0], face[1], face[3], face[2]]]
+                // patch whose last two corners coincide. Corners are positions in the face.
+                let corners: Vec<[usize; 4]> = if count == 4 {
+                    vec![[0, 1, 3, 2]]
                 } else {
-                    (1..count - 1)
-                        .map(|k| [face[0], face[k], face[k + 1], face[k + 1]])
-                        .collect()
+                    (1..count - 1).map(|k| [0, k, k + 1, k + 1]).collect()
                 };
                 for c in corners {
+                    let vertex = c.map(|k| face[k] as usize);
                     let keys = to_camera
                         .iter()
-                        .map(|m| c.map(|i| m.transform_point3(points[i as usize])))
+                        .map(|m| vertex.map(|i| m.transform_point3(points[i])))
                         .collect();
-                    let n = normals
-                        .as_ref()
-                        .filter(|n| n.len() == points.len())
-                        .map(|n| c.map(|i| (normal_matrix * n[i as usize]).normalize_or_zero()));
-                    let tex = match st {
-                        Some(st) if st.len() == points.len() => {
-                            c.map(|i| Vec2::from_array(st[i as usize]))
-                        }
-                        _ => UNIT_ST,
-                    };
-                    let a = attr([0.0, 1.0, 0.0, 1.0], tex);
+                    let n =
+                        normals.map(|n| vertex.map(|i| (normal_matrix * n[i]).normalize_or_zero()));
+                    let tex: Option<Vec<Vec2>> =
+                        (0..4).map(|j| st_at(first + c[j], vertex[j])).collect();
+                    let tex = tex.map_or(UNIT_ST, |t| [t[0], t[1], t[2], t[3]]);
+                    let mut a = attr([0.0, 1.0, 0.0, 1.0], tex);
+                    a.st1 = st1.map(|s| vertex.map(|i| Vec2::from_array(s[i])));
+                    a.color = colors.map(|col| vertex.map(|i| col[i]));
                     out.push(Primitive::Bilinear(BilinearPatch::new(
                         keys,
                         n,

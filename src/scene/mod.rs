@@ -15,15 +15,16 @@ use reyes_importers::scene::{Material as MaterialDesc, Options, SceneDescription
 pub use camera::Camera;
 
 use crate::primitives::Primitive;
-use crate::shading::{Displacement, Light, Material};
+use crate::shading::{Displacement, DisplacementMap, Light, StandardSurface, SurfaceShader};
+use crate::texture::TextureCache;
 
 /// What an object of the scene brings to shading.
 #[derive(Debug, Clone)]
 pub struct RenderObject {
     /// The object's name, for messages.
     pub name: String,
-    /// Its surface material.
-    pub material: Material,
+    /// Its surface shader (its material's [`StandardSurface`] unless replaced).
+    pub surface: Arc<dyn SurfaceShader>,
     /// Its displacement shader, run on every grid before surface shading.
     pub displacement: Option<Arc<dyn Displacement>>,
 }
@@ -43,7 +44,12 @@ pub struct Scene {
     pub primitives: Vec<Primitive>,
     /// What converting subdivision meshes took.
     pub subdivision: subdivision::SubdivisionStats,
-    /// What building the primitives warned about (cage problems OpenSubdiv works around).
+    /// Bytes of texture memory the materials' textures take.
+    pub texture_bytes: usize,
+    /// Distinct texture images loaded.
+    pub texture_images: usize,
+    /// Problems met preparing the scene that do not stop the render (cage problems OpenSubdiv
+    /// works around, textures that could not be read, ...).
     pub warnings: Vec<String>,
 }
 
@@ -68,22 +74,27 @@ impl Scene {
             .map(|l| Light::new(l, &camera.world_to_camera))
             .collect();
         let default = MaterialDesc::default_surface();
+        // One shader per material, sharing the frame's textures.
+        let mut textures = TextureCache::default();
+        let shaders: Vec<Arc<dyn SurfaceShader>> = desc
+            .materials
+            .iter()
+            .map(|m| Arc::new(StandardSurface::new(m, &mut textures)) as Arc<dyn SurfaceShader>)
+            .collect();
+        let default_shader: Arc<dyn SurfaceShader> =
+            Arc::new(StandardSurface::new(&default, &mut textures));
         let mut objects = Vec::with_capacity(desc.objects.len());
         let mut primitives = Vec::new();
         let mut subdivision = Default::default();
         for (index, obj) in desc.objects.iter().enumerate() {
-            let material = match obj.material {
-                None => &default,
-                Some(m) => desc.materials.get(m).ok_or_else(|| SceneError {
+            let surface = match obj.material {
+                None => default_shader.clone(),
+                Some(m) => shaders.get(m).cloned().ok_or_else(|| SceneError {
                     object: obj.name.clone(),
                     message: format!("material index {m} out of range"),
                 })?,
             };
-            objects.push(RenderObject {
-                name: obj.name.clone(),
-                material: material.model,
-                displacement: None,
-            });
+            let first = primitives.len();
             geometry::primitives(
                 obj,
                 index as u32,
@@ -96,6 +107,29 @@ impl Scene {
                 object: obj.name.clone(),
                 message,
             })?;
+            // The material's displacement, in this object's camera-space units.
+            let displacement = obj.material.and_then(|m| {
+                let material = &desc.materials[m];
+                let d = material.displacement.as_ref()?;
+                let to_camera = camera.world_to_camera * obj.object_to_world.first()?.value;
+                let units = glam::Mat3::from_mat4(to_camera)
+                    .to_cols_array_2d()
+                    .iter()
+                    .map(|c| glam::Vec3::from_array(*c).length())
+                    .fold(0.0f32, f32::max);
+                let map = DisplacementMap::new(d, units, &mut textures, &material.name);
+                Some(Arc::new(map) as Arc<dyn Displacement>)
+            });
+            if let Some(d) = &displacement {
+                for p in &mut primitives[first..] {
+                    p.attributes_mut().displacement_bound = d.bound();
+                }
+            }
+            objects.push(RenderObject {
+                name: obj.name.clone(),
+                surface,
+                displacement,
+            });
         }
         Ok(Scene {
             options,
@@ -104,8 +138,15 @@ impl Scene {
             objects,
             primitives,
             subdivision: subdivision.0,
-            warnings: subdivision.1,
+            texture_bytes: textures.bytes(),
+            texture_images: textures.images(),
+            warnings: subdivision.1.into_iter().chain(textures.warnings).collect(),
         })
+    }
+
+    /// Gives `object` a surface shader in place of its material's (a custom shader).
+    pub fn set_surface(&mut self, object: u32, shader: Arc<dyn SurfaceShader>) {
+        self.objects[object as usize].surface = shader;
     }
 
     /// Gives `object` a displacement shader, growing its primitives' bounds by the shader's
@@ -113,10 +154,7 @@ impl Scene {
     pub fn set_displacement(&mut self, object: u32, shader: Arc<dyn Displacement>) {
         let bound = shader.bound();
         for p in &mut self.primitives {
-            let attr = match p {
-                Primitive::Bicubic(b) => &mut b.attr,
-                Primitive::Bilinear(b) => &mut b.attr,
-            };
+            let attr = p.attributes_mut();
             if attr.object == object {
                 attr.displacement_bound = bound;
             }

@@ -1,6 +1,14 @@
 //! The displacement pass: moves grid vertices before surface shading sees them.
+//!
+//! [`Displacement`] is the displacement counterpart of [`super::SurfaceShader`]: it too takes
+//! a whole grid and writes one value per vertex (here, how far to move it along its normal).
+//! [`DisplacementMap`] is the built-in one, a material's `displacement`.
+
+use glam::Vec2;
+use reyes_importers::scene::{Channel, DisplacementDesc};
 
 use crate::dicing::Grid;
+use crate::texture::{footprints, SlotKind, Texture, TextureCache};
 
 /// A displacement shader: how far to move each vertex of a grid along its normal.
 pub trait Displacement: Send + Sync + std::fmt::Debug {
@@ -9,6 +17,73 @@ pub trait Displacement: Send + Sync + std::fmt::Debug {
     fn bound(&self) -> f32;
     /// Writes the displacement of every vertex of `grid` into `amount` (same length).
     fn displace(&self, grid: &Grid, amount: &mut [f32]);
+}
+
+/// A material's displacement: `offset + scale × (texture value or amount)` along the normal,
+/// converted from object-space units to camera space by the object's scale.
+#[derive(Debug, Clone)]
+pub struct DisplacementMap {
+    amount: f32,
+    texture: Option<Texture>,
+    scale: f32,
+    offset: f32,
+    /// Camera-space units per object-space unit.
+    units: f32,
+    bound: f32,
+}
+
+impl DisplacementMap {
+    /// The displacement `d` of material `material` on an object whose object-to-camera
+    /// transform scales lengths by `units` (its largest axis scale for a non-uniform one); its
+    /// texture is loaded through `cache` (an unreadable one leaves `amount`, with a warning).
+    pub fn new(
+        d: &DisplacementDesc,
+        units: f32,
+        cache: &mut TextureCache,
+        material: &str,
+    ) -> DisplacementMap {
+        let kind = SlotKind {
+            color: false,
+            channel: Some(Channel::R),
+        };
+        DisplacementMap {
+            amount: d.amount,
+            texture: d
+                .texture
+                .as_ref()
+                .and_then(|t| cache.bind(t, kind, material)),
+            scale: d.scale,
+            offset: d.offset,
+            units,
+            bound: d.bound * units,
+        }
+    }
+}
+
+impl Displacement for DisplacementMap {
+    fn bound(&self) -> f32 {
+        self.bound
+    }
+
+    fn displace(&self, grid: &Grid, amount: &mut [f32]) {
+        let to_camera = |v: f32| (self.offset + self.scale * v) * self.units;
+        match &self.texture {
+            None => amount.fill(to_camera(self.amount)),
+            Some(t) => {
+                let st = grid
+                    .s
+                    .iter()
+                    .zip(&grid.t)
+                    .map(|(&s, &t)| Vec2::new(s, t))
+                    .collect();
+                let fp = footprints(st, grid.nu, grid.nv, &[]);
+                for (i, a) in amount.iter_mut().enumerate() {
+                    let [fa, fb] = fp.filter[i];
+                    *a = to_camera(t.scalar(fp.st[i], fa, fb));
+                }
+            }
+        }
+    }
 }
 
 /// Moves `grid` along its shading normals by `shader` (every motion key alike), keeps its
@@ -110,6 +185,28 @@ mod tests {
         }
         // And the wave did move the fine grid's interior off the plane.
         assert!(fine.p.iter().any(|p| (p.z - 5.0).abs() > 0.1));
+    }
+
+    #[test]
+    fn a_constant_displacement_map_moves_by_offset_plus_scaled_amount_in_camera_units() {
+        let desc = DisplacementDesc {
+            amount: 0.5,
+            texture: None,
+            scale: 2.0,
+            offset: 0.25,
+            bound: 1.5,
+        };
+        let map = DisplacementMap::new(&desc, 3.0, &mut TextureCache::default(), "m");
+        assert_eq!(map.bound(), 4.5);
+        let g = Grid {
+            p: vec![glam::Vec3::ZERO; 4],
+            nu: 1,
+            nv: 1,
+            ..Grid::default()
+        };
+        let mut amount = vec![0.0; 4];
+        map.displace(&g, &mut amount);
+        assert_eq!(amount, vec![(0.25 + 2.0 * 0.5) * 3.0; 4]);
     }
 
     #[test]

@@ -1,103 +1,334 @@
-//! Surface shading: the scattering models, evaluated per grid vertex.
+//! The built-in materials (constant, matte, plastic, glTF metallic-roughness) as one
+//! [`SurfaceShader`], with their texture maps and vertex colours.
 //!
 //! Units: lights deliver irradiance E (W/m²) and a BRDF f turns it into radiance
 //! L = f · E · cos θ, so a white Lambertian surface facing a 1 W/m² distant light has radiance
-//! 1/π, as in Cycles. Surfaces are two-sided: the normal is turned towards the viewer.
+//! 1/π, as in Cycles. Double-sided surfaces turn the normal towards the viewer; single-sided
+//! ones cull the micropolygons that face away.
+//!
+//! Per vertex, before the lights: base colour = factor × base colour texture × vertex colour;
+//! opacity = material opacity × the base colour texture's alpha × the opacity texture;
+//! metallic and roughness = factors × the metallic-roughness texture's B and G (or separate
+//! maps); emission = emissive factor × emissive texture; specular colour (plastic) × its map.
+//! A normal map is applied in the tangent frame built from the grid itself — dP/ds and dP/dt
+//! solved from dP/du, dP/dv and the differences of s, t across the grid — with +Y of the map
+//! pointing towards decreasing t (up the image, as glTF says), so no tangent attribute is
+//! needed. Occlusion maps are not applied: in glTF they darken indirect light only, and these
+//! lights are direct (Blender's glTF importer leaves them unconnected too).
 
 use std::f32::consts::PI;
 
-use glam::Vec3;
-use reyes_importers::scene::MaterialModel;
+use glam::{Vec2, Vec3};
+use reyes_importers::scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
-use super::Light;
+use super::surface::{ShadingContext, SurfaceOutput, SurfaceShader};
 use crate::dicing::Grid;
+use crate::texture::{footprints, Footprints, SlotKind, Texture, TextureCache};
 
-/// A material ready for shading (the scene description's model as it is).
-pub type Material = MaterialModel;
+/// The texture maps of a material, bound to their images.
+#[derive(Debug, Clone, Default)]
+struct Maps {
+    base_color: Option<Texture>,
+    metallic: Option<Texture>,
+    roughness: Option<Texture>,
+    normal: Option<Texture>,
+    normal_scale: f32,
+    emissive: Option<Texture>,
+    opacity: Option<Texture>,
+    specular: Option<Texture>,
+}
 
-/// Outgoing radiance towards the eye at every vertex of `grid`, shaded with `material` under
-/// `lights`. `orthographic` says the eye looks along +z rather than from the origin.
-pub fn shade_grid(
-    grid: &Grid,
-    material: &Material,
-    lights: &[Light],
-    orthographic: bool,
-) -> Vec<Vec3> {
-    let count = grid.p.len();
-    // View vectors (towards the eye) and face-forwarded normals.
-    let v: Vec<Vec3> = grid
-        .p
-        .iter()
-        .map(|&p| {
-            if orthographic {
-                -Vec3::Z
-            } else {
-                (-p).normalize_or_zero()
-            }
-        })
-        .collect();
-    let n: Vec<Vec3> = grid
-        .n
-        .iter()
-        .zip(&v)
-        .map(|(&n, &v)| if n.dot(v) < 0.0 { -n } else { n })
-        .collect();
-    let mut ci = vec![Vec3::ZERO; count];
-    match *material {
-        MaterialModel::Constant { color } => ci.fill(color),
-        MaterialModel::Matte { color } => {
-            for light in lights {
-                for i in 0..count {
-                    if let Some((l, e)) = light.illuminate(grid.p[i]) {
-                        ci[i] += color * (e * (n[i].dot(l).max(0.0) / PI));
-                    }
-                }
-            }
-        }
-        MaterialModel::Plastic {
-            color,
-            specular_color,
-            kd,
-            ks,
-            roughness,
-        } => {
-            let exponent = 8.0 / roughness.max(1e-3);
-            let norm = (exponent + 8.0) / (8.0 * PI);
-            for light in lights {
-                for i in 0..count {
-                    if let Some((l, e)) = light.illuminate(grid.p[i]) {
-                        let cos = n[i].dot(l);
-                        if cos <= 0.0 {
-                            continue;
-                        }
-                        let h = (l + v[i]).normalize_or_zero();
-                        let spec = norm * n[i].dot(h).max(0.0).powf(exponent);
-                        ci[i] += (color * (kd / PI) + specular_color * (ks * spec)) * (e * cos);
-                    }
-                }
-            }
-        }
-        MaterialModel::MetallicRoughness {
-            base_color,
-            metallic,
-            roughness,
-            emissive,
-        } => {
-            ci.fill(emissive);
-            let brdf = MetallicRoughness::new(base_color, metallic, roughness);
-            for light in lights {
-                for i in 0..count {
-                    if let Some((l, e)) = light.illuminate(grid.p[i]) {
-                        let cos = n[i].dot(l);
-                        if cos > 0.0 {
-                            ci[i] += brdf.eval(n[i], v[i], l) * (e * cos);
-                        }
-                    }
-                }
-            }
+impl Maps {
+    fn bind(t: &MaterialTextures, cache: &mut TextureCache, material: &str) -> Maps {
+        let color = SlotKind {
+            color: true,
+            channel: None,
+        };
+        let data = |channel| SlotKind {
+            color: false,
+            channel: Some(channel),
+        };
+        let mut bind = |r: &Option<_>, kind| r.as_ref().and_then(|r| cache.bind(r, kind, material));
+        let packed = &t.metallic_roughness;
+        Maps {
+            base_color: bind(&t.base_color, color),
+            metallic: bind(
+                if t.metallic.is_some() {
+                    &t.metallic
+                } else {
+                    packed
+                },
+                data(Channel::B),
+            ),
+            roughness: bind(
+                if t.roughness.is_some() {
+                    &t.roughness
+                } else {
+                    packed
+                },
+                data(Channel::G),
+            ),
+            normal: bind(&t.normal, data(Channel::R)),
+            normal_scale: t.normal_scale,
+            emissive: bind(&t.emissive, color),
+            opacity: bind(
+                &t.opacity,
+                SlotKind {
+                    color: false,
+                    channel: None,
+                },
+            ),
+            specular: bind(&t.specular, color),
         }
     }
-    ci
+}
+
+/// The built-in materials on the [`SurfaceShader`] interface: a scene description's material
+/// with its textures bound.
+#[derive(Debug, Clone)]
+pub struct StandardSurface {
+    model: MaterialModel,
+    opacity: Vec3,
+    alpha_mode: AlphaMode,
+    alpha_cutoff: f32,
+    double_sided: bool,
+    maps: Maps,
+}
+
+impl StandardSurface {
+    /// The shader of `material`, its textures loaded through `cache` (an image that cannot be
+    /// read leaves its slot to the factor, with a warning in the cache).
+    pub fn new(material: &Material, cache: &mut TextureCache) -> StandardSurface {
+        StandardSurface {
+            model: material.model,
+            opacity: material.opacity,
+            alpha_mode: material.alpha_mode,
+            alpha_cutoff: material.alpha_cutoff,
+            double_sided: material.double_sided,
+            maps: Maps::bind(&material.textures, cache, &material.name),
+        }
+    }
+
+    /// A material without textures, opaque and double-sided.
+    pub fn untextured(model: MaterialModel) -> StandardSurface {
+        StandardSurface::new(&Material::new("", model), &mut TextureCache::default())
+    }
+}
+
+/// Texture coordinate sets of a grid with footprints, computed when first asked for.
+struct Coordinates<'g> {
+    grid: &'g Grid,
+    raster: &'g [Vec3],
+    sets: [Option<Footprints>; 2],
+}
+
+impl<'g> Coordinates<'g> {
+    fn new(grid: &'g Grid, raster: &'g [Vec3]) -> Self {
+        Coordinates {
+            grid,
+            raster,
+            sets: [None, None],
+        }
+    }
+
+    /// Set `uv_set` (set 0 when the grid lacks it).
+    fn set(&mut self, uv_set: u32) -> &Footprints {
+        let g = self.grid;
+        let k = usize::from(uv_set == 1 && !g.st1.is_empty());
+        self.sets[k].get_or_insert_with(|| {
+            let st = if k == 1 {
+                g.st1.clone()
+            } else {
+                g.s.iter()
+                    .zip(&g.t)
+                    .map(|(&s, &t)| Vec2::new(s, t))
+                    .collect()
+            };
+            footprints(st, g.nu, g.nv, self.raster)
+        })
+    }
+
+    /// `f` of the texture's lookup at every vertex.
+    fn each<T>(&mut self, tex: &Texture, f: impl Fn(&Texture, Vec2, Vec2, Vec2) -> T) -> Vec<T> {
+        let fp = self.set(tex.uv_set);
+        (0..fp.st.len())
+            .map(|i| f(tex, fp.st[i], fp.filter[i][0], fp.filter[i][1]))
+            .collect()
+    }
+}
+
+impl SurfaceShader for StandardSurface {
+    fn shade(&self, grid: &Grid, ctx: &ShadingContext, out: &mut SurfaceOutput) {
+        let count = grid.len();
+        let mut uv = Coordinates::new(grid, ctx.raster);
+        let maps = &self.maps;
+        let view: Vec<Vec3> = grid.p.iter().map(|&p| ctx.to_eye(p)).collect();
+
+        // Base colour: factor × texture × vertex colour; its texture's alpha is opacity.
+        let factor = match self.model {
+            MaterialModel::Constant { color }
+            | MaterialModel::Matte { color }
+            | MaterialModel::Plastic { color, .. } => color,
+            MaterialModel::MetallicRoughness { base_color, .. } => base_color,
+        };
+        let mut base = vec![factor; count];
+        let mut opacity = vec![self.opacity; count];
+        if let Some(t) = &maps.base_color {
+            let texels = uv.each(t, |t, st, a, b| t.lookup(st, a, b));
+            for ((c, o), x) in base.iter_mut().zip(&mut opacity).zip(texels) {
+                *c *= x.truncate();
+                *o *= x.w;
+            }
+        }
+        if grid.color.len() == count {
+            for (c, v) in base.iter_mut().zip(&grid.color) {
+                *c *= *v;
+            }
+        }
+        if let Some(t) = &maps.opacity {
+            for (o, x) in opacity.iter_mut().zip(uv.each(t, Texture::scalar)) {
+                *o *= x;
+            }
+        }
+        out.cull_back_faces = !self.double_sided;
+        match self.alpha_mode {
+            AlphaMode::Opaque => opacity.fill(Vec3::ONE),
+            AlphaMode::Mask => out.cutoff = Some(self.alpha_cutoff),
+            AlphaMode::Blend => {}
+        }
+        out.opacity = opacity;
+
+        if let MaterialModel::Constant { .. } = self.model {
+            out.color = base;
+            return;
+        }
+        let normals = self.shading_normals(grid, &mut uv, &view);
+        let mut ci = vec![Vec3::ZERO; count];
+        match self.model {
+            MaterialModel::Constant { .. } => unreachable!("handled above"),
+            MaterialModel::Matte { .. } => {
+                for light in ctx.lights {
+                    for i in 0..count {
+                        if let Some((l, e)) = light.illuminate(grid.p[i]) {
+                            ci[i] += base[i] * (e * (normals[i].dot(l).max(0.0) / PI));
+                        }
+                    }
+                }
+            }
+            MaterialModel::Plastic {
+                specular_color,
+                kd,
+                ks,
+                roughness,
+                ..
+            } => {
+                let specular = match &maps.specular {
+                    Some(t) => uv.each(t, |t, st, a, b| {
+                        specular_color * t.lookup(st, a, b).truncate()
+                    }),
+                    None => vec![specular_color; count],
+                };
+                let exponent = 8.0 / roughness.max(1e-3);
+                let norm = (exponent + 8.0) / (8.0 * PI);
+                for light in ctx.lights {
+                    for i in 0..count {
+                        if let Some((l, e)) = light.illuminate(grid.p[i]) {
+                            let n = normals[i];
+                            let cos = n.dot(l);
+                            if cos <= 0.0 {
+                                continue;
+                            }
+                            let h = (l + view[i]).normalize_or_zero();
+                            let spec = norm * n.dot(h).max(0.0).powf(exponent);
+                            ci[i] += (base[i] * (kd / PI) + specular[i] * (ks * spec)) * (e * cos);
+                        }
+                    }
+                }
+            }
+            MaterialModel::MetallicRoughness {
+                metallic,
+                roughness,
+                emissive,
+                ..
+            } => {
+                let scalar = |uv: &mut Coordinates, t: &Option<Texture>, f: f32| match t {
+                    Some(t) => uv.each(t, |t, st, a, b| f * t.scalar(st, a, b)),
+                    None => vec![f; count],
+                };
+                let metal = scalar(&mut uv, &maps.metallic, metallic);
+                let rough = scalar(&mut uv, &maps.roughness, roughness);
+                match &maps.emissive {
+                    Some(t) => {
+                        for (c, x) in ci
+                            .iter_mut()
+                            .zip(uv.each(t, |t, st, a, b| t.lookup(st, a, b)))
+                        {
+                            *c = emissive * x.truncate();
+                        }
+                    }
+                    None => ci.fill(emissive),
+                }
+                let brdfs: Vec<MetallicRoughness> = (0..count)
+                    .map(|i| MetallicRoughness::new(base[i], metal[i], rough[i]))
+                    .collect();
+                for light in ctx.lights {
+                    for i in 0..count {
+                        if let Some((l, e)) = light.illuminate(grid.p[i]) {
+                            let cos = normals[i].dot(l);
+                            if cos > 0.0 {
+                                ci[i] += brdfs[i].eval(normals[i], view[i], l) * (e * cos);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out.color = ci;
+    }
+}
+
+impl StandardSurface {
+    /// Shading normals, normal-mapped when the material has a normal map, turned towards the
+    /// viewer.
+    fn shading_normals(&self, grid: &Grid, uv: &mut Coordinates, view: &[Vec3]) -> Vec<Vec3> {
+        let mut n = grid.n.clone();
+        let derivatives = grid.dpdu.len() == n.len() && grid.dpdv.len() == n.len();
+        if let (Some(t), true) = (&self.maps.normal, derivatives) {
+            let fp = uv.set(t.uv_set);
+            let scale = self.maps.normal_scale;
+            for (i, n) in n.iter_mut().enumerate() {
+                let (a, b) = (fp.du[i], fp.dv[i]);
+                // One grid step moves P by dPdu·du and st by a (along u), dPdv·dv and b (v).
+                let (pu, pv) = (grid.dpdu[i] * grid.du, grid.dpdv[i] * grid.dv);
+                let det = a.x * b.y - b.x * a.y;
+                if det.abs() <= 1e-20 || !det.is_finite() {
+                    continue;
+                }
+                let dpds = (pu * b.y - pv * a.y) / det;
+                let dpdt = (pv * a.x - pu * b.x) / det;
+                let normal = *n;
+                let tangent = (dpds - normal * normal.dot(dpds)).normalize_or_zero();
+                let mut bitangent = normal.cross(tangent);
+                if bitangent.dot(-dpdt) < 0.0 {
+                    bitangent = -bitangent;
+                }
+                let [fa, fb] = fp.filter[i];
+                let m = t.lookup(fp.st[i], fa, fb).truncate() * 2.0 - Vec3::ONE;
+                let mapped = tangent * (m.x * scale) + bitangent * (m.y * scale) + normal * m.z;
+                if let Some(mapped) = mapped.try_normalize() {
+                    *n = mapped;
+                }
+            }
+        }
+        for ((n, &ng), &v) in n.iter_mut().zip(&grid.ng).zip(view) {
+            // Face-forward by the geometric normal, so a normal map cannot turn a front face
+            // into a back face.
+            if ng.dot(v) < 0.0 || (ng == Vec3::ZERO && n.dot(v) < 0.0) {
+                *n = -*n;
+            }
+        }
+        n
+    }
 }
 
 /// glTF 2.0's metallic-roughness BRDF (specification, appendix B): GGX distribution, separable
@@ -141,7 +372,17 @@ impl MetallicRoughness {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shading::{shade_grid, Light};
     use reyes_importers::scene as desc;
+
+    fn shade(g: &Grid, model: MaterialModel, lights: &[Light]) -> Vec<Vec3> {
+        let ctx = ShadingContext {
+            lights,
+            orthographic: false,
+            raster: &[],
+        };
+        shade_grid(g, &StandardSurface::untextured(model), &ctx).color
+    }
 
     fn one_vertex_grid(n: Vec3) -> Grid {
         Grid {
@@ -168,20 +409,18 @@ mod tests {
     #[test]
     fn white_matte_facing_the_light_is_e_over_pi() {
         let g = one_vertex_grid(-Vec3::Z);
-        let ci = shade_grid(
+        let ci = shade(
             &g,
-            &MaterialModel::Matte { color: Vec3::ONE },
+            MaterialModel::Matte { color: Vec3::ONE },
             &[sun_from_eye()],
-            false,
         );
         assert!((ci[0] - Vec3::splat(2.0 / PI)).length() < 1e-5, "{}", ci[0]);
         // Two-sided: the back face is shaded the same.
         let back = one_vertex_grid(Vec3::Z);
-        let cb = shade_grid(
+        let cb = shade(
             &back,
-            &MaterialModel::Matte { color: Vec3::ONE },
+            MaterialModel::Matte { color: Vec3::ONE },
             &[sun_from_eye()],
-            false,
         );
         assert_eq!(ci[0], cb[0]);
     }

@@ -55,11 +55,7 @@ pub fn camera_at_origin(projection: Projection, near: f32, far: f32) -> Camera {
 
 /// A constant (unlit) material.
 pub fn constant(name: &str, color: Vec3) -> Material {
-    Material {
-        name: name.to_string(),
-        model: MaterialModel::Constant { color },
-        opacity: Vec3::ONE,
-    }
+    Material::new(name, MaterialModel::Constant { color })
 }
 
 /// An object with material index `material` and transform `object_to_world`.

@@ -231,24 +231,36 @@ impl Reader<'_> {
             None => vertex_normals(&points, &face_vertex_indices),
         };
 
-        let st = match primitive.get(&gltf::Semantic::TexCoords(0)) {
+        let st = self.read_tex_coords(primitive, &reader, location, 0, n)?;
+        let st1 = self.read_tex_coords(primitive, &reader, location, 1, n)?;
+        let colors = match primitive.get(&gltf::Semantic::Colors(0)) {
             Some(accessor) => {
+                let dims = accessor.dimensions();
+                let dims = if dims == Dimensions::Vec4 {
+                    Dimensions::Vec4
+                } else {
+                    Dimensions::Vec3
+                };
                 self.check_accessor(
                     &accessor,
-                    &format!("{location}.attributes.TEXCOORD_0"),
-                    Dimensions::Vec2,
+                    &format!("{location}.attributes.COLOR_0"),
+                    dims,
                     &[DataType::F32, DataType::U8, DataType::U16],
                     Some(n),
                 )?;
-                let st: Vec<[f32; 2]> = reader
-                    .read_tex_coords(0)
-                    .ok_or_else(|| out_of_range("attributes.TEXCOORD_0", &accessor))?
-                    .into_f32()
+                let colors: Vec<Vec3> = reader
+                    .read_colors(0)
+                    .ok_or_else(|| out_of_range("attributes.COLOR_0", &accessor))?
+                    .into_rgb_f32()
+                    .map(|c| Vec3::from(c).max(Vec3::ZERO))
                     .collect();
-                if st.len() != n {
-                    return Err(out_of_range("attributes.TEXCOORD_0", &accessor));
+                if colors.len() != n || !colors.iter().all(|c| c.is_finite()) {
+                    return Err(self.invalid(
+                        format!("{location}.attributes.COLOR_0"),
+                        "the colours are not one finite value per vertex",
+                    ));
                 }
-                Some(st)
+                Some(colors)
             }
             None => None,
         };
@@ -259,7 +271,49 @@ impl Reader<'_> {
             face_vertex_indices,
             normals: Some(normals),
             st,
+            st_indices: None,
+            st1,
+            colors,
         }))
+    }
+
+    /// Texture coordinate set `set` of a primitive with `n` vertices, if it has one.
+    fn read_tex_coords<'a, 's, F>(
+        &self,
+        primitive: &gltf::Primitive,
+        reader: &gltf::mesh::Reader<'a, 's, F>,
+        location: &str,
+        set: u32,
+        n: usize,
+    ) -> Result<Option<Vec<[f32; 2]>>, ImportError>
+    where
+        F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+    {
+        let Some(accessor) = primitive.get(&gltf::Semantic::TexCoords(set)) else {
+            return Ok(None);
+        };
+        let at = format!("{location}.attributes.TEXCOORD_{set}");
+        self.check_accessor(
+            &accessor,
+            &at,
+            Dimensions::Vec2,
+            &[DataType::F32, DataType::U8, DataType::U16],
+            Some(n),
+        )?;
+        let st: Vec<[f32; 2]> = match reader.read_tex_coords(set) {
+            Some(read) => read.into_f32().collect(),
+            None => Vec::new(),
+        };
+        if st.len() != n {
+            return Err(self.invalid(
+                format!("{at} (accessors[{}])", accessor.index()),
+                "the accessor reaches past the end of its buffer view or buffer",
+            ));
+        }
+        if !st.iter().flatten().all(|x| x.is_finite()) {
+            return Err(self.invalid(at, "a texture coordinate is not finite"));
+        }
+        Ok(Some(st))
     }
 }
 

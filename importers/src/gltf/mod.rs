@@ -30,12 +30,22 @@
 //! - **Normals**: `NORMAL` when present; otherwise per-vertex area-weighted face normals. For an
 //!   indexed primitive that is a smooth normal; a non-indexed TRIANGLES primitive shares no
 //!   vertices, so each vertex gets its own triangle's normal (flat shading).
-//! - **Texture coordinates**: `TEXCOORD_0` is stored as `st` exactly as glTF gives it, that is
-//!   `(u, v)` with `v = 0` at the *top* of the image (glTF's convention, not RenderMan's).
+//! - **Texture coordinates and colours**: `TEXCOORD_0` is stored as `st` and `TEXCOORD_1` as
+//!   `st1` exactly as glTF gives them, that is `(u, v)` with `v = 0` at the *top* of the image
+//!   (glTF's convention, which the scene description keeps); `COLOR_0` (RGB or RGBA, float or
+//!   normalised integers; alpha dropped) as `colors`. Tangents are not read: the renderer
+//!   builds the normal map's frame from the texture coordinates' derivatives on the grid.
 //! - **Materials**: one [`Material`] per glTF material used: metallic-roughness with base colour,
 //!   metallic, roughness and emissive (`emissiveFactor` × `KHR_materials_emissive_strength`);
-//!   opacity is the base colour's alpha under `alphaMode: BLEND`, else 1. Textures are ignored
-//!   (one warning per texture kind). A primitive without a material gets `material: None`.
+//!   opacity is the base colour factor's alpha under `alphaMode` MASK and BLEND, else 1;
+//!   `alphaCutoff` and `doubleSided` are kept. Base colour, metallic-roughness, normal (with
+//!   `scale`), occlusion (with `strength`) and emissive textures are kept with their texture
+//!   coordinate set, sampler wrap modes and `KHR_texture_transform` (on the textureInfo
+//!   slots: base colour, metallic-roughness, emissive). Images may be external files
+//!   (percent-decoded URIs, relative to the file), data: URIs or buffer views (.glb); they are
+//!   decoded by the renderer. An image that cannot be located here is a warning naming the
+//!   image and the material, and the slot keeps its factor. A primitive without a material gets
+//!   `material: None`.
 //! - **Camera**: the first camera met walking the hierarchy depth-first; it keeps its vertical
 //!   field of view (its `aspectRatio` is ignored) and an infinite `zfar` becomes [`INFINITE_FAR`].
 //!   Without one, [`defaults::auto_camera`] frames the geometry.
@@ -70,7 +80,6 @@ mod nodes;
 
 use camera_light::convert_light;
 use deform::{morph_weights, Deform};
-use material::convert_material;
 use nodes::parent_indices;
 
 /// Far clipping distance, in metres, given to a perspective camera whose `zfar` is infinite.
@@ -282,7 +291,11 @@ fn run<T>(
 }
 
 /// Extensions this reader implements.
-const IMPLEMENTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+const IMPLEMENTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_texture_transform",
+];
 
 /// Whether a required extension can be ignored without changing the geometry or placement.
 fn tolerated_extension(name: &str) -> bool {
@@ -412,7 +425,6 @@ impl Reader<'_> {
         let mut objects = Vec::new();
         let mut materials = Vec::new();
         let mut material_map: HashMap<usize, usize> = HashMap::new();
-        let mut texture_kinds: Vec<&'static str> = Vec::new();
         let mut shape_warned = false;
         let parents = parent_indices(&document);
         let t0 = times[0];
@@ -474,10 +486,12 @@ impl Reader<'_> {
                     geometry = cage;
                 }
                 let material = primitive.material().index().map(|index| {
-                    *material_map.entry(index).or_insert_with(|| {
-                        materials.push(convert_material(&primitive.material(), &mut texture_kinds));
-                        materials.len() - 1
-                    })
+                    if let Some(&m) = material_map.get(&index) {
+                        return m;
+                    }
+                    materials.push(self.convert_material(&primitive.material(), &buffers));
+                    material_map.insert(index, materials.len() - 1);
+                    materials.len() - 1
                 });
                 objects.push(Object {
                     name: format!("{node_name}/{mesh_name}/{}", primitive.index()),
@@ -486,10 +500,6 @@ impl Reader<'_> {
                     primitive: geometry,
                 });
             }
-        }
-        for kind in texture_kinds {
-            self.warnings
-                .push(format!("{kind} textures are ignored; the factors are used"));
         }
 
         let options = Options::default();

@@ -219,6 +219,8 @@ impl Ctx {
                 "face_vertex_indices",
                 "normals",
                 "st",
+                "st_indices",
+                "colors",
             ],
             K::PatchFile => &["path"],
             K::SubdivisionMesh => &[
@@ -250,6 +252,8 @@ impl Ctx {
             ("face_vertex_indices", p.face_vertex_indices.is_some()),
             ("normals", p.normals.is_some()),
             ("st", p.st.is_some()),
+            ("st_indices", p.st_indices.is_some()),
+            ("colors", p.colors.is_some()),
             ("path", p.path.is_some()),
             ("st_indices", p.st_indices.is_some()),
             ("crease_indices", p.crease_indices.is_some()),
@@ -372,19 +376,62 @@ impl Ctx {
                 };
                 let st = match p.st {
                     None => None,
+                    Some(s) => Some(self.array(s, &at(loc, "st"))?),
+                };
+                let st_indices = match p.st_indices {
+                    None => None,
                     Some(s) => {
-                        let sloc = at(loc, "st");
-                        let st = self.array(s, &sloc)?;
+                        let xloc = at(loc, "st_indices");
+                        let st_indices = self.array(s, &xloc)?;
                         self.check(
-                            st.len() == points.len(),
-                            || sloc.clone(),
+                            st_indices.len() == face_vertex_indices.len(),
+                            || xloc.clone(),
                             &format!(
-                                "needs one st pair per point ({}), got {}",
-                                points.len(),
-                                st.len()
+                                "needs one index per face-vertex ({}), got {}",
+                                face_vertex_indices.len(),
+                                st_indices.len()
                             ),
                         )?;
-                        Some(st)
+                        let count = st.as_ref().map_or(0, Vec::len);
+                        if let Some(i) = st_indices.iter().position(|&k| k as usize >= count) {
+                            return Err(self.err(
+                                idx(&xloc, i),
+                                format!(
+                                    "st index {} is out of range: there are {count} st values",
+                                    st_indices[i]
+                                ),
+                            ));
+                        }
+                        Some(st_indices)
+                    }
+                };
+                if let (Some(st), None) = (&st, &st_indices) {
+                    self.check(
+                        st.len() == points.len() || st.len() == face_vertex_indices.len(),
+                        || at(loc, "st"),
+                        &format!(
+                            "needs one st pair per point ({}) or per face-vertex ({}), got {}",
+                            points.len(),
+                            face_vertex_indices.len(),
+                            st.len()
+                        ),
+                    )?;
+                }
+                let colors = match p.colors {
+                    None => None,
+                    Some(c) => {
+                        let cloc = at(loc, "colors");
+                        let colors = self.array(c, &cloc)?;
+                        self.check(
+                            colors.len() == points.len(),
+                            || cloc.clone(),
+                            &format!(
+                                "needs one colour per point ({}), got {}",
+                                points.len(),
+                                colors.len()
+                            ),
+                        )?;
+                        Some(colors)
                     }
                 };
                 Ok(Primitive::PolygonMesh {
@@ -393,6 +440,9 @@ impl Ctx {
                     face_vertex_indices,
                     normals,
                     st,
+                    st_indices,
+                    st1: None,
+                    colors,
                 })
             }
             K::SubdivisionMesh => self

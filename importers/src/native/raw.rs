@@ -257,6 +257,87 @@ pub(super) struct RawMaterial {
     pub(super) metallic: Option<Num>,
     pub(super) emissive: Option<[Num; 3]>,
     pub(super) opacity: Option<Splat<Num, 3>>,
+    pub(super) double_sided: Option<bool>,
+    pub(super) alpha_mode: Option<RawAlphaMode>,
+    pub(super) alpha_cutoff: Option<Num>,
+    pub(super) color_texture: Option<RawTexture>,
+    pub(super) base_color_texture: Option<RawTexture>,
+    pub(super) metallic_roughness_texture: Option<RawTexture>,
+    pub(super) metallic_texture: Option<RawTexture>,
+    pub(super) roughness_texture: Option<RawTexture>,
+    pub(super) normal_texture: Option<RawTexture>,
+    pub(super) normal_scale: Option<Num>,
+    pub(super) occlusion_texture: Option<RawTexture>,
+    pub(super) occlusion_strength: Option<Num>,
+    pub(super) emissive_texture: Option<RawTexture>,
+    pub(super) emissive_strength: Option<Num>,
+    pub(super) opacity_texture: Option<RawTexture>,
+    pub(super) displacement: Option<RawDisplacement>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDisplacement {
+    pub(super) amount: Option<Num>,
+    pub(super) texture: Option<RawTexture>,
+    pub(super) scale: Option<Num>,
+    pub(super) offset: Option<Num>,
+    pub(super) bound: Option<Num>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+pub(super) enum RawAlphaMode {
+    #[serde(rename = "opaque")]
+    Opaque,
+    #[serde(rename = "mask")]
+    Mask,
+    #[serde(rename = "blend")]
+    Blend,
+}
+
+/// A texture reference (docs/scene-format.md, "Texture references").
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawTexture {
+    pub(super) path: String,
+    pub(super) uv_set: Option<u32>,
+    pub(super) wrap_s: Option<RawWrap>,
+    pub(super) wrap_t: Option<RawWrap>,
+    pub(super) offset: Option<[Num; 2]>,
+    pub(super) rotation: Option<Num>,
+    pub(super) scale: Option<[Num; 2]>,
+    pub(super) channel: Option<RawChannel>,
+    pub(super) color_space: Option<RawColorSpace>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+pub(super) enum RawWrap {
+    #[serde(rename = "repeat")]
+    Repeat,
+    #[serde(rename = "clamp")]
+    Clamp,
+    #[serde(rename = "mirror")]
+    Mirror,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+pub(super) enum RawChannel {
+    #[serde(rename = "r")]
+    R,
+    #[serde(rename = "g")]
+    G,
+    #[serde(rename = "b")]
+    B,
+    #[serde(rename = "a")]
+    A,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+pub(super) enum RawColorSpace {
+    #[serde(rename = "srgb")]
+    Srgb,
+    #[serde(rename = "linear")]
+    Linear,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -310,6 +391,7 @@ pub(super) struct RawPrimitive {
     pub(super) hole_indices: Option<Array<u32>>,
     pub(super) interpolate_boundary: Option<String>,
     pub(super) face_varying_linear_interpolation: Option<String>,
+    pub(super) colors: Option<Array<Vec3>>,
     pub(super) path: Option<String>,
 }
 

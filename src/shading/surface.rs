@@ -1,0 +1,73 @@
+//! The surface shader interface: a shader turns a whole grid into colour and opacity per
+//! vertex.
+//!
+//! Shaders work on grids, not points, as RenderMan's do: the grid's structure-of-arrays
+//! ([`Grid`]: P, N, Ng, dPdu, dPdv, u, v, s, t, du, dv, vertex colours, a second st set) comes
+//! in and one value per vertex goes out, so loops run over contiguous arrays and derivatives
+//! come from neighbouring vertices (see [`crate::texture::footprints`] for texture
+//! footprints). Everything is in camera space: the eye is at the origin looking down +z (or
+//! along +z from everywhere, for an orthographic camera). The built-in materials
+//! ([`super::StandardSurface`]) are implemented on this trait, and so can a user's shader be —
+//! `examples/custom_shader.rs` renders with one; [`crate::scene::Scene::set_surface`] installs
+//! it. Its displacement counterpart is [`super::Displacement`], run before it on the same grid.
+
+use glam::Vec3;
+
+use super::Light;
+use crate::dicing::Grid;
+
+/// What a surface shader sees besides the grid: the lights and the view.
+#[derive(Debug, Clone, Copy)]
+pub struct ShadingContext<'a> {
+    /// The scene's lights, in camera space. A shader asks each one with
+    /// [`Light::illuminate`] for the direction towards it and the irradiance it delivers.
+    pub lights: &'a [Light],
+    /// The camera is orthographic: the view direction is −z everywhere, not −P.
+    pub orthographic: bool,
+    /// Raster position (x, y in pixels, camera depth) of every grid vertex, for filter
+    /// footprints measured in pixels; may be empty (then grid steps are the footprints).
+    pub raster: &'a [Vec3],
+}
+
+impl ShadingContext<'_> {
+    /// Unit vector from the grid vertex at `p` towards the eye.
+    #[inline]
+    pub fn to_eye(&self, p: Vec3) -> Vec3 {
+        if self.orthographic {
+            -Vec3::Z
+        } else {
+            (-p).normalize_or_zero()
+        }
+    }
+}
+
+/// What a surface shader writes, one entry per grid vertex.
+#[derive(Debug, Clone, Default)]
+pub struct SurfaceOutput {
+    /// Outgoing radiance towards the eye (RenderMan's `Ci`, not premultiplied).
+    pub color: Vec<Vec3>,
+    /// Opacity (RenderMan's `Oi`; 1 is opaque), carried to the hider.
+    pub opacity: Vec<Vec3>,
+    /// Alpha testing: the surface is absent wherever opacity (its mean over r, g, b,
+    /// interpolated across the micropolygon) is below this (glTF's MASK `alphaCutoff`).
+    pub cutoff: Option<f32>,
+    /// Micropolygons facing away from the eye are not rendered (single-sided surfaces).
+    pub cull_back_faces: bool,
+}
+
+/// A surface shader: colour and opacity for every vertex of a grid.
+pub trait SurfaceShader: Send + Sync + std::fmt::Debug {
+    /// Shades every vertex of `grid` under `ctx`, filling `out`'s `color` and `opacity` (each
+    /// `grid.len()` long) and its coverage rules.
+    fn shade(&self, grid: &Grid, ctx: &ShadingContext, out: &mut SurfaceOutput);
+}
+
+/// Shades `grid` with `shader`, checking the output's lengths (a shader that writes too few
+/// values gets black, opaque vertices rather than a panic later).
+pub fn shade_grid(grid: &Grid, shader: &dyn SurfaceShader, ctx: &ShadingContext) -> SurfaceOutput {
+    let mut out = SurfaceOutput::default();
+    shader.shade(grid, ctx, &mut out);
+    out.color.resize(grid.len(), Vec3::ZERO);
+    out.opacity.resize(grid.len(), Vec3::ONE);
+    out
+}

@@ -1,0 +1,359 @@
+//! Textures: images decoded once per frame into mip-map pyramids shared by every thread, and
+//! the filtered lookups shaders make with footprints taken from the grid.
+//!
+//! Interface: a [`TextureCache`] turns each material slot's [`TextureRef`] into a [`Texture`]
+//! (decoding an image the first time any slot names it in a colour space, sharing it after
+//! that); [`Texture::lookup`] filters it at a texture coordinate over a footprint given by two
+//! texture-space vectors, after the slot's `KHR_texture_transform` and with its wrap modes.
+//! [`footprints`] computes those vectors for every vertex of a grid from differences of its
+//! texture coordinates between neighbouring vertices (ds/du·du, dt/du·du and ds/dv·dv,
+//! dt/dv·dv), the extent of one micropolygon; where a micropolygon is smaller than a pixel
+//! (grids are diced finer than the shading rate in places, e.g. along a grazing direction) it
+//! is widened to the pixel's extent, solved from the same differences of the raster positions,
+//! so the hider's point samples never see texture detail finer than a pixel.
+//!
+//! Memory: all textures of a frame together keep under [`TEXTURE_MEMORY_LIMIT`] bytes; a
+//! texture that would pass it loses its finest levels (halving its resolution each time) with
+//! a warning. Texels are stored as read (8-bit sRGB or linear, or 32-bit float for EXR) and
+//! decoded to linear on lookup.
+
+mod decode;
+mod mipmap;
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use glam::{Mat2, Vec2, Vec3, Vec4};
+use reyes_importers::scene::{Channel, ColorSpace, ImageSource, TextureRef, Wrap};
+
+pub use decode::{decode, Decoded, Texels, MAX_TEXELS};
+pub use mipmap::{linear_to_srgb, srgb_to_linear, MipMap, MAX_ANISOTROPY};
+
+/// Most bytes the textures of one frame may take together (2 GiB).
+pub const TEXTURE_MEMORY_LIMIT: usize = 2 << 30;
+
+/// A texture bound to a material slot: the shared pyramid and how the slot reads it.
+#[derive(Debug, Clone)]
+pub struct Texture {
+    /// The image's pyramid, shared between slots and threads.
+    pub map: Arc<MipMap>,
+    /// Texture coordinate set read.
+    pub uv_set: u32,
+    /// Wrap modes along s and t.
+    pub wrap: [Wrap; 2],
+    /// Linear part of the texture transform (rotation · scale).
+    transform: Mat2,
+    /// Translation of the texture transform.
+    offset: Vec2,
+    /// The channel scalar slots read.
+    pub channel: Channel,
+}
+
+impl Texture {
+    /// The texture's linear RGBA at texture coordinate `st` over the footprint with axes `a`
+    /// and `b` (in the untransformed texture coordinates).
+    #[inline]
+    pub fn lookup(&self, st: Vec2, a: Vec2, b: Vec2) -> Vec4 {
+        let m = self.transform;
+        self.map
+            .filtered(self.offset + m * st, m * a, m * b, self.wrap)
+    }
+
+    /// The slot's scalar channel of a lookup.
+    #[inline]
+    pub fn scalar(&self, st: Vec2, a: Vec2, b: Vec2) -> f32 {
+        let v = self.lookup(st, a, b);
+        match self.channel {
+            Channel::R => v.x,
+            Channel::G => v.y,
+            Channel::B => v.z,
+            Channel::A => v.w,
+        }
+    }
+}
+
+/// The textures of one frame: each image decoded once per colour space.
+#[derive(Debug, Default)]
+pub struct TextureCache {
+    maps: HashMap<(String, bool), Option<Arc<MipMap>>>,
+    bytes: usize,
+    /// Problems met: images that could not be read (the slot keeps its factor) or were
+    /// reduced to fit the memory limit.
+    pub warnings: Vec<String>,
+}
+
+/// What [`TextureCache`] needs to know of a slot besides the reference.
+#[derive(Debug, Clone, Copy)]
+pub struct SlotKind {
+    /// Colour slots default to sRGB; data slots to linear.
+    pub color: bool,
+    /// The channel a scalar slot reads when the reference names none (`None`: alpha when the
+    /// image has one, else red — how opacity maps are read).
+    pub channel: Option<Channel>,
+}
+
+impl TextureCache {
+    /// Total bytes of the textures loaded.
+    pub fn bytes(&self) -> usize {
+        self.bytes
+    }
+
+    /// Number of distinct images loaded.
+    pub fn images(&self) -> usize {
+        self.maps.values().flatten().count()
+    }
+
+    /// The texture a slot of material `material` reads, or `None` (with a warning naming the
+    /// image and the material) when its image cannot be decoded.
+    pub fn bind(&mut self, r: &TextureRef, kind: SlotKind, material: &str) -> Option<Texture> {
+        let srgb = match r.color_space {
+            Some(ColorSpace::Srgb) => true,
+            Some(ColorSpace::Linear) => false,
+            None => kind.color,
+        };
+        let key = (source_key(&r.image), srgb);
+        let map = match self.maps.get(&key) {
+            Some(m) => m.clone(),
+            None => {
+                let m = self.load(&r.image, srgb, material);
+                self.maps.insert(key, m.clone());
+                m
+            }
+        }?;
+        let channel = r.channel.or(kind.channel).unwrap_or(if map.has_alpha {
+            Channel::A
+        } else {
+            Channel::R
+        });
+        let (sin, cos) = r.rotation.sin_cos();
+        // KHR_texture_transform: T · R · S, R as three.js and Blender's importer apply it.
+        let rotation = Mat2::from_cols(Vec2::new(cos, -sin), Vec2::new(sin, cos));
+        Some(Texture {
+            map,
+            uv_set: r.uv_set,
+            wrap: r.wrap,
+            transform: rotation * Mat2::from_diagonal(r.scale),
+            offset: r.offset,
+            channel,
+        })
+    }
+
+    fn load(&mut self, source: &ImageSource, srgb: bool, material: &str) -> Option<Arc<MipMap>> {
+        let decoded = match decode(source) {
+            Ok(d) => d,
+            Err(e) => {
+                self.warnings.push(format!(
+                    "texture {source} of material `{material}`: {e}; the material's factor is \
+                     used instead"
+                ));
+                return None;
+            }
+        };
+        let mut map = MipMap::new(decoded, srgb);
+        let full = map.size();
+        while self.bytes + map.bytes() > TEXTURE_MEMORY_LIMIT && map.drop_finest() {}
+        if map.size() != full {
+            self.warnings.push(format!(
+                "texture {source} of material `{material}`: reduced from {}×{} to {}×{} to keep \
+                 textures under {} MiB",
+                full.0,
+                full.1,
+                map.size().0,
+                map.size().1,
+                TEXTURE_MEMORY_LIMIT >> 20
+            ));
+        }
+        self.bytes += map.bytes();
+        Some(Arc::new(map))
+    }
+}
+
+/// A key telling images apart: the path, or the embedded bytes' address and length (the
+/// same glTF image shares one allocation).
+fn source_key(source: &ImageSource) -> String {
+    match source {
+        ImageSource::File(p) => format!("file:{}", p.display()),
+        ImageSource::Embedded { name, bytes } => {
+            format!("embedded:{name}:{:p}:{}", bytes.as_ptr(), bytes.len())
+        }
+    }
+}
+
+/// Texture coordinates of a grid with their derivatives and filter footprints.
+#[derive(Debug, Clone, Default)]
+pub struct Footprints {
+    /// Texture coordinate per vertex.
+    pub st: Vec<Vec2>,
+    /// Change of the coordinate over one grid step along u (central differences inside the
+    /// grid, one-sided at its edges): ds/du·du, dt/du·du.
+    pub du: Vec<Vec2>,
+    /// Change of the coordinate over one grid step along v: ds/dv·dv, dt/dv·dv.
+    pub dv: Vec<Vec2>,
+    /// The axes of the area to filter over, per vertex: the texture-space image of one pixel
+    /// (ds/dx, dt/dx and ds/dy, dt/dy, solved from the grid's raster positions) where a grid
+    /// step covers less than a pixel, else the grid steps `du` and `dv` themselves (so vertices
+    /// shaded further apart than a pixel are filtered over their spacing).
+    pub filter: Vec<[Vec2; 2]>,
+}
+
+/// Central differences of `x` along u and v at every vertex of an `nu` × `nv` grid.
+fn differences<T>(x: &[T], nu: usize, nv: usize) -> (Vec<T>, Vec<T>)
+where
+    T: Copy + std::ops::Sub<Output = T> + std::ops::Div<f32, Output = T>,
+{
+    let w = nu + 1;
+    let mut du = Vec::with_capacity(x.len());
+    let mut dv = Vec::with_capacity(x.len());
+    for j in 0..=nv {
+        for i in 0..=nu {
+            let (i0, i1) = (i.saturating_sub(1), (i + 1).min(nu));
+            let (j0, j1) = (j.saturating_sub(1), (j + 1).min(nv));
+            let steps = |a: usize, b: usize| (b - a).max(1) as f32;
+            du.push((x[j * w + i1] - x[j * w + i0]) / steps(i0, i1));
+            dv.push((x[j1 * w + i] - x[j0 * w + i]) / steps(j0, j1));
+        }
+    }
+    (du, dv)
+}
+
+/// The footprints of texture coordinates `st` on an `nu` × `nv` grid whose vertices are at
+/// `raster` (x, y in pixels, and depth; empty when unknown, and then the grid steps are the
+/// footprints).
+pub fn footprints(st: Vec<Vec2>, nu: usize, nv: usize, raster: &[Vec3]) -> Footprints {
+    let (du, dv) = differences(&st, nu, nv);
+    let filter = if raster.len() == st.len() {
+        let xy: Vec<Vec2> = raster.iter().map(|r| r.truncate()).collect();
+        let (ru, rv) = differences(&xy, nu, nv);
+        (0..st.len())
+            .map(|i| {
+                let (a, b, ru, rv) = (du[i], dv[i], ru[i], rv[i]);
+                // Pixels covered by one grid step: below 1, filter over a pixel instead.
+                let det = ru.x * rv.y - rv.x * ru.y;
+                if det.abs() < 1.0 && det.abs() > 1e-12 {
+                    let dx = (a * rv.y - b * ru.y) / det;
+                    let dy = (b * ru.x - a * rv.x) / det;
+                    [dx, dy]
+                } else {
+                    [a, b]
+                }
+            })
+            .collect()
+    } else {
+        du.iter().zip(&dv).map(|(&a, &b)| [a, b]).collect()
+    };
+    Footprints { st, du, dv, filter }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn footprints_are_one_grid_step() {
+        // A 4×2 grid with s = u/2 and t = 3v: steps of 1/8 along u and 3/2 along v.
+        let (nu, nv) = (4, 2);
+        let st: Vec<Vec2> = (0..=nv)
+            .flat_map(|j| {
+                (0..=nu).map(move |i| Vec2::new(i as f32 / nu as f32 / 2.0, 3.0 * j as f32 / 2.0))
+            })
+            .collect();
+        let f = footprints(st.clone(), nu, nv, &[]);
+        for ((a, b), [fa, fb]) in f.du.iter().zip(&f.dv).zip(&f.filter) {
+            assert!((*a - Vec2::new(0.125, 0.0)).length() < 1e-6, "{a}");
+            assert!((*b - Vec2::new(0.0, 1.5)).length() < 1e-6, "{b}");
+            assert_eq!((*a, *b), (*fa, *fb));
+        }
+        // Steps of 0.25 pixel along u and 2 along v: the footprint along x widens to a whole
+        // pixel (4 steps: s changes by 0.5), along y it stays the step (t changes by 1.5 per
+        // 2 pixels).
+        let raster: Vec<Vec3> = (0..=nv)
+            .flat_map(|j| (0..=nu).map(move |i| Vec3::new(0.25 * i as f32, 2.0 * j as f32, 5.0)))
+            .collect();
+        let f = footprints(st.clone(), nu, nv, &raster);
+        for [dx, dy] in &f.filter {
+            assert!((*dx - Vec2::new(0.5, 0.0)).length() < 1e-5, "{dx}");
+            assert!((*dy - Vec2::new(0.0, 0.75)).length() < 1e-5, "{dy}");
+        }
+        // Steps of 2 pixels each way: the grid steps are the footprint.
+        let raster: Vec<Vec3> = raster
+            .iter()
+            .map(|r| Vec3::new(r.x * 8.0, r.y, r.z))
+            .collect();
+        let f = footprints(st, nu, nv, &raster);
+        assert_eq!(f.filter[7], [f.du[7], f.dv[7]]);
+    }
+
+    #[test]
+    fn missing_images_warn_with_the_file_and_material_and_bind_nothing() {
+        let mut cache = TextureCache::default();
+        let r = TextureRef::new(ImageSource::File("/nonexistent/tex.png".into()));
+        let kind = SlotKind {
+            color: true,
+            channel: None,
+        };
+        assert!(cache.bind(&r, kind, "wood").is_none());
+        assert_eq!(cache.warnings.len(), 1);
+        let w = &cache.warnings[0];
+        assert!(
+            w.contains("/nonexistent/tex.png") && w.contains("wood"),
+            "{w}"
+        );
+        // Garbage bytes are a warning too, not a panic.
+        let junk = TextureRef::new(ImageSource::Embedded {
+            name: "images[0]".into(),
+            bytes: Arc::from(&b"\x89PNG\r\n\x1a\nnot really"[..]),
+        });
+        assert!(cache.bind(&junk, kind, "wood").is_none());
+        assert_eq!(cache.warnings.len(), 2);
+    }
+
+    #[test]
+    fn texture_transform_offsets_scales_and_rotates() {
+        let img = Decoded {
+            width: 2,
+            height: 2,
+            texels: Texels::Floats(vec![
+                [1.0, 0.0, 0.0, 1.0],
+                [0.0, 1.0, 0.0, 1.0],
+                [0.0, 0.0, 1.0, 1.0],
+                [1.0, 1.0, 1.0, 1.0],
+            ]),
+            has_alpha: false,
+        };
+        let mut cache = TextureCache::default();
+        cache.maps.insert(
+            ("file:x".into(), false),
+            Some(Arc::new(MipMap::new(img, false))),
+        );
+        let mut r = TextureRef::new(ImageSource::File("x".into()));
+        r.wrap = [Wrap::Clamp; 2];
+        let kind = SlotKind {
+            color: false,
+            channel: None,
+        };
+        let at = |r: &TextureRef, st: Vec2| {
+            let mut c = TextureCache {
+                maps: cache.maps.clone(),
+                ..Default::default()
+            };
+            let t = c.bind(r, kind, "m").unwrap();
+            t.lookup(st, Vec2::splat(1e-3), Vec2::splat(1e-3))
+                .truncate()
+        };
+        let texel = |i: f32, j: f32| Vec2::new((i + 0.5) / 2.0, (j + 0.5) / 2.0);
+        assert_eq!(at(&r, texel(1.0, 0.0)), glam::Vec3::new(0.0, 1.0, 0.0));
+        // Offset by half the image: the top-left texel's coordinate reads the bottom-right.
+        r.offset = Vec2::splat(0.5);
+        assert_eq!(at(&r, texel(0.0, 0.0)), glam::Vec3::ONE);
+        // Scale 3 about the origin: texel (0, 0)'s centre (¼, ¼) reads (¾, ¾), texel (1, 1).
+        r.offset = Vec2::ZERO;
+        r.scale = Vec2::splat(3.0);
+        assert_eq!(at(&r, texel(0.0, 0.0)), glam::Vec3::ONE);
+        // Rotation by 90°: (s, t) → (t, −s) (three.js's convention): (¾, ¼) reads (¼, −¾),
+        // which clamps to the top row's first texel (red); unrotated it would read texel (1, 0).
+        r.scale = Vec2::ONE;
+        r.rotation = std::f32::consts::FRAC_PI_2;
+        let rotated = at(&r, Vec2::new(0.75, 0.25));
+        assert!((rotated - glam::Vec3::X).length() < 1e-5, "{rotated}");
+    }
+}
