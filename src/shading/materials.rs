@@ -29,6 +29,8 @@ use crate::texture::{footprints, Footprints, SlotKind, Texture, TextureCache};
 #[derive(Debug, Clone, Default)]
 struct Maps {
     base_color: Option<Texture>,
+    /// glTF's packed map (G roughness, B metallic), read once for both.
+    metallic_roughness: Option<Texture>,
     metallic: Option<Texture>,
     roughness: Option<Texture>,
     normal: Option<Texture>,
@@ -49,25 +51,17 @@ impl Maps {
             channel: Some(channel),
         };
         let mut bind = |r: &Option<_>, kind| r.as_ref().and_then(|r| cache.bind(r, kind, material));
-        let packed = &t.metallic_roughness;
+        // The packed map serves whichever of the two has no map of its own.
+        let packed = if t.metallic.is_none() || t.roughness.is_none() {
+            &t.metallic_roughness
+        } else {
+            &None
+        };
         Maps {
             base_color: bind(&t.base_color, color),
-            metallic: bind(
-                if t.metallic.is_some() {
-                    &t.metallic
-                } else {
-                    packed
-                },
-                data(Channel::B),
-            ),
-            roughness: bind(
-                if t.roughness.is_some() {
-                    &t.roughness
-                } else {
-                    packed
-                },
-                data(Channel::G),
-            ),
+            metallic_roughness: bind(packed, data(Channel::G)),
+            metallic: bind(&t.metallic, data(Channel::B)),
+            roughness: bind(&t.roughness, data(Channel::G)),
             normal: bind(&t.normal, data(Channel::R)),
             normal_scale: t.normal_scale,
             emissive: bind(&t.emissive, color),
@@ -255,8 +249,19 @@ impl SurfaceShader for StandardSurface {
                     Some(t) => uv.each(t, |t, st, a, b| f * t.scalar(st, a, b)),
                     None => vec![f; count],
                 };
-                let metal = scalar(&mut uv, &maps.metallic, metallic);
-                let rough = scalar(&mut uv, &maps.roughness, roughness);
+                let mut metal = scalar(&mut uv, &maps.metallic, metallic);
+                let mut rough = scalar(&mut uv, &maps.roughness, roughness);
+                if let Some(t) = &maps.metallic_roughness {
+                    let texels = uv.each(t, |t, st, a, b| t.lookup(st, a, b));
+                    for i in 0..count {
+                        if maps.metallic.is_none() {
+                            metal[i] = metallic * texels[i].z;
+                        }
+                        if maps.roughness.is_none() {
+                            rough[i] = roughness * texels[i].y;
+                        }
+                    }
+                }
                 match &maps.emissive {
                     Some(t) => {
                         for (c, x) in ci

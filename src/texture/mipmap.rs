@@ -110,18 +110,14 @@ impl MipMap {
         }
     }
 
-    /// Linear RGBA of texel (`x`, `y`) of `level`, the coordinates wrapped by `wrap`.
+    /// Linear RGBA of texel `i` (row-major) of `level`.
     #[inline]
-    fn texel(&self, level: &Level, x: i64, y: i64, wrap: [Wrap; 2]) -> Vec4 {
-        let x = wrap_index(x, level.width, wrap[0]);
-        let y = wrap_index(y, level.height, wrap[1]);
-        let i = y * level.width + x;
+    fn texel(&self, level: &Level, i: usize, lut: &[f32; 256]) -> Vec4 {
         match &level.texels {
             Texels::Floats(t) => Vec4::from_array(t[i]),
             Texels::Bytes(t) => {
                 let [r, g, b, a] = t[i];
                 if self.srgb {
-                    let lut = &*SRGB_TO_LINEAR;
                     Vec4::new(
                         lut[r as usize],
                         lut[g as usize],
@@ -136,17 +132,30 @@ impl MipMap {
     }
 
     /// Bilinear lookup in level `l` at (`s`, `t`).
-    fn bilinear(&self, l: usize, st: Vec2, wrap: [Wrap; 2]) -> Vec4 {
+    fn bilinear(&self, l: usize, st: Vec2, wrap: [Wrap; 2], lut: &[f32; 256]) -> Vec4 {
         let level = &self.levels[l];
-        let x = st.x * level.width as f32 - 0.5;
-        let y = st.y * level.height as f32 - 0.5;
+        let (w, h) = (level.width, level.height);
+        let x = st.x * w as f32 - 0.5;
+        let y = st.y * h as f32 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
         let (xi, yi) = (x0 as i64, y0 as i64);
-        let a = self.texel(level, xi, yi, wrap);
-        let b = self.texel(level, xi + 1, yi, wrap);
-        let c = self.texel(level, xi, yi + 1, wrap);
-        let d = self.texel(level, xi + 1, yi + 1, wrap);
+        // Inside the image (the usual case) no texel needs wrapping.
+        let (xa, xb, ya, yb) = if xi >= 0 && yi >= 0 && xi + 1 < w as i64 && yi + 1 < h as i64 {
+            let (x, y) = (xi as usize, yi as usize);
+            (x, x + 1, y, y + 1)
+        } else {
+            (
+                wrap_index(xi, w, wrap[0]),
+                wrap_index(xi + 1, w, wrap[0]),
+                wrap_index(yi, h, wrap[1]),
+                wrap_index(yi + 1, h, wrap[1]),
+            )
+        };
+        let a = self.texel(level, ya * w + xa, lut);
+        let b = self.texel(level, ya * w + xb, lut);
+        let c = self.texel(level, yb * w + xa, lut);
+        let d = self.texel(level, yb * w + xb, lut);
         a.lerp(b, fx).lerp(c.lerp(d, fx), fy)
     }
 
@@ -156,11 +165,12 @@ impl MipMap {
         let lod = lod.clamp(0.0, top);
         let l0 = lod.floor();
         let f = lod - l0;
-        let a = self.bilinear(l0 as usize, st, wrap);
+        let lut = &*SRGB_TO_LINEAR;
+        let a = self.bilinear(l0 as usize, st, wrap, lut);
         if f == 0.0 {
             a
         } else {
-            a.lerp(self.bilinear(l0 as usize + 1, st, wrap), f)
+            a.lerp(self.bilinear(l0 as usize + 1, st, wrap, lut), f)
         }
     }
 
