@@ -41,9 +41,8 @@ fn top_view() -> Camera {
 
 fn matte(name: &str, opacity: f32) -> Material {
     Material {
-        name: name.into(),
-        model: MaterialModel::Matte { color: Vec3::ONE },
         opacity: Vec3::splat(opacity),
+        ..Material::new(name, MaterialModel::Matte { color: Vec3::ONE })
     }
 }
 
@@ -238,6 +237,9 @@ fn uv_sphere(radius: f32, rings: u32, segments: u32) -> Primitive {
         face_vertex_indices: indices,
         normals: Some(normals),
         st: None,
+        st_indices: None,
+        st1: None,
+        colors: None,
     }
 }
 
