@@ -120,7 +120,6 @@ def set_background(scene, color):
     """A world seen by camera rays only: constant radiance that lights nothing."""
     world = bpy.data.worlds.new("case-background")
     scene.world = world
-    world.use_nodes = True
     nodes = world.node_tree.nodes
     links = world.node_tree.links
     nodes.clear()
@@ -152,7 +151,6 @@ def set_background(scene, color):
 
 def new_material(name):
     mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
     mat.node_tree.nodes.clear()
     out = mat.node_tree.nodes.new("ShaderNodeOutputMaterial")
     return mat, out
@@ -207,9 +205,23 @@ def with_opacity(mat, opacity):
     return mat
 
 
-def native_material(spec, where):
+def texture_node(mat, ref, base_dir):
+    """An image texture node for a native texture reference (sRGB colour by default), on the
+    first UV map, with the reference's wrap mode."""
+    node = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    node.image = bpy.data.images.load(str((Path(base_dir) / ref["path"]).resolve()))
+    node.image.colorspace_settings.name = "Non-Color" if ref.get("color_space") == "linear" else "sRGB"
+    node.extension = {"repeat": "REPEAT", "clamp": "EXTEND", "mirror": "MIRROR"}[ref.get("wrap_s", "repeat")]
+    node.interpolation = "Linear"
+    return node
+
+
+def native_material(spec, where, base_dir):
     kind = spec.get("type")
     name = spec.get("name", "material")
+    texture = spec.get("color_texture") or spec.get("base_color_texture")
+    if texture and kind not in ("matte", "metallic_roughness", "plastic"):
+        raise CaseError(f"{where}: a colour texture on {kind!r} is not supported by this script")
     if kind == "matte":
         mat = lambert_material(name, spec.get("color", [0.8, 0.8, 0.8]))
     elif kind == "constant":
@@ -244,8 +256,23 @@ def native_material(spec, where):
         tree.links.new(diffuse.outputs[0], add.inputs[0])
         tree.links.new(glossy.outputs[0], add.inputs[1])
         tree.links.new(add.outputs[0], out.inputs["Surface"])
+        # `materials: "diffuse"` takes the plastic's colour, not kd times it.
+        mat["case_base_color"] = list(color)
     else:
         raise CaseError(f"{where}: material type {kind!r} is not known")
+    if texture:
+        # The texture multiplies the colour factor, as glTF's base colour does.
+        tree = mat.node_tree
+        shader = next(n for n in tree.nodes if n.type in ("BSDF_DIFFUSE", "BSDF_PRINCIPLED"))
+        socket = shader.inputs["Base Color" if shader.type == "BSDF_PRINCIPLED" else "Color"]
+        image = texture_node(mat, texture, base_dir)
+        multiply = tree.nodes.new("ShaderNodeMix")
+        multiply.data_type = "RGBA"
+        multiply.blend_type = "MULTIPLY"
+        multiply.inputs["Factor"].default_value = 1.0
+        multiply.inputs["A"].default_value = socket.default_value
+        tree.links.new(image.outputs["Color"], multiply.inputs["B"])
+        tree.links.new(multiply.outputs["Result"], socket)
     opacity = spec.get("opacity", 1.0)
     if isinstance(opacity, (int, float)):
         opacity = [opacity] * 3
@@ -254,7 +281,9 @@ def native_material(spec, where):
 
 def base_color_of(mat):
     """(colour, socket feeding the base colour or None) of a material built by an importer."""
-    if not mat or not mat.use_nodes:
+    if mat and "case_base_color" in mat:
+        return tuple(mat["case_base_color"]), None
+    if not mat or not mat.node_tree:
         color = tuple(mat.diffuse_color[:3]) if mat else (0.8, 0.8, 0.8)
         return color, None
     for node in mat.node_tree.nodes:
@@ -293,8 +322,6 @@ def apply_materials_mode(case):
     if mode == "diffuse":
         for mat in bpy.data.materials:
             if mat.name != "case-default-surface":
-                if not mat.use_nodes:
-                    mat.use_nodes = True
                 make_diffuse(mat)
         fallback = lambert_material("case-default-diffuse", (0.8, 0.8, 0.8))
     elif mode == "file":
@@ -539,7 +566,7 @@ def import_native(path, matrix=np.eye(4), prefix="", material_override=None, dep
     base_dir = path.parent
     if depth == 0 and "camera" in doc:
         native_camera(doc["camera"])
-    materials = {m["name"]: native_material(m, f"{path}: materials[{i}]") for i, m in enumerate(doc.get("materials", []))}
+    materials = {m["name"]: native_material(m, f"{path}: materials[{i}]", base_dir) for i, m in enumerate(doc.get("materials", []))}
     for i, entry in enumerate(doc.get("objects", [])):
         where = f"{path}: objects[{i}]"
         name = prefix + entry.get("name", f"object{i}")
@@ -675,6 +702,10 @@ def resample_quaternion_actions(step=0.25):
 # Camera, lights, motion
 
 
+def to_numpy(matrix):
+    return np.array([list(row) for row in matrix], float)
+
+
 def world_bound():
     """Bounding box (glTF frame) of every mesh's points (patch control points, cage vertices
     before subdivision), as reyes' auto camera takes it."""
@@ -684,10 +715,10 @@ def world_bound():
     for ob in bpy.data.objects:
         if ob.type != "MESH":
             continue
-        m = np.array((to_y_up @ ob.matrix_world).tolist())
+        # Mesh vertices and control points are both in the object's (glTF-frame) space.
+        m = to_numpy(to_y_up @ ob.matrix_world)
         if "control_points" in ob:
             pts = np.array(ob["control_points"], float).reshape(-1, 3)
-            m = np.array((to_y_up @ ob.matrix_world @ Y_UP_TO_Z_UP).tolist())
         else:
             pts = np.array([v.co[:] for v in ob.data.vertices], float).reshape(-1, 3)
         if len(pts) == 0:
@@ -911,10 +942,13 @@ def apply_subdivision(case):
             m = ob.modifiers.new("case-subdivision", "SUBSURF")
             m.boundary_smooth = "PRESERVE_CORNERS"
             m.use_creases = True
-            m.uv_smooth = "PRESERVE_BOUNDARIES"
+            # USD's default face-varying rule, corners-plus1 (OpenSubdiv's CORNERS_PLUS1).
+            m.uv_smooth = "PRESERVE_CORNERS_AND_JUNCTIONS"
             existing = [m]
             ob.data.shade_smooth()
-            ob.data.normals_split_custom_set(None) if ob.data.has_custom_normals else None
+            custom = ob.data.attributes.get("custom_normal")
+            if custom is not None:
+                ob.data.attributes.remove(custom)
         for m in existing:
             m.subdivision_type = "CATMULL_CLARK"
             m.levels = SUBDIVISION_LEVEL

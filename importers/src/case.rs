@@ -6,6 +6,10 @@
 //! filter, turntable, shutter and lens). The format may grow, so fields this reader does not
 //! know are accepted and reported as warnings; a field it knows with a wrong value is an error.
 //!
+//! Beyond the shared format, `expect: {"fails_until": [features]}` (this project's
+//! `tests/cases/README.md`) marks a case that waits on features: it lands in
+//! [`Case::fails_until`].
+//!
 //! Fields read but not rendered yet (each gives a warning from [`case_scene`]): `motion_blur`
 //! and `depth_of_field` (carried into the [`Camera`]'s shutter and lens), `bounces` above 0
 //! (direct lighting only), and the
@@ -78,6 +82,9 @@ pub struct Case {
     pub reference_samples: Option<u32>,
     /// Thresholds the comparison must meet.
     pub tolerance: Tolerance,
+    /// Features this renderer lacks that the case needs (`expect.fails_until`): while it is
+    /// not empty the case is expected to fail its comparison.
+    pub fails_until: Vec<String>,
     /// What the reader accepted but ignored (unknown fields, unknown filter names).
     pub warnings: Vec<String>,
 }
@@ -267,6 +274,16 @@ struct RawCase {
     reference_samples: Option<u32>,
     #[serde(default)]
     tolerance: Option<RawTolerance>,
+    #[serde(default)]
+    expect: Option<RawExpect>,
+    #[serde(flatten)]
+    extra: BTreeMap<String, Value>,
+}
+
+#[derive(Deserialize)]
+struct RawExpect {
+    #[serde(default)]
+    fails_until: Vec<String>,
     #[serde(flatten)]
     extra: BTreeMap<String, Value>,
 }
@@ -673,6 +690,25 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
         }
     };
 
+    let fails_until = match &raw.expect {
+        None => Vec::new(),
+        Some(e) => {
+            for key in e.extra.keys() {
+                warnings.push(format!(
+                    "{}: unknown field `expect.{key}` ignored",
+                    path.display()
+                ));
+            }
+            if let Some(i) = e.fails_until.iter().position(|f| f.trim().is_empty()) {
+                return Err(invalid(
+                    &format!("expect.fails_until[{i}]"),
+                    "a feature name must not be empty".into(),
+                ));
+            }
+            e.fails_until.clone()
+        }
+    };
+
     Ok(Case {
         path: path.to_path_buf(),
         name,
@@ -692,6 +728,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
         bounces: raw.bounces.unwrap_or(0),
         reference_samples: raw.reference_samples,
         tolerance,
+        fails_until,
         warnings,
     })
 }

@@ -534,3 +534,20 @@ fn file_camera_is_the_scenes_own_or_the_auto_rule() {
         "{warnings:?}"
     );
 }
+
+#[test]
+fn expect_fails_until_lists_missing_features() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    let plain = case_in(dir.path(), "plain.json", &json).unwrap();
+    assert!(plain.fails_until.is_empty());
+    json["expect"] = serde_json::json!({"fails_until": ["shadows", "area-lights"]});
+    let waiting = case_in(dir.path(), "waiting.json", &json).unwrap();
+    assert_eq!(waiting.fails_until, ["shadows", "area-lights"]);
+    assert!(waiting.warnings.is_empty(), "{:?}", waiting.warnings);
+    json["expect"] = serde_json::json!({"fails_until": [""]});
+    let err = case_in(dir.path(), "empty.json", &json)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("expect.fails_until[0]"), "{err}");
+}
