@@ -7,6 +7,8 @@
 //! A case may say `"expect": {"fails_until": ["shadows", ...]}`: the features it waits on.
 //! Such a case must fail its comparison; once it passes, the test fails and says so, so the
 //! mark is removed (one line in the case file) and the case guards the feature from then on.
+//! The perturbation tests show the tolerances catch a doubled light, a double sRGB encoding, a
+//! mirrored image, a missing shadow and a missing texture.
 //! Every run writes a report (reference | reyes | FLIP error map per case, and index.html) to
 //! `target/reference-report/` (or `$REYES_REFERENCE_REPORT`) and prints its path.
 
@@ -363,4 +365,17 @@ fn tolerances_catch_a_missing_shadow() {
     let unshadowed = read(&root().join("tests/cases/spot-light.json"));
     let c = compare(&reference(&shadowed), &reference(&unshadowed)).unwrap();
     assert_caught("shadow missing", &shadowed, &c);
+}
+
+#[test]
+fn tolerances_catch_a_missing_texture() {
+    // Cycles' render of each textured case with every image texture unlinked (made by
+    // `tools/blender_reference.py --untextured`): what a renderer ignoring textures shows.
+    for name in ["boxtextured", "duck-textured"] {
+        let case = read(&root().join(format!("tests/cases/{name}.json")));
+        let untextured = root().join(format!("tests/reference/perturbed/{name}-untextured.exr"));
+        let untextured = Image::read_exr(&untextured).unwrap_or_else(|e| panic!("{e}"));
+        let c = compare(&reference(&case), &untextured).unwrap();
+        assert_caught("texture missing", &case, &c);
+    }
 }

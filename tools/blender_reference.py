@@ -997,9 +997,25 @@ def build(case_path, samples_override=None):
     return case, scene
 
 
-def render(case_path, out_dir, samples=None, blend=None):
+def drop_textures():
+    """Unlinks every image texture, so each material falls back to its factors: the picture a
+    renderer that ignores textures makes (for the test that tolerances catch that)."""
+    for mat in bpy.data.materials:
+        if not mat.node_tree:
+            continue
+        for node in mat.node_tree.nodes:
+            if node.type == "TEX_IMAGE":
+                for output in node.outputs:
+                    for link in list(output.links):
+                        mat.node_tree.links.remove(link)
+
+
+def render(case_path, out_dir, samples=None, blend=None, untextured=False):
     case, scene = build(case_path, samples)
     name = case.get("name") or Path(case_path).stem
+    if untextured:
+        drop_textures()
+        name += "-untextured"
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     exr = out_dir / f"{name}.exr"
@@ -1025,11 +1041,12 @@ def main(argv):
     parser.add_argument("--out-dir", default="tests/reference", help="where NAME.exr and NAME.png go")
     parser.add_argument("--samples", type=int, help="override each case's reference_samples")
     parser.add_argument("--blend", help="also save the built scene as this .blend (one case)")
+    parser.add_argument("--untextured", action="store_true", help="render NAME-untextured: every image texture unlinked")
     args = parser.parse_args(argv)
     failed = 0
     for case_path in args.cases:
         try:
-            render(case_path, args.out_dir, args.samples, args.blend)
+            render(case_path, args.out_dir, args.samples, args.blend, args.untextured)
         except (CaseError, KeyError, OSError, ValueError, RuntimeError) as e:
             print(f"{case_path}: {type(e).__name__}: {e}", file=sys.stderr)
             failed += 1
