@@ -649,6 +649,7 @@ def import_file(path):
         bpy.ops.import_scene.gltf(filepath=str(path), export_import_convert_lighting_mode="SPEC", import_shading="NORMALS")
     elif suffix == ".obj":
         bpy.ops.wm.obj_import(filepath=str(path), forward_axis="NEGATIVE_Z", up_axis="Y")
+        apply_obj_creases(path, bpy.context.selected_objects)
         # OBJ faces without normals are flat-shaded (the case format's convention).
         for ob in bpy.context.selected_objects:
             if ob.type == "MESH" and not ob.data.has_custom_normals:
@@ -663,6 +664,32 @@ def import_file(path):
         native_primitive(Path(path).stem, {"type": "patch_file", "path": Path(path).name}, Path(path).parent, Z_UP_TO_Y_UP, str(path))
     else:
         raise CaseError(f"{path}: scene format not recognised")
+
+
+def apply_obj_creases(path, objects):
+    """OpenSubdiv `t crease 2/1/0 a b sharpness` tags (0-based vertex indices), which Blender's
+    OBJ importer ignores, as edge creases (Blender's crease c is sharpness 10 c). Only for an
+    OBJ that imports as one mesh, whose vertex order is the file's."""
+    tags = []
+    for line in Path(path).read_text(errors="replace").splitlines():
+        words = line.split()
+        if len(words) >= 6 and words[0] == "t" and words[1] == "crease":
+            ints = [int(w) for w in words[3:-1]]
+            tags.append((ints, float(words[-1])))
+    meshes = [o for o in objects if o.type == "MESH"]
+    if not tags:
+        return
+    if len(meshes) != 1:
+        raise CaseError(f"{path}: crease tags on an OBJ of {len(meshes)} meshes are not supported")
+    mesh = meshes[0].data
+    edges = {tuple(sorted(e.vertices)): e.index for e in mesh.edges}
+    crease = mesh.attributes.get("crease_edge") or mesh.attributes.new("crease_edge", "FLOAT", "EDGE")
+    for chain, sharpness in tags:
+        for a, b in zip(chain, chain[1:]):
+            index = edges.get(tuple(sorted((a, b))))
+            if index is None:
+                raise CaseError(f"{path}: crease edge {a}-{b} is not an edge of the mesh")
+            crease.data[index].value = min(sharpness / 10.0, 1.0)
 
 
 def resample_quaternion_actions(step=0.25):
