@@ -259,15 +259,9 @@ fn every_case_has_a_reference_of_its_size_and_known_features() {
             path.display()
         );
         if case.fails_until.is_empty() {
-            // A case expected to pass must read cleanly: no field of it may be ignored, but
-            // for lights' `shadows: false`, which matches a renderer without shadows anyway.
+            // A case expected to pass must read cleanly: no field of it may be ignored.
             let read = read(path);
-            let ignored: Vec<&String> = read
-                .warnings
-                .iter()
-                .filter(|w| !w.contains("].shadows` ignored"))
-                .collect();
-            assert!(ignored.is_empty(), "{ignored:?}");
+            assert!(read.warnings.is_empty(), "{:?}", read.warnings);
         }
         let exr = root()
             .join("tests/reference")
@@ -323,8 +317,12 @@ fn tolerances_catch_wrong_light_units_gamma_and_axes() {
     let doubled = render_case(&case, |desc| {
         for light in &mut desc.lights {
             match light {
-                Light::Point { power_w, .. } | Light::Spot { power_w, .. } => *power_w *= 2.0,
+                Light::Point { power_w, .. }
+                | Light::Spot { power_w, .. }
+                | Light::Rect { power_w, .. }
+                | Light::Disk { power_w, .. } => *power_w *= 2.0,
                 Light::Distant { irradiance, .. } => *irradiance *= 2.0,
+                Light::Dome { strength, .. } => *strength *= 2.0,
             }
         }
     })

@@ -310,6 +310,8 @@ struct RawPoint {
     position: [f32; 3],
     power_w: f32,
     color: [f32; 3],
+    #[serde(default)]
+    shadows: Option<bool>,
     #[serde(flatten)]
     extra: BTreeMap<String, Value>,
 }
@@ -321,6 +323,8 @@ struct RawDistant {
     direction: [f32; 3],
     irradiance: f32,
     color: [f32; 3],
+    #[serde(default)]
+    shadows: Option<bool>,
     #[serde(flatten)]
     extra: BTreeMap<String, Value>,
 }
@@ -335,6 +339,8 @@ struct RawSpot {
     outer_deg: f32,
     inner_deg: f32,
     color: [f32; 3],
+    #[serde(default)]
+    shadows: Option<bool>,
     #[serde(flatten)]
     extra: BTreeMap<String, Value>,
 }
@@ -522,7 +528,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
                     power_w: non_negative(l.power_w, path, &format!("{loc}.power_w"))?,
                     color: vec3(l.color, path, &format!("{loc}.color"))?,
                     radius: 0.0,
-                    shadows: true,
+                    shadows: l.shadows.unwrap_or(true),
                 }
             }
             Some("distant") => {
@@ -532,7 +538,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
                     direction: direction(l.direction, path, &format!("{loc}.direction"))?,
                     irradiance: non_negative(l.irradiance, path, &format!("{loc}.irradiance"))?,
                     color: vec3(l.color, path, &format!("{loc}.color"))?,
-                    shadows: true,
+                    shadows: l.shadows.unwrap_or(true),
                 }
             }
             Some("spot") => {
@@ -560,7 +566,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
                     inner_deg: inner,
                     color: vec3(l.color, path, &format!("{loc}.color"))?,
                     radius: 0.0,
-                    shadows: true,
+                    shadows: l.shadows.unwrap_or(true),
                 }
             }
             Some(other) => {
