@@ -8,6 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use reyes::importers::gltf::CameraChoice;
 use reyes::importers::scene::{Output, Primitive, SceneDescription};
 use reyes::importers::subdivision::{self, Subdivision};
+use reyes::importers::usd;
 use reyes::importers::{load_scene_with, LoadOptions};
 use reyes::render::{aovs_for, render, write_outputs};
 
@@ -29,8 +30,27 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene or asset file: native .json, .gltf/.glb, .obj, or a .bpt / Newell teaset patch file.
+    /// Render a scene or asset file: native .json, .gltf/.glb, .obj, .usd/.usda/.usdc/.usdz, or a .bpt / Newell teaset patch file.
     Render(RenderArgs),
+    /// Convert a USD stage to a native scene (JSON plus a .bin buffer beside it) for inspection
+    /// and editing.
+    Convert {
+        /// The USD file (.usd, .usda, .usdc, .usdz).
+        file: PathBuf,
+        /// The native scene to write (.json); its buffer is written beside it as STEM.bin.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// The USD time code to convert (default: the stage's startTimeCode).
+        #[arg(long, value_name = "F")]
+        frame: Option<f64>,
+        /// Which camera to use: its prim path or name, or an index in traversal order (default:
+        /// the first).
+        #[arg(long, value_name = "PATH|INDEX")]
+        camera: Option<String>,
+        /// Shutter open and close in time codes relative to the frame (default: the camera's).
+        #[arg(long, num_args = 2, value_names = ["OPEN", "CLOSE"], allow_negative_numbers = true)]
+        shutter: Option<Vec<f64>>,
+    },
     /// Print what a scene file holds: options, camera, lights, materials, objects, primitives.
     Info {
         /// The scene file.
@@ -49,8 +69,9 @@ struct AssetArgs {
     /// glTF: which scene of the file to read (index; default: the file's default scene).
     #[arg(long, value_name = "N")]
     scene: Option<usize>,
-    /// glTF: which camera to look through: its name (or its node's), or an index into the file's
-    /// cameras; default: the first.
+    /// glTF and USD: which camera to look through: its name (glTF: or its node's; USD: or its
+    /// prim path), or an index into the file's cameras (USD: in traversal order); default: the
+    /// first.
     #[arg(long, value_name = "NAME|INDEX")]
     camera: Option<String>,
     /// OBJ: the file's up axis, y (default) or z.
@@ -60,7 +81,8 @@ struct AssetArgs {
     #[arg(long, value_name = "S")]
     scale: Option<f32>,
     /// glTF: the frame to show, at 24 frames per second from frame 1 (time = (F − 1) / 24 s, as
-    /// the reference cases count frames); default: time 0.
+    /// the reference cases count frames); default: time 0. USD: the time code; default: the
+    /// stage's startTimeCode.
     #[arg(long, value_name = "F")]
     frame: Option<f32>,
     /// Render every polygon mesh as a Catmull-Clark subdivision surface (its limit surface).
@@ -92,6 +114,7 @@ impl AssetArgs {
             } else {
                 Subdivision::Auto
             },
+            frame: self.frame.map(f64::from),
         })
     }
 }
@@ -176,6 +199,13 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => run_render(args),
         Command::Info { file, asset } => run_info(&file, &asset),
+        Command::Convert {
+            file,
+            output,
+            frame,
+            camera,
+            shutter,
+        } => run_convert(&file, &output, frame, camera, shutter),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -358,10 +388,63 @@ fn run_render(args: RenderArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// `reyes convert`: a USD stage to a native scene file, then read back to check it loads.
+fn run_convert(
+    file: &Path,
+    output: &Path,
+    frame: Option<f64>,
+    camera: Option<String>,
+    shutter: Option<Vec<f64>>,
+) -> Result<(), String> {
+    if !usd::is_usd(file) {
+        return Err(format!(
+            "{}: convert reads USD files (.usd, .usda, .usdc, .usdz)",
+            file.display()
+        ));
+    }
+    if let Some(f) = frame.filter(|f| !f.is_finite()) {
+        return Err(format!("--frame {f}: must be a number"));
+    }
+    let options = usd::UsdOptions {
+        frame,
+        camera,
+        shutter: shutter.map(|s| [s[0], s[1]]),
+    };
+    let report = usd::convert(file, output, &options).map_err(|e| e.to_string())?;
+    for w in &report.warnings {
+        eprintln!("warning: {}: {w}", file.display());
+    }
+    for line in usd::describe(&report) {
+        println!("{line}");
+    }
+    println!("wrote {} ({} objects)", output.display(), report.objects);
+    if let Err(e) = reyes::importers::native::read(output) {
+        eprintln!("warning: the converted scene does not load in this build: {e}");
+    }
+    Ok(())
+}
+
 fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
-    let desc = load(file, &asset.load_options()?)?;
+    let options = asset.load_options()?;
+    let (desc, stage) = if usd::is_usd(file) {
+        let usd_options = usd::UsdOptions {
+            frame: options.frame,
+            camera: options.camera.as_ref().map(usd::camera_arg),
+            shutter: None,
+        };
+        let (desc, report) = usd::read(file, &usd_options).map_err(|e| e.to_string())?;
+        for w in &report.warnings {
+            eprintln!("warning: {}: {w}", file.display());
+        }
+        (desc, Some(report))
+    } else {
+        (load(file, &options)?, None)
+    };
     let o = &desc.options;
     println!("{}", file.display());
+    for line in stage.iter().flat_map(usd::describe) {
+        println!("{line}");
+    }
     println!(
         "options: {}×{}, pixel samples {}×{}, shading rate {}, bucket size {}, max grid size {}, filter {:?} {}×{}",
         o.resolution[0],

@@ -16,6 +16,7 @@ pub mod obj;
 pub mod patches;
 pub mod scene;
 pub mod subdivision;
+pub mod usd;
 
 pub use error::ImportError;
 
@@ -25,8 +26,9 @@ use std::path::Path;
 /// Loads any supported scene file, choosing the reader from the file: `.json` is the native
 /// format ([`native`]), `.gltf`/`.glb` glTF 2.0 ([`gltf`]), `.obj` Wavefront OBJ with its MTL
 /// files ([`obj`]), `.bpt` a Bezier patch file and an extension-less file in Newell's teaset
-/// index format a teaset file ([`patches`]; both framed by [`patches::patch_scene`]). USD is
-/// named but not supported yet; anything else is an [`ImportError::Invalid`]. It exists so the
+/// index format a teaset file ([`patches`]; both framed by [`patches::patch_scene`]), `.usd`,
+/// `.usda`, `.usdc` and `.usdz` a USD stage through the usd-core helper ([`usd`]); anything
+/// else is an [`ImportError::Invalid`]. It exists so the
 /// renderer and tools need one call whatever the file is.
 pub fn load_scene(path: &Path) -> Result<SceneDescription, ImportError> {
     load_scene_with_warnings(path).map(|(scene, _)| scene)
@@ -57,6 +59,8 @@ pub struct LoadOptions {
     /// Which meshes are Catmull-Clark cages (`--subdivide`, a case's `subdivision`); default
     /// as the file says.
     pub subdivision: subdivision::Subdivision,
+    /// USD: the time code to convert (`--frame` as given); default: the stage's start.
+    pub frame: Option<f64>,
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not
@@ -75,8 +79,18 @@ pub fn load_scene_with(
     let is_obj = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-    if !is_gltf && (options.scene.is_some() || options.camera.is_some() || options.time.is_some()) {
-        ignored.push("--scene, --camera and --frame apply to glTF files only: ignored".to_string());
+    let is_usd = usd::is_usd(path);
+    if is_usd && options.scene.is_some() {
+        ignored.push("--scene applies to glTF files only: ignored".to_string());
+    } else if !is_gltf
+        && !is_usd
+        && (options.scene.is_some() || options.camera.is_some() || options.time.is_some())
+    {
+        ignored.push(
+            "--scene, --camera and --frame apply to glTF files only (--camera and --frame also \
+             to USD): ignored"
+                .to_string(),
+        );
     }
     if !is_obj && (options.up_z || options.scale.is_some()) {
         ignored.push("--up and --scale apply to OBJ files only: ignored".to_string());
@@ -85,11 +99,6 @@ pub fn load_scene_with(
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let unsupported = |what: &str| ImportError::Invalid {
-        path: path.to_path_buf(),
-        location: "file format".to_string(),
-        message: format!("{what} files are not supported yet"),
-    };
     let unrecognised = || ImportError::Invalid {
         path: path.to_path_buf(),
         location: "file format".to_string(),
@@ -120,7 +129,17 @@ pub fn load_scene_with(
             warnings.extend(ignored);
             Ok((scene, warnings))
         }
-        Some("usd" | "usda" | "usdc" | "usdz") => Err(unsupported("USD")),
+        Some("usd" | "usda" | "usdc" | "usdz") => {
+            let usd_options = usd::UsdOptions {
+                frame: options.frame,
+                camera: options.camera.as_ref().map(usd::camera_arg),
+                shutter: None,
+            };
+            let (scene, report) = usd::read(path, &usd_options)?;
+            let mut warnings = report.warnings;
+            warnings.extend(ignored);
+            Ok((scene, warnings))
+        }
         Some(_) => Err(unrecognised()),
         None => {
             let text = match patches::read_text(path) {

@@ -1,0 +1,286 @@
+//! USD stages (`.usd`, `.usda`, `.usdc`, `.usdz`) through the usd-core helper script.
+//!
+//! USD is read by Pixar's own library, not re-implemented: `tools/usd2reyes.py` (built into
+//! this crate and written to a temporary folder when run) opens the stage with `pxr`, composes
+//! it, and writes a native `reyes-scene/1` JSON file with one binary buffer plus a report (the
+//! stage's time codes, frame rate, up axis, units and the warnings). [`read`] converts into a
+//! temporary folder and loads the result with [`crate::native::read`]; [`convert`] writes the
+//! converted scene where the user asks, for `reyes convert`.
+//!
+//! The Python that runs the script is the first of: `$REYES_PYTHON`, the repository's
+//! `.venv-usd/bin/python` (made by the README's set-up), `python3`. When it lacks `pxr` the
+//! error names the install command ([`INSTALL_HINT`]).
+//!
+//! A stage without a camera gets [`defaults::auto_camera`], one without lights
+//! [`defaults::default_lights`], as the other asset readers do.
+
+use crate::defaults;
+use crate::error::ImportError;
+use crate::scene::SceneDescription;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The converter script, carried inside the binary so an installed `reyes` needs no checkout.
+const SCRIPT: &str = include_str!("../../tools/usd2reyes.py");
+
+/// How to get `pxr`, named in the error when it is missing.
+pub const INSTALL_HINT: &str = "python3 -m venv .venv-usd && .venv-usd/bin/pip install usd-core \
+                                numpy (in the reyes checkout), or set REYES_PYTHON to a Python \
+                                that has usd-core and numpy";
+
+/// Choices a USD stage leaves open.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct UsdOptions {
+    /// The USD time code to convert (`--frame`); default: the stage's startTimeCode when it
+    /// authors a time range, else its earliest time samples.
+    pub frame: Option<f64>,
+    /// Which camera to look through (`--camera`): a prim path or name, or an index in traversal
+    /// order; default: the first.
+    pub camera: Option<String>,
+    /// Shutter open and close in time codes relative to the frame; default: the camera's.
+    pub shutter: Option<[f64; 2]>,
+}
+
+/// What the converter says about the stage besides the scene: its time line, axes, units and
+/// warnings. It exists for `reyes info` and for the warnings a render prints.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+pub struct StageReport {
+    /// The stage's startTimeCode (USD's default 0 when unauthored).
+    pub start_time_code: f64,
+    /// The stage's endTimeCode.
+    pub end_time_code: f64,
+    /// timeCodesPerSecond: seconds in the scene are time codes divided by this.
+    pub time_codes_per_second: f64,
+    /// framesPerSecond, the playback rate.
+    pub frames_per_second: f64,
+    /// Whether the stage authors a start and end time code.
+    pub has_time_range: bool,
+    /// `"Y"` or `"Z"`.
+    pub up_axis: String,
+    /// Metres per scene unit (0.01 when unauthored).
+    pub meters_per_unit: f64,
+    /// Whether metersPerUnit is authored.
+    pub meters_per_unit_authored: bool,
+    /// The time code converted, or `None` when the stage has no time line and none was asked.
+    pub frame: Option<f64>,
+    /// Shutter open and close used, in time codes relative to the frame.
+    pub shutter: [f64; 2],
+    /// Camera prim paths in traversal order (what `--camera` indexes).
+    pub cameras: Vec<String>,
+    /// What was skipped or approximated, each naming its prim.
+    pub warnings: Vec<String>,
+    /// Objects written.
+    pub objects: usize,
+    /// Whether the stage had a camera (else the auto camera is used).
+    pub has_camera: bool,
+    /// Whether the stage had lights (else the default lights are used).
+    pub has_lights: bool,
+}
+
+/// The report file: the stage report, or the converter's error.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ReportFile {
+    Error { error: ConversionFailure },
+    Report(StageReport),
+}
+
+#[derive(Deserialize)]
+struct ConversionFailure {
+    prim: String,
+    message: String,
+}
+
+/// Whether `path` names a USD file by its extension.
+pub fn is_usd(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["usd", "usda", "usdc", "usdz"].contains(&e.to_ascii_lowercase().as_str()))
+}
+
+/// The `--camera` value the converter takes for a command-line camera choice.
+pub fn camera_arg(choice: &crate::gltf::CameraChoice) -> String {
+    match choice {
+        crate::gltf::CameraChoice::Index(i) => i.to_string(),
+        crate::gltf::CameraChoice::Name(name) => name.clone(),
+    }
+}
+
+/// The Python interpreter to run the converter with: `$REYES_PYTHON`, the checkout's
+/// `.venv-usd`, or `python3`.
+pub fn python() -> PathBuf {
+    if let Some(p) = std::env::var_os("REYES_PYTHON") {
+        return p.into();
+    }
+    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv-usd/bin/python");
+    if venv.exists() {
+        return venv;
+    }
+    "python3".into()
+}
+
+/// Converts the stage at `path` into the native scene `output` (JSON, with `<stem>.bin` and any
+/// textures extracted from a .usdz beside it) and returns the converter's report. Errors name
+/// the stage file and the prim.
+pub fn convert(
+    path: &Path,
+    output: &Path,
+    options: &UsdOptions,
+) -> Result<StageReport, ImportError> {
+    let invalid = |location: &str, message: String| ImportError::Invalid {
+        path: path.to_path_buf(),
+        location: location.to_string(),
+        message,
+    };
+    if !path.is_file() {
+        return Err(ImportError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        });
+    }
+    let work = tempfile::tempdir().map_err(|source| ImportError::Io {
+        path: std::env::temp_dir(),
+        source,
+    })?;
+    let script = work.path().join("usd2reyes.py");
+    let report = work.path().join("report.json");
+    std::fs::write(&script, SCRIPT).map_err(|source| ImportError::Io {
+        path: script.clone(),
+        source,
+    })?;
+    let python = python();
+    let mut command = Command::new(&python);
+    command
+        .arg(&script)
+        .arg(path)
+        .arg("-o")
+        .arg(output)
+        .arg("--report")
+        .arg(&report)
+        .env("PXR_USDC_EMIT_DEPRECATION_WARNINGS", "0");
+    if let Some(f) = options.frame {
+        command.arg("--frame").arg(f.to_string());
+    }
+    if let Some(c) = &options.camera {
+        command.arg("--camera").arg(c);
+    }
+    if let Some([open, close]) = options.shutter {
+        command
+            .arg("--shutter")
+            .arg(open.to_string())
+            .arg(close.to_string());
+    }
+    let run = command.output().map_err(|e| {
+        invalid(
+            "USD",
+            format!(
+                "cannot run {} for the USD converter ({e}): {INSTALL_HINT}",
+                python.display()
+            ),
+        )
+    })?;
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    if run.status.code() == Some(3) {
+        return Err(invalid(
+            "USD",
+            format!(
+                "{} has no usd-core (pxr) or numpy: {INSTALL_HINT}",
+                python.display()
+            ),
+        ));
+    }
+    let text = std::fs::read_to_string(&report).map_err(|_| {
+        invalid(
+            "USD",
+            format!(
+                "the converter failed ({}): {}",
+                run.status,
+                stderr.trim().lines().last().unwrap_or("no message")
+            ),
+        )
+    })?;
+    match serde_json::from_str::<ReportFile>(&text) {
+        Ok(ReportFile::Report(report)) if run.status.success() => Ok(report),
+        Ok(ReportFile::Error { error }) => Err(invalid(&error.prim, error.message)),
+        _ => Err(invalid(
+            "USD",
+            format!("the converter failed ({}): {}", run.status, stderr.trim()),
+        )),
+    }
+}
+
+/// Reads the stage at `path` into a scene description (converted in a temporary folder), with
+/// the converter's report. A stage without camera or lights gets the default ones.
+pub fn read(
+    path: &Path,
+    options: &UsdOptions,
+) -> Result<(SceneDescription, StageReport), ImportError> {
+    let work = tempfile::tempdir().map_err(|source| ImportError::Io {
+        path: std::env::temp_dir(),
+        source,
+    })?;
+    let json = work.path().join("scene.json");
+    let report = convert(path, &json, options)?;
+    let mut scene = crate::native::read(&json).map_err(|e| match e {
+        ImportError::Invalid {
+            location, message, ..
+        } => ImportError::Invalid {
+            path: path.to_path_buf(),
+            location: format!("converted scene: {location}"),
+            message,
+        },
+        ImportError::Io { source, .. } => ImportError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    })?;
+    if !report.has_camera {
+        let (min, max) = defaults::world_bound(&scene.objects).unwrap_or_default();
+        let [w, h] = scene.options.resolution;
+        scene.camera = defaults::auto_camera(min, max, w as f32 / h as f32);
+    }
+    if !report.has_lights {
+        scene.lights = defaults::default_lights();
+    }
+    Ok((scene, report))
+}
+
+/// The lines `reyes info` prints about a stage: time line, axes and units, cameras.
+pub fn describe(report: &StageReport) -> Vec<String> {
+    let mut lines = vec![
+        format!(
+            "stage: time codes {} to {}{}, {} time codes per second, {} frames per second",
+            report.start_time_code,
+            report.end_time_code,
+            if report.has_time_range {
+                ""
+            } else {
+                " (not authored)"
+            },
+            report.time_codes_per_second,
+            report.frames_per_second
+        ),
+        format!(
+            "stage: upAxis {}, metersPerUnit {}{}",
+            report.up_axis,
+            report.meters_per_unit,
+            if report.meters_per_unit_authored {
+                ""
+            } else {
+                " (unauthored: USD's default)"
+            }
+        ),
+        match report.frame {
+            Some(f) => format!(
+                "converted at time code {f} ({} s), shutter {:?} time codes",
+                f / report.time_codes_per_second,
+                report.shutter
+            ),
+            None => "converted at the earliest time samples (no time line)".to_string(),
+        },
+    ];
+    lines.push(format!("stage cameras: {}", report.cameras.len()));
+    lines.extend(report.cameras.iter().map(|c| format!("  {c}")));
+    lines
+}
