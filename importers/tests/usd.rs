@@ -1,0 +1,428 @@
+//! The USD converter (`tools/usd2reyes.py` through `reyes_importers::usd::convert`), checked
+//! on its JSON output: every USD asset converts or names the failing prim; subdivision tags,
+//! units, axes, time samples, cameras, lights, materials and instancing come through with the
+//! values the files hold. Needs the README's `.venv-usd` (or `REYES_PYTHON`).
+
+use reyes_importers::usd::{convert, UsdOptions};
+use reyes_importers::ImportError;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn assets() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/assets/usd")
+}
+
+/// A converted scene: its JSON and the folder its buffers are in.
+struct Converted {
+    json: Value,
+    dir: tempfile::TempDir,
+    report: reyes_importers::usd::StageReport,
+}
+
+fn convert_with(path: &Path, options: &UsdOptions) -> Converted {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scene.json");
+    let report = convert(path, &out, options)
+        .unwrap_or_else(|e| panic!("{} does not convert: {e}", path.display()));
+    let json = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    Converted { json, dir, report }
+}
+
+fn converted(relative: &str) -> Converted {
+    convert_with(&assets().join(relative), &UsdOptions::default())
+}
+
+impl Converted {
+    fn object(&self, name: &str) -> &Value {
+        self.json["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["name"] == name)
+            .unwrap_or_else(|| panic!("no object {name}"))
+    }
+
+    /// The little-endian 4-byte words of a buffer reference whose elements are `per` words.
+    fn words(&self, reference: &Value, per: usize) -> Vec<[u8; 4]> {
+        let bytes = std::fs::read(self.dir.path().join(reference["buffer"].as_str().unwrap()))
+            .expect("the buffer file");
+        let start = reference["byte_offset"].as_u64().unwrap() as usize;
+        let count = reference["count"].as_u64().unwrap() as usize;
+        bytes[start..start + 4 * count * per]
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect()
+    }
+
+    fn u32s(&self, reference: &Value) -> Vec<u32> {
+        self.words(reference, 1)
+            .into_iter()
+            .map(u32::from_le_bytes)
+            .collect()
+    }
+
+    fn f32s(&self, reference: &Value) -> Vec<f32> {
+        self.floats(reference, 1)
+    }
+
+    /// A vec3 array as flat floats.
+    fn vec3s(&self, reference: &Value) -> Vec<f32> {
+        self.floats(reference, 3)
+    }
+
+    fn floats(&self, reference: &Value, per: usize) -> Vec<f32> {
+        self.words(reference, per)
+            .into_iter()
+            .map(f32::from_le_bytes)
+            .collect()
+    }
+}
+
+/// The numbers of `name = [ ... ]` in a .usda file's text (ground truth independent of pxr).
+fn usda_array(path: &Path, prim: &str, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let at = text
+        .find(&format!("\"{prim}\""))
+        .unwrap_or_else(|| panic!("no prim {prim}"));
+    let rest = &text[at..];
+    let start = rest.find(&format!("{name} = [")).unwrap() + name.len() + 4;
+    let end = start + rest[start..].find(']').unwrap();
+    rest[start..end]
+        .split(',')
+        .map(|s| s.trim().parse().unwrap())
+        .collect()
+}
+
+fn matrix(object: &Value) -> Vec<f64> {
+    object["transform"]["matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-6 * (1.0 + a.abs().max(b.abs()))
+}
+
+#[test]
+fn every_usd_asset_converts_or_names_the_prim() {
+    let mut files = Vec::new();
+    let mut stack = vec![assets()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if reyes_importers::usd::is_usd(&path) {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    assert!(files.len() >= 70, "found only {} USD files", files.len());
+    let dir = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for (i, file) in files.iter().enumerate() {
+        let out = dir.path().join(format!("{i}/scene.json"));
+        match convert(file, &out, &UsdOptions::default()) {
+            Ok(report) => {
+                let json: Value =
+                    serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+                assert_eq!(json["format"], "reyes-scene/1");
+                assert_eq!(
+                    json["objects"].as_array().unwrap().len(),
+                    report.objects,
+                    "{}",
+                    file.display()
+                );
+                for w in &report.warnings {
+                    assert!(w.starts_with('/') || w.starts_with("stage"), "{w}");
+                }
+            }
+            Err(ImportError::Invalid { location, .. }) if location.starts_with('/') => {
+                failures.push(file.clone())
+            }
+            Err(e) => panic!("{}: an error that names no prim: {e}", file.display()),
+        }
+    }
+    // Every asset converts today; a regression that makes one fail must at least name its prim.
+    assert!(failures.is_empty(), "failed: {failures:?}");
+}
+
+#[test]
+fn subdivision_tags_keep_their_values() {
+    let c = converted("openusd/usdImagingGL-testenv/testUsdImagingGLBasicDrawing/subdivTags.usda");
+    let cube2 = &c.object("/Geom/xform2/cube2")["primitive"];
+    assert_eq!(cube2["type"], "subdivision_mesh");
+    assert_eq!(c.u32s(&cube2["crease_indices"]), [0, 1, 1, 2, 2, 3, 3, 0]);
+    assert_eq!(c.u32s(&cube2["crease_lengths"]), [2, 2, 2, 2]);
+    assert_eq!(c.f32s(&cube2["crease_sharpnesses"]), [2.0, 2.0, 5.0, 5.0]);
+    let cube3 = &c.object("/Geom/xform3/cube3")["primitive"];
+    assert_eq!(c.u32s(&cube3["corner_indices"]), [0, 1, 2, 3]);
+    assert_eq!(c.f32s(&cube3["corner_sharpnesses"]), [5.0, 5.0, 3.0, 3.0]);
+    assert!(cube3.get("crease_indices").is_none());
+    let cube1 = &c.object("/Geom/xform1/cube1")["primitive"];
+    assert_eq!(c.u32s(&cube1["face_vertex_counts"]), [4; 6]);
+    assert_eq!(cube1["points"]["count"], 8);
+
+    // A production mesh: every crease chain and sharpness as the file has them.
+    let file =
+        assets().join("openusd/usdcompress-testenv/testCreases/MeshWithCreases.usda");
+    let c = convert_with(&file, &UsdOptions::default());
+    let mesh = &c.object("/xform/bottomPanel")["primitive"];
+    let as_u32 = |v: Vec<f64>| v.into_iter().map(|x| x as u32).collect::<Vec<_>>();
+    let lengths = as_u32(usda_array(&file, "bottomPanel", "creaseLengths"));
+    assert!(lengths.len() > 50);
+    assert_eq!(c.u32s(&mesh["crease_lengths"]), lengths);
+    assert_eq!(
+        c.u32s(&mesh["crease_indices"]),
+        as_u32(usda_array(&file, "bottomPanel", "creaseIndices"))
+    );
+    let sharp: Vec<f32> = usda_array(&file, "bottomPanel", "creaseSharpnesses")
+        .into_iter()
+        .map(|x| x as f32)
+        .collect();
+    assert_eq!(c.f32s(&mesh["crease_sharpnesses"]), sharp);
+    assert!(mesh.get("interpolate_boundary").is_none(), "edgeAndCorner is the default");
+
+    let holes = converted("openusd/usdImagingGL-testenv/testUsdImagingGLHoleFaces/holeFaces.usda");
+    assert_eq!(c_u32(&holes, "/pPlane1", "hole_indices"), [1]);
+    assert_eq!(c_u32(&holes, "/pPlane2", "hole_indices"), [2]);
+}
+
+fn c_u32(c: &Converted, object: &str, field: &str) -> Vec<u32> {
+    c.u32s(&c.object(object)["primitive"][field])
+}
+
+#[test]
+fn subdivision_schemes_choose_the_primitive() {
+    let meshes = "usd-wg-assets/test_assets/schemaTests/usdGeom/meshes";
+    for (file, expected, warned) in [
+        ("subdiv_catmullClark/subdiv_catmullClark.usda", "subdivision_mesh", false),
+        ("quad_mesh/quads.usda", "subdivision_mesh", false), // untagged: catmullClark
+        ("subdiv_bilinear/subdiv_bilinear.usda", "polygon_mesh", false),
+        ("subdiv_none/subdiv_none.usda", "polygon_mesh", false),
+        ("subdiv_loop_triangles/subdiv_loop_triangles.usda", "polygon_mesh", true),
+    ] {
+        let c = converted(&format!("{meshes}/{file}"));
+        let objects = c.json["objects"].as_array().unwrap();
+        assert!(!objects.is_empty(), "{file}");
+        for o in objects {
+            assert_eq!(o["primitive"]["type"], expected, "{file}");
+        }
+        let loop_warning = c.report.warnings.iter().any(|w| w.contains("loop"));
+        assert_eq!(loop_warning, warned, "{file}: {:?}", c.report.warnings);
+    }
+}
+
+#[test]
+fn z_up_centimetre_stages_land_upright_in_metres() {
+    // subdivTags.usda: upAxis Z, metersPerUnit unauthored (0.01); xform2 translates by (3, 0, 0).
+    let c = converted("openusd/usdImagingGL-testenv/testUsdImagingGLBasicDrawing/subdivTags.usda");
+    assert_eq!(c.report.up_axis, "Z");
+    assert!(!c.report.meters_per_unit_authored);
+    assert_eq!(c.report.meters_per_unit, 0.01);
+    let m = matrix(c.object("/Geom/xform2/cube2"));
+    // Column-major: USD x stays x, USD z becomes +Y, USD y becomes −Z, all × 0.01.
+    let expected = [
+        0.01, 0.0, 0.0, 0.0, //
+        0.0, 0.0, -0.01, 0.0, //
+        0.0, 0.01, 0.0, 0.0, //
+        0.03, 0.0, 0.0, 1.0,
+    ];
+    for (a, b) in m.iter().zip(expected) {
+        assert!(close(*a, b), "{m:?}");
+    }
+    // xform4: xformOpOrder [rotateX 45, translate (0, 0, -3)]: the translation is turned,
+    // to USD (0, 3 sin 45°, −3 cos 45°) cm, which is (0, −0.0212, −0.0212) m Y-up.
+    let m = matrix(c.object("/Geom/xform4/plane1"));
+    let d = 0.03 * std::f64::consts::FRAC_1_SQRT_2;
+    assert!(close(m[12], 0.0) && close(m[13], -d) && close(m[14], -d), "{m:?}");
+
+    // A Y-up centimetre stage: only the scale.
+    let c = converted("usd-wg-assets/test_assets/schemaTests/usdGeom/meshes/quad_mesh/quads.usda");
+    assert_eq!(c.report.up_axis, "Y");
+    let m = matrix(&c.json["objects"][0]);
+    assert!(close(m[0], c.report.meters_per_unit) && close(m[5], c.report.meters_per_unit));
+    assert!(close(m[6], 0.0) && close(m[9], 0.0));
+}
+
+#[test]
+fn animated_transforms_equal_the_file_at_chosen_times() {
+    // translate.timeSamples = {0: (0, 0, 0), 100: (100, 0, 0)}, centimetres, Y-up.
+    let file = assets().join("usd-wg-assets/test_assets/_common/animated_cube_translation.usda");
+    for (frame, x_cm) in [(0.0, 0.0), (25.0, 25.0), (100.0, 100.0)] {
+        let c = convert_with(
+            &file,
+            &UsdOptions {
+                frame: Some(frame),
+                ..Default::default()
+            },
+        );
+        assert_eq!(c.report.frame, Some(frame));
+        let m = matrix(c.object("/World/animatedCube"));
+        assert!(close(m[12], x_cm * 0.01), "frame {frame}: {m:?}");
+    }
+    // A shutter over the frame samples both ends, at seconds = time code / 24.
+    let c = convert_with(
+        &file,
+        &UsdOptions {
+            frame: Some(50.0),
+            shutter: Some([0.0, 0.5]),
+            ..Default::default()
+        },
+    );
+    let samples = c.object("/World/animatedCube")["transform_samples"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert_eq!(samples.len(), 2);
+    let times: Vec<f64> = samples.iter().map(|s| s["time"].as_f64().unwrap()).collect();
+    assert!(close(times[0], 50.0 / 24.0) && close(times[1], 50.5 / 24.0), "{times:?}");
+    let x: Vec<f64> = samples
+        .iter()
+        .map(|s| s["matrix"][12].as_f64().unwrap())
+        .collect();
+    assert!(close(x[0], 0.5) && close(x[1], 0.505), "{x:?}");
+    assert_eq!(c.json["camera"]["shutter"][0].as_f64(), Some(50.0 / 24.0));
+    // The camera does not move: one transform, rigid, in metres.
+    let cam = &c.json["camera"];
+    let m: Vec<f64> = cam["transform"]["matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(close(m[0], 1.0) && close(m[12], 0.5) && close(m[14], 11.290351765518724));
+    assert!(close(cam["focal_length_mm"].as_f64().unwrap(), 218.12926));
+    assert!(close(cam["fstop"].as_f64().unwrap(), 5.6));
+    assert!(close(cam["focus_distance"].as_f64().unwrap(), 11.290352));
+    assert!(close(cam["near"].as_f64().unwrap(), 0.01));
+
+    // The stage's time line is reported.
+    let c = converted("openusd/usdrecord-testenv/RecordTest/AnimCube.usda");
+    assert_eq!(
+        (c.report.start_time_code, c.report.end_time_code),
+        (1.0, 10.0)
+    );
+    assert_eq!(c.report.time_codes_per_second, 24.0);
+    // Deforming points: posed at the frame asked for, as the file's sample.
+    let file = assets().join("openusd/usdrecord-testenv/RecordTest/AnimCube.usda");
+    let c = convert_with(
+        &file,
+        &UsdOptions {
+            frame: Some(1.0),
+            ..Default::default()
+        },
+    );
+    let points = c.vec3s(&c.object("/AnimCube/Geom/Cube")["primitive"]["points"]);
+    assert_eq!(&points[..6], &[-0.5, -0.5, 0.5, 0.5, -0.5, 0.5]);
+}
+
+#[test]
+fn lights_cameras_and_materials_convert_to_scene_units() {
+    let c = converted("usd-wg-assets/test_assets/_common/animated_cube_translation.usda");
+    let film = &c.json["camera"]["film_back_mm"];
+    assert!(close(film[0].as_f64().unwrap(), 24.051996));
+    assert!(close(film[1].as_f64().unwrap(), 20.955));
+    // The image keeps the aperture's aspect.
+    let res = &c.json["options"]["resolution"];
+    assert_eq!(res[0], 640);
+    assert_eq!(res[1], (640.0f64 * 20.955 / 24.051996).round() as u64);
+
+    let c = converted("openusd/usdImagingGL-testenv/testUsdImagingGLUsdLux/usdLux.usda");
+    let lights = c.json["lights"].as_array().unwrap();
+    assert!(!lights.is_empty());
+    for light in lights {
+        assert!(
+            ["distant", "point", "spot", "sphere", "rect", "disk", "dome"]
+                .contains(&light["type"].as_str().unwrap()),
+            "{light}"
+        );
+    }
+
+    // A textured .usdz: the texture is extracted beside the scene and referenced relatively.
+    let c = converted("tinyusdz/models/texture-cat-plane.usdz");
+    let material = &c.json["materials"][0];
+    let path = material["base_color_texture"]["path"].as_str().unwrap();
+    assert!(Path::new(path).is_relative());
+    let texture = c.dir.path().join(path);
+    assert!(std::fs::metadata(&texture).unwrap().len() > 1000, "{}", texture.display());
+    assert_eq!(material["base_color_texture"]["color_space"], "srgb");
+    let mesh = &c.json["objects"][0]["primitive"];
+    assert!(mesh.get("st").is_some(), "{mesh}");
+
+    // No material: displayColor is the surface; USD's default is single-sided.
+    let c = converted("usd-wg-assets/test_assets/schemaTests/usdGeom/meshes/singleSided/singleSided.usda");
+    assert!(c.json["materials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|m| m["double_sided"] == false));
+}
+
+#[test]
+fn instances_share_their_arrays() {
+    // 1000 instanceable teapots: one mesh in the buffer, referenced by every object.
+    let c = converted("usd-wg-assets/intent-vfx/scenes/teapotScene_layout.usd");
+    let objects = c.json["objects"].as_array().unwrap();
+    assert!(objects.len() >= 494, "{}", objects.len());
+    let first = &objects[0]["primitive"]["points"];
+    let shared = objects
+        .iter()
+        .filter(|o| o["primitive"]["points"] == *first)
+        .count();
+    assert_eq!(shared, objects.len());
+    let distinct: std::collections::HashSet<String> = objects
+        .iter()
+        .map(|o| o["transform"]["matrix"].to_string())
+        .collect();
+    assert_eq!(distinct.len(), objects.len(), "each instance has its own place");
+}
+
+#[test]
+fn conversion_errors_name_the_prim() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("bad.usda");
+    std::fs::write(
+        &file,
+        "#usda 1.0\ndef Xform \"World\" {\n def Mesh \"bad\" {\n  int[] faceVertexCounts = [3]\n  \
+         int[] faceVertexIndices = [0, 1, 7]\n  point3f[] points = [(0,0,0), (1,0,0), (0,1,0)]\n }\n}\n",
+    )
+    .unwrap();
+    let err = convert(&file, &dir.path().join("out.json"), &UsdOptions::default()).unwrap_err();
+    match &err {
+        ImportError::Invalid {
+            path,
+            location,
+            message,
+        } => {
+            assert_eq!(path, &file);
+            assert_eq!(location, "/World/bad");
+            assert!(message.contains("faceVertexIndices[2] = 7"), "{message}");
+        }
+        e => panic!("{e}"),
+    }
+    // A file that is not USD at all names the stage.
+    std::fs::write(&file, "not usd").unwrap();
+    let err = convert(&file, &dir.path().join("out.json"), &UsdOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("stage: cannot open the stage"), "{err}");
+}
+
+#[test]
+fn a_python_without_pxr_names_the_install_command() {
+    // `python3 -S` has no site-packages, so neither usd-core nor numpy.
+    let dir = tempfile::tempdir().unwrap();
+    let wrapper = dir.path().join("python-without-site");
+    std::fs::write(&wrapper, "#!/bin/sh\nexec python3 -S \"$@\"\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::env::set_var("REYES_PYTHON", &wrapper);
+    let file = assets().join("tinyusdz/models/translated-cube.usda");
+    let err = convert(&file, &dir.path().join("out.json"), &UsdOptions::default()).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("pip install usd-core"), "{text}");
+    assert!(text.contains("has no usd-core"), "{text}");
+}

@@ -1,0 +1,136 @@
+//! USD stages rendered end to end (the usd-core converter, then the renderer) and the
+//! `reyes convert` / `reyes info` commands on them. Needs the README's `.venv-usd`.
+
+mod common;
+
+use reyes::film::Frame;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn test_scene(name: &str) -> PathBuf {
+    common::root().join("tests/usd").join(name)
+}
+
+fn render_at(path: &Path, width: u32, height: u32) -> Frame {
+    let mut desc = common::load(path);
+    desc.options.resolution = [width, height];
+    desc.options.pixel_samples = [4, 4];
+    common::render(&desc, 2).0
+}
+
+/// The pixel box (inclusive) where the red card covers most of the pixel: red well above
+/// green.
+fn card_box(frame: &Frame) -> Option<[usize; 4]> {
+    let mut bound: Option<[usize; 4]> = None;
+    for y in 0..frame.height {
+        for x in 0..frame.width {
+            let [r, g, _, a] = frame.rgba[y * frame.width + x];
+            if a > 0.5 && r > 2.0 * g + 0.02 {
+                let b = bound.get_or_insert([x, y, x, y]);
+                *b = [b[0].min(x), b[1].min(y), b[2].max(x), b[3].max(y)];
+            }
+        }
+    }
+    bound
+}
+
+#[test]
+fn a_z_up_centimetre_stage_renders_as_its_y_up_metre_twin() {
+    // The same card, floor, sphere light and sun, authored Y-up in metres and Z-up in
+    // centimetres (metersPerUnit unauthored). The point light's falloff depends on distances
+    // in metres, so wrong units or axes would change the image, not just its framing.
+    let metres = render_at(&test_scene("card_y_up_metres.usda"), 160, 120);
+    let centimetres = render_at(&test_scene("card_z_up_centimetres.usda"), 160, 120);
+    // A 1 m card 5 m away through a 50 mm lens on a 24 mm film back spans 1 / (2·5·12/50) of
+    // the image height, 50 of 120 pixels, centred across and from the camera's 0.5 m height.
+    let b = card_box(&metres).expect("the card is visible");
+    for (got, want) in b.iter().zip([55, 35, 104, 84]) {
+        assert!(got.abs_diff(want) <= 1, "card box {b:?}");
+    }
+    assert_eq!(card_box(&centimetres), Some(b));
+    let mut worst = 0.0f32;
+    let mut lit = 0.0f64;
+    for (p, q) in metres.rgba.iter().zip(&centimetres.rgba) {
+        for c in 0..4 {
+            worst = worst.max((p[c] - q[c]).abs());
+        }
+        lit += p[0] as f64;
+    }
+    assert!(lit > 0.1 * (160 * 120) as f64 * 0.2, "the scene is lit ({lit})");
+    assert!(worst < 0.02, "the two stages differ by up to {worst}");
+    // The card's centre is lit by the lamp and sun: the display colour's red shows.
+    let [r, g, b, _] = metres.rgba[60 * 160 + 80];
+    assert!(r > 0.2 && r > 3.0 * g && g > b, "card centre {r} {g} {b}");
+}
+
+fn reyes(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_reyes"))
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .expect("run the reyes binary")
+}
+
+#[test]
+fn convert_writes_a_native_scene_that_renders_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("card.json");
+    let usd = test_scene("card_z_up_centimetres.usda");
+    let out = reyes(&[
+        "convert",
+        usd.to_str().unwrap(),
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.path().join("card.bin").is_file());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("upAxis Z, metersPerUnit 0.01 (unauthored"), "{stdout}");
+    // The written scene is a plain native scene: it renders the same image as the stage.
+    let direct = render_at(&usd, 80, 60);
+    let converted = render_at(&json, 80, 60);
+    assert_eq!(direct.rgba, converted.rgba);
+
+    let out = reyes(&["info", usd.to_str().unwrap()]);
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("stage: time codes 0 to 0 (not authored), 24 time codes per second"));
+    assert!(stdout.contains("/World/camera"), "{stdout}");
+    assert!(stdout.contains("/World/card: polygon mesh (1 faces"), "{stdout}");
+
+    let png = dir.path().join("card.png");
+    let out = reyes(&[
+        "render",
+        usd.to_str().unwrap(),
+        "--res",
+        "80x60",
+        "-q",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::metadata(&png).unwrap().len() > 100);
+}
+
+#[test]
+fn usd_errors_name_the_file_and_prim() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.usda");
+    std::fs::write(
+        &bad,
+        "#usda 1.0\ndef Mesh \"tri\" {\n int[] faceVertexCounts = [3]\n int[] faceVertexIndices = [0, 1, 2]\n \
+         point3f[] points = [(0,0,0), (1,0,0)]\n}\n",
+    )
+    .unwrap();
+    let out = reyes(&["render", bad.to_str().unwrap(), "-q"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("bad.usda: /tri: faceVertexIndices[2] = 2 is out of range"), "{stderr}");
+    let out = reyes(&["convert", "scenes/teapot.json", "-o", "x.json"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("convert reads USD files"));
+}
