@@ -56,7 +56,10 @@ fn a_z_up_centimetre_stage_renders_as_its_y_up_metre_twin() {
         }
         lit += p[0] as f64;
     }
-    assert!(lit > 0.1 * (160 * 120) as f64 * 0.2, "the scene is lit ({lit})");
+    assert!(
+        lit > 0.1 * (160 * 120) as f64 * 0.2,
+        "the scene is lit ({lit})"
+    );
     assert!(worst < 0.02, "the two stages differ by up to {worst}");
     // The card's centre is lit by the lamp and sun: the display colour's red shows.
     let [r, g, b, _] = metres.rgba[60 * 160 + 80];
@@ -89,7 +92,10 @@ fn convert_writes_a_native_scene_that_renders_alike() {
     );
     assert!(dir.path().join("card.bin").is_file());
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("upAxis Z, metersPerUnit 0.01 (unauthored"), "{stdout}");
+    assert!(
+        stdout.contains("upAxis Z, metersPerUnit 0.01 (unauthored"),
+        "{stdout}"
+    );
     // The written scene is a plain native scene: it renders the same image as the stage.
     let direct = render_at(&usd, 80, 60);
     let converted = render_at(&json, 80, 60);
@@ -100,7 +106,10 @@ fn convert_writes_a_native_scene_that_renders_alike() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("stage: time codes 0 to 0 (not authored), 24 time codes per second"));
     assert!(stdout.contains("/World/camera"), "{stdout}");
-    assert!(stdout.contains("/World/card: polygon mesh (1 faces"), "{stdout}");
+    assert!(
+        stdout.contains("/World/card: polygon mesh (1 faces"),
+        "{stdout}"
+    );
 
     let png = dir.path().join("card.png");
     let out = reyes(&[
@@ -112,7 +121,11 @@ fn convert_writes_a_native_scene_that_renders_alike() {
         "-o",
         png.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(std::fs::metadata(&png).unwrap().len() > 100);
 }
 
@@ -129,7 +142,10 @@ fn usd_errors_name_the_file_and_prim() {
     let out = reyes(&["render", bad.to_str().unwrap(), "-q"]);
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("bad.usda: /tri: faceVertexIndices[2] = 2 is out of range"), "{stderr}");
+    assert!(
+        stderr.contains("bad.usda: /tri: faceVertexIndices[2] = 2 is out of range"),
+        "{stderr}"
+    );
     let out = reyes(&["convert", "scenes/teapot.json", "-o", "x.json"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("convert reads USD files"));

@@ -754,7 +754,8 @@ class Converter:
                     # Prototype-relative, then the instance's transform (which includes the
                     # prototype root's own), then the instancer's world transform.
                     placement = rel @ matrices[instance] @ instancer_world
-                    name = f"{prim.GetPath()}[{instance}]{p.GetPath()}"
+                    inner = p.GetPath().MakeRelativePath(proto.GetPath().GetParentPath())
+                    name = f"{prim.GetPath()}[{instance}]/{inner}"
                     if p.IsA(UsdGeom.Mesh):
                         self.convert_mesh(p, placement, name)
                     else:

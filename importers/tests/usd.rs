@@ -168,8 +168,7 @@ fn subdivision_tags_keep_their_values() {
     assert_eq!(cube1["points"]["count"], 8);
 
     // A production mesh: every crease chain and sharpness as the file has them.
-    let file =
-        assets().join("openusd/usdcompress-testenv/testCreases/MeshWithCreases.usda");
+    let file = assets().join("openusd/usdcompress-testenv/testCreases/MeshWithCreases.usda");
     let c = convert_with(&file, &UsdOptions::default());
     let mesh = &c.object("/xform/bottomPanel")["primitive"];
     let as_u32 = |v: Vec<f64>| v.into_iter().map(|x| x as u32).collect::<Vec<_>>();
@@ -185,7 +184,10 @@ fn subdivision_tags_keep_their_values() {
         .map(|x| x as f32)
         .collect();
     assert_eq!(c.f32s(&mesh["crease_sharpnesses"]), sharp);
-    assert!(mesh.get("interpolate_boundary").is_none(), "edgeAndCorner is the default");
+    assert!(
+        mesh.get("interpolate_boundary").is_none(),
+        "edgeAndCorner is the default"
+    );
 
     let holes = converted("openusd/usdImagingGL-testenv/testUsdImagingGLHoleFaces/holeFaces.usda");
     assert_eq!(c_u32(&holes, "/pPlane1", "hole_indices"), [1]);
@@ -200,11 +202,23 @@ fn c_u32(c: &Converted, object: &str, field: &str) -> Vec<u32> {
 fn subdivision_schemes_choose_the_primitive() {
     let meshes = "usd-wg-assets/test_assets/schemaTests/usdGeom/meshes";
     for (file, expected, warned) in [
-        ("subdiv_catmullClark/subdiv_catmullClark.usda", "subdivision_mesh", false),
+        (
+            "subdiv_catmullClark/subdiv_catmullClark.usda",
+            "subdivision_mesh",
+            false,
+        ),
         ("quad_mesh/quads.usda", "subdivision_mesh", false), // untagged: catmullClark
-        ("subdiv_bilinear/subdiv_bilinear.usda", "polygon_mesh", false),
+        (
+            "subdiv_bilinear/subdiv_bilinear.usda",
+            "polygon_mesh",
+            false,
+        ),
         ("subdiv_none/subdiv_none.usda", "polygon_mesh", false),
-        ("subdiv_loop_triangles/subdiv_loop_triangles.usda", "polygon_mesh", true),
+        (
+            "subdiv_loop_triangles/subdiv_loop_triangles.usda",
+            "polygon_mesh",
+            true,
+        ),
     ] {
         let c = converted(&format!("{meshes}/{file}"));
         let objects = c.json["objects"].as_array().unwrap();
@@ -239,7 +253,10 @@ fn z_up_centimetre_stages_land_upright_in_metres() {
     // to USD (0, 3 sin 45°, −3 cos 45°) cm, which is (0, −0.0212, −0.0212) m Y-up.
     let m = matrix(c.object("/Geom/xform4/plane1"));
     let d = 0.03 * std::f64::consts::FRAC_1_SQRT_2;
-    assert!(close(m[12], 0.0) && close(m[13], -d) && close(m[14], -d), "{m:?}");
+    assert!(
+        close(m[12], 0.0) && close(m[13], -d) && close(m[14], -d),
+        "{m:?}"
+    );
 
     // A Y-up centimetre stage: only the scale.
     let c = converted("usd-wg-assets/test_assets/schemaTests/usdGeom/meshes/quad_mesh/quads.usda");
@@ -279,8 +296,14 @@ fn animated_transforms_equal_the_file_at_chosen_times() {
         .unwrap()
         .clone();
     assert_eq!(samples.len(), 2);
-    let times: Vec<f64> = samples.iter().map(|s| s["time"].as_f64().unwrap()).collect();
-    assert!(close(times[0], 50.0 / 24.0) && close(times[1], 50.5 / 24.0), "{times:?}");
+    let times: Vec<f64> = samples
+        .iter()
+        .map(|s| s["time"].as_f64().unwrap())
+        .collect();
+    assert!(
+        close(times[0], 50.0 / 24.0) && close(times[1], 50.5 / 24.0),
+        "{times:?}"
+    );
     let x: Vec<f64> = samples
         .iter()
         .map(|s| s["matrix"][12].as_f64().unwrap())
@@ -349,13 +372,19 @@ fn lights_cameras_and_materials_convert_to_scene_units() {
     let path = material["base_color_texture"]["path"].as_str().unwrap();
     assert!(Path::new(path).is_relative());
     let texture = c.dir.path().join(path);
-    assert!(std::fs::metadata(&texture).unwrap().len() > 1000, "{}", texture.display());
+    assert!(
+        std::fs::metadata(&texture).unwrap().len() > 1000,
+        "{}",
+        texture.display()
+    );
     assert_eq!(material["base_color_texture"]["color_space"], "srgb");
     let mesh = &c.json["objects"][0]["primitive"];
     assert!(mesh.get("st").is_some(), "{mesh}");
 
     // No material: displayColor is the surface; USD's default is single-sided.
-    let c = converted("usd-wg-assets/test_assets/schemaTests/usdGeom/meshes/singleSided/singleSided.usda");
+    let c = converted(
+        "usd-wg-assets/test_assets/schemaTests/usdGeom/meshes/singleSided/singleSided.usda",
+    );
     assert!(c.json["materials"]
         .as_array()
         .unwrap()
@@ -379,7 +408,11 @@ fn instances_share_their_arrays() {
         .iter()
         .map(|o| o["transform"]["matrix"].to_string())
         .collect();
-    assert_eq!(distinct.len(), objects.len(), "each instance has its own place");
+    assert_eq!(
+        distinct.len(),
+        objects.len(),
+        "each instance has its own place"
+    );
 }
 
 #[test]
@@ -408,7 +441,10 @@ fn conversion_errors_name_the_prim() {
     // A file that is not USD at all names the stage.
     std::fs::write(&file, "not usd").unwrap();
     let err = convert(&file, &dir.path().join("out.json"), &UsdOptions::default()).unwrap_err();
-    assert!(err.to_string().contains("stage: cannot open the stage"), "{err}");
+    assert!(
+        err.to_string().contains("stage: cannot open the stage"),
+        "{err}"
+    );
 }
 
 #[test]
