@@ -822,6 +822,15 @@ class Converter:
                 base_name += " opacity %g" % opacity
         entry = dict(entry)
         name = base_name
+        for key in [k for k in entry if k.startswith("_primvar ")]:
+            reader = entry.pop(key)
+            value = self.primvar_constant(prim, material_prim, reader)
+            factor = key.split(" ", 1)[1]
+            if isinstance(entry[factor], list):
+                entry[factor] = [max(0.0, float(x)) for x in value]
+            else:
+                entry[factor] = float(np.mean(value))
+            name += f" {reader.varname}=" + ",".join("%g" % x for x in np.atleast_1d(value))
         if not double_sided:
             entry["double_sided"] = False
             name += " (single-sided)"
@@ -830,6 +839,20 @@ class Converter:
             self.material_names[name] = len(self.materials)
             self.materials.append(entry)
         return name
+
+    def primvar_constant(self, prim, material_prim, reader):
+        """The value a UsdPrimvarReader gives on `prim`, as a constant: the gprim's (inherited)
+        primvar, else one on the material, else the reader's fallback; a varying primvar is
+        averaged, with a warning."""
+        for holder in (prim, material_prim.GetPrim()):
+            pv = UsdGeom.PrimvarsAPI(holder).FindPrimvarWithInheritance(reader.varname)
+            if pv and pv.HasValue():
+                values = np.asarray(pv.ComputeFlattened(self.time), dtype=np.float64)
+                if values.size:
+                    if values.ndim > 1 and len(values) > 1:
+                        self.warn(prim, f"primvar {reader.varname} read by the material varies: its mean is used")
+                    return values.reshape(-1, values.shape[-1]).mean(axis=0) if values.ndim > 1 else values
+        return np.atleast_1d(np.asarray(reader.fallback, dtype=np.float64))
 
     def carries_vertex_colors(self, prim):
         """Only polygon meshes carry colours per point; subdivision meshes use the mean."""
@@ -854,6 +877,11 @@ class Converter:
 
         def slot(name, factor_key, texture_key, color):
             value, texture = self.preview_input(where, shader, name, color)
+            if isinstance(value, PrimvarValue):
+                # Resolved per gprim (material_index): the gprim's primvar, else the
+                # material's, else the reader's fallback.
+                out["_primvar " + factor_key] = value
+                value = value.fallback
             if texture is not None:
                 out[texture_key] = texture["ref"]
                 value = texture["scale"] if color else texture["scale"][CHANNELS[texture["ref"].get("channel", "r")]]
@@ -911,41 +939,46 @@ class Converter:
             return {"amount": float(value), "bound": abs(float(value))}
         return None
 
-    def input_value(self, shader, name):
+    @staticmethod
+    def resolve_input(shader, name):
+        """(source shader, output name) when the input is connected to a shader output, else
+        (None, its value or None), following connections through material interface inputs."""
         inp = shader.GetInput(name)
         if not inp:
-            return PREVIEW_DEFAULTS.get(name)
-        value = inp.Get()
+            return None, None
+        attrs = inp.GetValueProducingAttributes()
+        if not attrs:
+            return None, None
+        if UsdShade.Output.IsOutput(attrs[0]):
+            return UsdShade.Shader(attrs[0].GetPrim()), UsdShade.Output(attrs[0]).GetBaseName()
+        return None, attrs[0].Get()
+
+    def input_value(self, shader, name):
+        """An input's value (through interface connections), else the UsdPreviewSurface
+        fallback."""
+        _, value = self.resolve_input(shader, name)
         return PREVIEW_DEFAULTS.get(name) if value is None else value
 
     def preview_input(self, where, shader, name, color):
         """(constant value, texture or None) of a UsdPreviewSurface input."""
-        inp = shader.GetInput(name)
         default = PREVIEW_DEFAULTS.get(name, (0.0, 0.0, 1.0) if color else 0.0)
-        if not inp:
-            return default, None
-        if inp.HasConnectedSource():
-            source, output_name, _ = inp.GetConnectedSource()
-            src = UsdShade.Shader(source.GetPrim())
-            if src and src.GetIdAttr().Get() == "UsdUVTexture":
-                texture = self.uv_texture(where, src, str(output_name), color)
-                if texture is not None:
-                    return default, texture
-            elif src and str(src.GetIdAttr().Get() or "").startswith("UsdPrimvarReader"):
-                self.warn(where, f"{name} read from a primvar is not supported: its fallback is used")
-                fallback = src.GetInput("fallback")
-                if fallback and fallback.Get() is not None:
-                    return fallback.Get(), None
-                return default, None
-            else:
-                self.warn(where, f"{name} is connected to an unsupported shader: its value is used")
-        value = inp.Get()
-        return (default if value is None else value), None
+        src, value = self.resolve_input(shader, name)
+        if src is None:
+            return (default if value is None else value), None
+        shader_id = str(src.GetIdAttr().Get() or "") if src else ""
+        if shader_id == "UsdUVTexture":
+            texture = self.uv_texture(where, src, str(value), color)
+            return default, texture
+        if shader_id.startswith("UsdPrimvarReader"):
+            fallback = self.input_value(src, "fallback")
+            varname = self.input_value(src, "varname")
+            return PrimvarValue(str(varname or ""), default if fallback is None else fallback), None
+        self.warn(where, f"{name} is connected to an unsupported shader ({shader_id}): its fallback is used")
+        return default, None
 
     def uv_texture(self, where, src, output_name, color):
-        file_input = src.GetInput("file")
-        asset = file_input.Get() if file_input else None
-        if asset is None or not asset.path:
+        _, asset = self.resolve_input(src, "file")
+        if not isinstance(asset, Sdf.AssetPath) or not asset.path:
             self.warn(where, f"{src.GetPath()}: texture without a file: ignored")
             return None
         path = self.texture_path(where, asset)
@@ -974,11 +1007,7 @@ class Converter:
         return {"ref": ref, "scale": scale[:3] if color else scale, "bias": bias}
 
     def texture_transform(self, where, src, ref):
-        st = src.GetInput("st")
-        if not (st and st.HasConnectedSource()):
-            return
-        source, _, _ = st.GetConnectedSource()
-        node = UsdShade.Shader(source.GetPrim())
+        node, _ = self.resolve_input(src, "st")
         if node and node.GetIdAttr().Get() == "UsdTransform2d":
             rotation = float(self.input_value(node, "rotation") or 0.0)
             scale = self.input_value(node, "scale") or (1.0, 1.0)
@@ -1011,7 +1040,10 @@ class Converter:
         if ext not in (".png", ".jpg", ".jpeg", ".exr"):
             self.warn(where, f"texture {asset.path}: {ext} images are not supported: ignored")
             return None
-        return os.path.relpath(resolved, self.out_dir)
+        resolved = os.path.abspath(resolved)
+        if resolved.startswith(self.out_dir + os.sep):
+            return os.path.relpath(resolved, self.out_dir)
+        return resolved
 
     # ----------------------------------------------------------------------------------------
     # Cameras
@@ -1134,6 +1166,14 @@ class Converter:
 
 
 CHANNELS = {"r": 0, "g": 1, "b": 2, "a": 3}
+
+
+class PrimvarValue:
+    """A UsdPreviewSurface input read from a primvar: its name and the reader's fallback."""
+
+    def __init__(self, varname, fallback):
+        self.varname = varname
+        self.fallback = fallback
 IMPLICIT_SURFACES = ("Cube", "Sphere", "Cylinder", "Cone", "Capsule")
 
 

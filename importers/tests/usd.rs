@@ -199,6 +199,29 @@ fn c_u32(c: &Converted, object: &str, field: &str) -> Vec<u32> {
 }
 
 #[test]
+fn left_handed_meshes_flip_their_winding() {
+    let file = assets()
+        .join("openusd/usdImagingGL-testenv/testUsdImagingGLSubdivisionOsd3/lefthandedMesh.usda");
+    let c = convert_with(&file, &UsdOptions::default());
+    let authored: Vec<u32> = usda_array(&file, "bottomPanel", "faceVertexIndices")
+        .into_iter()
+        .map(|x| x as u32)
+        .collect();
+    let counts = c.u32s(&c.json["objects"][0]["primitive"]["face_vertex_counts"]);
+    let written = c.u32s(&c.json["objects"][0]["primitive"]["face_vertex_indices"]);
+    assert_eq!(written.len(), authored.len());
+    let mut start = 0;
+    for n in counts {
+        let n = n as usize;
+        let face = &authored[start..start + n];
+        // Corner j becomes corner (n − j) mod n: the first vertex stays, the rest reverse.
+        let flipped: Vec<u32> = (0..n).map(|j| face[(n - j) % n]).collect();
+        assert_eq!(&written[start..start + n], &flipped[..]);
+        start += n;
+    }
+}
+
+#[test]
 fn subdivision_schemes_choose_the_primitive() {
     let meshes = "usd-wg-assets/test_assets/schemaTests/usdGeom/meshes";
     for (file, expected, warned) in [
@@ -380,6 +403,22 @@ fn lights_cameras_and_materials_convert_to_scene_units() {
     assert_eq!(material["base_color_texture"]["color_space"], "srgb");
     let mesh = &c.json["objects"][0]["primitive"];
     assert!(mesh.get("st").is_some(), "{mesh}");
+
+    // A UsdPrimvarReader on displayColor takes the gprim's colour (Teapot's "Ceramic").
+    let c = converted("usd-wg-assets/full_assets/Teapot/Teapot.usd");
+    let m = &c.json["materials"][0];
+    assert!(m["name"]
+        .as_str()
+        .unwrap()
+        .starts_with("/Teapot/Materials/Ceramic"));
+    let base: Vec<f64> = m["base_color"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(base != [0.18, 0.18, 0.18] && base.iter().all(|&x| (0.0..=1.0).contains(&x)));
+    assert!(close(m["roughness"].as_f64().unwrap(), 0.125));
 
     // No material: displayColor is the surface; USD's default is single-sided.
     let c = converted(
