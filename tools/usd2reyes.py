@@ -1305,7 +1305,9 @@ def main(argv=None):
     try:
         stage = Usd.Stage.Open(args.input, Usd.Stage.LoadAll)
     except Tf.ErrorException as e:
-        return fail("stage", "cannot open the stage: " + " ".join(str(e).split()))
+        # pxr's text is "Error in 'function' at line N in file F : 'message'", repeated.
+        messages = [part.split(" : ", 1)[-1].strip().strip("'") for part in str(e).split("Error in")]
+        return fail("stage", "cannot open the stage: " + "; ".join(m for m in messages if m))
     if stage is None:
         return fail("stage", "cannot open the stage")
     try:

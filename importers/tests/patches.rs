@@ -149,15 +149,16 @@ fn teaset_files_load_and_report_lines() {
 }
 
 #[test]
-fn unsupported_unknown_and_malformed_formats() {
+fn unknown_and_malformed_formats() {
     let dir = tempfile::tempdir().unwrap();
     for (name, want) in [
         // glTF and OBJ are read by their own readers, which reject this text.
         ("a.gltf", "a.gltf"),
         ("a.glb", "a.glb"),
         ("a.obj", "no faces"),
-        ("a.usda", "USD files are not supported yet"),
-        ("a.usdz", "USD files are not supported yet"),
+        // USD goes to the usd-core converter, which names the stage it cannot open.
+        ("a.usda", "a.usda: stage: cannot open the stage: "),
+        ("a.usdz", "a.usdz: stage: cannot open the stage: "),
         ("a.txt", "not recognised"),
         ("notes", "not recognised"),
     ] {
