@@ -477,6 +477,18 @@ fn conversion_errors_name_the_prim() {
         }
         e => panic!("{e}"),
     }
+    // A camera the stage does not have.
+    let good = assets().join("usd-wg-assets/test_assets/_common/animated_cube_translation.usda");
+    let options = UsdOptions {
+        camera: Some("nope".into()),
+        ..Default::default()
+    };
+    let err = convert(&good, &dir.path().join("out.json"), &options).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("stage: no camera 'nope': the stage's cameras are /World/camera"),
+        "{err}"
+    );
     // A file that is not USD at all names the stage.
     std::fs::write(&file, "not usd").unwrap();
     let err = convert(&file, &dir.path().join("out.json"), &UsdOptions::default()).unwrap_err();
