@@ -66,6 +66,28 @@ fn a_z_up_centimetre_stage_renders_as_its_y_up_metre_twin() {
     assert!(r > 0.2 && r > 3.0 * g && g > b, "card centre {r} {g} {b}");
 }
 
+/// Height in pixels of the covered rows between columns `x0` and `x1`.
+fn covered_height(frame: &Frame, x0: usize, x1: usize) -> usize {
+    (0..frame.height)
+        .filter(|&y| (x0..x1).any(|x| frame.rgba[y * frame.width + x][3] > 0.5))
+        .count()
+}
+
+#[test]
+fn untagged_usd_meshes_render_as_subdivision_surfaces_with_their_creases() {
+    // Both cubes have edge 2 m, 9 m from the camera at their front face: a face spans
+    // 2 / (2·9·12/50) = 0.463 of the 120-pixel height, 55.6 px. Creased infinitely sharp, the
+    // limit surface is the cube itself; smooth (USD's default), it shrinks to a rounded blob.
+    let frame = render_at(&test_scene("creased_cubes.usda"), 160, 120);
+    let smooth = covered_height(&frame, 0, 80);
+    let creased = covered_height(&frame, 80, 160);
+    assert!(creased.abs_diff(56) <= 1, "creased cube {creased} px tall");
+    assert!(
+        smooth < creased * 9 / 10 && smooth > creased * 6 / 10,
+        "smooth cube {smooth} px tall, creased {creased}"
+    );
+}
+
 fn reyes(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_reyes"))
         .args(args)
