@@ -455,6 +455,66 @@ fn instances_share_their_arrays() {
 }
 
 #[test]
+fn invisible_proxy_and_guide_prims_are_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("purposes.usda");
+    std::fs::write(
+        &file,
+        r#"#usda 1.0
+def Xform "W"
+{
+    def Mesh "shown"
+    {
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+    }
+    def Mesh "hidden"
+    {
+        token visibility = "invisible"
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+    }
+    def Xform "guides"
+    {
+        uniform token purpose = "guide"
+        def Mesh "g"
+        {
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+        }
+    }
+    def Mesh "proxy"
+    {
+        uniform token purpose = "proxy"
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+    }
+    def Mesh "render"
+    {
+        uniform token purpose = "render"
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+    }
+}
+"#,
+    )
+    .unwrap();
+    let c = convert_with(&file, &UsdOptions::default());
+    let names: Vec<&str> = c.json["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["/W/shown", "/W/render"]);
+}
+
+#[test]
 fn conversion_errors_name_the_prim() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("bad.usda");
