@@ -88,6 +88,40 @@ fn untagged_usd_meshes_render_as_subdivision_surfaces_with_their_creases() {
     );
 }
 
+#[test]
+fn a_usd_rect_light_lights_the_floor_below_it() {
+    let path = test_scene("rect_light_floor.usda");
+    let desc = common::load(&path);
+    match desc.lights.as_slice() {
+        [reyes::importers::scene::Light::Rect {
+            width,
+            height,
+            power_w,
+            transform,
+            ..
+        }] => {
+            assert_eq!((*width, *height), (1.0, 1.0));
+            // Blender's USD importer: intensity × π × area.
+            assert!(
+                (power_w - 20.0 * std::f32::consts::PI).abs() < 1e-3,
+                "{power_w}"
+            );
+            // Facing down: the light's −Z is world −Y.
+            let down = transform.transform_vector3(glam::Vec3::NEG_Z);
+            assert!((down - glam::Vec3::NEG_Y).length() < 1e-5, "{down}");
+        }
+        lights => panic!("expected one rect light, got {lights:?}"),
+    }
+    let frame = render_at(&path, 80, 60);
+    let centre = frame.rgba[30 * 80 + 40][0];
+    let corner = frame.rgba[2 * 80 + 2][0];
+    assert!(centre > 0.05, "floor under the light: {centre}");
+    assert!(
+        corner < 0.5 * centre,
+        "corner {corner} against centre {centre}"
+    );
+}
+
 fn reyes(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_reyes"))
         .args(args)
