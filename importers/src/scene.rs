@@ -324,6 +324,27 @@ pub struct DisplacementDesc {
 }
 
 impl Material {
+    /// Every texture the material reads (its maps and its displacement's), for passes that
+    /// rewrite where images come from.
+    pub fn textures_mut(&mut self) -> impl Iterator<Item = &mut TextureRef> {
+        let t = &mut self.textures;
+        let displacement = self.displacement.as_mut().map(|d| &mut d.texture);
+        [
+            &mut t.base_color,
+            &mut t.metallic_roughness,
+            &mut t.metallic,
+            &mut t.roughness,
+            &mut t.normal,
+            &mut t.occlusion,
+            &mut t.emissive,
+            &mut t.opacity,
+            &mut t.specular,
+        ]
+        .into_iter()
+        .chain(displacement)
+        .filter_map(Option::as_mut)
+    }
+
     /// A material with `model` and the defaults of every other field: opaque, double-sided,
     /// untextured.
     pub fn new(name: impl Into<String>, model: MaterialModel) -> Material {
