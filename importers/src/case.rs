@@ -519,69 +519,77 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, ImportError> {
     for (i, light) in raw.lights.iter().enumerate() {
         let loc = format!("lights[{i}]");
         let kind = light.get("type").and_then(Value::as_str);
-        let converted = match kind {
-            Some("point") => {
-                let l: RawPoint = from_value(light.clone(), path, &loc)?;
-                unknown(&format!("{loc}."), &l.extra);
-                Light::Point {
-                    position: vec3(l.position, path, &format!("{loc}.position"))?,
-                    power_w: non_negative(l.power_w, path, &format!("{loc}.power_w"))?,
-                    color: vec3(l.color, path, &format!("{loc}.color"))?,
-                    radius: 0.0,
-                    shadows: l.shadows.unwrap_or(true),
+        let converted =
+            match kind {
+                Some("point") => {
+                    let l: RawPoint = from_value(light.clone(), path, &loc)?;
+                    unknown(&format!("{loc}."), &l.extra);
+                    Light::Point {
+                        position: vec3(l.position, path, &format!("{loc}.position"))?,
+                        power_w: non_negative(l.power_w, path, &format!("{loc}.power_w"))?,
+                        color: vec3(l.color, path, &format!("{loc}.color"))?,
+                        radius: 0.0,
+                        shadows: l.shadows.unwrap_or(true),
+                    }
                 }
-            }
-            Some("distant") => {
-                let l: RawDistant = from_value(light.clone(), path, &loc)?;
-                unknown(&format!("{loc}."), &l.extra);
-                Light::Distant {
-                    direction: direction(l.direction, path, &format!("{loc}.direction"))?,
-                    irradiance: non_negative(l.irradiance, path, &format!("{loc}.irradiance"))?,
-                    color: vec3(l.color, path, &format!("{loc}.color"))?,
-                    shadows: l.shadows.unwrap_or(true),
+                Some("distant") => {
+                    let l: RawDistant = from_value(light.clone(), path, &loc)?;
+                    unknown(&format!("{loc}."), &l.extra);
+                    Light::Distant {
+                        direction: direction(l.direction, path, &format!("{loc}.direction"))?,
+                        irradiance: non_negative(l.irradiance, path, &format!("{loc}.irradiance"))?,
+                        color: vec3(l.color, path, &format!("{loc}.color"))?,
+                        shadows: l.shadows.unwrap_or(true),
+                    }
                 }
-            }
-            Some("spot") => {
-                let l: RawSpot = from_value(light.clone(), path, &loc)?;
-                unknown(&format!("{loc}."), &l.extra);
-                let outer = l.outer_deg;
-                let inner = l.inner_deg;
-                if !(outer.is_finite() && outer > 0.0 && outer <= 180.0) {
+                Some("spot") => {
+                    let l: RawSpot = from_value(light.clone(), path, &loc)?;
+                    unknown(&format!("{loc}."), &l.extra);
+                    let outer = l.outer_deg;
+                    let inner = l.inner_deg;
+                    if !(outer.is_finite() && outer > 0.0 && outer <= 180.0) {
+                        return Err(invalid(
+                            &format!("{loc}.outer_deg"),
+                            format!("must lie in (0, 180], found {outer}"),
+                        ));
+                    }
+                    if !(inner.is_finite() && inner >= 0.0 && inner <= outer) {
+                        return Err(invalid(
+                            &format!("{loc}.inner_deg"),
+                            format!("must lie in [0, outer_deg = {outer}], found {inner}"),
+                        ));
+                    }
+                    Light::Spot {
+                        position: vec3(l.position, path, &format!("{loc}.position"))?,
+                        direction: direction(l.direction, path, &format!("{loc}.direction"))?,
+                        power_w: non_negative(l.power_w, path, &format!("{loc}.power_w"))?,
+                        outer_deg: outer,
+                        inner_deg: inner,
+                        color: vec3(l.color, path, &format!("{loc}.color"))?,
+                        radius: 0.0,
+                        shadows: l.shadows.unwrap_or(true),
+                    }
+                }
+                // Area and dome lights are written as the scene format writes them.
+                Some("sphere" | "rect" | "disk" | "dome") => {
+                    crate::native::read_light(light, path, &loc)?
+                }
+                Some(other) => {
                     return Err(invalid(
-                        &format!("{loc}.outer_deg"),
-                        format!("must lie in (0, 180], found {outer}"),
-                    ));
+                        &format!("{loc}.type"),
+                        format!(
+                        "unknown light type \"{other}\": expected point, distant, spot, sphere, \
+                         rect, disk or dome"
+                    ),
+                    ))
                 }
-                if !(inner.is_finite() && inner >= 0.0 && inner <= outer) {
-                    return Err(invalid(
-                        &format!("{loc}.inner_deg"),
-                        format!("must lie in [0, outer_deg = {outer}], found {inner}"),
-                    ));
-                }
-                Light::Spot {
-                    position: vec3(l.position, path, &format!("{loc}.position"))?,
-                    direction: direction(l.direction, path, &format!("{loc}.direction"))?,
-                    power_w: non_negative(l.power_w, path, &format!("{loc}.power_w"))?,
-                    outer_deg: outer,
-                    inner_deg: inner,
-                    color: vec3(l.color, path, &format!("{loc}.color"))?,
-                    radius: 0.0,
-                    shadows: l.shadows.unwrap_or(true),
-                }
-            }
-            Some(other) => {
-                return Err(invalid(
+                None => return Err(invalid(
                     &format!("{loc}.type"),
-                    format!("unknown light type \"{other}\": expected point, distant or spot"),
-                ))
-            }
-            None => {
-                return Err(invalid(
-                    &format!("{loc}.type"),
-                    "missing: expected \"point\", \"distant\" or \"spot\"".into(),
-                ))
-            }
-        };
+                    "missing: expected \"point\", \"distant\", \"spot\", \"sphere\", \"rect\", \
+                     \"disk\" or \"dome\""
+                        .into(),
+                )),
+            };
         lights.push(converted);
     }
 

@@ -127,6 +127,34 @@ fn check_format(text: &str, path: &Path) -> Result<(), ImportError> {
     }
 }
 
+/// Reads one light entry written in this format's `lights` form (a reference case's area and
+/// dome lights use it too); `file` names where it sits in messages, and its folder anchors a
+/// dome texture's relative path. `location` is the entry's JSON path, e.g. `lights[2]`.
+pub fn read_light(
+    value: &serde_json::Value,
+    file: &Path,
+    location: &str,
+) -> Result<crate::scene::Light, ImportError> {
+    let raw: raw::RawLight = serde_path_to_error::deserialize(value).map_err(|e| {
+        let mut error = serde_error(file, e);
+        if let ImportError::Invalid { location: l, .. } = &mut error {
+            *l = if l.as_str() == "top level" {
+                location.to_string()
+            } else {
+                format!("{location}.{l}")
+            };
+        }
+        error
+    })?;
+    let ctx = Ctx {
+        file: file.to_path_buf(),
+        dir: file.parent().map(Path::to_path_buf).unwrap_or_default(),
+        buffers: HashMap::new(),
+        chain: Vec::new(),
+    };
+    ctx.light(raw, location)
+}
+
 /// Turns a deserialisation error into an [`ImportError`] naming the JSON path.
 fn serde_error(path: &Path, e: serde_path_to_error::Error<serde_json::Error>) -> ImportError {
     let json_path = e.path().to_string();
