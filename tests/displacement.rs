@@ -5,43 +5,7 @@ mod common;
 
 use common::{alpha_sum, camera_at_origin, object, options, render, white_scene};
 use glam::{Mat4, Vec3};
-use reyes::importers::scene::{DisplacementDesc, Primitive, Projection};
-
-/// A UV sphere of radius 1 as a polygon mesh of quads (triangles at the poles), with the
-/// radial unit normals as vertex normals, so displacement moves every vertex radially.
-fn sphere(segments: u32, rings: u32) -> Primitive {
-    let mut points = Vec::new();
-    for j in 0..=rings {
-        let theta = std::f32::consts::PI * j as f32 / rings as f32;
-        for i in 0..segments {
-            let phi = 2.0 * std::f32::consts::PI * i as f32 / segments as f32;
-            points.push(Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                theta.sin() * phi.sin(),
-            ));
-        }
-    }
-    let at = |i: u32, j: u32| j * segments + i % segments;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for j in 0..rings {
-        for i in 0..segments {
-            counts.push(4);
-            indices.extend_from_slice(&[at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)]);
-        }
-    }
-    let normals = points.clone();
-    Primitive::PolygonMesh {
-        points,
-        face_vertex_counts: counts,
-        face_vertex_indices: indices,
-        normals: Some(normals),
-        st: None,
-        st_indices: None,
-        st1: None,
-        colors: None,
-    }
-}
+use reyes::importers::scene::{DisplacementDesc, Projection};
 
 /// The silhouette's radius in pixels (from its covered area) of the unit sphere placed at
 /// `scale`, displaced by `amount` object units, under an orthographic camera of 40 px per
@@ -55,7 +19,7 @@ fn silhouette_radius(scale: f32, amount: Option<f32>) -> (f64, u64) {
             0,
             Mat4::from_translation(Vec3::new(0.0, 0.0, -10.0))
                 * Mat4::from_scale(Vec3::splat(scale)),
-            sphere(96, 48),
+            common::uv_sphere(1.0, 48, 96),
         )],
     );
     desc.materials[0].displacement = amount.map(|a| DisplacementDesc {

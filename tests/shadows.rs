@@ -204,45 +204,6 @@ fn lights_without_shadows_shine_through() {
     assert!((lit_fraction(&frame, i) - 1.0).abs() < 0.01);
 }
 
-/// A UV sphere of `radius` about the origin with smooth normals: `rings` × `segments` faces.
-fn uv_sphere(radius: f32, rings: u32, segments: u32) -> Primitive {
-    let mut points = Vec::new();
-    for j in 0..=rings {
-        let theta = PI * j as f32 / rings as f32;
-        for i in 0..segments {
-            let phi = 2.0 * PI * i as f32 / segments as f32;
-            points.push(
-                Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    theta.sin() * phi.sin(),
-                ) * radius,
-            );
-        }
-    }
-    let mut counts = Vec::new();
-    let mut indices = Vec::new();
-    for j in 0..rings {
-        for i in 0..segments {
-            let a = j * segments + i;
-            let b = j * segments + (i + 1) % segments;
-            counts.push(4);
-            indices.extend([a, a + segments, b + segments, b]);
-        }
-    }
-    let normals = points.iter().map(|p| p.normalize()).collect();
-    Primitive::PolygonMesh {
-        points,
-        face_vertex_counts: counts,
-        face_vertex_indices: indices,
-        normals: Some(normals),
-        st: None,
-        st_indices: None,
-        st1: None,
-        colors: None,
-    }
-}
-
 fn dome(strength: f32) -> Light {
     Light::Dome {
         color: Vec3::ONE,
@@ -268,7 +229,12 @@ fn white_furnace_a_white_lambert_sphere_under_a_uniform_dome_is_one() {
         ),
         lights: vec![dome(1.0)],
         materials: vec![matte("white", 1.0)],
-        objects: vec![object("sphere", 0, Mat4::IDENTITY, uv_sphere(1.0, 24, 48))],
+        objects: vec![object(
+            "sphere",
+            0,
+            Mat4::IDENTITY,
+            common::uv_sphere(1.0, 24, 48),
+        )],
     };
     let (frame, stats) = render(&desc, 2);
     assert!(stats.shadow_rays > 0);
@@ -304,7 +270,7 @@ fn a_sphere_on_the_ground_occludes_the_dome_near_its_contact() {
                 "ball",
                 0,
                 Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)),
-                uv_sphere(0.5, 16, 32),
+                common::uv_sphere(0.5, 16, 32),
             ),
         ],
     };

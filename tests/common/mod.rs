@@ -110,3 +110,42 @@ pub fn alpha_sum(frame: &Frame) -> f64 {
 pub fn load(path: &Path) -> SceneDescription {
     reyes::importers::load_scene(path).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// A UV sphere of `radius` about the origin with smooth normals: `rings` × `segments` faces.
+pub fn uv_sphere(radius: f32, rings: u32, segments: u32) -> Primitive {
+    let mut points = Vec::new();
+    for j in 0..=rings {
+        let theta = std::f32::consts::PI * j as f32 / rings as f32;
+        for i in 0..segments {
+            let phi = 2.0 * std::f32::consts::PI * i as f32 / segments as f32;
+            points.push(
+                Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    theta.sin() * phi.sin(),
+                ) * radius,
+            );
+        }
+    }
+    let mut counts = Vec::new();
+    let mut indices = Vec::new();
+    for j in 0..rings {
+        for i in 0..segments {
+            let a = j * segments + i;
+            let b = j * segments + (i + 1) % segments;
+            counts.push(4);
+            indices.extend([a, a + segments, b + segments, b]);
+        }
+    }
+    let normals = points.iter().map(|p| p.normalize()).collect();
+    Primitive::PolygonMesh {
+        points,
+        face_vertex_counts: counts,
+        face_vertex_indices: indices,
+        normals: Some(normals),
+        st: None,
+        st_indices: None,
+        st1: None,
+        colors: None,
+    }
+}
