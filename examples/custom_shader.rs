@@ -18,10 +18,10 @@ use std::sync::Arc;
 use glam::Vec3;
 use reyes::buckets::Aovs;
 use reyes::dicing::Grid;
-use reyes::importers::scene::Output;
 use reyes::render::{render_scene, write_outputs};
 use reyes::scene::Scene;
 use reyes::shading::{ShadingContext, SurfaceOutput, SurfaceShader};
+use reyes_scene::Output;
 
 /// Two colours alternating along s, `frequency` stripe pairs per unit of s.
 #[derive(Debug)]
@@ -73,7 +73,7 @@ impl SurfaceShader for Stripes {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let output = PathBuf::from(std::env::args().nth(1).unwrap_or("stripes.png".into()));
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot.json");
-    let mut desc = reyes::importers::load_scene(&path)?;
+    let mut desc = reyes_importers::load_scene(&path)?;
     desc.options.resolution = [480, 360];
     let mut scene = Scene::build(&desc)?;
     let stripes = Arc::new(Stripes {

@@ -2,7 +2,7 @@
 //!
 //! The pipeline, one module per stage, each with its interface documented at its top:
 //!
-//! 1. [`scene`] turns a [`reyes_importers::scene::SceneDescription`] into camera-space
+//! 1. [`scene`] turns a [`reyes_scene::SceneDescription`] into camera-space
 //!    primitives, a camera that projects to raster space, lights and materials.
 //! 2. [`primitives`] is the closed set of surface types (bicubic and bilinear patches) behind one
 //!    interface: bound, split, dice.
@@ -20,6 +20,7 @@
 //! [`render::render`] runs them all; [`stats::Stats`] reports what they did.
 
 pub mod buckets;
+pub mod camera;
 pub mod dicing;
 pub mod film;
 pub mod hiding;
@@ -31,5 +32,3 @@ pub mod scene;
 pub mod shading;
 pub mod stats;
 pub mod texture;
-
-pub use reyes_importers as importers;

@@ -5,12 +5,14 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use reyes::importers::gltf::CameraChoice;
-use reyes::importers::scene::{Output, Primitive, SceneDescription};
-use reyes::importers::subdivision::{self, Subdivision};
-use reyes::importers::usd;
-use reyes::importers::{load_scene_with, LoadOptions};
 use reyes::render::{aovs_for, render, write_outputs};
+use reyes_importers::gltf::CameraChoice;
+use reyes_importers::subdivision::{self, Subdivision};
+use reyes_importers::usd;
+use reyes_importers::{load_scene_with, LoadOptions};
+use reyes_scene::limits::check_options;
+use reyes_scene::time::{frame_to_seconds, seconds_to_frame, FRAMES_PER_SECOND};
+use reyes_scene::{Output, Primitive, SceneDescription};
 
 /// A Reyes (micropolygon) renderer.
 #[derive(Parser)]
@@ -60,9 +62,6 @@ enum Command {
     },
 }
 
-/// Frame rate for `--frame` on glTF files, which count time in seconds.
-const FRAMES_PER_SECOND: f32 = 24.0;
-
 /// Choices an asset file leaves open.
 #[derive(Args)]
 struct AssetArgs {
@@ -108,7 +107,7 @@ impl AssetArgs {
             camera: self.camera.as_deref().map(CameraChoice::parse),
             up_z: self.up.as_deref() == Some("z"),
             scale: self.scale,
-            time: self.frame.map(|f| (f - 1.0) / FRAMES_PER_SECOND),
+            time: self.frame.map(frame_to_seconds),
             subdivision: if self.subdivide {
                 Subdivision::CatmullClark
             } else {
@@ -235,23 +234,25 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
         o.pixel_samples = p;
     }
     if let Some(r) = args.shading_rate {
-        if !(r > 0.0 && r.is_finite()) {
-            return Err(format!("--shading-rate {r}: must be a positive number"));
-        }
         o.shading_rate = r;
     }
     if let Some(b) = args.bucket_size {
-        if b == 0 || b > 4096 {
-            return Err(format!("--bucket-size {b}: must be between 1 and 4096"));
-        }
         o.bucket_size = b;
     }
     if let Some(g) = args.max_grid_size {
-        if g == 0 || g > 65536 {
-            return Err(format!("--max-grid-size {g}: must be between 1 and 65536"));
-        }
         o.max_grid_size = g;
     }
+    check_options(o).map_err(|e| {
+        let flag = match e.field {
+            "resolution" => "--res",
+            "pixel_samples" => "--pixel-samples",
+            "shading_rate" => "--shading-rate",
+            "bucket_size" => "--bucket-size",
+            "max_grid_size" => "--max-grid-size",
+            other => other,
+        };
+        format!("{flag} {}: {}", e.value, e.rule)
+    })?;
     if args.threads == Some(0) {
         return Err("--threads 0: need at least one thread".into());
     }
@@ -308,8 +309,8 @@ impl RenderArgs {
 
 /// Loads a reference case's scene with the case applied, printing warnings.
 fn load_case(path: &Path) -> Result<SceneDescription, String> {
-    let case = reyes::importers::case::read_case(path).map_err(|e| e.to_string())?;
-    let (scene, warnings) = reyes::importers::case::case_scene(&case).map_err(|e| e.to_string())?;
+    let case = reyes_importers::case::read_case(path).map_err(|e| e.to_string())?;
+    let (scene, warnings) = reyes_importers::case::case_scene(&case).map_err(|e| e.to_string())?;
     let prefix = format!("{}: ", path.display());
     for w in case.warnings.iter().chain(&warnings) {
         // Some warnings name the case file already.
@@ -418,7 +419,7 @@ fn run_convert(
         println!("{line}");
     }
     println!("wrote {} ({} objects)", output.display(), report.objects);
-    if let Err(e) = reyes::importers::native::read(output) {
+    if let Err(e) = reyes_importers::native::read(output) {
         eprintln!("warning: the converted scene does not load in this build: {e}");
     }
     Ok(())
@@ -523,7 +524,7 @@ fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
     if is_gltf {
-        let inv = reyes::importers::gltf::inventory(file).map_err(|e| e.to_string())?;
+        let inv = reyes_importers::gltf::inventory(file).map_err(|e| e.to_string())?;
         println!(
             "file: {} nodes, {} meshes, {} skins, {} images, {} textures",
             inv.nodes, inv.meshes, inv.skins, inv.images, inv.textures
@@ -535,13 +536,13 @@ fn run_info(file: &Path, asset: &AssetArgs) -> Result<(), String> {
         for c in &inv.cameras {
             println!("  {c}");
         }
-        let ranges = reyes::importers::gltf::animation_ranges(file).map_err(|e| e.to_string())?;
+        let ranges = reyes_importers::gltf::animation_ranges(file).map_err(|e| e.to_string())?;
         println!("animations: {}", ranges.len());
         for (name, start, end) in ranges {
             println!(
                 "  {name}: {start:.3} s to {end:.3} s (frames {:.1} to {:.1} at {FRAMES_PER_SECOND} fps)",
-                start * FRAMES_PER_SECOND + 1.0,
-                end * FRAMES_PER_SECOND + 1.0
+                seconds_to_frame(start),
+                seconds_to_frame(end)
             );
         }
     }

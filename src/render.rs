@@ -2,7 +2,8 @@
 
 use std::time::Instant;
 
-use reyes_importers::scene::{Output, SceneDescription};
+use reyes_scene::limits::{check_options, OptionError};
+use reyes_scene::{Output, SceneDescription};
 
 use crate::buckets::{render_buckets, Aovs};
 use crate::film::output::{write, ExrChannels, OutputError};
@@ -27,40 +28,9 @@ pub enum RenderError {
     /// An output file could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
-    /// The options ask for more memory than a render may take.
-    #[error("{0}")]
-    TooLarge(String),
-}
-
-/// Most pixels an image may have (16384 × 16384): the frame buffer is held whole.
-pub const MAX_PIXELS: u64 = 1 << 28;
-
-/// Most samples one bucket may hold (its pixels and margin times the pixel samples).
-pub const MAX_BUCKET_SAMPLES: u64 = 1 << 25;
-
-/// Refuses options whose buffers would not fit, before anything is allocated.
-fn check_limits(o: &reyes_importers::scene::Options) -> Result<(), RenderError> {
-    let [w, h] = o.resolution;
-    if w == 0 || h == 0 || w as u64 * h as u64 > MAX_PIXELS {
-        return Err(RenderError::TooLarge(format!(
-            "resolution {w}×{h}: the image must have between 1 and {MAX_PIXELS} pixels"
-        )));
-    }
-    let margin = crate::film::Filter::new(&o.pixel_filter).margin();
-    let side = |m: i32| o.bucket_size.max(1) as u64 + 2 * m as u64;
-    let spp = o.pixel_samples[0] as u64 * o.pixel_samples[1] as u64;
-    let samples = side(margin[0]) * side(margin[1]) * spp;
-    if spp == 0 || samples > MAX_BUCKET_SAMPLES {
-        return Err(RenderError::TooLarge(format!(
-            "bucket size {} with {}×{} pixel samples and a {}-pixel-wide filter needs {samples} \
-             samples per bucket (at most {MAX_BUCKET_SAMPLES}): use a smaller bucket size",
-            o.bucket_size,
-            o.pixel_samples[0],
-            o.pixel_samples[1],
-            o.pixel_filter.width[0].max(o.pixel_filter.width[1])
-        )));
-    }
-    Ok(())
+    /// An option is outside its limits (which bound the memory a render may take).
+    #[error("option {0}")]
+    Options(#[from] OptionError),
 }
 
 /// The AOVs the outputs of a scene ask for.
@@ -86,7 +56,7 @@ pub fn render(
         threads: threads.unwrap_or(0),
         message: e.to_string(),
     })?;
-    check_limits(&desc.options)?;
+    check_options(&desc.options)?;
     let t = Instant::now();
     let scene = Scene::build(desc)?;
     let setup_time = t.elapsed();
@@ -104,7 +74,7 @@ pub fn render_scene(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Frame, Stats), RenderError> {
     let o = &scene.options;
-    check_limits(o)?;
+    check_options(o)?;
     let size = o.bucket_size.max(1);
     let total = (o.resolution[0].div_ceil(size) * o.resolution[1].div_ceil(size)) as u64;
     let done = std::sync::atomic::AtomicU64::new(0);

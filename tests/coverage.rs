@@ -11,7 +11,7 @@ mod common;
 use common::{camera_at_origin, constant, object, options, render};
 use glam::{Mat4, Vec3};
 use reyes::film::Frame;
-use reyes::importers::scene::{Basis, Primitive, Projection, SceneDescription};
+use reyes_scene::{Basis, Primitive, Projection, SceneDescription};
 
 const WIDTH: u32 = 200;
 const HEIGHT: u32 = 150;
@@ -245,8 +245,7 @@ fn constant_colour_is_exact_where_covered() {
 fn constant_colour_is_exact_with_constant_interpolation() {
     for (shape, view) in ALL {
         let mut desc = scene(shape, view);
-        desc.options.shading_interpolation =
-            reyes::importers::scene::ShadingInterpolation::Constant;
+        desc.options.shading_interpolation = reyes_scene::ShadingInterpolation::Constant;
         let (frame, _) = render(&desc, 2);
         let label = format!("{shape:?} seen {view:?}, constant interpolation");
         check_color(&frame, &label).unwrap_or_else(|e| panic!("{e}"));

@@ -23,8 +23,8 @@ use std::path::PathBuf;
 use common::{look_at, object, options, render, white_scene};
 use glam::{Mat4, Quat, Vec3};
 use reyes::film::Frame;
-use reyes::importers::defaults::z_up_to_y_up;
-use reyes::importers::scene::{Basis, Primitive, Projection, SceneDescription};
+use reyes_importers::defaults::z_up_to_y_up;
+use reyes_scene::{Basis, Primitive, Projection, SceneDescription};
 
 const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
@@ -183,7 +183,7 @@ fn sides(net: &[Vec3]) -> [[Vec3; 4]; 4] {
 /// control net), Z-up as in the file. Checks that the selection is what it claims to be.
 fn teapot_body() -> Vec<(usize, Vec<Vec3>)> {
     let path = common::scene_path("teapot.bpt");
-    let points = reyes::importers::patches::read_bpt(&path).unwrap_or_else(|e| panic!("{e}"));
+    let points = reyes_importers::patches::read_bpt(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(points.len(), 32 * 16, "teapot.bpt should hold 32 patches");
     let patches: Vec<&[Vec3]> = points.chunks_exact(16).collect();
     let radius = |p: &Vec3| p.truncate().length();
@@ -556,13 +556,13 @@ fn cornell_boxes_have_no_cracks() {
 /// the centre looked at. Unless `keep_all`, every face facing away from the eye is made a hole,
 /// so the rest is an open shell whose cracks show the background.
 fn open_subdivision_shell(file: &str, dir: Vec3, keep_all: bool) -> (Primitive, Vec3, Vec3) {
-    use reyes::importers::subdivision::Subdivision;
+    use reyes_importers::subdivision::Subdivision;
     let path = PathBuf::from("../shared/assets/obj/opensubdiv/control_cages").join(file);
-    let options = reyes::importers::LoadOptions {
+    let options = reyes_importers::LoadOptions {
         subdivision: Subdivision::CatmullClark,
         ..Default::default()
     };
-    let (scene, _) = reyes::importers::load_scene_with(&path, &options).expect("cage loads");
+    let (scene, _) = reyes_importers::load_scene_with(&path, &options).expect("cage loads");
     let Primitive::SubdivisionMesh(mut mesh) = scene.objects[0].primitive.clone() else {
         panic!("{file} is not a subdivision mesh");
     };

@@ -6,7 +6,7 @@ mod common;
 
 use common::render;
 use reyes::film::Frame;
-use reyes::importers::scene::{FilterKind, PixelFilter, SceneDescription};
+use reyes_scene::{FilterKind, PixelFilter, SceneDescription};
 
 fn teapot(filter: FilterKind, width: f32) -> SceneDescription {
     let mut desc = common::load(&common::scene_path("teapot.json"));

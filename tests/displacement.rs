@@ -5,7 +5,7 @@ mod common;
 
 use common::{alpha_sum, camera_at_origin, object, options, render, white_scene};
 use glam::{Mat4, Vec3};
-use reyes::importers::scene::{DisplacementDesc, Projection};
+use reyes_scene::{DisplacementDesc, Projection};
 
 /// The silhouette's radius in pixels (from its covered area) of the unit sphere placed at
 /// `scale`, displaced by `amount` object units, under an orthographic camera of 40 px per

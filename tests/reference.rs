@@ -19,8 +19,8 @@ use std::path::{Path, PathBuf};
 use comparison::report::{self, Entry, Outcome};
 use comparison::{compare, misses, Comparison, Image};
 use reyes::buckets::Aovs;
-use reyes::importers::case::{case_scene, read_case, Case};
-use reyes::importers::scene::{Light, SceneDescription};
+use reyes_importers::case::{case_scene, read_case, Case};
+use reyes_scene::{Light, SceneDescription};
 
 /// The features cases may wait on (`expect.fails_until`), so a typo cannot hide a case.
 const FEATURES: &[&str] = &[

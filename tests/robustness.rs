@@ -6,7 +6,7 @@ mod common;
 
 use common::{alpha_sum, camera_at_origin, object, options, render, white_scene};
 use glam::{Mat4, Vec3};
-use reyes::importers::scene::{Basis, Primitive, Projection};
+use reyes_scene::{Basis, Primitive, Projection};
 
 fn perspective() -> Projection {
     Projection::Perspective { yfov_deg: 60.0 }

@@ -18,7 +18,7 @@ fn every_bundled_scene_renders() {
     let mut failures = Vec::new();
     for path in &paths {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let mut desc = match reyes::importers::load_scene(path) {
+        let mut desc = match reyes_importers::load_scene(path) {
             Ok(d) => d,
             Err(e) => {
                 failures.push(format!("{name}: does not load: {e}"));
@@ -89,7 +89,7 @@ fn the_readme_example_renders() {
         .nth(1)
         .and_then(|s| s.split("```").next())
         .expect("a ```json block in the scene format section");
-    let desc = reyes::importers::load_scene_str(example, &common::root().join("README.md"))
+    let desc = reyes_importers::load_scene_str(example, &common::root().join("README.md"))
         .unwrap_or_else(|e| panic!("the README example does not load: {e}"));
     let (frame, _) = common::render(&desc, 2);
     let coverage = common::alpha_sum(&frame) / (frame.width * frame.height) as f64;

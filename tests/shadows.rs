@@ -10,7 +10,7 @@ use std::f32::consts::PI;
 use common::*;
 use glam::{Mat4, Vec3};
 use reyes::film::Frame;
-use reyes::importers::scene::{
+use reyes_scene::{
     static_samples, Camera, Light, Material, MaterialModel, Primitive, Projection, SceneDescription,
 };
 

@@ -6,10 +6,10 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use reyes::importers::scene::{Primitive, SubdivisionMesh};
-use reyes::importers::subdivision::Subdivision;
-use reyes::importers::{load_scene_with, LoadOptions};
 use reyes::scene::subdivision::{bezier_net, patch_table};
+use reyes_importers::subdivision::Subdivision;
+use reyes_importers::{load_scene_with, LoadOptions};
+use reyes_scene::{Primitive, SubdivisionMesh};
 
 const CAGES: &str = "../shared/assets/obj/opensubdiv/control_cages";
 const BASELINE: &str = "../shared/assets/obj/opensubdiv/hbr_baseline";
@@ -173,7 +173,7 @@ fn limit_surface_is_approached_by_the_refinement_levels() {
             .unwrap()
             .contains("t interpolateboundary")
         {
-            mesh.interpolate_boundary = reyes::importers::scene::InterpolateBoundary::EdgeOnly;
+            mesh.interpolate_boundary = reyes_scene::InterpolateBoundary::EdgeOnly;
         }
         let (lo, hi) = mesh.points.iter().fold(
             (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),

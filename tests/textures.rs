@@ -10,11 +10,11 @@ use std::path::{Path, PathBuf};
 use common::{camera_at_origin, look_at, options, render, root};
 use glam::{Mat4, Vec2, Vec3};
 use reyes::film::Frame;
-use reyes::importers::scene::{
+use reyes::texture::srgb_to_linear;
+use reyes_scene::{
     static_samples, AlphaMode, ImageSource, Material, MaterialModel, Object, Primitive, Projection,
     SceneDescription, TextureRef, Wrap,
 };
-use reyes::texture::srgb_to_linear;
 
 fn asset(rel: &str) -> PathBuf {
     root().join("../shared/assets").join(rel)
@@ -51,7 +51,7 @@ fn pixel(frame: &Frame, x: usize, y: usize) -> [f32; 4] {
 }
 
 /// An orthographic camera on +Z looking down −Z, `ymag` metres half-height.
-fn front_camera(ymag: f32) -> reyes::importers::scene::Camera {
+fn front_camera(ymag: f32) -> reyes_scene::Camera {
     look_at(
         Projection::Orthographic { ymag },
         Vec3::new(0.0, 0.0, 10.0),
@@ -609,7 +609,7 @@ fn normal_maps_tilt_the_shading_normal_along_the_texture_axes() {
         let desc = SceneDescription {
             options: options(16, 16, 2, 1.0),
             camera: front_camera(0.5),
-            lights: vec![reyes::importers::scene::Light::Distant {
+            lights: vec![reyes_scene::Light::Distant {
                 direction: -to_light,
                 irradiance: 1.0,
                 color: Vec3::ONE,
@@ -679,7 +679,7 @@ fn material_displacement_moves_the_surface_along_its_normal_in_object_units() {
         "{flat:?}"
     );
     // A constant 0.1 + 2 × 0.05 = 0.2 object units towards the camera (+Z): 0.4 nearer.
-    m.displacement = Some(reyes::importers::scene::DisplacementDesc {
+    m.displacement = Some(reyes_scene::DisplacementDesc {
         amount: 0.05,
         texture: None,
         scale: 2.0,
@@ -694,7 +694,7 @@ fn material_displacement_moves_the_surface_along_its_normal_in_object_units() {
     // From a texture: the right half moves 0.25 object units, the left half stays.
     let mut map = TextureRef::new(ImageSource::File(png));
     map.wrap = [Wrap::Clamp; 2];
-    m.displacement = Some(reyes::importers::scene::DisplacementDesc {
+    m.displacement = Some(reyes_scene::DisplacementDesc {
         amount: 0.0,
         texture: Some(map),
         scale: 0.25,

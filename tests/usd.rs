@@ -93,7 +93,7 @@ fn a_usd_rect_light_lights_the_floor_below_it() {
     let path = test_scene("rect_light_floor.usda");
     let desc = common::load(&path);
     match desc.lights.as_slice() {
-        [reyes::importers::scene::Light::Rect {
+        [reyes_scene::Light::Rect {
             width,
             height,
             power_w,

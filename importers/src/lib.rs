@@ -14,11 +14,12 @@ pub mod gltf;
 pub mod native;
 pub mod obj;
 pub mod patches;
-pub mod scene;
 pub mod subdivision;
 pub mod usd;
 
 pub use error::ImportError;
+/// The scene description every reader produces (the `reyes-scene` crate).
+pub use reyes_scene as scene;
 
 use scene::SceneDescription;
 use std::path::Path;

@@ -27,34 +27,29 @@ pub const ISOLATION_LEVEL: u32 = 4;
 /// grow without bound, so such cages are refused.
 pub const MAX_VALENCE: usize = 1024;
 
-/// Boundary interpolation (USD's `interpolateBoundary`, OpenSubdiv's `VtxBoundaryInterpolation`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Boundary {
-    /// Boundary faces are not rendered (they shape their neighbours).
-    None,
-    /// Boundary edges are sharp, corners smooth.
-    EdgeOnly,
-    /// Boundary edges and corners (valence-2 boundary vertices) are sharp.
-    #[default]
-    EdgeAndCorner,
+/// The subdivision rules a cage carries, as the scene description names them (the shim maps
+/// them to OpenSubdiv's `VtxBoundaryInterpolation` and `FVarLinearInterpolation`).
+pub use reyes_scene::{FaceVaryingInterpolation, InterpolateBoundary};
+
+/// OpenSubdiv's `Sdc::Options::VtxBoundaryInterpolation` value for `b`.
+fn boundary_code(b: InterpolateBoundary) -> c_int {
+    match b {
+        InterpolateBoundary::None => 0,
+        InterpolateBoundary::EdgeOnly => 1,
+        InterpolateBoundary::EdgeAndCorner => 2,
+    }
 }
 
-/// Face-varying interpolation (USD's `faceVaryingLinearInterpolation`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum FaceVaryingInterpolation {
-    /// Smooth everywhere, boundaries included.
-    None,
-    /// Linear at corners only.
-    CornersOnly,
-    /// Linear at corners and at junctions of 3 or more regions (USD's default).
-    #[default]
-    CornersPlus1,
-    /// As `CornersPlus1`, and at some other non-manifold features.
-    CornersPlus2,
-    /// Linear along every boundary.
-    Boundaries,
-    /// Linear everywhere (bilinear).
-    All,
+/// OpenSubdiv's `Sdc::Options::FVarLinearInterpolation` value for `f`.
+fn face_varying_code(f: FaceVaryingInterpolation) -> c_int {
+    match f {
+        FaceVaryingInterpolation::None => 0,
+        FaceVaryingInterpolation::CornersOnly => 1,
+        FaceVaryingInterpolation::CornersPlus1 => 2,
+        FaceVaryingInterpolation::CornersPlus2 => 3,
+        FaceVaryingInterpolation::Boundaries => 4,
+        FaceVaryingInterpolation::All => 5,
+    }
 }
 
 /// Face-varying values (texture coordinates): a value table and one index per face-vertex.
@@ -82,7 +77,7 @@ pub struct Cage<'a> {
     /// Faces that are holes.
     pub holes: &'a [u32],
     /// Boundary rule.
-    pub boundary: Boundary,
+    pub boundary: InterpolateBoundary,
     /// Face-varying rule of `st`.
     pub face_varying_interpolation: FaceVaryingInterpolation,
     /// Texture coordinates, if any.
@@ -366,8 +361,8 @@ fn describe(cage: &Cage) -> Result<(Descriptor, Vec<String>), String> {
         fvar_indices,
         num_vertices: n as c_int,
         num_fvar_values,
-        boundary: cage.boundary as c_int,
-        fvar_interpolation: cage.face_varying_interpolation as c_int,
+        boundary: boundary_code(cage.boundary),
+        fvar_interpolation: face_varying_code(cage.face_varying_interpolation),
     };
     Ok((desc, warnings))
 }

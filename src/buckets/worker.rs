@@ -4,7 +4,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
-use reyes_importers::scene::ShadingInterpolation;
+use reyes_scene::ShadingInterpolation;
 
 use super::Shared;
 use crate::dicing::{decide, Decision, Grid};

@@ -1,8 +1,8 @@
 //! Lane-Carpenter's split-or-dice test, kept apart from splitting and dicing themselves.
 
+use crate::camera::Camera;
 use crate::math::{pow2_at_least, Rect};
 use crate::primitives::{Primitive, SplitDirection};
-use crate::scene::camera::Camera;
 
 /// What to do with a primitive.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

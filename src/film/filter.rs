@@ -1,7 +1,7 @@
 //! Pixel reconstruction filters, separable, of a given total width (RenderMan's convention:
 //! width 2 reaches one pixel either side of the centre).
 
-use reyes_importers::scene::{FilterKind, PixelFilter};
+use reyes_scene::{FilterKind, PixelFilter};
 
 use crate::hiding::pattern::SamplePattern;
 
@@ -13,6 +13,8 @@ const TABLE_SIZE: usize = 512;
 #[derive(Debug, Clone)]
 pub struct Filter {
     radius: [f32; 2],
+    /// See [`Filter::margin`].
+    margin: [i32; 2],
     /// Table entries per pixel of offset, per axis.
     scale: [f32; 2],
     tables: [Vec<f32>; 2],
@@ -29,6 +31,7 @@ impl Filter {
         });
         Filter {
             radius,
+            margin: f.margin().map(|m| m as i32),
             scale: radius.map(|r| TABLE_SIZE as f32 / r),
             tables,
         }
@@ -41,7 +44,7 @@ impl Filter {
 
     /// How many pixels of samples beyond a block of pixels the filter reaches.
     pub fn margin(&self) -> [i32; 2] {
-        self.radius.map(|r| (r - 0.5).ceil().max(0.0) as i32)
+        self.margin
     }
 
     /// Weight of a sample at offset (dx, dy) pixels from the pixel centre.

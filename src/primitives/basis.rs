@@ -6,7 +6,7 @@
 //! for every patch, so neighbouring patches of a mesh get bit-identical shared edges.
 
 use glam::Vec3;
-use reyes_importers::scene::Basis;
+use reyes_scene::Basis;
 
 type M4 = [[f64; 4]; 4];
 

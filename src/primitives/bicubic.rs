@@ -4,8 +4,8 @@ use glam::Vec3;
 
 use super::edge::{split_sides, EdgeCurve, EdgeRef};
 use super::{Attributes, SplitDirection};
+use crate::camera::Camera;
 use crate::dicing::{DicedSurface, Grid};
-use crate::scene::camera::Camera;
 
 /// A bicubic Bezier patch: 16 control points per motion key, row-major with u fastest
 /// (index `4·j + i` is column i along u, row j along v).

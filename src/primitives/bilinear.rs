@@ -4,8 +4,8 @@ use glam::Vec3;
 
 use super::edge::{split_sides, EdgeCurve, EdgeRef};
 use super::{Attributes, SplitDirection};
+use crate::camera::Camera;
 use crate::dicing::{DicedSurface, Grid};
-use crate::scene::camera::Camera;
 
 /// A bilinear patch with corners (u,v) = (0,0), (1,0), (0,1), (1,1) per motion key. A triangle
 /// is one with its last two corners equal.

@@ -15,8 +15,8 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::SplitDirection;
+use crate::camera::Camera;
 use crate::math::pow2_at_least;
-use crate::scene::camera::Camera;
 
 /// Most segments an edge may ask for; edges longer than this on screen force splits.
 pub const MAX_EDGE_SEGMENTS: u32 = 4096;
@@ -191,7 +191,7 @@ pub fn split_sides(e: &[EdgeRef; 4], dir: SplitDirection, cut: EdgeRef) -> [[Edg
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::camera::Camera;
+    use crate::camera::Camera;
 
     fn curve_points(reverse: bool) -> Vec<[Vec3; 4]> {
         let mut p = [

@@ -17,9 +17,9 @@ pub mod edge;
 
 use glam::{Vec2, Vec3};
 
+use crate::camera::Camera;
 use crate::dicing::Grid;
 use crate::math::Bound3;
-use crate::scene::camera::Camera;
 
 pub use bicubic::BicubicPatch;
 pub use bilinear::BilinearPatch;

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 
-use crate::scene::camera::Camera;
+use crate::camera::Camera;
 use crate::scene::Scene;
 
 pub use bvh::Bvh;

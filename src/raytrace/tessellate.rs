@@ -9,8 +9,8 @@
 
 use glam::Vec3;
 
+use crate::camera::{Camera, Projection};
 use crate::primitives::Primitive;
-use crate::scene::camera::{Camera, Projection};
 use crate::scene::Scene;
 use crate::shading::displace;
 

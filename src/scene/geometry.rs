@@ -1,11 +1,11 @@
 //! Described primitives → camera-space renderer primitives.
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
-use reyes_importers::native::{basis_step, patch_mesh_patches};
-use reyes_importers::scene::{Basis, Object, Primitive as Desc};
+use reyes_scene::basis::{MeshAxis, PatchMeshLayout};
+use reyes_scene::{Basis, Object, Primitive as Desc};
 
-use super::camera::Camera;
 use super::subdivision::{subdivision_primitives, SubdivisionStats};
+use crate::camera::Camera;
 use crate::primitives::basis::patch_to_bezier;
 use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, Primitive};
 
@@ -71,28 +71,21 @@ pub fn primitives(
             v_wrap,
             points,
         } => {
-            let (nu, nv) = (*nu, *nv);
-            if points.len() != nu * nv {
-                return Err(format!(
-                    "patch mesh of {nu}×{nv} has {} points",
-                    points.len()
-                ));
-            }
-            let pu = patch_mesh_patches(nu, *u_basis, *u_wrap).map_err(|e| format!("nu: {e}"))?;
-            let pv = patch_mesh_patches(nv, *v_basis, *v_wrap).map_err(|e| format!("nv: {e}"))?;
+            let axis = |points: usize, basis: Basis, wrap: bool| MeshAxis {
+                points,
+                basis,
+                wrap,
+            };
+            let layout = PatchMeshLayout::new(
+                axis(*nu, *u_basis, *u_wrap),
+                axis(*nv, *v_basis, *v_wrap),
+                points.len(),
+            )
+            .map_err(|e| e.message)?;
+            let [pu, pv] = layout.patches;
             for j in 0..pv {
                 for i in 0..pu {
-                    let net: [Vec3; 16] = std::array::from_fn(|k| {
-                        let row = (j * basis_step(*v_basis) + k / 4) % nv;
-                        let col = (i * basis_step(*u_basis) + k % 4) % nu;
-                        points[row * nu + col]
-                    });
-                    let uv = [
-                        i as f32 / pu as f32,
-                        (i + 1) as f32 / pu as f32,
-                        j as f32 / pv as f32,
-                        (j + 1) as f32 / pv as f32,
-                    ];
+                    let (net, uv) = layout.patch(points, i, j);
                     out.push(bicubic(net, *u_basis, *v_basis, uv));
                 }
             }

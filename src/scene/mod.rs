@@ -4,15 +4,14 @@
 //! returns the [`Camera`], the lights moved to camera space, the objects' materials and the
 //! top-level [`Primitive`]s in camera space, one control net per motion key.
 
-pub mod camera;
 mod geometry;
 pub mod subdivision;
 
 use std::sync::Arc;
 
-use reyes_importers::scene::{Material as MaterialDesc, Options, SceneDescription};
+use reyes_scene::{Material as MaterialDesc, Options, SceneDescription};
 
-pub use camera::Camera;
+use crate::camera::Camera;
 
 use crate::primitives::Primitive;
 use crate::shading::{Displacement, DisplacementMap, Light, StandardSurface, SurfaceShader};

@@ -24,12 +24,10 @@ use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use glam::{Mat4, Vec2, Vec3};
-use reyes_importers::scene::{
-    Basis, FaceVaryingInterpolation as FvarDesc, InterpolateBoundary, SubdivisionMesh,
-};
-use reyes_osd::{Boundary, Cage, FaceVarying, FaceVaryingInterpolation, Patch, PatchTable};
+use reyes_osd::{Cage, FaceVarying, Patch, PatchTable};
+use reyes_scene::{Basis, SubdivisionMesh};
 
-use super::camera::Camera;
+use crate::camera::Camera;
 use crate::primitives::basis::patch_to_bezier;
 use crate::primitives::edge::{EdgeCurve, EdgeRef};
 use crate::primitives::{Attributes, BicubicPatch, Primitive};
@@ -212,19 +210,8 @@ fn cage<'a>(
         creases: &mesh.creases,
         corners: &mesh.corners,
         holes: &mesh.holes,
-        boundary: match mesh.interpolate_boundary {
-            InterpolateBoundary::None => Boundary::None,
-            InterpolateBoundary::EdgeOnly => Boundary::EdgeOnly,
-            InterpolateBoundary::EdgeAndCorner => Boundary::EdgeAndCorner,
-        },
-        face_varying_interpolation: match mesh.face_varying_interpolation {
-            FvarDesc::None => FaceVaryingInterpolation::None,
-            FvarDesc::CornersOnly => FaceVaryingInterpolation::CornersOnly,
-            FvarDesc::CornersPlus1 => FaceVaryingInterpolation::CornersPlus1,
-            FvarDesc::CornersPlus2 => FaceVaryingInterpolation::CornersPlus2,
-            FvarDesc::Boundaries => FaceVaryingInterpolation::Boundaries,
-            FvarDesc::All => FaceVaryingInterpolation::All,
-        },
+        boundary: mesh.interpolate_boundary,
+        face_varying_interpolation: mesh.face_varying_interpolation,
         st: st.map(|(values, indices)| FaceVarying { values, indices }),
     }
 }

@@ -5,7 +5,7 @@
 //! [`DisplacementMap`] is the built-in one, a material's `displacement`.
 
 use glam::Vec2;
-use reyes_importers::scene::{Channel, DisplacementDesc};
+use reyes_scene::{Channel, DisplacementDesc};
 
 use crate::dicing::Grid;
 use crate::texture::{footprints, SlotKind, Texture, TextureCache};
@@ -112,8 +112,8 @@ pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::camera::Camera;
     use crate::primitives::{Attributes, BilinearPatch};
-    use crate::scene::camera::Camera;
     use glam::{Vec2, Vec3};
 
     /// A ripple along u: a stand-in for the shaders the shading work will bring.

@@ -11,7 +11,7 @@ use std::f32::consts::PI;
 use std::sync::Arc;
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
-use reyes_importers::scene as desc;
+use reyes_scene as desc;
 
 use super::area_lights::{sample_sphere, LightSample, Planar};
 use super::dome::{Dome, LatLong};

@@ -19,7 +19,7 @@
 use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
-use reyes_importers::scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
+use reyes_scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
 use super::surface::{ShadingContext, SurfaceOutput, SurfaceShader};
 use crate::dicing::Grid;
@@ -386,7 +386,7 @@ impl MetallicRoughness {
 mod tests {
     use super::*;
     use crate::shading::{shade_grid, Light};
-    use reyes_importers::scene as desc;
+    use reyes_scene as desc;
 
     fn shade(g: &Grid, model: MaterialModel, lights: &[Light]) -> Vec<Vec3> {
         let ctx = ShadingContext {

@@ -2,7 +2,7 @@
 
 use std::io::Cursor;
 
-use reyes_importers::scene::ImageSource;
+use reyes_scene::ImageSource;
 
 /// Most texels one image may have (16384 × 16384); larger images are refused before their
 /// pixels are allocated.

@@ -10,7 +10,7 @@
 use std::sync::LazyLock;
 
 use glam::{Vec2, Vec4};
-use reyes_importers::scene::Wrap;
+use reyes_scene::Wrap;
 
 use super::decode::{Decoded, Texels};
 

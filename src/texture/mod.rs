@@ -24,7 +24,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::{Mat2, Vec2, Vec3, Vec4};
-use reyes_importers::scene::{Channel, ColorSpace, ImageSource, TextureRef, Wrap};
+use reyes_scene::{Channel, ColorSpace, ImageSource, TextureRef, Wrap};
 
 pub use decode::{decode, Decoded, Texels, MAX_TEXELS};
 pub use mipmap::{linear_to_srgb, srgb_to_linear, MipMap, MAX_ANISOTROPY};

@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec3};
 use reyes::buckets::Aovs;
 use reyes::film::Frame;
-use reyes::importers::scene::{
+use reyes::stats::Stats;
+use reyes_scene::{
     static_samples, Camera, FilterKind, Material, MaterialModel, Object, Options, PixelFilter,
     Primitive, Projection, SceneDescription,
 };
-use reyes::stats::Stats;
 
 /// The workspace root (where `scenes/` lives).
 pub fn root() -> PathBuf {
@@ -108,7 +108,7 @@ pub fn alpha_sum(frame: &Frame) -> f64 {
 
 /// Loads a scene file, panicking with the importer's message on failure.
 pub fn load(path: &Path) -> SceneDescription {
-    reyes::importers::load_scene(path).unwrap_or_else(|e| panic!("{e}"))
+    reyes_importers::load_scene(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A UV sphere of `radius` about the origin with smooth normals: `rings` × `segments` faces.

@@ -129,7 +129,7 @@ pub fn compare(reference: &Image, test: &Image) -> Result<Comparison, String> {
 }
 
 /// The thresholds of a case that `c` misses, in words (empty when it meets them all).
-pub fn misses(c: &Comparison, tolerance: &reyes::importers::case::Tolerance) -> Vec<String> {
+pub fn misses(c: &Comparison, tolerance: &reyes_importers::case::Tolerance) -> Vec<String> {
     let mut out = Vec::new();
     if let Some(max) = tolerance.flip_mean {
         if c.flip_mean.is_nan() || c.flip_mean > max {

@@ -10,7 +10,7 @@
 
 use crate::defaults;
 use crate::patches;
-use crate::scene::{Basis, FilterKind, Options, SceneDescription};
+use crate::scene::{Options, SceneDescription};
 use crate::ImportError;
 use glam::Vec3;
 use serde::Deserialize;
@@ -31,21 +31,6 @@ use raw::{v3, Num, RawScene};
 
 /// The value of the required top-level `format` field.
 pub const FORMAT: &str = "reyes-scene/1";
-
-/// Largest image side accepted, in pixels.
-pub const MAX_RESOLUTION: u32 = 32768;
-/// Largest pixel-sample count accepted per axis.
-pub const MAX_PIXEL_SAMPLES: u32 = 64;
-/// Largest bucket edge accepted, in pixels.
-pub const MAX_BUCKET_SIZE: u32 = 4096;
-/// Largest grid accepted, in micropolygons.
-pub const MAX_GRID_SIZE: u32 = 65536;
-/// Largest eye-split limit accepted (each split halves a primitive; more is pointless).
-pub const MAX_EYE_SPLIT_LIMIT: u32 = 64;
-/// Largest pixel-filter width accepted, in pixels.
-pub const MAX_FILTER_WIDTH: f32 = 64.0;
-/// Largest `light_samples` (samples per shading point of each area and dome light).
-pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
 /// Reads a native scene file. It exists as the `.json` branch of [`crate::load_scene`].
 pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {
@@ -168,41 +153,6 @@ fn serde_error(path: &Path, e: serde_path_to_error::Error<serde_json::Error>) ->
         path: path.to_path_buf(),
         location,
         message: inner.to_string(),
-    }
-}
-
-/// How many control points a basis advances from one patch to the next in a patch mesh
-/// (RenderMan's `RiBasis` steps).
-pub fn basis_step(basis: Basis) -> usize {
-    match basis {
-        Basis::Bezier => 3,
-        Basis::BSpline | Basis::CatmullRom => 1,
-        Basis::Hermite => 2,
-        Basis::Power => 4,
-    }
-}
-
-/// How many patches a patch-mesh direction of `n` control points holds, or why it cannot be cut
-/// into patches (RenderMan's rule: unwrapped `(n − 4) / step + 1` with `n ≥ 4` and
-/// `(n − 4) % step == 0`; wrapped `n / step` with `n % step == 0`). It exists so importers and
-/// the renderer agree on the rule.
-pub fn patch_mesh_patches(n: usize, basis: Basis, wrap: bool) -> Result<usize, String> {
-    let step = basis_step(basis);
-    if wrap {
-        if n == 0 || n % step != 0 {
-            Err(format!(
-                "a wrapped mesh with step {step} needs a positive multiple of {step} points, \
-                 not {n}"
-            ))
-        } else {
-            Ok(n / step)
-        }
-    } else if n < 4 || (n - 4) % step != 0 {
-        Err(format!(
-            "an unwrapped mesh with step {step} needs 4 + k·{step} points, not {n}"
-        ))
-    } else {
-        Ok((n - 4) / step + 1)
     }
 }
 
@@ -352,34 +302,3 @@ pub const DEFAULT_INNER_FRACTION: f32 = 0.85;
 /// Diffuse colour of matte, plastic and metallic-roughness materials that give none (Blender's
 /// default surface).
 pub const DEFAULT_ALBEDO: f32 = 0.8;
-
-/// The width, in pixels, a pixel filter gets when the file names only its type: each shape's
-/// natural support (box 1, triangle 2, gaussian 2 as RenderMan, Catmull-Rom and Mitchell 4,
-/// Blackman-Harris 1.5 as Cycles). It exists so a bare `{"type": ...}` is well defined.
-pub fn default_filter_width(kind: FilterKind) -> f32 {
-    match kind {
-        FilterKind::Box => 1.0,
-        FilterKind::Triangle | FilterKind::Gaussian => 2.0,
-        FilterKind::CatmullRom | FilterKind::Mitchell => 4.0,
-        FilterKind::BlackmanHarris => 3.0,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn patch_mesh_rule() {
-        assert_eq!(patch_mesh_patches(4, Basis::Bezier, false), Ok(1));
-        assert_eq!(patch_mesh_patches(13, Basis::Bezier, false), Ok(4));
-        assert!(patch_mesh_patches(12, Basis::Bezier, false).is_err());
-        assert!(patch_mesh_patches(3, Basis::BSpline, false).is_err());
-        assert_eq!(patch_mesh_patches(7, Basis::BSpline, false), Ok(4));
-        assert_eq!(patch_mesh_patches(8, Basis::CatmullRom, true), Ok(8));
-        assert_eq!(patch_mesh_patches(6, Basis::Hermite, true), Ok(3));
-        assert!(patch_mesh_patches(5, Basis::Hermite, true).is_err());
-        assert!(patch_mesh_patches(0, Basis::BSpline, true).is_err());
-        assert_eq!(patch_mesh_patches(8, Basis::Power, false), Ok(2));
-    }
-}

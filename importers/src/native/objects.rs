@@ -3,8 +3,9 @@
 
 use super::arrays::Array;
 use super::raw::{RawObject, RawPrimitive, RawPrimitiveKind};
-use super::{at, file_key, idx, is_native, parse_in, patch_mesh_patches, Ctx, Res};
+use super::{at, file_key, idx, is_native, parse_in, Ctx, Res};
 use crate::patches;
+use crate::scene::basis::patch_mesh_patches;
 use crate::scene::{Basis, Material, Object, Primitive, TimeSample};
 use glam::{Mat4, Vec3};
 use std::collections::HashMap;

@@ -1,16 +1,11 @@
-//! The scene description: what every importer produces and the renderer consumes.
-//!
-//! This is plain data in the world frame (right-handed, +Y up, metres — glTF's frame) with all
-//! references resolved: geometry arrays are loaded from their buffers, materials are indices into
-//! [`SceneDescription::materials`], transforms are matrices. File formats (the native JSON scene
-//! format, glTF, OBJ, USD output) differ only in how they fill it in; the renderer never sees a
-//! file. Every time-varying quantity is a list of [`TimeSample`]s so motion blur needs no new
-//! data model; a static value is a list of one sample.
+//! The description's types: options, camera, lights, materials, objects and their primitives.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec2, Vec3};
+
+use crate::basis::Basis;
 
 /// A complete scene: render options, one camera, lights, materials and objects.
 #[derive(Debug, Clone, PartialEq)]
@@ -113,6 +108,28 @@ pub enum FilterKind {
     Mitchell,
     /// Four-term Blackman-Harris window (Cycles' default shape).
     BlackmanHarris,
+}
+
+impl FilterKind {
+    /// The width, in pixels, a filter gets when a file names only its shape: each shape's
+    /// natural support (box 1, triangle 2, gaussian 2 as RenderMan, Catmull-Rom and Mitchell 4,
+    /// Blackman-Harris 3). It exists so a bare filter name is well defined everywhere.
+    pub fn default_width(self) -> f32 {
+        match self {
+            FilterKind::Box => 1.0,
+            FilterKind::Triangle | FilterKind::Gaussian => 2.0,
+            FilterKind::CatmullRom | FilterKind::Mitchell => 4.0,
+            FilterKind::BlackmanHarris => 3.0,
+        }
+    }
+}
+
+impl PixelFilter {
+    /// How many pixels of samples beyond a block of pixels the filter reaches, in x and y: what
+    /// a bucket's sample region adds around its pixels.
+    pub fn margin(&self) -> [u32; 2] {
+        self.width.map(|w| (0.5 * w - 0.5).ceil().max(0.0) as u32)
+    }
 }
 
 /// Colour interpolation across a micropolygon (RenderMan's `ShadingInterpolation`).
@@ -597,22 +614,6 @@ pub struct Object {
     pub object_to_world: TimeSamples<Mat4>,
     /// The surface itself, in object space.
     pub primitive: Primitive,
-}
-
-/// A cubic basis as RenderMan defines it (`RiBezierBasis` and friends), with its step: how
-/// many control points one patch advances to the next in a patch mesh.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Basis {
-    /// Bezier, step 3.
-    Bezier,
-    /// Uniform cubic B-spline, step 1.
-    BSpline,
-    /// Catmull-Rom, step 1.
-    CatmullRom,
-    /// Hermite (points and tangents interleaved: P0, R0, P1, R1), step 2.
-    Hermite,
-    /// Power basis (polynomial coefficients), step 4.
-    Power,
 }
 
 /// The closed set of primitive descriptions. Geometry is in object space.

@@ -1,11 +1,16 @@
-//! The render camera: world to camera space, and camera space to raster space.
+//! The render camera: world to camera space at each motion key, camera space to raster space,
+//! the shutter and the lens.
+//!
+//! A ground type: primitives, dicing, shading, ray tracing and hiding all read it, and it
+//! depends on nothing of theirs.
 //!
 //! Camera space here is right-handed with +x right, +y down and +z forward, so depth is +z and
 //! raster y grows downwards like the image. (The scene description's camera looks down −Z with
 //! +Y up, as glTF and USD do; the two differ by a half turn about x.)
 
 use glam::{Mat4, Vec2, Vec3};
-use reyes_importers::scene as desc;
+use reyes_scene as desc;
+use reyes_scene::TimeSample;
 
 use crate::math::{Bound3, Rect};
 
@@ -24,12 +29,30 @@ pub enum Projection {
     },
 }
 
+/// A thin lens: what makes depth of field. Points at `focus_distance` are sharp; others spread
+/// over a disc whose raster radius is [`Camera::coc_radius_px`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lens {
+    /// Radius of the aperture in metres (focal length / (2 · f-stop)).
+    pub aperture_radius: f32,
+    /// Depth in focus, in metres along the view axis.
+    pub focus_distance: f32,
+}
+
+/// Film height in millimetres that turns a vertical field of view into a focal length when the
+/// description gives none (a 35 mm still frame's 24 mm, as the reference cases assume).
+pub const DEFAULT_FILM_HEIGHT_MM: f32 = 24.0;
+
 /// A camera ready to project points to raster space.
 #[derive(Debug, Clone)]
 pub struct Camera {
-    /// World to camera space at shutter open.
+    /// World to camera space at every time sample of the description (at least one), times
+    /// ascending. Geometry is moved to camera space with the first (see [`Camera::world_to_camera`]).
+    pub keys: Vec<TimeSample<Mat4>>,
+    /// World to camera space at the first key (shutter open), where geometry and lights are
+    /// placed and shading happens.
     pub world_to_camera: Mat4,
-    /// Camera to world space at shutter open (for world-space AOVs).
+    /// Camera to world space at the first key (for world-space AOVs).
     pub camera_to_world: Mat4,
     /// The projection.
     pub projection: Projection,
@@ -39,8 +62,11 @@ pub struct Camera {
     pub near: f32,
     /// Far clipping depth (yon): nothing farther is seen.
     pub far: f32,
-    /// Shutter open and close times.
+    /// Shutter open and close times in seconds.
     pub shutter: [f32; 2],
+    /// The lens, when the description asks for depth of field (an f-stop and a focus
+    /// distance, perspective cameras only); `None` is a pinhole.
+    pub lens: Option<Lens>,
 }
 
 /// glTF/USD camera axes (x right, y up, looking down −z) to ours (x right, y down, +z forward).
@@ -52,9 +78,16 @@ const GLTF_TO_CAMERA: Mat4 = Mat4::from_cols_array(&[
 ]);
 
 impl Camera {
-    /// Builds the camera for an image of `resolution` from its description (shutter-open
-    /// transform).
+    /// Builds the camera for an image of `resolution` from its description.
     pub fn new(cam: &desc::Camera, resolution: [u32; 2]) -> Camera {
+        let keys: Vec<TimeSample<Mat4>> = cam
+            .camera_to_world
+            .iter()
+            .map(|s| TimeSample {
+                time: s.time,
+                value: (s.value * GLTF_TO_CAMERA).inverse(),
+            })
+            .collect();
         let camera_to_world = cam.camera_to_world[0].value * GLTF_TO_CAMERA;
         let height = resolution[1] as f32;
         let projection = match cam.projection {
@@ -66,6 +99,7 @@ impl Camera {
             },
         };
         Camera {
+            keys,
             world_to_camera: camera_to_world.inverse(),
             camera_to_world,
             projection,
@@ -73,6 +107,7 @@ impl Camera {
             near: cam.near,
             far: cam.far,
             shutter: cam.shutter,
+            lens: lens(cam),
         }
     }
 
@@ -89,6 +124,20 @@ impl Camera {
             shutter: [0.0, 0.0],
         };
         Camera::new(&d, [width, height])
+    }
+
+    /// Raster radius, in pixels, of the disc a point at camera depth `depth` spreads over
+    /// through the lens (0 for a pinhole): the thin lens moves the point's image by
+    /// `focal_px · aperture · (1/focus − 1/depth)` across the aperture. What a grid's bound is
+    /// grown by so the hider finds every sample the point may reach.
+    pub fn coc_radius_px(&self, depth: f32) -> f32 {
+        match (self.lens, self.projection) {
+            (Some(lens), Projection::Perspective { focal_px }) => {
+                let depth = depth.max(self.near.max(self.eye_epsilon()));
+                focal_px * lens.aperture_radius * (1.0 / lens.focus_distance - 1.0 / depth).abs()
+            }
+            _ => 0.0,
+        }
     }
 
     /// Whether rays are parallel (the eye looks along +z everywhere).
@@ -196,6 +245,23 @@ impl Camera {
     }
 }
 
+/// The thin lens a description asks for: an f-stop and a focus distance on a perspective
+/// camera, the focal length given or made from the field of view on a
+/// [`DEFAULT_FILM_HEIGHT_MM`] film.
+fn lens(cam: &desc::Camera) -> Option<Lens> {
+    let desc::Projection::Perspective { yfov_deg } = cam.projection else {
+        return None;
+    };
+    let (fstop, focus_distance) = (cam.fstop?, cam.focus_distance?);
+    let focal_mm = cam
+        .focal_length_mm
+        .unwrap_or_else(|| 0.5 * DEFAULT_FILM_HEIGHT_MM / (0.5 * yfov_deg.to_radians()).tan());
+    (fstop > 0.0 && focus_distance > 0.0).then(|| Lens {
+        aperture_radius: 0.5 * focal_mm * 1e-3 / fstop,
+        focus_distance,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,6 +324,36 @@ mod tests {
             &bx(Vec3::new(-9.0, 3.0, 0.5), Vec3::new(9.0, 4.0, 2.0)),
             &region
         ));
+    }
+
+    #[test]
+    fn the_lens_spreads_points_off_the_focus_plane_by_the_thin_lens_formula() {
+        let d = desc::Camera {
+            projection: desc::Projection::Perspective { yfov_deg: 40.0 },
+            near: 0.1,
+            far: 100.0,
+            camera_to_world: desc::static_samples(Mat4::IDENTITY),
+            fstop: Some(2.0),
+            focus_distance: Some(4.0),
+            focal_length_mm: Some(50.0),
+            shutter: [0.0, 0.0],
+        };
+        let cam = Camera::new(&d, [640, 480]);
+        let lens = cam.lens.expect("f-stop and focus distance make a lens");
+        assert!((lens.aperture_radius - 0.0125).abs() < 1e-7);
+        assert_eq!(cam.coc_radius_px(4.0), 0.0);
+        let Projection::Perspective { focal_px } = cam.projection else {
+            unreachable!()
+        };
+        let want = focal_px * 0.0125 * (1.0 / 4.0 - 1.0 / 8.0);
+        assert!((cam.coc_radius_px(8.0) - want).abs() < 1e-4);
+        // Without an f-stop the camera is a pinhole.
+        let pinhole = Camera::new(&desc::Camera { fstop: None, ..d }, [640, 480]);
+        assert!(pinhole.lens.is_none());
+        assert_eq!(pinhole.coc_radius_px(8.0), 0.0);
+        // Every key of the description is kept.
+        assert_eq!(cam.keys.len(), 1);
+        assert_eq!(cam.keys[0].value, cam.world_to_camera);
     }
 
     #[test]
