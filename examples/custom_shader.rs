@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use reyes::buckets::Aovs;
-use reyes::dicing::Grid;
+use reyes::grid::Grid;
 use reyes::render::{render_scene, write_outputs};
 use reyes::scene::Scene;
 use reyes::shading::{ShadingContext, SurfaceOutput, SurfaceShader};

@@ -23,6 +23,7 @@ pub mod buckets;
 pub mod camera;
 pub mod dicing;
 pub mod film;
+pub mod grid;
 pub mod hiding;
 pub mod math;
 pub mod primitives;

@@ -1,6 +1,9 @@
 //! The whole pipeline behind one call: scene description in, frame and statistics out.
 
+use std::sync::Arc;
 use std::time::Instant;
+
+use glam::Vec3;
 
 use reyes_scene::limits::{check_options, OptionError};
 use reyes_scene::{Output, SceneDescription};
@@ -8,7 +11,10 @@ use reyes_scene::{Output, SceneDescription};
 use crate::buckets::{render_buckets, Aovs};
 use crate::film::output::{write, ExrChannels, OutputError};
 use crate::film::Frame;
+use crate::grid::Grid;
+use crate::raytrace::{Occluders, Surfaces};
 use crate::scene::{Scene, SceneError};
+use crate::shading::{displace, Light, Visibility};
 use crate::stats::{peak_rss_bytes, Stats};
 
 /// A render that could not be done.
@@ -79,14 +85,20 @@ pub fn render_scene(
     let total = (o.resolution[0].div_ceil(size) * o.resolution[1].div_ceil(size)) as u64;
     let done = std::sync::atomic::AtomicU64::new(0);
     progress(0, total);
+    let (lights, occluders) = shadowed_lights(scene);
     let t = Instant::now();
     let (frame, mut stats) = pool.install(|| {
-        render_buckets(scene, aovs, &|| {
+        render_buckets(scene, &lights, aovs, &|| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(n, total);
         })
     });
     stats.render_time = t.elapsed();
+    if let Some(o) = occluders {
+        stats.bvh_triangles = o.triangles() as u64;
+        stats.bvh_bytes = o.bytes();
+        stats.bvh_build_time = o.build_time;
+    }
     stats.subdivision_patches = scene.subdivision.patches;
     stats.patch_table_time = scene.subdivision.patch_table_time;
     stats.warnings.clone_from(&scene.warnings);
@@ -95,6 +107,38 @@ pub fn render_scene(
     stats.covered_pixels = frame.rgba.iter().map(|p| p[3] as f64).sum();
     stats.peak_rss_bytes = peak_rss_bytes();
     Ok((frame, stats))
+}
+
+/// The scene's lights, those with shadows sharing one BVH of the scene built here (once per
+/// frame, before any bucket runs; displaced as the objects' displacement shaders say), and the
+/// BVH for its figures (`None` when no light casts shadows).
+fn shadowed_lights(scene: &Scene) -> (Vec<Light>, Option<Arc<Occluders>>) {
+    if !scene.lights.iter().any(Light::casts_shadows) {
+        return (scene.lights.clone(), None);
+    }
+    let displace_grid = |grid: &mut Grid| {
+        if let Some(d) = &scene.objects[grid.object as usize].displacement {
+            displace(grid, d.as_ref());
+        }
+    };
+    let surfaces = Surfaces {
+        primitives: &scene.primitives,
+        transmission: scene
+            .objects
+            .iter()
+            .map(|o| Vec3::ONE - o.opacity)
+            .collect(),
+        camera: &scene.camera,
+        displace: &displace_grid,
+    };
+    let occluders = Arc::new(Occluders::build(&surfaces));
+    let visibility: Arc<dyn Visibility> = occluders.clone();
+    let lights = scene
+        .lights
+        .iter()
+        .map(|l| l.clone().with_visibility(&visibility))
+        .collect();
+    (lights, Some(occluders))
 }
 
 /// Writes `frame` to every output. EXR files get `Z` and `N.X/N.Y/N.Z` when the output asks.

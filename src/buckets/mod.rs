@@ -24,7 +24,6 @@ use crate::film::{Filter, FilterTaps, Frame};
 use crate::hiding::pattern::SamplePattern;
 use crate::hiding::ShadedGrid;
 use crate::primitives::Primitive;
-use crate::raytrace::Occluders;
 use crate::scene::Scene;
 use crate::shading::Light;
 use crate::stats::Stats;
@@ -105,7 +104,7 @@ impl Queue {
 struct Shared<'a> {
     scene: &'a Scene,
     /// The scene's lights, shadowed by this frame's occluders.
-    lights: Vec<Light>,
+    lights: &'a [Light],
     layout: BucketLayout,
     dice: DiceSettings,
     pattern: SamplePattern,
@@ -128,9 +127,15 @@ impl Shared<'_> {
     }
 }
 
-/// Renders `scene` bucket by bucket on the current rayon pool, calling `progress` after each
-/// bucket. Returns the frame and the statistics of the bucket phase.
-pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -> (Frame, Stats) {
+/// Renders `scene` lit by `lights` (the scene's, with this frame's shadows) bucket by bucket on
+/// the current rayon pool, calling `progress` after each bucket. Returns the frame and the
+/// statistics of the bucket phase.
+pub fn render_buckets(
+    scene: &Scene,
+    lights: &[Light],
+    aovs: Aovs,
+    progress: &(dyn Fn() + Sync),
+) -> (Frame, Stats) {
     let o = &scene.options;
     let filter = Filter::new(&o.pixel_filter);
     let layout = BucketLayout::new(
@@ -145,7 +150,6 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
         primitives: scene.primitives.len() as u64,
         ..Stats::default()
     };
-    let lights = shadowed_lights(scene, &mut stats);
     let shared = Shared {
         scene,
         lights,
@@ -198,23 +202,6 @@ pub fn render_buckets(scene: &Scene, aovs: Aovs, progress: &(dyn Fn() + Sync)) -
     stats.peak_grid_bytes = shared.memory.peak_grid_bytes.load(Ordering::Relaxed);
     stats.peak_queued_primitives = shared.memory.peak_queued.load(Ordering::Relaxed);
     (frame.into_inner().expect("frame lock"), stats)
-}
-
-/// The scene's lights, those with shadows sharing one BVH of the scene built here (once per
-/// frame, before any bucket runs), with its figures in `stats`.
-fn shadowed_lights(scene: &Scene, stats: &mut Stats) -> Vec<Light> {
-    if !scene.lights.iter().any(Light::casts_shadows) {
-        return scene.lights.clone();
-    }
-    let occluders = Arc::new(Occluders::build(scene));
-    stats.bvh_triangles = occluders.triangles() as u64;
-    stats.bvh_bytes = occluders.bytes();
-    stats.bvh_build_time = occluders.build_time;
-    scene
-        .lights
-        .iter()
-        .map(|l| l.clone().with_occluders(&occluders))
-        .collect()
 }
 
 /// Runs bucket `b`, then starts the buckets right of and below it once all they wait on is done.

@@ -7,8 +7,9 @@ use glam::Vec3;
 use reyes_scene::ShadingInterpolation;
 
 use super::Shared;
-use crate::dicing::{decide, Decision, Grid};
+use crate::dicing::{decide, Decision};
 use crate::film::{resolve, Frame};
+use crate::grid::Grid;
 use crate::hiding::{Interpolation, SampleBuffer, ShadedGrid};
 use crate::math::Rect;
 use crate::primitives::Primitive;

@@ -2,10 +2,11 @@
 
 use glam::Vec3;
 
+use super::assemble::{assemble, DicedSurface};
 use super::edge::{split_sides, EdgeCurve, EdgeRef};
 use super::{Attributes, SplitDirection};
 use crate::camera::Camera;
-use crate::dicing::{DicedSurface, Grid};
+use crate::grid::Grid;
 
 /// A bicubic Bezier patch: 16 control points per motion key, row-major with u fastest
 /// (index `4·j + i` is column i along u, row j along v).
@@ -205,7 +206,7 @@ impl BicubicPatch {
                 (a, b)
             },
         };
-        Grid::assemble(nu, nv, &self.attr, &self.edges, surface)
+        assemble(nu, nv, &self.attr, &self.edges, surface)
     }
 }
 

@@ -2,10 +2,11 @@
 
 use glam::Vec3;
 
+use super::assemble::{assemble, DicedSurface};
 use super::edge::{split_sides, EdgeCurve, EdgeRef};
 use super::{Attributes, SplitDirection};
 use crate::camera::Camera;
-use crate::dicing::{DicedSurface, Grid};
+use crate::grid::Grid;
 
 /// A bilinear patch with corners (u,v) = (0,0), (1,0), (0,1), (1,1) per motion key. A triangle
 /// is one with its last two corners equal.
@@ -168,7 +169,7 @@ impl BilinearPatch {
             dpdv,
             derivatives_at: |u, v| self.derivatives(u, v),
         };
-        let mut grid = Grid::assemble(nu, nv, &self.attr, &self.edges, surface);
+        let mut grid = assemble(nu, nv, &self.attr, &self.edges, surface);
         if let Some(n) = &self.normals {
             for j in 0..=nv {
                 for i in 0..=nu {

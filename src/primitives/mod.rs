@@ -10,6 +10,7 @@
 //!
 //! Geometry is held in camera space (x right, y down, z forward), one control net per motion key.
 
+pub mod assemble;
 pub mod basis;
 pub mod bicubic;
 pub mod bilinear;
@@ -18,7 +19,7 @@ pub mod edge;
 use glam::{Vec2, Vec3};
 
 use crate::camera::Camera;
-use crate::dicing::Grid;
+use crate::grid::Grid;
 use crate::math::Bound3;
 
 pub use bicubic::BicubicPatch;

@@ -1,11 +1,12 @@
 //! Ray tracing for shadows: the scene as triangles in a BVH, and visibility queries on it.
 //!
-//! Interface: [`Occluders::build`] tessellates every primitive of a [`Scene`] once per frame
-//! (before the buckets run) and builds the hierarchy; buckets share it read-only.
-//! [`Occluders::transmission`] says how much light gets through along a segment, the product
-//! of `1 − opacity` over the surfaces it crosses, and [`Occluders::shadow_origin`] moves a
-//! shading point off its surface by the bias that avoids both self-shadowing ("acne") and light
-//! leaking past contact points. [`take_shadow_rays`] hands the calling thread's ray count to the
+//! Interface: [`Occluders::build`] tessellates the frame's [`Surfaces`] once per frame (before
+//! the buckets run) and builds the hierarchy; buckets share it read-only. It answers shading's
+//! [`Visibility`] queries: `transmission` says how much light gets through along a segment, the
+//! product of `1 − opacity` over the surfaces it crosses, and `shadow_origin` moves a shading
+//! point off its surface by the bias that avoids both self-shadowing ("acne") and light leaking
+//! past contact points. Displacement comes in as a function from the caller, so the tracer does
+//! not call shading. [`take_shadow_rays`] hands the calling thread's ray count to the
 //! statistics.
 
 mod bvh;
@@ -18,7 +19,9 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 
 use crate::camera::Camera;
-use crate::scene::Scene;
+use crate::grid::Grid;
+use crate::primitives::Primitive;
+use crate::shading::Visibility;
 
 pub use bvh::Bvh;
 pub use tessellate::{footprint, TOLERANCE_PX};
@@ -42,6 +45,18 @@ const BIAS_MARGIN_PX: f32 = 0.25;
 /// every shadow off its surface).
 const MAX_BIAS_PX: f32 = 4.0;
 
+/// What the shadow rays' scene is made from.
+pub struct Surfaces<'a> {
+    /// The frame's top-level primitives, in camera space.
+    pub primitives: &'a [Primitive],
+    /// Per object, the fraction of light its surfaces let through (1 − opacity, per channel).
+    pub transmission: Vec<Vec3>,
+    /// The camera, whose pixel size at each depth sets the tessellation tolerance.
+    pub camera: &'a Camera,
+    /// Moves a diced grid as its object's displacement does the camera's grids.
+    pub displace: &'a (dyn Fn(&mut Grid) + Sync),
+}
+
 /// The scene's surfaces as seen by shadow rays.
 #[derive(Debug)]
 pub struct Occluders {
@@ -58,21 +73,21 @@ pub struct Occluders {
 }
 
 impl Occluders {
-    /// Tessellates `scene` and builds the hierarchy over its triangles.
-    pub fn build(scene: &Scene) -> Occluders {
+    /// Tessellates `surfaces` and builds the hierarchy over their triangles.
+    pub fn build(surfaces: &Surfaces) -> Occluders {
         let t = Instant::now();
-        let (triangles, tags, error_px) = tessellate::triangles(scene);
-        let transmission: Vec<Vec3> = scene
-            .objects
+        let (triangles, tags, error_px) = tessellate::triangles(surfaces);
+        let transmission: Vec<Vec3> = surfaces
+            .transmission
             .iter()
-            .map(|o| (Vec3::ONE - o.opacity).clamp(Vec3::ZERO, Vec3::ONE))
+            .map(|t| t.clamp(Vec3::ZERO, Vec3::ONE))
             .collect();
         Occluders {
             bvh: Bvh::build(triangles, tags),
             any_transparent: transmission.iter().any(|t| t.max_element() > OPAQUE),
             transmission,
             bias_px: (error_px.max(TOLERANCE_PX) + BIAS_MARGIN_PX).min(MAX_BIAS_PX),
-            camera: scene.camera.clone(),
+            camera: surfaces.camera.clone(),
             build_time: t.elapsed(),
         }
     }
@@ -86,12 +101,14 @@ impl Occluders {
     pub fn bytes(&self) -> usize {
         self.bvh.bytes()
     }
+}
 
+impl Visibility for Occluders {
     /// Where a shadow ray from shading point `p` with unit normal `n` (on the side the light
     /// is) starts: off the surface by the tessellation error plus a margin, scaled to `p`'s
     /// depth, so the ray clears the triangles of its own surface without skipping a nearby one.
     #[inline]
-    pub fn shadow_origin(&self, p: Vec3, n: Vec3) -> Vec3 {
+    fn shadow_origin(&self, p: Vec3, n: Vec3) -> Vec3 {
         let bias =
             self.bias_px * footprint(&self.camera, p.length()) + 1e-5 * p.abs().max_element();
         p + n * bias
@@ -99,7 +116,7 @@ impl Occluders {
 
     /// Fraction of light (per channel) that gets from `origin` to `origin + dir · t_max`: 0
     /// behind an opaque surface, the product of `1 − opacity` over the surfaces crossed.
-    pub fn transmission(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Vec3 {
+    fn transmission(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Vec3 {
         SHADOW_RAYS.with(|c| c.set(c.get() + 1));
         let ray = Ray::new(origin, dir);
         let mut through = Vec3::ONE;

@@ -1,6 +1,6 @@
 //! The scene's primitives as triangles for shadow rays: every top-level primitive diced at a
 //! coarse rate (the same `dice` as the camera view, so triangles follow the rendered surface)
-//! and displaced like the camera's grids.
+//! and displaced like the camera's grids (by the caller's displacement function).
 //!
 //! The rate comes from a chord-error bound on the control net: a Bezier curve of degree d and
 //! its n-segment polyline differ by at most d(d−1)/8 · max‖Δ²P‖ / n². Every primitive of an
@@ -9,10 +9,9 @@
 
 use glam::Vec3;
 
+use super::Surfaces;
 use crate::camera::{Camera, Projection};
 use crate::primitives::Primitive;
-use crate::scene::Scene;
-use crate::shading::displace;
 
 /// Largest distance, in pixels at the surface's depth, the triangles may stray from the
 /// surface. Half a pixel keeps hard shadow edges within a pixel of where the geometry puts them.
@@ -32,11 +31,11 @@ pub fn footprint(camera: &Camera, distance: f32) -> f32 {
 
 /// Triangles of the scene, each tagged with its object index, and the largest distance from
 /// the surface found among them, in pixels at the surface's depth.
-pub fn triangles(scene: &Scene) -> (Vec<[Vec3; 3]>, Vec<u32>, f32) {
-    let objects = scene.objects.len();
+pub fn triangles(scene: &Surfaces) -> (Vec<[Vec3; 3]>, Vec<u32>, f32) {
+    let objects = scene.transmission.len();
     let mut rate = vec![1usize; objects];
     let mut patches = vec![0usize; objects];
-    for p in &scene.primitives {
+    for p in scene.primitives {
         let o = p.attributes().object as usize;
         rate[o] = rate[o].max(needed_rate(p, scene, TOLERANCE_PX));
         patches[o] += 1;
@@ -53,14 +52,12 @@ pub fn triangles(scene: &Scene) -> (Vec<[Vec3; 3]>, Vec<u32>, f32) {
     let mut tris = Vec::new();
     let mut tags = Vec::new();
     let mut error_px = 0.0f32;
-    for p in &scene.primitives {
+    for p in scene.primitives {
         let o = p.attributes().object;
         let n = rate[o as usize];
-        error_px = error_px.max(chord_error(p, n) / footprint(&scene.camera, nearest(p)));
+        error_px = error_px.max(chord_error(p, n) / footprint(scene.camera, nearest(p)));
         let mut grid = p.dice(n, n);
-        if let Some(d) = &scene.objects[o as usize].displacement {
-            displace(&mut grid, d.as_ref());
-        }
+        (scene.displace)(&mut grid);
         let w = n + 1;
         for j in 0..n {
             for i in 0..n {
@@ -86,8 +83,8 @@ fn nearest(p: &Primitive) -> f32 {
 }
 
 /// Segments per side that keep `p` within `tolerance_px` pixels of its triangles.
-fn needed_rate(p: &Primitive, scene: &Scene, tolerance_px: f32) -> usize {
-    let tol = tolerance_px * footprint(&scene.camera, nearest(p));
+fn needed_rate(p: &Primitive, scene: &Surfaces, tolerance_px: f32) -> usize {
+    let tol = tolerance_px * footprint(scene.camera, nearest(p));
     let e1 = chord_error(p, 1);
     if e1.partial_cmp(&tol) != Some(std::cmp::Ordering::Greater) {
         return 1;

@@ -7,7 +7,7 @@
 use glam::Vec2;
 use reyes_scene::{Channel, DisplacementDesc};
 
-use crate::dicing::Grid;
+use crate::grid::Grid;
 use crate::texture::{footprints, SlotKind, Texture, TextureCache};
 
 /// A displacement shader: how far to move each vertex of a grid along its normal.

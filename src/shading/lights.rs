@@ -4,8 +4,8 @@
 //! Interface: [`Light::illuminate`] gives, for a shading point and its normal, the directions
 //! light arrives from and the irradiance each delivers (already shadowed): one sample for point,
 //! spot and distant lights, `light_samples` stratified samples for sphere, rect, disk and dome
-//! lights. Shadows are ray traced against the frame's [`Occluders`] when the light has them
-//! ([`Light::with_occluders`]), so materials never see how shadows are computed.
+//! lights. Shadows come from the frame's [`Visibility`] when the light has one
+//! ([`Light::with_visibility`]), so materials never see how shadows are computed.
 
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -15,7 +15,7 @@ use reyes_scene as desc;
 
 use super::area_lights::{sample_sphere, LightSample, Planar};
 use super::dome::{Dome, LatLong};
-use crate::raytrace::Occluders;
+use super::Visibility;
 
 /// Samples per shading vertex of area and dome lights when the options give none.
 pub const DEFAULT_LIGHT_SAMPLES: u32 = 16;
@@ -71,8 +71,8 @@ pub struct Light {
     emitter: Emitter,
     /// Samples per shading point (1 for lights without extent).
     samples: u32,
-    /// What casts shadows from it, when it has shadows.
-    occluders: Option<Arc<Occluders>>,
+    /// What answers its shadow queries, when it has shadows.
+    visibility: Option<Arc<dyn Visibility>>,
     /// Whether the description asks for shadows.
     shadows: bool,
     /// Decorrelates the sample patterns of different lights.
@@ -81,7 +81,7 @@ pub struct Light {
 
 impl Light {
     /// Moves a described light into camera space (reading a dome's image), with
-    /// [`DEFAULT_LIGHT_SAMPLES`] samples and no shadows until [`Light::with_occluders`].
+    /// [`DEFAULT_LIGHT_SAMPLES`] samples and no shadows until [`Light::with_visibility`].
     pub fn new(light: &desc::Light, world_to_camera: &Mat4) -> Result<Light, String> {
         let point = |p: Vec3| world_to_camera.transform_point3(p);
         let dir = |d: Vec3| world_to_camera.transform_vector3(d).normalize_or_zero();
@@ -202,7 +202,7 @@ impl Light {
         Ok(Light {
             emitter,
             samples: DEFAULT_LIGHT_SAMPLES,
-            occluders: None,
+            visibility: None,
             shadows,
             salt,
         })
@@ -214,10 +214,10 @@ impl Light {
         self
     }
 
-    /// The light shadowed by `occluders` (unless its description turns shadows off).
-    pub fn with_occluders(mut self, occluders: &Arc<Occluders>) -> Light {
+    /// The light shadowed as `visibility` says (unless its description turns shadows off).
+    pub fn with_visibility(mut self, visibility: &Arc<dyn Visibility>) -> Light {
         if self.shadows {
-            self.occluders = Some(occluders.clone());
+            self.visibility = Some(visibility.clone());
         }
         self
     }
@@ -257,7 +257,7 @@ impl Light {
                 return None;
             }
             let mut e = s.e * weight;
-            if let Some(occ) = &self.occluders {
+            if let Some(occ) = &self.visibility {
                 let origin = occ.shadow_origin(p, n);
                 // Stop short of the light's own surface.
                 let t_max = (s.distance - (origin - p).length()) * (1.0 - 1e-4);

@@ -22,7 +22,7 @@ use glam::{Vec2, Vec3};
 use reyes_scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
 use super::surface::{ShadingContext, SurfaceOutput, SurfaceShader};
-use crate::dicing::Grid;
+use crate::grid::Grid;
 use crate::texture::{footprints, Footprints, SlotKind, Texture, TextureCache};
 
 /// The texture maps of a material, bound to their images.

@@ -14,7 +14,7 @@
 use glam::Vec3;
 
 use super::Light;
-use crate::dicing::Grid;
+use crate::grid::Grid;
 
 /// What a surface shader sees besides the grid: the lights and the view.
 #[derive(Debug, Clone, Copy)]

@@ -1,0 +1,125 @@
+//! The grid: a primitive diced into `nu` × `nv` micropolygons, held as structure-of-arrays.
+//!
+//! Vertex (i, j) — i along u in `0..=nu`, j along v in `0..=nv` — is at index `j·(nu+1) + i` of
+//! every array. Primitives make grids ([`crate::primitives::Primitive::dice`]); displacement and
+//! shading are data-parallel loops over their arrays; the hider receives them projected. A
+//! ground type: it depends on no stage.
+
+use glam::{Vec2, Vec3};
+
+/// A diced grid with everything shading needs, per vertex.
+#[derive(Debug, Clone, Default)]
+pub struct Grid {
+    /// Micropolygons along u.
+    pub nu: usize,
+    /// Micropolygons along v.
+    pub nv: usize,
+    /// Scene object the grid belongs to.
+    pub object: u32,
+    /// Camera-space position at shutter open (where shading happens).
+    pub p: Vec<Vec3>,
+    /// Positions at the later motion keys (empty when the grid does not move).
+    pub motion_p: Vec<Vec<Vec3>>,
+    /// Shading normal (unit length; user normals when the primitive has them).
+    pub n: Vec<Vec3>,
+    /// Geometric normal (unit length), dPdu × dPdv.
+    pub ng: Vec<Vec3>,
+    /// Derivative of position along the surface's u parameter.
+    pub dpdu: Vec<Vec3>,
+    /// Derivative of position along the surface's v parameter.
+    pub dpdv: Vec<Vec3>,
+    /// Surface parameter u.
+    pub u: Vec<f32>,
+    /// Surface parameter v.
+    pub v: Vec<f32>,
+    /// Texture coordinate s.
+    pub s: Vec<f32>,
+    /// Texture coordinate t.
+    pub t: Vec<f32>,
+    /// The second texture coordinate set (glTF's `TEXCOORD_1`); empty when the primitive has
+    /// none.
+    pub st1: Vec<Vec2>,
+    /// Vertex colours (linear RGB); empty when the primitive has none.
+    pub color: Vec<Vec3>,
+    /// Step in u between neighbouring vertices (RenderMan's `du`).
+    pub du: f32,
+    /// Step in v between neighbouring vertices (RenderMan's `dv`).
+    pub dv: f32,
+    /// For each side (v = 0, u = 1, v = 1, u = 0), which of its vertices are vertices of the
+    /// shared edge polyline: `(first, stride)` (see `EdgeRef::polyline_vertices` in `primitives::edge`).
+    pub polylines: [Option<(usize, usize)>; 4],
+}
+
+impl Grid {
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        (self.nu + 1) * (self.nv + 1)
+    }
+
+    /// Whether the grid has no vertices (never true of a diced grid).
+    pub fn is_empty(&self) -> bool {
+        self.p.is_empty()
+    }
+
+    /// Micropolygon count.
+    pub fn micropolygons(&self) -> usize {
+        self.nu * self.nv
+    }
+
+    /// Puts every boundary vertex that lies between two vertices of its side's shared polyline
+    /// back on the straight line between them (at every motion key), after displacement has
+    /// moved each vertex on its own. The polyline vertices themselves are displaced alike by the
+    /// grids on both sides of the edge, so a grid diced more finely along an edge than its
+    /// neighbour keeps meeting it: no crack opens at a T-junction.
+    pub fn follow_boundary_polylines(&mut self) {
+        let (nu, nv) = (self.nu, self.nv);
+        let w = nu + 1;
+        let index = |side: usize, i: usize| match side {
+            0 => i,
+            1 => i * w + nu,
+            2 => nv * w + i,
+            _ => i * w,
+        };
+        for (side, spacing) in self.polylines.into_iter().enumerate() {
+            let Some((first, stride)) = spacing else {
+                continue;
+            };
+            let n = if side % 2 == 0 { nu } else { nv };
+            let mut k0 = first;
+            while k0 + stride <= n {
+                let k1 = k0 + stride;
+                let (a, b) = (index(side, k0), index(side, k1));
+                for i in k0 + 1..k1 {
+                    let f = (i - k0) as f32 / stride as f32;
+                    let at = index(side, i);
+                    self.p[at] = self.p[a].lerp(self.p[b], f);
+                    for key in &mut self.motion_p {
+                        key[at] = key[a].lerp(key[b], f);
+                    }
+                }
+                k0 = k1;
+            }
+        }
+    }
+
+    /// Recomputes the geometric normals from the positions by differences across the grid
+    /// (after displacement has moved them), and makes them the shading normals too.
+    pub fn recompute_normals_from_positions(&mut self) {
+        let (nu, nv) = (self.nu, self.nv);
+        let w = nu + 1;
+        for j in 0..=nv {
+            for i in 0..=nu {
+                let (i0, i1) = (i.saturating_sub(1), (i + 1).min(nu));
+                let (j0, j1) = (j.saturating_sub(1), (j + 1).min(nv));
+                let du = self.p[j * w + i1] - self.p[j * w + i0];
+                let dv = self.p[j1 * w + i] - self.p[j0 * w + i];
+                let n = du.cross(dv).normalize_or_zero();
+                // Keep the orientation the surface had.
+                let idx = j * w + i;
+                let n = if n.dot(self.ng[idx]) < 0.0 { -n } else { n };
+                self.ng[idx] = n;
+            }
+        }
+        self.n.clone_from(&self.ng);
+    }
+}
