@@ -16,8 +16,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::Vec3;
-use reyes::buckets::Aovs;
 use reyes::grid::Grid;
+use reyes::hiding::Aovs;
 use reyes::render::{render_scene, write_outputs};
 use reyes::scene::Scene;
 use reyes::shading::{ShadingContext, SurfaceOutput, SurfaceShader};

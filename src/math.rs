@@ -79,6 +79,14 @@ impl Rect {
         max: Vec2::splat(f32::NEG_INFINITY),
     };
 
+    /// The rectangle grown by `amount` on every side (a bound widened by a blur radius).
+    pub fn expanded(self, amount: f32) -> Rect {
+        Rect {
+            min: self.min - Vec2::splat(amount),
+            max: self.max + Vec2::splat(amount),
+        }
+    }
+
     /// The rectangle grown to hold `p`.
     pub fn include(self, p: Vec2) -> Rect {
         Rect {

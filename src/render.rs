@@ -8,10 +8,11 @@ use glam::Vec3;
 use reyes_scene::limits::{check_options, OptionError};
 use reyes_scene::{Output, SceneDescription};
 
-use crate::buckets::{render_buckets, Aovs};
+use crate::buckets::render_buckets;
 use crate::film::output::{write, ExrChannels, OutputError};
-use crate::film::Frame;
+use crate::film::Image;
 use crate::grid::Grid;
+use crate::hiding::Aovs;
 use crate::raytrace::{Occluders, Surfaces};
 use crate::scene::{Scene, SceneError};
 use crate::shading::{displace, Light, Visibility};
@@ -53,7 +54,7 @@ pub fn render(
     aovs: Aovs,
     threads: Option<usize>,
     progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<(Frame, Stats), RenderError> {
+) -> Result<(Image, Stats), RenderError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         builder = builder.num_threads(n.max(1));
@@ -78,7 +79,7 @@ pub fn render_scene(
     aovs: Aovs,
     pool: &rayon::ThreadPool,
     progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<(Frame, Stats), RenderError> {
+) -> Result<(Image, Stats), RenderError> {
     let o = &scene.options;
     check_options(o)?;
     let size = o.bucket_size.max(1);
@@ -143,7 +144,7 @@ fn shadowed_lights(scene: &Scene) -> (Vec<Light>, Option<Arc<Occluders>>) {
 
 /// Writes `frame` to every output. EXR files get `Z` and `N.X/N.Y/N.Z` when the output asks.
 pub fn write_outputs(
-    frame: &Frame,
+    frame: &Image,
     outputs: &[Output],
     background: [f32; 3],
 ) -> Result<(), RenderError> {

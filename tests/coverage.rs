@@ -10,7 +10,7 @@ mod common;
 
 use common::{camera_at_origin, constant, object, options, render};
 use glam::{Mat4, Vec3};
-use reyes::film::Frame;
+use reyes::film::Image;
 use reyes_scene::{Basis, Primitive, Projection, SceneDescription};
 
 const WIDTH: u32 = 200;
@@ -97,7 +97,7 @@ fn scene(shape: Shape, view: View) -> SceneDescription {
 }
 
 /// Checks one render of the rectangle: total coverage, and per pixel full or empty coverage.
-fn check_coverage(frame: &Frame, label: &str) {
+fn check_coverage(frame: &Image, label: &str) {
     let [x0, y0, w, h] = RECT;
     let (x1, y1) = (x0 + w, y0 + h);
     let area = (w * h) as f64;
@@ -135,7 +135,7 @@ fn check_coverage(frame: &Frame, label: &str) {
 }
 
 /// Whether every fully covered pixel has exactly the constant material's colour.
-fn check_color(frame: &Frame, label: &str) -> Result<(), String> {
+fn check_color(frame: &Image, label: &str) -> Result<(), String> {
     let mut covered = 0usize;
     let mut wrong = Vec::new();
     for (k, p) in frame.rgba.iter().enumerate() {

@@ -22,7 +22,7 @@ use std::path::PathBuf;
 
 use common::{look_at, object, options, render, white_scene};
 use glam::{Mat4, Quat, Vec3};
-use reyes::film::Frame;
+use reyes::film::Image;
 use reyes_importers::defaults::z_up_to_y_up;
 use reyes_scene::{Basis, Primitive, Projection, SceneDescription};
 
@@ -31,7 +31,7 @@ const HEIGHT: u32 = 240;
 const RATES: [f32; 3] = [1.0, 4.0, 0.25];
 
 /// Pixels inside the hole-filled silhouette, eroded by `erode` pixels.
-fn interior(frame: &Frame, erode: usize) -> Vec<bool> {
+fn interior(frame: &Image, erode: usize) -> Vec<bool> {
     let (w, h) = (frame.width, frame.height);
     let empty = |k: usize| frame.rgba[k][3] == 0.0;
     let mut outside = vec![false; w * h];
@@ -84,7 +84,7 @@ fn interior(frame: &Frame, erode: usize) -> Vec<bool> {
 }
 
 /// Writes the frame's alpha with the crack pixels in red, for a failing test's evidence.
-fn save_evidence(frame: &Frame, cracks: &[(usize, usize, f32)], name: &str) -> PathBuf {
+fn save_evidence(frame: &Image, cracks: &[(usize, usize, f32)], name: &str) -> PathBuf {
     let mut img = image::RgbImage::new(frame.width as u32, frame.height as u32);
     for (k, p) in frame.rgba.iter().enumerate() {
         let v = (p[3].clamp(0.0, 1.0) * 255.0) as u8;
@@ -108,7 +108,7 @@ struct Report {
     covered: usize,
     checked: usize,
     cracks: Vec<(usize, usize, f32)>,
-    frame: Frame,
+    frame: Image,
 }
 
 /// Renders `desc` and finds the pixels inside the eroded silhouette that some sample misses.

@@ -5,7 +5,7 @@
 mod common;
 
 use common::render;
-use reyes::film::Frame;
+use reyes::film::Image;
 use reyes_scene::{FilterKind, PixelFilter, SceneDescription};
 
 fn teapot(filter: FilterKind, width: f32) -> SceneDescription {
@@ -18,7 +18,7 @@ fn teapot(filter: FilterKind, width: f32) -> SceneDescription {
     desc
 }
 
-fn render_with(desc: &SceneDescription, bucket_size: u32, threads: usize) -> Frame {
+fn render_with(desc: &SceneDescription, bucket_size: u32, threads: usize) -> Image {
     let mut desc = desc.clone();
     desc.options.bucket_size = bucket_size;
     render(&desc, threads).0
@@ -28,7 +28,7 @@ fn render_with(desc: &SceneDescription, bucket_size: u32, threads: usize) -> Fra
 type Difference = (usize, usize, [f32; 4], [f32; 4]);
 
 /// Pixels whose colour, alpha or depth differ in any bit, with the first few of them.
-fn differences(a: &Frame, b: &Frame) -> (usize, Vec<Difference>) {
+fn differences(a: &Image, b: &Image) -> (usize, Vec<Difference>) {
     assert_eq!((a.width, a.height), (b.width, b.height));
     let mut n = 0;
     let mut first = Vec::new();

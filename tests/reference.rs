@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use comparison::report::{self, Entry, Outcome};
 use comparison::{compare, misses, Comparison, Image};
-use reyes::buckets::Aovs;
+use reyes::hiding::Aovs;
 use reyes_importers::case::{case_scene, read_case, Case};
 use reyes_scene::{Light, SceneDescription};
 

@@ -28,7 +28,7 @@ fn every_bundled_scene_renders() {
         desc.options.resolution = [160, 120];
         let (frame, stats) = match reyes::render::render(
             &desc,
-            reyes::buckets::Aovs { normal: true },
+            reyes::hiding::Aovs { normal: true },
             Some(2),
             &|_, _| {},
         ) {

@@ -9,7 +9,7 @@ use std::f32::consts::PI;
 
 use common::*;
 use glam::{Mat4, Vec3};
-use reyes::film::Frame;
+use reyes::film::Image;
 use reyes_scene::{
     static_samples, Camera, Light, Material, MaterialModel, Primitive, Projection, SceneDescription,
 };
@@ -108,7 +108,7 @@ fn column_x(i: usize) -> f32 {
 }
 
 /// Red of the middle row, pixel column `i`, as a fraction of the unshadowed ground there.
-fn lit_fraction(frame: &Frame, i: usize) -> f32 {
+fn lit_fraction(frame: &Image, i: usize) -> f32 {
     let row = frame.height / 2;
     frame.rgba[row * frame.width + i][0] / lit_ground(column_x(i))
 }
@@ -326,7 +326,7 @@ fn dome_texture_is_mapped_lat_long_with_up_at_the_top_and_turns_with_its_transfo
     })
     .unwrap();
     let mean_red =
-        |frame: &Frame| frame.rgba.iter().map(|p| p[0]).sum::<f32>() / frame.rgba.len() as f32;
+        |frame: &Image| frame.rgba.iter().map(|p| p[0]).sum::<f32>() / frame.rgba.len() as f32;
     let (up, _) = render(&dome_over_ground(&path, Mat4::IDENTITY), 2);
     let sky = mean_red(&up);
     assert!((sky - 2.0).abs() < 0.04, "ground under a white sky: {sky}");
@@ -340,7 +340,7 @@ fn a_missing_dome_texture_is_an_error_naming_it() {
     let desc = dome_over_ground(std::path::Path::new("/nonexistent/sky.exr"), Mat4::IDENTITY);
     let e = reyes::render::render(
         &desc,
-        reyes::buckets::Aovs { normal: false },
+        reyes::hiding::Aovs { normal: false },
         Some(1),
         &|_, _| {},
     )

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use common::{camera_at_origin, look_at, options, render, root};
 use glam::{Mat4, Vec2, Vec3};
-use reyes::film::Frame;
+use reyes::film::Image;
 use reyes::texture::srgb_to_linear;
 use reyes_scene::{
     static_samples, AlphaMode, ImageSource, Material, MaterialModel, Object, Primitive, Projection,
@@ -46,7 +46,7 @@ fn write_png(path: &Path, width: u32, height: u32, texel: impl Fn(u32, u32) -> [
     img.save(path).unwrap();
 }
 
-fn pixel(frame: &Frame, x: usize, y: usize) -> [f32; 4] {
+fn pixel(frame: &Image, x: usize, y: usize) -> [f32; 4] {
     frame.rgba[y * frame.width + x]
 }
 

@@ -3,7 +3,7 @@
 
 mod common;
 
-use reyes::film::Frame;
+use reyes::film::Image;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -11,7 +11,7 @@ fn test_scene(name: &str) -> PathBuf {
     common::root().join("tests/usd").join(name)
 }
 
-fn render_at(path: &Path, width: u32, height: u32) -> Frame {
+fn render_at(path: &Path, width: u32, height: u32) -> Image {
     let mut desc = common::load(path);
     desc.options.resolution = [width, height];
     desc.options.pixel_samples = [4, 4];
@@ -20,7 +20,7 @@ fn render_at(path: &Path, width: u32, height: u32) -> Frame {
 
 /// The pixel box (inclusive) where the red card covers most of the pixel: red well above
 /// green.
-fn card_box(frame: &Frame) -> Option<[usize; 4]> {
+fn card_box(frame: &Image) -> Option<[usize; 4]> {
     let mut bound: Option<[usize; 4]> = None;
     for y in 0..frame.height {
         for x in 0..frame.width {
@@ -67,7 +67,7 @@ fn a_z_up_centimetre_stage_renders_as_its_y_up_metre_twin() {
 }
 
 /// Height in pixels of the covered rows between columns `x0` and `x1`.
-fn covered_height(frame: &Frame, x0: usize, x1: usize) -> usize {
+fn covered_height(frame: &Image, x0: usize, x1: usize) -> usize {
     (0..frame.height)
         .filter(|&y| (x0..x1).any(|x| frame.rgba[y * frame.width + x][3] > 0.5))
         .count()

@@ -1,6 +1,6 @@
 //! Buckets: primitives sorted into screen buckets, rendered in parallel.
 //!
-//! Interface: [`render_buckets`] renders a [`Scene`] into a [`Frame`].
+//! Interface: [`render_buckets`] renders a [`Scene`] into a [`Image`].
 //!
 //! Every primitive waits in the queue of the first bucket (in row order) whose samples its
 //! raster bound may cover. That bucket splits it; halves that start in the same bucket are
@@ -20,31 +20,13 @@ use std::sync::{Arc, Mutex};
 pub use layout::{BucketLayout, PixelRect};
 
 use crate::dicing::DiceSettings;
-use crate::film::{Filter, FilterTaps, Frame};
+use crate::film::{Filter, FilterTaps, Image};
 use crate::hiding::pattern::SamplePattern;
-use crate::hiding::ShadedGrid;
+use crate::hiding::{Aovs, ShadedGrid};
 use crate::primitives::Primitive;
 use crate::scene::Scene;
 use crate::shading::Light;
 use crate::stats::Stats;
-
-/// Which extra channels the render produces per pixel.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Aovs {
-    /// World-space shading normal (3 values), facing the camera.
-    pub normal: bool,
-}
-
-impl Aovs {
-    /// Values per vertex, sample and pixel.
-    pub fn stride(&self) -> usize {
-        if self.normal {
-            3
-        } else {
-            0
-        }
-    }
-}
 
 /// Live-memory accounting shared by the buckets.
 #[derive(Debug, Default)]
@@ -135,7 +117,7 @@ pub fn render_buckets(
     lights: &[Light],
     aovs: Aovs,
     progress: &(dyn Fn() + Sync),
-) -> (Frame, Stats) {
+) -> (Image, Stats) {
     let o = &scene.options;
     let filter = Filter::new(&o.pixel_filter);
     let layout = BucketLayout::new(
@@ -155,7 +137,7 @@ pub fn render_buckets(
         lights,
         layout,
         dice: DiceSettings {
-            shading_rate: o.shading_rate,
+            rate: scene.dice_rate,
             max_grid_size: o.max_grid_size,
             eye_split_limit: o.eye_split_limit,
             sample_region: layout.sample_region(),
@@ -172,7 +154,7 @@ pub fn render_buckets(
             None => stats.culled += 1,
         }
     }
-    let frame = Mutex::new(Frame::new(
+    let frame = Mutex::new(Image::new(
         o.resolution[0] as usize,
         o.resolution[1] as usize,
         aovs.stride(),

@@ -8,10 +8,9 @@ use reyes_scene::ShadingInterpolation;
 
 use super::Shared;
 use crate::dicing::{decide, Decision};
-use crate::film::{resolve, Frame};
+use crate::film::{resolve, Image};
 use crate::grid::Grid;
-use crate::hiding::{Interpolation, SampleBuffer, ShadedGrid};
-use crate::math::Rect;
+use crate::hiding::{project, Interpolation, SampleBuffer, ShadedGrid};
 use crate::primitives::Primitive;
 use crate::raytrace::take_shadow_rays;
 use crate::shading::{displace, shade_grid, ShadingContext};
@@ -37,7 +36,7 @@ pub(super) fn first_bucket(
 }
 
 /// Renders bucket (`bx`, `by`): returns its pixels and what it did.
-pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, Stats) {
+pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, Stats) {
     let scene = shared.scene;
     let o = &scene.options;
     let me = by * shared.layout.columns + bx;
@@ -75,7 +74,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
             } => {
                 stats.splits += 1;
                 stats.eye_splits += u64::from(eye_split);
-                for child in p.split(direction, eye_split, &scene.camera, o.shading_rate) {
+                for child in p.split(direction, eye_split, &scene.camera, shared.dice.rate) {
                     match first_bucket(shared, &child, bx, by) {
                         Some(b) if b == me => stack.push(child),
                         Some(b) => shared.push_primitive(b, origin(), child),
@@ -89,7 +88,8 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
                 let grid = p.dice(nu as usize, nv as usize);
                 stats.dice_time += t.elapsed();
                 let shaded = Arc::new(shade(shared, grid, &mut stats));
-                let Some([x0, y0, x1, y1]) = shared.layout.touched(&shaded.bound, bx, by) else {
+                let Some([x0, y0, x1, y1]) = shared.layout.touched(&shaded.lens_bound, bx, by)
+                else {
                     continue;
                 };
                 let bytes = shaded.bytes();
@@ -114,7 +114,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
     let px = shared.layout.pixels(bx, by);
     let background = Vec3::from_array(o.background);
     if to_sample.is_empty() {
-        let block = Frame::background(px.width, px.height, shared.aovs.stride(), background);
+        let block = Image::background(px.width, px.height, shared.aovs.stride(), background);
         return (block, stats);
     }
     let t = Instant::now();
@@ -133,7 +133,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
     to_sample
         .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
     for (_, g) in to_sample {
-        if buf.occludes(&g.bound, g.depth_min) {
+        if buf.occludes(&g.lens_bound, g.depth_min) {
             stats.grids_occluded += 1;
         } else {
             let c = buf.insert_grid(&g, interpolation);
@@ -159,7 +159,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Frame, St
     (block, stats)
 }
 
-/// Displaces, shades and projects a grid.
+/// Displaces and shades a grid, and hands it to the hider's form.
 fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
     let scene = shared.scene;
     let t = Instant::now();
@@ -172,67 +172,22 @@ fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
             stats.displacement_bound_exceeded += 1;
         }
     }
-    let orthographic = scene.camera.is_orthographic();
-    let raster: Vec<Vec3> = grid.p.iter().map(|&p| scene.camera.project(p)).collect();
+    let raster = project(&grid.p, &scene.camera);
     let ctx = ShadingContext {
-        lights: &shared.lights,
-        orthographic,
+        lights: shared.lights,
+        orthographic: scene.camera.is_orthographic(),
         raster: &raster,
     };
     let surface = shade_grid(&grid, object.surface.as_ref(), &ctx);
     stats.shadow_rays += take_shadow_rays();
-    let culled = if surface.cull_back_faces {
-        back_faces(&grid, &ctx)
-    } else {
-        Vec::new()
-    };
-    let bound = raster
-        .iter()
-        .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
-    let depth_min = raster.iter().fold(f32::INFINITY, |m, p| m.min(p.z));
-    let mut aov = Vec::new();
-    if shared.aovs.normal {
-        let to_world = glam::Mat3::from_mat4(scene.camera.camera_to_world);
-        aov.reserve(grid.len() * 3);
-        for (n, p) in grid.n.iter().zip(&grid.p) {
-            let view = if orthographic { -Vec3::Z } else { -*p };
-            let n = if n.dot(view) < 0.0 { -*n } else { *n };
-            aov.extend_from_slice(&(to_world * n).normalize_or_zero().to_array());
-        }
-    }
-    stats.shade_time += t.elapsed();
-    ShadedGrid {
-        nu: grid.nu,
-        nv: grid.nv,
+    let shaded = ShadedGrid::new(
+        &grid,
         raster,
-        color: surface.color,
-        opacity: surface.opacity,
-        cutoff: surface.cutoff,
-        culled,
-        aov,
-        aov_stride: shared.aovs.stride(),
-        bound,
-        depth_min,
-    }
-}
-
-/// Which micropolygons of `grid` face away from the eye: their geometric normal (the mean of
-/// their corners', which keeps the surface's orientation) points away from the view.
-fn back_faces(grid: &Grid, ctx: &ShadingContext) -> Vec<bool> {
-    let w = grid.nu + 1;
-    let mut culled = Vec::with_capacity(grid.micropolygons());
-    for j in 0..grid.nv {
-        for i in 0..grid.nu {
-            let k = [
-                j * w + i,
-                j * w + i + 1,
-                (j + 1) * w + i,
-                (j + 1) * w + i + 1,
-            ];
-            let ng: Vec3 = k.iter().map(|&k| grid.ng[k]).sum();
-            let centre: Vec3 = k.iter().map(|&k| grid.p[k]).sum::<Vec3>() * 0.25;
-            culled.push(ng.dot(ctx.to_eye(centre)) < 0.0);
-        }
-    }
-    culled
+        surface,
+        &scene.camera,
+        &object.key_times,
+        shared.aovs,
+    );
+    stats.shade_time += t.elapsed();
+    shaded
 }

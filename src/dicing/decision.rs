@@ -1,8 +1,8 @@
 //! Lane-Carpenter's split-or-dice test, kept apart from splitting and dicing themselves.
 
 use crate::camera::Camera;
-use crate::math::{pow2_at_least, Rect};
-use crate::primitives::{Primitive, SplitDirection};
+use crate::math::Rect;
+use crate::primitives::{DiceRate, Primitive, SplitDirection};
 
 /// What to do with a primitive.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,8 +33,8 @@ pub const MAX_SPLIT_DEPTH: u8 = 48;
 /// The settings the decision depends on.
 #[derive(Debug, Clone)]
 pub struct DiceSettings {
-    /// Target micropolygon area in pixels.
-    pub shading_rate: f32,
+    /// The shading rate, as micropolygon edge lengths.
+    pub rate: DiceRate,
     /// Most micropolygons per grid.
     pub max_grid_size: u32,
     /// Forced splits allowed for a primitive crossing the eye plane before it is culled.
@@ -80,13 +80,16 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
         return Decision::Cull;
     }
     let (lu, lv) = prim.net_lengths(camera);
-    let edge = settings.shading_rate.sqrt();
     let limit = settings.max_grid_size.max(1);
     let e = prim.edges();
-    let nu = pow2_at_least(lu / edge, 1 << 16)
+    let nu = settings
+        .rate
+        .segments(lu, 1 << 16)
         .max(e[0].required_segments())
         .max(e[2].required_segments());
-    let nv = pow2_at_least(lv / edge, 1 << 16)
+    let nv = settings
+        .rate
+        .segments(lv, 1 << 16)
         .max(e[1].required_segments())
         .max(e[3].required_segments());
     if (nu as u64) * (nv as u64) <= limit as u64 {
@@ -112,7 +115,7 @@ mod tests {
 
     fn settings(w: f32, h: f32) -> DiceSettings {
         DiceSettings {
-            shading_rate: 1.0,
+            rate: DiceRate::new(1.0),
             max_grid_size: 256,
             eye_split_limit: 10,
             sample_region: Rect {
@@ -131,7 +134,13 @@ mod tests {
         ];
         let st = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
         let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
-        Primitive::Bilinear(BilinearPatch::new(vec![c], None, attr, cam, 1.0))
+        Primitive::Bilinear(BilinearPatch::new(
+            vec![c],
+            None,
+            attr,
+            cam,
+            DiceRate::new(1.0),
+        ))
     }
 
     #[test]
@@ -175,7 +184,7 @@ mod tests {
                 Decision::Split {
                     direction,
                     eye_split,
-                } => prims.extend(p.split(direction, eye_split, &cam, 1.0)),
+                } => prims.extend(p.split(direction, eye_split, &cam, DiceRate::new(1.0))),
             }
         }
         assert!(diced > 0, "the part in front of the eye is kept");
@@ -210,7 +219,7 @@ mod tests {
             None,
             Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false),
             &cam,
-            1.0,
+            DiceRate::new(1.0),
         ));
         assert_eq!(
             decide(&far_right, &cam, &settings(100.0, 100.0)),

@@ -2,7 +2,7 @@
 //!
 //! Interface: [`resolve`] filters a bucket's [`SampleBuffer`] into the bucket's own pixels (the
 //! buffer reaches past the bucket by the filter's [`Filter::margin`], so a pixel's value does not
-//! depend on the bucket it falls in); [`Frame::put`] stores the block; [`output::write`] writes
+//! depend on the bucket it falls in); [`Image::put`] stores the block; [`output::write`] writes
 //! EXR (linear RGBA, Z and AOVs) or PNG (sRGB) by the file extension.
 
 pub mod filter;
@@ -17,7 +17,7 @@ use crate::hiding::SampleBuffer;
 
 /// Filtered pixels of one bucket (or a whole frame), row-major.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Frame {
+pub struct Image {
     /// Width in pixels.
     pub width: usize,
     /// Height in pixels.
@@ -33,15 +33,15 @@ pub struct Frame {
     pub aov_stride: usize,
 }
 
-impl Frame {
+impl Image {
     /// An empty (transparent black, infinitely deep) frame.
-    pub fn new(width: usize, height: usize, aov_stride: usize) -> Frame {
-        Frame::background(width, height, aov_stride, Vec3::ZERO)
+    pub fn new(width: usize, height: usize, aov_stride: usize) -> Image {
+        Image::background(width, height, aov_stride, Vec3::ZERO)
     }
 
     /// A frame where nothing was hit: every pixel sees `background`, with zero coverage.
-    pub fn background(width: usize, height: usize, aov_stride: usize, background: Vec3) -> Frame {
-        Frame {
+    pub fn background(width: usize, height: usize, aov_stride: usize, background: Vec3) -> Image {
+        Image {
             width,
             height,
             rgba: vec![background.extend(0.0).to_array(); width * height],
@@ -52,7 +52,7 @@ impl Frame {
     }
 
     /// Copies `block` into this frame with its top-left pixel at (`x0`, `y0`).
-    pub fn put(&mut self, x0: usize, y0: usize, block: &Frame) {
+    pub fn put(&mut self, x0: usize, y0: usize, block: &Image) {
         for y in 0..block.height {
             let src = y * block.width;
             let dst = (y0 + y) * self.width + x0;
@@ -70,7 +70,7 @@ impl Frame {
 /// inside `buf` shrunk by the filter's margin. Every sample is splatted onto the pixels it
 /// reaches, with separable weights; a pixel receives its samples in raster order whichever
 /// bucket computes it, so the result does not depend on the bucket size. A pixel that no hit
-/// reaches is exactly the background with zero coverage, as [`Frame::background`] makes it.
+/// reaches is exactly the background with zero coverage, as [`Image::background`] makes it.
 pub fn resolve(
     buf: &SampleBuffer,
     taps: &FilterTaps,
@@ -79,9 +79,9 @@ pub fn resolve(
     y0: i32,
     width: usize,
     height: usize,
-) -> Frame {
+) -> Image {
     let n = width * height;
-    let stride = buf.aov_stride;
+    let stride = buf.aov_stride();
     let [mx, my] = taps.margin();
     // Per pixel: the weighted sum of its samples' values (radiance, coverage, AOVs, weight).
     let mut acc = vec![[Vec4::ZERO; 2]; n];
@@ -94,14 +94,13 @@ pub fn resolve(
         for spx in (x0 - mx)..(x1 + mx) {
             let (tx0, tx1) = ((spx - mx).max(x0), (spx + mx).min(x1 - 1));
             let cols = (tx1 - tx0 + 1) as usize;
-            let base = ((spy - buf.y0) as usize * buf.width + (spx - buf.x0) as usize) * buf.spp;
+            let (values, depths) = buf.pixel_samples(spx, spy);
             let first_tap = pattern.first_sample(spx, spy);
             // Offsets of the reached pixels within the taps (clipped at the block's edges).
             let (kx, ky) = ((tx0 - (spx - mx)) as usize, (ty0 - (spy - my)) as usize);
-            for (i, s) in (base..base + buf.spp).enumerate() {
+            for (i, (value, &z)) in values.iter().zip(depths).enumerate() {
                 let (wx, wy) = taps.of(first_tap + i);
                 let (wx, wy) = (&wx[kx..kx + cols], &wy[ky..ky + rows]);
-                let (value, z) = (&buf.values[s], buf.depth[s]);
                 for (i, &wy) in wy.iter().enumerate() {
                     if wy == 0.0 {
                         continue;
@@ -123,8 +122,8 @@ pub fn resolve(
             }
         }
     }
-    let mut out = Frame::new(width, height, stride);
-    let background = buf.background.extend(0.0).to_array();
+    let mut out = Image::new(width, height, stride);
+    let background = buf.background().extend(0.0).to_array();
     for (t, [main, extra]) in acc.iter().enumerate() {
         if depth[t] == f32::INFINITY {
             // No hit reached this pixel: exactly the background, as an empty bucket gives.

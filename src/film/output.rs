@@ -3,11 +3,11 @@
 use std::path::Path;
 
 use exr::prelude::{
-    AnyChannel, AnyChannels, Blocks, Compression, Encoding, FlatSamples, Image, Layer,
-    LayerAttributes, LineOrder, SmallVec, WritableImage,
+    AnyChannel, AnyChannels, Blocks, Compression, Encoding, FlatSamples, Layer, LayerAttributes,
+    LineOrder, SmallVec, WritableImage,
 };
 
-use super::Frame;
+use super::Image;
 
 /// A frame could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -38,7 +38,7 @@ pub enum OutputError {
 pub struct ExrChannels {
     /// Write the `Z` channel (camera depth).
     pub z: bool,
-    /// Names of the frame's AOV channels, one per value in `Frame::aov` (e.g. `N.X`).
+    /// Names of the frame's AOV channels, one per value in `Image::aov` (e.g. `N.X`).
     pub aov_names: Vec<String>,
     /// Store 16-bit halves.
     pub half: bool,
@@ -48,7 +48,7 @@ pub struct ExrChannels {
 /// alpha is straight when the background is black and opaque otherwise (the background is then
 /// part of the picture).
 pub fn write(
-    frame: &Frame,
+    frame: &Image,
     path: &Path,
     channels: &ExrChannels,
     background_is_black: bool,
@@ -77,7 +77,7 @@ fn samples(values: Vec<f32>, half: bool) -> FlatSamples {
     }
 }
 
-fn write_exr(frame: &Frame, path: &Path, ch: &ExrChannels) -> Result<(), OutputError> {
+fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputError> {
     let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
     for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
         let v = frame.rgba.iter().map(|p| p[c]).collect();
@@ -105,7 +105,7 @@ fn write_exr(frame: &Frame, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
         },
         AnyChannels::sort(list),
     );
-    Image::from_layer(layer)
+    exr::prelude::Image::from_layer(layer)
         .write()
         .to_file(path)
         .map_err(|e| OutputError::Exr {
@@ -124,7 +124,7 @@ pub fn srgb_encode(x: f32) -> f32 {
     }
 }
 
-fn write_png(frame: &Frame, path: &Path, straight_alpha: bool) -> Result<(), OutputError> {
+fn write_png(frame: &Image, path: &Path, straight_alpha: bool) -> Result<(), OutputError> {
     let to8 = |x: f32| (x * 255.0 + 0.5) as u8;
     let mut bytes = Vec::with_capacity(frame.width * frame.height * 4);
     for p in &frame.rgba {
@@ -166,7 +166,7 @@ mod tests {
     #[test]
     fn exr_and_png_round_trip() {
         let dir = tempfile::tempdir().unwrap();
-        let mut f = Frame::new(3, 2, 3);
+        let mut f = Image::new(3, 2, 3);
         f.rgba[4] = [0.25, 0.5, 2.0, 1.0];
         f.depth[4] = 7.5;
         f.aov[4 * 3 + 1] = -1.0;

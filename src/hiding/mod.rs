@@ -1,13 +1,22 @@
 //! Hiding: which micropolygon each sample sees.
 //!
-//! Interface: a bucket makes a [`SampleBuffer`] over its sample region (its pixels plus the
-//! filter's reach), each sample already carrying its raster position, time and lens position
-//! from the deterministic [`pattern`]; [`SampleBuffer::insert_grid`] point-samples every
-//! micropolygon of a [`ShadedGrid`] against the samples its raster bound covers and keeps, per
-//! sample, the nearest opaque hit. Results are per sample, so the pixel filter may reach across
-//! bucket edges and one sample's list can later hold several transparent hits.
+//! Interface: the hand-off to the hider is its own. [`ShadedGrid::new`] turns a displaced,
+//! shaded grid into what the hider needs (raster positions per motion key, back faces culled,
+//! AOVs, a tight bound over the shutter and a bound grown for the lens). A bucket makes a
+//! [`SampleBuffer`] over its sample region (its pixels plus the filter's reach), each sample
+//! already carrying its raster position, time and lens position from the deterministic
+//! [`pattern`]; [`SampleBuffer::insert_grid`] point-samples every micropolygon of a
+//! [`ShadedGrid`] against the samples its raster bound covers and keeps, per sample, the nearest
+//! opaque hit. Results are per sample, so the pixel filter may reach across bucket edges and
+//! one sample's list can later hold several transparent hits.
+//!
+//! Files: `grid.rs` (the shaded grid), `buffer.rs` (the samples and the sampler),
+//! `micropolygon.rs` (point-in-micropolygon tests), `pattern.rs` (sample positions).
 
+mod buffer;
+mod grid;
+mod micropolygon;
 pub mod pattern;
-mod sampler;
 
-pub use sampler::{Interpolation, SampleBuffer, SampleCounts, ShadedGrid};
+pub use buffer::{Interpolation, SampleBuffer, SampleCounts};
+pub use grid::{project, Aovs, GridKey, ShadedGrid};

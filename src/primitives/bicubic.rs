@@ -4,6 +4,7 @@ use glam::Vec3;
 
 use super::assemble::{assemble, DicedSurface};
 use super::edge::{split_sides, EdgeCurve, EdgeRef};
+use super::DiceRate;
 use super::{Attributes, SplitDirection};
 use crate::camera::Camera;
 use crate::grid::Grid;
@@ -61,14 +62,9 @@ fn combine(w: &[f32; 4], p: &[Vec3; 4]) -> Vec3 {
 
 impl BicubicPatch {
     /// A whole input patch; its four sides become shared edges sized for `camera`.
-    pub fn new(
-        keys: Vec<[Vec3; 16]>,
-        attr: Attributes,
-        camera: &Camera,
-        shading_rate: f32,
-    ) -> Self {
+    pub fn new(keys: Vec<[Vec3; 16]>, attr: Attributes, camera: &Camera, rate: DiceRate) -> Self {
         let side = |f: &dyn Fn(&[Vec3; 16]) -> [Vec3; 4]| {
-            EdgeCurve::shared(3, keys.iter().map(f).collect(), camera, shading_rate)
+            EdgeCurve::shared(3, keys.iter().map(f).collect(), camera, rate)
         };
         let edges = [
             side(&|n| row(n, 0)),
@@ -111,7 +107,7 @@ impl BicubicPatch {
         dir: SplitDirection,
         eye_split: bool,
         camera: &Camera,
-        shading_rate: f32,
+        rate: DiceRate,
     ) -> [BicubicPatch; 2] {
         let mut a = Vec::with_capacity(self.keys.len());
         let mut b = Vec::with_capacity(self.keys.len());
@@ -141,7 +137,7 @@ impl BicubicPatch {
             SplitDirection::U => a.iter().map(|n| column(n, 3)).collect(),
             SplitDirection::V => a.iter().map(|n| row(n, 3)).collect(),
         };
-        let cut = EdgeCurve::shared(3, cut_points, camera, shading_rate);
+        let cut = EdgeCurve::shared(3, cut_points, camera, rate);
         let edges = split_sides(&self.edges, dir, cut);
         let [ea, eb] = edges;
         [
@@ -228,7 +224,7 @@ mod tests {
             vec![net],
             Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false),
             camera,
-            1.0,
+            DiceRate::new(1.0),
         )
     }
 
@@ -236,8 +232,8 @@ mod tests {
     fn planar_patch_dices_onto_its_plane() {
         let cam = Camera::test_perspective(64, 64, 60.0);
         let patch = planar_patch(&cam);
-        let [a, _] = patch.split(SplitDirection::U, false, &cam, 1.0);
-        let [_, b] = a.split(SplitDirection::V, false, &cam, 1.0);
+        let [a, _] = patch.split(SplitDirection::U, false, &cam, DiceRate::new(1.0));
+        let [_, b] = a.split(SplitDirection::V, false, &cam, DiceRate::new(1.0));
         for g in [patch.dice(8, 8), b.dice(4, 16)] {
             for (p, n) in g.p.iter().zip(&g.n) {
                 assert!((p.z - (4.0 + 0.5 * p.x)).abs() < 1e-5, "{p} off the plane");
@@ -257,7 +253,7 @@ mod tests {
     fn split_halves_meet_exactly() {
         let cam = Camera::test_perspective(64, 64, 60.0);
         let patch = planar_patch(&cam);
-        let [a, b] = patch.split(SplitDirection::U, false, &cam, 1.0);
+        let [a, b] = patch.split(SplitDirection::U, false, &cam, DiceRate::new(1.0));
         // Diced at different rates, the shared side's vertices of the coarser grid are
         // vertices of the finer one, bit for bit.
         let (ga, gb) = (a.dice(4, 8), b.dice(8, 2));
@@ -272,7 +268,7 @@ mod tests {
     fn evaluation_matches_de_casteljau() {
         let cam = Camera::test_perspective(64, 64, 60.0);
         let patch = planar_patch(&cam);
-        let [l, _] = patch.split(SplitDirection::U, false, &cam, 1.0);
+        let [l, _] = patch.split(SplitDirection::U, false, &cam, DiceRate::new(1.0));
         let (p, _, _) = patch.eval(0.25, 0.7);
         let (q, _, _) = l.eval(0.5, 0.7);
         assert!((p - q).length() < 1e-5);

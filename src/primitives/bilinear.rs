@@ -4,6 +4,7 @@ use glam::Vec3;
 
 use super::assemble::{assemble, DicedSurface};
 use super::edge::{split_sides, EdgeCurve, EdgeRef};
+use super::DiceRate;
 use super::{Attributes, SplitDirection};
 use crate::camera::Camera;
 use crate::grid::Grid;
@@ -58,14 +59,14 @@ impl BilinearPatch {
         normals: Option<[Vec3; 4]>,
         attr: Attributes,
         camera: &Camera,
-        shading_rate: f32,
+        rate: DiceRate,
     ) -> Self {
         let edges = SIDES.map(|(a, b)| {
             EdgeCurve::shared(
                 1,
                 keys.iter().map(|c| line(c[a], c[b])).collect(),
                 camera,
-                shading_rate,
+                rate,
             )
         });
         BilinearPatch {
@@ -94,7 +95,7 @@ impl BilinearPatch {
         dir: SplitDirection,
         eye_split: bool,
         camera: &Camera,
-        shading_rate: f32,
+        rate: DiceRate,
     ) -> [BilinearPatch; 2] {
         let (a, b): (Vec<_>, Vec<_>) = self.keys.iter().map(|c| halves(c, dir)).unzip();
         let (na, nb) = match self.normals {
@@ -115,7 +116,7 @@ impl BilinearPatch {
                 .map(|c| line(c[cut_side.0], c[cut_side.1]))
                 .collect(),
             camera,
-            shading_rate,
+            rate,
         );
         let [ea, eb] = split_sides(&self.edges, dir, cut);
         [
@@ -203,8 +204,8 @@ mod tests {
         ];
         let st = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
         let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
-        let patch = BilinearPatch::new(vec![c], None, attr, &cam, 1.0);
-        let [_, half] = patch.split(SplitDirection::V, false, &cam, 1.0);
+        let patch = BilinearPatch::new(vec![c], None, attr, &cam, DiceRate::new(1.0));
+        let [_, half] = patch.split(SplitDirection::V, false, &cam, DiceRate::new(1.0));
         for g in [patch.dice(6, 6), half.dice(8, 4)] {
             for p in &g.p {
                 assert!((p.z - (5.0 + p.x * p.y)).abs() < 1e-5, "{p}");
@@ -229,7 +230,7 @@ mod tests {
         ];
         let st = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::Y];
         let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
-        let g = BilinearPatch::new(vec![c], None, attr, &cam, 1.0).dice(4, 4);
+        let g = BilinearPatch::new(vec![c], None, attr, &cam, DiceRate::new(1.0)).dice(4, 4);
         for n in &g.n {
             assert!((n.z.abs() - 1.0).abs() < 1e-5, "{n}");
         }

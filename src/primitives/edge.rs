@@ -14,9 +14,9 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use super::DiceRate;
 use super::SplitDirection;
 use crate::camera::Camera;
-use crate::math::pow2_at_least;
 
 /// Most segments an edge may ask for; edges longer than this on screen force splits.
 pub const MAX_EDGE_SEGMENTS: u32 = 4096;
@@ -46,7 +46,7 @@ impl EdgeCurve {
     /// Builds the curve through `keys` (control points in the side's own direction) and
     /// returns the side's reference to it. `degree` is 1 or 3. The segment count comes from the
     /// curve's projected length, so both neighbours compute the same one.
-    pub fn shared(degree: u8, keys: Vec<[Vec3; 4]>, camera: &Camera, shading_rate: f32) -> EdgeRef {
+    pub fn shared(degree: u8, keys: Vec<[Vec3; 4]>, camera: &Camera, rate: DiceRate) -> EdgeRef {
         let n = if degree == 1 { 2 } else { 4 };
         let forward = &keys[0][..n];
         let reversed = forward
@@ -69,7 +69,7 @@ impl EdgeCurve {
             .iter()
             .map(|k| camera.raster_polyline_length(&k[..n]))
             .fold(0.0f32, f32::max);
-        let segments = pow2_at_least(length / shading_rate.sqrt(), MAX_EDGE_SEGMENTS);
+        let segments = rate.segments(length, MAX_EDGE_SEGMENTS);
         let curve = Arc::new(EdgeCurve {
             degree,
             keys,
@@ -209,8 +209,8 @@ mod tests {
     #[test]
     fn both_orientations_give_the_same_points() {
         let cam = Camera::test_perspective(320, 240, 40.0);
-        let fwd = EdgeCurve::shared(3, curve_points(false), &cam, 1.0);
-        let rev = EdgeCurve::shared(3, curve_points(true), &cam, 1.0);
+        let fwd = EdgeCurve::shared(3, curve_points(false), &cam, DiceRate::new(1.0));
+        let rev = EdgeCurve::shared(3, curve_points(true), &cam, DiceRate::new(1.0));
         assert_eq!(fwd.curve.segments, rev.curve.segments);
         assert!(fwd.curve.segments >= 64, "a long edge gets many segments");
         for i in 0..=64 {
@@ -226,7 +226,7 @@ mod tests {
     #[test]
     fn sub_ranges_stay_on_the_polyline() {
         let cam = Camera::test_perspective(32, 24, 40.0);
-        let e = EdgeCurve::shared(3, curve_points(false), &cam, 1.0);
+        let e = EdgeCurve::shared(3, curve_points(false), &cam, DiceRate::new(1.0));
         let half = e.sub(0.5, 1.0);
         assert_eq!(half.point(0, 0.0), e.point(0, 0.5));
         assert_eq!(half.point(0, 1.0), e.point(0, 1.0));

@@ -20,10 +20,34 @@ use glam::{Vec2, Vec3};
 
 use crate::camera::Camera;
 use crate::grid::Grid;
-use crate::math::Bound3;
+use crate::math::{pow2_at_least, Bound3};
 
 pub use bicubic::BicubicPatch;
 pub use bilinear::BilinearPatch;
+
+/// The shading rate as dicing uses it: the longest micropolygon edge, in pixels, that the
+/// options' shading rate (RenderMan's `ShadingRate`, an area in pixels) asks for. It is made
+/// once per frame ([`crate::scene::Scene`] holds it) and is the only way the shading rate
+/// reaches shared edges, splits and the dice decision, so they cannot disagree.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiceRate {
+    edge_px: f32,
+}
+
+impl DiceRate {
+    /// The rate for a shading rate of `shading_rate` square pixels.
+    pub fn new(shading_rate: f32) -> DiceRate {
+        DiceRate {
+            edge_px: shading_rate.sqrt(),
+        }
+    }
+
+    /// Segments that cut a raster length of `length_px` into pieces no longer than the rate
+    /// asks: a power of two, at most `max`.
+    pub fn segments(&self, length_px: f32, max: u32) -> u32 {
+        pow2_at_least(length_px / self.edge_px, max)
+    }
+}
 
 /// Which parametric direction a split halves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -225,14 +249,14 @@ impl Primitive {
         dir: SplitDirection,
         eye_split: bool,
         camera: &Camera,
-        shading_rate: f32,
+        rate: DiceRate,
     ) -> [Primitive; 2] {
         match self {
             Primitive::Bicubic(p) => p
-                .split(dir, eye_split, camera, shading_rate)
+                .split(dir, eye_split, camera, rate)
                 .map(Primitive::Bicubic),
             Primitive::Bilinear(p) => p
-                .split(dir, eye_split, camera, shading_rate)
+                .split(dir, eye_split, camera, rate)
                 .map(Primitive::Bilinear),
         }
     }

@@ -7,7 +7,7 @@ use reyes_scene::{Basis, Object, Primitive as Desc};
 use super::subdivision::{subdivision_primitives, SubdivisionStats};
 use crate::camera::Camera;
 use crate::primitives::basis::patch_to_bezier;
-use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, Primitive};
+use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, DiceRate, Primitive};
 
 const UNIT_ST: [Vec2; 4] = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
 
@@ -17,7 +17,7 @@ pub fn primitives(
     obj: &Object,
     index: u32,
     camera: &Camera,
-    shading_rate: f32,
+    rate: DiceRate,
     out: &mut Vec<Primitive>,
     subdivision: &mut (SubdivisionStats, Vec<String>),
 ) -> Result<(), String> {
@@ -43,7 +43,7 @@ pub fn primitives(
             Vec2::new(uv[0], uv[3]),
             Vec2::new(uv[1], uv[3]),
         ];
-        Primitive::Bicubic(BicubicPatch::new(keys, attr(uv, st), camera, shading_rate))
+        Primitive::Bicubic(BicubicPatch::new(keys, attr(uv, st), camera, rate))
     };
     match &obj.primitive {
         Desc::BicubicPatches {
@@ -104,11 +104,7 @@ pub fn primitives(
                     .collect();
                 let a = attr([0.0, 1.0, 0.0, 1.0], UNIT_ST);
                 out.push(Primitive::Bilinear(BilinearPatch::new(
-                    keys,
-                    None,
-                    a,
-                    camera,
-                    shading_rate,
+                    keys, None, a, camera, rate,
                 )));
             }
         }
@@ -177,18 +173,14 @@ pub fn primitives(
                     a.st1 = st1.map(|s| vertex.map(|i| Vec2::from_array(s[i])));
                     a.color = colors.map(|col| vertex.map(|i| col[i]));
                     out.push(Primitive::Bilinear(BilinearPatch::new(
-                        keys,
-                        n,
-                        a,
-                        camera,
-                        shading_rate,
+                        keys, n, a, camera, rate,
                     )));
                 }
             }
         }
         Desc::SubdivisionMesh(mesh) => {
             let (stats, warnings) =
-                subdivision_primitives(mesh, &to_camera, flip, index, camera, shading_rate, out)?;
+                subdivision_primitives(mesh, &to_camera, flip, index, camera, rate, out)?;
             subdivision.0.add(&stats);
             subdivision
                 .1

@@ -13,7 +13,7 @@ use reyes_scene::{Material as MaterialDesc, Options, SceneDescription};
 
 use crate::camera::Camera;
 
-use crate::primitives::Primitive;
+use crate::primitives::{DiceRate, Primitive};
 use crate::shading::{Displacement, DisplacementMap, Light, StandardSurface, SurfaceShader};
 use crate::texture::TextureCache;
 
@@ -28,6 +28,8 @@ pub struct RenderObject {
     pub displacement: Option<Arc<dyn Displacement>>,
     /// Its material's opacity per channel (1 opaque): how much it blocks shadow rays.
     pub opacity: glam::Vec3,
+    /// The times of its motion keys (its transform samples), one per key of its primitives.
+    pub key_times: Vec<f32>,
 }
 
 /// A scene ready for the buckets.
@@ -41,6 +43,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Objects, indexed by the primitives' `object` attribute.
     pub objects: Vec<RenderObject>,
+    /// The shading rate as dicing uses it (made once, from the options).
+    pub dice_rate: DiceRate,
     /// Top-level primitives in camera space.
     pub primitives: Vec<Primitive>,
     /// What converting subdivision meshes took.
@@ -69,6 +73,7 @@ impl Scene {
     pub fn build(desc: &SceneDescription) -> Result<Scene, SceneError> {
         let options = desc.options.clone();
         let camera = Camera::new(&desc.camera, options.resolution);
+        let dice_rate = DiceRate::new(options.shading_rate);
         let lights = desc
             .lights
             .iter()
@@ -108,7 +113,7 @@ impl Scene {
                 obj,
                 index as u32,
                 &camera,
-                options.shading_rate,
+                dice_rate,
                 &mut primitives,
                 &mut subdivision,
             )
@@ -142,11 +147,13 @@ impl Scene {
                 surface,
                 displacement,
                 opacity,
+                key_times: obj.object_to_world.iter().map(|s| s.time).collect(),
             });
         }
         Ok(Scene {
             options,
             camera,
+            dice_rate,
             lights,
             objects,
             primitives,

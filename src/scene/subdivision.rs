@@ -30,7 +30,7 @@ use reyes_scene::{Basis, SubdivisionMesh};
 use crate::camera::Camera;
 use crate::primitives::basis::patch_to_bezier;
 use crate::primitives::edge::{EdgeCurve, EdgeRef};
-use crate::primitives::{Attributes, BicubicPatch, Primitive};
+use crate::primitives::{Attributes, BicubicPatch, DiceRate, Primitive};
 
 /// Parameter units of a line: a side's interval is exact in these at any isolation depth.
 const UNIT: u32 = 1 << 16;
@@ -261,7 +261,7 @@ pub fn subdivision_primitives(
     flip: bool,
     object: u32,
     camera: &Camera,
-    shading_rate: f32,
+    rate: DiceRate,
     out: &mut Vec<Primitive>,
 ) -> Result<(SubdivisionStats, Vec<String>), String> {
     let start = Instant::now();
@@ -302,7 +302,7 @@ pub fn subdivision_primitives(
         attrs.push(Attributes::new(object, [s0, s1, t0, t1], st, flip));
         places.push(side_places(mesh, &ptex, patch));
     }
-    let edges = shared_edges(&places, &nets, camera, shading_rate);
+    let edges = shared_edges(&places, &nets, camera, rate);
     for ((keys, attr), edges) in nets.into_iter().zip(attrs).zip(edges) {
         out.push(Primitive::Bicubic(BicubicPatch { keys, edges, attr }));
     }
@@ -326,7 +326,7 @@ fn shared_edges(
     places: &[[Place; 4]],
     nets: &[Vec<[Vec3; 16]>],
     camera: &Camera,
-    shading_rate: f32,
+    rate: DiceRate,
 ) -> Vec<[EdgeRef; 4]> {
     let mut lines: HashMap<Line, Vec<(usize, usize)>> = HashMap::new();
     for (p, sides) in places.iter().enumerate() {
@@ -347,7 +347,7 @@ fn shared_edges(
             let inside = owner.as_ref().is_some_and(|(o, _)| pl.hi <= o.hi);
             if !inside {
                 let keys = nets[p].iter().map(|n| side_points(n, s)).collect();
-                let r = EdgeCurve::shared(3, keys, camera, shading_rate);
+                let r = EdgeCurve::shared(3, keys, camera, rate);
                 owner = Some((pl, r.clone()));
                 refs[p][s] = Some(r);
                 continue;

@@ -113,7 +113,7 @@ pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
 mod tests {
     use super::*;
     use crate::camera::Camera;
-    use crate::primitives::{Attributes, BilinearPatch};
+    use crate::primitives::{Attributes, BilinearPatch, DiceRate};
     use glam::{Vec2, Vec3};
 
     /// A ripple along u: a stand-in for the shaders the shading work will bring.
@@ -158,7 +158,7 @@ mod tests {
             ];
             let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
             // A large shading rate gives the shared edge (x = 1) only a few segments.
-            BilinearPatch::new(vec![c], None, attr, &cam, 100.0)
+            BilinearPatch::new(vec![c], None, attr, &cam, DiceRate::new(100.0))
         };
         let (left, right) = (quad(-1.0), quad(1.0));
         let segments = left.edges[1].required_segments() as usize;
@@ -219,7 +219,7 @@ mod tests {
             Vec3::new(1.0, 1.0, 5.0),
         ];
         let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
-        let mut g = BilinearPatch::new(vec![c], None, attr, &cam, 1.0).dice(8, 8);
+        let mut g = BilinearPatch::new(vec![c], None, attr, &cam, DiceRate::new(1.0)).dice(8, 8);
         let before = g.p.clone();
         let excess = displace(&mut g, &Ripple(0.25));
         assert_eq!(excess, 0.0);

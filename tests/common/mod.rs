@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
-use reyes::buckets::Aovs;
-use reyes::film::Frame;
+use reyes::film::Image;
+use reyes::hiding::Aovs;
 use reyes::stats::Stats;
 use reyes_scene::{
     static_samples, Camera, FilterKind, Material, MaterialModel, Object, Options, PixelFilter,
@@ -96,13 +96,13 @@ pub fn white_scene(options: Options, camera: Camera, objects: Vec<Object>) -> Sc
 }
 
 /// Renders `desc` with no AOVs on `threads` threads.
-pub fn render(desc: &SceneDescription, threads: usize) -> (Frame, Stats) {
+pub fn render(desc: &SceneDescription, threads: usize) -> (Image, Stats) {
     reyes::render::render(desc, Aovs { normal: false }, Some(threads), &|_, _| {})
         .unwrap_or_else(|e| panic!("render failed: {e}"))
 }
 
 /// Sum of the alpha channel.
-pub fn alpha_sum(frame: &Frame) -> f64 {
+pub fn alpha_sum(frame: &Image) -> f64 {
     frame.rgba.iter().map(|p| p[3] as f64).sum()
 }
 

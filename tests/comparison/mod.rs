@@ -11,7 +11,7 @@ pub mod report;
 use std::path::Path;
 
 use reyes::film::output::srgb_encode;
-use reyes::film::Frame;
+use reyes::film::Image as Rendered;
 
 /// A linear RGB image (alpha dropped: the comparison ignores it), row-major, top row first.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,7 +26,7 @@ pub struct Image {
 
 impl Image {
     /// The RGB of a rendered frame.
-    pub fn from_frame(frame: &Frame) -> Image {
+    pub fn from_frame(frame: &Rendered) -> Image {
         Image {
             width: frame.width,
             height: frame.height,

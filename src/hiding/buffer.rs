@@ -1,51 +1,12 @@
-//! The sample buffer of one bucket and the micropolygon sampler.
+//! The sample buffer of one bucket: every sample of its region, what each one sees, and the
+//! micropolygon sampler that fills it.
 
 use glam::{Vec2, Vec3, Vec4};
 
+use super::grid::ShadedGrid;
+use super::micropolygon::Micropolygon;
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
-
-/// A grid after shading, as the hider needs it: raster positions and depths per motion key,
-/// colour and AOV values per vertex, and its raster bound.
-#[derive(Debug)]
-pub struct ShadedGrid {
-    /// Micropolygons along u.
-    pub nu: usize,
-    /// Micropolygons along v.
-    pub nv: usize,
-    /// Raster x, y and camera depth of every vertex at shutter open.
-    pub raster: Vec<Vec3>,
-    /// Outgoing radiance per vertex.
-    pub color: Vec<Vec3>,
-    /// Opacity per vertex (for the transparency the A-buffer will composite; only the alpha
-    /// test below reads it yet).
-    pub opacity: Vec<Vec3>,
-    /// Alpha test: a sample where the interpolated mean opacity is below this misses.
-    pub cutoff: Option<f32>,
-    /// Micropolygons not rendered (back faces of single-sided surfaces), `nu · nv` of them in
-    /// row order, or empty when all are.
-    pub culled: Vec<bool>,
-    /// Extra channels per vertex (`aov_stride` values each), e.g. the world-space normal.
-    pub aov: Vec<f32>,
-    /// Values per vertex in `aov`.
-    pub aov_stride: usize,
-    /// Raster bound of all vertices.
-    pub bound: Rect,
-    /// Nearest depth of any vertex.
-    pub depth_min: f32,
-}
-
-impl ShadedGrid {
-    /// Bytes held, for the memory statistics.
-    pub fn bytes(&self) -> usize {
-        std::mem::size_of::<Self>()
-            + self.raster.len() * 12
-            + self.color.len() * 12
-            + self.opacity.len() * 12
-            + self.culled.len()
-            + self.aov.len() * 4
-    }
-}
 
 /// What to do with colour inside a micropolygon.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,29 +26,29 @@ pub struct SampleBuffer<'p> {
     /// Where the samples' coordinates come from.
     pattern: &'p SamplePattern,
     /// First pixel column of the region (may be left of the image).
-    pub x0: i32,
+    x0: i32,
     /// First pixel row of the region (may be above the image).
-    pub y0: i32,
+    y0: i32,
     /// Region width in pixels.
-    pub width: usize,
+    width: usize,
     /// Region height in pixels.
-    pub height: usize,
+    height: usize,
     /// Strata per pixel in x and y.
-    pub strata: [usize; 2],
+    strata: [usize; 2],
     /// Samples per pixel.
-    pub spp: usize,
+    spp: usize,
     /// Raster position of every sample.
-    pub position: Vec<Vec2>,
+    position: Vec<Vec2>,
     /// Depth of the nearest hit (infinity when none).
-    pub depth: Vec<f32>,
+    depth: Vec<f32>,
     /// What the nearest hit carries, laid out for the film: radiance (r, g, b; the background
     /// when nothing was hit), coverage (1 or 0), up to three AOV values, and a constant 1 (so
     /// weighting a sample's values also sums its weight).
-    pub values: Vec<[Vec4; 2]>,
+    values: Vec<[Vec4; 2]>,
     /// AOV values per sample in `values` (0 to 3).
-    pub aov_stride: usize,
+    aov_stride: usize,
     /// What a sample that hits nothing sees.
-    pub background: Vec3,
+    background: Vec3,
     /// Nearest depth seen (hither).
     near: f32,
     /// Farthest depth seen (yon).
@@ -154,6 +115,26 @@ impl<'p> SampleBuffer<'p> {
         let mut sample = self.pattern.pixel(self.x0 + px, self.y0 + py)[s % self.spp];
         sample.position = self.position[s];
         sample
+    }
+
+    /// What the samples of pixel (`x`, `y`) (raster coordinates, inside the region) carry,
+    /// laid out for the film (see the `values` field), and their depths (infinity where
+    /// nothing was hit): what the pixel filter reads.
+    #[inline]
+    pub fn pixel_samples(&self, x: i32, y: i32) -> (&[[Vec4; 2]], &[f32]) {
+        let first = ((y - self.y0) as usize * self.width + (x - self.x0) as usize) * self.spp;
+        let samples = first..first + self.spp;
+        (&self.values[samples.clone()], &self.depth[samples])
+    }
+
+    /// What a sample that hits nothing sees.
+    pub fn background(&self) -> Vec3 {
+        self.background
+    }
+
+    /// AOV values each sample carries (0 to 3).
+    pub fn aov_stride(&self) -> usize {
+        self.aov_stride
     }
 
     /// Radiance seen by sample `s`.
@@ -228,7 +209,7 @@ impl<'p> SampleBuffer<'p> {
                         continue;
                     }
                 }
-                let r = &grid.raster;
+                let r = grid.shutter_open();
                 let lo = r[a].min(r[b]).min(r[c]).min(r[d]);
                 let hi = r[a].max(r[b]).max(r[c]).max(r[d]);
                 if hi.x < region.min.x
@@ -246,7 +227,7 @@ impl<'p> SampleBuffer<'p> {
                     continue;
                 }
                 counts.micropolygons += 1;
-                let quad = Micropolygon::new(grid, [a, b, c, d]);
+                let quad = Micropolygon::new(r, [a, b, c, d]);
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let (px0, sx0) = (cx0 / nx, cx0 % nx);
                 counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
@@ -285,7 +266,7 @@ impl<'p> SampleBuffer<'p> {
         // Written as a vertex plus weighted differences, so a constant is reproduced exactly.
         let [_, b1, b2] = bary;
         let lerp3 = |x0: f32, x1: f32, x2: f32| x0 + b1 * (x1 - x0) + b2 * (x2 - x0);
-        let r = &grid.raster;
+        let r = grid.shutter_open();
         let z = lerp3(r[v[0]].z, r[v[1]].z, r[v[2]].z);
         if z < self.near || z > self.far || z >= self.depth[s] {
             return;
@@ -323,145 +304,10 @@ fn mean(o: Vec3) -> f32 {
     (o.x + o.y + o.z) / 3.0
 }
 
-/// One triangle of a micropolygon, ready for point tests.
-#[derive(Debug, Clone, Copy)]
-struct Triangle {
-    v: [usize; 3],
-    edges: [Edge; 3],
-    sign: f32,
-}
-
-impl Triangle {
-    /// The triangle of grid vertices `v`, or `None` if it has no area on screen.
-    #[inline]
-    fn new(grid: &ShadedGrid, v: [usize; 3]) -> Option<Triangle> {
-        let q = v.map(|k| grid.raster[k].truncate());
-        let edges = [
-            Edge::new(q[1], q[2]),
-            Edge::new(q[2], q[0]),
-            Edge::new(q[0], q[1]),
-        ];
-        let area = edges[2].eval(q[2]);
-        (area != 0.0 && area.is_finite()).then(|| Triangle {
-            v,
-            edges,
-            sign: area.signum(),
-        })
-    }
-
-    /// Barycentric coordinates of `p` if it is inside (edges included).
-    #[inline]
-    fn hit(&self, p: Vec2) -> Option<[f32; 3]> {
-        let w = self.edges.map(|e| self.sign * e.eval(p));
-        Self::inside(w)
-    }
-
-    /// As [`Triangle::hit`], with the oriented value of edge `k` at `p` already known.
-    #[inline]
-    fn hit_knowing(&self, p: Vec2, k: usize, wk: f32) -> Option<[f32; 3]> {
-        let mut w = [wk; 3];
-        for (i, e) in self.edges.iter().enumerate() {
-            if i != k {
-                w[i] = self.sign * e.eval(p);
-            }
-        }
-        Self::inside(w)
-    }
-
-    #[inline]
-    fn inside(w: [f32; 3]) -> Option<[f32; 3]> {
-        if w[0] < 0.0 || w[1] < 0.0 || w[2] < 0.0 {
-            return None;
-        }
-        let sum = w[0] + w[1] + w[2];
-        (sum > 0.0).then(|| [w[0] / sum, w[1] / sum, w[2] / sum])
-    }
-}
-
-/// A micropolygon as two triangles (a, b, d) and (a, d, c) sharing the diagonal a–d. When both
-/// face the same way, the diagonal's edge function alone says which one a sample can be in.
-#[derive(Debug, Clone, Copy)]
-struct Micropolygon {
-    tris: [Option<Triangle>; 2],
-    /// The diagonal a → d, when the two triangles face the same way.
-    diagonal: Option<Edge>,
-}
-
-impl Micropolygon {
-    /// The micropolygon of grid vertices `[a, b, c, d]` ((i,j), (i+1,j), (i,j+1), (i+1,j+1)).
-    #[inline]
-    fn new(grid: &ShadedGrid, [a, b, c, d]: [usize; 4]) -> Micropolygon {
-        let tris = [
-            Triangle::new(grid, [a, b, d]),
-            Triangle::new(grid, [a, d, c]),
-        ];
-        let diagonal = match tris {
-            [Some(t1), Some(t2)] if t1.sign == t2.sign => Some(Edge::new(
-                grid.raster[a].truncate(),
-                grid.raster[d].truncate(),
-            )),
-            _ => None,
-        };
-        Micropolygon { tris, diagonal }
-    }
-
-    /// The triangle `p` is in and its barycentric coordinates there.
-    #[inline]
-    fn hit(&self, p: Vec2) -> Option<(&Triangle, [f32; 3])> {
-        if let (Some(diag), [Some(t1), Some(t2)]) = (self.diagonal, &self.tris) {
-            // Triangle (a, d, c) has a → d as edge 2; (a, b, d) has d → a, exactly opposite,
-            // as edge 1 (canonical evaluation).
-            let e = t2.sign * diag.eval(p);
-            if e > 0.0 {
-                return t2.hit_knowing(p, 2, e).map(|b| (t2, b));
-            }
-            if e < 0.0 {
-                return t1.hit_knowing(p, 1, -e).map(|b| (t1, b));
-            }
-        }
-        self.tris
-            .iter()
-            .flatten()
-            .find_map(|t| t.hit(p).map(|b| (t, b)))
-    }
-}
-
-/// An edge function evaluated in a canonical vertex order, so the two triangles sharing an edge
-/// compute exactly opposite values and a sample on the edge is inside at least one of them.
-#[derive(Debug, Clone, Copy)]
-struct Edge {
-    origin: Vec2,
-    delta: Vec2,
-    sign: f32,
-}
-
-impl Edge {
-    #[inline]
-    fn new(a: Vec2, b: Vec2) -> Edge {
-        if (a.x, a.y) <= (b.x, b.y) {
-            Edge {
-                origin: a,
-                delta: b - a,
-                sign: 1.0,
-            }
-        } else {
-            Edge {
-                origin: b,
-                delta: a - b,
-                sign: -1.0,
-            }
-        }
-    }
-
-    #[inline]
-    fn eval(&self, p: Vec2) -> f32 {
-        self.sign * (self.delta.x * (p.y - self.origin.y) - self.delta.y * (p.x - self.origin.x))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hiding::GridKey;
 
     fn quad_grid(corners: [Vec3; 4], color: Vec3) -> ShadedGrid {
         let bound = corners
@@ -470,7 +316,10 @@ mod tests {
         ShadedGrid {
             nu: 1,
             nv: 1,
-            raster: corners.to_vec(),
+            keys: vec![GridKey {
+                time: 0.0,
+                raster: corners.to_vec(),
+            }],
             color: vec![color; 4],
             opacity: vec![Vec3::ONE; 4],
             cutoff: None,
@@ -478,6 +327,7 @@ mod tests {
             aov: Vec::new(),
             aov_stride: 0,
             bound,
+            lens_bound: bound,
             depth_min: corners.iter().fold(f32::INFINITY, |m, p| m.min(p.z)),
         }
     }
@@ -503,7 +353,7 @@ mod tests {
         buf.insert_grid(&g, Interpolation::Smooth);
         let inside = |p: Vec2| {
             let e = |a: Vec3, b: Vec3| (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
-            let r = &g.raster;
+            let r = g.shutter_open();
             e(r[0], r[1]) > 1e-3
                 && e(r[1], r[3]) > 1e-3
                 && e(r[3], r[2]) > 1e-3

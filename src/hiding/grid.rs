@@ -1,0 +1,192 @@
+//! The shaded grid: what the hider receives of a grid once it is displaced and shaded, built
+//! here from the grid, its shading and the camera (projection, back-face culling, AOVs, bounds),
+//! so the bucket scheduler only hands grids on.
+
+use glam::{Mat3, Vec3};
+
+use crate::camera::Camera;
+use crate::grid::Grid;
+use crate::math::Rect;
+use crate::shading::SurfaceOutput;
+
+/// Which extra channels the render produces per pixel, besides colour, coverage and depth.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Aovs {
+    /// World-space shading normal (3 values), facing the camera.
+    pub normal: bool,
+}
+
+impl Aovs {
+    /// Values per vertex, sample and pixel.
+    pub fn stride(&self) -> usize {
+        if self.normal {
+            3
+        } else {
+            0
+        }
+    }
+}
+
+/// One motion key of a shaded grid: where its vertices are on screen at one time.
+#[derive(Debug, Clone)]
+pub struct GridKey {
+    /// The key's time in seconds.
+    pub time: f32,
+    /// Raster x, y and camera depth of every vertex.
+    pub raster: Vec<Vec3>,
+}
+
+/// A grid after shading, as the hider needs it: raster positions and depths per motion key,
+/// colour, opacity and AOV values per vertex, and its raster bounds.
+#[derive(Debug)]
+pub struct ShadedGrid {
+    /// Micropolygons along u.
+    pub nu: usize,
+    /// Micropolygons along v.
+    pub nv: usize,
+    /// The vertices on screen at each motion key, times ascending (at least one: shutter open,
+    /// where the grid was shaded). The hider samples the first key; motion blur reads the rest.
+    pub keys: Vec<GridKey>,
+    /// Outgoing radiance per vertex.
+    pub color: Vec<Vec3>,
+    /// Opacity per vertex (for the transparency the A-buffer will composite; only the alpha
+    /// test reads it yet).
+    pub opacity: Vec<Vec3>,
+    /// Alpha test: a sample where the interpolated mean opacity is below this misses.
+    pub cutoff: Option<f32>,
+    /// Micropolygons not rendered (back faces of single-sided surfaces), `nu · nv` of them in
+    /// row order, or empty when all are.
+    pub culled: Vec<bool>,
+    /// Extra channels per vertex (`aov_stride` values each), e.g. the world-space normal.
+    pub aov: Vec<f32>,
+    /// Values per vertex in `aov`.
+    pub aov_stride: usize,
+    /// Raster bound of every vertex at every key: what the grid covers over the shutter.
+    pub bound: Rect,
+    /// `bound` grown by the largest circle of confusion of its vertices (equal to `bound`
+    /// through a pinhole): what it may cover through the lens.
+    pub lens_bound: Rect,
+    /// Nearest depth of any vertex at any key.
+    pub depth_min: f32,
+}
+
+/// Raster x, y and camera depth of camera-space points in front of the eye plane (what
+/// shading's texture footprints are measured in, and the shutter-open key of a grid).
+pub fn project(points: &[Vec3], camera: &Camera) -> Vec<Vec3> {
+    points.iter().map(|&p| camera.project(p)).collect()
+}
+
+impl ShadedGrid {
+    /// The hider's view of `grid`, shaded as `surface` says, through `camera`. `raster` is the
+    /// grid's shutter-open positions already projected ([`project`], as shading needed them);
+    /// `times` are its motion keys' times (one per key of the grid); `aovs` says which extra
+    /// channels to carry.
+    pub fn new(
+        grid: &Grid,
+        raster: Vec<Vec3>,
+        surface: SurfaceOutput,
+        camera: &Camera,
+        times: &[f32],
+        aovs: Aovs,
+    ) -> ShadedGrid {
+        let culled = if surface.cull_back_faces {
+            back_faces(grid, camera.is_orthographic())
+        } else {
+            Vec::new()
+        };
+        let time = |k: usize| times.get(k).copied().unwrap_or(camera.shutter[0]);
+        let mut keys = vec![GridKey {
+            time: time(0),
+            raster,
+        }];
+        for (k, p) in grid.motion_p.iter().enumerate() {
+            keys.push(GridKey {
+                time: time(k + 1),
+                raster: project(p, camera),
+            });
+        }
+        let all = || keys.iter().flat_map(|k| k.raster.iter());
+        let bound = all().fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
+        let depth_min = all().fold(f32::INFINITY, |m, p| m.min(p.z));
+        let coc = all().fold(0.0f32, |m, p| m.max(camera.coc_radius_px(p.z)));
+        ShadedGrid {
+            nu: grid.nu,
+            nv: grid.nv,
+            color: surface.color,
+            opacity: surface.opacity,
+            cutoff: surface.cutoff,
+            culled,
+            aov: aov_values(grid, camera, aovs),
+            aov_stride: aovs.stride(),
+            bound,
+            lens_bound: bound.expanded(coc),
+            depth_min,
+            keys,
+        }
+    }
+
+    /// Raster positions at shutter open, the key the hider samples.
+    pub fn shutter_open(&self) -> &[Vec3] {
+        &self.keys[0].raster
+    }
+
+    /// Bytes held, for the memory statistics.
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self
+                .keys
+                .iter()
+                .map(|k| std::mem::size_of::<GridKey>() + k.raster.len() * 12)
+                .sum::<usize>()
+            + self.color.len() * 12
+            + self.opacity.len() * 12
+            + self.culled.len()
+            + self.aov.len() * 4
+    }
+}
+
+/// The AOV values `aovs` asks for at every vertex of `grid`: the world-space normal, turned to
+/// face the camera.
+fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs) -> Vec<f32> {
+    let mut aov = Vec::new();
+    if aovs.normal {
+        let to_world = Mat3::from_mat4(camera.camera_to_world);
+        aov.reserve(grid.len() * 3);
+        for (n, p) in grid.n.iter().zip(&grid.p) {
+            let view = if camera.is_orthographic() {
+                -Vec3::Z
+            } else {
+                -*p
+            };
+            let n = if n.dot(view) < 0.0 { -*n } else { *n };
+            aov.extend_from_slice(&(to_world * n).normalize_or_zero().to_array());
+        }
+    }
+    aov
+}
+
+/// Which micropolygons of `grid` face away from the eye: their geometric normal (the mean of
+/// their corners', which keeps the surface's orientation) points away from the view.
+fn back_faces(grid: &Grid, orthographic: bool) -> Vec<bool> {
+    let w = grid.nu + 1;
+    let mut culled = Vec::with_capacity(grid.micropolygons());
+    for j in 0..grid.nv {
+        for i in 0..grid.nu {
+            let k = [
+                j * w + i,
+                j * w + i + 1,
+                (j + 1) * w + i,
+                (j + 1) * w + i + 1,
+            ];
+            let ng: Vec3 = k.iter().map(|&k| grid.ng[k]).sum();
+            let centre: Vec3 = k.iter().map(|&k| grid.p[k]).sum::<Vec3>() * 0.25;
+            let to_eye = if orthographic {
+                -Vec3::Z
+            } else {
+                (-centre).normalize_or_zero()
+            };
+            culled.push(ng.dot(to_eye) < 0.0);
+        }
+    }
+    culled
+}

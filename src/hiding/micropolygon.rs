@@ -1,0 +1,140 @@
+//! Point-in-micropolygon tests: a micropolygon as two triangles of edge functions evaluated so
+//! that neighbours sharing an edge leave no sample uncovered between them.
+
+use glam::{Vec2, Vec3};
+
+/// One triangle of a micropolygon, ready for point tests.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Triangle {
+    /// The grid vertices of its corners.
+    pub(super) v: [usize; 3],
+    edges: [Edge; 3],
+    sign: f32,
+}
+
+impl Triangle {
+    /// The triangle of grid vertices `v`, or `None` if it has no area on screen.
+    #[inline]
+    fn new(raster: &[Vec3], v: [usize; 3]) -> Option<Triangle> {
+        let q = v.map(|k| raster[k].truncate());
+        let edges = [
+            Edge::new(q[1], q[2]),
+            Edge::new(q[2], q[0]),
+            Edge::new(q[0], q[1]),
+        ];
+        let area = edges[2].eval(q[2]);
+        (area != 0.0 && area.is_finite()).then(|| Triangle {
+            v,
+            edges,
+            sign: area.signum(),
+        })
+    }
+
+    /// Barycentric coordinates of `p` if it is inside (edges included).
+    #[inline]
+    fn hit(&self, p: Vec2) -> Option<[f32; 3]> {
+        let w = self.edges.map(|e| self.sign * e.eval(p));
+        Self::inside(w)
+    }
+
+    /// As [`Triangle::hit`], with the oriented value of edge `k` at `p` already known.
+    #[inline]
+    fn hit_knowing(&self, p: Vec2, k: usize, wk: f32) -> Option<[f32; 3]> {
+        let mut w = [wk; 3];
+        for (i, e) in self.edges.iter().enumerate() {
+            if i != k {
+                w[i] = self.sign * e.eval(p);
+            }
+        }
+        Self::inside(w)
+    }
+
+    #[inline]
+    fn inside(w: [f32; 3]) -> Option<[f32; 3]> {
+        if w[0] < 0.0 || w[1] < 0.0 || w[2] < 0.0 {
+            return None;
+        }
+        let sum = w[0] + w[1] + w[2];
+        (sum > 0.0).then(|| [w[0] / sum, w[1] / sum, w[2] / sum])
+    }
+}
+
+/// A micropolygon as two triangles (a, b, d) and (a, d, c) sharing the diagonal a–d. When both
+/// face the same way, the diagonal's edge function alone says which one a sample can be in.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Micropolygon {
+    tris: [Option<Triangle>; 2],
+    /// The diagonal a → d, when the two triangles face the same way.
+    diagonal: Option<Edge>,
+}
+
+impl Micropolygon {
+    /// The micropolygon of grid vertices `[a, b, c, d]` ((i,j), (i+1,j), (i,j+1), (i+1,j+1)).
+    #[inline]
+    pub(super) fn new(raster: &[Vec3], [a, b, c, d]: [usize; 4]) -> Micropolygon {
+        let tris = [
+            Triangle::new(raster, [a, b, d]),
+            Triangle::new(raster, [a, d, c]),
+        ];
+        let diagonal = match tris {
+            [Some(t1), Some(t2)] if t1.sign == t2.sign => {
+                Some(Edge::new(raster[a].truncate(), raster[d].truncate()))
+            }
+            _ => None,
+        };
+        Micropolygon { tris, diagonal }
+    }
+
+    /// The triangle `p` is in and its barycentric coordinates there.
+    #[inline]
+    pub(super) fn hit(&self, p: Vec2) -> Option<(&Triangle, [f32; 3])> {
+        if let (Some(diag), [Some(t1), Some(t2)]) = (self.diagonal, &self.tris) {
+            // Triangle (a, d, c) has a → d as edge 2; (a, b, d) has d → a, exactly opposite,
+            // as edge 1 (canonical evaluation).
+            let e = t2.sign * diag.eval(p);
+            if e > 0.0 {
+                return t2.hit_knowing(p, 2, e).map(|b| (t2, b));
+            }
+            if e < 0.0 {
+                return t1.hit_knowing(p, 1, -e).map(|b| (t1, b));
+            }
+        }
+        self.tris
+            .iter()
+            .flatten()
+            .find_map(|t| t.hit(p).map(|b| (t, b)))
+    }
+}
+
+/// An edge function evaluated in a canonical vertex order, so the two triangles sharing an edge
+/// compute exactly opposite values and a sample on the edge is inside at least one of them.
+#[derive(Debug, Clone, Copy)]
+struct Edge {
+    origin: Vec2,
+    delta: Vec2,
+    sign: f32,
+}
+
+impl Edge {
+    #[inline]
+    fn new(a: Vec2, b: Vec2) -> Edge {
+        if (a.x, a.y) <= (b.x, b.y) {
+            Edge {
+                origin: a,
+                delta: b - a,
+                sign: 1.0,
+            }
+        } else {
+            Edge {
+                origin: b,
+                delta: a - b,
+                sign: -1.0,
+            }
+        }
+    }
+
+    #[inline]
+    fn eval(&self, p: Vec2) -> f32 {
+        self.sign * (self.delta.x * (p.y - self.origin.y) - self.delta.y * (p.x - self.origin.x))
+    }
+}
