@@ -102,10 +102,9 @@ fn point_line(path: &Path, (n, line): Line<'_>) -> Result<Vec3, ImportError> {
     Ok(Vec3::from_array(xyz))
 }
 
-/// Parses `.bpt` text (see the module documentation); `path` is used in messages. It exists so
-/// tests and embedded data can be read without a file.
-pub fn parse_bpt(text: &str, path: &Path) -> Result<Vec<Vec3>, ImportError> {
-    let lines = lines(text);
+/// The first non-blank line, which both formats start with, and the patch count it holds (one
+/// or more).
+fn patch_count<'a>(path: &Path, lines: &[Line<'a>]) -> Result<(Line<'a>, usize), ImportError> {
     let first = *lines
         .first()
         .ok_or_else(|| invalid(path, 1, "the file is empty; expected the patch count"))?;
@@ -113,6 +112,14 @@ pub fn parse_bpt(text: &str, path: &Path) -> Result<Vec<Vec3>, ImportError> {
     if count == 0 {
         return Err(invalid(path, first.0, "the patch count is 0"));
     }
+    Ok((first, count))
+}
+
+/// Parses `.bpt` text (see the module documentation); `path` is used in messages. It exists so
+/// tests and embedded data can be read without a file.
+pub fn parse_bpt(text: &str, path: &Path) -> Result<Vec<Vec3>, ImportError> {
+    let lines = lines(text);
+    let (first, count) = patch_count(path, &lines)?;
     let per_patch = 1 + PATCH_POINTS;
     let needed = count
         .checked_mul(per_patch)
@@ -174,13 +181,7 @@ pub fn parse_bpt(text: &str, path: &Path) -> Result<Vec<Vec3>, ImportError> {
 /// It exists so tests and embedded data can be read without a file.
 pub fn parse_teaset(text: &str, path: &Path) -> Result<Vec<Vec3>, ImportError> {
     let lines = lines(text);
-    let first = *lines
-        .first()
-        .ok_or_else(|| invalid(path, 1, "the file is empty; expected the patch count"))?;
-    let count = count_line(path, first, "patch count")?;
-    if count == 0 {
-        return Err(invalid(path, first.0, "the patch count is 0"));
-    }
+    let (first, count) = patch_count(path, &lines)?;
     // The patch lines, then the vertex-count line.
     if lines.len() < count.saturating_add(2) {
         let last = lines.last().map_or(first.0, |l| l.0);
