@@ -56,6 +56,11 @@ fn case_in(dir: &Path, name: &str, json: &Value) -> Result<Case, ImportError> {
     read_case(&path)
 }
 
+/// The scene of the case `json` written as `name` in `dir`, with its warnings.
+fn applied(dir: &Path, name: &str, json: &Value) -> (SceneDescription, Vec<String>) {
+    case_scene(&case_in(dir, name, json).unwrap()).unwrap()
+}
+
 /// A minimal case on Khronos' Box.glb (a unit cube centred on the origin).
 fn box_case() -> Value {
     let glb = assets_dir().join("gltf/khronos/Box/glTF-Binary/Box.glb");
@@ -251,8 +256,7 @@ fn auto_camera_follows_the_readme_rule() {
     // Portrait: the horizontal field is the smaller one.
     let mut json = box_case();
     json["resolution"] = serde_json::json!([120, 240]);
-    let case = case_in(dir.path(), "portrait.json", &json).unwrap();
-    let (scene, _) = case_scene(&case).unwrap();
+    let (scene, _) = applied(dir.path(), "portrait.json", &json);
     let half_h = (20f32.to_radians().tan() * 0.5).atan();
     let want = c + r / half_h.sin() * Vec3::new(s45 * c30, s30, c45 * c30);
     assert!(
@@ -278,8 +282,7 @@ fn turntable_frame_13_of_48_is_a_quarter_turn_towards_plus_x() {
     });
     json["turntable"] = serde_json::json!({"frames": 48});
     json["frame"] = serde_json::json!(13);
-    let case = case_in(dir.path(), "turntable.json", &json).unwrap();
-    let (scene, _) = case_scene(&case).unwrap();
+    let (scene, _) = applied(dir.path(), "turntable.json", &json);
     // eye − target = (0, 2, 5): a quarter turn takes its +Z part to +X.
     assert!(
         close(eye_of(&scene), Vec3::new(6.0, 2.0, 0.0), 1e-5),
@@ -298,8 +301,7 @@ fn turntable_frame_13_of_48_is_a_quarter_turn_towards_plus_x() {
         (49, Vec3::new(1.0, 2.0, 5.0)),
     ] {
         json["frame"] = serde_json::json!(frame);
-        let case = case_in(dir.path(), "turntable.json", &json).unwrap();
-        let (scene, _) = case_scene(&case).unwrap();
+        let (scene, _) = applied(dir.path(), "turntable.json", &json);
         assert!(
             close(eye_of(&scene), want, 1e-5),
             "frame {frame}: {}",
@@ -338,8 +340,7 @@ fn diffuse_replaces_every_material() {
     let obj = dir.path().join("tri.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     json["scene"] = serde_json::json!("tri.obj");
-    let case = case_in(dir.path(), "tri.json", &json).unwrap();
-    let (scene, _) = case_scene(&case).unwrap();
+    let (scene, _) = applied(dir.path(), "tri.json", &json);
     let index = scene.objects[0].material.expect("a material");
     let m = &scene.materials[index];
     assert_eq!(m.name, DEFAULT_DIFFUSE_MATERIAL);
@@ -385,8 +386,7 @@ fn filter_box_and_lights_and_file_lights() {
 
     // Box.glb has no lights: keeping the file's lights keeps none (not the reader's rig).
     json["file_lights"] = serde_json::json!(true);
-    let case = case_in(dir.path(), "keep.json", &json).unwrap();
-    let (scene, _) = case_scene(&case).unwrap();
+    let (scene, _) = applied(dir.path(), "keep.json", &json);
     assert_eq!(scene.lights.len(), 1);
 }
 
@@ -401,8 +401,7 @@ fn focal_length_depth_of_field_and_bounces() {
     json["motion_blur"] = serde_json::json!({"shutter": 0.5, "position": "start"});
     json["frame"] = serde_json::json!(25);
     json["bounces"] = serde_json::json!(2);
-    let case = case_in(dir.path(), "lens.json", &json).unwrap();
-    let (scene, warnings) = case_scene(&case).unwrap();
+    let (scene, warnings) = applied(dir.path(), "lens.json", &json);
     let want = 2.0 * (12.0f32 / 50.0).atan().to_degrees();
     match scene.camera.projection {
         Projection::Perspective { yfov_deg } => assert!((yfov_deg - want).abs() < 1e-4),
@@ -421,8 +420,7 @@ fn focal_length_depth_of_field_and_bounces() {
     json["camera"] = serde_json::json!({
         "eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "yfov_deg": 40
     });
-    let case = case_in(dir.path(), "lens2.json", &json).unwrap();
-    let (scene, _) = case_scene(&case).unwrap();
+    let (scene, _) = applied(dir.path(), "lens2.json", &json);
     let f = scene.camera.focal_length_mm.unwrap();
     assert!((f - 12.0 / 20f32.to_radians().tan()).abs() < 1e-3, "{f}");
 }
@@ -458,30 +456,34 @@ fn malformed_cases_are_errors_naming_the_case_file() {
     std::fs::write(&bad, "{\"format\": \"reyes-case/1\",").unwrap();
     assert_names_case(read_case(&bad), "bad.json", "top level");
 
-    let mut json = box_case();
-    json["format"] = serde_json::json!("reyes-case/2");
-    assert_names_case(case_in(dir.path(), "fmt.json", &json), "fmt.json", "format");
-
-    let mut json = box_case();
-    json["resolution"] = serde_json::json!([320]);
-    assert_names_case(
-        case_in(dir.path(), "res.json", &json),
-        "res.json",
-        "resolution",
-    );
-
-    let mut json = box_case();
-    json["lights"] = serde_json::json!([{"type": "point", "position": [0, 0], "power_w": 1,
-                                         "color": [1, 1, 1]}]);
-    assert_names_case(
-        case_in(dir.path(), "light.json", &json),
-        "light.json",
-        "lights[0].position",
-    );
-
-    let mut json = box_case();
-    json["camera"] = serde_json::json!("front");
-    assert_names_case(case_in(dir.path(), "cam.json", &json), "cam.json", "camera");
+    // Each row: the case file, the field set, its value, what the message names.
+    let cases = [
+        (
+            "fmt.json",
+            "format",
+            serde_json::json!("reyes-case/2"),
+            "format",
+        ),
+        (
+            "res.json",
+            "resolution",
+            serde_json::json!([320]),
+            "resolution",
+        ),
+        (
+            "light.json",
+            "lights",
+            serde_json::json!([{"type": "point", "position": [0, 0], "power_w": 1,
+                                "color": [1, 1, 1]}]),
+            "lights[0].position",
+        ),
+        ("cam.json", "camera", serde_json::json!("front"), "camera"),
+    ];
+    for (name, field, value, what) in cases {
+        let mut json = box_case();
+        json[field] = value;
+        assert_names_case(case_in(dir.path(), name, &json), name, what);
+    }
 
     let mut json = box_case();
     json["scene"] = serde_json::json!("nowhere.glb");
@@ -523,8 +525,7 @@ fn file_camera_is_the_scenes_own_or_the_auto_rule() {
     let mut json = box_case();
     json["camera"] = serde_json::json!("file");
     json["resolution"] = serde_json::json!([100, 200]);
-    let case = case_in(dir.path(), "nocam.json", &json).unwrap();
-    let (scene, warnings) = case_scene(&case).unwrap();
+    let (scene, warnings) = applied(dir.path(), "nocam.json", &json);
     json["camera"] = serde_json::json!("auto");
     let auto = case_in(dir.path(), "auto.json", &json).unwrap();
     let (auto_scene, _) = case_scene(&auto).unwrap();

@@ -707,135 +707,148 @@ fn missing_required_fields() {
 
 #[test]
 fn geometry_is_validated() {
-    let e = err(&with_primitive(
-        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+    let cases: &[(&str, &[&str])] = &[
+        (
+            r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
             "face_vertex_counts": [3, 3], "face_vertex_indices": [0,1,2, 0,2,9]}"#,
-    ));
-    assert_has(
-        &e,
-        &[
-            "objects[0].primitive.face_vertex_indices[5]: ",
-            "vertex index 9 is out of range",
-        ],
-    );
-    let e = err(&with_primitive(
-        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            &[
+                "objects[0].primitive.face_vertex_indices[5]: ",
+                "vertex index 9 is out of range",
+            ],
+        ),
+        (
+            r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
             "face_vertex_counts": [3, 2], "face_vertex_indices": [0,1,2, 0,2]}"#,
-    ));
-    assert_has(
-        &e,
-        &["objects[0].primitive.face_vertex_counts[1]: ", "at least 3"],
-    );
-    let e = err(&with_primitive(
-        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            &["objects[0].primitive.face_vertex_counts[1]: ", "at least 3"],
+        ),
+        (
+            r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
             "face_vertex_counts": [3], "face_vertex_indices": [0,1,2,0]}"#,
-    ));
-    assert_has(
-        &e,
-        &[
-            "objects[0].primitive.face_vertex_indices: ",
-            "add up to 3 but there are 4",
-        ],
-    );
-    let e = err(&with_primitive(
-        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            &[
+                "objects[0].primitive.face_vertex_indices: ",
+                "add up to 3 but there are 4",
+            ],
+        ),
+        (
+            r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
             "face_vertex_counts": [3], "face_vertex_indices": [0,1,2], "st": [[0,0]]}"#,
-    ));
-    assert_has(&e, &["objects[0].primitive.st: ", "one st pair per point"]);
-    let e = err(&with_primitive(
-        r#"{"type": "bicubic_patches", "points": [[0,0,0],[1,0,0]]}"#,
-    ));
-    assert_has(&e, &["objects[0].primitive.points: ", "multiple of 16"]);
-    let e = err(&with_primitive(
-        r#"{"type": "bilinear_patches", "points": [[0,0,0],[1,0,0],[0,1,0]]}"#,
-    ));
-    assert_has(&e, &["objects[0].primitive.points: ", "multiple of 4"]);
-    let e = err(&with_primitive(&format!(
-        r#"{{"type": "bicubic_patch_mesh", "basis": "bezier", "nu": 5, "nv": 4, "points": {PATCH16}}}"#
-    )));
-    assert_has(&e, &["objects[0].primitive.nu: ", "4 + k·3"]);
-    let e = err(&with_primitive(&format!(
-        r#"{{"type": "bicubic_patch_mesh", "basis": "hermite", "nu": 4, "nv": 3, "v_wrap": true, "points": {PATCH16}}}"#
-    )));
-    assert_has(&e, &["objects[0].primitive.nv: ", "multiple of 2"]);
-    let e = err(&with_primitive(&format!(
-        r#"{{"type": "bicubic_patch_mesh", "basis": "b-spline", "nu": 4, "nv": 5, "points": {PATCH16}}}"#
-    )));
-    assert_has(
-        &e,
-        &[
-            "objects[0].primitive.points: ",
-            "4 × 5 mesh needs 20 points, got 16",
-        ],
-    );
-    let e = err(&with_primitive(&format!(
-        r#"{{"type": "bicubic_patches", "basis": "bezier", "u_basis": "power", "points": {PATCH16}}}"#
-    )));
-    assert_has(&e, &["objects[0].primitive: ", "either `basis` or"]);
+            &["objects[0].primitive.st: ", "one st pair per point"],
+        ),
+        (
+            r#"{"type": "bicubic_patches", "points": [[0,0,0],[1,0,0]]}"#,
+            &["objects[0].primitive.points: ", "multiple of 16"],
+        ),
+        (
+            r#"{"type": "bilinear_patches", "points": [[0,0,0],[1,0,0],[0,1,0]]}"#,
+            &["objects[0].primitive.points: ", "multiple of 4"],
+        ),
+        (
+            &format!(
+                r#"{{"type": "bicubic_patch_mesh", "basis": "bezier", "nu": 5, "nv": 4, "points": {PATCH16}}}"#
+            ),
+            &["objects[0].primitive.nu: ", "4 + k·3"],
+        ),
+        (
+            &format!(
+                r#"{{"type": "bicubic_patch_mesh", "basis": "hermite", "nu": 4, "nv": 3, "v_wrap": true, "points": {PATCH16}}}"#
+            ),
+            &["objects[0].primitive.nv: ", "multiple of 2"],
+        ),
+        (
+            &format!(
+                r#"{{"type": "bicubic_patch_mesh", "basis": "b-spline", "nu": 4, "nv": 5, "points": {PATCH16}}}"#
+            ),
+            &[
+                "objects[0].primitive.points: ",
+                "4 × 5 mesh needs 20 points, got 16",
+            ],
+        ),
+        (
+            &format!(
+                r#"{{"type": "bicubic_patches", "basis": "bezier", "u_basis": "power", "points": {PATCH16}}}"#
+            ),
+            &["objects[0].primitive: ", "either `basis` or"],
+        ),
+    ];
+    for (primitive, parts) in cases {
+        let e = err(&with_primitive(primitive));
+        assert_has(&e, parts);
+    }
 }
 
 #[test]
 fn references_and_transforms_are_validated() {
-    let e = err(&format!(
-        r#"{{"format": "reyes-scene/1", "materials": [{{"name": "red", "type": "matte"}}],
+    let cases: &[(&str, &[&str])] = &[
+        (
+            &format!(
+                r#"{{"format": "reyes-scene/1", "materials": [{{"name": "red", "type": "matte"}}],
             "objects": [{{"material": "blue", "primitive": {{"type": "bicubic_patches", "points": {PATCH16}}}}}]}}"#
-    ));
-    assert_has(
-        &e,
-        &["objects[0].material: ", "unknown material `blue`", "red"],
-    );
-    let e = err(
-        r#"{"format": "reyes-scene/1", "materials": [{"name": "a", "type": "matte"}, {"name": "a", "type": "constant"}]}"#,
-    );
-    assert_has(&e, &["materials[1].name: ", "already defined"]);
-    let e = err(&format!(
-        r#"{{"format": "reyes-scene/1", "objects": [{{"transform": {{"matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], "scale": [1,1,1]}},
+            ),
+            &["objects[0].material: ", "unknown material `blue`", "red"],
+        ),
+        (
+            r#"{"format": "reyes-scene/1", "materials": [{"name": "a", "type": "matte"}, {"name": "a", "type": "constant"}]}"#,
+            &["materials[1].name: ", "already defined"],
+        ),
+        (
+            &format!(
+                r#"{{"format": "reyes-scene/1", "objects": [{{"transform": {{"matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], "scale": [1,1,1]}},
             "primitive": {{"type": "bicubic_patches", "points": {PATCH16}}}}}]}}"#
-    ));
-    assert_has(&e, &["objects[0].transform: ", "not both"]);
-    let e = err(&format!(
-        r#"{{"format": "reyes-scene/1", "objects": [{{"transform": {{"rotation": [0, 0, 0, 2]}},
+            ),
+            &["objects[0].transform: ", "not both"],
+        ),
+        (
+            &format!(
+                r#"{{"format": "reyes-scene/1", "objects": [{{"transform": {{"rotation": [0, 0, 0, 2]}},
             "primitive": {{"type": "bicubic_patches", "points": {PATCH16}}}}}]}}"#
-    ));
-    assert_has(&e, &["objects[0].transform.rotation: ", "length 1"]);
-    let e = err(&format!(
-        r#"{{"format": "reyes-scene/1", "objects": [{{"transform": {{"scale": [1, 0, 1]}},
+            ),
+            &["objects[0].transform.rotation: ", "length 1"],
+        ),
+        (
+            &format!(
+                r#"{{"format": "reyes-scene/1", "objects": [{{"transform": {{"scale": [1, 0, 1]}},
             "primitive": {{"type": "bicubic_patches", "points": {PATCH16}}}}}]}}"#
-    ));
-    assert_has(&e, &["objects[0].transform: ", "singular"]);
-    let e = err(&format!(
-        r#"{{"format": "reyes-scene/1", "objects": [{{"transform_samples": [{{"time": 1}}, {{"time": 0.5}}],
+            ),
+            &["objects[0].transform: ", "singular"],
+        ),
+        (
+            &format!(
+                r#"{{"format": "reyes-scene/1", "objects": [{{"transform_samples": [{{"time": 1}}, {{"time": 0.5}}],
             "primitive": {{"type": "bicubic_patches", "points": {PATCH16}}}}}]}}"#
-    ));
-    assert_has(
-        &e,
-        &["objects[0].transform_samples[1].time: ", "must increase"],
-    );
-    let e = err(&format!(
-        r#"{{"format": "reyes-scene/1", "objects": [{{"transform_samples": [{{"translation": [1,0,0]}}],
+            ),
+            &["objects[0].transform_samples[1].time: ", "must increase"],
+        ),
+        (
+            &format!(
+                r#"{{"format": "reyes-scene/1", "objects": [{{"transform_samples": [{{"translation": [1,0,0]}}],
             "primitive": {{"type": "bicubic_patches", "points": {PATCH16}}}}}]}}"#
-    ));
-    assert_has(
-        &e,
-        &["objects[0].transform_samples[0]: ", "missing field `time`"],
-    );
-    let e = err(&format!(
-        r#"{{"format": "reyes-scene/1", "objects": [{{"transform_samples": [],
+            ),
+            &["objects[0].transform_samples[0]: ", "missing field `time`"],
+        ),
+        (
+            &format!(
+                r#"{{"format": "reyes-scene/1", "objects": [{{"transform_samples": [],
             "primitive": {{"type": "bicubic_patches", "points": {PATCH16}}}}}]}}"#
-    ));
-    assert_has(&e, &["objects[0].transform_samples: ", "at least one"]);
-    let e = err(
-        r#"{"format": "reyes-scene/1", "camera": {"look_at": {"eye": [1,1,1], "target": [1,1,1]}}}"#,
-    );
-    assert_has(&e, &["camera.look_at.target: ", "must differ"]);
-    let e = err(
-        r#"{"format": "reyes-scene/1", "camera": {"look_at": {"eye": [0,0,0], "target": [0,5,0]}}}"#,
-    );
-    assert_has(&e, &["camera.look_at.up: ", "parallel"]);
-    let e = err(
-        r#"{"format": "reyes-scene/1", "camera": {"look_at": {"eye": [0,0,0], "target": [0,0,-1]}, "transform": {}}}"#,
-    );
-    assert_has(&e, &["camera: ", "look_at"]);
+            ),
+            &["objects[0].transform_samples: ", "at least one"],
+        ),
+        (
+            r#"{"format": "reyes-scene/1", "camera": {"look_at": {"eye": [1,1,1], "target": [1,1,1]}}}"#,
+            &["camera.look_at.target: ", "must differ"],
+        ),
+        (
+            r#"{"format": "reyes-scene/1", "camera": {"look_at": {"eye": [0,0,0], "target": [0,5,0]}}}"#,
+            &["camera.look_at.up: ", "parallel"],
+        ),
+        (
+            r#"{"format": "reyes-scene/1", "camera": {"look_at": {"eye": [0,0,0], "target": [0,0,-1]}, "transform": {}}}"#,
+            &["camera: ", "look_at"],
+        ),
+    ];
+    for (json, parts) in cases {
+        let e = err(json);
+        assert_has(&e, parts);
+    }
 }
 
 #[test]
@@ -1311,34 +1324,32 @@ fn include_of_a_malformed_asset_gives_the_assets_error() {
         "bad.json",
         r#"{"format": "reyes-scene/1", "objects": [{}]}"#,
     );
-    let scene = write_file(
-        dir.path(),
-        "scene.json",
-        &scene_with_objects(r#"{"include": "bad.glb"}"#),
-    );
-    let e = load_scene(&scene).expect_err("malformed glb").to_string();
-    assert_has(
-        &e,
-        &[
-            "scene.json: objects[0].include: ",
-            "cannot read `bad.glb`",
-            "bad.glb: ",
-        ],
-    );
-
-    let scene = write_file(
-        dir.path(),
-        "scene2.json",
-        &scene_with_objects(r#"{"include": "bad.json"}"#),
-    );
-    let e = load_scene(&scene).expect_err("malformed json").to_string();
-    assert_has(
-        &e,
-        &[
-            "scene2.json: objects[0].include: ",
-            "bad.json: objects[0]: missing field `primitive`",
-        ],
-    );
+    let cases: &[(&str, &str, &str, &[&str])] = &[
+        (
+            "scene.json",
+            r#"{"include": "bad.glb"}"#,
+            "malformed glb",
+            &[
+                "scene.json: objects[0].include: ",
+                "cannot read `bad.glb`",
+                "bad.glb: ",
+            ],
+        ),
+        (
+            "scene2.json",
+            r#"{"include": "bad.json"}"#,
+            "malformed json",
+            &[
+                "scene2.json: objects[0].include: ",
+                "bad.json: objects[0]: missing field `primitive`",
+            ],
+        ),
+    ];
+    for (name, object, what, parts) in cases {
+        let scene = write_file(dir.path(), name, &scene_with_objects(object));
+        let e = load_scene(&scene).expect_err(what).to_string();
+        assert_has(&e, parts);
+    }
 }
 
 #[test]

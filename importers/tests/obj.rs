@@ -516,26 +516,22 @@ fn mtl_models_and_maps() {
         "{warnings:?}"
     );
 
-    // A broken MTL number is an error naming the library and line.
-    write(dir.path(), "bad.mtl", "newmtl x\nKd 1 nan 1\n");
-    let bad = write(
-        dir.path(),
-        "bad.obj",
-        "mtllib bad.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-    );
-    let message = obj::read(&bad).unwrap_err().to_string();
-    assert!(
-        message.contains("bad.mtl") && message.contains("line 2"),
-        "{message}"
-    );
-    // Short colours do not panic.
-    write(dir.path(), "short.mtl", "newmtl x\nKd 1 1\n");
-    let short = write(
-        dir.path(),
-        "short.obj",
-        "mtllib short.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-    );
-    assert!(obj::read(&short).is_err());
+    // A broken MTL number is an error naming the library and line; short colours are an
+    // error too (and do not panic). Each row: name, MTL text, what the message names.
+    let broken: &[(&str, &str, &[&str])] = &[
+        ("bad", "newmtl x\nKd 1 nan 1\n", &["bad.mtl", "line 2"]),
+        ("short", "newmtl x\nKd 1 1\n", &[]),
+    ];
+    for (name, mtl, parts) in broken {
+        write(dir.path(), &format!("{name}.mtl"), mtl);
+        let obj = write(
+            dir.path(),
+            &format!("{name}.obj"),
+            &format!("mtllib {name}.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+        );
+        let message = obj::read(&obj).unwrap_err().to_string();
+        assert!(parts.iter().all(|p| message.contains(p)), "{message}");
+    }
 }
 
 #[test]

@@ -59,57 +59,70 @@ fn bpt_scene_has_all_patches() {
 }
 
 #[test]
-fn wrong_degree_names_the_line() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "deg.bpt", &bpt_text("2 3"));
-    let e = error_of(&p);
-    assert!(
-        e.contains(": line 19: ") && e.contains("patch 2 has degrees 2 3"),
-        "{e}"
-    );
-}
-
-#[test]
 fn bad_bpt_lines_name_the_line() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: &[(&str, &str, &[&str])] = &[
-        ("1 1 0.5", "1 x 0.5", &[": line 8: ", "`x` is not a number"]),
-        ("1 1 0.5", "1 1", &[": line 8: ", "three numbers"]),
-        ("1 1 0.5", "1 1 0.5 7", &[": line 8: ", "three numbers"]),
+    let replaced = |from: &str, to: &str| bpt_text("3 3").replacen(from, to, 1);
+    // Each row: the file name, its text, what the message must contain.
+    let cases: &[(&str, String, &[&str])] = &[
         (
-            "1 1 0.5",
-            "1 NaN 0.5",
-            &[": line 8: ", "not a finite number"],
+            "deg.bpt",
+            bpt_text("2 3"),
+            &[": line 19: ", "patch 2 has degrees 2 3"],
         ),
         (
-            "1 1 0.5",
-            "1 inf 0.5",
-            &[": line 8: ", "not a finite number"],
-        ),
-        ("2\n", "two\n", &[": line 1: ", "patch count"]),
-        ("2\n", "3\n", &["ends early", "3 patches need 52"]),
-        ("2\n", "99999999999\n", &[": line 1: ", "patch count"]),
-        ("2\n", "4000000000\n", &["ends early"]),
-    ];
-    for (from, to, want) in cases {
-        let p = write(
-            dir.path(),
             "bad.bpt",
-            &bpt_text("3 3").replacen(from, to, 1),
-        );
-        let e = error_of(&p);
+            replaced("1 1 0.5", "1 x 0.5"),
+            &[": line 8: ", "`x` is not a number"],
+        ),
+        (
+            "bad.bpt",
+            replaced("1 1 0.5", "1 1"),
+            &[": line 8: ", "three numbers"],
+        ),
+        (
+            "bad.bpt",
+            replaced("1 1 0.5", "1 1 0.5 7"),
+            &[": line 8: ", "three numbers"],
+        ),
+        (
+            "bad.bpt",
+            replaced("1 1 0.5", "1 NaN 0.5"),
+            &[": line 8: ", "not a finite number"],
+        ),
+        (
+            "bad.bpt",
+            replaced("1 1 0.5", "1 inf 0.5"),
+            &[": line 8: ", "not a finite number"],
+        ),
+        (
+            "bad.bpt",
+            replaced("2\n", "two\n"),
+            &[": line 1: ", "patch count"],
+        ),
+        (
+            "bad.bpt",
+            replaced("2\n", "3\n"),
+            &["ends early", "3 patches need 52"],
+        ),
+        (
+            "bad.bpt",
+            replaced("2\n", "99999999999\n"),
+            &[": line 1: ", "patch count"],
+        ),
+        ("bad.bpt", replaced("2\n", "4000000000\n"), &["ends early"]),
+        ("empty.bpt", "\n\n".to_string(), &["empty"]),
+        (
+            "long.bpt",
+            bpt_text("3 3") + "0 0 0\n",
+            &["line 36: ", "after the last"],
+        ),
+    ];
+    for (name, text, want) in cases {
+        let e = error_of(&write(dir.path(), name, text));
         for w in *want {
             assert!(e.contains(w), "`{w}` not in: {e}");
         }
     }
-    let p = write(dir.path(), "empty.bpt", "\n\n");
-    assert!(error_of(&p).contains("empty"));
-    let p = write(dir.path(), "long.bpt", &(bpt_text("3 3") + "0 0 0\n"));
-    let e = error_of(&p);
-    assert!(
-        e.contains("line 36: ") && e.contains("after the last"),
-        "{e}"
-    );
 }
 
 #[test]
@@ -131,21 +144,23 @@ fn teaset_files_load_and_report_lines() {
     };
     assert_eq!(points[7], Vec3::new(3.0, 0.25, 1.0));
 
-    let p = write(dir.path(), "cup", &text.replace("3,0.25,3", "3,nan,3"));
-    let e = error_of(&p);
-    assert!(
-        e.contains(": line 19: ") && e.contains("not a finite"),
-        "{e}"
-    );
-    let p = write(dir.path(), "cup", &text.replace("\n16\n", "\n4000000000\n"));
-    let e = error_of(&p);
-    assert!(e.contains("vertex count on line 3 is 4000000000"), "{e}");
-    let p = write(dir.path(), "cup", &text.replacen("1\n", "5\n", 1));
-    let e = error_of(&p);
-    assert!(
-        e.contains("line 3: ") && e.contains("16 comma-separated"),
-        "{e}"
-    ); // the vertex count is read as a patch
+    // Each row: what is replaced (it stands once in the text), by what, what the message
+    // must contain.
+    let cases: &[(&str, &str, &[&str])] = &[
+        ("3,0.25,3", "3,nan,3", &[": line 19: ", "not a finite"]),
+        (
+            "\n16\n",
+            "\n4000000000\n",
+            &["vertex count on line 3 is 4000000000"],
+        ),
+        // The first line: the vertex count is then read as a patch.
+        ("1\n", "5\n", &["line 3: ", "16 comma-separated"]),
+    ];
+    for (from, to, want) in cases {
+        let p = write(dir.path(), "cup", &text.replacen(from, to, 1));
+        let e = error_of(&p);
+        assert!(want.iter().all(|w| e.contains(w)), "{e}");
+    }
 }
 
 #[test]
