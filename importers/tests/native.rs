@@ -29,6 +29,18 @@ fn assert_has(message: &str, parts: &[&str]) {
     }
 }
 
+/// Checks that each `(text, location)` row, as the value of the scene's top-level `key`
+/// between `open` and `close` (the members of an object, one element of an array), is an
+/// error naming `location`.
+fn assert_rejected(key: &str, [open, close]: [&str; 2], rows: &[(&str, &str)]) {
+    for (text, location) in rows {
+        let e = err(&format!(
+            r#"{{"format": "reyes-scene/1", "{key}": {open}{text}{close}}}"#
+        ));
+        assert_has(&e, &[location]);
+    }
+}
+
 /// A scene with one object whose primitive is `primitive` (JSON text).
 fn with_primitive(primitive: &str) -> String {
     format!(r#"{{"format": "reyes-scene/1", "objects": [{{"primitive": {primitive}}}]}}"#)
@@ -887,12 +899,7 @@ fn option_ranges_are_checked() {
             "options.outputs[0].aovs[0]: ",
         ),
     ];
-    for (field, loc) in cases {
-        let e = err(&format!(
-            r#"{{"format": "reyes-scene/1", "options": {{{field}}}}}"#
-        ));
-        assert_has(&e, &[loc]);
-    }
+    assert_rejected("options", ["{", "}"], cases);
 }
 
 #[test]
@@ -916,12 +923,7 @@ fn camera_and_light_ranges_are_checked() {
         (r#""focus_distance": -2"#, "camera.focus_distance: "),
         (r#""shutter": [1, 0]"#, "camera.shutter: "),
     ];
-    for (field, loc) in cases {
-        let e = err(&format!(
-            r#"{{"format": "reyes-scene/1", "camera": {{{field}}}}}"#
-        ));
-        assert_has(&e, &[loc]);
-    }
+    assert_rejected("camera", ["{", "}"], cases);
     let lights: &[(&str, &str)] = &[
         (
             r#"{"type": "point", "position": [0,0,0], "power_w": -1}"#,
@@ -970,12 +972,7 @@ fn camera_and_light_ranges_are_checked() {
             "lights[0].shadows",
         ),
     ];
-    for (light, loc) in lights {
-        let e = err(&format!(
-            r#"{{"format": "reyes-scene/1", "lights": [{light}]}}"#
-        ));
-        assert_has(&e, &[loc]);
-    }
+    assert_rejected("lights", ["[", "]"], lights);
     let materials: &[(&str, &str)] = &[
         (
             r#"{"name": "m", "type": "metallic_roughness", "metallic": 2}"#,
@@ -999,12 +996,7 @@ fn camera_and_light_ranges_are_checked() {
         ),
         (r#"{"name": "", "type": "matte"}"#, "materials[0].name: "),
     ];
-    for (material, loc) in materials {
-        let e = err(&format!(
-            r#"{{"format": "reyes-scene/1", "materials": [{material}]}}"#
-        ));
-        assert_has(&e, &[loc]);
-    }
+    assert_rejected("materials", ["[", "]"], materials);
 }
 
 #[test]
