@@ -10,7 +10,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 use reyes_scene as desc;
-use reyes_scene::TimeSample;
+use reyes_scene::{TimeSample, DEFAULT_FILM_HEIGHT_MM};
 
 use crate::math::{Bound3, Rect};
 
@@ -38,10 +38,6 @@ pub struct Lens {
     /// Depth in focus, in metres along the view axis.
     pub focus_distance: f32,
 }
-
-/// Film height in millimetres that turns a vertical field of view into a focal length when the
-/// description gives none (a 35 mm still frame's 24 mm, as the reference cases assume).
-pub const DEFAULT_FILM_HEIGHT_MM: f32 = 24.0;
 
 /// A camera ready to project points to raster space.
 #[derive(Debug, Clone)]

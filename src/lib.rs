@@ -1,23 +1,27 @@
 //! reyes: a Reyes (micropolygon) renderer.
 //!
-//! The pipeline, one module per stage, each with its interface documented at its top:
+//! The library takes a [`reyes_scene::SceneDescription`] (whatever file it came from; the file
+//! readers are the `reyes-importers` crate, which only the `reyes` binary uses) and renders it.
+//! One module per stage, each with its interface documented at its top; a stage names only the
+//! stages below it (`docs/architecture.md`, checked by `tests/architecture.rs`):
 //!
-//! 1. [`scene`] turns a [`reyes_scene::SceneDescription`] into camera-space
-//!    primitives, a camera that projects to raster space, lights and materials.
-//! 2. [`primitives`] is the closed set of surface types (bicubic and bilinear patches) behind one
-//!    interface: bound, split, dice.
-//! 3. [`dicing`] decides split-or-dice from projected size against the shading rate (kept apart
-//!    from doing it) and holds the structure-of-arrays [`dicing::Grid`].
-//! 4. [`shading`] displaces and shades grids per vertex; lights trace shadow rays through
-//!    [`raytrace`], a BVH over the scene tessellated once per frame.
-//! 5. [`hiding`] point-samples micropolygons at stratified (x, y, time, lens) samples.
-//! 6. [`buckets`] sorts primitives into screen buckets and renders them in parallel, handing the
-//!    pieces of split primitives and diced grids on to the later buckets they touch.
-//! 7. [`film`] filters samples into pixels and writes EXR and PNG.
-//!
-//! [`texture`] holds the mip-mapped, filtered textures shaders read.
-//!
-//! [`render::render`] runs them all; [`stats::Stats`] reports what they did.
+//! - ground types: [`math`], [`grid`] (the structure-of-arrays [`grid::Grid`]), [`camera`]
+//!   (motion keys, projection, shutter, lens) and [`texture`] (mip-mapped, filtered textures);
+//! - [`primitives`]: the closed set of surface types (bicubic and bilinear patches) behind one
+//!   interface: bound, split, dice;
+//! - [`dicing`]: the split-or-dice decision from projected size against the shading rate, kept
+//!   apart from doing it;
+//! - [`shading`]: displacement and per-vertex shading of grids, lights, and the
+//!   [`shading::Visibility`] interface lights ask for shadows;
+//! - [`raytrace`]: the shadow BVH, which implements [`shading::Visibility`];
+//! - [`hiding`]: the shaded grid as the hider needs it, and point-sampling micropolygons at
+//!   stratified (x, y, time, lens) samples;
+//! - [`film`]: pixel filters, [`film::Image`], EXR and PNG;
+//! - [`scene`]: a description made ready (camera-space primitives, lights, shaders);
+//! - [`buckets`]: primitives sorted into screen buckets and rendered in parallel;
+//! - [`render::render`] runs them all; [`stats::Stats`] reports what they did.
+
+#![warn(missing_docs)]
 
 pub mod buckets;
 pub mod camera;

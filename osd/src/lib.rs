@@ -11,6 +11,8 @@
 //! converts all of them to Bezier. OpenSubdiv's own evaluation and limit stencils are exposed
 //! too, for checks.
 
+#![warn(missing_docs)]
+
 mod ffi;
 
 use std::ffi::CStr;

@@ -169,6 +169,10 @@ pub fn static_samples<T>(value: T) -> TimeSamples<T> {
     vec![TimeSample { time: 0.0, value }]
 }
 
+/// Film height in millimetres that relates a vertical field of view to a focal length where a
+/// file gives only one of them (a 35 mm still frame's 24 mm, as the reference cases assume).
+pub const DEFAULT_FILM_HEIGHT_MM: f32 = 24.0;
+
 /// The camera: projection, clipping, placement, lens and shutter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Camera {

@@ -25,6 +25,7 @@ mod raw;
 pub use apply::case_scene;
 pub use parse::parse_case;
 
+use crate::scene::time::{frame_to_seconds, frames_to_seconds};
 use crate::scene::{FilterKind, Light, PixelFilter};
 pub use crate::subdivision::Subdivision;
 use crate::ImportError;
@@ -34,12 +35,9 @@ use std::path::{Path, PathBuf};
 /// The value of `format` this reader accepts.
 pub const FORMAT: &str = "reyes-case/1";
 
-/// Frames per second of a case's `frame`, `motion_blur.shutter` and glTF animation time.
-pub const FPS: f32 = 24.0;
-
 /// Film height in millimetres that turns `yfov_deg` into a focal length (and the default of
-/// `sensor_height_mm`).
-pub const DEFAULT_SENSOR_HEIGHT_MM: f32 = 24.0;
+/// `sensor_height_mm`): the description's own convention.
+pub use crate::scene::DEFAULT_FILM_HEIGHT_MM as DEFAULT_SENSOR_HEIGHT_MM;
 
 /// Name of the material [`case_scene`] adds, with `materials: "diffuse"`, for objects that
 /// have none: Lambert 0.8.
@@ -205,7 +203,7 @@ impl Case {
 
     /// The frame's time in seconds: (frame − 1) / 24.
     pub fn time(&self) -> f32 {
-        (self.frame_number() - 1.0) / FPS
+        frame_to_seconds(self.frame_number())
     }
 
     /// Shutter open and close in seconds around [`Case::time`]: `[t, t]` without motion blur.
@@ -217,7 +215,7 @@ impl Case {
                 shutter_frames,
                 position,
             }) => {
-                let len = shutter_frames / FPS;
+                let len = frames_to_seconds(shutter_frames);
                 match position {
                     ShutterPosition::Start => [t, t + len],
                     ShutterPosition::Center => [t - 0.5 * len, t + 0.5 * len],
