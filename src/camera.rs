@@ -10,6 +10,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 use reyes_scene as desc;
+use reyes_scene::time::transform_at;
 use reyes_scene::{TimeSample, DEFAULT_FILM_HEIGHT_MM};
 
 use crate::math::{Bound3, Rect};
@@ -43,12 +44,11 @@ pub struct Lens {
 #[derive(Debug, Clone)]
 pub struct Camera {
     /// World to camera space at every time sample of the description (at least one), times
-    /// ascending. Geometry is moved to camera space with the first (see [`Camera::world_to_camera`]).
+    /// ascending; [`Camera::world_to_camera_at`] interpolates them.
     pub keys: Vec<TimeSample<Mat4>>,
-    /// World to camera space at the first key (shutter open), where geometry and lights are
-    /// placed and shading happens.
+    /// World to camera space at shutter open, where lights are placed and shading happens.
     pub world_to_camera: Mat4,
-    /// Camera to world space at the first key (for world-space AOVs).
+    /// Camera to world space at shutter open (for world-space AOVs).
     pub camera_to_world: Mat4,
     /// The projection.
     pub projection: Projection,
@@ -84,7 +84,13 @@ impl Camera {
                 value: (s.value * GLTF_TO_CAMERA).inverse(),
             })
             .collect();
-        let camera_to_world = cam.camera_to_world[0].value * GLTF_TO_CAMERA;
+        let open = cam.shutter[0];
+        // At a key's own time its matrices exactly, else the keys interpolated.
+        let camera_to_world = match cam.camera_to_world.iter().find(|s| s.time == open) {
+            Some(s) if cam.camera_to_world.len() > 1 => s.value * GLTF_TO_CAMERA,
+            _ if cam.camera_to_world.len() == 1 => cam.camera_to_world[0].value * GLTF_TO_CAMERA,
+            _ => transform_at(&keys, open).inverse(),
+        };
         let height = resolution[1] as f32;
         let projection = match cam.projection {
             desc::Projection::Perspective { yfov_deg } => Projection::Perspective {
@@ -120,6 +126,17 @@ impl Camera {
             shutter: [0.0, 0.0],
         };
         Camera::new(&d, [width, height])
+    }
+
+    /// World to camera space at time `t` (seconds): the keys interpolated (rotations as
+    /// rotations), clamped to the first and last; at shutter open exactly
+    /// [`Camera::world_to_camera`].
+    pub fn world_to_camera_at(&self, t: f32) -> Mat4 {
+        if t == self.shutter[0] {
+            self.world_to_camera
+        } else {
+            transform_at(&self.keys, t)
+        }
     }
 
     /// Raster radius, in pixels, of the disc a point at camera depth `depth` spreads over
@@ -209,11 +226,15 @@ impl Camera {
     /// Whether a camera-space bound lies wholly outside the perspective view volume through the
     /// raster rectangle `region` (one of its side planes, through the eye, has the whole box on
     /// its outer side). Unlike a raster bound this needs no projection, so it also culls pieces
-    /// that cross the eye plane.
+    /// that cross the eye plane. Never true through a lens.
     pub fn outside_view_volume(&self, b: &Bound3, region: &Rect) -> bool {
         let Projection::Perspective { focal_px } = self.projection else {
             return false;
         };
+        if self.lens.is_some() {
+            // Through a lens, surfaces outside the pinhole's view volume blur into it.
+            return false;
+        }
         let cx = 0.5 * self.resolution[0] as f32;
         let cy = 0.5 * self.resolution[1] as f32;
         let (left, right) = (

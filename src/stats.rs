@@ -23,6 +23,9 @@ pub struct Stats {
     pub shaded_vertices: u64,
     /// Point-in-micropolygon tests.
     pub sample_tests: u64,
+    /// Grid visits by buckets sampled in five dimensions (moving over the shutter or seen
+    /// through a lens).
+    pub moving_grids: u64,
     /// Grids a bucket skipped because what it had already sampled hid them.
     pub grids_occluded: u64,
     /// Micropolygon visits by buckets (a micropolygon near a bucket edge is visited by each
@@ -87,6 +90,7 @@ impl Stats {
         self.shaded_vertices += o.shaded_vertices;
         self.sample_tests += o.sample_tests;
         self.grids_occluded += o.grids_occluded;
+        self.moving_grids += o.moving_grids;
         self.micropolygon_visits += o.micropolygon_visits;
         self.displacement_bound_exceeded += o.displacement_bound_exceeded;
         self.buckets += o.buckets;
@@ -144,6 +148,13 @@ impl fmt::Display for Stats {
             "grids           {:>12}   ({} bucket visits skipped as hidden)",
             self.grids, self.grids_occluded
         )?;
+        if self.moving_grids > 0 {
+            writeln!(
+                f,
+                "                {:>12}   bucket visits sampled in time and on the lens",
+                self.moving_grids
+            )?;
+        }
         writeln!(
             f,
             "micropolygons   {:>12}   ({:.2} M/s overall; {:.2} M/s per thread diced and shaded)",

@@ -22,7 +22,7 @@ pub use layout::{BucketLayout, PixelRect};
 use crate::dicing::DiceSettings;
 use crate::film::{Filter, FilterTaps, Image};
 use crate::hiding::pattern::SamplePattern;
-use crate::hiding::{Aovs, ShadedGrid};
+use crate::hiding::{Aovs, ShadedGrid, View};
 use crate::primitives::Primitive;
 use crate::scene::Scene;
 use crate::shading::Light;
@@ -90,6 +90,8 @@ struct Shared<'a> {
     layout: BucketLayout,
     dice: DiceSettings,
     pattern: SamplePattern,
+    /// The camera's shutter and lens, as the hider places samples in time and on the lens.
+    view: View,
     taps: FilterTaps,
     aovs: Aovs,
     queues: Vec<Mutex<Queue>>,
@@ -143,6 +145,7 @@ pub fn render_buckets(
             sample_region: layout.sample_region(),
         },
         pattern,
+        view: View::of(&scene.camera),
         taps,
         aovs,
         queues: (0..layout.count()).map(|_| Mutex::default()).collect(),

@@ -10,7 +10,7 @@ use super::Shared;
 use crate::dicing::{decide, Decision};
 use crate::film::{resolve, Image};
 use crate::grid::Grid;
-use crate::hiding::{project, Interpolation, SampleBuffer, ShadedGrid};
+use crate::hiding::{project, Interpolation, SampleBuffer, ShadedGrid, TimeBins};
 use crate::primitives::Primitive;
 use crate::raytrace::take_shadow_rays;
 use crate::shading::{displace, shade_grid, ShadingContext};
@@ -132,11 +132,19 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     );
     to_sample
         .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
+    // Samples sorted by time, made when the first grid that moves or is defocused comes.
+    let mut bins = None;
     for (_, g) in to_sample {
         if buf.occludes(&g.lens_bound, g.depth_min) {
             stats.grids_occluded += 1;
         } else {
-            let c = buf.insert_grid(&g, interpolation);
+            let c = if g.needs_5d {
+                let bins = bins.get_or_insert_with(|| TimeBins::new(&buf));
+                stats.moving_grids += 1;
+                buf.insert_moving_grid(&g, interpolation, &shared.view, bins)
+            } else {
+                buf.insert_grid(&g, interpolation)
+            };
             stats.sample_tests += c.tests;
             stats.micropolygon_visits += c.micropolygons;
         }

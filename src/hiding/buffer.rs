@@ -24,35 +24,35 @@ pub enum Interpolation {
 #[derive(Debug)]
 pub struct SampleBuffer<'p> {
     /// Where the samples' coordinates come from.
-    pattern: &'p SamplePattern,
+    pub(super) pattern: &'p SamplePattern,
     /// First pixel column of the region (may be left of the image).
-    x0: i32,
+    pub(super) x0: i32,
     /// First pixel row of the region (may be above the image).
-    y0: i32,
+    pub(super) y0: i32,
     /// Region width in pixels.
-    width: usize,
+    pub(super) width: usize,
     /// Region height in pixels.
-    height: usize,
+    pub(super) height: usize,
     /// Strata per pixel in x and y.
-    strata: [usize; 2],
+    pub(super) strata: [usize; 2],
     /// Samples per pixel.
-    spp: usize,
+    pub(super) spp: usize,
     /// Raster position of every sample.
-    position: Vec<Vec2>,
+    pub(super) position: Vec<Vec2>,
     /// Depth of the nearest hit (infinity when none).
-    depth: Vec<f32>,
+    pub(super) depth: Vec<f32>,
     /// What the nearest hit carries, laid out for the film: radiance (r, g, b; the background
     /// when nothing was hit), coverage (1 or 0), up to three AOV values, and a constant 1 (so
     /// weighting a sample's values also sums its weight).
-    values: Vec<[Vec4; 2]>,
+    pub(super) values: Vec<[Vec4; 2]>,
     /// AOV values per sample in `values` (0 to 3).
-    aov_stride: usize,
+    pub(super) aov_stride: usize,
     /// What a sample that hits nothing sees.
-    background: Vec3,
+    pub(super) background: Vec3,
     /// Nearest depth seen (hither).
-    near: f32,
+    pub(super) near: f32,
     /// Farthest depth seen (yon).
-    far: f32,
+    pub(super) far: f32,
 }
 
 /// Counts from sampling one grid.
@@ -244,7 +244,8 @@ impl<'p> SampleBuffer<'p> {
                             px += 1;
                         }
                         if let Some((t, bary)) = quad.hit(self.position[s]) {
-                            self.record(grid, s, &t.v, bary, flat);
+                            let z = lerp3(bary, t.v.map(|k| r[k].z));
+                            self.record(grid, s, z, &t.v, bary, flat);
                         }
                     }
                 }
@@ -253,21 +254,20 @@ impl<'p> SampleBuffer<'p> {
         counts
     }
 
-    /// Keeps a hit at barycentric `bary` of triangle `v` if it is the nearest so far.
+    /// Keeps a hit at depth `z`, barycentric `bary` of the triangle of grid vertices `v`, if it
+    /// is the nearest so far.
     #[inline]
-    fn record(
+    pub(super) fn record(
         &mut self,
         grid: &ShadedGrid,
         s: usize,
+        z: f32,
         v: &[usize; 3],
         bary: [f32; 3],
         flat: Option<usize>,
     ) {
-        // Written as a vertex plus weighted differences, so a constant is reproduced exactly.
         let [_, b1, b2] = bary;
-        let lerp3 = |x0: f32, x1: f32, x2: f32| x0 + b1 * (x1 - x0) + b2 * (x2 - x0);
-        let r = grid.shutter_open();
-        let z = lerp3(r[v[0]].z, r[v[1]].z, r[v[2]].z);
+        let lerp3 = |x0: f32, x1: f32, x2: f32| lerp3(bary, [x0, x1, x2]);
         if z < self.near || z > self.far || z >= self.depth[s] {
             return;
         }
@@ -298,9 +298,17 @@ impl<'p> SampleBuffer<'p> {
     }
 }
 
+/// The value at barycentric `bary` of a triangle whose vertices hold `x`, written as a vertex
+/// plus weighted differences, so a constant is reproduced exactly.
+#[inline]
+pub(super) fn lerp3(bary: [f32; 3], x: [f32; 3]) -> f32 {
+    let [_, b1, b2] = bary;
+    x[0] + b1 * (x[1] - x[0]) + b2 * (x[2] - x[0])
+}
+
 /// The mean of an opacity's channels, what the alpha test compares.
 #[inline]
-fn mean(o: Vec3) -> f32 {
+pub(super) fn mean(o: Vec3) -> f32 {
     (o.x + o.y + o.z) / 3.0
 }
 
@@ -328,6 +336,7 @@ mod tests {
             aov_stride: 0,
             bound,
             lens_bound: bound,
+            needs_5d: false,
             depth_min: corners.iter().fold(f32::INFINITY, |m, p| m.min(p.z)),
         }
     }

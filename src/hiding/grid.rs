@@ -68,6 +68,9 @@ pub struct ShadedGrid {
     pub lens_bound: Rect,
     /// Nearest depth of any vertex at any key.
     pub depth_min: f32,
+    /// Whether the hider must place samples in time or on the lens: the keys differ, or the
+    /// camera has a lens. Otherwise the shutter-open key is sampled alone (the fast path).
+    pub needs_5d: bool,
 }
 
 /// Raster x, y and camera depth of camera-space points in front of the eye plane (what
@@ -109,6 +112,7 @@ impl ShadedGrid {
         let bound = all().fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
         let depth_min = all().fold(f32::INFINITY, |m, p| m.min(p.z));
         let coc = all().fold(0.0f32, |m, p| m.max(camera.coc_radius_px(p.z)));
+        let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         ShadedGrid {
             nu: grid.nu,
             nv: grid.nv,
@@ -121,6 +125,7 @@ impl ShadedGrid {
             bound,
             lens_bound: bound.expanded(coc),
             depth_min,
+            needs_5d: moving || camera.lens.is_some(),
             keys,
         }
     }

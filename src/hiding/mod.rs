@@ -11,12 +11,15 @@
 //! one sample's list can later hold several transparent hits.
 //!
 //! Files: `grid.rs` (the shaded grid), `buffer.rs` (the samples and the sampler),
-//! `micropolygon.rs` (point-in-micropolygon tests), `pattern.rs` (sample positions).
+//! `micropolygon.rs` (point-in-micropolygon tests), `motion.rs` (the five-dimensional sampler for
+//! grids that move or are seen through a lens), `pattern.rs` (sample positions).
 
 mod buffer;
 mod grid;
 mod micropolygon;
+mod motion;
 pub mod pattern;
 
 pub use buffer::{Interpolation, SampleBuffer, SampleCounts};
 pub use grid::{project, Aovs, GridKey, ShadedGrid};
+pub use motion::{LensShift, TimeBins, View, MAX_TIME_INTERVALS};

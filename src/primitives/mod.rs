@@ -193,13 +193,22 @@ impl Primitive {
     }
 
     /// Raster bound of everything the primitive may cover (its hull, or its bound's corners when
-    /// displacement may move it), or `None` when part of it is on or behind the eye plane.
+    /// displacement may move it, at every motion key, grown by the circle of confusion through
+    /// the lens), or `None` when part of it is on or behind the eye plane.
     pub fn raster_bound(&self, camera: &Camera) -> Option<crate::math::Rect> {
-        if self.attributes().displacement_bound > 0.0 {
+        let raster = if self.attributes().displacement_bound > 0.0 {
             camera.raster_bound(&self.bound().corners())
         } else {
             camera.raster_bound(self.hull())
+        }?;
+        if camera.lens.is_none() {
+            return Some(raster);
         }
+        let b = self.bound();
+        let coc = camera
+            .coc_radius_px(b.min.z)
+            .max(camera.coc_radius_px(b.max.z));
+        Some(raster.expanded(coc))
     }
 
     /// Longest raster length of the control net's rows (along u) and columns (along v), over

@@ -2,6 +2,7 @@
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use reyes_scene::basis::{MeshAxis, PatchMeshLayout};
+use reyes_scene::time::transform_at;
 use reyes_scene::{Basis, Object, Primitive as Desc};
 
 use super::subdivision::{subdivision_primitives, SubdivisionStats};
@@ -11,11 +12,22 @@ use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, DiceRate, Primi
 
 const UNIT_ST: [Vec2; 4] = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
 
-/// Appends the primitives of `obj` (object number `index`) to `out`, in camera space. A
-/// subdivision mesh adds its figures and warnings to `subdivision`.
+/// Object to camera space at each of `times` (the object's motion keys): the object's and the
+/// camera's transforms at that time, so camera motion and object motion blur alike.
+pub fn object_to_camera(obj: &Object, camera: &Camera, times: &[f32]) -> Vec<Mat4> {
+    times
+        .iter()
+        .map(|&t| camera.world_to_camera_at(t) * transform_at(&obj.object_to_world, t))
+        .collect()
+}
+
+/// Appends the primitives of `obj` (object number `index`) to `out`, in camera space, one
+/// control net per motion key (`to_camera`, from [`object_to_camera`]). A subdivision mesh adds
+/// its figures and warnings to `subdivision`.
 pub fn primitives(
     obj: &Object,
     index: u32,
+    to_camera: &[Mat4],
     camera: &Camera,
     rate: DiceRate,
     out: &mut Vec<Primitive>,
@@ -24,11 +36,6 @@ pub fn primitives(
     if obj.object_to_world.is_empty() {
         return Err("no transform samples".into());
     }
-    let to_camera: Vec<Mat4> = obj
-        .object_to_world
-        .iter()
-        .map(|s| camera.world_to_camera * s.value)
-        .collect();
     let flip = to_camera[0].determinant() < 0.0;
     let attr = |uv: [f32; 4], st: [Vec2; 4]| Attributes::new(index, uv, st, flip);
     let bicubic = |net: [Vec3; 16], u_basis: Basis, v_basis: Basis, uv: [f32; 4]| {

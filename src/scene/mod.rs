@@ -9,6 +9,7 @@ pub mod subdivision;
 
 use std::sync::Arc;
 
+use reyes_scene::time::motion_times;
 use reyes_scene::{Material as MaterialDesc, Options, SceneDescription};
 
 use crate::camera::Camera;
@@ -109,9 +110,15 @@ impl Scene {
                 })?,
             };
             let first = primitives.len();
+            let key_times = motion_times(
+                camera.shutter,
+                &[&desc.camera.camera_to_world, &obj.object_to_world],
+            );
+            let to_camera = geometry::object_to_camera(obj, &camera, &key_times);
             geometry::primitives(
                 obj,
                 index as u32,
+                &to_camera,
                 &camera,
                 dice_rate,
                 &mut primitives,
@@ -125,8 +132,7 @@ impl Scene {
             let displacement = obj.material.and_then(|m| {
                 let material = &desc.materials[m];
                 let d = material.displacement.as_ref()?;
-                let to_camera = camera.world_to_camera * obj.object_to_world.first()?.value;
-                let units = glam::Mat3::from_mat4(to_camera)
+                let units = glam::Mat3::from_mat4(*to_camera.first()?)
                     .to_cols_array_2d()
                     .iter()
                     .map(|c| glam::Vec3::from_array(*c).length())
@@ -147,7 +153,7 @@ impl Scene {
                 surface,
                 displacement,
                 opacity,
-                key_times: obj.object_to_world.iter().map(|s| s.time).collect(),
+                key_times,
             });
         }
         Ok(Scene {

@@ -4,6 +4,13 @@
 //! Time in the description is in seconds. Frames are counted as Blender and the reference cases
 //! count them: frame 1 is time 0, at [`FRAMES_PER_SECOND`] (glTF animation, native scenes and
 //! cases; a USD stage has its own time codes and rate).
+//!
+//! It also holds how time samples are read at any time ([`transform_at`]) and which times a
+//! frame's motion is sampled at ([`motion_times`]), so every stage interpolates alike.
+
+use glam::Mat4;
+
+use crate::TimeSample;
 
 /// Frames per second wherever a file does not say (glTF counts seconds; cases use 24).
 pub const FRAMES_PER_SECOND: f32 = 24.0;
@@ -23,9 +30,101 @@ pub fn frames_to_seconds(frames: f32) -> f32 {
     frames / FRAMES_PER_SECOND
 }
 
+/// A transform at time `t` from its time samples: the sample itself at a sample's time,
+/// clamped to the first and last sample outside them, and between two samples their scales and
+/// translations interpolated linearly and their rotations by the shortest slerp, so a turn
+/// stays a turn (a spinning object blurs along an arc, not a chord). Sample times must be
+/// ascending; an empty list is the identity.
+pub fn transform_at(samples: &[TimeSample<Mat4>], t: f32) -> Mat4 {
+    let Some(first) = samples.first() else {
+        return Mat4::IDENTITY;
+    };
+    let after = samples.partition_point(|s| s.time <= t);
+    if after == 0 {
+        return first.value;
+    }
+    let a = &samples[after - 1];
+    if a.time == t || after == samples.len() {
+        return a.value;
+    }
+    let b = &samples[after];
+    let f = (t - a.time) / (b.time - a.time);
+    let (sa, ra, ta) = a.value.to_scale_rotation_translation();
+    let (sb, rb, tb) = b.value.to_scale_rotation_translation();
+    // Slerp along the shorter way round.
+    let rb = if ra.dot(rb) < 0.0 { -rb } else { rb };
+    Mat4::from_scale_rotation_translation(sa.lerp(sb, f), ra.slerp(rb, f), ta.lerp(tb, f))
+}
+
+/// The times at which a frame's motion is sampled for a shutter `[open, close]`: the shutter's
+/// ends and every sample time of `tracks` strictly between them, ascending, so piecewise motion
+/// keeps its corners. A closed shutter (open = close), or tracks that do not move (one sample
+/// each), give the one time `open`.
+pub fn motion_times(shutter: [f32; 2], tracks: &[&[TimeSample<Mat4>]]) -> Vec<f32> {
+    let [open, close] = shutter;
+    if !(close > open) || tracks.iter().all(|t| t.len() <= 1) {
+        return vec![open];
+    }
+    let mut times = vec![open, close];
+    for track in tracks {
+        times.extend(
+            track
+                .iter()
+                .map(|s| s.time)
+                .filter(|&t| t > open && t < close),
+        );
+    }
+    times.sort_by(f32::total_cmp);
+    times.dedup();
+    times
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::{Quat, Vec3};
+
+    fn sample(time: f32, value: Mat4) -> TimeSample<Mat4> {
+        TimeSample { time, value }
+    }
+
+    #[test]
+    fn transforms_interpolate_rotations_as_rotations() {
+        let a = Mat4::from_translation(Vec3::Y);
+        let b =
+            Mat4::from_translation(Vec3::Y) * Mat4::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        let track = [sample(0.0, a), sample(1.0, b)];
+        // At the samples' times, the samples themselves, bit for bit; clamped outside.
+        assert_eq!(transform_at(&track, 0.0), a);
+        assert_eq!(transform_at(&track, 1.0), b);
+        assert_eq!(transform_at(&track, -1.0), a);
+        assert_eq!(transform_at(&track, 2.0), b);
+        // Halfway, an eighth of a turn about y: the point at x = 1 stays 1 from the axis (an
+        // arc, not the chord), at 45°.
+        let p = transform_at(&track, 0.5).transform_point3(Vec3::X);
+        let h = std::f32::consts::FRAC_1_SQRT_2;
+        assert!((p - Vec3::new(h, 1.0, -h)).length() < 1e-5, "{p}");
+        let q = Quat::from_mat4(&transform_at(&track, 0.25));
+        let eighth = std::f32::consts::FRAC_PI_8;
+        assert!((q.angle_between(Quat::IDENTITY) - eighth).abs() < 1e-5);
+    }
+
+    #[test]
+    fn motion_times_are_the_shutter_ends_and_the_keys_inside() {
+        let track = [
+            sample(0.0, Mat4::IDENTITY),
+            sample(0.3, Mat4::IDENTITY),
+            sample(0.7, Mat4::IDENTITY),
+        ];
+        assert_eq!(motion_times([0.1, 0.5], &[&track]), [0.1, 0.3, 0.5]);
+        assert_eq!(motion_times([0.2, 0.2], &[&track]), [0.2]);
+        assert_eq!(
+            motion_times([0.0, 1.0], &[&track, &track]),
+            [0.0, 0.3, 0.7, 1.0]
+        );
+        let still = [sample(0.0, Mat4::IDENTITY)];
+        assert_eq!(motion_times([0.0, 1.0], &[&still]), [0.0]);
+    }
 
     #[test]
     fn frame_one_is_time_zero_and_the_conversions_invert() {

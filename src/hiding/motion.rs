@@ -1,0 +1,321 @@
+//! The hider in five dimensions: micropolygons that move over the shutter or are seen through a
+//! lens, sampled at each sample's time and lens position.
+//!
+//! A vertex's raster position at a sample's time is interpolated between the grid's motion keys
+//! (piecewise linear over several segments); through a thin lens it moves by the lens sample (a
+//! point on the unit disc) times its signed circle of confusion. To test only the samples a
+//! micropolygon can reach, the shutter is cut into time intervals sized by how far the grid
+//! moves (Fatahalian et al. 2009, "interval"): a micropolygon is bounded over each interval
+//! (its corners at the interval's ends and at keys inside, grown by the largest circle of
+//! confusion) and tested against the samples of the pixels under that bound whose time falls in
+//! the interval. Samples are binned by time once per bucket ([`TimeBins`]), so those are found
+//! without scanning the rest.
+
+use glam::{Vec2, Vec3};
+
+use super::buffer::{lerp3, mean, Interpolation, SampleBuffer, SampleCounts};
+use super::grid::ShadedGrid;
+use super::micropolygon::Micropolygon;
+use crate::camera::{Camera, Projection};
+use crate::math::Rect;
+
+/// Most time intervals a grid's shutter is cut into (and the bins samples are sorted into).
+pub const MAX_TIME_INTERVALS: usize = 32;
+
+/// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
+/// give tighter bounds but more of them to visit.
+const PIXELS_PER_INTERVAL: f32 = 2.0;
+
+/// What the hider needs of the camera to place a sample in time and on the lens.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Shutter open and close, in seconds.
+    pub shutter: [f32; 2],
+    /// Through a thin lens: the raster shift per unit of lens offset is
+    /// `scale · (1/focus − 1/depth)`; `None` for a pinhole.
+    pub lens: Option<LensShift>,
+}
+
+/// A thin lens as the hider applies it (see [`Camera::coc_radius_px`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LensShift {
+    /// Focal length in pixels times the aperture radius in metres.
+    pub scale: f32,
+    /// 1 / the focus distance.
+    pub inv_focus: f32,
+}
+
+impl View {
+    /// The view of `camera`.
+    pub fn of(camera: &Camera) -> View {
+        let lens = match (camera.lens, camera.projection) {
+            (Some(lens), Projection::Perspective { focal_px }) => Some(LensShift {
+                scale: focal_px * lens.aperture_radius,
+                inv_focus: 1.0 / lens.focus_distance,
+            }),
+            _ => None,
+        };
+        View {
+            shutter: camera.shutter,
+            lens,
+        }
+    }
+
+    /// The signed raster shift per unit of lens offset of a point at `depth`.
+    #[inline]
+    fn coc(&self, depth: f32) -> f32 {
+        match self.lens {
+            Some(l) => l.scale * (l.inv_focus - 1.0 / depth.max(1e-6)),
+            None => 0.0,
+        }
+    }
+
+    /// A grid key's time as a fraction of the shutter (0 when the shutter is closed).
+    fn fraction(&self, time: f32) -> f32 {
+        let [open, close] = self.shutter;
+        if close > open {
+            ((time - open) / (close - open)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// A bucket's samples sorted by time: for each pixel, its samples' indices grouped by which of
+/// [`MAX_TIME_INTERVALS`] equal parts of the shutter their time falls in, with every sample's
+/// time and lens position on the unit disc.
+#[derive(Debug)]
+pub struct TimeBins {
+    /// Per pixel and bin, where its samples start in `order` (one more entry at the end).
+    start: Vec<u32>,
+    /// Sample indices, pixel by pixel, bin by bin.
+    order: Vec<u32>,
+    /// Each sample's time as a fraction of the shutter.
+    time: Vec<f32>,
+    /// Each sample's lens position on the unit disc.
+    disc: Vec<Vec2>,
+}
+
+impl TimeBins {
+    /// Bins the samples of `buf`.
+    pub fn new(buf: &SampleBuffer) -> TimeBins {
+        let n = buf.position.len();
+        let pixels = buf.width * buf.height;
+        let (mut time, mut disc) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for s in 0..n {
+            let sample = buf.sample(s);
+            time.push(sample.time);
+            disc.push(concentric_disc(sample.lens));
+        }
+        let bin =
+            |s: usize| ((time[s] * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
+        let mut start = Vec::with_capacity(pixels * MAX_TIME_INTERVALS + 1);
+        let mut order = Vec::with_capacity(n);
+        for p in 0..pixels {
+            let samples = p * buf.spp..(p + 1) * buf.spp;
+            for b in 0..MAX_TIME_INTERVALS {
+                start.push(order.len() as u32);
+                order.extend(samples.clone().filter(|&s| bin(s) == b).map(|s| s as u32));
+            }
+        }
+        start.push(order.len() as u32);
+        TimeBins {
+            start,
+            order,
+            time,
+            disc,
+        }
+    }
+
+    /// The samples of pixel `pixel` (index in the region) in bins `bins`.
+    #[inline]
+    fn samples(&self, pixel: usize, bins: std::ops::Range<usize>) -> &[u32] {
+        let first = self.start[pixel * MAX_TIME_INTERVALS + bins.start] as usize;
+        let last = self.start[pixel * MAX_TIME_INTERVALS + bins.end] as usize;
+        &self.order[first..last]
+    }
+}
+
+/// Shirley and Chiu's concentric map of the unit square onto the unit disc (keeps strata).
+fn concentric_disc(u: Vec2) -> Vec2 {
+    let o = 2.0 * u - Vec2::ONE;
+    if o == Vec2::ZERO {
+        return Vec2::ZERO;
+    }
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, std::f32::consts::FRAC_PI_4 * (o.y / o.x))
+    } else {
+        (
+            o.y,
+            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y),
+        )
+    };
+    r * Vec2::new(theta.cos(), theta.sin())
+}
+
+/// Where vertex `k` of a grid is on screen at shutter fraction `t`, before the lens: its keys'
+/// raster positions interpolated piecewise linearly (`fractions` are the keys' times).
+#[inline]
+fn position_at(grid: &ShadedGrid, fractions: &[f32], k: usize, t: f32) -> Vec3 {
+    let keys = &grid.keys;
+    let after = fractions.partition_point(|&f| f <= t);
+    if after == 0 {
+        return keys[0].raster[k];
+    }
+    if after == keys.len() {
+        return keys[after - 1].raster[k];
+    }
+    let (f0, f1) = (fractions[after - 1], fractions[after]);
+    let w = if f1 > f0 { (t - f0) / (f1 - f0) } else { 0.0 };
+    keys[after - 1].raster[k].lerp(keys[after].raster[k], w)
+}
+
+/// How many time intervals `grid` is cut into: enough that no vertex moves more than about
+/// [`PIXELS_PER_INTERVAL`] within one, a power of two up to [`MAX_TIME_INTERVALS`].
+fn interval_count(grid: &ShadedGrid) -> usize {
+    let mut motion = 0.0f32;
+    for pair in grid.keys.windows(2) {
+        for (a, b) in pair[0].raster.iter().zip(&pair[1].raster) {
+            motion = motion.max((b.truncate() - a.truncate()).length());
+        }
+    }
+    let wanted = (motion * grid.keys.len().saturating_sub(1).max(1) as f32 / PIXELS_PER_INTERVAL)
+        .ceil()
+        .clamp(1.0, MAX_TIME_INTERVALS as f32) as usize;
+    wanted.next_power_of_two().min(MAX_TIME_INTERVALS)
+}
+
+impl SampleBuffer<'_> {
+    /// Samples every micropolygon of a grid that moves over the shutter or is seen through a
+    /// lens, at each sample's time and lens position, keeping the nearest hit per sample.
+    pub fn insert_moving_grid(
+        &mut self,
+        grid: &ShadedGrid,
+        interpolation: Interpolation,
+        view: &View,
+        bins: &TimeBins,
+    ) -> SampleCounts {
+        let mut counts = SampleCounts::default();
+        let region = self.region();
+        if !grid.lens_bound.overlaps(&region) {
+            return counts;
+        }
+        let fractions: Vec<f32> = grid.keys.iter().map(|k| view.fraction(k.time)).collect();
+        let intervals = interval_count(grid);
+        let bins_per = MAX_TIME_INTERVALS / intervals;
+        let w = grid.nu + 1;
+        for j in 0..grid.nv {
+            for i in 0..grid.nu {
+                if grid.culled.get(j * grid.nu + i) == Some(&true) {
+                    continue;
+                }
+                let a = j * w + i;
+                let corners = [a, a + 1, a + w, a + w + 1];
+                if let Some(cutoff) = grid.cutoff {
+                    if corners.iter().all(|&k| mean(grid.opacity[k]) < cutoff) {
+                        continue;
+                    }
+                }
+                let flat = (interpolation == Interpolation::Constant).then_some(a);
+                let mut touched = false;
+                for m in 0..intervals {
+                    let (t0, t1) = (
+                        m as f32 / intervals as f32,
+                        (m + 1) as f32 / intervals as f32,
+                    );
+                    let Some(bound) = self.interval_bound(grid, &fractions, corners, t0, t1, view)
+                    else {
+                        continue;
+                    };
+                    touched = true;
+                    let [px0, py0, px1, py1] = self.pixels_under(&bound);
+                    for py in py0..=py1 {
+                        for px in px0..=px1 {
+                            let pixel = py * self.width + px;
+                            let bin_range = m * bins_per..(m + 1) * bins_per;
+                            for &s in bins.samples(pixel, bin_range) {
+                                let s = s as usize;
+                                counts.tests += 1;
+                                let (t, d) = (bins.time[s], bins.disc[s]);
+                                let moved = corners.map(|k| {
+                                    let p = position_at(grid, &fractions, k, t);
+                                    let shift = d * view.coc(p.z);
+                                    Vec3::new(p.x + shift.x, p.y + shift.y, p.z)
+                                });
+                                let quad = Micropolygon::new(&moved, [0, 1, 2, 3]);
+                                if let Some((tri, bary)) = quad.hit(self.position[s]) {
+                                    let z = lerp3(bary, tri.v.map(|k| moved[k].z));
+                                    let v = tri.v.map(|k| corners[k]);
+                                    self.record(grid, s, z, &v, bary, flat);
+                                }
+                            }
+                        }
+                    }
+                }
+                counts.micropolygons += u64::from(touched);
+            }
+        }
+        counts
+    }
+
+    /// The raster bound of the micropolygon with grid vertices `corners` over shutter
+    /// fractions `t0..t1` (its corners there and at keys between, grown by their largest circle
+    /// of confusion), or `None` when it cannot reach the region's samples or the depth range.
+    fn interval_bound(
+        &self,
+        grid: &ShadedGrid,
+        fractions: &[f32],
+        corners: [usize; 4],
+        t0: f32,
+        t1: f32,
+        view: &View,
+    ) -> Option<Rect> {
+        let mut bound = Rect::EMPTY;
+        let (mut z0, mut z1) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut coc = 0.0f32;
+        let inside = fractions.iter().copied().filter(|&f| f > t0 && f < t1);
+        for t in [t0, t1].into_iter().chain(inside) {
+            for k in corners {
+                let p = position_at(grid, fractions, k, t);
+                bound = bound.include(p.truncate());
+                (z0, z1) = (z0.min(p.z), z1.max(p.z));
+                coc = coc.max(view.coc(p.z).abs());
+            }
+        }
+        // The circle of confusion is largest at the nearest or farthest depth.
+        coc = coc.max(view.coc(z0).abs()).max(view.coc(z1).abs());
+        let bound = bound.expanded(coc);
+        (bound.overlaps(&self.region()) && z1 >= self.near && z0 <= self.far).then_some(bound)
+    }
+
+    /// The region's pixels (columns x0..=x1, rows y0..=y1, region coordinates) whose samples a
+    /// raster bound overlapping the region may cover.
+    fn pixels_under(&self, bound: &Rect) -> [usize; 4] {
+        let clamp_x =
+            |x: f32| ((x.floor() as i64 - self.x0 as i64).clamp(0, self.width as i64 - 1)) as usize;
+        let clamp_y = |y: f32| {
+            ((y.floor() as i64 - self.y0 as i64).clamp(0, self.height as i64 - 1)) as usize
+        };
+        [
+            clamp_x(bound.min.x),
+            clamp_y(bound.min.y),
+            clamp_x(bound.max.x),
+            clamp_y(bound.max.y),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_concentric_map_keeps_the_disc_and_its_centre() {
+        assert_eq!(concentric_disc(Vec2::splat(0.5)), Vec2::ZERO);
+        for (x, y) in [(0.0, 0.0), (1.0, 0.5), (0.3, 0.9), (0.99, 0.01)] {
+            let d = concentric_disc(Vec2::new(x, y));
+            assert!(d.length() <= 1.0 + 1e-6, "{d}");
+        }
+        assert!((concentric_disc(Vec2::new(1.0, 0.5)) - Vec2::X).length() < 1e-6);
+    }
+}

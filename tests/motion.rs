@@ -1,0 +1,222 @@
+//! Motion blur and depth of field: the hider samples every micropolygon at each sample's time
+//! and lens position. A moving square leaves a streak of the length it travels with the still
+//! square's energy; a spinning one blurs along the arc, not the chord; an out-of-focus square is
+//! spread over the circle of confusion the thin-lens formula gives; both together keep the
+//! energy.
+
+mod common;
+
+use common::{camera_at_origin, object, options, render, white_scene};
+use glam::{Mat4, Vec3};
+use reyes::film::Image;
+use reyes_scene::{Primitive, Projection, SceneDescription, TimeSample};
+
+const WIDTH: u32 = 160;
+const HEIGHT: u32 = 80;
+/// Orthographic half-height: 1 pixel per centimetre... 80 pixels over 2 · 4 m, 10 px per metre.
+const YMAG: f32 = 4.0;
+const PX_PER_M: f32 = 0.5 * HEIGHT as f32 / YMAG;
+
+/// A square of side `side` metres centred at the origin of its object space, facing +Z.
+fn square(side: f32) -> Primitive {
+    let h = 0.5 * side;
+    Primitive::BilinearPatches {
+        points: vec![
+            Vec3::new(-h, -h, 0.0),
+            Vec3::new(h, -h, 0.0),
+            Vec3::new(-h, h, 0.0),
+            Vec3::new(h, h, 0.0),
+        ],
+    }
+}
+
+/// A white square of side `side` seen by an orthographic camera looking down −Z, moved by
+/// `keys` (time, transform) over a shutter of 0 to 1 s.
+fn moving_square(side: f32, keys: &[(f32, Mat4)], samples: u32) -> SceneDescription {
+    let mut camera = camera_at_origin(Projection::Orthographic { ymag: YMAG }, 0.1, 100.0);
+    camera.shutter = [0.0, 1.0];
+    let mut obj = object("square", 0, Mat4::IDENTITY, square(side));
+    obj.object_to_world = keys
+        .iter()
+        .map(|&(time, value)| TimeSample { time, value })
+        .collect();
+    white_scene(options(WIDTH, HEIGHT, samples, 1.0), camera, vec![obj])
+}
+
+fn at(x: f32, y: f32, z: f32) -> Mat4 {
+    Mat4::from_translation(Vec3::new(x, y, z))
+}
+
+/// Summed alpha of the image: the covered area in pixels.
+fn energy(image: &Image) -> f64 {
+    common::alpha_sum(image)
+}
+
+/// Alpha of pixel (`x`, `y`).
+fn alpha(image: &Image, x: usize, y: usize) -> f32 {
+    image.rgba[y * image.width + x][3]
+}
+
+/// The first and last columns of row `y` whose alpha exceeds `threshold`.
+fn extent(image: &Image, y: usize, threshold: f32) -> Option<(usize, usize)> {
+    let covered: Vec<usize> = (0..image.width)
+        .filter(|&x| alpha(image, x, y) > threshold)
+        .collect();
+    Some((*covered.first()?, *covered.last()?))
+}
+
+#[test]
+fn a_moving_square_leaves_a_streak_of_its_travel_with_the_still_squares_energy() {
+    // A 1 m square (10 px) moving 6 m (60 px) to the right over the shutter.
+    let still = moving_square(1.0, &[(0.0, at(-3.0, 0.0, -5.0))], 8);
+    let moving = moving_square(
+        1.0,
+        &[(0.0, at(-3.0, 0.0, -5.0)), (1.0, at(3.0, 0.0, -5.0))],
+        8,
+    );
+    let (still_image, _) = render(&still, 2);
+    let (image, stats) = render(&moving, 2);
+    assert!(stats.moving_grids > 0, "the grid was not sampled in time");
+    let (e0, e1) = (energy(&still_image), energy(&image));
+    assert!(
+        (e0 - 100.0).abs() < 1.0,
+        "still square covers {e0} px, not 100"
+    );
+    assert!(
+        (e1 - e0).abs() < 0.02 * e0,
+        "streak energy {e1} differs from the still square's {e0}"
+    );
+    // The streak spans from the square's left edge at open to its right edge at close: 70 px,
+    // centred on the image; the coverage of a pixel in its middle is the square's width over
+    // the travel (10/60 of the shutter).
+    let row = HEIGHT as usize / 2;
+    let (x0, x1) = extent(&image, row, 0.02).expect("a streak");
+    let (want0, want1) = (80.0 - 35.0, 80.0 + 35.0);
+    assert!(
+        (x0 as f32 - want0).abs() <= 1.0 && (x1 as f32 + 1.0 - want1).abs() <= 1.0,
+        "streak {x0}..={x1}"
+    );
+    let middle = alpha(&image, 80, row);
+    assert!(
+        (middle - 10.0 / 60.0).abs() < 0.05,
+        "streak middle alpha {middle}"
+    );
+    // Rows above and below the square are untouched.
+    assert_eq!(extent(&image, row - 7, 0.0), None);
+}
+
+#[test]
+fn a_spin_blurs_along_the_arc_not_the_chord() {
+    // A 0.4 m square 3 m right of the view axis, turned a quarter turn about the view axis:
+    // its centre sweeps an arc of radius 3 m (30 px) from the right of the image centre to
+    // above it. The turn is keyed every 1/8 of the shutter (as the importers sample rotations),
+    // and the hider follows the keys piecewise.
+    let arm = at(3.0, 0.0, 0.0);
+    let keys: Vec<(f32, Mat4)> = (0..=8)
+        .map(|k| {
+            let t = k as f32 / 8.0;
+            let turn = Mat4::from_rotation_z(t * std::f32::consts::FRAC_PI_2);
+            (t, at(0.0, 0.0, -5.0) * turn * arm)
+        })
+        .collect();
+    let (image, _) = render(&moving_square(0.4, &keys, 8), 2);
+    let (cx, cy) = (80.0f32, 40.0f32);
+    let r = 3.0 * PX_PER_M;
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    // On the arc at 45° (raster y grows downwards): covered.
+    let arc = alpha(&image, (cx + r * h) as usize, (cy - r * h) as usize);
+    assert!(arc > 0.02, "the arc's midpoint is not covered ({arc})");
+    // The chord's midpoint, 0.7 of the radius out: empty.
+    let chord = alpha(&image, (cx + 0.5 * r) as usize, (cy - 0.5 * r) as usize);
+    assert_eq!(chord, 0.0, "the chord's midpoint is covered");
+    // Energy: the square's 16 px.
+    let e = energy(&image);
+    assert!((e - 16.0).abs() < 0.6, "energy {e}");
+}
+
+/// A white square of side `side` metres at `distance` ahead of a 40° perspective camera with a
+/// lens of f-stop `fstop`, focal length 50 mm, focused at `focus` metres.
+fn defocused_square(side: f32, distance: f32, fstop: f32, focus: f32) -> SceneDescription {
+    let mut camera = camera_at_origin(Projection::Perspective { yfov_deg: 40.0 }, 0.1, 100.0);
+    camera.fstop = Some(fstop);
+    camera.focus_distance = Some(focus);
+    camera.focal_length_mm = Some(50.0);
+    let obj = object("square", 0, at(0.0, 0.0, -distance), square(side));
+    white_scene(options(WIDTH, HEIGHT, 8, 1.0), camera, vec![obj])
+}
+
+#[test]
+fn an_out_of_focus_square_spreads_over_the_thin_lens_circle_of_confusion() {
+    let (side, distance) = (0.05, 4.0);
+    let sharp = defocused_square(side, distance, 2.0, distance);
+    let blurred = defocused_square(side, distance, 2.0, 2.0);
+    let (sharp_image, _) = render(&sharp, 2);
+    let (image, stats) = render(&blurred, 2);
+    assert!(
+        stats.moving_grids > 0,
+        "the grid was not sampled on the lens"
+    );
+    // The thin lens: radius = focal_px · (f / 2N) · |1/focus − 1/depth|.
+    let focal_px = 0.5 * HEIGHT as f32 / 20.0f32.to_radians().tan();
+    let aperture = 0.5 * 0.050 / 2.0;
+    let radius = focal_px * aperture * (1.0 / 2.0 - 1.0 / distance);
+    let half_side = 0.5 * side * focal_px / distance;
+    let (e0, e1) = (energy(&sharp_image), energy(&image));
+    assert!(
+        (e1 - e0).abs() < 0.03 * e0,
+        "defocus energy {e1} against {e0}"
+    );
+    // Coverage reaches the circle of confusion (plus the square's half-size) and no further.
+    let row = HEIGHT as usize / 2;
+    let (x0, x1) = extent(&image, row, 0.0).expect("a disc");
+    let reach = 0.5 * (x1 + 1 - x0) as f32;
+    let want = radius + half_side;
+    assert!(
+        (reach - want).abs() <= 1.0,
+        "disc half-width {reach}, thin lens says {want}"
+    );
+    // In focus, the square is its own size.
+    let (s0, s1) = extent(&sharp_image, row, 0.0).expect("a square");
+    assert!(0.5 * (s1 + 1 - s0) as f32 <= half_side + 1.0);
+}
+
+#[test]
+fn motion_and_defocus_together_keep_the_energy_and_widen_the_streak() {
+    let mut desc = moving_square(
+        1.0,
+        &[(0.0, at(-3.0, 0.0, -5.0)), (1.0, at(3.0, 0.0, -5.0))],
+        8,
+    );
+    let (streak, _) = render(&desc, 2);
+    desc.camera.projection = Projection::Perspective { yfov_deg: 40.0 };
+    for o in &mut desc.objects {
+        for s in &mut o.object_to_world {
+            s.value = at(0.0, 0.0, -6.0) * s.value;
+        }
+    }
+    let (sharp, _) = render(&desc, 2);
+    // f/1, 50 mm, focused at 1 m: a circle of confusion of about 2.5 px at 11 m.
+    desc.camera.fstop = Some(1.0);
+    desc.camera.focus_distance = Some(1.0);
+    desc.camera.focal_length_mm = Some(50.0);
+    let (both, _) = render(&desc, 2);
+    assert!(energy(&streak) > 90.0);
+    let (e0, e1) = (energy(&sharp), energy(&both));
+    assert!((e1 - e0).abs() < 0.03 * e0, "energy {e1} against {e0}");
+    // Across the motion, the streak is the square's 10 px high when sharp and grows by the
+    // circle of confusion on either side through the lens.
+    let rows = |image: &Image| {
+        (0..image.height)
+            .filter(|&y| alpha(image, 80, y) > 0.0)
+            .count()
+    };
+    let (a, b) = (rows(&sharp), rows(&both));
+    assert!(
+        (a as i32 - 10).abs() <= 1,
+        "the sharp streak is {a} rows high"
+    );
+    assert!(
+        b >= a + 3,
+        "defocus does not widen the streak: {a} rows, then {b}"
+    );
+}
