@@ -1,0 +1,159 @@
+//! The flags of `reyes render` and `reyes info`, and the parsers that check their values before
+//! anything is loaded.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use reyes_importers::gltf::CameraChoice;
+use reyes_importers::subdivision::Subdivision;
+use reyes_importers::LoadOptions;
+use reyes_scene::time::frame_to_seconds;
+
+/// Choices an asset file leaves open.
+#[derive(Args)]
+pub struct AssetArgs {
+    /// glTF: which scene of the file to read (index; default: the file's default scene).
+    #[arg(long, value_name = "N")]
+    pub scene: Option<usize>,
+    /// glTF and USD: which camera to look through: its name (glTF: or its node's; USD: or its
+    /// prim path), or an index into the file's cameras (USD: in traversal order); default: the
+    /// first.
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub camera: Option<String>,
+    /// OBJ: the file's up axis, y (default) or z.
+    #[arg(long, value_name = "AXIS", value_parser = ["y", "z"])]
+    pub up: Option<String>,
+    /// OBJ: metres per file unit (default 1).
+    #[arg(long, value_name = "S")]
+    pub scale: Option<f32>,
+    /// glTF: the frame to show, at 24 frames per second from frame 1 (time = (F − 1) / 24 s, as
+    /// the reference cases count frames); default: time 0. USD: the time code; default: the
+    /// stage's startTimeCode.
+    #[arg(long, value_name = "F")]
+    pub frame: Option<f32>,
+    /// Render every polygon mesh as a Catmull-Clark subdivision surface (its limit surface).
+    #[arg(long)]
+    pub subdivide: bool,
+}
+
+/// Turns the asset flags into what the importers take, so `render` and `info` read a file the
+/// same way.
+impl AssetArgs {
+    /// The importer options these flags ask for.
+    pub fn load_options(&self) -> Result<LoadOptions, String> {
+        if let Some(s) = self.scale {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(format!("--scale {s}: must be a positive number"));
+            }
+        }
+        if let Some(f) = self.frame {
+            if !f.is_finite() {
+                return Err(format!("--frame {f}: must be a number"));
+            }
+        }
+        Ok(LoadOptions {
+            scene: self.scene,
+            camera: self.camera.as_deref().map(CameraChoice::parse),
+            up_z: self.up.as_deref() == Some("z"),
+            scale: self.scale,
+            time: self.frame.map(frame_to_seconds),
+            subdivision: if self.subdivide {
+                Subdivision::CatmullClark
+            } else {
+                Subdivision::Auto
+            },
+            frame: self.frame.map(f64::from),
+        })
+    }
+}
+
+/// The flags of `reyes render`: what to read, and the options that override the scene's own.
+#[derive(Args)]
+pub struct RenderArgs {
+    /// The scene or asset file (not with --case).
+    #[arg(required_unless_present = "case", conflicts_with = "case")]
+    pub scene: Option<PathBuf>,
+    /// Render a reference case (`reyes-case/1`, see ../shared/cases/README.md): its scene,
+    /// camera, lights, materials, background, frame and filter. Other flags still override it.
+    #[arg(long, value_name = "CASE")]
+    pub case: Option<PathBuf>,
+    #[command(flatten)]
+    pub asset: AssetArgs,
+    /// Output image; the extension picks the format: .exr (linear RGBA + Z + N) or .png (sRGB).
+    /// Repeat for several. Default: the scene's outputs, else SCENE-NAME.exr and .png here.
+    #[arg(short, long = "output", value_name = "FILE")]
+    pub output: Vec<PathBuf>,
+    /// Image size in pixels, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", value_parser = parse_resolution)]
+    pub res: Option<[u32; 2]>,
+    /// Stratified samples per pixel: N (N×N) or NxM.
+    #[arg(long, value_name = "N", value_parser = parse_pixel_samples)]
+    pub pixel_samples: Option<[u32; 2]>,
+    /// Target micropolygon area in pixels (RenderMan's ShadingRate).
+    #[arg(long, value_name = "R")]
+    pub shading_rate: Option<f32>,
+    /// Bucket edge in pixels.
+    #[arg(long, value_name = "N")]
+    pub bucket_size: Option<u32>,
+    /// Most micropolygons per grid.
+    #[arg(long, value_name = "N")]
+    pub max_grid_size: Option<u32>,
+    /// Render threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Write EXR channels as 16-bit halves.
+    #[arg(long)]
+    pub half: bool,
+    /// No progress bar and no statistics.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// What the render flags say about the input, for messages and default output names.
+impl RenderArgs {
+    /// The file the render reads: the case or the scene.
+    pub fn input(&self) -> &Path {
+        self.case
+            .as_deref()
+            .or(self.scene.as_deref())
+            .expect("clap requires a scene or a case")
+    }
+}
+
+/// Parses `AxB` (or, when `square`, a lone `N` as `NxN`) into two positive integers; `what`
+/// names the value in the message, so `--res` and `--pixel-samples` share one parser.
+fn parse_pair(s: &str, what: &str, square: bool) -> Result<[u32; 2], String> {
+    let parse = |x: &str| {
+        x.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&v| v > 0)
+            .ok_or_else(|| format!("'{s}' is not a valid {what}"))
+    };
+    match s.split_once(['x', 'X']) {
+        Some((a, b)) => Ok([parse(a)?, parse(b)?]),
+        None if square => {
+            let n = parse(s)?;
+            Ok([n, n])
+        }
+        None => Err(format!("'{s}' is not a valid {what}: use WIDTHxHEIGHT")),
+    }
+}
+
+/// `--res WxH`: rejected by clap, with the flag named, when malformed or too large.
+fn parse_resolution(s: &str) -> Result<[u32; 2], String> {
+    let r = parse_pair(s, "resolution", false)?;
+    if r[0] > 32768 || r[1] > 32768 {
+        return Err(format!("resolution {s} is larger than 32768 on a side"));
+    }
+    Ok(r)
+}
+
+/// `--pixel-samples N|NxM`: rejected by clap, with the flag named, when malformed or too many.
+fn parse_pixel_samples(s: &str) -> Result<[u32; 2], String> {
+    let r = parse_pair(s, "pixel sample count", true)?;
+    if r[0] > 64 || r[1] > 64 {
+        return Err(format!("pixel samples {s}: at most 64 per axis"));
+    }
+    Ok(r)
+}

@@ -1,0 +1,186 @@
+//! `reyes render`: load a scene, an asset file or a reference case, apply the command line's
+//! overrides, render with a progress bar, write the images and report the statistics.
+
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use reyes::render::{aovs_for, render, write_outputs};
+use reyes_importers::subdivision::{self, Subdivision};
+use reyes_importers::{load_scene_with, LoadOptions};
+use reyes_scene::limits::check_options;
+use reyes_scene::{Output, SceneDescription};
+
+use super::args::RenderArgs;
+
+/// Loads a scene or asset file, printing the reader's warnings to standard error.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, String> {
+    let (scene, warnings) = load_scene_with(path, options).map_err(|e| e.to_string())?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(scene)
+}
+
+/// Applies the command line's overrides to the scene's options and checks them.
+fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(), String> {
+    let o = &mut desc.options;
+    if let Some(r) = args.res {
+        o.resolution = r;
+    }
+    if let Some(p) = args.pixel_samples {
+        o.pixel_samples = p;
+    }
+    if let Some(r) = args.shading_rate {
+        o.shading_rate = r;
+    }
+    if let Some(b) = args.bucket_size {
+        o.bucket_size = b;
+    }
+    if let Some(g) = args.max_grid_size {
+        o.max_grid_size = g;
+    }
+    check_options(o).map_err(|e| {
+        let flag = match e.field {
+            "resolution" => "--res",
+            "pixel_samples" => "--pixel-samples",
+            "shading_rate" => "--shading-rate",
+            "bucket_size" => "--bucket-size",
+            "max_grid_size" => "--max-grid-size",
+            other => other,
+        };
+        format!("{flag} {}: {}", e.value, e.rule)
+    })?;
+    if args.threads == Some(0) {
+        return Err("--threads 0: need at least one thread".into());
+    }
+    if !args.output.is_empty() {
+        o.outputs = args
+            .output
+            .iter()
+            .map(|path| Output {
+                path: path.clone(),
+                aovs: vec!["Z".into(), "N".into()],
+                half_float: args.half,
+            })
+            .collect();
+    } else if o.outputs.is_empty() {
+        let stem = args
+            .input()
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "render".into());
+        o.outputs = ["exr", "png"]
+            .iter()
+            .map(|ext| Output {
+                path: PathBuf::from(format!("{stem}.{ext}")),
+                aovs: vec!["Z".into(), "N".into()],
+                half_float: args.half,
+            })
+            .collect();
+    }
+    for out in &o.outputs {
+        let ext = out
+            .path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("exr" | "png")) {
+            return Err(format!(
+                "{}: unknown image format (use .exr or .png)",
+                out.path.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Loads a reference case's scene with the case applied, printing warnings.
+fn load_case(path: &Path) -> Result<SceneDescription, String> {
+    let case = reyes_importers::case::read_case(path).map_err(|e| e.to_string())?;
+    let (scene, warnings) = reyes_importers::case::case_scene(&case).map_err(|e| e.to_string())?;
+    let prefix = format!("{}: ", path.display());
+    for w in case.warnings.iter().chain(&warnings) {
+        // Some warnings name the case file already.
+        eprintln!("warning: {prefix}{}", w.strip_prefix(&prefix).unwrap_or(w));
+    }
+    Ok(scene)
+}
+
+/// The scene `reyes render` was asked for: the case (which fixes frame and camera, so the asset
+/// flags that choose them are refused) or the scene file read with the asset flags.
+fn load_input(args: &RenderArgs) -> Result<SceneDescription, String> {
+    let Some(case) = &args.case else {
+        return load(args.input(), &args.asset.load_options()?);
+    };
+    let a = &args.asset;
+    if a.scene.is_some()
+        || a.camera.is_some()
+        || a.frame.is_some()
+        || a.up.is_some()
+        || a.scale.is_some()
+    {
+        return Err(format!(
+            "{}: --scene, --camera, --frame, --up and --scale do not apply with --case: \
+             the case says which frame and camera to render",
+            case.display()
+        ));
+    }
+    let mut desc = load_case(case)?;
+    if a.subdivide {
+        let mut warnings = Vec::new();
+        subdivision::apply(&mut desc, Subdivision::CatmullClark, &mut warnings);
+        for w in warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    Ok(desc)
+}
+
+/// The bucket progress bar on standard error, hidden with `--quiet`.
+fn progress_bar(quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {pos}/{len} buckets ({elapsed})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// `reyes render`: the whole command, from reading the input to the statistics.
+pub fn run_render(args: RenderArgs) -> Result<(), String> {
+    let mut desc = load_input(&args)?;
+    apply_overrides(&mut desc, &args)?;
+    let bar = progress_bar(args.quiet);
+    let aovs = aovs_for(&desc.options.outputs);
+    let (frame, stats) = render(&desc, aovs, args.threads, &|done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })
+    .map_err(|e| format!("{}: {e}", args.input().display()))?;
+    bar.finish_and_clear();
+    write_outputs(&frame, &desc.options.outputs, desc.options.background)
+        .map_err(|e| e.to_string())?;
+    if !args.quiet {
+        let o = &desc.options;
+        println!(
+            "{}: {}×{}, {}×{} pixel samples, shading rate {}",
+            args.input().display(),
+            o.resolution[0],
+            o.resolution[1],
+            o.pixel_samples[0],
+            o.pixel_samples[1],
+            o.shading_rate
+        );
+        println!("{stats}");
+        for out in &o.outputs {
+            println!("wrote {}", out.path.display());
+        }
+    }
+    Ok(())
+}
