@@ -108,6 +108,103 @@ impl Stats {
         let t = (self.dice_time + self.shade_time).as_secs_f64();
         self.micropolygons as f64 / t.max(1e-9)
     }
+
+    /// Point-in-micropolygon tests per micropolygon (how well bounds fit the samples).
+    pub fn sample_tests_per_micropolygon(&self) -> f64 {
+        self.sample_tests as f64 / self.micropolygons.max(1) as f64
+    }
+
+    /// Micropolygons per covered pixel (how close dicing comes to the shading rate).
+    pub fn micropolygons_per_covered_pixel(&self) -> f64 {
+        self.micropolygons as f64 / self.covered_pixels.max(1.0)
+    }
+
+    /// Shadow rays traced per micropolygon.
+    pub fn shadow_rays_per_micropolygon(&self) -> f64 {
+        self.shadow_rays as f64 / self.micropolygons.max(1) as f64
+    }
+
+    /// Every counter, timing and warning as one JSON object, plus the derived figures the text
+    /// report prints, so scripts need not scrape the text (`reyes render --stats-json`). Times
+    /// are seconds (keys ending `_s`), sizes whole bytes (keys ending `_bytes`);
+    /// `peak_rss_bytes` is null where the system does not report it.
+    pub fn to_json(&self) -> serde_json::Value {
+        // Destructured without `..` so that a new field cannot be left out of the JSON.
+        let Stats {
+            primitives,
+            splits,
+            eye_splits,
+            culled,
+            grids,
+            micropolygons,
+            shaded_vertices,
+            sample_tests,
+            grids_occluded,
+            micropolygon_visits,
+            displacement_bound_exceeded,
+            buckets,
+            shadow_rays,
+            bvh_triangles,
+            bvh_bytes,
+            bvh_build_time,
+            covered_pixels,
+            split_time,
+            dice_time,
+            shade_time,
+            hide_time,
+            filter_time,
+            setup_time,
+            subdivision_patches,
+            patch_table_time,
+            warnings,
+            render_time,
+            peak_grid_bytes,
+            peak_queued_primitives,
+            peak_rss_bytes,
+            texture_bytes,
+            texture_images,
+        } = self;
+        let s = Duration::as_secs_f64;
+        serde_json::json!({
+            "primitives": primitives,
+            "subdivision_patches": subdivision_patches,
+            "splits": splits,
+            "eye_splits": eye_splits,
+            "culled": culled,
+            "grids": grids,
+            "grids_occluded": grids_occluded,
+            "micropolygons": micropolygons,
+            "shaded_vertices": shaded_vertices,
+            "micropolygon_visits": micropolygon_visits,
+            "sample_tests": sample_tests,
+            "displacement_bound_exceeded": displacement_bound_exceeded,
+            "covered_pixels": covered_pixels,
+            "buckets": buckets,
+            "shadow_rays": shadow_rays,
+            "bvh_triangles": bvh_triangles,
+            "bvh_bytes": bvh_bytes,
+            "texture_images": texture_images,
+            "texture_bytes": texture_bytes,
+            "peak_grid_bytes": peak_grid_bytes,
+            "peak_queued_primitives": peak_queued_primitives,
+            "peak_rss_bytes": peak_rss_bytes,
+            "setup_time_s": s(setup_time),
+            "patch_table_time_s": s(patch_table_time),
+            "bvh_build_time_s": s(bvh_build_time),
+            "render_time_s": s(render_time),
+            "split_time_s": s(split_time),
+            "dice_time_s": s(dice_time),
+            "shade_time_s": s(shade_time),
+            "hide_time_s": s(hide_time),
+            "filter_time_s": s(filter_time),
+            "warnings": warnings,
+            "micropolygons_per_second": self.micropolygons_per_second(),
+            "shading_rate_per_thread": self.shading_rate_per_thread(),
+            "sample_tests_per_micropolygon": self.sample_tests_per_micropolygon(),
+            "micropolygons_per_covered_pixel": self.micropolygons_per_covered_pixel(),
+            "shadow_rays_per_micropolygon": self.shadow_rays_per_micropolygon(),
+        })
+    }
 }
 
 /// The peak resident set size of this process (Linux's VmHWM), if known.
@@ -155,7 +252,7 @@ impl fmt::Display for Stats {
             f,
             "sample tests    {:>12}   ({:.1} per micropolygon)",
             self.sample_tests,
-            self.sample_tests as f64 / (self.micropolygons.max(1)) as f64
+            self.sample_tests_per_micropolygon()
         )?;
         if self.displacement_bound_exceeded > 0 {
             writeln!(
@@ -168,7 +265,7 @@ impl fmt::Display for Stats {
             f,
             "coverage        {:>12.0}   pixels ({:.2} micropolygons per covered pixel)",
             self.covered_pixels,
-            self.micropolygons as f64 / self.covered_pixels.max(1.0)
+            self.micropolygons_per_covered_pixel()
         )?;
         writeln!(f, "buckets         {:>12}", self.buckets)?;
         if self.bvh_triangles > 0 {
@@ -176,7 +273,7 @@ impl fmt::Display for Stats {
                 f,
                 "shadows         {:>12}   rays ({:.2} per micropolygon); BVH {} triangles, {:.2} MiB, built in {:.1} ms",
                 self.shadow_rays,
-                self.shadow_rays as f64 / (self.micropolygons.max(1)) as f64,
+                self.shadow_rays_per_micropolygon(),
                 self.bvh_triangles,
                 self.bvh_bytes as f64 / (1 << 20) as f64,
                 ms(self.bvh_build_time)
@@ -211,5 +308,124 @@ impl fmt::Display for Stats {
             )?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    /// Known statistics whose every field differs from the default, with figures that make the
+    /// derived values exact.
+    fn known() -> Stats {
+        Stats {
+            primitives: 32,
+            splits: 100,
+            eye_splits: 2,
+            culled: 7,
+            grids: 50,
+            micropolygons: 4000,
+            shaded_vertices: 4500,
+            sample_tests: 12000,
+            grids_occluded: 3,
+            micropolygon_visits: 4400,
+            displacement_bound_exceeded: 1,
+            buckets: 12,
+            shadow_rays: 8000,
+            bvh_triangles: 640,
+            bvh_bytes: 65536,
+            bvh_build_time: Duration::from_millis(5),
+            covered_pixels: 1000.0,
+            split_time: Duration::from_millis(10),
+            dice_time: Duration::from_millis(20),
+            shade_time: Duration::from_millis(30),
+            hide_time: Duration::from_millis(40),
+            filter_time: Duration::from_millis(50),
+            setup_time: Duration::from_millis(60),
+            subdivision_patches: 24,
+            patch_table_time: Duration::from_millis(4),
+            warnings: vec!["first".into(), "second".into()],
+            render_time: Duration::from_millis(500),
+            peak_grid_bytes: 1 << 20,
+            peak_queued_primitives: 9,
+            peak_rss_bytes: Some(3 << 20),
+            texture_bytes: 4096,
+            texture_images: 2,
+        }
+    }
+
+    #[test]
+    fn to_json_holds_every_field_and_the_derived_figures() {
+        let want = json!({
+            "primitives": 32,
+            "subdivision_patches": 24,
+            "splits": 100,
+            "eye_splits": 2,
+            "culled": 7,
+            "grids": 50,
+            "grids_occluded": 3,
+            "micropolygons": 4000,
+            "shaded_vertices": 4500,
+            "micropolygon_visits": 4400,
+            "sample_tests": 12000,
+            "displacement_bound_exceeded": 1,
+            "covered_pixels": 1000.0,
+            "buckets": 12,
+            "shadow_rays": 8000,
+            "bvh_triangles": 640,
+            "bvh_bytes": 65536,
+            "texture_images": 2,
+            "texture_bytes": 4096,
+            "peak_grid_bytes": 1048576,
+            "peak_queued_primitives": 9,
+            "peak_rss_bytes": 3145728,
+            "setup_time_s": 0.06,
+            "patch_table_time_s": 0.004,
+            "bvh_build_time_s": 0.005,
+            "render_time_s": 0.5,
+            "split_time_s": 0.01,
+            "dice_time_s": 0.02,
+            "shade_time_s": 0.03,
+            "hide_time_s": 0.04,
+            "filter_time_s": 0.05,
+            "warnings": ["first", "second"],
+            "micropolygons_per_second": 8000.0,
+            "shading_rate_per_thread": 80000.0,
+            "sample_tests_per_micropolygon": 3.0,
+            "micropolygons_per_covered_pixel": 4.0,
+            "shadow_rays_per_micropolygon": 2.0,
+        });
+        let got = known().to_json();
+        let (got_map, want_map) = (got.as_object().unwrap(), want.as_object().unwrap());
+        let mut got_keys: Vec<&String> = got_map.keys().collect();
+        let mut want_keys: Vec<&String> = want_map.keys().collect();
+        got_keys.sort();
+        want_keys.sort();
+        assert_eq!(got_keys, want_keys, "keys");
+        for (key, w) in want_map {
+            let g = &got_map[key];
+            if let Some(w) = w.as_f64().filter(|_| w.is_f64()) {
+                // Times and ratios: floating-point numbers, equal up to rounding.
+                let g = g
+                    .as_f64()
+                    .filter(|_| g.is_f64())
+                    .unwrap_or_else(|| panic!("{key}: {g} is not a floating-point number"));
+                assert!((g - w).abs() <= 1e-9 * w.abs(), "{key}: {g}, want {w}");
+            } else {
+                // Counters, byte sizes and warnings: exactly, integers as integers.
+                assert_eq!(g, w, "{key}");
+            }
+        }
+    }
+
+    #[test]
+    fn to_json_writes_an_unknown_peak_rss_as_null() {
+        let stats = Stats {
+            peak_rss_bytes: None,
+            ..known()
+        };
+        assert!(stats.to_json()["peak_rss_bytes"].is_null());
+        assert_eq!(Stats::default().to_json()["warnings"], json!([]));
     }
 }

@@ -97,6 +97,7 @@ fn render_help_lists_every_flag() {
         "--quiet",
         "-q",
         "--subdivide",
+        "--stats-json",
     ]) {
         assert!(
             help.contains(flag),
@@ -365,6 +366,86 @@ fn the_base_scene_of_the_failure_tests_renders() {
         text(&out.stderr)
     );
     assert!(dir.path().join("out.png").exists());
+}
+
+/// `--stats-json` writes the render statistics as one JSON object, with `-q` too: counters as
+/// integers (the buckets the resolution and bucket size imply), times in seconds, warnings as an
+/// array and the derived figures of the text report.
+#[test]
+fn stats_json_holds_the_render_statistics() {
+    let dir = tempdir();
+    let scene = write(dir.path(), "good.json", GOOD.as_bytes());
+    let json_path = dir.path().join("stats.json");
+    // 32×24 pixels in 8-pixel buckets: 4 × 3 buckets.
+    let out = render_file(
+        dir.path(),
+        &scene,
+        &["--bucket-size", "8", "--stats-json", path_str(&json_path)],
+    );
+    assert!(out.status.success(), "render failed: {}", text(&out.stderr));
+    assert!(
+        out.stdout.is_empty(),
+        "-q should print nothing, printed: {}",
+        text(&out.stdout)
+    );
+    let contents = std::fs::read_to_string(&json_path).expect("the statistics file");
+    let stats: serde_json::Value = serde_json::from_str(&contents)
+        .unwrap_or_else(|e| panic!("{}: {e}\n{contents}", json_path.display()));
+    let count = |key: &str| {
+        stats[key]
+            .as_u64()
+            .unwrap_or_else(|| panic!("`{key}` is not an integer in {contents}"))
+    };
+    let seconds = |key: &str| {
+        stats[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("`{key}` is not a number in {contents}"))
+    };
+    assert_eq!(count("buckets"), 12, "{contents}");
+    assert_eq!(
+        count("primitives"),
+        2,
+        "a quad and a bilinear patch: {contents}"
+    );
+    assert!(count("micropolygons") > 0, "{contents}");
+    assert!(count("grids") > 0, "{contents}");
+    assert!(count("sample_tests") > 0, "{contents}");
+    assert!(count("peak_grid_bytes") > 0, "{contents}");
+    assert!(seconds("render_time_s") > 0.0, "{contents}");
+    assert!(
+        seconds("render_time_s") < 60.0,
+        "seconds, not milliseconds: {contents}"
+    );
+    assert!(seconds("covered_pixels") > 0.0, "{contents}");
+    assert!(
+        seconds("micropolygons_per_covered_pixel") > 0.0,
+        "{contents}"
+    );
+    assert!(stats["warnings"].is_array(), "{contents}");
+    // Without -q the text report still comes, and names the file written.
+    let loud = dir.path().join("loud.json");
+    let png = dir.path().join("loud.png");
+    let out = reyes(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&png),
+        "--stats-json",
+        path_str(&loud),
+    ]);
+    assert!(out.status.success(), "render failed: {}", text(&out.stderr));
+    let report = text(&out.stdout);
+    assert!(report.contains("micropolygons"), "{report}");
+    assert!(
+        report.contains(&format!("wrote {}", loud.display())),
+        "{report}"
+    );
+    let loud: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&loud).expect("stats")).expect("JSON");
+    assert_eq!(
+        loud["micropolygons"], stats["micropolygons"],
+        "the same scene"
+    );
 }
 
 #[test]

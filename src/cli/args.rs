@@ -107,6 +107,9 @@ pub struct RenderArgs {
     /// No progress bar and no statistics.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Write the render's statistics to FILE as one JSON object (also with --quiet).
+    #[arg(long, value_name = "FILE")]
+    pub stats_json: Option<PathBuf>,
 }
 
 /// What the render flags say about the input, for messages and default output names.

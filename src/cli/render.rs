@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use reyes::render::{aovs_for, render, write_outputs};
+use reyes::stats::Stats;
 use reyes_importers::subdivision::{self, Subdivision};
 use reyes_importers::{load_scene_with, LoadOptions};
 use reyes_scene::limits::check_options;
@@ -166,6 +167,9 @@ pub fn run_render(args: RenderArgs) -> Result<(), String> {
     bar.finish_and_clear();
     write_outputs(&frame, &desc.options.outputs, desc.options.background)
         .map_err(|e| e.to_string())?;
+    if let Some(path) = &args.stats_json {
+        write_stats_json(path, &stats)?;
+    }
     if !args.quiet {
         let o = &desc.options;
         println!(
@@ -181,6 +185,17 @@ pub fn run_render(args: RenderArgs) -> Result<(), String> {
         for out in &o.outputs {
             println!("wrote {}", out.path.display());
         }
+        if let Some(path) = &args.stats_json {
+            println!("wrote {}", path.display());
+        }
     }
     Ok(())
+}
+
+/// `--stats-json FILE`: the statistics as one JSON object ([`Stats::to_json`]), for scripts
+/// that would otherwise scrape the text report.
+fn write_stats_json(path: &Path, stats: &Stats) -> Result<(), String> {
+    let mut text = serde_json::to_string_pretty(&stats.to_json()).expect("JSON values serialise");
+    text.push('\n');
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
 }
