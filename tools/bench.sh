@@ -7,8 +7,8 @@
 # Environment: RUNS (default 3), RES (default 1920x1080), PIXEL_SAMPLES (4), SHADING_RATE (1),
 # THREADS (default: all cores), CARGO_TARGET_DIR (as cargo uses it).
 #
-# Numbers come from the statistics `reyes render` prints (src/stats.rs) and, when GNU time is at
-# /usr/bin/time, from `/usr/bin/time -v`. Nothing is installed.
+# Numbers come from the statistics `reyes render --stats-json` writes (src/stats.rs; read with
+# python3) and, when GNU time is at /usr/bin/time, from `/usr/bin/time -v`. Nothing is installed.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -35,6 +35,16 @@ if [ "$(date +%N)" != "N" ]; then
 else
     now() { echo ""; }
 fi
+# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
+# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
+# format FORMAT; nothing where the value is null.
+stat_json() {
+    python3 -c 'import json,sys
+f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
+v = json.load(open(f))[key]
+print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
+}
+
 gnu_time=""
 if [ -x /usr/bin/time ] && /usr/bin/time -v true >/dev/null 2>&1; then
     gnu_time=/usr/bin/time
@@ -53,11 +63,13 @@ for scene in "${scenes[@]}"; do
     name="$(basename "$scene" .json)"
     best_wall=""
     best_log=""
+    best_json=""
     max_rss_kib=0
     for run in $(seq 1 "$runs"); do
         log="$tmp/$name.$run.log"
         timelog="$tmp/$name.$run.time"
-        cmd=("$bin" render "$scene" -o "$tmp/$name.exr" --res "$res"
+        json="$tmp/$name.$run.json"
+        cmd=("$bin" render "$scene" -o "$tmp/$name.exr" --stats-json "$json" --res "$res"
              --pixel-samples "$pixel_samples" --shading-rate "$shading_rate" ${threads_args[@]+"${threads_args[@]}"})
         start="$(now)"
         if [ -n "$gnu_time" ]; then
@@ -77,28 +89,28 @@ for scene in "${scenes[@]}"; do
         if [ -n "$gnu_time" ]; then
             rss_kib="$(sed -n 's/.*Maximum resident set size (kbytes): *\([0-9]*\).*/\1/p' "$timelog")"
         else
-            rss_mib="$(sed -n 's/.*peak RSS \([0-9.]*\) MiB.*/\1/p' "$log")"
-            rss_kib="$(awk -v m="${rss_mib:-0}" 'BEGIN { printf "%d", m * 1024 }')"
+            rss_kib="$(stat_json "$json" peak_rss_bytes 1024 .0f)"
         fi
         [ "${rss_kib:-0}" -gt "$max_rss_kib" ] && max_rss_kib="$rss_kib"
         echo "$name run $run: ${wall} s wall" >&2
         if [ -z "$best_wall" ] || awk -v a="$wall" -v b="$best_wall" 'BEGIN { exit !(a < b) }'; then
             best_wall="$wall"
             best_log="$log"
+            best_json="$json"
         fi
     done
     echo "== $name, best of $runs: statistics" >&2
     cat "$best_log" >&2
-    stats_rss="$(sed -n 's/.*peak RSS \([0-9.]*\) MiB.*/\1/p' "$best_log")"
-    mpolys="$(awk '/^micropolygons/ { print $2; exit }' "$best_log")"
-    shade_rate="$(sed -n 's/.*; \([0-9.]*\) M\/s per thread diced and shaded.*/\1/p' "$best_log")"
-    tests_per="$(sed -n 's/^sample tests.*(\([0-9.]*\) per micropolygon).*/\1/p' "$best_log")"
-    render_ms="$(sed -n 's/.*render \([0-9.]*\) ms wall.*/\1/p' "$best_log")"
-    rows+=("$(awk -v name="$name" -v wall="$best_wall" -v render_ms="$render_ms" \
+    stats_rss="$(stat_json "$best_json" peak_rss_bytes 1048576 .1f)"
+    mpolys="$(stat_json "$best_json" micropolygons)"
+    shade_rate="$(stat_json "$best_json" shading_rate_per_thread 1e6 .2f)"
+    tests_per="$(stat_json "$best_json" sample_tests_per_micropolygon 1 .1f)"
+    render_s="$(stat_json "$best_json" render_time_s)"
+    rows+=("$(awk -v name="$name" -v wall="$best_wall" -v render_s="$render_s" \
         -v mp="$mpolys" -v sr="$shade_rate" -v tp="$tests_per" -v cores="$cores" -v rss="$max_rss_kib" -v srss="${stats_rss:-0}" 'BEGIN {
-            rate = mp / (render_ms / 1000) / 1e6
+            rate = mp / render_s / 1e6
             printf "| %-12s | %8.2f | %8.2f | %13d | %9.2f | %9.2f | %11s | %9s | %8.1f | %10.1f |",
-                name, wall, render_ms / 1000, mp, rate, rate / cores, sr, tp, rss / 1024, srss
+                name, wall, render_s, mp, rate, rate / cores, sr, tp, rss / 1024, srss
         }')")
 done
 

@@ -57,26 +57,34 @@ variant("shadows", True, 0)
 variant("sphere-key", True, 0.25)
 PY
 
-# Fields of the statistics block (src/stats.rs).
-field() { sed -n "$2" "$1" | head -1; }
+# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
+# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
+# format FORMAT; nothing where the value is null.
+stat_json() {
+    python3 -c 'import json,sys
+f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
+v = json.load(open(f))[key]
+print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
+}
 rows=()
 base_ns=""
 for name in no-shadows shadows sphere-key; do
-    best=""; best_log=""
+    best=""; best_json=""
     for run in $(seq 1 "$runs"); do
-        log="$tmp/$name.$run.log"
-        "$bin" render "$tmp/$name.json" -o "$tmp/$name.png" --res "$res" ${threads_args[@]+"${threads_args[@]}"} >"$log"
-        shade_ms="$(field "$log" 's/.*shade \([0-9.]*\), hide.*/\1/p')"
+        json="$tmp/$name.$run.stats.json"
+        "$bin" render "$tmp/$name.json" -o "$tmp/$name.png" --res "$res" -q --stats-json "$json" \
+            ${threads_args[@]+"${threads_args[@]}"}
+        shade_ms="$(stat_json "$json" shade_time_s 1e-3 .1f)"
         echo "$name run $run: shade ${shade_ms} ms (thread time)" >&2
         if [ -z "$best" ] || awk -v a="$shade_ms" -v b="$best" 'BEGIN { exit !(a < b) }'; then
-            best="$shade_ms"; best_log="$log"
+            best="$shade_ms"; best_json="$json"
         fi
     done
     cp "$tmp/$name.png" "/tmp/reyes-bench-$name.png" 2>/dev/null || true
-    mp="$(awk '/^micropolygons/ { print $2; exit }' "$best_log")"
-    rays="$(awk '/^shadows/ { print $2; exit }' "$best_log")"
-    tris="$(field "$best_log" 's/.*BVH \([0-9]*\) triangles.*/\1/p')"
-    build="$(field "$best_log" 's/.*built in \([0-9.]*\) ms.*/\1/p')"
+    mp="$(stat_json "$best_json" micropolygons)"
+    rays="$(stat_json "$best_json" shadow_rays)"
+    tris="$(stat_json "$best_json" bvh_triangles)"
+    build="$(stat_json "$best_json" bvh_build_time_s 1e-3 .1f)"
     ns="$(awk -v ms="$best" -v mp="$mp" 'BEGIN { printf "%.0f", ms * 1e6 / mp }')"
     [ -z "$base_ns" ] && base_ns="$ns"
     rows+=("$(awk -v n="$name" -v mp="$mp" -v ns="$ns" -v base="$base_ns" -v rays="${rays:-0}" \

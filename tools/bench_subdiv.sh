@@ -6,8 +6,8 @@
 #
 # Usage: tools/bench_subdiv.sh [CAGE.obj ...]
 # Environment: RES (default 1920x1080), PIXEL_SAMPLES (4), SHADING_RATE (1), THREADS (all
-# cores), CARGO_TARGET_DIR (as cargo uses it). Figures come from the statistics `reyes render`
-# prints (src/stats.rs). Nothing is installed.
+# cores), CARGO_TARGET_DIR (as cargo uses it). Figures come from the statistics `reyes render
+# --stats-json` writes (src/stats.rs; read with python3). Nothing is installed.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,18 +28,30 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 threads=()
 [ -n "${THREADS:-}" ] && threads=(--threads "$THREADS")
+# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
+# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
+# format FORMAT; nothing where the value is null.
+stat_json() {
+    python3 -c 'import json,sys
+f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
+v = json.load(open(f))[key]
+print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
+}
 
 printf '%-22s %12s %10s %14s %10s %10s\n' cage "patch table" patches micropolygons wall "peak RSS"
 for cage in "${cages[@]}"; do
     name="$(basename "$cage" .obj)"
     start=$(date +%s.%N)
-    stats="$("$bin" render "$cage" --res "$res" --pixel-samples "$pixel_samples" \
-        --shading-rate "$shading_rate" "${threads[@]}" -o "$out/$name.png" 2>/dev/null)"
+    json="$out/$name.stats.json"
+    "$bin" render "$cage" --res "$res" --pixel-samples "$pixel_samples" \
+        --shading-rate "$shading_rate" "${threads[@]}" -o "$out/$name.png" -q \
+        --stats-json "$json" 2>/dev/null
     end=$(date +%s.%N)
-    table_ms="$(sed -n 's/.*patch tables built in \([0-9.]*\) ms.*/\1/p' <<<"$stats")"
-    patches="$(awk '/^subdiv patches/ {print $3}' <<<"$stats")"
-    mp="$(awk '/^micropolygons/ {print $2}' <<<"$stats")"
-    rss="$(sed -n 's/.*peak RSS \([0-9.]* [KMG]iB\).*/\1/p' <<<"$stats")"
+    table_ms="$(stat_json "$json" patch_table_time_s 1e-3 .1f)"
+    patches="$(stat_json "$json" subdivision_patches)"
+    mp="$(stat_json "$json" micropolygons)"
+    rss="$(stat_json "$json" peak_rss_bytes 1048576 .1f)"
+    rss="${rss:+$rss MiB}"
     wall="$(awk -v a="$start" -v b="$end" 'BEGIN {printf "%.2f s", b - a}')"
     printf '%-22s %9s ms %10s %14s %10s %10s\n' "$name" "$table_ms" "$patches" "$mp" "$wall" "$rss"
 done

@@ -7,8 +7,9 @@
 # The scenes are scenes/teapot.json with every material replaced (matte; or metallic-roughness
 # with 1024² base colour, metallic-roughness and normal maps, generated here as PNG files) and a
 # third light (a spot) added. The figure is the renderer's own shade time (displacement and
-# surface shading, summed over threads, from the statistics `reyes render` prints) divided by
-# the micropolygons shaded; the best of RUNS runs is kept. Needs python3 (standard library only).
+# surface shading, summed over threads, from the statistics `reyes render --stats-json` writes)
+# divided by the micropolygons shaded; the best of RUNS runs is kept. Needs python3 (standard
+# library only).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,6 +18,15 @@ runs="${RUNS:-3}"
 res="${RES:-1920x1080}"
 
 cargo build --release
+# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
+# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
+# format FORMAT; nothing where the value is null.
+stat_json() {
+    python3 -c 'import json,sys
+f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
+v = json.load(open(f))[key]
+print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
+}
 bin="${CARGO_TARGET_DIR:-$root/target}/release/reyes"
 
 tmp="$(mktemp -d)"
@@ -69,11 +79,11 @@ echo "| ------------ | ------------- | ---------------------- | ----------------
 for variant in matte textured-pbr; do
     best=""
     for run in $(seq 1 "$runs"); do
-        log="$tmp/$variant.$run.log"
+        json="$tmp/$variant.$run.stats.json"
         "$bin" render "$tmp/$variant.json" -o "$tmp/$variant.png" --res "$res" \
-            --pixel-samples 4 --shading-rate 1 >"$log"
-        mp="$(awk '/^micropolygons/ { print $2; exit }' "$log")"
-        shade="$(sed -n 's/.*shade \([0-9.]*\), hide.*/\1/p' "$log")"
+            --pixel-samples 4 --shading-rate 1 -q --stats-json "$json"
+        mp="$(stat_json "$json" micropolygons)"
+        shade="$(stat_json "$json" shade_time_s 1e-3 .1f)"
         ns="$(awk -v s="$shade" -v m="$mp" 'BEGIN { printf "%.1f", s * 1e6 / m }')"
         echo "$variant run $run: $ns ns per micropolygon" >&2
         if [ -z "$best" ] || awk -v a="$ns" -v b="$best" 'BEGIN { exit !(a < b) }'; then
