@@ -36,6 +36,16 @@ fn path_str(p: &Path) -> &str {
     p.to_str().expect("UTF-8 temporary path")
 }
 
+/// Renders `scene` to `out` at 64×48 pixels, quietly, with `extra` arguments, and asserts that
+/// the render succeeds.
+fn render_small(scene: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["render", scene, "-o", path_str(out), "--res", "64x48", "-q"];
+    args.extend_from_slice(extra);
+    let run = reyes(&args);
+    assert!(run.status.success(), "render failed: {}", text(&run.stderr));
+    run
+}
+
 /// Asserts that `out` is a clean failure whose stderr mentions every one of `mentions`.
 fn assert_clean_failure(what: &str, out: &Output, mentions: &[&str]) {
     let stderr = text(&out.stderr);
@@ -110,16 +120,7 @@ fn render_help_lists_every_flag() {
 fn renders_a_png_of_the_requested_size() {
     let dir = tempdir();
     let png = dir.path().join("x.png");
-    let out = reyes(&[
-        "render",
-        "scenes/teapot.json",
-        "-o",
-        path_str(&png),
-        "--res",
-        "64x48",
-        "-q",
-    ]);
-    assert!(out.status.success(), "render failed: {}", text(&out.stderr));
+    let out = render_small("scenes/teapot.json", &png, &[]);
     assert!(
         out.stdout.is_empty(),
         "-q should print nothing, printed: {}",
@@ -140,38 +141,11 @@ fn renders_a_png_of_the_requested_size() {
 fn renders_an_exr_with_depth_and_normals() {
     let dir = tempdir();
     let exr_path = dir.path().join("x.exr");
-    let out = reyes(&[
-        "render",
-        "scenes/teapot.json",
-        "-o",
-        path_str(&exr_path),
-        "--res",
-        "64x48",
-        "-q",
-    ]);
-    assert!(out.status.success(), "render failed: {}", text(&out.stderr));
-    let image = exr::prelude::read_all_flat_layers_from_file(&exr_path)
-        .unwrap_or_else(|e| panic!("{}: {e}", exr_path.display()));
-    assert_eq!(image.layer_data.len(), 1, "one layer");
-    let layer = &image.layer_data[0];
-    assert_eq!((layer.size.0, layer.size.1), (64, 48));
-    let channel = |name: &str| -> Vec<f32> {
-        layer
-            .channel_data
-            .list
-            .iter()
-            .find(|c| c.name.to_string() == name)
-            .unwrap_or_else(|| panic!("no channel {name}"))
-            .sample_data
-            .values_as_f32()
-            .collect()
-    };
-    let mut names: Vec<String> = layer
-        .channel_data
-        .list
-        .iter()
-        .map(|c| c.name.to_string())
-        .collect();
+    render_small("scenes/teapot.json", &exr_path, &[]);
+    let exr = read_exr(&exr_path);
+    assert_eq!(exr.size, (64, 48));
+    let channel = |name: &str| exr.channel(name).to_vec();
+    let mut names: Vec<String> = exr.channels.iter().map(|(name, _)| name.clone()).collect();
     names.sort();
     let mut want = ["R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"].map(String::from);
     want.sort();
@@ -218,16 +192,7 @@ fn exr_depth_is_finite_where_alpha_is_with_a_box_filter() {
         serde_json::Value::from(path_str(&common::scene_path("teapot.bpt")));
     let scene_path = write(dir.path(), "teapot-box.json", scene.to_string().as_bytes());
     let exr_path = dir.path().join("x.exr");
-    let out = reyes(&[
-        "render",
-        path_str(&scene_path),
-        "-o",
-        path_str(&exr_path),
-        "--res",
-        "64x48",
-        "-q",
-    ]);
-    assert!(out.status.success(), "render failed: {}", text(&out.stderr));
+    render_small(path_str(&scene_path), &exr_path, &[]);
     let (a, z) = read_alpha_and_depth(&exr_path);
     let covered = a.iter().filter(|&&v| v > 0.0).count();
     assert!(covered > 64 * 48 / 20, "only {covered} covered pixels");
@@ -238,22 +203,46 @@ fn exr_depth_is_finite_where_alpha_is_with_a_box_filter() {
     assert!(bad.is_empty(), "Z not finite where A > 0: {bad:?}");
 }
 
-fn read_alpha_and_depth(path: &Path) -> (Vec<f32>, Vec<f32>) {
+/// The single layer of an EXR file the renderer wrote.
+struct Exr {
+    /// Width and height in pixels.
+    size: (usize, usize),
+    /// Every channel, by name, as f32s in scanline order.
+    channels: Vec<(String, Vec<f32>)>,
+}
+
+impl Exr {
+    /// The channel called `name`; panics if there is none.
+    fn channel(&self, name: &str) -> &[f32] {
+        self.channels
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, values)| values.as_slice())
+            .unwrap_or_else(|| panic!("no channel {name}"))
+    }
+}
+
+/// Reads an EXR file the renderer wrote; it must hold one layer.
+fn read_exr(path: &Path) -> Exr {
     let image = exr::prelude::read_all_flat_layers_from_file(path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(image.layer_data.len(), 1, "one layer");
     let layer = &image.layer_data[0];
-    let channel = |name: &str| -> Vec<f32> {
-        layer
+    Exr {
+        size: (layer.size.0, layer.size.1),
+        channels: layer
             .channel_data
             .list
             .iter()
-            .find(|c| c.name.to_string() == name)
-            .unwrap_or_else(|| panic!("no channel {name}"))
-            .sample_data
-            .values_as_f32()
-            .collect()
-    };
-    (channel("A"), channel("Z"))
+            .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+            .collect(),
+    }
+}
+
+/// The alpha and depth channels of an EXR file the renderer wrote.
+fn read_alpha_and_depth(path: &Path) -> (Vec<f32>, Vec<f32>) {
+    let exr = read_exr(path);
+    (exr.channel("A").to_vec(), exr.channel("Z").to_vec())
 }
 
 #[test]
@@ -448,53 +437,16 @@ fn stats_json_holds_the_render_statistics() {
     );
 }
 
-#[test]
-fn missing_file_fails_cleanly() {
-    let dir = tempdir();
-    let scene = dir.path().join("missing.json");
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("missing file", &out, &["missing.json"]);
-    let out = reyes(&["info", path_str(&scene)]);
-    assert_clean_failure("info on a missing file", &out, &["missing.json"]);
+/// `GOOD` with `from` replaced by `to`; fails unless `from` is in `GOOD`, so the variant
+/// really is broken.
+fn good_with(from: &str, to: &str) -> Vec<u8> {
+    let text = GOOD.replace(from, to);
+    assert_ne!(text, GOOD, "`{from}` is not in the base scene");
+    text.into_bytes()
 }
 
-#[test]
-fn truncated_json_fails_cleanly() {
-    let dir = tempdir();
-    let scene = write(
-        dir.path(),
-        "truncated.json",
-        &GOOD.as_bytes()[..GOOD.len() / 2],
-    );
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("truncated JSON", &out, &["truncated.json"]);
-}
-
-#[test]
-fn unknown_field_fails_cleanly() {
-    let dir = tempdir();
-    let text = GOOD.replace(r#""name": "quad","#, r#""name": "quad", "colour": 3,"#);
-    assert_ne!(text, GOOD);
-    let scene = write(dir.path(), "unknown-field.json", text.as_bytes());
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("unknown field", &out, &["unknown-field.json", "colour"]);
-}
-
-#[test]
-fn nan_in_points_fails_cleanly() {
-    let dir = tempdir();
-    // JSON has no NaN: written as a bare word it is a syntax error.
-    let text = GOOD.replace("[1, -1, 0]", "[1, NaN, 0]");
-    assert_ne!(text, GOOD);
-    let scene = write(dir.path(), "nan.json", text.as_bytes());
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("NaN in points", &out, &["nan.json"]);
-    // A number too big for an f32 becomes infinite.
-    let text = GOOD.replace("[1, -1, 0]", "[1, 1e39, 0]");
-    let scene = write(dir.path(), "huge.json", text.as_bytes());
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("1e39 in points", &out, &["huge.json", "points"]);
-    // A NaN read from a binary buffer.
+/// The quad's four points as a binary buffer of little-endian f32s, the second point's y NaN.
+fn quad_buffer_with_a_nan() -> Vec<u8> {
     let mut bytes = Vec::new();
     for v in [
         -1.0f32,
@@ -512,25 +464,116 @@ fn nan_in_points_fails_cleanly() {
     ] {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
-    write(dir.path(), "quad.bin", &bytes);
-    let text = GOOD.replace(
-        r#""points": [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]"#,
-        r#""points": {"buffer": "quad.bin", "count": 4}"#,
-    );
-    assert_ne!(text, GOOD);
-    let scene = write(dir.path(), "nan-buffer.json", text.as_bytes());
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("NaN in a buffer", &out, &["nan-buffer.json", "points[1]"]);
+    bytes
 }
 
+/// scenes/teapot.bpt with a word where line 5 (the third point of the first patch) has a
+/// number.
+fn teapot_bpt_with_a_bad_line() -> Vec<u8> {
+    let original = std::fs::read_to_string(common::scene_path("teapot.bpt")).expect("teapot.bpt");
+    let mut lines: Vec<&str> = original.lines().collect();
+    assert_eq!(lines[4].split_whitespace().count(), 3);
+    lines[4] = "0.784 minus-1.4 2.4";
+    lines.join("\n").into_bytes()
+}
+
+/// An input file broken in one way, for [`broken_inputs_fail_cleanly`].
+struct BrokenInput {
+    /// What is broken, for the messages.
+    what: &'static str,
+    /// The file's name.
+    name: &'static str,
+    /// Its contents; `None`: the file does not exist.
+    contents: Option<Vec<u8>>,
+    /// Whether `reyes info` is checked on it too.
+    check_info: bool,
+    /// What stderr must mention.
+    mentions: &'static [&'static str],
+}
+
+/// Broken input files fail cleanly, naming the file and the culprit.
 #[test]
-fn out_of_range_face_index_fails_cleanly() {
+fn broken_inputs_fail_cleanly() {
     let dir = tempdir();
-    let text = GOOD.replace("[0, 1, 2, 3]", "[0, 1, 2, 7]");
-    assert_ne!(text, GOOD);
-    let scene = write(dir.path(), "bad-index.json", text.as_bytes());
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("face index out of range", &out, &["bad-index.json", "7"]);
+    // Read by the "NaN in a buffer" scene.
+    write(dir.path(), "quad.bin", &quad_buffer_with_a_nan());
+    let broken = |what, name, contents, mentions| BrokenInput {
+        what,
+        name,
+        contents: Some(contents),
+        check_info: false,
+        mentions,
+    };
+    let cases = [
+        BrokenInput {
+            what: "a missing file",
+            name: "missing.json",
+            contents: None,
+            check_info: true,
+            mentions: &["missing.json"],
+        },
+        broken(
+            "truncated JSON",
+            "truncated.json",
+            GOOD.as_bytes()[..GOOD.len() / 2].to_vec(),
+            &["truncated.json"],
+        ),
+        broken(
+            "unknown field",
+            "unknown-field.json",
+            good_with(r#""name": "quad","#, r#""name": "quad", "colour": 3,"#),
+            &["unknown-field.json", "colour"],
+        ),
+        // JSON has no NaN: written as a bare word it is a syntax error.
+        broken(
+            "NaN in points",
+            "nan.json",
+            good_with("[1, -1, 0]", "[1, NaN, 0]"),
+            &["nan.json"],
+        ),
+        // A number too big for an f32 becomes infinite.
+        broken(
+            "1e39 in points",
+            "huge.json",
+            good_with("[1, -1, 0]", "[1, 1e39, 0]"),
+            &["huge.json", "points"],
+        ),
+        // A NaN read from a binary buffer.
+        broken(
+            "NaN in a buffer",
+            "nan-buffer.json",
+            good_with(
+                r#""points": [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]"#,
+                r#""points": {"buffer": "quad.bin", "count": 4}"#,
+            ),
+            &["nan-buffer.json", "points[1]"],
+        ),
+        broken(
+            "face index out of range",
+            "bad-index.json",
+            good_with("[0, 1, 2, 3]", "[0, 1, 2, 7]"),
+            &["bad-index.json", "7"],
+        ),
+        BrokenInput {
+            what: "a bad .bpt line",
+            name: "bad-line.bpt",
+            contents: Some(teapot_bpt_with_a_bad_line()),
+            check_info: true,
+            mentions: &["bad-line.bpt", "5"],
+        },
+    ];
+    for case in cases {
+        let scene = match &case.contents {
+            Some(bytes) => write(dir.path(), case.name, bytes),
+            None => dir.path().join(case.name),
+        };
+        let out = render_file(dir.path(), &scene, &[]);
+        assert_clean_failure(case.what, &out, case.mentions);
+        if case.check_info {
+            let out = reyes(&["info", path_str(&scene)]);
+            assert_clean_failure(&format!("info on {}", case.what), &out, case.mentions);
+        }
+    }
 }
 
 #[test]
@@ -561,21 +604,6 @@ fn unknown_output_format_fails_cleanly() {
     let out = reyes(&["render", path_str(&scene), "-o", path_str(&tif), "-q"]);
     assert_clean_failure("-o out.tif", &out, &["out.tif"]);
     assert!(!tif.exists(), "out.tif was written");
-}
-
-#[test]
-fn bad_bpt_line_fails_cleanly() {
-    let dir = tempdir();
-    let original = std::fs::read_to_string(common::scene_path("teapot.bpt")).expect("teapot.bpt");
-    let mut lines: Vec<&str> = original.lines().collect();
-    // Line 5 is the third point of the first patch.
-    assert_eq!(lines[4].split_whitespace().count(), 3);
-    lines[4] = "0.784 minus-1.4 2.4";
-    let scene = write(dir.path(), "bad-line.bpt", lines.join("\n").as_bytes());
-    let out = render_file(dir.path(), &scene, &[]);
-    assert_clean_failure("bad .bpt line", &out, &["bad-line.bpt", "5"]);
-    let out = reyes(&["info", path_str(&scene)]);
-    assert_clean_failure("info on a bad .bpt line", &out, &["bad-line.bpt", "5"]);
 }
 
 /// The asset flags reach the importers: `--camera` picks a glTF camera, `--up z` and `--scale`
@@ -626,18 +654,7 @@ fn frame_flag_poses_a_gltf_animation() {
     let dir = tempdir();
     let render_frame = |frame: &str| {
         let out = dir.path().join(format!("f{frame}.png"));
-        let run = reyes(&[
-            "render",
-            file,
-            "--frame",
-            frame,
-            "-o",
-            path_str(&out),
-            "--res",
-            "64x48",
-            "-q",
-        ]);
-        assert!(run.status.success(), "{}", text(&run.stderr));
+        render_small(file, &out, &["--frame", frame]);
         image::open(&out).expect("png").to_rgba8().into_raw()
     };
     let (first, later, again) = (render_frame("1"), render_frame("30"), render_frame("1"));
@@ -675,35 +692,26 @@ fn case_flag_renders_a_reference_case() {
         image::open(&small).expect("png").to_rgba8().dimensions(),
         (80, 60)
     );
-    let both = reyes(&[
-        "render",
-        "scenes/teapot.json",
-        "--case",
-        case,
-        "-o",
-        path_str(&out),
-    ]);
-    assert_clean_failure("a scene and a case", &both, &["--case"]);
-    let missing = reyes(&[
-        "render",
-        "--case",
-        "nowhere/case.json",
-        "-o",
-        path_str(&out),
-    ]);
-    assert_clean_failure("missing case", &missing, &["nowhere/case.json"]);
-    let framed = reyes(&[
-        "render",
-        "--case",
-        case,
-        "--frame",
-        "3",
-        "-o",
-        path_str(&out),
-    ]);
-    assert_clean_failure(
-        "asset flags with a case",
-        &framed,
-        &["--frame", "cornell-box.json"],
-    );
+    // Misuses of --case: what, the arguments before `-o OUT`, and what stderr must mention.
+    for (what, args, mentions) in [
+        (
+            "a scene and a case",
+            &["render", "scenes/teapot.json", "--case", case][..],
+            &["--case"][..],
+        ),
+        (
+            "missing case",
+            &["render", "--case", "nowhere/case.json"][..],
+            &["nowhere/case.json"][..],
+        ),
+        (
+            "asset flags with a case",
+            &["render", "--case", case, "--frame", "3"][..],
+            &["--frame", "cornell-box.json"][..],
+        ),
+    ] {
+        let mut args = args.to_vec();
+        args.extend_from_slice(&["-o", path_str(&out)]);
+        assert_clean_failure(what, &reyes(&args), mentions);
+    }
 }

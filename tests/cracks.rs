@@ -24,11 +24,30 @@ use common::{look_at, object, options, render, white_scene};
 use glam::{Mat4, Quat, Vec3};
 use reyes::film::Frame;
 use reyes_importers::defaults::z_up_to_y_up;
-use reyes_scene::{Basis, Primitive, Projection, SceneDescription};
+use reyes_scene::{Basis, Object, Primitive, Projection, SceneDescription};
 
 const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
 const RATES: [f32; 3] = [1.0, 4.0, 0.25];
+
+/// A white-on-black scene of `objects` at the checks' size, `pixel_samples` per axis, through a
+/// 40° perspective camera at `eye` looking at `target` with clipping depths `near` to 100.
+fn view_scene(
+    eye: Vec3,
+    target: Vec3,
+    near: f32,
+    pixel_samples: u32,
+    objects: Vec<Object>,
+) -> SceneDescription {
+    let camera = look_at(
+        Projection::Perspective { yfov_deg: 40.0 },
+        eye,
+        target,
+        near,
+        100.0,
+    );
+    white_scene(options(WIDTH, HEIGHT, pixel_samples, 1.0), camera, objects)
+}
 
 /// Pixels inside the hole-filled silhouette, eroded by `erode` pixels.
 fn interior(frame: &Frame, erode: usize) -> Vec<bool> {
@@ -172,6 +191,9 @@ fn check_all(views: &[(&str, SceneDescription)], min_checked: usize) {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// A teapot patch: its index in teapot.bpt and its 16-point Bezier control net.
+type Patch = (usize, Vec<Vec3>);
+
 /// The four sides of a 16-point Bezier net (v = 0, u = 1, v = 1, u = 0).
 fn sides(net: &[Vec3]) -> [[Vec3; 4]; 4] {
     let row = |j: usize| std::array::from_fn(|i| net[4 * j + i]);
@@ -181,7 +203,7 @@ fn sides(net: &[Vec3]) -> [[Vec3; 4]; 4] {
 
 /// The teapot's rim, body and bottom (no lid, knob, handle or spout) as (index in the file,
 /// control net), Z-up as in the file. Checks that the selection is what it claims to be.
-fn teapot_body() -> Vec<(usize, Vec<Vec3>)> {
+fn teapot_body() -> Vec<Patch> {
     let path = common::scene_path("teapot.bpt");
     let points = reyes_importers::patches::read_bpt(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(points.len(), 32 * 16, "teapot.bpt should hold 32 patches");
@@ -244,7 +266,7 @@ fn teapot_body() -> Vec<(usize, Vec<Vec3>)> {
 }
 
 /// The body's front half: the patches on the file's −y side, which face world +z.
-fn teapot_front_half() -> Vec<(usize, Vec<Vec3>)> {
+fn teapot_front_half() -> Vec<Patch> {
     let half: Vec<_> = teapot_body()
         .into_iter()
         .filter(|(_, net)| net.iter().all(|p| p.y <= 1e-6))
@@ -258,21 +280,17 @@ fn teapot_front_half() -> Vec<(usize, Vec<Vec3>)> {
     half
 }
 
-fn teapot_view(patches: &[(usize, Vec<Vec3>)], eye: Vec3, target: Vec3) -> SceneDescription {
+fn teapot_view(patches: &[Patch], eye: Vec3, target: Vec3) -> SceneDescription {
     let primitive = Primitive::BicubicPatches {
         u_basis: Basis::Bezier,
         v_basis: Basis::Bezier,
         points: patches.iter().flat_map(|(_, net)| net.clone()).collect(),
     };
-    white_scene(
-        options(WIDTH, HEIGHT, 4, 1.0),
-        look_at(
-            Projection::Perspective { yfov_deg: 40.0 },
-            eye,
-            target,
-            0.1,
-            100.0,
-        ),
+    view_scene(
+        eye,
+        target,
+        0.1,
+        4,
         vec![object("teapot-body", 0, z_up_to_y_up(), primitive)],
     )
 }
@@ -287,48 +305,28 @@ fn orbit(distance: f32, azimuth_deg: f32, y: f32) -> Vec3 {
 // body/lower-body seam the circle r = 2 at y = 0.9, the bottom spans y 0–0.15.
 const TARGET: Vec3 = Vec3::new(0.0, 1.25, 0.0);
 
+/// The teapot's body, closed and as the open shell of its front half, each seen from three
+/// grazing views: (name, patches, eye).
 #[test]
-fn teapot_body_has_no_cracks() {
-    let body = teapot_body();
-    let views = [
+fn teapot_body_and_front_half_have_no_cracks() {
+    let (body, half) = (teapot_body(), teapot_front_half());
+    let views: [(&str, &[Patch], Vec3); 6] = [
         // Eye just above the plane of the rim: the rim and the top of the body are seen edge on.
-        (
-            "teapot-rim-plane",
-            teapot_view(&body, orbit(6.5, 30.0, 2.45), TARGET),
-        ),
+        ("teapot-rim-plane", &body, orbit(6.5, 30.0, 2.45)),
         // Eye in the plane of the widest circle, where the side is vertical: the body's side is
         // seen nearly edge on all round the silhouette.
-        (
-            "teapot-side-edge-on",
-            teapot_view(&body, orbit(6.5, -50.0, 0.92), TARGET),
-        ),
+        ("teapot-side-edge-on", &body, orbit(6.5, -50.0, 0.92)),
         // Eye just below the bottom's lowest point: the bottom disc almost edge on.
-        (
-            "teapot-bottom-plane",
-            teapot_view(&body, orbit(6.5, 75.0, -0.03), TARGET),
-        ),
-    ];
-    check_all(&views, 10_000);
-}
-
-#[test]
-fn teapot_front_half_has_no_cracks() {
-    let half = teapot_front_half();
-    let views = [
-        (
-            "teapot-half-rim-plane",
-            teapot_view(&half, orbit(6.5, 12.0, 2.45), TARGET),
-        ),
-        (
-            "teapot-half-side-edge-on",
-            teapot_view(&half, orbit(6.5, -10.0, 0.92), TARGET),
-        ),
+        ("teapot-bottom-plane", &body, orbit(6.5, 75.0, -0.03)),
+        ("teapot-half-rim-plane", &half, orbit(6.5, 12.0, 2.45)),
+        ("teapot-half-side-edge-on", &half, orbit(6.5, -10.0, 0.92)),
         // From below and in front: the bottom's four patches meeting at its centre.
-        (
-            "teapot-half-from-below",
-            teapot_view(&half, orbit(5.0, 5.0, -3.0), TARGET),
-        ),
+        ("teapot-half-from-below", &half, orbit(5.0, 5.0, -3.0)),
     ];
+    let views: Vec<(&str, SceneDescription)> = views
+        .into_iter()
+        .map(|(name, patches, eye)| (name, teapot_view(patches, eye, TARGET)))
+        .collect();
     check_all(&views, 10_000);
 }
 
@@ -438,15 +436,11 @@ fn cube_view(eye_in_cube_space: Vec3, front_only: bool) -> SceneDescription {
             );
         }
     }
-    white_scene(
-        options(WIDTH, HEIGHT, 4, 1.0),
-        look_at(
-            Projection::Perspective { yfov_deg: 40.0 },
-            eye,
-            Vec3::ZERO,
-            0.1,
-            100.0,
-        ),
+    view_scene(
+        eye,
+        Vec3::ZERO,
+        0.1,
+        4,
         vec![object("split-cube", 0, turn, cube)],
     )
 }
@@ -517,15 +511,11 @@ fn cornell_boxes_have_no_cracks() {
             .collect()
     };
     let view = |eye: Vec3, target: Vec3, front_only: bool| {
-        white_scene(
-            options(WIDTH, HEIGHT, 4, 1.0),
-            look_at(
-                Projection::Perspective { yfov_deg: 40.0 },
-                eye,
-                target,
-                0.1,
-                100.0,
-            ),
+        view_scene(
+            eye,
+            target,
+            0.1,
+            4,
             if front_only {
                 facing(eye)
             } else {
@@ -605,18 +595,8 @@ fn subdivision_surfaces_have_no_cracks() {
         ("catmark_tent.obj", Vec3::new(0.6, 1.0, 0.8), true),
     ] {
         let (shell, eye, centre) = open_subdivision_shell(file, dir, keep_all);
-        let camera = look_at(
-            Projection::Perspective { yfov_deg: 40.0 },
-            eye,
-            centre,
-            0.01,
-            100.0,
-        );
         let o = object("shell", 0, Mat4::IDENTITY, shell);
-        views.push((
-            file,
-            white_scene(options(WIDTH, HEIGHT, 2, 1.0), camera, vec![o]),
-        ));
+        views.push((file, view_scene(eye, centre, 0.01, 2, vec![o])));
     }
     check_all(&views, 300);
 }
