@@ -3,6 +3,8 @@
 //! This file holds the clap definition of the commands and the exit codes; what each command
 //! does is under `src/cli/`.
 
+#![warn(missing_docs)]
+
 mod cli;
 
 use std::path::PathBuf;

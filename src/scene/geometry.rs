@@ -187,7 +187,7 @@ pub fn primitives(
         }
         Desc::SubdivisionMesh(mesh) => {
             let (stats, warnings) =
-                subdivision_primitives(mesh, &to_camera, flip, index, camera, rate, out)?;
+                subdivision_primitives(mesh, to_camera, flip, index, camera, rate, out)?;
             subdivision.0.add(&stats);
             subdivision
                 .1

@@ -62,7 +62,9 @@ pub fn transform_at(samples: &[TimeSample<Mat4>], t: f32) -> Mat4 {
 /// each), give the one time `open`.
 pub fn motion_times(shutter: [f32; 2], tracks: &[&[TimeSample<Mat4>]]) -> Vec<f32> {
     let [open, close] = shutter;
-    if !(close > open) || tracks.iter().all(|t| t.len() <= 1) {
+    if close.partial_cmp(&open) != Some(std::cmp::Ordering::Greater)
+        || tracks.iter().all(|t| t.len() <= 1)
+    {
         return vec![open];
     }
     let mut times = vec![open, close];
