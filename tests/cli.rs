@@ -357,6 +357,51 @@ fn the_base_scene_of_the_failure_tests_renders() {
     assert!(dir.path().join("out.png").exists());
 }
 
+/// A native scene moving over its shutter.
+const MOVING: &str = r#"{
+  "format": "reyes-scene/1",
+  "options": {"resolution": [32, 24]},
+  "camera": {"look_at": {"eye": [0, 0, 5], "target": [0, 0, 0]}, "shutter": [0, 0.04]},
+  "materials": [{"name": "m", "type": "constant", "color": [1, 1, 1]}],
+  "objects": [
+    {"name": "quad", "material": "m",
+     "transform_samples": [{"time": 0, "translation": [-1, 0, 0]},
+                           {"time": 0.04, "translation": [1, 0, 0]}],
+     "primitive": {
+      "type": "polygon_mesh",
+      "points": [[-0.5, -0.5, 0], [0.5, -0.5, 0], [0.5, 0.5, 0], [-0.5, 0.5, 0]],
+      "face_vertex_counts": [4],
+      "face_vertex_indices": [0, 1, 2, 3]}}
+  ]
+}"#;
+
+/// The shutter and lens flags reach the hider: a scene's own motion is blurred unless
+/// `--no-motion-blur`, `--shutter` opens a still scene's shutter (nothing moves, so nothing is
+/// sampled in time), and `--fstop` with `--focus-distance` samples the lens.
+#[test]
+fn shutter_and_lens_flags_reach_the_hider() {
+    let dir = tempdir();
+    let good = write(dir.path(), "good.json", GOOD.as_bytes());
+    let moving = write(dir.path(), "moving.json", MOVING.as_bytes());
+    let json_path = dir.path().join("stats.json");
+    let sampled_in_5d = |scene: &Path, extra: &[&str]| {
+        let mut args = extra.to_vec();
+        args.extend(["--stats-json", path_str(&json_path)]);
+        let out = render_file(dir.path(), scene, &args);
+        assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
+        let stats: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json_path).expect("stats")).unwrap();
+        stats["moving_grids"].as_u64().expect("moving_grids")
+    };
+    assert!(
+        sampled_in_5d(&moving, &[]) > 0,
+        "the scene's motion is not blurred"
+    );
+    assert_eq!(sampled_in_5d(&moving, &["--no-motion-blur"]), 0);
+    assert_eq!(sampled_in_5d(&good, &["--shutter", "-0.25", "0.25"]), 0);
+    assert!(sampled_in_5d(&good, &["--fstop", "1", "--focus-distance", "1"]) > 0);
+}
+
 /// `--stats-json` writes the render statistics as one JSON object, with `-q` too: counters as
 /// integers (the buckets the resolution and bucket size imply), times in seconds, warnings as an
 /// array and the derived figures of the text report.
@@ -590,6 +635,14 @@ fn bad_flag_values_fail_cleanly() {
         (&["--shading-rate", "nan"][..], "--shading-rate NaN"),
         (&["--shading-rate", "0"][..], "--shading-rate 0"),
         (&["--bucket-size", "0"][..], "--bucket-size"),
+        (&["--shutter", "1", "0"][..], "--shutter 1 0"),
+        (&["--shutter", "0", "inf"][..], "--shutter"),
+        (&["--fstop", "0", "--focus-distance", "2"][..], "--fstop 0"),
+        (&["--fstop", "2"][..], "--focus-distance"),
+        (
+            &["--focus-distance", "-1", "--fstop", "2"][..],
+            "--focus-distance -1",
+        ),
     ] {
         let out = render_file(dir.path(), &scene, args);
         assert_clean_failure(&format!("{args:?}"), &out, &[mention]);

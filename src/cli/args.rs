@@ -110,6 +110,19 @@ pub struct RenderArgs {
     /// Write the render's statistics to FILE as one JSON object (also with --quiet).
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,
+    /// Shutter open and close in frames relative to the frame (`--shutter -0.25 0.25` is a
+    /// 180° shutter centred on the frame); default: the file's (or the case's) shutter.
+    #[arg(long, num_args = 2, value_names = ["OPEN", "CLOSE"], allow_negative_numbers = true)]
+    pub shutter: Option<Vec<f32>>,
+    /// Render without motion blur: the shutter closes at its opening.
+    #[arg(long, conflicts_with = "shutter")]
+    pub no_motion_blur: bool,
+    /// Lens f-stop, for depth of field (with a focus distance, given or the file's).
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    pub fstop: Option<f32>,
+    /// Distance in metres to the plane in focus, along the view axis.
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    pub focus_distance: Option<f32>,
 }
 
 /// What the render flags say about the input, for messages and default output names.

@@ -9,6 +9,7 @@ use reyes::stats::Stats;
 use reyes_importers::subdivision::{self, Subdivision};
 use reyes_importers::{load_scene_with, LoadOptions};
 use reyes_scene::limits::check_options;
+use reyes_scene::time::{frame_to_seconds, frames_to_seconds};
 use reyes_scene::{Output, SceneDescription};
 
 use super::args::RenderArgs;
@@ -95,8 +96,50 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
     Ok(())
 }
 
-/// Loads a reference case's scene with the case applied, printing warnings.
-fn load_case(path: &Path) -> Result<SceneDescription, String> {
+/// Applies the shutter and lens flags to the camera. `frame_time` is the time in seconds of the
+/// frame rendered, which `--shutter` is relative to.
+fn apply_camera_overrides(
+    desc: &mut SceneDescription,
+    args: &RenderArgs,
+    frame_time: f32,
+) -> Result<(), String> {
+    let camera = &mut desc.camera;
+    if let Some(s) = &args.shutter {
+        let (open, close) = (s[0], s[1]);
+        if !(open.is_finite() && close.is_finite() && open <= close) {
+            return Err(format!(
+                "--shutter {open} {close}: must be two finite numbers of frames, open ≤ close"
+            ));
+        }
+        camera.shutter = [
+            frame_time + frames_to_seconds(open),
+            frame_time + frames_to_seconds(close),
+        ];
+    }
+    if args.no_motion_blur {
+        camera.shutter[1] = camera.shutter[0];
+    }
+    let positive = |v: Option<f32>, flag: &str| match v {
+        Some(x) if !(x > 0.0 && x.is_finite()) => {
+            Err(format!("{flag} {x}: must be a positive number"))
+        }
+        _ => Ok(v),
+    };
+    if let Some(f) = positive(args.fstop, "--fstop")? {
+        camera.fstop = Some(f);
+    }
+    if let Some(d) = positive(args.focus_distance, "--focus-distance")? {
+        camera.focus_distance = Some(d);
+    }
+    if camera.fstop.is_some() && camera.focus_distance.is_none() {
+        return Err("--fstop needs a focus distance: give --focus-distance".into());
+    }
+    Ok(())
+}
+
+/// Loads a reference case's scene with the case applied, printing warnings; also the time of
+/// the case's frame.
+fn load_case(path: &Path) -> Result<(SceneDescription, f32), String> {
     let case = reyes_importers::case::read_case(path).map_err(|e| e.to_string())?;
     let (scene, warnings) = reyes_importers::case::case_scene(&case).map_err(|e| e.to_string())?;
     let prefix = format!("{}: ", path.display());
@@ -104,14 +147,16 @@ fn load_case(path: &Path) -> Result<SceneDescription, String> {
         // Some warnings name the case file already.
         eprintln!("warning: {prefix}{}", w.strip_prefix(&prefix).unwrap_or(w));
     }
-    Ok(scene)
+    Ok((scene, case.time()))
 }
 
 /// The scene `reyes render` was asked for: the case (which fixes frame and camera, so the asset
-/// flags that choose them are refused) or the scene file read with the asset flags.
-fn load_input(args: &RenderArgs) -> Result<SceneDescription, String> {
+/// flags that choose them are refused) or the scene file read with the asset flags; also the
+/// time in seconds of the frame rendered.
+fn load_input(args: &RenderArgs) -> Result<(SceneDescription, f32), String> {
     let Some(case) = &args.case else {
-        return load(args.input(), &args.asset.load_options()?);
+        let frame_time = args.asset.frame.map_or(0.0, frame_to_seconds);
+        return Ok((load(args.input(), &args.asset.load_options()?)?, frame_time));
     };
     let a = &args.asset;
     if a.scene.is_some()
@@ -126,7 +171,7 @@ fn load_input(args: &RenderArgs) -> Result<SceneDescription, String> {
             case.display()
         ));
     }
-    let mut desc = load_case(case)?;
+    let (mut desc, frame_time) = load_case(case)?;
     if a.subdivide {
         let mut warnings = Vec::new();
         subdivision::apply(&mut desc, Subdivision::CatmullClark, &mut warnings);
@@ -134,7 +179,7 @@ fn load_input(args: &RenderArgs) -> Result<SceneDescription, String> {
             eprintln!("warning: {w}");
         }
     }
-    Ok(desc)
+    Ok((desc, frame_time))
 }
 
 /// The bucket progress bar on standard error, hidden with `--quiet`.
@@ -155,7 +200,8 @@ fn progress_bar(quiet: bool) -> ProgressBar {
 
 /// `reyes render`: the whole command, from reading the input to the statistics.
 pub fn run_render(args: RenderArgs) -> Result<(), String> {
-    let mut desc = load_input(&args)?;
+    let (mut desc, frame_time) = load_input(&args)?;
+    apply_camera_overrides(&mut desc, &args, frame_time)?;
     apply_overrides(&mut desc, &args)?;
     let bar = progress_bar(args.quiet);
     let aovs = aovs_for(&desc.options.outputs);
