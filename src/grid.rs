@@ -105,21 +105,29 @@ impl Grid {
     /// Recomputes the geometric normals from the positions by differences across the grid
     /// (after displacement has moved them), and makes them the shading normals too.
     pub fn recompute_normals_from_positions(&mut self) {
+        let normals = self.difference_normals(&self.p);
+        for (ng, n) in self.ng.iter_mut().zip(normals) {
+            // Keep the orientation the surface had.
+            *ng = if n.dot(*ng) < 0.0 { -n } else { n };
+        }
+        self.n.clone_from(&self.ng);
+    }
+
+    /// Unit normals of positions `p` laid out as this grid's vertices, by central differences
+    /// across the grid (one-sided at its edges); zero where the differences are degenerate.
+    pub fn difference_normals(&self, p: &[Vec3]) -> Vec<Vec3> {
         let (nu, nv) = (self.nu, self.nv);
         let w = nu + 1;
+        let mut normals = Vec::with_capacity(p.len());
         for j in 0..=nv {
             for i in 0..=nu {
                 let (i0, i1) = (i.saturating_sub(1), (i + 1).min(nu));
                 let (j0, j1) = (j.saturating_sub(1), (j + 1).min(nv));
-                let du = self.p[j * w + i1] - self.p[j * w + i0];
-                let dv = self.p[j1 * w + i] - self.p[j0 * w + i];
-                let n = du.cross(dv).normalize_or_zero();
-                // Keep the orientation the surface had.
-                let idx = j * w + i;
-                let n = if n.dot(self.ng[idx]) < 0.0 { -n } else { n };
-                self.ng[idx] = n;
+                let du = p[j * w + i1] - p[j * w + i0];
+                let dv = p[j1 * w + i] - p[j0 * w + i];
+                normals.push(du.cross(dv).normalize_or_zero());
             }
         }
-        self.n.clone_from(&self.ng);
+        normals
     }
 }

@@ -4,7 +4,7 @@
 //! a whole grid and writes one value per vertex (here, how far to move it along its normal).
 //! [`DisplacementMap`] is the built-in one, a material's `displacement`.
 
-use glam::Vec2;
+use glam::{Quat, Vec2, Vec3};
 use reyes_scene::{Channel, DisplacementDesc};
 
 use crate::grid::Grid;
@@ -86,22 +86,39 @@ impl Displacement for DisplacementMap {
     }
 }
 
-/// Moves `grid` along its shading normals by `shader` (every motion key alike), keeps its
-/// boundary on the shared edges' polylines, and recomputes the normals from the moved
-/// positions. Returns how far the largest move went past the declared
-/// bound (0 when it stayed inside), for the statistics to warn about.
+/// Moves `grid` along its shading normals by `shader`, keeps its boundary on the shared
+/// edges' polylines, and recomputes the normals from the moved positions. Every motion key
+/// moves by the same amount along its own normal: the shutter-open normal turned as the
+/// surface turned between the keys (measured by the normals of the grid's positions at each
+/// key). Returns how far the largest move went past the declared bound (0 when it stayed
+/// inside), for the statistics to warn about.
 pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
     let mut amount = vec![0.0; grid.p.len()];
     shader.displace(grid, &mut amount);
     // Along the shading normal, as RenderMan displaces: with a mesh's vertex normals the
     // vertices its faces share move alike.
     let n = grid.n.clone();
-    for (i, a) in amount.iter().enumerate() {
-        let offset = n[i] * *a;
-        grid.p[i] += offset;
-        for key in &mut grid.motion_p {
-            key[i] += offset;
+    if !grid.motion_p.is_empty() {
+        let open = grid.difference_normals(&grid.p);
+        let keys: Vec<Vec<Vec3>> = grid
+            .motion_p
+            .iter()
+            .map(|p| grid.difference_normals(p))
+            .collect();
+        for (key, key_normals) in grid.motion_p.iter_mut().zip(keys) {
+            for (i, p) in key.iter_mut().enumerate() {
+                let (a, b) = (open[i], key_normals[i]);
+                let turned = if a == Vec3::ZERO || b == Vec3::ZERO {
+                    n[i]
+                } else {
+                    Quat::from_rotation_arc(a, b) * n[i]
+                };
+                *p += turned * amount[i];
+            }
         }
+    }
+    for (i, a) in amount.iter().enumerate() {
+        grid.p[i] += n[i] * *a;
     }
     grid.follow_boundary_polylines();
     grid.recompute_normals_from_positions();
@@ -207,6 +224,39 @@ mod tests {
         let mut amount = vec![0.0; 4];
         map.displace(&g, &mut amount);
         assert_eq!(amount, vec![(0.25 + 2.0 * 0.5) * 3.0; 4]);
+    }
+
+    #[test]
+    fn every_motion_key_moves_along_its_own_turned_normal() {
+        // A square facing the eye at shutter open, turned a quarter turn about y by close: the
+        // closing key moves along x where the opening one moves along z.
+        let cam = Camera::test_perspective(64, 64, 60.0);
+        let open = [
+            Vec3::new(-1.0, -1.0, 5.0),
+            Vec3::new(1.0, -1.0, 5.0),
+            Vec3::new(-1.0, 1.0, 5.0),
+            Vec3::new(1.0, 1.0, 5.0),
+        ];
+        let turn = glam::Mat4::from_translation(Vec3::new(0.0, 0.0, 5.0))
+            * glam::Mat4::from_rotation_y(std::f32::consts::FRAC_PI_2)
+            * glam::Mat4::from_translation(Vec3::new(0.0, 0.0, -5.0));
+        let close = open.map(|p| turn.transform_point3(p));
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
+        let patch = BilinearPatch::new(vec![open, close], None, attr, &cam, DiceRate::new(1.0));
+        let mut g = patch.dice(4, 4);
+        let before = (g.p.clone(), g.motion_p[0].clone());
+        displace(&mut g, &Ripple(0.25));
+        for i in 0..g.p.len() {
+            let moved_open = g.p[i] - before.0[i];
+            let moved_close = g.motion_p[0][i] - before.1[i];
+            // The same distance, turned as the square turned.
+            assert!((moved_open.length() - moved_close.length()).abs() < 1e-5);
+            let want = turn.transform_vector3(moved_open);
+            assert!(
+                (moved_close - want).length() < 1e-4,
+                "{moved_close} vs {want}"
+            );
+        }
     }
 
     #[test]
