@@ -86,7 +86,7 @@ impl Micropolygon {
     }
 
     /// The triangle `p` is in and its barycentric coordinates there.
-    #[inline]
+    #[inline(always)]
     pub(super) fn hit(&self, p: Vec2) -> Option<(&Triangle, [f32; 3])> {
         if let (Some(diag), [Some(t1), Some(t2)]) = (self.diagonal, &self.tris) {
             // Triangle (a, d, c) has a → d as edge 2; (a, b, d) has d → a, exactly opposite,

@@ -96,6 +96,7 @@ impl Bvh {
 
     /// Calls `hit(tag)` for every triangle the ray meets strictly between `t_min` and `t_max`,
     /// in no particular order, until `hit` returns `false`.
+    #[inline]
     pub fn for_each_hit(
         &self,
         ray: &Ray,
