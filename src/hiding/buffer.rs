@@ -337,6 +337,7 @@ mod tests {
             bound,
             lens_bound: bound,
             needs_5d: false,
+            track: None,
             depth_min: corners.iter().fold(f32::INFINITY, |m, p| m.min(p.z)),
         }
     }

@@ -4,6 +4,7 @@
 
 use glam::{Mat3, Vec3};
 
+use super::motion::{MotionTrack, View};
 use crate::camera::Camera;
 use crate::grid::Grid;
 use crate::math::Rect;
@@ -71,6 +72,8 @@ pub struct ShadedGrid {
     /// Whether the hider must place samples in time or on the lens: the keys differ, or the
     /// camera has a lens. Otherwise the shutter-open key is sampled alone (the fast path).
     pub needs_5d: bool,
+    /// The vertices over the shutter, for the five-dimensional sampler (when `needs_5d`).
+    pub track: Option<MotionTrack>,
 }
 
 /// Raster x, y and camera depth of camera-space points in front of the eye plane (what
@@ -113,6 +116,8 @@ impl ShadedGrid {
         let depth_min = all().fold(f32::INFINITY, |m, p| m.min(p.z));
         let coc = all().fold(0.0f32, |m, p| m.max(camera.coc_radius_px(p.z)));
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
+        let needs_5d = moving || camera.lens.is_some();
+        let track = needs_5d.then(|| MotionTrack::new(&keys, &View::of(camera)));
         ShadedGrid {
             nu: grid.nu,
             nv: grid.nv,
@@ -125,7 +130,8 @@ impl ShadedGrid {
             bound,
             lens_bound: bound.expanded(coc),
             depth_min,
-            needs_5d: moving || camera.lens.is_some(),
+            needs_5d,
+            track,
             keys,
         }
     }
@@ -147,6 +153,7 @@ impl ShadedGrid {
             + self.opacity.len() * 12
             + self.culled.len()
             + self.aov.len() * 4
+            + self.track.as_ref().map_or(0, MotionTrack::bytes)
     }
 }
 

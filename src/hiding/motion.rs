@@ -153,11 +153,75 @@ fn concentric_disc(u: Vec2) -> Vec2 {
     r * Vec2::new(theta.cos(), theta.sin())
 }
 
-/// Where vertex `k` of a grid is on screen at shutter fraction `t`, before the lens: its keys'
-/// raster positions interpolated piecewise linearly (`fractions` are the keys' times).
-#[inline]
-fn position_at(grid: &ShadedGrid, fractions: &[f32], k: usize, t: f32) -> Vec3 {
-    let keys = &grid.keys;
+/// A moving grid's vertices over the shutter, made once per grid for every bucket that samples
+/// it: the keys' times as shutter fractions, how many time intervals the shutter is cut into,
+/// and every vertex's raster position at each interval boundary, so an interval's bound and a
+/// sample's position inside it are a few multiply-adds.
+#[derive(Debug, Clone)]
+pub struct MotionTrack {
+    /// The keys' times as fractions of the shutter.
+    fractions: Vec<f32>,
+    /// Time intervals the shutter is cut into (a power of two up to [`MAX_TIME_INTERVALS`]).
+    intervals: usize,
+    /// Vertices per key.
+    vertices: usize,
+    /// Raster position of every vertex at every interval boundary `m / intervals`, boundary
+    /// after boundary.
+    boundary: Vec<Vec3>,
+    /// Per interval, whether a key lies strictly inside it (then positions inside it are
+    /// interpolated between the keys, not the boundaries).
+    kinked: Vec<bool>,
+}
+
+impl MotionTrack {
+    /// The track of a grid with motion keys `keys` (time, raster positions) seen by `view`.
+    pub fn new(keys: &[super::grid::GridKey], view: &View) -> MotionTrack {
+        let fractions: Vec<f32> = keys.iter().map(|k| view.fraction(k.time)).collect();
+        let intervals = interval_count(keys);
+        let vertices = keys[0].raster.len();
+        let mut boundary = Vec::with_capacity((intervals + 1) * vertices);
+        for m in 0..=intervals {
+            let t = m as f32 / intervals as f32;
+            boundary.extend((0..vertices).map(|k| position_at(keys, &fractions, k, t)));
+        }
+        let kinked = (0..intervals)
+            .map(|m| {
+                let (t0, t1) = (
+                    m as f32 / intervals as f32,
+                    (m + 1) as f32 / intervals as f32,
+                );
+                fractions.iter().any(|&f| f > t0 && f < t1)
+            })
+            .collect();
+        MotionTrack {
+            fractions,
+            intervals,
+            vertices,
+            boundary,
+            kinked,
+        }
+    }
+
+    /// Bytes held, for the memory statistics.
+    pub fn bytes(&self) -> usize {
+        self.boundary.len() * 12 + self.fractions.len() * 4 + self.kinked.len()
+    }
+
+    /// Vertex `k`'s raster position at shutter fraction `t`, inside interval `m`.
+    #[inline]
+    fn position(&self, keys: &[super::grid::GridKey], k: usize, m: usize, t: f32) -> Vec3 {
+        if self.kinked[m] {
+            return position_at(keys, &self.fractions, k, t);
+        }
+        let a = self.boundary[m * self.vertices + k];
+        let b = self.boundary[(m + 1) * self.vertices + k];
+        a.lerp(b, t * self.intervals as f32 - m as f32)
+    }
+}
+
+/// Where vertex `k` is on screen at shutter fraction `t`, before the lens: its keys' raster
+/// positions interpolated piecewise linearly (`fractions` are the keys' times).
+fn position_at(keys: &[super::grid::GridKey], fractions: &[f32], k: usize, t: f32) -> Vec3 {
     let after = fractions.partition_point(|&f| f <= t);
     if after == 0 {
         return keys[0].raster[k];
@@ -170,16 +234,18 @@ fn position_at(grid: &ShadedGrid, fractions: &[f32], k: usize, t: f32) -> Vec3 {
     keys[after - 1].raster[k].lerp(keys[after].raster[k], w)
 }
 
-/// How many time intervals `grid` is cut into: enough that no vertex moves more than about
-/// [`PIXELS_PER_INTERVAL`] within one, a power of two up to [`MAX_TIME_INTERVALS`].
-fn interval_count(grid: &ShadedGrid) -> usize {
+/// How many time intervals a grid with `keys` is cut into: enough that no vertex moves more
+/// than about [`PIXELS_PER_INTERVAL`] within one, a power of two up to [`MAX_TIME_INTERVALS`].
+fn interval_count(keys: &[super::grid::GridKey]) -> usize {
     let mut motion = 0.0f32;
-    for pair in grid.keys.windows(2) {
+    for pair in keys.windows(2) {
+        let mut longest = 0.0f32;
         for (a, b) in pair[0].raster.iter().zip(&pair[1].raster) {
-            motion = motion.max((b.truncate() - a.truncate()).length());
+            longest = longest.max((b.truncate() - a.truncate()).length());
         }
+        motion += longest;
     }
-    let wanted = (motion * grid.keys.len().saturating_sub(1).max(1) as f32 / PIXELS_PER_INTERVAL)
+    let wanted = (motion / PIXELS_PER_INTERVAL)
         .ceil()
         .clamp(1.0, MAX_TIME_INTERVALS as f32) as usize;
     wanted.next_power_of_two().min(MAX_TIME_INTERVALS)
@@ -197,11 +263,13 @@ impl SampleBuffer<'_> {
     ) -> SampleCounts {
         let mut counts = SampleCounts::default();
         let region = self.region();
+        let Some(track) = &grid.track else {
+            return counts;
+        };
         if !grid.lens_bound.overlaps(&region) {
             return counts;
         }
-        let fractions: Vec<f32> = grid.keys.iter().map(|k| view.fraction(k.time)).collect();
-        let intervals = interval_count(grid);
+        let intervals = track.intervals;
         let bins_per = MAX_TIME_INTERVALS / intervals;
         let w = grid.nu + 1;
         for j in 0..grid.nv {
@@ -219,12 +287,7 @@ impl SampleBuffer<'_> {
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let mut touched = false;
                 for m in 0..intervals {
-                    let (t0, t1) = (
-                        m as f32 / intervals as f32,
-                        (m + 1) as f32 / intervals as f32,
-                    );
-                    let Some(bound) = self.interval_bound(grid, &fractions, corners, t0, t1, view)
-                    else {
+                    let Some(bound) = self.interval_bound(grid, track, corners, m, view) else {
                         continue;
                     };
                     touched = true;
@@ -238,7 +301,7 @@ impl SampleBuffer<'_> {
                                 counts.tests += 1;
                                 let (t, d) = (bins.time[s], bins.disc[s]);
                                 let moved = corners.map(|k| {
-                                    let p = position_at(grid, &fractions, k, t);
+                                    let p = track.position(&grid.keys, k, m, t);
                                     let shift = d * view.coc(p.z);
                                     Vec3::new(p.x + shift.x, p.y + shift.y, p.z)
                                 });
@@ -258,34 +321,48 @@ impl SampleBuffer<'_> {
         counts
     }
 
-    /// The raster bound of the micropolygon with grid vertices `corners` over shutter
-    /// fractions `t0..t1` (its corners there and at keys between, grown by their largest circle
-    /// of confusion), or `None` when it cannot reach the region's samples or the depth range.
+    /// The raster bound of the micropolygon with grid vertices `corners` over time interval `m`
+    /// (its corners at the interval's ends and at keys inside, grown by their largest circle of
+    /// confusion), or `None` when it cannot reach the region's samples or the depth range.
     fn interval_bound(
         &self,
         grid: &ShadedGrid,
-        fractions: &[f32],
+        track: &MotionTrack,
         corners: [usize; 4],
-        t0: f32,
-        t1: f32,
+        m: usize,
         view: &View,
     ) -> Option<Rect> {
         let mut bound = Rect::EMPTY;
         let (mut z0, mut z1) = (f32::INFINITY, f32::NEG_INFINITY);
-        let mut coc = 0.0f32;
-        let inside = fractions.iter().copied().filter(|&f| f > t0 && f < t1);
-        for t in [t0, t1].into_iter().chain(inside) {
+        let mut include = |p: Vec3| {
+            bound = bound.include(p.truncate());
+            (z0, z1) = (z0.min(p.z), z1.max(p.z));
+        };
+        for b in [m, m + 1] {
             for k in corners {
-                let p = position_at(grid, fractions, k, t);
-                bound = bound.include(p.truncate());
-                (z0, z1) = (z0.min(p.z), z1.max(p.z));
-                coc = coc.max(view.coc(p.z).abs());
+                include(track.boundary[b * track.vertices + k]);
             }
         }
+        if track.kinked[m] {
+            let (t0, t1) = (
+                m as f32 / track.intervals as f32,
+                (m + 1) as f32 / track.intervals as f32,
+            );
+            for (key, &f) in grid.keys.iter().zip(&track.fractions) {
+                if f > t0 && f < t1 {
+                    for k in corners {
+                        include(key.raster[k]);
+                    }
+                }
+            }
+        }
+        if z1 < self.near || z0 > self.far {
+            return None;
+        }
         // The circle of confusion is largest at the nearest or farthest depth.
-        coc = coc.max(view.coc(z0).abs()).max(view.coc(z1).abs());
+        let coc = view.coc(z0).abs().max(view.coc(z1).abs());
         let bound = bound.expanded(coc);
-        (bound.overlaps(&self.region()) && z1 >= self.near && z0 <= self.far).then_some(bound)
+        bound.overlaps(&self.region()).then_some(bound)
     }
 
     /// The region's pixels (columns x0..=x1, rows y0..=y1, region coordinates) whose samples a
