@@ -15,9 +15,10 @@ one object per instance and prototype gprim.
 Frame and time: `--frame F` is a USD time code. Without it the stage's startTimeCode is used when
 the stage authors a time range, else the earliest time sample. Times written to the scene are
 seconds: time code / timeCodesPerSecond, absolute (so frame 12 at 24 tc/s is 0.5 s). The shutter
-is the camera's shutter:open/close (time-code offsets from the frame), or `--shutter OPEN CLOSE`;
-transforms that vary inside it become `transform_samples` at the shutter's ends and at every
-authored time sample between.
+is the camera's shutter:open/close (time-code offsets from the frame), or `--shutter OPEN CLOSE`
+(time-code offsets), or `--shutter-seconds OPEN CLOSE` (absolute seconds on the stage's time line,
+whose open is the frame when `--frame` is not given); transforms that vary inside it become
+`transform_samples` at the shutter's ends and at every authored time sample between.
 
 Units and axes: the scene is Y-up in metres. A Z-up stage is turned (x, y, z) -> (x, z, -y) and
 everything is scaled by metersPerUnit (unauthored means 0.01, as USD says). The scaling is in
@@ -159,7 +160,7 @@ def array_of(attr, time, width, dtype):
 class Converter:
     """One stage to one native scene."""
 
-    def __init__(self, stage, out_path, frame=None, shutter=None, camera=None):
+    def __init__(self, stage, out_path, frame=None, shutter=None, camera=None, shutter_seconds=None):
         self.stage = stage
         self.out_dir = os.path.dirname(os.path.abspath(out_path))
         stem = os.path.splitext(os.path.basename(out_path))[0]
@@ -184,6 +185,14 @@ class Converter:
         self.to_world = to_world @ np.diag([self.mpu, self.mpu, self.mpu, 1.0])
         self.from_metres = np.diag([1 / self.mpu, 1 / self.mpu, 1 / self.mpu, 1.0])
 
+        if shutter_seconds is not None:
+            # Seconds on the stage's time line: time codes are seconds × timeCodesPerSecond.
+            open_code, close_code = (float(s) * self.tcps for s in shutter_seconds)
+            if not (math.isfinite(open_code) and math.isfinite(close_code) and open_code <= close_code):
+                raise ConversionError("stage", f"--shutter-seconds {shutter_seconds}: must be finite, open <= close")
+            if frame is None:
+                frame = open_code
+            shutter = (open_code - float(frame), close_code - float(frame))
         if frame is not None:
             self.frame = float(frame)
         elif stage.HasAuthoredTimeCodeRange():
@@ -1292,6 +1301,10 @@ def main(argv=None):
     parser.add_argument("--camera", help="which camera: its prim path or name, or an index in traversal order")
     parser.add_argument("--shutter", type=float, nargs=2, metavar=("OPEN", "CLOSE"),
                         help="shutter in time codes relative to the frame (default: the camera's)")
+    parser.add_argument("--shutter-seconds", type=float, nargs=2, metavar=("OPEN", "CLOSE"),
+                        help="shutter in seconds on the stage's time line (time code / "
+                        "timeCodesPerSecond), instead of --shutter; without --frame the frame "
+                        "is its open")
     parser.add_argument("--report", help="write the report JSON here instead of standard output")
     args = parser.parse_args(argv)
 
@@ -1311,7 +1324,10 @@ def main(argv=None):
     if stage is None:
         return fail("stage", "cannot open the stage")
     try:
-        converter = Converter(stage, args.output, args.frame, args.shutter, args.camera)
+        if args.shutter is not None and args.shutter_seconds is not None:
+            raise ConversionError("stage", "give --shutter or --shutter-seconds, not both")
+        converter = Converter(stage, args.output, args.frame, args.shutter, args.camera,
+                              args.shutter_seconds)
         scene = converter.convert()
     except ConversionError as e:
         return fail(e.where, e.message)

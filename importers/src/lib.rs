@@ -11,6 +11,7 @@ pub mod case;
 pub mod defaults;
 pub mod error;
 pub mod gltf;
+pub mod motion;
 pub mod native;
 pub mod obj;
 pub mod patches;
@@ -55,13 +56,31 @@ pub struct LoadOptions {
     /// OBJ: file units to metres (`--scale`); default 1.
     pub scale: Option<f32>,
     /// glTF: the time in seconds at which animations, skins and morph targets are evaluated
-    /// (`--frame`); default 0.
+    /// (`--frame`) when no [`shutter`](LoadOptions::shutter) is given; default 0.
     pub time: Option<f32>,
     /// Which meshes are Catmull-Clark cages (`--subdivide`, a case's `subdivision`); default
     /// as the file says.
     pub subdivision: subdivision::Subdivision,
-    /// USD: the time code to convert (`--frame` as given); default: the stage's start.
+    /// USD: the time code to convert (`--frame` as given); default: the stage's start, or
+    /// with a shutter the time code of its open.
     pub frame: Option<f64>,
+    /// The shutter, `[open, close]` in seconds on the scene's own time line (open ≤ close),
+    /// for motion blur; default: none (the camera's shutter as the file gives it, else
+    /// `[0, 0]`). It exists so that every reader samples motion over the interval the renderer
+    /// will blur:
+    /// - glTF: the scene is evaluated at the shutter's ends, at every key of the played
+    ///   animations inside it, and every 1/8 of it while a rotation is animated inside
+    ///   ([`motion::shutter_times`]); [`time`](LoadOptions::time) is not used; skins and
+    ///   morphs are posed at the open.
+    /// - USD: seconds are time codes / the stage's timeCodesPerSecond; the converter samples
+    ///   transforms at the shutter's ends and its authored samples between, and points at
+    ///   [`frame`](LoadOptions::frame).
+    /// - Native scenes: the camera's shutter when the file gives none (their
+    ///   `transform_samples` are the file's).
+    /// - OBJ and patch files: the camera's shutter only (nothing moves).
+    ///
+    /// The loaded camera's `shutter` is this interval in every case.
+    pub shutter: Option<[f32; 2]>,
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not
@@ -70,6 +89,9 @@ pub fn load_scene_with(
     path: &Path,
     options: &LoadOptions,
 ) -> Result<(SceneDescription, Vec<String>), ImportError> {
+    if let Some(shutter) = options.shutter {
+        motion::check_shutter(shutter, path, "options.shutter")?;
+    }
     let mut ignored = Vec::new();
     let is_gltf = matches!(
         path.extension()
@@ -97,6 +119,13 @@ pub fn load_scene_with(
         ignored.push("--up and --scale apply to OBJ files only: ignored".to_string());
     }
     let quiet = |scene: Result<SceneDescription, ImportError>| scene.map(|s| (s, ignored.clone()));
+    // Formats without motion of their own carry the shutter on the camera alone.
+    let still = |mut scene: SceneDescription| {
+        if let Some(shutter) = options.shutter {
+            scene.camera.shutter = shutter;
+        }
+        scene
+    };
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
@@ -108,13 +137,17 @@ pub fn load_scene_with(
             .to_string(),
     };
     let loaded = match ext.as_deref() {
-        Some("json") => quiet(native::read(path)),
-        Some("bpt") => quiet(Ok(patches::patch_scene(patches::read_bpt(path)?, path))),
+        Some("json") => quiet(native::read_with_shutter(path, options.shutter)),
+        Some("bpt") => quiet(Ok(still(patches::patch_scene(
+            patches::read_bpt(path)?,
+            path,
+        )))),
         Some("gltf" | "glb") => {
             let gltf_options = gltf::GltfOptions {
                 scene: options.scene,
                 camera: options.camera.clone(),
                 times: options.time.into_iter().collect(),
+                shutter: options.shutter,
                 ..Default::default()
             };
             let (scene, mut warnings) = gltf::read_with_options(path, &gltf_options)?;
@@ -127,6 +160,7 @@ pub fn load_scene_with(
                 scale: options.scale.unwrap_or(1.0),
             };
             let (scene, mut warnings) = obj::read_with(path, &obj_options)?;
+            let scene = still(scene);
             warnings.extend(ignored);
             Ok((scene, warnings))
         }
@@ -136,7 +170,8 @@ pub fn load_scene_with(
                 camera: options.camera.as_ref().map(usd::camera_arg),
                 shutter: None,
             };
-            let (scene, report) = usd::read(path, &usd_options)?;
+            let seconds = options.shutter.map(|s| s.map(f64::from));
+            let (scene, report) = usd::read_with_shutter_seconds(path, &usd_options, seconds)?;
             let mut warnings = report.warnings;
             warnings.extend(ignored);
             Ok((scene, warnings))
@@ -149,10 +184,10 @@ pub fn load_scene_with(
                 Err(e) => return Err(e),
             };
             if patches::looks_like_teaset(&text) {
-                quiet(Ok(patches::patch_scene(
+                quiet(Ok(still(patches::patch_scene(
                     patches::parse_teaset(&text, path)?,
                     path,
-                )))
+                ))))
             } else {
                 Err(unrecognised())
             }

@@ -38,7 +38,9 @@ pub struct UsdOptions {
     /// Which camera to look through (`--camera`): a prim path or name, or an index in traversal
     /// order; default: the first.
     pub camera: Option<String>,
-    /// Shutter open and close in time codes relative to the frame; default: the camera's.
+    /// Shutter open and close in time codes relative to the frame (a reference case's shutter
+    /// in frames, as a case counts a USD frame as one time code); default: the camera's.
+    /// [`convert_with_shutter_seconds`] takes it in seconds instead.
     pub shutter: Option<[f64; 2]>,
 }
 
@@ -128,6 +130,21 @@ pub fn convert(
     output: &Path,
     options: &UsdOptions,
 ) -> Result<StageReport, ImportError> {
+    convert_with_shutter_seconds(path, output, options, None)
+}
+
+/// As [`convert`], with the shutter given as `shutter_seconds`: `[open, close]` in seconds on
+/// the stage's time line (time code / timeCodesPerSecond), which the converter turns into time
+/// codes relative to the frame; it replaces [`UsdOptions::shutter`], and without
+/// [`UsdOptions::frame`] the frame is the shutter's open. `None` is [`convert`]. It exists
+/// because callers that share one clock across formats ([`crate::LoadOptions::shutter`]) know
+/// seconds, while only the stage knows its rate.
+pub fn convert_with_shutter_seconds(
+    path: &Path,
+    output: &Path,
+    options: &UsdOptions,
+    shutter_seconds: Option<[f64; 2]>,
+) -> Result<StageReport, ImportError> {
     let invalid = |location: &str, message: String| ImportError::Invalid {
         path: path.to_path_buf(),
         location: location.to_string(),
@@ -165,7 +182,12 @@ pub fn convert(
     if let Some(c) = &options.camera {
         command.arg("--camera").arg(c);
     }
-    if let Some([open, close]) = options.shutter {
+    if let Some([open, close]) = shutter_seconds {
+        command
+            .arg("--shutter-seconds")
+            .arg(open.to_string())
+            .arg(close.to_string());
+    } else if let Some([open, close]) = options.shutter {
         command
             .arg("--shutter")
             .arg(open.to_string())
@@ -211,17 +233,28 @@ pub fn convert(
 }
 
 /// Reads the stage at `path` into a scene description (converted in a temporary folder), with
-/// the converter's report. A stage without camera or lights gets the default ones.
+/// the converter's report. A stage without camera or lights gets the default ones. The
+/// camera's shutter is the one converted, in the scene's seconds ([`shutter_seconds`]), so
+/// that it lines up with the transform samples whatever the stage's rate.
 pub fn read(
     path: &Path,
     options: &UsdOptions,
+) -> Result<(SceneDescription, StageReport), ImportError> {
+    read_with_shutter_seconds(path, options, None)
+}
+
+/// As [`read`], with the shutter in seconds as [`convert_with_shutter_seconds`] takes it.
+pub fn read_with_shutter_seconds(
+    path: &Path,
+    options: &UsdOptions,
+    shutter_seconds: Option<[f64; 2]>,
 ) -> Result<(SceneDescription, StageReport), ImportError> {
     let work = tempfile::tempdir().map_err(|source| ImportError::Io {
         path: std::env::temp_dir(),
         source,
     })?;
     let json = work.path().join("scene.json");
-    let report = convert(path, &json, options)?;
+    let report = convert_with_shutter_seconds(path, &json, options, shutter_seconds)?;
     let mut scene = crate::native::read(&json).map_err(|e| match e {
         ImportError::Invalid {
             location, message, ..
@@ -244,7 +277,24 @@ pub fn read(
     if !report.has_lights {
         scene.lights = defaults::default_lights();
     }
+    if let Some(shutter) = self::shutter_seconds(&report) {
+        scene.camera.shutter = shutter;
+    }
     Ok((scene, report))
+}
+
+/// The shutter the converter used, `[open, close]` in the scene's seconds: (frame + offset) /
+/// timeCodesPerSecond; `None` when the stage was converted at its earliest samples (no time
+/// line). Equal ends mean no blur, at the frame's time. It exists so that a reader of the
+/// converted scene knows the instant (or interval) its samples describe.
+pub fn shutter_seconds(report: &StageReport) -> Option<[f32; 2]> {
+    let frame = report.frame?;
+    let tcps = if report.time_codes_per_second > 0.0 {
+        report.time_codes_per_second
+    } else {
+        24.0
+    };
+    Some(report.shutter.map(|s| ((frame + s) / tcps) as f32))
 }
 
 /// Reads the images the converter wrote into the temporary folder `work` (textures extracted

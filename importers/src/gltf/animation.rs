@@ -1,10 +1,12 @@
-//! Animation: the requested times, reading and checking the channels' samplers, and sampling
-//! them (STEP, LINEAR with slerp for rotations, CUBICSPLINE).
+//! Animation: the requested times (or those a shutter needs), reading and checking the
+//! channels' samplers, and sampling them (STEP, LINEAR with slerp for rotations,
+//! CUBICSPLINE).
 
 use glam::Quat;
 use gltf::accessor::{DataType, Dimensions};
 
 use super::Reader;
+use crate::motion;
 use crate::ImportError;
 
 impl Reader<'_> {
@@ -24,6 +26,33 @@ impl Reader<'_> {
         sorted.sort_by(f32::total_cmp);
         sorted.dedup();
         Ok(sorted)
+    }
+
+    /// The times at which to evaluate the scene over `shutter` ([`motion::shutter_times`]):
+    /// its ends, the key times of the played `tracks` that move nodes inside it, and eighths
+    /// of it when a rotation track changes inside it. A shutter that is not finite or closes
+    /// before it opens is an error.
+    pub(super) fn shutter_times(
+        &self,
+        shutter: [f32; 2],
+        tracks: &[Track],
+    ) -> Result<Vec<f32>, ImportError> {
+        motion::check_shutter(shutter, self.path, "options.shutter")?;
+        let [open, close] = shutter;
+        let moving = || {
+            tracks
+                .iter()
+                .filter(|t| t.curve.path != AnimatedPath::Weights)
+        };
+        let keys = moving().flat_map(|t| t.curve.times.iter().copied());
+        let turning = moving().any(|t| {
+            let times = &t.curve.times;
+            t.curve.path == AnimatedPath::Rotation
+                && times.len() > 1
+                && times[0] < close
+                && times[times.len() - 1] > open
+        });
+        Ok(motion::shutter_times(shutter, keys, turning))
     }
 
     /// The channels of the animation `choice` names, or of every animation, in file order.

@@ -8,16 +8,19 @@
 //!   winding alternates as the glTF specification says so every triangle keeps the same facing;
 //!   triangles that repeat a vertex, as strip stitching makes, are dropped). POINTS and LINES
 //!   modes are skipped with a warning.
-//! - **Morph targets and skins**, evaluated at the first requested time only (the scene
-//!   description has one set of points per mesh; a warning says so when more times are asked
-//!   for): the morph target weights (an animated "weights" channel, else the node's, else the
-//!   mesh's `weights`) add their targets' POSITION and NORMAL offsets; then a skinned mesh's
+//! - **Morph targets and skins**, evaluated at the first requested time only, the shutter's
+//!   open with a shutter (the scene description has one set of points per mesh, so there is
+//!   no deformation blur yet; a warning says so when more times are asked for): the morph
+//!   target weights (an animated "weights" channel, else the node's, else the mesh's
+//!   `weights`) add their targets' POSITION and NORMAL offsets; then a skinned mesh's
 //!   vertices are blended by `JOINTS_n`/`WEIGHTS_n` over its joints' world matrices times
 //!   their inverse bind matrices (normals by the blend's inverse transpose). A skinned mesh's
 //!   vertices are then in world space and its `object_to_world` is the identity (the
 //!   specification ignores the mesh node's own transform).
-//! - **Animation**: the scene is evaluated at [`GltfOptions::times`] (time 0 by default), each
-//!   object's `object_to_world` and the camera's `camera_to_world` getting one sample per time.
+//! - **Animation**: the scene is evaluated at [`GltfOptions::times`] (time 0 by default), or
+//!   over [`GltfOptions::shutter`] at its ends, the keys inside and, while a rotation turns,
+//!   every 1/8 of it; each object's `object_to_world` and the camera's `camera_to_world` get
+//!   one sample per time.
 //!   Translation, rotation and scale channels of the chosen animation (all by default) drive
 //!   their nodes with STEP, LINEAR (shortest-path slerp for rotations) or CUBICSPLINE (the
 //!   specification's Hermite spline, tangents scaled by the key interval; rotations
@@ -104,6 +107,15 @@ pub struct GltfOptions {
     /// Index into the file's `animations` of the one to play; `None`: all of them together
     /// (as Blender plays them; where two drive the same property the later one wins).
     pub animation: Option<usize>,
+    /// A shutter, `[open, close]` in seconds (open ≤ close), for motion blur. When set, the
+    /// scene is evaluated at [`motion::shutter_times`] of it instead of [`times`]: its ends,
+    /// every key time of the played animation inside it, and every 1/8 of it while a rotation
+    /// channel is animated inside it, so that a fast spin blurs along its arc rather than its
+    /// chord. Skins and morphs are posed at the open; the camera's `shutter` is set to it.
+    ///
+    /// [`motion::shutter_times`]: crate::motion::shutter_times
+    /// [`times`]: GltfOptions::times
+    pub shutter: Option<[f32; 2]>,
 }
 
 /// A camera asked for on the command line (`--camera NAME|INDEX`).
@@ -415,8 +427,11 @@ impl Reader<'_> {
         choice: &GltfOptions,
     ) -> Result<SceneDescription, ImportError> {
         let (document, buffers) = self.load(bytes)?;
-        let times = self.requested_times(&choice.times)?;
         let tracks = self.read_tracks(&document, &buffers, choice.animation)?;
+        let times = match choice.shutter {
+            Some(shutter) => self.shutter_times(shutter, &tracks)?,
+            None => self.requested_times(&choice.times)?,
+        };
 
         // The scene and its nodes.
         let placed = self.walk_scene(&document, choice.scene, &times, &tracks)?;
@@ -439,8 +454,9 @@ impl Reader<'_> {
             if (skin.is_some() || morphed) && times.len() > 1 && !shape_warned {
                 shape_warned = true;
                 self.warnings.push(format!(
-                    "skinned and morphed shapes are evaluated at the first requested time \
-                     ({t0} s) only; at the other times they keep that shape"
+                    "skinned and morphed shapes are posed at the first requested time ({t0} s, \
+                     the shutter's open when there is one) only: deformation blur is not \
+                     carried yet, so at the other times they keep that shape"
                 ));
             }
             let joints = match &skin {
@@ -518,7 +534,7 @@ impl Reader<'_> {
                     })?,
             ),
         };
-        let camera = match camera_node {
+        let mut camera = match camera_node {
             Some(p) => self.convert_camera(p, &times)?,
             None => {
                 let (min, max) = bound.unwrap_or((Vec3::ZERO, Vec3::ZERO));
@@ -530,6 +546,9 @@ impl Reader<'_> {
                 camera
             }
         };
+        if let Some(shutter) = choice.shutter {
+            camera.shutter = shutter;
+        }
         let mut lights: Vec<Light> = placed
             .iter()
             .filter_map(|p| p.node.light().map(|l| convert_light(&l, p.world())))

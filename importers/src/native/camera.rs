@@ -104,7 +104,9 @@ impl Ctx {
         if let Some(f) = c.focus_distance {
             self.check(f.0 > 0.0, || at(loc, "focus_distance"), "must be positive")?;
         }
-        let shutter = c.shutter.map_or(d.shutter, |s| [s[0].0, s[1].0]);
+        let shutter = c
+            .shutter
+            .map_or(self.shutter.unwrap_or(d.shutter), |s| [s[0].0, s[1].0]);
         self.check(
             shutter[1] >= shutter[0],
             || at(loc, "shutter"),

@@ -37,19 +37,32 @@ pub fn read(path: &Path) -> Result<SceneDescription, ImportError> {
     parse(&patches::read_text(path)?, path)
 }
 
+/// As [`read`], with `shutter` (seconds) as the camera's shutter when the file gives none
+/// (`None`: the format's default, `[0, 0]`). It exists for [`crate::LoadOptions::shutter`]:
+/// a file that says how long its shutter is open keeps it, one that does not is blurred over
+/// the interval asked for.
+pub fn read_with_shutter(
+    path: &Path,
+    shutter: Option<[f32; 2]>,
+) -> Result<SceneDescription, ImportError> {
+    parse_in(&patches::read_text(path)?, path, Vec::new(), shutter)
+}
+
 /// Parses native scene text; `path` names the file in messages and its folder anchors relative
 /// paths (buffers, patch files, outputs). It exists so tests and tools can load a scene held in
 /// memory.
 pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, ImportError> {
-    parse_in(text, path, Vec::new())
+    parse_in(text, path, Vec::new(), None)
 }
 
 /// As [`parse`], for a file read while the files of `chain` (outermost first, as [`file_key`]
-/// names them) are being read: it is how include cycles are found.
+/// names them) are being read: it is how include cycles are found. `shutter` is the camera's
+/// shutter when the file gives none.
 fn parse_in(
     text: &str,
     path: &Path,
     mut chain: Vec<PathBuf>,
+    shutter: Option<[f32; 2]>,
 ) -> Result<SceneDescription, ImportError> {
     check_format(text, path)?;
     let mut de = serde_json::Deserializer::from_str(text);
@@ -69,6 +82,7 @@ fn parse_in(
             chain.push(file_key(path));
             chain
         },
+        shutter,
     };
     ctx.scene(raw)
 }
@@ -136,6 +150,7 @@ pub fn read_light(
         dir: file.parent().map(Path::to_path_buf).unwrap_or_default(),
         buffers: HashMap::new(),
         chain: Vec::new(),
+        shutter: None,
     };
     ctx.light(raw, location)
 }
@@ -184,6 +199,8 @@ struct Ctx {
     /// The scene files being read, outermost first and ending with this one ([`file_key`]s), so
     /// an include cycle is an error rather than endless recursion.
     chain: Vec<PathBuf>,
+    /// The camera's shutter when the file gives none ([`read_with_shutter`]).
+    shutter: Option<[f32; 2]>,
 }
 
 type Res<T> = Result<T, ImportError>;
@@ -212,7 +229,10 @@ impl Ctx {
         };
         let camera = match raw.camera {
             Some(c) => self.camera(c, "camera")?,
-            None => defaults::default_camera(),
+            None => crate::scene::Camera {
+                shutter: self.shutter.unwrap_or([0.0, 0.0]),
+                ..defaults::default_camera()
+            },
         };
         let lights = raw
             .lights

@@ -100,7 +100,8 @@ impl Ctx {
                     .collect();
                 return Err(self.err(iloc, format!("include cycle: {}", cycle.join(" includes "))));
             }
-            patches::read_text(&path).and_then(|text| parse_in(&text, &path, self.chain.clone()))
+            patches::read_text(&path)
+                .and_then(|text| parse_in(&text, &path, self.chain.clone(), None))
         } else {
             // Warnings about what the asset reader skipped have nowhere to go from here.
             crate::load_scene_with(&path, &crate::LoadOptions::default()).map(|(s, _)| s)
