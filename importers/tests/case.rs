@@ -207,7 +207,10 @@ fn example_specifics() {
     if blur.scene.is_file() {
         let (scene, warnings) = case_scene(&blur).unwrap();
         assert_eq!(scene.camera.shutter, [open, close]);
-        assert!(warnings.iter().any(|w| w.contains("motion blur")));
+        assert!(
+            !warnings.iter().any(|w| w.contains("not rendered yet")),
+            "{warnings:?}"
+        );
     }
 
     let subdiv = read("suzanne-subdiv.json");
@@ -412,8 +415,13 @@ fn focal_length_depth_of_field_and_bounces() {
     assert_eq!(scene.camera.focal_length_mm, Some(50.0));
     let [open, close] = scene.camera.shutter;
     assert!((open - 1.0).abs() < 1e-6 && (close - (1.0 + 0.5 / 24.0)).abs() < 1e-6);
-    assert!(warnings.iter().any(|w| w.contains("depth of field")));
-    assert!(warnings.iter().any(|w| w.contains("motion blur")));
+    // Motion blur and depth of field are rendered: no warning about them, only the bounces.
+    assert!(
+        !warnings
+            .iter()
+            .any(|w| w.contains("depth of field") || w.contains("motion blur")),
+        "{warnings:?}"
+    );
     assert!(warnings.iter().any(|w| w.contains("bounces")));
 
     // yfov_deg with a 24 mm film gives the focal length for the lens.

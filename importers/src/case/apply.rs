@@ -2,8 +2,11 @@
 //! (loading, framing, camera, shutter and lens, lights, materials).
 
 use super::{Case, CaseCamera, CaseMaterials, DEFAULT_DIFFUSE_MATERIAL, DEFAULT_SENSOR_HEIGHT_MM};
-use crate::defaults;
-use crate::scene::{static_samples, Camera, Material, MaterialModel, Projection, SceneDescription};
+use crate::scene::{
+    static_samples, Camera, Material, MaterialModel, Projection, SceneDescription, TimeSample,
+    TimeSamples,
+};
+use crate::{defaults, motion, subdivision, usd};
 use crate::{load_scene_with, ImportError, LoadOptions};
 use glam::{Mat4, Vec3};
 
@@ -13,11 +16,20 @@ type Bound = Option<(Vec3, Vec3)>;
 /// Loads the case's scene file and applies the case to it: resolution, pixel filter,
 /// background, camera (explicit, the file's, or the auto rule; turned by the turntable; with
 /// the case's shutter and lens), lights (the file's dropped unless `file_lights`, then the
-/// case's added), materials (`"diffuse"`), and glTF time (frame − 1)/24 s.
+/// case's added) and materials (`"diffuse"`).
+///
+/// Frame and shutter, as the case README says, for every kind of scene: glTF is evaluated at
+/// (frame − 1)/24 s, or over the shutter ([`LoadOptions::shutter`]: its ends, the keys
+/// inside, eighths while something turns); a USD stage is converted at the frame as its time
+/// code, its transforms sampled over the shutter in time codes (one frame is one time code);
+/// native scenes keep their own samples, in seconds where frame f is (f − 1)/24; OBJ and
+/// patch files have nothing that moves. The camera's shutter is the case's in the scene's
+/// seconds, and a turntable's orbit is sampled over it (its ends and every 1/8 between), so
+/// the camera blurs along the orbit.
 ///
 /// The warnings are the scene reader's and what the case asks for that is not rendered yet
-/// (motion blur, depth of field, Catmull-Clark subdivision, bounces); they do not repeat
-/// [`Case::warnings`]. A missing scene file is an error naming the case file.
+/// (bounces); they do not repeat [`Case::warnings`]. A missing scene file is an error naming
+/// the case file.
 ///
 /// Readers make up a camera ([`defaults::auto_camera`] at the default aspect) and lights
 /// ([`defaults::default_lights`]) for files that have none (OBJ and patch files always, glTF
@@ -26,7 +38,7 @@ type Bound = Option<(Vec3, Vec3)>;
 /// own camera or lights equal those exactly is taken the same way.
 pub fn case_scene(case: &Case) -> Result<(SceneDescription, Vec<String>), ImportError> {
     let mut warnings = Vec::new();
-    let mut scene = load(case, &mut warnings)?;
+    let (mut scene, timeline) = load(case, &mut warnings)?;
     let bound = defaults::world_bound(&scene.objects);
     let lights_are_made_up = scene.lights == defaults::default_lights();
 
@@ -35,8 +47,8 @@ pub fn case_scene(case: &Case) -> Result<(SceneDescription, Vec<String>), Import
     scene.options.pixel_filter = case.filter.pixel_filter();
 
     let (mut camera, pivot) = camera_and_pivot(case, &scene.camera, bound, &mut warnings);
-    orbit(&mut camera, case, pivot);
-    shutter_and_lens(&mut camera, case, &mut warnings);
+    orbit(&mut camera, case, pivot, timeline);
+    shutter_and_lens(&mut camera, case, timeline);
     scene.camera = camera;
 
     if !case.file_lights || lights_are_made_up {
@@ -62,9 +74,45 @@ fn warn(warnings: &mut Vec<String>, case: &Case, message: String) {
     warnings.push(format!("{}: {message}", case.path.display()));
 }
 
-/// Reads the case's scene file with the case's subdivision and, for glTF, its frame's time;
-/// a frame other than 1 for another format is a warning. The reader's warnings follow.
-fn load(case: &Case, warnings: &mut Vec<String>) -> Result<SceneDescription, ImportError> {
+/// How the case's frames lie on the scene's time line over the shutter: the shutter as
+/// frames ([`Case::shutter_frames`]) and as the scene's seconds. The map between them is
+/// linear (24 frames a second from frame 1 at 0 s, or a USD stage's time codes over its
+/// timeCodesPerSecond); a shutter of no length is the frame and its one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Timeline {
+    frames: [f32; 2],
+    seconds: [f32; 2],
+}
+
+impl Timeline {
+    /// The scene time of a (fractional) frame.
+    fn seconds_at(&self, frame: f32) -> f32 {
+        let ([f0, f1], [s0, s1]) = (self.frames, self.seconds);
+        if f1 > f0 {
+            s0 + (frame - f0) * (s1 - s0) / (f1 - f0)
+        } else {
+            s0
+        }
+    }
+
+    /// The (fractional) frame of a scene time.
+    fn frame_at(&self, seconds: f32) -> f32 {
+        let ([f0, f1], [s0, s1]) = (self.frames, self.seconds);
+        if s1 > s0 {
+            f0 + (seconds - s0) * (f1 - f0) / (s1 - s0)
+        } else {
+            f0
+        }
+    }
+}
+
+/// Reads the case's scene file at the case's frame and over its shutter, with the case's
+/// subdivision (see [`case_scene`] for each kind of scene), and says where the shutter lies on
+/// the scene's time line. The reader's warnings follow.
+fn load(
+    case: &Case,
+    warnings: &mut Vec<String>,
+) -> Result<(SceneDescription, Timeline), ImportError> {
     if !case.scene.is_file() {
         return Err(ImportError::Invalid {
             path: case.path.clone(),
@@ -79,21 +127,32 @@ fn load(case: &Case, warnings: &mut Vec<String>) -> Result<SceneDescription, Imp
             .as_deref(),
         Some("gltf" | "glb")
     );
+    let frames = case.shutter_frames();
+    if usd::is_usd(&case.scene) {
+        // The frame is the time code and the shutter's offsets are time codes from it: only
+        // the stage knows its timeCodesPerSecond, so the converter is given time codes, and
+        // its report turns them into the scene's seconds.
+        let options = usd::UsdOptions {
+            frame: Some(f64::from(case.frame_number())),
+            camera: None,
+            shutter: Some(case.shutter_offsets().map(f64::from)),
+        };
+        let (mut scene, report) = usd::read(&case.scene, &options)?;
+        let seconds = usd::shutter_seconds(&report).unwrap_or(scene.camera.shutter);
+        warnings.extend(report.warnings);
+        subdivision::apply(&mut scene, case.subdivision, warnings);
+        return Ok((scene, Timeline { frames, seconds }));
+    }
+    let seconds = case.shutter();
     let options = LoadOptions {
         time: is_gltf.then_some(case.time()),
+        shutter: Some(seconds),
         subdivision: case.subdivision,
         ..LoadOptions::default()
     };
-    if !is_gltf && case.frame.is_some_and(|f| f != 1.0) {
-        let message = format!(
-            "frame {} applies to glTF scenes only: the scene is read as it is",
-            case.frame_number()
-        );
-        warn(warnings, case, message);
-    }
     let (scene, loader_warnings) = load_scene_with(&case.scene, &options)?;
     warnings.extend(loader_warnings);
-    Ok(scene)
+    Ok((scene, Timeline { frames, seconds }))
 }
 
 /// Whether `camera` is the one readers make up for a file without a camera (OBJ and patch
@@ -182,36 +241,61 @@ fn look_at(
     }
 }
 
-/// Turns the camera about the vertical axis through `pivot` by the turntable's angle, and
-/// sets a still camera's one sample to the frame's time, like the rest of the scene.
-fn orbit(camera: &mut Camera, case: &Case, pivot: Vec3) {
-    if case.turntable.is_some() {
-        let angle = case.turntable_angle();
-        let orbit = Mat4::from_translation(pivot)
-            * Mat4::from_rotation_y(angle)
-            * Mat4::from_translation(-pivot);
-        for sample in &mut camera.camera_to_world {
-            sample.value = orbit * sample.value;
+/// Turns the camera about the vertical axis through `pivot` by the turntable's angle at each
+/// of its samples over the shutter: the shutter's ends, every 1/8 of it between and the
+/// camera's own sample times inside (the camera placed at each by interpolating its samples,
+/// rotations as rotations), so the renderer blurs along the orbit rather than its chord.
+/// Without a turntable a still camera's one sample is set to the frame's time, like the rest
+/// of the scene.
+fn orbit(camera: &mut Camera, case: &Case, pivot: Vec3, timeline: Timeline) {
+    if case.turntable.is_none() {
+        if camera.camera_to_world.len() == 1 {
+            camera.camera_to_world[0].time = timeline.seconds_at(case.frame_number());
         }
+        return;
     }
-    if camera.camera_to_world.len() == 1 {
-        camera.camera_to_world[0].time = case.time();
-    }
+    let own = camera.camera_to_world.iter().map(|s| s.time);
+    let times = motion::shutter_times(timeline.seconds, own, true);
+    let about_y = |angle: f32| {
+        Mat4::from_translation(pivot)
+            * Mat4::from_rotation_y(angle)
+            * Mat4::from_translation(-pivot)
+    };
+    camera.camera_to_world = times
+        .iter()
+        .map(|&time| {
+            let angle = case.turntable_angle_at(timeline.frame_at(time));
+            TimeSample {
+                time,
+                value: about_y(angle) * sample_at(&camera.camera_to_world, time),
+            }
+        })
+        .collect();
 }
 
-/// Carries the case's shutter and thin lens into the camera (a lens without a focal length
-/// gets the one the field of view implies on the default sensor), warning that neither is
-/// rendered yet.
-fn shutter_and_lens(camera: &mut Camera, case: &Case, warnings: &mut Vec<String>) {
-    camera.shutter = case.shutter();
-    if let Some(m) = case.motion_blur {
-        let message = format!(
-            "motion blur (shutter {} frames, {:?}) is carried into the camera but not \
-             rendered yet",
-            m.shutter_frames, m.position
-        );
-        warn(warnings, case, message);
+/// The transform `samples` give at `time`: the first before them, the last after them, else
+/// interpolated between the two around it (scale and translation linearly, rotation along the
+/// shorter arc), as the renderer interpolates.
+fn sample_at(samples: &TimeSamples<Mat4>, time: f32) -> Mat4 {
+    let (first, last) = (samples[0], samples[samples.len() - 1]);
+    if time <= first.time {
+        return first.value;
     }
+    if time >= last.time {
+        return last.value;
+    }
+    let k = samples.partition_point(|s| s.time <= time) - 1;
+    let (a, b) = (samples[k], samples[k + 1]);
+    let s = (time - a.time) / (b.time - a.time);
+    let (sa, ra, ta) = a.value.to_scale_rotation_translation();
+    let (sb, rb, tb) = b.value.to_scale_rotation_translation();
+    Mat4::from_scale_rotation_translation(sa.lerp(sb, s), ra.slerp(rb, s), ta.lerp(tb, s))
+}
+
+/// Carries the case's shutter (in the scene's seconds) and thin lens into the camera (a lens
+/// without a focal length gets the one the field of view implies on the default sensor).
+fn shutter_and_lens(camera: &mut Camera, case: &Case, timeline: Timeline) {
+    camera.shutter = timeline.seconds;
     if let Some(dof) = case.depth_of_field {
         camera.fstop = Some(dof.fstop);
         camera.focus_distance = Some(dof.focus_distance);
@@ -221,12 +305,6 @@ fn shutter_and_lens(camera: &mut Camera, case: &Case, warnings: &mut Vec<String>
                     Some(0.5 * DEFAULT_SENSOR_HEIGHT_MM / (0.5 * yfov_deg.to_radians()).tan());
             }
         }
-        let message = format!(
-            "depth of field (f/{}, focus {} m) is carried into the camera but not rendered \
-             yet",
-            dof.fstop, dof.focus_distance
-        );
-        warn(warnings, case, message);
     }
 }
 

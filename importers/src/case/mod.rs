@@ -10,10 +10,12 @@
 //! `tests/cases/README.md`) marks a case that waits on features: it lands in
 //! [`Case::fails_until`].
 //!
-//! Fields read but not rendered yet (each gives a warning from [`case_scene`]): `motion_blur`
-//! and `depth_of_field` (carried into the [`Camera`](crate::scene::Camera)'s shutter and
-//! lens), `bounces` above 0 (direct lighting only), and the base-colour texture of
-//! `materials: "diffuse"` (textures are not read).
+//! `frame` and `motion_blur` apply to every kind of scene: the scene is read at the frame (or
+//! sampled over the shutter) on its own time line, and the camera's shutter is set to match
+//! (see [`case_scene`]); `depth_of_field` becomes the [`Camera`](crate::scene::Camera)'s thin
+//! lens. Fields read but not rendered yet: `bounces` above 0 (direct lighting only; a warning
+//! from [`case_scene`]), and the base-colour texture of `materials: "diffuse"` (textures are
+//! not read).
 //!
 //! The reader is split by concern: `raw` mirrors the JSON, `parse` checks it into a [`Case`],
 //! `apply` applies a case to its scene.
@@ -206,33 +208,51 @@ impl Case {
         frame_to_seconds(self.frame_number())
     }
 
-    /// Shutter open and close in seconds around [`Case::time`]: `[t, t]` without motion blur.
+    /// Shutter open and close in frames relative to the frame: `[0, len]`, `[−len/2, len/2]`
+    /// or `[−len, 0]` as `position` says, `[0, 0]` without motion blur. It exists because the
+    /// case gives the shutter in frames and each kind of scene turns frames into its own time
+    /// (a USD frame is one time code).
+    pub fn shutter_offsets(&self) -> [f32; 2] {
+        match self.motion_blur {
+            None => [0.0, 0.0],
+            Some(MotionBlur {
+                shutter_frames: len,
+                position,
+            }) => match position {
+                ShutterPosition::Start => [0.0, len],
+                ShutterPosition::Center => [-0.5 * len, 0.5 * len],
+                ShutterPosition::End => [-len, 0.0],
+            },
+        }
+    }
+
+    /// Shutter open and close as (fractional) frames: the frame plus
+    /// [`Case::shutter_offsets`]. The turntable's angle is a function of these.
+    pub fn shutter_frames(&self) -> [f32; 2] {
+        let f = self.frame_number();
+        self.shutter_offsets().map(|o| f + o)
+    }
+
+    /// Shutter open and close in seconds around [`Case::time`] at 24 frames per second (the
+    /// time of glTF, native, OBJ and patch scenes): `[t, t]` without motion blur.
     pub fn shutter(&self) -> [f32; 2] {
         let t = self.time();
-        match self.motion_blur {
-            None => [t, t],
-            Some(MotionBlur {
-                shutter_frames,
-                position,
-            }) => {
-                let len = frames_to_seconds(shutter_frames);
-                match position {
-                    ShutterPosition::Start => [t, t + len],
-                    ShutterPosition::Center => [t - 0.5 * len, t + 0.5 * len],
-                    ShutterPosition::End => [t - len, t],
-                }
-            }
-        }
+        self.shutter_offsets().map(|o| t + frames_to_seconds(o))
     }
 
     /// The turntable angle of the frame in radians, 2π·(frame − 1)/frames (0 without a
     /// turntable); positive turns +Z towards +X about +Y.
     pub fn turntable_angle(&self) -> f32 {
+        self.turntable_angle_at(self.frame_number())
+    }
+
+    /// The turntable angle at a (fractional) frame, 2π·(frame − 1)/frames (0 without a
+    /// turntable): the orbit sampled over a shutter turns at the same rate as from frame to
+    /// frame.
+    pub fn turntable_angle_at(&self, frame: f32) -> f32 {
         match self.turntable {
             None => 0.0,
-            Some(Turntable { frames }) => {
-                std::f32::consts::TAU * (self.frame_number() - 1.0) / frames as f32
-            }
+            Some(Turntable { frames }) => std::f32::consts::TAU * (frame - 1.0) / frames as f32,
         }
     }
 }
