@@ -560,3 +560,153 @@ fn expect_fails_until_lists_missing_features() {
         .to_string();
     assert!(err.contains("expect.fails_until[0]"), "{err}");
 }
+
+#[test]
+fn a_turntable_with_motion_blur_samples_the_orbit_over_the_shutter() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    json["camera"] = serde_json::json!({
+        "eye": [1, 2, 5], "target": [1, 0, 0], "up": [0, 1, 0], "yfov_deg": 30
+    });
+    json["turntable"] = serde_json::json!({"frames": 48});
+    json["frame"] = serde_json::json!(13);
+    json["motion_blur"] = serde_json::json!({"shutter": 1.0, "position": "center"});
+    let (scene, warnings) = applied(dir.path(), "orbit-blur.json", &json);
+    assert!(
+        !warnings.iter().any(|w| w.contains("not rendered yet")),
+        "{warnings:?}"
+    );
+    // The shutter: frames 12.5 to 13.5, that is (frame − 1)/24 s.
+    let (open, close_t) = (11.5 / 24.0, 12.5 / 24.0);
+    let [o, c] = scene.camera.shutter;
+    assert!(
+        (o - open).abs() < 1e-6 && (c - close_t).abs() < 1e-6,
+        "{o} {c}"
+    );
+    // The orbit at the shutter's ends and every 1/8 of it between.
+    let samples = &scene.camera.camera_to_world;
+    assert_eq!(samples.len(), 9, "{samples:?}");
+    let target = Vec3::new(1.0, 0.0, 0.0);
+    for (i, s) in samples.iter().enumerate() {
+        let frame = 12.5 + i as f32 / 8.0;
+        let time = (frame - 1.0) / 24.0;
+        assert!((s.time - time).abs() < 1e-6, "sample {i} at {}", s.time);
+        // Eye − target is (0, 2, 5) turned by 2π·(frame − 1)/48 about +Y: constant distance,
+        // the turntable's angle at that instant.
+        let eye = s.value.transform_point3(Vec3::ZERO);
+        assert!(
+            ((eye - target).length() - 29f32.sqrt()).abs() < 1e-4,
+            "{eye}"
+        );
+        let angle = std::f32::consts::TAU * (frame - 1.0) / 48.0;
+        let want = target + Vec3::new(5.0 * angle.sin(), 2.0, 5.0 * angle.cos());
+        assert!(close(eye, want, 1e-5), "sample {i}: {eye} vs {want}");
+        // Still looking at the target.
+        let t = s.value.inverse().transform_point3(target);
+        assert!(t.x.abs() < 1e-4 && t.y.abs() < 1e-4 && t.z < 0.0, "{t}");
+    }
+    // Without motion blur the one sample is the frame's angle, at the frame's time.
+    json["motion_blur"] = Value::Null;
+    let (scene, _) = applied(dir.path(), "orbit.json", &json);
+    assert_eq!(scene.camera.camera_to_world.len(), 1);
+    assert_eq!(scene.camera.camera_to_world[0].time, 0.5);
+    assert_eq!(scene.camera.shutter, [0.5, 0.5]);
+    assert!(close(eye_of(&scene), Vec3::new(6.0, 2.0, 0.0), 1e-5));
+}
+
+#[test]
+fn a_usd_case_frame_is_the_time_code_and_its_shutter_is_in_time_codes() {
+    // translate.timeSamples = {0: (0, 0, 0), 100: (100, 0, 0)} cm at 24 time codes a second.
+    let stage =
+        assets_dir().join("usd/usd-wg-assets/test_assets/_common/animated_cube_translation.usda");
+    let dir = tempfile::tempdir().unwrap();
+    let mut json = box_case();
+    json["scene"] = serde_json::json!(stage);
+    json["camera"] = serde_json::json!({
+        "eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "yfov_deg": 40
+    });
+    json["frame"] = serde_json::json!(25);
+    let (scene, warnings) = applied(dir.path(), "usd-frame.json", &json);
+    assert!(
+        !warnings
+            .iter()
+            .any(|w| w.contains("frame") || w.contains("not rendered")),
+        "{warnings:?}"
+    );
+    let cube = &scene.objects[0].object_to_world;
+    assert_eq!(cube.len(), 1);
+    // Time code 25: 25 cm along x (one sample, held); the camera's time and shutter are 25/24 s.
+    let x = cube[0].value.transform_point3(Vec3::ZERO).x;
+    assert!((x - 0.25).abs() < 1e-5, "{x}");
+    let t = 25.0 / 24.0;
+    assert_eq!(scene.camera.shutter, [t, t]);
+    assert_eq!(scene.camera.camera_to_world[0].time, t);
+
+    // A shutter of 2 frames opening at the frame: time codes 25 to 27.
+    json["motion_blur"] = serde_json::json!({"shutter": 2.0, "position": "start"});
+    let (scene, _) = applied(dir.path(), "usd-blur.json", &json);
+    let cube = &scene.objects[0].object_to_world;
+    let times: Vec<f32> = cube.iter().map(|s| s.time).collect();
+    assert_eq!(times.len(), 2, "{times:?}");
+    assert!((times[0] - t).abs() < 1e-6 && (times[1] - 27.0 / 24.0).abs() < 1e-6);
+    let x1 = cube[1].value.transform_point3(Vec3::ZERO).x;
+    assert!((x1 - 0.27).abs() < 1e-5, "{x1}");
+    let [o, c] = scene.camera.shutter;
+    assert!(
+        (o - t).abs() < 1e-6 && (c - 27.0 / 24.0).abs() < 1e-6,
+        "{o} {c}"
+    );
+}
+
+#[test]
+fn a_native_scene_case_gets_its_frames_time() {
+    let dir = tempfile::tempdir().unwrap();
+    // A square moving 1 m along x over the first second.
+    let scene_file = dir.path().join("moving.json");
+    let text = r#"{"format": "reyes-scene/1", "objects": [{"name": "square",
+        "transform_samples": [{"time": 0, "translation": [0, 0, 0]},
+                              {"time": 1, "translation": [1, 0, 0]}],
+        "primitive": {"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]],
+                      "face_vertex_counts": [4], "face_vertex_indices": [0,1,2,3]}}]}"#;
+    std::fs::write(&scene_file, text).unwrap();
+    let mut json = box_case();
+    json["scene"] = serde_json::json!(scene_file);
+    json["camera"] = serde_json::json!({
+        "eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "yfov_deg": 40
+    });
+    json["frame"] = serde_json::json!(13);
+    let (scene, warnings) = applied(dir.path(), "native-frame.json", &json);
+    assert!(
+        !warnings.iter().any(|w| w.contains("frame")),
+        "{warnings:?}"
+    );
+    // Frame 13 is 0.5 s: the renderer sees the scene at that instant.
+    assert_eq!(scene.camera.shutter, [0.5, 0.5]);
+    assert_eq!(scene.camera.camera_to_world[0].time, 0.5);
+    let times: Vec<f32> = scene.objects[0]
+        .object_to_world
+        .iter()
+        .map(|s| s.time)
+        .collect();
+    assert_eq!(times, [0.0, 1.0]);
+    // With a shutter of one frame at the end of the frame: (12/24 − 1/24) s to 0.5 s.
+    json["motion_blur"] = serde_json::json!({"shutter": 1.0, "position": "end"});
+    let (scene, _) = applied(dir.path(), "native-blur.json", &json);
+    let [o, c] = scene.camera.shutter;
+    assert!((o - 11.0 / 24.0).abs() < 1e-6 && c == 0.5, "{o} {c}");
+}
+
+#[test]
+fn the_motion_blur_example_samples_the_scene_at_the_shutter_ends() {
+    let blur = read_case(&cases_dir().join("boxanimated-motion-blur.json")).unwrap();
+    if !blur.scene.is_file() {
+        return;
+    }
+    let (scene, _) = case_scene(&blur).unwrap();
+    let [open, close_t] = blur.shutter();
+    // BoxAnimated has no key inside [14.5, 15.5]/24 s and its turn starts at 1.25 s.
+    for object in &scene.objects {
+        let times: Vec<f32> = object.object_to_world.iter().map(|s| s.time).collect();
+        assert_eq!(times, [open, close_t], "{}", object.name);
+    }
+}

@@ -9,7 +9,7 @@ use reyes_importers::gltf::{self, CameraChoice, GltfOptions};
 use reyes_importers::scene::{
     AlphaMode, ImageSource, Light, MaterialModel, Primitive, Projection, SceneDescription, Wrap,
 };
-use reyes_importers::{defaults, ImportError};
+use reyes_importers::{defaults, ImportError, LoadOptions};
 
 fn assets() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/assets/gltf")
@@ -1537,4 +1537,146 @@ fn fox_walk_cycle_deforms_its_skin_and_loops() {
             "{s}"
         );
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A shutter: samples at its ends, at the keys inside and along turning arcs.
+
+/// BoxAnimated with a node 4 hung 2 m along +Z from the turning box (node 2), so that its
+/// world position swings round an arc about node 2's X axis while node 2 turns.
+fn box_animated_with_an_arm(dir: &Path) -> PathBuf {
+    let rel = "khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
+    let mut doc = json(rel);
+    doc["nodes"][2]["children"] = serde_json::json!([4]);
+    let arm = serde_json::json!({"name": "arm", "mesh": 1, "translation": [0, 0, 2]});
+    doc["nodes"].as_array_mut().unwrap().push(arm);
+    let path = dir.join("BoxAnimatedArm.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn a_shutter_samples_its_ends_the_keys_inside_and_the_arc_between() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = box_animated_with_an_arm(dir.path());
+    // Node 0's translation has keys at 0, 1.25, 2.5 and 3.708 s; node 2's rotation turns from
+    // identity (1.25 s) to 180° about X (2.5 s). A shutter over [1, 2] s holds the key at
+    // 1.25 s and the turn, so it is sampled at its ends, the key and every 1/8 s between.
+    let options = LoadOptions {
+        shutter: Some([1.0, 2.0]),
+        ..Default::default()
+    };
+    let (scene, warnings) = reyes_importers::load_scene_with(&path, &options).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(scene.camera.shutter, [1.0, 2.0]);
+    let want: Vec<f32> = (0..=8).map(|i| 1.0 + i as f32 / 8.0).collect();
+    let of = |prefix: &str| {
+        scene
+            .objects
+            .iter()
+            .find(|o| o.name.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no {prefix}"))
+    };
+    for object in [of("node2/"), of("arm/"), of("node3/")] {
+        let times: Vec<f32> = object.object_to_world.iter().map(|s| s.time).collect();
+        assert_eq!(times.len(), want.len(), "{}: {times:?}", object.name);
+        for (t, w) in times.iter().zip(&want) {
+            assert!((t - w).abs() < 1e-6, "{}: {times:?}", object.name);
+        }
+    }
+    // The camera (made up for a file without one) is sampled at the same times.
+    assert_eq!(scene.camera.camera_to_world.len(), want.len());
+
+    let turned = |t: f32| PI * ((t - 1.25) / 1.25).max(0.0);
+    let lift = |t: f32| 2.52 * (t / 1.25).min(1.0);
+    let (boxed, arm) = (of("node2/"), of("arm/"));
+    for (b, a) in boxed.object_to_world.iter().zip(&arm.object_to_world) {
+        let t = b.time;
+        // The box: lifted by node 0, turned about X by the rotation's interpolated angle.
+        let want =
+            Mat4::from_translation(Vec3::new(0.0, lift(t), 0.0)) * Mat4::from_rotation_x(turned(t));
+        assert_mat(b.value, want, &format!("box at {t}"));
+        // The arm swings round the arc: its offset from the box keeps its 2 m length and
+        // turns with the box, (0, −2 sin theta, 2 cos theta).
+        let offset = a.value.transform_point3(Vec3::ZERO) - b.value.transform_point3(Vec3::ZERO);
+        assert!(close(offset.length(), 2.0), "arm at {t}: {offset}");
+        let theta = turned(t);
+        assert!(
+            close3(
+                offset,
+                Vec3::new(0.0, -2.0 * theta.sin(), 2.0 * theta.cos())
+            ),
+            "arm at {t}: {offset}"
+        );
+    }
+    // Consecutive samples are at most 1/8 of the shutter apart, so the arm's chord between two
+    // samples stays within 1.2 % of its radius of the arc (18° steps at most).
+    for pair in arm.object_to_world.windows(2) {
+        assert!(pair[1].time > pair[0].time);
+        let step = turned(pair[1].time) - turned(pair[0].time);
+        assert!(step <= PI * 0.125 / 1.25 + 1e-5, "{step}");
+    }
+}
+
+#[test]
+fn a_shutter_without_turns_or_keys_inside_samples_its_ends_only() {
+    let rel = "khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
+    // Over [0.25, 0.75] s only node 0's translation moves (no key inside, no rotation).
+    let options = GltfOptions {
+        shutter: Some([0.25, 0.75]),
+        times: vec![3.0],
+        ..Default::default()
+    };
+    let (scene, _) = gltf::read_with_options(&asset(rel), &options).unwrap();
+    let lifted = scene.objects.iter().find(|o| o.name.starts_with("node2/"));
+    let w = &lifted.unwrap().object_to_world;
+    assert_eq!(w.iter().map(|s| s.time).collect::<Vec<_>>(), [0.25, 0.75]);
+    let y = |i: usize| w[i].value.transform_point3(Vec3::ZERO).y;
+    assert!(
+        close(y(0), 2.52 * 0.2) && close(y(1), 2.52 * 0.6),
+        "{} {}",
+        y(0),
+        y(1)
+    );
+    assert_eq!(scene.camera.shutter, [0.25, 0.75]);
+    // A shutter of no length is one time, like `times`.
+    let options = GltfOptions {
+        shutter: Some([0.5, 0.5]),
+        ..Default::default()
+    };
+    let (scene, _) = gltf::read_with_options(&asset(rel), &options).unwrap();
+    assert_eq!(scene.objects[0].object_to_world.len(), 1);
+    assert_eq!(scene.objects[0].object_to_world[0].time, 0.5);
+    // A shutter that closes before it opens is an error.
+    let options = GltfOptions {
+        shutter: Some([1.0, 0.5]),
+        ..Default::default()
+    };
+    let err = gltf::read_with_options(&asset(rel), &options).unwrap_err();
+    assert_names(err, &asset(rel), &["options.shutter", "open"]);
+}
+
+#[test]
+fn skins_under_a_shutter_are_posed_at_its_open_with_a_warning() {
+    let rel = "khronos/SimpleSkin/glTF-Embedded/SimpleSkin.gltf";
+    let open = GltfOptions {
+        times: vec![1.0],
+        ..Default::default()
+    };
+    let (at_open, _) = gltf::read_with_options(&asset(rel), &open).unwrap();
+    let shutter = GltfOptions {
+        shutter: Some([1.0, 2.0]),
+        ..Default::default()
+    };
+    let (scene, warnings) = gltf::read_with_options(&asset(rel), &shutter).unwrap();
+    assert_eq!(
+        mesh(&scene.objects[0].primitive).0,
+        mesh(&at_open.objects[0].primitive).0
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("deformation blur is not carried yet") && w.contains("1 s")),
+        "{warnings:?}"
+    );
 }

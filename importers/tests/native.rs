@@ -1504,3 +1504,58 @@ fn area_and_dome_lights_and_shadow_switches() {
     let e = err(r#"{"format": "reyes-scene/1", "options": {"light_samples": 0}}"#);
     assert_has(&e, &["options.light_samples: "]);
 }
+
+#[test]
+fn a_shutter_option_is_the_cameras_when_the_file_gives_none() {
+    use reyes_importers::{load_scene_with, LoadOptions};
+    let options = LoadOptions {
+        shutter: Some([0.25, 0.5]),
+        ..Default::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    // Native scenes: the option where the file says nothing (with or without a camera)...
+    for text in [
+        r#"{"format": "reyes-scene/1"}"#,
+        r#"{"format": "reyes-scene/1", "camera": {"yfov_deg": 30}}"#,
+    ] {
+        let (s, _) = load_scene_with(&write("none.json", text), &options).unwrap();
+        assert_eq!(s.camera.shutter, [0.25, 0.5], "{text}");
+    }
+    // ... and the file's own shutter where it gives one.
+    let own = r#"{"format": "reyes-scene/1", "camera": {"shutter": [0, 1]}}"#;
+    let (s, _) = load_scene_with(&write("own.json", own), &options).unwrap();
+    assert_eq!(s.camera.shutter, [0.0, 1.0]);
+    let (s, _) = load_scene_with(
+        &write("none.json", r#"{"format": "reyes-scene/1"}"#),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(s.camera.shutter, [0.0, 0.0]);
+
+    // OBJ and patch files: the camera's shutter only.
+    let assets = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/assets"));
+    for file in ["obj/suzanne/suzanne.obj", "patches/teapot.bpt"] {
+        let path = assets.join(file);
+        if !path.is_file() {
+            continue;
+        }
+        let (s, _) = load_scene_with(&path, &options).unwrap();
+        assert_eq!(s.camera.shutter, [0.25, 0.5], "{file}");
+        assert!(s.objects.iter().all(|o| o.object_to_world.len() == 1));
+    }
+
+    // A shutter that closes before it opens is an error, whatever the file.
+    let bad = LoadOptions {
+        shutter: Some([1.0, 0.0]),
+        ..Default::default()
+    };
+    let e = load_scene_with(&write("none.json", r#"{"format": "reyes-scene/1"}"#), &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("options.shutter"), "{e}");
+}

@@ -573,3 +573,47 @@ fn a_python_without_pxr_names_the_install_command() {
     assert!(text.contains("pip install usd-core"), "{text}");
     assert!(text.contains("has no usd-core"), "{text}");
 }
+
+#[test]
+fn a_shutter_in_seconds_becomes_time_codes_at_the_stages_rate() {
+    use reyes_importers::{load_scene_with, LoadOptions};
+    // translate.timeSamples = {0: (0, 0, 0), 100: (100, 0, 0)} cm, 24 time codes a second.
+    let file = assets().join("usd-wg-assets/test_assets/_common/animated_cube_translation.usda");
+    let options = LoadOptions {
+        shutter: Some([2.0, 2.5]),
+        ..Default::default()
+    };
+    let (scene, _) = load_scene_with(&file, &options).unwrap();
+    // Without a frame the shutter's open is the frame: time codes 48 to 60.
+    let cube = &scene.objects[0].object_to_world;
+    let times: Vec<f32> = cube.iter().map(|s| s.time).collect();
+    assert_eq!(times, [2.0, 2.5]);
+    let x: Vec<f32> = cube
+        .iter()
+        .map(|s| s.value.transform_point3(glam::Vec3::ZERO).x)
+        .collect();
+    assert!(
+        (x[0] - 0.48).abs() < 1e-5 && (x[1] - 0.6).abs() < 1e-5,
+        "{x:?}"
+    );
+    assert_eq!(scene.camera.shutter, [2.0, 2.5]);
+
+    // With a frame the shutter is still absolute seconds; the report says it relative.
+    let out = tempfile::tempdir().unwrap();
+    let report = reyes_importers::usd::convert_with_shutter_seconds(
+        &file,
+        &out.path().join("scene.json"),
+        &UsdOptions {
+            frame: Some(50.0),
+            ..Default::default()
+        },
+        Some([2.0, 2.5]),
+    )
+    .unwrap();
+    assert_eq!(report.frame, Some(50.0));
+    assert_eq!(report.shutter, [-2.0, 10.0]);
+    assert_eq!(
+        reyes_importers::usd::shutter_seconds(&report),
+        Some([2.0, 2.5])
+    );
+}
