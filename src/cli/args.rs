@@ -63,6 +63,7 @@ impl AssetArgs {
                 Subdivision::Auto
             },
             frame: self.frame.map(f64::from),
+            shutter: None,
         })
     }
 }

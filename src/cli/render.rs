@@ -96,6 +96,23 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
     Ok(())
 }
 
+/// The shutter `--shutter` asks for, in seconds around the frame at `frame_time`, checked.
+fn shutter_seconds(args: &RenderArgs, frame_time: f32) -> Result<Option<[f32; 2]>, String> {
+    let Some(s) = &args.shutter else {
+        return Ok(None);
+    };
+    let (open, close) = (s[0], s[1]);
+    if !(open.is_finite() && close.is_finite() && open <= close) {
+        return Err(format!(
+            "--shutter {open} {close}: must be two finite numbers of frames, open ≤ close"
+        ));
+    }
+    Ok(Some([
+        frame_time + frames_to_seconds(open),
+        frame_time + frames_to_seconds(close),
+    ]))
+}
+
 /// Applies the shutter and lens flags to the camera. `frame_time` is the time in seconds of the
 /// frame rendered, which `--shutter` is relative to.
 fn apply_camera_overrides(
@@ -104,17 +121,8 @@ fn apply_camera_overrides(
     frame_time: f32,
 ) -> Result<(), String> {
     let camera = &mut desc.camera;
-    if let Some(s) = &args.shutter {
-        let (open, close) = (s[0], s[1]);
-        if !(open.is_finite() && close.is_finite() && open <= close) {
-            return Err(format!(
-                "--shutter {open} {close}: must be two finite numbers of frames, open ≤ close"
-            ));
-        }
-        camera.shutter = [
-            frame_time + frames_to_seconds(open),
-            frame_time + frames_to_seconds(close),
-        ];
+    if let Some(shutter) = shutter_seconds(args, frame_time)? {
+        camera.shutter = shutter;
     }
     if args.no_motion_blur {
         camera.shutter[1] = camera.shutter[0];
@@ -156,7 +164,10 @@ fn load_case(path: &Path) -> Result<(SceneDescription, f32), String> {
 fn load_input(args: &RenderArgs) -> Result<(SceneDescription, f32), String> {
     let Some(case) = &args.case else {
         let frame_time = args.asset.frame.map_or(0.0, frame_to_seconds);
-        return Ok((load(args.input(), &args.asset.load_options()?)?, frame_time));
+        let mut options = args.asset.load_options()?;
+        // The readers sample what moves inside the shutter (glTF keyframes, USD time samples).
+        options.shutter = shutter_seconds(args, frame_time)?;
+        return Ok((load(args.input(), &options)?, frame_time));
     };
     let a = &args.asset;
     if a.scene.is_some()

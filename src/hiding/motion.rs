@@ -136,6 +136,30 @@ impl TimeBins {
     }
 }
 
+/// The times t in [0, 1] at which `x + t·dx` is at most `limit` (`below`) or at least it.
+fn window(x: f32, dx: f32, limit: f32, below: bool) -> (f32, f32) {
+    let (inside_now, growing) = if below {
+        (x <= limit, dx > 0.0)
+    } else {
+        (x >= limit, dx < 0.0)
+    };
+    if dx == 0.0 || !dx.is_finite() {
+        return if inside_now || !dx.is_finite() {
+            (0.0, 1.0)
+        } else {
+            (1.0, 0.0)
+        };
+    }
+    let t = (limit - x) / dx;
+    if growing {
+        // Moving out of the half-line: inside until t.
+        (0.0, t)
+    } else {
+        // Moving into it: inside from t.
+        (t, 1.0)
+    }
+}
+
 /// Shirley and Chiu's concentric map of the unit square onto the unit disc (keeps strata).
 fn concentric_disc(u: Vec2) -> Vec2 {
     let o = 2.0 * u - Vec2::ONE;
@@ -286,7 +310,7 @@ impl SampleBuffer<'_> {
                 }
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let mut touched = false;
-                for m in 0..intervals {
+                for m in self.interval_range(track, corners, view) {
                     let Some(bound) = self.interval_bound(grid, track, corners, m, view) else {
                         continue;
                     };
@@ -319,6 +343,58 @@ impl SampleBuffer<'_> {
             }
         }
         counts
+    }
+
+    /// The time intervals in which the micropolygon with grid vertices `corners` may reach the
+    /// region: for motion that is linear over the whole shutter (two keys, at open and close),
+    /// solved from its corners' start and travel per axis, so a bucket visits only the few
+    /// intervals of a long streak that cross it; otherwise every interval.
+    fn interval_range(
+        &self,
+        track: &MotionTrack,
+        corners: [usize; 4],
+        view: &View,
+    ) -> std::ops::Range<usize> {
+        let all = 0..track.intervals;
+        if track.fractions != [0.0, 1.0] {
+            return all;
+        }
+        let start = corners.map(|k| track.boundary[k]);
+        let end = corners.map(|k| track.boundary[track.intervals * track.vertices + k]);
+        let mut coc = 0.0f32;
+        for p in start.iter().chain(&end) {
+            coc = coc.max(view.coc(p.z).abs());
+        }
+        let region = self.region();
+        let (mut t0, mut t1) = (0.0f32, 1.0f32);
+        for axis in 0..2 {
+            let (mut a, mut b, mut c, mut d) = (
+                f32::INFINITY,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                f32::NEG_INFINITY,
+            );
+            for (p, q) in start.iter().zip(&end) {
+                let (x, dx) = (p[axis], q[axis] - p[axis]);
+                (a, b, c, d) = (a.min(x), b.min(dx), c.max(x), d.max(dx));
+            }
+            // The extent along the axis at time t lies within [a + t·b, c + t·d].
+            let (r0, r1) = (region.min[axis] - coc, region.max[axis] + coc);
+            let (lo, hi) = window(a, b, r1, true);
+            t0 = t0.max(lo);
+            t1 = t1.min(hi);
+            let (lo, hi) = window(c, d, r0, false);
+            t0 = t0.max(lo);
+            t1 = t1.min(hi);
+        }
+        if t0.is_nan() || t1.is_nan() || t0 > t1 {
+            return 0..0;
+        }
+        let n = track.intervals as f32;
+        // A hair wider than the solution, against rounding.
+        let first = ((t0 * n).floor() as usize).saturating_sub(1);
+        let last = (((t1 * n).ceil() as usize) + 1).min(track.intervals);
+        first..last
     }
 
     /// The raster bound of the micropolygon with grid vertices `corners` over time interval `m`
