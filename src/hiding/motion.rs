@@ -315,6 +315,13 @@ impl SampleBuffer<'_> {
                         continue;
                     };
                     touched = true;
+                    // The corners at the interval's ends, for the common case of motion linear
+                    // inside it (no key strictly inside).
+                    let ends = (!track.kinked[m]).then(|| {
+                        let at = |b: usize| corners.map(|k| track.boundary[b * track.vertices + k]);
+                        (at(m), at(m + 1))
+                    });
+                    let scale = intervals as f32;
                     let [px0, py0, px1, py1] = self.pixels_under(&bound);
                     for py in py0..=py1 {
                         for px in px0..=px1 {
@@ -323,12 +330,21 @@ impl SampleBuffer<'_> {
                             for &s in bins.samples(pixel, bin_range) {
                                 let s = s as usize;
                                 counts.tests += 1;
-                                let (t, d) = (bins.time[s], bins.disc[s]);
-                                let moved = corners.map(|k| {
-                                    let p = track.position(&grid.keys, k, m, t);
-                                    let shift = d * view.coc(p.z);
-                                    Vec3::new(p.x + shift.x, p.y + shift.y, p.z)
-                                });
+                                let t = bins.time[s];
+                                let mut moved = match &ends {
+                                    Some((a, b)) => {
+                                        let f = t * scale - m as f32;
+                                        [0, 1, 2, 3].map(|i| a[i].lerp(b[i], f))
+                                    }
+                                    None => corners.map(|k| track.position(&grid.keys, k, m, t)),
+                                };
+                                if view.lens.is_some() {
+                                    let d = bins.disc[s];
+                                    for p in &mut moved {
+                                        let shift = d * view.coc(p.z);
+                                        (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
+                                    }
+                                }
                                 let quad = Micropolygon::new(&moved, [0, 1, 2, 3]);
                                 if let Some((tri, bary)) = quad.hit(self.position[s]) {
                                     let z = lerp3(bary, tri.v.map(|k| moved[k].z));
