@@ -13,6 +13,8 @@ set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
+# shellcheck source=tools/bench_common.sh
+source "$root/tools/bench_common.sh"
 
 runs="${RUNS:-3}"
 res="${RES:-1920x1080}"
@@ -25,9 +27,7 @@ else
     scenes=(scenes/teapot.json scenes/cornell-box.json)
 fi
 
-cargo build --release
-bin="${CARGO_TARGET_DIR:-$root/target}/release/reyes"
-[ -x "$bin" ] || { echo "no binary at $bin" >&2; exit 1; }
+release_binary
 
 # Wall clock: date with nanoseconds where it has them, else bash's `time`.
 if [ "$(date +%N)" != "N" ]; then
@@ -35,15 +35,6 @@ if [ "$(date +%N)" != "N" ]; then
 else
     now() { echo ""; }
 fi
-# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
-# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
-# format FORMAT; nothing where the value is null.
-stat_json() {
-    python3 -c 'import json,sys
-f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
-v = json.load(open(f))[key]
-print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
-}
 
 gnu_time=""
 if [ -x /usr/bin/time ] && /usr/bin/time -v true >/dev/null 2>&1; then

@@ -13,6 +13,8 @@ set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
+# shellcheck source=tools/bench_common.sh
+source "$root/tools/bench_common.sh"
 runs="${RUNS:-3}"
 res="${RES:-1920x1080}"
 threads_args=()
@@ -20,8 +22,7 @@ if [ -n "${THREADS:-}" ]; then
     threads_args=(--threads "$THREADS")
 fi
 
-cargo build --release
-bin="${CARGO_TARGET_DIR:-$root/target}/release/reyes"
+release_binary
 tmp="$(mktemp -d "$root/scenes/.bench.XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
 
@@ -57,15 +58,6 @@ variant("shadows", True, 0)
 variant("sphere-key", True, 0.25)
 PY
 
-# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
-# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
-# format FORMAT; nothing where the value is null.
-stat_json() {
-    python3 -c 'import json,sys
-f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
-v = json.load(open(f))[key]
-print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
-}
 rows=()
 base_ns=""
 for name in no-shadows shadows sphere-key; do

@@ -12,6 +12,8 @@ set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
+# shellcheck source=tools/bench_common.sh
+source "$root/tools/bench_common.sh"
 res="${RES:-1920x1080}"
 pixel_samples="${PIXEL_SAMPLES:-4}"
 shading_rate="${SHADING_RATE:-1}"
@@ -22,21 +24,11 @@ else
     cages=("$cages_dir/catmark_car.obj" "$cages_dir/catmark_bishop.obj")
 fi
 
-cargo build --release
-bin="${CARGO_TARGET_DIR:-$root/target}/release/reyes"
+release_binary
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 threads=()
 [ -n "${THREADS:-}" ] && threads=(--threads "$THREADS")
-# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
-# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
-# format FORMAT; nothing where the value is null.
-stat_json() {
-    python3 -c 'import json,sys
-f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
-v = json.load(open(f))[key]
-print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
-}
 
 printf '%-22s %12s %10s %14s %10s %10s\n' cage "patch table" patches micropolygons wall "peak RSS"
 for cage in "${cages[@]}"; do

@@ -1,0 +1,19 @@
+# Shared by the bench scripts (sourced, not run): the release binary and reading figures from
+# the statistics `reyes render --stats-json` writes.
+
+# Builds the release binary and sets `bin` to it (CARGO_TARGET_DIR as cargo uses it).
+release_binary() {
+    cargo build --release
+    bin="${CARGO_TARGET_DIR:-$root/target}/release/reyes"
+    [ -x "$bin" ] || { echo "no binary at $bin" >&2; exit 1; }
+}
+
+# One figure of the statistics `reyes render --stats-json` writes (src/stats.rs, Stats::to_json):
+# `stat_json FILE KEY [UNIT [FORMAT]]` prints KEY's value in UNITs (divided by UNIT) in Python's
+# format FORMAT; nothing where the value is null.
+stat_json() {
+    python3 -c 'import json,sys
+f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
+v = json.load(open(f))[key]
+print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
+}
