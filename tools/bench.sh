@@ -16,10 +16,6 @@ cd "$root"
 # shellcheck source=tools/bench_common.sh
 source "$root/tools/bench_common.sh"
 
-runs="${RUNS:-3}"
-res="${RES:-1920x1080}"
-pixel_samples="${PIXEL_SAMPLES:-4}"
-shading_rate="${SHADING_RATE:-1}"
 cores="$(nproc)"
 if [ "$#" -gt 0 ]; then
     scenes=("$@")

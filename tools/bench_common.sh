@@ -1,6 +1,13 @@
 # Shared by the bench scripts (sourced, not run): the release binary and reading figures from
 # the statistics `reyes render --stats-json` writes.
 
+# The settings every bench script takes from the environment: RUNS (runs per measurement,
+# best kept), RES, PIXEL_SAMPLES and SHADING_RATE (as `reyes render` names them).
+runs="${RUNS:-3}"
+res="${RES:-1920x1080}"
+pixel_samples="${PIXEL_SAMPLES:-4}"
+shading_rate="${SHADING_RATE:-1}"
+
 # Builds the release binary and sets `bin` to it (CARGO_TARGET_DIR as cargo uses it).
 release_binary() {
     cargo build --release

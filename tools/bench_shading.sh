@@ -15,8 +15,6 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 # shellcheck source=tools/bench_common.sh
 source "$root/tools/bench_common.sh"
-runs="${RUNS:-3}"
-res="${RES:-1920x1080}"
 threads_args=()
 if [ -n "${THREADS:-}" ]; then
     threads_args=(--threads "$THREADS")

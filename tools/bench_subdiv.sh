@@ -14,9 +14,6 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 # shellcheck source=tools/bench_common.sh
 source "$root/tools/bench_common.sh"
-res="${RES:-1920x1080}"
-pixel_samples="${PIXEL_SAMPLES:-4}"
-shading_rate="${SHADING_RATE:-1}"
 cages_dir=../shared/assets/obj/opensubdiv/control_cages
 if [ "$#" -gt 0 ]; then
     cages=("$@")

@@ -16,8 +16,6 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 # shellcheck source=tools/bench_common.sh
 source "$root/tools/bench_common.sh"
-runs="${RUNS:-3}"
-res="${RES:-1920x1080}"
 
 release_binary
 
