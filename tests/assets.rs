@@ -4,10 +4,15 @@
 
 mod common;
 
-use common::{load, render, root};
+use common::{load, render};
 
+/// A file of the shared assets; the tests calling it first return early (with a note) when
+/// [`common::shared`] finds no `../shared/assets`.
 fn asset(rel: &str) -> std::path::PathBuf {
-    root().join("../shared/assets").join(rel)
+    common::shared_dir()
+        .expect("the test checks common::shared(\"assets\") first")
+        .join("assets")
+        .join(rel)
 }
 
 /// Renders `rel` at 160×120 and returns the fraction of the image covered.
@@ -33,6 +38,9 @@ fn covered_fraction(rel: &str) -> f64 {
 
 #[test]
 fn gltf_assets_render() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     for rel in [
         "gltf/khronos/Box/glTF-Binary/Box.glb",
         "gltf/khronos/Duck/glTF-Binary/Duck.glb",
@@ -47,6 +55,9 @@ fn gltf_assets_render() {
 
 #[test]
 fn obj_assets_render() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     for rel in [
         "obj/cornell-box/cornell_box.obj",
         "obj/suzanne/suzanne.obj",

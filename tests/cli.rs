@@ -36,6 +36,12 @@ fn path_str(p: &Path) -> &str {
     p.to_str().expect("UTF-8 temporary path")
 }
 
+/// `../shared/SUB/REL` as an argument for the binary, or `None` (noted on stderr) on a clone
+/// without the shared folder, so the test returns early.
+fn shared(sub: &str, rel: &str) -> Option<String> {
+    common::shared(sub).map(|dir| dir.join(rel).to_string_lossy().into_owned())
+}
+
 /// Renders `scene` to `out` at 64×48 pixels, quietly, with `extra` arguments, and asserts that
 /// the render succeeds.
 fn render_small(scene: &str, out: &Path, extra: &[&str]) -> Output {
@@ -247,7 +253,10 @@ fn read_alpha_and_depth(path: &Path) -> (Vec<f32>, Vec<f32>) {
 
 #[test]
 fn subdivide_turns_polygon_meshes_into_subdivision_surfaces() {
-    let cube = "../shared/assets/obj/opensubdiv/control_cages/catmark_cube.obj";
+    let Some(cube) = shared("assets", "obj/opensubdiv/control_cages/catmark_cube.obj") else {
+        return;
+    };
+    let cube = cube.as_str();
     let plain = text(&reyes(&["info", cube]).stdout);
     assert!(plain.contains("polygon mesh"), "{plain}");
     let info = reyes(&["info", cube, "--subdivide"]);
@@ -287,10 +296,11 @@ fn info_describes_the_teapot() {
 
 #[test]
 fn info_lists_a_gltf_files_cameras_animations_and_contents() {
-    let out = reyes(&[
-        "info",
-        "../shared/assets/gltf/khronos/Fox/glTF-Binary/Fox.glb",
-    ]);
+    let Some(fox) = shared("assets", "gltf/khronos/Fox/glTF-Binary/Fox.glb") else {
+        return;
+    };
+    let cameras = shared("assets", "gltf/khronos/Cameras/glTF/Cameras.gltf").expect("assets");
+    let out = reyes(&["info", &fox]);
     assert!(out.status.success(), "info failed: {}", text(&out.stderr));
     let info = text(&out.stdout);
     for expected in [
@@ -303,10 +313,7 @@ fn info_lists_a_gltf_files_cameras_animations_and_contents() {
     ] {
         assert!(info.contains(expected), "no `{expected}` in:\n{info}");
     }
-    let out = reyes(&[
-        "info",
-        "../shared/assets/gltf/khronos/Cameras/glTF/Cameras.gltf",
-    ]);
+    let out = reyes(&["info", &cameras]);
     let info = text(&out.stdout);
     assert!(info.contains("cameras in the file: 2"), "{info}");
     assert!(info.contains("[1] unnamed (orthographic)"), "{info}");
@@ -663,7 +670,15 @@ fn unknown_output_format_fails_cleanly() {
 /// place an OBJ, and flags that do not apply to a format are reported, not silently dropped.
 #[test]
 fn asset_flags_reach_the_importers() {
-    let cameras = "../shared/assets/gltf/khronos/Cameras/glTF/Cameras.gltf";
+    let not_gltf = reyes(&["info", "scenes/teapot.json", "--camera", "0"]);
+    assert!(not_gltf.status.success());
+    assert!(text(&not_gltf.stderr).contains("apply to glTF files only"));
+
+    let Some(cameras) = shared("assets", "gltf/khronos/Cameras/glTF/Cameras.gltf") else {
+        return;
+    };
+    let suzanne = shared("assets", "obj/suzanne/suzanne.obj").expect("assets");
+    let cameras = cameras.as_str();
     let first = text(&reyes(&["info", cameras]).stdout);
     let second = reyes(&["info", cameras, "--camera", "1"]);
     assert!(second.status.success(), "{}", text(&second.stderr));
@@ -683,22 +698,18 @@ fn asset_flags_reach_the_importers() {
         &["Cameras.gltf", "cameras[7]"],
     );
 
-    let bad_scale = reyes(&[
-        "info",
-        "../shared/assets/obj/suzanne/suzanne.obj",
-        "--scale",
-        "0",
-    ]);
+    let bad_scale = reyes(&["info", &suzanne, "--scale", "0"]);
     assert_clean_failure("negative scale", &bad_scale, &["--scale"]);
-    let not_gltf = reyes(&["info", "scenes/teapot.json", "--camera", "0"]);
-    assert!(not_gltf.status.success());
-    assert!(text(&not_gltf.stderr).contains("apply to glTF files only"));
 }
 
 /// `--frame` evaluates a glTF animation at (F − 1)/24 s, and `info` lists animation ranges.
 #[test]
 fn frame_flag_poses_a_gltf_animation() {
-    let file = "../shared/assets/gltf/khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
+    let rel = "gltf/khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
+    let Some(file) = shared("assets", rel) else {
+        return;
+    };
+    let file = file.as_str();
     let info = reyes(&["info", file]);
     assert!(info.status.success(), "{}", text(&info.stderr));
     let info = text(&info.stdout);
@@ -718,8 +729,12 @@ fn frame_flag_poses_a_gltf_animation() {
 /// `--case` renders a reference case: its resolution, camera and lights, with flags on top.
 #[test]
 fn case_flag_renders_a_reference_case() {
+    // The case reads the Cornell box from the shared assets.
+    let (Some(case), Some(_)) = (shared("cases", "cornell-box.json"), shared("assets", "")) else {
+        return;
+    };
+    let case = case.as_str();
     let dir = tempdir();
-    let case = "../shared/cases/cornell-box.json";
     let out = dir.path().join("case.png");
     let run = reyes(&["render", "--case", case, "-o", path_str(&out), "-q"]);
     assert!(run.status.success(), "{}", text(&run.stderr));

@@ -18,7 +18,7 @@
 mod common;
 
 use std::collections::VecDeque;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use common::{look_at, object, options, render, white_scene};
 use glam::{Mat4, Quat, Vec3};
@@ -542,12 +542,17 @@ fn cornell_boxes_have_no_cracks() {
     check_all(&views, 5_000);
 }
 
-/// A control cage as a subdivision mesh (tags applied), framed from direction `dir`: the eye and
-/// the centre looked at. Unless `keep_all`, every face facing away from the eye is made a hole,
+/// A control cage of `cages` (the shared OpenSubdiv control cages) as a subdivision mesh (tags
+/// applied), framed from direction `dir`: the eye and the centre looked at. Unless `keep_all`, every face facing away from the eye is made a hole,
 /// so the rest is an open shell whose cracks show the background.
-fn open_subdivision_shell(file: &str, dir: Vec3, keep_all: bool) -> (Primitive, Vec3, Vec3) {
+fn open_subdivision_shell(
+    cages: &Path,
+    file: &str,
+    dir: Vec3,
+    keep_all: bool,
+) -> (Primitive, Vec3, Vec3) {
     use reyes_importers::subdivision::Subdivision;
-    let path = PathBuf::from("../shared/assets/obj/opensubdiv/control_cages").join(file);
+    let path = cages.join(file);
     let options = reyes_importers::LoadOptions {
         subdivision: Subdivision::CatmullClark,
         ..Default::default()
@@ -586,6 +591,10 @@ fn subdivision_surfaces_have_no_cracks() {
     // Extraordinary vertices (cube), creases and corners (cube_creases1), n-gons and triangles
     // (pyramid), and boundaries (flap, tent): patches of every depth and end caps meet. (The
     // open-shell trick needs convex cages; concave ones are rendered by tests/subdivision.rs.)
+    let Some(assets) = common::shared("assets") else {
+        return;
+    };
+    let cages = assets.join("obj/opensubdiv/control_cages");
     let mut views = Vec::new();
     for (file, dir, keep_all) in [
         ("catmark_cube.obj", Vec3::new(2.0, 1.6, 2.4), false),
@@ -594,7 +603,7 @@ fn subdivision_surfaces_have_no_cracks() {
         ("catmark_flap.obj", Vec3::new(1.0, 0.6, 0.3), true),
         ("catmark_tent.obj", Vec3::new(0.6, 1.0, 0.8), true),
     ] {
-        let (shell, eye, centre) = open_subdivision_shell(file, dir, keep_all);
+        let (shell, eye, centre) = open_subdivision_shell(&cages, file, dir, keep_all);
         let o = object("shell", 0, Mat4::IDENTITY, shell);
         views.push((file, view_scene(eye, centre, 0.01, 2, vec![o])));
     }

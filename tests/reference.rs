@@ -12,6 +12,7 @@
 //! Every run writes a report (reference | reyes | FLIP error map per case, and index.html) to
 //! `target/reference-report/` (or `$REYES_REFERENCE_REPORT`) and prints its path.
 
+mod common;
 mod comparison;
 
 use std::path::{Path, PathBuf};
@@ -46,6 +47,40 @@ fn case_files() -> Vec<PathBuf> {
         .collect();
     files.sort();
     files
+}
+
+/// Whether a case reads the shared assets: the case file names them, or the scene it names
+/// does. Such cases are skipped on a clone without `../shared`.
+fn needs_shared_assets(path: &Path) -> bool {
+    let names_shared =
+        |p: &Path| std::fs::read_to_string(p).is_ok_and(|text| text.contains("/shared/assets/"));
+    let scene = std::fs::read_to_string(path)
+        .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+        .and_then(|v| v["scene"].as_str().map(|s| path.parent().unwrap().join(s)));
+    names_shared(path) || scene.is_some_and(|s| names_shared(&s))
+}
+
+/// The case files to compare: all of them, or (on a clone without `../shared`, with one note
+/// on stderr) those that need no shared asset.
+fn runnable_case_files() -> Vec<PathBuf> {
+    let files = case_files();
+    if common::shared_dir().is_some_and(|d| d.join("assets").is_dir()) {
+        return files;
+    }
+    let (skipped, kept): (Vec<PathBuf>, Vec<PathBuf>) =
+        files.into_iter().partition(|p| needs_shared_assets(p));
+    let names: Vec<String> = skipped
+        .iter()
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    eprintln!(
+        "skipped: {} cases that read ../shared/assets, not found (a clone without the shared \
+         assets): {}",
+        names.len(),
+        names.join(", ")
+    );
+    kept
 }
 
 fn reference_path(case: &Case) -> PathBuf {
@@ -204,7 +239,10 @@ fn run_case(path: &Path, dir: &Path) -> Entry {
 fn every_case_matches_its_cycles_reference() {
     let dir = report_dir();
     std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
-    let entries: Vec<Entry> = case_files().iter().map(|p| run_case(p, &dir)).collect();
+    let entries: Vec<Entry> = runnable_case_files()
+        .iter()
+        .map(|p| run_case(p, &dir))
+        .collect();
     let index = report::write_index(&dir, &entries).unwrap_or_else(|e| panic!("{e}"));
     let mut bad = Vec::new();
     for e in &entries {

@@ -18,6 +18,16 @@ fn every_bundled_scene_renders() {
     let mut failures = Vec::new();
     for path in &paths {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        // A scene that includes a shared asset (duck-on-teapot.json) is skipped, with a note,
+        // on a clone without ../shared; the others still render.
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let assets = common::shared_dir().is_some_and(|d| d.join("assets").is_dir());
+        if text.contains("/shared/assets/") && !assets {
+            eprintln!(
+                "skipped: {name}: ../shared/assets not found (a clone without the shared assets)"
+            );
+            continue;
+        }
         let mut desc = match reyes_importers::load_scene(path) {
             Ok(d) => d,
             Err(e) => {

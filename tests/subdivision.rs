@@ -11,8 +11,11 @@ use reyes_importers::subdivision::Subdivision;
 use reyes_importers::{load_scene_with, LoadOptions};
 use reyes_scene::{Primitive, SubdivisionMesh};
 
-const CAGES: &str = "../shared/assets/obj/opensubdiv/control_cages";
-const BASELINE: &str = "../shared/assets/obj/opensubdiv/hbr_baseline";
+/// The shared OpenSubdiv control cages, or `None` (noted on stderr) when the shared assets are
+/// missing, so the tests reading them skip.
+fn cages() -> Option<PathBuf> {
+    common::shared("assets").map(|a| a.join("obj/opensubdiv/control_cages"))
+}
 
 /// The first object of an OBJ file as a subdivision mesh (tags applied).
 fn cage(path: &Path) -> SubdivisionMesh {
@@ -98,13 +101,16 @@ fn nearest(samples: &[Vec3], p: Vec3) -> f32 {
 
 #[test]
 fn patches_agree_with_opensubdiv_evaluation_and_limit_stencils() {
+    let Some(cages) = cages() else {
+        return;
+    };
     for file in [
         "catmark_cube_creases1.obj",
         "catmark_pyramid.obj",
         "catmark_flap.obj",
         "catmark_edgeonly.obj",
     ] {
-        let mesh = cage(&PathBuf::from(CAGES).join(file));
+        let mesh = cage(&cages.join(file));
         let table = patch_table(&mesh).unwrap();
         let mut stencil_checked = 0;
         for (i, patch) in table.patches().iter().enumerate() {
@@ -154,8 +160,13 @@ fn patches_agree_with_opensubdiv_evaluation_and_limit_stencils() {
 
 #[test]
 fn limit_surface_is_approached_by_the_refinement_levels() {
+    let Some(assets) = common::shared("assets") else {
+        return;
+    };
+    let cages = assets.join("obj/opensubdiv/control_cages");
+    let baseline = assets.join("obj/opensubdiv/hbr_baseline");
     let mut checked = 0;
-    for entry in std::fs::read_dir(BASELINE).unwrap() {
+    for entry in std::fs::read_dir(&baseline).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         // The baselines' cages are the control_cages files; bilinear_cube is not Catmull-Clark.
@@ -165,7 +176,7 @@ fn limit_surface_is_approached_by_the_refinement_levels() {
         if shape.starts_with("bilinear") {
             continue;
         }
-        let file = PathBuf::from(CAGES).join(format!("{shape}.obj"));
+        let file = cages.join(format!("{shape}.obj"));
         let mut mesh = cage(&file);
         // OpenSubdiv's regression shapes default to edge-only boundaries (ours, as USD's, is
         // edge-and-corner).
@@ -182,8 +193,7 @@ fn limit_surface_is_approached_by_the_refinement_levels() {
         let diag = (hi - lo).length();
         let samples = surface_samples(&mesh, 12);
         let mean = |level: u32| {
-            let pts =
-                obj_points(&PathBuf::from(BASELINE).join(format!("{shape}_level{level}.obj")));
+            let pts = obj_points(&baseline.join(format!("{shape}_level{level}.obj")));
             let d: Vec<f32> = pts.iter().map(|&p| nearest(&samples, p)).collect();
             (
                 d.iter().sum::<f32>() / d.len() as f32 / diag,
@@ -208,7 +218,10 @@ fn limit_surface_is_approached_by_the_refinement_levels() {
 
 #[test]
 fn an_infinitely_sharp_crease_with_sharp_ends_stays_straight() {
-    let mut mesh = cage(&PathBuf::from(CAGES).join("catmark_cube.obj"));
+    let Some(cages) = cages() else {
+        return;
+    };
+    let mut mesh = cage(&cages.join("catmark_cube.obj"));
     let [a, b] = [mesh.face_vertex_indices[0], mesh.face_vertex_indices[1]];
     mesh.creases = vec![([a, b], 10.0)];
     mesh.corners = vec![(a, 10.0), (b, 10.0)];
@@ -257,7 +270,10 @@ fn an_infinitely_sharp_crease_with_sharp_ends_stays_straight() {
 
 #[test]
 fn face_varying_st_follows_the_texture_seams_of_spot() {
-    let path = Path::new("../shared/assets/obj/spot/spot_quadrangulated.obj");
+    let Some(assets) = common::shared("assets") else {
+        return;
+    };
+    let path = &assets.join("obj/spot/spot_quadrangulated.obj");
     let mesh = cage(path);
     let st = mesh.st.as_ref().expect("spot has texture coordinates");
     let st_indices = mesh.st_indices.as_ref().expect("welded: face-varying st");
@@ -303,7 +319,10 @@ fn face_varying_st_follows_the_texture_seams_of_spot() {
 
 #[test]
 fn every_control_cage_renders_without_nan() {
-    for entry in std::fs::read_dir(CAGES).unwrap() {
+    let Some(cages) = cages() else {
+        return;
+    };
+    for entry in std::fs::read_dir(&cages).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_none_or(|e| e != "obj") {
             continue;

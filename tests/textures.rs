@@ -7,7 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{camera_at_origin, look_at, options, render, root};
+use common::{camera_at_origin, look_at, options, render};
 use glam::{Mat4, Vec2, Vec3};
 use reyes::film::Image;
 use reyes::texture::srgb_to_linear;
@@ -16,8 +16,13 @@ use reyes_scene::{
     SceneDescription, TextureRef, Wrap,
 };
 
+/// A file of the shared assets; the tests calling it first return early (with a note) when
+/// [`common::shared`] finds no `../shared/assets`.
 fn asset(rel: &str) -> PathBuf {
-    root().join("../shared/assets").join(rel)
+    common::shared_dir()
+        .expect("the test checks common::shared(\"assets\") first")
+        .join("assets")
+        .join(rel)
 }
 
 /// Every material made unlit (constant white) with its textures kept: pixels then show the
@@ -196,6 +201,9 @@ fn box_face_matches_texture(rel: &str, png: &Path) {
 
 #[test]
 fn box_textured_shows_its_texture_from_external_embedded_and_glb_images() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let png = asset("gltf/khronos/BoxTextured/glTF/CesiumLogoFlat.png");
     for rel in [
         "gltf/khronos/BoxTextured/glTF/BoxTextured.gltf",
@@ -227,6 +235,9 @@ fn palette(texels: &[[f32; 4]]) -> Vec<bool> {
 
 #[test]
 fn duck_shows_its_texture_colours() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let rel = "gltf/khronos/Duck/glTF-Binary/Duck.glb";
     let mut desc = common::load(&asset(rel));
     unlit(&mut desc);
@@ -335,6 +346,9 @@ fn alpha_mask_cuts_away_texels_below_the_cutoff() {
         assert!(frame.rgba.iter().all(|p| p[3] == 1.0), "{mode:?}");
     }
     // The real asset: a MASK material covers less than the same one made opaque.
+    if common::shared("assets").is_none() {
+        return;
+    }
     let mut asset_desc = common::load(&asset(
         "gltf/blender-io-tests/01_alpha_mask/01_alpha_mask.gltf",
     ));

@@ -211,7 +211,10 @@ fn usd_errors_name_the_file_and_prim() {
 fn a_usdz_texture_outlives_the_conversion_folder() {
     // The cat texture is packed in the .usdz; the converter extracts it into a temporary folder
     // that is gone by the time the renderer loads textures, so the reader keeps its bytes.
-    let path = common::root().join("../shared/assets/usd/tinyusdz/models/texture-cat-plane.usdz");
+    let Some(assets) = common::shared("assets") else {
+        return;
+    };
+    let path = assets.join("usd/tinyusdz/models/texture-cat-plane.usdz");
     let desc = common::load(&path);
     let mut desc = desc;
     desc.options.resolution = [64, 64];

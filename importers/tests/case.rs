@@ -1,6 +1,8 @@
 //! Reference cases (`reyes-case/1`): reading the example cases in `../shared/cases` and
 //! applying them to their scenes.
 
+mod common;
+
 use glam::{Mat3, Vec3};
 use reyes_importers::case::{
     case_scene, parse_case, read_case, Case, CaseCamera, CaseFilter, CaseMaterials,
@@ -13,11 +15,11 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 fn cases_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/cases"))
+    common::shared_path("cases")
 }
 
 fn assets_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/assets"))
+    common::shared_path("assets")
 }
 
 fn example_cases() -> Vec<PathBuf> {
@@ -86,6 +88,12 @@ fn box_case() -> Value {
 
 #[test]
 fn every_example_case_reads_and_applies() {
+    if common::shared("assets").is_none() {
+        return;
+    }
+    if common::shared("cases").is_none() {
+        return;
+    }
     let cases = example_cases();
     assert!(cases.len() >= 5, "found {cases:?}");
     let mut applied = 0;
@@ -194,6 +202,12 @@ fn every_example_case_reads_and_applies() {
 
 #[test]
 fn example_specifics() {
+    if common::shared("assets").is_none() {
+        return;
+    }
+    if common::shared("cases").is_none() {
+        return;
+    }
     let read = |name: &str| read_case(&cases_dir().join(name)).unwrap();
     let blur = read("boxanimated-motion-blur.json");
     assert_eq!(blur.frame, Some(16.0));
@@ -229,6 +243,9 @@ fn example_specifics() {
 
 #[test]
 fn auto_camera_follows_the_readme_rule() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let case = case_in(dir.path(), "auto.json", &box_case()).unwrap();
     assert_eq!(case.camera, CaseCamera::Auto);
@@ -268,6 +285,9 @@ fn auto_camera_follows_the_readme_rule() {
 
 #[test]
 fn turntable_frame_13_of_48_is_a_quarter_turn_towards_plus_x() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     // The sense of the turn: a positive rotation about +Y takes +Z to +X.
     assert!(close(
         Mat3::from_rotation_y(90f32.to_radians()) * Vec3::Z,
@@ -312,6 +332,9 @@ fn turntable_frame_13_of_48_is_a_quarter_turn_towards_plus_x() {
 
 #[test]
 fn diffuse_replaces_every_material() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut json = box_case();
     json["materials"] = serde_json::json!("diffuse");
@@ -354,6 +377,9 @@ fn diffuse_replaces_every_material() {
 
 #[test]
 fn filter_box_and_lights_and_file_lights() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut json = box_case();
     json["filter"] = serde_json::json!("box");
@@ -392,6 +418,9 @@ fn filter_box_and_lights_and_file_lights() {
 
 #[test]
 fn focal_length_depth_of_field_and_bounces() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut json = box_case();
     json["camera"] = serde_json::json!({
@@ -427,6 +456,9 @@ fn focal_length_depth_of_field_and_bounces() {
 
 #[test]
 fn unknown_fields_are_warnings() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut json = box_case();
     json["future_field"] = serde_json::json!({"x": 1});
@@ -451,6 +483,9 @@ fn assert_names_case(result: Result<Case, ImportError>, file: &str, what: &str) 
 
 #[test]
 fn malformed_cases_are_errors_naming_the_case_file() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, "{\"format\": \"reyes-case/1\",").unwrap();
@@ -503,6 +538,9 @@ fn malformed_cases_are_errors_naming_the_case_file() {
 }
 #[test]
 fn file_camera_is_the_scenes_own_or_the_auto_rule() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let gltf = assets_dir().join("gltf/khronos/Cameras/glTF/Cameras.gltf");
     let mut json = box_case();
@@ -538,6 +576,9 @@ fn file_camera_is_the_scenes_own_or_the_auto_rule() {
 
 #[test]
 fn expect_fails_until_lists_missing_features() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut json = box_case();
     let plain = case_in(dir.path(), "plain.json", &json).unwrap();

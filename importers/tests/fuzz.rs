@@ -3,8 +3,10 @@
 //! allocate what the file does not hold. The mutations come from a fixed seed, so a failure
 //! names a reproducible case; the number of cases bounds the run time.
 
+mod common;
+
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use reyes_importers::load_scene_with_warnings;
 
@@ -81,9 +83,7 @@ fn mutate(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
 }
 
 fn asset(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/assets")
-        .join(rel)
+    common::shared_path("assets").join(rel)
 }
 
 /// Fuzzes the file at `rel`: its siblings (buffers, images, MTL files) are copied into a
@@ -142,6 +142,9 @@ fn fuzz(rel: &str, seed: u64) {
 
 #[test]
 fn mutated_gltf_files_never_panic() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let files = [
         "gltf/khronos/Box/glTF-Binary/Box.glb",
         "gltf/khronos/Box/glTF/Box.gltf",
@@ -159,6 +162,9 @@ fn mutated_gltf_files_never_panic() {
 
 #[test]
 fn mutated_obj_files_never_panic() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let files = [
         "obj/cornell-box/cornell_box.obj",
         "obj/catmark-torus-creases/catmark_torus_creases0.obj",

@@ -1,6 +1,8 @@
 //! The glTF reader against the shared Khronos and Blender sample files, and against broken
 //! copies of them.
 
+mod common;
+
 use std::f32::consts::{FRAC_1_SQRT_2, PI};
 use std::path::{Path, PathBuf};
 
@@ -12,7 +14,7 @@ use reyes_importers::scene::{
 use reyes_importers::{defaults, ImportError};
 
 fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/assets/gltf")
+    common::shared_path("assets/gltf")
 }
 
 fn asset(rel: &str) -> PathBuf {
@@ -84,6 +86,9 @@ fn node_matrix(rel: &str, node: usize) -> Vec<f32> {
 
 #[test]
 fn box_gltf_and_glb_agree_and_apply_the_node_matrix() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let a = load("khronos/Box/glTF/Box.gltf");
     let b = load("khronos/Box/glTF-Binary/Box.glb");
     // The shared copies (from google/draco's test data) differ in node 0's matrix: the .gltf
@@ -167,6 +172,9 @@ fn box_gltf_and_glb_agree_and_apply_the_node_matrix() {
 
 #[test]
 fn box_without_camera_or_lights_gets_the_auto_camera_and_default_lights() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let scene = load("khronos/Box/glTF/Box.gltf");
     let (min, max) = defaults::world_bound(&scene.objects).unwrap();
     assert_eq!(scene.camera, defaults::auto_camera(min, max, 640.0 / 480.0));
@@ -175,6 +183,9 @@ fn box_without_camera_or_lights_gets_the_auto_camera_and_default_lights() {
 
 #[test]
 fn box_textured_loads_its_texture_and_sampler_from_every_variant() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let (scene, warnings) =
         gltf::read_with_warnings(&asset("khronos/BoxTextured/glTF-Embedded/BoxTextured.gltf"))
             .unwrap();
@@ -226,6 +237,9 @@ fn box_textured_loads_its_texture_and_sampler_from_every_variant() {
 
 #[test]
 fn duck_has_the_files_camera() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let scene = load("khronos/Duck/glTF/Duck.gltf");
     let camera = &json("khronos/Duck/glTF/Duck.gltf")["cameras"][0]["perspective"];
     let yfov = camera["yfov"].as_f64().unwrap() as f32;
@@ -307,6 +321,9 @@ fn non_indexed_triangles_get_flat_normals_and_strips_keep_their_facing() {
 
 #[test]
 fn triangle_without_normals_gets_computed_ones() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let scene = load("khronos/Triangle/glTF/Triangle.gltf");
     let (points, counts, _, normals, _) = mesh(&scene.objects[0].primitive);
     assert_eq!(points.len(), 3);
@@ -320,6 +337,9 @@ fn triangle_without_normals_gets_computed_ones() {
 
 #[test]
 fn cameras_sample_perspective_and_orthographic() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let path = asset("khronos/Cameras/glTF/Cameras.gltf");
     let scene = gltf::read(&path).unwrap();
     match scene.camera.projection {
@@ -356,6 +376,9 @@ fn cameras_sample_perspective_and_orthographic() {
 
 #[test]
 fn cameras_are_chosen_by_camera_or_node_name() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut doc = json("khronos/Cameras/glTF/Cameras.gltf");
     doc["cameras"][1]["name"] = "Side.001".into();
@@ -387,6 +410,9 @@ fn cameras_are_chosen_by_camera_or_node_name() {
 
 #[test]
 fn khr_lights_punctual_are_converted_as_blender_does() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let (scene, warnings) =
         gltf::read_with_warnings(&asset("other/draco-sphere_lights/sphere_lights.gltf")).unwrap();
     assert_eq!(scene.lights.len(), 4, "{:?}", scene.lights);
@@ -483,6 +509,9 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
 
 #[test]
 fn alpha_blend_gives_opacity() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let scene = load("blender-io-tests/01_alpha_blend/01_alpha_blend.gltf");
     let doc = json("blender-io-tests/01_alpha_blend/01_alpha_blend.gltf");
     for (i, m) in doc["materials"].as_array().unwrap().iter().enumerate() {
@@ -508,6 +537,9 @@ fn alpha_blend_gives_opacity() {
 /// Every sample file loads or fails with an error; nothing panics.
 #[test]
 fn every_sample_file_loads_or_fails_cleanly() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
@@ -567,6 +599,9 @@ fn assert_names(err: ImportError, file: &Path, words: &[&str]) {
 
 #[test]
 fn malformed_glb_files_are_errors() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let glb = std::fs::read(asset("khronos/Box/glTF-Binary/Box.glb")).unwrap();
     for len in [0, 3, 12, 20, 100, glb.len() / 2, glb.len() - 4] {
@@ -597,6 +632,9 @@ fn edited_box(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value))
 
 #[test]
 fn malformed_gltf_files_are_errors() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
 
@@ -795,6 +833,9 @@ fn write_gltf(
 
 #[test]
 fn materials_emissive_strength_alpha_modes_and_sharing() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let path = edited_box(dir.path(), "materials.gltf", |doc| {
         doc["extensionsUsed"] = serde_json::json!(["KHR_materials_emissive_strength"]);
@@ -867,6 +908,9 @@ fn materials_emissive_strength_alpha_modes_and_sharing() {
 
 #[test]
 fn textures_are_kept_and_load_scene_dispatches_here() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let path = asset("khronos/InterpolationTest/glTF/InterpolationTest.gltf");
     let (scene, warnings) = gltf::read_with_warnings(&path).unwrap();
     assert!(scene.materials.len() > 1);
@@ -884,6 +928,9 @@ fn textures_are_kept_and_load_scene_dispatches_here() {
 
 #[test]
 fn a_file_without_scenes_reads_its_root_nodes() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let path = edited_box(dir.path(), "no_scene.gltf", |doc| {
         let doc = doc.as_object_mut().unwrap();
@@ -900,6 +947,9 @@ fn a_file_without_scenes_reads_its_root_nodes() {
 
 #[test]
 fn an_infinite_perspective_gets_a_far_plane() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut doc = json("khronos/Cameras/glTF/Cameras.gltf");
     doc["cameras"][0]["perspective"]
@@ -979,6 +1029,9 @@ const INTERPOLATION: &str = "khronos/InterpolationTest/glTF/InterpolationTest.gl
 
 #[test]
 fn interpolation_test_scales() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let doc = json(INTERPOLATION);
     // Scale keys (accessors 40/41, 44/45): 1, 0.5, 1, 0.5, 1 at these times.
     let keys = [0.041_666_668f32, 0.416_666_66, 0.875, 1.25, 1.666_666_6];
@@ -1041,6 +1094,9 @@ fn interpolation_test_scales() {
 
 #[test]
 fn interpolation_test_rotations() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let doc = json(INTERPOLATION);
     // Rotation keys (accessors 46..51): 0°, −45°, −90°, −135°, −180° about Z.
     let keys = [0.0f32, 0.416_666_66, 0.875, 1.25, 1.708_333_4];
@@ -1090,6 +1146,9 @@ fn interpolation_test_rotations() {
 
 #[test]
 fn interpolation_test_translations() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let doc = json(INTERPOLATION);
     let keys = [0.0f32, 0.416_666_66, 0.833_333_3, 1.25, 1.666_666_6];
     let step_keys = [0.0f32, 0.458_333_34, 0.833_333_3, 1.291_666_6, 1.708_333_4];
@@ -1126,6 +1185,9 @@ fn interpolation_test_translations() {
 
 #[test]
 fn box_animated_channels_of_different_lengths() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     // Node 0 (translation, keys 0, 1.25, 2.5, 3.708: y 0, 2.52, 2.52, 0) → node 1 → node 2
     // (the box; rotation keys 1.25, 2.5: identity to 180° about X).
     let times = [0.625, 1.875, 3.0, 5.0];
@@ -1163,6 +1225,9 @@ fn box_animated_channels_of_different_lengths() {
 
 #[test]
 fn animated_triangle_turns_about_z() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let scene = at_times(
         "khronos/AnimatedTriangle/glTF-Embedded/AnimatedTriangle.gltf",
         &[0.125, 0.375, 0.5, 2.0],
@@ -1178,6 +1243,9 @@ fn animated_triangle_turns_about_z() {
 
 #[test]
 fn blender_cubic_spline_rotate_and_translate() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     // Keys at 0, 1, 2 s with zero tangents: rotation identity, 90° about X, identity.
     let scene = at_times(
         "blender-io-tests/01_cs_rotate/01_cs_rotate.gltf",
@@ -1234,6 +1302,9 @@ fn blender_cubic_spline_rotate_and_translate() {
 
 #[test]
 fn animation_ranges_name_and_bound_each_animation() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let ranges = gltf::animation_ranges(&asset(INTERPOLATION)).unwrap();
     assert_eq!(ranges.len(), 9);
     assert_eq!(ranges[0].0, "Step Scale");
@@ -1269,6 +1340,9 @@ fn animation_ranges_name_and_bound_each_animation() {
 
 #[test]
 fn requested_times_give_sorted_samples_and_one_animation_can_be_chosen() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let path = asset("blender-io-tests/01_cs_translate/01_cs_translate.gltf");
     let scene = at_times_path(&path, &[1.0, 0.0, 0.5, 0.5], None);
     let times: Vec<f32> = scene.objects[0]
@@ -1337,6 +1411,9 @@ fn edited_interpolation(
 
 #[test]
 fn invalid_samplers_are_errors_naming_the_sampler() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     // Animation 5 ("Linear Rotation") reads its times from accessor 50: make key 2 earlier
     // than key 1.
@@ -1384,6 +1461,9 @@ fn invalid_samplers_are_errors_naming_the_sampler() {
 
 #[test]
 fn simple_morph_weights_from_the_animation_or_the_mesh() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let rel = "khronos/SimpleMorph/glTF/SimpleMorph.gltf";
     // Base triangle (0,0,0), (1,0,0), (0.5,0.5,0); target 0 moves vertex 2 by (−1, 1, 0),
     // target 1 by (1, 1, 0). Weight keys at 0, 1, 2, 3, 4 s: (0,0), (0,1), (1,1), (1,0), (0,0).
@@ -1435,6 +1515,9 @@ fn simple_morph_weights_from_the_animation_or_the_mesh() {
 
 #[test]
 fn animated_morph_cube_at_a_key() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let rel = "khronos/AnimatedMorphCube/glTF/AnimatedMorphCube.gltf";
     // Key 30 of the weights sampler is at 1.0000004 s with weights (0.683594, 0); vertex 5 is
     // (−0.01, −0.01, −0.01) and target 0 moves it by (0, 0.0189325, 0).
@@ -1457,6 +1540,9 @@ fn animated_morph_cube_at_a_key() {
 
 #[test]
 fn simple_skin_blends_its_joints() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let rel = "khronos/SimpleSkin/glTF-Embedded/SimpleSkin.gltf";
     // Joints: node 1 (translation (0, 1, 0)) and its child node 2, whose rotation reaches 90°
     // about Z at 1 s. Both inverse bind matrices translate by (−0.5, −1, 0).
@@ -1495,6 +1581,9 @@ fn simple_skin_blends_its_joints() {
 
 #[test]
 fn fox_walk_cycle_deforms_its_skin_and_loops() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let path = asset("khronos/Fox/glTF-Binary/Fox.glb");
     let walk = 1; // animations: Survey, Walk, Run
     let points_at = |t: f32| {

@@ -1,6 +1,8 @@
 //! The native JSON reader: defaults, transforms, cameras, buffers, and errors that name the file
 //! and the JSON path of what is wrong.
 
+mod common;
+
 use glam::{Mat4, Quat, Vec3};
 use reyes_importers::scene::{
     AlphaMode, Channel, ColorSpace, FilterKind, ImageSource, Light, MaterialModel, Options,
@@ -1085,8 +1087,7 @@ fn mangled_scenes_never_panic() {
 
 /// The Khronos Box sample as a glTF binary, by absolute path.
 fn box_glb() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/assets/gltf/khronos/Box/glTF-Binary/Box.glb")
+    common::shared_path("assets/gltf/khronos/Box/glTF-Binary/Box.glb")
         .canonicalize()
         .expect("the Box sample asset")
 }
@@ -1114,6 +1115,9 @@ fn json_path(p: &Path) -> String {
 
 #[test]
 fn include_places_a_gltf_asset_and_remaps_its_materials() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let glb = box_glb();
     let (asset, _) = reyes_importers::load_scene_with(&glb, &Default::default())
         .unwrap_or_else(|e| panic!("{e}"));
@@ -1159,6 +1163,9 @@ fn include_places_a_gltf_asset_and_remaps_its_materials() {
 
 #[test]
 fn include_with_transform_samples_gets_one_sample_per_time() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let glb = box_glb();
     let dir = tempfile::tempdir().unwrap();
     let scene = write_file(
@@ -1184,6 +1191,9 @@ fn include_with_transform_samples_gets_one_sample_per_time() {
 
 #[test]
 fn include_material_override_replaces_every_material() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let scene = write_file(
         dir.path(),
@@ -1346,6 +1356,9 @@ fn include_of_a_malformed_asset_gives_the_assets_error() {
 
 #[test]
 fn include_cycles_are_errors() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let me = write_file(
         dir.path(),
@@ -1421,6 +1434,10 @@ fn include_with_primitive_is_an_error() {
 /// repository) on the teapot's lid, with a material of its own.
 #[test]
 fn duck_on_teapot_example_loads() {
+    // The scene includes the duck from the shared assets.
+    if common::shared("assets").is_none() {
+        return;
+    }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/duck-on-teapot.json");
     let s = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.objects.len(), 2);

@@ -1,5 +1,7 @@
 //! The OBJ reader against the shared assets and against malformed files.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
@@ -10,9 +12,7 @@ use reyes_importers::scene::{
 use reyes_importers::ImportError;
 
 fn asset(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/assets/obj")
-        .join(rel)
+    common::shared_path("assets/obj").join(rel)
 }
 
 /// (faces, face-vertex counts histogram [3, 4, other]) over all objects.
@@ -80,6 +80,9 @@ fn mesh(scene: &SceneDescription, i: usize) -> MeshParts<'_> {
 
 #[test]
 fn cornell_box_loads_with_its_materials() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let (scene, warnings) = obj::read_with(
         &asset("cornell-box/cornell_box.obj"),
         &ObjOptions::default(),
@@ -117,6 +120,9 @@ fn cornell_box_loads_with_its_materials() {
 
 #[test]
 fn suzanne_keeps_quads_and_triangles() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let scene = obj::read(&asset("suzanne/suzanne.obj")).unwrap();
     let (faces, hist) = face_counts(&scene);
     assert_eq!(faces, 500);
@@ -134,6 +140,9 @@ fn suzanne_keeps_quads_and_triangles() {
 
 #[test]
 fn teapot_and_bunny_have_their_face_counts() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let teapot = obj::read(&asset("utah-teapot/teapot.obj")).unwrap();
     assert_eq!(face_counts(&teapot), (6320, [6320, 0, 0]));
     let bunny = obj::read(&asset("stanford-bunny/stanford-bunny.obj")).unwrap();
@@ -145,6 +154,9 @@ fn teapot_and_bunny_have_their_face_counts() {
 
 #[test]
 fn spot_cage_has_texture_coordinates() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let scene = obj::read(&asset("spot/spot_control_mesh.obj")).unwrap();
     let (_, normals, st) = mesh(&scene, 0);
     assert!(normals.is_none());
@@ -162,6 +174,9 @@ fn spot_cage_has_texture_coordinates() {
 
 #[test]
 fn control_cages_with_missing_normals_and_tags_load() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     // Faces name normals (`f 1/1/1 …`) the file lacks, and there are `t` lines.
     for rel in [
         "catmark-torus-creases/catmark_torus_creases0.obj",
@@ -175,6 +190,9 @@ fn control_cages_with_missing_normals_and_tags_load() {
 
 #[test]
 fn tags_of_the_torus_and_control_cages() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let torus = obj::read_tags(&asset("catmark-torus-creases/catmark_torus_creases0.obj")).unwrap();
     assert_eq!(torus.creases.len(), 8);
     assert_eq!(torus.creases[0], ([1, 5], 4.7));
@@ -231,6 +249,9 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn every_shared_obj_loads_or_errors() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let mut files = Vec::new();
     walk(&asset(""), &mut files);
     assert!(files.len() > 60, "{}", files.len());
@@ -248,6 +269,9 @@ fn every_shared_obj_loads_or_errors() {
 
 #[test]
 fn up_z_and_scale_transform_points() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let path = asset("utah-teapot/teapot.obj");
     let plain = obj::read(&path).unwrap();
     let (scene, _) = obj::read_with(
@@ -566,6 +590,9 @@ fn malformed_tags_are_errors() {
 /// Every prefix of the Cornell box and its MTL library is a scene or an error, never a panic.
 #[test]
 fn truncated_files_never_panic() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let obj_text = std::fs::read_to_string(asset("cornell-box/cornell_box.obj")).unwrap();
     let mtl_text = std::fs::read_to_string(asset("cornell-box/cornell_box.mtl")).unwrap();
@@ -598,9 +625,11 @@ fn truncated_files_never_panic() {
 /// `load_scene_with` passes `--up z` and `--scale` through to the OBJ reader.
 #[test]
 fn load_options_reach_the_obj_reader() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     use reyes_importers::{load_scene_with, LoadOptions};
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/assets/obj/suzanne/suzanne.obj");
+    let path = common::shared_path("assets/obj/suzanne/suzanne.obj");
     let (plain, _) = load_scene_with(&path, &LoadOptions::default()).unwrap();
     let options = LoadOptions {
         up_z: true,

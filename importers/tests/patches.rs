@@ -1,6 +1,8 @@
 //! Patch files through `load_scene`: whole scenes from `.bpt` and teaset files, and errors that
 //! name the file and line.
 
+mod common;
+
 use glam::Vec3;
 use reyes_importers::scene::Primitive;
 use reyes_importers::{load_scene, ImportError};
@@ -197,8 +199,10 @@ fn truncated_patch_files_never_panic() {
         let _ = reyes_importers::patches::parse_bpt(&text[..cut], &path);
         let _ = reyes_importers::patches::parse_teaset(&text[..cut], &path);
     }
-    let teaset = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/assets/patches/newell_teaset/teacup");
+    // The shared teacup too, when the shared assets are there.
+    let teaset = common::shared_dir()
+        .unwrap_or_default()
+        .join("assets/patches/newell_teaset/teacup");
     if let Ok(text) = std::fs::read_to_string(&teaset) {
         // Cutting inside the last line can leave a valid, slightly different number.
         let last_line = text.trim_end().rfind('\n').unwrap();

@@ -1,5 +1,7 @@
 //! The bundled scenes in `scenes/` load, hold what they should, and are framed by their cameras.
 
+mod common;
+
 use glam::{Mat4, Vec3};
 use reyes_importers::scene::{Basis, Primitive, Projection, SceneDescription};
 use reyes_importers::{defaults, load_scene, patches};
@@ -104,13 +106,16 @@ fn teapot_scene() {
 
 #[test]
 fn teacup_scene_reads_its_buffer() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let s = scene("teacup.json");
     assert_eq!(s.objects.len(), 1);
     let Primitive::BicubicPatches { points, .. } = &s.objects[0].primitive else {
         panic!("not patches")
     };
     assert_eq!(points.len(), 26 * 16);
-    let teaset = root().join("../shared/assets/patches/newell_teaset/teacup");
+    let teaset = common::shared_path("assets/patches/newell_teaset/teacup");
     if teaset.exists() {
         assert_eq!(points, &patches::read_teaset(&teaset).unwrap());
     }
@@ -225,8 +230,11 @@ fn shapes_scene_has_every_primitive_and_basis() {
 
 #[test]
 fn bpt_and_teaset_teapots_are_the_same_512_points() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let bpt = patches::read_bpt(&root().join("scenes/teapot.bpt")).unwrap();
-    let teaset = root().join("../shared/assets/patches/newell_teaset/teapot");
+    let teaset = common::shared_path("assets/patches/newell_teaset/teapot");
     let t = patches::read_teaset(&teaset).unwrap();
     assert_eq!(bpt.len(), 512);
     assert_eq!(bpt, t);
@@ -235,8 +243,11 @@ fn bpt_and_teaset_teapots_are_the_same_512_points() {
 
 #[test]
 fn patch_files_load_as_whole_scenes() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     let from_bpt = scene("teapot.bpt");
-    let teaset = root().join("../shared/assets/patches/newell_teaset/teapot");
+    let teaset = common::shared_path("assets/patches/newell_teaset/teapot");
     let from_teaset = load_scene(&teaset).unwrap();
     assert_eq!(
         from_bpt.objects[0].primitive,

@@ -1,6 +1,8 @@
 //! Subdivision meshes in the readers: the native `subdivision_mesh` primitive and its errors,
 //! OBJ `t` tags and glTF extras turning meshes into cages, and the `Subdivision` choice.
 
+mod common;
+
 use reyes_importers::scene::{
     FaceVaryingInterpolation, InterpolateBoundary, Primitive, SubdivisionMesh,
 };
@@ -111,7 +113,7 @@ fn native_subdivision_mesh_errors_name_the_field() {
 }
 
 fn cages() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/assets/obj/opensubdiv/control_cages")
+    common::shared_path("assets/obj/opensubdiv/control_cages")
 }
 
 fn first_cage(path: &Path, subdivision: Subdivision) -> Primitive {
@@ -125,6 +127,9 @@ fn first_cage(path: &Path, subdivision: Subdivision) -> Primitive {
 
 #[test]
 fn obj_tags_make_cages_with_the_files_creases_corners_and_holes() {
+    if common::shared("assets").is_none() {
+        return;
+    }
     // catmark_cube_creases1: semi-sharp creases on a cube.
     let path = cages().join("catmark_cube_creases1.obj");
     let Primitive::SubdivisionMesh(m) = first_cage(&path, Subdivision::Auto) else {

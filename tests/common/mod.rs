@@ -18,6 +18,32 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The shared folder (`../shared` beside the checkout, holding `assets/` and `cases/`), or
+/// `None` when it is not there: a clone without the shared assets still runs every test that
+/// does not need them, and those that do skip (see [`shared`]) instead of panicking.
+///
+/// `REYES_SHARED_DIR` overrides where it is looked for, so the skips can be seen on a machine
+/// that has the folder: `REYES_SHARED_DIR=/nonexistent cargo nextest run`. (Scene and case
+/// files that name `../shared` themselves still resolve it from their own folder; the tests
+/// that read them skip whenever this returns `None`.)
+pub fn shared_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os("REYES_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared"));
+    dir.is_dir().then_some(dir)
+}
+
+/// `../shared/SUB` (`sub` is e.g. `"assets"` or `"cases"`), or `None` after one line on stderr
+/// saying what is missing, so a test that needs it returns early and passes:
+/// `let Some(assets) = common::shared("assets") else { return };`.
+pub fn shared(sub: &str) -> Option<PathBuf> {
+    let path = shared_dir().map(|d| d.join(sub)).filter(|p| p.exists());
+    if path.is_none() {
+        eprintln!("skipped: ../shared/{sub} not found (a clone without the shared assets)");
+    }
+    path
+}
+
 /// A file under `scenes/`.
 pub fn scene_path(name: &str) -> PathBuf {
     root().join("scenes").join(name)
