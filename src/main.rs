@@ -53,12 +53,17 @@ enum Command {
         #[arg(long, num_args = 2, value_names = ["OPEN", "CLOSE"], allow_negative_numbers = true)]
         shutter: Option<Vec<f64>>,
     },
-    /// Print what a scene file holds: options, camera, lights, materials, objects, primitives.
+    /// Print what a scene file holds: camera, lights, materials, objects, options, primitives
+    /// (as text, or with --json as one JSON object).
     Info {
         /// The scene file.
         file: PathBuf,
         #[command(flatten)]
         asset: AssetArgs,
+        /// Write the summary as one JSON object (units in the field names) instead of text,
+        /// for scripts.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -68,7 +73,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cli::render::run_render(args),
-        Command::Info { file, asset } => cli::info::run_info(&file, &asset),
+        Command::Info { file, asset, json } => cli::info::run_info(&file, &asset, json),
         Command::Convert {
             file,
             output,

@@ -258,12 +258,12 @@ fn subdivide_turns_polygon_meshes_into_subdivision_surfaces() {
     };
     let cube = cube.as_str();
     let plain = text(&reyes(&["info", cube]).stdout);
-    assert!(plain.contains("polygon mesh"), "{plain}");
+    assert!(plain.contains(": polygon mesh, 6 faces"), "{plain}");
     let info = reyes(&["info", cube, "--subdivide"]);
     assert!(info.status.success(), "{}", text(&info.stderr));
     let info = text(&info.stdout);
     assert!(
-        info.contains("subdivision mesh (6 faces, 8 points)"),
+        info.contains("subdivision mesh, 6 faces, 8 points"),
         "{info}"
     );
     let dir = tempdir();
@@ -282,16 +282,94 @@ fn subdivide_turns_polygon_meshes_into_subdivision_surfaces() {
     assert!(stats.contains("subdiv patches"), "{stats}");
 }
 
+/// `reyes info` on the teapot scene reads as a summary: the camera's field of view, place and
+/// look direction in metres, the lights' power with units, the material's colours, the object's
+/// counts and bound, the options, and no Rust debug structures.
 #[test]
 fn info_describes_the_teapot() {
     let out = reyes(&["info", "scenes/teapot.json"]);
     assert!(out.status.success(), "info failed: {}", text(&out.stderr));
     let info = text(&out.stdout);
-    assert!(info.contains("teapot"), "no object name in:\n{info}");
-    assert!(
-        info.contains("32 bicubic patches"),
-        "no `32 bicubic patches` in:\n{info}"
+    for expected in [
+        "camera: perspective, 40° vertical field of view, at (6, 4.5, 7.5) m looking along (-0.576, -0.321, -0.752)",
+        "near 0.1 m, far 100 m",
+        "lights: 2",
+        "  point light, 4000 W, colour (1, 0.97, 0.92), at (-3, 8, 7) m, shadows",
+        "  distant light, 0.5 W/m², colour (0.85, 0.9, 1), travelling along (-0.9",
+        "materials: 1",
+        "  red-plastic: plastic, colour (0.8, 0.12, 0.08), specular colour (1, 1, 1), kd 0.8, \
+         ks 0.5, roughness 0.1",
+        "objects: 1",
+        "  teapot: bicubic patches, 32 patches, 512 points, bound (",
+        "material red-plastic → 32 primitives",
+        "options: 640×480 pixels, 4×4 pixel samples, shading rate 1, gaussian filter 2 pixels wide",
+        "primitives: 32 bicubic patches, 0 bilinear patches",
+    ] {
+        assert!(info.contains(expected), "no `{expected}` in:\n{info}");
+    }
+    for debug in ["{", "Vec3(", "Perspective", "Some("] {
+        assert!(!info.contains(debug), "`{debug}` in:\n{info}");
+    }
+}
+
+/// `reyes info --json` is the same summary as one JSON object, with units in the field names.
+#[test]
+fn info_json_summarises_the_teapot() {
+    let out = reyes(&["info", "scenes/teapot.json", "--json"]);
+    assert!(out.status.success(), "info failed: {}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}:\n{stdout}"));
+    let f = |x: &serde_json::Value| x.as_f64().unwrap_or_else(|| panic!("{x} in {stdout}"));
+    let camera = &v["camera"];
+    assert_eq!(camera["projection"], "perspective");
+    assert_eq!(f(&camera["vertical_fov_deg"]), 40.0);
+    let vector = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array().expect("an array").iter().map(f).collect()
+    };
+    let position = vector(&camera["position_m"]);
+    for (p, w) in position.iter().zip([6.0, 4.5, 7.5]) {
+        assert!((p - w).abs() < 1e-5, "position_m {position:?}");
+    }
+    // Towards the target (0.25, 1.3, 0): (-5.75, -3.2, -7.5), normalised.
+    let look = vector(&camera["look_direction"]);
+    let want = [-5.75, -3.2, -7.5f64];
+    let len = want.iter().map(|w| w * w).sum::<f64>().sqrt();
+    for (l, w) in look.iter().zip(want) {
+        assert!((l - w / len).abs() < 1e-4, "look_direction {look:?}");
+    }
+    assert_eq!(f(&camera["near_m"]), 0.1, "the shortest decimal of the f32");
+    assert!(camera.get("shutter_s").is_none() && camera.get("fstop").is_none());
+    let lights = v["lights"].as_array().expect("lights");
+    assert_eq!(lights.len(), 2);
+    assert_eq!(lights[0]["type"], "point");
+    assert_eq!(f(&lights[0]["power_w"]), 4000.0);
+    assert_eq!(lights[0]["shadows"], true);
+    assert_eq!(lights[1]["type"], "distant");
+    assert_eq!(f(&lights[1]["irradiance_w_m2"]), 0.5);
+    let material = &v["materials"][0];
+    assert_eq!(material["name"], "red-plastic");
+    assert_eq!(material["model"], "plastic");
+    assert_eq!(material["color"], serde_json::json!([0.8, 0.12, 0.08]));
+    assert_eq!(material["textures"], serde_json::json!([]));
+    let teapot = &v["objects"][0];
+    assert_eq!(teapot["name"], "teapot");
+    assert_eq!(teapot["primitive"], "bicubic patches");
+    assert_eq!(teapot["patches"], 32);
+    assert_eq!(teapot["points"], 512);
+    assert_eq!(teapot["renderer_primitives"], 32);
+    let [lo, hi] = [0, 1].map(|k| teapot["bound_m"][k].as_array().expect("bound_m").clone());
+    assert!(lo.iter().zip(&hi).all(|(a, b)| f(a) < f(b)), "{teapot}");
+    let options = &v["options"];
+    assert_eq!(options["resolution"], serde_json::json!([640, 480]));
+    assert_eq!(options["pixel_samples"], serde_json::json!([4, 4]));
+    assert_eq!(f(&options["shading_rate"]), 1.0);
+    assert_eq!(options["pixel_filter"]["type"], "gaussian");
+    assert_eq!(
+        options["pixel_filter"]["width"],
+        serde_json::json!([2.0, 2.0])
     );
+    assert_eq!(v["primitives"]["bicubic_patches"], 32);
 }
 
 #[test]
@@ -689,8 +767,8 @@ fn asset_flags_reach_the_importers() {
             .unwrap_or("")
             .to_string()
     };
-    assert!(camera_line(&first).contains("Perspective"), "{first}");
-    assert!(camera_line(&second).contains("Orthographic"), "{second}");
+    assert!(camera_line(&first).contains("perspective"), "{first}");
+    assert!(camera_line(&second).contains("orthographic"), "{second}");
     let missing = reyes(&["info", cameras, "--camera", "7"]);
     assert_clean_failure(
         "camera index out of range",

@@ -163,7 +163,7 @@ fn convert_writes_a_native_scene_that_renders_alike() {
     assert!(stdout.contains("stage: time codes 0 to 0 (not authored), 24 time codes per second"));
     assert!(stdout.contains("/World/camera"), "{stdout}");
     assert!(
-        stdout.contains("/World/card: polygon mesh (1 faces"),
+        stdout.contains("/World/card: polygon mesh, 1 faces"),
         "{stdout}"
     );
 
