@@ -22,7 +22,8 @@ use cli::args::{AssetArgs, RenderArgs};
     long_about = None,
     after_help = "Render options (see `reyes render --help`):\n  \
         reyes render SCENE [-o OUT.exr|OUT.png]... [--res WxH] [--pixel-samples N|NxM]\n               \
-        [--shading-rate R] [--bucket-size N] [--max-grid-size N] [--threads N] [--half] [--quiet]"
+        [--shading-rate R] [--filter NAME[:WIDTH]] [--bucket-size N] [--max-grid-size N]\n               \
+        [--threads N] [--half] [--quiet]"
 )]
 struct Cli {
     #[command(subcommand)]

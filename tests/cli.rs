@@ -114,6 +114,7 @@ fn render_help_lists_every_flag() {
         "-q",
         "--subdivide",
         "--stats-json",
+        "--filter",
     ]) {
         assert!(
             help.contains(flag),
@@ -728,10 +729,37 @@ fn bad_flag_values_fail_cleanly() {
             &["--focus-distance", "-1", "--fstop", "2"][..],
             "--focus-distance -1",
         ),
+        (&["--filter", "lanczos"][..], "unknown filter 'lanczos'"),
+        (&["--filter", "box:wide"][..], "'wide' is not a number"),
+        (&["--filter", "box:0"][..], "--filter width"),
+        (&["--filter", "gaussian:-2"][..], "must be positive"),
+        (&["--filter", "mitchell:65"][..], "at most 64"),
+        (&["--filter", "box:nan"][..], "--filter width"),
     ] {
         let out = render_file(dir.path(), &scene, args);
         assert_clean_failure(&format!("{args:?}"), &out, &[mention]);
     }
+}
+
+/// `--filter box:1` replaces the scene's default 2-pixel gaussian, so edges come out sharper:
+/// the image changes. A name alone takes the shape's own width, which is a valid render too.
+#[test]
+fn filter_flag_sets_the_pixel_filter() {
+    let dir = tempdir();
+    let scene = write(dir.path(), "good.json", GOOD.as_bytes());
+    let pixels = |extra: &[&str]| {
+        let out = render_file(dir.path(), &scene, extra);
+        assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
+        image::open(dir.path().join("out.png"))
+            .expect("png")
+            .to_rgba8()
+            .into_raw()
+    };
+    let gaussian = pixels(&[]);
+    assert_eq!(gaussian, pixels(&["--filter", "gaussian"]), "the default");
+    assert_ne!(gaussian, pixels(&["--filter", "box:1"]));
+    assert_ne!(gaussian, pixels(&["--filter", "catmull-rom"]));
+    assert_ne!(gaussian, pixels(&["--filter", "blackman-harris:3x2"]));
 }
 
 #[test]

@@ -8,6 +8,7 @@ use reyes_importers::gltf::CameraChoice;
 use reyes_importers::subdivision::Subdivision;
 use reyes_importers::LoadOptions;
 use reyes_scene::time::frame_to_seconds;
+use reyes_scene::{FilterKind, PixelFilter};
 
 /// Choices an asset file leaves open.
 #[derive(Args)]
@@ -123,6 +124,12 @@ pub struct RenderArgs {
     /// Distance in metres to the plane in focus, along the view axis.
     #[arg(long, value_name = "D", allow_negative_numbers = true)]
     pub focus_distance: Option<f32>,
+    /// Pixel filter: box, triangle, gaussian, catmull-rom, mitchell or blackman-harris, with an
+    /// optional total width in pixels, W or WxH (`box:1`, `gaussian:3`); default width: the
+    /// shape's own (box 1, triangle and gaussian 2, catmull-rom and mitchell 4,
+    /// blackman-harris 3).
+    #[arg(long, value_name = "NAME[:WIDTH]", value_parser = parse_filter)]
+    pub filter: Option<PixelFilter>,
 }
 
 /// What the render flags say about the input, for messages and default output names.
@@ -172,4 +179,38 @@ fn parse_pixel_samples(s: &str) -> Result<[u32; 2], String> {
         return Err(format!("pixel samples {s}: at most 64 per axis"));
     }
     Ok(r)
+}
+
+/// `--filter NAME[:WIDTH]`: a pixel filter as the scene format names it, with its total width
+/// in pixels (`W` or `WXxWY`) or, without one, the shape's own ([`FilterKind::default_width`]).
+/// Unknown names and widths that are not numbers are refused here, with the names listed; the
+/// width's range is checked with the other options (`check_options`), so both say the same.
+pub fn parse_filter(s: &str) -> Result<PixelFilter, String> {
+    const NAMES: &str = "box, triangle, gaussian, catmull-rom, mitchell or blackman-harris";
+    let (name, width) = match s.split_once(':') {
+        Some((name, width)) => (name, Some(width)),
+        None => (s, None),
+    };
+    let kind = match name.trim().to_ascii_lowercase().as_str() {
+        "box" => FilterKind::Box,
+        "triangle" => FilterKind::Triangle,
+        "gaussian" => FilterKind::Gaussian,
+        "catmull-rom" => FilterKind::CatmullRom,
+        "mitchell" => FilterKind::Mitchell,
+        "blackman-harris" => FilterKind::BlackmanHarris,
+        _ => return Err(format!("unknown filter '{name}': use {NAMES}")),
+    };
+    let number = |w: &str| {
+        w.trim()
+            .parse::<f32>()
+            .map_err(|_| format!("filter width '{w}' is not a number (use NAME:W or NAME:WxH)"))
+    };
+    let width = match width {
+        None => [kind.default_width(); 2],
+        Some(w) => match w.split_once(['x', 'X']) {
+            Some((x, y)) => [number(x)?, number(y)?],
+            None => [number(w)?; 2],
+        },
+    };
+    Ok(PixelFilter { kind, width })
 }

@@ -48,6 +48,7 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
             "shading_rate" => "--shading-rate",
             "bucket_size" => "--bucket-size",
             "max_grid_size" => "--max-grid-size",
+            "pixel_filter.width" => "--filter width",
             other => other,
         };
         format!("{flag} {}: {}", e.value, e.rule)
@@ -137,6 +138,14 @@ fn apply_camera_overrides(
     Ok(())
 }
 
+/// `--filter`: the pixel filter replaces the scene's (or the case's). Its width is checked with
+/// the other options in [`apply_overrides`], so a flag and a file are held to the same limits.
+fn apply_filter(desc: &mut SceneDescription, args: &RenderArgs) {
+    if let Some(filter) = args.filter {
+        desc.options.pixel_filter = filter;
+    }
+}
+
 /// Loads a reference case's scene with the case applied, printing warnings; also the time of
 /// the case's frame.
 fn load_case(path: &Path) -> Result<(SceneDescription, f32), String> {
@@ -202,6 +211,7 @@ fn progress_bar(quiet: bool) -> ProgressBar {
 pub fn run_render(args: RenderArgs) -> Result<(), String> {
     let (mut desc, frame_time) = load_input(&args)?;
     apply_camera_overrides(&mut desc, &args, frame_time)?;
+    apply_filter(&mut desc, &args);
     apply_overrides(&mut desc, &args)?;
     let bar = progress_bar(args.quiet);
     let aovs = aovs_for(&desc.options.outputs);
