@@ -23,7 +23,10 @@ use cli::args::{AssetArgs, RenderArgs};
     after_help = "Render options (see `reyes render --help`):\n  \
         reyes render SCENE [-o OUT.exr|OUT.png]... [--res WxH] [--pixel-samples N|NxM]\n               \
         [--shading-rate R] [--filter NAME[:WIDTH]] [--bucket-size N] [--max-grid-size N]\n               \
-        [--threads N] [--half] [--quiet]"
+        [--threads N] [--half] [--quiet]\n\n\
+        Exit status: 0 on success; 1 when a read, render or write failed (a missing or malformed\n\
+        input file, an output that cannot be written); 2 for a usage error (an unknown flag, or\n\
+        a flag value refused before rendering, such as --res 0x10)."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -68,8 +71,9 @@ enum Command {
     },
 }
 
-/// Runs the command; an error is printed as `error: MESSAGE` and exits with status 1 (clap's
-/// own usage errors exit with 2).
+/// Runs the command; an error is printed as `error: MESSAGE` and exits with status 1 when a
+/// read, render or write failed and 2 for a usage error (as clap's own usage errors do), so
+/// scripts can tell a mistyped command from a failed render.
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -81,13 +85,14 @@ fn main() -> ExitCode {
             frame,
             camera,
             shutter,
-        } => cli::convert::run_convert(&file, &output, frame, camera, shutter),
+        } => cli::convert::run_convert(&file, &output, frame, camera, shutter)
+            .map_err(cli::Failure::from),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(message) => {
-            eprintln!("error: {message}");
-            ExitCode::FAILURE
+        Err(failure) => {
+            eprintln!("error: {}", failure.message());
+            failure.exit_code()
         }
     }
 }

@@ -52,6 +52,23 @@ fn render_small(scene: &str, out: &Path, extra: &[&str]) -> Output {
     run
 }
 
+/// Exit status of a usage error: clap's own, and flag values refused before rendering.
+const USAGE: i32 = 2;
+/// Exit status of a read, render or write that failed.
+const FAILED: i32 = 1;
+
+/// Asserts that `out` is a clean failure with exit status `code` whose stderr mentions every one
+/// of `mentions`.
+fn assert_failure(what: &str, out: &Output, code: i32, mentions: &[&str]) {
+    assert_clean_failure(what, out, mentions);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "{what}: exit status\nstderr: {}",
+        text(&out.stderr)
+    );
+}
+
 /// Asserts that `out` is a clean failure whose stderr mentions every one of `mentions`.
 fn assert_clean_failure(what: &str, out: &Output, mentions: &[&str]) {
     let stderr = text(&out.stderr);
@@ -699,10 +716,11 @@ fn broken_inputs_fail_cleanly() {
             None => dir.path().join(case.name),
         };
         let out = render_file(dir.path(), &scene, &[]);
-        assert_clean_failure(case.what, &out, case.mentions);
+        assert_failure(case.what, &out, FAILED, case.mentions);
         if case.check_info {
             let out = reyes(&["info", path_str(&scene)]);
-            assert_clean_failure(&format!("info on {}", case.what), &out, case.mentions);
+            let what = format!("info on {}", case.what);
+            assert_failure(&what, &out, FAILED, case.mentions);
         }
     }
 }
@@ -737,7 +755,7 @@ fn bad_flag_values_fail_cleanly() {
         (&["--filter", "box:nan"][..], "--filter width"),
     ] {
         let out = render_file(dir.path(), &scene, args);
-        assert_clean_failure(&format!("{args:?}"), &out, &[mention]);
+        assert_failure(&format!("{args:?}"), &out, USAGE, &[mention]);
     }
 }
 
@@ -762,13 +780,47 @@ fn filter_flag_sets_the_pixel_filter() {
     assert_ne!(gaussian, pixels(&["--filter", "blackman-harris:3x2"]));
 }
 
+/// Exit statuses, as `reyes --help` documents them: 2 for a usage error (an unknown flag, a bad
+/// `--res`), 1 for an input that cannot be read or an output that cannot be written.
+#[test]
+fn exit_statuses_tell_usage_errors_from_failed_renders() {
+    let dir = tempdir();
+    let help = text(&reyes(&["--help"]).stdout);
+    assert!(help.contains("Exit status"), "{help}");
+    let good = write(dir.path(), "good.json", GOOD.as_bytes());
+    let out = render_file(dir.path(), &good, &["--no-such-flag"]);
+    assert_failure("an unknown flag", &out, USAGE, &["--no-such-flag"]);
+    let out = render_file(dir.path(), &good, &["--res", "big"]);
+    assert_failure("a bad --res", &out, USAGE, &["--res", "big"]);
+    let out = reyes(&["info", path_str(&good), "--json=yes"]);
+    assert_failure("a value for a switch", &out, USAGE, &["--json"]);
+    let malformed = write(
+        dir.path(),
+        "malformed.json",
+        b"{\"format\": \"reyes-scene/1\",",
+    );
+    let out = render_file(dir.path(), &malformed, &[]);
+    assert_failure("a malformed scene", &out, FAILED, &["malformed.json"]);
+    let out = reyes(&["info", path_str(&malformed)]);
+    assert_failure(
+        "info on a malformed scene",
+        &out,
+        FAILED,
+        &["malformed.json"],
+    );
+    // The output's folder does not exist: the write fails after the render.
+    let nowhere = dir.path().join("no-such-folder/out.png");
+    let out = reyes(&["render", path_str(&good), "-o", path_str(&nowhere), "-q"]);
+    assert_failure("an unwritable output", &out, FAILED, &["no-such-folder"]);
+}
+
 #[test]
 fn unknown_output_format_fails_cleanly() {
     let dir = tempdir();
     let scene = write(dir.path(), "good.json", GOOD.as_bytes());
     let tif = dir.path().join("out.tif");
     let out = reyes(&["render", path_str(&scene), "-o", path_str(&tif), "-q"]);
-    assert_clean_failure("-o out.tif", &out, &["out.tif"]);
+    assert_failure("-o out.tif", &out, USAGE, &["out.tif"]);
     assert!(!tif.exists(), "out.tif was written");
 }
 
@@ -866,26 +918,30 @@ fn case_flag_renders_a_reference_case() {
         image::open(&small).expect("png").to_rgba8().dimensions(),
         (80, 60)
     );
-    // Misuses of --case: what, the arguments before `-o OUT`, and what stderr must mention.
-    for (what, args, mentions) in [
+    // Misuses of --case: what, the arguments before `-o OUT`, the exit status and what stderr
+    // must mention.
+    for (what, args, code, mentions) in [
         (
             "a scene and a case",
             &["render", "scenes/teapot.json", "--case", case][..],
+            USAGE,
             &["--case"][..],
         ),
         (
             "missing case",
             &["render", "--case", "nowhere/case.json"][..],
+            FAILED,
             &["nowhere/case.json"][..],
         ),
         (
             "asset flags with a case",
             &["render", "--case", case, "--frame", "3"][..],
+            USAGE,
             &["--frame", "cornell-box.json"][..],
         ),
     ] {
         let mut args = args.to_vec();
         args.extend_from_slice(&["-o", path_str(&out)]);
-        assert_clean_failure(what, &reyes(&args), mentions);
+        assert_failure(what, &reyes(&args), code, mentions);
     }
 }

@@ -17,12 +17,13 @@ use serde::Serialize;
 
 use super::args::AssetArgs;
 use super::render::load;
+use super::Failure;
 
 /// `reyes info`: prints what a scene file holds (camera, lights, materials, objects, options and
 /// the primitives they make; for USD also the stage's facts, for glTF the file's contents,
 /// cameras and animations) without rendering it; with `json`, the same as one JSON object.
-pub fn run_info(file: &Path, asset: &AssetArgs, json: bool) -> Result<(), String> {
-    let options = asset.load_options()?;
+pub fn run_info(file: &Path, asset: &AssetArgs, json: bool) -> Result<(), Failure> {
+    let options = asset.load_options().map_err(Failure::Usage)?;
     let (desc, stage) = if usd::is_usd(file) {
         let usd_options = usd::UsdOptions {
             frame: options.frame,

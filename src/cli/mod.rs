@@ -7,3 +7,41 @@ pub mod args;
 pub mod convert;
 pub mod info;
 pub mod render;
+
+use std::process::ExitCode;
+
+/// Why a command failed, which decides its exit status, so scripts can tell a mistyped command
+/// line from an input that cannot be rendered. The message is printed as `error: MESSAGE`.
+#[derive(Debug)]
+pub enum Failure {
+    /// The command line asks for something refused before rendering (a flag value out of
+    /// range, flags that do not go together): exit status 2, as clap's own usage errors.
+    Usage(String),
+    /// Reading the input, rendering or writing the output failed: exit status 1.
+    Failed(String),
+}
+
+/// A plain message is a failure of the work itself (reading, rendering, writing), which is
+/// what the readers' and the renderer's errors are; usage errors are marked where they arise.
+impl From<String> for Failure {
+    fn from(message: String) -> Failure {
+        Failure::Failed(message)
+    }
+}
+
+impl Failure {
+    /// The message to print.
+    pub fn message(&self) -> &str {
+        match self {
+            Failure::Usage(m) | Failure::Failed(m) => m,
+        }
+    }
+
+    /// The exit status: 2 for usage errors, 1 for failed work.
+    pub fn exit_code(&self) -> ExitCode {
+        match self {
+            Failure::Usage(_) => ExitCode::from(2),
+            Failure::Failed(_) => ExitCode::FAILURE,
+        }
+    }
+}

@@ -13,6 +13,7 @@ use reyes_scene::time::{frame_to_seconds, frames_to_seconds};
 use reyes_scene::{Output, SceneDescription};
 
 use super::args::RenderArgs;
+use super::Failure;
 
 /// Loads a scene or asset file, printing the reader's warnings to standard error.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, String> {
@@ -162,10 +163,11 @@ fn load_case(path: &Path) -> Result<(SceneDescription, f32), String> {
 /// The scene `reyes render` was asked for: the case (which fixes frame and camera, so the asset
 /// flags that choose them are refused) or the scene file read with the asset flags; also the
 /// time in seconds of the frame rendered.
-fn load_input(args: &RenderArgs) -> Result<(SceneDescription, f32), String> {
+fn load_input(args: &RenderArgs) -> Result<(SceneDescription, f32), Failure> {
     let Some(case) = &args.case else {
         let frame_time = args.asset.frame.map_or(0.0, frame_to_seconds);
-        return Ok((load(args.input(), &args.asset.load_options()?)?, frame_time));
+        let options = args.asset.load_options().map_err(Failure::Usage)?;
+        return Ok((load(args.input(), &options)?, frame_time));
     };
     let a = &args.asset;
     if a.scene.is_some()
@@ -174,11 +176,11 @@ fn load_input(args: &RenderArgs) -> Result<(SceneDescription, f32), String> {
         || a.up.is_some()
         || a.scale.is_some()
     {
-        return Err(format!(
+        return Err(Failure::Usage(format!(
             "{}: --scene, --camera, --frame, --up and --scale do not apply with --case: \
              the case says which frame and camera to render",
             case.display()
-        ));
+        )));
     }
     let (mut desc, frame_time) = load_case(case)?;
     if a.subdivide {
@@ -207,12 +209,14 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
-/// `reyes render`: the whole command, from reading the input to the statistics.
-pub fn run_render(args: RenderArgs) -> Result<(), String> {
+/// `reyes render`: the whole command, from reading the input to the statistics. The flag
+/// values refused once the scene is read are usage errors (exit status 2); failures to read,
+/// render or write are not (1).
+pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     let (mut desc, frame_time) = load_input(&args)?;
-    apply_camera_overrides(&mut desc, &args, frame_time)?;
+    apply_camera_overrides(&mut desc, &args, frame_time).map_err(Failure::Usage)?;
     apply_filter(&mut desc, &args);
-    apply_overrides(&mut desc, &args)?;
+    apply_overrides(&mut desc, &args).map_err(Failure::Usage)?;
     let bar = progress_bar(args.quiet);
     let aovs = aovs_for(&desc.options.outputs);
     let (frame, stats) = render(&desc, aovs, args.threads, &|done, total| {
