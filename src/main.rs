@@ -22,7 +22,11 @@ use cli::args::{AssetArgs, RenderArgs};
     long_about = None,
     after_help = "Render options (see `reyes render --help`):\n  \
         reyes render SCENE [-o OUT.exr|OUT.png]... [--res WxH] [--pixel-samples N|NxM]\n               \
-        [--shading-rate R] [--bucket-size N] [--max-grid-size N] [--threads N] [--half] [--quiet]"
+        [--shading-rate R] [--filter NAME[:WIDTH]] [--bucket-size N] [--max-grid-size N]\n               \
+        [--threads N] [--half] [--quiet]\n\n\
+        Exit status: 0 on success; 1 when a read, render or write failed (a missing or malformed\n\
+        input file, an output that cannot be written); 2 for a usage error (an unknown flag, or\n\
+        a flag value refused before rendering, such as --res 0x10)."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -53,35 +57,42 @@ enum Command {
         #[arg(long, num_args = 2, value_names = ["OPEN", "CLOSE"], allow_negative_numbers = true)]
         shutter: Option<Vec<f64>>,
     },
-    /// Print what a scene file holds: options, camera, lights, materials, objects, primitives.
+    /// Print what a scene file holds: camera, lights, materials, objects, options, primitives
+    /// (as text, or with --json as one JSON object).
     Info {
         /// The scene file.
         file: PathBuf,
         #[command(flatten)]
         asset: AssetArgs,
+        /// Write the summary as one JSON object (units in the field names) instead of text,
+        /// for scripts.
+        #[arg(long)]
+        json: bool,
     },
 }
 
-/// Runs the command; an error is printed as `error: MESSAGE` and exits with status 1 (clap's
-/// own usage errors exit with 2).
+/// Runs the command; an error is printed as `error: MESSAGE` and exits with status 1 when a
+/// read, render or write failed and 2 for a usage error (as clap's own usage errors do), so
+/// scripts can tell a mistyped command from a failed render.
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cli::render::run_render(args),
-        Command::Info { file, asset } => cli::info::run_info(&file, &asset),
+        Command::Info { file, asset, json } => cli::info::run_info(&file, &asset, json),
         Command::Convert {
             file,
             output,
             frame,
             camera,
             shutter,
-        } => cli::convert::run_convert(&file, &output, frame, camera, shutter),
+        } => cli::convert::run_convert(&file, &output, frame, camera, shutter)
+            .map_err(cli::Failure::from),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(message) => {
-            eprintln!("error: {message}");
-            ExitCode::FAILURE
+        Err(failure) => {
+            eprintln!("error: {}", failure.message());
+            failure.exit_code()
         }
     }
 }

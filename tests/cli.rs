@@ -36,6 +36,12 @@ fn path_str(p: &Path) -> &str {
     p.to_str().expect("UTF-8 temporary path")
 }
 
+/// `../shared/SUB/REL` as an argument for the binary, or `None` (noted on stderr) on a clone
+/// without the shared folder, so the test returns early.
+fn shared(sub: &str, rel: &str) -> Option<String> {
+    common::shared(sub).map(|dir| dir.join(rel).to_string_lossy().into_owned())
+}
+
 /// Renders `scene` to `out` at 64×48 pixels, quietly, with `extra` arguments, and asserts that
 /// the render succeeds.
 fn render_small(scene: &str, out: &Path, extra: &[&str]) -> Output {
@@ -44,6 +50,23 @@ fn render_small(scene: &str, out: &Path, extra: &[&str]) -> Output {
     let run = reyes(&args);
     assert!(run.status.success(), "render failed: {}", text(&run.stderr));
     run
+}
+
+/// Exit status of a usage error: clap's own, and flag values refused before rendering.
+const USAGE: i32 = 2;
+/// Exit status of a read, render or write that failed.
+const FAILED: i32 = 1;
+
+/// Asserts that `out` is a clean failure with exit status `code` whose stderr mentions every one
+/// of `mentions`.
+fn assert_failure(what: &str, out: &Output, code: i32, mentions: &[&str]) {
+    assert_clean_failure(what, out, mentions);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "{what}: exit status\nstderr: {}",
+        text(&out.stderr)
+    );
 }
 
 /// Asserts that `out` is a clean failure whose stderr mentions every one of `mentions`.
@@ -108,6 +131,7 @@ fn render_help_lists_every_flag() {
         "-q",
         "--subdivide",
         "--stats-json",
+        "--filter",
     ]) {
         assert!(
             help.contains(flag),
@@ -247,14 +271,17 @@ fn read_alpha_and_depth(path: &Path) -> (Vec<f32>, Vec<f32>) {
 
 #[test]
 fn subdivide_turns_polygon_meshes_into_subdivision_surfaces() {
-    let cube = "../shared/assets/obj/opensubdiv/control_cages/catmark_cube.obj";
+    let Some(cube) = shared("assets", "obj/opensubdiv/control_cages/catmark_cube.obj") else {
+        return;
+    };
+    let cube = cube.as_str();
     let plain = text(&reyes(&["info", cube]).stdout);
-    assert!(plain.contains("polygon mesh"), "{plain}");
+    assert!(plain.contains(": polygon mesh, 6 faces"), "{plain}");
     let info = reyes(&["info", cube, "--subdivide"]);
     assert!(info.status.success(), "{}", text(&info.stderr));
     let info = text(&info.stdout);
     assert!(
-        info.contains("subdivision mesh (6 faces, 8 points)"),
+        info.contains("subdivision mesh, 6 faces, 8 points"),
         "{info}"
     );
     let dir = tempdir();
@@ -273,24 +300,103 @@ fn subdivide_turns_polygon_meshes_into_subdivision_surfaces() {
     assert!(stats.contains("subdiv patches"), "{stats}");
 }
 
+/// `reyes info` on the teapot scene reads as a summary: the camera's field of view, place and
+/// look direction in metres, the lights' power with units, the material's colours, the object's
+/// counts and bound, the options, and no Rust debug structures.
 #[test]
 fn info_describes_the_teapot() {
     let out = reyes(&["info", "scenes/teapot.json"]);
     assert!(out.status.success(), "info failed: {}", text(&out.stderr));
     let info = text(&out.stdout);
-    assert!(info.contains("teapot"), "no object name in:\n{info}");
-    assert!(
-        info.contains("32 bicubic patches"),
-        "no `32 bicubic patches` in:\n{info}"
+    for expected in [
+        "camera: perspective, 40° vertical field of view, at (6, 4.5, 7.5) m looking along (-0.576, -0.321, -0.752)",
+        "near 0.1 m, far 100 m",
+        "lights: 2",
+        "  point light, 4000 W, colour (1, 0.97, 0.92), at (-3, 8, 7) m, shadows",
+        "  distant light, 0.5 W/m², colour (0.85, 0.9, 1), travelling along (-0.9",
+        "materials: 1",
+        "  red-plastic: plastic, colour (0.8, 0.12, 0.08), specular colour (1, 1, 1), kd 0.8, \
+         ks 0.5, roughness 0.1",
+        "objects: 1",
+        "  teapot: bicubic patches, 32 patches, 512 points, bound (",
+        "material red-plastic → 32 primitives",
+        "options: 640×480 pixels, 4×4 pixel samples, shading rate 1, gaussian filter 2 pixels wide",
+        "primitives: 32 bicubic patches, 0 bilinear patches",
+    ] {
+        assert!(info.contains(expected), "no `{expected}` in:\n{info}");
+    }
+    for debug in ["{", "Vec3(", "Perspective", "Some("] {
+        assert!(!info.contains(debug), "`{debug}` in:\n{info}");
+    }
+}
+
+/// `reyes info --json` is the same summary as one JSON object, with units in the field names.
+#[test]
+fn info_json_summarises_the_teapot() {
+    let out = reyes(&["info", "scenes/teapot.json", "--json"]);
+    assert!(out.status.success(), "info failed: {}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}:\n{stdout}"));
+    let f = |x: &serde_json::Value| x.as_f64().unwrap_or_else(|| panic!("{x} in {stdout}"));
+    let camera = &v["camera"];
+    assert_eq!(camera["projection"], "perspective");
+    assert_eq!(f(&camera["vertical_fov_deg"]), 40.0);
+    let vector = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array().expect("an array").iter().map(f).collect()
+    };
+    let position = vector(&camera["position_m"]);
+    for (p, w) in position.iter().zip([6.0, 4.5, 7.5]) {
+        assert!((p - w).abs() < 1e-5, "position_m {position:?}");
+    }
+    // Towards the target (0.25, 1.3, 0): (-5.75, -3.2, -7.5), normalised.
+    let look = vector(&camera["look_direction"]);
+    let want = [-5.75, -3.2, -7.5f64];
+    let len = want.iter().map(|w| w * w).sum::<f64>().sqrt();
+    for (l, w) in look.iter().zip(want) {
+        assert!((l - w / len).abs() < 1e-4, "look_direction {look:?}");
+    }
+    assert_eq!(f(&camera["near_m"]), 0.1, "the shortest decimal of the f32");
+    assert!(camera.get("shutter_s").is_none() && camera.get("fstop").is_none());
+    let lights = v["lights"].as_array().expect("lights");
+    assert_eq!(lights.len(), 2);
+    assert_eq!(lights[0]["type"], "point");
+    assert_eq!(f(&lights[0]["power_w"]), 4000.0);
+    assert_eq!(lights[0]["shadows"], true);
+    assert_eq!(lights[1]["type"], "distant");
+    assert_eq!(f(&lights[1]["irradiance_w_m2"]), 0.5);
+    let material = &v["materials"][0];
+    assert_eq!(material["name"], "red-plastic");
+    assert_eq!(material["model"], "plastic");
+    assert_eq!(material["color"], serde_json::json!([0.8, 0.12, 0.08]));
+    assert_eq!(material["textures"], serde_json::json!([]));
+    let teapot = &v["objects"][0];
+    assert_eq!(teapot["name"], "teapot");
+    assert_eq!(teapot["primitive"], "bicubic patches");
+    assert_eq!(teapot["patches"], 32);
+    assert_eq!(teapot["points"], 512);
+    assert_eq!(teapot["renderer_primitives"], 32);
+    let [lo, hi] = [0, 1].map(|k| teapot["bound_m"][k].as_array().expect("bound_m").clone());
+    assert!(lo.iter().zip(&hi).all(|(a, b)| f(a) < f(b)), "{teapot}");
+    let options = &v["options"];
+    assert_eq!(options["resolution"], serde_json::json!([640, 480]));
+    assert_eq!(options["pixel_samples"], serde_json::json!([4, 4]));
+    assert_eq!(f(&options["shading_rate"]), 1.0);
+    assert_eq!(options["pixel_filter"]["type"], "gaussian");
+    assert_eq!(
+        options["pixel_filter"]["width"],
+        serde_json::json!([2.0, 2.0])
     );
+    assert_eq!(v["primitives"]["bicubic_patches"], 32);
 }
 
 #[test]
 fn info_lists_a_gltf_files_cameras_animations_and_contents() {
-    let out = reyes(&[
-        "info",
-        "../shared/assets/gltf/khronos/Fox/glTF-Binary/Fox.glb",
-    ]);
+    let Some(fox) = shared("assets", "gltf/khronos/Fox/glTF-Binary/Fox.glb") else {
+        return;
+    };
+    let cameras = shared("assets", "gltf/khronos/Cameras/glTF/Cameras.gltf").expect("assets");
+    let out = reyes(&["info", &fox]);
     assert!(out.status.success(), "info failed: {}", text(&out.stderr));
     let info = text(&out.stdout);
     for expected in [
@@ -303,10 +409,7 @@ fn info_lists_a_gltf_files_cameras_animations_and_contents() {
     ] {
         assert!(info.contains(expected), "no `{expected}` in:\n{info}");
     }
-    let out = reyes(&[
-        "info",
-        "../shared/assets/gltf/khronos/Cameras/glTF/Cameras.gltf",
-    ]);
+    let out = reyes(&["info", &cameras]);
     let info = text(&out.stdout);
     assert!(info.contains("cameras in the file: 2"), "{info}");
     assert!(info.contains("[1] unnamed (orthographic)"), "{info}");
@@ -613,10 +716,11 @@ fn broken_inputs_fail_cleanly() {
             None => dir.path().join(case.name),
         };
         let out = render_file(dir.path(), &scene, &[]);
-        assert_clean_failure(case.what, &out, case.mentions);
+        assert_failure(case.what, &out, FAILED, case.mentions);
         if case.check_info {
             let out = reyes(&["info", path_str(&scene)]);
-            assert_clean_failure(&format!("info on {}", case.what), &out, case.mentions);
+            let what = format!("info on {}", case.what);
+            assert_failure(&what, &out, FAILED, case.mentions);
         }
     }
 }
@@ -643,10 +747,71 @@ fn bad_flag_values_fail_cleanly() {
             &["--focus-distance", "-1", "--fstop", "2"][..],
             "--focus-distance -1",
         ),
+        (&["--filter", "lanczos"][..], "unknown filter 'lanczos'"),
+        (&["--filter", "box:wide"][..], "'wide' is not a number"),
+        (&["--filter", "box:0"][..], "--filter width"),
+        (&["--filter", "gaussian:-2"][..], "must be positive"),
+        (&["--filter", "mitchell:65"][..], "at most 64"),
+        (&["--filter", "box:nan"][..], "--filter width"),
     ] {
         let out = render_file(dir.path(), &scene, args);
-        assert_clean_failure(&format!("{args:?}"), &out, &[mention]);
+        assert_failure(&format!("{args:?}"), &out, USAGE, &[mention]);
     }
+}
+
+/// `--filter box:1` replaces the scene's default 2-pixel gaussian, so edges come out sharper:
+/// the image changes. A name alone takes the shape's own width, which is a valid render too.
+#[test]
+fn filter_flag_sets_the_pixel_filter() {
+    let dir = tempdir();
+    let scene = write(dir.path(), "good.json", GOOD.as_bytes());
+    let pixels = |extra: &[&str]| {
+        let out = render_file(dir.path(), &scene, extra);
+        assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
+        image::open(dir.path().join("out.png"))
+            .expect("png")
+            .to_rgba8()
+            .into_raw()
+    };
+    let gaussian = pixels(&[]);
+    assert_eq!(gaussian, pixels(&["--filter", "gaussian"]), "the default");
+    assert_ne!(gaussian, pixels(&["--filter", "box:1"]));
+    assert_ne!(gaussian, pixels(&["--filter", "catmull-rom"]));
+    assert_ne!(gaussian, pixels(&["--filter", "blackman-harris:3x2"]));
+}
+
+/// Exit statuses, as `reyes --help` documents them: 2 for a usage error (an unknown flag, a bad
+/// `--res`), 1 for an input that cannot be read or an output that cannot be written.
+#[test]
+fn exit_statuses_tell_usage_errors_from_failed_renders() {
+    let dir = tempdir();
+    let help = text(&reyes(&["--help"]).stdout);
+    assert!(help.contains("Exit status"), "{help}");
+    let good = write(dir.path(), "good.json", GOOD.as_bytes());
+    let out = render_file(dir.path(), &good, &["--no-such-flag"]);
+    assert_failure("an unknown flag", &out, USAGE, &["--no-such-flag"]);
+    let out = render_file(dir.path(), &good, &["--res", "big"]);
+    assert_failure("a bad --res", &out, USAGE, &["--res", "big"]);
+    let out = reyes(&["info", path_str(&good), "--json=yes"]);
+    assert_failure("a value for a switch", &out, USAGE, &["--json"]);
+    let malformed = write(
+        dir.path(),
+        "malformed.json",
+        b"{\"format\": \"reyes-scene/1\",",
+    );
+    let out = render_file(dir.path(), &malformed, &[]);
+    assert_failure("a malformed scene", &out, FAILED, &["malformed.json"]);
+    let out = reyes(&["info", path_str(&malformed)]);
+    assert_failure(
+        "info on a malformed scene",
+        &out,
+        FAILED,
+        &["malformed.json"],
+    );
+    // The output's folder does not exist: the write fails after the render.
+    let nowhere = dir.path().join("no-such-folder/out.png");
+    let out = reyes(&["render", path_str(&good), "-o", path_str(&nowhere), "-q"]);
+    assert_failure("an unwritable output", &out, FAILED, &["no-such-folder"]);
 }
 
 #[test]
@@ -655,7 +820,7 @@ fn unknown_output_format_fails_cleanly() {
     let scene = write(dir.path(), "good.json", GOOD.as_bytes());
     let tif = dir.path().join("out.tif");
     let out = reyes(&["render", path_str(&scene), "-o", path_str(&tif), "-q"]);
-    assert_clean_failure("-o out.tif", &out, &["out.tif"]);
+    assert_failure("-o out.tif", &out, USAGE, &["out.tif"]);
     assert!(!tif.exists(), "out.tif was written");
 }
 
@@ -663,7 +828,15 @@ fn unknown_output_format_fails_cleanly() {
 /// place an OBJ, and flags that do not apply to a format are reported, not silently dropped.
 #[test]
 fn asset_flags_reach_the_importers() {
-    let cameras = "../shared/assets/gltf/khronos/Cameras/glTF/Cameras.gltf";
+    let not_gltf = reyes(&["info", "scenes/teapot.json", "--camera", "0"]);
+    assert!(not_gltf.status.success());
+    assert!(text(&not_gltf.stderr).contains("apply to glTF files only"));
+
+    let Some(cameras) = shared("assets", "gltf/khronos/Cameras/glTF/Cameras.gltf") else {
+        return;
+    };
+    let suzanne = shared("assets", "obj/suzanne/suzanne.obj").expect("assets");
+    let cameras = cameras.as_str();
     let first = text(&reyes(&["info", cameras]).stdout);
     let second = reyes(&["info", cameras, "--camera", "1"]);
     assert!(second.status.success(), "{}", text(&second.stderr));
@@ -674,8 +847,8 @@ fn asset_flags_reach_the_importers() {
             .unwrap_or("")
             .to_string()
     };
-    assert!(camera_line(&first).contains("Perspective"), "{first}");
-    assert!(camera_line(&second).contains("Orthographic"), "{second}");
+    assert!(camera_line(&first).contains("perspective"), "{first}");
+    assert!(camera_line(&second).contains("orthographic"), "{second}");
     let missing = reyes(&["info", cameras, "--camera", "7"]);
     assert_clean_failure(
         "camera index out of range",
@@ -683,22 +856,18 @@ fn asset_flags_reach_the_importers() {
         &["Cameras.gltf", "cameras[7]"],
     );
 
-    let bad_scale = reyes(&[
-        "info",
-        "../shared/assets/obj/suzanne/suzanne.obj",
-        "--scale",
-        "0",
-    ]);
+    let bad_scale = reyes(&["info", &suzanne, "--scale", "0"]);
     assert_clean_failure("negative scale", &bad_scale, &["--scale"]);
-    let not_gltf = reyes(&["info", "scenes/teapot.json", "--camera", "0"]);
-    assert!(not_gltf.status.success());
-    assert!(text(&not_gltf.stderr).contains("apply to glTF files only"));
 }
 
 /// `--frame` evaluates a glTF animation at (F − 1)/24 s, and `info` lists animation ranges.
 #[test]
 fn frame_flag_poses_a_gltf_animation() {
-    let file = "../shared/assets/gltf/khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
+    let rel = "gltf/khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
+    let Some(file) = shared("assets", rel) else {
+        return;
+    };
+    let file = file.as_str();
     let info = reyes(&["info", file]);
     assert!(info.status.success(), "{}", text(&info.stderr));
     let info = text(&info.stdout);
@@ -718,8 +887,12 @@ fn frame_flag_poses_a_gltf_animation() {
 /// `--case` renders a reference case: its resolution, camera and lights, with flags on top.
 #[test]
 fn case_flag_renders_a_reference_case() {
+    // The case reads the Cornell box from the shared assets.
+    let (Some(case), Some(_)) = (shared("cases", "cornell-box.json"), shared("assets", "")) else {
+        return;
+    };
+    let case = case.as_str();
     let dir = tempdir();
-    let case = "../shared/cases/cornell-box.json";
     let out = dir.path().join("case.png");
     let run = reyes(&["render", "--case", case, "-o", path_str(&out), "-q"]);
     assert!(run.status.success(), "{}", text(&run.stderr));
@@ -745,26 +918,30 @@ fn case_flag_renders_a_reference_case() {
         image::open(&small).expect("png").to_rgba8().dimensions(),
         (80, 60)
     );
-    // Misuses of --case: what, the arguments before `-o OUT`, and what stderr must mention.
-    for (what, args, mentions) in [
+    // Misuses of --case: what, the arguments before `-o OUT`, the exit status and what stderr
+    // must mention.
+    for (what, args, code, mentions) in [
         (
             "a scene and a case",
             &["render", "scenes/teapot.json", "--case", case][..],
+            USAGE,
             &["--case"][..],
         ),
         (
             "missing case",
             &["render", "--case", "nowhere/case.json"][..],
+            FAILED,
             &["nowhere/case.json"][..],
         ),
         (
             "asset flags with a case",
             &["render", "--case", case, "--frame", "3"][..],
+            USAGE,
             &["--frame", "cornell-box.json"][..],
         ),
     ] {
         let mut args = args.to_vec();
         args.extend_from_slice(&["-o", path_str(&out)]);
-        assert_clean_failure(what, &reyes(&args), mentions);
+        assert_failure(what, &reyes(&args), code, mentions);
     }
 }
