@@ -604,6 +604,9 @@ fn expect_fails_until_lists_missing_features() {
 
 #[test]
 fn a_turntable_with_motion_blur_samples_the_orbit_over_the_shutter() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let mut json = box_case();
     json["camera"] = serde_json::json!({
@@ -657,6 +660,9 @@ fn a_turntable_with_motion_blur_samples_the_orbit_over_the_shutter() {
 
 #[test]
 fn a_usd_case_frame_is_the_time_code_and_its_shutter_is_in_time_codes() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
     // translate.timeSamples = {0: (0, 0, 0), 100: (100, 0, 0)} cm at 24 time codes a second.
     let stage =
         assets_dir().join("usd/usd-wg-assets/test_assets/_common/animated_cube_translation.usda");
@@ -701,6 +707,9 @@ fn a_usd_case_frame_is_the_time_code_and_its_shutter_is_in_time_codes() {
 
 #[test]
 fn a_native_scene_case_gets_its_frames_time() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     // A square moving 1 m along x over the first second.
     let scene_file = dir.path().join("moving.json");
@@ -739,6 +748,9 @@ fn a_native_scene_case_gets_its_frames_time() {
 
 #[test]
 fn the_motion_blur_example_samples_the_scene_at_the_shutter_ends() {
+    let Some(_) = common::shared("cases") else {
+        return;
+    };
     let blur = read_case(&cases_dir().join("boxanimated-motion-blur.json")).unwrap();
     if !blur.scene.is_file() {
         return;

@@ -1646,6 +1646,9 @@ fn box_animated_with_an_arm(dir: &Path) -> PathBuf {
 
 #[test]
 fn a_shutter_samples_its_ends_the_keys_inside_and_the_arc_between() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let path = box_animated_with_an_arm(dir.path());
     // Node 0's translation has keys at 0, 1.25, 2.5 and 3.708 s; node 2's rotation turns from
@@ -1709,6 +1712,9 @@ fn a_shutter_samples_its_ends_the_keys_inside_and_the_arc_between() {
 
 #[test]
 fn a_shutter_without_turns_or_keys_inside_samples_its_ends_only() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
     let rel = "khronos/BoxAnimated/glTF-Embedded/BoxAnimated.gltf";
     // Over [0.25, 0.75] s only node 0's translation moves (no key inside, no rotation).
     let options = GltfOptions {
@@ -1747,6 +1753,9 @@ fn a_shutter_without_turns_or_keys_inside_samples_its_ends_only() {
 
 #[test]
 fn skins_under_a_shutter_are_posed_at_its_open_with_a_warning() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
     let rel = "khronos/SimpleSkin/glTF-Embedded/SimpleSkin.gltf";
     let open = GltfOptions {
         times: vec![1.0],

@@ -608,6 +608,9 @@ fn a_python_without_pxr_names_the_install_command() {
 
 #[test]
 fn a_shutter_in_seconds_becomes_time_codes_at_the_stages_rate() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
     use reyes_importers::{load_scene_with, LoadOptions};
     // translate.timeSamples = {0: (0, 0, 0), 100: (100, 0, 0)} cm, 24 time codes a second.
     let file = assets().join("usd-wg-assets/test_assets/_common/animated_cube_translation.usda");
