@@ -13,7 +13,7 @@ use reyes_scene::{Primitive, Projection, SceneDescription, TimeSample};
 
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 80;
-/// Orthographic half-height: 1 pixel per centimetre... 80 pixels over 2 · 4 m, 10 px per metre.
+/// Orthographic half-height in metres: 80 pixels over 2 · 4 m, 10 px per metre.
 const YMAG: f32 = 4.0;
 const PX_PER_M: f32 = 0.5 * HEIGHT as f32 / YMAG;
 

@@ -59,7 +59,9 @@ pub fn transform_at(samples: &[TimeSample<Mat4>], t: f32) -> Mat4 {
 /// The times at which a frame's motion is sampled for a shutter `[open, close]`: the shutter's
 /// ends and every sample time of `tracks` strictly between them, ascending, so piecewise motion
 /// keeps its corners. A closed shutter (open = close), or tracks that do not move (one sample
-/// each), give the one time `open`.
+/// each), give the one time `open`. At most [`MAX_MOTION_KEYS`] times are kept (evenly chosen,
+/// the ends always), so a file with thousands of samples inside one shutter cannot multiply
+/// every primitive's memory by as many.
 pub fn motion_times(shutter: [f32; 2], tracks: &[&[TimeSample<Mat4>]]) -> Vec<f32> {
     let [open, close] = shutter;
     if close.partial_cmp(&open) != Some(std::cmp::Ordering::Greater)
@@ -78,8 +80,17 @@ pub fn motion_times(shutter: [f32; 2], tracks: &[&[TimeSample<Mat4>]]) -> Vec<f3
     }
     times.sort_by(f32::total_cmp);
     times.dedup();
+    if times.len() > MAX_MOTION_KEYS {
+        let last = times.len() - 1;
+        times = (0..MAX_MOTION_KEYS)
+            .map(|i| times[i * last / (MAX_MOTION_KEYS - 1)])
+            .collect();
+    }
     times
 }
+
+/// Most motion keys a primitive gets in one frame (each holds a control net per key).
+pub const MAX_MOTION_KEYS: usize = 64;
 
 #[cfg(test)]
 mod tests {
@@ -124,6 +135,14 @@ mod tests {
             motion_times([0.0, 1.0], &[&track, &track]),
             [0.0, 0.3, 0.7, 1.0]
         );
+        // Thousands of samples inside the shutter are thinned to the cap, ends kept.
+        let dense: Vec<_> = (0..=10_000)
+            .map(|k| sample(k as f32 / 10_000.0, Mat4::IDENTITY))
+            .collect();
+        let thinned = motion_times([0.0, 1.0], &[&dense]);
+        assert_eq!(thinned.len(), MAX_MOTION_KEYS);
+        assert_eq!((thinned[0], thinned[MAX_MOTION_KEYS - 1]), (0.0, 1.0));
+        assert!(thinned.windows(2).all(|w| w[0] < w[1]));
         let still = [sample(0.0, Mat4::IDENTITY)];
         assert_eq!(motion_times([0.0, 1.0], &[&still]), [0.0]);
     }
