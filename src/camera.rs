@@ -147,7 +147,12 @@ impl Camera {
         match (self.lens, self.projection) {
             (Some(lens), Projection::Perspective { focal_px }) => {
                 let depth = depth.max(self.near.max(self.eye_epsilon()));
-                focal_px * lens.aperture_radius * (1.0 / lens.focus_distance - 1.0 / depth).abs()
+                thin_lens_shift(
+                    focal_px * lens.aperture_radius,
+                    1.0 / lens.focus_distance,
+                    depth,
+                )
+                .abs()
             }
             _ => 0.0,
         }
@@ -260,6 +265,15 @@ impl Camera {
     pub fn depth_culled(&self, b: &Bound3) -> bool {
         b.max.z < self.near || b.min.z > self.far
     }
+}
+
+/// The signed raster shift, per unit of lens offset, of a point at camera depth `depth` seen
+/// through a thin lens: `scale · (1/focus − 1/depth)`, where `scale` is the focal length in
+/// pixels times the aperture radius and `inv_focus` is 1 / the focus distance. The one formula
+/// the camera's bounds and the hider's samples share.
+#[inline]
+pub fn thin_lens_shift(scale: f32, inv_focus: f32, depth: f32) -> f32 {
+    scale * (inv_focus - 1.0 / depth)
 }
 
 /// The thin lens a description asks for: an f-stop and a focus distance on a perspective

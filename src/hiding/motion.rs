@@ -16,7 +16,7 @@ use glam::{Vec2, Vec3};
 use super::buffer::{lerp3, mean, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::ShadedGrid;
 use super::micropolygon::Micropolygon;
-use crate::camera::{Camera, Projection};
+use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
 
 /// Most time intervals a grid's shutter is cut into (and the bins samples are sorted into).
@@ -65,7 +65,7 @@ impl View {
     #[inline]
     fn coc(&self, depth: f32) -> f32 {
         match self.lens {
-            Some(l) => l.scale * (l.inv_focus - 1.0 / depth.max(1e-6)),
+            Some(l) => thin_lens_shift(l.scale, l.inv_focus, depth.max(1e-6)),
             None => 0.0,
         }
     }
