@@ -1,5 +1,6 @@
 //! The whole pipeline behind one call: scene description in, frame and statistics out.
 
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -14,7 +15,7 @@ use crate::film::Image;
 use crate::grid::Grid;
 use crate::hiding::Aovs;
 use crate::raytrace::{Occluders, Surfaces};
-use crate::scene::{Scene, SceneError};
+use crate::scene::{Scene, SceneCache, SceneError};
 use crate::shading::{displace, Light, Visibility};
 use crate::stats::{peak_rss_bytes, Stats};
 
@@ -38,6 +39,14 @@ pub enum RenderError {
     /// An option is outside its limits (which bound the memory a render may take).
     #[error("option {0}")]
     Options(#[from] OptionError),
+    /// A finished output could not be moved from its temporary name to its own.
+    #[error("{path}: cannot write: {message}")]
+    Rename {
+        /// The output.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 /// The AOVs the outputs of a scene ask for.
@@ -55,22 +64,51 @@ pub fn render(
     threads: Option<usize>,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Image, Stats), RenderError> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        builder = builder.num_threads(n.max(1));
+    Renderer::new(threads)?.render(desc, aovs, progress)
+}
+
+/// A renderer kept from one frame of a sequence to the next: its thread pool, and the
+/// textures and OpenSubdiv patch tables the frames share ([`SceneCache`]), so a turntable or
+/// an animation pays for them once. Each frame is the image [`render`] gives for it alone.
+pub struct Renderer {
+    pool: rayon::ThreadPool,
+    cache: SceneCache,
+}
+
+impl Renderer {
+    /// A renderer on `threads` threads (all cores when `None`).
+    pub fn new(threads: Option<usize>) -> Result<Renderer, RenderError> {
+        let mut builder = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = threads {
+            builder = builder.num_threads(n.max(1));
+        }
+        let pool = builder.build().map_err(|e| RenderError::Threads {
+            threads: threads.unwrap_or(0),
+            message: e.to_string(),
+        })?;
+        Ok(Renderer {
+            pool,
+            cache: SceneCache::default(),
+        })
     }
-    let pool = builder.build().map_err(|e| RenderError::Threads {
-        threads: threads.unwrap_or(0),
-        message: e.to_string(),
-    })?;
-    check_options(&desc.options)?;
-    let t = Instant::now();
-    let scene = Scene::build(desc)?;
-    let setup_time = t.elapsed();
-    render_scene(&scene, aovs, &pool, progress).map(|(frame, mut stats)| {
-        stats.setup_time = setup_time;
-        (frame, stats)
-    })
+
+    /// Renders `desc`, calling `progress` with the number of buckets once and then after
+    /// every bucket.
+    pub fn render(
+        &mut self,
+        desc: &SceneDescription,
+        aovs: Aovs,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(Image, Stats), RenderError> {
+        check_options(&desc.options)?;
+        let t = Instant::now();
+        let scene = Scene::build_cached(desc, &mut self.cache)?;
+        let setup_time = t.elapsed();
+        render_scene(&scene, aovs, &self.pool, progress).map(|(frame, mut stats)| {
+            stats.setup_time = setup_time;
+            (frame, stats)
+        })
+    }
 }
 
 /// Renders an already built scene on `pool`.
@@ -143,6 +181,9 @@ fn shadowed_lights(scene: &Scene) -> (Vec<Light>, Option<Arc<Occluders>>) {
 }
 
 /// Writes `frame` to every output. EXR files get `Z` and `N.X/N.Y/N.Z` when the output asks.
+/// Each file is written under a temporary name beside it and then renamed, so a render that
+/// is killed or fails leaves no half-written image under the output's name (a frame of a
+/// sequence is either there whole or missing, which `--skip-existing` relies on).
 pub fn write_outputs(
     frame: &Image,
     outputs: &[Output],
@@ -159,7 +200,47 @@ pub fn write_outputs(
             },
             half: out.half_float,
         };
-        write(frame, &out.path, &channels, background == [0.0; 3])?;
+        let partial = partial_path(&out.path);
+        let shown = out.path.display().to_string();
+        let written = write(frame, &partial, &channels, background == [0.0; 3]).map_err(|e| {
+            // Name the output, not the temporary file.
+            match e {
+                OutputError::Exr { message, .. } => OutputError::Exr {
+                    path: shown.clone(),
+                    message,
+                },
+                OutputError::Png { message, .. } => OutputError::Png {
+                    path: shown.clone(),
+                    message,
+                },
+                other => other,
+            }
+        });
+        let result = written.map_err(RenderError::from).and_then(|()| {
+            std::fs::rename(&partial, &out.path).map_err(|e| RenderError::Rename {
+                path: shown.clone(),
+                message: e.to_string(),
+            })
+        });
+        if result.is_err() {
+            let _ = std::fs::remove_file(&partial);
+        }
+        result?;
     }
     Ok(())
+}
+
+/// The temporary name an output is written under before it is renamed: hidden, beside it (so
+/// the rename stays on one filesystem), with this process's id, ending in the output's own
+/// extension (which picks the format).
+pub fn partial_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.partial-{}.{ext}", std::process::id()))
 }

@@ -833,7 +833,7 @@ fn unknown_output_format_fails_cleanly() {
 fn asset_flags_reach_the_importers() {
     let not_gltf = reyes(&["info", "scenes/teapot.json", "--camera", "0"]);
     assert!(not_gltf.status.success());
-    assert!(text(&not_gltf.stderr).contains("apply to glTF files only"));
+    assert!(text(&not_gltf.stderr).contains("--camera applies to glTF and USD files only"));
 
     let Some(cameras) = shared("assets", "gltf/khronos/Cameras/glTF/Cameras.gltf") else {
         return;

@@ -15,6 +15,7 @@ pub mod motion;
 pub mod native;
 pub mod obj;
 pub mod patches;
+pub mod sequence;
 pub mod subdivision;
 pub mod usd;
 
@@ -88,119 +89,17 @@ pub struct LoadOptions {
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not
-/// apply to the file's format is reported as a warning.
+/// apply to the file's format is reported as a warning. It is [`sequence::Sequence::open`]
+/// then [`sequence::Sequence::scene_at`] the time `options` give, so a frame of a sequence is
+/// the scene this call gives for that frame.
 pub fn load_scene_with(
     path: &Path,
     options: &LoadOptions,
 ) -> Result<(SceneDescription, Vec<String>), ImportError> {
-    if let Some(shutter) = options.shutter {
-        motion::check_shutter(shutter, path, "options.shutter")?;
-    }
-    let mut ignored = Vec::new();
-    let is_gltf = matches!(
-        path.extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .as_deref(),
-        Some("gltf" | "glb")
-    );
-    let is_obj = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-    let is_usd = usd::is_usd(path);
-    if is_usd && options.scene.is_some() {
-        ignored.push("--scene applies to glTF files only: ignored".to_string());
-    } else if !is_gltf
-        && !is_usd
-        && (options.scene.is_some() || options.camera.is_some() || options.time.is_some())
-    {
-        ignored.push(
-            "--scene, --camera and --frame apply to glTF files only (--camera and --frame also \
-             to USD): ignored"
-                .to_string(),
-        );
-    }
-    if !is_obj && (options.up_z || options.scale.is_some()) {
-        ignored.push("--up and --scale apply to OBJ files only: ignored".to_string());
-    }
-    let quiet = |scene: Result<SceneDescription, ImportError>| scene.map(|s| (s, ignored.clone()));
-    // Formats without motion of their own carry the shutter on the camera alone.
-    let still = |mut scene: SceneDescription| {
-        if let Some(shutter) = options.shutter {
-            scene.camera.shutter = shutter;
-        }
-        scene
-    };
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let unrecognised = || ImportError::Invalid {
-        path: path.to_path_buf(),
-        location: "file format".to_string(),
-        message: "the format is not recognised: expected a native scene (.json), a patch file \
-                  (.bpt) or a Newell teaset index file (no extension)"
-            .to_string(),
-    };
-    let loaded = match ext.as_deref() {
-        Some("json") => quiet(native::read_with_shutter(path, options.shutter)),
-        Some("bpt") => quiet(Ok(still(patches::patch_scene(
-            patches::read_bpt(path)?,
-            path,
-        )))),
-        Some("gltf" | "glb") => {
-            let gltf_options = gltf::GltfOptions {
-                scene: options.scene,
-                camera: options.camera.clone(),
-                times: options.time.into_iter().collect(),
-                animation: options.animation,
-                shutter: options.shutter,
-            };
-            let (scene, mut warnings) = gltf::read_with_options(path, &gltf_options)?;
-            warnings.extend(ignored);
-            Ok((scene, warnings))
-        }
-        Some("obj") => {
-            let obj_options = obj::ObjOptions {
-                up_z: options.up_z,
-                scale: options.scale.unwrap_or(1.0),
-            };
-            let (scene, mut warnings) = obj::read_with(path, &obj_options)?;
-            let scene = still(scene);
-            warnings.extend(ignored);
-            Ok((scene, warnings))
-        }
-        Some("usd" | "usda" | "usdc" | "usdz") => {
-            let usd_options = usd::UsdOptions {
-                frame: options.frame,
-                camera: options.camera.as_ref().map(usd::camera_arg),
-                shutter: None,
-            };
-            let seconds = options.shutter.map(|s| s.map(f64::from));
-            let (scene, report) = usd::read_with_shutter_seconds(path, &usd_options, seconds)?;
-            let mut warnings = report.warnings;
-            warnings.extend(ignored);
-            Ok((scene, warnings))
-        }
-        Some(_) => Err(unrecognised()),
-        None => {
-            let text = match patches::read_text(path) {
-                Ok(text) => text,
-                Err(ImportError::Invalid { .. }) => return Err(unrecognised()),
-                Err(e) => return Err(e),
-            };
-            if patches::looks_like_teaset(&text) {
-                quiet(Ok(still(patches::patch_scene(
-                    patches::parse_teaset(&text, path)?,
-                    path,
-                ))))
-            } else {
-                Err(unrecognised())
-            }
-        }
-    };
-    loaded.map(|(mut scene, mut warnings)| {
-        subdivision::apply(&mut scene, options.subdivision, &mut warnings);
-        (scene, warnings)
-    })
+    let (sequence, mut warnings) = sequence::Sequence::open(path, options)?;
+    let (scene, more) = sequence.scene_at(&sequence::FrameTime::of(options))?;
+    warnings.extend(more);
+    Ok((scene, warnings))
 }
 
 /// Parses native-format scene text (`"format": "reyes-scene/1"`) as if it had been read from

@@ -283,6 +283,24 @@ pub fn read_with_shutter_seconds(
     Ok((scene, report))
 }
 
+/// The stage's authored time range, `(startTimeCode, endTimeCode)`, or `None` when it has none
+/// (a stage without a time line), for `--frames all`. It converts the stage once at its
+/// start to read the converter's report.
+pub fn stage_range(path: &Path) -> Result<Option<(f64, f64)>, ImportError> {
+    let work = tempfile::tempdir().map_err(|source| ImportError::Io {
+        path: std::env::temp_dir(),
+        source,
+    })?;
+    let report = convert(
+        path,
+        &work.path().join("scene.json"),
+        &UsdOptions::default(),
+    )?;
+    Ok(report
+        .has_time_range
+        .then_some((report.start_time_code, report.end_time_code)))
+}
+
 /// The shutter the converter used, `[open, close]` in the scene's seconds: (frame + offset) /
 /// timeCodesPerSecond; `None` when the stage was converted at its earliest samples (no time
 /// line). Equal ends mean no blur, at the frame's time. It exists so that a reader of the

@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+
+use super::frames::{parse_frames, FrameSpec};
 use reyes_importers::gltf::CameraChoice;
 use reyes_importers::subdivision::Subdivision;
 use reyes_importers::LoadOptions;
@@ -82,8 +84,19 @@ pub struct RenderArgs {
     pub case: Option<PathBuf>,
     #[command(flatten)]
     pub asset: AssetArgs,
+    /// Render a sequence of frames in one process (the file is read once): `1-48`, `1-48x2`
+    /// (every second), `1,5,9`, a mix (`1-10,20`), or `all` (the file's own range: a glTF
+    /// animation's length at 24 fps, a USD stage's start to end time codes, a native scene's
+    /// time samples). Outputs need the frame number in their names (`-o out.####.exr`).
+    #[arg(long, value_name = "RANGE", value_parser = parse_frames, conflicts_with = "frame")]
+    pub frames: Option<FrameSpec>,
+    /// Render only the frames whose outputs do not exist yet (resume a stopped sequence).
+    #[arg(long)]
+    pub skip_existing: bool,
     /// Output image; the extension picks the format: .exr (linear RGBA + Z + N) or .png (sRGB).
-    /// Repeat for several. Default: the scene's outputs, else SCENE-NAME.exr and .png here.
+    /// A run of `#` or a `%04d` in the name is the frame number (`out.####.exr`). Repeat for
+    /// several. Default: the scene's outputs, else SCENE-NAME.exr and .png here (with
+    /// --frames, SCENE-NAME.####.exr and .png).
     #[arg(short, long = "output", value_name = "FILE")]
     pub output: Vec<PathBuf>,
     /// Image size in pixels, WIDTHxHEIGHT.

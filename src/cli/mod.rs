@@ -5,8 +5,10 @@
 
 pub mod args;
 pub mod convert;
+pub mod frames;
 pub mod info;
 pub mod render;
+pub mod sequence;
 
 use std::process::ExitCode;
 

@@ -1,11 +1,10 @@
 //! `reyes render`: load a scene, an asset file or a reference case, apply the command line's
-//! overrides, render with a progress bar, write the images and report the statistics.
+//! overrides, render one frame or a sequence (`--frames`, see `sequence`), write the images
+//! and report the statistics.
 
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressStyle};
-use reyes::render::{aovs_for, render, write_outputs};
-use reyes::stats::Stats;
+use reyes_importers::sequence::{FrameTime, Sequence};
 use reyes_importers::subdivision::{self, Subdivision};
 use reyes_importers::{load_scene_with, LoadOptions};
 use reyes_scene::limits::check_options;
@@ -13,6 +12,8 @@ use reyes_scene::time::{frame_to_seconds, frames_to_seconds};
 use reyes_scene::{Output, SceneDescription};
 
 use super::args::RenderArgs;
+use super::frames::{frame_range, FrameSpec};
+use super::sequence::{self, run_frames, RunSettings};
 use super::Failure;
 
 /// Loads a scene or asset file, printing the reader's warnings to standard error.
@@ -81,10 +82,12 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "render".into());
+        // A sequence's default names hold the frame number.
+        let number = if args.frames.is_some() { ".####" } else { "" };
         o.outputs = ["exr", "png"]
             .iter()
             .map(|ext| Output {
-                path: PathBuf::from(format!("{stem}.{ext}")),
+                path: PathBuf::from(format!("{stem}{number}.{ext}")),
                 aovs: vec!["Z".into(), "N".into()],
                 half_float: args.half,
             })
@@ -176,27 +179,117 @@ fn load_case(path: &Path) -> Result<(SceneDescription, f32), String> {
     Ok((scene, case.time()))
 }
 
-/// The scene `reyes render` was asked for: the case (which fixes frame and camera, so the asset
-/// flags that choose them are refused) or the scene file read with the asset flags; also the
-/// time in seconds of the frame rendered.
-fn load_input(args: &RenderArgs) -> Result<(SceneDescription, f32), Failure> {
-    let Some(case) = &args.case else {
-        let frame_time = args.asset.frame.map_or(0.0, frame_to_seconds);
-        let mut options = args.asset.load_options().map_err(Failure::Usage)?;
-        // The readers sample what moves inside the shutter (glTF keyframes, USD time samples).
-        options.shutter = shutter_seconds(args, frame_time).map_err(Failure::Usage)?;
-        return Ok((load(args.input(), &options)?, frame_time));
+/// The frames `reyes render` renders: `--frames` (with `all` the file's own range), else the
+/// one frame `--frame` or the file gives (`None`).
+fn frames_to_render(args: &RenderArgs, sequence: &Sequence) -> Result<Vec<Option<i32>>, Failure> {
+    let Some(spec) = &args.frames else {
+        return Ok(vec![None]);
     };
+    let list = match spec {
+        FrameSpec::List(list) => list.clone(),
+        FrameSpec::All => {
+            let range = sequence.frame_range().map_err(|e| e.to_string())?;
+            let Some((first, last)) = range else {
+                return Err(Failure::Usage(format!(
+                    "{}: --frames all: the file has no frame range of its own (nothing in it                      is animated): give the frames, as --frames 1-48",
+                    args.input().display()
+                )));
+            };
+            frame_range(first, last).map_err(Failure::Usage)?
+        }
+    };
+    Ok(list.into_iter().map(Some).collect())
+}
+
+/// When frame `frame` is (`None`: `--frame`, or the file's default), with the `--shutter`
+/// flag's interval around it, as the readers take it.
+fn frame_time(args: &RenderArgs, frame: Option<i32>) -> Result<(FrameTime, f32), Failure> {
+    let frame = frame.map(|f| f as f32).or(args.asset.frame);
+    let frame_time = frame.map_or(0.0, frame_to_seconds);
+    let when = FrameTime {
+        time: frame.map(frame_to_seconds),
+        frame: frame.map(f64::from),
+        // The readers sample what moves inside the shutter (glTF keyframes, USD time samples).
+        shutter: shutter_seconds(args, frame_time).map_err(Failure::Usage)?,
+    };
+    Ok((when, frame_time))
+}
+
+/// Applies every command-line override to a frame's scene.
+fn apply_all(
+    desc: &mut SceneDescription,
+    args: &RenderArgs,
+    frame_time: f32,
+) -> Result<(), Failure> {
+    apply_camera_overrides(desc, args, frame_time).map_err(Failure::Usage)?;
+    apply_filter(desc, args);
+    apply_overrides(desc, args).map_err(Failure::Usage)
+}
+
+/// Prints each reader warning once over a whole sequence.
+#[derive(Default)]
+struct Warnings {
+    seen: std::collections::HashSet<String>,
+}
+
+impl Warnings {
+    fn print(&mut self, path: &Path, warnings: Vec<String>) {
+        for w in warnings {
+            if self.seen.insert(w.clone()) {
+                eprintln!("warning: {}: {w}", path.display());
+            }
+        }
+    }
+}
+
+/// `reyes render`: the whole command, from reading the input to the statistics. The flag
+/// values refused once the scene is read are usage errors (exit status 2); failures to read,
+/// render or write are not (1). A sequence (`--frames`) reads the file once and poses it at
+/// every frame ([`Sequence`]), so each frame is the image `--frame` gives for it alone.
+pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
+    let settings = RunSettings {
+        input: args.input(),
+        threads: args.threads,
+        quiet: args.quiet,
+        skip_existing: args.skip_existing,
+        stats_json: args.stats_json.as_deref(),
+    };
+    sequence::stop_cleanly_on_interrupt();
+    if let Some(case) = &args.case {
+        let (mut desc, frame_time) = load_case_input(&args, case)?;
+        apply_all(&mut desc, &args, frame_time)?;
+        let mut desc = Some(desc);
+        return run_frames(&[None], &settings, &mut |_| {
+            Ok(desc.take().expect("one frame"))
+        });
+    }
+    let options = args.asset.load_options().map_err(Failure::Usage)?;
+    let (sequence, warnings) = Sequence::open(args.input(), &options).map_err(|e| e.to_string())?;
+    let mut printed = Warnings::default();
+    printed.print(args.input(), warnings);
+    let frames = frames_to_render(&args, &sequence)?;
+    run_frames(&frames, &settings, &mut |frame| {
+        let (when, frame_time) = frame_time(&args, frame)?;
+        let (mut desc, warnings) = sequence.scene_at(&when).map_err(|e| e.to_string())?;
+        printed.print(args.input(), warnings);
+        apply_all(&mut desc, &args, frame_time)?;
+        Ok(desc)
+    })
+}
+
+/// A reference case's scene (which fixes frame and camera, so the asset flags that choose them
+/// are refused, and is one frame), with the time of its frame.
+fn load_case_input(args: &RenderArgs, case: &Path) -> Result<(SceneDescription, f32), Failure> {
     let a = &args.asset;
     if a.scene.is_some()
         || a.camera.is_some()
         || a.frame.is_some()
         || a.up.is_some()
         || a.scale.is_some()
+        || args.frames.is_some()
     {
         return Err(Failure::Usage(format!(
-            "{}: --scene, --camera, --frame, --up and --scale do not apply with --case: \
-             the case says which frame and camera to render",
+            "{}: --scene, --camera, --frame, --frames, --up and --scale do not apply with              --case: the case says which frame and camera to render",
             case.display()
         )));
     }
@@ -209,71 +302,4 @@ fn load_input(args: &RenderArgs) -> Result<(SceneDescription, f32), Failure> {
         }
     }
     Ok((desc, frame_time))
-}
-
-/// The bucket progress bar on standard error, hidden with `--quiet`.
-fn progress_bar(quiet: bool) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {pos}/{len} buckets ({elapsed})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    bar
-}
-
-/// `reyes render`: the whole command, from reading the input to the statistics. The flag
-/// values refused once the scene is read are usage errors (exit status 2); failures to read,
-/// render or write are not (1).
-pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
-    let (mut desc, frame_time) = load_input(&args)?;
-    apply_camera_overrides(&mut desc, &args, frame_time).map_err(Failure::Usage)?;
-    apply_filter(&mut desc, &args);
-    apply_overrides(&mut desc, &args).map_err(Failure::Usage)?;
-    let bar = progress_bar(args.quiet);
-    let aovs = aovs_for(&desc.options.outputs);
-    let (frame, stats) = render(&desc, aovs, args.threads, &|done, total| {
-        bar.set_length(total);
-        bar.set_position(done);
-    })
-    .map_err(|e| format!("{}: {e}", args.input().display()))?;
-    bar.finish_and_clear();
-    write_outputs(&frame, &desc.options.outputs, desc.options.background)
-        .map_err(|e| e.to_string())?;
-    if let Some(path) = &args.stats_json {
-        write_stats_json(path, &stats)?;
-    }
-    if !args.quiet {
-        let o = &desc.options;
-        println!(
-            "{}: {}×{}, {}×{} pixel samples, shading rate {}",
-            args.input().display(),
-            o.resolution[0],
-            o.resolution[1],
-            o.pixel_samples[0],
-            o.pixel_samples[1],
-            o.shading_rate
-        );
-        println!("{stats}");
-        for out in &o.outputs {
-            println!("wrote {}", out.path.display());
-        }
-        if let Some(path) = &args.stats_json {
-            println!("wrote {}", path.display());
-        }
-    }
-    Ok(())
-}
-
-/// `--stats-json FILE`: the statistics as one JSON object ([`Stats::to_json`]), for scripts
-/// that would otherwise scrape the text report.
-fn write_stats_json(path: &Path, stats: &Stats) -> Result<(), String> {
-    let mut text = serde_json::to_string_pretty(&stats.to_json()).expect("JSON values serialise");
-    text.push('\n');
-    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
 }

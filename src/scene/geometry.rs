@@ -8,7 +8,7 @@ use reyes_scene::time::{normals_at, transform_at};
 use reyes_scene::{deformation, Basis, Object, Primitive as Desc};
 
 use super::shape::KeyedPoints;
-use super::subdivision::{subdivision_primitives, SubdivisionStats};
+use super::subdivision::{subdivision_primitives, PatchTables, SubdivisionStats};
 use crate::camera::Camera;
 use crate::primitives::basis::patch_to_bezier;
 use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, DiceRate, Primitive};
@@ -28,7 +28,7 @@ pub fn object_to_camera(obj: &Object, camera: &Camera, times: &[f32]) -> Vec<Mat
 /// control net per motion key (`times`, with `to_camera` from [`object_to_camera`]): the
 /// object's points at each key (its deformation's, or its primitive's own) through that key's
 /// matrix, a polygon mesh's normals at the first key. A subdivision mesh adds its figures and
-/// warnings to `subdivision`.
+/// warnings to `subdivision`, its patch table kept in (or taken from) `tables`.
 #[allow(clippy::too_many_arguments)]
 pub fn primitives(
     obj: &Object,
@@ -39,6 +39,7 @@ pub fn primitives(
     rate: DiceRate,
     out: &mut Vec<Primitive>,
     subdivision: &mut (SubdivisionStats, Vec<String>),
+    tables: &mut PatchTables,
 ) -> Result<(), String> {
     if obj.object_to_world.is_empty() {
         return Err("no transform samples".into());
@@ -192,7 +193,7 @@ pub fn primitives(
         }
         Desc::SubdivisionMesh(mesh) => {
             let (stats, warnings) =
-                subdivision_primitives(mesh, &shape, flip, index, camera, rate, out)?;
+                subdivision_primitives(mesh, &shape, flip, index, camera, rate, tables, out)?;
             subdivision.0.add(&stats);
             subdivision
                 .1

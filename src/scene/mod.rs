@@ -4,6 +4,8 @@
 //! returns the [`Camera`], the lights moved to camera space, the objects' materials and the
 //! top-level [`Primitive`]s in camera space, one control net per motion key (the keys are the
 //! shutter's ends and the camera's, object's and deformation's samples between them).
+//! [`Scene::build_cached`] does the same with a [`SceneCache`] kept across the frames of a
+//! sequence, so textures are decoded and patch tables built once.
 
 mod geometry;
 mod shape;
@@ -19,6 +21,25 @@ use crate::camera::Camera;
 use crate::primitives::{DiceRate, Primitive};
 use crate::shading::{Displacement, DisplacementMap, Light, StandardSurface, SurfaceShader};
 use crate::texture::TextureCache;
+
+pub use subdivision::PatchTables;
+
+/// What building a scene keeps for the next one: decoded textures (by image, so an embedded
+/// image read again from the same file is found) and OpenSubdiv patch tables (by topology).
+/// A sequence renders every frame through one, so a turntable or an animation decodes its
+/// textures and refines its cages once; a frame is the same image with or without it.
+#[derive(Debug, Default)]
+pub struct SceneCache {
+    textures: TextureCache,
+    patch_tables: PatchTables,
+}
+
+impl SceneCache {
+    /// Bytes of the decoded textures held.
+    pub fn texture_bytes(&self) -> usize {
+        self.textures.bytes()
+    }
+}
 
 /// What an object of the scene brings to shading.
 #[derive(Debug, Clone)]
@@ -88,6 +109,17 @@ pub struct SceneError {
 impl Scene {
     /// Prepares `desc` for rendering.
     pub fn build(desc: &SceneDescription) -> Result<Scene, SceneError> {
+        Scene::build_cached(desc, &mut SceneCache::default())
+    }
+
+    /// Prepares `desc` for rendering with the textures and patch tables `cache` holds from
+    /// earlier frames, adding what this one needs. The warnings of images that fail are given
+    /// by the first frame that meets them.
+    pub fn build_cached(
+        desc: &SceneDescription,
+        cache: &mut SceneCache,
+    ) -> Result<Scene, SceneError> {
+        let warnings_before = cache.textures.warnings.len();
         let options = desc.options.clone();
         let camera = Camera::new(&desc.camera, options.resolution);
         let dice_rate =
@@ -106,15 +138,15 @@ impl Scene {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let default = MaterialDesc::default_surface();
-        // One shader per material, sharing the frame's textures.
-        let mut textures = TextureCache::default();
+        // One shader per material, sharing the sequence's textures.
+        let textures = &mut cache.textures;
         let shaders: Vec<Arc<dyn SurfaceShader>> = desc
             .materials
             .iter()
-            .map(|m| Arc::new(StandardSurface::new(m, &mut textures)) as Arc<dyn SurfaceShader>)
+            .map(|m| Arc::new(StandardSurface::new(m, textures)) as Arc<dyn SurfaceShader>)
             .collect();
         let default_shader: Arc<dyn SurfaceShader> =
-            Arc::new(StandardSurface::new(&default, &mut textures));
+            Arc::new(StandardSurface::new(&default, textures));
         let mut objects = Vec::with_capacity(desc.objects.len());
         let mut primitives = Vec::new();
         let mut subdivision = Default::default();
@@ -148,6 +180,7 @@ impl Scene {
                 dice_rate,
                 &mut primitives,
                 &mut subdivision,
+                &mut cache.patch_tables,
             )
             .map_err(|message| SceneError {
                 object: obj.name.clone(),
@@ -162,7 +195,7 @@ impl Scene {
                     .iter()
                     .map(|c| glam::Vec3::from_array(*c).length())
                     .fold(0.0f32, f32::max);
-                let map = DisplacementMap::new(d, units, &mut textures, &material.name);
+                let map = DisplacementMap::new(d, units, &mut cache.textures, &material.name);
                 Some(Arc::new(map) as Arc<dyn Displacement>)
             });
             if let Some(d) = &displacement {
@@ -189,9 +222,13 @@ impl Scene {
             objects,
             primitives,
             subdivision: subdivision.0,
-            texture_bytes: textures.bytes(),
-            texture_images: textures.images(),
-            warnings: subdivision.1.into_iter().chain(textures.warnings).collect(),
+            texture_bytes: cache.textures.bytes(),
+            texture_images: cache.textures.images(),
+            warnings: subdivision
+                .1
+                .into_iter()
+                .chain(cache.textures.warnings[warnings_before..].iter().cloned())
+                .collect(),
         })
     }
 

@@ -21,6 +21,7 @@
 //! patch, see [`Attributes::st`]).
 
 use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 use std::time::{Duration, Instant};
 
 use glam::{Vec2, Vec3};
@@ -43,8 +44,10 @@ pub struct SubdivisionStats {
     pub meshes: u64,
     /// Patches OpenSubdiv made.
     pub patches: u64,
-    /// Time building topology refiners and patch tables.
+    /// Time building topology refiners and patch tables (or refining a kept table's points).
     pub patch_table_time: Duration,
+    /// Meshes whose patch table was kept from an earlier frame ([`PatchTables`]).
+    pub patch_tables_reused: u64,
 }
 
 impl SubdivisionStats {
@@ -53,6 +56,119 @@ impl SubdivisionStats {
         self.meshes += other.meshes;
         self.patches += other.patches;
         self.patch_table_time += other.patch_table_time;
+        self.patch_tables_reused += other.patch_tables_reused;
+    }
+}
+
+/// What a cage's patch table depends on besides its points: the topology, the tags and the
+/// face-varying st (which OpenSubdiv refines into the table). Two meshes with equal keys share
+/// one table; their points are refined through it.
+#[derive(Debug, Clone, PartialEq)]
+struct TopologyKey {
+    counts: Vec<u32>,
+    indices: Vec<u32>,
+    creases: Vec<([u32; 2], f32)>,
+    corners: Vec<(u32, f32)>,
+    holes: Vec<u32>,
+    boundary: reyes_scene::InterpolateBoundary,
+    face_varying: reyes_scene::FaceVaryingInterpolation,
+    st: Option<Vec<[f32; 2]>>,
+    st_indices: Option<Vec<u32>>,
+}
+
+impl TopologyKey {
+    fn of(mesh: &SubdivisionMesh) -> TopologyKey {
+        TopologyKey {
+            counts: mesh.face_vertex_counts.clone(),
+            indices: mesh.face_vertex_indices.clone(),
+            creases: mesh.creases.clone(),
+            corners: mesh.corners.clone(),
+            holes: mesh.holes.clone(),
+            boundary: mesh.interpolate_boundary,
+            face_varying: mesh.face_varying_interpolation,
+            st: mesh.st.clone(),
+            st_indices: mesh.st_indices.clone(),
+        }
+    }
+
+    /// A hash over every field, floats by their bits (equal keys hash alike, as `==` compares
+    /// the same bits for the finite values a checked mesh holds).
+    fn digest(&self) -> u64 {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.counts.hash(&mut h);
+        self.indices.hash(&mut h);
+        for (edge, sharpness) in &self.creases {
+            (edge, sharpness.to_bits()).hash(&mut h);
+        }
+        for (vertex, sharpness) in &self.corners {
+            (vertex, sharpness.to_bits()).hash(&mut h);
+        }
+        self.holes.hash(&mut h);
+        (self.boundary as u8, self.face_varying as u8).hash(&mut h);
+        if let Some(st) = &self.st {
+            for v in st {
+                v.map(f32::to_bits).hash(&mut h);
+            }
+        }
+        self.st_indices.hash(&mut h);
+        h.finish()
+    }
+}
+
+/// A patch table with the cage points it was built from.
+struct CachedTable {
+    topology: TopologyKey,
+    cage: Vec<[f32; 3]>,
+    table: PatchTable,
+}
+
+/// OpenSubdiv patch tables kept from one frame of a sequence to the next, by topology, so a
+/// cage is refined and its patch table built once per sequence, not once per frame; a cage
+/// whose points moved is refined through the table it shares ([`PatchTable::refine`], the
+/// same arithmetic a new table's points come from, so a frame is bit-identical to one
+/// rendered alone).
+#[derive(Default)]
+pub struct PatchTables {
+    tables: HashMap<u64, Vec<CachedTable>>,
+}
+
+impl std::fmt::Debug for PatchTables {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let count: usize = self.tables.values().map(Vec::len).sum();
+        write!(f, "PatchTables({count} tables)")
+    }
+}
+
+impl PatchTables {
+    /// The table of `mesh`'s topology (built on first use) and the mesh's own refined points
+    /// through it; whether it was reused.
+    fn get(
+        &mut self,
+        mesh: &SubdivisionMesh,
+    ) -> Result<(&PatchTable, Vec<[f32; 3]>, bool), String> {
+        let topology = TopologyKey::of(mesh);
+        let cage: Vec<[f32; 3]> = mesh.points.iter().map(|p| p.to_array()).collect();
+        let bucket = self.tables.entry(topology.digest()).or_default();
+        let found = bucket.iter().position(|c| c.topology == topology);
+        let reused = found.is_some();
+        let index = match found {
+            Some(i) => i,
+            None => {
+                bucket.push(CachedTable {
+                    table: patch_table(mesh)?,
+                    topology,
+                    cage: cage.clone(),
+                });
+                bucket.len() - 1
+            }
+        };
+        let cached = &bucket[index];
+        let points = if cached.cage == cage {
+            cached.table.points().to_vec()
+        } else {
+            cached.table.refine(&cage)?
+        };
+        Ok((&cached.table, points, reused))
     }
 }
 
@@ -255,9 +371,10 @@ pub fn patch_table(mesh: &SubdivisionMesh) -> Result<PatchTable, String> {
 
 /// Appends the camera-space bicubic patches of `mesh` to `out`, with shared edges; returns the
 /// figures and OpenSubdiv's warnings about the cage. `shape` holds the cage's points at each
-/// motion key: one patch table is built (from the mesh's own points: the topology), and a
-/// deforming cage's other keys are refined through it ([`PatchTable::refine`]), so every key
-/// has the same patches and every patch a net per key.
+/// motion key: one patch table serves the topology (from `tables`, built there on first use),
+/// the mesh's own points and a deforming cage's other keys are refined through it
+/// ([`PatchTable::refine`]), so every key has the same patches and every patch a net per key.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn subdivision_primitives(
     mesh: &SubdivisionMesh,
     shape: &KeyedPoints<Vec3>,
@@ -265,16 +382,18 @@ pub(super) fn subdivision_primitives(
     object: u32,
     camera: &Camera,
     rate: DiceRate,
+    tables: &mut PatchTables,
     out: &mut Vec<Primitive>,
 ) -> Result<(SubdivisionStats, Vec<String>), String> {
     let start = Instant::now();
-    let table = patch_table(mesh)?;
+    let (table, own_points, reused) = tables.get(mesh)?;
     let stats = SubdivisionStats {
         meshes: 1,
         patches: table.patches().len() as u64,
         patch_table_time: start.elapsed(),
+        patch_tables_reused: u64::from(reused),
     };
-    let refined = shape.derive(table.points(), |cage| {
+    let refined = shape.derive(&own_points, |cage| {
         let cage: Vec<[f32; 3]> = cage.iter().map(|p| p.to_array()).collect();
         table.refine(&cage)
     })?;

@@ -72,7 +72,8 @@ impl Texture {
     }
 }
 
-/// The textures of one frame: each image decoded once per colour space.
+/// The textures of a frame, or of every frame of a sequence: each image decoded once per
+/// colour space.
 #[derive(Debug, Default)]
 pub struct TextureCache {
     maps: HashMap<(String, bool), Option<Arc<MipMap>>>,
@@ -168,13 +169,16 @@ impl TextureCache {
     }
 }
 
-/// A key telling images apart: the path, or the embedded bytes' address and length (the
-/// same glTF image shares one allocation).
+/// A key telling images apart: the path, or the embedded bytes' length and a hash of them, so
+/// the same image read again (the next frame of a sequence reads its file again) is found.
 fn source_key(source: &ImageSource) -> String {
+    use std::hash::{Hash, Hasher};
     match source {
         ImageSource::File(p) => format!("file:{}", p.display()),
         ImageSource::Embedded { name, bytes } => {
-            format!("embedded:{name}:{:p}:{}", bytes.as_ptr(), bytes.len())
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            bytes.hash(&mut h);
+            format!("embedded:{name}:{}:{:016x}", bytes.len(), h.finish())
         }
     }
 }

@@ -194,7 +194,53 @@ pub fn read_with_options(
     path: &Path,
     options: &GltfOptions,
 ) -> Result<(SceneDescription, Vec<String>), ImportError> {
-    run(path, |reader, bytes| reader.read(bytes, options))
+    GltfFile::open(path)?.read(options)
+}
+
+/// A glTF file read and checked once (its JSON, extensions and buffers), to be posed at any
+/// number of times: a sequence reads the file once and evaluates only the animation, skins
+/// and morphs per frame. [`read_with_options`] is [`GltfFile::open`] then
+/// [`GltfFile::read`], so a frame of a sequence is the scene a single read gives.
+pub struct GltfFile {
+    path: std::path::PathBuf,
+    document: gltf::Document,
+    buffers: Vec<gltf::buffer::Data>,
+    /// What opening found (unsupported extensions): repeated with every read.
+    warnings: Vec<String>,
+}
+
+impl GltfFile {
+    /// Reads and checks the file and loads its buffers. Errors name the file and the part.
+    pub fn open(path: &Path) -> Result<GltfFile, ImportError> {
+        let ((document, buffers), warnings) = run(path, |reader, bytes| reader.load(bytes))?;
+        Ok(GltfFile {
+            path: path.to_path_buf(),
+            document,
+            buffers,
+            warnings,
+        })
+    }
+
+    /// The scene and camera `options` choose, evaluated at its times (or over its shutter)
+    /// with its animation, and the warnings.
+    pub fn read(
+        &self,
+        options: &GltfOptions,
+    ) -> Result<(SceneDescription, Vec<String>), ImportError> {
+        let (scene, mut warnings) = guarded(&self.path, |reader| {
+            reader.read(&self.document, &self.buffers, options)
+        })?;
+        warnings.splice(0..0, self.warnings.iter().cloned());
+        Ok((scene, warnings))
+    }
+
+    /// Each animation with its time range, as [`animation_ranges`] gives them.
+    pub fn animation_ranges(&self) -> Result<Vec<(String, f32, f32)>, ImportError> {
+        guarded(&self.path, |reader| {
+            reader.animation_ranges(&self.document, &self.buffers)
+        })
+        .map(|(ranges, _)| ranges)
+    }
 }
 
 /// Each animation of a glTF file with its time range: its name (`animation<i>` when it has
@@ -203,27 +249,7 @@ pub fn read_with_options(
 /// [`read_with_options`] checks them. It exists for `reyes info` and for choosing the times
 /// of a turntable.
 pub fn animation_ranges(path: &Path) -> Result<Vec<(String, f32, f32)>, ImportError> {
-    run(path, |reader, bytes| {
-        let (document, buffers) = reader.load(bytes)?;
-        let mut ranges = Vec::new();
-        for animation in document.animations() {
-            let tracks = reader.read_animation(&animation, &buffers)?;
-            let (start, end) = tracks
-                .iter()
-                .flat_map(|t| t.curve.times.iter().copied())
-                .fold(None, |range: Option<(f32, f32)>, t| match range {
-                    None => Some((t, t)),
-                    Some((a, b)) => Some((a.min(t), b.max(t))),
-                })
-                .unwrap_or((0.0, 0.0));
-            let name = animation
-                .name()
-                .map_or_else(|| format!("animation{}", animation.index()), str::to_string);
-            ranges.push((name, start, end));
-        }
-        Ok(ranges)
-    })
-    .map(|(ranges, _)| ranges)
+    GltfFile::open(path)?.animation_ranges()
 }
 
 /// What a glTF file holds besides the scene it renders, for `reyes info`.
@@ -283,13 +309,22 @@ fn run<T>(
         path: path.to_path_buf(),
         source,
     })?;
+    guarded(path, |reader| f(reader, &bytes))
+}
+
+/// Runs `f` with a reader of `path`, turning a panic inside the gltf crate into an error;
+/// returns `f`'s result and the warnings.
+fn guarded<T>(
+    path: &Path,
+    f: impl FnOnce(&mut Reader) -> Result<T, ImportError>,
+) -> Result<(T, Vec<String>), ImportError> {
     let mut reader = Reader {
         path,
         warnings: Vec::new(),
     };
     // The gltf crate checks its accessors but may still panic on data it does not expect; the
     // reader checks everything it uses first, and this turns anything left into an error.
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&mut reader, &bytes)));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&mut reader)));
     match result {
         Ok(Ok(value)) => Ok((value, reader.warnings)),
         Ok(Err(e)) => Err(e),
@@ -427,13 +462,38 @@ impl Reader<'_> {
         Ok((document, buffers))
     }
 
+    /// Each animation of the file with the range of its key times (see [`animation_ranges`]).
+    fn animation_ranges(
+        &mut self,
+        document: &gltf::Document,
+        buffers: &[gltf::buffer::Data],
+    ) -> Result<Vec<(String, f32, f32)>, ImportError> {
+        let mut ranges = Vec::new();
+        for animation in document.animations() {
+            let tracks = self.read_animation(&animation, buffers)?;
+            let (start, end) = tracks
+                .iter()
+                .flat_map(|t| t.curve.times.iter().copied())
+                .fold(None, |range: Option<(f32, f32)>, t| match range {
+                    None => Some((t, t)),
+                    Some((a, b)) => Some((a.min(t), b.max(t))),
+                })
+                .unwrap_or((0.0, 0.0));
+            let name = animation
+                .name()
+                .map_or_else(|| format!("animation{}", animation.index()), str::to_string);
+            ranges.push((name, start, end));
+        }
+        Ok(ranges)
+    }
+
     fn read(
         &mut self,
-        bytes: &[u8],
+        document: &gltf::Document,
+        buffers: &[gltf::buffer::Data],
         choice: &GltfOptions,
     ) -> Result<SceneDescription, ImportError> {
-        let (document, buffers) = self.load(bytes)?;
-        let tracks = self.read_tracks(&document, &buffers, choice.animation)?;
+        let tracks = self.read_tracks(document, buffers, choice.animation)?;
         let times = match choice.shutter {
             Some(shutter) => self.shutter_times(
                 shutter,
@@ -445,12 +505,12 @@ impl Reader<'_> {
         };
 
         // The scene and its nodes.
-        let placed = self.walk_scene(&document, choice.scene, &times, &tracks)?;
+        let placed = self.walk_scene(document, choice.scene, &times, &tracks)?;
         let rig = Rig {
             nodes: document.nodes().collect(),
-            parents: parent_indices(&document),
+            parents: parent_indices(document),
             tracks: &tracks,
-            buffers: &buffers,
+            buffers,
         };
 
         // Geometry and materials.
@@ -483,7 +543,7 @@ impl Reader<'_> {
                 let location =
                     format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
                 let Some((geometry, deformation)) =
-                    self.read_primitive(&primitive, &buffers, &location, &poses)?
+                    self.read_primitive(&primitive, buffers, &location, &poses)?
                 else {
                     continue;
                 };
@@ -491,7 +551,7 @@ impl Reader<'_> {
                     if let Some(&m) = material_map.get(&index) {
                         return m;
                     }
-                    materials.push(self.convert_material(&primitive.material(), &buffers));
+                    materials.push(self.convert_material(&primitive.material(), buffers));
                     material_map.insert(index, materials.len() - 1);
                     materials.len() - 1
                 });

@@ -49,6 +49,20 @@ pub fn read_with_shutter(
     parse_in(&patches::read_text(path)?, path, Vec::new(), shutter)
 }
 
+/// As [`read`], also saying whether the file's camera gives its own shutter: a sequence reads
+/// the file once and then gives each frame its shutter ([`crate::sequence`]), which must not
+/// replace one the file gives, as [`read_with_shutter`] does not.
+pub fn read_with_own_shutter(path: &Path) -> Result<(SceneDescription, bool), ImportError> {
+    let text = patches::read_text(path)?;
+    let scene = parse_in(&text, path, Vec::new(), None)?;
+    // The file parsed, so this second look at its camera cannot fail.
+    let own = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("camera")?.get("shutter").cloned())
+        .is_some_and(|s| !s.is_null());
+    Ok((scene, own))
+}
+
 /// Parses native scene text; `path` names the file in messages and its folder anchors relative
 /// paths (buffers, patch files, outputs). It exists so tests and tools can load a scene held in
 /// memory.
