@@ -38,6 +38,9 @@ struct Cli {
 enum Command {
     /// Render a scene or asset file: native .json, .gltf/.glb, .obj, .usd/.usda/.usdc/.usdz, or a .bpt / Newell teaset patch file.
     Render(Box<RenderArgs>),
+    /// Render a turntable of an asset: the camera circles it (or it turns) over a full turn,
+    /// as a numbered sequence, optionally with a video and a contact sheet.
+    Turntable(Box<cli::turntable::TurntableArgs>),
     /// Convert a USD stage to a native scene (JSON plus a .bin buffer beside it) for inspection
     /// and editing.
     Convert {
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cli::render::run_render(*args),
+        Command::Turntable(args) => cli::turntable::run_turntable(*args),
         Command::Info { file, asset, json } => cli::info::run_info(&file, &asset, json),
         Command::Convert {
             file,

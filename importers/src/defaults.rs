@@ -49,6 +49,17 @@ pub fn default_camera() -> Camera {
 /// treated as the unit cube around the origin; a box of zero size gets radius 1. Near and far
 /// planes are set from the distance so the whole bounding sphere lies between them.
 pub fn auto_camera(min: Vec3, max: Vec3, aspect: f32) -> Camera {
+    auto_camera_at(min, max, aspect, AUTO_ELEVATION_DEG)
+}
+
+/// The elevation of [`auto_camera`]'s eye above the centre, in degrees.
+pub const AUTO_ELEVATION_DEG: f32 = 30.0;
+
+/// As [`auto_camera`], with the eye `elevation_deg` degrees above the centre's horizontal
+/// plane instead of 30: c + r/sin(fov/2)·(sin45°·cos e, sin e, cos45°·cos e). It exists for
+/// `reyes turntable --elevation`; the bounding sphere stays wholly in view from any elevation
+/// and any turn about the vertical axis.
+pub fn auto_camera_at(min: Vec3, max: Vec3, aspect: f32, elevation_deg: f32) -> Camera {
     let (min, max) = if min.is_finite() && max.is_finite() && min.cmple(max).all() {
         (min, max)
     } else {
@@ -69,8 +80,8 @@ pub fn auto_camera(min: Vec3, max: Vec3, aspect: f32) -> Camera {
     let half_fov = half_v.min(half_h);
     let distance = radius / half_fov.sin();
     let (s45, c45) = 45f32.to_radians().sin_cos();
-    let (s30, c30) = 30f32.to_radians().sin_cos();
-    let direction = Vec3::new(s45 * c30, s30, c45 * c30);
+    let (se, ce) = elevation_deg.to_radians().sin_cos();
+    let direction = Vec3::new(s45 * ce, se, c45 * ce);
     let eye = centre + distance * direction;
     Camera {
         near: 0.5 * (distance - radius),

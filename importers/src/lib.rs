@@ -17,6 +17,7 @@ pub mod obj;
 pub mod patches;
 pub mod sequence;
 pub mod subdivision;
+pub mod turntable;
 pub mod usd;
 
 pub use error::ImportError;

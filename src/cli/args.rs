@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::frames::{parse_frames, FrameSpec};
+use super::video::MovieArgs;
 use reyes_importers::gltf::CameraChoice;
 use reyes_importers::subdivision::Subdivision;
 use reyes_importers::LoadOptions;
@@ -90,15 +91,29 @@ pub struct RenderArgs {
     /// time samples). Outputs need the frame number in their names (`-o out.####.exr`).
     #[arg(long, value_name = "RANGE", value_parser = parse_frames, conflicts_with = "frame")]
     pub frames: Option<FrameSpec>,
-    /// Render only the frames whose outputs do not exist yet (resume a stopped sequence).
-    #[arg(long)]
-    pub skip_existing: bool,
     /// Output image; the extension picks the format: .exr (linear RGBA + Z + N) or .png (sRGB).
     /// A run of `#` or a `%04d` in the name is the frame number (`out.####.exr`). Repeat for
     /// several. Default: the scene's outputs, else SCENE-NAME.exr and .png here (with
     /// --frames, SCENE-NAME.####.exr and .png).
     #[arg(short, long = "output", value_name = "FILE")]
     pub output: Vec<PathBuf>,
+    /// Shutter open and close in frames relative to the frame (`--shutter -0.25 0.25` is a
+    /// 180° shutter centred on the frame); default: the file's (or the case's) shutter.
+    #[arg(long, num_args = 2, value_names = ["OPEN", "CLOSE"], allow_negative_numbers = true)]
+    pub shutter: Option<Vec<f32>>,
+    /// Render without motion blur: the shutter closes at its opening.
+    #[arg(long, conflicts_with = "shutter")]
+    pub no_motion_blur: bool,
+    #[command(flatten)]
+    pub movie: MovieArgs,
+    #[command(flatten)]
+    pub image: ImageArgs,
+}
+
+/// The flags of `reyes render` and `reyes turntable` that set how an image is made and
+/// reported: the options that override a scene's own, the lens, threads and statistics.
+#[derive(Args)]
+pub struct ImageArgs {
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", value_parser = parse_resolution)]
     pub res: Option<[u32; 2]>,
@@ -134,13 +149,6 @@ pub struct RenderArgs {
     /// Write the render's statistics to FILE as one JSON object (also with --quiet).
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,
-    /// Shutter open and close in frames relative to the frame (`--shutter -0.25 0.25` is a
-    /// 180° shutter centred on the frame); default: the file's (or the case's) shutter.
-    #[arg(long, num_args = 2, value_names = ["OPEN", "CLOSE"], allow_negative_numbers = true)]
-    pub shutter: Option<Vec<f32>>,
-    /// Render without motion blur: the shutter closes at its opening.
-    #[arg(long, conflicts_with = "shutter")]
-    pub no_motion_blur: bool,
     /// Lens f-stop, for depth of field (with a focus distance, given or the file's).
     #[arg(long, value_name = "F", allow_negative_numbers = true)]
     pub fstop: Option<f32>,
@@ -153,6 +161,9 @@ pub struct RenderArgs {
     /// blackman-harris 3).
     #[arg(long, value_name = "NAME[:WIDTH]", value_parser = parse_filter)]
     pub filter: Option<PixelFilter>,
+    /// Render only the frames whose outputs do not exist yet (resume a stopped sequence).
+    #[arg(long)]
+    pub skip_existing: bool,
 }
 
 /// What the render flags say about the input, for messages and default output names.

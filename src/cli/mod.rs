@@ -7,8 +7,11 @@ pub mod args;
 pub mod convert;
 pub mod frames;
 pub mod info;
+pub mod overrides;
 pub mod render;
 pub mod sequence;
+pub mod turntable;
+pub mod video;
 
 use std::process::ExitCode;
 

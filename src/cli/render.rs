@@ -2,18 +2,19 @@
 //! overrides, render one frame or a sequence (`--frames`, see `sequence`), write the images
 //! and report the statistics.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use reyes_importers::sequence::{FrameTime, Sequence};
 use reyes_importers::subdivision::{self, Subdivision};
 use reyes_importers::{load_scene_with, LoadOptions};
-use reyes_scene::limits::check_options;
-use reyes_scene::time::{frame_to_seconds, frames_to_seconds};
-use reyes_scene::{Output, SceneDescription};
+use reyes_scene::time::{frame_to_seconds, frames_to_seconds, FRAMES_PER_SECOND};
+use reyes_scene::SceneDescription;
 
 use super::args::RenderArgs;
 use super::frames::{frame_range, FrameSpec};
+use super::overrides;
 use super::sequence::{self, run_frames, RunSettings};
+use super::video;
 use super::Failure;
 
 /// Loads a scene or asset file, printing the reader's warnings to standard error.
@@ -23,90 +24,6 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, Stri
         eprintln!("warning: {}: {w}", path.display());
     }
     Ok(scene)
-}
-
-/// Applies the command line's overrides to the scene's options and checks them.
-fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(), String> {
-    let o = &mut desc.options;
-    if let Some(r) = args.res {
-        o.resolution = r;
-    }
-    if let Some(p) = args.pixel_samples {
-        o.pixel_samples = p;
-    }
-    if let Some(r) = args.shading_rate {
-        o.shading_rate = r;
-    }
-    if let Some(f) = args.motion_factor {
-        o.motion_factor = f;
-    }
-    if let Some(n) = args.time_intervals {
-        o.time_intervals = n;
-    }
-    if let Some(b) = args.bucket_size {
-        o.bucket_size = b;
-    }
-    if let Some(g) = args.max_grid_size {
-        o.max_grid_size = g;
-    }
-    check_options(o).map_err(|e| {
-        let flag = match e.field {
-            "resolution" => "--res",
-            "pixel_samples" => "--pixel-samples",
-            "shading_rate" => "--shading-rate",
-            "motion_factor" => "--motion-factor",
-            "time_intervals" => "--time-intervals",
-            "bucket_size" => "--bucket-size",
-            "max_grid_size" => "--max-grid-size",
-            "pixel_filter.width" => "--filter width",
-            other => other,
-        };
-        format!("{flag} {}: {}", e.value, e.rule)
-    })?;
-    if args.threads == Some(0) {
-        return Err("--threads 0: need at least one thread".into());
-    }
-    if !args.output.is_empty() {
-        o.outputs = args
-            .output
-            .iter()
-            .map(|path| Output {
-                path: path.clone(),
-                aovs: vec!["Z".into(), "N".into()],
-                half_float: args.half,
-            })
-            .collect();
-    } else if o.outputs.is_empty() {
-        let stem = args
-            .input()
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "render".into());
-        // A sequence's default names hold the frame number.
-        let number = if args.frames.is_some() { ".####" } else { "" };
-        o.outputs = ["exr", "png"]
-            .iter()
-            .map(|ext| Output {
-                path: PathBuf::from(format!("{stem}{number}.{ext}")),
-                aovs: vec!["Z".into(), "N".into()],
-                half_float: args.half,
-            })
-            .collect();
-    }
-    for out in &o.outputs {
-        let ext = out
-            .path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        if !matches!(ext.as_deref(), Some("exr" | "png")) {
-            return Err(format!(
-                "{}: unknown image format (use .exr or .png)",
-                out.path.display()
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// The shutter `--shutter` asks for, in seconds around the frame at `frame_time`, checked.
@@ -126,9 +43,9 @@ fn shutter_seconds(args: &RenderArgs, frame_time: f32) -> Result<Option<[f32; 2]
     ]))
 }
 
-/// Applies the shutter and lens flags to the camera. `frame_time` is the time in seconds of the
-/// frame rendered, which `--shutter` is relative to.
-fn apply_camera_overrides(
+/// Applies the shutter flags to the camera. `frame_time` is the time in seconds of the frame
+/// rendered, which `--shutter` is relative to.
+fn apply_shutter(
     desc: &mut SceneDescription,
     args: &RenderArgs,
     frame_time: f32,
@@ -140,30 +57,7 @@ fn apply_camera_overrides(
     if args.no_motion_blur {
         camera.shutter[1] = camera.shutter[0];
     }
-    let positive = |v: Option<f32>, flag: &str| match v {
-        Some(x) if !(x > 0.0 && x.is_finite()) => {
-            Err(format!("{flag} {x}: must be a positive number"))
-        }
-        _ => Ok(v),
-    };
-    if let Some(f) = positive(args.fstop, "--fstop")? {
-        camera.fstop = Some(f);
-    }
-    if let Some(d) = positive(args.focus_distance, "--focus-distance")? {
-        camera.focus_distance = Some(d);
-    }
-    if camera.fstop.is_some() && camera.focus_distance.is_none() {
-        return Err("--fstop needs a focus distance: give --focus-distance".into());
-    }
     Ok(())
-}
-
-/// `--filter`: the pixel filter replaces the scene's (or the case's). Its width is checked with
-/// the other options in [`apply_overrides`], so a flag and a file are held to the same limits.
-fn apply_filter(desc: &mut SceneDescription, args: &RenderArgs) {
-    if let Some(filter) = args.filter {
-        desc.options.pixel_filter = filter;
-    }
 }
 
 /// Loads a reference case's scene with the case applied, printing warnings; also the time of
@@ -221,9 +115,17 @@ fn apply_all(
     args: &RenderArgs,
     frame_time: f32,
 ) -> Result<(), Failure> {
-    apply_camera_overrides(desc, args, frame_time).map_err(Failure::Usage)?;
-    apply_filter(desc, args);
-    apply_overrides(desc, args).map_err(Failure::Usage)
+    apply_shutter(desc, args, frame_time).map_err(Failure::Usage)?;
+    overrides::apply_lens(desc, &args.image).map_err(Failure::Usage)?;
+    overrides::apply_options(desc, &args.image).map_err(Failure::Usage)?;
+    overrides::set_outputs(
+        desc,
+        &args.output,
+        args.image.half,
+        args.input(),
+        args.frames.is_some(),
+    )
+    .map_err(Failure::Usage)
 }
 
 /// Prints each reader warning once over a whole sequence.
@@ -247,13 +149,7 @@ impl Warnings {
 /// render or write are not (1). A sequence (`--frames`) reads the file once and poses it at
 /// every frame ([`Sequence`]), so each frame is the image `--frame` gives for it alone.
 pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
-    let settings = RunSettings {
-        input: args.input(),
-        threads: args.threads,
-        quiet: args.quiet,
-        skip_existing: args.skip_existing,
-        stats_json: args.stats_json.as_deref(),
-    };
+    let settings = RunSettings::new(args.input(), &args.image);
     sequence::stop_cleanly_on_interrupt();
     if let Some(case) = &args.case {
         let (mut desc, frame_time) = load_case_input(&args, case)?;
@@ -268,13 +164,23 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     let mut printed = Warnings::default();
     printed.print(args.input(), warnings);
     let frames = frames_to_render(&args, &sequence)?;
+    video::check_ffmpeg(&args.movie).map_err(Failure::Usage)?;
+    let mut movie = None;
     run_frames(&frames, &settings, &mut |frame| {
         let (when, frame_time) = frame_time(&args, frame)?;
         let (mut desc, warnings) = sequence.scene_at(&when).map_err(|e| e.to_string())?;
         printed.print(args.input(), warnings);
         apply_all(&mut desc, &args, frame_time)?;
+        if movie.is_none() {
+            movie = Some(video::plan(&args.movie, &desc.options.outputs).map_err(Failure::Usage)?);
+        }
         Ok(desc)
-    })
+    })?;
+    let numbers: Vec<i32> = frames.iter().map(|f| f.unwrap_or(1)).collect();
+    match movie {
+        Some(movie) => movie.make(&numbers, FRAMES_PER_SECOND, args.image.quiet),
+        None => Ok(()),
+    }
 }
 
 /// A reference case's scene (which fixes frame and camera, so the asset flags that choose them

@@ -31,6 +31,19 @@ pub struct RunSettings<'a> {
     pub stats_json: Option<&'a Path>,
 }
 
+impl<'a> RunSettings<'a> {
+    /// The settings the image flags give, for the file `input`.
+    pub fn new(input: &'a Path, image: &'a super::args::ImageArgs) -> RunSettings<'a> {
+        RunSettings {
+            input,
+            threads: image.threads,
+            quiet: image.quiet,
+            skip_existing: image.skip_existing,
+            stats_json: image.stats_json.as_deref(),
+        }
+    }
+}
+
 /// Held while outputs are written and renamed: Ctrl-C waits for it, so an interrupted render
 /// never leaves a half-written image or a temporary file behind.
 static WRITING: Mutex<()> = Mutex::new(());

@@ -5,13 +5,11 @@ use super::{
     Case, CaseAnimation, CaseCamera, CaseMaterials, DEFAULT_DIFFUSE_MATERIAL,
     DEFAULT_SENSOR_HEIGHT_MM,
 };
-use crate::scene::{
-    static_samples, Camera, Material, MaterialModel, Projection, SceneDescription, TimeSample,
-    TimeSamples,
-};
-use crate::{defaults, gltf, motion, subdivision, usd};
+use crate::scene::{static_samples, Camera, Material, MaterialModel, Projection, SceneDescription};
+use crate::turntable::{self, Timeline};
+use crate::{defaults, gltf, subdivision, usd};
 use crate::{load_scene_with, ImportError, LoadOptions};
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
 /// The scene's bounding box, when it has geometry.
 type Bound = Option<(Vec3, Vec3)>;
@@ -75,38 +73,6 @@ pub fn case_scene(case: &Case) -> Result<(SceneDescription, Vec<String>), Import
 /// Adds a warning about `case`, naming its file.
 fn warn(warnings: &mut Vec<String>, case: &Case, message: String) {
     warnings.push(format!("{}: {message}", case.path.display()));
-}
-
-/// How the case's frames lie on the scene's time line over the shutter: the shutter as
-/// frames ([`Case::shutter_frames`]) and as the scene's seconds. The map between them is
-/// linear (24 frames a second from frame 1 at 0 s, or a USD stage's time codes over its
-/// timeCodesPerSecond); a shutter of no length is the frame and its one time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Timeline {
-    frames: [f32; 2],
-    seconds: [f32; 2],
-}
-
-impl Timeline {
-    /// The scene time of a (fractional) frame.
-    fn seconds_at(&self, frame: f32) -> f32 {
-        let ([f0, f1], [s0, s1]) = (self.frames, self.seconds);
-        if f1 > f0 {
-            s0 + (frame - f0) * (s1 - s0) / (f1 - f0)
-        } else {
-            s0
-        }
-    }
-
-    /// The (fractional) frame of a scene time.
-    fn frame_at(&self, seconds: f32) -> f32 {
-        let ([f0, f1], [s0, s1]) = (self.frames, self.seconds);
-        if s1 > s0 {
-            f0 + (seconds - s0) * (f1 - f0) / (s1 - s0)
-        } else {
-            f0
-        }
-    }
 }
 
 /// Reads the case's scene file at the case's frame and over its shutter, with the case's
@@ -278,12 +244,10 @@ fn look_at(
     }
 }
 
-/// Turns the camera about the vertical axis through `pivot` by the turntable's angle at each
-/// of its samples over the shutter: the shutter's ends, every 1/8 of it between and the
-/// camera's own sample times inside (the camera placed at each by interpolating its samples,
-/// rotations as rotations), so the renderer blurs along the orbit rather than its chord.
-/// Without a turntable a still camera's one sample is set to the frame's time, like the rest
-/// of the scene.
+/// Turns the camera about the vertical axis through `pivot` by the turntable's angle over the
+/// shutter ([`turntable::orbit_camera`]), so the renderer blurs along the orbit rather than
+/// its chord. Without a turntable a still camera's one sample is set to the frame's time, like
+/// the rest of the scene.
 fn orbit(camera: &mut Camera, case: &Case, pivot: Vec3, timeline: Timeline) {
     if case.turntable.is_none() {
         if camera.camera_to_world.len() == 1 {
@@ -291,42 +255,9 @@ fn orbit(camera: &mut Camera, case: &Case, pivot: Vec3, timeline: Timeline) {
         }
         return;
     }
-    let own = camera.camera_to_world.iter().map(|s| s.time);
-    let times = motion::shutter_times(timeline.seconds, own, true);
-    let about_y = |angle: f32| {
-        Mat4::from_translation(pivot)
-            * Mat4::from_rotation_y(angle)
-            * Mat4::from_translation(-pivot)
-    };
-    camera.camera_to_world = times
-        .iter()
-        .map(|&time| {
-            let angle = case.turntable_angle_at(timeline.frame_at(time));
-            TimeSample {
-                time,
-                value: about_y(angle) * sample_at(&camera.camera_to_world, time),
-            }
-        })
-        .collect();
-}
-
-/// The transform `samples` give at `time`: the first before them, the last after them, else
-/// interpolated between the two around it (scale and translation linearly, rotation along the
-/// shorter arc), as the renderer interpolates.
-fn sample_at(samples: &TimeSamples<Mat4>, time: f32) -> Mat4 {
-    let (first, last) = (samples[0], samples[samples.len() - 1]);
-    if time <= first.time {
-        return first.value;
-    }
-    if time >= last.time {
-        return last.value;
-    }
-    let k = samples.partition_point(|s| s.time <= time) - 1;
-    let (a, b) = (samples[k], samples[k + 1]);
-    let s = (time - a.time) / (b.time - a.time);
-    let (sa, ra, ta) = a.value.to_scale_rotation_translation();
-    let (sb, rb, tb) = b.value.to_scale_rotation_translation();
-    Mat4::from_scale_rotation_translation(sa.lerp(sb, s), ra.slerp(rb, s), ta.lerp(tb, s))
+    turntable::orbit_camera(camera, pivot, timeline, |frame| {
+        case.turntable_angle_at(frame)
+    });
 }
 
 /// Carries the case's shutter (in the scene's seconds) and thin lens into the camera (a lens

@@ -264,7 +264,7 @@ impl Case {
     pub fn turntable_angle_at(&self, frame: f32) -> f32 {
         match self.turntable {
             None => 0.0,
-            Some(Turntable { frames }) => std::f32::consts::TAU * (frame - 1.0) / frames as f32,
+            Some(Turntable { frames }) => crate::turntable::angle_at(frames, frame),
         }
     }
 }
