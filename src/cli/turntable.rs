@@ -9,6 +9,7 @@ use reyes_importers::sequence::{FrameTime, Sequence};
 use reyes_importers::turntable::{LightRig, Orbit, Turntable, TurntableOptions};
 
 use super::args::{AssetArgs, ImageArgs};
+use super::frames::{parse_frames, FrameSpec};
 use super::overrides;
 use super::sequence::{self, run_frames, RunSettings};
 use super::video::{self, MovieArgs};
@@ -44,6 +45,10 @@ pub struct TurntableArgs {
     #[arg(long, value_name = "N", default_value_t = 48,
           value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub frames: u32,
+    /// Render only these frames of the turn (`1-12`, `5`, `1-48x4`, as `render --frames`
+    /// reads them): a farm task's share, or a look at a few angles. Default: all.
+    #[arg(long, value_name = "RANGE", value_parser = parse_frames)]
+    pub frame_range: Option<FrameSpec>,
     /// Frames per second: of the turntable's time line and of the video.
     #[arg(long, value_name = "FPS", default_value_t = 24.0, value_parser = parse_fps)]
     pub fps: f32,
@@ -172,11 +177,23 @@ pub fn run_turntable(args: TurntableArgs) -> Result<(), Failure> {
     for w in warnings {
         eprintln!("warning: {}: {w}", args.file.display());
     }
-    let frames: Vec<Option<i32>> = turntable.frames().into_iter().map(Some).collect();
+    let numbers = match &args.frame_range {
+        None | Some(FrameSpec::All) => turntable.frames(),
+        Some(FrameSpec::List(list)) => {
+            if let Some(bad) = list.iter().find(|&&f| f < 1 || f > args.frames as i32) {
+                return Err(Failure::Usage(format!(
+                    "--frame-range: frame {bad} is not in the turn's frames 1-{}",
+                    args.frames
+                )));
+            }
+            list.clone()
+        }
+    };
+    let frames: Vec<Option<i32>> = numbers.iter().copied().map(Some).collect();
     run_frames(&frames, &settings, &mut |frame| {
         let mut desc = turntable.frame(frame.unwrap_or(1));
         overrides::apply_lens(&mut desc, &args.image).map_err(Failure::Usage)?;
         Ok(desc)
     })?;
-    movie.make(&turntable.frames(), args.fps, args.image.quiet)
+    movie.make(&numbers, args.fps, args.image.quiet)
 }
