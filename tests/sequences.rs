@@ -119,6 +119,17 @@ fn a_sequence_of_an_animated_gltf_equals_its_frames_rendered_alone() {
 }
 
 #[test]
+fn a_sequence_of_a_usd_stage_equals_its_frames_converted_alone() {
+    let Some(assets) = common::shared("assets") else {
+        return;
+    };
+    // OpenUSD's AnimCube: time-sampled points; the four frames are one run of the converter
+    // (the stage opened once), each frame the stage converted at its own time code.
+    let cube = assets.join("usd/openusd/usdrecord-testenv/RecordTest/AnimCube.usda");
+    sequence_equals_single_frames(&cube, &[1, 4, 9, 10], &["--shutter", "-0.25", "0.25"]);
+}
+
+#[test]
 fn several_frames_need_a_numbered_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.png");

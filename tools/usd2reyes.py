@@ -27,6 +27,12 @@ everything is scaled by metersPerUnit (unauthored means 0.01, as USD says). The 
 the object transforms, so mesh points stay in USD units; camera and light transforms are made
 rigid and their sizes converted to metres instead.
 
+Several frames in one run: `--jobs FILE` names a JSON list of conversions of the same stage,
+each `{"output": ..., "report": ..., "frame": F or null, "shutter_seconds": [OPEN, CLOSE] or
+null}`; the stage is opened once and each job writes its scene, buffer and report as a run of
+its own would (`-o` and `--report` are then not used; `--camera` and `--shutter` apply to
+every job). `reyes render --frames` converts a sequence this way, a batch at a time.
+
 Exit status: 0 converted; 2 the stage or a prim could not be converted (the message names the
 prim path); 3 `pxr` or numpy is missing.
 """
@@ -1407,10 +1413,47 @@ def stage_report(stage, converter):
     }
 
 
+def convert_job(name, stage, output, frame, shutter, camera, shutter_seconds, report_path):
+    """Converts `stage` at one frame into `output` (scene JSON and its buffer beside it) and
+    writes the report to `report_path` (standard output when None). Returns the exit status."""
+
+    def fail(where, message):
+        sys.stderr.write(f"{name}: {where}: {message}\n")
+        if report_path:
+            with open(report_path, "w") as f:
+                json.dump({"error": {"prim": where, "message": message}}, f)
+        return 2
+
+    try:
+        if shutter is not None and shutter_seconds is not None:
+            raise ConversionError("stage", "give --shutter or --shutter-seconds, not both")
+        converter = Converter(stage, output, frame, shutter, camera, shutter_seconds)
+        scene = converter.convert()
+    except ConversionError as e:
+        return fail(e.where, e.message)
+    folder = os.path.dirname(os.path.abspath(output))
+    os.makedirs(folder, exist_ok=True)
+    converter.buffer.write(folder)
+    with open(output, "w") as f:
+        json.dump(scene, f, indent=1)
+    report = stage_report(stage, converter)
+    report["warnings"] = converter.warnings
+    report["objects"] = len(scene["objects"])
+    report["has_camera"] = "camera" in scene
+    report["has_lights"] = "lights" in scene
+    text = json.dumps(report, indent=1)
+    if report_path:
+        with open(report_path, "w") as f:
+            f.write(text)
+    else:
+        print(text)
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("input", help="a .usd, .usda, .usdc or .usdz file")
-    parser.add_argument("-o", "--output", required=True, help="the scene JSON to write")
+    parser.add_argument("-o", "--output", help="the scene JSON to write")
     parser.add_argument("--frame", type=float, help="the USD time code to convert")
     parser.add_argument("--camera", help="which camera: its prim path or name, or an index in traversal order")
     parser.add_argument("--shutter", type=float, nargs=2, metavar=("OPEN", "CLOSE"),
@@ -1420,13 +1463,23 @@ def main(argv=None):
                         "timeCodesPerSecond), instead of --shutter; without --frame the frame "
                         "is its open")
     parser.add_argument("--report", help="write the report JSON here instead of standard output")
+    parser.add_argument("--jobs", help="a JSON list of frames to convert with the stage opened once")
     args = parser.parse_args(argv)
+    if args.jobs:
+        with open(args.jobs) as f:
+            jobs = json.load(f)
+    elif args.output:
+        jobs = [{"output": args.output, "report": args.report, "frame": args.frame,
+                 "shutter_seconds": args.shutter_seconds}]
+    else:
+        parser.error("give -o OUTPUT (or --jobs FILE)")
 
-    def fail(where, message):
-        sys.stderr.write(f"{args.input}: {where}: {message}\n")
-        if args.report:
-            with open(args.report, "w") as f:
-                json.dump({"error": {"prim": where, "message": message}}, f)
+    def fail_all(message):
+        sys.stderr.write(f"{args.input}: stage: {message}\n")
+        for job in jobs:
+            if job.get("report"):
+                with open(job["report"], "w") as f:
+                    json.dump({"error": {"prim": "stage", "message": message}}, f)
         return 2
 
     try:
@@ -1434,33 +1487,14 @@ def main(argv=None):
     except Tf.ErrorException as e:
         # pxr's text is "Error in 'function' at line N in file F : 'message'", repeated.
         messages = [part.split(" : ", 1)[-1].strip().strip("'") for part in str(e).split("Error in")]
-        return fail("stage", "cannot open the stage: " + "; ".join(m for m in messages if m))
+        return fail_all("cannot open the stage: " + "; ".join(m for m in messages if m))
     if stage is None:
-        return fail("stage", "cannot open the stage")
-    try:
-        if args.shutter is not None and args.shutter_seconds is not None:
-            raise ConversionError("stage", "give --shutter or --shutter-seconds, not both")
-        converter = Converter(stage, args.output, args.frame, args.shutter, args.camera,
-                              args.shutter_seconds)
-        scene = converter.convert()
-    except ConversionError as e:
-        return fail(e.where, e.message)
-    folder = os.path.dirname(os.path.abspath(args.output))
-    os.makedirs(folder, exist_ok=True)
-    converter.buffer.write(folder)
-    with open(args.output, "w") as f:
-        json.dump(scene, f, indent=1)
-    report = stage_report(stage, converter)
-    report["warnings"] = converter.warnings
-    report["objects"] = len(scene["objects"])
-    report["has_camera"] = "camera" in scene
-    report["has_lights"] = "lights" in scene
-    text = json.dumps(report, indent=1)
-    if args.report:
-        with open(args.report, "w") as f:
-            f.write(text)
-    else:
-        print(text)
+        return fail_all("cannot open the stage")
+    for job in jobs:
+        status = convert_job(args.input, stage, job["output"], job.get("frame"), args.shutter, args.camera,
+                             job.get("shutter_seconds"), job.get("report"))
+        if status != 0:
+            return status
     return 0
 
 

@@ -12,6 +12,7 @@
 //! animations' keys at 24 frames per second, a USD stage's start and end time codes, a native
 //! scene's time samples.
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 use crate::gltf::{GltfFile, GltfOptions};
@@ -51,8 +52,20 @@ enum Source {
     Native(SceneDescription, bool),
     /// An OBJ or patch file: the same scene at every frame.
     Still(SceneDescription),
-    /// A USD stage, converted at each frame.
-    Usd,
+    /// A USD stage, converted a batch of frames at a time.
+    Usd(UsdFrames),
+}
+
+/// Most frames of a USD sequence converted in one run of the converter (which opens the stage
+/// once per run): bounds the converted scenes held at once.
+pub const USD_BATCH: usize = 8;
+
+/// A USD sequence's frames: those [`Sequence::plan`] announced, and the converted ones not
+/// yet taken.
+#[derive(Default)]
+struct UsdFrames {
+    planned: RefCell<Vec<FrameTime>>,
+    converted: RefCell<Vec<(FrameTime, SceneDescription, Vec<String>)>>,
 }
 
 /// A scene file opened for posing at any frame.
@@ -101,7 +114,7 @@ impl Sequence {
                 warnings.splice(0..0, more);
                 Source::Still(scene)
             }
-            Some("usd" | "usda" | "usdc" | "usdz") => Source::Usd,
+            Some("usd" | "usda" | "usdc" | "usdz") => Source::Usd(UsdFrames::default()),
             Some(_) => return Err(unrecognised()),
             None => {
                 let text = match patches::read_text(path) {
@@ -168,20 +181,58 @@ impl Sequence {
                 }
                 (scene, Vec::new())
             }
-            Source::Usd => {
-                let usd_options = usd::UsdOptions {
-                    frame: when.frame,
-                    camera: self.options.camera.as_ref().map(usd::camera_arg),
-                    shutter: None,
-                };
-                let seconds = when.shutter.map(|s| s.map(f64::from));
-                let (scene, report) =
-                    usd::read_with_shutter_seconds(&self.path, &usd_options, seconds)?;
-                (scene, report.warnings)
-            }
+            Source::Usd(frames) => self.usd_frame(frames, when)?,
         };
         subdivision::apply(&mut scene, self.options.subdivision, &mut warnings);
         Ok((scene, warnings))
+    }
+
+    /// Announces the frames about to be asked for, in order, so that a USD stage is converted
+    /// [`USD_BATCH`] frames per run of the converter rather than one (other formats need no
+    /// notice). Frames asked for without notice are converted alone.
+    pub fn plan(&self, frames: &[FrameTime]) {
+        if let Source::Usd(usd) = &self.source {
+            *usd.planned.borrow_mut() = frames.to_vec();
+        }
+    }
+
+    /// A USD frame: converted earlier in its batch, else converted now with the planned frames
+    /// that follow it.
+    fn usd_frame(
+        &self,
+        frames: &UsdFrames,
+        when: &FrameTime,
+    ) -> Result<(SceneDescription, Vec<String>), ImportError> {
+        let mut converted = frames.converted.borrow_mut();
+        if let Some(i) = converted.iter().position(|(t, _, _)| t == when) {
+            let (_, scene, warnings) = converted.swap_remove(i);
+            return Ok((scene, warnings));
+        }
+        let planned = frames.planned.borrow();
+        let next = planned.iter().position(|t| t == when).map_or(0, |i| i + 1);
+        let batch: Vec<FrameTime> = std::iter::once(*when)
+            .chain(planned.iter().skip(next).take(USD_BATCH - 1).copied())
+            .collect();
+        let options = usd::UsdOptions {
+            frame: None,
+            camera: self.options.camera.as_ref().map(usd::camera_arg),
+            shutter: None,
+        };
+        let jobs: Vec<usd::UsdJob> = batch
+            .iter()
+            .map(|t| usd::UsdJob {
+                frame: t.frame,
+                shutter_seconds: t.shutter.map(|s| s.map(f64::from)),
+            })
+            .collect();
+        let mut scenes = usd::read_batch(&self.path, &options, &jobs)?.into_iter();
+        let (scene, report) = scenes.next().expect("one scene per job");
+        *converted = batch[1..]
+            .iter()
+            .zip(scenes)
+            .map(|(t, (scene, report))| (*t, scene, report.warnings))
+            .collect();
+        Ok((scene, report.warnings))
     }
 
     /// The file's own frame range, first and last, for `--frames all`: glTF, the played
@@ -226,7 +277,7 @@ impl Sequence {
                 }
             }
             Source::Still(_) => None,
-            Source::Usd => {
+            Source::Usd(_) => {
                 let report = usd::stage_range(&self.path)?;
                 report.map(|(a, b)| (a.ceil() as i32, b.floor() as i32))
             }

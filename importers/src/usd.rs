@@ -145,10 +145,43 @@ pub fn convert_with_shutter_seconds(
     options: &UsdOptions,
     shutter_seconds: Option<[f64; 2]>,
 ) -> Result<StageReport, ImportError> {
+    let job = UsdJob {
+        frame: options.frame,
+        shutter_seconds,
+    };
+    let mut reports = convert_batch(path, options, &[(job, output.to_path_buf())])?;
+    Ok(reports.remove(0))
+}
+
+/// One frame of a batch conversion ([`convert_batch`]): the time code (`None`: as
+/// [`UsdOptions::frame`] says when unset) and the shutter in seconds, as
+/// [`convert_with_shutter_seconds`] takes them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UsdJob {
+    /// The time code to convert.
+    pub frame: Option<f64>,
+    /// The shutter in seconds on the stage's time line (replaces the options' shutter).
+    pub shutter_seconds: Option<[f64; 2]>,
+}
+
+/// Converts the stage at `path` at every job's frame into its output (scene JSON, with its
+/// buffer and extracted textures beside it) in one run of the converter, which opens the stage
+/// once: a sequence converts its frames in batches this way. The camera and the time-code
+/// shutter of `options` apply to every job. Returns each job's report, in order; an error
+/// names the stage and the prim.
+pub fn convert_batch(
+    path: &Path,
+    options: &UsdOptions,
+    jobs: &[(UsdJob, PathBuf)],
+) -> Result<Vec<StageReport>, ImportError> {
     let invalid = |location: &str, message: String| ImportError::Invalid {
         path: path.to_path_buf(),
         location: location.to_string(),
         message,
+    };
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| ImportError::Io { path, source }
     };
     if !path.is_file() {
         return Err(ImportError::Io {
@@ -156,38 +189,40 @@ pub fn convert_with_shutter_seconds(
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
         });
     }
-    let work = tempfile::tempdir().map_err(|source| ImportError::Io {
-        path: std::env::temp_dir(),
-        source,
-    })?;
+    let work = tempfile::tempdir().map_err(io(&std::env::temp_dir()))?;
     let script = work.path().join("usd2reyes.py");
-    let report = work.path().join("report.json");
-    std::fs::write(&script, SCRIPT).map_err(|source| ImportError::Io {
-        path: script.clone(),
-        source,
-    })?;
+    std::fs::write(&script, SCRIPT).map_err(io(&script))?;
+    let reports: Vec<PathBuf> = (0..jobs.len())
+        .map(|i| work.path().join(format!("report-{i}.json")))
+        .collect();
+    let list: Vec<serde_json::Value> = jobs
+        .iter()
+        .zip(&reports)
+        .map(|((job, output), report)| {
+            serde_json::json!({
+                "output": output,
+                "report": report,
+                "frame": job.frame,
+                "shutter_seconds": job.shutter_seconds,
+            })
+        })
+        .collect();
+    let jobs_file = work.path().join("jobs.json");
+    std::fs::write(&jobs_file, serde_json::Value::Array(list).to_string())
+        .map_err(io(&jobs_file))?;
     let python = python();
     let mut command = Command::new(&python);
     command
         .arg(&script)
         .arg(path)
-        .arg("-o")
-        .arg(output)
-        .arg("--report")
-        .arg(&report)
+        .arg("--jobs")
+        .arg(&jobs_file)
         .env("PXR_USDC_EMIT_DEPRECATION_WARNINGS", "0");
-    if let Some(f) = options.frame {
-        command.arg("--frame").arg(f.to_string());
-    }
     if let Some(c) = &options.camera {
         command.arg("--camera").arg(c);
     }
-    if let Some([open, close]) = shutter_seconds {
-        command
-            .arg("--shutter-seconds")
-            .arg(open.to_string())
-            .arg(close.to_string());
-    } else if let Some([open, close]) = options.shutter {
+    let seconds_given = jobs.iter().any(|(job, _)| job.shutter_seconds.is_some());
+    if let (Some([open, close]), false) = (options.shutter, seconds_given) {
         command
             .arg("--shutter")
             .arg(open.to_string())
@@ -212,24 +247,36 @@ pub fn convert_with_shutter_seconds(
             ),
         ));
     }
-    let text = std::fs::read_to_string(&report).map_err(|_| {
-        invalid(
-            "USD",
-            format!(
-                "the converter failed ({}): {}",
-                run.status,
-                stderr.trim().lines().last().unwrap_or("no message")
-            ),
-        )
-    })?;
-    match serde_json::from_str::<ReportFile>(&text) {
-        Ok(ReportFile::Report(report)) if run.status.success() => Ok(report),
-        Ok(ReportFile::Error { error }) => Err(invalid(&error.prim, error.message)),
-        _ => Err(invalid(
+    let mut out = Vec::with_capacity(jobs.len());
+    for report in &reports {
+        let text = std::fs::read_to_string(report).map_err(|_| {
+            invalid(
+                "USD",
+                format!(
+                    "the converter failed ({}): {}",
+                    run.status,
+                    stderr.trim().lines().last().unwrap_or("no message")
+                ),
+            )
+        })?;
+        match serde_json::from_str::<ReportFile>(&text) {
+            Ok(ReportFile::Report(report)) => out.push(report),
+            Ok(ReportFile::Error { error }) => return Err(invalid(&error.prim, error.message)),
+            Err(_) => {
+                return Err(invalid(
+                    "USD",
+                    format!("the converter failed ({}): {}", run.status, stderr.trim()),
+                ))
+            }
+        }
+    }
+    if !run.status.success() {
+        return Err(invalid(
             "USD",
             format!("the converter failed ({}): {}", run.status, stderr.trim()),
-        )),
+        ));
     }
+    Ok(out)
 }
 
 /// Reads the stage at `path` into a scene description (converted in a temporary folder), with
@@ -249,13 +296,49 @@ pub fn read_with_shutter_seconds(
     options: &UsdOptions,
     shutter_seconds: Option<[f64; 2]>,
 ) -> Result<(SceneDescription, StageReport), ImportError> {
+    let job = UsdJob {
+        frame: options.frame,
+        shutter_seconds,
+    };
+    let mut frames = read_batch(path, options, &[job])?;
+    Ok(frames.remove(0))
+}
+
+/// As [`read_with_shutter_seconds`] for several frames of one stage, converted in one run of
+/// the converter ([`convert_batch`]): each job's scene and report, in order.
+pub fn read_batch(
+    path: &Path,
+    options: &UsdOptions,
+    jobs: &[UsdJob],
+) -> Result<Vec<(SceneDescription, StageReport)>, ImportError> {
     let work = tempfile::tempdir().map_err(|source| ImportError::Io {
         path: std::env::temp_dir(),
         source,
     })?;
-    let json = work.path().join("scene.json");
-    let report = convert_with_shutter_seconds(path, &json, options, shutter_seconds)?;
-    let mut scene = crate::native::read(&json).map_err(|e| match e {
+    let outputs: Vec<(UsdJob, PathBuf)> = jobs
+        .iter()
+        .enumerate()
+        .map(|(i, job)| (*job, work.path().join(format!("frame-{i}/scene.json"))))
+        .collect();
+    let reports = convert_batch(path, options, &outputs)?;
+    outputs
+        .iter()
+        .zip(reports)
+        .map(|((_, json), report)| read_converted(path, json, report, work.path()))
+        .collect()
+}
+
+/// The native scene the converter wrote to `json` (in the temporary folder `work`) for the
+/// stage at `path`, its images read into memory, with the default camera and lights where the
+/// stage has none and the converted shutter in the scene's seconds ([`shutter_seconds`]), so
+/// that it lines up with the transform samples whatever the stage's rate.
+fn read_converted(
+    path: &Path,
+    json: &Path,
+    report: StageReport,
+    work: &Path,
+) -> Result<(SceneDescription, StageReport), ImportError> {
+    let mut scene = crate::native::read(json).map_err(|e| match e {
         ImportError::Invalid {
             location, message, ..
         } => ImportError::Invalid {
@@ -268,7 +351,7 @@ pub fn read_with_shutter_seconds(
             source,
         },
     })?;
-    embed_converted_images(&mut scene, work.path())?;
+    embed_converted_images(&mut scene, work)?;
     if !report.has_camera {
         let (min, max) = defaults::world_bound(&scene.objects).unwrap_or_default();
         let [w, h] = scene.options.resolution;

@@ -165,6 +165,11 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     printed.print(args.input(), warnings);
     let frames = frames_to_render(&args, &sequence)?;
     video::check_ffmpeg(&args.movie).map_err(Failure::Usage)?;
+    let whens = frames
+        .iter()
+        .map(|&f| frame_time(&args, f).map(|(when, _)| when))
+        .collect::<Result<Vec<_>, _>>()?;
+    sequence.plan(&whens);
     let mut movie = None;
     run_frames(&frames, &settings, &mut |frame| {
         let (when, frame_time) = frame_time(&args, frame)?;
