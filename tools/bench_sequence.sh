@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sequence overhead: a turntable of the Duck rendered as one `reyes turntable` process against
 # one process per frame (`--frame-range K`), in one run. Prints the wall time of each, the
-# time the frames' renders themselves took (the buckets: `render_time_s` of --stats-json), and
+# time the frames' renders themselves took (buckets and shadow BVH, from --stats-json), and
 # the overhead per frame beyond the render as a share of the frame time. One process reads the
 # file, decodes the textures and builds the thread pool once; separate processes pay for them
 # every frame.
@@ -21,10 +21,15 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 flags=(--frames "$frames" --res "$res" --pixel-samples "$pixel_samples" -q)
 
-# Sums render_time_s over the per-frame statistics files given.
+# Sums the render itself over the per-frame statistics files given: the buckets
+# (render_time_s) and the frame's shadow BVH (bvh_build_time_s: tessellated from the frame's
+# camera, so built per frame). Everything else a frame takes is overhead: reading and posing
+# the file, building the scene (decoding textures, patch tables), writing the images, and for
+# separate processes starting one.
 render_seconds() {
     python3 -c 'import json,sys
-print(sum(json.load(open(f))["render_time_s"] for f in sys.argv[1:]))' "$@"
+print(sum(json.load(open(f))["render_time_s"] + json.load(open(f))["bvh_build_time_s"]
+          for f in sys.argv[1:]))' "$@"
 }
 
 mkdir "$work/one" "$work/many"
