@@ -948,3 +948,47 @@ fn case_flag_renders_a_reference_case() {
         assert_failure(what, &reyes(&args), code, mentions);
     }
 }
+
+/// `--animation` plays one glTF animation, the first by default (as Blender does), chosen by
+/// name or index; one the file lacks is an error listing what it has.
+#[test]
+fn one_gltf_animation_plays_the_first_by_default() {
+    let Some(fox) = shared("assets", "gltf/khronos/Fox/glTF-Binary/Fox.glb") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let render = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "render",
+            fox.as_str(),
+            "--frame",
+            "10",
+            "-o",
+            path_str(&out),
+        ];
+        args.extend(["--res", "48x36", "--pixel-samples", "2", "-q"]);
+        args.extend(extra);
+        let o = reyes(&args);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        std::fs::read(&out).unwrap()
+    };
+    let default = render("d.png", &[]);
+    assert_eq!(default, render("survey.png", &["--animation", "Survey"]));
+    let run = render("run.png", &["--animation", "Run"]);
+    assert_eq!(run, render("two.png", &["--animation", "2"]));
+    assert_ne!(
+        default, run,
+        "the Fox surveys by default and runs when asked"
+    );
+    let o = reyes(&[
+        "render",
+        fox.as_str(),
+        "--animation",
+        "Dance",
+        "-o",
+        "x.png",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("Survey"), "{}", text(&o.stderr));
+}

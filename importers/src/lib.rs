@@ -53,9 +53,9 @@ pub struct LoadOptions {
     pub scene: Option<usize>,
     /// glTF: the camera to look through (`--camera`, by name or index); default: the first one.
     pub camera: Option<gltf::CameraChoice>,
-    /// glTF: the index of the animation to play (a case's `animation`); default: all of them
-    /// together.
-    pub animation: Option<usize>,
+    /// glTF: the animation to play, by index or name (`--animation`, a case's `animation`);
+    /// default: the first, as Blender's importer plays it (the others become muted tracks).
+    pub animation: Option<gltf::AnimationChoice>,
     /// OBJ: the file is Z-up (`--up z`); default: Y-up.
     pub up_z: bool,
     /// OBJ: file units to metres (`--scale`); default 1.

@@ -45,8 +45,8 @@ impl FrameTime {
 
 /// What a sequence holds of its file between frames.
 enum Source {
-    /// A glTF file, parsed once.
-    Gltf(Box<GltfFile>),
+    /// A glTF file, parsed once, and the indices of the animations it plays.
+    Gltf(Box<GltfFile>, Vec<usize>),
     /// A native scene, read once: every frame is it with the shutter at that frame; whether
     /// the file gives its own shutter.
     Native(SceneDescription, bool),
@@ -104,7 +104,11 @@ impl Sequence {
                 Source::Native(scene, own_shutter)
             }
             Some("bpt") => Source::Still(patches::patch_scene(patches::read_bpt(path)?, path)),
-            Some("gltf" | "glb") => Source::Gltf(Box::new(GltfFile::open(path)?)),
+            Some("gltf" | "glb") => {
+                let file = GltfFile::open(path)?;
+                let played = file.played_animations(options.animation.as_ref())?;
+                Source::Gltf(Box::new(file), played)
+            }
             Some("obj") => {
                 let obj_options = obj::ObjOptions {
                     up_z: options.up_z,
@@ -158,11 +162,11 @@ impl Sequence {
             motion::check_shutter(shutter, &self.path, "options.shutter")?;
         }
         let (mut scene, mut warnings) = match &self.source {
-            Source::Gltf(file) => file.read(&GltfOptions {
+            Source::Gltf(file, _) => file.read(&GltfOptions {
                 scene: self.options.scene,
                 camera: self.options.camera.clone(),
                 times: when.time.into_iter().collect(),
-                animation: self.options.animation,
+                animation: self.options.animation.clone(),
                 shutter: when.shutter,
             })?,
             Source::Native(scene, own_shutter) => {
@@ -246,14 +250,11 @@ impl Sequence {
             (f(first, f32::floor), f(last, f32::ceil))
         };
         Ok(match &self.source {
-            Source::Gltf(file) => {
+            Source::Gltf(file, played) => {
                 let ranges = file.animation_ranges()?;
-                let played: Vec<_> = match self.options.animation {
-                    Some(i) => ranges.into_iter().skip(i).take(1).collect(),
-                    None => ranges,
-                };
                 played
                     .iter()
+                    .filter_map(|&i| ranges.get(i))
                     .map(|(_, start, end)| (*start, *end))
                     .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
                     .map(|(a, b)| to_frames(a, b))
@@ -293,6 +294,9 @@ fn ignored_options(path: &Path, ext: Option<&str>, options: &LoadOptions) -> Vec
     let mut ignored = Vec::new();
     if !is_gltf && options.scene.is_some() {
         ignored.push("--scene applies to glTF files only: ignored".to_string());
+    }
+    if !is_gltf && options.animation.is_some() {
+        ignored.push("--animation applies to glTF files only: ignored".to_string());
     }
     if !is_gltf && !is_usd && options.camera.is_some() {
         ignored.push("--camera applies to glTF and USD files only: ignored".to_string());

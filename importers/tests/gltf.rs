@@ -7,7 +7,7 @@ use std::f32::consts::{FRAC_1_SQRT_2, PI};
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
-use reyes_importers::gltf::{self, CameraChoice, GltfOptions};
+use reyes_importers::gltf::{self, AnimationChoice, CameraChoice, GltfOptions};
 use reyes_importers::scene::{
     AlphaMode, ImageSource, Light, MaterialModel, Primitive, Projection, SceneDescription, Wrap,
 };
@@ -973,10 +973,14 @@ fn an_infinite_perspective_gets_a_far_plane() {
 
 /// Reads `rel` evaluated at `times` with every animation playing.
 fn at_times(rel: &str, times: &[f32]) -> SceneDescription {
-    at_times_path(&asset(rel), times, None)
+    at_times_path(&asset(rel), times, Some(AnimationChoice::All))
 }
 
-fn at_times_path(path: &Path, times: &[f32], animation: Option<usize>) -> SceneDescription {
+fn at_times_path(
+    path: &Path,
+    times: &[f32],
+    animation: Option<AnimationChoice>,
+) -> SceneDescription {
     let options = GltfOptions {
         times: times.to_vec(),
         animation,
@@ -1344,7 +1348,7 @@ fn requested_times_give_sorted_samples_and_one_animation_can_be_chosen() {
         return;
     }
     let path = asset("blender-io-tests/01_cs_translate/01_cs_translate.gltf");
-    let scene = at_times_path(&path, &[1.0, 0.0, 0.5, 0.5], None);
+    let scene = at_times_path(&path, &[1.0, 0.0, 0.5, 0.5], Some(AnimationChoice::All));
     let times: Vec<f32> = scene.objects[0]
         .object_to_world
         .iter()
@@ -1369,7 +1373,11 @@ fn requested_times_give_sorted_samples_and_one_animation_can_be_chosen() {
     assert_eq!(scene.objects[0].object_to_world.len(), 1);
     assert_eq!(scene.objects[0].object_to_world[0].time, 0.0);
     // Only the "Step Scale" animation: the linear-scale cube stays at rest.
-    let scene = at_times_path(&asset(INTERPOLATION), &[0.6], Some(0));
+    let scene = at_times_path(
+        &asset(INTERPOLATION),
+        &[0.6],
+        Some(AnimationChoice::Index(0)),
+    );
     let doc = json(INTERPOLATION);
     assert_mat(
         world_of(&scene, "Cube.001", 0),
@@ -1382,7 +1390,7 @@ fn requested_times_give_sorted_samples_and_one_animation_can_be_chosen() {
         "animated",
     );
     let options = GltfOptions {
-        animation: Some(99),
+        animation: Some(AnimationChoice::Index(99)),
         ..Default::default()
     };
     let err = gltf::read_with_options(&asset(INTERPOLATION), &options).unwrap_err();
@@ -1392,6 +1400,15 @@ fn requested_times_give_sorted_samples_and_one_animation_can_be_chosen() {
         ..Default::default()
     };
     assert!(gltf::read_with_options(&path, &options).is_err());
+}
+
+/// Reads `path` playing every animation, so a fault in any of them is met.
+fn read_all(path: &Path) -> Result<SceneDescription, reyes_importers::ImportError> {
+    let options = GltfOptions {
+        animation: Some(AnimationChoice::All),
+        ..Default::default()
+    };
+    gltf::read_with_options(path, &options).map(|(scene, _)| scene)
 }
 
 /// InterpolationTest copied into `dir` with its JSON edited and its buffer patched.
@@ -1425,7 +1442,7 @@ fn invalid_samplers_are_errors_naming_the_sampler() {
         let at = offset as usize + 2 * 4;
         bin[at..at + 4].copy_from_slice(&0.1f32.to_le_bytes());
     });
-    let err = gltf::read(&path).unwrap_err();
+    let err = read_all(&path).unwrap_err();
     assert_names(err, &path, &["animations[5].samplers[0]", "decrease"]);
     let err = gltf::animation_ranges(&path).unwrap_err();
     assert_names(err, &path, &["animations[5].samplers[0]"]);
@@ -1435,7 +1452,7 @@ fn invalid_samplers_are_errors_naming_the_sampler() {
     let path = edited_interpolation(dir.path(), "count.gltf", |doc, _| {
         doc["animations"][2]["samplers"][0]["output"] = 41.into();
     });
-    let err = gltf::read(&path).unwrap_err();
+    let err = read_all(&path).unwrap_err();
     assert_names(err, &path, &["animations[2].samplers[0]", "15"]);
 
     // Animation 8 ("Linear Translation"): 4 input times for 5 outputs.
@@ -1445,14 +1462,14 @@ fn invalid_samplers_are_errors_naming_the_sampler() {
             .unwrap() as usize;
         doc["accessors"][input]["count"] = 4.into();
     });
-    let err = gltf::read(&path).unwrap_err();
+    let err = read_all(&path).unwrap_err();
     assert_names(err, &path, &["animations[8].samplers[0]"]);
 
     // A rotation channel whose output is a VEC3.
     let path = edited_interpolation(dir.path(), "vec3.gltf", |doc, _| {
         doc["animations"][5]["samplers"][0]["output"] = 57.into();
     });
-    let err = gltf::read(&path).unwrap_err();
+    let err = read_all(&path).unwrap_err();
     assert_names(err, &path, &["animations[5].samplers[0]"]);
 }
 
@@ -1597,7 +1614,7 @@ fn fox_walk_cycle_deforms_its_skin_and_loops() {
     let path = asset("khronos/Fox/glTF-Binary/Fox.glb");
     let walk = 1; // animations: Survey, Walk, Run
     let points_at = |t: f32| {
-        let scene = at_times_path(&path, &[t], Some(walk));
+        let scene = at_times_path(&path, &[t], Some(AnimationChoice::Index(walk)));
         let (points, ..) = mesh(&scene.objects[0].primitive);
         points.to_vec()
     };

@@ -7,7 +7,7 @@ use clap::Args;
 
 use super::frames::{parse_frames, FrameSpec};
 use super::video::MovieArgs;
-use reyes_importers::gltf::CameraChoice;
+use reyes_importers::gltf::{AnimationChoice, CameraChoice};
 use reyes_importers::subdivision::Subdivision;
 use reyes_importers::LoadOptions;
 use reyes_scene::time::frame_to_seconds;
@@ -24,6 +24,10 @@ pub struct AssetArgs {
     /// first.
     #[arg(long, value_name = "NAME|INDEX")]
     pub camera: Option<String>,
+    /// glTF: which animation to play: its name or index (`reyes info` lists them), or `all`
+    /// at once; default: the first, as Blender plays it.
+    #[arg(long, value_name = "NAME|INDEX|all")]
+    pub animation: Option<String>,
     /// OBJ: the file's up axis, y (default) or z.
     #[arg(long, value_name = "AXIS", value_parser = ["y", "z"])]
     pub up: Option<String>,
@@ -58,7 +62,7 @@ impl AssetArgs {
         Ok(LoadOptions {
             scene: self.scene,
             camera: self.camera.as_deref().map(CameraChoice::parse),
-            animation: None,
+            animation: self.animation.as_deref().map(AnimationChoice::parse),
             up_z: self.up.as_deref() == Some("z"),
             scale: self.scale,
             time: self.frame.map(frame_to_seconds),

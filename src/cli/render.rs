@@ -197,6 +197,7 @@ fn load_case_input(args: &RenderArgs, case: &Path) -> Result<(SceneDescription, 
         || a.frame.is_some()
         || a.up.is_some()
         || a.scale.is_some()
+        || a.animation.is_some()
         || args.frames.is_some()
     {
         return Err(Failure::Usage(format!(

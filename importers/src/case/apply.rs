@@ -116,7 +116,11 @@ fn load(
         return Ok((scene, Timeline { frames, seconds }));
     }
     let seconds = case.shutter();
-    let animation = if is_gltf { gltf_animation(case)? } else { None };
+    let animation = if is_gltf {
+        gltf_animation(case)?.map(gltf::AnimationChoice::Index)
+    } else {
+        None
+    };
     let options = LoadOptions {
         animation,
         time: is_gltf.then_some(case.time()),

@@ -5,7 +5,7 @@
 use glam::Quat;
 use gltf::accessor::{DataType, Dimensions};
 
-use super::Reader;
+use super::{AnimationChoice, Reader};
 use crate::motion;
 use crate::ImportError;
 
@@ -51,31 +51,52 @@ impl Reader<'_> {
         Ok(motion::shutter_times(shutter, keys, turning))
     }
 
-    /// The channels of the animation `choice` names, or of every animation, in file order.
+    /// The indices of the animations `choice` plays (see
+    /// [`GltfFile::played_animations`](super::GltfFile::played_animations)).
+    pub(super) fn played(
+        &self,
+        document: &gltf::Document,
+        choice: Option<&AnimationChoice>,
+    ) -> Result<Vec<usize>, ImportError> {
+        let names: Vec<String> = document
+            .animations()
+            .map(|a| {
+                a.name()
+                    .map_or_else(|| format!("animation{}", a.index()), str::to_string)
+            })
+            .collect();
+        let missing = |location: String, what: String| {
+            self.invalid(
+                location,
+                format!("{what} was asked for but the file has {names:?}"),
+            )
+        };
+        match choice {
+            None => Ok((!names.is_empty()).then_some(0).into_iter().collect()),
+            Some(AnimationChoice::All) => Ok((0..names.len()).collect()),
+            Some(AnimationChoice::Index(i)) if *i < names.len() => Ok(vec![*i]),
+            Some(AnimationChoice::Index(i)) => Err(missing(
+                format!("animations[{i}]"),
+                format!("animation {i}"),
+            )),
+            Some(AnimationChoice::Name(name)) => match names.iter().position(|n| n == name) {
+                Some(i) => Ok(vec![i]),
+                None => Err(missing("animations".into(), format!("animation `{name}`"))),
+            },
+        }
+    }
+
+    /// The tracks of the animations `played` (indices from [`Reader::played`]), in order.
     pub(super) fn read_tracks(
         &mut self,
         document: &gltf::Document,
         buffers: &[gltf::buffer::Data],
-        choice: Option<usize>,
+        played: &[usize],
     ) -> Result<Vec<Track>, ImportError> {
         let mut tracks = Vec::new();
-        match choice {
-            Some(i) => {
-                let Some(animation) = document.animations().nth(i) else {
-                    return Err(self.invalid(
-                        format!("animations[{i}]"),
-                        format!(
-                            "animation {i} was asked for but the file has {} animations",
-                            document.animations().len()
-                        ),
-                    ));
-                };
-                tracks = self.read_animation(&animation, buffers)?;
-            }
-            None => {
-                for animation in document.animations() {
-                    tracks.extend(self.read_animation(&animation, buffers)?);
-                }
+        for animation in document.animations() {
+            if played.contains(&animation.index()) {
+                tracks.extend(self.read_animation(&animation, buffers)?);
             }
         }
         Ok(tracks)

@@ -24,7 +24,7 @@
 //!   over [`GltfOptions::shutter`] at its ends, the keys inside and, while a rotation turns,
 //!   every 1/8 of it; each object's `object_to_world` and the camera's `camera_to_world` get
 //!   one sample per time.
-//!   Translation, rotation and scale channels of the chosen animation (all by default) drive
+//!   Translation, rotation and scale channels of the chosen animation (the first by default) drive
 //!   their nodes with STEP, LINEAR (shortest-path slerp for rotations) or CUBICSPLINE (the
 //!   specification's Hermite spline, tangents scaled by the key interval; rotations
 //!   normalised) interpolation, holding the first value before the first key and the last
@@ -109,10 +109,9 @@ pub struct GltfOptions {
     /// get one sample per time (sorted, repeated times dropped). Empty (the default) means the
     /// single time 0.
     pub times: Vec<f32>,
-    /// Index into the file's `animations` of the one to play; `None`: all of them together
-    /// (where two drive the same property the later one wins). Blender's importer plays the
-    /// first only (the others become muted NLA tracks), as a case's default `animation` does.
-    pub animation: Option<usize>,
+    /// The animation to play; `None`: the first, as Blender's importer plays it (the others
+    /// become muted NLA tracks) and as a case's default `animation` does.
+    pub animation: Option<AnimationChoice>,
     /// A shutter, `[open, close]` in seconds (open ≤ close), for motion blur. When set, the
     /// scene is evaluated at [`motion::shutter_times`] of it instead of [`times`]: its ends,
     /// every key time of the played animation inside it, and every 1/8 of it while a rotation
@@ -123,6 +122,31 @@ pub struct GltfOptions {
     /// [`motion::shutter_times`]: crate::motion::shutter_times
     /// [`times`]: GltfOptions::times
     pub shutter: Option<[f32; 2]>,
+}
+
+/// An animation asked for on the command line (`--animation NAME|INDEX`) or by a case.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum AnimationChoice {
+    /// Index into the file's `animations`.
+    Index(usize),
+    /// The animation's name (`animation<i>` for one without a name, as `reyes info` lists it).
+    Name(String),
+    /// Every animation at once (`all`): where two drive the same property the later one wins.
+    /// For files that keep each node's motion in an animation of its own.
+    All,
+}
+
+impl AnimationChoice {
+    /// Reads a command-line value: `all`, a number (an index), or a name.
+    pub fn parse(value: &str) -> AnimationChoice {
+        if value == "all" {
+            return AnimationChoice::All;
+        }
+        match value.parse() {
+            Ok(i) => AnimationChoice::Index(i),
+            Err(_) => AnimationChoice::Name(value.to_string()),
+        }
+    }
 }
 
 /// A camera asked for on the command line (`--camera NAME|INDEX`).
@@ -232,6 +256,17 @@ impl GltfFile {
         })?;
         warnings.splice(0..0, self.warnings.iter().cloned());
         Ok((scene, warnings))
+    }
+
+    /// The indices of the animations `choice` plays, checked against the file's animations:
+    /// by default the first (none when the file has none). An index or name the file lacks
+    /// is an error listing what it has.
+    pub fn played_animations(
+        &self,
+        choice: Option<&AnimationChoice>,
+    ) -> Result<Vec<usize>, ImportError> {
+        guarded(&self.path, |reader| reader.played(&self.document, choice))
+            .map(|(played, _)| played)
     }
 
     /// Each animation with its time range, as [`animation_ranges`] gives them.
@@ -493,7 +528,8 @@ impl Reader<'_> {
         buffers: &[gltf::buffer::Data],
         choice: &GltfOptions,
     ) -> Result<SceneDescription, ImportError> {
-        let tracks = self.read_tracks(document, buffers, choice.animation)?;
+        let played = self.played(document, choice.animation.as_ref())?;
+        let tracks = self.read_tracks(document, buffers, &played)?;
         let times = match choice.shutter {
             Some(shutter) => self.shutter_times(
                 shutter,
