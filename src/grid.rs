@@ -46,9 +46,23 @@ pub struct Grid {
     pub du: f32,
     /// Step in v between neighbouring vertices (RenderMan's `dv`).
     pub dv: f32,
-    /// For each side (v = 0, u = 1, v = 1, u = 0), which of its vertices are vertices of the
-    /// shared edge polyline: `(first, stride)` (see `EdgeRef::polyline_vertices` in `primitives::edge`).
-    pub polylines: [Option<(usize, usize)>; 4],
+    /// For each side (v = 0, u = 1, v = 1, u = 0), which of its vertices (numbered along the
+    /// side, see [`side_index`]) are vertices of the shared edge polyline, ascending (see
+    /// `EdgeRef::anchors` in `primitives::edge`).
+    pub polylines: [Vec<usize>; 4],
+}
+
+/// The index in a `nu` × `nv` grid's arrays of vertex `i` along side `side` (v = 0, u = 1,
+/// v = 1, u = 0; each side numbered from its start at u = 0 or v = 0).
+#[inline]
+pub fn side_index(nu: usize, nv: usize, side: usize, i: usize) -> usize {
+    let w = nu + 1;
+    match side {
+        0 => i,
+        1 => i * w + nu,
+        2 => nv * w + i,
+        _ => i * w,
+    }
 }
 
 impl Grid {
@@ -67,6 +81,43 @@ impl Grid {
         self.nu * self.nv
     }
 
+    /// Whether micropolygon (`i`, `j`) faces away from the eye (looking down +z from the
+    /// origin, or along +z everywhere when `orthographic`): its geometric normal, the mean of
+    /// its corners' (which keeps the surface's orientation), points away from the view. What a
+    /// single-sided surface does not render.
+    #[inline]
+    pub fn micropolygon_faces_away(&self, i: usize, j: usize, orthographic: bool) -> bool {
+        let w = self.nu + 1;
+        let k = [j * w + i, j * w + i + 1, (j + 1) * w + i, (j + 1) * w + i + 1];
+        let ng: Vec3 = k.iter().map(|&k| self.ng[k]).sum();
+        let centre: Vec3 = k.iter().map(|&k| self.p[k]).sum::<Vec3>() * 0.25;
+        let to_eye = if orthographic {
+            -Vec3::Z
+        } else {
+            (-centre).normalize_or_zero()
+        };
+        ng.dot(to_eye) < 0.0
+    }
+
+    /// Whether every micropolygon faces away from the eye
+    /// ([`Grid::micropolygon_faces_away`]): on a single-sided surface such a grid shows nothing,
+    /// so it need not be shaded.
+    pub fn faces_away(&self, orthographic: bool) -> bool {
+        (0..self.nv).all(|j| (0..self.nu).all(|i| self.micropolygon_faces_away(i, j, orthographic)))
+    }
+
+    /// Bytes held, for the memory statistics.
+    pub fn bytes(&self) -> usize {
+        let vec3s = self.p.len() * 5 + self.motion_p.iter().map(Vec::len).sum::<usize>();
+        let floats = self.u.len() + self.v.len() + self.s.len() + self.t.len();
+        std::mem::size_of::<Self>()
+            + vec3s * 12
+            + floats * 4
+            + self.st1.len() * 8
+            + self.color.len() * 12
+            + self.polylines.iter().map(Vec::len).sum::<usize>() * 8
+    }
+
     /// Puts every boundary vertex that lies between two vertices of its side's shared polyline
     /// back on the straight line between them (at every motion key), after displacement has
     /// moved each vertex on its own. The polyline vertices themselves are displaced alike by the
@@ -74,31 +125,18 @@ impl Grid {
     /// neighbour keeps meeting it: no crack opens at a T-junction.
     pub fn follow_boundary_polylines(&mut self) {
         let (nu, nv) = (self.nu, self.nv);
-        let w = nu + 1;
-        let index = |side: usize, i: usize| match side {
-            0 => i,
-            1 => i * w + nu,
-            2 => nv * w + i,
-            _ => i * w,
-        };
-        for (side, spacing) in self.polylines.into_iter().enumerate() {
-            let Some((first, stride)) = spacing else {
-                continue;
-            };
-            let n = if side % 2 == 0 { nu } else { nv };
-            let mut k0 = first;
-            while k0 + stride <= n {
-                let k1 = k0 + stride;
-                let (a, b) = (index(side, k0), index(side, k1));
+        for (side, vertices) in self.polylines.iter().enumerate() {
+            for pair in vertices.windows(2) {
+                let (k0, k1) = (pair[0], pair[1]);
+                let (a, b) = (side_index(nu, nv, side, k0), side_index(nu, nv, side, k1));
                 for i in k0 + 1..k1 {
-                    let f = (i - k0) as f32 / stride as f32;
-                    let at = index(side, i);
+                    let f = (i - k0) as f32 / (k1 - k0) as f32;
+                    let at = side_index(nu, nv, side, i);
                     self.p[at] = self.p[a].lerp(self.p[b], f);
                     for key in &mut self.motion_p {
                         key[at] = key[a].lerp(key[b], f);
                     }
                 }
-                k0 = k1;
             }
         }
     }

@@ -109,32 +109,9 @@ impl Rect {
     }
 }
 
-/// The smallest power of two that is at least `x` (and at least 1), saturating at `limit`.
-pub fn pow2_at_least(x: f32, limit: u32) -> u32 {
-    if x.is_nan() || x <= 1.0 {
-        return 1;
-    }
-    if x >= limit as f32 {
-        return limit.next_power_of_two();
-    }
-    (x.ceil() as u32).next_power_of_two()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn pow2_rounds_up_and_saturates() {
-        assert_eq!(pow2_at_least(0.2, 4096), 1);
-        assert_eq!(pow2_at_least(f32::NAN, 4096), 1);
-        assert_eq!(pow2_at_least(1.0, 4096), 1);
-        assert_eq!(pow2_at_least(1.01, 4096), 2);
-        assert_eq!(pow2_at_least(4.0, 4096), 4);
-        assert_eq!(pow2_at_least(5.0, 4096), 8);
-        assert_eq!(pow2_at_least(1e30, 4096), 4096);
-        assert_eq!(pow2_at_least(f32::INFINITY, 4096), 4096);
-    }
 
     #[test]
     fn bounds_union_and_overlap() {

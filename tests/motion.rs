@@ -103,7 +103,7 @@ fn a_moving_square_leaves_a_streak_of_its_travel_with_the_still_squares_energy()
 fn the_motion_factor_dices_a_fast_square_coarser_and_keeps_its_streak() {
     // The 10 px square moving 60 px blurs 60 px: at motion factor 1 it is diced at
     // 1 + 60/16 = 4.75 times the shading rate (micropolygon edges of √4.75 ≈ 2.2 px: 4.6
-    // per side, rounded up to the power of two 8), at 0 at the shading rate itself.
+    // per side, rounded up to 5), at 0 at the shading rate itself.
     let keys = [(0.0, at(-3.0, 0.0, -5.0)), (1.0, at(3.0, 0.0, -5.0))];
     let mut fine = moving_square(1.0, &keys, 8);
     fine.options.motion_factor = 0.0;
@@ -112,17 +112,17 @@ fn the_motion_factor_dices_a_fast_square_coarser_and_keeps_its_streak() {
     let (fine_image, fine_stats) = render(&fine, 2);
     let (image, stats) = render(&coarse, 2);
     assert_eq!(
-        fine_stats.micropolygons, 256,
-        "10 px square at shading rate 1: 16 × 16"
+        fine_stats.micropolygons, 100,
+        "10 px square at shading rate 1: 10 × 10"
     );
-    assert_eq!(stats.micropolygons, 64, "edges of ≈2.2 px: 8 × 8");
+    assert_eq!(stats.micropolygons, 25, "edges of ≈2.2 px: 5 × 5");
     let (e0, e1) = (energy(&fine_image), energy(&image));
     assert!((e1 - e0).abs() < 0.02 * e0, "energy {e1} vs {e0}");
     let row = HEIGHT as usize / 2;
     assert_eq!(extent(&image, row, 0.02), extent(&fine_image, row, 0.02));
     // A still square is diced at the shading rate whatever the factor.
     let (_, still) = render(&moving_square(1.0, &keys[..1], 8), 2);
-    assert_eq!(still.micropolygons, 256);
+    assert_eq!(still.micropolygons, 100);
 }
 
 #[test]

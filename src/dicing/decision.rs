@@ -18,9 +18,9 @@ pub enum Decision {
     },
     /// Small enough: dice it into a grid of `nu` × `nv` micropolygons.
     Dice {
-        /// Micropolygons along u (a power of two).
+        /// Micropolygons along u.
         nu: u32,
-        /// Micropolygons along v (a power of two).
+        /// Micropolygons along v.
         nv: u32,
     },
 }
@@ -46,8 +46,8 @@ pub struct DiceSettings {
 /// Decides whether `prim` is culled, split or diced, seen through `camera`.
 ///
 /// Micropolygon edges are at most √(shading rate) pixels long: the dice rate along u (v) is the
-/// longest projected control-net row (column) divided by that, rounded up to a power of two, and
-/// at least what each side's shared edge requires; a blurred primitive's rate is coarsened by
+/// longest projected row (column) of the surface divided by that, rounded up to a whole number
+/// (not a power of two), and at least what each side's shared edge requires; a blurred primitive's rate is coarsened by
 /// the motion factor ([`DiceRate::blurred`]). Grids over `max_grid_size` split across their
 /// longer direction instead.
 pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Decision {
@@ -152,7 +152,7 @@ mod tests {
             decide(&small, &cam, &settings(100.0, 100.0)),
             Decision::Dice { nu: 1, nv: 1 }
         );
-        // 2 m at 5 m: 20 px → 32 × 32 = 1024 micropolygons > 256: split.
+        // 2 m at 5 m: 20 px → 20 × 20 = 400 micropolygons > 256: split.
         let big = quad(&cam, 5.0, 5.0, 1.0);
         assert!(matches!(
             decide(&big, &cam, &settings(100.0, 100.0)),
@@ -161,11 +161,11 @@ mod tests {
                 ..
             }
         ));
-        // 1 m: 10 px → 16 × 16.
+        // 1 m: 10 px → 10 × 10 (the shading rate, not the next power of two).
         let mid = quad(&cam, 5.0, 5.0, 0.5);
         assert_eq!(
             decide(&mid, &cam, &settings(100.0, 100.0)),
-            Decision::Dice { nu: 16, nv: 16 }
+            Decision::Dice { nu: 10, nv: 10 }
         );
     }
 

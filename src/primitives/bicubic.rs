@@ -201,6 +201,7 @@ impl BicubicPatch {
                 let (_, a, b) = self.eval(u, v);
                 (a, b)
             },
+            corner_normals: None,
         };
         assemble(nu, nv, &self.attr, &self.edges, surface)
     }

@@ -169,21 +169,9 @@ impl BilinearPatch {
             dpdu,
             dpdv,
             derivatives_at: |u, v| self.derivatives(u, v),
+            corner_normals: self.normals,
         };
-        let mut grid = assemble(nu, nv, &self.attr, &self.edges, surface);
-        if let Some(n) = &self.normals {
-            for j in 0..=nv {
-                for i in 0..=nu {
-                    let shading = bilerp(n, i as f32 / nu as f32, j as f32 / nv as f32);
-                    let idx = j * (nu + 1) + i;
-                    let shading = shading.normalize_or_zero();
-                    if shading != Vec3::ZERO {
-                        grid.n[idx] = shading;
-                    }
-                }
-            }
-        }
-        grid
+        assemble(nu, nv, &self.attr, &self.edges, surface)
     }
 }
 

@@ -3,12 +3,13 @@
 //! Every side of a patch refers to an [`EdgeCurve`]: the boundary curve it shares with the patch
 //! across it (an original edge of the input, or the line a split cut). The curve is stored in a
 //! canonical orientation, so the two patches that share an edge build bit-identical curves from
-//! the same control points, and it is given a number of segments, a power of two, computed from
-//! the curve alone. A grid places its boundary vertices on the polyline through the curve's
-//! segment ends: since the grid's own dice rate along that side is a power of two no smaller
-//! than the edge's, the polyline's vertices are among the grid's and its other vertices lie on
-//! the polyline. Both neighbours therefore draw the same boundary and no crack can open between
-//! them, whatever rates their interiors are diced at.
+//! the same control points, and it is given a number of segments (any whole number, so edges are
+//! diced to the shading rate rather than to the next power of two) computed from the curve
+//! alone. A grid side runs through its [`Anchor`]s — its two ends and every polyline vertex
+//! between them — each at a grid vertex of its own, with the grid's other side vertices spaced
+//! along the straight polyline pieces between anchors. Both neighbours therefore draw the same
+//! boundary and no crack can open between them, whatever rates their interiors are diced at (as
+//! DiagSplit's shared edge rates do; Fisher et al. 2009).
 
 use std::sync::Arc;
 
@@ -29,7 +30,7 @@ pub struct EdgeCurve {
     degree: u8,
     /// Control points per motion key (camera space).
     keys: Vec<[Vec3; 4]>,
-    /// Segments of the polyline the grids along this edge share (a power of two).
+    /// Segments of the polyline the grids along this edge share.
     segments: u32,
 }
 
@@ -94,19 +95,55 @@ impl EdgeCurve {
             + p[3] * (t * t * t)
     }
 
+    /// Polyline vertex `k` (at canonical parameter `k / segments`) for motion key `key`: every
+    /// grid that has it as a vertex computes it with these same operations, bit for bit.
+    fn vertex(&self, key: usize, k: u32) -> Vec3 {
+        self.eval(key, k as f32 / self.segments as f32)
+    }
+
     /// The point of the shared polyline at canonical parameter `c`.
     fn polyline_point(&self, key: usize, c: f32) -> Vec3 {
         let n = self.segments as f32;
         let x = (c * n).clamp(0.0, n);
         let k = x.floor();
         let frac = x - k;
-        let p0 = self.eval(key, k / n);
+        let p0 = self.vertex(key, k as u32);
         if frac == 0.0 {
             return p0;
         }
-        let p1 = self.eval(key, (k + 1.0) / n);
+        let p1 = self.vertex(key, k as u32 + 1);
         p0 + (p1 - p0) * frac
     }
+}
+
+/// A point a grid side must have a vertex at so that it draws the shared polyline exactly: one of
+/// the side's ends, or a polyline vertex between them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Anchor {
+    /// Where it is along the side (0 at the side's start, 1 at its end).
+    pub param: f32,
+    /// The polyline vertex it is, if it is one (a side's end inside a polyline segment, where a
+    /// split cut meets an edge, is not).
+    pub vertex: Option<u32>,
+}
+
+/// Where a side's anchors fall among the `n + 1` vertices of a grid side diced into `n`
+/// micropolygons: the grid vertex of each anchor, in order, first at 0 and last at `n`.
+pub fn anchor_vertices(anchors: &[Anchor], n: usize) -> Vec<usize> {
+    let m = anchors.len() - 1;
+    debug_assert!(n >= m, "a side diced into {n} cannot hold {m} anchor segments");
+    let mut at = Vec::with_capacity(anchors.len());
+    for (k, a) in anchors.iter().enumerate() {
+        let lowest = at.last().map_or(0, |&i: &usize| i + 1);
+        let highest = n.saturating_sub(m - k);
+        let want = (a.param * n as f32).round() as usize;
+        at.push(if k == m {
+            n
+        } else {
+            want.clamp(lowest, highest.max(lowest))
+        });
+    }
+    at
 }
 
 impl EdgeRef {
@@ -132,36 +169,66 @@ impl EdgeRef {
         c == 0.0 || c == 1.0
     }
 
-    /// Where the shared polyline's vertices fall among the `n + 1` vertices of a grid side diced
-    /// into `n` micropolygons: `Some((first, stride))` when vertex `first` and every `stride`-th
-    /// after it are polyline vertices, `None` when none is (a side shorter than one segment).
-    /// Displacement keeps the vertices between them on the straight line joining them, so a
-    /// neighbour diced more coarsely along the edge still meets this grid exactly.
-    pub fn polyline_vertices(&self, n: usize) -> Option<(usize, usize)> {
-        let segments = f64::from(self.curve.segments);
+    /// The canonical range the side covers, lowest first, as multiples of a segment.
+    fn segment_range(&self) -> (f64, f64) {
+        let n = f64::from(self.curve.segments);
         let (a, b) = (f64::from(self.a), f64::from(self.b));
-        // Canonical polyline coordinate of side vertex i: (a + (b − a)·i/n)·segments. All the
-        // values are dyadic, so this is exact in f64.
-        let x = |i: usize| (a + (b - a) * i as f64 / n as f64) * segments;
-        let step = ((b - a) * segments / n as f64).abs();
-        if step == 0.0 || step > 1.0 {
-            return None;
-        }
-        let stride = (1.0 / step).round() as usize;
-        if stride as f64 * step != 1.0 {
-            return None;
-        }
-        (0..stride.min(n + 1))
-            .find(|&i| x(i).fract() == 0.0)
-            .map(|first| (first, stride))
+        (a.min(b) * n, a.max(b) * n)
     }
 
-    /// The fewest micropolygons a grid must place along this side so that every vertex of the
-    /// shared polyline is one of its vertices.
+    /// The side's anchors in its own order: its start, the polyline vertices strictly inside it
+    /// and its end. All the values are dyadic fractions times the segment count, so the tests
+    /// of which vertices are inside are exact in f64.
+    pub fn anchors(&self) -> Vec<Anchor> {
+        let n = f64::from(self.curve.segments);
+        let (a, b) = (f64::from(self.a), f64::from(self.b));
+        let (lo, hi) = self.segment_range();
+        let (first, last) = (lo.floor() as u32 + 1, hi.ceil() as u32);
+        let end = |p: f32| Anchor {
+            param: p,
+            vertex: (self.is_polyline_vertex(p)).then(|| (self.canonical(p) * n).round() as u32),
+        };
+        let mut inner: Vec<Anchor> = (first..last)
+            .map(|k| Anchor {
+                param: ((f64::from(k) / n - a) / (b - a)) as f32,
+                vertex: Some(k),
+            })
+            .collect();
+        if a > b {
+            inner.reverse();
+        }
+        let mut anchors = Vec::with_capacity(inner.len() + 2);
+        anchors.push(end(0.0));
+        anchors.extend(inner);
+        anchors.push(end(1.0));
+        anchors
+    }
+
+    /// The canonical curve parameter of side parameter `p`.
+    fn canonical(&self, p: f32) -> f64 {
+        let (a, b) = (f64::from(self.a), f64::from(self.b));
+        a + (b - a) * f64::from(p)
+    }
+
+    /// Whether side parameter `p` falls on a vertex of the shared polyline.
+    fn is_polyline_vertex(&self, p: f32) -> bool {
+        (self.canonical(p) * f64::from(self.curve.segments)).fract() == 0.0
+    }
+
+    /// The shared boundary point at `anchor` for motion key `key`: a polyline vertex exactly as
+    /// every grid that has it computes it, or the side's end on its polyline segment.
+    pub fn anchor_point(&self, key: usize, anchor: &Anchor) -> Vec3 {
+        match anchor.vertex {
+            Some(k) => self.curve.vertex(key, k),
+            None => self.point(key, anchor.param),
+        }
+    }
+
+    /// The fewest micropolygons a grid must place along this side so that every anchor is one of
+    /// its vertices.
     pub fn required_segments(&self) -> u32 {
-        ((self.curve.segments as f32) * (self.b - self.a).abs())
-            .ceil()
-            .max(1.0) as u32
+        let (lo, hi) = self.segment_range();
+        ((hi.ceil() - lo.floor()) as u32).max(1)
     }
 }
 
@@ -229,22 +296,50 @@ mod tests {
     fn sub_ranges_stay_on_the_polyline() {
         let cam = Camera::test_perspective(32, 24, 40.0);
         let e = EdgeCurve::shared(3, curve_points(false), &cam, DiceRate::new(1.0));
+        let n = e.curve.segments;
+        assert!(n >= 3, "{n} segments");
         let half = e.sub(0.5, 1.0);
         assert_eq!(half.point(0, 0.0), e.point(0, 0.5));
         assert_eq!(half.point(0, 1.0), e.point(0, 1.0));
         assert!(half.is_curve_end(1.0) && !half.is_curve_end(0.0));
-        assert_eq!(half.required_segments(), (e.curve.segments / 2).max(1));
-        // Polyline vertices among a side's grid vertices: all of them at the edge's own rate,
-        // every fourth at four times it, and on a reversed half as well.
-        let n = e.curve.segments as usize;
-        assert_eq!(e.polyline_vertices(n), Some((0, 1)));
-        assert_eq!(e.polyline_vertices(4 * n), Some((0, 4)));
-        assert_eq!(half.polyline_vertices(2 * n), Some((0, 4)));
-        assert_eq!(e.sub(1.0, 0.5).polyline_vertices(n / 2), Some((0, 1)));
-        // A side a quarter of a segment long holds no polyline vertex but its start.
-        let sliver = e.sub(0.0, 0.25 / n as f32);
-        assert_eq!(sliver.polyline_vertices(1), Some((0, 4)));
+        // The whole side: every polyline vertex is an anchor, at its own parameter.
+        let all = e.anchors();
+        assert_eq!(all.len() as u32, n + 1);
+        assert_eq!(e.required_segments(), n);
+        for (k, a) in all.iter().enumerate() {
+            assert_eq!(a.vertex, Some(k as u32));
+            assert!((a.param - k as f32 / n as f32).abs() < 1e-6);
+            assert_eq!(e.anchor_point(0, a), e.point(0, a.param));
+        }
+        // A half: its start is a polyline vertex only when the count is even; the anchors hold
+        // every vertex past it, and a reversed half the same ones backwards.
+        let h = half.anchors();
+        assert_eq!(h.len() as u32 - 1, half.required_segments());
+        assert_eq!(h[0].vertex.is_some(), n % 2 == 0);
+        assert_eq!(h.last().unwrap().vertex, Some(n));
+        let back = e.sub(1.0, 0.5).anchors();
+        let fwd: Vec<_> = h.iter().rev().map(|a| a.vertex).collect();
+        assert_eq!(back.iter().map(|a| a.vertex).collect::<Vec<_>>(), fwd);
+        for w in h.windows(2) {
+            assert!(w[0].param < w[1].param);
+        }
+        // A side inside one segment has no polyline vertex but its ends' own.
         let inner = e.sub(0.25 / n as f32, 0.5 / n as f32);
-        assert_eq!(inner.polyline_vertices(1), None);
+        assert_eq!(inner.required_segments(), 1);
+        assert!(inner.anchors().iter().all(|a| a.vertex.is_none()));
+    }
+
+    #[test]
+    fn anchors_take_distinct_grid_vertices_in_order() {
+        let anchors: Vec<Anchor> = [0.0, 0.1, 0.15, 0.9, 1.0]
+            .iter()
+            .map(|&param| Anchor {
+                param,
+                vertex: None,
+            })
+            .collect();
+        assert_eq!(anchor_vertices(&anchors, 4), vec![0, 1, 2, 3, 4]);
+        assert_eq!(anchor_vertices(&anchors, 10), vec![0, 1, 2, 9, 10]);
+        assert_eq!(anchor_vertices(&anchors, 20), vec![0, 2, 3, 18, 20]);
     }
 }

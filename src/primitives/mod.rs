@@ -20,7 +20,7 @@ use glam::{Vec2, Vec3};
 
 use crate::camera::Camera;
 use crate::grid::Grid;
-use crate::math::{pow2_at_least, Bound3};
+use crate::math::Bound3;
 
 pub use bicubic::BicubicPatch;
 pub use bilinear::BilinearPatch;
@@ -72,9 +72,17 @@ impl DiceRate {
     }
 
     /// Segments that cut a raster length of `length_px` into pieces no longer than the rate
-    /// asks: a power of two, at most `max`.
+    /// asks: the fewest whole number (not rounded up to a power of two, which would dice up to
+    /// twice as finely as asked along each direction), at least 1 and at most `max`.
     pub fn segments(&self, length_px: f32, max: u32) -> u32 {
-        pow2_at_least(length_px / self.edge_px, max)
+        let x = length_px / self.edge_px;
+        if x.is_nan() || x <= 1.0 {
+            return 1;
+        }
+        if x >= max as f32 {
+            return max;
+        }
+        x.ceil() as u32
     }
 }
 
@@ -330,6 +338,11 @@ mod tests {
         // 48 px of blur at factor 1: 4 times the shading rate, edges twice as long.
         assert_eq!(blurred.blurred(48.0).segments(16.0, 1 << 16), 8);
         assert_eq!(rate.segments(16.0, 1 << 16), 16);
+        // Whole numbers of segments, not powers of two, within 1 and the limit.
+        assert_eq!(rate.segments(9.2, 1 << 16), 10);
+        assert_eq!(rate.segments(0.3, 1 << 16), 1);
+        assert_eq!(rate.segments(1e30, 4096), 4096);
+        assert_eq!(rate.segments(f32::NAN, 4096), 1);
         assert_eq!(blurred.blurred(f32::NAN), blurred);
     }
 }
