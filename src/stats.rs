@@ -19,6 +19,14 @@ pub struct Stats {
     pub grids: u64,
     /// Micropolygons diced and shaded.
     pub micropolygons: u64,
+    /// Grids diced but not shaded because every micropolygon faces away from the eye on a
+    /// single-sided surface.
+    pub grids_backfacing: u64,
+    /// Grids diced but not shaded because every bucket they touch found them hidden behind
+    /// opaque surfaces it had already sampled (or none's samples reach them).
+    pub grids_hidden_unshaded: u64,
+    /// Micropolygons of the grids diced but not shaded (the two counts above).
+    pub micropolygons_unshaded: u64,
     /// Grid vertices shaded.
     pub shaded_vertices: u64,
     /// Point-in-micropolygon tests.
@@ -92,6 +100,9 @@ impl Stats {
         self.culled += o.culled;
         self.grids += o.grids;
         self.micropolygons += o.micropolygons;
+        self.grids_backfacing += o.grids_backfacing;
+        self.grids_hidden_unshaded += o.grids_hidden_unshaded;
+        self.micropolygons_unshaded += o.micropolygons_unshaded;
         self.shaded_vertices += o.shaded_vertices;
         self.sample_tests += o.sample_tests;
         self.grids_occluded += o.grids_occluded;
@@ -130,6 +141,12 @@ impl Stats {
         self.micropolygons as f64 / self.covered_pixels.max(1.0)
     }
 
+    /// Micropolygons diced (shaded or not) per covered pixel: how close dicing alone comes to
+    /// the shading rate, before back faces and hidden grids are skipped.
+    pub fn diced_micropolygons_per_covered_pixel(&self) -> f64 {
+        (self.micropolygons + self.micropolygons_unshaded) as f64 / self.covered_pixels.max(1.0)
+    }
+
     /// Shadow rays traced per micropolygon.
     pub fn shadow_rays_per_micropolygon(&self) -> f64 {
         self.shadow_rays as f64 / self.micropolygons.max(1) as f64
@@ -148,6 +165,9 @@ impl Stats {
             culled,
             grids,
             micropolygons,
+            grids_backfacing,
+            grids_hidden_unshaded,
+            micropolygons_unshaded,
             shaded_vertices,
             sample_tests,
             grids_occluded,
@@ -179,7 +199,14 @@ impl Stats {
             texture_images,
         } = self;
         let s = Duration::as_secs_f64;
-        serde_json::json!({
+        // In two parts: one `json!` of them all passes the macro's recursion limit.
+        let skipped = serde_json::json!({
+            "grids_backfacing": grids_backfacing,
+            "grids_hidden_unshaded": grids_hidden_unshaded,
+            "micropolygons_unshaded": micropolygons_unshaded,
+            "diced_micropolygons_per_covered_pixel": self.diced_micropolygons_per_covered_pixel(),
+        });
+        let mut all = serde_json::json!({
             "primitives": primitives,
             "subdivision_patches": subdivision_patches,
             "splits": splits,
@@ -220,7 +247,11 @@ impl Stats {
             "sample_tests_per_micropolygon": self.sample_tests_per_micropolygon(),
             "micropolygons_per_covered_pixel": self.micropolygons_per_covered_pixel(),
             "shadow_rays_per_micropolygon": self.shadow_rays_per_micropolygon(),
-        })
+        });
+        if let (Some(all), serde_json::Value::Object(skipped)) = (all.as_object_mut(), skipped) {
+            all.extend(skipped);
+        }
+        all
     }
 }
 
@@ -258,6 +289,16 @@ impl fmt::Display for Stats {
             "grids           {:>12}   ({} bucket visits skipped as hidden)",
             self.grids, self.grids_occluded
         )?;
+        if self.grids_backfacing + self.grids_hidden_unshaded > 0 {
+            writeln!(
+                f,
+                "                {:>12}   not shaded ({} facing away, {} hidden; {} micropolygons)",
+                self.grids_backfacing + self.grids_hidden_unshaded,
+                self.grids_backfacing,
+                self.grids_hidden_unshaded,
+                self.micropolygons_unshaded
+            )?;
+        }
         if self.moving_grids > 0 {
             let per_visit = |n: u64| n as f64 / self.moving_grids as f64;
             writeln!(
@@ -291,9 +332,11 @@ impl fmt::Display for Stats {
         }
         writeln!(
             f,
-            "coverage        {:>12.0}   pixels ({:.2} micropolygons per covered pixel)",
+            "coverage        {:>12.0}   pixels ({:.2} micropolygons shaded, {:.2} diced per \
+             covered pixel)",
             self.covered_pixels,
-            self.micropolygons_per_covered_pixel()
+            self.micropolygons_per_covered_pixel(),
+            self.diced_micropolygons_per_covered_pixel()
         )?;
         writeln!(f, "buckets         {:>12}", self.buckets)?;
         if self.bvh_triangles > 0 {
@@ -354,6 +397,9 @@ mod tests {
             culled: 7,
             grids: 50,
             micropolygons: 4000,
+            grids_backfacing: 4,
+            grids_hidden_unshaded: 5,
+            micropolygons_unshaded: 1000,
             shaded_vertices: 4500,
             sample_tests: 12000,
             grids_occluded: 3,
@@ -430,6 +476,16 @@ mod tests {
             "micropolygons_per_covered_pixel": 4.0,
             "shadow_rays_per_micropolygon": 2.0,
         });
+        let skipped = json!({
+            "grids_backfacing": 4,
+            "grids_hidden_unshaded": 5,
+            "micropolygons_unshaded": 1000,
+            "diced_micropolygons_per_covered_pixel": 5.0,
+        });
+        let mut want = want;
+        want.as_object_mut()
+            .unwrap()
+            .extend(skipped.as_object().unwrap().clone());
         let got = known().to_json();
         let (got_map, want_map) = (got.as_object().unwrap(), want.as_object().unwrap());
         let mut got_keys: Vec<&String> = got_map.keys().collect();

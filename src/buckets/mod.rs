@@ -4,14 +4,17 @@
 //!
 //! Every primitive waits in the queue of the first bucket (in row order) whose samples its
 //! raster bound may cover. That bucket splits it; halves that start in the same bucket are
-//! worked on at once, the others go to their own first bucket. Diced grids are shaded once, then
-//! sampled by every bucket they touch: the current one now, the later ones through their queues,
-//! and freed when the last one is done. Since pieces only ever move right and down, a bucket may
+//! worked on at once, the others go to their own first bucket. Diced grids wholly facing away on
+//! single-sided surfaces are dropped; the others are shaded at most once (`pending.rs`: by the
+//! first bucket that finds them not hidden, nearest first), sampled by every bucket they touch
+//! (the current one now, the later ones through their queues) and freed when the last one is
+//! done. Since pieces only ever move right and down, a bucket may
 //! start once the bucket to its left and the one above it are done; buckets run on rayon's pool
 //! in that wavefront order. Each bucket owns its samples and pixels, so nothing on the hot path
 //! is shared, and the image does not depend on bucket size or thread count.
 
 mod layout;
+mod pending;
 mod worker;
 
 use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
@@ -22,11 +25,12 @@ pub use layout::{BucketLayout, PixelRect};
 use crate::dicing::DiceSettings;
 use crate::film::{Filter, Image};
 use crate::hiding::pattern::SamplePattern;
-use crate::hiding::{Aovs, ShadedGrid, View};
+use crate::hiding::{Aovs, View};
 use crate::primitives::Primitive;
 use crate::scene::Scene;
 use crate::shading::Light;
 use crate::stats::Stats;
+use pending::PendingGrid;
 
 /// Live-memory accounting shared by the buckets.
 #[derive(Debug, Default)]
@@ -65,14 +69,14 @@ type Origin = (usize, u64);
 #[derive(Default)]
 struct Queue {
     primitives: Vec<(Origin, Primitive)>,
-    grids: Vec<(Origin, Arc<ShadedGrid>)>,
+    grids: Vec<(Origin, Arc<PendingGrid>)>,
 }
 
 impl Queue {
     /// The primitives in origin order (the order they are to be popped), and the grids with
     /// their origins.
     #[allow(clippy::type_complexity)]
-    fn into_sorted(mut self) -> (Vec<Primitive>, Vec<(Origin, Arc<ShadedGrid>)>) {
+    fn into_sorted(mut self) -> (Vec<Primitive>, Vec<(Origin, Arc<PendingGrid>)>) {
         self.primitives
             .sort_unstable_by_key(|(o, _)| std::cmp::Reverse(*o));
         (
@@ -106,7 +110,7 @@ impl Shared<'_> {
         q.primitives.push((origin, p));
     }
 
-    fn push_grid(&self, bucket: usize, origin: Origin, g: Arc<ShadedGrid>) {
+    fn push_grid(&self, bucket: usize, origin: Origin, g: Arc<PendingGrid>) {
         let mut q = self.queues[bucket].lock().expect("queue lock");
         q.grids.push((origin, g));
     }

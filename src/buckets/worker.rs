@@ -6,6 +6,7 @@ use std::time::Instant;
 use glam::Vec3;
 use reyes_scene::ShadingInterpolation;
 
+use super::pending::{PendingGrid, Prepared};
 use super::Shared;
 use crate::dicing::{decide, Decision};
 use crate::film::{resolve, Image};
@@ -87,26 +88,29 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
                 let t = Instant::now();
                 let grid = p.dice(nu as usize, nv as usize);
                 stats.dice_time += t.elapsed();
-                let shaded = Arc::new(shade(shared, grid, &mut stats));
-                let Some([x0, y0, x1, y1]) = shared.layout.touched(&shaded.lens_bound, bx, by)
-                else {
+                stats.grids += 1;
+                let Some(pending) = prepare(shared, grid, &mut stats) else {
                     continue;
                 };
-                let bytes = shaded.bytes();
-                shared.memory.add_grid(bytes);
+                let Some([x0, y0, x1, y1]) = shared.layout.touched(&pending.bound, bx, by) else {
+                    count_unshaded(&pending, &mut stats);
+                    continue;
+                };
+                let pending = Arc::new(pending);
+                shared.memory.add_grid(pending.bytes());
                 let id = origin();
                 for y in y0..=y1 {
                     for x in x0..=x1 {
                         let b = y * shared.layout.columns + x;
                         if b != me {
-                            shared.push_grid(b, id, shaded.clone());
+                            shared.push_grid(b, id, pending.clone());
                         }
                     }
                 }
                 if (x0, y0) == (bx, by) {
-                    to_sample.push((id, shaded));
-                } else if Arc::into_inner(shaded).is_some() {
-                    shared.memory.free_grid(bytes);
+                    to_sample.push((id, pending));
+                } else {
+                    release(shared, pending, &mut stats);
                 }
             }
         }
@@ -130,52 +134,107 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         scene.camera.near,
         scene.camera.far,
     );
-    to_sample
-        .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
+    to_sample.sort_unstable_by(|(a, ga), (b, gb)| {
+        ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b))
+    });
     // Samples sorted by time, made when the first grid that moves or is defocused comes.
     let mut bins = None;
-    for (_, g) in to_sample {
-        if buf.occludes(&g.lens_bound, g.depth_min) {
+    // What is sampled so far hides what is behind it only while every grid sampled is known to
+    // be opaque (a transparent one must never act as an occluder).
+    let mut occluders_opaque = true;
+    let shade_before = stats.shade_time;
+    for (_, pending) in to_sample {
+        if occluders_opaque && buf.occludes(&pending.bound, pending.depth_min) {
             stats.grids_occluded += 1;
         } else {
+            let g = pending.get_or_shade(|prepared| {
+                let bytes = prepared.bytes();
+                let shaded = shade(shared, prepared, &mut stats);
+                shared.memory.add_grid(shaded.bytes());
+                shared.memory.free_grid(bytes);
+                shaded
+            });
+            occluders_opaque &= pending.opaque;
             let c = if g.needs_5d {
                 let bins =
                     bins.get_or_insert_with(|| TimeBins::new(&buf, shared.view.lens.is_some()));
                 stats.moving_grids += 1;
                 stats.motion_keys += g.keys.len() as u64;
                 stats.time_intervals += g.track.as_ref().map_or(0, |t| t.intervals() as u64);
-                buf.insert_moving_grid(&g, interpolation, &shared.view, bins)
+                buf.insert_moving_grid(g, interpolation, &shared.view, bins)
             } else {
-                buf.insert_grid(&g, interpolation)
+                buf.insert_grid(g, interpolation)
             };
             stats.sample_tests += c.tests;
             stats.micropolygon_visits += c.micropolygons;
         }
-        if let Some(g) = Arc::into_inner(g) {
-            shared.memory.free_grid(g.bytes());
-        }
+        release(shared, pending, &mut stats);
     }
-    stats.hide_time += t.elapsed();
+    // Grids shaded here on their first visit count as shading, not hiding.
+    let shaded_here = stats.shade_time - shade_before;
+    stats.hide_time += t.elapsed().saturating_sub(shaded_here);
     let t = Instant::now();
     let block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
     stats.filter_time += t.elapsed();
     (block, stats)
 }
 
-/// Displaces and shades a grid, and hands it to the hider's form.
-fn shade(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> ShadedGrid {
+/// Drops this bucket's hold on `pending`; the last holder frees its memory and counts it if no
+/// bucket ever shaded it.
+fn release(shared: &Shared, pending: Arc<PendingGrid>, stats: &mut Stats) {
+    if let Some(g) = Arc::into_inner(pending) {
+        shared.memory.free_grid(g.bytes());
+        count_unshaded(&g, stats);
+    }
+}
+
+/// Counts a grid no bucket shaded (hidden in every bucket it touches, or in none's samples).
+fn count_unshaded(g: &PendingGrid, stats: &mut Stats) {
+    if !g.is_shaded() {
+        stats.grids_hidden_unshaded += 1;
+        stats.micropolygons_unshaded += g.micropolygons as u64;
+    }
+}
+
+/// Displaces and projects a grid. A grid wholly facing away on a single-sided surface is dropped
+/// (`None`); one that moves or is seen through a lens is shaded at once (the hider's bound of it
+/// needs its shaded form); any other waits to be shaded until a bucket finds it not hidden.
+fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<PendingGrid> {
     let scene = shared.scene;
     let t = Instant::now();
-    stats.grids += 1;
-    stats.micropolygons += grid.micropolygons() as u64;
-    stats.shaded_vertices += grid.len() as u64;
     let object = &scene.objects[grid.object as usize];
+    let hint = object.surface.coverage_hint();
     if let Some(d) = &object.displacement {
         if displace(&mut grid, d.as_ref()) > 0.0 {
             stats.displacement_bound_exceeded += 1;
         }
     }
+    let orthographic = scene.camera.is_orthographic();
+    if hint.single_sided && grid.faces_away(orthographic) {
+        stats.grids_backfacing += 1;
+        stats.micropolygons_unshaded += grid.micropolygons() as u64;
+        stats.shade_time += t.elapsed();
+        return None;
+    }
     let raster = project(&grid.p, &scene.camera);
+    let still = grid.motion_p.is_empty() && scene.camera.lens.is_none();
+    stats.shade_time += t.elapsed();
+    let prepared = Prepared { grid, raster };
+    Some(if still {
+        PendingGrid::deferred(prepared, hint.opaque)
+    } else {
+        PendingGrid::shaded(shade(shared, prepared, stats), hint.opaque)
+    })
+}
+
+/// Shades a prepared grid and hands it to the hider's form.
+fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
+    let scene = shared.scene;
+    let t = Instant::now();
+    let Prepared { grid, raster } = prepared;
+    stats.micropolygons += grid.micropolygons() as u64;
+    stats.shaded_vertices += grid.len() as u64;
+    let object = &scene.objects[grid.object as usize];
     let ctx = ShadingContext {
         lights: shared.lights,
         orthographic: scene.camera.is_orthographic(),

@@ -180,27 +180,12 @@ fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs) -> Vec<f32> {
     aov
 }
 
-/// Which micropolygons of `grid` face away from the eye: their geometric normal (the mean of
-/// their corners', which keeps the surface's orientation) points away from the view.
+/// Which micropolygons of `grid` face away from the eye ([`Grid::micropolygon_faces_away`]).
 fn back_faces(grid: &Grid, orthographic: bool) -> Vec<bool> {
-    let w = grid.nu + 1;
     let mut culled = Vec::with_capacity(grid.micropolygons());
     for j in 0..grid.nv {
         for i in 0..grid.nu {
-            let k = [
-                j * w + i,
-                j * w + i + 1,
-                (j + 1) * w + i,
-                (j + 1) * w + i + 1,
-            ];
-            let ng: Vec3 = k.iter().map(|&k| grid.ng[k]).sum();
-            let centre: Vec3 = k.iter().map(|&k| grid.p[k]).sum::<Vec3>() * 0.25;
-            let to_eye = if orthographic {
-                -Vec3::Z
-            } else {
-                (-centre).normalize_or_zero()
-            };
-            culled.push(ng.dot(to_eye) < 0.0);
+            culled.push(grid.micropolygon_faces_away(i, j, orthographic));
         }
     }
     culled

@@ -21,7 +21,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 use reyes_scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
-use super::surface::{ShadingContext, SurfaceOutput, SurfaceShader};
+use super::surface::{CoverageHint, ShadingContext, SurfaceOutput, SurfaceShader};
 use crate::grid::Grid;
 use crate::texture::{footprints, Footprints, SlotKind, Texture, TextureCache};
 
@@ -289,6 +289,14 @@ impl SurfaceShader for StandardSurface {
             }
         }
         out.color = ci;
+    }
+
+    fn coverage_hint(&self) -> CoverageHint {
+        CoverageHint {
+            single_sided: !self.double_sided,
+            // Opaque mode forces opacity to 1 whatever the factor and textures say.
+            opaque: self.alpha_mode == AlphaMode::Opaque,
+        }
     }
 }
 

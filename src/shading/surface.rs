@@ -55,11 +55,30 @@ pub struct SurfaceOutput {
     pub cull_back_faces: bool,
 }
 
+/// What a shader promises about every grid it will shade, so the renderer can skip grids that
+/// cannot be seen before paying for their shading. The default promises nothing, which is
+/// always safe.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CoverageHint {
+    /// Its output always sets [`SurfaceOutput::cull_back_faces`]: a grid wholly facing away
+    /// from the eye shows nothing.
+    pub single_sided: bool,
+    /// Its output is always fully opaque (opacity 1, no alpha test): what it covers hides what
+    /// is behind it.
+    pub opaque: bool,
+}
+
 /// A surface shader: colour and opacity for every vertex of a grid.
 pub trait SurfaceShader: Send + Sync + std::fmt::Debug {
     /// Shades every vertex of `grid` under `ctx`, filling `out`'s `color` and `opacity` (each
     /// `grid.len()` long) and its coverage rules.
     fn shade(&self, grid: &Grid, ctx: &ShadingContext, out: &mut SurfaceOutput);
+
+    /// What may be assumed of this shader's output before shading (see [`CoverageHint`]);
+    /// nothing unless the shader says so.
+    fn coverage_hint(&self) -> CoverageHint {
+        CoverageHint::default()
+    }
 }
 
 /// Shades `grid` with `shader`, checking the output's lengths (a shader that writes too few
