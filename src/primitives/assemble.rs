@@ -64,9 +64,9 @@ impl<'e> SideLayout<'e> {
         let mut p = vec![0.0; n + 1];
         for (k, w) in self.at.windows(2).enumerate() {
             let (p0, p1) = (self.anchors[k].param, self.anchors[k + 1].param);
-            for i in w[0]..=w[1] {
-                let f = (i - w[0]) as f32 / (w[1] - w[0]) as f32;
-                p[i] = p0 + (p1 - p0) * f;
+            let span = (w[1] - w[0]) as f32;
+            for (i, x) in p[w[0]..=w[1]].iter_mut().enumerate() {
+                *x = p0 + (p1 - p0) * (i as f32 / span);
             }
         }
         p
@@ -115,7 +115,8 @@ pub fn assemble<F: Fn(f32, f32) -> (Vec3, Vec3)>(
                 Vec2::new(uniform.x, p)
             };
             if local[at] != uniform {
-                (surface.dpdu[at], surface.dpdv[at]) = (surface.derivatives_at)(local[at].x, local[at].y);
+                (surface.dpdu[at], surface.dpdv[at]) =
+                    (surface.derivatives_at)(local[at].x, local[at].y);
             }
         }
     }
