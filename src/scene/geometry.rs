@@ -173,7 +173,13 @@ pub fn primitives(
                     (1..count - 1).map(|k| [0, k, k + 1, k + 1]).collect()
                 };
                 for c in corners {
-                    let vertex = c.map(|k| face[k] as usize);
+                    let at = |c: [usize; 4]| c.map(|k| face[k] as usize);
+                    let c = shortest_base_first(
+                        c,
+                        |c| shape.per_key(|p| at(c).map(|i| p[i]))[0],
+                        camera,
+                    );
+                    let vertex = at(c);
                     let keys = shape.per_key(|p| vertex.map(|i| p[i]));
                     let n = normals
                         .as_ref()
@@ -200,4 +206,26 @@ pub fn primitives(
         }
     }
     Ok(())
+}
+
+/// A triangle's corners (`[a, b, c, c]`, positions in its face) turned, keeping its winding, so
+/// that its base a → b is its shortest side on screen (`points` gives the corners' camera-space
+/// positions). A triangle is diced as a patch collapsed at c: as many micropolygons along u as
+/// its base needs and along v as its longer other side, so the shortest base dices the fewest
+/// (a long thin triangle diced from its long side would have many times its area in
+/// micropolygons). Quads are returned as they are.
+fn shortest_base_first(
+    c: [usize; 4],
+    points: impl Fn([usize; 4]) -> [Vec3; 4],
+    camera: &Camera,
+) -> [usize; 4] {
+    if c[2] != c[3] {
+        return c;
+    }
+    let p = points(c);
+    let tri = [c[0], c[1], c[2]];
+    let base = |r: usize| camera.raster_polyline_length(&[p[r], p[(r + 1) % 3]]);
+    let r = (1..3).fold(0, |best, r| if base(r) < base(best) { r } else { best });
+    let t = |k: usize| tri[(r + k) % 3];
+    [t(0), t(1), t(2), t(2)]
 }
