@@ -258,7 +258,12 @@ impl Light {
             }
             let mut e = s.e * weight;
             if let Some(occ) = &self.visibility {
-                let origin = occ.shadow_origin(p, n);
+                // Off the surface along the normal, then as far again towards the light: a
+                // point on a concave edge (where two walls meet) lies on the other surface's
+                // plane too, which the normal's offset alone keeps it on, so its ray would hit
+                // that surface at once and shadow a band as wide as a micropolygon.
+                let off = occ.shadow_origin(p, n);
+                let origin = off + s.l * (off - p).length();
                 // Stop short of the light's own surface.
                 let t_max = (s.distance - (origin - p).length()) * (1.0 - 1e-4);
                 e *= occ.transmission(origin, s.l, t_max);
