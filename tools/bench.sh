@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
-# Benchmark: renders the bundled teapot and Cornell box at 1920×1080, 4×4 pixel samples, shading
-# rate 1, three times each, and prints a table of the best run: wall time, shaded micropolygons
-# per second (in all and per core), sample tests per micropolygon and peak resident memory.
+# Benchmark, before and after in one run: this checkout's renderer against a baseline revision's
+# (default `main`), on the bundled teapot and Cornell box at 4×4 and 8×8 pixel samples, the Utah
+# teapot OBJ and the textured Duck at 4×4, and the subdivided Suzanne at shading rates 1 and 4,
+# all at 1920×1080. Prints one table row per scene and binary: render time (best of RUNS),
+# micropolygons shaded and diced per covered pixel, shaded micropolygons per second per thread,
+# sample tests per second per thread, peak RSS and thread scaling from 1 to 2 threads.
 #
-# Usage: tools/bench.sh [SCENE.json ...]      (default: scenes/teapot.json scenes/cornell-box.json)
-# Environment: RUNS (default 3), RES (default 1920x1080), PIXEL_SAMPLES (4), SHADING_RATE (1),
-# THREADS (default: all cores), CARGO_TARGET_DIR (as cargo uses it).
+# Usage: tools/bench.sh [BASELINE_REV]     (default: $BASELINE_REV, else main)
+# Environment: RUNS (renders per measurement, best kept; default 3), RES (default 1920x1080),
+# SCALING (0 skips the one-thread renders; default 1), BASELINE_TARGET_DIR (where the baseline
+# is built; default a temporary folder removed at the end, give one to keep the build for the
+# next run), CARGO_TARGET_DIR (as cargo uses it).
 #
-# Numbers come from the statistics `reyes render --stats-json` writes (src/stats.rs; read with
-# python3) and, when GNU time is at /usr/bin/time, from `/usr/bin/time -v`. Nothing is installed.
+# The baseline is built in a temporary `git worktree` with its own target folder, as
+# tools/bench_pattern.sh does. Figures come from the statistics `reyes render --stats-json`
+# writes (src/stats.rs): render s is the bucket phase; shade Mµp/s/t is micropolygons shaded per
+# second of one thread's dice + shade time; tests M/s/t is sample tests per second of one
+# thread's hide time; a baseline without diced-but-unshaded counts diced what it shaded. Scenes
+# from ../shared are skipped with a note when it is absent. Needs python3 (standard library).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,104 +25,106 @@ cd "$root"
 # shellcheck source=tools/bench_common.sh
 source "$root/tools/bench_common.sh"
 
-cores="$(nproc)"
-if [ "$#" -gt 0 ]; then
-    scenes=("$@")
-else
-    scenes=(scenes/teapot.json scenes/cornell-box.json)
-fi
-
-release_binary
-
-# Wall clock: date with nanoseconds where it has them, else bash's `time`.
-if [ "$(date +%N)" != "N" ]; then
-    now() { date +%s.%N; }
-else
-    now() { echo ""; }
-fi
-
-gnu_time=""
-if [ -x /usr/bin/time ] && /usr/bin/time -v true >/dev/null 2>&1; then
-    gnu_time=/usr/bin/time
-fi
+baseline_rev="${1:-${BASELINE_REV:-main}}"
+scaling="${SCALING:-1}"
+shared="${REYES_SHARED_DIR:-$root/../shared}"
 
 tmp="$(mktemp -d)"
-trap 'rm -rf "$tmp"' EXIT
+cleanup() {
+    if [ -d "$tmp/baseline" ]; then
+        git -C "$root" worktree remove --force "$tmp/baseline" || true
+    fi
+    rm -rf "$tmp"
+}
+trap cleanup EXIT
 
-threads_args=()
-if [ -n "${THREADS:-}" ]; then
-    threads_args=(--threads "$THREADS")
-fi
+release_binary
+new="$tmp/reyes-new"
+cp "$bin" "$new"
 
-rows=()
-for scene in "${scenes[@]}"; do
-    name="$(basename "$scene" .json)"
-    best_wall=""
-    best_log=""
-    best_json=""
-    max_rss_kib=0
-    for run in $(seq 1 "$runs"); do
-        log="$tmp/$name.$run.log"
-        timelog="$tmp/$name.$run.time"
-        json="$tmp/$name.$run.json"
-        cmd=("$bin" render "$scene" -o "$tmp/$name.exr" --stats-json "$json" --res "$res"
-             --pixel-samples "$pixel_samples" --shading-rate "$shading_rate" ${threads_args[@]+"${threads_args[@]}"})
-        start="$(now)"
-        if [ -n "$gnu_time" ]; then
-            "$gnu_time" -v -o "$timelog" "${cmd[@]}" >"$log"
-        elif [ -n "$start" ]; then
-            "${cmd[@]}" >"$log"
-        else
-            TIMEFORMAT=%R
-            { time "${cmd[@]}" >"$log" 2>/dev/null; } 2>"$timelog.bash"
+echo "building the baseline, $baseline_rev" >&2
+git -C "$root" worktree add --quiet --detach "$tmp/baseline" "$baseline_rev"
+base_target="${BASELINE_TARGET_DIR:-$tmp/target}"
+(cd "$tmp/baseline" && CARGO_TARGET_DIR="$base_target" cargo build --release)
+base="$tmp/reyes-base"
+cp "$base_target/release/reyes" "$base"
+base_commit="$(git -C "$tmp/baseline" rev-parse --short HEAD)"
+git -C "$root" worktree remove --force "$tmp/baseline"
+new_commit="$(git -C "$root" rev-parse --short HEAD)"
+
+# name | needs ../shared | reyes render arguments
+jobs=(
+    "teapot 4x4|0|scenes/teapot.json --pixel-samples 4"
+    "teapot 8x8|0|scenes/teapot.json --pixel-samples 8"
+    "cornell 4x4|0|scenes/cornell-box.json --pixel-samples 4"
+    "cornell 8x8|0|scenes/cornell-box.json --pixel-samples 8"
+    "teapot OBJ 4x4|1|$shared/assets/obj/utah-teapot/teapot.obj --pixel-samples 4"
+    "Duck 4x4|1|--case duck-key-light --pixel-samples 4"
+    "suzanne subdiv sr 1|1|--case suzanne-subdiv --pixel-samples 4"
+    "suzanne subdiv sr 4|1|--case suzanne-subdiv --pixel-samples 4 --shading-rate 4"
+)
+
+# Renders job arguments $3.. with binary $1 into stats file $2.
+render() {
+    local binary="$1" json="$2"
+    shift 2
+    # shellcheck disable=SC2068
+    "$binary" render $@ --res "$res" -o "$tmp/out.exr" -q --stats-json "$json"
+}
+
+rows="$tmp/rows.tsv"
+: >"$rows"
+i=0
+for job in "${jobs[@]}"; do
+    IFS='|' read -r name needs_shared args <<<"$job"
+    i=$((i + 1))
+    if [ "$needs_shared" = 1 ] && [ ! -d "$shared/assets" ]; then
+        echo "skipped: $name (../shared/assets not found)" >&2
+        continue
+    fi
+    case "$args" in *--shading-rate*) ;; *) args="$args --shading-rate $shading_rate" ;; esac
+    for which in base new; do
+        best="$tmp/$i.$which.best.json"
+        for run in $(seq 1 "$runs"); do
+            json="$tmp/$i.$which.$run.json"
+            render "$tmp/reyes-$which" "$json" "$args"
+            t="$(stat_json "$json" render_time_s)"
+            echo "$name, $which run $run: render $t s" >&2
+            if [ ! -f "$best" ] || awk -v a="$t" -v b="$(stat_json "$best" render_time_s)" 'BEGIN { exit !(a < b) }'; then
+                cp "$json" "$best"
+            fi
+        done
+        one=""
+        if [ "$scaling" != 0 ]; then
+            one="$tmp/$i.$which.one.json"
+            render "$tmp/reyes-$which" "$one" "$args --threads 1"
         fi
-        end="$(now)"
-        if [ -n "$start" ]; then
-            wall="$(echo "$end - $start" | awk '{ printf "%.3f", $1 - $3 }')"
-        else
-            wall="$(cat "$timelog.bash")"
-        fi
-        if [ -n "$gnu_time" ]; then
-            rss_kib="$(sed -n 's/.*Maximum resident set size (kbytes): *\([0-9]*\).*/\1/p' "$timelog")"
-        else
-            rss_kib="$(stat_json "$json" peak_rss_bytes 1024 .0f)"
-        fi
-        [ "${rss_kib:-0}" -gt "$max_rss_kib" ] && max_rss_kib="$rss_kib"
-        echo "$name run $run: ${wall} s wall" >&2
-        if [ -z "$best_wall" ] || awk -v a="$wall" -v b="$best_wall" 'BEGIN { exit !(a < b) }'; then
-            best_wall="$wall"
-            best_log="$log"
-            best_json="$json"
-        fi
+        printf '%s\t%s\t%s\t%s\n' "$name" "$which" "$best" "$one" >>"$rows"
     done
-    echo "== $name, best of $runs: statistics" >&2
-    cat "$best_log" >&2
-    stats_rss="$(stat_json "$best_json" peak_rss_bytes 1048576 .1f)"
-    mpolys="$(stat_json "$best_json" micropolygons)"
-    shade_rate="$(stat_json "$best_json" shading_rate_per_thread 1e6 .2f)"
-    tests_per="$(stat_json "$best_json" sample_tests_per_micropolygon 1 .1f)"
-    render_s="$(stat_json "$best_json" render_time_s)"
-    rows+=("$(awk -v name="$name" -v wall="$best_wall" -v render_s="$render_s" \
-        -v mp="$mpolys" -v sr="$shade_rate" -v tp="$tests_per" -v cores="$cores" -v rss="$max_rss_kib" -v srss="${stats_rss:-0}" 'BEGIN {
-            rate = mp / render_s / 1e6
-            printf "| %-12s | %8.2f | %8.2f | %13d | %9.2f | %9.2f | %11s | %9s | %8.1f | %10.1f |",
-                name, wall, render_s, mp, rate, rate / cores, sr, tp, rss / 1024, srss
-        }')")
 done
 
 echo
-echo "reyes render --res $res --pixel-samples $pixel_samples --shading-rate $shading_rate," \
-     "$cores cores ($(uname -m)), best of $runs runs"
+echo "reyes render --res $res, shading rate $shading_rate unless given; $(nproc) cores" \
+     "($(uname -m)); best of $runs runs; base = $baseline_rev ($base_commit), new = $new_commit"
 echo
-echo "| scene        |   wall s | render s | micropolygons | Mµpoly/s  | per core  | shade M/s/t | tests/µp  | RSS MiB  | render RSS |"
-echo "| ------------ | -------- | -------- | ------------- | --------- | --------- | ----------- | --------- | -------- | ---------- |"
-for row in "${rows[@]}"; do
-    echo "$row"
-done
-echo
-echo "wall s: whole command (load, render, write EXR); render s: the bucket phase, over which"
-echo "Mµpoly/s (shaded micropolygons per second) is measured; per core: divided by nproc = $cores;"
-echo "shade M/s/t: micropolygons diced and shaded per second of one thread's dice + shade time;"
-echo "tests/µp: point-in-micropolygon sample tests per micropolygon; RSS MiB: peak resident set"
-echo "size of the whole command (GNU time when present, else as the renderer reports it); render"
-echo "RSS: the peak the renderer reports at the end of the render, before the EXR is written."
+python3 - "$rows" <<'PY'
+import json, sys
+
+print("| scene | rev | render s | µpolys/covered px (shaded / diced) | shade Mµp/s/thread "
+      "| sample tests M/s/thread | peak RSS MiB | scaling 1→2 threads |")
+print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+for line in open(sys.argv[1]):
+    name, which, best, one = line.rstrip("\n").split("\t")
+    s = json.load(open(best))
+    covered = max(s["covered_pixels"], 1.0)
+    shaded = s["micropolygons"] / covered
+    diced = (s["micropolygons"] + s.get("micropolygons_unshaded", 0)) / covered
+    tests = s["sample_tests"] / max(s["hide_time_s"], 1e-9) / 1e6
+    rss = s["peak_rss_bytes"]
+    rss = f"{rss / 2**20:.0f}" if rss is not None else "n/a"
+    scale = "n/a"
+    if one:
+        scale = f"{json.load(open(one))['render_time_s'] / max(s['render_time_s'], 1e-9):.2f}×"
+    print(f"| {name} | {which} | {s['render_time_s']:.3f} | {shaded:.2f} / {diced:.2f} "
+          f"| {s['shading_rate_per_thread'] / 1e6:.2f} | {tests:.0f} | {rss} | {scale} |")
+PY
