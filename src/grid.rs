@@ -88,7 +88,12 @@ impl Grid {
     #[inline]
     pub fn micropolygon_faces_away(&self, i: usize, j: usize, orthographic: bool) -> bool {
         let w = self.nu + 1;
-        let k = [j * w + i, j * w + i + 1, (j + 1) * w + i, (j + 1) * w + i + 1];
+        let k = [
+            j * w + i,
+            j * w + i + 1,
+            (j + 1) * w + i,
+            (j + 1) * w + i + 1,
+        ];
         let ng: Vec3 = k.iter().map(|&k| self.ng[k]).sum();
         let centre: Vec3 = k.iter().map(|&k| self.p[k]).sum::<Vec3>() * 0.25;
         let to_eye = if orthographic {

@@ -156,7 +156,10 @@ fn absurd_coordinates_and_degenerate_patches_do_not_break_the_render() {
     desc.options.max_grid_size = 1;
     desc.objects.remove(0);
     let (small_grids, stats) = render(&desc, 2);
-    assert_eq!(stats.micropolygons + stats.micropolygons_unshaded, stats.grids);
+    assert_eq!(
+        stats.micropolygons + stats.micropolygons_unshaded,
+        stats.grids
+    );
     desc.options.max_grid_size = 256;
     let (normal, _) = render(&desc, 2);
     let (a, b) = (alpha_sum(&small_grids), alpha_sum(&normal));

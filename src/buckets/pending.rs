@@ -111,5 +111,4 @@ impl PendingGrid {
                 .map_or(0, Prepared::bytes),
         }
     }
-
 }

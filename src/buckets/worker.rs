@@ -134,9 +134,8 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         scene.camera.near,
         scene.camera.far,
     );
-    to_sample.sort_unstable_by(|(a, ga), (b, gb)| {
-        ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b))
-    });
+    to_sample
+        .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
     // Samples sorted by time, made when the first grid that moves or is defocused comes.
     let mut bins = None;
     // What is sampled so far hides what is behind it only while every grid sampled is known to

@@ -131,7 +131,10 @@ pub struct Anchor {
 /// micropolygons: the grid vertex of each anchor, in order, first at 0 and last at `n`.
 pub fn anchor_vertices(anchors: &[Anchor], n: usize) -> Vec<usize> {
     let m = anchors.len() - 1;
-    debug_assert!(n >= m, "a side diced into {n} cannot hold {m} anchor segments");
+    debug_assert!(
+        n >= m,
+        "a side diced into {n} cannot hold {m} anchor segments"
+    );
     let mut at = Vec::with_capacity(anchors.len());
     for (k, a) in anchors.iter().enumerate() {
         let lowest = at.last().map_or(0, |&i: &usize| i + 1);

@@ -183,7 +183,10 @@ mod tests {
         // The left patch meets the edge with exactly its polyline, the right one 4× finer.
         let mut coarse = left.dice(segments, segments);
         let mut fine = right.dice(4 * segments, 4 * segments);
-        assert!(fine.polylines[3].iter().enumerate().all(|(k, &i)| i == 4 * k));
+        assert!(fine.polylines[3]
+            .iter()
+            .enumerate()
+            .all(|(k, &i)| i == 4 * k));
         displace(&mut coarse, &WaveInY);
         displace(&mut fine, &WaveInY);
         let w = (coarse.nu + 1, fine.nu + 1);
