@@ -42,14 +42,7 @@ release_binary
 new="$tmp/reyes-new"
 cp "$bin" "$new"
 
-echo "building the baseline, $baseline_rev" >&2
-git -C "$root" worktree add --quiet --detach "$tmp/baseline" "$baseline_rev"
-base_target="${BASELINE_TARGET_DIR:-$tmp/target}"
-(cd "$tmp/baseline" && CARGO_TARGET_DIR="$base_target" cargo build --release)
-base="$tmp/reyes-base"
-cp "$base_target/release/reyes" "$base"
-base_commit="$(git -C "$tmp/baseline" rev-parse --short HEAD)"
-git -C "$root" worktree remove --force "$tmp/baseline"
+baseline_binary "$baseline_rev"
 new_commit="$(git -C "$root" rev-parse --short HEAD)"
 
 # name | needs ../shared | reyes render arguments
@@ -59,9 +52,9 @@ jobs=(
     "cornell 4x4|0|scenes/cornell-box.json --pixel-samples 4"
     "cornell 8x8|0|scenes/cornell-box.json --pixel-samples 8"
     "teapot OBJ 4x4|1|$shared/assets/obj/utah-teapot/teapot.obj --pixel-samples 4"
-    "Duck 4x4|1|--case duck-key-light --pixel-samples 4"
-    "suzanne subdiv sr 1|1|--case suzanne-subdiv --pixel-samples 4"
-    "suzanne subdiv sr 4|1|--case suzanne-subdiv --pixel-samples 4 --shading-rate 4"
+    "Duck 4x4|1|--case $shared/cases/duck-key-light.json --pixel-samples 4"
+    "suzanne subdiv sr 1|1|--case $shared/cases/suzanne-subdiv.json --pixel-samples 4"
+    "suzanne subdiv sr 4|1|--case $shared/cases/suzanne-subdiv.json --pixel-samples 4 --shading-rate 4"
 )
 
 # Renders job arguments $3.. with binary $1 into stats file $2.

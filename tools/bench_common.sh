@@ -24,3 +24,17 @@ f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
 v = json.load(open(f))[key]
 print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
 }
+
+# Builds revision $1 in a temporary `git worktree` under $tmp (which the caller makes and
+# removes) with its own target folder ($BASELINE_TARGET_DIR, else $tmp/target), and sets
+# `base` to a copy of its release binary and `base_commit` to its short hash.
+baseline_binary() {
+    echo "building the baseline, $1" >&2
+    git -C "$root" worktree add --quiet --detach "$tmp/baseline" "$1"
+    local target="${BASELINE_TARGET_DIR:-$tmp/target}"
+    (cd "$tmp/baseline" && CARGO_TARGET_DIR="$target" cargo build --release)
+    base="$tmp/reyes-base"
+    cp "$target/release/reyes" "$base"
+    base_commit="$(git -C "$tmp/baseline" rev-parse --short HEAD)"
+    git -C "$root" worktree remove --force "$tmp/baseline"
+}

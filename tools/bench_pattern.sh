@@ -56,14 +56,7 @@ release_binary
 new="$tmp/reyes-new"
 cp "$bin" "$new"
 
-echo "building the baseline, $baseline_rev" >&2
-git -C "$root" worktree add --quiet --detach "$tmp/baseline" "$baseline_rev"
-base_target="${BASELINE_TARGET_DIR:-$tmp/target}"
-(cd "$tmp/baseline" && CARGO_TARGET_DIR="$base_target" cargo build --release)
-base="$tmp/reyes-base"
-cp "$base_target/release/reyes" "$base"
-base_commit="$(git -C "$tmp/baseline" rev-parse --short HEAD)"
-git -C "$root" worktree remove --force "$tmp/baseline"
+baseline_binary "$baseline_rev"
 
 # The scenes, one file per scene and seed: SCENE-SEED.json.
 mkdir -p "$tmp/scenes" "$tmp/out"
