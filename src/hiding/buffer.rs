@@ -6,7 +6,7 @@ use std::cell::OnceCell;
 use glam::{Vec2, Vec3, Vec4};
 
 use super::grid::ShadedGrid;
-use super::micropolygon::{Micropolygon, SCREEN_WIDTH};
+use super::micropolygon::Micropolygon;
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 
@@ -255,31 +255,22 @@ impl<'p> SampleBuffer<'p> {
                 let quad = Micropolygon::new(r, [a, b, c, d]);
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let (px0, sx0) = (cx0 / nx, cx0 % nx);
-                let (px1, sx1) = (cx1 / nx, cx1 % nx);
                 counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
                 for cy in cy0..=cy1 {
                     let (py, sy) = (cy / ny, cy % ny);
                     let row = py * self.width;
-                    // A stratum row of one pixel is a run of consecutive samples: screen it in
-                    // chunks, then test exactly only the samples that pass.
-                    for px in px0..=px1 {
-                        let first = if px == px0 { sx0 } else { 0 };
-                        let last = if px == px1 { sx1 } else { nx - 1 };
-                        let base = (row + px) * self.spp + sy * nx;
-                        let end = base + last + 1;
-                        let mut start = base + first;
-                        while start < end {
-                            let stop = (start + SCREEN_WIDTH).min(end);
-                            let mut mask = quad.candidates(&self.position[start..stop]);
-                            while mask != 0 {
-                                let s = start + mask.trailing_zeros() as usize;
-                                mask &= mask - 1;
-                                if let Some((t, bary)) = quad.hit(self.position[s]) {
-                                    let z = lerp3(bary, t.v.map(|k| r[k].z));
-                                    self.record(grid, s, z, &t.v, bary, flat);
-                                }
-                            }
-                            start = stop;
+                    // Walk the strata of the row without dividing: pixel and stratum counters.
+                    let (mut px, mut sx) = (px0, sx0);
+                    for _ in cx0..=cx1 {
+                        let s = (row + px) * self.spp + sy * nx + sx;
+                        sx += 1;
+                        if sx == nx {
+                            sx = 0;
+                            px += 1;
+                        }
+                        if let Some((t, bary)) = quad.hit(self.position[s]) {
+                            let z = lerp3(bary, t.v.map(|k| r[k].z));
+                            self.record(grid, s, z, &t.v, bary, flat);
                         }
                     }
                 }
