@@ -29,14 +29,7 @@ baseline_rev="${1:-${BASELINE_REV:-main}}"
 scaling="${SCALING:-1}"
 shared="${REYES_SHARED_DIR:-$root/../shared}"
 
-tmp="$(mktemp -d)"
-cleanup() {
-    if [ -d "$tmp/baseline" ]; then
-        git -C "$root" worktree remove --force "$tmp/baseline" || true
-    fi
-    rm -rf "$tmp"
-}
-trap cleanup EXIT
+with_temporary_folder
 
 release_binary
 new="$tmp/reyes-new"

@@ -25,6 +25,13 @@ v = json.load(open(f))[key]
 print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
 }
 
+# Sets `tmp` to a new temporary folder, removed (with a baseline worktree left in it) when the
+# script exits.
+with_temporary_folder() {
+    tmp="$(mktemp -d)"
+    trap 'if [ -d "$tmp/baseline" ]; then git -C "$root" worktree remove --force "$tmp/baseline" || true; fi; rm -rf "$tmp"' EXIT
+}
+
 # Builds revision $1 in a temporary `git worktree` under $tmp (which the caller makes and
 # removes) with its own target folder ($BASELINE_TARGET_DIR, else $tmp/target), and sets
 # `base` to a copy of its release binary and `base_commit` to its short hash.

@@ -43,14 +43,7 @@ if [ -z "$python" ]; then
 fi
 [ -n "$python" ] || { echo "no Python with numpy (set PYTHON)" >&2; exit 1; }
 
-tmp="$(mktemp -d)"
-cleanup() {
-    if [ -d "$tmp/baseline" ]; then
-        git -C "$root" worktree remove --force "$tmp/baseline" || true
-    fi
-    rm -rf "$tmp"
-}
-trap cleanup EXIT
+with_temporary_folder
 
 release_binary
 new="$tmp/reyes-new"
