@@ -4,7 +4,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const RENDER_FLAGS: [&str; 6] = [
     "-o",
@@ -15,14 +15,7 @@ const RENDER_FLAGS: [&str; 6] = [
     "--threads",
 ];
 
-/// Runs the binary with `args` in the workspace root.
-fn reyes(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reyes"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .expect("run the reyes binary")
-}
+use common::reyes;
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()

@@ -6,17 +6,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// Runs the binary with `args` in the workspace root.
-fn reyes(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reyes"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .expect("run the reyes binary")
-}
+use common::reyes;
 
 /// Runs the binary and requires success, returning its standard output.
 fn reyes_ok(args: &[&str]) -> String {
@@ -35,6 +28,19 @@ fn s(p: &Path) -> &str {
 
 fn bytes(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// `reyes turntable ASSET --frames FRAMES -o PATTERN -q`, for more flags to be added.
+fn turntable_quietly<'a>(asset: &'a Path, frames: &'a str, pattern: &'a Path) -> Vec<&'a str> {
+    vec![
+        "turntable",
+        s(asset),
+        "--frames",
+        frames,
+        "-o",
+        s(pattern),
+        "-q",
+    ]
 }
 
 /// Small, quick render settings.
@@ -403,15 +409,7 @@ fn turning_the_object_looks_like_orbiting_the_camera_with_the_lights_alike() {
     let bpt = common::scene_path("teapot.bpt");
     let run = |name: &str, orbit: &str, lights: &str| {
         let pattern = dir.path().join(format!("{name}.#.png"));
-        let mut args = vec![
-            "turntable",
-            s(&bpt),
-            "--frames",
-            "6",
-            "-o",
-            s(&pattern),
-            "-q",
-        ];
+        let mut args = turntable_quietly(&bpt, "6", &pattern);
         args.extend(["--orbit", orbit, "--lights", lights]);
         args.extend(QUICK);
         reyes_ok(&args);
@@ -474,23 +472,13 @@ fn a_turntable_becomes_a_video_and_a_contact_sheet() {
         dir.path().join("tt.gif"),
         dir.path().join("sheet.png"),
     );
-    reyes_ok(&[
-        "turntable",
-        s(&bpt),
-        "--frames",
-        "6",
-        "-o",
-        s(&pattern),
-        "--res",
-        "45x33",
-        "--pixel-samples",
-        "1",
-        "--video",
-        s(&mp4),
-        "--contact-sheet",
-        s(&sheet),
-        "-q",
-    ]);
+    let turntable = |extra: &[&str]| {
+        let mut args = turntable_quietly(&bpt, "6", &pattern);
+        args.extend(["--res", "45x33", "--pixel-samples", "1"]);
+        args.extend(extra);
+        reyes_ok(&args)
+    };
+    turntable(&["--video", s(&mp4), "--contact-sheet", s(&sheet)]);
     // Odd sizes are padded to even ones for yuv420p.
     let (frames, width, height, pix_fmt) = probe(&mp4).expect("ffprobe reads the MP4");
     assert_eq!((frames, width, height), (6, 46, 34));
@@ -500,22 +488,7 @@ fn a_turntable_becomes_a_video_and_a_contact_sheet() {
     assert_eq!(sheet.dimensions(), (4 + 3 * (45 + 4), 4 + 2 * (33 + 4)));
     // The frames are there: the sheet's tiles are not all background.
     assert!(sheet.pixels().filter(|p| p[0] > 100).count() > 200);
-    reyes_ok(&[
-        "turntable",
-        s(&bpt),
-        "--frames",
-        "6",
-        "-o",
-        s(&pattern),
-        "--res",
-        "45x33",
-        "--pixel-samples",
-        "1",
-        "--video",
-        s(&gif),
-        "-q",
-        "--skip-existing",
-    ]);
+    turntable(&["--video", s(&gif), "--skip-existing"]);
     let (frames, width, height, _) = probe(&gif).expect("ffprobe reads the GIF");
     assert_eq!((frames, width, height), (6, 45, 33));
     // A video without PNG frames, or of an unknown kind, is refused before rendering.

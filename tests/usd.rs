@@ -5,7 +5,6 @@ mod common;
 
 use reyes::film::Image;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn test_scene(name: &str) -> PathBuf {
     common::root().join("tests/usd").join(name)
@@ -122,13 +121,7 @@ fn a_usd_rect_light_lights_the_floor_below_it() {
     );
 }
 
-fn reyes(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_reyes"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .expect("run the reyes binary")
-}
+use common::reyes;
 
 #[test]
 fn convert_writes_a_native_scene_that_renders_alike() {

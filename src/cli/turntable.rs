@@ -86,47 +86,44 @@ pub struct TurntableArgs {
     pub image: ImageArgs,
 }
 
-/// `--fps`: above 0, at most 1000.
-fn parse_fps(s: &str) -> Result<f32, String> {
+/// A number within the range `ok` accepts, else `rule` (what the range is) in the message.
+fn number_where(s: &str, ok: impl Fn(f32) -> bool, rule: &str) -> Result<f32, String> {
     let v: f32 = s
         .trim()
         .parse()
         .map_err(|_| format!("'{s}' is not a number"))?;
-    if v > 0.0 && v <= 1000.0 {
+    if ok(v) {
         Ok(v)
     } else {
-        Err(format!(
-            "{s}: frames per second must be above 0 and at most 1000"
-        ))
+        Err(format!("{s}: {rule}"))
     }
+}
+
+/// `--fps`: above 0, at most 1000.
+fn parse_fps(s: &str) -> Result<f32, String> {
+    number_where(
+        s,
+        |v| v > 0.0 && v <= 1000.0,
+        "frames per second must be above 0 and at most 1000",
+    )
 }
 
 /// `--elevation`: strictly between −90 and 90 degrees (straight down or up has no orbit).
 fn parse_elevation(s: &str) -> Result<f32, String> {
-    let v: f32 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
-    if v.abs() < 90.0 {
-        Ok(v)
-    } else {
-        Err(format!(
-            "{s}: the elevation must be between −90 and 90 degrees"
-        ))
-    }
+    number_where(
+        s,
+        |v| v.abs() < 90.0,
+        "the elevation must be between −90 and 90 degrees",
+    )
 }
 
 /// `--motion-blur SHUTTER`: 0 to 1000 frames.
 fn parse_shutter(s: &str) -> Result<f32, String> {
-    let v: f32 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
-    if (0.0..=1000.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!("{s}: the shutter must be 0 to 1000 frames"))
-    }
+    number_where(
+        s,
+        |v| (0.0..=1000.0).contains(&v),
+        "the shutter must be 0 to 1000 frames",
+    )
 }
 
 /// `reyes turntable`: reads and poses the asset once (at `--frame`, default its first), frames

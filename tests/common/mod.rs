@@ -44,6 +44,15 @@ pub fn shared(sub: &str) -> Option<PathBuf> {
     path
 }
 
+/// Runs the `reyes` binary with `args` in the workspace root, as a user runs it.
+pub fn reyes(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_reyes"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run the reyes binary")
+}
+
 /// A file under `scenes/`.
 pub fn scene_path(name: &str) -> PathBuf {
     root().join("scenes").join(name)
