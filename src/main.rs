@@ -47,7 +47,8 @@ enum Command {
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
         /// The USD time code to convert (default: the stage's startTimeCode).
-        #[arg(long, value_name = "F")]
+        #[arg(long, value_name = "F", allow_negative_numbers = true,
+              value_parser = cli::args::parse_finite_f64)]
         frame: Option<f64>,
         /// Which camera to use: its prim path or name, or an index in traversal order (default:
         /// the first).

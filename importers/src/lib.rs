@@ -10,6 +10,7 @@
 pub mod case;
 pub mod defaults;
 pub mod error;
+pub mod files;
 pub mod gltf;
 pub mod motion;
 pub mod native;
@@ -85,6 +86,13 @@ pub struct LoadOptions {
     ///
     /// The loaded camera's `shutter` is this interval in every case.
     pub shutter: Option<[f32; 2]>,
+    /// glTF and OBJ: whether the files an asset names (buffers, images, MTL libraries, texture
+    /// maps) may lie outside its folder tree (`--allow-external-files`); default: they may
+    /// not ([`files::confine`]).
+    pub references: files::References,
+    /// The work the scene may expand to: primitives and triangles, checked while includes,
+    /// glTF node instances and meshes are expanded (`--max-primitives`, `--max-triangles`).
+    pub budget: scene::limits::Budget,
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not
@@ -141,7 +149,12 @@ pub fn load_scene_with(
             .to_string(),
     };
     let loaded = match ext.as_deref() {
-        Some("json") => quiet(native::read_with_shutter(path, options.shutter)),
+        Some("json") => quiet(native::read_with_limits(
+            path,
+            options.shutter,
+            options.references,
+            options.budget,
+        )),
         Some("bpt") => quiet(Ok(still(patches::patch_scene(
             patches::read_bpt(path)?,
             path,
@@ -153,6 +166,8 @@ pub fn load_scene_with(
                 times: options.time.into_iter().collect(),
                 animation: options.animation,
                 shutter: options.shutter,
+                references: options.references,
+                budget: options.budget,
             };
             let (scene, mut warnings) = gltf::read_with_options(path, &gltf_options)?;
             warnings.extend(ignored);
@@ -162,6 +177,7 @@ pub fn load_scene_with(
             let obj_options = obj::ObjOptions {
                 up_z: options.up_z,
                 scale: options.scale.unwrap_or(1.0),
+                references: options.references,
             };
             let (scene, mut warnings) = obj::read_with(path, &obj_options)?;
             let scene = still(scene);
@@ -197,10 +213,17 @@ pub fn load_scene_with(
             }
         }
     };
-    loaded.map(|(mut scene, mut warnings)| {
-        subdivision::apply(&mut scene, options.subdivision, &mut warnings);
-        (scene, warnings)
-    })
+    let (mut scene, mut warnings) = loaded?;
+    subdivision::apply(&mut scene, options.subdivision, &mut warnings);
+    options
+        .budget
+        .check(scene::limits::Cost::of_scene(&scene))
+        .map_err(|message| ImportError::Invalid {
+            path: path.to_path_buf(),
+            location: "objects".to_string(),
+            message,
+        })?;
+    Ok((scene, warnings))
 }
 
 /// Parses native-format scene text (`"format": "reyes-scene/1"`) as if it had been read from

@@ -13,6 +13,7 @@
 //! it, and numbers must be finite. Blank lines are ignored (line numbers still count them).
 
 use crate::defaults;
+use crate::files;
 use crate::scene::{static_samples, Basis, Object, Options, Primitive, SceneDescription};
 use crate::ImportError;
 use glam::Vec3;
@@ -47,12 +48,10 @@ fn invalid(path: &Path, line: usize, message: impl Into<String>) -> ImportError 
     }
 }
 
-/// Reads a file as UTF-8 text, for the line-based readers.
+/// Reads a file as UTF-8 text, for the line-based readers and the native format, bounded as a
+/// scene file ([`files::read_bounded`]).
 pub(crate) fn read_text(path: &Path) -> Result<String, ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = files::read_bounded(path, files::Kind::Scene)?;
     String::from_utf8(bytes).map_err(|e| ImportError::Invalid {
         path: path.to_path_buf(),
         location: format!("byte {}", e.utf8_error().valid_up_to()),

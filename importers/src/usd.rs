@@ -212,7 +212,7 @@ pub fn convert_with_shutter_seconds(
             ),
         ));
     }
-    let text = std::fs::read_to_string(&report).map_err(|_| {
+    let text = crate::files::read_text_lossy(&report, crate::files::Kind::Text).map_err(|_| {
         invalid(
             "USD",
             format!(
@@ -309,10 +309,7 @@ fn embed_converted_images(scene: &mut SceneDescription, work: &Path) -> Result<(
             if !file.starts_with(work) {
                 continue;
             }
-            let bytes = std::fs::read(file).map_err(|source| ImportError::Io {
-                path: file.clone(),
-                source,
-            })?;
+            let bytes = crate::files::read_bounded(file, crate::files::Kind::Image)?;
             let name = file
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned());

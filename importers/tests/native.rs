@@ -120,7 +120,7 @@ fn options_are_read() {
             "pixel_filter": {"type": "catmull-rom"}, "shading_interpolation": "constant",
             "background": [0.1, 0.2, 0.3], "seed": 7,
             "outputs": [{"path": "out/a.exr", "aovs": ["Z", "N"], "half_float": true},
-                        {"path": "/abs/b.png"}]}}"#,
+                        {"path": "renders/../b.png"}]}}"#,
     );
     let o = &s.options;
     assert_eq!(o.resolution, [320, 200]);
@@ -138,7 +138,7 @@ fn options_are_read() {
     assert_eq!(o.outputs[0].path, PathBuf::from("scenes/out/a.exr"));
     assert_eq!(o.outputs[0].aovs, ["Z", "N"]);
     assert!(o.outputs[0].half_float);
-    assert_eq!(o.outputs[1].path, PathBuf::from("/abs/b.png"));
+    assert_eq!(o.outputs[1].path, PathBuf::from("scenes/renders/../b.png"));
     assert!(!o.outputs[1].half_float);
 
     let s = load(
@@ -893,6 +893,15 @@ fn option_ranges_are_checked() {
         (
             r#""outputs": [{"path": "a.tif"}]"#,
             "options.outputs[0].path: ",
+        ),
+        // A scene writes only inside its own folder.
+        (
+            r#""outputs": [{"path": "/abs/b.png"}]"#,
+            "options.outputs[0].path: `/abs/b.png` is outside the scene's folder",
+        ),
+        (
+            r#""outputs": [{"path": "../b.png"}]"#,
+            "options.outputs[0].path: `../b.png` is outside the scene's folder",
         ),
         (
             r#""outputs": [{"path": "a.exr", "aovs": ["Z", "Cs"]}]"#,

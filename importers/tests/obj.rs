@@ -279,6 +279,7 @@ fn up_z_and_scale_transform_points() {
         &ObjOptions {
             up_z: true,
             scale: 2.0,
+            ..Default::default()
         },
     )
     .unwrap();
@@ -299,7 +300,8 @@ fn up_z_and_scale_transform_points() {
         &path,
         &ObjOptions {
             up_z: false,
-            scale: 0.0
+            scale: 0.0,
+            ..Default::default()
         }
     )
     .is_err());

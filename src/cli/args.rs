@@ -4,9 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use reyes_importers::files::References;
 use reyes_importers::gltf::CameraChoice;
 use reyes_importers::subdivision::Subdivision;
 use reyes_importers::LoadOptions;
+use reyes_scene::limits::{self, Budget};
 use reyes_scene::time::frame_to_seconds;
 use reyes_scene::{FilterKind, PixelFilter};
 
@@ -25,16 +27,28 @@ pub struct AssetArgs {
     #[arg(long, value_name = "AXIS", value_parser = ["y", "z"])]
     pub up: Option<String>,
     /// OBJ: metres per file unit (default 1).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub scale: Option<f32>,
     /// glTF: the frame to show, at 24 frames per second from frame 1 (time = (F − 1) / 24 s, as
     /// the reference cases count frames); default: time 0. USD: the time code; default: the
     /// stage's startTimeCode.
-    #[arg(long, value_name = "F")]
+    #[arg(long, value_name = "F", allow_negative_numbers = true, value_parser = parse_finite_f32)]
     pub frame: Option<f32>,
     /// Render every polygon mesh as a Catmull-Clark subdivision surface (its limit surface).
     #[arg(long)]
     pub subdivide: bool,
+    /// glTF and OBJ: read buffers, images, MTL libraries and texture maps the file names
+    /// outside its folder tree too (by default they are refused, symlinks followed).
+    #[arg(long)]
+    pub allow_external_files: bool,
+    /// Most primitives (patches, mesh faces) the scene may expand to, includes and instances
+    /// counted (default 16000000).
+    #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_PRIMITIVES)]
+    pub max_primitives: u64,
+    /// Most mesh triangles the scene may expand to, includes and instances counted (default
+    /// 32000000).
+    #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_TRIANGLES)]
+    pub max_triangles: u64,
 }
 
 /// Turns the asset flags into what the importers take, so `render` and `info` read a file the
@@ -66,6 +80,16 @@ impl AssetArgs {
             },
             frame: self.frame.map(f64::from),
             shutter: None,
+            references: if self.allow_external_files {
+                References::External
+            } else {
+                References::Confined
+            },
+            budget: Budget {
+                max_primitives: self.max_primitives,
+                max_triangles: self.max_triangles,
+                ..Budget::default()
+            },
         })
     }
 }
@@ -74,7 +98,12 @@ impl AssetArgs {
 #[derive(Args)]
 pub struct RenderArgs {
     /// The scene or asset file (not with --case).
-    #[arg(required_unless_present = "case", conflicts_with = "case")]
+    #[arg(
+        id = "scene_file",
+        value_name = "SCENE",
+        required_unless_present = "case",
+        conflicts_with = "case"
+    )]
     pub scene: Option<PathBuf>,
     /// Render a reference case (`reyes-case/1`, see ../shared/cases/README.md): its scene,
     /// camera, lights, materials, background, frame and filter. Other flags still override it.
@@ -92,12 +121,16 @@ pub struct RenderArgs {
     /// Stratified samples per pixel: N (N×N) or NxM.
     #[arg(long, value_name = "N", value_parser = parse_pixel_samples)]
     pub pixel_samples: Option<[u32; 2]>,
-    /// Target micropolygon area in pixels (RenderMan's ShadingRate).
-    #[arg(long, value_name = "R")]
+    /// Target micropolygon area in pixels (RenderMan's ShadingRate; at least 0.01).
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
     pub shading_rate: Option<f32>,
+    /// Most micropolygons the shading rate may ask for over one layer of the image (pixels /
+    /// shading rate; default 1000000000).
+    #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_MICROPOLYGONS)]
+    pub max_micropolygons: u64,
     /// How much coarser blurred surfaces are diced: the shading rate times 1 + F · blur / 16,
     /// blur in pixels (RenderMan's motionfactor; 0 dices at the shading rate everywhere).
-    #[arg(long, value_name = "F")]
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
     pub motion_factor: Option<f32>,
     /// Most time intervals a moving grid's shutter is cut into for the hider's bounds (a power
     /// of two, 1 to 32; 1: bounds over the whole shutter).
@@ -150,6 +183,25 @@ impl RenderArgs {
             .as_deref()
             .or(self.scene.as_deref())
             .expect("clap requires a scene or a case")
+    }
+}
+
+/// A number that must be finite (`--frame`): `inf`, `nan` and values past the type's range
+/// (`1e300` as an `f32`) are usage errors, not silently infinite.
+pub fn parse_finite_f32(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("'{s}' is not a finite number")),
+        Err(_) => Err(format!("'{s}' is not a number")),
+    }
+}
+
+/// As [`parse_finite_f32`], at double precision (`reyes convert --frame`, a USD time code).
+pub fn parse_finite_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("'{s}' is not a finite number")),
+        Err(_) => Err(format!("'{s}' is not a number")),
     }
 }
 

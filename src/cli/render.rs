@@ -8,7 +8,7 @@ use reyes::render::{aovs_for, render, write_outputs};
 use reyes::stats::Stats;
 use reyes_importers::subdivision::{self, Subdivision};
 use reyes_importers::{load_scene_with, LoadOptions};
-use reyes_scene::limits::check_options;
+use reyes_scene::limits::{check_options, Budget};
 use reyes_scene::time::{frame_to_seconds, frames_to_seconds};
 use reyes_scene::{Output, SceneDescription};
 
@@ -62,6 +62,11 @@ fn apply_overrides(desc: &mut SceneDescription, args: &RenderArgs) -> Result<(),
         };
         format!("{flag} {}: {}", e.value, e.rule)
     })?;
+    let budget = Budget {
+        max_micropolygons: args.max_micropolygons,
+        ..Budget::default()
+    };
+    budget.check_micropolygons(o)?;
     if args.threads == Some(0) {
         return Err("--threads 0: need at least one thread".into());
     }
@@ -235,6 +240,7 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     apply_camera_overrides(&mut desc, &args, frame_time).map_err(Failure::Usage)?;
     apply_filter(&mut desc, &args);
     apply_overrides(&mut desc, &args).map_err(Failure::Usage)?;
+    check_writable(&desc.options.outputs)?;
     let bar = progress_bar(args.quiet);
     let aovs = aovs_for(&desc.options.outputs);
     let (frame, stats) = render(&desc, aovs, args.threads, &|done, total| {
@@ -243,6 +249,12 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     })
     .map_err(|e| format!("{}: {e}", args.input().display()))?;
     bar.finish_and_clear();
+    if args.quiet {
+        // The statistics that list them are not printed: a texture that failed is still said.
+        for w in &stats.warnings {
+            eprintln!("warning: {}: {w}", args.input().display());
+        }
+    }
     write_outputs(&frame, &desc.options.outputs, desc.options.background)
         .map_err(|e| e.to_string())?;
     if let Some(path) = &args.stats_json {
@@ -265,6 +277,29 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
         }
         if let Some(path) = &args.stats_json {
             println!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// Checks before rendering that every output can be written (its folder exists and takes a
+/// new file, or the file exists and opens for writing), so a render is not lost to a path it
+/// could never have written. A file made for the check is removed again.
+fn check_writable(outputs: &[Output]) -> Result<(), String> {
+    for out in outputs {
+        let path = &out.path;
+        let existed = path.exists();
+        let opened = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path);
+        match opened {
+            Ok(_) if !existed => {
+                let _ = std::fs::remove_file(path);
+            }
+            Ok(_) => {}
+            Err(e) => return Err(format!("{}: cannot write the output: {e}", path.display())),
         }
     }
     Ok(())

@@ -165,12 +165,14 @@ pub fn primitives(
                         points.len()
                     ));
                 }
-                // Quads stay quads; other polygons become a fan of triangles, each a bilinear
-                // patch whose last two corners coincide. Corners are positions in the face.
+                // Quads stay quads; other polygons become triangles, each a bilinear patch
+                // whose last two corners coincide. Corners are positions in the face.
                 let corners: Vec<[usize; 4]> = if count == 4 {
                     vec![[0, 1, 3, 2]]
                 } else {
-                    (1..count - 1).map(|k| [0, k, k + 1, k + 1]).collect()
+                    polygon_triangles(count)
+                        .map(|[a, b, c]| [a, b, c, c])
+                        .collect()
                 };
                 for c in corners {
                     let vertex = c.map(|k| face[k] as usize);
@@ -200,4 +202,70 @@ pub fn primitives(
         }
     }
     Ok(())
+}
+
+/// Most vertices of a polygon triangulated as a fan from its first vertex; larger ones are
+/// triangulated by halving (see [`polygon_triangles`]).
+const MAX_FAN_VERTICES: usize = 16;
+
+/// The triangles (corner positions in the face, in its winding) of a convex polygon of `count`
+/// vertices, in time linear in `count`. Up to [`MAX_FAN_VERTICES`] a fan from the first vertex,
+/// as renderers usually cut polygons; beyond, the polygon is halved along the diagonal to its
+/// middle vertex again and again (an explicit stack, no recursion): a fan of a large polygon
+/// is all slivers as long as the polygon, each diced into as many micropolygons as it is long
+/// (a 2,000-gon made 850,000 micropolygons in 3,000 pixels), while halving keeps triangles
+/// about as long as they are wide, their lengths adding up to the perimeter per level.
+fn polygon_triangles(count: usize) -> Box<dyn Iterator<Item = [usize; 3]>> {
+    if count <= MAX_FAN_VERTICES {
+        return Box::new((1..count.saturating_sub(1)).map(|k| [0, k, k + 1]));
+    }
+    // The outer triangle, then each boundary run (a..=b, closed by the chord b–a) halved.
+    let third = count / 3;
+    let mut stack = vec![(0, third), (third, 2 * third), (2 * third, count)];
+    let mut triangles = vec![[0, third, 2 * third]];
+    while let Some((a, b)) = stack.pop() {
+        if b - a < 2 {
+            continue;
+        }
+        let m = (a + b) / 2;
+        triangles.push([a, m, b % count]);
+        stack.push((a, m));
+        stack.push((m, b));
+    }
+    Box::new(triangles.into_iter())
+}
+
+#[cfg(test)]
+mod polygon_tests {
+    use super::polygon_triangles;
+
+    /// Twice the signed area of triangle `t` of the regular polygon with `n` vertices.
+    fn area2(t: [usize; 3], n: usize) -> f64 {
+        let p = |k: usize| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            (a.cos(), a.sin())
+        };
+        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+        (b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)
+    }
+
+    #[test]
+    fn polygons_become_n_minus_2_triangles_covering_them_once() {
+        for n in [3, 5, 16, 17, 100, 1001, 200_000] {
+            let triangles: Vec<[usize; 3]> = polygon_triangles(n).collect();
+            assert_eq!(triangles.len(), n - 2, "{n}-gon");
+            // Every triangle keeps the polygon's winding and together they cover its area.
+            let total: f64 = triangles.iter().map(|&t| area2(t, n)).sum();
+            let polygon = n as f64 * (std::f64::consts::TAU / n as f64).sin();
+            assert!(
+                triangles.iter().all(|&t| area2(t, n) > 0.0),
+                "{n}-gon winding"
+            );
+            assert!(
+                (total - polygon).abs() < 1e-6 * polygon,
+                "{n}-gon: {total} vs {polygon}"
+            );
+            assert!(triangles.iter().flatten().all(|&k| k < n));
+        }
+    }
 }

@@ -1,12 +1,35 @@
-//! Decoding image files (PNG, JPEG through `image`; OpenEXR through `exr`) into texels.
+//! Decoding image files (PNG through `png`, JPEG through `image`; OpenEXR through `exr`) into
+//! texels, within a memory budget.
+//!
+//! An image file is untrusted input: a 260 KB PNG can declare 16384 × 16384 texels. So the file
+//! is read only if it is a regular file of at most [`MAX_IMAGE_FILE_BYTES`], its dimensions are
+//! checked against [`MAX_TEXELS`] (and the `image` crate's `Limits`) before any texel is
+//! allocated, and an 8-bit PNG too large for the texture memory left is reduced while it is
+//! decoded: rows stream through a box filter of 2^k × 2^k texels, so only the reduced image is
+//! ever held. Other formats are decoded whole and reduced by the caller, which drops their
+//! finest mip levels.
 
 use std::io::Cursor;
 
+use reyes_scene::limits::read_regular_file;
 use reyes_scene::ImageSource;
 
 /// Most texels one image may have (16384 × 16384); larger images are refused before their
 /// pixels are allocated.
 pub const MAX_TEXELS: u64 = 1 << 28;
+
+/// Largest image file read, in bytes (compressed).
+pub const MAX_IMAGE_FILE_BYTES: u64 = 1 << 30;
+
+/// A decoded image and the size the file declares (larger than the image's when it was
+/// reduced while decoding to fit the memory budget).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecodedFile {
+    /// The texels, possibly reduced.
+    pub image: Decoded,
+    /// Width and height in the file.
+    pub file_size: (usize, usize),
+}
 
 /// The texels of a decoded image, row by row from the top, RGBA.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,18 +54,163 @@ pub struct Decoded {
     pub has_alpha: bool,
 }
 
-/// Reads and decodes `source`; the error says why, in words (the caller names the file).
-pub fn decode(source: &ImageSource) -> Result<Decoded, String> {
+/// Reads and decodes `source`, an 8-bit PNG reduced while decoding so that its mip pyramid
+/// takes at most `max_bytes`; the error says why, in words (the caller names the file).
+pub fn decode(source: &ImageSource, max_bytes: usize) -> Result<DecodedFile, String> {
     let bytes: std::borrow::Cow<[u8]> = match source {
-        ImageSource::File(path) => std::fs::read(path)
+        ImageSource::File(path) => read_regular_file(path, MAX_IMAGE_FILE_BYTES)
             .map_err(|e| format!("cannot read it: {e}"))?
             .into(),
         ImageSource::Embedded { bytes, .. } => bytes.as_ref().into(),
     };
+    let whole = |image: Decoded| DecodedFile {
+        file_size: (image.width, image.height),
+        image,
+    };
     if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
-        decode_exr(&bytes)
+        decode_exr(&bytes).map(whole)
+    } else if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        decode_png(&bytes, max_bytes)
     } else {
-        decode_8bit(&bytes)
+        decode_8bit(&bytes).map(whole)
+    }
+}
+
+/// Bytes a mip pyramid of `texels` 8-bit RGBA texels takes (4 per texel, a third more for the
+/// coarser levels).
+fn pyramid_bytes(texels: u64) -> u64 {
+    texels.saturating_mul(16) / 3
+}
+
+/// The fewest halvings `k` of a `w` × `h` image after which its pyramid fits `max_bytes`.
+fn halvings(w: u64, h: u64, max_bytes: usize) -> u32 {
+    let mut k = 0;
+    while k < 31 && pyramid_bytes((w >> k).max(1) * (h >> k).max(1)) > max_bytes as u64 {
+        k += 1;
+    }
+    k
+}
+
+/// An 8-bit (or 16-bit, stripped to 8) PNG streamed row by row through a 2^k box filter, `k`
+/// the fewest halvings that fit `max_bytes`. Interlaced files go through [`decode_8bit`]
+/// whole (their rows arrive in passes).
+fn decode_png(bytes: &[u8], max_bytes: usize) -> Result<DecodedFile, String> {
+    let mut decoder = png::Decoder::new(Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| format!("not a readable PNG image ({e})"))?;
+    let info = reader.info();
+    let (w, h) = (u64::from(info.width), u64::from(info.height));
+    if w * h > MAX_TEXELS || w == 0 || h == 0 {
+        return Err(format!("{w}×{h} texels is more than {MAX_TEXELS}"));
+    }
+    if info.interlaced {
+        let image = decode_8bit(bytes)?;
+        return Ok(DecodedFile {
+            file_size: (image.width, image.height),
+            image,
+        });
+    }
+    let (color, _) = reader.output_color_type();
+    let has_alpha = matches!(color, png::ColorType::GrayscaleAlpha | png::ColorType::Rgba);
+    let channels = color.samples();
+    let k = halvings(w, h, max_bytes);
+    let mut box_filter = BoxFilter::new(w as usize, h as usize, k);
+    while let Some(row) = reader
+        .next_row()
+        .map_err(|e| format!("not a readable PNG image ({e})"))?
+    {
+        box_filter.push(row.data().chunks_exact(channels).map(|p| match p {
+            [g] => [*g, *g, *g, 255],
+            [g, a] => [*g, *g, *g, *a],
+            [r, g, b] => [*r, *g, *b, 255],
+            [r, g, b, a] => [*r, *g, *b, *a],
+            _ => [0, 0, 0, 255],
+        }));
+    }
+    let (width, height, texels) = box_filter.finish()?;
+    Ok(DecodedFile {
+        image: Decoded {
+            width,
+            height,
+            texels: Texels::Bytes(texels),
+            has_alpha,
+        },
+        file_size: (w as usize, h as usize),
+    })
+}
+
+/// Averages an image's rows, as they arrive, over blocks of 2^k × 2^k texels (the blocks at the
+/// right and bottom edges may be narrower), holding one row of sums.
+struct BoxFilter {
+    width: usize,
+    height: usize,
+    k: u32,
+    sums: Vec<[u32; 4]>,
+    counts: Vec<u32>,
+    rows_in: usize,
+    out: Vec<[u8; 4]>,
+}
+
+impl BoxFilter {
+    fn new(width: usize, height: usize, k: u32) -> BoxFilter {
+        let out_w = (width >> k).max(1);
+        let out_h = (height >> k).max(1);
+        BoxFilter {
+            width,
+            height,
+            k,
+            sums: vec![[0; 4]; out_w],
+            counts: vec![0; out_w],
+            rows_in: 0,
+            out: Vec::with_capacity(out_w * out_h),
+        }
+    }
+
+    fn out_size(&self) -> (usize, usize) {
+        (
+            (self.width >> self.k).max(1),
+            (self.height >> self.k).max(1),
+        )
+    }
+
+    /// Adds the next row of texels (extra texels past the width are ignored).
+    fn push(&mut self, row: impl Iterator<Item = [u8; 4]>) {
+        let (out_w, out_h) = self.out_size();
+        if self.rows_in >= self.height {
+            return;
+        }
+        for (x, texel) in row.take(self.width).enumerate() {
+            let o = (x >> self.k).min(out_w - 1);
+            for (s, &c) in self.sums[o].iter_mut().zip(&texel) {
+                *s += u32::from(c);
+            }
+            self.counts[o] += 1;
+        }
+        self.rows_in += 1;
+        let block_done = self.rows_in % (1 << self.k) == 0;
+        let last_block = (self.rows_in >> self.k) >= out_h;
+        if (block_done && !last_block) || self.rows_in == self.height {
+            for (s, c) in self.sums.iter_mut().zip(&mut self.counts) {
+                let n = (*c).max(1);
+                self.out.push(s.map(|v| ((v + n / 2) / n) as u8));
+                *s = [0; 4];
+                *c = 0;
+            }
+        }
+    }
+
+    /// The reduced image, or an error when the file held fewer rows than it declared.
+    fn finish(self) -> Result<(usize, usize, Vec<[u8; 4]>), String> {
+        let (out_w, out_h) = self.out_size();
+        if self.rows_in < self.height || self.out.len() != out_w * out_h {
+            return Err(format!(
+                "the image ends after {} of its {} rows",
+                self.rows_in, self.height
+            ));
+        }
+        Ok((out_w, out_h, self.out))
     }
 }
 
@@ -53,6 +221,8 @@ fn decode_8bit(bytes: &[u8]) -> Result<Decoded, String> {
         .map_err(|e| e.to_string())?;
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(MAX_TEXELS * 8);
+    limits.max_image_width = Some(1 << 16);
+    limits.max_image_height = Some(1 << 16);
     reader.limits(limits);
     let decoder = reader
         .into_decoder()
@@ -126,4 +296,68 @@ fn decode_exr(bytes: &[u8]) -> Result<Decoded, String> {
         texels: Texels::Floats(pixels.texels),
         has_alpha,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Arc;
+
+    /// A PNG of `w` × `h` RGB texels, red rising along x.
+    fn png(w: u32, h: u32) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut bytes, w, h);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().unwrap();
+        let data: Vec<u8> = (0..h)
+            .flat_map(|_| (0..w).flat_map(|x| [(x * 255 / (w - 1)) as u8, 10, 20]))
+            .collect();
+        writer.write_image_data(&data).unwrap();
+        writer.finish().unwrap();
+        bytes
+    }
+
+    fn embedded(bytes: Vec<u8>) -> ImageSource {
+        ImageSource::Embedded {
+            name: "test".into(),
+            bytes: Arc::from(bytes),
+        }
+    }
+
+    #[test]
+    fn a_png_past_the_budget_is_reduced_while_decoding() {
+        let source = embedded(png(64, 32));
+        let whole = decode(&source, usize::MAX).unwrap();
+        assert_eq!((whole.image.width, whole.image.height), (64, 32));
+        assert!(!whole.image.has_alpha);
+        // Room for a 16 × 8 pyramid only: two halvings, each texel the mean of a 4 × 4 block.
+        let budget = pyramid_bytes(16 * 8) as usize;
+        let reduced = decode(&source, budget).unwrap();
+        assert_eq!(reduced.file_size, (64, 32));
+        assert_eq!((reduced.image.width, reduced.image.height), (16, 8));
+        let Texels::Bytes(t) = &reduced.image.texels else {
+            panic!("8-bit texels expected")
+        };
+        let mean_red = |x0: u32| (x0..x0 + 4).map(|x| x * 255 / 63).sum::<u32>() as f32 / 4.0;
+        for (i, texel) in t[..16].iter().enumerate() {
+            assert!(
+                (f32::from(texel[0]) - mean_red(4 * i as u32)).abs() <= 0.5,
+                "{i}"
+            );
+            assert_eq!(&texel[1..], &[10, 20, 255]);
+        }
+    }
+
+    #[test]
+    fn a_png_declaring_too_many_texels_is_refused_before_decoding() {
+        // A header of 65536 × 65536 texels with no data: refused from the header alone.
+        let mut bytes = png(2, 2);
+        bytes[16..20].copy_from_slice(&65536u32.to_be_bytes());
+        bytes[20..24].copy_from_slice(&65536u32.to_be_bytes());
+        let e = decode(&embedded(bytes), usize::MAX).unwrap_err();
+        assert!(e.contains("more than") || e.contains("PNG"), "{e}");
+        let e = decode(&ImageSource::File("/dev/zero".into()), usize::MAX).unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
 }

@@ -26,7 +26,7 @@ use std::sync::Arc;
 use glam::{Mat2, Vec2, Vec3, Vec4};
 use reyes_scene::{Channel, ColorSpace, ImageSource, TextureRef, Wrap};
 
-pub use decode::{decode, Decoded, Texels, MAX_TEXELS};
+pub use decode::{decode, Decoded, DecodedFile, Texels, MAX_IMAGE_FILE_BYTES, MAX_TEXELS};
 pub use mipmap::{linear_to_srgb, srgb_to_linear, MipMap, MAX_ANISOTROPY};
 
 /// Most bytes the textures of one frame may take together (2 GiB).
@@ -139,7 +139,8 @@ impl TextureCache {
     }
 
     fn load(&mut self, source: &ImageSource, srgb: bool, material: &str) -> Option<Arc<MipMap>> {
-        let decoded = match decode(source) {
+        let available = TEXTURE_MEMORY_LIMIT.saturating_sub(self.bytes);
+        let decoded = match decode(source, available) {
             Ok(d) => d,
             Err(e) => {
                 self.warnings.push(format!(
@@ -149,8 +150,8 @@ impl TextureCache {
                 return None;
             }
         };
-        let mut map = MipMap::new(decoded, srgb);
-        let full = map.size();
+        let full = decoded.file_size;
+        let mut map = MipMap::new(decoded.image, srgb);
         while self.bytes + map.bytes() > TEXTURE_MEMORY_LIMIT && map.drop_finest() {}
         if map.size() != full {
             self.warnings.push(format!(

@@ -1,8 +1,16 @@
 //! The limits on render options, defined once: every reader, the command line and the renderer
 //! check options with [`check_options`], so a value is refused the same way wherever it comes
 //! from, before anything is allocated for it.
+//!
+//! Also the work budgets of one frame ([`Budget`]): how many primitives and triangles a scene
+//! may expand to (readers check them while expanding includes and instances, with [`Cost`]),
+//! and how many micropolygons the shading rate may ask for ([`Budget::check_micropolygons`]),
+//! so a small hostile file cannot make the renderer run for hours or fill memory.
 
-use crate::description::Options;
+use std::io::Read;
+use std::path::Path;
+
+use crate::description::{Options, Primitive, SceneDescription};
 
 /// Largest image side accepted, in pixels.
 pub const MAX_RESOLUTION: u32 = 32768;
@@ -28,6 +36,9 @@ pub const MAX_EYE_SPLIT_LIMIT: u32 = 64;
 pub const MAX_FILTER_WIDTH: f32 = 64.0;
 /// Largest `light_samples` (samples per shading point of each area and dome light).
 pub const MAX_LIGHT_SAMPLES: u32 = 4096;
+/// Smallest shading rate accepted, in pixels per micropolygon: RenderMan warns below it, and
+/// each halving doubles the micropolygons of every surface.
+pub const MIN_SHADING_RATE: f32 = 0.01;
 
 /// An option outside its limits: which one, named as the scene format names it (a field of
 /// `options`, e.g. `bucket_size` or `pixel_filter.width`), the value given and the rule it
@@ -81,6 +92,13 @@ pub fn check_options(o: &Options) -> Result<(), OptionError> {
         let rule = "must be a positive number".to_string();
         return fail("shading_rate", o.shading_rate.to_string(), rule);
     }
+    if o.shading_rate < MIN_SHADING_RATE {
+        let rule = format!(
+            "must be at least {MIN_SHADING_RATE} pixels per micropolygon (smaller rates \
+             multiply the work without changing the image)"
+        );
+        return fail("shading_rate", o.shading_rate.to_string(), rule);
+    }
     if !(0.0..=MAX_MOTION_FACTOR).contains(&o.motion_factor) {
         let rule = format!("must be 0 to {MAX_MOTION_FACTOR}");
         return fail("motion_factor", o.motion_factor.to_string(), rule);
@@ -128,6 +146,186 @@ pub fn check_options(o: &Options) -> Result<(), OptionError> {
     Ok(())
 }
 
+/// What a scene costs to render, counted before it is rendered.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Cost {
+    /// Primitives the renderer makes: patches, mesh faces (a quad is one, an n-gon n − 2
+    /// triangles; a subdivision face of n sides n quads).
+    pub primitives: u64,
+    /// Triangles of the meshes' faces once triangulated (n − 2 per face of n sides).
+    pub triangles: u64,
+}
+
+impl Cost {
+    /// The cost of one primitive.
+    pub fn of_primitive(p: &Primitive) -> Cost {
+        let faces = |counts: &[u32], per_face: fn(u64) -> u64| Cost {
+            primitives: counts.iter().map(|&n| per_face(u64::from(n))).sum(),
+            triangles: counts.iter().map(|&n| u64::from(n).saturating_sub(2)).sum(),
+        };
+        match p {
+            Primitive::BicubicPatches { points, .. } => Cost {
+                primitives: points.len() as u64 / 16,
+                triangles: 0,
+            },
+            Primitive::BicubicPatchMesh { nu, nv, .. } => Cost {
+                primitives: (*nu as u64).saturating_mul(*nv as u64),
+                triangles: 0,
+            },
+            Primitive::BilinearPatches { points } => Cost {
+                primitives: points.len() as u64 / 4,
+                triangles: 0,
+            },
+            Primitive::PolygonMesh {
+                face_vertex_counts, ..
+            } => faces(face_vertex_counts, |n| {
+                if n == 4 {
+                    1
+                } else {
+                    n.saturating_sub(2)
+                }
+            }),
+            Primitive::SubdivisionMesh(mesh) => {
+                faces(&mesh.face_vertex_counts, |n| if n == 4 { 1 } else { n })
+            }
+        }
+    }
+
+    /// The cost of every object of a scene.
+    pub fn of_scene(scene: &SceneDescription) -> Cost {
+        scene
+            .objects
+            .iter()
+            .fold(Cost::default(), |c, o| c + Cost::of_primitive(&o.primitive))
+    }
+}
+
+impl std::ops::Add for Cost {
+    type Output = Cost;
+    fn add(self, other: Cost) -> Cost {
+        Cost {
+            primitives: self.primitives.saturating_add(other.primitives),
+            triangles: self.triangles.saturating_add(other.triangles),
+        }
+    }
+}
+
+/// The work one frame may take: more is refused before it is done, with the flag that raises
+/// the budget. The defaults fit a 24 GiB machine with room to spare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// Most primitives (`--max-primitives`).
+    pub max_primitives: u64,
+    /// Most triangles (`--max-triangles`).
+    pub max_triangles: u64,
+    /// Most micropolygons the shading rate may ask for over one layer of the image
+    /// (`--max-micropolygons`).
+    pub max_micropolygons: u64,
+}
+
+/// Default [`Budget::max_primitives`].
+pub const DEFAULT_MAX_PRIMITIVES: u64 = 16_000_000;
+/// Default [`Budget::max_triangles`].
+pub const DEFAULT_MAX_TRIANGLES: u64 = 32_000_000;
+/// Default [`Budget::max_micropolygons`].
+pub const DEFAULT_MAX_MICROPOLYGONS: u64 = 1_000_000_000;
+
+impl Default for Budget {
+    fn default() -> Budget {
+        Budget {
+            max_primitives: DEFAULT_MAX_PRIMITIVES,
+            max_triangles: DEFAULT_MAX_TRIANGLES,
+            max_micropolygons: DEFAULT_MAX_MICROPOLYGONS,
+        }
+    }
+}
+
+impl Budget {
+    /// Checks `cost` (what a scene has expanded to so far); the error says which budget it
+    /// passes and the flag that raises it.
+    pub fn check(&self, cost: Cost) -> Result<(), String> {
+        let over = |what: &str, n: u64, most: u64, flag: &str| {
+            Err(format!(
+                "the scene expands to more than {most} {what} ({n} so far): refused \
+                 ({flag} N raises the budget)"
+            ))
+        };
+        if cost.primitives > self.max_primitives {
+            return over(
+                "primitives",
+                cost.primitives,
+                self.max_primitives,
+                "--max-primitives",
+            );
+        }
+        if cost.triangles > self.max_triangles {
+            return over(
+                "triangles",
+                cost.triangles,
+                self.max_triangles,
+                "--max-triangles",
+            );
+        }
+        Ok(())
+    }
+
+    /// Checks the micropolygons a screen-filling layer of surface would be diced into at the
+    /// options' resolution and shading rate (pixels / shading rate) against the budget.
+    pub fn check_micropolygons(&self, o: &Options) -> Result<(), String> {
+        let pixels = f64::from(o.resolution[0]) * f64::from(o.resolution[1]);
+        let micropolygons = pixels / f64::from(o.shading_rate);
+        if micropolygons > self.max_micropolygons as f64 {
+            return Err(format!(
+                "shading rate {} at {}x{} asks for about {micropolygons:.0} micropolygons per \
+                 layer of the image, more than the budget of {} (raise the shading rate, or \
+                 --max-micropolygons N raises the budget)",
+                o.shading_rate, o.resolution[0], o.resolution[1], self.max_micropolygons
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Reads the regular file at `path` whole, refusing anything that is not a regular file and
+/// anything larger than `limit` bytes; the error says which, in words, without the path.
+/// Every reader of untrusted files (the importers, the renderer's texture decoder) reads
+/// through it, so `/dev/zero` or a symlink to it is refused before it is opened.
+pub fn read_regular_file(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    // `metadata` follows symlinks and opens nothing, so a device or FIFO is refused unopened.
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a folder"
+        } else {
+            "a device, FIFO or socket"
+        };
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("not a regular file (it is {what})"),
+        ));
+    }
+    if meta.len() > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "{} bytes is more than the limit of {limit} bytes",
+                meta.len()
+            ),
+        ));
+    }
+    let file = std::fs::File::open(path)?;
+    // The file may have been replaced or grow meanwhile: never read past the limit.
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("it grew past the limit of {limit} bytes while being read"),
+        ));
+    }
+    Ok(bytes)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -145,6 +343,8 @@ mod tests {
         assert_eq!(field(&|o| o.pixel_samples = [65, 1]), Err("pixel_samples"));
         assert_eq!(field(&|o| o.shading_rate = f32::NAN), Err("shading_rate"));
         assert_eq!(field(&|o| o.shading_rate = 0.0), Err("shading_rate"));
+        assert_eq!(field(&|o| o.shading_rate = 1e-9), Err("shading_rate"));
+        assert_eq!(field(&|o| o.shading_rate = MIN_SHADING_RATE), Ok(()));
         assert_eq!(field(&|o| o.motion_factor = -1.0), Err("motion_factor"));
         assert_eq!(field(&|o| o.motion_factor = f32::NAN), Err("motion_factor"));
         assert_eq!(field(&|o| o.time_intervals = 0), Err("time_intervals"));
@@ -171,5 +371,41 @@ mod tests {
             }),
             Err("bucket_size")
         );
+    }
+}
+
+#[cfg(test)]
+mod budget_tests {
+    use super::*;
+    use crate::description::Primitive;
+
+    #[test]
+    fn costs_count_faces_and_budgets_name_their_flag() {
+        let mesh = Primitive::PolygonMesh {
+            points: Vec::new(),
+            face_vertex_counts: vec![3, 4, 5, 200_000],
+            face_vertex_indices: Vec::new(),
+            normals: None,
+            st: None,
+            st_indices: None,
+            st1: None,
+            colors: None,
+        };
+        let cost = Cost::of_primitive(&mesh);
+        assert_eq!(cost.primitives, 1 + 1 + 3 + 199_998);
+        assert_eq!(cost.triangles, 1 + 2 + 3 + 199_998);
+        let budget = Budget {
+            max_primitives: 1000,
+            ..Budget::default()
+        };
+        let e = budget.check(cost).unwrap_err();
+        assert!(e.contains("--max-primitives") && e.contains("1000"), "{e}");
+        assert_eq!(budget.check(Cost::default()), Ok(()));
+        let mut o = Options::default();
+        assert_eq!(Budget::default().check_micropolygons(&o), Ok(()));
+        o.resolution = [16384, 16384];
+        o.shading_rate = 0.01;
+        let e = Budget::default().check_micropolygons(&o).unwrap_err();
+        assert!(e.contains("--max-micropolygons"), "{e}");
     }
 }

@@ -273,9 +273,6 @@ impl Case {
 /// not exist yet ([`case_scene`] checks). Unknown fields are accepted and listed in
 /// [`Case::warnings`]. Errors name the case file and the JSON path of what is wrong.
 pub fn read_case(path: &Path) -> Result<Case, ImportError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::files::read_text_lossy(path, crate::files::Kind::Text)?;
     parse_case(&text, path)
 }

@@ -138,7 +138,16 @@ impl Reader<'_> {
             }
             gltf::image::Source::Uri { uri, .. } => {
                 let base = self.path.parent().unwrap_or(Path::new(""));
-                Some(ImageSource::File(base.join(percent_decode(uri))))
+                match crate::files::confine(base, base, &percent_decode(uri), self.references) {
+                    Ok(file) => Some(ImageSource::File(file)),
+                    Err(e) => {
+                        self.warnings.push(format!(
+                            "image {label} of material `{material}`: {e}; the material's \
+                             factors are used"
+                        ));
+                        None
+                    }
+                }
             }
         }?;
         let sampler = texture.sampler();
@@ -155,7 +164,7 @@ impl Reader<'_> {
 }
 
 /// A URI's `%XX` escapes decoded (glTF URIs are percent-encoded).
-fn percent_decode(uri: &str) -> String {
+pub(super) fn percent_decode(uri: &str) -> String {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;

@@ -71,6 +71,8 @@ use std::path::Path;
 use glam::{Mat4, Vec3};
 
 use crate::defaults;
+use crate::files::References;
+use crate::scene::limits::{Budget, Cost};
 use crate::scene::{Light, Object, Options, SceneDescription, TimeSample, TimeSamples};
 #[cfg(doc)]
 use crate::scene::{Material, Primitive};
@@ -87,6 +89,7 @@ mod nodes;
 use animation::AnimatedPath;
 use camera_light::convert_light;
 use deform::Rig;
+use material::percent_decode;
 use nodes::parent_indices;
 
 /// Far clipping distance, in metres, given to a perspective camera whose `zfar` is infinite.
@@ -123,6 +126,12 @@ pub struct GltfOptions {
     /// [`motion::shutter_times`]: crate::motion::shutter_times
     /// [`times`]: GltfOptions::times
     pub shutter: Option<[f32; 2]>,
+    /// Whether buffer and image URIs may name files outside the file's folder tree
+    /// (`--allow-external-files`); by default they may not.
+    pub references: References,
+    /// The primitives and triangles the placed meshes may add up to (a mesh used by many
+    /// nodes counts once per node), checked as they are placed.
+    pub budget: Budget,
 }
 
 /// A camera asked for on the command line (`--camera NAME|INDEX`).
@@ -194,7 +203,10 @@ pub fn read_with_options(
     path: &Path,
     options: &GltfOptions,
 ) -> Result<(SceneDescription, Vec<String>), ImportError> {
-    run(path, |reader, bytes| reader.read(bytes, options))
+    run(path, |reader, bytes| {
+        reader.references = options.references;
+        reader.read(bytes, options)
+    })
 }
 
 /// Each animation of a glTF file with its time range: its name (`animation<i>` when it has
@@ -279,13 +291,11 @@ fn run<T>(
     path: &Path,
     f: impl FnOnce(&mut Reader, &[u8]) -> Result<T, ImportError>,
 ) -> Result<(T, Vec<String>), ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::files::read_bounded(path, crate::files::Kind::Scene)?;
     let mut reader = Reader {
         path,
         warnings: Vec::new(),
+        references: References::Confined,
     };
     // The gltf crate checks its accessors but may still panic on data it does not expect; the
     // reader checks everything it uses first, and this turns anything left into an error.
@@ -326,6 +336,8 @@ fn tolerated_extension(name: &str) -> bool {
 struct Reader<'p> {
     path: &'p Path,
     warnings: Vec<String>,
+    /// Whether buffer and image URIs may leave the file's folder.
+    references: References,
 }
 
 impl Reader<'_> {
@@ -408,16 +420,27 @@ impl Reader<'_> {
                 }
                 gltf::buffer::Source::Uri(uri) => format!("\"{uri}\""),
             };
-            let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), base, &mut blob)
-                .map_err(|e| {
-                self.invalid(location.as_str(), format!("cannot load {what}: {e}"))
-            })?;
+            let data = match buffer.source() {
+                // A file: confined to the asset's folder, read up to its declared length.
+                gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
+                    let dir = base.unwrap_or(Path::new(""));
+                    let file =
+                        crate::files::confine(dir, dir, &percent_decode(uri), self.references)
+                            .map_err(|e| self.invalid(location.as_str(), e))?;
+                    let bytes = crate::files::read_prefix(&file, buffer.length() as u64)
+                        .map_err(|e| self.invalid(location.as_str(), e.to_string()))?;
+                    gltf::buffer::Data(bytes)
+                }
+                source => gltf::buffer::Data::from_source_and_blob(source, base, &mut blob)
+                    .map_err(|e| {
+                        self.invalid(location.as_str(), format!("cannot load {what}: {e}"))
+                    })?,
+            };
             if data.len() < buffer.length() {
                 return Err(self.invalid(
                     location,
                     format!(
-                        "{what} holds {} bytes but the buffer is declared {} bytes long",
-                        data.len(),
+                        "{what} is shorter than the buffer's declared {} bytes",
                         buffer.length()
                     ),
                 ));
@@ -457,6 +480,7 @@ impl Reader<'_> {
         let mut objects = Vec::new();
         let mut materials = Vec::new();
         let mut material_map: HashMap<usize, usize> = HashMap::new();
+        let mut cost = Cost::default();
         for p in &placed {
             let Some(mesh) = p.node.mesh() else {
                 continue;
@@ -487,6 +511,10 @@ impl Reader<'_> {
                 else {
                     continue;
                 };
+                cost = cost + Cost::of_primitive(&geometry);
+                choice.budget.check(cost).map_err(|e| {
+                    self.invalid(format!("nodes[{}] ({location})", p.node.index()), e)
+                })?;
                 let material = primitive.material().index().map(|index| {
                     if let Some(&m) = material_map.get(&index) {
                         return m;

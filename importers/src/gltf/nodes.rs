@@ -64,66 +64,84 @@ impl Reader<'_> {
                 }
             },
         };
-        let mut placed = Vec::new();
-        let mut ancestors = Vec::new();
-        for root in roots {
-            let parents = vec![Mat4::IDENTITY; times.len()];
-            let mut walk = Walk {
-                times,
-                tracks,
-                ancestors: &mut ancestors,
-                placed: &mut placed,
+        self.walk_nodes(roots, times, tracks, document.nodes().len())
+    }
+
+    /// Walks the trees under `roots` depth-first (pre-order, children in order) with an
+    /// explicit stack, so a hierarchy of any depth is walked without recursion; a node met again
+    /// below itself is a cycle (an error), and a node met again elsewhere (a file that shares
+    /// children) is placed again, up to [`MAX_PLACED_NODES`] placements.
+    fn walk_nodes<'a>(
+        &mut self,
+        roots: Vec<gltf::Node<'a>>,
+        times: &[f32],
+        tracks: &[Track],
+        node_count: usize,
+    ) -> Result<Vec<Placed<'a>>, ImportError> {
+        enum Step<'a> {
+            /// Place the node under the parent world matrices at `placed[parent]`.
+            Enter(gltf::Node<'a>, Option<usize>),
+            /// Every child of the node is done: it is no longer an ancestor.
+            Leave(usize),
+        }
+        let mut placed: Vec<Placed<'a>> = Vec::new();
+        let mut on_path = vec![false; node_count];
+        let mut stack: Vec<Step<'a>> = roots
+            .into_iter()
+            .rev()
+            .map(|r| Step::Enter(r, None))
+            .collect();
+        let identity = vec![Mat4::IDENTITY; times.len()];
+        while let Some(step) = stack.pop() {
+            let (node, parent) = match step {
+                Step::Leave(index) => {
+                    on_path[index] = false;
+                    continue;
+                }
+                Step::Enter(node, parent) => (node, parent),
             };
-            self.walk_node(root, &parents, &mut walk)?;
+            let index = node.index();
+            if on_path.get(index).copied().unwrap_or(true) {
+                return Err(self.invalid(
+                    format!("nodes[{index}]"),
+                    "the node hierarchy has a cycle: the node is its own ancestor",
+                ));
+            }
+            if placed.len() >= MAX_PLACED_NODES {
+                return Err(self.invalid(
+                    format!("nodes[{index}]"),
+                    format!(
+                        "the scene places more than {MAX_PLACED_NODES} nodes (nodes shared \
+                         between parents are placed once per parent)"
+                    ),
+                ));
+            }
+            let parents = parent.map_or(identity.as_slice(), |p| placed[p].worlds.as_slice());
+            let mut worlds = Vec::with_capacity(parents.len());
+            for (&parent, &time) in parents.iter().zip(times) {
+                let local = local_matrix(&node, tracks, time);
+                if !local.is_finite() {
+                    return Err(self.invalid(
+                        format!("nodes[{index}]"),
+                        format!("the node's transform is not finite at time {time}"),
+                    ));
+                }
+                worlds.push(parent * local);
+            }
+            on_path[index] = true;
+            stack.push(Step::Leave(index));
+            let me = placed.len();
+            let children: Vec<gltf::Node<'a>> = node.children().collect();
+            stack.extend(children.into_iter().rev().map(|c| Step::Enter(c, Some(me))));
+            placed.push(Placed { node, worlds });
         }
         Ok(placed)
     }
-
-    fn walk_node<'a>(
-        &mut self,
-        node: gltf::Node<'a>,
-        parents: &[Mat4],
-        walk: &mut Walk<'a, '_>,
-    ) -> Result<(), ImportError> {
-        let index = node.index();
-        if walk.ancestors.contains(&index) {
-            return Err(self.invalid(
-                format!("nodes[{index}]"),
-                "the node hierarchy has a cycle: the node is its own ancestor",
-            ));
-        }
-        let mut worlds = Vec::with_capacity(parents.len());
-        for (&parent, &time) in parents.iter().zip(walk.times) {
-            let local = local_matrix(&node, walk.tracks, time);
-            if !local.is_finite() {
-                return Err(self.invalid(
-                    format!("nodes[{index}]"),
-                    format!("the node's transform is not finite at time {time}"),
-                ));
-            }
-            worlds.push(parent * local);
-        }
-        walk.ancestors.push(index);
-        let children: Vec<gltf::Node<'a>> = node.children().collect();
-        walk.placed.push(Placed {
-            node,
-            worlds: worlds.clone(),
-        });
-        for child in children {
-            self.walk_node(child, &worlds, walk)?;
-        }
-        walk.ancestors.pop();
-        Ok(())
-    }
 }
 
-/// What a walk down the node hierarchy carries along.
-struct Walk<'a, 'w> {
-    times: &'w [f32],
-    tracks: &'w [Track],
-    ancestors: &'w mut Vec<usize>,
-    placed: &'w mut Vec<Placed<'a>>,
-}
+/// Most node placements one scene may make: a node shared by several parents is placed once
+/// per path to it, so a small file could otherwise ask for exponentially many.
+pub(super) const MAX_PLACED_NODES: usize = 1 << 21;
 
 /// Each node's parent, if any.
 pub(super) fn parent_indices(document: &gltf::Document) -> Vec<Option<usize>> {

@@ -3,7 +3,6 @@
 
 use super::raw::{v3, Num};
 use super::{at, idx, Ctx, Res};
-use crate::ImportError;
 use glam::Vec3;
 use serde::de::{self, DeserializeOwned, Deserializer, MapAccess, SeqAccess};
 use serde::Deserialize;
@@ -154,10 +153,7 @@ impl Ctx {
         }
         let path = self.dir.join(&r.buffer);
         if !self.buffers.contains_key(&path) {
-            let bytes = std::fs::read(&path).map_err(|source| ImportError::Io {
-                path: path.clone(),
-                source,
-            })?;
+            let bytes = crate::files::read_bounded(&path, crate::files::Kind::Buffer)?;
             self.buffers.insert(path.clone(), bytes);
         }
         let bytes = &self.buffers[&path];

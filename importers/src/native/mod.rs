@@ -14,8 +14,13 @@ use crate::scene::{Options, SceneDescription};
 use crate::ImportError;
 use glam::Vec3;
 use serde::Deserialize;
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+use crate::files::References;
+use crate::scene::limits::{Budget, Cost};
 
 mod arrays;
 mod camera;
@@ -46,24 +51,74 @@ pub fn read_with_shutter(
     path: &Path,
     shutter: Option<[f32; 2]>,
 ) -> Result<SceneDescription, ImportError> {
-    parse_in(&patches::read_text(path)?, path, Vec::new(), shutter)
+    let limits = Limits::new(References::Confined, Budget::default());
+    parse_in(
+        &patches::read_text(path)?,
+        path,
+        Vec::new(),
+        shutter,
+        &limits,
+    )
+}
+
+/// As [`read_with_shutter`], with the assets it includes read with `references` and the
+/// whole expansion held to `budget`. It exists for [`crate::load_scene_with`].
+pub fn read_with_limits(
+    path: &Path,
+    shutter: Option<[f32; 2]>,
+    references: References,
+    budget: Budget,
+) -> Result<SceneDescription, ImportError> {
+    let limits = Limits::new(references, budget);
+    parse_in(
+        &patches::read_text(path)?,
+        path,
+        Vec::new(),
+        shutter,
+        &limits,
+    )
+}
+
+/// Most files deep an include chain may be (a scene including a scene including ...).
+pub const MAX_INCLUDE_DEPTH: usize = 32;
+
+/// What every file of one load shares: how the assets it includes are read, the budget the
+/// whole expansion is held to, and each included file read so far (every file is read once
+/// per load however often it is included, so a scene that includes a file many times over
+/// costs its expansion, not its reading).
+struct Limits {
+    references: References,
+    budget: Budget,
+    included: RefCell<HashMap<PathBuf, (Rc<SceneDescription>, Cost)>>,
+}
+
+impl Limits {
+    fn new(references: References, budget: Budget) -> Rc<Limits> {
+        Rc::new(Limits {
+            references,
+            budget,
+            included: RefCell::new(HashMap::new()),
+        })
+    }
 }
 
 /// Parses native scene text; `path` names the file in messages and its folder anchors relative
 /// paths (buffers, patch files, outputs). It exists so tests and tools can load a scene held in
 /// memory.
 pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, ImportError> {
-    parse_in(text, path, Vec::new(), None)
+    let limits = Limits::new(References::Confined, Budget::default());
+    parse_in(text, path, Vec::new(), None, &limits)
 }
 
 /// As [`parse`], for a file read while the files of `chain` (outermost first, as [`file_key`]
 /// names them) are being read: it is how include cycles are found. `shutter` is the camera's
-/// shutter when the file gives none.
+/// shutter when the file gives none; `limits` are shared by every file of the load.
 fn parse_in(
     text: &str,
     path: &Path,
     mut chain: Vec<PathBuf>,
     shutter: Option<[f32; 2]>,
+    limits: &Rc<Limits>,
 ) -> Result<SceneDescription, ImportError> {
     check_format(text, path)?;
     let mut de = serde_json::Deserializer::from_str(text);
@@ -84,6 +139,8 @@ fn parse_in(
             chain
         },
         shutter,
+        limits: Rc::clone(limits),
+        cost: Cost::default(),
     };
     ctx.scene(raw)
 }
@@ -152,6 +209,8 @@ pub fn read_light(
         buffers: HashMap::new(),
         chain: Vec::new(),
         shutter: None,
+        limits: Limits::new(References::Confined, Budget::default()),
+        cost: Cost::default(),
     };
     ctx.light(raw, location)
 }
@@ -202,6 +261,11 @@ struct Ctx {
     chain: Vec<PathBuf>,
     /// The camera's shutter when the file gives none ([`read_with_shutter`]).
     shutter: Option<[f32; 2]>,
+    /// What every file of the load shares.
+    limits: Rc<Limits>,
+    /// What this file's objects cost so far, includes expanded, checked against the budget as
+    /// they are added.
+    cost: Cost,
 }
 
 type Res<T> = Result<T, ImportError>;
@@ -213,6 +277,15 @@ impl Ctx {
             location: location.into(),
             message: message.into(),
         }
+    }
+
+    /// Adds `cost` to what this file's objects cost, refusing it past the budget.
+    fn spend(&mut self, cost: Cost, location: &str) -> Res<()> {
+        self.cost = self.cost + cost;
+        self.limits
+            .budget
+            .check(self.cost)
+            .map_err(|e| self.err(location, e))
     }
 
     fn check(&self, ok: bool, location: impl FnOnce() -> String, message: &str) -> Res<()> {
@@ -265,7 +338,9 @@ impl Ctx {
             if o.include.is_some() {
                 self.include(o, &loc, i, &names, &mut materials, &mut objects)?;
             } else {
-                objects.push(self.object(o, &loc, i, &names)?);
+                let object = self.object(o, &loc, i, &names)?;
+                self.spend(Cost::of_primitive(&object.primitive), &loc)?;
+                objects.push(object);
             }
         }
         Ok(SceneDescription {

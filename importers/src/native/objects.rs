@@ -3,12 +3,15 @@
 
 use super::arrays::Array;
 use super::raw::{RawObject, RawPrimitive, RawPrimitiveKind};
-use super::{at, file_key, idx, is_native, parse_in, Ctx, Res};
+use super::{at, file_key, idx, is_native, parse_in, Ctx, Res, MAX_INCLUDE_DEPTH};
 use crate::patches;
 use crate::scene::basis::patch_mesh_patches;
-use crate::scene::{Basis, Material, Object, Primitive, TimeSample};
+use crate::scene::limits::Cost;
+use crate::scene::{Basis, Material, Object, Primitive, SceneDescription, TimeSample};
 use glam::{Mat4, Vec3};
 use std::collections::HashMap;
+use std::path::Path;
+use std::rc::Rc;
 
 impl Ctx {
     pub(super) fn object(
@@ -94,30 +97,15 @@ impl Ctx {
         let timed = o.transform_samples.is_some();
         let placement = self.transform_samples(o.transform, o.transform_samples, loc)?;
         let path = self.dir.join(&file);
-        let asset = if is_native(&path) {
-            let key = file_key(&path);
-            if let Some(start) = self.chain.iter().position(|k| *k == key) {
-                let cycle: Vec<String> = self.chain[start..]
-                    .iter()
-                    .chain([&key])
-                    .map(|k| k.display().to_string())
-                    .collect();
-                return Err(self.err(iloc, format!("include cycle: {}", cycle.join(" includes "))));
-            }
-            patches::read_text(&path)
-                .and_then(|text| parse_in(&text, &path, self.chain.clone(), None))
-        } else {
-            // Warnings about what the asset reader skipped have nowhere to go from here.
-            crate::load_scene_with(&path, &crate::LoadOptions::default()).map(|(s, _)| s)
-        }
-        .map_err(|e| self.err(&iloc, format!("cannot read `{file}`: {e}")))?;
+        let (asset, cost) = self.included(&path, &file, &iloc)?;
+        self.spend(cost, &iloc)?;
         let prefix = o.name.unwrap_or_else(|| format!("object{index}"));
         let offset = materials.len();
         if material.is_none() {
-            materials.extend(asset.materials);
+            materials.extend(asset.materials.iter().cloned());
         }
         objects.reserve(asset.objects.len());
-        for a in asset.objects {
+        for a in asset.objects.iter().cloned() {
             let object_to_world = if timed {
                 // One sample per placement time; the asset's own motion is not kept.
                 let first = a
@@ -149,6 +137,47 @@ impl Ctx {
             });
         }
         Ok(())
+    }
+
+    /// The scene an `include` names, with what its objects cost: read once per load (later
+    /// includes of the same file share it). A native scene is checked for include cycles and
+    /// depth; assets are read with the load's references and budget.
+    fn included(&self, path: &Path, file: &str, iloc: &str) -> Res<(Rc<SceneDescription>, Cost)> {
+        let key = file_key(path);
+        if let Some(found) = self.limits.included.borrow().get(&key) {
+            return Ok(found.clone());
+        }
+        let asset = if is_native(path) {
+            if let Some(start) = self.chain.iter().position(|k| *k == key) {
+                let cycle: Vec<String> = self.chain[start..]
+                    .iter()
+                    .chain([&key])
+                    .map(|k| k.display().to_string())
+                    .collect();
+                return Err(self.err(iloc, format!("include cycle: {}", cycle.join(" includes "))));
+            }
+            if self.chain.len() >= MAX_INCLUDE_DEPTH {
+                return Err(self.err(
+                    iloc,
+                    format!("includes nest more than {MAX_INCLUDE_DEPTH} files deep: refused"),
+                ));
+            }
+            patches::read_text(path)
+                .and_then(|text| parse_in(&text, path, self.chain.clone(), None, &self.limits))
+        } else {
+            // Warnings about what the asset reader skipped have nowhere to go from here.
+            let options = crate::LoadOptions {
+                references: self.limits.references,
+                budget: self.limits.budget,
+                ..Default::default()
+            };
+            crate::load_scene_with(path, &options).map(|(s, _)| s)
+        }
+        .map_err(|e| self.err(iloc, format!("cannot read `{file}`: {e}")))?;
+        let cost = Cost::of_scene(&asset);
+        let entry = (Rc::new(asset), cost);
+        self.limits.included.borrow_mut().insert(key, entry.clone());
+        Ok(entry)
     }
 
     /// The required `points`, `face_vertex_counts` and `face_vertex_indices` of a mesh, checked:

@@ -2,6 +2,7 @@
 
 use super::raw::{RawFilter, RawFilterKind, RawInterpolation, RawOptions, RawOutput};
 use super::{at, idx, Ctx, Res};
+use crate::files::References;
 use crate::scene::limits::check_options;
 use crate::scene::{FilterKind, Options, Output, PixelFilter, ShadingInterpolation};
 
@@ -71,7 +72,18 @@ impl Ctx {
         if o.path.is_empty() {
             return Err(self.err(at(loc, "path"), "an output path must not be empty"));
         }
-        let path = self.dir.join(&o.path);
+        // Outputs stay inside the scene's folder: the command line's -o writes elsewhere.
+        let path = crate::files::confine(&self.dir, &self.dir, &o.path, References::Confined)
+            .map_err(|_| {
+                self.err(
+                    at(loc, "path"),
+                    format!(
+                        "`{}` is outside the scene's folder: a scene writes its outputs only \
+                         inside its folder (-o on the command line writes anywhere)",
+                        o.path
+                    ),
+                )
+            })?;
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase());

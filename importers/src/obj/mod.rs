@@ -21,10 +21,11 @@ use std::path::Path;
 use glam::{Mat4, Vec3};
 
 use crate::defaults;
+use crate::files::{self, References};
 use crate::scene::{static_samples, Material, Object, Options, Primitive, SceneDescription};
 use crate::ImportError;
 use check::{check, normalise};
-use mtl::Libraries;
+use mtl::{Confinement, Libraries};
 use tags::{file_positions, parse_tags, tagged_cages};
 
 /// How [`read_with`] places the file's geometry in the world.
@@ -35,6 +36,9 @@ pub struct ObjOptions {
     pub up_z: bool,
     /// Uniform scale from file units to metres (1 by default); must be finite and positive.
     pub scale: f32,
+    /// Whether `mtllib` and texture maps may name files outside the OBJ's folder tree
+    /// (`--allow-external-files`); by default they may not.
+    pub references: References,
 }
 
 impl Default for ObjOptions {
@@ -43,6 +47,7 @@ impl Default for ObjOptions {
         ObjOptions {
             up_z: false,
             scale: 1.0,
+            references: References::Confined,
         }
     }
 }
@@ -127,7 +132,7 @@ pub fn read_with(
         ));
     }
 
-    let (models, materials) = load_models(&clean, path, &mut warnings)?;
+    let (models, materials) = load_models(&clean, path, options.references, &mut warnings)?;
     warn_undefined_materials(&summary.usemtl, &materials, path, &mut warnings);
     let objects = objects(models, materials.len(), options, path, &mut warnings)?;
     let objects = with_tags(objects, &clean, path, &mut warnings);
@@ -151,14 +156,16 @@ pub fn read_with(
 fn load_models(
     clean: &str,
     path: &Path,
+    references: References,
     warnings: &mut Vec<String>,
 ) -> Result<(Vec<tobj::Model>, Vec<Material>), ImportError> {
-    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let root = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let libraries = RefCell::new(Libraries {
         obj_path: path.to_path_buf(),
         materials: Vec::new(),
         error: None,
         warnings: Vec::new(),
+        confinement: Confinement { root, references },
     });
     // The update keeps this compiling when tobj's optional features add fields.
     #[allow(clippy::needless_update)]
@@ -170,7 +177,7 @@ fn load_models(
         ..Default::default()
     };
     let loaded = tobj::load_obj_buf(&mut Cursor::new(clean.as_bytes()), &load_options, |name| {
-        libraries.borrow_mut().load(&dir.join(name))
+        libraries.borrow_mut().load(name)
     });
     let libraries = libraries.into_inner();
     if let Some(error) = libraries.error {
@@ -286,11 +293,7 @@ fn at_line(path: &Path, line: usize, message: String) -> ImportError {
 }
 
 fn read_text(path: &Path) -> Result<String, ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    Ok(String::from_utf8_lossy(&bytes).into_owned())
+    files::read_text_lossy(path, files::Kind::Scene)
 }
 
 /// Turns one `tobj` mesh into a polygon mesh, checking what `tobj` produced.

@@ -3,6 +3,7 @@
 
 use super::at_line;
 use super::check::{finite, normalise};
+use crate::files::{self, References};
 use crate::scene::{
     Channel, ImageSource, Material, MaterialModel, MaterialTextures, TextureRef, Wrap,
 };
@@ -21,13 +22,45 @@ pub(super) struct Libraries {
     pub(super) error: Option<ImportError>,
     /// Libraries that could not be read, texture maps ignored, ...
     pub(super) warnings: Vec<String>,
+    /// The folder tree libraries and maps must stay in (the OBJ file's folder), unless
+    /// external files are allowed.
+    pub(super) confinement: Confinement,
+}
+
+/// Where the files an OBJ names may be: inside `root`'s tree, unless `references` allows any.
+#[derive(Clone)]
+pub(super) struct Confinement {
+    /// The OBJ file's folder.
+    pub(super) root: PathBuf,
+    /// Whether files outside it are read.
+    pub(super) references: References,
+}
+
+impl Confinement {
+    /// The file `name` refers to from folder `from`, or why it is not read.
+    fn resolve(&self, from: &Path, name: &str) -> Result<PathBuf, String> {
+        files::confine(&self.root, from, name, self.references)
+    }
 }
 
 impl Libraries {
-    /// Loads one library for `tobj`: our own parse, handed to `tobj` as names only.
-    pub(super) fn load(&mut self, full: &Path) -> tobj::MTLLoadResult {
-        let text = match std::fs::read(full) {
-            Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+    /// Loads library `name` (as the OBJ names it) for `tobj`: our own parse, handed to `tobj`
+    /// as names only.
+    pub(super) fn load(&mut self, name: &Path) -> tobj::MTLLoadResult {
+        let root = self.confinement.root.clone();
+        let full = match self.confinement.resolve(&root, &name.to_string_lossy()) {
+            Ok(full) => full,
+            Err(e) => {
+                self.warnings.push(format!(
+                    "{}: material library {e}; its materials are replaced by the default",
+                    self.obj_path.display()
+                ));
+                return Err(tobj::LoadError::OpenFileFailed);
+            }
+        };
+        let full = full.as_path();
+        let text = match files::read_text_lossy(full, files::Kind::Text) {
+            Ok(text) => text,
             Err(e) => {
                 self.warnings.push(format!(
                     "{}: material library {} could not be read ({e}); its materials are \
@@ -38,7 +71,7 @@ impl Libraries {
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
-        match parse_mtl(&text, full, &mut self.warnings) {
+        match parse_mtl(&text, full, &self.confinement, &mut self.warnings) {
             Ok(materials) => {
                 let map = materials
                     .iter()
@@ -114,6 +147,7 @@ impl RawMaterial {
 fn parse_mtl(
     text: &str,
     path: &Path,
+    confinement: &Confinement,
     warnings: &mut Vec<String>,
 ) -> Result<Vec<Material>, ImportError> {
     let mut materials = Vec::new();
@@ -141,8 +175,13 @@ fn parse_mtl(
         }
         let lower = keyword.to_ascii_lowercase();
         if let Some(m) = current.as_mut() {
-            if texture_map(m, &lower, line[keyword.len()..].trim(), path) {
-                continue;
+            match texture_map(m, &lower, line[keyword.len()..].trim(), path, confinement) {
+                Ok(true) => continue,
+                Ok(false) => {}
+                Err(e) => {
+                    warnings.push(format!("{}: line {n}: {keyword} {e}", path.display()));
+                    continue;
+                }
             }
         }
         if lower.starts_with("map_")
@@ -210,14 +249,21 @@ fn parse_mtl(
 }
 
 /// Reads a texture map line (`keyword` lower-cased, `rest` its options and file name) into the
-/// material's slot; returns whether the keyword is one this reader maps.
-fn texture_map(m: &mut RawMaterial, keyword: &str, rest: &str, mtl: &Path) -> bool {
+/// material's slot; returns whether the keyword is one this reader maps, or why its file is
+/// not read (outside the OBJ's folder).
+fn texture_map(
+    m: &mut RawMaterial,
+    keyword: &str,
+    rest: &str,
+    mtl: &Path,
+    confinement: &Confinement,
+) -> Result<bool, String> {
     let slot = match keyword {
         "map_kd" => &mut m.textures.base_color,
         "map_ks" => &mut m.textures.specular,
         "bump" | "map_bump" | "norm" => &mut m.textures.normal,
         "map_d" => &mut m.textures.opacity,
-        _ => return false,
+        _ => return Ok(false),
     };
     let words: Vec<&str> = rest.split_whitespace().collect();
     let mut texture = TextureRef::new(ImageSource::File(PathBuf::new()));
@@ -275,13 +321,13 @@ fn texture_map(m: &mut RawMaterial, keyword: &str, rest: &str, mtl: &Path) -> bo
     }
     let file = words.get(i..).unwrap_or_default().join(" ");
     if file.is_empty() {
-        return true;
+        return Ok(true);
     }
     let dir = mtl.parent().unwrap_or(Path::new(""));
-    texture.image = ImageSource::File(dir.join(file.replace('\\', "/")));
+    texture.image = ImageSource::File(confinement.resolve(dir, &file.replace('\\', "/"))?);
     if let Some(scale) = bump_scale {
         m.textures.normal_scale = scale;
     }
     *slot = Some(texture);
-    true
+    Ok(true)
 }
