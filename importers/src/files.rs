@@ -16,7 +16,7 @@ use std::fs::File;
 use std::io::Read;
 use std::path::{Component, Path, PathBuf};
 
-use crate::scene::limits::read_regular_file;
+use crate::scene::limits::{check_regular_file, read_regular_file};
 use crate::ImportError;
 
 /// One mebibyte.
@@ -75,20 +75,17 @@ pub fn read_bounded(path: &Path, kind: Kind) -> Result<Vec<u8>, ImportError> {
 /// `byteLength`); a file shorter than that is an error naming the file and both lengths.
 pub fn read_prefix(path: &Path, length: u64) -> Result<Vec<u8>, ImportError> {
     let fail = |source| wrap(path, Kind::Buffer, source);
-    let meta = std::fs::metadata(path).map_err(fail)?;
-    if !meta.is_file() {
+    if length > Kind::Buffer.limit() {
         return Err(fail(io_error(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file".to_string(),
+            std::io::ErrorKind::InvalidData,
+            format!("the buffer's byteLength {length} is more than the limit"),
         )));
     }
-    if meta.len() < length {
+    let size = check_regular_file(path, u64::MAX).map_err(fail)?;
+    if size < length {
         return Err(fail(io_error(
             std::io::ErrorKind::UnexpectedEof,
-            format!(
-                "the file is shorter ({} bytes) than the buffer's byteLength ({length})",
-                meta.len()
-            ),
+            format!("the file is shorter ({size} bytes) than the buffer's byteLength ({length})"),
         )));
     }
     let mut bytes = Vec::with_capacity(length as usize);
@@ -106,6 +103,14 @@ pub fn read_prefix(path: &Path, length: u64) -> Result<Vec<u8>, ImportError> {
     Ok(bytes)
 }
 
+/// Checks that `path` is a regular file of at most [`Kind::limit`] bytes without opening it
+/// (for files another program reads, such as a USD stage); the error names the file.
+pub fn check_bounded(path: &Path, kind: Kind) -> Result<(), ImportError> {
+    check_regular_file(path, kind.limit())
+        .map(|_| ())
+        .map_err(|source| wrap(path, kind, source))
+}
+
 /// Reads a text file of kind `kind` as UTF-8 (bad sequences replaced), bounded as
 /// [`read_bounded`].
 pub fn read_text_lossy(path: &Path, kind: Kind) -> Result<String, ImportError> {
@@ -114,7 +119,7 @@ pub fn read_text_lossy(path: &Path, kind: Kind) -> Result<String, ImportError> {
 
 fn wrap(path: &Path, kind: Kind, source: std::io::Error) -> ImportError {
     let source = match source.kind() {
-        std::io::ErrorKind::InvalidData | std::io::ErrorKind::InvalidInput => io_error(
+        std::io::ErrorKind::InvalidData => io_error(
             source.kind(),
             format!(
                 "{source} ({} may have at most {} bytes)",

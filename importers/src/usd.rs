@@ -150,12 +150,10 @@ pub fn convert_with_shutter_seconds(
         location: location.to_string(),
         message,
     };
-    if !path.is_file() {
-        return Err(ImportError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-        });
-    }
+    crate::files::check_bounded(path, crate::files::Kind::Scene)?;
+    // Absolute paths, so that a file named `-x.usda` reaches the converter as a path.
+    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let (path_arg, output_arg) = (absolute(path), absolute(output));
     let work = tempfile::tempdir().map_err(|source| ImportError::Io {
         path: std::env::temp_dir(),
         source,
@@ -170,9 +168,9 @@ pub fn convert_with_shutter_seconds(
     let mut command = Command::new(&python);
     command
         .arg(&script)
-        .arg(path)
+        .arg(&path_arg)
         .arg("-o")
-        .arg(output)
+        .arg(&output_arg)
         .arg("--report")
         .arg(&report)
         .env("PXR_USDC_EMIT_DEPRECATION_WARNINGS", "0");
@@ -180,7 +178,7 @@ pub fn convert_with_shutter_seconds(
         command.arg("--frame").arg(f.to_string());
     }
     if let Some(c) = &options.camera {
-        command.arg("--camera").arg(c);
+        command.arg(format!("--camera={c}"));
     }
     if let Some([open, close]) = shutter_seconds {
         command

@@ -42,11 +42,11 @@ pub struct AssetArgs {
     #[arg(long)]
     pub allow_external_files: bool,
     /// Most primitives (patches, mesh faces) the scene may expand to, includes and instances
-    /// counted (default 16000000).
+    /// counted (default 10000000).
     #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_PRIMITIVES)]
     pub max_primitives: u64,
     /// Most mesh triangles the scene may expand to, includes and instances counted (default
-    /// 32000000).
+    /// 20000000).
     #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_TRIANGLES)]
     pub max_triangles: u64,
 }

@@ -224,9 +224,9 @@ pub struct Budget {
 }
 
 /// Default [`Budget::max_primitives`].
-pub const DEFAULT_MAX_PRIMITIVES: u64 = 16_000_000;
+pub const DEFAULT_MAX_PRIMITIVES: u64 = 10_000_000;
 /// Default [`Budget::max_triangles`].
-pub const DEFAULT_MAX_TRIANGLES: u64 = 32_000_000;
+pub const DEFAULT_MAX_TRIANGLES: u64 = 20_000_000;
 /// Default [`Budget::max_micropolygons`].
 pub const DEFAULT_MAX_MICROPOLYGONS: u64 = 1_000_000_000;
 
@@ -287,10 +287,29 @@ impl Budget {
 }
 
 /// Reads the regular file at `path` whole, refusing anything that is not a regular file and
-/// anything larger than `limit` bytes; the error says which, in words, without the path.
-/// Every reader of untrusted files (the importers, the renderer's texture decoder) reads
-/// through it, so `/dev/zero` or a symlink to it is refused before it is opened.
+/// anything larger than `limit` bytes ([`check_regular_file`]); the error says which, in
+/// words, without the path. Every reader of untrusted files (the importers, the renderer's
+/// texture decoder) reads through it, so `/dev/zero` or a symlink to it is refused before it
+/// is opened.
 pub fn read_regular_file(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let size = check_regular_file(path, limit)?;
+    let file = std::fs::File::open(path)?;
+    // The file may have been replaced or grow meanwhile: never read past the limit.
+    let mut bytes = Vec::with_capacity(size as usize);
+    file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("it grew past the limit of {limit} bytes while being read"),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// The size of the regular file at `path`, checked without opening it: an error (in words,
+/// without the path) when there is no such file, when it is not a regular file (a device,
+/// FIFO, socket or folder, also behind a symlink) or when it has more than `limit` bytes.
+pub fn check_regular_file(path: &Path, limit: u64) -> std::io::Result<u64> {
     // `metadata` follows symlinks and opens nothing, so a device or FIFO is refused unopened.
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
@@ -313,17 +332,7 @@ pub fn read_regular_file(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
             ),
         ));
     }
-    let file = std::fs::File::open(path)?;
-    // The file may have been replaced or grow meanwhile: never read past the limit.
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    file.take(limit + 1).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > limit {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("it grew past the limit of {limit} bytes while being read"),
-        ));
-    }
-    Ok(bytes)
+    Ok(meta.len())
 }
 
 #[cfg(test)]

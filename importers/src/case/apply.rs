@@ -116,11 +116,11 @@ fn load(
     case: &Case,
     warnings: &mut Vec<String>,
 ) -> Result<(SceneDescription, Timeline), ImportError> {
-    if !case.scene.is_file() {
+    if let Err(e) = crate::files::check_bounded(&case.scene, crate::files::Kind::Scene) {
         return Err(ImportError::Invalid {
             path: case.path.clone(),
             location: "scene".to_string(),
-            message: format!("{}: no such file", case.scene.display()),
+            message: e.to_string(),
         });
     }
     let is_gltf = matches!(

@@ -84,6 +84,17 @@ pub(super) enum Array<T> {
     Buffer(BufferRef),
 }
 
+impl<T> Array<T> {
+    /// How many elements the array holds (a buffer slice: its declared count), known before
+    /// any buffer is read.
+    pub(super) fn declared_len(&self) -> u64 {
+        match self {
+            Array::Inline(v) => v.len() as u64,
+            Array::Buffer(r) => r.count,
+        }
+    }
+}
+
 /// `{"buffer": "file.bin", "byte_offset": 0, "count": N}`.
 #[derive(Debug, Clone)]
 pub(super) struct BufferRef {

@@ -25,6 +25,7 @@ use crate::scene::limits::{Budget, Cost};
 mod arrays;
 mod camera;
 mod deformation;
+mod expansion;
 mod lights;
 mod materials;
 mod objects;
@@ -90,6 +91,8 @@ struct Limits {
     references: References,
     budget: Budget,
     included: RefCell<HashMap<PathBuf, (Rc<SceneDescription>, Cost)>>,
+    /// What each native file costs with its includes expanded ([`expansion`]).
+    probed: RefCell<HashMap<PathBuf, Cost>>,
 }
 
 impl Limits {
@@ -98,6 +101,7 @@ impl Limits {
             references,
             budget,
             included: RefCell::new(HashMap::new()),
+            probed: RefCell::new(HashMap::new()),
         })
     }
 }
@@ -130,6 +134,7 @@ fn parse_in(
         location: "top level".to_string(),
         message: e.to_string(),
     })?;
+    let outermost = chain.is_empty();
     let mut ctx = Ctx {
         file: path.to_path_buf(),
         dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
@@ -142,6 +147,10 @@ fn parse_in(
         limits: Rc::clone(limits),
         cost: Cost::default(),
     };
+    // Only includes multiply: a file without any is checked object by object as it is read.
+    if outermost && raw.objects.iter().any(|o| o.include.is_some()) {
+        ctx.check_expansion(&raw)?;
+    }
     ctx.scene(raw)
 }
 

@@ -142,7 +142,12 @@ impl Ctx {
     /// The scene an `include` names, with what its objects cost: read once per load (later
     /// includes of the same file share it). A native scene is checked for include cycles and
     /// depth; assets are read with the load's references and budget.
-    fn included(&self, path: &Path, file: &str, iloc: &str) -> Res<(Rc<SceneDescription>, Cost)> {
+    pub(super) fn included(
+        &self,
+        path: &Path,
+        file: &str,
+        iloc: &str,
+    ) -> Res<(Rc<SceneDescription>, Cost)> {
         let key = file_key(path);
         if let Some(found) = self.limits.included.borrow().get(&key) {
             return Ok(found.clone());
