@@ -233,44 +233,55 @@ fn wrap_index(i: i64, n: usize, wrap: Wrap) -> usize {
 /// values, re-encoded as the level below is.
 fn downsample(level: &Level, srgb: bool) -> Level {
     let (w, h) = ((level.width / 2).max(1), (level.height / 2).max(1));
+    // Bytes decode through a table (one `powf` per byte value, not per texel).
+    let decode: [f32; 256] = std::array::from_fn(|c| {
+        let v = c as f32 / 255.0;
+        if srgb {
+            srgb_to_linear(v)
+        } else {
+            v
+        }
+    });
     let linear = |i: usize| -> Vec4 {
         match &level.texels {
             Texels::Floats(t) => Vec4::from_array(t[i]),
             Texels::Bytes(t) => {
-                let [r, g, b, a] = t[i].map(|c| c as f32 / 255.0);
-                if srgb {
-                    Vec4::new(srgb_to_linear(r), srgb_to_linear(g), srgb_to_linear(b), a)
-                } else {
-                    Vec4::new(r, g, b, a)
-                }
+                let [r, g, b, a] = t[i];
+                Vec4::new(
+                    decode[r as usize],
+                    decode[g as usize],
+                    decode[b as usize],
+                    a as f32 / 255.0,
+                )
             }
         }
     };
-    let mut sums = Vec::with_capacity(w * h);
-    for y in 0..h {
-        for x in 0..w {
-            let xs = [
-                (2 * x).min(level.width - 1),
-                (2 * x + 1).min(level.width - 1),
-            ];
-            let ys = [
-                (2 * y).min(level.height - 1),
-                (2 * y + 1).min(level.height - 1),
-            ];
-            let mut sum = Vec4::ZERO;
-            for yy in ys {
-                for xx in xs {
-                    sum += linear(yy * level.width + xx);
-                }
+    // The mean of each 2 × 2 block, in linear values, computed straight into the level's own
+    // texels (no full-size buffer of sums beside them).
+    let mean = |x: usize, y: usize| {
+        let xs = [
+            (2 * x).min(level.width - 1),
+            (2 * x + 1).min(level.width - 1),
+        ];
+        let ys = [
+            (2 * y).min(level.height - 1),
+            (2 * y + 1).min(level.height - 1),
+        ];
+        let mut sum = Vec4::ZERO;
+        for yy in ys {
+            for xx in xs {
+                sum += linear(yy * level.width + xx);
             }
-            sums.push(sum * 0.25);
         }
-    }
+        sum * 0.25
+    };
+    let blocks = (0..h).flat_map(|y| (0..w).map(move |x| (x, y)));
     let texels = match level.texels {
-        Texels::Floats(_) => Texels::Floats(sums.iter().map(Vec4::to_array).collect()),
+        Texels::Floats(_) => Texels::Floats(blocks.map(|(x, y)| mean(x, y).to_array()).collect()),
         Texels::Bytes(_) => Texels::Bytes(
-            sums.into_iter()
-                .map(|v| {
+            blocks
+                .map(|(x, y)| {
+                    let v = mean(x, y);
                     let encode = |c: f32| if srgb { linear_to_srgb(c) } else { c };
                     let byte = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
                     [
