@@ -361,6 +361,17 @@ fn devices_and_oversized_files_are_refused_unread() {
         // The message names the scene or the file it refers to.
         assert!(o.stderr.contains(&name) || o.stderr.contains("zero") || o.stderr.contains("huge"));
     }
+    // A dome light's texture, which the renderer decodes, is checked when the scene is read.
+    let dome =
+        r#"{"format": "reyes-scene/1", "lights": [{"type": "dome", "texture": "zero.png"}]}"#;
+    s.write("dome.json", dome);
+    let o = s.run("dome texture", &render_args("dome.json", &[]));
+    refused(
+        "dome texture",
+        &o,
+        1,
+        &["lights[0].texture", "not a regular file"],
+    );
 }
 
 #[test]

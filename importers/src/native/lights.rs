@@ -189,7 +189,20 @@ impl Ctx {
                     Some(p) if p.is_empty() => {
                         return Err(self.err(at(loc, "texture"), "the path must not be empty"))
                     }
-                    Some(p) => Some(self.dir.join(p)),
+                    Some(p) => {
+                        // The renderer decodes it; a device or a file past the image limit is
+                        // refused here, before anything opens it (a missing file is the
+                        // renderer's error, naming it).
+                        let path = self.dir.join(p);
+                        match crate::files::check_bounded(&path, crate::files::Kind::Image) {
+                            Err(crate::ImportError::Io { source, .. })
+                                if source.kind() != std::io::ErrorKind::NotFound =>
+                            {
+                                return Err(self.err(at(loc, "texture"), format!("`{p}`: {source}")))
+                            }
+                            _ => Some(path),
+                        }
+                    }
                 };
                 Light::Dome {
                     color,

@@ -52,14 +52,7 @@ pub fn read_with_shutter(
     path: &Path,
     shutter: Option<[f32; 2]>,
 ) -> Result<SceneDescription, ImportError> {
-    let limits = Limits::new(References::Confined, Budget::default());
-    parse_in(
-        &patches::read_text(path)?,
-        path,
-        Vec::new(),
-        shutter,
-        &limits,
-    )
+    read_with_limits(path, shutter, References::Confined, Budget::default())
 }
 
 /// As [`read_with_shutter`], with the assets it includes read with `references` and the
