@@ -9,7 +9,8 @@
 //!
 //! Besides the types ([`description`], re-exported here), the crate holds the rules both sides
 //! must agree on: the cubic bases and patch-mesh layout ([`basis`]), what a valid deformation
-//! is ([`deformation`]), the limits on options ([`limits`]) and the frame rate and time
+//! is ([`deformation`]), the limits on options, the work budgets and the bounded reading of
+//! untrusted files ([`limits`]) and the frame rate and time
 //! interpolation ([`time`]). It depends on glam only, so the renderer and the
 //! readers share it without depending on each other.
 

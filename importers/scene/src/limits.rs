@@ -5,7 +5,9 @@
 //! Also the work budgets of one frame ([`Budget`]): how many primitives and triangles a scene
 //! may expand to (readers check them while expanding includes and instances, with [`Cost`]),
 //! and how many micropolygons the shading rate may ask for ([`Budget::check_micropolygons`]),
-//! so a small hostile file cannot make the renderer run for hours or fill memory.
+//! so a small hostile file cannot make the renderer run for hours or fill memory; and the one
+//! way untrusted files are read ([`read_regular_file`]), shared by the readers and the
+//! renderer's texture decoder.
 
 use std::io::Read;
 use std::path::Path;

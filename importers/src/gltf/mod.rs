@@ -48,7 +48,9 @@
 //!   `scale`), occlusion (with `strength`) and emissive textures are kept with their texture
 //!   coordinate set, sampler wrap modes and `KHR_texture_transform` (on the textureInfo
 //!   slots: base colour, metallic-roughness, emissive). Images may be external files
-//!   (percent-decoded URIs, relative to the file), data: URIs or buffer views (.glb); they are
+//!   (percent-decoded URIs, relative to the file and, unless [`GltfOptions::references`]
+//!   allows more, inside its folder tree: [`crate::files::confine`]), data: URIs or buffer
+//!   views (.glb); they are
 //!   decoded by the renderer. An image that cannot be located here is a warning naming the
 //!   image and the material, and the slot keeps its factor. A primitive without a material gets
 //!   `material: None`.
@@ -64,6 +66,9 @@
 //! extensions that are not implemented give a warning. Every problem in the file (bad container,
 //! bad JSON, a buffer that cannot be loaded, an accessor out of range, an index past the vertex
 //! count, a position that is not finite) is an [`ImportError`] naming the file and a location.
+//! External buffers are confined as images are and read up to their `byteLength`
+//! ([`crate::files::read_prefix`]); the hierarchy is walked without recursion, and the meshes
+//! placed are held to [`GltfOptions::budget`].
 
 use std::collections::HashMap;
 use std::path::Path;

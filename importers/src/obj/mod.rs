@@ -7,7 +7,9 @@
 //! with its line number and can never reach code that would panic. Materials come from the MTL
 //! libraries the file names, parsed here (see [`read_with`] for the mapping). OpenSubdiv's
 //! subdivision tag lines (`t crease …`) are ignored by the geometry reader and parsed by
-//! [`read_tags`].
+//! [`read_tags`]. MTL libraries and texture maps must lie inside the OBJ file's folder tree
+//! unless [`ObjOptions::references`] allows more ([`crate::files::confine`]); refused ones are
+//! warnings.
 
 mod check;
 mod mtl;
