@@ -27,15 +27,15 @@ const MIB: u64 = 1 << 20;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     /// A scene or asset file named by the user or included: native JSON, glTF JSON or GLB,
-    /// OBJ (4 GiB).
+    /// OBJ, a patch file (4 GiB).
     Scene,
     /// A binary buffer a native scene names (`buffer`), 4 GiB; a glTF buffer is read up to its
     /// declared `byteLength` instead.
     Buffer,
     /// A texture image file (PNG, JPEG, EXR), 1 GiB compressed.
     Image,
-    /// A small text file that names other things: an MTL library, a patch file, a reference
-    /// case, a converter's report (256 MiB).
+    /// A small text file that names other things: an MTL library, a reference case, a
+    /// converter's report (256 MiB).
     Text,
 }
 
