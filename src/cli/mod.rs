@@ -5,8 +5,13 @@
 
 pub mod args;
 pub mod convert;
+pub mod frames;
 pub mod info;
+pub mod overrides;
 pub mod render;
+pub mod sequence;
+pub mod turntable;
+pub mod video;
 
 use std::process::ExitCode;
 

@@ -99,6 +99,26 @@ impl Limits {
     }
 }
 
+/// As [`read`], also saying whether the file's camera gives its own shutter: a sequence reads
+/// the file once and then gives each frame its shutter ([`crate::sequence`]), which must not
+/// replace one the file gives, as [`read_with_shutter`] does not. The assets it includes are
+/// read with `references` and the whole expansion is held to `budget`.
+pub fn read_with_own_shutter(
+    path: &Path,
+    references: References,
+    budget: Budget,
+) -> Result<(SceneDescription, bool), ImportError> {
+    let text = patches::read_text(path)?;
+    let limits = Limits::new(references, budget);
+    let scene = parse_in(&text, path, Vec::new(), None, &limits)?;
+    // The file parsed, so this second look at its camera cannot fail.
+    let own = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("camera")?.get("shutter").cloned())
+        .is_some_and(|s| !s.is_null());
+    Ok((scene, own))
+}
+
 /// Parses native scene text; `path` names the file in messages and its folder anchors relative
 /// paths (buffers, patch files, outputs). It exists so tests and tools can load a scene held in
 /// memory.
