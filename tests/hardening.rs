@@ -231,6 +231,32 @@ fn references_outside_the_asset_never_reach_the_sentinel() {
             &["warning:", "outside the asset's folder"],
         );
     }
+    // Allowed outside, the sentinel is still never opened: it is not a regular file.
+    let allowed = ["--allow-external-files"];
+    let o = s.run("allowed ../sentinel", &render_args("b0.gltf", &allowed));
+    refused(
+        "allowed ../sentinel",
+        &o,
+        1,
+        &["buffers[0]", "not a regular file"],
+    );
+    let o = s.run(
+        "info, allowed ../sentinel",
+        &["info", "b0.gltf", &allowed[0]],
+    );
+    refused("info, allowed ../sentinel", &o, 1, &["not a regular file"]);
+    s.write("outside.bin", triangle_bytes());
+    std::fs::rename(s.asset.join("outside.bin"), s.asset.join("../outside.bin")).unwrap();
+    s.write("ext.gltf", gltf("../outside.bin", 60, "tex.png"));
+    let o = s.run("info, allowed", &["info", "ext.gltf", &allowed[0]]);
+    assert_eq!(
+        o.code,
+        Some(0),
+        "info with an allowed external buffer: {}",
+        o.stderr
+    );
+    let o = s.run("render, allowed", &render_args("ext.gltf", &allowed));
+    rendered("render, allowed", &o, &s.asset, "out.png", &[]);
     // OBJ: an mtllib and a map_Kd outside the folder are warnings, never read.
     let obj = "mtllib ../sentinel\nmtllib lib.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n";
     s.write("t.obj", obj);

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use glam::{Mat4, Vec3};
 use reyes::scene::Scene;
+use reyes_importers::files::References;
 use reyes_importers::usd;
 use reyes_scene::basis::patch_mesh_patches;
 use reyes_scene::time::{seconds_to_frame, FRAMES_PER_SECOND};
@@ -55,7 +56,7 @@ pub fn run_info(file: &Path, asset: &AssetArgs, json: bool) -> Result<(), Failur
         options: OptionsSummary::of(&desc.options),
         primitives: PrimitiveCounts::of(&built),
         gltf: if is_gltf {
-            Some(GltfSummary::of(file)?)
+            Some(GltfSummary::of(file, options.references)?)
         } else {
             None
         },
@@ -814,9 +815,11 @@ struct AnimationSummary {
 
 impl GltfSummary {
     /// Reads the file's inventory and animation ranges.
-    fn of(file: &Path) -> Result<GltfSummary, String> {
-        let inv = reyes_importers::gltf::inventory(file).map_err(|e| e.to_string())?;
-        let ranges = reyes_importers::gltf::animation_ranges(file).map_err(|e| e.to_string())?;
+    fn of(file: &Path, references: References) -> Result<GltfSummary, String> {
+        let inv = reyes_importers::gltf::inventory(file, references).map_err(|e| e.to_string())?;
+        let ranges = reyes_importers::gltf::GltfFile::open_with(file, references)
+            .and_then(|f| f.animation_ranges())
+            .map_err(|e| e.to_string())?;
         Ok(GltfSummary {
             nodes: inv.nodes,
             meshes: inv.meshes,

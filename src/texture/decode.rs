@@ -318,6 +318,22 @@ mod tests {
         bytes
     }
 
+    /// The CRC-32 of a PNG chunk (type and data).
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &b in bytes {
+            crc ^= u32::from(b);
+            for _ in 0..8 {
+                crc = if crc & 1 == 1 {
+                    (crc >> 1) ^ 0xEDB8_8320
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+        !crc
+    }
+
     fn embedded(bytes: Vec<u8>) -> ImageSource {
         ImageSource::Embedded {
             name: "test".into(),
@@ -351,12 +367,15 @@ mod tests {
 
     #[test]
     fn a_png_declaring_too_many_texels_is_refused_before_decoding() {
-        // A header of 65536 × 65536 texels with no data: refused from the header alone.
+        // A header of 65536 × 65536 texels (its checksum mended) with 2 × 2 texels of data:
+        // refused from the header alone, before anything is allocated for the texels.
         let mut bytes = png(2, 2);
         bytes[16..20].copy_from_slice(&65536u32.to_be_bytes());
         bytes[20..24].copy_from_slice(&65536u32.to_be_bytes());
+        let crc = crc32(&bytes[12..29]);
+        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
         let e = decode(&embedded(bytes), usize::MAX).unwrap_err();
-        assert!(e.contains("more than") || e.contains("PNG"), "{e}");
+        assert!(e.contains("65536×65536 texels is more than"), "{e}");
         let e = decode(&ImageSource::File("/dev/zero".into()), usize::MAX).unwrap_err();
         assert!(e.contains("not a regular file"), "{e}");
     }

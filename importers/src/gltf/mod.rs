@@ -297,8 +297,9 @@ pub struct Inventory {
 
 /// Counts what `path` holds (nodes, meshes, skins, images, textures, cameras, extensions)
 /// without converting its geometry.
-pub fn inventory(path: &Path) -> Result<Inventory, ImportError> {
-    run(path, References::Confined, |reader, bytes| {
+/// Its buffers are loaded as `references` allows.
+pub fn inventory(path: &Path, references: References) -> Result<Inventory, ImportError> {
+    run(path, references, |reader, bytes| {
         let (document, _) = reader.load(bytes)?;
         let cameras = document
             .cameras()
