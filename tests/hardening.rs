@@ -242,13 +242,13 @@ fn references_outside_the_asset_never_reach_the_sentinel() {
     );
     let o = s.run(
         "info, allowed ../sentinel",
-        &["info", "b0.gltf", &allowed[0]],
+        &["info", "b0.gltf", allowed[0]],
     );
     refused("info, allowed ../sentinel", &o, 1, &["not a regular file"]);
     s.write("outside.bin", triangle_bytes());
     std::fs::rename(s.asset.join("outside.bin"), s.asset.join("../outside.bin")).unwrap();
     s.write("ext.gltf", gltf("../outside.bin", 60, "tex.png"));
-    let o = s.run("info, allowed", &["info", "ext.gltf", &allowed[0]]);
+    let o = s.run("info, allowed", &["info", "ext.gltf", allowed[0]]);
     assert_eq!(
         o.code,
         Some(0),
