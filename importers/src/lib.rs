@@ -10,6 +10,7 @@
 pub mod case;
 pub mod defaults;
 pub mod error;
+pub mod files;
 pub mod gltf;
 pub mod motion;
 pub mod native;
@@ -87,6 +88,13 @@ pub struct LoadOptions {
     ///
     /// The loaded camera's `shutter` is this interval in every case.
     pub shutter: Option<[f32; 2]>,
+    /// glTF and OBJ: whether the files an asset names (buffers, images, MTL libraries, texture
+    /// maps) may lie outside its folder tree (`--allow-external-files`); default: they may
+    /// not ([`files::confine`]).
+    pub references: files::References,
+    /// The work the scene may expand to: primitives and triangles, checked while includes,
+    /// glTF node instances and meshes are expanded (`--max-primitives`, `--max-triangles`).
+    pub budget: scene::limits::Budget,
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not

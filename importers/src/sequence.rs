@@ -16,6 +16,7 @@ use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 use crate::gltf::{GltfFile, GltfOptions};
+use crate::scene::limits::Cost;
 use crate::scene::time::seconds_to_frame;
 use crate::scene::SceneDescription;
 use crate::{motion, native, obj, patches, subdivision, usd, ImportError, LoadOptions};
@@ -100,12 +101,13 @@ impl Sequence {
         };
         let source = match ext.as_deref() {
             Some("json") => {
-                let (scene, own_shutter) = native::read_with_own_shutter(path)?;
+                let (scene, own_shutter) =
+                    native::read_with_own_shutter(path, options.references, options.budget)?;
                 Source::Native(scene, own_shutter)
             }
             Some("bpt") => Source::Still(patches::patch_scene(patches::read_bpt(path)?, path)),
             Some("gltf" | "glb") => {
-                let file = GltfFile::open(path)?;
+                let file = GltfFile::open_with(path, options.references)?;
                 let played = file.played_animations(options.animation.as_ref())?;
                 Source::Gltf(Box::new(file), played)
             }
@@ -113,6 +115,7 @@ impl Sequence {
                 let obj_options = obj::ObjOptions {
                     up_z: options.up_z,
                     scale: options.scale.unwrap_or(1.0),
+                    references: options.references,
                 };
                 let (scene, more) = obj::read_with(path, &obj_options)?;
                 warnings.splice(0..0, more);
@@ -168,6 +171,8 @@ impl Sequence {
                 times: when.time.into_iter().collect(),
                 animation: self.options.animation.clone(),
                 shutter: when.shutter,
+                references: self.options.references,
+                budget: self.options.budget,
             })?,
             Source::Native(scene, own_shutter) => {
                 let mut scene = scene.clone();
@@ -188,6 +193,14 @@ impl Sequence {
             Source::Usd(frames) => self.usd_frame(frames, when)?,
         };
         subdivision::apply(&mut scene, self.options.subdivision, &mut warnings);
+        self.options
+            .budget
+            .check(Cost::of_scene(&scene))
+            .map_err(|message| ImportError::Invalid {
+                path: self.path.clone(),
+                location: "objects".to_string(),
+                message,
+            })?;
         Ok((scene, warnings))
     }
 

@@ -183,12 +183,9 @@ pub fn convert_batch(
         let path = path.to_path_buf();
         move |source| ImportError::Io { path, source }
     };
-    if !path.is_file() {
-        return Err(ImportError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-        });
-    }
+    crate::files::check_bounded(path, crate::files::Kind::Scene)?;
+    // An absolute path, so that a file named `-x.usda` reaches the converter as a path.
+    let path_arg = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     let work = tempfile::tempdir().map_err(io(&std::env::temp_dir()))?;
     let script = work.path().join("usd2reyes.py");
     std::fs::write(&script, SCRIPT).map_err(io(&script))?;
@@ -214,12 +211,12 @@ pub fn convert_batch(
     let mut command = Command::new(&python);
     command
         .arg(&script)
-        .arg(path)
+        .arg(&path_arg)
         .arg("--jobs")
         .arg(&jobs_file)
         .env("PXR_USDC_EMIT_DEPRECATION_WARNINGS", "0");
     if let Some(c) = &options.camera {
-        command.arg("--camera").arg(c);
+        command.arg(format!("--camera={c}"));
     }
     let seconds_given = jobs.iter().any(|(job, _)| job.shutter_seconds.is_some());
     if let (Some([open, close]), false) = (options.shutter, seconds_given) {
@@ -249,16 +246,17 @@ pub fn convert_batch(
     }
     let mut out = Vec::with_capacity(jobs.len());
     for report in &reports {
-        let text = std::fs::read_to_string(report).map_err(|_| {
-            invalid(
-                "USD",
-                format!(
-                    "the converter failed ({}): {}",
-                    run.status,
-                    stderr.trim().lines().last().unwrap_or("no message")
-                ),
-            )
-        })?;
+        let text =
+            crate::files::read_text_lossy(report, crate::files::Kind::Text).map_err(|_| {
+                invalid(
+                    "USD",
+                    format!(
+                        "the converter failed ({}): {}",
+                        run.status,
+                        stderr.trim().lines().last().unwrap_or("no message")
+                    ),
+                )
+            })?;
         match serde_json::from_str::<ReportFile>(&text) {
             Ok(ReportFile::Report(report)) => out.push(report),
             Ok(ReportFile::Error { error }) => return Err(invalid(&error.prim, error.message)),
@@ -410,10 +408,7 @@ fn embed_converted_images(scene: &mut SceneDescription, work: &Path) -> Result<(
             if !file.starts_with(work) {
                 continue;
             }
-            let bytes = std::fs::read(file).map_err(|source| ImportError::Io {
-                path: file.clone(),
-                source,
-            })?;
+            let bytes = crate::files::read_bounded(file, crate::files::Kind::Image)?;
             let name = file
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned());

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use reyes_scene::limits::check_options;
+use reyes_scene::limits::{check_options, Budget};
 use reyes_scene::{Output, SceneDescription};
 
 use super::args::ImageArgs;
@@ -38,20 +38,26 @@ pub fn apply_options(desc: &mut SceneDescription, args: &ImageArgs) -> Result<()
     if let Some(filter) = args.filter {
         o.pixel_filter = filter;
     }
-    check_options(o).map_err(|e| {
-        let flag = match e.field {
-            "resolution" => "--res",
-            "pixel_samples" => "--pixel-samples",
-            "shading_rate" => "--shading-rate",
-            "motion_factor" => "--motion-factor",
-            "time_intervals" => "--time-intervals",
-            "bucket_size" => "--bucket-size",
-            "max_grid_size" => "--max-grid-size",
-            "pixel_filter.width" => "--filter width",
-            other => other,
-        };
-        format!("{flag} {}: {}", e.value, e.rule)
-    })?;
+    let budget = Budget {
+        max_micropolygons: args.max_micropolygons,
+        ..Budget::default()
+    };
+    check_options(o)
+        .map_err(|e| {
+            let flag = match e.field {
+                "resolution" => "--res",
+                "pixel_samples" => "--pixel-samples",
+                "shading_rate" => "--shading-rate",
+                "motion_factor" => "--motion-factor",
+                "time_intervals" => "--time-intervals",
+                "bucket_size" => "--bucket-size",
+                "max_grid_size" => "--max-grid-size",
+                "pixel_filter.width" => "--filter width",
+                other => other,
+            };
+            format!("{flag} {}: {}", e.value, e.rule)
+        })
+        .and_then(|()| budget.check_micropolygons(o))?;
     if args.threads == Some(0) {
         return Err("--threads 0: need at least one thread".into());
     }
@@ -121,6 +127,29 @@ pub fn set_outputs(
                 "{}: unknown image format (use .exr or .png)",
                 out.path.display()
             ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks before rendering that every output can be written (its folder exists and takes a
+/// new file, or the file exists and opens for writing), so a render is not lost to a path it
+/// could never have written. A file made for the check is removed again.
+pub fn check_writable(outputs: &[Output]) -> Result<(), String> {
+    for out in outputs {
+        let path = &out.path;
+        let existed = path.exists();
+        let opened = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path);
+        match opened {
+            Ok(_) if !existed => {
+                let _ = std::fs::remove_file(path);
+            }
+            Ok(_) => {}
+            Err(e) => return Err(format!("{}: cannot write the output: {e}", path.display())),
         }
     }
     Ok(())

@@ -123,6 +123,7 @@ pub fn run_frames(
             bars.frame_done(index + 1);
             continue;
         }
+        super::overrides::check_writable(&desc.options.outputs)?;
         let aovs = aovs_for(&desc.options.outputs);
         let bucket_bar = bars.bucket_bar();
         let t = Instant::now();
@@ -139,6 +140,12 @@ pub fn run_frames(
         }
         let elapsed = t.elapsed();
         bucket_bar.finish_and_clear();
+        if settings.quiet {
+            // The statistics that list them are not printed: a texture that failed is still said.
+            for w in &stats.warnings {
+                eprintln!("warning: {}: {w}", settings.input.display());
+            }
+        }
         bars.frame_done(index + 1);
         let written: Vec<PathBuf> = desc
             .options

@@ -48,7 +48,9 @@
 //!   `scale`), occlusion (with `strength`) and emissive textures are kept with their texture
 //!   coordinate set, sampler wrap modes and `KHR_texture_transform` (on the textureInfo
 //!   slots: base colour, metallic-roughness, emissive). Images may be external files
-//!   (percent-decoded URIs, relative to the file), data: URIs or buffer views (.glb); they are
+//!   (percent-decoded URIs, relative to the file and, unless [`GltfOptions::references`]
+//!   allows more, inside its folder tree: [`crate::files::confine`]), data: URIs or buffer
+//!   views (.glb); they are
 //!   decoded by the renderer. An image that cannot be located here is a warning naming the
 //!   image and the material, and the slot keeps its factor. A primitive without a material gets
 //!   `material: None`.
@@ -64,6 +66,9 @@
 //! extensions that are not implemented give a warning. Every problem in the file (bad container,
 //! bad JSON, a buffer that cannot be loaded, an accessor out of range, an index past the vertex
 //! count, a position that is not finite) is an [`ImportError`] naming the file and a location.
+//! External buffers are confined as images are and read up to their `byteLength`
+//! ([`crate::files::read_prefix`]); the hierarchy is walked without recursion, and the meshes
+//! placed are held to [`GltfOptions::budget`].
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -71,6 +76,8 @@ use std::path::Path;
 use glam::{Mat4, Vec3};
 
 use crate::defaults;
+use crate::files::References;
+use crate::scene::limits::{Budget, Cost};
 use crate::scene::{Light, Object, Options, SceneDescription, TimeSample, TimeSamples};
 #[cfg(doc)]
 use crate::scene::{Material, Primitive};
@@ -87,6 +94,7 @@ mod nodes;
 use animation::AnimatedPath;
 use camera_light::convert_light;
 use deform::Rig;
+use material::percent_decode;
 use nodes::parent_indices;
 
 /// Far clipping distance, in metres, given to a perspective camera whose `zfar` is infinite.
@@ -122,6 +130,12 @@ pub struct GltfOptions {
     /// [`motion::shutter_times`]: crate::motion::shutter_times
     /// [`times`]: GltfOptions::times
     pub shutter: Option<[f32; 2]>,
+    /// Whether buffer and image URIs may name files outside the file's folder tree
+    /// (`--allow-external-files`); by default they may not.
+    pub references: References,
+    /// The primitives and triangles the placed meshes may add up to (a mesh used by many
+    /// nodes counts once per node), checked as they are placed.
+    pub budget: Budget,
 }
 
 /// An animation asked for on the command line (`--animation NAME|INDEX`) or by a case.
@@ -218,7 +232,7 @@ pub fn read_with_options(
     path: &Path,
     options: &GltfOptions,
 ) -> Result<(SceneDescription, Vec<String>), ImportError> {
-    GltfFile::open(path)?.read(options)
+    GltfFile::open_with(path, options.references)?.read(options)
 }
 
 /// A glTF file read and checked once (its JSON, extensions and buffers), to be posed at any
@@ -227,6 +241,8 @@ pub fn read_with_options(
 /// [`GltfFile::read`], so a frame of a sequence is the scene a single read gives.
 pub struct GltfFile {
     path: std::path::PathBuf,
+    /// Whether its buffer and image URIs may leave its folder.
+    references: References,
     document: gltf::Document,
     buffers: Vec<gltf::buffer::Data>,
     /// What opening found (unsupported extensions): repeated with every read.
@@ -236,9 +252,17 @@ pub struct GltfFile {
 impl GltfFile {
     /// Reads and checks the file and loads its buffers. Errors name the file and the part.
     pub fn open(path: &Path) -> Result<GltfFile, ImportError> {
-        let ((document, buffers), warnings) = run(path, |reader, bytes| reader.load(bytes))?;
+        GltfFile::open_with(path, References::Confined)
+    }
+
+    /// As [`GltfFile::open`], with its buffer and image URIs confined to its folder tree or
+    /// not (`--allow-external-files`); [`GltfFile::read`] uses the same for images.
+    pub fn open_with(path: &Path, references: References) -> Result<GltfFile, ImportError> {
+        let ((document, buffers), warnings) =
+            run(path, references, |reader, bytes| reader.load(bytes))?;
         Ok(GltfFile {
             path: path.to_path_buf(),
+            references,
             document,
             buffers,
             warnings,
@@ -251,7 +275,7 @@ impl GltfFile {
         &self,
         options: &GltfOptions,
     ) -> Result<(SceneDescription, Vec<String>), ImportError> {
-        let (scene, mut warnings) = guarded(&self.path, |reader| {
+        let (scene, mut warnings) = guarded(&self.path, self.references, |reader| {
             reader.read(&self.document, &self.buffers, options)
         })?;
         warnings.splice(0..0, self.warnings.iter().cloned());
@@ -265,13 +289,15 @@ impl GltfFile {
         &self,
         choice: Option<&AnimationChoice>,
     ) -> Result<Vec<usize>, ImportError> {
-        guarded(&self.path, |reader| reader.played(&self.document, choice))
-            .map(|(played, _)| played)
+        guarded(&self.path, self.references, |reader| {
+            reader.played(&self.document, choice)
+        })
+        .map(|(played, _)| played)
     }
 
     /// Each animation with its time range, as [`animation_ranges`] gives them.
     pub fn animation_ranges(&self) -> Result<Vec<(String, f32, f32)>, ImportError> {
-        guarded(&self.path, |reader| {
+        guarded(&self.path, self.references, |reader| {
             reader.animation_ranges(&self.document, &self.buffers)
         })
         .map(|(ranges, _)| ranges)
@@ -308,8 +334,9 @@ pub struct Inventory {
 
 /// Counts what `path` holds (nodes, meshes, skins, images, textures, cameras, extensions)
 /// without converting its geometry.
-pub fn inventory(path: &Path) -> Result<Inventory, ImportError> {
-    run(path, |reader, bytes| {
+/// Its buffers are loaded as `references` allows.
+pub fn inventory(path: &Path, references: References) -> Result<Inventory, ImportError> {
+    run(path, references, |reader, bytes| {
         let (document, _) = reader.load(bytes)?;
         let cameras = document
             .cameras()
@@ -338,24 +365,24 @@ pub fn inventory(path: &Path) -> Result<Inventory, ImportError> {
 /// error; returns `f`'s result and the warnings.
 fn run<T>(
     path: &Path,
+    references: References,
     f: impl FnOnce(&mut Reader, &[u8]) -> Result<T, ImportError>,
 ) -> Result<(T, Vec<String>), ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    guarded(path, |reader| f(reader, &bytes))
+    let bytes = crate::files::read_bounded(path, crate::files::Kind::Scene)?;
+    guarded(path, references, |reader| f(reader, &bytes))
 }
 
 /// Runs `f` with a reader of `path`, turning a panic inside the gltf crate into an error;
 /// returns `f`'s result and the warnings.
 fn guarded<T>(
     path: &Path,
+    references: References,
     f: impl FnOnce(&mut Reader) -> Result<T, ImportError>,
 ) -> Result<(T, Vec<String>), ImportError> {
     let mut reader = Reader {
         path,
         warnings: Vec::new(),
+        references,
     };
     // The gltf crate checks its accessors but may still panic on data it does not expect; the
     // reader checks everything it uses first, and this turns anything left into an error.
@@ -396,6 +423,8 @@ fn tolerated_extension(name: &str) -> bool {
 struct Reader<'p> {
     path: &'p Path,
     warnings: Vec<String>,
+    /// Whether buffer and image URIs may leave the file's folder.
+    references: References,
 }
 
 impl Reader<'_> {
@@ -478,16 +507,27 @@ impl Reader<'_> {
                 }
                 gltf::buffer::Source::Uri(uri) => format!("\"{uri}\""),
             };
-            let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), base, &mut blob)
-                .map_err(|e| {
-                self.invalid(location.as_str(), format!("cannot load {what}: {e}"))
-            })?;
+            let data = match buffer.source() {
+                // A file: confined to the asset's folder, read up to its declared length.
+                gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
+                    let dir = base.unwrap_or(Path::new(""));
+                    let file =
+                        crate::files::confine(dir, dir, &percent_decode(uri), self.references)
+                            .map_err(|e| self.invalid(location.as_str(), e))?;
+                    let bytes = crate::files::read_prefix(&file, buffer.length() as u64)
+                        .map_err(|e| self.invalid(location.as_str(), e.to_string()))?;
+                    gltf::buffer::Data(bytes)
+                }
+                source => gltf::buffer::Data::from_source_and_blob(source, base, &mut blob)
+                    .map_err(|e| {
+                        self.invalid(location.as_str(), format!("cannot load {what}: {e}"))
+                    })?,
+            };
             if data.len() < buffer.length() {
                 return Err(self.invalid(
                     location,
                     format!(
-                        "{what} holds {} bytes but the buffer is declared {} bytes long",
-                        data.len(),
+                        "{what} is shorter than the buffer's declared {} bytes",
                         buffer.length()
                     ),
                 ));
@@ -553,6 +593,7 @@ impl Reader<'_> {
         let mut objects = Vec::new();
         let mut materials = Vec::new();
         let mut material_map: HashMap<usize, usize> = HashMap::new();
+        let mut cost = Cost::default();
         for p in &placed {
             let Some(mesh) = p.node.mesh() else {
                 continue;
@@ -583,6 +624,10 @@ impl Reader<'_> {
                 else {
                     continue;
                 };
+                cost = cost + Cost::of_primitive(&geometry);
+                choice.budget.check(cost).map_err(|e| {
+                    self.invalid(format!("nodes[{}] ({location})", p.node.index()), e)
+                })?;
                 let material = primitive.material().index().map(|index| {
                     if let Some(&m) = material_map.get(&index) {
                         return m;

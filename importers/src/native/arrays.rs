@@ -3,7 +3,6 @@
 
 use super::raw::{v3, Num};
 use super::{at, idx, Ctx, Res};
-use crate::ImportError;
 use glam::Vec3;
 use serde::de::{self, DeserializeOwned, Deserializer, MapAccess, SeqAccess};
 use serde::Deserialize;
@@ -85,6 +84,17 @@ pub(super) enum Array<T> {
     Buffer(BufferRef),
 }
 
+impl<T> Array<T> {
+    /// How many elements the array holds (a buffer slice: its declared count), known before
+    /// any buffer is read.
+    pub(super) fn declared_len(&self) -> u64 {
+        match self {
+            Array::Inline(v) => v.len() as u64,
+            Array::Buffer(r) => r.count,
+        }
+    }
+}
+
 /// `{"buffer": "file.bin", "byte_offset": 0, "count": N}`.
 #[derive(Debug, Clone)]
 pub(super) struct BufferRef {
@@ -154,10 +164,7 @@ impl Ctx {
         }
         let path = self.dir.join(&r.buffer);
         if !self.buffers.contains_key(&path) {
-            let bytes = std::fs::read(&path).map_err(|source| ImportError::Io {
-                path: path.clone(),
-                source,
-            })?;
+            let bytes = crate::files::read_bounded(&path, crate::files::Kind::Buffer)?;
             self.buffers.insert(path.clone(), bytes);
         }
         let bytes = &self.buffers[&path];

@@ -14,12 +14,18 @@ use crate::scene::{Options, SceneDescription};
 use crate::ImportError;
 use glam::Vec3;
 use serde::Deserialize;
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+use crate::files::References;
+use crate::scene::limits::{Budget, Cost};
 
 mod arrays;
 mod camera;
 mod deformation;
+mod expansion;
 mod lights;
 mod materials;
 mod objects;
@@ -46,15 +52,65 @@ pub fn read_with_shutter(
     path: &Path,
     shutter: Option<[f32; 2]>,
 ) -> Result<SceneDescription, ImportError> {
-    parse_in(&patches::read_text(path)?, path, Vec::new(), shutter)
+    read_with_limits(path, shutter, References::Confined, Budget::default())
+}
+
+/// As [`read_with_shutter`], with the assets it includes read with `references` and the
+/// whole expansion held to `budget`. It exists for [`crate::load_scene_with`].
+pub fn read_with_limits(
+    path: &Path,
+    shutter: Option<[f32; 2]>,
+    references: References,
+    budget: Budget,
+) -> Result<SceneDescription, ImportError> {
+    let limits = Limits::new(references, budget);
+    parse_in(
+        &patches::read_text(path)?,
+        path,
+        Vec::new(),
+        shutter,
+        &limits,
+    )
+}
+
+/// Most files deep an include chain may be (a scene including a scene including ...).
+pub const MAX_INCLUDE_DEPTH: usize = 32;
+
+/// What every file of one load shares: how the assets it includes are read, the budget the
+/// whole expansion is held to, and each included file read so far (every file is read once
+/// per load however often it is included, so a scene that includes a file many times over
+/// costs its expansion, not its reading).
+struct Limits {
+    references: References,
+    budget: Budget,
+    included: RefCell<HashMap<PathBuf, (Rc<SceneDescription>, Cost)>>,
+    /// What each native file costs with its includes expanded ([`expansion`]).
+    probed: RefCell<HashMap<PathBuf, Cost>>,
+}
+
+impl Limits {
+    fn new(references: References, budget: Budget) -> Rc<Limits> {
+        Rc::new(Limits {
+            references,
+            budget,
+            included: RefCell::new(HashMap::new()),
+            probed: RefCell::new(HashMap::new()),
+        })
+    }
 }
 
 /// As [`read`], also saying whether the file's camera gives its own shutter: a sequence reads
 /// the file once and then gives each frame its shutter ([`crate::sequence`]), which must not
-/// replace one the file gives, as [`read_with_shutter`] does not.
-pub fn read_with_own_shutter(path: &Path) -> Result<(SceneDescription, bool), ImportError> {
+/// replace one the file gives, as [`read_with_shutter`] does not. The assets it includes are
+/// read with `references` and the whole expansion is held to `budget`.
+pub fn read_with_own_shutter(
+    path: &Path,
+    references: References,
+    budget: Budget,
+) -> Result<(SceneDescription, bool), ImportError> {
     let text = patches::read_text(path)?;
-    let scene = parse_in(&text, path, Vec::new(), None)?;
+    let limits = Limits::new(references, budget);
+    let scene = parse_in(&text, path, Vec::new(), None, &limits)?;
     // The file parsed, so this second look at its camera cannot fail.
     let own = serde_json::from_str::<serde_json::Value>(&text)
         .ok()
@@ -67,17 +123,19 @@ pub fn read_with_own_shutter(path: &Path) -> Result<(SceneDescription, bool), Im
 /// paths (buffers, patch files, outputs). It exists so tests and tools can load a scene held in
 /// memory.
 pub fn parse(text: &str, path: &Path) -> Result<SceneDescription, ImportError> {
-    parse_in(text, path, Vec::new(), None)
+    let limits = Limits::new(References::Confined, Budget::default());
+    parse_in(text, path, Vec::new(), None, &limits)
 }
 
 /// As [`parse`], for a file read while the files of `chain` (outermost first, as [`file_key`]
 /// names them) are being read: it is how include cycles are found. `shutter` is the camera's
-/// shutter when the file gives none.
+/// shutter when the file gives none; `limits` are shared by every file of the load.
 fn parse_in(
     text: &str,
     path: &Path,
     mut chain: Vec<PathBuf>,
     shutter: Option<[f32; 2]>,
+    limits: &Rc<Limits>,
 ) -> Result<SceneDescription, ImportError> {
     check_format(text, path)?;
     let mut de = serde_json::Deserializer::from_str(text);
@@ -89,6 +147,7 @@ fn parse_in(
         location: "top level".to_string(),
         message: e.to_string(),
     })?;
+    let outermost = chain.is_empty();
     let mut ctx = Ctx {
         file: path.to_path_buf(),
         dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
@@ -98,7 +157,13 @@ fn parse_in(
             chain
         },
         shutter,
+        limits: Rc::clone(limits),
+        cost: Cost::default(),
     };
+    // Only includes multiply: a file without any is checked object by object as it is read.
+    if outermost && raw.objects.iter().any(|o| o.include.is_some()) {
+        ctx.check_expansion(&raw)?;
+    }
     ctx.scene(raw)
 }
 
@@ -166,6 +231,8 @@ pub fn read_light(
         buffers: HashMap::new(),
         chain: Vec::new(),
         shutter: None,
+        limits: Limits::new(References::Confined, Budget::default()),
+        cost: Cost::default(),
     };
     ctx.light(raw, location)
 }
@@ -216,6 +283,11 @@ struct Ctx {
     chain: Vec<PathBuf>,
     /// The camera's shutter when the file gives none ([`read_with_shutter`]).
     shutter: Option<[f32; 2]>,
+    /// What every file of the load shares.
+    limits: Rc<Limits>,
+    /// What this file's objects cost so far, includes expanded, checked against the budget as
+    /// they are added.
+    cost: Cost,
 }
 
 type Res<T> = Result<T, ImportError>;
@@ -227,6 +299,15 @@ impl Ctx {
             location: location.into(),
             message: message.into(),
         }
+    }
+
+    /// Adds `cost` to what this file's objects cost, refusing it past the budget.
+    fn spend(&mut self, cost: Cost, location: &str) -> Res<()> {
+        self.cost = self.cost + cost;
+        self.limits
+            .budget
+            .check(self.cost)
+            .map_err(|e| self.err(location, e))
     }
 
     fn check(&self, ok: bool, location: impl FnOnce() -> String, message: &str) -> Res<()> {
@@ -279,7 +360,9 @@ impl Ctx {
             if o.include.is_some() {
                 self.include(o, &loc, i, &names, &mut materials, &mut objects)?;
             } else {
-                objects.push(self.object(o, &loc, i, &names)?);
+                let object = self.object(o, &loc, i, &names)?;
+                self.spend(Cost::of_primitive(&object.primitive), &loc)?;
+                objects.push(object);
             }
         }
         Ok(SceneDescription {
