@@ -56,6 +56,10 @@ pub struct AssetArgs {
     /// 20000000).
     #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_TRIANGLES)]
     pub max_triangles: u64,
+    /// Most objects the scene may expand to, includes and instances counted (default
+    /// 1000000).
+    #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_OBJECTS)]
+    pub max_objects: u64,
 }
 
 /// Turns the asset flags into what the importers take, so `render` and `info` read a file the
@@ -95,6 +99,7 @@ impl AssetArgs {
             budget: Budget {
                 max_primitives: self.max_primitives,
                 max_triangles: self.max_triangles,
+                max_objects: self.max_objects,
                 ..Budget::default()
             },
         })

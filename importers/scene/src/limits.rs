@@ -156,6 +156,10 @@ pub struct Cost {
     pub primitives: u64,
     /// Triangles of the meshes' faces once triangulated (n − 2 per face of n sides).
     pub triangles: u64,
+    /// Objects (each placement of an included file's objects counted): every object carries
+    /// its own transforms, shader and bookkeeping, so millions of tiny ones cost as much as a
+    /// large mesh.
+    pub objects: u64,
 }
 
 impl Cost {
@@ -164,19 +168,23 @@ impl Cost {
         let faces = |counts: &[u32], per_face: fn(u64) -> u64| Cost {
             primitives: counts.iter().map(|&n| per_face(u64::from(n))).sum(),
             triangles: counts.iter().map(|&n| u64::from(n).saturating_sub(2)).sum(),
+            objects: 0,
         };
         match p {
             Primitive::BicubicPatches { points, .. } => Cost {
                 primitives: points.len() as u64 / 16,
                 triangles: 0,
+                objects: 0,
             },
             Primitive::BicubicPatchMesh { nu, nv, .. } => Cost {
                 primitives: (*nu as u64).saturating_mul(*nv as u64),
                 triangles: 0,
+                objects: 0,
             },
             Primitive::BilinearPatches { points } => Cost {
                 primitives: points.len() as u64 / 4,
                 triangles: 0,
+                objects: 0,
             },
             Primitive::PolygonMesh {
                 face_vertex_counts, ..
@@ -193,14 +201,20 @@ impl Cost {
         }
     }
 
-    /// The cost of every object of a scene.
+    /// The cost of every object of a scene, the objects counted too.
     pub fn of_scene(scene: &SceneDescription) -> Cost {
-        scene
-            .objects
-            .iter()
-            .fold(Cost::default(), |c, o| c + Cost::of_primitive(&o.primitive))
+        scene.objects.iter().fold(Cost::default(), |c, o| {
+            c + Cost::of_primitive(&o.primitive) + ONE_OBJECT
+        })
     }
 }
+
+/// What each object adds besides its primitive.
+pub const ONE_OBJECT: Cost = Cost {
+    primitives: 0,
+    triangles: 0,
+    objects: 1,
+};
 
 impl std::ops::Add for Cost {
     type Output = Cost;
@@ -208,6 +222,7 @@ impl std::ops::Add for Cost {
         Cost {
             primitives: self.primitives.saturating_add(other.primitives),
             triangles: self.triangles.saturating_add(other.triangles),
+            objects: self.objects.saturating_add(other.objects),
         }
     }
 }
@@ -220,6 +235,8 @@ pub struct Budget {
     pub max_primitives: u64,
     /// Most triangles (`--max-triangles`).
     pub max_triangles: u64,
+    /// Most objects (`--max-objects`).
+    pub max_objects: u64,
     /// Most micropolygons the shading rate may ask for over one layer of the image
     /// (`--max-micropolygons`).
     pub max_micropolygons: u64,
@@ -229,6 +246,9 @@ pub struct Budget {
 pub const DEFAULT_MAX_PRIMITIVES: u64 = 10_000_000;
 /// Default [`Budget::max_triangles`].
 pub const DEFAULT_MAX_TRIANGLES: u64 = 20_000_000;
+/// Default [`Budget::max_objects`]: a million objects of one triangle each take about 2.4 GB
+/// to describe and prepare.
+pub const DEFAULT_MAX_OBJECTS: u64 = 1_000_000;
 /// Default [`Budget::max_micropolygons`].
 pub const DEFAULT_MAX_MICROPOLYGONS: u64 = 1_000_000_000;
 
@@ -237,6 +257,7 @@ impl Default for Budget {
         Budget {
             max_primitives: DEFAULT_MAX_PRIMITIVES,
             max_triangles: DEFAULT_MAX_TRIANGLES,
+            max_objects: DEFAULT_MAX_OBJECTS,
             max_micropolygons: DEFAULT_MAX_MICROPOLYGONS,
         }
     }
@@ -259,6 +280,9 @@ impl Budget {
                 self.max_primitives,
                 "--max-primitives",
             );
+        }
+        if cost.objects > self.max_objects {
+            return over("objects", cost.objects, self.max_objects, "--max-objects");
         }
         if cost.triangles > self.max_triangles {
             return over(
@@ -411,6 +435,13 @@ mod budget_tests {
         };
         let e = budget.check(cost).unwrap_err();
         assert!(e.contains("--max-primitives") && e.contains("1000"), "{e}");
+        // Millions of tiny objects are refused by their number.
+        let many = Cost {
+            objects: DEFAULT_MAX_OBJECTS + 1,
+            ..Cost::default()
+        };
+        let e = Budget::default().check(many).unwrap_err();
+        assert!(e.contains("--max-objects"), "{e}");
         assert_eq!(budget.check(Cost::default()), Ok(()));
         let mut o = Options::default();
         assert_eq!(Budget::default().check_micropolygons(&o), Ok(()));

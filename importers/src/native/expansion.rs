@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use super::raw::{RawPrimitive, RawPrimitiveKind, RawScene};
 use super::{file_key, is_native, Ctx, Res, MAX_INCLUDE_DEPTH};
 use crate::patches;
-use crate::scene::limits::Cost;
+use crate::scene::limits::{Cost, ONE_OBJECT};
 
 /// The cost of a raw primitive from its arrays' declared lengths.
 fn raw_cost(p: &RawPrimitive) -> Cost {
@@ -24,10 +24,12 @@ fn raw_cost(p: &RawPrimitive) -> Cost {
         RawPrimitiveKind::BicubicPatches | RawPrimitiveKind::BicubicPatchMesh => Cost {
             primitives: points / 16,
             triangles: 0,
+            objects: 0,
         },
         RawPrimitiveKind::BilinearPatches => Cost {
             primitives: points / 4,
             triangles: 0,
+            objects: 0,
         },
         RawPrimitiveKind::PolygonMesh | RawPrimitiveKind::SubdivisionMesh => {
             let faces = len(p.face_vertex_counts.as_ref().map(|a| a.declared_len()));
@@ -35,6 +37,7 @@ fn raw_cost(p: &RawPrimitive) -> Cost {
             Cost {
                 primitives: faces,
                 triangles: indices.saturating_sub(2 * faces),
+                objects: 0,
             }
         }
         RawPrimitiveKind::PatchFile => Cost::default(),
@@ -56,7 +59,11 @@ impl Ctx {
     /// The cost of a parsed file in folder `dir` whose include chain is `chain`.
     fn raw_scene_cost(&self, raw: &RawScene, dir: &Path, chain: &mut Vec<PathBuf>) -> Cost {
         raw.objects.iter().fold(Cost::default(), |cost, o| {
-            let own = o.primitive.as_ref().map_or(Cost::default(), raw_cost);
+            // An object with a primitive is one; an include places the included file's.
+            let own = o
+                .primitive
+                .as_ref()
+                .map_or(Cost::default(), |p| raw_cost(p) + ONE_OBJECT);
             let included = o
                 .include
                 .as_deref()
