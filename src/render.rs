@@ -129,6 +129,7 @@ fn shadowed_lights(scene: &Scene) -> (Vec<Light>, Option<Arc<Occluders>>) {
             .iter()
             .map(|o| Vec3::ONE - o.opacity)
             .collect(),
+        shaders: scene.objects.iter().map(|o| o.surface.clone()).collect(),
         camera: &scene.camera,
         displace: &displace_grid,
     };

@@ -75,6 +75,16 @@ pub struct Stats {
     pub peak_grid_bytes: usize,
     /// Most primitives waiting in bucket queues at once.
     pub peak_queued_primitives: usize,
+    /// Points the hider's samples saw, summed over every sample of every bucket (its margin
+    /// included): transparent points in front plus the opaque hit behind them.
+    pub visible_points: u64,
+    /// Samples those points were counted over.
+    pub visible_point_samples: u64,
+    /// Most points one sample saw.
+    pub max_visible_points: u64,
+    /// Most bytes of visible-point lists one bucket held (0 when nothing was transparent; each
+    /// thread holds at most one bucket's).
+    pub peak_list_bytes: usize,
     /// Peak resident memory of the process, when the system reports it.
     pub peak_rss_bytes: Option<u64>,
     /// Bytes the frame's textures take (mip-map pyramids; kept under
@@ -107,6 +117,15 @@ impl Stats {
         self.shade_time += o.shade_time;
         self.hide_time += o.hide_time;
         self.filter_time += o.filter_time;
+        self.visible_points += o.visible_points;
+        self.visible_point_samples += o.visible_point_samples;
+        self.max_visible_points = self.max_visible_points.max(o.max_visible_points);
+        self.peak_list_bytes = self.peak_list_bytes.max(o.peak_list_bytes);
+    }
+
+    /// Visible points per sample, the mean over every sample the hider composited.
+    pub fn visible_points_per_sample(&self) -> f64 {
+        self.visible_points as f64 / self.visible_point_samples.max(1) as f64
     }
 
     /// Shaded micropolygons per second of wall time (the whole bucket phase).
@@ -174,12 +193,16 @@ impl Stats {
             render_time,
             peak_grid_bytes,
             peak_queued_primitives,
+            visible_points,
+            visible_point_samples,
+            max_visible_points,
+            peak_list_bytes,
             peak_rss_bytes,
             texture_bytes,
             texture_images,
         } = self;
         let s = Duration::as_secs_f64;
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "primitives": primitives,
             "subdivision_patches": subdivision_patches,
             "splits": splits,
@@ -220,7 +243,20 @@ impl Stats {
             "sample_tests_per_micropolygon": self.sample_tests_per_micropolygon(),
             "micropolygons_per_covered_pixel": self.micropolygons_per_covered_pixel(),
             "shadow_rays_per_micropolygon": self.shadow_rays_per_micropolygon(),
-        })
+        });
+        // The hider's figures, apart (one `json!` of every field passes its macro's recursion
+        // limit).
+        let hider = serde_json::json!({
+            "visible_points": visible_points,
+            "visible_point_samples": visible_point_samples,
+            "max_visible_points": max_visible_points,
+            "visible_points_per_sample": self.visible_points_per_sample(),
+            "peak_list_bytes": peak_list_bytes,
+        });
+        if let (Some(all), serde_json::Value::Object(more)) = (json.as_object_mut(), hider) {
+            all.extend(more);
+        }
+        json
     }
 }
 
@@ -318,12 +354,25 @@ impl fmt::Display for Stats {
             ms(self.hide_time),
             ms(self.filter_time)
         )?;
+        writeln!(
+            f,
+            "visible points  {:>12.3}   per sample (most {})",
+            self.visible_points_per_sample(),
+            self.max_visible_points
+        )?;
         write!(
             f,
             "memory          peak grids {:.2} MiB, peak queued primitives {}",
             self.peak_grid_bytes as f64 / (1 << 20) as f64,
             self.peak_queued_primitives
         )?;
+        if self.peak_list_bytes > 0 {
+            write!(
+                f,
+                ", peak visible-point lists {:.2} MiB per bucket",
+                self.peak_list_bytes as f64 / (1 << 20) as f64
+            )?;
+        }
         if let Some(rss) = self.peak_rss_bytes {
             write!(f, ", peak RSS {:.1} MiB", rss as f64 / (1 << 20) as f64)?;
         }
@@ -380,6 +429,10 @@ mod tests {
             render_time: Duration::from_millis(500),
             peak_grid_bytes: 1 << 20,
             peak_queued_primitives: 9,
+            visible_points: 6000,
+            visible_point_samples: 4000,
+            max_visible_points: 5,
+            peak_list_bytes: 2048,
             peak_rss_bytes: Some(3 << 20),
             texture_bytes: 4096,
             texture_images: 2,
@@ -430,6 +483,17 @@ mod tests {
             "micropolygons_per_covered_pixel": 4.0,
             "shadow_rays_per_micropolygon": 2.0,
         });
+        let hider = json!({
+            "visible_points": 6000,
+            "visible_point_samples": 4000,
+            "max_visible_points": 5,
+            "visible_points_per_sample": 1.5,
+            "peak_list_bytes": 2048,
+        });
+        let mut want = want;
+        want.as_object_mut()
+            .unwrap()
+            .extend(hider.as_object().unwrap().clone());
         let got = known().to_json();
         let (got_map, want_map) = (got.as_object().unwrap(), want.as_object().unwrap());
         let mut got_keys: Vec<&String> = got_map.keys().collect();

@@ -328,24 +328,26 @@ fn alpha_mask_cuts_away_texels_below_the_cutoff() {
         materials: vec![mask],
         objects: vec![square(0)],
     };
-    let (frame, _) = render(&desc, 2);
-    for y in 0..h {
-        for x in 0..w {
-            let a = pixel(&frame, x, y)[3];
-            if x < 30 {
-                assert_eq!(a, 1.0, "({x}, {y}) should be opaque");
-            } else if x > 33 {
-                assert_eq!(a, 0.0, "({x}, {y}) should be cut away");
+    // Blend composites the texture's alpha: the same halves as the cut-out (away from the
+    // image's sides, where the repeating texture filters in texels from the other side).
+    for mode in [AlphaMode::Mask, AlphaMode::Blend] {
+        desc.materials[0].alpha_mode = mode;
+        let (frame, _) = render(&desc, 2);
+        for y in 0..h {
+            for x in 0..w {
+                let a = pixel(&frame, x, y)[3];
+                if (2..30).contains(&x) {
+                    assert_eq!(a, 1.0, "{mode:?}: ({x}, {y}) should be opaque");
+                } else if (34..w - 2).contains(&x) {
+                    assert_eq!(a, 0.0, "{mode:?}: ({x}, {y}) should be cut away");
+                }
             }
         }
     }
-    // Opaque ignores the texture's alpha; blend keeps every sample until the A-buffer
-    // composites it.
-    for mode in [AlphaMode::Opaque, AlphaMode::Blend] {
-        desc.materials[0].alpha_mode = mode;
-        let (frame, _) = render(&desc, 2);
-        assert!(frame.rgba.iter().all(|p| p[3] == 1.0), "{mode:?}");
-    }
+    // Opaque ignores the texture's alpha.
+    desc.materials[0].alpha_mode = AlphaMode::Opaque;
+    let (frame, _) = render(&desc, 2);
+    assert!(frame.rgba.iter().all(|p| p[3] == 1.0));
     // The real asset: a MASK material covers less than the same one made opaque.
     if common::shared("assets").is_none() {
         return;

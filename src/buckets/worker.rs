@@ -155,6 +155,11 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
             shared.memory.free_grid(g.bytes());
         }
     }
+    let seen = buf.composite();
+    stats.visible_points += seen.points;
+    stats.visible_point_samples += seen.samples;
+    stats.max_visible_points = seen.max_points;
+    stats.peak_list_bytes = seen.list_bytes;
     stats.hide_time += t.elapsed();
     let t = Instant::now();
     let block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);

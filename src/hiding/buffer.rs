@@ -5,6 +5,7 @@ use std::cell::OnceCell;
 
 use glam::{Vec2, Vec3, Vec4};
 
+use super::abuffer::{Hit, VisibleLists};
 use super::grid::ShadedGrid;
 use super::micropolygon::Micropolygon;
 use super::pattern::{Sample, SamplePattern};
@@ -45,12 +46,18 @@ pub struct SampleBuffer<'p> {
     pub(super) position: Vec<Vec2>,
     /// Time and lens position of every sample, once asked for.
     time_lens: OnceCell<Vec<(f32, Vec2)>>,
-    /// Depth of the nearest hit (infinity when none).
+    /// Depth past which the sample sees nothing: its nearest opaque hit, or where the
+    /// transparent points in front reach the opacity threshold (infinity when neither).
+    /// Transparent points never move it otherwise, so it is what occlusion culling may read.
     pub(super) depth: Vec<f32>,
-    /// What the nearest hit carries, laid out for the film: radiance (r, g, b; the background
-    /// when nothing was hit), coverage (1 or 0), up to three AOV values, and a constant 1 (so
-    /// weighting a sample's values also sums its weight).
+    /// What the nearest opaque hit carries, laid out for the film: radiance (r, g, b; the
+    /// background when nothing was hit), coverage (1 or 0), up to three AOV values, and a
+    /// constant 1 (so weighting a sample's values also sums its weight). Once composited
+    /// ([`SampleBuffer::composite`]), what the sample's transparent points and that hit make
+    /// together.
     pub(super) values: Vec<[Vec4; 2]>,
+    /// The transparent points in front of each sample's depth (`None` until the first one).
+    pub(super) lists: Option<VisibleLists>,
     /// AOV values per sample in `values` (0 to 3).
     pub(super) aov_stride: usize,
     /// What a sample that hits nothing sees.
@@ -107,6 +114,7 @@ impl<'p> SampleBuffer<'p> {
             pattern,
             depth: vec![f32::INFINITY; n],
             values: vec![[background.extend(0.0), Vec4::W]; n],
+            lists: None,
             aov_stride,
             background,
             near,
@@ -280,7 +288,8 @@ impl<'p> SampleBuffer<'p> {
     }
 
     /// Keeps a hit at depth `z`, barycentric `bary` of the triangle of grid vertices `v`, if it
-    /// is the nearest so far.
+    /// is in front of the sample's depth: as the nearest hit when opaque, in the sample's list
+    /// of visible points when transparent (see `abuffer.rs`).
     #[inline]
     pub(super) fn record(
         &mut self,
@@ -302,13 +311,15 @@ impl<'p> SampleBuffer<'p> {
                 return;
             }
         }
-        self.depth[s] = z;
-        let color = match flat {
-            Some(k) => grid.color[k],
-            None => {
-                let c = &grid.color;
-                c[v[0]] + (c[v[1]] - c[v[0]]) * b1 + (c[v[2]] - c[v[0]]) * b2
-            }
+        let vertex = |x: &[Vec3]| match flat {
+            Some(k) => x[k],
+            None => x[v[0]] + (x[v[1]] - x[v[0]]) * b1 + (x[v[2]] - x[v[0]]) * b2,
+        };
+        let color = vertex(&grid.color);
+        let opacity = if grid.transparent {
+            vertex(&grid.opacity)
+        } else {
+            Vec3::ONE
         };
         let mut extra = Vec4::W;
         let stride = self.aov_stride;
@@ -319,7 +330,15 @@ impl<'p> SampleBuffer<'p> {
                 None => lerp3(a(v[0]), a(v[1]), a(v[2])),
             };
         }
-        self.values[s] = [color.extend(1.0), extra];
+        self.keep(
+            s,
+            Hit {
+                depth: z,
+                color,
+                opacity,
+                extra,
+            },
+        );
     }
 }
 
@@ -356,6 +375,7 @@ mod tests {
             color: vec![color; 4],
             opacity: vec![Vec3::ONE; 4],
             cutoff: None,
+            transparent: false,
             culled: Vec::new(),
             aov: Vec::new(),
             aov_stride: 0,

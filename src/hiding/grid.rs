@@ -4,6 +4,7 @@
 
 use glam::{Mat3, Vec3};
 
+use super::abuffer::OPACITY_THRESHOLD;
 use super::motion::{MotionTrack, View};
 use crate::camera::Camera;
 use crate::grid::Grid;
@@ -50,11 +51,16 @@ pub struct ShadedGrid {
     pub keys: Vec<GridKey>,
     /// Outgoing radiance per vertex.
     pub color: Vec<Vec3>,
-    /// Opacity per vertex (for the transparency the A-buffer will composite; only the alpha
-    /// test reads it yet).
+    /// Opacity per vertex: what the alpha test compares, and (when `transparent`) what the
+    /// A-buffer composites.
     pub opacity: Vec<Vec3>,
-    /// Alpha test: a sample where the interpolated mean opacity is below this misses.
+    /// Alpha test: a sample where the interpolated mean opacity is below this misses, and one
+    /// where it is not sees the surface opaque.
     pub cutoff: Option<f32>,
+    /// Whether any vertex is transparent (an opacity channel below the A-buffer's threshold,
+    /// with no alpha test): only then does the hider interpolate opacity and keep lists.
+    /// Transparent grids never count as occluders.
+    pub transparent: bool,
     /// Micropolygons not rendered (back faces of single-sided surfaces), `nu · nv` of them in
     /// row order, or empty when all are.
     pub culled: Vec<bool>,
@@ -121,9 +127,15 @@ impl ShadedGrid {
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         let needs_5d = moving || camera.lens.is_some();
         let track = needs_5d.then(|| MotionTrack::new(&keys, view));
+        let transparent = surface.cutoff.is_none()
+            && surface
+                .opacity
+                .iter()
+                .any(|o| o.min_element() < OPACITY_THRESHOLD);
         ShadedGrid {
             nu: grid.nu,
             nv: grid.nv,
+            transparent,
             color: surface.color,
             opacity: surface.opacity,
             cutoff: surface.cutoff,

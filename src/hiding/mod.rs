@@ -7,19 +7,27 @@
 //! carrying its raster position, time and lens position from the deterministic [`pattern`]
 //! (made per pixel, stratified in all four together); [`SampleBuffer::insert_grid`] point-samples every micropolygon of a
 //! [`ShadedGrid`] against the samples its raster bound covers and keeps, per sample, the nearest
-//! opaque hit. Results are per sample, so the pixel filter may reach across bucket edges and
-//! one sample's list can later hold several transparent hits.
+//! opaque hit and, in front of it, a depth-sorted list of transparent hits (the A-buffer);
+//! [`SampleBuffer::composite`] composites the lists front to back once the bucket is sampled.
+//! Results are per sample, so the pixel filter may reach across bucket edges.
 //!
-//! Files: `grid.rs` (the shaded grid), `buffer.rs` (the samples and the sampler),
+//! A sample's depth (what [`SampleBuffer::occludes`] reads) is that of its nearest opaque hit,
+//! or where its transparent points' accumulated opacity reaches [`OPACITY_THRESHOLD`]:
+//! transparent surfaces never hide anything below that threshold.
+//!
+//! Files: `grid.rs` (the shaded grid), `buffer.rs` (the samples and the sampler), `abuffer.rs`
+//! (the visible-point lists and compositing),
 //! `micropolygon.rs` (point-in-micropolygon tests), `motion.rs` (the five-dimensional sampler for
 //! grids that move or are seen through a lens), `pattern/` (the samples' coordinates).
 
+mod abuffer;
 mod buffer;
 mod grid;
 mod micropolygon;
 mod motion;
 pub mod pattern;
 
+pub use abuffer::{VisibleCounts, OPACITY_THRESHOLD};
 pub use buffer::{Interpolation, SampleBuffer, SampleCounts};
 pub use grid::{project, Aovs, GridKey, ShadedGrid};
 pub use motion::{LensShift, TimeBins, View, MAX_TIME_INTERVALS};

@@ -94,15 +94,16 @@ impl Bvh {
             + self.triangles.len() * (std::mem::size_of::<[Vec3; 3]>() + 4)
     }
 
-    /// Calls `hit(tag)` for every triangle the ray meets strictly between `t_min` and `t_max`,
-    /// in no particular order, until `hit` returns `false`.
+    /// Calls `hit(tag, barycentric)` for every triangle the ray meets strictly between `t_min`
+    /// and `t_max`, in no particular order, until `hit` returns `false`; `barycentric` are the
+    /// hit's weights of the triangle's corners.
     #[inline]
     pub fn for_each_hit(
         &self,
         ray: &Ray,
         t_min: f32,
         t_max: f32,
-        mut hit: impl FnMut(u32) -> bool,
+        mut hit: impl FnMut(u32, Vec3) -> bool,
     ) {
         if self.nodes.is_empty() {
             return;
@@ -121,8 +122,10 @@ impl Bvh {
                     let start = node.index as usize;
                     for i in start..start + node.count as usize {
                         let [a, b, c] = self.triangles[i];
-                        if ray.hit_triangle(a, b, c, t_min, t_max).is_some() && !hit(self.tags[i]) {
-                            return;
+                        if let Some((_, bary)) = ray.hit_triangle_at(a, b, c, t_min, t_max) {
+                            if !hit(self.tags[i], bary) {
+                                return;
+                            }
                         }
                     }
                     break;
@@ -286,7 +289,7 @@ mod tests {
             let y = (k as f32 * 0.414_213_5).fract() * 1.2 - 0.1;
             let ray = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::new(x - 0.5, y - 0.5, 3.0));
             let mut found = Vec::new();
-            bvh.for_each_hit(&ray, 0.0, f32::INFINITY, |tag| {
+            bvh.for_each_hit(&ray, 0.0, f32::INFINITY, |tag, _| {
                 found.push(tag);
                 true
             });
@@ -313,7 +316,7 @@ mod tests {
         assert!(bvh.nodes.iter().all(|n| n.count as usize <= MAX_LEAF));
         let ray = Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
         let mut n = 0;
-        bvh.for_each_hit(&ray, 0.0, 10.0, |_| {
+        bvh.for_each_hit(&ray, 0.0, 10.0, |_, _| {
             n += 1;
             true
         });

@@ -3,7 +3,9 @@
 //! Interface: [`Occluders::build`] tessellates the frame's [`Surfaces`] once per frame (before
 //! the buckets run) and builds the hierarchy; buckets share it read-only. It answers shading's
 //! [`Visibility`] queries: `transmission` says how much light gets through along a segment, the
-//! product of `1 − opacity` over the surfaces it crosses, and `shadow_origin` moves a shading
+//! product of `1 − opacity` over the surfaces it crosses (where an object's opacity varies over
+//! its surface, from its shader at the hit's texture coordinates: texture alpha and cut-outs cut
+//! shadows as they cut the image), and `shadow_origin` moves a shading
 //! point off its surface by the bias that avoids both self-shadowing ("acne") and light leaking
 //! past contact points. Displacement comes in as a function from the caller, so the tracer does
 //! not call shading. [`take_shadow_rays`] hands the calling thread's ray count to the
@@ -16,14 +18,17 @@ mod triangle;
 use std::cell::Cell;
 use std::time::{Duration, Instant};
 
+use std::sync::Arc;
+
 use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::grid::Grid;
 use crate::primitives::Primitive;
-use crate::shading::Visibility;
+use crate::shading::{SurfaceShader, Visibility};
 
 pub use bvh::Bvh;
+use tessellate::VARYING;
 pub use tessellate::{footprint, TOLERANCE_PX};
 pub use triangle::Ray;
 
@@ -51,6 +56,9 @@ pub struct Surfaces<'a> {
     pub primitives: &'a [Primitive],
     /// Per object, the fraction of light its surfaces let through (1 − opacity, per channel).
     pub transmission: Vec<Vec3>,
+    /// Per object, its surface shader: where its [`SurfaceShader::shadow_opacity`] varies,
+    /// shadow rays ask it at their hits instead of using `transmission`.
+    pub shaders: Vec<Arc<dyn SurfaceShader>>,
     /// The camera, whose pixel size at each depth sets the tessellation tolerance.
     pub camera: &'a Camera,
     /// Moves a diced grid as its object's displacement does the camera's grids.
@@ -63,6 +71,10 @@ pub struct Occluders {
     bvh: Bvh,
     /// Per object, the fraction of light its surfaces let through (1 − opacity).
     transmission: Vec<Vec3>,
+    /// Per triangle of an object whose opacity varies: the object and its corners' st.
+    varying: Vec<(u32, [glam::Vec2; 3])>,
+    /// Per object, its shader when its opacity varies over the surface.
+    shaders: Vec<Option<Arc<dyn SurfaceShader>>>,
     /// Whether any object lets light through (else the first hit ends a ray).
     any_transparent: bool,
     /// Bias in pixels at the shading point's depth.
@@ -76,17 +88,30 @@ impl Occluders {
     /// Tessellates `surfaces` and builds the hierarchy over their triangles.
     pub fn build(surfaces: &Surfaces) -> Occluders {
         let t = Instant::now();
-        let (triangles, tags, error_px) = tessellate::triangles(surfaces);
+        let shaders: Vec<Option<Arc<dyn SurfaceShader>>> = (0..surfaces.transmission.len())
+            .map(|o| {
+                let shader = surfaces.shaders.get(o)?;
+                shader
+                    .shadow_opacity(glam::Vec2::ZERO)
+                    .is_some()
+                    .then(|| shader.clone())
+            })
+            .collect();
+        let varying: Vec<bool> = shaders.iter().map(Option::is_some).collect();
+        let mesh = tessellate::triangles(surfaces, &varying);
         let transmission: Vec<Vec3> = surfaces
             .transmission
             .iter()
             .map(|t| t.clamp(Vec3::ZERO, Vec3::ONE))
             .collect();
         Occluders {
-            bvh: Bvh::build(triangles, tags),
-            any_transparent: transmission.iter().any(|t| t.max_element() > OPAQUE),
+            bvh: Bvh::build(mesh.triangles, mesh.tags),
+            any_transparent: !mesh.varying.is_empty()
+                || transmission.iter().any(|t| t.max_element() > OPAQUE),
+            varying: mesh.varying,
+            shaders,
             transmission,
-            bias_px: (error_px.max(TOLERANCE_PX) + BIAS_MARGIN_PX).min(MAX_BIAS_PX),
+            bias_px: (mesh.error_px.max(TOLERANCE_PX) + BIAS_MARGIN_PX).min(MAX_BIAS_PX),
             camera: surfaces.camera.clone(),
             build_time: t.elapsed(),
         }
@@ -99,7 +124,28 @@ impl Occluders {
 
     /// Bytes held by the hierarchy.
     pub fn bytes(&self) -> usize {
-        self.bvh.bytes()
+        self.bvh.bytes() + self.varying.len() * std::mem::size_of::<(u32, [glam::Vec2; 3])>()
+    }
+}
+
+impl Occluders {
+    /// The fraction of light a triangle with `tag` lets through at barycentric `bary`: its
+    /// object's constant transmission, or, where its opacity varies, 1 − its shader's opacity
+    /// at the texture coordinates there.
+    #[inline]
+    fn transmission_at(&self, tag: u32, bary: Vec3) -> Vec3 {
+        if tag & VARYING == 0 {
+            return self.transmission[tag as usize];
+        }
+        let (object, st) = self.varying[(tag & !VARYING) as usize];
+        let at = st[0] * bary.x + st[1] * bary.y + st[2] * bary.z;
+        match &self.shaders[object as usize] {
+            Some(shader) => {
+                let opacity = shader.shadow_opacity(at).unwrap_or(Vec3::ONE);
+                (Vec3::ONE - opacity).clamp(Vec3::ZERO, Vec3::ONE)
+            }
+            None => self.transmission[object as usize],
+        }
     }
 }
 
@@ -120,9 +166,9 @@ impl Visibility for Occluders {
         SHADOW_RAYS.with(|c| c.set(c.get() + 1));
         let ray = Ray::new(origin, dir);
         let mut through = Vec3::ONE;
-        self.bvh.for_each_hit(&ray, 0.0, t_max, |object| {
+        self.bvh.for_each_hit(&ray, 0.0, t_max, |tag, bary| {
             if self.any_transparent {
-                through *= self.transmission[object as usize];
+                through *= self.transmission_at(tag, bary);
             } else {
                 through = Vec3::ZERO;
             }

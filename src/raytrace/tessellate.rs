@@ -6,8 +6,12 @@
 //! its n-segment polyline differ by at most d(d−1)/8 · max‖Δ²P‖ / n². Every primitive of an
 //! object is diced at the object's largest rate, so neighbouring patches put the same vertices
 //! on their shared edges and the triangles have no cracks for rays to leak through.
+//!
+//! A triangle's tag is its object's index, or, for an object whose opacity varies over its
+//! surface, [`VARYING`] plus an index into a table of those triangles' objects and corner
+//! texture coordinates (so scenes without such objects store nothing more).
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::Surfaces;
 use crate::camera::{Camera, Projection};
@@ -20,6 +24,20 @@ pub const TOLERANCE_PX: f32 = 0.5;
 pub const MAX_RATE: usize = 16;
 /// Most triangles for the whole scene; rates are lowered to fit.
 pub const MAX_TRIANGLES: usize = 1 << 22;
+/// The tag bit of a triangle whose opacity varies (the rest of the tag indexes [`Tessellation::varying`]).
+pub const VARYING: u32 = 1 << 31;
+
+/// The scene's triangles as the BVH takes them.
+pub struct Tessellation {
+    /// Triangle corners.
+    pub triangles: Vec<[Vec3; 3]>,
+    /// Per triangle, its object's index, or [`VARYING`] plus its entry in `varying`.
+    pub tags: Vec<u32>,
+    /// Per triangle of an object with varying opacity: the object and its corners' st.
+    pub varying: Vec<(u32, [Vec2; 3])>,
+    /// The largest distance from the surface found among them, in pixels at its depth.
+    pub error_px: f32,
+}
 
 /// Metres one pixel spans at `distance` from the eye.
 pub fn footprint(camera: &Camera, distance: f32) -> f32 {
@@ -29,9 +47,9 @@ pub fn footprint(camera: &Camera, distance: f32) -> f32 {
     }
 }
 
-/// Triangles of the scene, each tagged with its object index, and the largest distance from
-/// the surface found among them, in pixels at the surface's depth.
-pub fn triangles(scene: &Surfaces) -> (Vec<[Vec3; 3]>, Vec<u32>, f32) {
+/// Triangles of the scene, tagged (see [`Tessellation`]); `varying` says per object whether its
+/// opacity varies over the surface.
+pub fn triangles(scene: &Surfaces, varying: &[bool]) -> Tessellation {
     let objects = scene.transmission.len();
     let mut rate = vec![1usize; objects];
     let mut patches = vec![0usize; objects];
@@ -51,6 +69,7 @@ pub fn triangles(scene: &Surfaces) -> (Vec<[Vec3; 3]>, Vec<u32>, f32) {
     }
     let mut tris = Vec::new();
     let mut tags = Vec::new();
+    let mut table = Vec::new();
     let mut error_px = 0.0f32;
     for p in scene.primitives {
         let o = p.attributes().object;
@@ -59,19 +78,32 @@ pub fn triangles(scene: &Surfaces) -> (Vec<[Vec3; 3]>, Vec<u32>, f32) {
         let mut grid = p.dice(n, n);
         (scene.displace)(&mut grid);
         let w = n + 1;
+        let st = |k: usize| Vec2::new(grid.s[k], grid.t[k]);
+        let textured = varying[o as usize] && grid.s.len() == grid.p.len();
         for j in 0..n {
             for i in 0..n {
-                let q = |a: usize, b: usize| grid.p[(j + b) * w + i + a];
-                for t in [[q(0, 0), q(1, 0), q(0, 1)], [q(1, 0), q(1, 1), q(0, 1)]] {
+                let k = |a: usize, b: usize| (j + b) * w + i + a;
+                for c in [[k(0, 0), k(1, 0), k(0, 1)], [k(1, 0), k(1, 1), k(0, 1)]] {
+                    let t = c.map(|k| grid.p[k]);
                     if (t[1] - t[0]).cross(t[2] - t[0]).length_squared() > 0.0 {
                         tris.push(t);
-                        tags.push(o);
+                        if textured {
+                            tags.push(VARYING | table.len() as u32);
+                            table.push((o, c.map(st)));
+                        } else {
+                            tags.push(o);
+                        }
                     }
                 }
             }
         }
     }
-    (tris, tags, error_px)
+    Tessellation {
+        triangles: tris,
+        tags,
+        varying: table,
+        error_px,
+    }
 }
 
 /// Distance from the eye to the nearest control point (the primitive's own scale of detail).

@@ -52,6 +52,20 @@ impl Ray {
     /// `t_min` and `t_max`, either side facing.
     #[inline]
     pub fn hit_triangle(&self, a: Vec3, b: Vec3, c: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
+        self.hit_triangle_at(a, b, c, t_min, t_max).map(|(t, _)| t)
+    }
+
+    /// [`Ray::hit_triangle`] with where the hit is: its barycentric weights of `a`, `b` and
+    /// `c` (summing to 1).
+    #[inline]
+    pub fn hit_triangle_at(
+        &self,
+        a: Vec3,
+        b: Vec3,
+        c: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, Vec3)> {
         let [kx, ky, kz] = self.k;
         let (sx, sy, sz) = (self.shear.x, self.shear.y, self.shear.z);
         let a = (a - self.origin).to_array();
@@ -81,7 +95,7 @@ impl Ray {
             return None;
         }
         let t = (u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz])) / det;
-        (t > t_min && t < t_max).then_some(t)
+        (t > t_min && t < t_max).then(|| (t, Vec3::new(u, v, w) / det))
     }
 
     /// Whether the ray meets box [`min`, `max`] between `t_min` and `t_max`.

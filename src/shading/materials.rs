@@ -21,6 +21,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 use reyes_scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
+use super::ggx_energy::MultipleScattering;
 use super::surface::{ShadingContext, SurfaceOutput, SurfaceShader};
 use crate::grid::Grid;
 use crate::texture::{footprints, Footprints, SlotKind, Texture, TextureCache};
@@ -290,6 +291,32 @@ impl SurfaceShader for StandardSurface {
         }
         out.color = ci;
     }
+
+    /// Opacity where shadow rays hit, as `shade` makes it at a vertex (the factor times the
+    /// base colour texture's alpha times the opacity texture, or the alpha test's cut-out),
+    /// read at the finest level at `st`; `None` for an opaque material and for one whose
+    /// opacity is a constant (no texture, no alpha test). Maps on the second st set are read
+    /// at the first set's coordinates, the only ones shadow triangles carry.
+    fn shadow_opacity(&self, st: Vec2) -> Option<Vec3> {
+        let maps = &self.maps;
+        let mask = self.alpha_mode == AlphaMode::Mask;
+        let textured = maps.base_color.is_some() || maps.opacity.is_some();
+        if self.alpha_mode == AlphaMode::Opaque || !(textured || mask) {
+            return None;
+        }
+        let mut opacity = self.opacity;
+        if let Some(t) = &maps.base_color {
+            opacity *= t.lookup(st, Vec2::ZERO, Vec2::ZERO).w;
+        }
+        if let Some(t) = &maps.opacity {
+            opacity *= t.scalar(st, Vec2::ZERO, Vec2::ZERO);
+        }
+        if mask {
+            let mean = (opacity.x + opacity.y + opacity.z) / 3.0;
+            opacity = Vec3::splat(if mean >= self.alpha_cutoff { 1.0 } else { 0.0 });
+        }
+        Some(opacity)
+    }
 }
 
 impl StandardSurface {
@@ -345,20 +372,26 @@ impl StandardSurface {
 }
 
 /// glTF 2.0's metallic-roughness BRDF (specification, appendix B): GGX distribution, separable
-/// Smith visibility, Schlick Fresnel, Lambert diffuse mixed by metallic.
+/// Smith visibility, Schlick Fresnel, Lambert diffuse mixed by metallic; plus the energy the
+/// single-scattering lobe loses to bounces between microfacets, given back as Cycles'
+/// multiscatter GGX keeps it (see [`super::ggx_energy`]: without it a rough metal is less than
+/// half as bright as Blender renders it).
 struct MetallicRoughness {
     f0: Vec3,
     diffuse: Vec3,
     alpha2: f32,
+    multiple: MultipleScattering,
 }
 
 impl MetallicRoughness {
     fn new(base_color: Vec3, metallic: f32, roughness: f32) -> Self {
         let alpha = (roughness * roughness).clamp(1e-3, 1.0);
+        let f0 = Vec3::splat(0.04).lerp(base_color, metallic);
         MetallicRoughness {
-            f0: Vec3::splat(0.04).lerp(base_color, metallic),
+            f0,
             diffuse: base_color * (1.0 - metallic),
             alpha2: alpha * alpha,
+            multiple: MultipleScattering::new(alpha, f0),
         }
     }
 
@@ -378,7 +411,9 @@ impl MetallicRoughness {
         let vis = 1.0
             / ((nl + (a2 + (1.0 - a2) * nl * nl).sqrt())
                 * (nv + (a2 + (1.0 - a2) * nv * nv).sqrt()));
-        (Vec3::ONE - fresnel) * self.diffuse / PI + fresnel * (d * vis)
+        (Vec3::ONE - fresnel) * self.diffuse / PI
+            + fresnel * (d * vis)
+            + self.multiple.eval(nv.min(1.0), nl)
     }
 }
 

@@ -10,6 +10,7 @@
 mod area_lights;
 mod displacement;
 mod dome;
+mod ggx_energy;
 mod lights;
 mod materials;
 mod surface;

@@ -11,7 +11,7 @@
 //! `examples/custom_shader.rs` renders with one; [`crate::scene::Scene::set_surface`] installs
 //! it. Its displacement counterpart is [`super::Displacement`], run before it on the same grid.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::Light;
 use crate::grid::Grid;
@@ -60,6 +60,13 @@ pub trait SurfaceShader: Send + Sync + std::fmt::Debug {
     /// Shades every vertex of `grid` under `ctx`, filling `out`'s `color` and `opacity` (each
     /// `grid.len()` long) and its coverage rules.
     fn shade(&self, grid: &Grid, ctx: &ShadingContext, out: &mut SurfaceOutput);
+
+    /// The opacity shadow rays see at texture coordinates `st` (set 0), by the rules `shade`
+    /// follows (texture alpha, an alpha test's cut-out), when it varies over the surface;
+    /// `None` (for every `st`) when it does not, and the object's material opacity holds.
+    fn shadow_opacity(&self, _st: Vec2) -> Option<Vec3> {
+        None
+    }
 }
 
 /// Shades `grid` with `shader`, checking the output's lengths (a shader that writes too few

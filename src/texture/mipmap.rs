@@ -6,6 +6,10 @@
 //! clamped) texels below it, averaged in linear values. Lookups are trilinear at the level
 //! whose texels match the footprint's minor axis, with several trilinear probes spread along
 //! the major axis (up to [`MAX_ANISOTROPY`]) for anisotropic footprints.
+//!
+//! Colour images with alpha are filtered with associated (premultiplied) colour, as Cycles
+//! filters them, and lookups give the colour back straight: the colour of clear texels (often
+//! black in cut-out textures) does not bleed into the opaque ones beside them.
 
 use std::sync::LazyLock;
 
@@ -55,12 +59,15 @@ pub struct MipMap {
     srgb: bool,
     /// Whether the image had an alpha channel.
     pub has_alpha: bool,
+    /// Colour with alpha: filtered premultiplied, levels stored straight.
+    associated: bool,
 }
 
 impl MipMap {
     /// The pyramid of a decoded image; `srgb` says its bytes are sRGB-encoded colour (ignored
     /// for float images, which are linear).
     pub fn new(image: Decoded, srgb: bool) -> MipMap {
+        let associated = srgb && image.has_alpha;
         let srgb = srgb && matches!(image.texels, Texels::Bytes(_));
         let mut levels = vec![Level {
             width: image.width,
@@ -68,13 +75,14 @@ impl MipMap {
             texels: image.texels,
         }];
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
-            let next = downsample(last, srgb);
+            let next = downsample(last, srgb, associated);
             levels.push(next);
         }
         MipMap {
             levels,
             srgb,
             has_alpha: image.has_alpha,
+            associated,
         }
     }
 
@@ -110,9 +118,21 @@ impl MipMap {
         }
     }
 
-    /// Linear RGBA of texel `i` (row-major) of `level`.
+    /// Linear RGBA of texel `i` (row-major) of `level`, premultiplied when the map is
+    /// associated.
     #[inline]
     fn texel(&self, level: &Level, i: usize, lut: &[f32; 256]) -> Vec4 {
+        let v = self.straight_texel(level, i, lut);
+        if self.associated {
+            (v.truncate() * v.w).extend(v.w)
+        } else {
+            v
+        }
+    }
+
+    /// Linear straight RGBA of texel `i` (row-major) of `level`.
+    #[inline]
+    fn straight_texel(&self, level: &Level, i: usize, lut: &[f32; 256]) -> Vec4 {
         match &level.texels {
             Texels::Floats(t) => Vec4::from_array(t[i]),
             Texels::Bytes(t) => {
@@ -161,6 +181,21 @@ impl MipMap {
 
     /// Trilinear lookup at (`s`, `t`) and continuous level `lod` (0 is the finest).
     pub fn trilinear(&self, st: Vec2, lod: f32, wrap: [Wrap; 2]) -> Vec4 {
+        self.straight(self.trilinear_associated(st, lod, wrap))
+    }
+
+    /// A filtered value made straight again (colour divided by alpha where associated).
+    #[inline]
+    fn straight(&self, v: Vec4) -> Vec4 {
+        if self.associated && v.w > 0.0 {
+            (v.truncate() / v.w).extend(v.w)
+        } else {
+            v
+        }
+    }
+
+    /// [`MipMap::trilinear`] before the colour is made straight.
+    fn trilinear_associated(&self, st: Vec2, lod: f32, wrap: [Wrap; 2]) -> Vec4 {
         let top = (self.levels.len() - 1) as f32;
         let lod = lod.clamp(0.0, top);
         let l0 = lod.floor();
@@ -205,9 +240,9 @@ impl MipMap {
         let mut sum = Vec4::ZERO;
         for k in 0..probes {
             let x = (k as f32 + 0.5) / probes as f32 - 0.5;
-            sum += self.trilinear(st + major * x, lod, wrap);
+            sum += self.trilinear_associated(st + major * x, lod, wrap);
         }
-        sum / probes as f32
+        self.straight(sum / probes as f32)
     }
 }
 
@@ -230,8 +265,8 @@ fn wrap_index(i: i64, n: usize, wrap: Wrap) -> usize {
 }
 
 /// The next coarser level: each texel the average of the (up to) 2 × 2 below it, in linear
-/// values, re-encoded as the level below is.
-fn downsample(level: &Level, srgb: bool) -> Level {
+/// values (colour weighted by alpha when `associated`), re-encoded as the level below is.
+fn downsample(level: &Level, srgb: bool, associated: bool) -> Level {
     let (w, h) = ((level.width / 2).max(1), (level.height / 2).max(1));
     let linear = |i: usize| -> Vec4 {
         match &level.texels {
@@ -260,10 +295,23 @@ fn downsample(level: &Level, srgb: bool) -> Level {
             let mut sum = Vec4::ZERO;
             for yy in ys {
                 for xx in xs {
-                    sum += linear(yy * level.width + xx);
+                    let v = linear(yy * level.width + xx);
+                    sum += if associated {
+                        (v.truncate() * v.w).extend(v.w)
+                    } else {
+                        v
+                    };
                 }
             }
-            sums.push(sum * 0.25);
+            if associated && sum.w > 0.0 {
+                // Stored straight: the premultiplied mean over the mean alpha.
+                sum = (sum.truncate() / sum.w).extend(sum.w);
+            }
+            sums.push(if associated {
+                sum.truncate().extend(sum.w * 0.25)
+            } else {
+                sum * 0.25
+            });
         }
     }
     let texels = match level.texels {

@@ -4,7 +4,7 @@
 use super::at_line;
 use super::check::{finite, normalise};
 use crate::scene::{
-    Channel, ImageSource, Material, MaterialModel, MaterialTextures, TextureRef, Wrap,
+    AlphaMode, Channel, ImageSource, Material, MaterialModel, MaterialTextures, TextureRef, Wrap,
 };
 use crate::ImportError;
 use glam::Vec3;
@@ -101,8 +101,15 @@ impl RawMaterial {
             MaterialModel::Matte { color }
         };
         let opacity = self.d.or(self.tr.map(|t| 1.0 - t)).unwrap_or(1.0);
+        // A dissolve below 1 or a dissolve map blends, as Blender's OBJ importer reads them.
+        let blend = opacity < 1.0 || self.textures.opacity.is_some();
         Material {
             opacity: Vec3::splat(opacity.clamp(0.0, 1.0)),
+            alpha_mode: if blend {
+                AlphaMode::Blend
+            } else {
+                AlphaMode::Opaque
+            },
             textures: self.textures,
             ..Material::new(self.name, model)
         }
