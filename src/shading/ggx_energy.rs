@@ -1,13 +1,13 @@
-//! Energy the single-scattering GGX lobe loses, and the lobe that gives it back (Kulla and
-//! Conty 2017, "Revisiting physically based shading at Imageworks").
+//! Energy the single-scattering GGX lobe loses, given back as Cycles does.
 //!
 //! A microfacet lobe that counts only one bounce off the microsurface loses the light that
-//! bounces more than once: a rough metal (roughness 1) reflects well under half of what it
-//! receives. Cycles' Principled BSDF (its default multiscatter GGX) keeps that energy, so a
-//! rough red metal is as bright as a red diffuse surface there. The compensating lobe is
-//! `F_ms · (1 − E(μo)) (1 − E(μi)) / (π (1 − E_avg))`, where E(μ) is the lobe's directional
-//! albedo with Fresnel 1, tabulated here once by importance sampling, and E_avg its
-//! cosine-weighted mean.
+//! bounces more than once: a rough metal (roughness 1) reflects about a third of what it
+//! receives. Cycles' Principled BSDF (multiscatter GGX, its default) keeps that energy by
+//! scaling the single-scattering lobe by `1 + F_ms · (1 − E(μo)) / E(μo)` (Cycles'
+//! `microfacet_ggx_preserve_energy`), with `F_ms = F_avg · E_avg / (1 − F_avg (1 − E_avg))`
+//! after Kulla and Conty 2017 ("Revisiting physically based shading at Imageworks"), where
+//! E(μ) is the lobe's directional albedo with Fresnel 1, tabulated here once by importance
+//! sampling, E_avg its cosine-weighted mean and F_avg the Fresnel term's.
 
 use std::f32::consts::PI;
 use std::sync::LazyLock;
@@ -78,34 +78,34 @@ fn build() -> Table {
     }
 }
 
-/// The multiple-scattering lobe of a GGX surface of one roughness.
+/// The energy compensation of a GGX surface of one roughness and Fresnel.
 #[derive(Debug, Clone, Copy)]
 pub struct MultipleScattering {
     /// Fractional row of the table.
     row: f32,
-    /// `F_ms / (π (1 − E_avg))` per channel.
-    scale: Vec3,
+    /// `F_ms` per channel.
+    fms: Vec3,
 }
 
 impl MultipleScattering {
-    /// The lobe for GGX alpha `alpha` and normal-incidence reflectance `f0` (its Schlick mean
-    /// is `f0 + (1 − f0) / 21`).
+    /// The compensation for GGX alpha `alpha` and normal-incidence reflectance `f0` (its
+    /// Schlick mean is `f0 + (1 − f0) / 21`).
     pub fn new(alpha: f32, f0: Vec3) -> MultipleScattering {
         let t = &*TABLE;
         let row = alpha.clamp(0.0, 1.0) * (N - 1) as f32;
         let e_avg = lerp_row(&t.average, row);
         let f_avg = f0 + (Vec3::ONE - f0) / 21.0;
-        let f_ms = f_avg * f_avg * e_avg / (Vec3::ONE - f_avg * (1.0 - e_avg));
         MultipleScattering {
             row,
-            scale: f_ms / (PI * (1.0 - e_avg).max(1e-4)),
+            fms: f_avg * e_avg / (Vec3::ONE - f_avg * (1.0 - e_avg)),
         }
     }
 
-    /// The lobe's value for cosines `nv` and `nl` of the view and light directions.
+    /// What the single-scattering lobe is multiplied by, seen at cos θ `nv`.
     #[inline]
-    pub fn eval(&self, nv: f32, nl: f32) -> Vec3 {
-        self.scale * ((1.0 - self.albedo(nv)) * (1.0 - self.albedo(nl)))
+    pub fn energy_scale(&self, nv: f32) -> Vec3 {
+        let e = self.albedo(nv).max(1e-3);
+        Vec3::ONE + self.fms * ((1.0 - e) / e)
     }
 
     /// E(μ) at this roughness, bilinear in the table.
@@ -143,26 +143,20 @@ mod tests {
     }
 
     #[test]
-    fn a_white_rough_metal_with_the_lobe_added_reflects_what_it_receives() {
-        // Directional albedo of single + multiple scattering, F = 1, by quadrature over the
-        // hemisphere: close to 1 at every roughness and view angle.
-        for alpha in [0.3f32, 0.6, 1.0] {
-            let ms = MultipleScattering::new(alpha, Vec3::ONE);
-            for mu in [0.3f32, 0.7, 1.0] {
-                let single = albedo(alpha, mu);
-                let (nt, np) = (128, 1);
-                let mut multiple = 0.0;
-                for it in 0..nt {
-                    let th = (it as f32 + 0.5) / nt as f32 * PI / 2.0;
-                    // The lobe has no azimuthal dependence: 2π over φ.
-                    let w = th.sin() * th.cos() * (PI / 2.0 / nt as f32) * 2.0 * PI / np as f32;
-                    multiple += ms.eval(mu, th.cos()).x * w;
-                }
-                let total = single + multiple;
+    fn a_white_metal_scaled_reflects_what_it_receives_and_a_dark_one_less() {
+        // F = 1: the scaled lobe's albedo is 1 at every roughness and view angle between the
+        // table's entries; a darker Fresnel gets less back than the light lost.
+        for alpha in [0.3f32, 0.55, 1.0] {
+            let white = MultipleScattering::new(alpha, Vec3::ONE);
+            let grey = MultipleScattering::new(alpha, Vec3::splat(0.5));
+            for mu in [0.3f32, 0.71, 1.0] {
+                let total = albedo(alpha, mu) * white.energy_scale(mu).x;
                 assert!(
-                    (total - 1.0).abs() < 0.04,
+                    (total - 1.0).abs() < 0.02,
                     "alpha {alpha}, mu {mu}: {total}"
                 );
+                let (w, g) = (white.energy_scale(mu).x, grey.energy_scale(mu).x);
+                assert!(g > 1.0 && g < w, "{g} vs {w}");
             }
         }
     }

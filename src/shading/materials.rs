@@ -374,8 +374,8 @@ impl StandardSurface {
 /// glTF 2.0's metallic-roughness BRDF (specification, appendix B): GGX distribution, separable
 /// Smith visibility, Schlick Fresnel, Lambert diffuse mixed by metallic; plus the energy the
 /// single-scattering lobe loses to bounces between microfacets, given back as Cycles'
-/// multiscatter GGX keeps it (see [`super::ggx_energy`]: without it a rough metal is less than
-/// half as bright as Blender renders it).
+/// multiscatter GGX keeps it (see [`super::ggx_energy`]: without it a rough metal is about a
+/// third as bright as Blender renders it).
 struct MetallicRoughness {
     f0: Vec3,
     diffuse: Vec3,
@@ -396,9 +396,17 @@ impl MetallicRoughness {
     }
 
     /// BRDF value for normal `n`, view `v` and light `l` (all unit, towards the surface's
-    /// outside).
+    /// outside). Cycles scales the specular lobe by the energy compensation seen from the
+    /// view alone, so the sum is not reciprocal; its two lobes are.
     #[inline]
     fn eval(&self, n: Vec3, v: Vec3, l: Vec3) -> Vec3 {
+        let (diffuse, specular) = self.lobes(n, v, l);
+        diffuse + specular * self.multiple.energy_scale(n.dot(v).abs().min(1.0))
+    }
+
+    /// The diffuse and the single-scattering specular lobe's values (see [`Self::eval`]).
+    #[inline]
+    fn lobes(&self, n: Vec3, v: Vec3, l: Vec3) -> (Vec3, Vec3) {
         let h = (l + v).normalize_or_zero();
         let nl = n.dot(l).max(0.0);
         let nv = n.dot(v).abs().max(1e-4);
@@ -411,9 +419,10 @@ impl MetallicRoughness {
         let vis = 1.0
             / ((nl + (a2 + (1.0 - a2) * nl * nl).sqrt())
                 * (nv + (a2 + (1.0 - a2) * nv * nv).sqrt()));
-        (Vec3::ONE - fresnel) * self.diffuse / PI
-            + fresnel * (d * vis)
-            + self.multiple.eval(nv.min(1.0), nl)
+        (
+            (Vec3::ONE - fresnel) * self.diffuse / PI,
+            fresnel * (d * vis),
+        )
     }
 }
 
@@ -476,7 +485,7 @@ mod tests {
     }
 
     #[test]
-    fn metallic_roughness_conserves_energy_and_is_reciprocal() {
+    fn metallic_roughness_conserves_energy_and_its_lobes_are_reciprocal() {
         let n = Vec3::Z;
         for (metallic, roughness) in [(0.0, 0.5), (1.0, 0.3), (0.0, 1.0), (1.0, 1.0)] {
             let brdf = MetallicRoughness::new(Vec3::ONE, metallic, roughness);
@@ -501,13 +510,16 @@ mod tests {
                     albedo.max_element() <= 1.05,
                     "albedo {albedo} > 1 at {metallic} {roughness}"
                 );
+                // Metals keep the energy single scattering loses (a third at roughness 1).
+                let least = if metallic == 1.0 { 0.95 } else { 0.3 };
                 assert!(
-                    albedo.min_element() > 0.3,
-                    "albedo {albedo} implausibly low"
+                    albedo.min_element() > least,
+                    "albedo {albedo} implausibly low at {metallic} {roughness}"
                 );
                 let l = Vec3::new(-0.3, 0.4, 0.866).normalize();
-                let a = brdf.eval(n, v, l);
-                let b = brdf.eval(n, l, v);
+                let sum = |(d, s): (Vec3, Vec3)| d + s;
+                let a = sum(brdf.lobes(n, v, l));
+                let b = sum(brdf.lobes(n, l, v));
                 assert!(
                     (a - b).length() < 1e-4 * a.length().max(1.0),
                     "not reciprocal"

@@ -341,6 +341,7 @@ fn downsample(level: &Level, srgb: bool, associated: bool) -> Level {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
 
     fn checker(n: usize) -> Decoded {
         let texels = (0..n * n)
@@ -358,6 +359,37 @@ mod tests {
             height: n,
             texels: Texels::Bytes(texels),
             has_alpha: false,
+        }
+    }
+
+    #[test]
+    fn clear_texels_do_not_darken_the_colour_beside_them() {
+        // White opaque columns beside black clear ones (a cut-out's texels): filtered across
+        // the edge and at every coarser level, colour stays white and only alpha falls.
+        let n = 8;
+        let texels = (0..n * n)
+            .map(|i| {
+                if i % n < n / 2 {
+                    [255, 255, 255, 255]
+                } else {
+                    [0, 0, 0, 0]
+                }
+            })
+            .collect();
+        let cut = Decoded {
+            width: n,
+            height: n,
+            texels: Texels::Bytes(texels),
+            has_alpha: true,
+        };
+        let colour = MipMap::new(cut, true);
+        for lod in [0.0, 1.0, 1.5, 3.0] {
+            let v = colour.trilinear(Vec2::new(0.5, 0.5), lod, [Wrap::Clamp; 2]);
+            assert!(
+                (v.truncate() - Vec3::ONE).abs().max_element() < 1e-5,
+                "{lod}: {v}"
+            );
+            assert!(v.w > 0.0 && v.w < 1.0, "{lod}: {v}");
         }
     }
 
