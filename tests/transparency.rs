@@ -1,7 +1,8 @@
 //! Transparency (the A-buffer): half-transparent planes composite to the analytic result in
 //! either order; ten 10%-opaque planes make 1 − 0.9¹⁰; points past the opacity threshold are
 //! pruned; MASK cut-outs have anti-aliased edges; a moving transparent plane over a still
-//! opaque one blurs with its energy kept; opaque scenes keep no lists.
+//! opaque one blurs with its energy kept; opaque scenes keep no lists; the shadow of a cut-out
+//! (MASK or BLEND texture alpha) has the cut-out's shape.
 
 mod common;
 
@@ -11,8 +12,8 @@ use common::{camera_at_origin, constant, object, options, render};
 use glam::{Mat4, Vec3};
 use reyes::film::Image;
 use reyes_scene::{
-    AlphaMode, ImageSource, Material, Primitive, Projection, SceneDescription, TextureRef,
-    TimeSample, Wrap,
+    AlphaMode, ImageSource, Light, Material, MaterialModel, Primitive, Projection,
+    SceneDescription, TextureRef, TimeSample, Wrap,
 };
 
 const WIDTH: u32 = 80;
@@ -188,17 +189,23 @@ fn half_cut_out(path: &Path) {
     image::save_buffer(path, &bytes, 64, 64, image::ColorType::Rgba8).expect("write PNG");
 }
 
-#[test]
-fn mask_edges_are_anti_aliased_by_the_samples() {
-    let dir = tempfile::tempdir().expect("a temporary folder");
-    let png = dir.path().join("cut.png");
+/// A constant white material cut by [`half_cut_out`] (written into `dir`) under `mode`.
+fn cut_out(dir: &Path, mode: AlphaMode) -> Material {
+    let png = dir.join("cut.png");
     half_cut_out(&png);
     let mut texture = TextureRef::new(ImageSource::File(png));
     texture.wrap = [Wrap::Clamp; 2];
     let mut mask = constant("mask", Vec3::ONE);
-    mask.alpha_mode = AlphaMode::Mask;
+    mask.alpha_mode = mode;
     mask.alpha_cutoff = 0.5;
     mask.textures.base_color = Some(texture);
+    mask
+}
+
+#[test]
+fn mask_edges_are_anti_aliased_by_the_samples() {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let mask = cut_out(dir.path(), AlphaMode::Mask);
     // s = 0.5 at x = 0.05 m: the cut-out's edge halves pixel column 40.
     let plane = object("plane", 0, at_depth(2.0), rect(-3.95, -3.0, 4.05, 3.0));
     let (image, _) = render(&scene(vec![mask], vec![plane]), 2);
@@ -260,4 +267,46 @@ fn a_moving_transparent_plane_blurs_over_a_still_opaque_one_with_its_energy_kept
         (15, 64),
         "streak ends"
     );
+}
+
+#[test]
+fn the_shadow_of_a_cut_out_has_the_cut_outs_shape() {
+    // A plane over x = −6 … 2 m at depth 2, opaque left of x = −2 (its texture's left half),
+    // in front of a white matte floor at depth 5; a distant light travelling along (1, 0, −1)
+    // moves shadows 3 m to the right on the floor. The opaque half's shadow ends at x = 1 m
+    // (pixel 50); a shadow ignoring the cut-out would reach x = 5 m, past the frame.
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    for mode in [AlphaMode::Mask, AlphaMode::Blend] {
+        let plane = object("cut", 0, at_depth(2.0), rect(-6.0, -3.0, 2.0, 3.0));
+        let floor = object("floor", 1, at_depth(5.0), full_frame());
+        let matte = Material::new("floor", MaterialModel::Matte { color: Vec3::ONE });
+        let mut desc = scene(vec![cut_out(dir.path(), mode), matte], vec![plane, floor]);
+        desc.lights = vec![Light::Distant {
+            direction: Vec3::new(1.0, 0.0, -1.0),
+            irradiance: 2.0,
+            color: Vec3::ONE,
+            shadows: true,
+        }];
+        let (image, _) = render(&desc, 2);
+        let lit = 2.0 * std::f32::consts::FRAC_1_SQRT_2 / std::f32::consts::PI;
+        for y in [5, 20, 35] {
+            // Floor seen through the clear half (x = −2 … 1 m: pixels 20 to 50) is in shadow,
+            // up to the shadow bias (about a pixel) at its end.
+            for x in [22, 35, 47] {
+                assert!(pixel(&image, x, y)[0] < 1e-4, "{mode:?}: ({x}, {y}) is lit");
+            }
+            for x in [52, 65, 78] {
+                let r = pixel(&image, x, y)[0];
+                assert!(
+                    (r - lit).abs() < 1e-3 * lit,
+                    "{mode:?}: ({x}, {y}) is {r}, want {lit}"
+                );
+            }
+            let end = (20..80).find(|&x| pixel(&image, x, y)[0] > 0.5 * lit);
+            assert!(
+                end.is_some_and(|x| x.abs_diff(50) <= 2),
+                "{mode:?}: the shadow ends at {end:?}, want column 50"
+            );
+        }
+    }
 }
