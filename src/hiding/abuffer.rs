@@ -19,6 +19,7 @@ use std::cell::RefCell;
 use glam::{Vec3, Vec4};
 
 use super::buffer::{mean, SampleBuffer};
+use super::grid::ShadedGrid;
 
 /// Accumulated opacity (every channel) past which a sample counts as opaque: points behind
 /// are pruned (RenderMan's `othreshold` default).
@@ -38,6 +39,8 @@ struct VisiblePoint {
     color: Vec3,
     /// Opacity per channel (each below the threshold).
     opacity: Vec3,
+    /// The light the list lets through down to and including this point (per channel).
+    through: Vec3,
     /// AOV values (as many as the buffer's stride).
     aov: [f32; 3],
 }
@@ -50,6 +53,9 @@ const POINT_BYTES: usize = std::mem::size_of::<VisiblePoint>();
 pub(super) struct VisibleLists {
     /// First point of each sample's list ([`NONE`] when empty).
     head: Vec<u32>,
+    /// Last point of each sample's list: grids come nearest first, so most points are appended
+    /// there without walking the list.
+    tail: Vec<u32>,
     /// Every point recorded in the bucket, pruned ones included (they are reclaimed when the
     /// bucket ends).
     points: Vec<VisiblePoint>,
@@ -66,6 +72,8 @@ impl VisibleLists {
         let mut lists = POOL.with(|p| std::mem::take(&mut *p.borrow_mut()));
         lists.head.clear();
         lists.head.resize(samples, NONE);
+        lists.tail.clear();
+        lists.tail.resize(samples, NONE);
         lists.points.clear();
         lists
     }
@@ -77,7 +85,7 @@ impl VisibleLists {
 
     /// Bytes the lists hold (heads and points in use).
     pub(super) fn bytes(&self) -> usize {
-        self.head.len() * 4 + self.points.len() * POINT_BYTES
+        self.head.len() * 8 + self.points.len() * POINT_BYTES
     }
 }
 
@@ -94,7 +102,8 @@ pub struct VisibleCounts {
     pub list_bytes: usize,
 }
 
-/// A surface point as the hider records it: where, what colour and opacity, which AOVs.
+/// A transparent surface point as the hider records it: where, what colour and opacity, which
+/// AOVs.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Hit {
     /// Camera depth.
@@ -108,69 +117,116 @@ pub(super) struct Hit {
 }
 
 impl SampleBuffer<'_> {
-    /// Records `hit` at sample `s`, which it is in front of: opaque (every channel at least the
-    /// threshold) it becomes the sample's nearest hit and cuts the list behind it; transparent
-    /// it joins the list.
-    #[inline]
-    pub(super) fn keep(&mut self, s: usize, hit: Hit) {
-        if hit.opacity.min_element() >= OPACITY_THRESHOLD {
-            self.depth[s] = hit.depth;
-            self.values[s] = [hit.color.extend(1.0), hit.extra];
-            if let Some(lists) = &mut self.lists {
-                lists.cut_behind(s, hit.depth);
-            }
-        } else {
-            self.insert_transparent(s, hit);
+    /// Records a hit of a transparent grid (see [`SampleBuffer::record`]) in sample `s`'s list
+    /// when it is transparent there, and says whether it was; an opaque one is left to the
+    /// caller.
+    #[inline(never)]
+    pub(super) fn record_transparent(
+        &mut self,
+        grid: &ShadedGrid,
+        s: usize,
+        z: f32,
+        v: &[usize; 3],
+        bary: [f32; 3],
+        flat: Option<usize>,
+    ) -> bool {
+        let [_, b1, b2] = bary;
+        let vertex = |x: &[Vec3]| match flat {
+            Some(k) => x[k],
+            None => x[v[0]] + (x[v[1]] - x[v[0]]) * b1 + (x[v[2]] - x[v[0]]) * b2,
+        };
+        let opacity = vertex(&grid.opacity);
+        if opacity.min_element() >= OPACITY_THRESHOLD {
+            return false;
         }
+        let hit = Hit {
+            depth: z,
+            color: vertex(&grid.color),
+            opacity,
+            extra: self.aovs_at(grid, v, bary, flat),
+        };
+        self.insert_transparent(s, hit);
+        true
     }
 
-    /// Links a transparent hit into sample `s`'s list in depth order, then prunes the list
-    /// where accumulated opacity reaches the threshold.
-    fn insert_transparent(&mut self, s: usize, hit: Hit) {
+    /// Links a transparent hit (in front of sample `s`'s depth) into the sample's list in depth
+    /// order, then prunes the list where accumulated opacity reaches the threshold.
+    pub(super) fn insert_transparent(&mut self, s: usize, hit: Hit) {
         let samples = self.depth.len();
         let lists = self
             .lists
             .get_or_insert_with(|| VisibleLists::take(samples));
         let new = lists.points.len() as u32;
-        let mut point = VisiblePoint {
+        let opacity = hit.opacity.clamp(Vec3::ZERO, Vec3::ONE);
+        lists.points.push(VisiblePoint {
             depth: hit.depth,
             next: NONE,
             color: hit.color,
-            opacity: hit.opacity.clamp(Vec3::ZERO, Vec3::ONE),
+            opacity,
+            through: Vec3::ONE - opacity,
             aov: [hit.extra.x, hit.extra.y, hit.extra.z],
-        };
-        // Find the link to rewrite: the head or the last point nearer than the hit.
-        let mut prev = NONE;
-        let mut at = lists.head[s];
-        while at != NONE && lists.points[at as usize].depth <= hit.depth {
-            prev = at;
-            at = lists.points[at as usize].next;
-        }
-        point.next = at;
-        lists.points.push(point);
-        if prev == NONE {
+        });
+        let tail = lists.tail[s];
+        if tail == NONE {
             lists.head[s] = new;
+        } else if lists.points[tail as usize].depth <= hit.depth {
+            // Behind the whole list (the usual case): appended.
+            let before = lists.points[tail as usize].through;
+            lists.points[tail as usize].next = new;
+            lists.points[new as usize].through *= before;
         } else {
-            lists.points[prev as usize].next = new;
-        }
-        // Front to back: the first point where the sample becomes opaque ends the list.
-        let mut through = Vec3::ONE;
-        let mut at = lists.head[s];
-        while at != NONE {
-            let p = lists.points[at as usize];
-            through *= Vec3::ONE - p.opacity;
-            if through.max_element() <= 1.0 - OPACITY_THRESHOLD {
-                lists.points[at as usize].next = NONE;
-                // What shows through the last sliver is the point itself, fully covered.
-                self.depth[s] = p.depth;
-                self.values[s] = [
-                    p.color.extend(1.0),
-                    Vec4::new(p.aov[0], p.aov[1], p.aov[2], 1.0),
-                ];
-                return;
+            // The link to rewrite: the head or the last point nearer than the hit.
+            let (mut prev, mut at) = (NONE, lists.head[s]);
+            while at != NONE && lists.points[at as usize].depth <= hit.depth {
+                prev = at;
+                at = lists.points[at as usize].next;
             }
-            at = p.next;
+            lists.points[new as usize].next = at;
+            if prev == NONE {
+                lists.head[s] = new;
+            } else {
+                lists.points[prev as usize].next = new;
+            }
+            // The points from the new one on let less through; the first where the sample
+            // becomes opaque ends the list. (The tail stays: the hit is in front of it.)
+            let mut through = match prev {
+                NONE => Vec3::ONE,
+                p => lists.points[p as usize].through,
+            };
+            let mut at = new;
+            while at != NONE {
+                let p = &mut lists.points[at as usize];
+                through *= Vec3::ONE - p.opacity;
+                p.through = through;
+                if through.max_element() <= 1.0 - OPACITY_THRESHOLD {
+                    self.saturate(s, at);
+                    return;
+                }
+                at = p.next;
+            }
+            return;
         }
+        lists.tail[s] = new;
+        if lists.points[new as usize].through.max_element() <= 1.0 - OPACITY_THRESHOLD {
+            self.saturate(s, new);
+        }
+    }
+
+    /// Ends sample `s`'s list at point `last`, where its accumulated opacity reached the
+    /// threshold: the sample's depth becomes the point's, and what shows through the last
+    /// sliver is the point itself, fully covered.
+    fn saturate(&mut self, s: usize, last: u32) {
+        let Some(lists) = &mut self.lists else {
+            return;
+        };
+        let p = &mut lists.points[last as usize];
+        p.next = NONE;
+        lists.tail[s] = last;
+        self.depth[s] = p.depth;
+        self.values[s] = [
+            p.color.extend(1.0),
+            Vec4::new(p.aov[0], p.aov[1], p.aov[2], 1.0),
+        ];
     }
 
     /// Composites every sample's list front to back over what is behind it (the opaque hit, or
@@ -185,7 +241,7 @@ impl SampleBuffer<'_> {
         };
         let Some(lists) = self.lists.take() else {
             counts.points = self.depth.iter().map(hits).sum();
-            counts.max_points = self.depth.iter().map(hits).max().unwrap_or(0);
+            counts.max_points = u64::from(counts.points > 0);
             return counts;
         };
         counts.list_bytes = lists.bytes();
@@ -231,7 +287,12 @@ impl SampleBuffer<'_> {
 
 impl VisibleLists {
     /// Cuts sample `s`'s list at the first point at or behind `depth` (an opaque hit there).
-    fn cut_behind(&mut self, s: usize, depth: f32) {
+    #[inline]
+    pub(super) fn cut_behind(&mut self, s: usize, depth: f32) {
+        let tail = self.tail[s];
+        if tail == NONE || self.points[tail as usize].depth < depth {
+            return;
+        }
         let mut prev = NONE;
         let mut at = self.head[s];
         while at != NONE && self.points[at as usize].depth < depth {
@@ -246,6 +307,7 @@ impl VisibleLists {
         } else {
             self.points[prev as usize].next = NONE;
         }
+        self.tail[s] = prev;
     }
 }
 
@@ -255,5 +317,88 @@ impl Drop for SampleBuffer<'_> {
         if let Some(lists) = self.lists.take() {
             lists.give_back();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hiding::pattern::SamplePattern;
+
+    fn hit(depth: f32, color: Vec3, opacity: f32) -> Hit {
+        Hit {
+            depth,
+            color,
+            opacity: Vec3::splat(opacity),
+            extra: Vec4::new(depth, 0.0, 0.0, 1.0),
+        }
+    }
+
+    /// One sample's composite of `hits` recorded in the given order (each only if in front of
+    /// the sample's depth, as the samplers do).
+    fn composite(hits: &[Hit]) -> ([Vec4; 2], f32, VisibleCounts) {
+        let pattern = SamplePattern::new([1, 1], 0);
+        let mut buf = SampleBuffer::new(0, 0, 1, 1, &pattern, Vec3::ZERO, 1, 0.01, 100.0);
+        for h in hits {
+            if h.depth < buf.depth[0] {
+                if h.opacity.min_element() < OPACITY_THRESHOLD {
+                    buf.insert_transparent(0, *h);
+                } else {
+                    buf.keep_opaque(0, h.depth, h.color, h.extra);
+                }
+            }
+        }
+        let counts = buf.composite();
+        (buf.values[0], buf.depth[0], counts)
+    }
+
+    #[test]
+    fn any_order_of_insertion_composites_alike() {
+        let hits = [
+            hit(2.0, Vec3::X, 0.5),
+            hit(3.0, Vec3::Y, 0.25),
+            hit(4.0, Vec3::Z, 1.0),
+            hit(5.0, Vec3::ONE, 0.5),
+        ];
+        let (want, depth, counts) = composite(&hits);
+        // Red over a quarter green over opaque blue; the last is hidden.
+        let rgb = Vec3::new(0.5, 0.5 * 0.25, 0.5 * 0.75);
+        assert!(
+            (want[0].truncate() - rgb).abs().max_element() < 1e-6,
+            "{}",
+            want[0]
+        );
+        assert!((want[0].w - 1.0).abs() < 1e-6);
+        assert_eq!(
+            (depth, want[1].x),
+            (2.0, 2.0),
+            "the nearest point's depth and AOV"
+        );
+        assert_eq!((counts.points, counts.max_points), (3, 3));
+        for order in [[3, 2, 1, 0], [1, 3, 0, 2], [2, 0, 3, 1], [0, 2, 1, 3]] {
+            let (got, depth, counts) = composite(&order.map(|k| hits[k]));
+            assert!((got[0] - want[0]).abs().max_element() < 1e-6, "{order:?}");
+            assert_eq!((depth, got[1].x), (2.0, 2.0), "{order:?}");
+            assert_eq!(counts.max_points, 3, "{order:?}");
+        }
+    }
+
+    #[test]
+    fn a_point_inserted_in_front_ends_the_list_at_the_threshold() {
+        // Seven halves behind, then one in front: the eighth point from the front reaches
+        // 1 − 0.5⁸ > 0.996 and ends the list, and the sample's depth becomes its depth.
+        let mut hits: Vec<Hit> = (0..7)
+            .map(|k| hit(3.0 + k as f32, Vec3::ONE, 0.5))
+            .collect();
+        hits.push(hit(2.0, Vec3::ONE, 0.5));
+        hits.push(hit(20.0, Vec3::X, 1.0));
+        let (got, depth, counts) = composite(&hits);
+        assert_eq!(counts.max_points, 8);
+        assert_eq!(depth, 2.0);
+        assert!(
+            (got[0] - Vec4::ONE).abs().max_element() < 1e-6,
+            "{}",
+            got[0]
+        );
     }
 }

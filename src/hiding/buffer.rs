@@ -5,7 +5,7 @@ use std::cell::OnceCell;
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::abuffer::{Hit, VisibleLists};
+use super::abuffer::VisibleLists;
 use super::grid::ShadedGrid;
 use super::micropolygon::Micropolygon;
 use super::pattern::{Sample, SamplePattern};
@@ -311,34 +311,51 @@ impl<'p> SampleBuffer<'p> {
                 return;
             }
         }
-        let vertex = |x: &[Vec3]| match flat {
-            Some(k) => x[k],
-            None => x[v[0]] + (x[v[1]] - x[v[0]]) * b1 + (x[v[2]] - x[v[0]]) * b2,
+        if grid.transparent && self.record_transparent(grid, s, z, v, bary, flat) {
+            return;
+        }
+        let color = match flat {
+            Some(k) => grid.color[k],
+            None => {
+                let c = &grid.color;
+                c[v[0]] + (c[v[1]] - c[v[0]]) * b1 + (c[v[2]] - c[v[0]]) * b2
+            }
         };
-        let color = vertex(&grid.color);
-        let opacity = if grid.transparent {
-            vertex(&grid.opacity)
-        } else {
-            Vec3::ONE
-        };
+        let extra = self.aovs_at(grid, v, bary, flat);
+        self.keep_opaque(s, z, color, extra);
+    }
+
+    /// The AOV values at barycentric `bary` of the triangle of grid vertices `v` (or at vertex
+    /// `flat`), then 1.
+    #[inline(always)]
+    pub(super) fn aovs_at(
+        &self,
+        grid: &ShadedGrid,
+        v: &[usize; 3],
+        bary: [f32; 3],
+        flat: Option<usize>,
+    ) -> Vec4 {
         let mut extra = Vec4::W;
         let stride = self.aov_stride;
         for c in 0..stride {
             let a = |k: usize| grid.aov[k * stride + c];
             extra[c] = match flat {
                 Some(k) => a(k),
-                None => lerp3(a(v[0]), a(v[1]), a(v[2])),
+                None => lerp3(bary, [a(v[0]), a(v[1]), a(v[2])]),
             };
         }
-        self.keep(
-            s,
-            Hit {
-                depth: z,
-                color,
-                opacity,
-                extra,
-            },
-        );
+        extra
+    }
+
+    /// Makes an opaque hit at depth `z` (radiance `color`, AOVs and 1 in `extra`) sample `s`'s
+    /// nearest, which hides the points of the sample's list behind it.
+    #[inline]
+    pub(super) fn keep_opaque(&mut self, s: usize, z: f32, color: Vec3, extra: Vec4) {
+        self.depth[s] = z;
+        self.values[s] = [color.extend(1.0), extra];
+        if let Some(lists) = &mut self.lists {
+            lists.cut_behind(s, z);
+        }
     }
 }
 
