@@ -286,21 +286,7 @@ fn square(material: usize) -> Object {
         material: Some(material),
         object_to_world: static_samples(Mat4::IDENTITY),
         deformation: Vec::new(),
-        primitive: Primitive::PolygonMesh {
-            points: vec![
-                Vec3::new(-0.5, -0.5, 0.0),
-                Vec3::new(0.5, -0.5, 0.0),
-                Vec3::new(0.5, 0.5, 0.0),
-                Vec3::new(-0.5, 0.5, 0.0),
-            ],
-            face_vertex_counts: vec![4],
-            face_vertex_indices: vec![0, 1, 2, 3],
-            normals: None,
-            st: Some(vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]),
-            st_indices: None,
-            st1: None,
-            colors: None,
-        },
+        primitive: common::rect(-0.5, -0.5, 0.5, 0.5),
     }
 }
 

@@ -8,7 +8,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{camera_at_origin, constant, object, options, render};
+use common::{camera_at_origin, constant, object, options, rect, render};
 use glam::{Mat4, Vec3};
 use reyes::film::Image;
 use reyes_scene::{
@@ -20,26 +20,6 @@ const WIDTH: u32 = 80;
 const HEIGHT: u32 = 40;
 /// Orthographic half-height in metres: 40 pixels over 2 · 2 m, 10 px per metre.
 const YMAG: f32 = 2.0;
-
-/// An axis-aligned rectangle from (`x0`, `y0`) to (`x1`, `y1`) metres, facing +Z, as a
-/// polygon with st running 0 to 1 left to right (s) and top to bottom (t).
-fn rect(x0: f32, y0: f32, x1: f32, y1: f32) -> Primitive {
-    Primitive::PolygonMesh {
-        points: vec![
-            Vec3::new(x0, y0, 0.0),
-            Vec3::new(x1, y0, 0.0),
-            Vec3::new(x1, y1, 0.0),
-            Vec3::new(x0, y1, 0.0),
-        ],
-        face_vertex_counts: vec![4],
-        face_vertex_indices: vec![0, 1, 2, 3],
-        normals: None,
-        st: Some(vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]),
-        st_indices: None,
-        st1: None,
-        colors: None,
-    }
-}
 
 /// A plane covering the whole frame.
 fn full_frame() -> Primitive {

@@ -24,3 +24,22 @@ f, key, unit, fmt = (sys.argv[1:] + ["", ""])[:4]
 v = json.load(open(f))[key]
 print("" if v is None else format(v / float(unit) if unit else v, fmt))' "$@"
 }
+
+# `best_render OUT LABEL ARGS...`: runs `reyes render ARGS -q --stats-json` RUNS times and copies
+# the statistics of the fastest run (by render_time_s) to OUT, printing each run's time on
+# stderr as `LABEL run N: S s`.
+best_render() {
+    local out="$1" label="$2" best="" s json
+    shift 2
+    json="$(mktemp)"
+    for run in $(seq 1 "$runs"); do
+        "$bin" render "$@" -q --stats-json "$json"
+        s="$(stat_json "$json" render_time_s 1 .3f)"
+        echo "$label run $run: $s s" >&2
+        if [ -z "$best" ] || awk -v a="$s" -v b="$best" 'BEGIN { exit !(a < b) }'; then
+            best="$s"
+            cp "$json" "$out"
+        fi
+    done
+    rm -f "$json"
+}

@@ -53,20 +53,10 @@ opaque_s=""
 for mode in opaque blend; do
     scene="$tmp/$mode.json"
     write_scene "$scene" "$mode"
-    best=""
-    best_json=""
-    for run in $(seq 1 "$runs"); do
-        json="$tmp/run-$run.json"
-        "$bin" render "$scene" -o "$tmp/out.exr" -q --stats-json "$json" --res "$res" \
-            --pixel-samples "$pixel_samples" --shading-rate "$shading_rate"
-        s="$(stat_json "$json" render_time_s 1 .3f)"
-        echo "$mode run $run: $s s" >&2
-        if [ -z "$best" ] || awk -v a="$s" -v b="$best" 'BEGIN { exit !(a < b) }'; then
-            best="$s"
-            best_json="$tmp/best-$mode.json"
-            cp "$json" "$best_json"
-        fi
-    done
+    best_json="$tmp/best-$mode.json"
+    best_render "$best_json" "$mode" "$scene" -o "$tmp/out.exr" --res "$res" \
+        --pixel-samples "$pixel_samples" --shading-rate "$shading_rate"
+    best="$(stat_json "$best_json" render_time_s 1 .3f)"
     [ -z "$opaque_s" ] && opaque_s="$best"
     mean="$(stat_json "$best_json" visible_points_per_sample 1 .2f)"
     most="$(stat_json "$best_json" max_visible_points)"

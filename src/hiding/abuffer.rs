@@ -18,7 +18,7 @@ use std::cell::RefCell;
 
 use glam::{Vec3, Vec4};
 
-use super::buffer::{mean, SampleBuffer};
+use super::buffer::{mean, vertex_value, SampleBuffer};
 use super::grid::ShadedGrid;
 
 /// Accumulated opacity (every channel) past which a sample counts as opaque: points behind
@@ -130,18 +130,13 @@ impl SampleBuffer<'_> {
         bary: [f32; 3],
         flat: Option<usize>,
     ) -> bool {
-        let [_, b1, b2] = bary;
-        let vertex = |x: &[Vec3]| match flat {
-            Some(k) => x[k],
-            None => x[v[0]] + (x[v[1]] - x[v[0]]) * b1 + (x[v[2]] - x[v[0]]) * b2,
-        };
-        let opacity = vertex(&grid.opacity);
+        let opacity = vertex_value(&grid.opacity, v, bary, flat);
         if opacity.min_element() >= OPACITY_THRESHOLD {
             return false;
         }
         let hit = Hit {
             depth: z,
-            color: vertex(&grid.color),
+            color: vertex_value(&grid.color, v, bary, flat),
             opacity,
             extra: self.aovs_at(grid, v, bary, flat),
         };

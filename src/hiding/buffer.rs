@@ -300,7 +300,6 @@ impl<'p> SampleBuffer<'p> {
         bary: [f32; 3],
         flat: Option<usize>,
     ) {
-        let [_, b1, b2] = bary;
         let lerp3 = |x0: f32, x1: f32, x2: f32| lerp3(bary, [x0, x1, x2]);
         if z < self.near || z > self.far || z >= self.depth[s] {
             return;
@@ -314,13 +313,7 @@ impl<'p> SampleBuffer<'p> {
         if grid.transparent && self.record_transparent(grid, s, z, v, bary, flat) {
             return;
         }
-        let color = match flat {
-            Some(k) => grid.color[k],
-            None => {
-                let c = &grid.color;
-                c[v[0]] + (c[v[1]] - c[v[0]]) * b1 + (c[v[2]] - c[v[0]]) * b2
-            }
-        };
+        let color = vertex_value(&grid.color, v, bary, flat);
         let extra = self.aovs_at(grid, v, bary, flat);
         self.keep_opaque(s, z, color, extra);
     }
@@ -356,6 +349,23 @@ impl<'p> SampleBuffer<'p> {
         if let Some(lists) = &mut self.lists {
             lists.cut_behind(s, z);
         }
+    }
+}
+
+/// The per-vertex value `x` at barycentric `bary` of the triangle of grid vertices `v`, or at
+/// vertex `flat` (constant interpolation); written as a vertex plus weighted differences, so a
+/// constant is reproduced exactly.
+#[inline(always)]
+pub(super) fn vertex_value(
+    x: &[Vec3],
+    v: &[usize; 3],
+    bary: [f32; 3],
+    flat: Option<usize>,
+) -> Vec3 {
+    let [_, b1, b2] = bary;
+    match flat {
+        Some(k) => x[k],
+        None => x[v[0]] + (x[v[1]] - x[v[0]]) * b1 + (x[v[2]] - x[v[0]]) * b2,
     }
 }
 

@@ -151,6 +151,26 @@ pub fn load(path: &Path) -> SceneDescription {
     reyes_importers::load_scene(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// An axis-aligned rectangle from (`x0`, `y0`) to (`x1`, `y1`) at z = 0, facing +Z, as one
+/// polygon with st running (0, 0) top-left to (1, 1) bottom-right (glTF's convention).
+pub fn rect(x0: f32, y0: f32, x1: f32, y1: f32) -> Primitive {
+    Primitive::PolygonMesh {
+        points: vec![
+            Vec3::new(x0, y0, 0.0),
+            Vec3::new(x1, y0, 0.0),
+            Vec3::new(x1, y1, 0.0),
+            Vec3::new(x0, y1, 0.0),
+        ],
+        face_vertex_counts: vec![4],
+        face_vertex_indices: vec![0, 1, 2, 3],
+        normals: None,
+        st: Some(vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]),
+        st_indices: None,
+        st1: None,
+        colors: None,
+    }
+}
+
 /// A UV sphere of `radius` about the origin with smooth normals: `rings` × `segments` faces.
 pub fn uv_sphere(radius: f32, rings: u32, segments: u32) -> Primitive {
     let mut points = Vec::new();
