@@ -43,6 +43,17 @@ struct VisiblePoint {
     through: Vec3,
     /// AOV values (as many as the buffer's stride).
     aov: [f32; 3],
+    /// The object hit.
+    object: u32,
+}
+
+impl VisiblePoint {
+    /// Whether `hit` is this point again: the same object at the same depth (within a
+    /// millionth), as a sample on the edge two micropolygons share finds it in both.
+    #[inline]
+    fn is(&self, hit: &Hit) -> bool {
+        self.object == hit.object && (self.depth - hit.depth).abs() <= 1e-6 * hit.depth.abs()
+    }
 }
 
 /// Bytes one visible point takes in the pool.
@@ -114,6 +125,8 @@ pub(super) struct Hit {
     pub opacity: Vec3,
     /// AOV values (the buffer's stride of them), then 1.
     pub extra: Vec4,
+    /// The object hit.
+    pub object: u32,
 }
 
 impl SampleBuffer<'_> {
@@ -139,6 +152,7 @@ impl SampleBuffer<'_> {
             color: vertex_value(&grid.color, v, bary, flat),
             opacity,
             extra: self.aovs_at(grid, v, bary, flat),
+            object: grid.object,
         };
         self.insert_transparent(s, hit);
         true
@@ -151,6 +165,10 @@ impl SampleBuffer<'_> {
         let lists = self
             .lists
             .get_or_insert_with(|| VisibleLists::take(samples));
+        let tail = lists.tail[s];
+        if tail != NONE && lists.points[tail as usize].is(&hit) {
+            return;
+        }
         let new = lists.points.len() as u32;
         let opacity = hit.opacity.clamp(Vec3::ZERO, Vec3::ONE);
         lists.points.push(VisiblePoint {
@@ -160,8 +178,8 @@ impl SampleBuffer<'_> {
             opacity,
             through: Vec3::ONE - opacity,
             aov: [hit.extra.x, hit.extra.y, hit.extra.z],
+            object: hit.object,
         });
-        let tail = lists.tail[s];
         if tail == NONE {
             lists.head[s] = new;
         } else if lists.points[tail as usize].depth <= hit.depth {
@@ -175,6 +193,11 @@ impl SampleBuffer<'_> {
             while at != NONE && lists.points[at as usize].depth <= hit.depth {
                 prev = at;
                 at = lists.points[at as usize].next;
+            }
+            let twin = |p: u32| p != NONE && lists.points[p as usize].is(&hit);
+            if twin(prev) || twin(at) {
+                lists.points.pop();
+                return;
             }
             lists.points[new as usize].next = at;
             if prev == NONE {
@@ -326,6 +349,7 @@ mod tests {
             color,
             opacity: Vec3::splat(opacity),
             extra: Vec4::new(depth, 0.0, 0.0, 1.0),
+            object: 0,
         }
     }
 
@@ -376,6 +400,32 @@ mod tests {
             assert_eq!((depth, got[1].x), (2.0, 2.0), "{order:?}");
             assert_eq!(counts.max_points, 3, "{order:?}");
         }
+    }
+
+    #[test]
+    fn a_surface_point_hit_twice_on_a_shared_edge_is_kept_once() {
+        let once = composite(&[hit(2.0, Vec3::X, 0.5), hit(3.0, Vec3::Y, 0.5)]);
+        for twice in [
+            [
+                hit(2.0, Vec3::X, 0.5),
+                hit(2.0, Vec3::X, 0.5),
+                hit(3.0, Vec3::Y, 0.5),
+            ],
+            [
+                hit(3.0, Vec3::Y, 0.5),
+                hit(2.0, Vec3::X, 0.5),
+                hit(2.0, Vec3::X, 0.5),
+            ],
+        ] {
+            let (got, _, counts) = composite(&twice);
+            assert_eq!(got, once.0);
+            assert_eq!(counts.max_points, 2);
+        }
+        // Another object at the same depth is another point.
+        let mut other = hit(2.0, Vec3::Z, 0.5);
+        other.object = 7;
+        let (_, _, counts) = composite(&[hit(2.0, Vec3::X, 0.5), other]);
+        assert_eq!(counts.max_points, 2);
     }
 
     #[test]

@@ -403,6 +403,7 @@ mod tests {
             opacity: vec![Vec3::ONE; 4],
             cutoff: None,
             transparent: false,
+            object: 0,
             culled: Vec::new(),
             aov: Vec::new(),
             aov_stride: 0,

@@ -61,6 +61,10 @@ pub struct ShadedGrid {
     /// with no alpha test): only then does the hider interpolate opacity and keep lists.
     /// Transparent grids never count as occluders.
     pub transparent: bool,
+    /// The object the grid belongs to (the A-buffer takes a transparent point at the depth of
+    /// one of the same object's already in the list for the same surface point, hit twice on
+    /// a shared edge).
+    pub object: u32,
     /// Micropolygons not rendered (back faces of single-sided surfaces), `nu · nv` of them in
     /// row order, or empty when all are.
     pub culled: Vec<bool>,
@@ -136,6 +140,7 @@ impl ShadedGrid {
             nu: grid.nu,
             nv: grid.nv,
             transparent,
+            object: grid.object,
             color: surface.color,
             opacity: surface.opacity,
             cutoff: surface.cutoff,
