@@ -169,6 +169,11 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         }
         release(shared, pending, &mut stats);
     }
+    let seen = buf.composite();
+    stats.visible_points += seen.points;
+    stats.visible_point_samples += seen.samples;
+    stats.max_visible_points = seen.max_points;
+    stats.peak_list_bytes = seen.list_bytes;
     // Grids shaded here on their first visit count as shading, not hiding.
     let shaded_here = stats.shade_time - shade_before;
     stats.hide_time += t.elapsed().saturating_sub(shaded_here);

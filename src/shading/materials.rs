@@ -21,6 +21,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 use reyes_scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
+use super::ggx_energy::MultipleScattering;
 use super::surface::{CoverageHint, ShadingContext, SurfaceOutput, SurfaceShader};
 use crate::grid::Grid;
 use crate::texture::{footprints, Footprints, SlotKind, Texture, TextureCache};
@@ -298,6 +299,32 @@ impl SurfaceShader for StandardSurface {
             opaque: self.alpha_mode == AlphaMode::Opaque,
         }
     }
+
+    /// Opacity where shadow rays hit, as `shade` makes it at a vertex (the factor times the
+    /// base colour texture's alpha times the opacity texture, or the alpha test's cut-out),
+    /// read at the finest level at `st`; `None` for an opaque material and for one whose
+    /// opacity is a constant (no texture, no alpha test). Maps on the second st set are read
+    /// at the first set's coordinates, the only ones shadow triangles carry.
+    fn shadow_opacity(&self, st: Vec2) -> Option<Vec3> {
+        let maps = &self.maps;
+        let mask = self.alpha_mode == AlphaMode::Mask;
+        let textured = maps.base_color.is_some() || maps.opacity.is_some();
+        if self.alpha_mode == AlphaMode::Opaque || !(textured || mask) {
+            return None;
+        }
+        let mut opacity = self.opacity;
+        if let Some(t) = &maps.base_color {
+            opacity *= t.lookup(st, Vec2::ZERO, Vec2::ZERO).w;
+        }
+        if let Some(t) = &maps.opacity {
+            opacity *= t.scalar(st, Vec2::ZERO, Vec2::ZERO);
+        }
+        if mask {
+            let mean = (opacity.x + opacity.y + opacity.z) / 3.0;
+            opacity = Vec3::splat(if mean >= self.alpha_cutoff { 1.0 } else { 0.0 });
+        }
+        Some(opacity)
+    }
 }
 
 impl StandardSurface {
@@ -353,27 +380,41 @@ impl StandardSurface {
 }
 
 /// glTF 2.0's metallic-roughness BRDF (specification, appendix B): GGX distribution, separable
-/// Smith visibility, Schlick Fresnel, Lambert diffuse mixed by metallic.
+/// Smith visibility, Schlick Fresnel, Lambert diffuse mixed by metallic; plus the energy the
+/// single-scattering lobe loses to bounces between microfacets, given back as Cycles'
+/// multiscatter GGX keeps it (see [`super::ggx_energy`]: without it a rough metal is about a
+/// third as bright as Blender renders it).
 struct MetallicRoughness {
     f0: Vec3,
     diffuse: Vec3,
     alpha2: f32,
+    multiple: MultipleScattering,
 }
 
 impl MetallicRoughness {
     fn new(base_color: Vec3, metallic: f32, roughness: f32) -> Self {
         let alpha = (roughness * roughness).clamp(1e-3, 1.0);
+        let f0 = Vec3::splat(0.04).lerp(base_color, metallic);
         MetallicRoughness {
-            f0: Vec3::splat(0.04).lerp(base_color, metallic),
+            f0,
             diffuse: base_color * (1.0 - metallic),
             alpha2: alpha * alpha,
+            multiple: MultipleScattering::new(alpha, f0),
         }
     }
 
     /// BRDF value for normal `n`, view `v` and light `l` (all unit, towards the surface's
-    /// outside).
+    /// outside). Cycles scales the specular lobe by the energy compensation seen from the
+    /// view alone, so the sum is not reciprocal; its two lobes are.
     #[inline]
     fn eval(&self, n: Vec3, v: Vec3, l: Vec3) -> Vec3 {
+        let (diffuse, specular) = self.lobes(n, v, l);
+        diffuse + specular * self.multiple.energy_scale(n.dot(v).abs().min(1.0))
+    }
+
+    /// The diffuse and the single-scattering specular lobe's values (see [`Self::eval`]).
+    #[inline]
+    fn lobes(&self, n: Vec3, v: Vec3, l: Vec3) -> (Vec3, Vec3) {
         let h = (l + v).normalize_or_zero();
         let nl = n.dot(l).max(0.0);
         let nv = n.dot(v).abs().max(1e-4);
@@ -386,7 +427,10 @@ impl MetallicRoughness {
         let vis = 1.0
             / ((nl + (a2 + (1.0 - a2) * nl * nl).sqrt())
                 * (nv + (a2 + (1.0 - a2) * nv * nv).sqrt()));
-        (Vec3::ONE - fresnel) * self.diffuse / PI + fresnel * (d * vis)
+        (
+            (Vec3::ONE - fresnel) * self.diffuse / PI,
+            fresnel * (d * vis),
+        )
     }
 }
 
@@ -449,7 +493,7 @@ mod tests {
     }
 
     #[test]
-    fn metallic_roughness_conserves_energy_and_is_reciprocal() {
+    fn metallic_roughness_conserves_energy_and_its_lobes_are_reciprocal() {
         let n = Vec3::Z;
         for (metallic, roughness) in [(0.0, 0.5), (1.0, 0.3), (0.0, 1.0), (1.0, 1.0)] {
             let brdf = MetallicRoughness::new(Vec3::ONE, metallic, roughness);
@@ -474,13 +518,16 @@ mod tests {
                     albedo.max_element() <= 1.05,
                     "albedo {albedo} > 1 at {metallic} {roughness}"
                 );
+                // Metals keep the energy single scattering loses (a third at roughness 1).
+                let least = if metallic == 1.0 { 0.95 } else { 0.3 };
                 assert!(
-                    albedo.min_element() > 0.3,
-                    "albedo {albedo} implausibly low"
+                    albedo.min_element() > least,
+                    "albedo {albedo} implausibly low at {metallic} {roughness}"
                 );
                 let l = Vec3::new(-0.3, 0.4, 0.866).normalize();
-                let a = brdf.eval(n, v, l);
-                let b = brdf.eval(n, l, v);
+                let sum = |(d, s): (Vec3, Vec3)| d + s;
+                let a = sum(brdf.lobes(n, v, l));
+                let b = sum(brdf.lobes(n, l, v));
                 assert!(
                     (a - b).length() < 1e-4 * a.length().max(1.0),
                     "not reciprocal"
