@@ -41,6 +41,10 @@ enum Command {
     /// Render a turntable of an asset: the camera circles it (or it turns) over a full turn,
     /// as a numbered sequence, optionally with a video and a contact sheet.
     Turntable(Box<cli::turntable::TurntableArgs>),
+    /// Render a sequence on a Slurm cluster: wraps a render or turntable command line
+    /// (`reyes submit [OPTIONS] render FILE --frames 1-240 -o out.####.exr`) and submits its
+    /// frames as a job array with sbatch.
+    Submit(Box<cli::submit::SubmitArgs>),
     /// Convert a USD stage to a native scene (JSON plus a .bin buffer beside it) for inspection
     /// and editing.
     Convert {
@@ -82,6 +86,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => cli::render::run_render(*args),
         Command::Turntable(args) => cli::turntable::run_turntable(*args),
+        Command::Submit(args) => cli::submit::run_submit(*args),
         Command::Info { file, asset, json } => cli::info::run_info(&file, &asset, json),
         Command::Convert {
             file,

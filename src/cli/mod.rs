@@ -1,6 +1,6 @@
 //! The pieces of the `reyes` command line behind `main.rs`'s clap definition, one module per
 //! concern: the flags the subcommands share and the parsers of their values (`args`), and one
-//! module per subcommand (`render`, `info`, `convert`). Only the binary declares this module;
+//! module per subcommand (`render`, `info`, `convert`, `turntable`, `submit`). Only the binary declares this module;
 //! the renderer library knows nothing of it.
 
 pub mod args;
@@ -10,6 +10,9 @@ pub mod info;
 pub mod overrides;
 pub mod render;
 pub mod sequence;
+pub mod submit;
+pub mod submit_plan;
+pub mod submit_report;
 pub mod turntable;
 pub mod video;
 

@@ -1,0 +1,693 @@
+//! What `reyes submit` sends to Slurm, worked out without Slurm: the wrapped `render` or
+//! `turntable` command line checked by its own clap definition, its frames cut into the shares
+//! of a job array, and the sbatch script that runs each share.
+//!
+//! The wrapped command is rewritten token by token (clap's own definition says which flags take
+//! values), so what the user typed is kept: the scene and every output get absolute paths (the
+//! tasks run on other machines, from Slurm's working folder), the frame flag (`render --frames`,
+//! `turntable --frame-range`) is replaced by each task's share, and `--skip-existing` is added
+//! so a resubmitted array renders only what is missing.
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+
+use clap::{Arg, CommandFactory, Parser};
+
+use super::args::RenderArgs;
+use super::frames::{FrameSpec, OutputPattern};
+use super::turntable::TurntableArgs;
+use super::Failure;
+use reyes_importers::LoadOptions;
+
+/// `reyes render ARGS` as `reyes submit` reads the wrapped command.
+#[derive(Parser)]
+#[command(name = "render", no_binary_name = true)]
+struct WrappedRender {
+    #[command(flatten)]
+    args: RenderArgs,
+}
+
+/// `reyes turntable ARGS` as `reyes submit` reads the wrapped command.
+#[derive(Parser)]
+#[command(name = "turntable", no_binary_name = true)]
+struct WrappedTurntable {
+    #[command(flatten)]
+    args: TurntableArgs,
+}
+
+/// The flags of the wrapped commands whose values are files (the positional scene or asset is
+/// one too): made absolute in the script.
+const PATH_FLAGS: [&str; 4] = ["output", "stats_json", "video", "contact_sheet"];
+
+/// Which command a farm task runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wrapped {
+    /// `reyes render FILE --frames RANGE`: a task gets `--frames SHARE`.
+    Render,
+    /// `reyes turntable ASSET --frames N`: a task gets `--frame-range SHARE`.
+    Turntable,
+}
+
+impl Wrapped {
+    /// The subcommand's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wrapped::Render => "render",
+            Wrapped::Turntable => "turntable",
+        }
+    }
+
+    /// The flag a task's share of the frames is given with.
+    fn share_flag(self) -> &'static str {
+        match self {
+            Wrapped::Render => "--frames",
+            Wrapped::Turntable => "--frame-range",
+        }
+    }
+
+    /// The clap id of the flag the wrapped command's frames come from, dropped from the
+    /// command line (each task gets its share instead).
+    fn frames_id(self) -> &'static str {
+        match self {
+            Wrapped::Render => "frames",
+            Wrapped::Turntable => "frame_range",
+        }
+    }
+}
+
+/// The wrapped command, checked and rewritten for the farm.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// Which command.
+    pub wrapped: Wrapped,
+    /// The scene or asset, absolute.
+    pub input: PathBuf,
+    /// Every frame the command renders, in order.
+    pub frames: Vec<i32>,
+    /// The output patterns, absolute (each with a frame number).
+    pub outputs: Vec<OutputPattern>,
+    /// The command's arguments after the subcommand, rewritten (absolute paths, no frame flag,
+    /// `--skip-existing`); a task appends its share.
+    pub args: Vec<String>,
+    /// Whether the command chose its thread count (else a task uses the CPUs Slurm gave it).
+    pub has_threads: bool,
+}
+
+/// Frames known only once the file is read (`render --frames all`): the caller opens the file.
+pub type ResolveAll<'a> = &'a dyn Fn(&Path, &LoadOptions) -> Result<Vec<i32>, Failure>;
+
+/// Reads the wrapped command line (`render ...` or `turntable ...`), relative paths taken
+/// from `cwd`. `resolve_all` gives a file's own frame range for `render --frames all`.
+pub fn read_job(command: &[OsString], cwd: &Path, resolve_all: ResolveAll) -> Result<Job, Failure> {
+    let strings = command
+        .iter()
+        .map(|a| {
+            a.to_str()
+                .map(str::to_owned)
+                .ok_or_else(|| Failure::Usage(format!("{}: not UTF-8", a.to_string_lossy())))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let (name, rest) = strings.split_first().ok_or_else(|| {
+        Failure::Usage("reyes submit: give the command to run, render or turntable".into())
+    })?;
+    let clap_error = |e: clap::Error| {
+        Failure::Usage(format!("the wrapped {name} command: {}", clap_message(&e)))
+    };
+    match name.as_str() {
+        "render" => {
+            let args = WrappedRender::try_parse_from(rest)
+                .map_err(clap_error)?
+                .args;
+            let cmd = WrappedRender::command();
+            if args.case.is_some() {
+                return Err(Failure::Usage(
+                    "reyes submit render: --case renders one frame; a farm array needs --frames"
+                        .into(),
+                ));
+            }
+            let input = absolute(args.input(), cwd)?;
+            let frames =
+                match &args.frames {
+                    None => return Err(Failure::Usage(
+                        "reyes submit render: give the frames with --frames RANGE (splitting one \
+                         frame into tiles, --tiles, is not done yet)"
+                            .into(),
+                    )),
+                    Some(FrameSpec::List(list)) => list.clone(),
+                    Some(FrameSpec::All) => {
+                        let options = args.asset.load_options().map_err(Failure::Usage)?;
+                        resolve_all(&input, &options)?
+                    }
+                };
+            let stats = args.image.stats_json.as_deref();
+            build(
+                Wrapped::Render,
+                &cmd,
+                rest,
+                cwd,
+                input,
+                frames,
+                &args.output,
+                stats,
+                &args.movie,
+            )
+        }
+        "turntable" => {
+            let args = WrappedTurntable::try_parse_from(rest)
+                .map_err(clap_error)?
+                .args;
+            let cmd = WrappedTurntable::command();
+            let input = absolute(&args.file, cwd)?;
+            let frames = match &args.frame_range {
+                None | Some(FrameSpec::All) => (1..=args.frames as i32).collect(),
+                Some(FrameSpec::List(list)) => list.clone(),
+            };
+            if let Some(bad) = frames.iter().find(|&&f| f < 1 || f > args.frames as i32) {
+                return Err(Failure::Usage(format!(
+                    "--frame-range: frame {bad} is not in the turn's frames 1-{}",
+                    args.frames
+                )));
+            }
+            let mut outputs = args.output.clone();
+            let mut rest = rest.to_vec();
+            if outputs.is_empty() {
+                // The turntable's own default, made explicit so it lands beside the submit.
+                let stem = args
+                    .file
+                    .file_stem()
+                    .map_or_else(|| "turntable".into(), |s| s.to_string_lossy().into_owned());
+                let default = PathBuf::from(format!("{stem}.####.png"));
+                rest.extend(["-o".to_string(), default.to_string_lossy().into_owned()]);
+                outputs.push(default);
+            }
+            let stats = args.image.stats_json.as_deref();
+            build(
+                Wrapped::Turntable,
+                &cmd,
+                &rest,
+                cwd,
+                input,
+                frames,
+                &outputs,
+                stats,
+                &args.movie,
+            )
+        }
+        other => Err(Failure::Usage(format!(
+            "reyes submit: '{other}' cannot be submitted: wrap a render or a turntable command \
+             (reyes submit [OPTIONS] render FILE --frames 1-240 -o out.####.exr)"
+        ))),
+    }
+}
+
+/// clap's message without its `error: ` prefix and usage lines.
+fn clap_message(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let first = text.lines().next().unwrap_or_default();
+    first.strip_prefix("error: ").unwrap_or(first).to_string()
+}
+
+/// `path` made absolute against `cwd` (not resolved through links: the farm sees the same
+/// shared folders under the same names).
+fn absolute(path: &Path, cwd: &Path) -> Result<PathBuf, Failure> {
+    std::path::absolute(cwd.join(path))
+        .map_err(|e| Failure::Usage(format!("{}: {e}", path.display())))
+}
+
+/// Checks what a farm cannot do and rewrites the command line.
+#[allow(clippy::too_many_arguments)]
+fn build(
+    wrapped: Wrapped,
+    cmd: &clap::Command,
+    tokens: &[String],
+    cwd: &Path,
+    input: PathBuf,
+    frames: Vec<i32>,
+    outputs: &[PathBuf],
+    stats_json: Option<&Path>,
+    movie: &super::video::MovieArgs,
+) -> Result<Job, Failure> {
+    if movie.video.is_some() || movie.contact_sheet.is_some() {
+        return Err(Failure::Usage(format!(
+            "reyes submit {}: --video and --contact-sheet need every frame in one process; make \
+             them after the array with the same command without submit",
+            wrapped.name()
+        )));
+    }
+    if outputs.is_empty() {
+        return Err(Failure::Usage(
+            "reyes submit render: give the outputs with -o OUT.####.exr (the tasks write where \
+             the command says)"
+                .into(),
+        ));
+    }
+    let mut patterns = Vec::new();
+    for out in outputs {
+        let pattern = OutputPattern::new(&absolute(out, cwd)?).map_err(Failure::Usage)?;
+        if !pattern.is_numbered() {
+            return Err(Failure::Usage(format!(
+                "{}: a farm's tasks write many frames: put the frame number in the name \
+                 (out.####.exr or out.%04d.exr)",
+                out.display()
+            )));
+        }
+        patterns.push(pattern);
+    }
+    if let Some(stats) = stats_json {
+        let numbered = OutputPattern::new(stats).is_ok_and(|p| p.is_numbered());
+        if !numbered {
+            return Err(Failure::Usage(format!(
+                "--stats-json {}: every task would write this one file: number it \
+                 (stats.####.json)",
+                stats.display()
+            )));
+        }
+    }
+    if frames.is_empty() {
+        return Err(Failure::Usage("reyes submit: no frames to render".into()));
+    }
+    let rewritten = rewrite(cmd, tokens, cwd, wrapped.frames_id())?;
+    Ok(Job {
+        wrapped,
+        input,
+        frames,
+        outputs: patterns,
+        args: rewritten.args,
+        has_threads: rewritten.has_threads,
+    })
+}
+
+/// The command line after the rewrite, and what it said.
+struct Rewritten {
+    args: Vec<String>,
+    has_threads: bool,
+}
+
+/// Rewrites the tokens of a command clap has accepted: absolute paths for the positional file
+/// and [`PATH_FLAGS`], the flag `drop_id` left out, `--skip-existing` added.
+fn rewrite(
+    cmd: &clap::Command,
+    tokens: &[String],
+    cwd: &Path,
+    drop_id: &str,
+) -> Result<Rewritten, Failure> {
+    let mut cmd = cmd.clone();
+    cmd.build();
+    let path_value = |v: &str| -> Result<String, Failure> {
+        Ok(absolute(Path::new(v), cwd)?.to_string_lossy().into_owned())
+    };
+    let mut out = Vec::new();
+    let mut has_threads = false;
+    let mut has_skip = false;
+    let mut i = 0;
+    while i < tokens.len() {
+        let token = &tokens[i];
+        i += 1;
+        let (arg, inline, spelled) = if let Some(long) = token.strip_prefix("--") {
+            if long.is_empty() {
+                // `--`: the rest are positional (the scene).
+                for t in &tokens[i..] {
+                    out.push(path_value(t)?);
+                }
+                break;
+            }
+            let (name, inline) = match long.split_once('=') {
+                Some((n, v)) => (n, Some(v.to_string())),
+                None => (long, None),
+            };
+            let arg = cmd.get_arguments().find(|a| a.get_long() == Some(name));
+            (arg, inline, format!("--{name}"))
+        } else if token.len() > 1 && token.starts_with('-') && !looks_numeric(token) {
+            // Short flags: clap's are single letters (-o FILE, -oFILE, -q).
+            let letter = token.chars().nth(1).expect("two characters");
+            let arg = cmd.get_arguments().find(|a| a.get_short() == Some(letter));
+            let rest = &token[1 + letter.len_utf8()..];
+            let inline = (!rest.is_empty()).then(|| rest.to_string());
+            (arg, inline, format!("-{letter}"))
+        } else {
+            out.push(path_value(token)?);
+            continue;
+        };
+        let Some(arg) = arg else {
+            // clap accepted the line, so this does not happen; keep the token as it was.
+            out.push(token.clone());
+            continue;
+        };
+        let mut values: Vec<String> = inline.into_iter().collect();
+        if values.is_empty() {
+            let (min, max) = value_counts(arg);
+            while values.len() < max && i < tokens.len() {
+                let next = &tokens[i];
+                if values.len() >= min && next.starts_with('-') && !looks_numeric(next) {
+                    break;
+                }
+                values.push(next.clone());
+                i += 1;
+            }
+        }
+        let id = arg.get_id().as_str();
+        has_threads |= id == "threads";
+        has_skip |= id == "skip_existing";
+        if id == drop_id {
+            continue;
+        }
+        out.push(spelled);
+        for v in values {
+            out.push(if PATH_FLAGS.contains(&id) {
+                path_value(&v)?
+            } else {
+                v
+            });
+        }
+    }
+    if !has_skip {
+        out.push("--skip-existing".into());
+    }
+    Ok(Rewritten {
+        args: out,
+        has_threads,
+    })
+}
+
+/// How many values a flag takes, at least and at most (0 for a switch).
+fn value_counts(arg: &Arg) -> (usize, usize) {
+    if !arg.get_action().takes_values() {
+        return (0, 0);
+    }
+    arg.get_num_args()
+        .map_or((1, 1), |r| (r.min_values(), r.max_values()))
+}
+
+/// `-0.25` and the like: a value, not a flag.
+fn looks_numeric(token: &str) -> bool {
+    token.parse::<f64>().is_ok()
+}
+
+/// `frames` cut into shares of `per_task` frames each, in order.
+pub fn shares(frames: &[i32], per_task: usize) -> Vec<Vec<i32>> {
+    frames
+        .chunks(per_task.max(1))
+        .map(<[i32]>::to_vec)
+        .collect()
+}
+
+/// A share as `--frames` reads it: runs of consecutive frames as `A-B`, joined by commas.
+pub fn frame_list(frames: &[i32]) -> String {
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < frames.len() {
+        let mut j = i;
+        while j + 1 < frames.len() && frames[j + 1] == frames[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j == i {
+            frames[i].to_string()
+        } else {
+            format!("{}-{}", frames[i], frames[j])
+        });
+        i = j + 1;
+    }
+    parts.join(",")
+}
+
+/// A word as bash reads it back unchanged: plain when it holds only safe characters, else in
+/// single quotes.
+pub fn shell_quote(word: &str) -> String {
+    let safe = !word.is_empty()
+        && word
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_./=,+-:@%".contains(c));
+    if safe {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', r"'\''"))
+    }
+}
+
+/// What the `#SBATCH` lines say besides the array, from the submit options.
+#[derive(Debug, Clone, Default)]
+pub struct SbatchOptions {
+    /// `--job-name`.
+    pub job_name: String,
+    /// Where the per-task logs go (absolute).
+    pub log_dir: PathBuf,
+    /// The folder the tasks run in (absolute).
+    pub workdir: PathBuf,
+    /// `--partition`, `--time`, `--cpus-per-task`, `--mem` as given.
+    pub partition: Option<String>,
+    /// Wall-clock limit per task.
+    pub time: Option<String>,
+    /// CPUs per task.
+    pub cpus_per_task: Option<u32>,
+    /// Memory per task.
+    pub mem: Option<String>,
+    /// Further sbatch options, one `#SBATCH` line each.
+    pub extra: Vec<String>,
+}
+
+/// The line a task writes to its log before and after rendering; `reyes submit --wait` reads
+/// it back (`submit_report`).
+pub const LOG_MARK: &str = "reyes-submit:";
+
+/// The per-task log's file name pattern (Slurm fills in `%A`, the array's job id, and `%a`,
+/// the task).
+pub fn log_pattern(job_name: &str) -> String {
+    format!("{job_name}.%A_%a.log")
+}
+
+/// The sbatch script: a job array of one task per share, each running `reyes` (at `binary`)
+/// with the job's command line and its share of the frames.
+pub fn script(job: &Job, per_task: usize, binary: &Path, options: &SbatchOptions) -> String {
+    let shares = shares(&job.frames, per_task);
+    let mut s = String::from("#!/bin/bash\n");
+    s += &format!(
+        "# Written by `reyes submit` (reyes {}): {} frames of\n#   {}\n\
+         # in {} tasks of up to {per_task}. Each task renders its share with --skip-existing:\n\
+         # resubmitting renders only what is missing. Assumes a shared filesystem and this\n\
+         # reyes binary on every node.\n",
+        env!("CARGO_PKG_VERSION"),
+        job.frames.len(),
+        job.input.display(),
+        shares.len(),
+    );
+    let mut sbatch = |line: String| s += &format!("#SBATCH {line}\n");
+    sbatch(format!("--job-name={}", options.job_name));
+    sbatch(format!("--array=1-{}", shares.len()));
+    sbatch(format!(
+        "--output={}",
+        options
+            .log_dir
+            .join(log_pattern(&options.job_name))
+            .display()
+    ));
+    sbatch(format!("--chdir={}", options.workdir.display()));
+    if let Some(p) = &options.partition {
+        sbatch(format!("--partition={p}"));
+    }
+    if let Some(t) = &options.time {
+        sbatch(format!("--time={t}"));
+    }
+    if let Some(c) = options.cpus_per_task {
+        sbatch(format!("--cpus-per-task={c}"));
+    }
+    if let Some(m) = &options.mem {
+        sbatch(format!("--mem={m}"));
+    }
+    for extra in &options.extra {
+        sbatch(extra.clone());
+    }
+    s += "\nset -u\n\n# Each task's share of the frames, by array index.\nshares=(\n";
+    for (i, share) in shares.iter().enumerate() {
+        s += &format!("    [{}]={}\n", i + 1, frame_list(share));
+    }
+    s += ")\n\n";
+    s += "task=${SLURM_ARRAY_TASK_ID:?run this script with sbatch: it is a job array}\n";
+    s += "share=${shares[$task]}\n";
+    s += &format!(
+        "echo \"{LOG_MARK} task $task frames $share host $(hostname) start $(date +%s.%N)\"\n"
+    );
+    let mut words = vec![
+        shell_quote(&binary.to_string_lossy()),
+        job.wrapped.name().into(),
+    ];
+    words.extend(job.args.iter().map(|a| shell_quote(a)));
+    words.push(job.wrapped.share_flag().into());
+    words.push("\"$share\"".into());
+    if !job.has_threads {
+        words.push("--threads".into());
+        words.push("\"${SLURM_CPUS_ON_NODE:-1}\"".into());
+    }
+    s += &words.join(" ");
+    s += "\nstatus=$?\n";
+    s += &format!("echo \"{LOG_MARK} task $task frames $share end $(date +%s.%N) exit $status\"\n");
+    s += "exit $status\n";
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(line: &[&str]) -> Result<Job, Failure> {
+        let command: Vec<OsString> = line.iter().map(OsString::from).collect();
+        read_job(&command, Path::new("/work/shots"), &|_, _| {
+            Ok(vec![1, 2, 3])
+        })
+    }
+
+    #[test]
+    fn shares_and_frame_lists() {
+        let frames: Vec<i32> = (1..=7).collect();
+        assert_eq!(shares(&frames, 3), [vec![1, 2, 3], vec![4, 5, 6], vec![7]]);
+        assert_eq!(frame_list(&[1, 2, 3]), "1-3");
+        assert_eq!(frame_list(&[1, 3, 5]), "1,3,5");
+        assert_eq!(frame_list(&[1, 2, 5, 6, 9]), "1-2,5-6,9");
+        assert_eq!(frame_list(&[-2, -1, 0]), "-2-0");
+        assert_eq!(shell_quote("/a/b.exr"), "/a/b.exr");
+        assert_eq!(shell_quote("/a/b.####.exr"), "'/a/b.####.exr'");
+        assert_eq!(shell_quote("it's"), r"'it'\''s'");
+    }
+
+    #[test]
+    fn the_wrapped_line_gets_absolute_paths_and_loses_its_frames() {
+        let j = job(&[
+            "render",
+            "scene.json",
+            "--frames",
+            "1-4",
+            "-o",
+            "out/f.####.exr",
+            "--shutter",
+            "-0.25",
+            "0.25",
+            "--stats-json=s.####.json",
+            "-q",
+        ])
+        .unwrap();
+        assert_eq!(j.frames, [1, 2, 3, 4]);
+        assert_eq!(j.input, Path::new("/work/shots/scene.json"));
+        assert_eq!(
+            j.args,
+            [
+                "/work/shots/scene.json",
+                "-o",
+                "/work/shots/out/f.####.exr",
+                "--shutter",
+                "-0.25",
+                "0.25",
+                "--stats-json",
+                "/work/shots/s.####.json",
+                "-q",
+                "--skip-existing"
+            ]
+        );
+        assert!(!j.has_threads);
+        let t = job(&[
+            "turntable",
+            "--frames",
+            "6",
+            "/abs/duck.glb",
+            "--threads",
+            "2",
+        ])
+        .unwrap();
+        assert_eq!(t.frames, [1, 2, 3, 4, 5, 6]);
+        assert_eq!(
+            t.args,
+            [
+                "--frames",
+                "6",
+                "/abs/duck.glb",
+                "--threads",
+                "2",
+                "-o",
+                "/work/shots/duck.####.png",
+                "--skip-existing"
+            ]
+        );
+        assert!(t.has_threads);
+        let r = job(&[
+            "turntable",
+            "a.glb",
+            "--frames",
+            "8",
+            "--frame-range",
+            "2-4",
+        ])
+        .unwrap();
+        assert_eq!(r.frames, [2, 3, 4]);
+        assert!(!r.args.iter().any(|a| a == "--frame-range" || a == "2-4"));
+        assert_eq!(
+            job(&["render", "a.usda", "--frames", "all", "-o", "a.#.png"])
+                .unwrap()
+                .frames,
+            [1, 2, 3]
+        );
+    }
+
+    #[test]
+    fn what_a_farm_cannot_run_is_refused() {
+        let refused = |line: &[&str], says: &str| match job(line) {
+            Err(Failure::Usage(m)) => assert!(m.contains(says), "{line:?}: {m}"),
+            Err(Failure::Failed(m)) => panic!("{line:?}: not a usage error: {m}"),
+            Ok(_) => panic!("{line:?} accepted"),
+        };
+        refused(&["info", "a.glb"], "wrap a render or a turntable");
+        refused(&["render", "a.glb", "-o", "a.####.png"], "--frames");
+        refused(
+            &["render", "a.glb", "--frames", "1-3", "-o", "a.png"],
+            "frame number",
+        );
+        refused(&["render", "a.glb", "--frames", "1-3"], "-o OUT");
+        refused(
+            &["turntable", "a.glb", "-o", "t.####.png", "--video", "t.mp4"],
+            "--video",
+        );
+        refused(
+            &["turntable", "a.glb", "--frame-range", "49"],
+            "not in the turn",
+        );
+        refused(
+            &["turntable", "a.glb", "--bogus"],
+            "the wrapped turntable command",
+        );
+        refused(
+            &[
+                "render",
+                "a.glb",
+                "--frames",
+                "1-3",
+                "-o",
+                "a.#.png",
+                "--stats-json",
+                "s.json",
+            ],
+            "number it",
+        );
+    }
+
+    #[test]
+    fn the_script_runs_each_share_through_the_recorded_binary() {
+        let j = job(&["turntable", "t.bpt", "--frames", "5", "-o", "f.####.png"]).unwrap();
+        let options = SbatchOptions {
+            job_name: "tt".into(),
+            log_dir: "/logs".into(),
+            workdir: "/work/shots".into(),
+            cpus_per_task: Some(2),
+            extra: vec!["--qos=low".into()],
+            ..SbatchOptions::default()
+        };
+        let s = script(&j, 2, Path::new("/opt/reyes"), &options);
+        for line in [
+            "#SBATCH --array=1-3\n",
+            "#SBATCH --output=/logs/tt.%A_%a.log\n",
+            "#SBATCH --cpus-per-task=2\n",
+            "#SBATCH --qos=low\n",
+            "    [1]=1-2\n    [2]=3-4\n    [3]=5\n",
+            "/opt/reyes turntable /work/shots/t.bpt --frames 5 -o '/work/shots/f.####.png' \
+             --skip-existing --frame-range \"$share\" --threads \"${SLURM_CPUS_ON_NODE:-1}\"\n",
+        ] {
+            assert!(s.contains(line), "no {line:?} in\n{s}");
+        }
+    }
+}

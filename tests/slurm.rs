@@ -1,0 +1,314 @@
+//! `reyes submit`: the sbatch scripts `--dry-run` prints (array range, each task's frames, the
+//! recorded binary, refusals), and, through a real Slurm (`tools/slurm-local.sh start`, which
+//! `.ci/run` runs), a turntable rendered as a job array equal byte for byte to the same
+//! turntable rendered locally, a resubmission rendering only the missing frame, and a failing
+//! task reported by `--wait` with a non-zero exit status. The tests that need Slurm skip, with
+//! a line saying so, where `sinfo` shows no usable node.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn reyes_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_reyes"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run the reyes binary")
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("UTF-8 temporary path")
+}
+
+/// Small, quick render settings.
+const QUICK: [&str; 4] = ["--res", "48x36", "--pixel-samples", "2"];
+
+/// The script `reyes submit --dry-run SUBMIT... -- WRAPPED...` prints, run in `dir`.
+fn dry_run(dir: &Path, submit: &[&str], wrapped: &[&str]) -> String {
+    let mut args = vec!["submit", "--dry-run"];
+    args.extend(submit);
+    args.extend(wrapped);
+    let out = reyes_in(dir, &args);
+    assert!(out.status.success(), "{args:?}: {}", text(&out));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn dry_run_scripts_split_the_frames_into_an_array() {
+    let dir = tempfile::tempdir().unwrap();
+    let bpt = common::scene_path("teapot.bpt");
+    let script = dry_run(
+        dir.path(),
+        &[
+            "--frames-per-task",
+            "2",
+            "--partition",
+            "gpu",
+            "--time",
+            "10",
+        ],
+        &["turntable", s(&bpt), "--frames", "6", "-o", "tt.####.png"],
+    );
+    let binary = std::fs::canonicalize(env!("CARGO_BIN_EXE_reyes")).unwrap();
+    let out = dir.path().canonicalize().unwrap().join("tt.####.png");
+    for line in [
+        "#SBATCH --array=1-3\n".to_string(),
+        "#SBATCH --partition=gpu\n".to_string(),
+        "#SBATCH --time=10\n".to_string(),
+        format!(
+            "#SBATCH --output={}\n",
+            out.with_file_name("reyes-teapot.%A_%a.log").display()
+        ),
+        "    [1]=1-2\n    [2]=3-4\n    [3]=5-6\n".to_string(),
+        format!(
+            "{} turntable {} --frames 6 -o '{}' --skip-existing --frame-range \"$share\"",
+            binary.display(),
+            bpt.display(),
+            out.display()
+        ),
+    ] {
+        assert!(script.contains(&line), "no {line:?} in\n{script}");
+    }
+
+    // A render's frame list with a step, three frames a task; the log folder as given.
+    let script = dry_run(
+        dir.path(),
+        &[
+            "--frames-per-task",
+            "3",
+            "--log-dir",
+            "logs",
+            "--job-name",
+            "shot",
+        ],
+        &[
+            "render",
+            "scene.json",
+            "--frames",
+            "1-10x2",
+            "-o",
+            "/farm/out.%04d.exr",
+            "--threads",
+            "4",
+        ],
+    );
+    assert!(script.contains("#SBATCH --array=1-2\n"), "{script}");
+    assert!(script.contains("    [1]=1,3,5\n    [2]=7,9\n"), "{script}");
+    assert!(script.contains("logs/shot.%A_%a.log\n"), "{script}");
+    assert!(
+        script.contains("--threads 4 --skip-existing --frames \"$share\"\n"),
+        "{script}"
+    );
+
+    // The script itself runs as bash reads it.
+    let path = dir.path().join("check.sh");
+    std::fs::write(&path, &script).unwrap();
+    let syntax = Command::new("bash").arg("-n").arg(&path).output().unwrap();
+    assert!(syntax.status.success(), "{}", text(&syntax));
+}
+
+#[test]
+fn submit_refuses_what_a_farm_cannot_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let refused = |args: &[&str], says: &str| {
+        let out = reyes_in(dir.path(), args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{args:?}: no {says:?} in {err}");
+    };
+    refused(
+        &["submit", "--dry-run", "info", "a.glb"],
+        "render or a turntable",
+    );
+    refused(
+        &[
+            "submit",
+            "--dry-run",
+            "render",
+            "a.glb",
+            "--frames",
+            "1-9",
+            "-o",
+            "a.exr",
+        ],
+        "frame number",
+    );
+    refused(
+        &["submit", "--dry-run", "render", "a.glb", "-o", "a.#.exr"],
+        "--frames",
+    );
+    // Without sbatch on PATH the message names the packages.
+    let out = Command::new(env!("CARGO_BIN_EXE_reyes"))
+        .args(["submit", "turntable", "a.glb", "-o", "t.####.png"])
+        .current_dir(dir.path())
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("slurm-client") && err.contains("slurm-wlm"),
+        "{err}"
+    );
+}
+
+/// Whether a Slurm answers here with a node to run on; prints a skip line when not.
+fn slurm_usable() -> bool {
+    let usable = Command::new("sinfo")
+        .args(["-h", "-o", "%t"])
+        .output()
+        .is_ok_and(|o| {
+            let states = String::from_utf8_lossy(&o.stdout);
+            o.status.success()
+                && states
+                    .lines()
+                    .any(|s| ["idle", "mix", "alloc"].contains(&s.trim()))
+        });
+    if !usable {
+        eprintln!("skipped: no usable Slurm here (tools/slurm-local.sh start makes one)");
+    }
+    usable
+}
+
+/// `reyes submit --frames-per-task 2 --wait turntable teapot.bpt --frames 6 -o PATTERN`.
+fn submit_turntable(dir: &Path, outputs: &[&Path]) -> Output {
+    let bpt = common::scene_path("teapot.bpt");
+    let mut args = vec![
+        "submit",
+        "--frames-per-task",
+        "2",
+        "--wait",
+        "turntable",
+        s(&bpt),
+        "--frames",
+        "6",
+    ];
+    for o in outputs {
+        args.extend(["-o", s(o)]);
+    }
+    args.extend(QUICK);
+    reyes_in(dir, &args)
+}
+
+fn frames(pattern: &Path) -> Vec<PathBuf> {
+    (1..=6)
+        .map(|f| {
+            let name = pattern.file_name().unwrap().to_str().unwrap();
+            pattern.with_file_name(name.replace("####", &format!("{f:04}")))
+        })
+        .collect()
+}
+
+#[test]
+fn a_turntable_array_equals_the_local_run_and_resubmits_only_whats_missing() {
+    if !slurm_usable() {
+        return;
+    }
+    let local = tempfile::tempdir().unwrap();
+    let farm = tempfile::tempdir().unwrap();
+    let bpt = common::scene_path("teapot.bpt");
+    let local_pattern = local.path().join("tt.####.png");
+    let mut args = vec!["turntable", s(&bpt), "--frames", "6", "-q", "-o"];
+    args.push(s(&local_pattern));
+    args.extend(QUICK);
+    let out = reyes_in(local.path(), &args);
+    assert!(out.status.success(), "{}", text(&out));
+
+    let farm_pattern = farm.path().join("tt.####.png");
+    let out = submit_turntable(farm.path(), &[&farm_pattern]);
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("3 tasks (3 succeeded, 0 failed); 6 frames: 6 done, 0 missing"),
+        "{}",
+        text(&out)
+    );
+    for (a, b) in frames(&local_pattern).iter().zip(frames(&farm_pattern)) {
+        assert_eq!(
+            std::fs::read(a).unwrap(),
+            std::fs::read(&b).unwrap(),
+            "{} differs from the local run",
+            b.display()
+        );
+    }
+    for task in 1..=3 {
+        assert!(
+            stdout.contains(&format!(
+                "task {task} (frames {}-{}): COMPLETED",
+                2 * task - 1,
+                2 * task
+            )),
+            "{stdout}"
+        );
+    }
+
+    // Resubmitted after one frame is deleted: only that frame is rendered again.
+    let farm_frames = frames(&farm_pattern);
+    let kept: Vec<_> = farm_frames
+        .iter()
+        .map(|f| std::fs::metadata(f).unwrap().modified().unwrap())
+        .collect();
+    std::fs::remove_file(&farm_frames[2]).unwrap();
+    let out = submit_turntable(farm.path(), &[&farm_pattern]);
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("6 frames: 6 done, 0 missing"), "{stdout}");
+    assert!(
+        stdout.contains("frame 3 ") && !stdout.contains("frame 3 skipped"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("frame 4 skipped"), "{stdout}");
+    assert_eq!(
+        std::fs::read(&farm_frames[2]).unwrap(),
+        std::fs::read(&frames(&local_pattern)[2]).unwrap()
+    );
+    for (i, f) in farm_frames.iter().enumerate().filter(|(i, _)| *i != 2) {
+        assert_eq!(
+            std::fs::metadata(f).unwrap().modified().unwrap(),
+            kept[i],
+            "{} was written again",
+            f.display()
+        );
+    }
+}
+
+#[test]
+fn a_failing_task_is_reported_by_wait_with_a_nonzero_exit() {
+    if !slurm_usable() {
+        return;
+    }
+    let farm = tempfile::tempdir().unwrap();
+    let png = farm.path().join("f.####.png");
+    let exr = farm.path().join("f.####.exr");
+    // Frame 3's EXR cannot be written where a folder of that name stands: task 2 fails.
+    std::fs::create_dir(farm.path().join("f.0003.exr")).unwrap();
+    let out = submit_turntable(farm.path(), &[&png, &exr]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("3 tasks (2 succeeded, 1 failed); 6 frames: 4 done, 2 missing"),
+        "{}",
+        text(&out)
+    );
+    assert!(
+        stdout.contains("task 2 (frames 3-4): FAILED (exit 1)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("missing frames: 3-4"), "{stdout}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("1 of 3 tasks failed"),
+        "{}",
+        text(&out)
+    );
+}
