@@ -312,3 +312,120 @@ fn a_failing_task_is_reported_by_wait_with_a_nonzero_exit() {
         text(&out)
     );
 }
+
+/// The job id `reyes submit` printed (`submitted job 12: ...`).
+fn job_id(out: &Output) -> String {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let rest = stdout
+        .split("submitted job ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no job id in {}", text(out)));
+    rest.split(':').next().unwrap().to_string()
+}
+
+/// Whether Slurm still has tasks of `job` queued or running.
+fn queued(job: &str) -> bool {
+    let out = Command::new("squeue")
+        .args(["-h", "-r", "-j", job])
+        .output()
+        .unwrap();
+    out.status.success() && !out.stdout.is_empty()
+}
+
+#[test]
+fn a_task_cancelled_with_scancel_leaves_whole_frames_and_a_resubmission_finishes_the_rest() {
+    if !slurm_usable() {
+        return;
+    }
+    let farm = tempfile::tempdir().unwrap();
+    let pattern = farm.path().join("k.###.png");
+    let bpt = common::scene_path("teapot.bpt");
+    let turntable = |range: &str| {
+        vec![
+            "turntable".to_string(),
+            s(&bpt).into(),
+            "--frames".into(),
+            "200".into(),
+            "--frame-range".into(),
+            range.into(),
+            "-o".into(),
+            s(&pattern).into(),
+            "--res".into(),
+            "320x240".into(),
+            "--pixel-samples".into(),
+            "3".into(),
+        ]
+    };
+    let mut args: Vec<String> = ["submit", "--frames-per-task", "200"]
+        .map(String::from)
+        .into();
+    args.extend(turntable("1-200"));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = reyes_in(farm.path(), &args);
+    assert!(out.status.success(), "{}", text(&out));
+    let job = job_id(&out);
+    let frames = |dir: &Path| -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("k."))
+            .collect();
+        names.sort();
+        names
+    };
+    let start = std::time::Instant::now();
+    while frames(farm.path()).len() < 2 {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(120),
+            "no frames appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(Command::new("scancel")
+        .arg(&job)
+        .status()
+        .unwrap()
+        .success());
+    while queued(&job) {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let written = frames(farm.path());
+    assert!(written.len() >= 2 && written.len() < 200, "{written:?}");
+    for entry in std::fs::read_dir(farm.path()).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        let whole_frame = name.len() == "k.001.png".len() && name.starts_with("k.");
+        assert!(
+            whole_frame || name.starts_with("reyes-teapot."),
+            "a partial file was left: {name}"
+        );
+    }
+    for name in &written {
+        let image = image::open(farm.path().join(name)).unwrap();
+        assert_eq!((image.width(), image.height()), (320, 240));
+    }
+
+    // Resubmitted up to the frame after the first missing one: only those two render.
+    let first_missing = (1..=200)
+        .find(|f| !farm.path().join(format!("k.{f:03}.png")).exists())
+        .unwrap();
+    let range = format!("1-{}", first_missing + 1);
+    let mut args: Vec<String> = ["submit", "--wait"].map(String::from).into();
+    args.extend(turntable(&range));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = reyes_in(farm.path(), &args);
+    assert!(out.status.success(), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let all = first_missing + 1;
+    assert!(
+        stdout.contains(&format!("{all} frames: {all} done, 0 missing")),
+        "{stdout}"
+    );
+    for f in 1..=all {
+        let skipped = stdout.contains(&format!("frame {f} skipped (there already)"));
+        assert_eq!(skipped, f < first_missing, "frame {f}: {stdout}");
+        assert!(
+            stdout.contains(&format!("(frames {f}): COMPLETED")),
+            "{stdout}"
+        );
+    }
+}
