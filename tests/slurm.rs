@@ -72,7 +72,7 @@ fn dry_run_scripts_split_the_frames_into_an_array() {
         ),
         "    [1]=1-2\n    [2]=3-4\n    [3]=5-6\n".to_string(),
         format!(
-            "{} turntable {} --frames 6 -o '{}' --skip-existing --frame-range \"$share\"",
+            "time {} turntable {} --frames 6 -o '{}' --skip-existing --frame-range \"$share\"",
             binary.display(),
             bpt.display(),
             out.display()

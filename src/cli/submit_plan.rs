@@ -506,7 +506,10 @@ pub fn script(job: &Job, per_task: usize, binary: &Path, options: &SbatchOptions
     s += &format!(
         "echo \"{LOG_MARK} task $task frames $share host $(hostname) start $(date +%s.%N)\"\n"
     );
+    // bash's `time` prints the render's CPU time to the log (stderr) when it ends.
+    s += &format!("TIMEFORMAT=\"{LOG_MARK} task $task cpu %3U %3S\"\n");
     let mut words = vec![
+        "time".to_string(),
         shell_quote(&binary.to_string_lossy()),
         job.wrapped.name().into(),
     ];
@@ -684,7 +687,7 @@ mod tests {
             "#SBATCH --cpus-per-task=2\n",
             "#SBATCH --qos=low\n",
             "    [1]=1-2\n    [2]=3-4\n    [3]=5\n",
-            "/opt/reyes turntable /work/shots/t.bpt --frames 5 -o '/work/shots/f.####.png' \
+            "time /opt/reyes turntable /work/shots/t.bpt --frames 5 -o '/work/shots/f.####.png' \
              --skip-existing --frame-range \"$share\" --threads \"${SLURM_CPUS_ON_NODE:-1}\"\n",
         ] {
             assert!(s.contains(line), "no {line:?} in\n{s}");

@@ -21,6 +21,8 @@ pub struct TaskResult {
     pub host: Option<String>,
     /// Seconds from its start to its end, when its log says both.
     pub seconds: Option<f64>,
+    /// CPU seconds (user and system) of its render, when its log says.
+    pub cpu_seconds: Option<f64>,
     /// Whether it succeeded.
     pub ok: bool,
     /// How it ended: Slurm's state (`COMPLETED`, `FAILED`, `CANCELLED`, `TIMEOUT`, ...) with
@@ -43,6 +45,7 @@ pub fn read_task_log(task: usize, share: &[i32], log: &Path, text: &str) -> Task
         share: share.to_vec(),
         host: None,
         seconds: None,
+        cpu_seconds: None,
         ok: false,
         state: if text.is_empty() {
             "no log: the task did not start, or its log is not on this filesystem".into()
@@ -67,6 +70,12 @@ pub fn read_task_log(task: usize, share: &[i32], log: &Path, text: &str) -> Task
             };
             if let Some(host) = after("host") {
                 result.host = Some(host.to_string());
+            }
+            if let Some(i) = words.iter().position(|w| *w == "cpu") {
+                let seconds = |k: usize| words.get(k).and_then(|w| w.parse::<f64>().ok());
+                if let (Some(user), Some(system)) = (seconds(i + 1), seconds(i + 2)) {
+                    result.cpu_seconds = Some(user + system);
+                }
             }
             if let Some(t) = after("start").and_then(|t| t.parse::<f64>().ok()) {
                 start = Some(t);
@@ -186,6 +195,9 @@ pub fn summary(job_id: &str, job: &Job, tasks: &[TaskResult]) -> String {
         if let Some(seconds) = t.seconds {
             let _ = write!(s, " in {seconds:.2} s");
         }
+        if let Some(cpu) = t.cpu_seconds {
+            let _ = write!(s, " (CPU {cpu:.2} s)");
+        }
         let frames: Vec<String> = t
             .rendered
             .iter()
@@ -226,12 +238,14 @@ mod tests {
         let log = "reyes-submit: task 2 frames 3-4 host node7 start 100.5\n\
                    frame 3: 1.25 s, 1000 micropolygons, peak memory 30 MiB → /o/f.0003.png\n\
                    frame 4: skipped, its outputs exist\n\
+                   reyes-submit: task 2 cpu 1.200 0.050\n\
                    reyes-submit: task 2 frames 3-4 end 103.0 exit 0\n";
         let t = read_task_log(2, &[3, 4], Path::new("/l"), log);
         assert!(t.ok);
         assert_eq!(t.state, "COMPLETED");
         assert_eq!(t.host.as_deref(), Some("node7"));
         assert_eq!(t.seconds, Some(2.5));
+        assert_eq!(t.cpu_seconds, Some(1.25));
         assert_eq!(t.rendered.get(&3), Some(&1.25));
         assert_eq!(t.skipped, [4]);
 
