@@ -229,7 +229,8 @@ fn sbatch(script: &Path) -> Result<String, Failure> {
 fn wait_for(job_id: &str) -> Result<(), Failure> {
     let mut left_before = usize::MAX;
     let mut failures = 0;
-    for round in 0u32.. {
+    let mut round = 0u32;
+    loop {
         let out = Command::new("squeue")
             .args(["-h", "-r", "-j", job_id, "-o", "%i %t"])
             .output()
@@ -260,8 +261,8 @@ fn wait_for(job_id: &str) -> Result<(), Failure> {
         // Quick at first (short tasks), then every 5 s so a long array does not load the
         // controller.
         std::thread::sleep(Duration::from_millis(if round < 30 { 500 } else { 5000 }));
+        round = round.saturating_add(1);
     }
-    unreachable!("the loop returns")
 }
 
 /// Reads every task's log (and `sacct`'s states where accounting exists), prints the summary,

@@ -139,18 +139,14 @@ pub fn read_job(command: &[OsString], cwd: &Path, resolve_all: ResolveAll) -> Re
                         resolve_all(&input, &options)?
                     }
                 };
-            let stats = args.image.stats_json.as_deref();
-            build(
-                Wrapped::Render,
-                &cmd,
-                rest,
-                cwd,
+            let wanted = Wanted {
                 input,
                 frames,
-                &args.output,
-                stats,
-                &args.movie,
-            )
+                outputs: &args.output,
+                stats_json: args.image.stats_json.as_deref(),
+                movie: &args.movie,
+            };
+            build(Wrapped::Render, &cmd, rest, cwd, wanted)
         }
         "turntable" => {
             let args = WrappedTurntable::try_parse_from(rest)
@@ -180,18 +176,14 @@ pub fn read_job(command: &[OsString], cwd: &Path, resolve_all: ResolveAll) -> Re
                 rest.extend(["-o".to_string(), default.to_string_lossy().into_owned()]);
                 outputs.push(default);
             }
-            let stats = args.image.stats_json.as_deref();
-            build(
-                Wrapped::Turntable,
-                &cmd,
-                &rest,
-                cwd,
+            let wanted = Wanted {
                 input,
                 frames,
-                &outputs,
-                stats,
-                &args.movie,
-            )
+                outputs: &outputs,
+                stats_json: args.image.stats_json.as_deref(),
+                movie: &args.movie,
+            };
+            build(Wrapped::Turntable, &cmd, &rest, cwd, wanted)
         }
         other => Err(Failure::Usage(format!(
             "reyes submit: '{other}' cannot be submitted: wrap a render or a turntable command \
@@ -214,19 +206,36 @@ fn absolute(path: &Path, cwd: &Path) -> Result<PathBuf, Failure> {
         .map_err(|e| Failure::Usage(format!("{}: {e}", path.display())))
 }
 
-/// Checks what a farm cannot do and rewrites the command line.
-#[allow(clippy::too_many_arguments)]
+/// What the parsed wrapped command asks for, as `build` checks it.
+struct Wanted<'a> {
+    /// The scene or asset, absolute.
+    input: PathBuf,
+    /// Every frame, in order.
+    frames: Vec<i32>,
+    /// The outputs as given.
+    outputs: &'a [PathBuf],
+    /// `--stats-json`, as given.
+    stats_json: Option<&'a Path>,
+    /// `--video` and `--contact-sheet`.
+    movie: &'a super::video::MovieArgs,
+}
+
+/// Checks what a farm cannot do and rewrites the command line (`tokens`, read as `cmd`
+/// defines them).
 fn build(
     wrapped: Wrapped,
     cmd: &clap::Command,
     tokens: &[String],
     cwd: &Path,
-    input: PathBuf,
-    frames: Vec<i32>,
-    outputs: &[PathBuf],
-    stats_json: Option<&Path>,
-    movie: &super::video::MovieArgs,
+    wanted: Wanted,
 ) -> Result<Job, Failure> {
+    let Wanted {
+        input,
+        frames,
+        outputs,
+        stats_json,
+        movie,
+    } = wanted;
     if movie.video.is_some() || movie.contact_sheet.is_some() {
         return Err(Failure::Usage(format!(
             "reyes submit {}: --video and --contact-sheet need every frame in one process; make \
