@@ -13,6 +13,7 @@ pub mod sequence;
 pub mod submit;
 pub mod submit_plan;
 pub mod submit_report;
+pub mod submit_script;
 pub mod turntable;
 pub mod video;
 

@@ -16,8 +16,9 @@ use clap::Args;
 use reyes_importers::sequence::Sequence;
 
 use super::frames::frame_range;
-use super::submit_plan::{self, Job, SbatchOptions};
+use super::submit_plan::{self, Job};
 use super::submit_report;
+use super::submit_script::{self, SbatchOptions};
 use super::Failure;
 
 /// The flags of `reyes submit`, before the wrapped command.
@@ -79,7 +80,7 @@ pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
         .and_then(|p| p.canonicalize())
         .map_err(|e| Failure::Failed(format!("the reyes binary's path: {e}")))?;
     let per_task = args.frames_per_task as usize;
-    let script = submit_plan::script(&job, per_task, &binary, &options);
+    let script = submit_script::script(&job, per_task, &binary, &options);
     if args.dry_run {
         print!("{script}");
         return Ok(());
@@ -91,7 +92,7 @@ pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
     std::fs::write(&script_path, &script)
         .map_err(|e| Failure::Failed(format!("{}: {e}", script_path.display())))?;
     let job_id = sbatch(&script_path)?;
-    let shares = submit_plan::shares(&job.frames, per_task);
+    let shares = submit_script::shares(&job.frames, per_task);
     println!(
         "submitted job {job_id}: {} tasks of up to {per_task} frames ({} frames); script {}, \
          logs {}",

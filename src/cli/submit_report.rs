@@ -8,7 +8,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use super::submit_plan::{Job, LOG_MARK};
+use super::submit_plan::Job;
+use super::submit_script::{frame_list, LOG_MARK};
 
 /// One task of the array as it ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -186,7 +187,7 @@ pub fn summary(job_id: &str, job: &Job, tasks: &[TaskResult]) -> String {
             s,
             "  task {} (frames {}): {}",
             t.task,
-            super::submit_plan::frame_list(&t.share),
+            frame_list(&t.share),
             t.state
         );
         if let Some(host) = &t.host {
@@ -220,11 +221,7 @@ pub fn summary(job_id: &str, job: &Job, tasks: &[TaskResult]) -> String {
         }
     }
     if !missing.is_empty() {
-        let _ = writeln!(
-            s,
-            "missing frames: {}",
-            super::submit_plan::frame_list(&missing)
-        );
+        let _ = writeln!(s, "missing frames: {}", frame_list(&missing));
     }
     s
 }
