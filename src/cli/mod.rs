@@ -1,6 +1,7 @@
 //! The pieces of the `reyes` command line behind `main.rs`'s clap definition, one module per
 //! concern: the flags the subcommands share and the parsers of their values (`args`), and one
-//! module per subcommand (`render`, `info`, `convert`, `turntable`, `submit`). Only the binary declares this module;
+//! module per subcommand (`render`, `info`, `convert`, `turntable`, and `submit` with
+//! `submit_plan`, `submit_script` and `submit_report`). Only the binary declares this module;
 //! the renderer library knows nothing of it.
 
 pub mod args;
