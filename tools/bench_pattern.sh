@@ -43,27 +43,13 @@ if [ -z "$python" ]; then
 fi
 [ -n "$python" ] || { echo "no Python with numpy (set PYTHON)" >&2; exit 1; }
 
-tmp="$(mktemp -d)"
-cleanup() {
-    if [ -d "$tmp/baseline" ]; then
-        git -C "$root" worktree remove --force "$tmp/baseline" || true
-    fi
-    rm -rf "$tmp"
-}
-trap cleanup EXIT
+with_temporary_folder
 
 release_binary
 new="$tmp/reyes-new"
 cp "$bin" "$new"
 
-echo "building the baseline, $baseline_rev" >&2
-git -C "$root" worktree add --quiet --detach "$tmp/baseline" "$baseline_rev"
-base_target="${BASELINE_TARGET_DIR:-$tmp/target}"
-(cd "$tmp/baseline" && CARGO_TARGET_DIR="$base_target" cargo build --release)
-base="$tmp/reyes-base"
-cp "$base_target/release/reyes" "$base"
-base_commit="$(git -C "$tmp/baseline" rev-parse --short HEAD)"
-git -C "$root" worktree remove --force "$tmp/baseline"
+baseline_binary "$baseline_rev"
 
 # The scenes, one file per scene and seed: SCENE-SEED.json.
 mkdir -p "$tmp/scenes" "$tmp/out"
