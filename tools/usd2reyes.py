@@ -96,6 +96,11 @@ PREVIEW_DEFAULTS = {
 }
 
 
+# Most objects a conversion may make (`--max-objects`), as reyes' own default budget
+# (importers/scene/src/limits.rs, DEFAULT_MAX_OBJECTS).
+DEFAULT_MAX_OBJECTS = 1_000_000
+
+
 class Buffer:
     """The one binary file the scene's arrays live in, written at the end."""
 
@@ -170,6 +175,7 @@ class Converter:
 
     def __init__(self, stage, out_path, frame=None, shutter=None, camera=None, shutter_seconds=None):
         self.stage = stage
+        self.max_objects = DEFAULT_MAX_OBJECTS
         self.out_dir = os.path.dirname(os.path.abspath(out_path))
         stem = os.path.splitext(os.path.basename(out_path))[0]
         self.buffer = Buffer(stem + ".bin")
@@ -841,6 +847,13 @@ class Converter:
             raise ConversionError(prim.GetPath(), f"protoIndices reach past the {len(protos)} prototypes")
         mask = list(instancer.ComputeMaskAtTime(t) or [])
         shown = np.asarray(mask, dtype=bool) if mask else np.ones(len(matrices), dtype=bool)
+        # The work budget, before anything is expanded: at least one object per instance shown.
+        if len(self.objects) + int(shown.sum()) > self.max_objects:
+            raise ConversionError(
+                prim.GetPath(),
+                f"the point instancer expands to {int(shown.sum())} instances, past the budget of "
+                f"{self.max_objects} objects (--max-objects N raises it)",
+            )
         cache = UsdGeom.XformCache(t)
         instancer_world = self.world(prim, self.sample_codes(prim)[0])
         predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
@@ -855,6 +868,12 @@ class Converter:
                     rel = row_matrix(cache.ComputeRelativeTransform(p, proto)[0]) if p != proto else np.identity(4)
                     gprims.append((p, rel))
             for instance in np.flatnonzero((proto_indices == p_index) & shown):
+                if len(self.objects) + len(gprims) > self.max_objects:
+                    raise ConversionError(
+                        prim.GetPath(),
+                        f"the point instancer expands past the budget of {self.max_objects} "
+                        "objects (--max-objects N raises it)",
+                    )
                 for p, rel in gprims:
                     # Prototype-relative, then the instance's transform (which includes the
                     # prototype root's own), then the instancer's world transform.
@@ -1413,7 +1432,8 @@ def stage_report(stage, converter):
     }
 
 
-def convert_job(name, stage, output, frame, shutter, camera, shutter_seconds, report_path):
+def convert_job(name, stage, output, frame, shutter, camera, shutter_seconds, report_path,
+                max_objects=DEFAULT_MAX_OBJECTS):
     """Converts `stage` at one frame into `output` (scene JSON and its buffer beside it) and
     writes the report to `report_path` (standard output when None). Returns the exit status."""
 
@@ -1428,6 +1448,7 @@ def convert_job(name, stage, output, frame, shutter, camera, shutter_seconds, re
         if shutter is not None and shutter_seconds is not None:
             raise ConversionError("stage", "give --shutter or --shutter-seconds, not both")
         converter = Converter(stage, output, frame, shutter, camera, shutter_seconds)
+        converter.max_objects = max_objects
         scene = converter.convert()
     except ConversionError as e:
         return fail(e.where, e.message)
@@ -1464,6 +1485,8 @@ def main(argv=None):
                         "is its open")
     parser.add_argument("--report", help="write the report JSON here instead of standard output")
     parser.add_argument("--jobs", help="a JSON list of frames to convert with the stage opened once")
+    parser.add_argument("--max-objects", type=int, default=DEFAULT_MAX_OBJECTS,
+                        help="most objects point instancers may expand to (the work budget)")
     args = parser.parse_args(argv)
     if args.jobs:
         with open(args.jobs) as f:
@@ -1492,7 +1515,7 @@ def main(argv=None):
         return fail_all("cannot open the stage")
     for job in jobs:
         status = convert_job(args.input, stage, job["output"], job.get("frame"), args.shutter, args.camera,
-                             job.get("shutter_seconds"), job.get("report"))
+                             job.get("shutter_seconds"), job.get("report"), args.max_objects)
         if status != 0:
             return status
     return 0

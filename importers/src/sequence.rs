@@ -234,6 +234,7 @@ impl Sequence {
             frame: None,
             camera: self.options.camera.as_ref().map(usd::camera_arg),
             shutter: None,
+            max_objects: Some(self.options.budget.max_objects),
         };
         let jobs: Vec<usd::UsdJob> = batch
             .iter()

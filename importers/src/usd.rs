@@ -42,6 +42,9 @@ pub struct UsdOptions {
     /// in frames, as a case counts a USD frame as one time code); default: the camera's.
     /// [`convert_with_shutter_seconds`] takes it in seconds instead.
     pub shutter: Option<[f64; 2]>,
+    /// Most objects the converter may expand point instancers into (`--max-objects`); more
+    /// is refused before they are made. Default: [`crate::scene::limits::DEFAULT_MAX_OBJECTS`].
+    pub max_objects: Option<u64>,
 }
 
 /// What the converter says about the stage besides the scene: its time line, axes, units and
@@ -218,6 +221,10 @@ pub fn convert_batch(
     if let Some(c) = &options.camera {
         command.arg(format!("--camera={c}"));
     }
+    let max_objects = options
+        .max_objects
+        .unwrap_or(crate::scene::limits::DEFAULT_MAX_OBJECTS);
+    command.arg(format!("--max-objects={max_objects}"));
     let seconds_given = jobs.iter().any(|(job, _)| job.shutter_seconds.is_some());
     if let (Some([open, close]), false) = (options.shutter, seconds_given) {
         command

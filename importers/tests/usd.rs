@@ -804,3 +804,44 @@ fn a_shutter_in_seconds_becomes_time_codes_at_the_stages_rate() {
         Some([2.0, 2.5])
     );
 }
+
+#[test]
+fn point_instancers_are_held_to_the_object_budget_before_expanding() {
+    let dir = tempfile::tempdir().unwrap();
+    let stage = dir.path().join("instances.usda");
+    let positions: Vec<String> = (0..10).map(|i| format!("({i}, 0, 0)")).collect();
+    std::fs::write(
+        &stage,
+        format!(
+            r#"#usda 1.0
+def PointInstancer "field"
+{{
+    rel prototypes = [</field/protos/cube>]
+    int[] protoIndices = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
+    point3f[] positions = [{}]
+    def Scope "protos"
+    {{
+        def Cube "cube"
+        {{
+            double size = 0.5
+        }}
+    }}
+}}
+"#,
+            positions.join(", ")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("scene.json");
+    let budget = |n: u64| UsdOptions {
+        max_objects: Some(n),
+        ..Default::default()
+    };
+    let report = convert(&stage, &out, &budget(10)).expect("ten instances fit ten objects");
+    assert_eq!(report.objects, 10);
+    let err = convert(&stage, &out, &budget(5)).unwrap_err().to_string();
+    assert!(
+        err.contains("--max-objects") && err.contains("/field"),
+        "{err}"
+    );
+}

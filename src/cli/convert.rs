@@ -26,6 +26,7 @@ pub fn run_convert(
         frame,
         camera,
         shutter: shutter.map(|s| [s[0], s[1]]),
+        max_objects: None,
     };
     let report = usd::convert(file, output, &options).map_err(|e| e.to_string())?;
     for w in &report.warnings {

@@ -30,6 +30,7 @@ pub fn run_info(file: &Path, asset: &AssetArgs, json: bool) -> Result<(), Failur
             frame: options.frame,
             camera: options.camera.as_ref().map(usd::camera_arg),
             shutter: None,
+            max_objects: None,
         };
         let (desc, report) = usd::read(file, &usd_options).map_err(|e| e.to_string())?;
         for w in &report.warnings {

@@ -108,6 +108,7 @@ fn load(
             frame: Some(f64::from(case.frame_number())),
             camera: None,
             shutter: Some(case.shutter_offsets().map(f64::from)),
+            max_objects: None,
         };
         let (mut scene, report) = usd::read(&case.scene, &options)?;
         let seconds = usd::shutter_seconds(&report).unwrap_or(scene.camera.shutter);
