@@ -45,6 +45,16 @@ enum Command {
     /// (`reyes submit [OPTIONS] render FILE --frames 1-240 -o out.####.exr`) and submits its
     /// frames as a job array with sbatch.
     Submit(Box<cli::submit::SubmitArgs>),
+    /// Assemble the tiles of one frame (EXRs rendered with --crop) into the frame: every
+    /// pixel must be covered by exactly one tile, with matching headers.
+    Merge {
+        /// The tiles (.exr).
+        #[arg(required = true)]
+        tiles: Vec<PathBuf>,
+        /// The frame to write (.exr and/or .png; repeat for several).
+        #[arg(short, long = "output", value_name = "FILE", required = true)]
+        output: Vec<PathBuf>,
+    },
     /// Convert a USD stage to a native scene (JSON plus a .bin buffer beside it) for inspection
     /// and editing.
     Convert {
@@ -88,6 +98,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cli::render::run_render(*args),
         Command::Turntable(args) => cli::turntable::run_turntable(*args),
         Command::Submit(args) => cli::submit::run_submit(*args),
+        Command::Merge { tiles, output } => cli::merge::run_merge(&tiles, &output),
         Command::Info { file, asset, json } => cli::info::run_info(&file, &asset, json),
         Command::Convert {
             file,

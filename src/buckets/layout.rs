@@ -15,13 +15,17 @@ pub struct PixelRect {
     pub height: usize,
 }
 
-/// The buckets of an image: `size`-pixel squares in rows, each computing the samples of its
-/// pixels plus `margin` pixels around them (the filter's reach).
+/// The buckets of an image, or of a window of it (a crop window): `size`-pixel squares in
+/// rows from the window's corner, each computing the samples of its pixels plus `margin`
+/// pixels around them (the filter's reach). Pixel coordinates are the whole frame's, so a
+/// window's pixels see the samples the whole frame's would.
 #[derive(Debug, Clone, Copy)]
 pub struct BucketLayout {
-    /// Image width in pixels.
+    /// The window's first column and row in the frame (0, 0 for the whole frame).
+    pub origin: [u32; 2],
+    /// Window width in pixels.
     pub width: u32,
-    /// Image height in pixels.
+    /// Window height in pixels.
     pub height: u32,
     /// Bucket edge in pixels.
     pub size: u32,
@@ -36,8 +40,15 @@ pub struct BucketLayout {
 impl BucketLayout {
     /// The layout of a `width` × `height` image in buckets of `size` pixels.
     pub fn new(width: u32, height: u32, size: u32, margin: [i32; 2]) -> BucketLayout {
+        BucketLayout::window([0, 0, width, height], size, margin)
+    }
+
+    /// The layout of the pixels `[x0, y0, x1, y1]` (x1, y1 exclusive) of a frame.
+    pub fn window([x0, y0, x1, y1]: [u32; 4], size: u32, margin: [i32; 2]) -> BucketLayout {
         let size = size.max(1);
+        let (width, height) = (x1.saturating_sub(x0), y1.saturating_sub(y0));
         BucketLayout {
+            origin: [x0, y0],
             width,
             height,
             size,
@@ -57,8 +68,8 @@ impl BucketLayout {
         let s = self.size as usize;
         let (x0, y0) = (bx * s, by * s);
         PixelRect {
-            x0: x0 as i32,
-            y0: y0 as i32,
+            x0: (x0 + self.origin[0] as usize) as i32,
+            y0: (y0 + self.origin[1] as usize) as i32,
             width: s.min(self.width as usize - x0),
             height: s.min(self.height as usize - y0),
         }
@@ -79,11 +90,12 @@ impl BucketLayout {
     /// The raster region holding every sample of the image.
     pub fn sample_region(&self) -> Rect {
         let [mx, my] = self.margin;
+        let [ox, oy] = self.origin.map(|o| o as i32);
         Rect {
-            min: glam::Vec2::new(-mx as f32, -my as f32),
+            min: glam::Vec2::new((ox - mx) as f32, (oy - my) as f32),
             max: glam::Vec2::new(
-                (self.width as i32 + mx) as f32,
-                (self.height as i32 + my) as f32,
+                (ox + self.width as i32 + mx) as f32,
+                (oy + self.height as i32 + my) as f32,
             ),
         }
     }
@@ -96,11 +108,12 @@ impl BucketLayout {
         }
         let s = self.size as f32;
         let [mx, my] = self.margin.map(|m| m as f32);
+        let [ox, oy] = self.origin.map(|o| o as f32);
         let last = |n: usize| n as f32 - 1.0;
-        let x0 = ((r.min.x - mx) / s).floor().max(min_x as f32);
-        let y0 = ((r.min.y - my) / s).floor().max(min_y as f32);
-        let x1 = ((r.max.x + mx) / s).floor().min(last(self.columns));
-        let y1 = ((r.max.y + my) / s).floor().min(last(self.rows));
+        let x0 = ((r.min.x - ox - mx) / s).floor().max(min_x as f32);
+        let y0 = ((r.min.y - oy - my) / s).floor().max(min_y as f32);
+        let x1 = ((r.max.x - ox + mx) / s).floor().min(last(self.columns));
+        let y1 = ((r.max.y - oy + my) / s).floor().min(last(self.rows));
         if x0 <= x1 && y0 <= y1 {
             Some([x0 as usize, y0 as usize, x1 as usize, y1 as usize])
         } else {

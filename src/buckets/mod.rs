@@ -127,12 +127,9 @@ pub fn render_buckets(
 ) -> (Image, Stats) {
     let o = &scene.options;
     let filter = Filter::new(&o.pixel_filter);
-    let layout = BucketLayout::new(
-        o.resolution[0],
-        o.resolution[1],
-        o.bucket_size,
-        filter.margin(),
-    );
+    let [w, h] = o.resolution;
+    let window = o.crop_window.unwrap_or([0, 0, w, h]);
+    let layout = BucketLayout::window(window, o.bucket_size, filter.margin());
     let pattern = SamplePattern::new(o.pixel_samples, o.seed);
     let mut stats = Stats {
         primitives: scene.primitives.len() as u64,
@@ -161,11 +158,10 @@ pub fn render_buckets(
             None => stats.culled += 1,
         }
     }
-    let frame = Mutex::new(Image::new(
-        o.resolution[0] as usize,
-        o.resolution[1] as usize,
-        aovs.stride(),
-    ));
+    let mut image = Image::new(layout.width as usize, layout.height as usize, aovs.stride());
+    image.origin = layout.origin.map(|o| o as usize);
+    image.full_size = o.resolution.map(|r| r as usize);
+    let frame = Mutex::new(image);
     let totals = Mutex::new(Stats::default());
     let waiting: Vec<AtomicU8> = (0..layout.count())
         .map(|b| {
@@ -177,10 +173,11 @@ pub fn render_buckets(
         let (bx, by) = (b % layout.columns, b / layout.columns);
         let (block, bucket_stats) = worker::render_bucket(&shared, bx, by);
         let px = layout.pixels(bx, by);
-        frame
-            .lock()
-            .expect("frame lock")
-            .put(px.x0 as usize, px.y0 as usize, &block);
+        frame.lock().expect("frame lock").put(
+            px.x0 as usize - layout.origin[0] as usize,
+            px.y0 as usize - layout.origin[1] as usize,
+            &block,
+        );
         totals.lock().expect("stats lock").merge(&bucket_stats);
         progress();
     };

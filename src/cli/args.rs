@@ -203,6 +203,13 @@ pub struct ImageArgs {
     /// blackman-harris 3).
     #[arg(long, value_name = "NAME[:WIDTH]", value_parser = parse_filter)]
     pub filter: Option<PixelFilter>,
+    /// Render only a window of the frame, at the whole frame's sample positions (a tile of
+    /// it, bit for bit): corners X0 Y0 X1 Y1 in pixels (X1, Y1 exclusive: `--crop 0 0 960
+    /// 540`), or as fractions of the frame when any is written with a decimal point
+    /// (RenderMan's CropWindow: `--crop 0.5 0 1.0 0.5`). The EXR keeps the whole frame as its
+    /// display window and the tile as its data window.
+    #[arg(long, num_args = 4, value_names = ["X0", "Y0", "X1", "Y1"])]
+    pub crop: Option<Vec<String>>,
     /// Render only the frames whose outputs do not exist yet (resume a stopped sequence).
     #[arg(long)]
     pub skip_existing: bool,

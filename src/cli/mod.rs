@@ -8,6 +8,7 @@ pub mod args;
 pub mod convert;
 pub mod frames;
 pub mod info;
+pub mod merge;
 pub mod overrides;
 pub mod render;
 pub mod sequence;

@@ -30,6 +30,11 @@ pub struct Image {
     pub aov: Vec<f32>,
     /// Values per pixel in `aov`.
     pub aov_stride: usize,
+    /// Where the image's first pixel lies in the whole frame (a crop window's corner; 0, 0
+    /// for a whole frame): an EXR's data window.
+    pub origin: [usize; 2],
+    /// The whole frame's width and height: an EXR's display window.
+    pub full_size: [usize; 2],
 }
 
 impl Image {
@@ -47,6 +52,8 @@ impl Image {
             depth: vec![f32::INFINITY; width * height],
             aov: vec![0.0; width * height * aov_stride],
             aov_stride,
+            origin: [0, 0],
+            full_size: [width, height],
         }
     }
 

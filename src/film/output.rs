@@ -7,6 +7,9 @@ use exr::prelude::{
     LineOrder, SmallVec, WritableImage,
 };
 
+use exr::math::Vec2;
+use exr::meta::attribute::IntegerBounds;
+
 use super::Image;
 
 /// A frame could not be written.
@@ -93,9 +96,14 @@ fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
             .collect();
         list.push(AnyChannel::new(name.as_str(), samples(v, ch.half)));
     }
+    // A crop window's pixels are the data window, placed in the whole frame's display window.
+    let attributes = LayerAttributes {
+        layer_position: Vec2(frame.origin[0] as i32, frame.origin[1] as i32),
+        ..LayerAttributes::default()
+    };
     let layer = Layer::new(
         (frame.width, frame.height),
-        LayerAttributes::default(),
+        attributes,
         // ZIP over 16 scanlines (OpenEXR's usual choice for renders), blocks stored in order, so
         // compressing in parallel still gives the same file for the same image.
         Encoding {
@@ -105,13 +113,13 @@ fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
         },
         AnyChannels::sort(list),
     );
-    exr::prelude::Image::from_layer(layer)
-        .write()
-        .to_file(path)
-        .map_err(|e| OutputError::Exr {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+    let mut image = exr::prelude::Image::from_layer(layer);
+    image.attributes.display_window =
+        IntegerBounds::from_dimensions((frame.full_size[0], frame.full_size[1]));
+    image.write().to_file(path).map_err(|e| OutputError::Exr {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
 }
 
 /// The sRGB transfer function, linear [0, 1] in.

@@ -60,6 +60,10 @@ pub struct Options {
     pub light_samples: u32,
     /// Images to write when the render ends.
     pub outputs: Vec<Output>,
+    /// Render only these pixels, `[x0, y0, x1, y1]` (x1, y1 exclusive), at the full frame's
+    /// sample positions, so tiles of a frame are its pixels exactly (RenderMan's
+    /// `CropWindow`, in pixels); `None`: the whole frame.
+    pub crop_window: Option<[u32; 4]>,
 }
 
 impl Default for Options {
@@ -81,6 +85,7 @@ impl Default for Options {
             seed: 0,
             light_samples: 16,
             outputs: Vec::new(),
+            crop_window: None,
         }
     }
 }

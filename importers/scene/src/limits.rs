@@ -82,6 +82,12 @@ pub fn check_options(o: &Options) -> Result<(), OptionError> {
         let rule = format!("the image must have between 1 and {MAX_PIXELS} pixels");
         return fail("resolution", format!("{w}x{h}"), rule);
     }
+    if let Some([x0, y0, x1, y1]) = o.crop_window {
+        if !(x0 < x1 && y0 < y1 && x1 <= w && y1 <= h) {
+            let rule = format!("must be a non-empty window inside the {w}×{h} image");
+            return fail("crop_window", format!("{x0} {y0} {x1} {y1}"), rule);
+        }
+    }
     if !o
         .pixel_samples
         .iter()

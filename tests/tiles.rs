@@ -1,0 +1,126 @@
+//! Crop windows and `reyes merge`: tiles of a frame rendered with `--crop` are the frame's own
+//! pixels (filter margins, motion blur and the lens included), their EXRs carry the frame as
+//! the display window and the tile as the data window, and merging them gives the frame's
+//! file byte for byte; gaps, overlaps and mismatched tiles are refused.
+
+mod common;
+
+use std::path::Path;
+
+use common::reyes;
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("UTF-8 temporary path")
+}
+
+/// Renders `scene` at 64×48 to `out` with `extra` flags, requiring success.
+fn render(scene: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec!["render", s(scene), "-o", s(out), "-q"];
+    args.extend([
+        "--res",
+        "64x48",
+        "--pixel-samples",
+        "2",
+        "--bucket-size",
+        "8",
+    ]);
+    args.extend(extra);
+    let o = reyes(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn tiles_merge_into_the_frame_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    // A moving teapot (motion blur) and the still one with a lens (depth of field).
+    let blurred = common::scene_path("teapot-motion.json");
+    let still = common::scene_path("teapot.json");
+    let lens = ["--fstop", "1.4", "--focus-distance", "8"];
+    for (name, scene, extra) in [("blur", &blurred, &[][..]), ("lens", &still, &lens[..])] {
+        let full = dir.path().join(format!("{name}.exr"));
+        render(scene, &full, extra);
+        // 2 × 2 tiles, the split off the bucket grid; the last in fractions.
+        let corners = [
+            ["0", "0", "29", "21"],
+            ["29", "0", "64", "21"],
+            ["0", "21", "29", "48"],
+            ["0.453125", "0.4375", "1.0", "1.0"],
+        ];
+        let mut tiles = Vec::new();
+        for (k, c) in corners.iter().enumerate() {
+            let tile = dir.path().join(format!("{name}.tile{k}.exr"));
+            let mut args = extra.to_vec();
+            args.push("--crop");
+            args.extend(c);
+            render(scene, &tile, &args);
+            tiles.push(tile);
+        }
+        // The tile's header: the frame's display window, the tile's data window.
+        let tile = exr::prelude::read_all_flat_layers_from_file(&tiles[1]).unwrap();
+        let display = tile.attributes.display_window;
+        assert_eq!((display.size.0, display.size.1), (64, 48));
+        let layer = &tile.layer_data[0];
+        assert_eq!(layer.attributes.layer_position.0, 29);
+        assert_eq!((layer.size.0, layer.size.1), (35, 21));
+        let merged = dir.path().join(format!("{name}.merged.exr"));
+        let mut args = vec!["merge"];
+        args.extend(tiles.iter().map(|t| s(t)));
+        args.extend(["-o", s(&merged)]);
+        let o = reyes(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            std::fs::read(&merged).unwrap() == std::fs::read(&full).unwrap(),
+            "{name}: the merged tiles differ from the frame"
+        );
+    }
+}
+
+#[test]
+fn merge_refuses_gaps_overlaps_and_other_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::scene_path("teapot.json");
+    let tile = |name: &str, c: [&str; 4], res: &str| {
+        let out = dir.path().join(name);
+        let mut args = vec!["render", s(&scene), "-o", s(&out), "-q", "--res", res];
+        args.extend(["--pixel-samples", "1", "--crop"]);
+        args.extend(c);
+        let o = reyes(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let left = tile("left.exr", ["0", "0", "32", "48"], "64x48");
+    let right = tile("right.exr", ["30", "0", "64", "48"], "64x48");
+    let other = tile("other.exr", ["32", "0", "64", "40"], "64x40");
+    let out = dir.path().join("frame.exr");
+    let merge = |tiles: &[&Path]| {
+        let mut args = vec!["merge"];
+        args.extend(tiles.iter().map(|t| s(t)));
+        args.extend(["-o", s(&out)]);
+        reyes(&args)
+    };
+    for (tiles, why) in [
+        (vec![left.as_path()], "0 times"),
+        (vec![left.as_path(), right.as_path()], "2 times"),
+        (vec![left.as_path(), other.as_path()], "is not"),
+    ] {
+        let o = merge(&tiles);
+        assert_eq!(o.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(why), "{why}: {err}");
+        assert!(!out.exists(), "nothing is written");
+    }
+    // A window outside the frame is refused before rendering.
+    let o = reyes(&[
+        "render",
+        s(&scene),
+        "--crop",
+        "0",
+        "0",
+        "700",
+        "10",
+        "-o",
+        "x.exr",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--crop"));
+}
