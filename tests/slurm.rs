@@ -429,3 +429,74 @@ fn a_task_cancelled_with_scancel_leaves_whole_frames_and_a_resubmission_finishes
         );
     }
 }
+
+#[test]
+fn tiles_dry_run_is_an_array_of_crop_windows_and_a_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::scene_path("teapot.json");
+    let frame = dir.path().join("frame.exr");
+    let script = dry_run(
+        dir.path(),
+        &["--tiles", "3x2"],
+        &["render", s(&scene), "-o", s(&frame), "--res", "65x48"],
+    );
+    assert!(script.contains("#SBATCH --array=1-6"), "{script}");
+    assert!(script.contains(r#"[1]="0 0 21 24""#), "{script}");
+    assert!(script.contains(r#"[6]="43 24 65 48""#), "{script}");
+    assert!(script.contains("--crop ${crops[$task]}"), "{script}");
+    assert!(script.contains("--skip-existing"), "{script}");
+    assert!(script.contains(" merge ") && script.contains(&format!("-o {}", s(&frame))));
+    // One frame only: no --frames (or --crop) in the wrapped command.
+    let o = reyes_in(
+        dir.path(),
+        &[
+            "submit",
+            "--tiles",
+            "2x2",
+            "--dry-run",
+            "render",
+            s(&scene),
+            "--frames",
+            "1-2",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
+fn a_tiled_frame_equals_the_local_render_and_resubmits_only_missing_tiles() {
+    if !slurm_usable() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::scene_path("teapot.json");
+    let (frame, local) = (dir.path().join("frame.exr"), dir.path().join("local.exr"));
+    let submit = || {
+        let mut args = vec!["submit", "--tiles", "2x2", "--wait", "render", s(&scene)];
+        args.extend(["-o", s(&frame)]);
+        args.extend(QUICK);
+        reyes_in(dir.path(), &args)
+    };
+    let o = submit();
+    assert!(o.status.success(), "{}", text(&o));
+    let mut args = vec!["render", s(&scene), "-o", s(&local), "-q"];
+    args.extend(QUICK);
+    let o = reyes_in(dir.path(), &args);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        std::fs::read(&frame).unwrap() == std::fs::read(&local).unwrap(),
+        "the merged tiles differ from the frame rendered here"
+    );
+    // Without one tile and the frame, a resubmission renders that tile alone.
+    let tile = |k: usize| dir.path().join(format!("frame.tile-{k:04}.exr"));
+    let kept = std::fs::metadata(tile(1)).unwrap().modified().unwrap();
+    std::fs::remove_file(tile(3)).unwrap();
+    std::fs::remove_file(&frame).unwrap();
+    let o = submit();
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        std::fs::metadata(tile(1)).unwrap().modified().unwrap(),
+        kept
+    );
+    assert!(std::fs::read(&frame).unwrap() == std::fs::read(&local).unwrap());
+}

@@ -16,6 +16,7 @@ pub mod submit;
 pub mod submit_plan;
 pub mod submit_report;
 pub mod submit_script;
+pub mod submit_tiles;
 pub mod turntable;
 pub mod video;
 

@@ -19,6 +19,7 @@ use super::frames::frame_range;
 use super::submit_plan::{self, Job};
 use super::submit_report;
 use super::submit_script::{self, SbatchOptions};
+use super::submit_tiles;
 use super::Failure;
 
 /// The flags of `reyes submit`, before the wrapped command.
@@ -47,6 +48,11 @@ pub struct SubmitArgs {
     /// Another sbatch option, as one word (`--sbatch-arg=--qos=low`); repeat for several.
     #[arg(long, value_name = "ARG", allow_hyphen_values = true)]
     pub sbatch_arg: Vec<String>,
+    /// Render one frame as COLUMNSxROWS tiles: an array of crop-window tasks (`--crop`) and a
+    /// merge job that runs once they all succeed (`--dependency=afterok`) and writes the frame
+    /// with `reyes merge`; the wrapped command is one `render` of one frame.
+    #[arg(long, value_name = "CxR", value_parser = submit_tiles::parse_tiles)]
+    pub tiles: Option<[u32; 2]>,
     /// Print the sbatch script and submit nothing.
     #[arg(long)]
     pub dry_run: bool,
@@ -74,6 +80,9 @@ pub struct SubmitArgs {
 pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
     let cwd =
         std::env::current_dir().map_err(|e| Failure::Failed(format!("the current folder: {e}")))?;
+    if let Some(tiles) = args.tiles {
+        return submit_tiled(&args, tiles, &cwd);
+    }
     let job = submit_plan::read_job(&args.command, &cwd, &file_frame_range)?;
     let options = sbatch_options(&args, &job, &cwd)?;
     let binary = std::env::current_exe()
@@ -91,7 +100,7 @@ pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
     let script_path = options.log_dir.join(format!("{}.sbatch", options.job_name));
     std::fs::write(&script_path, &script)
         .map_err(|e| Failure::Failed(format!("{}: {e}", script_path.display())))?;
-    let job_id = sbatch(&script_path)?;
+    let job_id = sbatch(&script_path, &[])?;
     let shares = submit_script::shares(&job.frames, per_task);
     println!(
         "submitted job {job_id}: {} tasks of up to {per_task} frames ({} frames); script {}, \
@@ -109,6 +118,77 @@ pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
     }
     wait_for(&job_id)?;
     report(&job_id, &job, &shares, &options)
+}
+
+/// `reyes submit --tiles`: the tile array, then the merge job depending on it; with `--wait`,
+/// waits for both and fails unless every output was written.
+fn submit_tiled(args: &SubmitArgs, tiles: [u32; 2], cwd: &Path) -> Result<(), Failure> {
+    let tiled = submit_tiles::read_tiled(&args.command, cwd, tiles)?;
+    let options = sbatch_options(args, &tiled.job, cwd)?;
+    let binary = std::env::current_exe()
+        .and_then(|p| p.canonicalize())
+        .map_err(|e| Failure::Failed(format!("the reyes binary's path: {e}")))?;
+    let array = submit_tiles::tiles_script(&tiled, &binary, &options);
+    let merge = submit_tiles::merge_script(&tiled, &binary, &options);
+    if args.dry_run {
+        print!(
+            "{array}
+# and, once every tile has succeeded:
+{merge}"
+        );
+        return Ok(());
+    }
+    check_sbatch()?;
+    std::fs::create_dir_all(&options.log_dir)
+        .map_err(|e| Failure::Failed(format!("{}: {e}", options.log_dir.display())))?;
+    let write = |name: String, text: &str| {
+        let path = options.log_dir.join(name);
+        std::fs::write(&path, text)
+            .map(|()| path.clone())
+            .map_err(|e| Failure::Failed(format!("{}: {e}", path.display())))
+    };
+    let array_path = write(format!("{}.sbatch", options.job_name), &array)?;
+    let merge_path = write(format!("{}-merge.sbatch", options.job_name), &merge)?;
+    let array_id = sbatch(&array_path, &[])?;
+    let merge_id = sbatch(&merge_path, &[format!("--dependency=afterok:{array_id}")])?;
+    println!(
+        "submitted job {array_id}: {} tiles; merge job {merge_id} after it; scripts in {}",
+        tiled.windows.len(),
+        options.log_dir.display()
+    );
+    if !args.wait {
+        return Ok(());
+    }
+    wait_for(&array_id)?;
+    wait_for(&merge_id)?;
+    let missing_tiles: Vec<String> = tiled
+        .tiles
+        .iter()
+        .filter(|t| !t.exists())
+        .map(|t| t.display().to_string())
+        .collect();
+    let missing: Vec<String> = tiled
+        .outputs
+        .iter()
+        .filter(|o| !o.exists())
+        .map(|o| o.display().to_string())
+        .collect();
+    if missing.is_empty() {
+        for out in &tiled.outputs {
+            println!("wrote {}", out.display());
+        }
+        return Ok(());
+    }
+    Err(Failure::Failed(format!(
+        "job {array_id}: the frame was not written ({}); tiles missing: {} (logs in {};          resubmit the same command to render only those)",
+        missing.join(", "),
+        if missing_tiles.is_empty() {
+            "none".to_string()
+        } else {
+            missing_tiles.join(", ")
+        },
+        options.log_dir.display()
+    )))
 }
 
 /// `render --frames all`: the file's own frame range, read as `reyes render` reads it.
@@ -195,9 +275,10 @@ fn check_sbatch() -> Result<(), Failure> {
 }
 
 /// Submits the script; the job's id.
-fn sbatch(script: &Path) -> Result<String, Failure> {
+fn sbatch(script: &Path, extra: &[String]) -> Result<String, Failure> {
     let out = Command::new("sbatch")
         .arg("--parsable")
+        .args(extra)
         .arg(script)
         .output()
         .map_err(|e| Failure::Failed(format!("sbatch: {e}")))?;

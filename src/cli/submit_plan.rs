@@ -21,9 +21,9 @@ use reyes_importers::LoadOptions;
 /// `reyes render ARGS` as `reyes submit` reads the wrapped command.
 #[derive(Parser)]
 #[command(name = "render", no_binary_name = true)]
-struct WrappedRender {
+pub(super) struct WrappedRender {
     #[command(flatten)]
-    args: RenderArgs,
+    pub(super) args: RenderArgs,
 }
 
 /// `reyes turntable ARGS` as `reyes submit` reads the wrapped command.
@@ -125,19 +125,20 @@ pub fn read_job(command: &[OsString], cwd: &Path, resolve_all: ResolveAll) -> Re
                 ));
             }
             let input = absolute(args.input(), cwd)?;
-            let frames =
-                match &args.frames {
-                    None => return Err(Failure::Usage(
-                        "reyes submit render: give the frames with --frames RANGE (splitting one \
-                         frame into tiles, --tiles, is not done yet)"
+            let frames = match &args.frames {
+                None => {
+                    return Err(Failure::Usage(
+                        "reyes submit render: give the frames with --frames RANGE, or split \
+                         one frame into tiles with reyes submit --tiles CxR"
                             .into(),
-                    )),
-                    Some(FrameSpec::List(list)) => list.clone(),
-                    Some(FrameSpec::All) => {
-                        let options = args.asset.load_options().map_err(Failure::Usage)?;
-                        resolve_all(&input, &options)?
-                    }
-                };
+                    ))
+                }
+                Some(FrameSpec::List(list)) => list.clone(),
+                Some(FrameSpec::All) => {
+                    let options = args.asset.load_options().map_err(Failure::Usage)?;
+                    resolve_all(&input, &options)?
+                }
+            };
             let wanted = Wanted {
                 input,
                 frames,
@@ -192,7 +193,7 @@ pub fn read_job(command: &[OsString], cwd: &Path, resolve_all: ResolveAll) -> Re
 }
 
 /// clap's message without its `error: ` prefix and usage lines.
-fn clap_message(e: &clap::Error) -> String {
+pub(super) fn clap_message(e: &clap::Error) -> String {
     let text = e.render().to_string();
     let first = text.lines().next().unwrap_or_default();
     first.strip_prefix("error: ").unwrap_or(first).to_string()
@@ -200,7 +201,7 @@ fn clap_message(e: &clap::Error) -> String {
 
 /// `path` made absolute against `cwd` (not resolved through links: the farm sees the same
 /// shared folders under the same names).
-fn absolute(path: &Path, cwd: &Path) -> Result<PathBuf, Failure> {
+pub(super) fn absolute(path: &Path, cwd: &Path) -> Result<PathBuf, Failure> {
     std::path::absolute(cwd.join(path))
         .map_err(|e| Failure::Usage(format!("{}: {e}", path.display())))
 }
@@ -286,14 +287,16 @@ fn build(
 }
 
 /// The command line after the rewrite, and what it said.
-struct Rewritten {
-    args: Vec<String>,
-    has_threads: bool,
+pub(super) struct Rewritten {
+    /// The arguments.
+    pub(super) args: Vec<String>,
+    /// Whether they choose the thread count.
+    pub(super) has_threads: bool,
 }
 
 /// Rewrites the tokens of a command clap has accepted: absolute paths for the positional file
 /// and [`PATH_FLAGS`], the flag `drop_id` left out, `--skip-existing` added.
-fn rewrite(
+pub(super) fn rewrite(
     cmd: &clap::Command,
     tokens: &[String],
     cwd: &Path,
