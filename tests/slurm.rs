@@ -463,6 +463,9 @@ fn tiles_dry_run_is_an_array_of_crop_windows_and_a_merge() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
+/// A 1920×1080 frame, one sample per pixel (quick enough to render five times).
+const FULL_HD: [&str; 4] = ["--res", "1920x1080", "--pixel-samples", "1"];
+
 #[test]
 fn a_tiled_frame_equals_the_local_render_and_resubmits_only_missing_tiles() {
     if !slurm_usable() {
@@ -474,13 +477,13 @@ fn a_tiled_frame_equals_the_local_render_and_resubmits_only_missing_tiles() {
     let submit = || {
         let mut args = vec!["submit", "--tiles", "2x2", "--wait", "render", s(&scene)];
         args.extend(["-o", s(&frame)]);
-        args.extend(QUICK);
+        args.extend(FULL_HD);
         reyes_in(dir.path(), &args)
     };
     let o = submit();
     assert!(o.status.success(), "{}", text(&o));
     let mut args = vec!["render", s(&scene), "-o", s(&local), "-q"];
-    args.extend(QUICK);
+    args.extend(FULL_HD);
     let o = reyes_in(dir.path(), &args);
     assert!(o.status.success(), "{}", text(&o));
     assert!(
