@@ -79,6 +79,26 @@ pub fn log_pattern(job_name: &str) -> String {
     format!("{job_name}.%A_%a.log")
 }
 
+/// The `#SBATCH` lines of the submit flags every script of a job shares: partition, time,
+/// CPUs, memory and the extra sbatch options.
+pub fn resource_lines(options: &SbatchOptions) -> String {
+    let mut lines = Vec::new();
+    if let Some(p) = &options.partition {
+        lines.push(format!("--partition={p}"));
+    }
+    if let Some(t) = &options.time {
+        lines.push(format!("--time={t}"));
+    }
+    if let Some(c) = options.cpus_per_task {
+        lines.push(format!("--cpus-per-task={c}"));
+    }
+    if let Some(m) = &options.mem {
+        lines.push(format!("--mem={m}"));
+    }
+    lines.extend(options.extra.iter().cloned());
+    lines.iter().map(|l| format!("#SBATCH {l}\n")).collect()
+}
+
 /// The sbatch script: a job array of one task per share, each running `reyes` (at `binary`)
 /// with the job's command line and its share of the frames.
 pub fn script(job: &Job, per_task: usize, binary: &Path, options: &SbatchOptions) -> String {
@@ -105,21 +125,7 @@ pub fn script(job: &Job, per_task: usize, binary: &Path, options: &SbatchOptions
             .display()
     ));
     sbatch(format!("--chdir={}", options.workdir.display()));
-    if let Some(p) = &options.partition {
-        sbatch(format!("--partition={p}"));
-    }
-    if let Some(t) = &options.time {
-        sbatch(format!("--time={t}"));
-    }
-    if let Some(c) = options.cpus_per_task {
-        sbatch(format!("--cpus-per-task={c}"));
-    }
-    if let Some(m) = &options.mem {
-        sbatch(format!("--mem={m}"));
-    }
-    for extra in &options.extra {
-        sbatch(extra.clone());
-    }
+    s += &resource_lines(options);
     s += "\nset -u\n\n# Each task's share of the frames, by array index.\nshares=(\n";
     for (i, share) in shares.iter().enumerate() {
         s += &format!("    [{}]={}\n", i + 1, frame_list(share));

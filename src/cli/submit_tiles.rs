@@ -12,7 +12,7 @@ use reyes_importers::sequence::{FrameTime, Sequence};
 
 use super::frames::OutputPattern;
 use super::submit_plan::{absolute, clap_message, rewrite, Job, Wrapped, WrappedRender};
-use super::submit_script::{shell_quote, SbatchOptions};
+use super::submit_script::{resource_lines, shell_quote, SbatchOptions};
 use super::Failure;
 
 /// Parses `--tiles CxR`: columns and rows, each 1 to 64.
@@ -138,27 +138,12 @@ pub fn read_tiled(command: &[OsString], cwd: &Path, tiles: [u32; 2]) -> Result<T
 
 /// The `#SBATCH` lines both scripts share, for a job named `name` logging as `log`.
 fn sbatch_lines(options: &SbatchOptions, name: &str, log: &str) -> String {
-    let mut s = String::new();
-    let mut line = |l: String| s += &format!("#SBATCH {l}\n");
-    line(format!("--job-name={name}"));
-    line(format!("--output={}", options.log_dir.join(log).display()));
-    line(format!("--chdir={}", options.workdir.display()));
-    if let Some(p) = &options.partition {
-        line(format!("--partition={p}"));
-    }
-    if let Some(t) = &options.time {
-        line(format!("--time={t}"));
-    }
-    if let Some(c) = options.cpus_per_task {
-        line(format!("--cpus-per-task={c}"));
-    }
-    if let Some(m) = &options.mem {
-        line(format!("--mem={m}"));
-    }
-    for extra in &options.extra {
-        line(extra.clone());
-    }
-    s
+    format!(
+        "#SBATCH --job-name={name}\n#SBATCH --output={}\n#SBATCH --chdir={}\n{}",
+        options.log_dir.join(log).display(),
+        options.workdir.display(),
+        resource_lines(options)
+    )
 }
 
 /// The array script: task k renders tile k (`--crop` its window) to its tile file.
