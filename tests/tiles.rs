@@ -109,6 +109,13 @@ fn merge_refuses_gaps_overlaps_and_other_frames() {
         assert!(err.contains(why), "{why}: {err}");
         assert!(!out.exists(), "nothing is written");
     }
+    // Not a tile: a folder, a file that is not an EXR.
+    for bad in [dir.path().to_path_buf(), common::scene_path("teapot.json")] {
+        let o = merge(&[bad.as_path()]);
+        assert_eq!(o.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(s(&bad)), "{err}");
+    }
     // A window outside the frame is refused before rendering.
     let o = reyes(&[
         "render",

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use exr::prelude::{read_all_flat_layers_from_file, FlatSamples};
 use reyes::film::Image;
 use reyes::render::write_outputs;
+use reyes_scene::limits::MAX_PIXELS;
 use reyes_scene::Output;
 
 use super::Failure;
@@ -24,6 +25,25 @@ struct Tile {
 /// Reads a tile: one flat layer inside a display window that starts at 0, 0.
 fn read_tile(path: &Path) -> Result<Tile, Failure> {
     let fail = |m: String| Failure::Failed(format!("{}: {m}", path.display()));
+    // A regular file whose header asks for a frame and data windows of a size this renderer
+    // could have written, checked before any pixel is read or allocated.
+    let meta = std::fs::metadata(path).map_err(|e| fail(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(fail("not a regular file".into()));
+    }
+    let header =
+        exr::meta::MetaData::read_from_file(path, false).map_err(|e| fail(e.to_string()))?;
+    for h in header.headers.iter() {
+        let display = h.shared_attributes.display_window.size;
+        for (what, size) in [("display", display), ("data", h.layer_size)] {
+            if size.0 as u64 * size.1 as u64 > MAX_PIXELS {
+                return Err(fail(format!(
+                    "its {what} window of {}×{} is more than {MAX_PIXELS} pixels",
+                    size.0, size.1
+                )));
+            }
+        }
+    }
     let image = read_all_flat_layers_from_file(path).map_err(|e| fail(e.to_string()))?;
     let display = image.attributes.display_window;
     if display.position.0 != 0 || display.position.1 != 0 {
@@ -76,6 +96,15 @@ fn read_tile(path: &Path) -> Result<Tile, Failure> {
 
 /// `reyes merge`: the frame the tiles make, written to every output (.exr, .png).
 pub fn run_merge(tiles: &[PathBuf], outputs: &[PathBuf]) -> Result<(), Failure> {
+    if let Some(bad) = outputs.iter().find(|o| {
+        !o.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("exr") || e.eq_ignore_ascii_case("png"))
+    }) {
+        return Err(Failure::Usage(format!(
+            "{}: unknown image format (use .exr or .png)",
+            bad.display()
+        )));
+    }
     let tiles = tiles
         .iter()
         .map(|p| read_tile(p))
