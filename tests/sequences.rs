@@ -136,6 +136,80 @@ fn a_sequence_of_a_usd_stage_equals_its_frames_converted_alone() {
 }
 
 #[test]
+fn usd_frames_converted_ahead_render_without_the_converter_and_unchanged() {
+    let Some(assets) = common::shared("assets") else {
+        return;
+    };
+    let cube = assets.join("usd/openusd/usdrecord-testenv/RecordTest/AnimCube.usda");
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let shutter = ["--shutter", "-0.25", "0.25"];
+    let render = |pattern: &Path, frames: &str, extra: &[&str], python: Option<&str>| {
+        let mut args = vec!["render", s(&cube), "--frames", frames, "-q"];
+        args.extend(QUICK);
+        args.extend(extra);
+        if !pattern.as_os_str().is_empty() {
+            args.extend(["-o", s(pattern)]);
+        }
+        let mut command = Command::new(env!("CARGO_BIN_EXE_reyes"));
+        command.args(&args).current_dir(common::root());
+        if let Some(python) = python {
+            command.env("REYES_PYTHON", python);
+        }
+        command.output().expect("run reyes")
+    };
+    let mut convert = vec!["--usd-cache", s(&cache), "--convert-only"];
+    convert.extend(shutter);
+    let o = render(Path::new(""), "1-4", &convert, None);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in 1..=4 {
+        assert!(
+            cache.join(format!("frame-{f}/key.json")).is_file(),
+            "frame {f}"
+        );
+    }
+    // With no converter to run, the frames come from the cache, byte for byte the frames a
+    // conversion of their own gives.
+    let cached = dir.path().join("cached.####.exr");
+    let mut from_cache = vec!["--usd-cache", s(&cache)];
+    from_cache.extend(shutter);
+    let o = render(&cached, "1-4", &from_cache, Some("/nonexistent/python"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fresh = dir.path().join("fresh.####.exr");
+    let o = render(&fresh, "1-4", &shutter, None);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["0001", "0004"] {
+        let name = |kind: &str| dir.path().join(format!("{kind}.{f}.exr"));
+        assert_eq!(bytes(&name("cached")), bytes(&name("fresh")), "frame {f}");
+    }
+    // Another shutter is another conversion: not read from the cache.
+    let other = dir.path().join("other.####.exr");
+    let o = render(
+        &other,
+        "2",
+        &["--usd-cache", s(&cache)],
+        Some("/nonexistent/python"),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/python"));
+    // --convert-only converts USD stages only.
+    let bpt = common::scene_path("teapot.bpt");
+    let o = reyes(&[
+        "render",
+        s(&bpt),
+        "--usd-cache",
+        s(&cache),
+        "--convert-only",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
 fn several_frames_need_a_numbered_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.png");

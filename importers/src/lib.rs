@@ -20,6 +20,7 @@ pub mod sequence;
 pub mod subdivision;
 pub mod turntable;
 pub mod usd;
+pub mod usd_cache;
 
 pub use error::ImportError;
 /// The scene description every reader produces (the `reyes-scene` crate).
@@ -95,6 +96,10 @@ pub struct LoadOptions {
     /// The work the scene may expand to: primitives and triangles, checked while includes,
     /// glTF node instances and meshes are expanded (`--max-primitives`, `--max-triangles`).
     pub budget: scene::limits::Budget,
+    /// USD: a folder where converted frames are kept and found again (`--usd-cache`,
+    /// [`usd_cache`]), so that a stage is converted once for many renders; default: none
+    /// (every frame converted in a temporary folder).
+    pub usd_cache: Option<std::path::PathBuf>,
 }
 
 /// As [`load_scene_with_warnings`], with the choices of `options`. An option that does not

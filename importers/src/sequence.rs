@@ -19,6 +19,7 @@ use crate::gltf::{GltfFile, GltfOptions};
 use crate::scene::limits::Cost;
 use crate::scene::time::seconds_to_frame;
 use crate::scene::SceneDescription;
+use crate::usd_cache::{Refresh, UsdCache};
 use crate::{motion, native, obj, patches, subdivision, usd, ImportError, LoadOptions};
 
 /// When a frame is, as [`LoadOptions`] gives it: the time, the frame number as given and the
@@ -55,6 +56,17 @@ enum Source {
     Still(SceneDescription),
     /// A USD stage, converted a batch of frames at a time.
     Usd(UsdFrames),
+}
+
+/// The converter's jobs for `frames`: each one's time code and shutter in seconds.
+fn usd_jobs(frames: &[FrameTime]) -> Vec<usd::UsdJob> {
+    frames
+        .iter()
+        .map(|t| usd::UsdJob {
+            frame: t.frame,
+            shutter_seconds: t.shutter.map(|s| s.map(f64::from)),
+        })
+        .collect()
 }
 
 /// Most frames of a USD sequence converted in one run of the converter (which opens the stage
@@ -230,20 +242,15 @@ impl Sequence {
         let batch: Vec<FrameTime> = std::iter::once(*when)
             .chain(planned.iter().skip(next).take(USD_BATCH - 1).copied())
             .collect();
-        let options = usd::UsdOptions {
-            frame: None,
-            camera: self.options.camera.as_ref().map(usd::camera_arg),
-            shutter: None,
-            max_objects: Some(self.options.budget.max_objects),
-        };
-        let jobs: Vec<usd::UsdJob> = batch
-            .iter()
-            .map(|t| usd::UsdJob {
-                frame: t.frame,
-                shutter_seconds: t.shutter.map(|s| s.map(f64::from)),
-            })
-            .collect();
-        let mut scenes = usd::read_batch(&self.path, &options, &jobs)?.into_iter();
+        let options = self.usd_options();
+        let jobs = usd_jobs(&batch);
+        let mut scenes = match &self.options.usd_cache {
+            Some(dir) => {
+                UsdCache::new(dir).read_batch(&self.path, &options, &jobs, Refresh::Missing)
+            }
+            None => usd::read_batch(&self.path, &options, &jobs),
+        }?
+        .into_iter();
         let (scene, report) = scenes.next().expect("one scene per job");
         *converted = batch[1..]
             .iter()
@@ -251,6 +258,58 @@ impl Sequence {
             .map(|(t, (scene, report))| (*t, scene, report.warnings))
             .collect();
         Ok((scene, report.warnings))
+    }
+
+    /// The converter's options for this sequence's USD stage.
+    fn usd_options(&self) -> usd::UsdOptions {
+        usd::UsdOptions {
+            frame: None,
+            camera: self.options.camera.as_ref().map(usd::camera_arg),
+            shutter: None,
+            max_objects: Some(self.options.budget.max_objects),
+        }
+    }
+
+    /// Converts the USD stage afresh at every one of `frames` into the folder
+    /// [`LoadOptions::usd_cache`] names, [`USD_BATCH`] frames per run of the converter, and
+    /// renders nothing (`reyes render --convert-only`): later renders of these frames with the
+    /// same cache read them without converting. `converted` is told how many frames are done
+    /// after each batch. The frames' warnings are returned, each once.
+    pub fn convert_frames(
+        &self,
+        frames: &[FrameTime],
+        converted: &mut dyn FnMut(usize),
+    ) -> Result<Vec<String>, ImportError> {
+        let refuse = |message: &str| ImportError::Invalid {
+            path: self.path.clone(),
+            location: "options".to_string(),
+            message: message.to_string(),
+        };
+        if !matches!(self.source, Source::Usd(_)) {
+            return Err(refuse("converting frames ahead applies to USD stages only"));
+        }
+        let Some(dir) = &self.options.usd_cache else {
+            return Err(refuse(
+                "converting frames ahead needs a folder to keep them in",
+            ));
+        };
+        let cache = UsdCache::new(dir);
+        let options = self.usd_options();
+        let mut warnings: Vec<String> = Vec::new();
+        let mut done = 0;
+        for batch in frames.chunks(USD_BATCH) {
+            let scenes = cache.read_batch(&self.path, &options, &usd_jobs(batch), Refresh::All)?;
+            for (_, report) in scenes {
+                for w in report.warnings {
+                    if !warnings.contains(&w) {
+                        warnings.push(w);
+                    }
+                }
+            }
+            done += batch.len();
+            converted(done);
+        }
+        Ok(warnings)
     }
 
     /// The file's own frame range, first and last, for `--frames all`: glTF, the played
@@ -311,6 +370,9 @@ fn ignored_options(path: &Path, ext: Option<&str>, options: &LoadOptions) -> Vec
     }
     if !is_gltf && options.animation.is_some() {
         ignored.push("--animation applies to glTF files only: ignored".to_string());
+    }
+    if !is_usd && options.usd_cache.is_some() {
+        ignored.push("--usd-cache applies to USD stages only: ignored".to_string());
     }
     if !is_gltf && !is_usd && options.camera.is_some() {
         ignored.push("--camera applies to glTF and USD files only: ignored".to_string());

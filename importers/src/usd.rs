@@ -17,7 +17,7 @@
 use crate::defaults;
 use crate::error::ImportError;
 use crate::scene::{ImageSource, SceneDescription};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -49,7 +49,7 @@ pub struct UsdOptions {
 
 /// What the converter says about the stage besides the scene: its time line, axes, units and
 /// warnings. It exists for `reyes info` and for the warnings a render prints.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 pub struct StageReport {
     /// The stage's startTimeCode (USD's default 0 when unauthored).
     pub start_time_code: f64,
@@ -333,11 +333,12 @@ pub fn read_batch(
         .collect()
 }
 
-/// The native scene the converter wrote to `json` (in the temporary folder `work`) for the
-/// stage at `path`, its images read into memory, with the default camera and lights where the
+/// The native scene the converter wrote to `json` (in the folder `work`: a temporary one, or
+/// an entry of a [`crate::usd_cache::UsdCache`]) for the stage at `path`, its images read into
+/// memory, with the default camera and lights where the
 /// stage has none and the converted shutter in the scene's seconds ([`shutter_seconds`]), so
 /// that it lines up with the transform samples whatever the stage's rate.
-fn read_converted(
+pub(crate) fn read_converted(
     path: &Path,
     json: &Path,
     report: StageReport,

@@ -60,6 +60,11 @@ pub struct AssetArgs {
     /// 1000000).
     #[arg(long, value_name = "N", default_value_t = limits::DEFAULT_MAX_OBJECTS)]
     pub max_objects: u64,
+    /// USD: keep the converted frames in DIR and read them from there when the stage, frame,
+    /// shutter and camera are the same, so a stage is converted once for many renders
+    /// (`reyes submit` converts a sequence's frames this way before its array starts).
+    #[arg(long, value_name = "DIR")]
+    pub usd_cache: Option<PathBuf>,
 }
 
 /// Turns the asset flags into what the importers take, so `render` and `info` read a file the
@@ -102,6 +107,7 @@ impl AssetArgs {
                 max_objects: self.max_objects,
                 ..Budget::default()
             },
+            usd_cache: self.usd_cache.clone(),
         })
     }
 }
@@ -142,6 +148,10 @@ pub struct RenderArgs {
     /// Render without motion blur: the shutter closes at its opening.
     #[arg(long, conflicts_with = "shutter")]
     pub no_motion_blur: bool,
+    /// USD: convert the stage at every frame into the --usd-cache folder and render nothing
+    /// (frames are converted afresh, in batches with the stage opened once per batch).
+    #[arg(long, requires = "usd_cache", conflicts_with = "case")]
+    pub convert_only: bool,
     #[command(flatten)]
     pub movie: MovieArgs,
     #[command(flatten)]

@@ -169,6 +169,9 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
         .iter()
         .map(|&f| frame_time(&args, f).map(|(when, _)| when))
         .collect::<Result<Vec<_>, _>>()?;
+    if args.convert_only {
+        return convert_only(&args, &sequence, &whens);
+    }
     sequence.plan(&whens);
     let mut movie = None;
     run_frames(&frames, &settings, &mut |frame| {
@@ -186,6 +189,40 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
         Some(movie) => movie.make(&numbers, FRAMES_PER_SECOND, args.image.quiet),
         None => Ok(()),
     }
+}
+
+/// `reyes render --convert-only`: the stage converted at every frame into the USD cache, with
+/// a bar over the frames and a line at the end; nothing rendered.
+fn convert_only(
+    args: &RenderArgs,
+    sequence: &Sequence,
+    whens: &[FrameTime],
+) -> Result<(), Failure> {
+    let input = args.input();
+    if !reyes_importers::usd::is_usd(input) {
+        return Err(Failure::Usage(format!(
+            "{}: --convert-only converts USD stages (.usd, .usda, .usdc, .usdz)",
+            input.display()
+        )));
+    }
+    let started = std::time::Instant::now();
+    let bar = sequence::frames_bar(args.image.quiet, whens.len(), "converting");
+    let warnings = sequence
+        .convert_frames(whens, &mut |done| bar.set_position(done as u64))
+        .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    Warnings::default().print(input, warnings);
+    if !args.image.quiet {
+        let cache = args.asset.usd_cache.as_deref().expect("clap requires it");
+        println!(
+            "converted {} frames of {} into {} in {:.1} s",
+            whens.len(),
+            input.display(),
+            cache.display(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
 }
 
 /// A reference case's scene (which fixes frame and camera, so the asset flags that choose them

@@ -289,6 +289,23 @@ impl Report {
     }
 }
 
+/// A bar over `frames` frames with an ETA, its line starting with `label` (hidden when
+/// `quiet`).
+pub fn frames_bar(quiet: bool, frames: usize, label: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(frames as u64);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{label} [{{bar:40}}] {{pos}}/{{len}} ({{elapsed}}, ETA {{eta}})"
+        ))
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
 /// The progress display: a bar over the frames (with an ETA) above the current frame's bucket
 /// bar, or nothing with `--quiet`.
 struct Bars {
@@ -305,17 +322,7 @@ impl Bars {
             };
         }
         let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
-        let bar = (frames > 1).then(|| {
-            let bar = multi.add(ProgressBar::new(frames as u64));
-            bar.set_style(
-                ProgressStyle::with_template(
-                    "frames    [{bar:40}] {pos}/{len} ({elapsed}, ETA {eta})",
-                )
-                .expect("valid template")
-                .progress_chars("=> "),
-            );
-            bar
-        });
+        let bar = (frames > 1).then(|| multi.add(frames_bar(false, frames, "frames   ")));
         Bars {
             multi: Some(multi),
             frames: bar,
