@@ -503,3 +503,101 @@ fn a_tiled_frame_equals_the_local_render_and_resubmits_only_missing_tiles() {
     );
     assert!(std::fs::read(&frame).unwrap() == std::fs::read(&local).unwrap());
 }
+
+#[test]
+fn a_usd_stage_is_converted_once_before_the_array_and_its_frames_equal_a_local_render() {
+    let Some(assets) = common::shared("assets") else {
+        return;
+    };
+    let cube = assets.join("usd/openusd/usdrecord-testenv/RecordTest/AnimCube.usda");
+    let dir = tempfile::tempdir().unwrap();
+    let mut wrapped = vec![
+        "render",
+        s(&cube),
+        "--frames",
+        "1-4",
+        "--shutter",
+        "-0.25",
+        "0.25",
+    ];
+    wrapped.extend(QUICK);
+    // The conversion job renders nothing and every task reads the frames it converted.
+    let script = dry_run(
+        dir.path(),
+        &["--frames-per-task", "2"],
+        &[&wrapped[..], &["-o", "f.####.exr"]].concat(),
+    );
+    let cache = dir
+        .path()
+        .canonicalize()
+        .unwrap()
+        .join("reyes-AnimCube.usd-cache");
+    let (convert, array) = script
+        .split_once("# and, once the stage is converted:")
+        .expect("a conversion script, then the array's");
+    assert!(convert.contains("--frames 1-4 --convert-only"), "{convert}");
+    assert!(!convert.contains("--array"), "{convert}");
+    assert!(array.contains("#SBATCH --array=1-2"), "{array}");
+    assert!(
+        array.contains(&format!("--usd-cache {}", cache.display())),
+        "{array}"
+    );
+    if !slurm_usable() {
+        return;
+    }
+    let mut args = vec!["submit", "--frames-per-task", "2", "--wait"];
+    args.extend(&wrapped);
+    args.extend(["-o", "f.####.exr"]);
+    let o = reyes_in(dir.path(), &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let logs: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("reyes-AnimCube-convert.") && n.ends_with(".log"))
+        .collect();
+    assert_eq!(logs.len(), 1, "one conversion job: {logs:?}");
+    let log = std::fs::read_to_string(dir.path().join(&logs[0])).unwrap();
+    assert!(log.contains("converted 4 frames"), "{log}");
+    for f in 1..=4 {
+        assert!(
+            cache.join(format!("frame-{f}/key.json")).is_file(),
+            "frame {f} converted"
+        );
+    }
+    let mut args = wrapped.clone();
+    args.extend(["-o", "local.####.exr", "-q"]);
+    let o = reyes_in(dir.path(), &args);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in 1..=4 {
+        let read =
+            |name: &str| std::fs::read(dir.path().join(format!("{name}.{f:04}.exr"))).unwrap();
+        assert!(
+            read("f") == read("local"),
+            "frame {f} differs from the local render"
+        );
+    }
+    // A stage that does not convert fails the conversion job; the array is cancelled and
+    // `--wait` says why, naming the conversion's log.
+    let bad = dir.path().join("bad.usda");
+    std::fs::write(&bad, "#usda 1.0\n(\n  not usd\n").unwrap();
+    let o = reyes_in(
+        dir.path(),
+        &[
+            "submit",
+            "--wait",
+            "render",
+            s(&bad),
+            "--frames",
+            "1-2",
+            "-o",
+            "b.####.exr",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("the USD conversion failed") && err.contains("bad.usda"),
+        "{err}"
+    );
+    assert!(!dir.path().join("b.0001.exr").exists());
+}

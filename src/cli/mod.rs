@@ -13,6 +13,7 @@ pub mod overrides;
 pub mod render;
 pub mod sequence;
 pub mod submit;
+pub mod submit_convert;
 pub mod submit_plan;
 pub mod submit_report;
 pub mod submit_script;

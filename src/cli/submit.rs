@@ -16,6 +16,7 @@ use clap::Args;
 use reyes_importers::sequence::Sequence;
 
 use super::frames::frame_range;
+use super::submit_convert;
 use super::submit_plan::{self, Job};
 use super::submit_report;
 use super::submit_script::{self, SbatchOptions};
@@ -83,24 +84,32 @@ pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
     if let Some(tiles) = args.tiles {
         return submit_tiled(&args, tiles, &cwd);
     }
-    let job = submit_plan::read_job(&args.command, &cwd, &file_frame_range)?;
+    let mut job = submit_plan::read_job(&args.command, &cwd, &file_frame_range)?;
     let options = sbatch_options(&args, &job, &cwd)?;
-    let binary = std::env::current_exe()
-        .and_then(|p| p.canonicalize())
-        .map_err(|e| Failure::Failed(format!("the reyes binary's path: {e}")))?;
+    let binary = reyes_binary()?;
+    let frames = job.frames.clone();
+    let conversion = submit_convert::applies(&job)
+        .then(|| submit_convert::prepare(&mut job, Some(&frames), &binary, &options));
     let per_task = args.frames_per_task as usize;
     let script = submit_script::script(&job, per_task, &binary, &options);
     if args.dry_run {
+        if let Some(conversion) = &conversion {
+            print!(
+                "{}\n# and, once the stage is converted:\n",
+                conversion.script
+            );
+        }
         print!("{script}");
         return Ok(());
     }
     check_sbatch()?;
-    std::fs::create_dir_all(&options.log_dir)
-        .map_err(|e| Failure::Failed(format!("{}: {e}", options.log_dir.display())))?;
-    let script_path = options.log_dir.join(format!("{}.sbatch", options.job_name));
-    std::fs::write(&script_path, &script)
-        .map_err(|e| Failure::Failed(format!("{}: {e}", script_path.display())))?;
-    let job_id = sbatch(&script_path, &[])?;
+    let write = script_writer(&options)?;
+    let converting = conversion
+        .as_ref()
+        .map(|c| submit_conversion(c, &write))
+        .transpose()?;
+    let script_path = write(format!("{}.sbatch", options.job_name), &script)?;
+    let job_id = sbatch(&script_path, &after(converting.as_ref()))?;
     let shares = submit_script::shares(&job.frames, per_task);
     println!(
         "submitted job {job_id}: {} tasks of up to {per_task} frames ({} frames); script {}, \
@@ -116,21 +125,99 @@ pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
     if !args.wait {
         return Ok(());
     }
+    let conversion_failed = wait_for_conversion(converting.as_ref(), &options)?;
     wait_for(&job_id)?;
-    report(&job_id, &job, &shares, &options)
+    report(&job_id, &job, &shares, &options).map_err(|e| match conversion_failed {
+        Some(why) => Failure::Failed(format!("job {job_id}: {why}")),
+        None => e,
+    })
+}
+
+/// The `reyes` binary that runs the submission, whose path the scripts record.
+fn reyes_binary() -> Result<PathBuf, Failure> {
+    std::env::current_exe()
+        .and_then(|p| p.canonicalize())
+        .map_err(|e| Failure::Failed(format!("the reyes binary's path: {e}")))
+}
+
+/// A conversion job submitted: its id and name.
+struct Converting {
+    id: String,
+    name: String,
+}
+
+/// Writes the conversion job's script and submits it.
+fn submit_conversion(
+    conversion: &submit_convert::Conversion,
+    write: &dyn Fn(String, &str) -> Result<PathBuf, Failure>,
+) -> Result<Converting, Failure> {
+    let path = write(format!("{}.sbatch", conversion.name), &conversion.script)?;
+    let id = sbatch(&path, &[])?;
+    println!("submitted job {id}: the USD stage converted once, before the frames");
+    Ok(Converting {
+        id,
+        name: conversion.name.clone(),
+    })
+}
+
+/// The sbatch flags of a job that runs once `job` has succeeded (none without it). A job whose
+/// dependency has failed is cancelled rather than left pending for ever.
+fn after(job: Option<&Converting>) -> Vec<String> {
+    job.map(|c| after_ok(&c.id)).unwrap_or_default()
+}
+
+/// The sbatch flags of a job that runs once job `id` has succeeded, cancelled if it fails.
+fn after_ok(id: &str) -> Vec<String> {
+    vec![
+        format!("--dependency=afterok:{id}"),
+        "--kill-on-invalid-dep=yes".into(),
+    ]
+}
+
+/// Waits for the conversion job (if any) and says why it failed, if it did.
+fn wait_for_conversion(
+    job: Option<&Converting>,
+    options: &SbatchOptions,
+) -> Result<Option<String>, Failure> {
+    let Some(job) = job else {
+        return Ok(None);
+    };
+    wait_for(&job.id)?;
+    let log = options.log_dir.join(format!("{}.{}.log", job.name, job.id));
+    Ok(submit_convert::failure(&log))
+}
+
+/// A function writing a script into the log folder (made here), returning its path.
+fn script_writer(
+    options: &SbatchOptions,
+) -> Result<impl Fn(String, &str) -> Result<PathBuf, Failure> + '_, Failure> {
+    std::fs::create_dir_all(&options.log_dir)
+        .map_err(|e| Failure::Failed(format!("{}: {e}", options.log_dir.display())))?;
+    Ok(move |name: String, text: &str| {
+        let path = options.log_dir.join(name);
+        std::fs::write(&path, text)
+            .map(|()| path.clone())
+            .map_err(|e| Failure::Failed(format!("{}: {e}", path.display())))
+    })
 }
 
 /// `reyes submit --tiles`: the tile array, then the merge job depending on it; with `--wait`,
 /// waits for both and fails unless every output was written.
 fn submit_tiled(args: &SubmitArgs, tiles: [u32; 2], cwd: &Path) -> Result<(), Failure> {
-    let tiled = submit_tiles::read_tiled(&args.command, cwd, tiles)?;
+    let mut tiled = submit_tiles::read_tiled(&args.command, cwd, tiles)?;
     let options = sbatch_options(args, &tiled.job, cwd)?;
-    let binary = std::env::current_exe()
-        .and_then(|p| p.canonicalize())
-        .map_err(|e| Failure::Failed(format!("the reyes binary's path: {e}")))?;
+    let binary = reyes_binary()?;
+    let conversion = submit_convert::applies(&tiled.job)
+        .then(|| submit_convert::prepare(&mut tiled.job, None, &binary, &options));
     let array = submit_tiles::tiles_script(&tiled, &binary, &options);
     let merge = submit_tiles::merge_script(&tiled, &binary, &options);
     if args.dry_run {
+        if let Some(conversion) = &conversion {
+            print!(
+                "{}\n# and, once the stage is converted:\n",
+                conversion.script
+            );
+        }
         print!(
             "{array}
 # and, once every tile has succeeded:
@@ -139,18 +226,15 @@ fn submit_tiled(args: &SubmitArgs, tiles: [u32; 2], cwd: &Path) -> Result<(), Fa
         return Ok(());
     }
     check_sbatch()?;
-    std::fs::create_dir_all(&options.log_dir)
-        .map_err(|e| Failure::Failed(format!("{}: {e}", options.log_dir.display())))?;
-    let write = |name: String, text: &str| {
-        let path = options.log_dir.join(name);
-        std::fs::write(&path, text)
-            .map(|()| path.clone())
-            .map_err(|e| Failure::Failed(format!("{}: {e}", path.display())))
-    };
+    let write = script_writer(&options)?;
+    let converting = conversion
+        .as_ref()
+        .map(|c| submit_conversion(c, &write))
+        .transpose()?;
     let array_path = write(format!("{}.sbatch", options.job_name), &array)?;
     let merge_path = write(format!("{}-merge.sbatch", options.job_name), &merge)?;
-    let array_id = sbatch(&array_path, &[])?;
-    let merge_id = sbatch(&merge_path, &[format!("--dependency=afterok:{array_id}")])?;
+    let array_id = sbatch(&array_path, &after(converting.as_ref()))?;
+    let merge_id = sbatch(&merge_path, &after_ok(&array_id))?;
     println!(
         "submitted job {array_id}: {} tiles; merge job {merge_id} after it; scripts in {}",
         tiled.windows.len(),
@@ -159,8 +243,12 @@ fn submit_tiled(args: &SubmitArgs, tiles: [u32; 2], cwd: &Path) -> Result<(), Fa
     if !args.wait {
         return Ok(());
     }
+    let conversion_failed = wait_for_conversion(converting.as_ref(), &options)?;
     wait_for(&array_id)?;
     wait_for(&merge_id)?;
+    if let Some(why) = conversion_failed {
+        return Err(Failure::Failed(format!("job {array_id}: {why}")));
+    }
     let missing_tiles: Vec<String> = tiled
         .tiles
         .iter()
