@@ -131,3 +131,39 @@ fn merge_refuses_gaps_overlaps_and_other_frames() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--crop"));
 }
+
+#[test]
+fn a_scenes_crop_window_is_the_flags_window_and_follows_res() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = common::scene_path("teapot.json");
+    let mut scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&source).unwrap()).unwrap();
+    // The right half's top half, as RenderMan's fractions, at the scene's own 128 × 96.
+    scene["options"]["resolution"] = serde_json::json!([128, 96]);
+    scene["options"]["crop_window"] = serde_json::json!([0.5, 0, 1.0, 0.5]);
+    // Beside a copy of the patch file it names.
+    let bpt = source.with_file_name("teapot.bpt");
+    std::fs::copy(&bpt, dir.path().join("teapot.bpt")).unwrap();
+    let cropped = dir.path().join("cropped.json");
+    std::fs::write(&cropped, scene.to_string()).unwrap();
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    let (from_file, from_flag) = (dir.path().join("file.exr"), dir.path().join("flag.exr"));
+    // `render` asks for 64 × 48: the file's window is the same part of the smaller frame.
+    render(&cropped, &from_file, &[]);
+    render(&source, &from_flag, &["--crop", "32", "0", "64", "24"]);
+    let same = read(&from_file) == read(&from_flag);
+    // A window that is not four numbers is an error naming the field.
+    scene["options"]["crop_window"] = serde_json::json!([0, 0, 10]);
+    std::fs::write(&cropped, scene.to_string()).unwrap();
+    let o = reyes(&[
+        "render",
+        s(&cropped),
+        "-o",
+        s(&dir.path().join("x.exr")),
+        "-q",
+    ]);
+    assert!(same, "the scene's crop window differs from --crop's");
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("crop_window"), "{err}");
+}

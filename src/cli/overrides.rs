@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use reyes_scene::crop;
 use reyes_scene::limits::{check_options, Budget};
 use reyes_scene::{Output, SceneDescription};
 
@@ -15,6 +16,8 @@ use super::args::ImageArgs;
 pub fn apply_options(desc: &mut SceneDescription, args: &ImageArgs) -> Result<(), String> {
     let o = &mut desc.options;
     if let Some(r) = args.res {
+        // The scene's own crop window is the same part of the frame at the new size.
+        o.crop_window = o.crop_window.map(|w| crop::rescale(w, o.resolution, r));
         o.resolution = r;
     }
     if let Some(p) = args.pixel_samples {
@@ -39,7 +42,9 @@ pub fn apply_options(desc: &mut SceneDescription, args: &ImageArgs) -> Result<()
         o.pixel_filter = filter;
     }
     if let Some(corners) = &args.crop {
-        o.crop_window = Some(crop_window(corners, o.resolution)?);
+        let window = crop::crop_window_pixels(corners, o.resolution)
+            .map_err(|e| format!("--crop {}: {e}", corners.join(" ")))?;
+        o.crop_window = Some(window);
     }
     let budget = Budget {
         max_micropolygons: args.max_micropolygons,
@@ -157,53 +162,4 @@ pub fn check_writable(outputs: &[Output]) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-/// `--crop X0 Y0 X1 Y1` as a pixel window of a `resolution` frame: whole numbers are pixels
-/// (X1, Y1 exclusive); with any written with a decimal point all are fractions of the frame,
-/// rounded up to pixels as RenderMan rounds its CropWindow (the pixels whose centres lie
-/// inside, for fractions that meet at a tile edge, tiles that meet exactly).
-pub fn crop_window(corners: &[String], resolution: [u32; 2]) -> Result<[u32; 4], String> {
-    let fractions = corners.iter().any(|c| c.contains('.'));
-    let values = corners
-        .iter()
-        .map(|c| {
-            c.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() && *v >= 0.0)
-        })
-        .collect::<Option<Vec<f64>>>()
-        .filter(|v| v.len() == 4)
-        .ok_or_else(|| {
-            format!(
-                "--crop {}: give four numbers X0 Y0 X1 Y1",
-                corners.join(" ")
-            )
-        })?;
-    let [w, h] = resolution.map(f64::from);
-    let scale = |v: f64, side: f64| {
-        if fractions {
-            (v.min(1.0) * side).ceil()
-        } else {
-            v
-        }
-    };
-    let window = [
-        scale(values[0], w),
-        scale(values[1], h),
-        scale(values[2], w),
-        scale(values[3], h),
-    ];
-    if !fractions
-        && window
-            .iter()
-            .any(|v| v.fract() != 0.0 || *v > u32::MAX as f64)
-    {
-        return Err(format!(
-            "--crop {}: pixels are whole numbers (write fractions with a decimal point)",
-            corners.join(" ")
-        ));
-    }
-    Ok(window.map(|v| v as u32))
 }

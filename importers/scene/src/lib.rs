@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod basis;
+pub mod crop;
 pub mod deformation;
 pub mod description;
 pub mod limits;

@@ -3,6 +3,7 @@
 use super::raw::{RawFilter, RawFilterKind, RawInterpolation, RawOptions, RawOutput};
 use super::{at, idx, Ctx, Res};
 use crate::files::References;
+use crate::scene::crop::crop_window_pixels;
 use crate::scene::limits::check_options;
 use crate::scene::{FilterKind, Options, Output, PixelFilter, ShadingInterpolation};
 
@@ -27,8 +28,21 @@ impl Ctx {
             .enumerate()
             .map(|(i, out)| self.output(out, &idx(&at(loc, "outputs"), i)))
             .collect::<Res<Vec<_>>>()?;
+        let resolution = o.resolution.unwrap_or(d.resolution);
+        let crop_window = o
+            .crop_window
+            .map(|corners| {
+                let corners = corners.map(|n| n.to_string());
+                crop_window_pixels(&corners, resolution).map_err(|e| {
+                    self.err(
+                        at(loc, "crop_window"),
+                        format!("{e}, got {}", corners.join(" ")),
+                    )
+                })
+            })
+            .transpose()?;
         let options = Options {
-            resolution: o.resolution.unwrap_or(d.resolution),
+            resolution,
             pixel_samples: o.pixel_samples.map_or(d.pixel_samples, |s| s.0),
             shading_rate: o.shading_rate.map_or(d.shading_rate, |n| n.0),
             motion_factor: o.motion_factor.map_or(d.motion_factor, |n| n.0),
@@ -43,7 +57,7 @@ impl Ctx {
                 .map_or(d.background, |b| [b[0].0, b[1].0, b[2].0]),
             seed: o.seed.unwrap_or(d.seed),
             light_samples: o.light_samples.unwrap_or(d.light_samples),
-            crop_window: None,
+            crop_window,
             outputs,
         };
         check_options(&options)
