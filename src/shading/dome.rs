@@ -11,9 +11,14 @@ use std::f32::consts::PI;
 use std::path::Path;
 
 use glam::{Mat3, Vec2, Vec3};
+use reyes_scene::ImageSource;
 
-/// Most texels a dome image may have (16384 × 8192).
-pub const MAX_TEXELS: u64 = 1 << 27;
+use crate::texture::{decode_texels, srgb_to_linear, Texels};
+
+/// Most texels a dome image keeps (8192 × 4096, 384 MiB of radiance): a larger one is reduced
+/// to fit while it is decoded (halving it each way as often as needed). Lighting from a dome
+/// needs far fewer; a background seen through a wide lens at 4K about this many.
+pub const MAX_TEXELS: u64 = 1 << 25;
 
 /// A lat-long image of linear radiance.
 #[derive(Debug)]
@@ -24,20 +29,35 @@ pub struct LatLong {
 }
 
 impl LatLong {
-    /// Reads an EXR (linear), or a PNG (decoded from sRGB) or Radiance HDR file.
+    /// Reads an EXR or Radiance HDR file (linear), or a PNG (decoded from sRGB), through the
+    /// textures' decoder: the file read within its bounds and reduced while decoding to at
+    /// most [`MAX_TEXELS`].
     pub fn read(path: &Path) -> Result<LatLong, String> {
         let name = path.display();
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase());
-        let (width, height, texels) = match ext.as_deref() {
-            Some("exr") => read_exr(path)?,
-            Some("png") | Some("hdr") => read_image(path)?,
-            _ => {
-                return Err(format!(
-                    "dome texture `{name}`: the extension must be .exr, .hdr or .png"
-                ))
-            }
+        if !matches!(ext.as_deref(), Some("exr" | "hdr" | "png")) {
+            return Err(format!(
+                "dome texture `{name}`: the extension must be .exr, .hdr or .png"
+            ));
+        }
+        let decoded = decode_texels(&ImageSource::File(path.to_path_buf()), MAX_TEXELS)
+            .map_err(|e| format!("dome texture `{name}`: {e}"))?
+            .image;
+        let (width, height) = (decoded.width, decoded.height);
+        let texels: Vec<Vec3> = match decoded.texels {
+            Texels::Floats(t) => t.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect(),
+            Texels::Bytes(t) => t
+                .iter()
+                .map(|p| {
+                    Vec3::new(
+                        srgb_byte_to_linear(p[0]),
+                        srgb_byte_to_linear(p[1]),
+                        srgb_byte_to_linear(p[2]),
+                    )
+                })
+                .collect(),
         };
         if width == 0 || height == 0 {
             return Err(format!("dome texture `{name}` has no pixels"));
@@ -121,68 +141,9 @@ impl Dome {
     }
 }
 
-fn read_exr(path: &Path) -> Result<(usize, usize, Vec<Vec3>), String> {
-    use exr::prelude::*;
-    let name = path.display();
-    let meta = MetaData::read_from_file(path, false)
-        .map_err(|e| format!("cannot read dome texture `{name}`: {e}"))?;
-    let size = meta
-        .headers
-        .first()
-        .map(|h| h.layer_size)
-        .ok_or_else(|| format!("dome texture `{name}` has no layers"))?;
-    if size.0 as u64 * size.1 as u64 > MAX_TEXELS {
-        return Err(format!(
-            "dome texture `{name}` is {}×{}: at most {MAX_TEXELS} texels",
-            size.0, size.1
-        ));
-    }
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), vec![Vec3::ZERO; res.width() * res.height()]),
-        |(w, px): &mut (usize, Vec<Vec3>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-            px[pos.y() * *w + pos.x()] = Vec3::new(r, g, b);
-        },
-    )
-    .map_err(|e| format!("cannot read dome texture `{name}`: {e}"))?;
-    let (w, px) = image.layer_data.channel_data.pixels;
-    let h = px.len().checked_div(w).unwrap_or(0);
-    Ok((w, h, px))
-}
-
-fn read_image(path: &Path) -> Result<(usize, usize, Vec<Vec3>), String> {
-    let name = path.display();
-    let reader = image::ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .map_err(|e| format!("cannot read dome texture `{name}`: {e}"))?;
-    let (w, h) = reader
-        .into_dimensions()
-        .map_err(|e| format!("cannot read dome texture `{name}`: {e}"))?;
-    if w as u64 * h as u64 > MAX_TEXELS {
-        return Err(format!(
-            "dome texture `{name}` is {w}×{h}: at most {MAX_TEXELS} texels"
-        ));
-    }
-    let img = image::open(path).map_err(|e| format!("cannot read dome texture `{name}`: {e}"))?;
-    let hdr = matches!(
-        img.color(),
-        image::ColorType::Rgb32F | image::ColorType::Rgba32F
-    );
-    let rgb = img.to_rgb32f();
-    let decode = |c: f32| {
-        if hdr {
-            c
-        } else if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    let texels = rgb
-        .pixels()
-        .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
-        .collect();
-    Ok((w as usize, h as usize, texels))
+/// An 8-bit sRGB-encoded value as linear radiance.
+fn srgb_byte_to_linear(c: u8) -> f32 {
+    srgb_to_linear(f32::from(c) / 255.0)
 }
 
 #[cfg(test)]

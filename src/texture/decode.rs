@@ -4,10 +4,15 @@
 //! An image file is untrusted input: a 260 KB PNG can declare 16384 × 16384 texels. So the file
 //! is read only if it is a regular file of at most [`MAX_IMAGE_FILE_BYTES`], its dimensions are
 //! checked against [`MAX_TEXELS`] (and the `image` crate's `Limits`) before any texel is
-//! allocated, and an 8-bit PNG too large for the texture memory left is reduced while it is
-//! decoded: rows stream through a box filter of 2^k × 2^k texels, so only the reduced image is
-//! ever held. Other formats are decoded whole and reduced by the caller, which drops their
-//! finest mip levels.
+//! allocated, and an image too large for the texture memory left is reduced while it is
+//! decoded, by a box filter of 2^k × 2^k texels, k the fewest halvings that fit:
+//! - a PNG's rows stream through the filter, so only the reduced image is ever held;
+//! - an OpenEXR file's texels (scan lines or tiles, in any order) are summed into the reduced
+//!   image as they are read, so only it is held;
+//! - JPEG (and the other formats of the `image` crate: its decoders have no scaled decoding)
+//!   is decoded whole in the file's own channels, once, and its rows reduced from there
+//!   without a further full-size copy; HDR (Radiance) files keep their floating-point
+//!   texels.
 
 use std::io::Cursor;
 
@@ -54,47 +59,79 @@ pub struct Decoded {
     pub has_alpha: bool,
 }
 
-/// Reads and decodes `source`, an 8-bit PNG reduced while decoding so that its mip pyramid
-/// takes at most `max_bytes`; the error says why, in words (the caller names the file).
+/// Reads and decodes `source`, reduced while decoding so that its mip pyramid takes at most
+/// `max_bytes`; the error says why, in words (the caller names the file).
 pub fn decode(source: &ImageSource, max_bytes: usize) -> Result<DecodedFile, String> {
+    decode_fitting(source, &|w, h, texel_bytes| {
+        halvings(w, h, texel_bytes, max_bytes)
+    })
+}
+
+/// As [`decode`], reduced while decoding to at most `max_texels` texels (a dome light's
+/// image, which is not a mip pyramid).
+pub fn decode_texels(source: &ImageSource, max_texels: u64) -> Result<DecodedFile, String> {
+    decode_fitting(source, &|w, h, _| {
+        let mut k = 0;
+        while k < 31 && (w >> k).max(1) * (h >> k).max(1) > max_texels {
+            k += 1;
+        }
+        k
+    })
+}
+
+/// The halvings a `w` × `h` image of texels of the given bytes needs to fit.
+type Fit<'a> = &'a dyn Fn(u64, u64, u64) -> u32;
+
+fn decode_fitting(source: &ImageSource, fit: Fit) -> Result<DecodedFile, String> {
     let bytes: std::borrow::Cow<[u8]> = match source {
         ImageSource::File(path) => read_regular_file(path, MAX_IMAGE_FILE_BYTES)
             .map_err(|e| format!("cannot read it: {e}"))?
             .into(),
         ImageSource::Embedded { bytes, .. } => bytes.as_ref().into(),
     };
-    let whole = |image: Decoded| DecodedFile {
-        file_size: (image.width, image.height),
-        image,
-    };
     if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
-        decode_exr(&bytes).map(whole)
+        decode_exr(&bytes, fit)
     } else if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-        decode_png(&bytes, max_bytes)
+        decode_png(&bytes, fit)
     } else {
-        decode_8bit(&bytes).map(whole)
+        decode_other(&bytes, fit)
     }
 }
 
-/// Bytes a mip pyramid of `texels` 8-bit RGBA texels takes (4 per texel, a third more for the
-/// coarser levels).
-fn pyramid_bytes(texels: u64) -> u64 {
-    texels.saturating_mul(16) / 3
+/// Bytes a mip pyramid of `texels` RGBA texels of `texel_bytes` bytes each takes (a third more
+/// than the finest level, for the coarser ones).
+fn pyramid_bytes(texels: u64, texel_bytes: u64) -> u64 {
+    texels.saturating_mul(texel_bytes * 4) / 3
 }
 
-/// The fewest halvings `k` of a `w` × `h` image after which its pyramid fits `max_bytes`.
-fn halvings(w: u64, h: u64, max_bytes: usize) -> u32 {
+/// Bytes of an 8-bit RGBA texel.
+const BYTE_TEXEL: u64 = 4;
+/// Bytes of a floating-point RGBA texel.
+const FLOAT_TEXEL: u64 = 16;
+
+/// The fewest halvings `k` of a `w` × `h` image of `texel_bytes`-byte texels after which its
+/// pyramid fits `max_bytes`.
+fn halvings(w: u64, h: u64, texel_bytes: u64, max_bytes: usize) -> u32 {
     let mut k = 0;
-    while k < 31 && pyramid_bytes((w >> k).max(1) * (h >> k).max(1)) > max_bytes as u64 {
+    while k < 31 && pyramid_bytes((w >> k).max(1) * (h >> k).max(1), texel_bytes) > max_bytes as u64
+    {
         k += 1;
     }
     k
 }
 
+/// Refuses an image of `w` × `h` texels that is empty or larger than [`MAX_TEXELS`].
+fn check_size(w: u64, h: u64) -> Result<(), String> {
+    if w * h > MAX_TEXELS || w == 0 || h == 0 {
+        return Err(format!("{w}×{h} texels is more than {MAX_TEXELS}"));
+    }
+    Ok(())
+}
+
 /// An 8-bit (or 16-bit, stripped to 8) PNG streamed row by row through a 2^k box filter, `k`
-/// the fewest halvings that fit `max_bytes`. Interlaced files go through [`decode_8bit`]
+/// the halvings `fit` asks for. Interlaced files go through [`decode_8bit`]
 /// whole (their rows arrive in passes).
-fn decode_png(bytes: &[u8], max_bytes: usize) -> Result<DecodedFile, String> {
+fn decode_png(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
     let mut decoder = png::Decoder::new(Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::normalize_to_color8());
     let mut reader = decoder
@@ -102,20 +139,14 @@ fn decode_png(bytes: &[u8], max_bytes: usize) -> Result<DecodedFile, String> {
         .map_err(|e| format!("not a readable PNG image ({e})"))?;
     let info = reader.info();
     let (w, h) = (u64::from(info.width), u64::from(info.height));
-    if w * h > MAX_TEXELS || w == 0 || h == 0 {
-        return Err(format!("{w}×{h} texels is more than {MAX_TEXELS}"));
-    }
+    check_size(w, h)?;
     if info.interlaced {
-        let image = decode_8bit(bytes)?;
-        return Ok(DecodedFile {
-            file_size: (image.width, image.height),
-            image,
-        });
+        return decode_other(bytes, fit);
     }
     let (color, _) = reader.output_color_type();
     let has_alpha = matches!(color, png::ColorType::GrayscaleAlpha | png::ColorType::Rgba);
     let channels = color.samples();
-    let k = halvings(w, h, max_bytes);
+    let k = fit(w, h, BYTE_TEXEL);
     let mut box_filter = BoxFilter::new(w as usize, h as usize, k);
     while let Some(row) = reader
         .next_row()
@@ -214,8 +245,11 @@ impl BoxFilter {
     }
 }
 
-fn decode_8bit(bytes: &[u8]) -> Result<Decoded, String> {
-    use image::ImageDecoder;
+/// A JPEG or another format of the `image` crate (an interlaced PNG too): decoded whole in
+/// its own channels (within the crate's allocation limit), then reduced row by row to fit
+/// `fit`. Floating-point images (Radiance HDR) stay floating point.
+fn decode_other(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
+    use image::{DynamicImage, GenericImageView, ImageDecoder};
     let mut reader = image::ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| e.to_string())?;
@@ -226,49 +260,130 @@ fn decode_8bit(bytes: &[u8]) -> Result<Decoded, String> {
     reader.limits(limits);
     let decoder = reader
         .into_decoder()
-        .map_err(|e| format!("not a PNG, JPEG or EXR image ({e})"))?;
+        .map_err(|e| format!("not a PNG, JPEG, HDR or EXR image ({e})"))?;
     let (w, h) = decoder.dimensions();
-    if u64::from(w) * u64::from(h) > MAX_TEXELS || w == 0 || h == 0 {
-        return Err(format!("{w}×{h} texels is more than {MAX_TEXELS}"));
-    }
-    let image = image::DynamicImage::from_decoder(decoder).map_err(|e| e.to_string())?;
+    check_size(u64::from(w), u64::from(h))?;
+    let image = DynamicImage::from_decoder(decoder).map_err(|e| e.to_string())?;
     let has_alpha = image.color().has_alpha();
-    let rgba = image.into_rgba8();
-    Ok(Decoded {
-        width: w as usize,
-        height: h as usize,
-        texels: Texels::Bytes(rgba.pixels().map(|p| p.0).collect()),
-        has_alpha,
-    })
+    let file_size = (w as usize, h as usize);
+    let floats = matches!(
+        image,
+        DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_)
+    );
+    let image = if floats {
+        let rgba = image.into_rgba32f();
+        let k = fit(w.into(), h.into(), FLOAT_TEXEL);
+        let mut sums = FloatSums::new(file_size.0, file_size.1, k);
+        for (x, y, p) in rgba.enumerate_pixels() {
+            sums.add(x as usize, y as usize, p.0);
+        }
+        sums.finish(has_alpha)?
+    } else {
+        let k = fit(w.into(), h.into(), BYTE_TEXEL);
+        let mut box_filter = BoxFilter::new(file_size.0, file_size.1, k);
+        for y in 0..h {
+            box_filter.push((0..w).map(|x| image.get_pixel(x, y).0));
+        }
+        let (width, height, texels) = box_filter.finish()?;
+        Decoded {
+            width,
+            height,
+            texels: Texels::Bytes(texels),
+            has_alpha,
+        }
+    };
+    Ok(DecodedFile { image, file_size })
 }
 
-fn decode_exr(bytes: &[u8]) -> Result<Decoded, String> {
-    use exr::prelude::*;
-    struct Pixels {
-        width: usize,
-        texels: Vec<[f32; 4]>,
-        too_big: bool,
+/// Floating-point texels summed into an image 2^k times smaller each way as they arrive, in
+/// any order (an EXR's tiles); each reduced texel is the mean of the texels of its block.
+struct FloatSums {
+    width: usize,
+    height: usize,
+    k: u32,
+    sums: Vec<[f32; 4]>,
+    finite: bool,
+}
+
+impl FloatSums {
+    fn new(width: usize, height: usize, k: u32) -> FloatSums {
+        let (out_w, out_h) = ((width >> k).max(1), (height >> k).max(1));
+        FloatSums {
+            width,
+            height,
+            k,
+            sums: vec![[0.0; 4]; out_w * out_h],
+            finite: true,
+        }
     }
+
+    fn out_size(&self) -> (usize, usize) {
+        (
+            (self.width >> self.k).max(1),
+            (self.height >> self.k).max(1),
+        )
+    }
+
+    /// Adds the texel at (`x`, `y`) of the full image (outside it: ignored).
+    fn add(&mut self, x: usize, y: usize, texel: [f32; 4]) {
+        if x >= self.width || y >= self.height {
+            return;
+        }
+        self.finite &= texel.iter().all(|c| c.is_finite());
+        let (out_w, out_h) = self.out_size();
+        let o = (y >> self.k).min(out_h - 1) * out_w + (x >> self.k).min(out_w - 1);
+        for (s, c) in self.sums[o].iter_mut().zip(texel) {
+            *s += c;
+        }
+    }
+
+    /// The reduced image: each sum over the texels its block holds (blocks at the right and
+    /// bottom edges take the rest of the image).
+    fn finish(self, has_alpha: bool) -> Result<Decoded, String> {
+        if !self.finite {
+            return Err("the image holds values that are not finite".into());
+        }
+        let (out_w, out_h) = self.out_size();
+        let side = 1usize << self.k;
+        let span = |o: usize, out: usize, full: usize| {
+            if o + 1 == out {
+                full - o * side
+            } else {
+                side
+            }
+        };
+        let mut texels = self.sums;
+        for (i, t) in texels.iter_mut().enumerate() {
+            let n = span(i % out_w, out_w, self.width) * span(i / out_w, out_h, self.height);
+            *t = t.map(|c| c / n as f32);
+        }
+        Ok(Decoded {
+            width: out_w,
+            height: out_h,
+            texels: Texels::Floats(texels),
+            has_alpha,
+        })
+    }
+}
+
+/// An OpenEXR file's first valid RGBA layer at its largest resolution level, its texels summed
+/// into the reduced image as they are read so that only it is held ([`FloatSums`]).
+fn decode_exr(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
+    use exr::prelude::*;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
         .rgba_channels(
             |size, _| {
-                let n = size.width() as u64 * size.height() as u64;
-                let too_big = n > MAX_TEXELS;
-                Pixels {
-                    width: size.width(),
-                    texels: if too_big {
-                        Vec::new()
-                    } else {
-                        vec![[0.0; 4]; n as usize]
-                    },
-                    too_big,
-                }
+                let (w, h) = (size.width() as u64, size.height() as u64);
+                check_size(w, h)
+                    .map(|()| FloatSums::new(size.width(), size.height(), fit(w, h, FLOAT_TEXEL)))
             },
-            |p: &mut Pixels, pos, (r, g, b, a): (f32, f32, f32, f32)| {
-                if let Some(t) = p.texels.get_mut(pos.y() * p.width + pos.x()) {
-                    *t = [r, g, b, a];
+            |sums: &mut std::result::Result<FloatSums, String>,
+             pos,
+             (r, g, b, a): (f32, f32, f32, f32)| {
+                if let Ok(sums) = sums {
+                    sums.add(pos.x(), pos.y(), [r, g, b, a]);
                 }
             },
         )
@@ -276,25 +391,12 @@ fn decode_exr(bytes: &[u8]) -> Result<Decoded, String> {
         .all_attributes()
         .from_buffered(Cursor::new(bytes))
         .map_err(|e| format!("not a readable EXR image ({e})"))?;
-    let channels = &image.layer_data.channel_data;
-    let has_alpha = channels.channels.3.is_some();
+    let has_alpha = image.layer_data.channel_data.channels.3.is_some();
     let size = image.layer_data.size;
-    let pixels = image.layer_data.channel_data.pixels;
-    if pixels.too_big || size.area() == 0 {
-        return Err(format!(
-            "{}×{} texels is more than {MAX_TEXELS}",
-            size.width(),
-            size.height()
-        ));
-    }
-    if pixels.texels.iter().flatten().any(|x| !x.is_finite()) {
-        return Err("the image holds values that are not finite".into());
-    }
-    Ok(Decoded {
-        width: size.width(),
-        height: size.height(),
-        texels: Texels::Floats(pixels.texels),
-        has_alpha,
+    let sums = image.layer_data.channel_data.pixels?;
+    Ok(DecodedFile {
+        image: sums.finish(has_alpha)?,
+        file_size: (size.width(), size.height()),
     })
 }
 
@@ -348,7 +450,7 @@ mod tests {
         assert_eq!((whole.image.width, whole.image.height), (64, 32));
         assert!(!whole.image.has_alpha);
         // Room for a 16 × 8 pyramid only: two halvings, each texel the mean of a 4 × 4 block.
-        let budget = pyramid_bytes(16 * 8) as usize;
+        let budget = pyramid_bytes(16 * 8, BYTE_TEXEL) as usize;
         let reduced = decode(&source, budget).unwrap();
         assert_eq!(reduced.file_size, (64, 32));
         assert_eq!((reduced.image.width, reduced.image.height), (16, 8));
@@ -363,6 +465,79 @@ mod tests {
             );
             assert_eq!(&texel[1..], &[10, 20, 255]);
         }
+    }
+
+    /// An image of `w` × `h` RGB texels, red rising along x, in `format`.
+    fn encoded(w: u32, h: u32, format: image::ImageFormat) -> Vec<u8> {
+        let img =
+            image::RgbImage::from_fn(w, h, |x, _| image::Rgb([(x * 255 / (w - 1)) as u8, 10, 20]));
+        let mut bytes = Cursor::new(Vec::new());
+        image::DynamicImage::ImageRgb8(img)
+            .write_to(&mut bytes, format)
+            .unwrap();
+        bytes.into_inner()
+    }
+
+    #[test]
+    fn jpeg_and_exr_past_the_budget_are_reduced_while_decoding() {
+        // JPEG: decoded whole, reduced row by row; its texels near the PNG's (lossy).
+        let jpeg = embedded(encoded(64, 32, image::ImageFormat::Jpeg));
+        let budget = pyramid_bytes(16 * 8, BYTE_TEXEL) as usize;
+        let reduced = decode(&jpeg, budget).unwrap();
+        assert_eq!(reduced.file_size, (64, 32));
+        assert_eq!((reduced.image.width, reduced.image.height), (16, 8));
+        let Texels::Bytes(t) = &reduced.image.texels else {
+            panic!("8-bit texels expected")
+        };
+        let mean_red = |x0: u32| (x0..x0 + 4).map(|x| x * 255 / 63).sum::<u32>() as f32 / 4.0;
+        for (i, texel) in t[..16].iter().enumerate() {
+            assert!(
+                (f32::from(texel[0]) - mean_red(4 * i as u32)).abs() <= 6.0,
+                "{i}: {texel:?}"
+            );
+        }
+        // EXR: floating point, summed as read; each texel the exact mean of its 4 × 4 block.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ramp.exr");
+        exr::prelude::write_rgba_file(&path, 64, 32, |x, y| {
+            (x as f32 / 255.0, y as f32 / 255.0, 7.0 / 255.0, 1.0)
+        })
+        .unwrap();
+        let exr_bytes = std::fs::read(&path).unwrap();
+        let source = embedded(exr_bytes);
+        let whole = decode(&source, usize::MAX).unwrap();
+        assert_eq!((whole.image.width, whole.image.height), (64, 32));
+        let budget = pyramid_bytes(16 * 8, FLOAT_TEXEL) as usize;
+        let reduced = decode(&source, budget).unwrap();
+        assert_eq!((reduced.image.width, reduced.image.height), (16, 8));
+        let Texels::Floats(t) = &reduced.image.texels else {
+            panic!("float texels expected")
+        };
+        // Texel (3, 2) averages x 12..16 and y 8..12 of x / 255 and y / 255.
+        let texel = t[2 * 16 + 3];
+        assert!((texel[0] - 13.5 / 255.0).abs() < 1e-6, "{texel:?}");
+        assert!((texel[1] - 9.5 / 255.0).abs() < 1e-6, "{texel:?}");
+        // A texel count instead of a byte budget (a dome's image).
+        let few = decode_texels(&source, 200).unwrap();
+        assert_eq!((few.image.width, few.image.height), (16, 8));
+    }
+
+    #[test]
+    fn hdr_images_keep_their_range() {
+        let img = image::Rgb32FImage::from_pixel(8, 4, image::Rgb([5.0, 0.5, 0.25]));
+        let mut bytes = Cursor::new(Vec::new());
+        image::DynamicImage::ImageRgb32F(img)
+            .write_to(&mut bytes, image::ImageFormat::Hdr)
+            .unwrap();
+        let decoded = decode(&embedded(bytes.into_inner()), usize::MAX).unwrap();
+        let Texels::Floats(t) = &decoded.image.texels else {
+            panic!("float texels expected")
+        };
+        assert!(
+            (t[0][0] - 5.0).abs() < 0.05 && (t[0][2] - 0.25).abs() < 0.01,
+            "{:?}",
+            t[0]
+        );
     }
 
     #[test]

@@ -26,7 +26,9 @@ use std::sync::Arc;
 use glam::{Mat2, Vec2, Vec3, Vec4};
 use reyes_scene::{Channel, ColorSpace, ImageSource, TextureRef, Wrap};
 
-pub use decode::{decode, Decoded, DecodedFile, Texels, MAX_IMAGE_FILE_BYTES, MAX_TEXELS};
+pub use decode::{
+    decode, decode_texels, Decoded, DecodedFile, Texels, MAX_IMAGE_FILE_BYTES, MAX_TEXELS,
+};
 pub use mipmap::{linear_to_srgb, srgb_to_linear, MipMap, MAX_ANISOTROPY};
 
 /// Most bytes the textures of one frame may take together (2 GiB).
