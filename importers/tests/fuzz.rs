@@ -2,11 +2,19 @@
 //! by awkward numbers must load or fail with an error naming the file — never panic, never
 //! allocate what the file does not hold. The mutations come from a fixed seed, so a failure
 //! names a reproducible case; the number of cases bounds the run time.
+//!
+//! Each test runs its mutants in a child process of its own under an address-space limit and
+//! a timeout ([`limited`]): the test binary runs itself again for that one test, so a mutant
+//! that makes the reader allocate without bound aborts the child (and fails the test, naming
+//! the limit) instead of growing until the machine runs out of memory, and one that hangs is
+//! killed.
 
 mod common;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
 
 use reyes_importers::load_scene_with_warnings;
 
@@ -140,9 +148,57 @@ fn fuzz(rel: &str, seed: u64) {
     }
 }
 
+/// The address space a child running mutants may use: the files are small, so a reader that
+/// needs more is allocating what no file holds.
+const ADDRESS_SPACE_KIB: u64 = 4 << 20;
+
+/// How long a child may take over its mutants (they take seconds).
+const TIMEOUT: Duration = Duration::from_secs(600);
+
+/// Set in a child's environment: run the mutants here.
+const CHILD: &str = "REYES_FUZZ_CHILD";
+
+/// In the test's own process: runs the test `name` again in a child process under
+/// [`ADDRESS_SPACE_KIB`] and [`TIMEOUT`] and requires it to pass, returning `false`. In that
+/// child: returns `true`, so the test runs its mutants.
+fn limited(name: &str) -> bool {
+    if std::env::var_os(CHILD).is_some() {
+        return true;
+    }
+    let start = Instant::now();
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v {ADDRESS_SPACE_KIB} && exec \"$0\" \"$@\""
+        ))
+        .arg(std::env::current_exe().expect("the test binary"))
+        .args(["--exact", name, "--nocapture", "--test-threads", "1"])
+        .env(CHILD, "1")
+        .spawn()
+        .expect("sh runs");
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break status;
+        }
+        if start.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{name}: still running after {TIMEOUT:?}: a mutant hangs");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(
+        status.success(),
+        "{name}: the mutants' process failed ({status}): a panic above, or an abort when a \
+         reader allocated past {} GiB of address space",
+        ADDRESS_SPACE_KIB >> 20
+    );
+    false
+}
+
 #[test]
 fn mutated_gltf_files_never_panic() {
-    if common::shared("assets").is_none() {
+    if common::shared("assets").is_none() || !limited("mutated_gltf_files_never_panic") {
         return;
     }
     let files = [
@@ -162,7 +218,7 @@ fn mutated_gltf_files_never_panic() {
 
 #[test]
 fn mutated_obj_files_never_panic() {
-    if common::shared("assets").is_none() {
+    if common::shared("assets").is_none() || !limited("mutated_obj_files_never_panic") {
         return;
     }
     let files = [
