@@ -47,7 +47,8 @@ pub struct DiceSettings {
 ///
 /// Micropolygon edges are at most √(shading rate) pixels long: the dice rate along u (v) is the
 /// longest projected row (column) of the surface divided by that, rounded up to a whole number
-/// (not a power of two), and at least what each side's shared edge requires; a blurred primitive's rate is coarsened by
+/// (not a power of two), and at least what each side's shared edge requires (a curved or
+/// displaced side: a vertex at each of its polyline's); a blurred primitive's rate is coarsened by
 /// the motion factor ([`DiceRate::blurred`]). Grids over `max_grid_size` split across their
 /// longer direction instead.
 pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Decision {
@@ -83,15 +84,20 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
     let (lu, lv) = prim.net_lengths(camera);
     let limit = settings.max_grid_size.max(1);
     let e = prim.edges();
+    // A grid is displaced at its sides' polyline vertices and moved between them along the
+    // polyline, so a displaced grid needs every one as a vertex; an undisplaced grid draws a
+    // straight shared edge exactly with any vertices on it, so only its ends bind.
+    let displaced = attr.displacement_bound > 0.0;
+    let needs = |s: usize| {
+        if !displaced && e[s].is_straight() {
+            1
+        } else {
+            e[s].required_segments()
+        }
+    };
     let rate = settings.rate.blurred(prim.blur_px(camera));
-    let nu = rate
-        .segments(lu, 1 << 16)
-        .max(e[0].required_segments())
-        .max(e[2].required_segments());
-    let nv = rate
-        .segments(lv, 1 << 16)
-        .max(e[1].required_segments())
-        .max(e[3].required_segments());
+    let nu = rate.segments(lu, 1 << 16).max(needs(0)).max(needs(2));
+    let nv = rate.segments(lv, 1 << 16).max(needs(1)).max(needs(3));
     if (nu as u64) * (nv as u64) <= limit as u64 {
         Decision::Dice { nu, nv }
     } else {

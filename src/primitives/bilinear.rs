@@ -48,6 +48,20 @@ fn halves(c: &[Vec3; 4], dir: SplitDirection) -> ([Vec3; 4], [Vec3; 4]) {
     }
 }
 
+/// The raster distance of `apex` from the line through `a` and `b`, or `None` when a corner
+/// is not in front of the eye (or the base has no length on screen).
+fn raster_height(camera: &Camera, a: Vec3, b: Vec3, apex: Vec3) -> Option<f32> {
+    let near = camera.near.max(camera.eye_epsilon());
+    if a.z < near || b.z < near || apex.z < near {
+        return None;
+    }
+    let [pa, pb, pc] = [a, b, apex].map(|p| camera.project(p).truncate());
+    let base = pb - pa;
+    let length = base.length();
+    let height = base.perp_dot(pc - pa).abs() / length;
+    height.is_finite().then_some(height)
+}
+
 fn line(a: Vec3, b: Vec3) -> [Vec3; 4] {
     [a, b, b, b]
 }
@@ -77,14 +91,24 @@ impl BilinearPatch {
         }
     }
 
-    /// Longest raster length of the sides along u and along v over all keys.
+    /// Longest raster length of the sides along u and along v over all keys. A triangle
+    /// (collapsed at its corners (0,1) = (1,1)) is measured along v by its height over the
+    /// base v = 0 rather than its longer slanted side: its micropolygons are then about the
+    /// shading rate in area (skewed along the slanted sides), where the slanted side's length
+    /// made a right triangle diced from a leg √2 times as many.
     pub fn net_lengths(&self, camera: &Camera) -> (f32, f32) {
         let mut lu = 0.0f32;
         let mut lv = 0.0f32;
         for c in &self.keys {
             let len = |a: usize, b: usize| camera.raster_polyline_length(&[c[a], c[b]]);
             lu = lu.max(len(0, 1)).max(len(2, 3));
-            lv = lv.max(len(0, 2)).max(len(1, 3));
+            let side = len(0, 2).max(len(1, 3));
+            let height = if c[2] == c[3] {
+                raster_height(camera, c[0], c[1], c[2]).map_or(side, |h| h.min(side))
+            } else {
+                side
+            };
+            lv = lv.max(height);
         }
         (lu, lv)
     }

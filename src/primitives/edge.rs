@@ -86,6 +86,11 @@ impl EdgeCurve {
     fn eval(&self, key: usize, t: f32) -> Vec3 {
         let p = &self.keys[key];
         if self.degree == 1 {
+            // The end exactly: p₀ + (p₁ − p₀) rounds, and every patch meeting at a corner
+            // must put it at the same point.
+            if t == 1.0 {
+                return p[1];
+            }
             return p[0] + (p[1] - p[0]) * t;
         }
         let s = 1.0 - t;
@@ -225,6 +230,13 @@ impl EdgeRef {
             Some(k) => self.curve.vertex(key, k),
             None => self.point(key, anchor.param),
         }
+    }
+
+    /// Whether the shared curve is a straight line, which every grid side over it draws
+    /// exactly whichever of its points it puts vertices at (so a grid that is not displaced
+    /// need not have a vertex at each of its polyline vertices).
+    pub fn is_straight(&self) -> bool {
+        self.curve.degree == 1
     }
 
     /// The fewest micropolygons a grid must place along this side so that every anchor is one of

@@ -2,10 +2,17 @@
 //! coarse rate (the same `dice` as the camera view, so triangles follow the rendered surface)
 //! and displaced like the camera's grids (by the caller's displacement function).
 //!
-//! The rate comes from a chord-error bound on the control net: a Bezier curve of degree d and
-//! its n-segment polyline differ by at most d(d−1)/8 · max‖Δ²P‖ / n². Every primitive of an
-//! object is diced at the object's largest rate, so neighbouring patches put the same vertices
-//! on their shared edges and the triangles have no cracks for rays to leak through.
+//! Shadows need the surface's shape, not the camera's shading rate, so the rate comes from how
+//! far the triangles may stray from the surface (a distance in camera-space units, the
+//! tolerance in pixels at the primitive's nearest point): a Bezier curve of degree d and its
+//! n-segment polyline differ by at most d(d−1)/8 · max‖Δ²P‖ / n², and a bilinear patch differs
+//! from its two triangles only by how far it is from planar (a planar polygon, a triangle
+//! above all, is its own one or two triangles, whatever its size on screen). A displaced
+//! primitive is diced finer, to about [`DISPLACED_EDGE_PX`] pixels a segment, since the
+//! displacement's detail is not in the control net (its bound says only how far it may move
+//! the surface). Every primitive of an object is diced at the object's largest rate, so
+//! neighbouring patches put the same vertices on their shared edges and the triangles have no
+//! cracks for rays to leak through.
 //!
 //! A triangle's tag is its object's index, or, for an object whose opacity varies over its
 //! surface, [`VARYING`] plus an index into a table of those triangles' objects and corner
@@ -22,6 +29,9 @@ use crate::primitives::Primitive;
 pub const TOLERANCE_PX: f32 = 0.5;
 /// Most segments along each side of one primitive.
 pub const MAX_RATE: usize = 16;
+/// Longest segment, in pixels, of a displaced primitive's shadow triangles: the displacement
+/// can only be followed by sampling it, and a few pixels keep its shadows' shapes.
+pub const DISPLACED_EDGE_PX: f32 = 4.0;
 /// Most triangles for the whole scene; rates are lowered to fit.
 pub const MAX_TRIANGLES: usize = 1 << 22;
 /// The tag bit of a triangle whose opacity varies (the rest of the tag indexes [`Tessellation::varying`]).
@@ -117,12 +127,26 @@ fn nearest(p: &Primitive) -> f32 {
 /// Segments per side that keep `p` within `tolerance_px` pixels of its triangles.
 fn needed_rate(p: &Primitive, scene: &Surfaces, tolerance_px: f32) -> usize {
     let tol = tolerance_px * footprint(scene.camera, nearest(p));
+    let displaced = if p.attributes().displacement_bound > 0.0 {
+        let (lu, lv) = p.net_lengths(scene.camera);
+        (lu.max(lv) / DISPLACED_EDGE_PX).ceil()
+    } else {
+        1.0
+    };
     let e1 = chord_error(p, 1);
-    if e1.partial_cmp(&tol) != Some(std::cmp::Ordering::Greater) {
-        return 1;
-    }
     // The error falls as 1/n².
-    ((e1 / tol).sqrt().ceil() as usize).clamp(1, MAX_RATE)
+    let curved = if e1 > tol {
+        (e1 / tol).sqrt().ceil()
+    } else {
+        1.0
+    };
+    // NaN (a degenerate projection) takes the most.
+    let n = curved.max(displaced);
+    if n.is_nan() {
+        MAX_RATE
+    } else {
+        (n as usize).clamp(1, MAX_RATE)
+    }
 }
 
 /// Bound on the distance between `p` and its `n` × `n` triangulation (first motion key).
@@ -143,9 +167,70 @@ fn chord_error(p: &Primitive, n: usize) -> f32 {
             let twist = (at(0, 0) - at(3, 0) - at(0, 3) + at(3, 3)).length();
             (0.75 * (mu + mv) + 0.25 * twist) / n2
         }
-        Primitive::Bilinear(b) => {
-            let k = &b.keys[0];
-            0.25 * (k[0] - k[1] - k[2] + k[3]).length() / n2
-        }
+        Primitive::Bilinear(b) => non_planarity(&b.keys[0]) / n2,
+    }
+}
+
+/// Bound on the distance between the bilinear patch with corners `k` and its two triangles
+/// (split along the diagonal k₁–k₂): the patch is k₀₀ + u·Δu + v·Δv + uv·T with the twist
+/// T = k₀ − k₁ − k₂ + k₃, so it leaves each triangle's plane by at most ¼ of T's component
+/// along that plane's normal. A planar patch (a triangle, a flat quad) is its triangles: 0.
+fn non_planarity(k: &[Vec3; 4]) -> f32 {
+    let twist = k[0] - k[1] - k[2] + k[3];
+    let normal = |a: Vec3, b: Vec3, c: Vec3| (b - a).cross(c - a).normalize_or_zero();
+    let n0 = normal(k[0], k[1], k[2]);
+    let n1 = normal(k[1], k[3], k[2]);
+    if n0 == Vec3::ZERO && n1 == Vec3::ZERO {
+        // Both triangles degenerate: a line or a point, nothing to bound against.
+        return 0.25 * twist.length();
+    }
+    0.25 * twist.dot(n0).abs().max(twist.dot(n1).abs())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives::{Attributes, BilinearPatch, DiceRate};
+
+    fn bilinear(c: [Vec3; 4]) -> Primitive {
+        let cam = Camera::test_perspective(64, 64, 60.0);
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
+        Primitive::Bilinear(BilinearPatch::new(
+            vec![c],
+            None,
+            attr,
+            &cam,
+            DiceRate::new(1.0),
+        ))
+    }
+
+    #[test]
+    fn planar_polygons_are_their_own_triangles() {
+        let (a, b, c) = (
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::new(3.0, 0.5, 6.0),
+            Vec3::new(0.5, 2.0, 7.0),
+        );
+        // A triangle (collapsed at its last corner) and a skewed planar quad: no error at all.
+        assert_eq!(chord_error(&bilinear([a, b, c, c]), 1), 0.0);
+        let d = b + (c - a) * 1.5;
+        assert!(chord_error(&bilinear([a, b, c, d]), 1) < 1e-6);
+        // The hyperbolic paraboloid z = 5 + x·y over [-1, 1]²: the patch's middle is 1 from
+        // the triangles' planes there, and the bound says at least that.
+        let twisted = [
+            Vec3::new(-1.0, -1.0, 6.0),
+            Vec3::new(1.0, -1.0, 4.0),
+            Vec3::new(-1.0, 1.0, 4.0),
+            Vec3::new(1.0, 1.0, 6.0),
+        ];
+        let e = chord_error(&bilinear(twisted), 1);
+        let middle = Vec3::new(0.0, 0.0, 5.0);
+        let plane_n = (twisted[1] - twisted[0])
+            .cross(twisted[2] - twisted[0])
+            .normalize();
+        let off = (middle - twisted[0]).dot(plane_n).abs();
+        assert!(e >= off - 1e-5 && e < 2.0 * off, "{e} vs {off}");
+        // Halving the segments' length quarters the bound.
+        assert!((chord_error(&bilinear(twisted), 2) - e / 4.0).abs() < 1e-6);
     }
 }
