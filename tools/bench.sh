@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Benchmark, before and after in one run: this checkout's renderer against a baseline revision's
-# (default `main`), on the bundled teapot and Cornell box at 4×4 and 8×8 pixel samples, the Utah
+# (default `main`), on the bundled teapot and Cornell box at 4×4 and 8×8 pixel samples (the box
+# also at shading rate 4), the Utah
 # teapot OBJ and the textured Duck at 4×4, and the subdivided Suzanne at shading rates 1 and 4,
 # all at 1920×1080. Prints one table row per scene and binary: render time (best of RUNS),
 # micropolygons shaded and diced per covered pixel, shaded micropolygons per second per thread,
@@ -44,6 +45,7 @@ jobs=(
     "teapot 8x8|0|scenes/teapot.json --pixel-samples 8"
     "cornell 4x4|0|scenes/cornell-box.json --pixel-samples 4"
     "cornell 8x8|0|scenes/cornell-box.json --pixel-samples 8"
+    "cornell sr 4|0|scenes/cornell-box.json --pixel-samples 4 --shading-rate 4"
     "teapot OBJ 4x4|1|$shared/assets/obj/utah-teapot/teapot.obj --pixel-samples 4"
     "Duck 4x4|1|--case $shared/cases/duck-key-light.json --pixel-samples 4"
     "suzanne subdiv sr 1|1|--case $shared/cases/suzanne-subdiv.json --pixel-samples 4"

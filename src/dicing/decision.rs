@@ -176,6 +176,37 @@ mod tests {
     }
 
     #[test]
+    fn triangles_dice_by_their_height_unless_displaced() {
+        let cam = Camera::test_perspective(100, 100, 90.0);
+        // A right triangle with 10 px legs, diced from a leg: 10 along it and 10 (its height)
+        // towards the apex, not the hypotenuse's 15.
+        let (a, b, c) = (
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::new(1.0, 0.0, 5.0),
+            Vec3::new(0.0, 1.0, 5.0),
+        );
+        let st = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::Y];
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
+        let mut tri = Primitive::Bilinear(BilinearPatch::new(
+            vec![[a, b, c, c]],
+            None,
+            attr,
+            &cam,
+            DiceRate::new(1.0),
+        ));
+        assert_eq!(
+            decide(&tri, &cam, &settings(100.0, 100.0)),
+            Decision::Dice { nu: 10, nv: 10 }
+        );
+        // Displaced, its sides need a vertex at each of their polyline's: the hypotenuse's 15.
+        tri.attributes_mut().displacement_bound = 0.01;
+        assert_eq!(
+            decide(&tri, &cam, &settings(100.0, 100.0)),
+            Decision::Dice { nu: 10, nv: 15 }
+        );
+    }
+
+    #[test]
     fn eye_splits_are_bounded_then_culled() {
         let cam = Camera::test_perspective(100, 100, 90.0);
         let mut prims = vec![quad(&cam, -1.0, 3.0, 1.0)];

@@ -29,7 +29,7 @@ use crate::shading::{SurfaceShader, Visibility};
 
 pub use bvh::Bvh;
 use tessellate::VARYING;
-pub use tessellate::{footprint, TOLERANCE_PX};
+pub use tessellate::{footprint, triangles as shadow_triangles, Tessellation, TOLERANCE_PX};
 pub use triangle::Ray;
 
 thread_local! {
