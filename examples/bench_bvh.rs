@@ -181,8 +181,9 @@ fn shadow_rays(tris: &[[Vec3; 3]]) -> Vec<(Vec3, Vec3, f32)> {
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
     let size = (hi - lo).length();
-    // Camera space is y down: the light is above (−y), to the side and towards the eye.
-    let light = (lo + hi) * 0.5 + Vec3::new(0.3, -0.8, -0.4) * size;
+    // Camera space is y down: the light is low above (−y), to the side and towards the eye,
+    // so that bumps and walls shadow some of the rays.
+    let light = (lo + hi) * 0.5 + Vec3::new(0.8, -0.3, -0.5) * size;
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut random = move || {
         state ^= state << 13;
