@@ -47,8 +47,8 @@ pub struct DiceSettings {
 ///
 /// Micropolygon edges are at most √(shading rate) pixels long: the dice rate along u (v) is the
 /// longest projected row (column) of the surface divided by that, rounded up to a whole number
-/// (not a power of two), and at least what each side's shared edge requires (a curved or
-/// displaced side: a vertex at each of its polyline's); a blurred primitive's rate is coarsened by
+/// (not a power of two), and at least what each side's shared edge requires (a vertex at each
+/// of its polyline's, except on an undisplaced triangle's straight sides); a blurred primitive's rate is coarsened by
 /// the motion factor ([`DiceRate::blurred`]). Grids over `max_grid_size` split across their
 /// longer direction instead.
 pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Decision {
@@ -85,11 +85,14 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
     let limit = settings.max_grid_size.max(1);
     let e = prim.edges();
     // A grid is displaced at its sides' polyline vertices and moved between them along the
-    // polyline, so a displaced grid needs every one as a vertex; an undisplaced grid draws a
-    // straight shared edge exactly with any vertices on it, so only its ends bind.
-    let displaced = attr.displacement_bound > 0.0;
+    // polyline, so a displaced grid needs every one as a vertex. An undisplaced triangle draws
+    // its straight sides exactly with any vertices on them, so only their ends bind it: its
+    // rows towards the apex then follow its height, not its slanted sides' polylines. (Quads
+    // keep their sides' vertices: a large floor split into pieces lost the sharpness of a hard
+    // spot light's edge on its far pieces without them.)
+    let free_sides = attr.displacement_bound <= 0.0 && prim.is_triangle();
     let needs = |s: usize| {
-        if !displaced && e[s].is_straight() {
+        if free_sides && e[s].is_straight() {
             1
         } else {
             e[s].required_segments()

@@ -288,6 +288,15 @@ impl Primitive {
         (du, dv)
     }
 
+    /// Whether it is a triangle: a bilinear patch whose last two corners coincide at every
+    /// motion key (what polygons other than quads become).
+    pub fn is_triangle(&self) -> bool {
+        match self {
+            Primitive::Bicubic(_) => false,
+            Primitive::Bilinear(p) => p.keys.iter().all(|c| c[2] == c[3]),
+        }
+    }
+
     /// The shared edges of the four sides: v = 0, u = 1, v = 1, u = 0.
     pub fn edges(&self) -> &[edge::EdgeRef; 4] {
         match self {
