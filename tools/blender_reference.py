@@ -24,6 +24,15 @@ also the traps of a naive Blender set-up:
 - motion blur: a box shutter curve, and every mesh, camera and empty blurred with 4 motion
   steps (a skinned or mesh-cached mesh deforms over the shutter: Cycles' deformation blur);
 - the background is seen by camera rays only and lights nothing;
+- USD gprims bound to no material that author displayColor get the default surface with
+  its base colour read from the colour attribute Blender's importer makes of it (constant or
+  varying as authored); others the default grey 0.8;
+- USD subdivision meshes' holeIndices (which Blender's importer does not read; they are read
+  with the checkout's `.venv-usd`, or `$REYES_PYTHON`) are cut after subdividing: those faces
+  stay in the cage, so their neighbours keep the limit shape, and a transparent material is
+  what their subdivided surface shows;
+- the auto camera frames the meshes as posed at the frame (skins, shape keys, mesh caches),
+  by their cage points;
 - native scene files (`reyes-scene/1`) are rebuilt here: bicubic patches (every RenderMan
   basis) and bilinear patches tessellated finely with analytic normals, polygon meshes, the
   native materials and `include`s.
@@ -34,6 +43,7 @@ import json
 import math
 import os
 import struct
+import subprocess
 import sys
 from pathlib import Path
 
@@ -320,6 +330,32 @@ def make_diffuse(mat):
     out.is_active_output = True
 
 
+# The colour attribute Blender's USD importer makes of a gprim's displayColor primvar.
+DISPLAY_COLOR = "displayColor"
+
+
+def display_color_material(mode):
+    """The surface of a USD gprim bound to no material that authors displayColor: the default
+    surface (Lambert in `materials: "diffuse"`) with its base colour read from the colour
+    attribute, constant or varying as authored (the case format's `materials`)."""
+    name = f"case-display-color-{mode}"
+    mat = bpy.data.materials.get(name)
+    if mat:
+        return mat
+    if mode == "diffuse":
+        mat = lambert_material(name, (0.8, 0.8, 0.8))
+    else:
+        mat = principled_material(name, (0.8, 0.8, 0.8), 0.0, 0.5)
+    tree = mat.node_tree
+    shader = next(n for n in tree.nodes if n.type in ("BSDF_DIFFUSE", "BSDF_PRINCIPLED"))
+    attribute = tree.nodes.new("ShaderNodeAttribute")
+    attribute.attribute_type = "GEOMETRY"
+    attribute.attribute_name = DISPLAY_COLOR
+    socket = shader.inputs["Base Color" if shader.type == "BSDF_PRINCIPLED" else "Color"]
+    tree.links.new(attribute.outputs["Color"], socket)
+    return mat
+
+
 def apply_materials_mode(case):
     mode = case.get("materials", "file")
     meshes = [o for o in bpy.data.objects if o.type == "MESH"]
@@ -335,7 +371,8 @@ def apply_materials_mode(case):
     for ob in meshes:
         if not ob.material_slots or all(s.material is None for s in ob.material_slots):
             ob.data.materials.clear()
-            ob.data.materials.append(fallback)
+            has_color = DISPLAY_COLOR in ob.data.color_attributes
+            ob.data.materials.append(display_color_material(mode) if has_color else fallback)
         elif mode == "diffuse":
             for slot in ob.material_slots:
                 if slot.material is None:
@@ -793,12 +830,32 @@ def to_numpy(matrix):
     return np.array([list(row) for row in matrix], float)
 
 
+def posed_points():
+    """{mesh object name: its vertices as posed at the current frame} (skins, shape keys and
+    mesh caches applied, in object space), of the cage: subdivision modifiers are held off
+    while the scene is evaluated, as reyes frames a cage by its points."""
+    held = [m for ob in bpy.data.objects if ob.type == "MESH" for m in ob.modifiers if m.type == "SUBSURF" and m.show_viewport]
+    for m in held:
+        m.show_viewport = False
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    depsgraph.update()
+    posed = {}
+    for ob in bpy.data.objects:
+        if ob.type == "MESH":
+            mesh = ob.evaluated_get(depsgraph).data
+            posed[ob.name] = np.array([v.co[:] for v in mesh.vertices], float).reshape(-1, 3)
+    for m in held:
+        m.show_viewport = True
+    return posed
+
+
 def world_bound():
-    """Bounding box (glTF frame) of every mesh's points (patch control points, cage vertices
-    before subdivision), as reyes' auto camera takes it."""
+    """Bounding box (glTF frame) of every mesh's points as posed at the current frame (patch
+    control points, cage vertices before subdivision), as reyes' auto camera takes it."""
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
     to_y_up = Y_UP_TO_Z_UP.inverted()
+    posed = posed_points()
     for ob in bpy.data.objects:
         if ob.type != "MESH":
             continue
@@ -807,7 +864,7 @@ def world_bound():
         if "control_points" in ob:
             pts = np.array(ob["control_points"], float).reshape(-1, 3)
         else:
-            pts = np.array([v.co[:] for v in ob.data.vertices], float).reshape(-1, 3)
+            pts = posed[ob.name]
         if len(pts) == 0:
             continue
         w = pts @ m[:3, :3].T + m[:3, 3]
@@ -1044,6 +1101,82 @@ def apply_subdivision(case):
             m.quality = 6
 
 
+# Lists the subdivision meshes' holeIndices of a USD stage at a time code as JSON {prim path:
+# [face, ...]}; run by the USD venv's Python, since Blender's importer does not read them.
+USD_HOLES_SCRIPT = """
+import json, sys
+from pxr import Usd, UsdGeom
+stage = Usd.Stage.Open(sys.argv[1])
+holes = {}
+for prim in stage.Traverse():
+    if prim.IsA(UsdGeom.Mesh):
+        mesh = UsdGeom.Mesh(prim)
+        if mesh.GetSubdivisionSchemeAttr().Get() == "none":
+            continue
+        faces = mesh.GetHoleIndicesAttr().Get(float(sys.argv[2]))
+        if faces:
+            holes[str(prim.GetPath())] = [int(f) for f in faces]
+print(json.dumps(holes))
+"""
+
+
+def usd_python():
+    """The Python with usd-core: $REYES_PYTHON, else the checkout's .venv-usd (as reyes runs
+    tools/usd2reyes.py)."""
+    chosen = os.environ.get("REYES_PYTHON")
+    if chosen:
+        return chosen
+    venv = Path(__file__).resolve().parent.parent / ".venv-usd" / "bin" / "python"
+    if not venv.is_file():
+        raise CaseError(f"{venv}: no USD venv to read holeIndices with (see the README's set-up)")
+    return str(venv)
+
+
+def usd_hole_faces(path, time_code):
+    """{prim path: hole face indices} of the stage's subdivision meshes at the time code."""
+    run = subprocess.run(
+        [usd_python(), "-c", USD_HOLES_SCRIPT, str(path), repr(float(time_code))],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if run.returncode != 0:
+        raise CaseError(f"{path}: reading holeIndices failed: {run.stderr.strip()}")
+    return json.loads(run.stdout)
+
+
+def hole_material():
+    """What a hole face shows: nothing (a transparent BSDF lets camera and shadow rays
+    through)."""
+    mat = bpy.data.materials.get("case-hole")
+    if mat:
+        return mat
+    mat, out = new_material("case-hole")
+    transparent = mat.node_tree.nodes.new("ShaderNodeBsdfTransparent")
+    mat.node_tree.links.new(transparent.outputs["BSDF"], out.inputs["Surface"])
+    return mat
+
+
+def apply_usd_holes(path, time_code):
+    """Cuts the hole faces (USD holeIndices) of the stage's subdivision meshes, as OpenSubdiv
+    does and the case format says: the cage keeps those faces, so their neighbours keep the
+    limit shape, and the surface subdivided from them takes the hole material (material
+    indices pass to the subdivided faces). Run after the materials are settled."""
+    for prim_path, faces in usd_hole_faces(path, time_code).items():
+        name = prim_path.rsplit("/", 1)[-1]
+        obs = [o for o in bpy.data.objects if o.type == "MESH" and o.name == name]
+        if len(obs) != 1:
+            raise CaseError(f"{path}: {prim_path} has holes, but {len(obs)} imported meshes are named {name!r}")
+        mesh = obs[0].data
+        faces = [f for f in faces if 0 <= f < len(mesh.polygons)]
+        if not faces:
+            continue
+        mesh.materials.append(hole_material())
+        slot = len(mesh.materials) - 1
+        for f in faces:
+            mesh.polygons[f].material_index = slot
+
+
 # ---------------------------------------------------------------------------------------------
 
 
@@ -1073,8 +1206,10 @@ def build(case_path, samples_override=None):
             bpy.data.objects.remove(ob)
     apply_subdivision(case)
     apply_materials_mode(case)
-    set_background(scene, case.get("background", [0, 0, 0]))
     frame = float(case.get("frame") or 1.0) - frame_offset
+    if is_usd:
+        apply_usd_holes(scene_file, frame)
+    set_background(scene, case.get("background", [0, 0, 0]))
     whole = math.floor(frame)
     scene.frame_set(int(whole), subframe=frame - whole)
     setup_camera(scene, case, frame_offset)

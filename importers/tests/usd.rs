@@ -80,7 +80,8 @@ impl Converted {
     }
 }
 
-/// The numbers of `name = [ ... ]` in a .usda file's text (ground truth independent of pxr).
+/// The numbers of `name = [ ... ]` in a .usda file's text, tuples flattened (ground truth
+/// independent of pxr).
 fn usda_array(path: &Path, prim: &str, name: &str) -> Vec<f64> {
     let text = std::fs::read_to_string(path).unwrap();
     let at = text
@@ -91,7 +92,7 @@ fn usda_array(path: &Path, prim: &str, name: &str) -> Vec<f64> {
     let end = start + rest[start..].find(']').unwrap();
     rest[start..end]
         .split(',')
-        .map(|s| s.trim().parse().unwrap())
+        .map(|s| s.trim().trim_matches(['(', ')']).parse().unwrap())
         .collect()
 }
 
@@ -844,4 +845,113 @@ def PointInstancer "field"
         err.contains("--max-objects") && err.contains("/field"),
         "{err}"
     );
+}
+
+/// The material named by an object, from the converted scene.
+fn material_of<'a>(c: &'a Converted, object: &Value) -> &'a Value {
+    c.json["materials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == object["material"])
+        .unwrap_or_else(|| panic!("no material {}", object["material"]))
+}
+
+#[test]
+fn display_colors_are_carried_as_authored_uniform_face_varying_and_vertex() {
+    // The stage of the usd-display-colors case, in this repository.
+    let stage =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/cases/scenes/usd-display-colors.usda");
+    let c = convert_with(&stage, &UsdOptions::default());
+    let authored = |prim: &str| usda_array(&stage, prim, "color3f[] primvars:displayColor");
+    let colors_of = |name: &str| {
+        let object = c.object(name);
+        let material = material_of(&c, object);
+        // Varying colours multiply a white base colour, so they are the surface's colour.
+        assert_eq!(
+            material["base_color"],
+            serde_json::json!([1.0, 1.0, 1.0]),
+            "{name}"
+        );
+        let mesh = &object["primitive"];
+        let colors = c.vec3s(&mesh["colors"]);
+        assert_eq!(
+            colors.len(),
+            c.vec3s(&mesh["points"]).len(),
+            "{name}: one per point"
+        );
+        (c.u32s(&mesh["face_vertex_indices"]), colors)
+    };
+    let rgb = |values: &[f32], i: usize| [0, 1, 2].map(|k| f64::from(values[3 * i + k]));
+    let near = |a: [f64; 3], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6);
+
+    // Uniform: each of the cube's six faces (four corners each, in face order) has its colour.
+    let faces = authored("Cube");
+    let (indices, colors) = colors_of("/World/Cube");
+    assert_eq!(indices.len(), 24);
+    for (corner, &point) in indices.iter().enumerate() {
+        let face = corner / 4;
+        assert!(
+            near(rgb(&colors, point as usize), &faces[3 * face..3 * face + 3]),
+            "cube face {face}"
+        );
+    }
+
+    // Indexed face-varying: corner i has the value its index names, not an average.
+    let values = authored("Ground");
+    let corner_index = usda_array(&stage, "Ground", "int[] primvars:displayColor:indices");
+    let (indices, colors) = colors_of("/World/Ground");
+    assert_eq!(indices.len(), corner_index.len());
+    for (corner, &point) in indices.iter().enumerate() {
+        let v = corner_index[corner] as usize;
+        assert!(
+            near(rgb(&colors, point as usize), &values[3 * v..3 * v + 3]),
+            "ground corner {corner}"
+        );
+    }
+
+    // Vertex: the panel's six points keep their own colours, shared by both faces.
+    let values = authored("Panel");
+    let (indices, colors) = colors_of("/World/Panel");
+    assert_eq!(colors.len(), 6);
+    for &point in &indices {
+        let p = point as usize;
+        assert!(
+            near(rgb(&colors, p), &values[3 * p..3 * p + 3]),
+            "panel point {p}"
+        );
+    }
+
+    // Constant: the ball's colour is its material's base colour, with no per-point colours.
+    let ball = c.object("/World/Ball");
+    assert!(
+        ball["primitive"].get("colors").is_none(),
+        "{}",
+        ball["primitive"]
+    );
+    let base = &material_of(&c, ball)["base_color"];
+    assert_eq!(*base, serde_json::json!([0.95, 0.55, 0.2]));
+}
+
+#[test]
+fn gprims_with_neither_material_nor_display_color_are_grey_0_8() {
+    let stage = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/cases/scenes/usd-no-display-color.usda");
+    let c = convert_with(&stage, &UsdOptions::default());
+    for name in [
+        "/World/Ground",
+        "/World/MeshCube",
+        "/World/Block",
+        "/World/Ball",
+    ] {
+        let object = c.object(name);
+        assert!(object["primitive"].get("colors").is_none(), "{name}");
+        let material = material_of(&c, object);
+        assert_eq!(
+            material["base_color"],
+            serde_json::json!([0.8, 0.8, 0.8]),
+            "{name}"
+        );
+        assert_eq!(material["roughness"], 0.5, "{name}");
+    }
 }
