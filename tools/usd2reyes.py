@@ -580,6 +580,13 @@ class Converter:
                     prim, f"primvar {key}: {length} values do not fit interpolation {interp}: ignored"
                 )
                 del found[key]
+        if "st" in found:
+            # USD's t runs up the image, the scene format's down it (as glTF's).
+            values, idx, interp = found["st"]
+            flipped = values.copy()
+            if flipped.shape[1] >= 2:
+                flipped[:, 1] = 1.0 - flipped[:, 1]
+            found["st"] = (flipped, idx, interp)
         return found
 
     def normals_primvar(self, prim, t, warn=False):
@@ -1132,18 +1139,24 @@ class Converter:
         return {"ref": ref, "scale": scale[:3] if color else scale, "bias": bias}
 
     def texture_transform(self, where, src, ref):
+        """A UsdTransform2d feeding the texture's st (st' = rotate(scale * st) + translation,
+        counter-clockwise in degrees, t up) as the scene format's KHR_texture_transform fields,
+        which act on the flipped t (t down, see `mesh_primvars`): with F(s, t) = (s, 1 - t),
+        F M F turns by -rotation about the origin, keeps the scale and moves by
+        (tx - sy sin r, 1 - ty - sy cos r)."""
         node, _ = self.resolve_input(src, "st")
         if node and node.GetIdAttr().Get() == "UsdTransform2d":
-            rotation = float(self.input_value(node, "rotation") or 0.0)
-            scale = self.input_value(node, "scale") or (1.0, 1.0)
-            translation = self.input_value(node, "translation") or (0.0, 0.0)
+            rotation = math.radians(float(self.input_value(node, "rotation") or 0.0))
+            sx, sy = (float(x) for x in (self.input_value(node, "scale") or (1.0, 1.0)))
+            tx, ty = (float(x) for x in (self.input_value(node, "translation") or (0.0, 0.0)))
             if rotation:
-                # KHR_texture_transform turns by −rotation (its matrix is [c s; −s c]).
-                ref["rotation"] = -math.radians(rotation)
-            if tuple(scale) != (1.0, 1.0):
-                ref["scale"] = [float(scale[0]), float(scale[1])]
-            if tuple(translation) != (0.0, 0.0):
-                ref["offset"] = [float(translation[0]), float(translation[1])]
+                # KHR_texture_transform's matrix [c s; -s c] turns by -r: r = rotation here.
+                ref["rotation"] = rotation
+            if (sx, sy) != (1.0, 1.0):
+                ref["scale"] = [sx, sy]
+            offset = [tx - sy * math.sin(rotation), 1.0 - ty - sy * math.cos(rotation)]
+            if any(abs(o) > 1e-12 for o in offset):
+                ref["offset"] = offset
 
     def texture_path(self, where, asset):
         resolved = asset.resolvedPath

@@ -807,3 +807,31 @@ fn a_case_animation_picks_one_of_the_files_animations() {
         "animation",
     );
 }
+
+#[test]
+fn an_obj_case_frame_turns_the_turntable_without_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    // A unit square in the z = 0 plane: nothing in an OBJ moves, but the frame sets the angle.
+    let obj = dir.path().join("square.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+    let mut json = box_case();
+    json["scene"] = serde_json::json!(obj);
+    json["camera"] = serde_json::json!({
+        "eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "yfov_deg": 40
+    });
+    json["turntable"] = serde_json::json!({"frames": 8});
+    json["frame"] = serde_json::json!(3);
+    let (scene, warnings) = applied(dir.path(), "obj-turntable.json", &json);
+    assert!(
+        !warnings.iter().any(|w| w.contains("frame")),
+        "{warnings:?}"
+    );
+    // Frame 3 of 8 is a quarter turn: +Z towards +X, at (3 − 1)/24 s.
+    assert!(
+        close(eye_of(&scene), Vec3::new(5.0, 0.0, 0.0), 1e-5),
+        "{}",
+        eye_of(&scene)
+    );
+    let t = 2.0 / 24.0;
+    assert_eq!(scene.camera.shutter, [t, t]);
+}

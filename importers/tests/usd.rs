@@ -913,7 +913,7 @@ fn display_colors_are_carried_as_authored_uniform_face_varying_and_vertex() {
     // Vertex: the panel's six points keep their own colours, shared by both faces.
     let values = authored("Panel");
     let (indices, colors) = colors_of("/World/Panel");
-    assert_eq!(colors.len(), 6);
+    assert_eq!(colors.len(), 3 * 6);
     for &point in &indices {
         let p = point as usize;
         assert!(
