@@ -960,7 +960,8 @@ def add_light(scene, spec, i):
         data.energy = spec["power_w"]
         outer = spec["outer_deg"]
         data.spot_size = math.radians(2 * outer)
-        data.spot_blend = 1.0 - spec["inner_deg"] / outer
+        # The case format's blend is Blender's spot_blend; older cases give inner_deg instead.
+        data.spot_blend = spec["blend"] if "blend" in spec else 1.0 - spec["inner_deg"] / outer
         data.shadow_soft_size = spec.get("radius", 0.0)
         data.show_cone = False
     elif kind == "distant":

@@ -390,7 +390,9 @@ fn filter_box_and_lights_and_file_lights() {
     json["resolution"] = serde_json::json!([64, 32]);
     json["lights"] = serde_json::json!([
         {"type": "spot", "position": [0, 3, 0], "direction": [0, -2, 0], "power_w": 100,
-         "outer_deg": 30, "inner_deg": 20, "color": [1, 0.5, 0.25]}
+         "outer_deg": 30, "inner_deg": 15, "color": [1, 0.5, 0.25]},
+        {"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0], "power_w": 100,
+         "outer_deg": 25, "blend": 0.28, "color": [1, 1, 1], "shadows": false}
     ]);
     let case = case_in(dir.path(), "box-filter.json", &json).unwrap();
     assert_eq!(case.filter, CaseFilter::Box);
@@ -401,22 +403,35 @@ fn filter_box_and_lights_and_file_lights() {
     assert_eq!(scene.options.resolution, [64, 32]);
     assert_eq!(
         scene.lights,
-        vec![Light::Spot {
-            position: Vec3::new(0.0, 3.0, 0.0),
-            direction: Vec3::NEG_Y,
-            power_w: 100.0,
-            outer_deg: 30.0,
-            inner_deg: 20.0,
-            color: Vec3::new(1.0, 0.5, 0.25),
-            radius: 0.0,
-            shadows: true,
-        }]
+        vec![
+            Light::Spot {
+                position: Vec3::new(0.0, 3.0, 0.0),
+                direction: Vec3::NEG_Y,
+                power_w: 100.0,
+                outer_deg: 30.0,
+                // The older `inner_deg` read as Blender's spot_blend: 1 − 15/30.
+                blend: 0.5,
+                color: Vec3::new(1.0, 0.5, 0.25),
+                radius: 0.0,
+                shadows: true,
+            },
+            Light::Spot {
+                position: Vec3::new(0.0, 3.0, 0.0),
+                direction: Vec3::NEG_Y,
+                power_w: 100.0,
+                outer_deg: 25.0,
+                blend: 0.28,
+                color: Vec3::ONE,
+                radius: 0.0,
+                shadows: false,
+            }
+        ]
     );
 
     // Box.glb has no lights: keeping the file's lights keeps none (not the reader's rig).
     json["file_lights"] = serde_json::json!(true);
     let (scene, _) = applied(dir.path(), "keep.json", &json);
-    assert_eq!(scene.lights.len(), 1);
+    assert_eq!(scene.lights.len(), 2);
 }
 
 #[test]
@@ -521,6 +536,28 @@ fn malformed_cases_are_errors_naming_the_case_file() {
             "lights[0].position",
         ),
         ("cam.json", "camera", serde_json::json!("front"), "camera"),
+        (
+            "blend.json",
+            "lights",
+            serde_json::json!([{"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0],
+                                "power_w": 1, "outer_deg": 30, "blend": 1.2, "color": [1, 1, 1]}]),
+            "lights[0].blend",
+        ),
+        (
+            "both.json",
+            "lights",
+            serde_json::json!([{"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0],
+                                "power_w": 1, "outer_deg": 30, "blend": 0.2, "inner_deg": 20,
+                                "color": [1, 1, 1]}]),
+            "lights[0].inner_deg",
+        ),
+        (
+            "neither.json",
+            "lights",
+            serde_json::json!([{"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0],
+                                "power_w": 1, "outer_deg": 30, "color": [1, 1, 1]}]),
+            "lights[0].blend",
+        ),
     ];
     for (name, field, value, what) in cases {
         let mut json = box_case();

@@ -429,7 +429,7 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
             direction,
             power_w,
             outer_deg,
-            inner_deg,
+            blend,
             color,
             radius,
             shadows,
@@ -442,7 +442,8 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
             assert!(close(power_w, watts(3.0)));
             assert!(close(power_w, 0.055_195));
             assert!(close(outer_deg, 0.8f32.to_degrees()));
-            assert!(close(inner_deg, 0.2f32.to_degrees()));
+            // Blender's importer: spot_blend = 1 − inner / outer.
+            assert!(close(blend, 1.0 - 0.2 / 0.8));
             assert!(close3(color, Vec3::new(0.72, 0.71, 1.0)));
         }
         other => panic!("{other:?}"),
@@ -466,14 +467,14 @@ fn khr_lights_punctual_are_converted_as_blender_does() {
         Light::Spot {
             power_w,
             outer_deg,
-            inner_deg,
+            blend,
             color,
             ..
         } => {
             // Every default: 1 cd, cone 0 to π/4, white.
             assert!(close(power_w, watts(1.0)));
             assert!(close(outer_deg, 45.0));
-            assert_eq!(inner_deg, 0.0);
+            assert_eq!(blend, 1.0);
             assert_eq!(color, Vec3::ONE);
         }
         other => panic!("{other:?}"),

@@ -96,7 +96,7 @@ fn defaults_when_fields_are_absent() {
             direction: Vec3::NEG_Y,
             power_w: 100.0,
             outer_deg: 30.0,
-            inner_deg: 25.5,
+            blend: 0.15,
             color: Vec3::ONE,
             radius: 0.0,
             shadows: true,
@@ -109,6 +109,26 @@ fn defaults_when_fields_are_absent() {
     assert_eq!(o.object_to_world.len(), 1);
     assert_eq!(o.object_to_world[0].time, 0.0);
     assert_eq!(o.object_to_world[0].value, Mat4::IDENTITY);
+}
+
+#[test]
+fn a_spot_gives_its_blend_or_the_older_inner_angle() {
+    let blend = |fields: &str| {
+        let s = load(&format!(
+            r#"{{"format": "reyes-scene/1", "lights": [{{"type": "spot", "position": [0,1,0],
+                "direction": [0,-1,0], "outer_deg": 40{fields}}}]}}"#
+        ));
+        match s.lights[0] {
+            Light::Spot { blend, .. } => blend,
+            ref other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!(blend(r#", "blend": 0.3"#), 0.3);
+    assert_eq!(blend(r#", "blend": 0"#), 0.0);
+    // Blender's spot_blend = 1 − inner / outer.
+    assert!((blend(r#", "inner_deg": 30"#) - 0.25).abs() < 1e-6);
+    assert_eq!(blend(r#", "inner_deg": 40"#), 0.0);
+    assert_eq!(blend(""), 0.15);
 }
 
 #[test]
@@ -961,6 +981,14 @@ fn camera_and_light_ranges_are_checked() {
         ),
         (
             r#"{"type": "spot", "position": [0,0,0], "direction": [0,-1,0], "outer_deg": 20, "inner_deg": 25}"#,
+            "lights[0].inner_deg: ",
+        ),
+        (
+            r#"{"type": "spot", "position": [0,0,0], "direction": [0,-1,0], "blend": 1.5}"#,
+            "lights[0].blend: ",
+        ),
+        (
+            r#"{"type": "spot", "position": [0,0,0], "direction": [0,-1,0], "blend": 0.2, "inner_deg": 10}"#,
             "lights[0].inner_deg: ",
         ),
         (

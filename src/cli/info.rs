@@ -235,9 +235,12 @@ struct LightSummary {
     /// Width and height (rect).
     #[serde(skip_serializing_if = "Option::is_none")]
     size_m: Option<[f32; 2]>,
-    /// Spot: the half-angles of full strength and of zero.
+    /// Spot: the cone's half-angle (zero light beyond).
     #[serde(skip_serializing_if = "Option::is_none")]
-    cone_deg: Option<[f32; 2]>,
+    outer_deg: Option<f32>,
+    /// Spot: Blender's spot_blend, the fraction of the cone's cosine range its edge softens over.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    blend: Option<f32>,
     /// Dome: the lat-long image.
     #[serde(skip_serializing_if = "Option::is_none")]
     texture: Option<String>,
@@ -258,7 +261,8 @@ impl LightSummary {
             direction: None,
             radius_m: None,
             size_m: None,
-            cone_deg: None,
+            outer_deg: None,
+            blend: None,
             texture: None,
             shadows: true,
         };
@@ -280,7 +284,7 @@ impl LightSummary {
                 direction,
                 power_w,
                 outer_deg,
-                inner_deg,
+                blend,
                 color,
                 radius: r,
                 shadows,
@@ -289,7 +293,7 @@ impl LightSummary {
                 (s.power_w, s.color, s.shadows) = (Some(*power_w), color.to_array(), *shadows);
                 (s.position_m, s.radius_m) = (Some(position.to_array()), radius(*r));
                 s.direction = Some(direction.normalize_or_zero().to_array());
-                s.cone_deg = Some([*inner_deg, *outer_deg]);
+                (s.outer_deg, s.blend) = (Some(*outer_deg), Some(*blend));
             }
             Light::Distant {
                 direction,
@@ -368,8 +372,8 @@ impl LightSummary {
             };
             parts.push(format!("{verb} {}", vec3(d)));
         }
-        if let Some([inner, outer]) = self.cone_deg {
-            parts.push(format!("cone {} to {}", deg(inner), deg(outer)));
+        if let (Some(outer), Some(blend)) = (self.outer_deg, self.blend) {
+            parts.push(format!("cone {}, blend {}", deg(outer), num(blend)));
         }
         if let Some([w, h]) = self.size_m {
             parts.push(format!("{} × {} m", num(w), num(h)));

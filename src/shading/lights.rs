@@ -15,10 +15,17 @@ use reyes_scene as desc;
 
 use super::area_lights::{sample_sphere, LightSample, Planar};
 use super::dome::{Dome, LatLong};
+use super::light_sequence::{hash, SampleSequence};
 use super::Visibility;
 
 /// Samples per shading vertex of area and dome lights when the options give none.
 pub const DEFAULT_LIGHT_SAMPLES: u32 = 16;
+
+/// How many times its first samples a point takes of an area light it sees only part of
+/// (a penumbra, or a light across its horizon). Measured on `area-light-soft-shadow` at 16
+/// samples (README, "Lights"): 4 takes the noise against a converged render from 0.0021 to
+/// 0.0015 RMS for 1.6 times the shadow rays; 16 reaches only 0.0014 for 3.9 times.
+pub const PENUMBRA_REFINEMENT: u32 = 4;
 
 /// What emits, in camera space.
 #[derive(Debug, Clone)]
@@ -39,27 +46,40 @@ enum Emitter {
     Dome(Dome),
 }
 
-/// A spot light's cone.
+/// A spot light's cone, as Cycles masks a Blender spot light.
 #[derive(Debug, Clone, Copy)]
 struct Cone {
     /// Unit direction the cone points.
     axis: Vec3,
     /// Cosine of the outer half-angle (zero light beyond).
     cos_outer: f32,
-    /// Cosine of the inner half-angle (full light within).
-    cos_inner: f32,
+    /// How far above `cos_outer` the cosine rises before the light is full: Blender's
+    /// spot_blend times `1 − cos_outer` (Cycles' `spot_smooth`); 0 is a hard cone.
+    smooth: f32,
 }
 
 impl Cone {
-    /// The cone's smooth mask for light leaving along unit `dir`.
+    /// The cone of half-angle `outer_deg` whose edge softens over `blend` (Blender's
+    /// spot_blend, clamped to [0, 1]) of its cosine range.
+    fn new(axis: Vec3, outer_deg: f32, blend: f32) -> Cone {
+        let cos_outer = outer_deg.to_radians().cos();
+        Cone {
+            axis,
+            cos_outer,
+            smooth: (1.0 - cos_outer) * blend.clamp(0.0, 1.0),
+        }
+    }
+
+    /// The mask for light leaving along unit `dir`: Cycles' `spot_attenuation`, a smoothstep
+    /// from 0 to 1 as the cosine rises from `cos_outer` to `cos_outer + smooth`.
     fn mask(&self, dir: Vec3) -> f32 {
-        let cos = dir.dot(self.axis);
-        if cos <= self.cos_outer {
+        let t = dir.dot(self.axis) - self.cos_outer;
+        if t <= 0.0 {
             0.0
-        } else if cos >= self.cos_inner {
+        } else if t >= self.smooth {
             1.0
         } else {
-            let x = (cos - self.cos_outer) / (self.cos_inner - self.cos_outer);
+            let x = t / self.smooth;
             x * x * (3.0 - 2.0 * x)
         }
     }
@@ -107,7 +127,7 @@ impl Light {
                 direction,
                 power_w,
                 outer_deg,
-                inner_deg,
+                blend,
                 color,
                 radius,
                 shadows,
@@ -116,11 +136,7 @@ impl Light {
                     position: point(position),
                     intensity: power_intensity(power_w, color),
                     radius,
-                    cone: Some(Cone {
-                        axis: dir(direction),
-                        cos_outer: outer_deg.to_radians().cos(),
-                        cos_inner: inner_deg.min(outer_deg).to_radians().cos(),
-                    }),
+                    cone: Some(Cone::new(dir(direction), outer_deg, blend)),
                 },
                 shadows,
             ),
@@ -227,12 +243,15 @@ impl Light {
         self.shadows
     }
 
-    /// Samples taken per shading point.
-    fn sample_count(&self) -> u32 {
+    /// Samples taken per shading point at first, and whether a point that sees only part of
+    /// the light takes [`PENUMBRA_REFINEMENT`] times as many.
+    fn sample_count(&self) -> (u32, bool) {
         match &self.emitter {
-            Emitter::Point { radius, .. } if *radius > 0.0 => self.samples,
-            Emitter::Point { .. } | Emitter::Distant { .. } => 1,
-            Emitter::Planar(_) | Emitter::Dome(_) => self.samples,
+            Emitter::Point { radius, .. } if *radius > 0.0 => (self.samples, true),
+            Emitter::Point { .. } | Emitter::Distant { .. } => (1, false),
+            Emitter::Planar(_) => (self.samples, true),
+            // Nearly every point sees part of the sky, so refining would multiply every ray.
+            Emitter::Dome(_) => (self.samples, false),
         }
     }
 
@@ -240,36 +259,62 @@ impl Light {
     /// the unit direction towards the light and the irradiance it delivers on a surface facing
     /// it (no cosine term; shadowed; divided by the number of samples). Directions below the
     /// horizon of `n` are not given: they light nothing, and skipping them saves shadow rays.
+    ///
+    /// Lights with extent take `light_samples` samples of a (0, 2)-sequence scrambled per point
+    /// and light; where those disagree (some shadowed or below the horizon, others not: a
+    /// penumbra) the point takes the sequence on to [`PENUMBRA_REFINEMENT`] times as many,
+    /// which keeps the set stratified (README, "Lights": measured on `area-light-soft-shadow`).
     #[inline]
     pub fn illuminate(&self, p: Vec3, n: Vec3) -> impl Iterator<Item = (Vec3, Vec3)> + '_ {
-        let count = self.sample_count();
-        let weight = 1.0 / count as f32;
-        // One random shift per point and light of a stratified pattern (Cranley-Patterson).
-        let seed = hash(p.x.to_bits() ^ hash(p.y.to_bits() ^ hash(p.z.to_bits() ^ self.salt)));
-        let shift = Vec2::new(unit(seed), unit(hash(seed)));
-        (0..count).filter_map(move |k| {
-            let u = Vec2::new(
-                ((k as f32 + 0.5) * weight + shift.x).fract(),
-                (radical_inverse(k) + shift.y).fract(),
-            );
-            let s = self.sample(p, n, u)?;
-            if s.l.dot(n) <= 0.0 {
-                return None;
-            }
-            let mut e = s.e * weight;
-            if let Some(occ) = &self.visibility {
-                // Off the surface along the normal, then as far again towards the light: a
-                // point on a concave edge (where two walls meet) lies on the other surface's
-                // plane too, which the normal's offset alone keeps it on, so its ray would hit
-                // that surface at once and shadow a band as wide as a micropolygon.
-                let off = occ.shadow_origin(p, n);
-                let origin = off + s.l * (off - p).length();
-                // Stop short of the light's own surface.
-                let t_max = (s.distance - (origin - p).length()) * (1.0 - 1e-4);
-                e *= occ.transmission(origin, s.l, t_max);
-            }
-            (e.max_element() > 0.0).then_some((s.l, e))
-        })
+        let (count, refine) = self.sample_count();
+        let scramble = SampleSequence::scrambled(hash(
+            p.x.to_bits() ^ hash(p.y.to_bits() ^ hash(p.z.to_bits() ^ self.salt)),
+        ));
+        if count == 1 {
+            let one = self.shadowed(p, n, scramble.at(0)).map(|(l, e, _)| (l, e));
+            return Illumination::One(one);
+        }
+        let mut taken: Vec<_> = (0..count)
+            .map(|k| self.shadowed(p, n, scramble.at(k)))
+            .collect();
+        let seen = |s: &Option<(Vec3, Vec3, Vec3)>| s.map_or(Vec3::ZERO, |(_, _, t)| t);
+        let partly_seen = taken.iter().any(|s| seen(s) != seen(&taken[0]));
+        if refine && partly_seen {
+            let total = count.saturating_mul(PENUMBRA_REFINEMENT);
+            taken.extend((count..total).map(|k| self.shadowed(p, n, scramble.at(k))));
+        }
+        let weight = 1.0 / taken.len() as f32;
+        let lit: Vec<_> = taken
+            .into_iter()
+            .flatten()
+            .filter(|(_, e, _)| e.max_element() > 0.0)
+            .map(|(l, e, _)| (l, e * weight))
+            .collect();
+        Illumination::Many(lit.into_iter())
+    }
+
+    /// One sample for `u` in [0, 1)², when it lies above the horizon of `n`: the direction,
+    /// the irradiance it delivers (shadowed, unweighted) and the fraction of it that got
+    /// through ([`Vec3::ONE`] without shadows).
+    #[inline]
+    fn shadowed(&self, p: Vec3, n: Vec3, u: Vec2) -> Option<(Vec3, Vec3, Vec3)> {
+        let s = self.sample(p, n, u)?;
+        if s.l.dot(n) <= 0.0 {
+            return None;
+        }
+        let mut through = Vec3::ONE;
+        if let Some(occ) = &self.visibility {
+            // Off the surface along the normal, then as far again towards the light: a
+            // point on a concave edge (where two walls meet) lies on the other surface's
+            // plane too, which the normal's offset alone keeps it on, so its ray would hit
+            // that surface at once and shadow a band as wide as a micropolygon.
+            let off = occ.shadow_origin(p, n);
+            let origin = off + s.l * (off - p).length();
+            // Stop short of the light's own surface.
+            let t_max = (s.distance - (origin - p).length()) * (1.0 - 1e-4);
+            through = occ.transmission(origin, s.l, t_max);
+        }
+        Some((s.l, s.e * through, through))
     }
 
     /// One unshadowed sample for `u` in [0, 1)².
@@ -351,24 +396,23 @@ fn planar(
     ))
 }
 
-/// A 32-bit integer hash (Wellons' lowbias32).
-fn hash(mut x: u32) -> u32 {
-    x ^= x >> 16;
-    x = x.wrapping_mul(0x7feb_352d);
-    x ^= x >> 15;
-    x = x.wrapping_mul(0x846c_a68b);
-    x ^ (x >> 16)
+/// What [`Light::illuminate`] yields: one sample of a light without extent (no allocation),
+/// or the lit samples of one with extent.
+enum Illumination {
+    One(Option<(Vec3, Vec3)>),
+    Many(std::vec::IntoIter<(Vec3, Vec3)>),
 }
 
-/// A hash as a number in [0, 1).
-fn unit(x: u32) -> f32 {
-    (x >> 8) as f32 / (1u32 << 24) as f32
-}
+impl Iterator for Illumination {
+    type Item = (Vec3, Vec3);
 
-/// Van der Corput's radical inverse in base 2: with (k + ½)/N it makes a Hammersley set,
-/// stratified in every elementary interval when N is a power of two.
-fn radical_inverse(k: u32) -> f32 {
-    (k.reverse_bits() >> 8) as f32 / (1u32 << 24) as f32
+    #[inline]
+    fn next(&mut self) -> Option<(Vec3, Vec3)> {
+        match self {
+            Illumination::One(one) => one.take(),
+            Illumination::Many(many) => many.next(),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -419,28 +463,60 @@ mod tests {
         assert!((s / p - 1.0).abs() < 2e-3, "{s} vs {p}");
     }
 
-    #[test]
-    fn spot_cone_masks_outside_and_is_full_inside() {
+    /// A unit-intensity spot at the origin pointing down −Y, its irradiance at unit distance
+    /// `deg` off its axis (`None`: no light).
+    fn spot_at(outer_deg: f32, blend: f32, deg: f32) -> Option<f32> {
         let l = light(desc::Light::Spot {
             position: Vec3::ZERO,
             direction: -Vec3::Y,
             power_w: 4.0 * PI,
-            outer_deg: 30.0,
-            inner_deg: 20.0,
+            outer_deg,
+            blend,
             color: Vec3::ONE,
             radius: 0.0,
             shadows: true,
         });
-        let at = |deg: f32| {
-            let r = deg.to_radians();
-            let p = Vec3::new(r.sin(), -r.cos(), 0.0);
-            l.illuminate(p, -p).next().map(|(_, e)| e.x)
+        let r = deg.to_radians();
+        let p = Vec3::new(r.sin(), -r.cos(), 0.0);
+        let first = l.illuminate(p, -p).next().map(|(_, e)| e.x);
+        first
+    }
+
+    #[test]
+    fn spot_falloff_is_cycles_smoothstep_on_the_cosine() {
+        let (outer, blend) = (30.0f32, 0.4f32);
+        let cos_outer = outer.to_radians().cos();
+        // Cycles: smoothstep(0, spot_smooth, cos θ − cos outer), spot_smooth = blend (1 − cos outer).
+        let expected = |deg: f32| {
+            let x = ((deg.to_radians().cos() - cos_outer) / (blend * (1.0 - cos_outer)))
+                .clamp(0.0, 1.0);
+            x * x * (3.0 - 2.0 * x)
         };
-        assert!((at(0.0).unwrap() - 1.0).abs() < 1e-5);
-        assert!((at(19.0).unwrap() - 1.0).abs() < 1e-5);
-        let mid = at(25.0).unwrap();
-        assert!(mid > 0.0 && mid < 1.0);
-        assert!(at(31.0).is_none());
+        for tenth in 0..=300 {
+            let deg = tenth as f32 / 10.0;
+            let got = spot_at(outer, blend, deg).unwrap_or(0.0);
+            assert!(
+                (got - expected(deg)).abs() < 1e-4,
+                "{deg}°: {got} vs {}",
+                expected(deg)
+            );
+        }
+        // Full strength ends where the cosine has risen by the blend: at about 23.1° here,
+        // outside the 18° an angle-linear reading of the blend (outer · (1 − blend)) gives.
+        let full = (cos_outer + blend * (1.0 - cos_outer)).acos().to_degrees();
+        assert!((full - 23.13).abs() < 0.05, "{full}");
+        assert!((spot_at(outer, blend, 20.0).unwrap() - 1.0).abs() < 1e-5);
+        assert!(spot_at(outer, blend, full + 0.2).unwrap() < 1.0 - 1e-4);
+        assert!(spot_at(outer, blend, 30.5).is_none());
+    }
+
+    #[test]
+    fn a_spot_without_blend_is_a_hard_cone() {
+        assert!((spot_at(25.0, 0.0, 24.9).unwrap() - 1.0).abs() < 1e-5);
+        assert!(spot_at(25.0, 0.0, 25.1).is_none());
+        // Blend 1 softens the whole cone: half strength where the cosine is half-way.
+        let half = ((1.0 + 25f32.to_radians().cos()) / 2.0).acos().to_degrees();
+        assert!((spot_at(25.0, 1.0, half).unwrap() - 0.5).abs() < 1e-4);
     }
 
     #[test]
@@ -458,23 +534,16 @@ mod tests {
         })
         .with_samples(64);
         let below = received(&l, Vec3::ZERO, Vec3::Y);
-        // L = P / 4A = 25; E = π L F with the square's form factor (four quarters of
-        // a = b = 0.25, see area_lights' tests).
+        // L = P / πA; E = π L F = P F with the square's form factor (four quarters of
+        // a = b = 0.25, see area_lights' tests): 7.348 W/m².
         let a: f32 = 0.25;
         let s = (1.0 + a * a).sqrt();
-        let exact = PI * 25.0 * 4.0 * (a / s) * (a / s).atan() / PI;
+        let exact = 100.0 * 4.0 * (a / s) * (a / s).atan() / PI;
         assert!((below / exact - 1.0).abs() < 0.01, "{below} vs {exact}");
+        // Cycles (Blender 5.0, 64 samples in each of 16 × 16 pixels) renders a white diffuse floor
+        // there at radiance
+        // 2.3373, E = π · 2.3373 = 7.343 W/m².
+        assert!((below / (PI * 2.3373) - 1.0).abs() < 0.01, "{below}");
         assert_eq!(received(&l, Vec3::new(0.0, 4.0, 0.0), -Vec3::Y), 0.0);
-    }
-
-    #[test]
-    fn stratified_samples_cover_the_square_evenly() {
-        // Every 4 × 4 cell of the unit square gets exactly one of 16 samples.
-        let mut cells = [0; 16];
-        for k in 0..16u32 {
-            let u = Vec2::new((k as f32 + 0.5) / 16.0, radical_inverse(k));
-            cells[(u.y * 4.0) as usize * 4 + (u.x * 4.0) as usize] += 1;
-        }
-        assert!(cells.iter().all(|&c| c == 1), "{cells:?}");
     }
 }

@@ -11,6 +11,7 @@ mod area_lights;
 mod displacement;
 mod dome;
 mod ggx_energy;
+mod light_sequence;
 mod lights;
 mod materials;
 mod surface;

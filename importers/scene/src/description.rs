@@ -247,7 +247,9 @@ pub enum Light {
         /// Whether the scene casts shadows from it.
         shadows: bool,
     },
-    /// A point light masked by a cone with a smooth falloff between the inner and outer angles.
+    /// A point light masked by a cone, as Blender's spot light: zero beyond `outer_deg` and a
+    /// smooth rise inside it over the `blend` of the cosine's range, as Cycles renders it
+    /// (`smoothstep(0, 1, (cos θ − cos outer) / (blend · (1 − cos outer)))`).
     Spot {
         /// Position in world space.
         position: Vec3,
@@ -257,8 +259,9 @@ pub enum Light {
         power_w: f32,
         /// Half-angle in degrees where the light reaches zero.
         outer_deg: f32,
-        /// Half-angle in degrees inside which the light is at full strength.
-        inner_deg: f32,
+        /// Blender's spot_blend in [0, 1]: the fraction of `1 − cos outer` over which the mask
+        /// rises from 0 at the cone's edge to 1 (0 is a hard cone).
+        blend: f32,
         /// Linear RGB tint.
         color: Vec3,
         /// Radius of the emitting sphere in metres (0: a point).
@@ -279,7 +282,7 @@ pub enum Light {
     },
     /// A rectangle of `width` × `height` in the XY plane of `transform`, centred at its origin,
     /// emitting `power_w` watts towards its −Z as Blender's square/rectangle area light: radiance
-    /// `power_w / (4 · area)` (Cycles' convention).
+    /// `power_w / (π · area)`, a Lambertian emitter of that power, as Cycles renders it.
     Rect {
         /// Light-to-world transform.
         transform: Mat4,
@@ -295,7 +298,7 @@ pub enum Light {
         shadows: bool,
     },
     /// A disk of `radius` in the XY plane of `transform`, emitting towards its −Z as Blender's
-    /// disk area light: radiance `power_w / (4 · π radius²)`.
+    /// disk area light: radiance `power_w / (π · π radius²)`.
     Disk {
         /// Light-to-world transform.
         transform: Mat4,
@@ -322,6 +325,18 @@ pub enum Light {
         /// Whether the scene occludes it (ambient occlusion).
         shadows: bool,
     },
+}
+
+/// Blender's spot_blend for a cone whose light is full within the half-angle `inner_deg` and
+/// zero beyond `outer_deg`, as Blender's glTF importer converts KHR_lights_punctual's cone
+/// angles: `1 − inner / outer`, clamped to [0, 1]. Cycles' smoothstep runs on the cosine, so
+/// full strength starts somewhat inside `inner_deg`, not at it.
+pub fn spot_blend_from_cone(inner_deg: f32, outer_deg: f32) -> f32 {
+    if outer_deg > 0.0 {
+        (1.0 - inner_deg / outer_deg).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 /// A material: how a surface scatters light.

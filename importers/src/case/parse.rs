@@ -10,7 +10,7 @@ use super::{
     Case, CaseAnimation, CaseCamera, CaseFilter, CaseMaterials, DepthOfField, MotionBlur,
     ShutterPosition, Subdivision, Tolerance, Turntable, DEFAULT_SENSOR_HEIGHT_MM, FORMAT,
 };
-use crate::scene::Light;
+use crate::scene::{spot_blend_from_cone, Light};
 use crate::ImportError;
 use glam::Vec3;
 use serde::de::DeserializeOwned;
@@ -315,23 +315,45 @@ impl Parser<'_> {
         })
     }
 
-    /// A spot light at `loc`: its cone angles first, then the rest in field order.
+    /// A spot light at `loc`: its cone first (`outer_deg`, then `blend` or the older
+    /// `inner_deg`, read as Blender's spot_blend = 1 − inner/outer), then the rest in field
+    /// order.
     fn spot_light(&mut self, l: RawSpot, loc: &str) -> Result<Light, ImportError> {
         self.unknown(&format!("{loc}."), &l.extra);
-        let (outer, inner) = (l.outer_deg, l.inner_deg);
+        let outer = l.outer_deg;
         let ok = outer.is_finite() && outer > 0.0 && outer <= 180.0;
         let location = format!("{loc}.outer_deg");
         self.require(outer, ok, &location, "must lie in (0, 180]")?;
-        let ok = inner.is_finite() && inner >= 0.0 && inner <= outer;
-        let location = format!("{loc}.inner_deg");
-        let requirement = format!("must lie in [0, outer_deg = {outer}]");
-        self.require(inner, ok, &location, &requirement)?;
+        let blend = match (l.blend, l.inner_deg) {
+            (Some(blend), None) => {
+                let ok = (0.0..=1.0).contains(&blend);
+                self.require(blend, ok, &format!("{loc}.blend"), "must lie in [0, 1]")?
+            }
+            (None, Some(inner)) => {
+                let ok = inner.is_finite() && inner >= 0.0 && inner <= outer;
+                let location = format!("{loc}.inner_deg");
+                let requirement = format!("must lie in [0, outer_deg = {outer}]");
+                spot_blend_from_cone(self.require(inner, ok, &location, &requirement)?, outer)
+            }
+            (Some(_), Some(_)) => {
+                return Err(self.invalid(
+                    &format!("{loc}.inner_deg"),
+                    "give `blend` or the older `inner_deg`, not both".into(),
+                ))
+            }
+            (None, None) => {
+                return Err(self.invalid(
+                    &format!("{loc}.blend"),
+                    "missing: the spot's blend in [0, 1] (or the older `inner_deg`)".into(),
+                ))
+            }
+        };
         Ok(Light::Spot {
             position: self.vec3(l.position, &format!("{loc}.position"))?,
             direction: self.direction(l.direction, &format!("{loc}.direction"))?,
             power_w: self.non_negative(l.power_w, &format!("{loc}.power_w"))?,
             outer_deg: outer,
-            inner_deg: inner,
+            blend,
             color: self.vec3(l.color, &format!("{loc}.color"))?,
             radius: 0.0,
             shadows: l.shadows.unwrap_or(true),

@@ -102,13 +102,14 @@ raw_light!(
 );
 
 raw_light!(
-    /// A `"spot"` light.
+    /// A `"spot"` light: `blend`, or the older `inner_deg` (one of them).
     RawSpot {
         position: [f32; 3],
         direction: [f32; 3],
         power_w: f32,
         outer_deg: f32,
-        inner_deg: f32,
+        blend: Option<f32>,
+        inner_deg: Option<f32>,
     }
 );
 

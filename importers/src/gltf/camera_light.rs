@@ -5,7 +5,7 @@ use glam::{Mat4, Vec3};
 use super::nodes::Placed;
 use super::{samples, Reader, INFINITE_FAR, LUMENS_PER_WATT};
 use crate::defaults;
-use crate::scene::{Camera, Light, Projection};
+use crate::scene::{spot_blend_from_cone, Camera, Light, Projection};
 use crate::ImportError;
 
 impl Reader<'_> {
@@ -97,7 +97,8 @@ pub(super) fn convert_light(light: &gltf::khr_lights_punctual::Light, world: Mat
             direction,
             power_w,
             outer_deg: outer_cone_angle.to_degrees(),
-            inner_deg: inner_cone_angle.to_degrees(),
+            // Blender's importer: spot_size = 2 · outer, spot_blend = 1 − inner / outer.
+            blend: spot_blend_from_cone(inner_cone_angle, outer_cone_angle),
             color,
             radius: 0.0,
             shadows: true,

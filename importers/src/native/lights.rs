@@ -2,9 +2,9 @@
 
 use super::raw::{v3, RawLight, RawLightKind};
 use super::{
-    at, Ctx, Res, DEFAULT_INNER_FRACTION, DEFAULT_IRRADIANCE, DEFAULT_OUTER_DEG, DEFAULT_POWER_W,
+    at, Ctx, Res, DEFAULT_IRRADIANCE, DEFAULT_OUTER_DEG, DEFAULT_POWER_W, DEFAULT_SPOT_BLEND,
 };
-use crate::scene::Light;
+use crate::scene::{spot_blend_from_cone, Light};
 use glam::{Mat4, Vec3};
 
 impl Ctx {
@@ -21,6 +21,7 @@ impl Ctx {
                     "direction",
                     "power_w",
                     "outer_deg",
+                    "blend",
                     "inner_deg",
                     "color",
                     "radius",
@@ -58,6 +59,7 @@ impl Ctx {
             ("power_w", l.power_w.is_some()),
             ("irradiance", l.irradiance.is_some()),
             ("outer_deg", l.outer_deg.is_some()),
+            ("blend", l.blend.is_some()),
             ("inner_deg", l.inner_deg.is_some()),
             ("color", l.color.is_some()),
             ("radius", l.radius.is_some()),
@@ -129,20 +131,40 @@ impl Ctx {
                     || at(loc, "outer_deg"),
                     &format!("the cone half-angle must be in (0, 90] degrees, got {outer_deg}"),
                 )?;
-                let inner_deg = l
-                    .inner_deg
-                    .map_or(outer_deg * DEFAULT_INNER_FRACTION, |n| n.0);
-                self.check(
-                    (0.0..=outer_deg).contains(&inner_deg),
-                    || at(loc, "inner_deg"),
-                    &format!("must be in [0, outer_deg = {outer_deg}] degrees, got {inner_deg}"),
-                )?;
+                let blend = match (l.blend, l.inner_deg) {
+                    (Some(_), Some(_)) => {
+                        return Err(self.err(
+                            at(loc, "inner_deg"),
+                            "give `blend` or the older `inner_deg`, not both",
+                        ))
+                    }
+                    (Some(b), None) => {
+                        self.check(
+                            (0.0..=1.0).contains(&b.0),
+                            || at(loc, "blend"),
+                            &format!("must be in [0, 1], got {}", b.0),
+                        )?;
+                        b.0
+                    }
+                    (None, Some(inner)) => {
+                        self.check(
+                            (0.0..=outer_deg).contains(&inner.0),
+                            || at(loc, "inner_deg"),
+                            &format!(
+                                "must be in [0, outer_deg = {outer_deg}] degrees, got {}",
+                                inner.0
+                            ),
+                        )?;
+                        spot_blend_from_cone(inner.0, outer_deg)
+                    }
+                    (None, None) => DEFAULT_SPOT_BLEND,
+                };
                 Light::Spot {
                     position: position(self)?,
                     direction: direction(self)?,
                     power_w: power(self)?,
                     outer_deg,
-                    inner_deg,
+                    blend,
                     color,
                     radius: size(self, l.radius, "radius", 0.0, false)?,
                     shadows,

@@ -414,9 +414,9 @@ pub const DEFAULT_POWER_W: f32 = 100.0;
 pub const DEFAULT_IRRADIANCE: f32 = 1.0;
 /// Cone half-angle of a spot light that gives none, in degrees.
 pub const DEFAULT_OUTER_DEG: f32 = 30.0;
-/// A spot light's `inner_deg` defaults to this fraction of `outer_deg` (Blender's default spot
-/// blend of 0.15).
-pub const DEFAULT_INNER_FRACTION: f32 = 0.85;
+/// Blend of a spot light that gives neither `blend` nor `inner_deg` (Blender's default
+/// spot_blend).
+pub const DEFAULT_SPOT_BLEND: f32 = 0.15;
 /// Diffuse colour of matte, plastic and metallic-roughness materials that give none (Blender's
 /// default surface).
 pub const DEFAULT_ALBEDO: f32 = 0.8;

@@ -230,6 +230,7 @@ pub(super) struct RawLight {
     pub(super) power_w: Option<Num>,
     pub(super) irradiance: Option<Num>,
     pub(super) outer_deg: Option<Num>,
+    pub(super) blend: Option<Num>,
     pub(super) inner_deg: Option<Num>,
     pub(super) color: Option<[Num; 3]>,
     pub(super) radius: Option<Num>,
