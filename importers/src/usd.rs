@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The converter script, carried inside the binary so an installed `reyes` needs no checkout.
-const SCRIPT: &str = include_str!("../../tools/usd2reyes.py");
+pub(crate) const SCRIPT: &str = include_str!("../../tools/usd2reyes.py");
 
 /// How to get `pxr`, named in the error when it is missing.
 pub const INSTALL_HINT: &str = "python3 -m venv .venv-usd && .venv-usd/bin/pip install usd-core \

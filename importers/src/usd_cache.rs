@@ -5,7 +5,8 @@
 //!
 //! An entry holds one frame as the converter wrote it (`scene.json`, its buffer and the
 //! textures extracted from a `.usdz`), the converter's report, and a key: the stage's path, the
-//! frame's time code and shutter, the camera, the object budget and this build's version.
+//! frame's time code and shutter, the camera, the object budget, this build's version and a
+//! fingerprint of the converter script.
 //! An entry is used only when its key is the one asked for, so a frame converted with another
 //! shutter or camera is converted again; the key is written last, so an entry a crash left
 //! half-written is never read. A frame read from an entry is the scene a conversion gives:
@@ -143,6 +144,7 @@ fn key(path: &Path, options: &UsdOptions, job: &UsdJob) -> String {
     let stage = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     json!({
         "reyes": env!("CARGO_PKG_VERSION"),
+        "converter": fingerprint(usd::SCRIPT),
         "stage": stage,
         "frame": job.frame,
         "shutter_seconds": job.shutter_seconds,
@@ -152,6 +154,15 @@ fn key(path: &Path, options: &UsdOptions, job: &UsdJob) -> String {
         "max_objects": options.max_objects,
     })
     .to_string()
+}
+
+/// A fingerprint of the converter script (64-bit FNV-1a of its text), so frames converted by
+/// another version of it are converted again.
+fn fingerprint(text: &str) -> String {
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("{hash:016x}")
 }
 
 /// Whether the entry is whole and converted for `key`.
