@@ -545,6 +545,53 @@ fn work_budgets_refuse_bombs_at_once() {
 }
 
 #[test]
+fn usd_references_that_multiply_are_refused_before_composing() {
+    let s = Sandbox::new();
+    // Ten references to the next layer per level, eight levels: 10^7 copies of one triangle,
+    // from eight small layers. The converter bounds the composed prims from the layer files
+    // and refuses before USD composes them.
+    let (levels, fan) = (8, 10);
+    for i in 0..levels {
+        let mut text =
+            String::from("#usda 1.0\n(\n    defaultPrim = \"P\"\n)\n\ndef Xform \"P\"\n{\n");
+        if i + 1 < levels {
+            for k in 0..fan {
+                text += &format!(
+                    "    def \"C{k}\" (\n        references = @l{}.usda@\n    )\n    {{\n    }}\n",
+                    i + 1
+                );
+            }
+        } else {
+            text += "    def Mesh \"M\"\n    {\n        point3f[] points = [(0,0,0), (1,0,0), (0,1,0)]\n        \
+                     int[] faceVertexCounts = [3]\n        int[] faceVertexIndices = [0, 1, 2]\n    }\n";
+        }
+        text += "}\n";
+        s.write(&format!("l{i}.usda"), text);
+    }
+    for command in ["render", "info"] {
+        let mut args = render_args("l0.usda", &[]);
+        if command == "info" {
+            args = vec!["info", "l0.usda"];
+        }
+        let o = s.run("USD reference bomb", &args);
+        refused(
+            "USD reference bomb",
+            &o,
+            1,
+            &["references and payloads", "--max-objects"],
+        );
+        assert!(
+            o.elapsed < Duration::from_secs(20),
+            "{command}: {:?}",
+            o.elapsed
+        );
+    }
+    // Four levels (1,000 triangles) compose within the budget.
+    let o = s.run("four levels", &render_args("l4.usda", &[]));
+    rendered("four levels", &o, &s.asset, "out.png", &[]);
+}
+
+#[test]
 fn command_line_mutations_are_parsed_or_refused_cleanly() {
     let s = Sandbox::new();
     s.write("tri.bin", triangle_bytes());

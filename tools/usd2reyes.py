@@ -100,6 +100,74 @@ PREVIEW_DEFAULTS = {
 # (importers/scene/src/limits.rs, DEFAULT_MAX_OBJECTS).
 DEFAULT_MAX_OBJECTS = 1_000_000
 
+# Most prims composing a stage may make, per object of the budget (a production stage has a
+# handful of prims, xforms, materials and shaders, for each gprim).
+MAX_PRIMS_PER_OBJECT = 10
+
+
+def composition_bound(path, limit):
+    """An upper bound on the prims that composing the stage at `path` would make, counted from
+    its layer files alone (Sdf, before anything is composed) so that references and payloads
+    that multiply past `limit` are refused before USD expands them: a layer's bound is its own
+    prim specs (variants included) plus, for every reference and payload, the bound of the
+    layer it names (all of it: more than an arc to one prim makes), plus its sublayers'. An arc
+    back to a layer being counted adds that layer's own prims only. Counting stops once past
+    `limit` (the result is then limit + 1). Layers that do not open count 0 here: opening the
+    stage reports them."""
+    own, arcs, bounds = {}, {}, {}
+
+    def read(layer):
+        # Prim specs and the layers their arcs and sublayers name, walked without recursion.
+        count, named = 0, []
+        stack = list(layer.rootPrims)
+        while stack:
+            prim = stack.pop()
+            count += 1
+            for arcs_list in (prim.referenceList, prim.payloadList):
+                for item in arcs_list.GetAddedOrExplicitItems():
+                    asset = item.assetPath
+                    named.append(layer.ComputeAbsolutePath(asset) if asset else layer.identifier)
+            stack.extend(prim.nameChildren)
+            for variant_set in prim.variantSets.values():
+                for variant in variant_set.variants.values():
+                    stack.extend(variant.primSpec.nameChildren)
+                    count += 1
+        named.extend(layer.ComputeAbsolutePath(p) for p in layer.subLayerPaths)
+        return count, named
+
+    def layer_bound(identifier, counting):
+        if identifier in bounds:
+            return bounds[identifier]
+        if identifier not in own:
+            try:
+                layer = Sdf.Layer.FindOrOpen(identifier)
+            except Tf.ErrorException:
+                layer = None
+            own[identifier], arcs[identifier] = read(layer) if layer else (0, [])
+            if layer:
+                # Kept open, so opening the stage finds it in the layer registry.
+                _open_layers.append(layer)
+        if identifier in counting:
+            return own[identifier]
+        counting.add(identifier)
+        total = own[identifier]
+        for target in arcs[identifier]:
+            total += layer_bound(target, counting)
+            if total > limit:
+                break
+        counting.discard(identifier)
+        bounds[identifier] = min(total, limit + 1)
+        return bounds[identifier]
+
+    root = Sdf.Layer.FindOrOpen(path)
+    if root is None:
+        return 0
+    return layer_bound(root.identifier, set())
+
+
+# Layers opened while bounding a stage, held until it is opened.
+_open_layers = []
+
 
 class Buffer:
     """The one binary file the scene's arrays live in, written at the end."""
@@ -1518,6 +1586,15 @@ def main(argv=None):
                     json.dump({"error": {"prim": "stage", "message": message}}, f)
         return 2
 
+    max_prims = args.max_objects * MAX_PRIMS_PER_OBJECT
+    try:
+        bound = composition_bound(args.input, max_prims)
+    except Tf.ErrorException:
+        bound = 0  # opening the stage reports what is wrong with it
+    if bound > max_prims:
+        return fail_all(f"its references and payloads compose more than {max_prims} prims "
+                        f"({MAX_PRIMS_PER_OBJECT} per object of the budget of {args.max_objects}; "
+                        "--max-objects N raises it)")
     try:
         stage = Usd.Stage.Open(args.input, Usd.Stage.LoadAll)
     except Tf.ErrorException as e:
