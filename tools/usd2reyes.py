@@ -1591,6 +1591,8 @@ def main(argv=None):
         bound = composition_bound(args.input, max_prims)
     except Tf.ErrorException:
         bound = 0  # opening the stage reports what is wrong with it
+    except RecursionError:
+        return fail_all("its layers reference one another in a chain too deep to compose")
     if bound > max_prims:
         return fail_all(f"its references and payloads compose more than {max_prims} prims "
                         f"({MAX_PRIMS_PER_OBJECT} per object of the budget of {args.max_objects}; "
