@@ -124,7 +124,7 @@ impl<'p> SampleBuffer<'p> {
 
     /// Sample `s` with its time and lens position (its position as a raster position).
     pub fn sample(&self, s: usize) -> Sample {
-        let (time, lens) = self.time_lens.get_or_init(|| self.times_and_lenses())[s];
+        let (time, lens) = self.times_and_lenses()[s];
         Sample {
             position: self.position[s],
             time,
@@ -132,8 +132,13 @@ impl<'p> SampleBuffer<'p> {
         }
     }
 
+    /// Every sample's time and lens position, in buffer order (made on the first call).
+    pub(super) fn times_and_lenses(&self) -> &[(f32, Vec2)] {
+        self.time_lens.get_or_init(|| self.make_times_and_lenses())
+    }
+
     /// Every sample's time and lens position, from the pattern.
-    fn times_and_lenses(&self) -> Vec<(f32, Vec2)> {
+    fn make_times_and_lenses(&self) -> Vec<(f32, Vec2)> {
         let mut out = Vec::with_capacity(self.position.len());
         let mut pixel = Vec::with_capacity(self.spp);
         for y in self.y0..self.y0 + self.height as i32 {

@@ -117,16 +117,22 @@ impl TimeBins {
         let n = buf.position.len();
         let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
-        let key_of = |s: usize, time: f32| {
-            let pixel = s / buf.spp;
-            let (row, column) = (pixel / width, pixel % width);
-            let bin = ((time * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
-            (row * MAX_TIME_INTERVALS + bin) * width + column
-        };
-        let samples: Vec<_> = (0..n).map(|s| buf.sample(s)).collect();
+        let time_lens = buf.times_and_lenses();
+        // Each sample's key, walking the buffer pixel by pixel (no division per sample).
+        let mut key = Vec::with_capacity(n);
+        for row in 0..buf.height {
+            for column in 0..width {
+                let s = key.len();
+                key.extend(time_lens[s..s + buf.spp].iter().map(|&(t, _)| {
+                    let bin =
+                        ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
+                    ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
+                }));
+            }
+        }
         let mut start = vec![0u32; keys + 1];
-        for (s, sample) in samples.iter().enumerate() {
-            start[key_of(s, sample.time) + 1] += 1;
+        for &k in &key {
+            start[k as usize + 1] += 1;
         }
         for k in 0..keys {
             start[k + 1] += start[k];
@@ -136,15 +142,15 @@ impl TimeBins {
         let mut position = vec![Vec2::ZERO; n];
         let mut time = vec![0.0f32; n];
         let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        for (s, sample) in samples.iter().enumerate() {
-            let slot = &mut next[key_of(s, sample.time)];
+        for (s, (&k, &(t, l))) in key.iter().zip(time_lens).enumerate() {
+            let slot = &mut next[k as usize];
             let i = *slot as usize;
             *slot += 1;
             index[i] = s as u32;
-            position[i] = sample.position;
-            time[i] = sample.time;
+            position[i] = buf.position[s];
+            time[i] = t;
             if lens {
-                disc[i] = concentric_disc(sample.lens);
+                disc[i] = concentric_disc(l);
             }
         }
         TimeBins {
