@@ -22,6 +22,9 @@ use crate::math::Rect;
 /// Most time intervals a grid's shutter is cut into (and the bins samples are sorted into).
 pub const MAX_TIME_INTERVALS: usize = reyes_scene::limits::MAX_TIME_INTERVALS as usize;
 
+/// Candidates screened at once by [`Sweep::cover_mask`] (the bits of its mask).
+const MASK_CHUNK: usize = 64;
+
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
 const PIXELS_PER_INTERVAL: f32 = 2.0;
@@ -391,12 +394,29 @@ impl Sweep {
         }
     }
 
-    /// Whether the micropolygon may cover `p` at fraction `f` of the interval.
+    /// Bit `k` set for each sorted sample `chunk.start + k` of `bins` (at most [`MASK_CHUNK`]
+    /// of them) that the sweep may cover, its time taken as a fraction of interval
+    /// `m` of `intervals`: the same arithmetic, without a branch per sample.
     #[inline]
-    fn may_cover(&self, p: Vec2, f: f32) -> bool {
-        let low = self.low + self.low_rate * f;
-        let high = self.high + self.high_rate * f;
-        p.cmpge(low).all() && p.cmple(high).all()
+    fn cover_mask(
+        &self,
+        bins: &TimeBins,
+        chunk: std::ops::Range<usize>,
+        intervals: usize,
+        m: usize,
+    ) -> u64 {
+        let (n, m) = (intervals as f32, m as f32);
+        let time = &bins.time[chunk.clone()];
+        let position = &bins.position[chunk];
+        let mut mask = 0u64;
+        for (k, (&t, &p)) in time.iter().zip(position).enumerate() {
+            let f = t * n - m;
+            let low = self.low + self.low_rate * f;
+            let high = self.high + self.high_rate * f;
+            let inside = (p.x >= low.x) & (p.y >= low.y) & (p.x <= high.x) & (p.y <= high.y);
+            mask |= u64::from(inside) << k;
+        }
+        mask
     }
 
     /// The corners at fraction `f` of the interval.
@@ -455,35 +475,45 @@ impl SampleBuffer<'_> {
                     let [px0, py0, px1, py1] = self.pixels_under(&reach.rect);
                     for py in py0..=py1 {
                         for bin in m * bins_per..(m + 1) * bins_per {
-                            for i in bins.run(py, bin, px0, px1) {
-                                // The sorted arrays first (read in order), the buffer after.
-                                let (t, position) = (bins.time[i], bins.position[i]);
-                                let f = t * intervals as f32 - m as f32;
-                                if sweep.as_ref().is_some_and(|w| !w.may_cover(position, f)) {
-                                    continue;
-                                }
-                                let s = bins.index[i] as usize;
-                                // Already nearer than anything the micropolygon reaches here.
-                                if self.depth[s] <= reach.near {
-                                    continue;
-                                }
-                                let mut moved = match &sweep {
-                                    Some(sweep) => sweep.corners_at(f),
-                                    None => corners.map(|k| track.position(&grid.keys, k, m, t)),
+                            let run = bins.run(py, bin, px0, px1);
+                            for first in run.clone().step_by(MASK_CHUNK) {
+                                let chunk = first..(first + MASK_CHUNK).min(run.end);
+                                // The candidates the sweep may cover, found without a branch
+                                // per sample (then visited bit by bit).
+                                let mut mask = match &sweep {
+                                    Some(sweep) => sweep.cover_mask(bins, chunk, intervals, m),
+                                    None => u64::MAX >> (MASK_CHUNK - chunk.len()),
                                 };
-                                counts.tests += 1;
-                                if view.lens.is_some() {
-                                    let d = bins.disc[i];
-                                    for p in &mut moved {
-                                        let shift = d * view.coc(p.z);
-                                        (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
+                                while mask != 0 {
+                                    let i = first + mask.trailing_zeros() as usize;
+                                    mask &= mask - 1;
+                                    let (t, position) = (bins.time[i], bins.position[i]);
+                                    let f = t * intervals as f32 - m as f32;
+                                    let s = bins.index[i] as usize;
+                                    // Already nearer than anything the micropolygon reaches here.
+                                    if self.depth[s] <= reach.near {
+                                        continue;
                                     }
-                                }
-                                let quad = Micropolygon::new(&moved, [0, 1, 2, 3]);
-                                if let Some((tri, bary)) = quad.hit(position) {
-                                    let z = lerp3(bary, tri.v.map(|k| moved[k].z));
-                                    let v = tri.v.map(|k| corners[k]);
-                                    self.record(grid, s, z, &v, bary, flat);
+                                    let mut moved = match &sweep {
+                                        Some(sweep) => sweep.corners_at(f),
+                                        None => {
+                                            corners.map(|k| track.position(&grid.keys, k, m, t))
+                                        }
+                                    };
+                                    counts.tests += 1;
+                                    if view.lens.is_some() {
+                                        let d = bins.disc[i];
+                                        for p in &mut moved {
+                                            let shift = d * view.coc(p.z);
+                                            (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
+                                        }
+                                    }
+                                    let quad = Micropolygon::new(&moved, [0, 1, 2, 3]);
+                                    if let Some((tri, bary)) = quad.hit(position) {
+                                        let z = lerp3(bary, tri.v.map(|k| moved[k].z));
+                                        let v = tri.v.map(|k| corners[k]);
+                                        self.record(grid, s, z, &v, bary, flat);
+                                    }
                                 }
                             }
                         }
