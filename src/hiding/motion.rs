@@ -626,6 +626,82 @@ impl SampleBuffer<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hiding::pattern::SamplePattern;
+
+    fn buffer(pattern: &SamplePattern) -> SampleBuffer<'_> {
+        SampleBuffer::new(-3, 5, 7, 6, pattern, Vec3::ZERO, 0, 0.01, 100.0)
+    }
+
+    #[test]
+    fn time_bins_hold_every_sample_once_under_its_row_bin_and_column() {
+        for strata in [[4, 4], [3, 2]] {
+            let pattern = SamplePattern::new(strata, 9);
+            let buf = buffer(&pattern);
+            let bins = TimeBins::new(&buf, true);
+            let mut seen = vec![0u32; buf.position.len()];
+            for row in 0..buf.height {
+                for bin in 0..MAX_TIME_INTERVALS {
+                    for column in 0..buf.width {
+                        for i in bins.run(row, bin, column, column) {
+                            let s = bins.index[i] as usize;
+                            seen[s] += 1;
+                            let sample = buf.sample(s);
+                            assert_eq!(bins.position[i], sample.position);
+                            assert_eq!(bins.time[i], sample.time);
+                            assert_eq!(bins.disc[i], concentric_disc(sample.lens));
+                            let pixel = sample.position.floor();
+                            assert_eq!(pixel.x as i32, buf.x0 + column as i32, "{strata:?}");
+                            assert_eq!(pixel.y as i32, buf.y0 + row as i32, "{strata:?}");
+                            let t = sample.time * MAX_TIME_INTERVALS as f32;
+                            assert!(t >= bin as f32 && t < (bin + 1) as f32, "{t} not in {bin}");
+                        }
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&n| n == 1), "{strata:?}: a sample missed or repeated");
+        }
+    }
+
+    #[test]
+    fn the_cover_mask_keeps_every_sample_the_moving_micropolygon_covers() {
+        let pattern = SamplePattern::new([8, 8], 3);
+        let buf = buffer(&pattern);
+        let bins = TimeBins::new(&buf, false);
+        // A micropolygon two pixels across moving 6 pixels right and 1 down over interval 1 of 4.
+        let start = [(-2.5, 6.0), (-0.5, 6.2), (-2.3, 8.0), (-0.4, 8.1)]
+            .map(|(x, y)| Vec3::new(x, y, 1.0));
+        let end = start.map(|p| p + Vec3::new(6.0, 1.0, 0.0));
+        let sweep = Sweep::new(start, end, 0.0);
+        let (intervals, m) = (4, 1);
+        let (mut covered, mut kept) = (0, 0);
+        // Chunks of every length up to a whole mask, ending where the sorted samples end.
+        let n = bins.index.len();
+        let mut first = 0;
+        for len in (1..=MASK_CHUNK).cycle() {
+            if first >= n {
+                break;
+            }
+            let chunk = first..(first + len).min(n);
+            let mask = sweep.cover_mask(&bins, chunk.clone(), intervals, m);
+            assert_eq!(mask >> chunk.len(), 0, "bits past the chunk");
+            for (k, i) in chunk.clone().enumerate() {
+                let f = bins.time[i] * intervals as f32 - m as f32;
+                let bit = mask >> k & 1 == 1;
+                kept += usize::from(bit);
+                if (0.0..=1.0).contains(&f) {
+                    let moved = sweep.corners_at(f);
+                    if Micropolygon::new(&moved, [0, 1, 2, 3]).hit(bins.position[i]).is_some() {
+                        covered += 1;
+                        assert!(bit, "sample {i} at f = {f} is covered but screened out");
+                    }
+                }
+            }
+            first = chunk.end;
+        }
+        // About 4 px² × 64 samples per pixel / 4 intervals are covered; most others are screened.
+        assert!(covered > 40, "{covered}");
+        assert!(kept < 4 * covered, "{kept} kept for {covered} covered");
+    }
 
     #[test]
     fn the_concentric_map_keeps_the_disc_and_its_centre() {
