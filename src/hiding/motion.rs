@@ -658,7 +658,10 @@ mod tests {
                     }
                 }
             }
-            assert!(seen.iter().all(|&n| n == 1), "{strata:?}: a sample missed or repeated");
+            assert!(
+                seen.iter().all(|&n| n == 1),
+                "{strata:?}: a sample missed or repeated"
+            );
         }
     }
 
@@ -668,8 +671,8 @@ mod tests {
         let buf = buffer(&pattern);
         let bins = TimeBins::new(&buf, false);
         // A micropolygon two pixels across moving 6 pixels right and 1 down over interval 1 of 4.
-        let start = [(-2.5, 6.0), (-0.5, 6.2), (-2.3, 8.0), (-0.4, 8.1)]
-            .map(|(x, y)| Vec3::new(x, y, 1.0));
+        let start =
+            [(-2.5, 6.0), (-0.5, 6.2), (-2.3, 8.0), (-0.4, 8.1)].map(|(x, y)| Vec3::new(x, y, 1.0));
         let end = start.map(|p| p + Vec3::new(6.0, 1.0, 0.0));
         let sweep = Sweep::new(start, end, 0.0);
         let (intervals, m) = (4, 1);
@@ -690,7 +693,10 @@ mod tests {
                 kept += usize::from(bit);
                 if (0.0..=1.0).contains(&f) {
                     let moved = sweep.corners_at(f);
-                    if Micropolygon::new(&moved, [0, 1, 2, 3]).hit(bins.position[i]).is_some() {
+                    if Micropolygon::new(&moved, [0, 1, 2, 3])
+                        .hit(bins.position[i])
+                        .is_some()
+                    {
                         covered += 1;
                         assert!(bit, "sample {i} at f = {f} is covered but screened out");
                     }
