@@ -22,6 +22,9 @@ use crate::math::Rect;
 /// Most time intervals a grid's shutter is cut into (and the bins samples are sorted into).
 pub const MAX_TIME_INTERVALS: usize = reyes_scene::limits::MAX_TIME_INTERVALS as usize;
 
+/// Candidates screened at once by [`Sweep::cover_mask`] (the bits of its mask).
+const MASK_CHUNK: usize = 64;
+
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
 const PIXELS_PER_INTERVAL: f32 = 2.0;
@@ -117,16 +120,22 @@ impl TimeBins {
         let n = buf.position.len();
         let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
-        let key_of = |s: usize, time: f32| {
-            let pixel = s / buf.spp;
-            let (row, column) = (pixel / width, pixel % width);
-            let bin = ((time * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
-            (row * MAX_TIME_INTERVALS + bin) * width + column
-        };
-        let samples: Vec<_> = (0..n).map(|s| buf.sample(s)).collect();
+        let time_lens = buf.times_and_lenses();
+        // Each sample's key, walking the buffer pixel by pixel (no division per sample).
+        let mut key = Vec::with_capacity(n);
+        for row in 0..buf.height {
+            for column in 0..width {
+                let s = key.len();
+                key.extend(time_lens[s..s + buf.spp].iter().map(|&(t, _)| {
+                    let bin =
+                        ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
+                    ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
+                }));
+            }
+        }
         let mut start = vec![0u32; keys + 1];
-        for (s, sample) in samples.iter().enumerate() {
-            start[key_of(s, sample.time) + 1] += 1;
+        for &k in &key {
+            start[k as usize + 1] += 1;
         }
         for k in 0..keys {
             start[k + 1] += start[k];
@@ -136,15 +145,15 @@ impl TimeBins {
         let mut position = vec![Vec2::ZERO; n];
         let mut time = vec![0.0f32; n];
         let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        for (s, sample) in samples.iter().enumerate() {
-            let slot = &mut next[key_of(s, sample.time)];
+        for (s, (&k, &(t, l))) in key.iter().zip(time_lens).enumerate() {
+            let slot = &mut next[k as usize];
             let i = *slot as usize;
             *slot += 1;
             index[i] = s as u32;
-            position[i] = sample.position;
-            time[i] = sample.time;
+            position[i] = buf.position[s];
+            time[i] = t;
             if lens {
-                disc[i] = concentric_disc(sample.lens);
+                disc[i] = concentric_disc(l);
             }
         }
         TimeBins {
@@ -385,12 +394,29 @@ impl Sweep {
         }
     }
 
-    /// Whether the micropolygon may cover `p` at fraction `f` of the interval.
+    /// Bit `k` set for each sorted sample `chunk.start + k` of `bins` (at most [`MASK_CHUNK`]
+    /// of them) that the sweep may cover, its time taken as a fraction of interval
+    /// `m` of `intervals`: the same arithmetic, without a branch per sample.
     #[inline]
-    fn may_cover(&self, p: Vec2, f: f32) -> bool {
-        let low = self.low + self.low_rate * f;
-        let high = self.high + self.high_rate * f;
-        p.cmpge(low).all() && p.cmple(high).all()
+    fn cover_mask(
+        &self,
+        bins: &TimeBins,
+        chunk: std::ops::Range<usize>,
+        intervals: usize,
+        m: usize,
+    ) -> u64 {
+        let (n, m) = (intervals as f32, m as f32);
+        let time = &bins.time[chunk.clone()];
+        let position = &bins.position[chunk];
+        let mut mask = 0u64;
+        for (k, (&t, &p)) in time.iter().zip(position).enumerate() {
+            let f = t * n - m;
+            let low = self.low + self.low_rate * f;
+            let high = self.high + self.high_rate * f;
+            let inside = (p.x >= low.x) & (p.y >= low.y) & (p.x <= high.x) & (p.y <= high.y);
+            mask |= u64::from(inside) << k;
+        }
+        mask
     }
 
     /// The corners at fraction `f` of the interval.
@@ -449,35 +475,45 @@ impl SampleBuffer<'_> {
                     let [px0, py0, px1, py1] = self.pixels_under(&reach.rect);
                     for py in py0..=py1 {
                         for bin in m * bins_per..(m + 1) * bins_per {
-                            for i in bins.run(py, bin, px0, px1) {
-                                // The sorted arrays first (read in order), the buffer after.
-                                let (t, position) = (bins.time[i], bins.position[i]);
-                                let f = t * intervals as f32 - m as f32;
-                                if sweep.as_ref().is_some_and(|w| !w.may_cover(position, f)) {
-                                    continue;
-                                }
-                                let s = bins.index[i] as usize;
-                                // Already nearer than anything the micropolygon reaches here.
-                                if self.depth[s] <= reach.near {
-                                    continue;
-                                }
-                                let mut moved = match &sweep {
-                                    Some(sweep) => sweep.corners_at(f),
-                                    None => corners.map(|k| track.position(&grid.keys, k, m, t)),
+                            let run = bins.run(py, bin, px0, px1);
+                            for first in run.clone().step_by(MASK_CHUNK) {
+                                let chunk = first..(first + MASK_CHUNK).min(run.end);
+                                // The candidates the sweep may cover, found without a branch
+                                // per sample (then visited bit by bit).
+                                let mut mask = match &sweep {
+                                    Some(sweep) => sweep.cover_mask(bins, chunk, intervals, m),
+                                    None => u64::MAX >> (MASK_CHUNK - chunk.len()),
                                 };
-                                counts.tests += 1;
-                                if view.lens.is_some() {
-                                    let d = bins.disc[i];
-                                    for p in &mut moved {
-                                        let shift = d * view.coc(p.z);
-                                        (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
+                                while mask != 0 {
+                                    let i = first + mask.trailing_zeros() as usize;
+                                    mask &= mask - 1;
+                                    let (t, position) = (bins.time[i], bins.position[i]);
+                                    let f = t * intervals as f32 - m as f32;
+                                    let s = bins.index[i] as usize;
+                                    // Already nearer than anything the micropolygon reaches here.
+                                    if self.depth[s] <= reach.near {
+                                        continue;
                                     }
-                                }
-                                let quad = Micropolygon::new(&moved, [0, 1, 2, 3]);
-                                if let Some((tri, bary)) = quad.hit(position) {
-                                    let z = lerp3(bary, tri.v.map(|k| moved[k].z));
-                                    let v = tri.v.map(|k| corners[k]);
-                                    self.record(grid, s, z, &v, bary, flat);
+                                    let mut moved = match &sweep {
+                                        Some(sweep) => sweep.corners_at(f),
+                                        None => {
+                                            corners.map(|k| track.position(&grid.keys, k, m, t))
+                                        }
+                                    };
+                                    counts.tests += 1;
+                                    if view.lens.is_some() {
+                                        let d = bins.disc[i];
+                                        for p in &mut moved {
+                                            let shift = d * view.coc(p.z);
+                                            (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
+                                        }
+                                    }
+                                    let quad = Micropolygon::new(&moved, [0, 1, 2, 3]);
+                                    if let Some((tri, bary)) = quad.hit(position) {
+                                        let z = lerp3(bary, tri.v.map(|k| moved[k].z));
+                                        let v = tri.v.map(|k| corners[k]);
+                                        self.record(grid, s, z, &v, bary, flat);
+                                    }
                                 }
                             }
                         }
@@ -590,6 +626,88 @@ impl SampleBuffer<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hiding::pattern::SamplePattern;
+
+    fn buffer(pattern: &SamplePattern) -> SampleBuffer<'_> {
+        SampleBuffer::new(-3, 5, 7, 6, pattern, Vec3::ZERO, 0, 0.01, 100.0)
+    }
+
+    #[test]
+    fn time_bins_hold_every_sample_once_under_its_row_bin_and_column() {
+        for strata in [[4, 4], [3, 2]] {
+            let pattern = SamplePattern::new(strata, 9);
+            let buf = buffer(&pattern);
+            let bins = TimeBins::new(&buf, true);
+            let mut seen = vec![0u32; buf.position.len()];
+            for row in 0..buf.height {
+                for bin in 0..MAX_TIME_INTERVALS {
+                    for column in 0..buf.width {
+                        for i in bins.run(row, bin, column, column) {
+                            let s = bins.index[i] as usize;
+                            seen[s] += 1;
+                            let sample = buf.sample(s);
+                            assert_eq!(bins.position[i], sample.position);
+                            assert_eq!(bins.time[i], sample.time);
+                            assert_eq!(bins.disc[i], concentric_disc(sample.lens));
+                            let pixel = sample.position.floor();
+                            assert_eq!(pixel.x as i32, buf.x0 + column as i32, "{strata:?}");
+                            assert_eq!(pixel.y as i32, buf.y0 + row as i32, "{strata:?}");
+                            let t = sample.time * MAX_TIME_INTERVALS as f32;
+                            assert!(t >= bin as f32 && t < (bin + 1) as f32, "{t} not in {bin}");
+                        }
+                    }
+                }
+            }
+            assert!(
+                seen.iter().all(|&n| n == 1),
+                "{strata:?}: a sample missed or repeated"
+            );
+        }
+    }
+
+    #[test]
+    fn the_cover_mask_keeps_every_sample_the_moving_micropolygon_covers() {
+        let pattern = SamplePattern::new([8, 8], 3);
+        let buf = buffer(&pattern);
+        let bins = TimeBins::new(&buf, false);
+        // A micropolygon two pixels across moving 6 pixels right and 1 down over interval 1 of 4.
+        let start =
+            [(-2.5, 6.0), (-0.5, 6.2), (-2.3, 8.0), (-0.4, 8.1)].map(|(x, y)| Vec3::new(x, y, 1.0));
+        let end = start.map(|p| p + Vec3::new(6.0, 1.0, 0.0));
+        let sweep = Sweep::new(start, end, 0.0);
+        let (intervals, m) = (4, 1);
+        let (mut covered, mut kept) = (0, 0);
+        // Chunks of every length up to a whole mask, ending where the sorted samples end.
+        let n = bins.index.len();
+        let mut first = 0;
+        for len in (1..=MASK_CHUNK).cycle() {
+            if first >= n {
+                break;
+            }
+            let chunk = first..(first + len).min(n);
+            let mask = sweep.cover_mask(&bins, chunk.clone(), intervals, m);
+            assert_eq!(mask >> chunk.len(), 0, "bits past the chunk");
+            for (k, i) in chunk.clone().enumerate() {
+                let f = bins.time[i] * intervals as f32 - m as f32;
+                let bit = mask >> k & 1 == 1;
+                kept += usize::from(bit);
+                if (0.0..=1.0).contains(&f) {
+                    let moved = sweep.corners_at(f);
+                    if Micropolygon::new(&moved, [0, 1, 2, 3])
+                        .hit(bins.position[i])
+                        .is_some()
+                    {
+                        covered += 1;
+                        assert!(bit, "sample {i} at f = {f} is covered but screened out");
+                    }
+                }
+            }
+            first = chunk.end;
+        }
+        // About 4 px² × 64 samples per pixel / 4 intervals are covered; most others are screened.
+        assert!(covered > 40, "{covered}");
+        assert!(kept < 4 * covered, "{kept} kept for {covered} covered");
+    }
 
     #[test]
     fn the_concentric_map_keeps_the_disc_and_its_centre() {
