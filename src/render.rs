@@ -214,6 +214,10 @@ pub fn write_outputs(
                     path: shown.clone(),
                     message,
                 },
+                OutputError::DeepExr { message, .. } => OutputError::DeepExr {
+                    path: shown.clone(),
+                    message,
+                },
                 other => other,
             }
         });
@@ -233,15 +237,19 @@ pub fn write_outputs(
 
 /// The temporary name an output is written under before it is renamed: hidden, beside it (so
 /// the rename stays on one filesystem), with this process's id, ending in the output's own
-/// extension (which picks the format).
+/// extension (which picks the format; `.deep.exr` whole).
 pub fn partial_path(path: &Path) -> PathBuf {
-    let name = path
+    let mut name = path
         .file_stem()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let ext = path
+    let mut ext = path
         .extension()
         .map(|e| e.to_string_lossy().into_owned())
         .unwrap_or_default();
+    if crate::film::deep::is_deep_path(path) {
+        name.truncate(name.len() - ".deep".len());
+        ext.insert_str(0, "deep.");
+    }
     path.with_file_name(format!(".{name}.partial-{}.{ext}", std::process::id()))
 }

@@ -23,6 +23,7 @@ use std::sync::{Arc, Mutex};
 pub use layout::{BucketLayout, PixelRect};
 
 use crate::dicing::DiceSettings;
+use crate::film::deep::{is_deep_path, DeepFrame};
 use crate::film::{Filter, Image};
 use crate::hiding::pattern::SamplePattern;
 use crate::hiding::{Aovs, View};
@@ -98,6 +99,8 @@ struct Shared<'a> {
     view: View,
     /// The pixel filter, which weighs each sample by its position.
     filter: Filter,
+    /// Whether an output is deep: each bucket then keeps its pixels' visible points.
+    deep: bool,
     aovs: Aovs,
     queues: Vec<Mutex<Queue>>,
     memory: Memory,
@@ -148,6 +151,7 @@ pub fn render_buckets(
         pattern,
         view: View::new(&scene.camera, scene.options.time_intervals),
         filter,
+        deep: o.outputs.iter().any(|out| is_deep_path(&out.path)),
         aovs,
         queues: (0..layout.count()).map(|_| Mutex::default()).collect(),
         memory: Memory::default(),
@@ -161,6 +165,9 @@ pub fn render_buckets(
     let mut image = Image::new(layout.width as usize, layout.height as usize, aovs.stride());
     image.origin = layout.origin.map(|o| o as usize);
     image.full_size = o.resolution.map(|r| r as usize);
+    if shared.deep {
+        image.deep = Some(DeepFrame::default());
+    }
     let frame = Mutex::new(image);
     let totals = Mutex::new(Stats::default());
     let waiting: Vec<AtomicU8> = (0..layout.count())

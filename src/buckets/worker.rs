@@ -9,6 +9,7 @@ use reyes_scene::ShadingInterpolation;
 use super::pending::{PendingGrid, Prepared};
 use super::Shared;
 use crate::dicing::{decide, Decision};
+use crate::film::deep::{resolve_deep, DeepFrame};
 use crate::film::{resolve, Image};
 use crate::grid::Grid;
 use crate::hiding::{project, Interpolation, SampleBuffer, ShadedGrid, TimeBins};
@@ -169,6 +170,13 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         }
         release(shared, pending, &mut stats);
     }
+    // Deep pixels read the visible-point lists, which compositing consumes.
+    let deep = shared.deep.then(|| {
+        let t = Instant::now();
+        let block = resolve_deep(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+        stats.filter_time += t.elapsed();
+        DeepFrame::bucket(block)
+    });
     let seen = buf.composite();
     stats.visible_points += seen.points;
     stats.visible_point_samples += seen.samples;
@@ -178,7 +186,8 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     let shaded_here = stats.shade_time - shade_before;
     stats.hide_time += t.elapsed().saturating_sub(shaded_here);
     let t = Instant::now();
-    let block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+    let mut block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+    block.deep = deep;
     stats.filter_time += t.elapsed();
     (block, stats)
 }

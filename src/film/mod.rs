@@ -3,8 +3,11 @@
 //! Interface: [`resolve`] filters a bucket's [`SampleBuffer`] into the bucket's own pixels (the
 //! buffer reaches past the bucket by the filter's [`Filter::margin`], so a pixel's value does not
 //! depend on the bucket it falls in); [`Image::put`] stores the block; [`output::write`] writes
-//! EXR (linear RGBA, Z and AOVs) or PNG (sRGB) by the file extension.
+//! EXR (linear RGBA, Z and AOVs) or PNG (sRGB) by the file extension. For deep output
+//! (`*.deep.exr`) [`deep::resolve_deep`] filters a bucket's visible points into deep pixels,
+//! kept in the frame's [`deep::DeepFrame`] until it is written.
 
+pub mod deep;
 pub mod filter;
 pub mod output;
 
@@ -35,6 +38,9 @@ pub struct Image {
     pub origin: [usize; 2],
     /// The whole frame's width and height: an EXR's display window.
     pub full_size: [usize; 2],
+    /// Every pixel's visible points, when a deep output asked for them (for a bucket, its
+    /// own block; for a frame, all its buckets' blocks).
+    pub deep: Option<deep::DeepFrame>,
 }
 
 impl Image {
@@ -54,6 +60,7 @@ impl Image {
             aov_stride,
             origin: [0, 0],
             full_size: [width, height],
+            deep: None,
         }
     }
 
@@ -68,6 +75,9 @@ impl Image {
             let s = self.aov_stride;
             self.aov[dst * s..(dst + block.width) * s]
                 .copy_from_slice(&block.aov[src * s..(src + block.width) * s]);
+        }
+        if let (Some(frame), Some(block)) = (&mut self.deep, &block.deep) {
+            frame.put_frame(x0, y0, block);
         }
     }
 }

@@ -1,4 +1,5 @@
-//! Writing finished frames: OpenEXR (linear, RGBA + Z + AOVs) and PNG (sRGB preview).
+//! Writing finished frames: OpenEXR (linear, RGBA + Z + AOVs), deep OpenEXR (`*.deep.exr`:
+//! every pixel's visible points, see [`super::deep`]) and PNG (sRGB preview).
 
 use std::path::Path;
 
@@ -26,6 +27,14 @@ pub enum OutputError {
         /// What went wrong.
         message: String,
     },
+    /// The deep EXR could not be written (or the render kept no deep pixels).
+    #[error("{path}: cannot write deep EXR: {message}")]
+    DeepExr {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// The PNG writer failed.
     #[error("{path}: cannot write PNG: {message}")]
     Png {
@@ -47,9 +56,9 @@ pub struct ExrChannels {
     pub half: bool,
 }
 
-/// Writes `frame` to `path`, choosing the format by the extension. PNG is sRGB-encoded; its
-/// alpha is straight when the background is black and opaque otherwise (the background is then
-/// part of the picture).
+/// Writes `frame` to `path`, choosing the format by the extension (`.deep.exr` is deep). PNG
+/// is sRGB-encoded; its alpha is straight when the background is black and opaque otherwise
+/// (the background is then part of the picture).
 pub fn write(
     frame: &Image,
     path: &Path,
@@ -61,6 +70,7 @@ pub fn write(
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
+        Some("exr") if super::deep::is_deep_path(path) => write_deep_exr(frame, path),
         Some("exr") => write_exr(frame, path, channels),
         Some("png") => write_png(frame, path, background_is_black),
         _ => Err(OutputError::UnknownFormat(path.display().to_string())),
@@ -120,6 +130,27 @@ fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
         path: path.display().to_string(),
         message: e.to_string(),
     })
+}
+
+/// Writes the frame's deep pixels (float R, G, B, A, Z, ZBack) over its data window.
+fn write_deep_exr(frame: &Image, path: &Path) -> Result<(), OutputError> {
+    let error = |message: String| OutputError::DeepExr {
+        path: path.display().to_string(),
+        message,
+    };
+    let Some(deep) = &frame.deep else {
+        return Err(error(
+            "this frame kept no deep pixels (only a render whose outputs name a .deep.exr \
+             file keeps them)"
+                .into(),
+        ));
+    };
+    let window = reyes_deep_exr::Window {
+        origin: frame.origin.map(|o| o as i32),
+        size: [frame.width, frame.height],
+        display: frame.full_size,
+    };
+    deep.write(path, window).map_err(|e| error(e.message))
 }
 
 /// The sRGB transfer function, linear [0, 1] in.

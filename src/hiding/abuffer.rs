@@ -271,18 +271,13 @@ impl SampleBuffer<'_> {
                 continue;
             }
             let front = lists.points[first as usize];
-            let mut through = Vec3::ONE;
             let mut color = Vec3::ZERO;
             let (mut seen, mut last) = (0, front.depth);
-            let mut at = first;
-            while at != NONE {
-                let p = &lists.points[at as usize];
-                color += through * p.opacity * p.color;
-                through *= Vec3::ONE - p.opacity;
+            let through = lists.walk(first, |p, added, _| {
+                color += added;
                 seen += 1;
                 last = p.depth;
-                at = p.next;
-            }
+            });
             // A list ended by the threshold has its last point at the sample's depth: that
             // point stands for what is behind, and is counted once.
             seen += behind * u64::from(last != self.depth[s]);
@@ -303,7 +298,67 @@ impl SampleBuffer<'_> {
     }
 }
 
+/// What one point a sample sees adds to the sample's composite, for deep output: the sums over
+/// a sample's points are its composited colour and alpha.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeenPoint {
+    /// Camera depth.
+    pub depth: f32,
+    /// Radiance the point adds, premultiplied by its opacity and by what lets it through.
+    pub color: Vec3,
+    /// Coverage the point adds (the mean over the channels, as the composite's alpha).
+    pub alpha: f32,
+}
+
+impl SampleBuffer<'_> {
+    /// Calls `f` with every point sample `k` of pixel (`x`, `y`) sees, front to back: its
+    /// transparent points, then its opaque hit (or the point that ended its list at the
+    /// threshold, at that point's depth again), each with what it adds to the composite.
+    /// The background adds nothing. Must come before [`SampleBuffer::composite`], which
+    /// consumes the lists.
+    pub fn seen_points(&self, x: i32, y: i32, k: usize, mut f: impl FnMut(SeenPoint)) {
+        let s = ((y - self.y0) as usize * self.width + (x - self.x0) as usize) * self.spp + k;
+        let mut through = Vec3::ONE;
+        if let Some(lists) = &self.lists {
+            if lists.head[s] != NONE {
+                through = lists.walk(lists.head[s], |p, color, alpha| {
+                    f(SeenPoint {
+                        depth: p.depth,
+                        color,
+                        alpha,
+                    })
+                });
+            }
+        }
+        if self.depth[s].is_finite() {
+            let [back, _] = self.values[s];
+            f(SeenPoint {
+                depth: self.depth[s],
+                color: through * back.truncate(),
+                alpha: mean(through) * back.w,
+            });
+        }
+    }
+}
+
 impl VisibleLists {
+    /// Walks the list from point `first` front to back, calling `f` with each point, the
+    /// radiance it adds to the composite and the coverage it adds (mean over channels); returns
+    /// the light the whole list lets through.
+    fn walk(&self, first: u32, mut f: impl FnMut(&VisiblePoint, Vec3, f32)) -> Vec3 {
+        let mut through = Vec3::ONE;
+        let mut at = first;
+        while at != NONE {
+            let p = &self.points[at as usize];
+            let added = through * p.opacity * p.color;
+            let before = mean(through);
+            through *= Vec3::ONE - p.opacity;
+            f(p, added, before - mean(through));
+            at = p.next;
+        }
+        through
+    }
+
     /// Cuts sample `s`'s list at the first point at or behind `depth` (an opaque hit there).
     #[inline]
     pub(super) fn cut_behind(&mut self, s: usize, depth: f32) {

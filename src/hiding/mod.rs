@@ -27,7 +27,7 @@ mod micropolygon;
 mod motion;
 pub mod pattern;
 
-pub use abuffer::{VisibleCounts, OPACITY_THRESHOLD};
+pub use abuffer::{SeenPoint, VisibleCounts, OPACITY_THRESHOLD};
 pub use buffer::{Interpolation, SampleBuffer, SampleCounts};
 pub use grid::{project, Aovs, GridKey, ShadedGrid};
 pub use motion::{LensShift, TimeBins, View, MAX_TIME_INTERVALS};
