@@ -139,6 +139,52 @@ fn points_past_the_opacity_threshold_are_pruned_and_the_sample_is_opaque() {
 }
 
 #[test]
+fn the_opacity_threshold_option_ends_lists_where_it_says() {
+    // Ten 10 %-opaque layers under a threshold of 0.5: after seven, 1 − 0.9⁷ ≈ 0.52 ≥ 0.5, so
+    // the seventh ends every list and stands for all behind it: white, fully covered.
+    let objects: Vec<_> = (0..10)
+        .map(|k| object("layer", 0, at_depth(2.0 + k as f32), full_frame()))
+        .collect();
+    let mut desc = scene(vec![blended("white", Vec3::ONE, 0.1)], objects);
+    desc.options.opacity_threshold = 0.5;
+    let (image, stats) = render(&desc, 2);
+    for p in &image.rgba {
+        assert_close(*p, [1.0; 4], 1e-5, "ended at the seventh layer");
+    }
+    assert_eq!(stats.max_visible_points, 7);
+    // At 1, only full opacity ends a list: all ten layers composite as without a threshold.
+    desc.options.opacity_threshold = 1.0;
+    let (image, stats) = render(&desc, 2);
+    let want = 1.0 - 0.9f32.powi(10);
+    assert_close(pixel(&image, 40, 20), [want; 4], 1e-5, "threshold 1");
+    assert_eq!(stats.max_visible_points, 10);
+    // The command line sets it, and refuses values outside (0, 1].
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.png");
+    let teapot = common::scene_path("teapot.json");
+    let run = |t: &str| {
+        common::reyes(&[
+            "render",
+            teapot.to_str().unwrap(),
+            "--res",
+            "16x16",
+            "-q",
+            "--opacity-threshold",
+            t,
+            "-o",
+            out.to_str().unwrap(),
+        ])
+    };
+    assert!(run("0.9").status.success());
+    for bad in ["0", "1.5", "-0.5"] {
+        let o = run(bad);
+        assert_eq!(o.status.code(), Some(2), "--opacity-threshold {bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--opacity-threshold"), "{err}");
+    }
+}
+
+#[test]
 fn opaque_scenes_keep_no_lists_and_see_one_point_per_covered_sample() {
     let objects = vec![object(
         "white",

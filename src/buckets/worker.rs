@@ -135,6 +135,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         scene.camera.near,
         scene.camera.far,
     );
+    buf.set_opacity_threshold(o.opacity_threshold);
     to_sample
         .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
     // Samples sorted by time, made when the first grid that moves or is defocused comes.

@@ -169,6 +169,10 @@ pub struct ImageArgs {
     /// blur in pixels (RenderMan's motionfactor; 0 dices at the shading rate everywhere).
     #[arg(long, value_name = "F", allow_negative_numbers = true)]
     pub motion_factor: Option<f32>,
+    /// Accumulated opacity at which a sample counts as opaque and the transparent points
+    /// behind are pruned (RenderMan's othreshold; above 0, at most 1; default 0.996).
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    pub opacity_threshold: Option<f32>,
     /// Most time intervals a moving grid's shutter is cut into for the hider's bounds (a power
     /// of two, 1 to 32; 1: bounds over the whole shutter).
     #[arg(long, value_name = "N")]

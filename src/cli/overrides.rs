@@ -29,6 +29,9 @@ pub fn apply_options(desc: &mut SceneDescription, args: &ImageArgs) -> Result<()
     if let Some(n) = args.time_intervals {
         o.time_intervals = n;
     }
+    if let Some(t) = args.opacity_threshold {
+        o.opacity_threshold = t;
+    }
     if let Some(b) = args.bucket_size {
         o.bucket_size = b;
     }
@@ -53,6 +56,7 @@ pub fn apply_options(desc: &mut SceneDescription, args: &ImageArgs) -> Result<()
                 "shading_rate" => "--shading-rate",
                 "motion_factor" => "--motion-factor",
                 "time_intervals" => "--time-intervals",
+                "opacity_threshold" => "--opacity-threshold",
                 "bucket_size" => "--bucket-size",
                 "max_grid_size" => "--max-grid-size",
                 "pixel_filter.width" => "--filter width",

@@ -5,8 +5,9 @@
 //! a bucket where nothing is transparent never touches this module's storage: the lists exist
 //! only once a transparent point is recorded. A transparent point behind the sample's depth is
 //! not inserted; one in front is linked into the sample's list in depth order, and the list is
-//! pruned where the opacity accumulated front to back reaches [`OPACITY_THRESHOLD`] (RenderMan's
-//! `othreshold`): that point's depth becomes the sample's depth, so everything behind it is
+//! pruned where the opacity accumulated front to back reaches the buffer's opacity threshold
+//! (RenderMan's `othreshold`, the scene's `opacity_threshold`, by default
+//! [`OPACITY_THRESHOLD`]); a point at least that opaque is an opaque hit. That point's depth becomes the sample's depth, so everything behind it is
 //! rejected like anything behind an opaque hit, and hidden-surface culling that reads the
 //! depths ([`SampleBuffer::occludes`]) sees the sample as covered.
 //!
@@ -21,8 +22,8 @@ use glam::{Vec3, Vec4};
 use super::buffer::{mean, vertex_value, SampleBuffer};
 use super::grid::ShadedGrid;
 
-/// Accumulated opacity (every channel) past which a sample counts as opaque: points behind
-/// are pruned (RenderMan's `othreshold` default).
+/// The default accumulated opacity (every channel) past which a sample counts as opaque:
+/// points behind are pruned (RenderMan's `othreshold` default, and the scene options').
 pub const OPACITY_THRESHOLD: f32 = 0.996;
 
 /// End of a list.
@@ -130,6 +131,12 @@ pub(super) struct Hit {
 }
 
 impl SampleBuffer<'_> {
+    /// Sets the accumulated opacity at which a sample counts as opaque (the scene's
+    /// `opacity_threshold`, in (0, 1]); before anything is recorded.
+    pub fn set_opacity_threshold(&mut self, threshold: f32) {
+        self.opacity_threshold = threshold;
+    }
+
     /// Records a hit of a transparent grid (see [`SampleBuffer::record`]) in sample `s`'s list
     /// when it is transparent there, and says whether it was; an opaque one is left to the
     /// caller.
@@ -144,7 +151,7 @@ impl SampleBuffer<'_> {
         flat: Option<usize>,
     ) -> bool {
         let opacity = vertex_value(&grid.opacity, v, bary, flat);
-        if opacity.min_element() >= OPACITY_THRESHOLD {
+        if opacity.min_element() >= self.opacity_threshold {
             return false;
         }
         let hit = Hit {
@@ -161,6 +168,7 @@ impl SampleBuffer<'_> {
     /// Links a transparent hit (in front of sample `s`'s depth) into the sample's list in depth
     /// order, then prunes the list where accumulated opacity reaches the threshold.
     pub(super) fn insert_transparent(&mut self, s: usize, hit: Hit) {
+        let opaque_through = 1.0 - self.opacity_threshold;
         let samples = self.depth.len();
         let lists = self
             .lists
@@ -216,7 +224,7 @@ impl SampleBuffer<'_> {
                 let p = &mut lists.points[at as usize];
                 through *= Vec3::ONE - p.opacity;
                 p.through = through;
-                if through.max_element() <= 1.0 - OPACITY_THRESHOLD {
+                if through.max_element() <= opaque_through {
                     self.saturate(s, at);
                     return;
                 }
@@ -225,7 +233,7 @@ impl SampleBuffer<'_> {
             return;
         }
         lists.tail[s] = new;
-        if lists.points[new as usize].through.max_element() <= 1.0 - OPACITY_THRESHOLD {
+        if lists.points[new as usize].through.max_element() <= opaque_through {
             self.saturate(s, new);
         }
     }
@@ -411,11 +419,17 @@ mod tests {
     /// One sample's composite of `hits` recorded in the given order (each only if in front of
     /// the sample's depth, as the samplers do).
     fn composite(hits: &[Hit]) -> ([Vec4; 2], f32, VisibleCounts) {
+        composite_at(hits, OPACITY_THRESHOLD)
+    }
+
+    /// [`composite`] under opacity threshold `threshold`.
+    fn composite_at(hits: &[Hit], threshold: f32) -> ([Vec4; 2], f32, VisibleCounts) {
         let pattern = SamplePattern::new([1, 1], 0);
         let mut buf = SampleBuffer::new(0, 0, 1, 1, &pattern, Vec3::ZERO, 1, 0.01, 100.0);
+        buf.set_opacity_threshold(threshold);
         for h in hits {
             if h.depth < buf.depth[0] {
-                if h.opacity.min_element() < OPACITY_THRESHOLD {
+                if h.opacity.min_element() < threshold {
                     buf.insert_transparent(0, *h);
                 } else {
                     buf.keep_opaque(0, h.depth, h.color, h.extra);
@@ -500,5 +514,31 @@ mod tests {
             "{}",
             got[0]
         );
+    }
+
+    #[test]
+    fn a_lower_threshold_ends_lists_sooner() {
+        // Under 0.7, two halves reach 0.75: the second ends the list and hides the opaque
+        // green behind; under the default all three are seen.
+        let hits = [
+            hit(2.0, Vec3::X, 0.5),
+            hit(3.0, Vec3::Z, 0.5),
+            hit(4.0, Vec3::Y, 1.0),
+        ];
+        let (got, depth, counts) = composite_at(&hits, 0.7);
+        assert_eq!((depth, counts.max_points), (2.0, 2));
+        let want = Vec3::new(0.5, 0.0, 0.5);
+        assert!(
+            (got[0].truncate() - want).abs().max_element() < 1e-6,
+            "{}",
+            got[0]
+        );
+        assert_eq!(got[0].w, 1.0);
+        let (got, _, counts) = composite(&hits);
+        assert_eq!(counts.max_points, 3);
+        assert!((got[0].y - 0.25).abs() < 1e-6);
+        // A point as opaque as the threshold is an opaque hit.
+        let (_, depth, counts) = composite_at(&[hit(2.0, Vec3::X, 0.8), hits[2]], 0.7);
+        assert_eq!((depth, counts.max_points), (2.0, 1));
     }
 }

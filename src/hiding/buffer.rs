@@ -5,7 +5,7 @@ use std::cell::OnceCell;
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::abuffer::VisibleLists;
+use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
 use super::grid::ShadedGrid;
 use super::micropolygon::Micropolygon;
 use super::pattern::{Sample, SamplePattern};
@@ -60,6 +60,9 @@ pub struct SampleBuffer<'p> {
     pub(super) lists: Option<VisibleLists>,
     /// AOV values per sample in `values` (0 to 3).
     pub(super) aov_stride: usize,
+    /// Accumulated opacity at which a sample counts as opaque (RenderMan's `othreshold`;
+    /// [`OPACITY_THRESHOLD`] unless [`SampleBuffer::set_opacity_threshold`] says otherwise).
+    pub(super) opacity_threshold: f32,
     /// What a sample that hits nothing sees.
     pub(super) background: Vec3,
     /// Nearest depth seen (hither).
@@ -116,6 +119,7 @@ impl<'p> SampleBuffer<'p> {
             values: vec![[background.extend(0.0), Vec4::W]; n],
             lists: None,
             aov_stride,
+            opacity_threshold: OPACITY_THRESHOLD,
             background,
             near,
             far,

@@ -4,7 +4,6 @@
 
 use glam::{Mat3, Vec3};
 
-use super::abuffer::OPACITY_THRESHOLD;
 use super::motion::{MotionTrack, View};
 use crate::camera::Camera;
 use crate::grid::Grid;
@@ -57,8 +56,9 @@ pub struct ShadedGrid {
     /// Alpha test: a sample where the interpolated mean opacity is below this misses, and one
     /// where it is not sees the surface opaque.
     pub cutoff: Option<f32>,
-    /// Whether any vertex is transparent (an opacity channel below the A-buffer's threshold,
-    /// with no alpha test): only then does the hider interpolate opacity and keep lists.
+    /// Whether any vertex is transparent (an opacity channel below 1, with no alpha test):
+    /// only then does the hider interpolate opacity, and keep lists where it is below the
+    /// buffer's opacity threshold (which the scene sets, so the grid cannot know it).
     /// Transparent grids never count as occluders.
     pub transparent: bool,
     /// The object the grid belongs to (the A-buffer takes a transparent point at the depth of
@@ -131,11 +131,8 @@ impl ShadedGrid {
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         let needs_5d = moving || camera.lens.is_some();
         let track = needs_5d.then(|| MotionTrack::new(&keys, view));
-        let transparent = surface.cutoff.is_none()
-            && surface
-                .opacity
-                .iter()
-                .any(|o| o.min_element() < OPACITY_THRESHOLD);
+        let transparent =
+            surface.cutoff.is_none() && surface.opacity.iter().any(|o| o.min_element() < 1.0);
         ShadedGrid {
             nu: grid.nu,
             nv: grid.nv,

@@ -58,6 +58,10 @@ pub struct Options {
     /// Samples per shading point of each area (sphere, rect, disk) and dome light, stratified
     /// (Cycles' per-light samples of its branched path tracing).
     pub light_samples: u32,
+    /// Accumulated opacity (every channel) at which a sample counts as opaque and what is
+    /// behind it is pruned (RenderMan's `othreshold`, default 0.996; 1 keeps every point
+    /// behind anything not wholly opaque).
+    pub opacity_threshold: f32,
     /// Images to write when the render ends.
     pub outputs: Vec<Output>,
     /// Render only these pixels, `[x0, y0, x1, y1]` (x1, y1 exclusive), at the full frame's
@@ -84,6 +88,7 @@ impl Default for Options {
             background: [0.0; 3],
             seed: 0,
             light_samples: 16,
+            opacity_threshold: 0.996,
             outputs: Vec::new(),
             crop_window: None,
         }

@@ -140,6 +140,11 @@ pub fn check_options(o: &Options) -> Result<(), OptionError> {
         let rule = format!("must be 1 to {MAX_LIGHT_SAMPLES}");
         return fail("light_samples", o.light_samples.to_string(), rule);
     }
+    // Not NaN, and above 0: at 0 every transparent point would end its sample's list.
+    if !(o.opacity_threshold > 0.0 && o.opacity_threshold <= 1.0) {
+        let rule = "must be above 0 and at most 1".to_string();
+        return fail("opacity_threshold", o.opacity_threshold.to_string(), rule);
+    }
     let margin = o.pixel_filter.margin();
     let side = |m: u32| o.bucket_size as u64 + 2 * m as u64;
     let samples = side(margin[0]) * side(margin[1]) * sx as u64 * sy as u64;
@@ -404,6 +409,13 @@ mod tests {
             Err("background")
         );
         assert_eq!(field(&|o| o.light_samples = 0), Err("light_samples"));
+        for t in [0.0, -0.5, 1.01, f32::NAN] {
+            assert_eq!(
+                field(&|o| o.opacity_threshold = t),
+                Err("opacity_threshold")
+            );
+        }
+        assert_eq!(field(&|o| o.opacity_threshold = 1.0), Ok(()));
         // 4096-pixel buckets at 64×64 samples cannot be held.
         assert_eq!(
             field(&|o| {

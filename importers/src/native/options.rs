@@ -43,6 +43,7 @@ impl Ctx {
                 .map_or(d.background, |b| [b[0].0, b[1].0, b[2].0]),
             seed: o.seed.unwrap_or(d.seed),
             light_samples: o.light_samples.unwrap_or(d.light_samples),
+            opacity_threshold: o.opacity_threshold.map_or(d.opacity_threshold, |n| n.0),
             crop_window: None,
             outputs,
         };

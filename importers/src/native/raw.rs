@@ -120,6 +120,7 @@ pub(super) struct RawOptions {
     pub(super) background: Option<[Num; 3]>,
     pub(super) seed: Option<u32>,
     pub(super) light_samples: Option<u32>,
+    pub(super) opacity_threshold: Option<Num>,
     pub(super) outputs: Option<Vec<RawOutput>>,
 }
 
