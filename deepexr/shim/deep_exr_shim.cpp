@@ -34,6 +34,19 @@ void fail(char *err, int len, const std::string &msg) {
     }
 }
 
+// Runs `body`, turning any exception into a message in `err` and the result `failed`.
+template <typename T, typename F>
+T guarded(char *err, int len, T failed, F body) {
+    try {
+        return body();
+    } catch (const std::exception &e) {
+        fail(err, len, e.what());
+    } catch (...) {
+        fail(err, len, "unknown OpenEXR error");
+    }
+    return failed;
+}
+
 // Per-pixel pointers into interleaved samples, one array per channel, as DeepSlice wants them.
 struct Pointers {
     std::vector<char *> channel[DEEP_EXR_FLOATS];
@@ -94,7 +107,7 @@ struct deep_exr_image {
 
 extern "C" deep_exr_writer *deep_exr_create(const char *path, const deep_exr_window *w, char *err,
                                             int err_len) {
-    try {
+    return guarded(err, err_len, (deep_exr_writer *)nullptr, [&]() -> deep_exr_writer * {
         if (w->width <= 0 || w->height <= 0 || w->display_width <= 0 || w->display_height <= 0) {
             fail(err, err_len, "empty image window");
             return nullptr;
@@ -113,17 +126,12 @@ extern "C" deep_exr_writer *deep_exr_create(const char *path, const deep_exr_win
         out->data = data;
         out->next_row = data.min.y;
         return out.release();
-    } catch (const std::exception &e) {
-        fail(err, err_len, e.what());
-    } catch (...) {
-        fail(err, err_len, "unknown OpenEXR error");
-    }
-    return nullptr;
+    });
 }
 
 extern "C" int deep_exr_write_rows(deep_exr_writer *w, int rows, const unsigned int *counts,
                                    const float *samples, char *err, int err_len) {
-    try {
+    return guarded(err, err_len, 1, [&]() -> int {
         const int width = w->data.max.x - w->data.min.x + 1;
         if (rows <= 0 || w->next_row + rows - 1 > w->data.max.y) {
             fail(err, err_len, "more rows than the image has");
@@ -134,17 +142,12 @@ extern "C" int deep_exr_write_rows(deep_exr_writer *w, int rows, const unsigned 
         w->file->writePixels(rows);
         w->next_row += rows;
         return 0;
-    } catch (const std::exception &e) {
-        fail(err, err_len, e.what());
-    } catch (...) {
-        fail(err, err_len, "unknown OpenEXR error");
-    }
-    return 1;
+    });
 }
 
 extern "C" int deep_exr_close(deep_exr_writer *w, char *err, int err_len) {
     std::unique_ptr<deep_exr_writer> owned(w);
-    try {
+    return guarded(err, err_len, 1, [&]() -> int {
         if (owned->next_row != owned->data.max.y + 1) {
             fail(err, err_len, "closed before every row was written");
             owned->file.reset();
@@ -152,17 +155,12 @@ extern "C" int deep_exr_close(deep_exr_writer *w, char *err, int err_len) {
         }
         owned->file.reset();
         return 0;
-    } catch (const std::exception &e) {
-        fail(err, err_len, e.what());
-    } catch (...) {
-        fail(err, err_len, "unknown OpenEXR error");
-    }
-    return 1;
+    });
 }
 
 extern "C" deep_exr_image *deep_exr_read(const char *path, int flatten,
                                          unsigned long long max_samples, char *err, int err_len) {
-    try {
+    return guarded(err, err_len, (deep_exr_image *)nullptr, [&]() -> deep_exr_image * {
         DeepScanLineInputFile file(path);
         const Header &header = file.header();
         const Box2i data = header.dataWindow();
@@ -220,12 +218,7 @@ extern "C" deep_exr_image *deep_exr_read(const char *path, int flatten,
         ptrs.point(pixels, img->counts.data(), img->samples.data());
         file.readPixels(data.min.y, data.max.y);
         return img.release();
-    } catch (const std::exception &e) {
-        fail(err, err_len, e.what());
-    } catch (...) {
-        fail(err, err_len, "unknown OpenEXR error");
-    }
-    return nullptr;
+    });
 }
 
 extern "C" void deep_exr_image_window(const deep_exr_image *img, deep_exr_window *window) {
