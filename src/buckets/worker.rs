@@ -171,7 +171,9 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         }
         release(shared, pending, &mut stats);
     }
-    // Deep pixels read the visible-point lists, which compositing consumes.
+    // Deep pixels read the visible-point lists, which compositing consumes (filtering time,
+    // not hiding).
+    let filter_before = stats.filter_time;
     let deep = shared.deep.then(|| {
         let t = Instant::now();
         let block = resolve_deep(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
@@ -185,7 +187,8 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     stats.peak_list_bytes = seen.list_bytes;
     // Grids shaded here on their first visit count as shading, not hiding.
     let shaded_here = stats.shade_time - shade_before;
-    stats.hide_time += t.elapsed().saturating_sub(shaded_here);
+    let deep_here = stats.filter_time - filter_before;
+    stats.hide_time += t.elapsed().saturating_sub(shaded_here + deep_here);
     let t = Instant::now();
     let mut block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
     block.deep = deep;
