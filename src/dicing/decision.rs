@@ -47,7 +47,8 @@ pub struct DiceSettings {
 ///
 /// Micropolygon edges are at most √(shading rate) pixels long: the dice rate along u (v) is the
 /// longest projected row (column) of the surface divided by that, rounded up to a whole number
-/// (not a power of two), and at least what each side's shared edge requires; a blurred primitive's rate is coarsened by
+/// (not a power of two), and at least what each side's shared edge requires (a vertex at each
+/// of its polyline's, except on an undisplaced triangle's straight sides); a blurred primitive's rate is coarsened by
 /// the motion factor ([`DiceRate::blurred`]). Grids over `max_grid_size` split across their
 /// longer direction instead.
 pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Decision {
@@ -83,15 +84,23 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
     let (lu, lv) = prim.net_lengths(camera);
     let limit = settings.max_grid_size.max(1);
     let e = prim.edges();
+    // A grid is displaced at its sides' polyline vertices and moved between them along the
+    // polyline, so a displaced grid needs every one as a vertex. An undisplaced triangle draws
+    // its straight sides exactly with any vertices on them, so only their ends bind it: its
+    // rows towards the apex then follow its height, not its slanted sides' polylines. (Quads
+    // keep their sides' vertices: a large floor split into pieces lost the sharpness of a hard
+    // spot light's edge on its far pieces without them.)
+    let free_sides = attr.displacement_bound <= 0.0 && prim.is_triangle();
+    let needs = |s: usize| {
+        if free_sides && e[s].is_straight() {
+            1
+        } else {
+            e[s].required_segments()
+        }
+    };
     let rate = settings.rate.blurred(prim.blur_px(camera));
-    let nu = rate
-        .segments(lu, 1 << 16)
-        .max(e[0].required_segments())
-        .max(e[2].required_segments());
-    let nv = rate
-        .segments(lv, 1 << 16)
-        .max(e[1].required_segments())
-        .max(e[3].required_segments());
+    let nu = rate.segments(lu, 1 << 16).max(needs(0)).max(needs(2));
+    let nv = rate.segments(lv, 1 << 16).max(needs(1)).max(needs(3));
     if (nu as u64) * (nv as u64) <= limit as u64 {
         Decision::Dice { nu, nv }
     } else {
@@ -166,6 +175,37 @@ mod tests {
         assert_eq!(
             decide(&mid, &cam, &settings(100.0, 100.0)),
             Decision::Dice { nu: 10, nv: 10 }
+        );
+    }
+
+    #[test]
+    fn triangles_dice_by_their_height_unless_displaced() {
+        let cam = Camera::test_perspective(100, 100, 90.0);
+        // A right triangle with 10 px legs, diced from a leg: 10 along it and 10 (its height)
+        // towards the apex, not the hypotenuse's 15.
+        let (a, b, c) = (
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::new(1.0, 0.0, 5.0),
+            Vec3::new(0.0, 1.0, 5.0),
+        );
+        let st = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::Y];
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
+        let mut tri = Primitive::Bilinear(BilinearPatch::new(
+            vec![[a, b, c, c]],
+            None,
+            attr,
+            &cam,
+            DiceRate::new(1.0),
+        ));
+        assert_eq!(
+            decide(&tri, &cam, &settings(100.0, 100.0)),
+            Decision::Dice { nu: 10, nv: 10 }
+        );
+        // Displaced, its sides need a vertex at each of their polyline's: the hypotenuse's 15.
+        tri.attributes_mut().displacement_bound = 0.01;
+        assert_eq!(
+            decide(&tri, &cam, &settings(100.0, 100.0)),
+            Decision::Dice { nu: 10, nv: 15 }
         );
     }
 
