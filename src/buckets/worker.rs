@@ -9,6 +9,7 @@ use reyes_scene::ShadingInterpolation;
 use super::pending::{PendingGrid, Prepared};
 use super::Shared;
 use crate::dicing::{decide, Decision};
+use crate::film::deep::{resolve_deep, DeepFrame};
 use crate::film::{resolve, Image};
 use crate::grid::Grid;
 use crate::hiding::{project, Interpolation, SampleBuffer, ShadedGrid, TimeBins};
@@ -134,6 +135,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         scene.camera.near,
         scene.camera.far,
     );
+    buf.set_opacity_threshold(o.opacity_threshold);
     to_sample
         .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
     // Samples sorted by time, made when the first grid that moves or is defocused comes.
@@ -169,6 +171,15 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         }
         release(shared, pending, &mut stats);
     }
+    // Deep pixels read the visible-point lists, which compositing consumes (filtering time,
+    // not hiding).
+    let filter_before = stats.filter_time;
+    let deep = shared.deep.then(|| {
+        let t = Instant::now();
+        let block = resolve_deep(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+        stats.filter_time += t.elapsed();
+        DeepFrame::bucket(block)
+    });
     let seen = buf.composite();
     stats.visible_points += seen.points;
     stats.visible_point_samples += seen.samples;
@@ -176,9 +187,11 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     stats.peak_list_bytes = seen.list_bytes;
     // Grids shaded here on their first visit count as shading, not hiding.
     let shaded_here = stats.shade_time - shade_before;
-    stats.hide_time += t.elapsed().saturating_sub(shaded_here);
+    let deep_here = stats.filter_time - filter_before;
+    stats.hide_time += t.elapsed().saturating_sub(shaded_here + deep_here);
     let t = Instant::now();
-    let block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+    let mut block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
+    block.deep = deep;
     stats.filter_time += t.elapsed();
     (block, stats)
 }

@@ -5,8 +5,9 @@
 //! a bucket where nothing is transparent never touches this module's storage: the lists exist
 //! only once a transparent point is recorded. A transparent point behind the sample's depth is
 //! not inserted; one in front is linked into the sample's list in depth order, and the list is
-//! pruned where the opacity accumulated front to back reaches [`OPACITY_THRESHOLD`] (RenderMan's
-//! `othreshold`): that point's depth becomes the sample's depth, so everything behind it is
+//! pruned where the opacity accumulated front to back reaches the buffer's opacity threshold
+//! (RenderMan's `othreshold`, the scene's `opacity_threshold`, by default
+//! [`OPACITY_THRESHOLD`]); a point at least that opaque is an opaque hit. That point's depth becomes the sample's depth, so everything behind it is
 //! rejected like anything behind an opaque hit, and hidden-surface culling that reads the
 //! depths ([`SampleBuffer::occludes`]) sees the sample as covered.
 //!
@@ -21,8 +22,8 @@ use glam::{Vec3, Vec4};
 use super::buffer::{mean, vertex_value, SampleBuffer};
 use super::grid::ShadedGrid;
 
-/// Accumulated opacity (every channel) past which a sample counts as opaque: points behind
-/// are pruned (RenderMan's `othreshold` default).
+/// The default accumulated opacity (every channel) past which a sample counts as opaque:
+/// points behind are pruned (RenderMan's `othreshold` default, and the scene options').
 pub const OPACITY_THRESHOLD: f32 = 0.996;
 
 /// End of a list.
@@ -130,6 +131,12 @@ pub(super) struct Hit {
 }
 
 impl SampleBuffer<'_> {
+    /// Sets the accumulated opacity at which a sample counts as opaque (the scene's
+    /// `opacity_threshold`, in (0, 1]); before anything is recorded.
+    pub fn set_opacity_threshold(&mut self, threshold: f32) {
+        self.opacity_threshold = threshold;
+    }
+
     /// Records a hit of a transparent grid (see [`SampleBuffer::record`]) in sample `s`'s list
     /// when it is transparent there, and says whether it was; an opaque one is left to the
     /// caller.
@@ -144,7 +151,7 @@ impl SampleBuffer<'_> {
         flat: Option<usize>,
     ) -> bool {
         let opacity = vertex_value(&grid.opacity, v, bary, flat);
-        if opacity.min_element() >= OPACITY_THRESHOLD {
+        if opacity.min_element() >= self.opacity_threshold {
             return false;
         }
         let hit = Hit {
@@ -161,6 +168,7 @@ impl SampleBuffer<'_> {
     /// Links a transparent hit (in front of sample `s`'s depth) into the sample's list in depth
     /// order, then prunes the list where accumulated opacity reaches the threshold.
     pub(super) fn insert_transparent(&mut self, s: usize, hit: Hit) {
+        let opaque_through = 1.0 - self.opacity_threshold;
         let samples = self.depth.len();
         let lists = self
             .lists
@@ -216,7 +224,7 @@ impl SampleBuffer<'_> {
                 let p = &mut lists.points[at as usize];
                 through *= Vec3::ONE - p.opacity;
                 p.through = through;
-                if through.max_element() <= 1.0 - OPACITY_THRESHOLD {
+                if through.max_element() <= opaque_through {
                     self.saturate(s, at);
                     return;
                 }
@@ -225,7 +233,7 @@ impl SampleBuffer<'_> {
             return;
         }
         lists.tail[s] = new;
-        if lists.points[new as usize].through.max_element() <= 1.0 - OPACITY_THRESHOLD {
+        if lists.points[new as usize].through.max_element() <= opaque_through {
             self.saturate(s, new);
         }
     }
@@ -271,18 +279,13 @@ impl SampleBuffer<'_> {
                 continue;
             }
             let front = lists.points[first as usize];
-            let mut through = Vec3::ONE;
             let mut color = Vec3::ZERO;
             let (mut seen, mut last) = (0, front.depth);
-            let mut at = first;
-            while at != NONE {
-                let p = &lists.points[at as usize];
-                color += through * p.opacity * p.color;
-                through *= Vec3::ONE - p.opacity;
+            let through = lists.walk(first, |p, added, _| {
+                color += added;
                 seen += 1;
                 last = p.depth;
-                at = p.next;
-            }
+            });
             // A list ended by the threshold has its last point at the sample's depth: that
             // point stands for what is behind, and is counted once.
             seen += behind * u64::from(last != self.depth[s]);
@@ -303,7 +306,67 @@ impl SampleBuffer<'_> {
     }
 }
 
+/// What one point a sample sees adds to the sample's composite, for deep output: the sums over
+/// a sample's points are its composited colour and alpha.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeenPoint {
+    /// Camera depth.
+    pub depth: f32,
+    /// Radiance the point adds, premultiplied by its opacity and by what lets it through.
+    pub color: Vec3,
+    /// Coverage the point adds (the mean over the channels, as the composite's alpha).
+    pub alpha: f32,
+}
+
+impl SampleBuffer<'_> {
+    /// Calls `f` with every point sample `k` of pixel (`x`, `y`) sees, front to back: its
+    /// transparent points, then its opaque hit (or the point that ended its list at the
+    /// threshold, at that point's depth again), each with what it adds to the composite.
+    /// The background adds nothing. Must come before [`SampleBuffer::composite`], which
+    /// consumes the lists.
+    pub fn seen_points(&self, x: i32, y: i32, k: usize, mut f: impl FnMut(SeenPoint)) {
+        let s = ((y - self.y0) as usize * self.width + (x - self.x0) as usize) * self.spp + k;
+        let mut through = Vec3::ONE;
+        if let Some(lists) = &self.lists {
+            if lists.head[s] != NONE {
+                through = lists.walk(lists.head[s], |p, color, alpha| {
+                    f(SeenPoint {
+                        depth: p.depth,
+                        color,
+                        alpha,
+                    })
+                });
+            }
+        }
+        if self.depth[s].is_finite() {
+            let [back, _] = self.values[s];
+            f(SeenPoint {
+                depth: self.depth[s],
+                color: through * back.truncate(),
+                alpha: mean(through) * back.w,
+            });
+        }
+    }
+}
+
 impl VisibleLists {
+    /// Walks the list from point `first` front to back, calling `f` with each point, the
+    /// radiance it adds to the composite and the coverage it adds (mean over channels); returns
+    /// the light the whole list lets through.
+    fn walk(&self, first: u32, mut f: impl FnMut(&VisiblePoint, Vec3, f32)) -> Vec3 {
+        let mut through = Vec3::ONE;
+        let mut at = first;
+        while at != NONE {
+            let p = &self.points[at as usize];
+            let added = through * p.opacity * p.color;
+            let before = mean(through);
+            through *= Vec3::ONE - p.opacity;
+            f(p, added, before - mean(through));
+            at = p.next;
+        }
+        through
+    }
+
     /// Cuts sample `s`'s list at the first point at or behind `depth` (an opaque hit there).
     #[inline]
     pub(super) fn cut_behind(&mut self, s: usize, depth: f32) {
@@ -356,11 +419,17 @@ mod tests {
     /// One sample's composite of `hits` recorded in the given order (each only if in front of
     /// the sample's depth, as the samplers do).
     fn composite(hits: &[Hit]) -> ([Vec4; 2], f32, VisibleCounts) {
+        composite_at(hits, OPACITY_THRESHOLD)
+    }
+
+    /// [`composite`] under opacity threshold `threshold`.
+    fn composite_at(hits: &[Hit], threshold: f32) -> ([Vec4; 2], f32, VisibleCounts) {
         let pattern = SamplePattern::new([1, 1], 0);
         let mut buf = SampleBuffer::new(0, 0, 1, 1, &pattern, Vec3::ZERO, 1, 0.01, 100.0);
+        buf.set_opacity_threshold(threshold);
         for h in hits {
             if h.depth < buf.depth[0] {
-                if h.opacity.min_element() < OPACITY_THRESHOLD {
+                if h.opacity.min_element() < threshold {
                     buf.insert_transparent(0, *h);
                 } else {
                     buf.keep_opaque(0, h.depth, h.color, h.extra);
@@ -445,5 +514,31 @@ mod tests {
             "{}",
             got[0]
         );
+    }
+
+    #[test]
+    fn a_lower_threshold_ends_lists_sooner() {
+        // Under 0.7, two halves reach 0.75: the second ends the list and hides the opaque
+        // green behind; under the default all three are seen.
+        let hits = [
+            hit(2.0, Vec3::X, 0.5),
+            hit(3.0, Vec3::Z, 0.5),
+            hit(4.0, Vec3::Y, 1.0),
+        ];
+        let (got, depth, counts) = composite_at(&hits, 0.7);
+        assert_eq!((depth, counts.max_points), (2.0, 2));
+        let want = Vec3::new(0.5, 0.0, 0.5);
+        assert!(
+            (got[0].truncate() - want).abs().max_element() < 1e-6,
+            "{}",
+            got[0]
+        );
+        assert_eq!(got[0].w, 1.0);
+        let (got, _, counts) = composite(&hits);
+        assert_eq!(counts.max_points, 3);
+        assert!((got[0].y - 0.25).abs() < 1e-6);
+        // A point as opaque as the threshold is an opaque hit.
+        let (_, depth, counts) = composite_at(&[hit(2.0, Vec3::X, 0.8), hits[2]], 0.7);
+        assert_eq!((depth, counts.max_points), (2.0, 1));
     }
 }
