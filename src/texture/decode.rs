@@ -9,10 +9,11 @@
 //! - a PNG's rows stream through the filter, so only the reduced image is ever held;
 //! - an OpenEXR file's texels (scan lines or tiles, in any order) are summed into the reduced
 //!   image as they are read, so only it is held;
-//! - JPEG (and the other formats of the `image` crate: its decoders have no scaled decoding)
-//!   is decoded whole in the file's own channels, once, and its rows reduced from there
-//!   without a further full-size copy; HDR (Radiance) files keep their floating-point
-//!   texels.
+//! - a JPEG is decoded at a half, a quarter or an eighth of its size by `jpeg-decoder`'s DCT
+//!   scaling where the budget asks for that much, and the rest through the box filter;
+//! - the other formats of the `image` crate (CMYK and 16-bit JPEG, interlaced PNG, HDR) are decoded whole
+//!   in the file's own channels, once, and reduced from there without a further full-size
+//!   copy; HDR (Radiance) files keep their floating-point texels.
 
 use std::io::Cursor;
 
@@ -93,6 +94,8 @@ fn decode_fitting(source: &ImageSource, fit: Fit) -> Result<DecodedFile, String>
         decode_exr(&bytes, fit)
     } else if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
         decode_png(&bytes, fit)
+    } else if bytes.starts_with(&[0xff, 0xd8, 0xff]) {
+        decode_jpeg(&bytes, fit)
     } else {
         decode_other(&bytes, fit)
     }
@@ -243,6 +246,56 @@ impl BoxFilter {
         }
         Ok((out_w, out_h, self.out))
     }
+}
+
+/// A JPEG, scaled by the decoder's DCT scaling (by 2, 4 or 8) towards the size `fit` asks for
+/// while it decodes, so a large image is never held whole; the halvings left go through the box
+/// filter. CMYK and 16-bit files go through [`decode_other`].
+fn decode_jpeg(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
+    use jpeg_decoder::PixelFormat;
+    let mut decoder = jpeg_decoder::Decoder::new(Cursor::new(bytes));
+    decoder
+        .read_info()
+        .map_err(|e| format!("not a readable JPEG image ({e})"))?;
+    let info = decoder.info().ok_or("not a readable JPEG image")?;
+    let (w, h) = (usize::from(info.width), usize::from(info.height));
+    check_size(w as u64, h as u64)?;
+    if info.pixel_format != PixelFormat::RGB24 && info.pixel_format != PixelFormat::L8 {
+        return decode_other(bytes, fit);
+    }
+    let k = fit(w as u64, h as u64, BYTE_TEXEL);
+    let want = |side: usize| ((side >> k).max(1)).min(usize::from(u16::MAX)) as u16;
+    let (sw, sh) = decoder
+        .scale(want(w), want(h))
+        .map_err(|e| format!("not a readable JPEG image ({e})"))?;
+    let (sw, sh) = (usize::from(sw), usize::from(sh));
+    // The decoder scaled by 2^s; the box filter does the rest.
+    let s = (0..=3).find(|&s| w.div_ceil(1 << s) == sw).unwrap_or(0);
+    let pixels = decoder
+        .decode()
+        .map_err(|e| format!("not a readable JPEG image ({e})"))?;
+    let channels = if info.pixel_format == PixelFormat::L8 { 1 } else { 3 };
+    if pixels.len() < sw * sh * channels {
+        return Err("the JPEG image ends before its last row".into());
+    }
+    let mut box_filter = BoxFilter::new(sw, sh, k.saturating_sub(s));
+    for row in pixels.chunks_exact(sw * channels).take(sh) {
+        box_filter.push(row.chunks_exact(channels).map(|p| match p {
+            [g] => [*g, *g, *g, 255],
+            [r, g, b] => [*r, *g, *b, 255],
+            _ => [0, 0, 0, 255],
+        }));
+    }
+    let (width, height, texels) = box_filter.finish()?;
+    Ok(DecodedFile {
+        image: Decoded {
+            width,
+            height,
+            texels: Texels::Bytes(texels),
+            has_alpha: false,
+        },
+        file_size: (w, h),
+    })
 }
 
 /// A JPEG or another format of the `image` crate (an interlaced PNG too): decoded whole in
@@ -495,6 +548,17 @@ mod tests {
                 (f32::from(texel[0]) - mean_red(4 * i as u32)).abs() <= 6.0,
                 "{i}: {texel:?}"
             );
+        }
+        // Past the decoder's eighth: 1/8 while decoding, then one halving by the box filter.
+        let budget = pyramid_bytes(4 * 2, BYTE_TEXEL) as usize;
+        let tiny = decode(&jpeg, budget).unwrap();
+        assert_eq!((tiny.image.width, tiny.image.height), (4, 2));
+        let Texels::Bytes(t) = &tiny.image.texels else {
+            panic!("8-bit texels expected")
+        };
+        let mean16 = |x0: u32| (x0..x0 + 16).map(|x| x * 255 / 63).sum::<u32>() as f32 / 16.0;
+        for (i, texel) in t[..4].iter().enumerate() {
+            assert!((f32::from(texel[0]) - mean16(16 * i as u32)).abs() <= 8.0, "{i}: {texel:?}");
         }
         // EXR: floating point, summed as read; each texel the exact mean of its 4 × 4 block.
         let dir = tempfile::tempdir().unwrap();
