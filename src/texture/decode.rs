@@ -274,7 +274,11 @@ fn decode_jpeg(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
     let pixels = decoder
         .decode()
         .map_err(|e| format!("not a readable JPEG image ({e})"))?;
-    let channels = if info.pixel_format == PixelFormat::L8 { 1 } else { 3 };
+    let channels = if info.pixel_format == PixelFormat::L8 {
+        1
+    } else {
+        3
+    };
     if pixels.len() < sw * sh * channels {
         return Err("the JPEG image ends before its last row".into());
     }
@@ -558,7 +562,10 @@ mod tests {
         };
         let mean16 = |x0: u32| (x0..x0 + 16).map(|x| x * 255 / 63).sum::<u32>() as f32 / 16.0;
         for (i, texel) in t[..4].iter().enumerate() {
-            assert!((f32::from(texel[0]) - mean16(16 * i as u32)).abs() <= 8.0, "{i}: {texel:?}");
+            assert!(
+                (f32::from(texel[0]) - mean16(16 * i as u32)).abs() <= 8.0,
+                "{i}: {texel:?}"
+            );
         }
         // EXR: floating point, summed as read; each texel the exact mean of its 4 × 4 block.
         let dir = tempfile::tempdir().unwrap();
