@@ -565,6 +565,35 @@ fn a_turntable_becomes_a_video_and_a_contact_sheet() {
     turntable(&["--video", s(&gif), "--skip-existing"]);
     let (frames, width, height, _) = probe(&gif).expect("ffprobe reads the GIF");
     assert_eq!((frames, width, height), (6, 45, 33));
+    // `render --frames` makes one too, at the frame rate asked for.
+    let rendered = dir.path().join("r.##.png");
+    let movie = dir.path().join("r.mp4");
+    let mut args = vec![
+        "render",
+        s(&bpt),
+        "--frames",
+        "1-3",
+        "-o",
+        s(&rendered),
+        "-q",
+    ];
+    args.extend(["--res", "46x34", "--pixel-samples", "1"]);
+    args.extend(["--video", s(&movie), "--video-fps", "12"]);
+    reyes_ok(&args);
+    let rate = Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=r_frame_rate",
+        ])
+        .args(["-of", "csv=p=0"])
+        .arg(&movie)
+        .output()
+        .expect("ffprobe runs");
+    assert_eq!(String::from_utf8_lossy(&rate.stdout).trim(), "12/1");
     // A video without PNG frames, or of an unknown kind, is refused before rendering.
     let exr = dir.path().join("e.#.exr");
     let o = reyes(&["turntable", s(&bpt), "-o", s(&exr), "--video", s(&mp4)]);

@@ -186,7 +186,11 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     })?;
     let numbers: Vec<i32> = frames.iter().map(|f| f.unwrap_or(1)).collect();
     match movie {
-        Some(movie) => movie.make(&numbers, FRAMES_PER_SECOND, args.image.quiet),
+        Some(movie) => movie.make(
+            &numbers,
+            args.video_fps.unwrap_or(FRAMES_PER_SECOND),
+            args.image.quiet,
+        ),
         None => Ok(()),
     }
 }

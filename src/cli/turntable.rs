@@ -99,8 +99,8 @@ fn number_where(s: &str, ok: impl Fn(f32) -> bool, rule: &str) -> Result<f32, St
     }
 }
 
-/// `--fps`: above 0, at most 1000.
-fn parse_fps(s: &str) -> Result<f32, String> {
+/// `--fps` (and `render --video-fps`): above 0, at most 1000.
+pub(super) fn parse_fps(s: &str) -> Result<f32, String> {
     number_where(
         s,
         |v| v > 0.0 && v <= 1000.0,
