@@ -192,6 +192,20 @@ fn usd_frames_converted_ahead_render_without_the_converter_and_unchanged() {
     );
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/python"));
+    // `reyes info` reads the same cache: frame 2 without a shutter, converted ahead.
+    let o = render(
+        Path::new(""),
+        "2",
+        &["--usd-cache", s(&cache), "--convert-only"],
+        None,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = Command::new(env!("CARGO_BIN_EXE_reyes"))
+        .args(["info", s(&cube), "--frame", "2", "--usd-cache", s(&cache)])
+        .env("REYES_PYTHON", "/nonexistent/python")
+        .output()
+        .expect("run reyes");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // --convert-only converts USD stages only.
     let bpt = common::scene_path("teapot.bpt");
     let o = reyes(&[

@@ -19,7 +19,7 @@ use crate::gltf::{GltfFile, GltfOptions};
 use crate::scene::limits::Cost;
 use crate::scene::time::seconds_to_frame;
 use crate::scene::SceneDescription;
-use crate::usd_cache::{Refresh, UsdCache};
+use crate::usd_cache::{self, Refresh, UsdCache};
 use crate::{motion, native, obj, patches, subdivision, usd, ImportError, LoadOptions};
 
 /// When a frame is, as [`LoadOptions`] gives it: the time, the frame number as given and the
@@ -244,13 +244,8 @@ impl Sequence {
             .collect();
         let options = self.usd_options();
         let jobs = usd_jobs(&batch);
-        let mut scenes = match &self.options.usd_cache {
-            Some(dir) => {
-                UsdCache::new(dir).read_batch(&self.path, &options, &jobs, Refresh::Missing)
-            }
-            None => usd::read_batch(&self.path, &options, &jobs),
-        }?
-        .into_iter();
+        let cache = self.options.usd_cache.as_deref();
+        let mut scenes = usd_cache::read_batch(cache, &self.path, &options, &jobs)?.into_iter();
         let (scene, report) = scenes.next().expect("one scene per job");
         *converted = batch[1..]
             .iter()

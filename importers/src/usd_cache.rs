@@ -132,6 +132,21 @@ impl UsdCache {
     }
 }
 
+/// The scenes of the stage at `path` at each of `jobs`, through the cache in `cache` when one
+/// is given (frames found there are not converted again), else converted in a temporary
+/// folder: what every reader of a stage calls, so `--usd-cache` means the same everywhere.
+pub fn read_batch(
+    cache: Option<&Path>,
+    path: &Path,
+    options: &UsdOptions,
+    jobs: &[UsdJob],
+) -> Result<Vec<(SceneDescription, StageReport)>, ImportError> {
+    match cache {
+        Some(dir) => UsdCache::new(dir).read_batch(path, options, jobs, Refresh::Missing),
+        None => usd::read_batch(path, options, jobs),
+    }
+}
+
 /// The converted scene in an entry.
 const SCENE: &str = "scene.json";
 /// The converter's report in an entry.

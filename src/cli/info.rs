@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::{Mat4, Vec3};
 use reyes::scene::Scene;
 use reyes_importers::files::References;
-use reyes_importers::usd;
+use reyes_importers::{usd, usd_cache};
 use reyes_scene::basis::patch_mesh_patches;
 use reyes_scene::time::{seconds_to_frame, FRAMES_PER_SECOND};
 use reyes_scene::{
@@ -26,13 +26,21 @@ use super::Failure;
 pub fn run_info(file: &Path, asset: &AssetArgs, json: bool) -> Result<(), Failure> {
     let options = asset.load_options().map_err(Failure::Usage)?;
     let (desc, stage) = if usd::is_usd(file) {
+        // The frame goes with the job, as a render's does, so both find the same cached frame.
         let usd_options = usd::UsdOptions {
-            frame: options.frame,
+            frame: None,
             camera: options.camera.as_ref().map(usd::camera_arg),
             shutter: None,
-            max_objects: None,
+            max_objects: Some(options.budget.max_objects),
         };
-        let (desc, report) = usd::read(file, &usd_options).map_err(|e| e.to_string())?;
+        let job = usd::UsdJob {
+            frame: options.frame,
+            shutter_seconds: None,
+        };
+        let cache = options.usd_cache.as_deref();
+        let (desc, report) = usd_cache::read_batch(cache, file, &usd_options, &[job])
+            .map_err(|e| e.to_string())?
+            .remove(0);
         for w in &report.warnings {
             eprintln!("warning: {}: {w}", file.display());
         }

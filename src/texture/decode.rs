@@ -323,18 +323,23 @@ fn decode_other(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
     let image = DynamicImage::from_decoder(decoder).map_err(|e| e.to_string())?;
     let has_alpha = image.color().has_alpha();
     let file_size = (w as usize, h as usize);
-    let floats = matches!(
-        image,
-        DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_)
-    );
-    let image = if floats {
-        let rgba = image.into_rgba32f();
+    // Floating-point texels are summed as they are, without a converted copy of the image.
+    let sum_floats = |texels: &mut dyn Iterator<Item = (u32, u32, [f32; 4])>| {
         let k = fit(w.into(), h.into(), FLOAT_TEXEL);
         let mut sums = FloatSums::new(file_size.0, file_size.1, k);
-        for (x, y, p) in rgba.enumerate_pixels() {
-            sums.add(x as usize, y as usize, p.0);
+        for (x, y, texel) in texels {
+            sums.add(x as usize, y as usize, texel);
         }
-        sums.finish(has_alpha)?
+        sums.finish(has_alpha)
+    };
+    let image = if let DynamicImage::ImageRgb32F(rgb) = &image {
+        sum_floats(
+            &mut rgb
+                .enumerate_pixels()
+                .map(|(x, y, p)| (x, y, [p[0], p[1], p[2], 1.0])),
+        )?
+    } else if let DynamicImage::ImageRgba32F(rgba) = &image {
+        sum_floats(&mut rgba.enumerate_pixels().map(|(x, y, p)| (x, y, p.0)))?
     } else {
         let k = fit(w.into(), h.into(), BYTE_TEXEL);
         let mut box_filter = BoxFilter::new(file_size.0, file_size.1, k);
@@ -511,16 +516,32 @@ mod tests {
         let reduced = decode(&source, budget).unwrap();
         assert_eq!(reduced.file_size, (64, 32));
         assert_eq!((reduced.image.width, reduced.image.height), (16, 8));
-        let Texels::Bytes(t) = &reduced.image.texels else {
-            panic!("8-bit texels expected")
-        };
-        let mean_red = |x0: u32| (x0..x0 + 4).map(|x| x * 255 / 63).sum::<u32>() as f32 / 4.0;
-        for (i, texel) in t[..16].iter().enumerate() {
-            assert!(
-                (f32::from(texel[0]) - mean_red(4 * i as u32)).abs() <= 0.5,
-                "{i}"
-            );
+        let t = bytes_of(&reduced);
+        assert_red_ramp_means(t, 16, 0.5);
+        for texel in &t[..16] {
             assert_eq!(&texel[1..], &[10, 20, 255]);
+        }
+    }
+
+    /// The 8-bit texels of a decoded image.
+    fn bytes_of(decoded: &DecodedFile) -> &[[u8; 4]] {
+        match &decoded.image.texels {
+            Texels::Bytes(t) => t,
+            Texels::Floats(_) => panic!("8-bit texels expected"),
+        }
+    }
+
+    /// The first row of `t`, `width` texels wide, reduced from the 64-texel red ramp of [`png`]
+    /// and [`encoded`]: each texel within `tolerance` of the mean of its block of the ramp.
+    fn assert_red_ramp_means(t: &[[u8; 4]], width: u32, tolerance: f32) {
+        let block = 64 / width;
+        for (i, texel) in t[..width as usize].iter().enumerate() {
+            let x0 = block * i as u32;
+            let mean = (x0..x0 + block).map(|x| x * 255 / 63).sum::<u32>() as f32 / block as f32;
+            assert!(
+                (f32::from(texel[0]) - mean).abs() <= tolerance,
+                "{i}: {texel:?}"
+            );
         }
     }
 
@@ -537,36 +558,18 @@ mod tests {
 
     #[test]
     fn jpeg_and_exr_past_the_budget_are_reduced_while_decoding() {
-        // JPEG: decoded whole, reduced row by row; its texels near the PNG's (lossy).
+        // JPEG: scaled by 4 while decoding (its DCT scaling); texels near the ramp's (lossy).
         let jpeg = embedded(encoded(64, 32, image::ImageFormat::Jpeg));
         let budget = pyramid_bytes(16 * 8, BYTE_TEXEL) as usize;
         let reduced = decode(&jpeg, budget).unwrap();
         assert_eq!(reduced.file_size, (64, 32));
         assert_eq!((reduced.image.width, reduced.image.height), (16, 8));
-        let Texels::Bytes(t) = &reduced.image.texels else {
-            panic!("8-bit texels expected")
-        };
-        let mean_red = |x0: u32| (x0..x0 + 4).map(|x| x * 255 / 63).sum::<u32>() as f32 / 4.0;
-        for (i, texel) in t[..16].iter().enumerate() {
-            assert!(
-                (f32::from(texel[0]) - mean_red(4 * i as u32)).abs() <= 6.0,
-                "{i}: {texel:?}"
-            );
-        }
+        assert_red_ramp_means(bytes_of(&reduced), 16, 6.0);
         // Past the decoder's eighth: 1/8 while decoding, then one halving by the box filter.
         let budget = pyramid_bytes(4 * 2, BYTE_TEXEL) as usize;
         let tiny = decode(&jpeg, budget).unwrap();
         assert_eq!((tiny.image.width, tiny.image.height), (4, 2));
-        let Texels::Bytes(t) = &tiny.image.texels else {
-            panic!("8-bit texels expected")
-        };
-        let mean16 = |x0: u32| (x0..x0 + 16).map(|x| x * 255 / 63).sum::<u32>() as f32 / 16.0;
-        for (i, texel) in t[..4].iter().enumerate() {
-            assert!(
-                (f32::from(texel[0]) - mean16(16 * i as u32)).abs() <= 8.0,
-                "{i}: {texel:?}"
-            );
-        }
+        assert_red_ramp_means(bytes_of(&tiny), 4, 8.0);
         // EXR: floating point, summed as read; each texel the exact mean of its 4 × 4 block.
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("ramp.exr");
