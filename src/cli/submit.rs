@@ -93,21 +93,13 @@ pub fn run_submit(args: SubmitArgs) -> Result<(), Failure> {
     let per_task = args.frames_per_task as usize;
     let script = submit_script::script(&job, per_task, &binary, &options);
     if args.dry_run {
-        if let Some(conversion) = &conversion {
-            print!(
-                "{}\n# and, once the stage is converted:\n",
-                conversion.script
-            );
-        }
+        print_conversion(conversion.as_ref());
         print!("{script}");
         return Ok(());
     }
     check_sbatch()?;
     let write = script_writer(&options)?;
-    let converting = conversion
-        .as_ref()
-        .map(|c| submit_conversion(c, &write))
-        .transpose()?;
+    let converting = submit_conversion(conversion.as_ref(), &write)?;
     let script_path = write(format!("{}.sbatch", options.job_name), &script)?;
     let job_id = sbatch(&script_path, &after(converting.as_ref()))?;
     let shares = submit_script::shares(&job.frames, per_task);
@@ -146,18 +138,31 @@ struct Converting {
     name: String,
 }
 
-/// Writes the conversion job's script and submits it.
+/// `--dry-run`: the conversion job's script (if any), before the scripts that depend on it.
+fn print_conversion(conversion: Option<&submit_convert::Conversion>) {
+    if let Some(conversion) = conversion {
+        print!(
+            "{}\n# and, once the stage is converted:\n",
+            conversion.script
+        );
+    }
+}
+
+/// Writes the conversion job's script (if any) and submits it.
 fn submit_conversion(
-    conversion: &submit_convert::Conversion,
+    conversion: Option<&submit_convert::Conversion>,
     write: &dyn Fn(String, &str) -> Result<PathBuf, Failure>,
-) -> Result<Converting, Failure> {
+) -> Result<Option<Converting>, Failure> {
+    let Some(conversion) = conversion else {
+        return Ok(None);
+    };
     let path = write(format!("{}.sbatch", conversion.name), &conversion.script)?;
     let id = sbatch(&path, &[])?;
     println!("submitted job {id}: the USD stage converted once, before the frames");
-    Ok(Converting {
+    Ok(Some(Converting {
         id,
         name: conversion.name.clone(),
-    })
+    }))
 }
 
 /// The sbatch flags of a job that runs once `job` has succeeded (none without it). A job whose
@@ -212,12 +217,7 @@ fn submit_tiled(args: &SubmitArgs, tiles: [u32; 2], cwd: &Path) -> Result<(), Fa
     let array = submit_tiles::tiles_script(&tiled, &binary, &options);
     let merge = submit_tiles::merge_script(&tiled, &binary, &options);
     if args.dry_run {
-        if let Some(conversion) = &conversion {
-            print!(
-                "{}\n# and, once the stage is converted:\n",
-                conversion.script
-            );
-        }
+        print_conversion(conversion.as_ref());
         print!(
             "{array}
 # and, once every tile has succeeded:
@@ -227,10 +227,7 @@ fn submit_tiled(args: &SubmitArgs, tiles: [u32; 2], cwd: &Path) -> Result<(), Fa
     }
     check_sbatch()?;
     let write = script_writer(&options)?;
-    let converting = conversion
-        .as_ref()
-        .map(|c| submit_conversion(c, &write))
-        .transpose()?;
+    let converting = submit_conversion(conversion.as_ref(), &write)?;
     let array_path = write(format!("{}.sbatch", options.job_name), &array)?;
     let merge_path = write(format!("{}-merge.sbatch", options.job_name), &merge)?;
     let array_id = sbatch(&array_path, &after(converting.as_ref()))?;
