@@ -155,13 +155,7 @@ fn decode_png(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
         .next_row()
         .map_err(|e| format!("not a readable PNG image ({e})"))?
     {
-        box_filter.push(row.data().chunks_exact(channels).map(|p| match p {
-            [g] => [*g, *g, *g, 255],
-            [g, a] => [*g, *g, *g, *a],
-            [r, g, b] => [*r, *g, *b, 255],
-            [r, g, b, a] => [*r, *g, *b, *a],
-            _ => [0, 0, 0, 255],
-        }));
+        box_filter.push(row.data().chunks_exact(channels).map(rgba8));
     }
     let (width, height, texels) = box_filter.finish()?;
     Ok(DecodedFile {
@@ -173,6 +167,17 @@ fn decode_png(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
         },
         file_size: (w as usize, h as usize),
     })
+}
+
+/// An 8-bit texel of 1 to 4 channels (grey, grey and alpha, RGB, RGBA) as RGBA.
+fn rgba8(p: &[u8]) -> [u8; 4] {
+    match *p {
+        [g] => [g, g, g, 255],
+        [g, a] => [g, g, g, a],
+        [r, g, b] => [r, g, b, 255],
+        [r, g, b, a] => [r, g, b, a],
+        _ => [0, 0, 0, 255],
+    }
 }
 
 /// Averages an image's rows, as they arrive, over blocks of 2^k × 2^k texels (the blocks at the
@@ -284,11 +289,7 @@ fn decode_jpeg(bytes: &[u8], fit: Fit) -> Result<DecodedFile, String> {
     }
     let mut box_filter = BoxFilter::new(sw, sh, k.saturating_sub(s));
     for row in pixels.chunks_exact(sw * channels).take(sh) {
-        box_filter.push(row.chunks_exact(channels).map(|p| match p {
-            [g] => [*g, *g, *g, 255],
-            [r, g, b] => [*r, *g, *b, 255],
-            _ => [0, 0, 0, 255],
-        }));
+        box_filter.push(row.chunks_exact(channels).map(rgba8));
     }
     let (width, height, texels) = box_filter.finish()?;
     Ok(DecodedFile {
