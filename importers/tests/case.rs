@@ -65,11 +65,15 @@ fn applied(dir: &Path, name: &str, json: &Value) -> (SceneDescription, Vec<Strin
 
 /// A minimal case on Khronos' Box.glb (a unit cube centred on the origin).
 fn box_case() -> Value {
-    let glb = assets_dir().join("gltf/khronos/Box/glTF-Binary/Box.glb");
+    case_for(&assets_dir().join("gltf/khronos/Box/glTF-Binary/Box.glb"))
+}
+
+/// The case [`box_case`] is, for the scene at `scene` (a test's own file needs no `../shared`).
+fn case_for(scene: &Path) -> Value {
     serde_json::json!({
         "format": "reyes-case/1",
         "name": "box",
-        "scene": glb,
+        "scene": scene,
         "resolution": [320, 240],
         "camera": "auto",
         "lights": [],
@@ -851,8 +855,7 @@ fn an_obj_case_frame_turns_the_turntable_without_a_warning() {
     // A unit square in the z = 0 plane: nothing in an OBJ moves, but the frame sets the angle.
     let obj = dir.path().join("square.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
-    let mut json = box_case();
-    json["scene"] = serde_json::json!(obj);
+    let mut json = case_for(&obj);
     json["camera"] = serde_json::json!({
         "eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "yfov_deg": 40
     });
