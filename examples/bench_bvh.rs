@@ -16,7 +16,7 @@ use cgmath::{Vector3, Vector4};
 use embree::{Device, Geometry, IntersectContext, Scene, TriangleMesh};
 use glam::Vec3;
 use reyes::grid::Grid;
-use reyes::raytrace::{shadow_triangles, Bvh, Ray, Surfaces};
+use reyes::raytrace::{shadow_triangles, Bvh, Ray, Surfaces, Varies};
 use reyes::scene::Scene as RenderScene;
 
 /// Shadow rays traced per scene and BVH.
@@ -151,7 +151,7 @@ fn scene_triangles(path: &Path) -> Result<Vec<[Vec3; 3]>, String> {
         camera: &scene.camera,
         displace: &no_displacement,
     };
-    Ok(shadow_triangles(&surfaces, &vec![false; objects]).triangles)
+    Ok(shadow_triangles(&surfaces, &vec![Varies::default(); objects]).triangles)
 }
 
 /// A bumpy n × n height field (2n² triangles) over [-1, 1]², its bumps about a tenth of its size.

@@ -5,7 +5,7 @@
 //! shading are data-parallel loops over their arrays; the hider receives them projected. A
 //! ground type: it depends on no stage.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 /// A diced grid with everything shading needs, per vertex.
 #[derive(Debug, Clone, Default)]
@@ -40,8 +40,8 @@ pub struct Grid {
     /// The second texture coordinate set (glTF's `TEXCOORD_1`); empty when the primitive has
     /// none.
     pub st1: Vec<Vec2>,
-    /// Vertex colours (linear RGB); empty when the primitive has none.
-    pub color: Vec<Vec3>,
+    /// Vertex colours (linear RGB and alpha); empty when the primitive has none.
+    pub color: Vec<Vec4>,
     /// Step in u between neighbouring vertices (RenderMan's `du`).
     pub du: f32,
     /// Step in v between neighbouring vertices (RenderMan's `dv`).
@@ -119,7 +119,7 @@ impl Grid {
             + vec3s * 12
             + floats * 4
             + self.st1.len() * 8
-            + self.color.len() * 12
+            + self.color.len() * 16
             + self.polylines.iter().map(Vec::len).sum::<usize>() * 8
     }
 

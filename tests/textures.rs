@@ -417,7 +417,7 @@ fn single_sided_surfaces_cull_their_backs_and_vertex_colours_tint() {
     let Primitive::PolygonMesh { colors, .. } = &mut obj.primitive else {
         unreachable!()
     };
-    *colors = Some(vec![Vec3::new(1.0, 0.5, 0.25); 4]);
+    *colors = Some(vec![glam::Vec4::new(1.0, 0.5, 0.25, 1.0); 4]);
     let mut desc = SceneDescription {
         options: options(32, 32, 2, 1.0),
         camera: front_camera(0.5),

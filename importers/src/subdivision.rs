@@ -38,6 +38,9 @@ pub struct Welded {
     pub vertex_map: Vec<u32>,
     /// The cage face of each face of the polygon mesh (`None`: dropped as degenerate).
     pub face_map: Vec<Option<u32>>,
+    /// The polygon mesh vertex at each face-vertex of the cage: what indexes the mesh's
+    /// per-vertex values (st, colours) made face-varying.
+    pub corners: Vec<u32>,
 }
 
 fn key(p: Vec3) -> [u32; 3] {
@@ -71,7 +74,7 @@ pub fn cage_from_polygons(
         points: cage_points,
         ..Default::default()
     };
-    let mut st_indices = Vec::new();
+    let mut corners = Vec::new();
     let mut face_map = Vec::with_capacity(face_vertex_counts.len());
     let mut start = 0usize;
     let mut dropped = 0usize;
@@ -91,7 +94,7 @@ pub fn cage_from_polygons(
         face_map.push(Some(mesh.face_vertex_counts.len() as u32));
         mesh.face_vertex_counts.push(count);
         mesh.face_vertex_indices.extend(&welded);
-        st_indices.extend(face);
+        corners.extend(face);
     }
     if dropped > 0 {
         warnings.push(format!(
@@ -101,37 +104,44 @@ pub fn cage_from_polygons(
     }
     if let Some(st) = st {
         mesh.st = Some(st.to_vec());
-        mesh.st_indices = Some(st_indices);
+        mesh.st_indices = Some(corners.clone());
     }
     Welded {
         mesh,
         vertex_map,
         face_map,
+        corners,
     }
 }
 
 /// The object with its primitive as a subdivision cage (a polygon mesh is welded; others are
 /// kept), or `None` when nothing of it is left. A deformation follows the weld: each cage
 /// vertex takes the points of the first mesh vertex welded into it (welding is decided on the
-/// mesh's own points), and normals are dropped, as the cage's surface has its own.
+/// mesh's own points), and normals are dropped, as the cage's surface has its own. Vertex
+/// colours become face-varying, as st does.
 pub fn to_cage(object: Object, warnings: &mut Vec<String>) -> Option<Object> {
     let Primitive::PolygonMesh {
         points,
         face_vertex_counts,
         face_vertex_indices,
         st,
+        colors,
         ..
     } = &object.primitive
     else {
         return Some(object);
     };
-    let w = cage_from_polygons(
+    let mut w = cage_from_polygons(
         points,
         face_vertex_counts,
         face_vertex_indices,
         st.as_deref(),
         warnings,
     );
+    if let Some(c) = colors.as_ref().filter(|c| c.len() == points.len()) {
+        w.mesh.colors = Some(c.clone());
+        w.mesh.color_indices = Some(std::mem::take(&mut w.corners));
+    }
     if w.mesh.face_vertex_counts.is_empty() {
         return None;
     }
@@ -164,8 +174,17 @@ pub fn to_cage(object: Object, warnings: &mut Vec<String>) -> Option<Object> {
 }
 
 /// The cage of a subdivision mesh as a polygon mesh (for `Subdivision::Off`), its st (per
-/// vertex, face-varying or indexed) kept.
-fn to_polygons(mesh: SubdivisionMesh) -> Primitive {
+/// vertex, face-varying or indexed) kept, and its colours where they are one per point (a
+/// polygon mesh has no face-varying colours; others are dropped with a warning).
+fn to_polygons(mesh: SubdivisionMesh, warnings: &mut Vec<String>) -> Primitive {
+    let per_point = mesh.color_indices.is_none()
+        && mesh
+            .colors
+            .as_ref()
+            .is_some_and(|c| c.len() == mesh.points.len());
+    if mesh.colors.is_some() && !per_point {
+        warnings.push("face-varying colours are not carried by the cage's polygons".into());
+    }
     Primitive::PolygonMesh {
         points: mesh.points,
         face_vertex_counts: mesh.face_vertex_counts,
@@ -174,7 +193,7 @@ fn to_polygons(mesh: SubdivisionMesh) -> Primitive {
         st: mesh.st,
         st_indices: mesh.st_indices,
         st1: None,
-        colors: None,
+        colors: mesh.colors.filter(|_| per_point),
     }
 }
 
@@ -185,7 +204,9 @@ pub fn apply(scene: &mut SceneDescription, policy: Subdivision, warnings: &mut V
         Subdivision::Off => {
             for o in &mut scene.objects {
                 if let Primitive::SubdivisionMesh(m) = &mut o.primitive {
-                    o.primitive = to_polygons(std::mem::take(m));
+                    let mut w = Vec::new();
+                    o.primitive = to_polygons(std::mem::take(m), &mut w);
+                    warnings.extend(w.into_iter().map(|m| format!("{}: {m}", o.name)));
                 }
             }
         }

@@ -365,7 +365,7 @@ fn polygon_mesh_colours_and_indexed_st() {
     let s = load(&with_primitive(
         r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]],
             "face_vertex_counts": [4], "face_vertex_indices": [0,1,2,3],
-            "colors": [[1,0,0],[0,1,0],[0,0,1],[1,1,1]],
+            "colors": [[1,0,0],[0,1,0],[0,0,1,0.25],[1,1,1]],
             "st": [[0,0],[1,1]], "st_indices": [0,1,1,0]}"#,
     ));
     let Primitive::PolygonMesh {
@@ -374,7 +374,10 @@ fn polygon_mesh_colours_and_indexed_st() {
     else {
         panic!()
     };
-    assert_eq!(colors.as_ref().unwrap()[1], Vec3::Y);
+    // RGB gets alpha 1; RGBA keeps its alpha.
+    let colors = colors.as_ref().unwrap();
+    assert_eq!(colors[1], glam::Vec4::new(0.0, 1.0, 0.0, 1.0));
+    assert_eq!(colors[2], glam::Vec4::new(0.0, 0.0, 1.0, 0.25));
     assert_eq!(st_indices.as_deref(), Some(&[0, 1, 1, 0][..]));
     // Face-varying st without indices: one per face-vertex.
     load(&with_primitive(
@@ -394,6 +397,54 @@ fn polygon_mesh_colours_and_indexed_st() {
             "colors": [[0,0,0]]}"#,
     ));
     assert_has(&e, &["objects[0].primitive.colors", "one colour per point"]);
+    let e = err(&with_primitive(
+        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            "face_vertex_counts": [3], "face_vertex_indices": [0,1,2],
+            "colors": [[0,0,0],[0,0],[1,1,1]]}"#,
+    ));
+    assert_has(
+        &e,
+        &[
+            "objects[0].primitive.colors[1]",
+            "3 (RGB) or 4 (RGBA)",
+            "not 2",
+        ],
+    );
+}
+
+#[test]
+fn colours_in_buffers_are_rgb_or_rgba_as_the_reference_says() {
+    let bytes = f32_bytes(&[0.5, 0.25, 1.0, 0.75, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+    let scene = |colors: &str| {
+        let json = with_primitive(&format!(
+            r#"{{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+                "face_vertex_counts": [3], "face_vertex_indices": [0,1,2],
+                "colors": {colors}}}"#
+        ));
+        load_with_buffer(&json, &bytes).1
+    };
+    let colors_of = |s: reyes_importers::scene::SceneDescription| match &s.objects[0].primitive {
+        Primitive::PolygonMesh { colors, .. } => colors.clone().unwrap(),
+        _ => panic!("not a polygon mesh"),
+    };
+    let rgba = colors_of(scene(r#"{"buffer": "buf.bin", "count": 3, "components": 4}"#).unwrap());
+    assert_eq!(rgba[0], glam::Vec4::new(0.5, 0.25, 1.0, 0.75));
+    assert_eq!(rgba[2], glam::Vec4::new(0.0, 0.0, 0.0, 1.0));
+    // Without `components` a buffer holds RGB: the same bytes read three at a time.
+    let rgb = colors_of(scene(r#"{"buffer": "buf.bin", "count": 3}"#).unwrap());
+    assert_eq!(rgb[1], glam::Vec4::new(0.75, 1.0, 1.0, 1.0));
+    let e = scene(r#"{"buffer": "buf.bin", "count": 3, "components": 2}"#)
+        .unwrap_err()
+        .to_string();
+    assert_has(&e, &["colors.components", "2 components"]);
+    // Only colours have another layout.
+    let json = with_primitive(
+        r#"{"type": "polygon_mesh",
+            "points": {"buffer": "buf.bin", "count": 1, "components": 4},
+            "face_vertex_counts": [3], "face_vertex_indices": [0,1,2]}"#,
+    );
+    let e = load_with_buffer(&json, &bytes).1.unwrap_err().to_string();
+    assert_has(&e, &["points.components", "not a layout"]);
 }
 
 #[test]

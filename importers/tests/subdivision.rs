@@ -49,6 +49,20 @@ fn native_subdivision_mesh_reads_every_field() {
     assert_eq!(m.interpolate_boundary, InterpolateBoundary::EdgeOnly);
     assert_eq!(m.face_varying_interpolation, FaceVaryingInterpolation::All);
     assert_eq!(m.st_indices.as_ref().map(Vec::len), Some(24));
+    // Colours laid out as st: per face (indexed by face), per point, per face-vertex.
+    let m = mesh(
+        r#", "colors": [[1,0,0],[0,1,0,0.5],[0,0,1],[1,1,0],[0,1,1],[1,0,1]],
+        "color_indices": [0,0,0,0, 1,1,1,1, 2,2,2,2, 3,3,3,3, 4,4,4,4, 5,5,5,5]"#,
+    )
+    .unwrap();
+    assert_eq!(
+        m.colors.as_ref().unwrap()[1],
+        glam::Vec4::new(0.0, 1.0, 0.0, 0.5)
+    );
+    assert_eq!(m.color_indices.as_ref().unwrap()[5], 1);
+    let per_point = mesh(&format!(r#", "colors": [{}]"#, ["[1,1,1]"; 8].join(","))).unwrap();
+    assert_eq!(per_point.colors.map(|c| c.len()), Some(8));
+    assert_eq!(per_point.color_indices, None);
     // One sharpness per edge.
     let m =
         mesh(r#", "crease_indices": [0,1,3], "crease_lengths": [3], "crease_sharpnesses": [1, 2]"#)
@@ -103,6 +117,18 @@ fn native_subdivision_mesh_errors_name_the_field() {
         (r#", "st": [[0,0]]"#, "st"),
         (r#", "st": [[0,0]], "st_indices": [0]"#, "st_indices"),
         (r#", "st_indices": [0]"#, "st_indices"),
+        (
+            r#", "colors": [[0,0,0]]"#,
+            "one colour per point (8) or per face-vertex (24)",
+        ),
+        (
+            r#", "colors": [[0,0,0]], "color_indices": [1]"#,
+            "color_indices",
+        ),
+        (
+            r#", "color_indices": [0]"#,
+            "`color_indices` needs `colors`",
+        ),
         (r#", "normals": [[0,0,1]]"#, "normals"),
         (r#", "crease_sharpnesses": [1e40]"#, "finite"),
     ] {

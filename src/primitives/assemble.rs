@@ -136,7 +136,6 @@ pub fn assemble<F: Fn(f32, f32) -> (Vec3, Vec3)>(
         n: Vec::with_capacity(count),
         ..Grid::default()
     };
-    let bilerp = |c: [Vec3; 4], lu: f32, lv: f32| c[0].lerp(c[2], lv).lerp(c[1].lerp(c[3], lv), lu);
     let st = attr.st.map(|x| x.extend(0.0));
     let mut ng = Vec::with_capacity(count);
     for (idx, &Vec2 { x: lu, y: lv }) in local.iter().enumerate() {
@@ -176,6 +175,16 @@ pub fn assemble<F: Fn(f32, f32) -> (Vec3, Vec3)>(
     g.p = surface.p;
     g.motion_p = surface.motion_p;
     g
+}
+
+/// The bilinear interpolation at local (`lu`, `lv`) of values at the corners (0,0), (1,0),
+/// (0,1), (1,1), as glam's `lerp` computes each step.
+fn bilerp<T>(c: [T; 4], lu: f32, lv: f32) -> T
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T>,
+{
+    let lerp = |a: T, b: T, s: f32| a * (1.0 - s) + b * s;
+    lerp(lerp(c[0], c[2], lv), lerp(c[1], c[3], lv), lu)
 }
 
 fn scale2(a: Vec3, b: Vec3) -> f32 {

@@ -16,7 +16,7 @@ pub mod bicubic;
 pub mod bilinear;
 pub mod edge;
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use crate::camera::Camera;
 use crate::grid::Grid;
@@ -106,8 +106,8 @@ pub struct Attributes {
     pub st: [Vec2; 4],
     /// A second set of texture coordinates at the corners (glTF's `TEXCOORD_1`), if any.
     pub st1: Option<[Vec2; 4]>,
-    /// Vertex colours (linear RGB) at the corners, if any.
-    pub color: Option<[Vec3; 4]>,
+    /// Vertex colours (linear RGB and alpha) at the corners, if any.
+    pub color: Option<[Vec4; 4]>,
     /// How many times it has been split for crossing the eye plane.
     pub eye_splits: u8,
     /// How many times it has been split in all (a primitive past

@@ -4,10 +4,10 @@
 //! the buckets run) and builds the hierarchy; buckets share it read-only. It answers shading's
 //! [`Visibility`] queries: `transmission` says how much light gets through along a segment, the
 //! product of `1 − opacity` over the surfaces it crosses (where an object's opacity varies over
-//! its surface, from its shader at the hit's texture coordinates: texture alpha and cut-outs cut
-//! shadows as they cut the image), and `shadow_origin` moves a shading
-//! point off its surface by the bias that avoids both self-shadowing ("acne") and light leaking
-//! past contact points. Displacement comes in as a function from the caller, so the tracer does
+//! its surface, from its shader at the hit's texture coordinates and vertex alpha: texture
+//! alpha, vertex alpha and cut-outs cut shadows as they cut the image), and `shadow_origin`
+//! moves a shading point off its surface by the bias that avoids both self-shadowing ("acne")
+//! and light leaking past contact points. Displacement comes in as a function from the caller, so the tracer does
 //! not call shading. [`take_shadow_rays`] hands the calling thread's ray count to the
 //! statistics.
 
@@ -29,7 +29,9 @@ use crate::shading::{SurfaceShader, Visibility};
 
 pub use bvh::Bvh;
 use tessellate::VARYING;
-pub use tessellate::{footprint, triangles as shadow_triangles, Tessellation, TOLERANCE_PX};
+pub use tessellate::{
+    footprint, triangles as shadow_triangles, Tessellation, Varies, VaryingTriangle, TOLERANCE_PX,
+};
 pub use triangle::Ray;
 
 thread_local! {
@@ -71,8 +73,8 @@ pub struct Occluders {
     bvh: Bvh,
     /// Per object, the fraction of light its surfaces let through (1 − opacity).
     transmission: Vec<Vec3>,
-    /// Per triangle of an object whose opacity varies: the object and its corners' st.
-    varying: Vec<(u32, [glam::Vec2; 3])>,
+    /// Per triangle whose opacity varies: its object, its corners' st and vertex alpha.
+    varying: Vec<VaryingTriangle>,
     /// Per object, its shader when its opacity varies over the surface.
     shaders: Vec<Option<Arc<dyn SurfaceShader>>>,
     /// Whether any object lets light through (else the first hit ends a ray).
@@ -85,20 +87,32 @@ pub struct Occluders {
 }
 
 impl Occluders {
-    /// Tessellates `surfaces` and builds the hierarchy over their triangles.
+    /// Tessellates `surfaces` and builds the hierarchy over their triangles. An object's
+    /// shader is asked at the hits where its opacity varies: over st where it answers at
+    /// alpha 1, with the vertex alpha where it answers at alpha 0 (see
+    /// [`SurfaceShader::shadow_opacity`]).
     pub fn build(surfaces: &Surfaces) -> Occluders {
         let t = Instant::now();
-        let shaders: Vec<Option<Arc<dyn SurfaceShader>>> = (0..surfaces.transmission.len())
+        let varies: Vec<Varies> = (0..surfaces.transmission.len())
             .map(|o| {
-                let shader = surfaces.shaders.get(o)?;
-                shader
-                    .shadow_opacity(glam::Vec2::ZERO)
-                    .is_some()
-                    .then(|| shader.clone())
+                let answers = |alpha| {
+                    surfaces
+                        .shaders
+                        .get(o)
+                        .is_some_and(|s| s.shadow_opacity(glam::Vec2::ZERO, alpha).is_some())
+                };
+                Varies {
+                    st: answers(1.0),
+                    alpha: answers(0.0),
+                }
             })
             .collect();
-        let varying: Vec<bool> = shaders.iter().map(Option::is_some).collect();
-        let mesh = tessellate::triangles(surfaces, &varying);
+        let shaders: Vec<Option<Arc<dyn SurfaceShader>>> = varies
+            .iter()
+            .zip(0..)
+            .map(|(v, o)| (v.st || v.alpha).then(|| surfaces.shaders[o].clone()))
+            .collect();
+        let mesh = tessellate::triangles(surfaces, &varies);
         let transmission: Vec<Vec3> = surfaces
             .transmission
             .iter()
@@ -124,26 +138,25 @@ impl Occluders {
 
     /// Bytes held by the hierarchy.
     pub fn bytes(&self) -> usize {
-        self.bvh.bytes() + self.varying.len() * std::mem::size_of::<(u32, [glam::Vec2; 3])>()
+        self.bvh.bytes() + self.varying.len() * std::mem::size_of::<VaryingTriangle>()
     }
 }
 
 impl Occluders {
     /// The fraction of light a triangle with `tag` lets through at barycentric `bary`: its
     /// object's constant transmission, or, where its opacity varies, 1 − its shader's opacity
-    /// at the texture coordinates there.
+    /// at the texture coordinates and vertex alpha there.
     #[inline]
     fn transmission_at(&self, tag: u32, bary: Vec3) -> Vec3 {
         if tag & VARYING == 0 {
             return self.transmission[tag as usize];
         }
-        let (object, st) = self.varying[(tag & !VARYING) as usize];
+        let VaryingTriangle { object, st, alpha } = self.varying[(tag & !VARYING) as usize];
         let at = st[0] * bary.x + st[1] * bary.y + st[2] * bary.z;
-        match &self.shaders[object as usize] {
-            Some(shader) => {
-                let opacity = shader.shadow_opacity(at).unwrap_or(Vec3::ONE);
-                (Vec3::ONE - opacity).clamp(Vec3::ZERO, Vec3::ONE)
-            }
+        let alpha = Vec3::from_array(alpha).dot(bary);
+        let shader = self.shaders[object as usize].as_ref();
+        match shader.and_then(|s| s.shadow_opacity(at, alpha)) {
+            Some(opacity) => (Vec3::ONE - opacity).clamp(Vec3::ZERO, Vec3::ONE),
             None => self.transmission[object as usize],
         }
     }

@@ -37,14 +37,34 @@ pub const MAX_TRIANGLES: usize = 1 << 22;
 /// The tag bit of a triangle whose opacity varies (the rest of the tag indexes [`Tessellation::varying`]).
 pub const VARYING: u32 = 1 << 31;
 
+/// What an object's shadow opacity varies with (see `SurfaceShader::shadow_opacity`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Varies {
+    /// Over the texture coordinates (texture alpha, an alpha test).
+    pub st: bool,
+    /// With the vertex colours' alpha (on primitives whose colours have alpha below 1).
+    pub alpha: bool,
+}
+
+/// A triangle whose opacity varies, with what its shader is asked at a hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VaryingTriangle {
+    /// Its object.
+    pub object: u32,
+    /// Its corners' st.
+    pub st: [Vec2; 3],
+    /// Its corners' vertex alpha (1 without vertex colours).
+    pub alpha: [f32; 3],
+}
+
 /// The scene's triangles as the BVH takes them.
 pub struct Tessellation {
     /// Triangle corners.
     pub triangles: Vec<[Vec3; 3]>,
     /// Per triangle, its object's index, or [`VARYING`] plus its entry in `varying`.
     pub tags: Vec<u32>,
-    /// Per triangle of an object with varying opacity: the object and its corners' st.
-    pub varying: Vec<(u32, [Vec2; 3])>,
+    /// Per triangle whose opacity varies.
+    pub varying: Vec<VaryingTriangle>,
     /// The largest distance from the surface found among them, in pixels at its depth.
     pub error_px: f32,
 }
@@ -57,10 +77,10 @@ pub fn footprint(camera: &Camera, distance: f32) -> f32 {
     }
 }
 
-/// Triangles of the scene, tagged (see [`Tessellation`]); `varying` says per object whether its
-/// opacity varies over the surface. Public for `examples/bench_bvh.rs`, which traces the same
-/// triangles through another BVH.
-pub fn triangles(scene: &Surfaces, varying: &[bool]) -> Tessellation {
+/// Triangles of the scene, tagged (see [`Tessellation`]); `varies` says per object what its
+/// opacity varies with. Public for `examples/bench_bvh.rs`, which traces the same triangles
+/// through another BVH.
+pub fn triangles(scene: &Surfaces, varies: &[Varies]) -> Tessellation {
     let objects = scene.transmission.len();
     let mut rate = vec![1usize; objects];
     let mut patches = vec![0usize; objects];
@@ -83,14 +103,22 @@ pub fn triangles(scene: &Surfaces, varying: &[bool]) -> Tessellation {
     let mut table = Vec::new();
     let mut error_px = 0.0f32;
     for p in scene.primitives {
-        let o = p.attributes().object;
+        let attributes = p.attributes();
+        let o = attributes.object;
         let n = rate[o as usize];
+        let v = varies[o as usize];
+        // Only primitives whose colours have alpha below 1 carry it (no work where none has).
+        let alpha = v.alpha
+            && attributes
+                .color
+                .is_some_and(|c| c.iter().any(|c| c.w < 1.0));
         error_px = error_px.max(chord_error(p, n) / footprint(scene.camera, nearest(p)));
         let mut grid = p.dice(n, n);
         (scene.displace)(&mut grid);
         let w = n + 1;
         let st = |k: usize| Vec2::new(grid.s[k], grid.t[k]);
-        let textured = varying[o as usize] && grid.s.len() == grid.p.len();
+        let corner_alpha = |k: usize| if alpha { grid.color[k].w } else { 1.0 };
+        let varying = (v.st || alpha) && grid.s.len() == grid.p.len();
         for j in 0..n {
             for i in 0..n {
                 let k = |a: usize, b: usize| (j + b) * w + i + a;
@@ -98,9 +126,13 @@ pub fn triangles(scene: &Surfaces, varying: &[bool]) -> Tessellation {
                     let t = c.map(|k| grid.p[k]);
                     if (t[1] - t[0]).cross(t[2] - t[0]).length_squared() > 0.0 {
                         tris.push(t);
-                        if textured {
+                        if varying {
                             tags.push(VARYING | table.len() as u32);
-                            table.push((o, c.map(st)));
+                            table.push(VaryingTriangle {
+                                object: o,
+                                st: c.map(st),
+                                alpha: c.map(corner_alpha),
+                            });
                         } else {
                             tags.push(o);
                         }

@@ -7,7 +7,8 @@
 //! ones cull the micropolygons that face away.
 //!
 //! Per vertex, before the lights: base colour = factor × base colour texture × vertex colour;
-//! opacity = material opacity × the base colour texture's alpha × the opacity texture;
+//! opacity = material opacity × the base colour texture's alpha × the vertex colour's alpha ×
+//! the opacity texture (glTF's alpha = factor × texture × vertex; OPAQUE sets it to 1);
 //! metallic and roughness = factors × the metallic-roughness texture's B and G (or separate
 //! maps); emission = emissive factor × emissive texture; specular colour (plastic) × its map.
 //! A normal map is applied in the tangent frame built from the grid itself — dP/ds and dP/dt
@@ -159,7 +160,7 @@ impl SurfaceShader for StandardSurface {
         let maps = &self.maps;
         let view: Vec<Vec3> = grid.p.iter().map(|&p| ctx.to_eye(p)).collect();
 
-        // Base colour: factor × texture × vertex colour; its texture's alpha is opacity.
+        // Base colour: factor × texture × vertex colour; their alphas are opacity.
         let factor = match self.model {
             MaterialModel::Constant { color }
             | MaterialModel::Matte { color }
@@ -176,8 +177,9 @@ impl SurfaceShader for StandardSurface {
             }
         }
         if grid.color.len() == count {
-            for (c, v) in base.iter_mut().zip(&grid.color) {
-                *c *= *v;
+            for ((c, o), v) in base.iter_mut().zip(&mut opacity).zip(&grid.color) {
+                *c *= v.truncate();
+                *o *= v.w;
             }
         }
         if let Some(t) = &maps.opacity {
@@ -301,18 +303,19 @@ impl SurfaceShader for StandardSurface {
     }
 
     /// Opacity where shadow rays hit, as `shade` makes it at a vertex (the factor times the
-    /// base colour texture's alpha times the opacity texture, or the alpha test's cut-out),
-    /// read at the finest level at `st`; `None` for an opaque material and for one whose
-    /// opacity is a constant (no texture, no alpha test). Maps on the second st set are read
-    /// at the first set's coordinates, the only ones shadow triangles carry.
-    fn shadow_opacity(&self, st: Vec2) -> Option<Vec3> {
+    /// base colour texture's alpha times the vertex alpha times the opacity texture, or the
+    /// alpha test's cut-out), read at the finest level at `st`; `None` for an opaque material
+    /// and for one whose opacity is a constant there (no texture, no alpha test, alpha 1).
+    /// Maps on the second st set are read at the first set's coordinates, the only ones
+    /// shadow triangles carry.
+    fn shadow_opacity(&self, st: Vec2, alpha: f32) -> Option<Vec3> {
         let maps = &self.maps;
         let mask = self.alpha_mode == AlphaMode::Mask;
         let textured = maps.base_color.is_some() || maps.opacity.is_some();
-        if self.alpha_mode == AlphaMode::Opaque || !(textured || mask) {
+        if self.alpha_mode == AlphaMode::Opaque || !(textured || mask || alpha < 1.0) {
             return None;
         }
-        let mut opacity = self.opacity;
+        let mut opacity = self.opacity * alpha;
         if let Some(t) = &maps.base_color {
             opacity *= t.lookup(st, Vec2::ZERO, Vec2::ZERO).w;
         }

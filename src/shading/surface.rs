@@ -80,10 +80,12 @@ pub trait SurfaceShader: Send + Sync + std::fmt::Debug {
         CoverageHint::default()
     }
 
-    /// The opacity shadow rays see at texture coordinates `st` (set 0), by the rules `shade`
-    /// follows (texture alpha, an alpha test's cut-out), when it varies over the surface;
-    /// `None` (for every `st`) when it does not, and the object's material opacity holds.
-    fn shadow_opacity(&self, _st: Vec2) -> Option<Vec3> {
+    /// The opacity shadow rays see at texture coordinates `st` (set 0) where the vertex
+    /// colours' alpha is `alpha` (1 on a surface without them), by the rules `shade` follows
+    /// (texture alpha, vertex alpha, an alpha test's cut-out); `None` where that is the
+    /// object's constant material opacity (no texture, no alpha test, and alpha 1 or ignored).
+    /// Shadow rays ask only objects that answer for some `st` at alpha 1, or at alpha 0.
+    fn shadow_opacity(&self, _st: Vec2, _alpha: f32) -> Option<Vec3> {
         None
     }
 }

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use crate::basis::Basis;
 
@@ -726,8 +726,10 @@ pub enum Primitive {
         st_indices: Option<Vec<u32>>,
         /// Optional second texture coordinate set (glTF's `TEXCOORD_1`), one per point.
         st1: Option<Vec<[f32; 2]>>,
-        /// Optional vertex colours (linear RGB, one per point), multiplying the base colour.
-        colors: Option<Vec<Vec3>>,
+        /// Optional vertex colours (linear RGB and alpha, one per point; alpha 1 where the file
+        /// gives RGB): RGB multiplies the base colour, alpha the opacity of a blended or masked
+        /// material (glTF's `COLOR_0`).
+        colors: Option<Vec<Vec4>>,
     },
     /// A Catmull-Clark subdivision surface: the limit surface of the cage is rendered.
     SubdivisionMesh(SubdivisionMesh),
@@ -759,6 +761,13 @@ pub struct SubdivisionMesh {
     pub st: Option<Vec<[f32; 2]>>,
     /// Optional index into `st` per face-vertex (face-varying texture coordinates).
     pub st_indices: Option<Vec<u32>>,
+    /// Optional vertex colours (linear RGB and alpha, as a polygon mesh's) laid out as `st`
+    /// is: one per point, one per face-vertex, or indexed by `color_indices` (USD's vertex,
+    /// faceVarying and, one value per face, uniform `displayColor`). OpenSubdiv interpolates
+    /// them as a face-varying channel, by `face_varying_interpolation`.
+    pub colors: Option<Vec<Vec4>>,
+    /// Optional index into `colors` per face-vertex.
+    pub color_indices: Option<Vec<u32>>,
 }
 
 /// Boundary interpolation of a subdivision mesh (USD's `interpolateBoundary`).

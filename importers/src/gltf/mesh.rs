@@ -1,7 +1,7 @@
 //! Mesh primitives: checking accessors before they are read, turning a primitive into a
 //! triangle mesh (triangulating strips and fans), and computing normals when the file has none.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 
@@ -220,11 +220,15 @@ impl Reader<'_> {
                     &[DataType::F32, DataType::U8, DataType::U16],
                     Some(n),
                 )?;
-                let colors: Vec<Vec3> = reader
+                // RGB gets alpha 1; alpha is clamped to [0, 1] as glTF's opacity is.
+                let colors: Vec<Vec4> = reader
                     .read_colors(0)
                     .ok_or_else(|| out_of_range("attributes.COLOR_0", &accessor))?
-                    .into_rgb_f32()
-                    .map(|c| Vec3::from(c).max(Vec3::ZERO))
+                    .into_rgba_f32()
+                    .map(|c| {
+                        let c = Vec4::from(c);
+                        c.truncate().max(Vec3::ZERO).extend(c.w.clamp(0.0, 1.0))
+                    })
                     .collect();
                 if colors.len() != n || !colors.iter().all(|c| c.is_finite()) {
                     return Err(self.invalid(

@@ -39,8 +39,10 @@
 //! - **Texture coordinates and colours**: `TEXCOORD_0` is stored as `st` and `TEXCOORD_1` as
 //!   `st1` exactly as glTF gives them, that is `(u, v)` with `v = 0` at the *top* of the image
 //!   (glTF's convention, which the scene description keeps); `COLOR_0` (RGB or RGBA, float or
-//!   normalised integers; alpha dropped) as `colors`. Tangents are not read: the renderer
-//!   builds the normal map's frame from the texture coordinates' derivatives on the grid.
+//!   normalised integers; RGB gets alpha 1) as `colors`, whose alpha multiplies the opacity
+//!   of MASK and BLEND materials (alpha = factor × texture × vertex, as glTF says). Tangents
+//!   are not read: the renderer builds the normal map's frame from the texture coordinates'
+//!   derivatives on the grid.
 //! - **Materials**: one [`Material`] per glTF material used: metallic-roughness with base colour,
 //!   metallic, roughness and emissive (`emissiveFactor` × `KHR_materials_emissive_strength`);
 //!   opacity is the base colour factor's alpha under `alphaMode` MASK and BLEND, else 1;

@@ -1,9 +1,11 @@
 //! Geometry arrays: the `Elem` element types, the `Array` form (inline JSON or a slice of an
 //! external little-endian buffer) and `Ctx::array`, which reads and checks buffer slices.
+//! Colours ([`Vec4`]) are RGB or RGBA: inline, 3 or 4 numbers each; in a buffer, 3 `f32`
+//! each unless the reference says `"components": 4`.
 
 use super::raw::{v3, Num};
 use super::{at, idx, Ctx, Res};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use serde::de::{self, DeserializeOwned, Deserializer, MapAccess, SeqAccess};
 use serde::Deserialize;
 use std::fmt;
@@ -18,8 +20,14 @@ pub(super) trait Elem: Sized + Copy {
     /// What one element is, for messages.
     const WHAT: &'static str;
     fn from_json(j: Self::Json) -> Self;
-    /// Decodes one little-endian element; `None` if it holds a non-finite number.
+    /// Decodes one little-endian element (of the buffer's element size); `None` if it holds
+    /// a non-finite number.
     fn from_le(b: &[u8]) -> Option<Self>;
+    /// Bytes per element of a buffer whose reference declares `components` per element:
+    /// [`Elem::BYTES`] when it declares none; `None` when the type has no such layout.
+    fn bytes_for(components: Option<u64>) -> Option<usize> {
+        components.is_none().then_some(Self::BYTES)
+    }
 }
 
 fn f32_le(b: &[u8], i: usize) -> f32 {
@@ -36,6 +44,45 @@ impl Elem for Vec3 {
     fn from_le(b: &[u8]) -> Option<Vec3> {
         let v = Vec3::new(f32_le(b, 0), f32_le(b, 1), f32_le(b, 2));
         v.is_finite().then_some(v)
+    }
+}
+
+/// An inline colour: 3 (RGB, alpha 1) or 4 (RGBA) numbers.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ColorJson(Vec4);
+
+impl<'de> Deserialize<'de> for ColorJson {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<Num>::deserialize(d)?;
+        match v[..] {
+            [r, g, b] => Ok(ColorJson(Vec4::new(r.0, g.0, b.0, 1.0))),
+            [r, g, b, a] => Ok(ColorJson(Vec4::new(r.0, g.0, b.0, a.0))),
+            _ => Err(de::Error::custom(format!(
+                "a colour has 3 (RGB) or 4 (RGBA) components, not {}",
+                v.len()
+            ))),
+        }
+    }
+}
+
+impl Elem for Vec4 {
+    type Json = ColorJson;
+    const BYTES: usize = 12;
+    const WHAT: &'static str = "3 or 4 × f32";
+    fn from_json(j: ColorJson) -> Vec4 {
+        j.0
+    }
+    fn from_le(b: &[u8]) -> Option<Vec4> {
+        let alpha = if b.len() >= 16 { f32_le(b, 3) } else { 1.0 };
+        let v = Vec4::new(f32_le(b, 0), f32_le(b, 1), f32_le(b, 2), alpha);
+        v.is_finite().then_some(v)
+    }
+    fn bytes_for(components: Option<u64>) -> Option<usize> {
+        match components {
+            None | Some(3) => Some(12),
+            Some(4) => Some(16),
+            Some(_) => None,
+        }
     }
 }
 
@@ -95,18 +142,20 @@ impl<T> Array<T> {
     }
 }
 
-/// `{"buffer": "file.bin", "byte_offset": 0, "count": N}`.
+/// `{"buffer": "file.bin", "byte_offset": 0, "count": N}`, and for colours optionally
+/// `"components": 3 | 4`.
 #[derive(Debug, Clone)]
 pub(super) struct BufferRef {
     buffer: String,
     byte_offset: u64,
     count: u64,
+    components: Option<u64>,
 }
 
 impl<'de, T: Elem> Deserialize<'de> for Array<T> {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct V<T>(PhantomData<T>);
-        const FIELDS: &[&str] = &["buffer", "byte_offset", "count"];
+        const FIELDS: &[&str] = &["buffer", "byte_offset", "count", "components"];
         impl<'de, T: Elem> de::Visitor<'de> for V<T> {
             type Value = Array<T>;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
@@ -128,6 +177,7 @@ impl<'de, T: Elem> Deserialize<'de> for Array<T> {
                 let mut buffer = None;
                 let mut byte_offset = None;
                 let mut count = None;
+                let mut components = None;
                 while let Some(key) = map.next_key::<String>()? {
                     match key.as_str() {
                         "buffer" if buffer.is_none() => buffer = Some(map.next_value::<String>()?),
@@ -135,6 +185,10 @@ impl<'de, T: Elem> Deserialize<'de> for Array<T> {
                             byte_offset = Some(map.next_value::<u64>()?)
                         }
                         "count" if count.is_none() => count = Some(map.next_value::<u64>()?),
+                        "components" if components.is_none() => {
+                            components = Some(map.next_value::<u64>()?)
+                        }
+                        "components" => return Err(de::Error::duplicate_field("components")),
                         "buffer" => return Err(de::Error::duplicate_field("buffer")),
                         "byte_offset" => return Err(de::Error::duplicate_field("byte_offset")),
                         "count" => return Err(de::Error::duplicate_field("count")),
@@ -145,6 +199,7 @@ impl<'de, T: Elem> Deserialize<'de> for Array<T> {
                     buffer: buffer.ok_or_else(|| de::Error::missing_field("buffer"))?,
                     byte_offset: byte_offset.unwrap_or(0),
                     count: count.ok_or_else(|| de::Error::missing_field("count"))?,
+                    components,
                 }))
             }
         }
@@ -162,6 +217,16 @@ impl Ctx {
         if r.buffer.is_empty() {
             return Err(self.err(at(loc, "buffer"), "the buffer path must not be empty"));
         }
+        let Some(size) = T::bytes_for(r.components) else {
+            return Err(self.err(
+                at(loc, "components"),
+                format!(
+                    "{} components per element is not a layout of this array ({})",
+                    r.components.unwrap_or(0),
+                    T::WHAT
+                ),
+            ));
+        };
         let path = self.dir.join(&r.buffer);
         if !self.buffers.contains_key(&path) {
             let bytes = crate::files::read_bounded(&path, crate::files::Kind::Buffer)?;
@@ -178,7 +243,7 @@ impl Ctx {
                 ),
             ));
         }
-        let available = (len - r.byte_offset) / T::BYTES as u64;
+        let available = (len - r.byte_offset) / size as u64;
         if r.count > available {
             return Err(self.err(
                 at(loc, "count"),
@@ -187,7 +252,7 @@ impl Ctx {
                      in buffer `{}` ({len} bytes; room for {available})",
                     r.count,
                     T::WHAT,
-                    T::BYTES,
+                    size,
                     r.byte_offset,
                     r.buffer
                 ),
@@ -195,9 +260,9 @@ impl Ctx {
         }
         // Both now fit in the file, so in memory.
         let start = r.byte_offset as usize;
-        let end = start + r.count as usize * T::BYTES;
+        let end = start + r.count as usize * size;
         let mut out = Vec::with_capacity(r.count as usize);
-        for (i, chunk) in bytes[start..end].chunks_exact(T::BYTES).enumerate() {
+        for (i, chunk) in bytes[start..end].chunks_exact(size).enumerate() {
             match T::from_le(chunk) {
                 Some(v) => out.push(v),
                 None => {
@@ -207,7 +272,7 @@ impl Ctx {
                             "element {i} read from buffer `{}` at byte {} is not finite \
                              (NaN or infinity)",
                             r.buffer,
-                            start + i * T::BYTES
+                            start + i * size
                         ),
                     ))
                 }

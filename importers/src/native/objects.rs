@@ -278,6 +278,8 @@ impl Ctx {
                 "face_varying_linear_interpolation",
                 "st",
                 "st_indices",
+                "colors",
+                "color_indices",
             ],
         };
         let present = [
@@ -295,6 +297,7 @@ impl Ctx {
             ("st", p.st.is_some()),
             ("st_indices", p.st_indices.is_some()),
             ("colors", p.colors.is_some()),
+            ("color_indices", p.color_indices.is_some()),
             ("path", p.path.is_some()),
             ("st_indices", p.st_indices.is_some()),
             ("crease_indices", p.crease_indices.is_some()),

@@ -412,7 +412,8 @@ pub(super) struct RawPrimitive {
     pub(super) hole_indices: Option<Array<u32>>,
     pub(super) interpolate_boundary: Option<String>,
     pub(super) face_varying_linear_interpolation: Option<String>,
-    pub(super) colors: Option<Array<Vec3>>,
+    pub(super) colors: Option<Array<glam::Vec4>>,
+    pub(super) color_indices: Option<Array<u32>>,
     pub(super) path: Option<String>,
     pub(super) point_samples: Option<Vec<RawPointSample>>,
 }

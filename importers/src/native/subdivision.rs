@@ -1,9 +1,13 @@
 //! The `subdivision_mesh` primitive: a Catmull-Clark cage with creases, corners, holes, boundary
 //! and face-varying rules, checked field by field (docs/scene-format.md).
 
+use super::arrays::{Array, Elem};
 use super::raw::{RawPrimitive, RawPrimitiveKind};
 use super::{at, idx, Ctx, Res};
 use crate::scene::{FaceVaryingInterpolation, InterpolateBoundary, SubdivisionMesh};
+
+/// A face-varying channel as the mesh holds it: its values and their indices, if any.
+type FaceVarying<T> = (Option<Vec<T>>, Option<Vec<u32>>);
 
 impl Ctx {
     pub(super) fn subdivision_mesh(&mut self, p: RawPrimitive, loc: &str) -> Res<SubdivisionMesh> {
@@ -184,48 +188,76 @@ impl Ctx {
             };
         }
 
-        let face_vertices = mesh.face_vertex_indices.len();
-        match (p.st, p.st_indices) {
-            (None, None) => {}
-            (None, Some(_)) => {
-                return Err(self.err(at(loc, "st_indices"), "`st_indices` needs `st`"))
-            }
-            (Some(s), ix) => {
-                let sloc = at(loc, "st");
-                let st = self.array(s, &sloc)?;
-                if let Some(ix) = ix {
-                    let iloc = at(loc, "st_indices");
-                    let ix = self.array(ix, &iloc)?;
-                    self.check(
-                        ix.len() == face_vertices,
-                        || iloc.clone(),
-                        &format!(
-                            "needs one index per face-vertex ({face_vertices}), got {}",
-                            ix.len()
-                        ),
-                    )?;
-                    for (i, &k) in ix.iter().enumerate() {
-                        self.check(
-                            (k as usize) < st.len(),
-                            || idx(&iloc, i),
-                            &format!("st index {k} is out of range: there are {} st", st.len()),
-                        )?;
-                    }
-                    mesh.st_indices = Some(ix);
-                } else {
-                    self.check(
-                        st.len() == n || st.len() == face_vertices,
-                        || sloc.clone(),
-                        &format!(
-                            "needs one st pair per point ({n}) or per face-vertex \
-                             ({face_vertices}), got {}",
-                            st.len()
-                        ),
-                    )?;
-                }
-                mesh.st = Some(st);
-            }
-        }
+        let st_fields = ["st", "st_indices"];
+        (mesh.st, mesh.st_indices) =
+            self.face_varying(p.st, p.st_indices, st_fields, "st pair", &mesh, loc)?;
+        let color_fields = ["colors", "color_indices"];
+        (mesh.colors, mesh.color_indices) = self.face_varying(
+            p.colors,
+            p.color_indices,
+            color_fields,
+            "colour",
+            &mesh,
+            loc,
+        )?;
         Ok(mesh)
+    }
+
+    /// A face-varying channel of `mesh` from its fields `names` (values, indices), `what` one
+    /// value is for messages: values one per point or one per face-vertex, or any number
+    /// indexed by one index per face-vertex.
+    fn face_varying<T: Elem>(
+        &mut self,
+        values: Option<Array<T>>,
+        indices: Option<Array<u32>>,
+        [field, index_field]: [&str; 2],
+        what: &str,
+        mesh: &SubdivisionMesh,
+        loc: &str,
+    ) -> Res<FaceVarying<T>> {
+        let (n, face_vertices) = (mesh.points.len(), mesh.face_vertex_indices.len());
+        let Some(values) = values else {
+            return match indices {
+                None => Ok((None, None)),
+                Some(_) => Err(self.err(
+                    at(loc, index_field),
+                    format!("`{index_field}` needs `{field}`"),
+                )),
+            };
+        };
+        let vloc = at(loc, field);
+        let values = self.array(values, &vloc)?;
+        let Some(ix) = indices else {
+            self.check(
+                values.len() == n || values.len() == face_vertices,
+                || vloc.clone(),
+                &format!(
+                    "needs one {what} per point ({n}) or per face-vertex ({face_vertices}), got {}",
+                    values.len()
+                ),
+            )?;
+            return Ok((Some(values), None));
+        };
+        let iloc = at(loc, index_field);
+        let ix = self.array(ix, &iloc)?;
+        self.check(
+            ix.len() == face_vertices,
+            || iloc.clone(),
+            &format!(
+                "needs one index per face-vertex ({face_vertices}), got {}",
+                ix.len()
+            ),
+        )?;
+        for (i, &k) in ix.iter().enumerate() {
+            self.check(
+                (k as usize) < values.len(),
+                || idx(&iloc, i),
+                &format!(
+                    "{field} index {k} is out of range: there are {} {field}",
+                    values.len()
+                ),
+            )?;
+        }
+        Ok((Some(values), Some(ix)))
     }
 }
