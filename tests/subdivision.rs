@@ -389,3 +389,80 @@ fn bad_cages_are_errors_not_panics() {
     let table = patch_table(&fan).expect("non-manifold cages are handled");
     assert!(table.warnings().iter().any(|w| w.contains("non-manifold")));
 }
+
+/// A cube's cage (corners at ±1): faces +Z, +Y, −Z, −Y, +X, −X, wound outwards.
+const CUBE_FACES: [u32; 24] = [
+    0, 1, 3, 2, 2, 3, 5, 4, 4, 5, 7, 6, 6, 7, 1, 0, 1, 7, 5, 3, 6, 0, 2, 4,
+];
+
+#[test]
+fn a_subdivided_cube_with_per_face_colours_shows_each_faces_colour_at_its_centre() {
+    use common::{look_at, object, options, render, white_scene};
+    use glam::Vec4;
+    use reyes_scene::Projection;
+    let points: Vec<Vec3> = [
+        [-1, -1, 1],
+        [1, -1, 1],
+        [-1, 1, 1],
+        [1, 1, 1],
+        [-1, 1, -1],
+        [1, 1, -1],
+        [-1, -1, -1],
+        [1, -1, -1],
+    ]
+    .iter()
+    .map(|p| Vec3::from_array(p.map(|x| x as f32)))
+    .collect();
+    let colors: Vec<Vec4> = [
+        [0.9, 0.1, 0.1],
+        [0.1, 0.8, 0.1],
+        [0.1, 0.2, 0.9],
+        [0.9, 0.8, 0.1],
+        [0.8, 0.2, 0.8],
+        [0.1, 0.8, 0.8],
+    ]
+    .iter()
+    .map(|c| Vec3::from_array(*c).extend(1.0))
+    .collect();
+    // Uniform (one per face): every corner of a face indexes its face's colour.
+    let mesh = SubdivisionMesh {
+        points,
+        face_vertex_counts: vec![4; 6],
+        face_vertex_indices: CUBE_FACES.to_vec(),
+        colors: Some(colors.clone()),
+        color_indices: Some((0..24).map(|k| k / 4).collect()),
+        ..Default::default()
+    };
+    let cube = object(
+        "cube",
+        0,
+        glam::Mat4::IDENTITY,
+        Primitive::SubdivisionMesh(mesh),
+    );
+    let views = [Vec3::Z, Vec3::Y, -Vec3::Z, -Vec3::Y, Vec3::X, -Vec3::X];
+    for (face, &axis) in views.iter().enumerate() {
+        let up_safe = if axis.y.abs() > 0.5 {
+            1e-3 * Vec3::Z
+        } else {
+            Vec3::ZERO
+        };
+        let camera = look_at(
+            Projection::Orthographic { ymag: 1.5 },
+            axis * 10.0 + up_safe,
+            Vec3::ZERO,
+            0.1,
+            100.0,
+        );
+        let scene = white_scene(options(33, 33, 2, 1.0), camera, vec![cube.clone()]);
+        let (image, _) = render(&scene, 2);
+        // The centre and a point halfway to the face's edge: the face's own colour.
+        for (x, y) in [(16, 16), (16, 22), (10, 16)] {
+            let got = Vec4::from_array(image.rgba[y * 33 + x]);
+            let want = colors[face];
+            assert!(
+                (got - want).abs().max_element() < 2e-3,
+                "face {face} at ({x}, {y}): {got}, want {want}"
+            );
+        }
+    }
+}

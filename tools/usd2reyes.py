@@ -844,22 +844,31 @@ class Converter:
             self.warn(prim, "triangleSubdivisionRule smooth is not supported: catmullClark rule used")
 
         if "st" in primvars and primvars["st"][0].shape[1] >= 2:
-            values, idx, interp = primvars["st"]
-            values = values[:, :2]
-            if interp in ("vertex", "varying"):
-                out["st"] = self.buffer.add(values[idx] if idx is not None else values, "f4", 2)
-            elif interp in ("faceVarying", "uniform"):
-                if interp == "uniform":
-                    values = self.face_varying((values, idx, interp), counts, indices)
-                    idx = None
-                st_idx = idx if idx is not None else np.arange(len(values))
-                if order is not None:
-                    st_idx = st_idx[order]
-                out["st"] = self.buffer.add(values, "f4", 2)
-                out["st_indices"] = self.buffer.add(st_idx, "u4", 1)
-        if "color" in primvars and primvars["color"][2] not in ("constant",):
-            self.warn(prim, "displayColor varying over a subdivision mesh is not carried: its mean is used")
+            self.cage_face_varying(out, "st", "st_indices", primvars["st"], 2, counts, indices, order)
+        if "color" in primvars and primvars["color"][0].shape[1] == 3 and primvars["color"][2] != "constant":
+            # displayColor as authored: per point, per face or per face-vertex (a constant one
+            # is the material's colour, see material_index).
+            self.cage_face_varying(out, "colors", "color_indices", primvars["color"], 3, counts, indices, order)
         return out
+
+    def cage_face_varying(self, out, name, index_name, primvar, width, counts, indices, order):
+        """A cage's primvar laid out as the scene format's st and colours are: one value per
+        point (vertex, varying), or values with one index per face-vertex (faceVarying;
+        uniform, whose face's value every corner of it takes), in the cage's winding."""
+        values, idx, interp = primvar
+        values = values[:, :width]
+        if interp in ("vertex", "varying"):
+            out[name] = self.buffer.add(values[idx] if idx is not None else values, "f4", width)
+        elif interp in ("faceVarying", "uniform"):
+            if interp == "uniform":
+                # Each corner indexes its face's value.
+                face_idx = idx if idx is not None else np.arange(len(values))
+                idx = np.repeat(face_idx, counts)
+            fv_idx = idx if idx is not None else np.arange(len(values))
+            if order is not None:
+                fv_idx = fv_idx[order]
+            out[name] = self.buffer.add(values, "f4", width)
+            out[index_name] = self.buffer.add(fv_idx, "u4", 1)
 
     # ----------------------------------------------------------------------------------------
     # Implicit surfaces (Cube, Sphere, Cylinder, Cone, Capsule) as polygon meshes
@@ -1000,6 +1009,8 @@ class Converter:
                     c = values[idx] if idx is not None else values
                     if interp == "constant" or not self.carries_vertex_colors(prim):
                         color = tuple(float(x) for x in c.mean(axis=0))
+                        if interp != "constant":
+                            self.warn(prim, f"displayColor varying ({interp}) over an implicit prim: its mean is used")
                     else:
                         color = (1.0, 1.0, 1.0)
             if "opacity" in primvars:
@@ -1055,10 +1066,11 @@ class Converter:
         return np.atleast_1d(np.asarray(reader.fallback, dtype=np.float64))
 
     def carries_vertex_colors(self, prim):
-        """Only polygon meshes carry colours per point; subdivision meshes use the mean."""
-        if prim.IsA(UsdGeom.Mesh):
-            return UsdGeom.Mesh(prim).GetSubdivisionSchemeAttr().Get() != "catmullClark"
-        return False
+        """Meshes (polygons and subdivision cages) carry a varying displayColor as authored.
+        Implicit prims (Cube, Sphere, ...) take its mean: their tessellation is the
+        renderer's own, so a varying primvar has nothing to vary over, and Blender 5.0's
+        importer crashes on a Cube's per-face displayColor and reads a Sphere's past its end."""
+        return prim.IsA(UsdGeom.Mesh)
 
     def preview_surface(self, material_prim):
         """A UsdPreviewSurface network as a metallic_roughness material (without name), or None

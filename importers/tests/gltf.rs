@@ -1863,3 +1863,73 @@ fn a_skin_under_a_shutter_is_posed_at_its_ends_and_along_its_joints_turn() {
     let w = &scene.objects[0].object_to_world;
     assert!(w.iter().all(|s| s.value == Mat4::IDENTITY));
 }
+
+#[test]
+fn color_0_alpha_is_read_from_float_and_normalised_integers() {
+    let dir = tempfile::tempdir().unwrap();
+    let tri = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    // (componentType, bytes of three RGBA colours): alpha 0, one half (or nearly), one.
+    let u8s: Vec<u8> = [[255, 0, 0, 0], [0, 255, 0, 128], [0, 0, 255, 255]].concat();
+    let u16s: Vec<u8> = [
+        [65535u16, 0, 0, 0],
+        [0, 65535, 0, 32768],
+        [0, 0, 65535, 65535],
+    ]
+    .concat()
+    .iter()
+    .flat_map(|v| v.to_le_bytes())
+    .collect();
+    let f32s: Vec<u8> = [
+        [1.0f32, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.5],
+        [0.0, 0.0, 1.0, 1.0],
+    ]
+    .concat()
+    .iter()
+    .flat_map(|v| v.to_le_bytes())
+    .collect();
+    for (name, component, bytes, half) in [
+        ("u8", 5121, u8s, 128.0 / 255.0),
+        ("u16", 5123, u16s, 32768.0 / 65535.0),
+        ("f32", 5126, f32s, 0.5),
+    ] {
+        let path = write_gltf(dir.path(), name, &tri, None, 4);
+        let bin_path = dir.path().join(format!("{name}.bin"));
+        let mut bin = std::fs::read(&bin_path).unwrap();
+        let offset = bin.len();
+        bin.extend(&bytes);
+        std::fs::write(&bin_path, &bin).unwrap();
+        let mut doc: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        doc["buffers"][0]["byteLength"] = bin.len().into();
+        doc["bufferViews"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!(
+                {"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}
+            ));
+        doc["accessors"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({
+                "bufferView": 1, "componentType": component, "normalized": component != 5126,
+                "count": 3, "type": "VEC4"
+            }));
+        doc["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = 1.into();
+        std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+        let scene = reyes_importers::gltf::read(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let Primitive::PolygonMesh {
+            colors: Some(colors),
+            ..
+        } = &scene.objects[0].primitive
+        else {
+            panic!("{name}: no colours");
+        };
+        let alpha: Vec<f32> = colors.iter().map(|c| c.w).collect();
+        assert!(
+            close(alpha[0], 0.0) && close(alpha[1], half) && close(alpha[2], 1.0),
+            "{name}: {alpha:?}"
+        );
+        assert!(close(colors[2].z, 1.0) && close(colors[2].x, 0.0), "{name}");
+    }
+}

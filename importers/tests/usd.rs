@@ -955,3 +955,42 @@ fn gprims_with_neither_material_nor_display_color_are_grey_0_8() {
         assert_eq!(material["roughness"], 0.5, "{name}");
     }
 }
+
+#[test]
+fn subdivision_meshes_carry_display_colors_face_varying_as_authored() {
+    // The stage of the usd-subdivision-display-colors case, in this repository.
+    let stage = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/cases/scenes/usd-subdivision-display-colors.usda");
+    let c = convert_with(&stage, &UsdOptions::default());
+    for (name, prim) in [
+        ("/World/UniformCube", "UniformCube"),
+        ("/World/FaceVaryingCube", "FaceVaryingCube"),
+    ] {
+        let object = c.object(name);
+        let mesh = &object["primitive"];
+        assert_eq!(mesh["type"], "subdivision_mesh", "{name}");
+        assert_eq!(
+            material_of(&c, object)["base_color"],
+            serde_json::json!([1.0, 1.0, 1.0]),
+            "{name}"
+        );
+        // Six values, every corner of face f indexing value f (uniform: by its face;
+        // faceVarying: through the authored indices, which say the same).
+        let values = c.vec3s(&mesh["colors"]);
+        let authored = usda_array(&stage, prim, "color3f[] primvars:displayColor");
+        assert_eq!(values.len(), authored.len(), "{name}");
+        for (v, a) in values.iter().zip(&authored) {
+            assert!((f64::from(*v) - a).abs() < 1e-6, "{name}");
+        }
+        let indices = c.u32s(&mesh["color_indices"]);
+        let want: Vec<u32> = (0..24).map(|k| k / 4).collect();
+        assert_eq!(indices, want, "{name}");
+    }
+    // The constant floor keeps its colour in the material.
+    let floor = c.object("/World/Floor");
+    assert!(floor["primitive"].get("colors").is_none());
+    assert_eq!(
+        material_of(&c, floor)["base_color"],
+        serde_json::json!([0.5, 0.5, 0.5])
+    );
+}

@@ -1,5 +1,5 @@
 // Thin C shim over OpenSubdiv 3 (Far): topology refiner from a descriptor, feature-adaptive
-// refinement, a patch table with B-spline-basis end caps and a face-varying channel, the
+// refinement, a patch table with B-spline-basis end caps and face-varying channels, the
 // refined and end-cap points, and OpenSubdiv's own evaluation (for checks). No exception and
 // no OpenSubdiv error message crosses the C boundary: both become an error string.
 
@@ -35,13 +35,21 @@ struct Point3 {
     }
 };
 
-struct Point2 {
-    float p[2];
-    void Clear(void * = 0) { p[0] = p[1] = 0.0f; }
-    void AddWithWeight(Point2 const &s, float w) {
-        p[0] += w * s.p[0];
-        p[1] += w * s.p[1];
+// A face-varying value: up to OSD_MAX_FVAR_WIDTH floats (st uses 2, colours 4).
+struct PointN {
+    float p[OSD_MAX_FVAR_WIDTH];
+    void Clear(void * = 0) {
+        for (float &x : p) x = 0.0f;
     }
+    void AddWithWeight(PointN const &s, float w) {
+        for (int k = 0; k < OSD_MAX_FVAR_WIDTH; ++k) p[k] += w * s.p[k];
+    }
+};
+
+// One face-varying channel's refined values and end-cap local values.
+struct FVar {
+    int width;
+    std::vector<PointN> values;
 };
 
 // OpenSubdiv reports topology errors through a global callback; the message of the last one
@@ -59,6 +67,7 @@ void set_err(char *err, int len, const std::string &msg) {
     std::snprintf(err, (size_t)len, "%s", msg.c_str());
 }
 
+// `fvar`: room for the descriptor's channels, or NULL to build without them.
 Far::TopologyRefiner *make_refiner(const osd_desc *d, Far::TopologyDescriptor::FVarChannel *fvar) {
     Far::SetErrorCallback(on_error);
     Far::SetWarningCallback(on_warning);
@@ -79,10 +88,12 @@ Far::TopologyRefiner *make_refiner(const osd_desc *d, Far::TopologyDescriptor::F
     desc.cornerWeights = d->corner_weights;
     desc.numHoles = d->num_holes;
     desc.holeIndices = d->hole_indices;
-    if (fvar && d->num_fvar_values > 0) {
-        fvar->numValues = d->num_fvar_values;
-        fvar->valueIndices = d->fvar_indices;
-        desc.numFVarChannels = 1;
+    if (fvar && d->num_fvar_channels > 0) {
+        for (int c = 0; c < d->num_fvar_channels; ++c) {
+            fvar[c].numValues = d->fvar_channels[c].num_values;
+            fvar[c].valueIndices = d->fvar_channels[c].indices;
+        }
+        desc.numFVarChannels = d->num_fvar_channels;
         desc.fvarChannels = fvar;
     }
     Far::TopologyRefinerFactory<Descriptor>::Options options(Sdc::SCHEME_CATMARK, sdc);
@@ -96,7 +107,7 @@ struct osd_mesh {
     std::unique_ptr<Far::PatchTable> patches;
     std::vector<Far::PatchTable::PatchHandle> handles;
     std::vector<Point3> points;
-    std::vector<Point2> fvar;
+    std::vector<FVar> fvar;  // one per face-varying channel
     std::vector<float> cage;  // the cage points, for limit stencils
 };
 
@@ -121,14 +132,25 @@ static void refine_points(const osd_mesh &m, const float *points, std::vector<Po
 
 extern "C" {
 
-osd_mesh *osd_build(const osd_desc *d, const float *points, const float *fvar_values, char *err,
-                    int err_len) {
+osd_mesh *osd_build(const osd_desc *d, const float *points, char *err, int err_len) {
     g_error.clear();
     try {
         std::unique_ptr<osd_mesh> m(new osd_mesh);
-        Far::TopologyDescriptor::FVarChannel channel;
-        bool has_fvar = d->num_fvar_values > 0 && fvar_values && d->fvar_indices;
-        m->refiner.reset(make_refiner(d, has_fvar ? &channel : nullptr));
+        if (d->num_fvar_channels < 0 || d->num_fvar_channels > OSD_MAX_FVAR_CHANNELS) {
+            set_err(err, err_len, "too many face-varying channels");
+            return nullptr;
+        }
+        for (int c = 0; c < d->num_fvar_channels; ++c) {
+            const osd_fvar_channel &ch = d->fvar_channels[c];
+            if (ch.width < 1 || ch.width > OSD_MAX_FVAR_WIDTH || ch.num_values < 1 || !ch.values ||
+                !ch.indices) {
+                set_err(err, err_len, "a face-varying channel is malformed");
+                return nullptr;
+            }
+        }
+        Far::TopologyDescriptor::FVarChannel channels[OSD_MAX_FVAR_CHANNELS];
+        bool has_fvar = d->num_fvar_channels > 0;
+        m->refiner.reset(make_refiner(d, has_fvar ? channels : nullptr));
         if (!m->refiner) {
             set_err(err, err_len, g_error.empty() ? "OpenSubdiv rejected the topology" : g_error);
             return nullptr;
@@ -165,18 +187,26 @@ osd_mesh *osd_build(const osd_desc *d, const float *points, const float *fvar_va
         m->cage.assign(points, points + 3 * (size_t)d->num_vertices);
         refine_points(*m, points, m->points);
         Far::PrimvarRefiner primvar(r);
-        if (has_fvar) {
-            int nfv = r.GetNumFVarValuesTotal(0);
-            int nfl = pt.GetNumLocalPointsFaceVarying(0);
-            m->fvar.resize((size_t)nfv + (size_t)nfl);
-            std::memcpy(&m->fvar[0], fvar_values, sizeof(float) * 2 * (size_t)d->num_fvar_values);
-            Point2 *fs = &m->fvar[0];
+        for (int c = 0; c < d->num_fvar_channels; ++c) {
+            const osd_fvar_channel &ch = d->fvar_channels[c];
+            int nfv = r.GetNumFVarValuesTotal(c);
+            int nfl = pt.GetNumLocalPointsFaceVarying(c);
+            FVar fv;
+            fv.width = ch.width;
+            fv.values.resize((size_t)nfv + (size_t)nfl);
+            for (int k = 0; k < ch.num_values; ++k) {
+                fv.values[(size_t)k].Clear();
+                std::memcpy(fv.values[(size_t)k].p, ch.values + (size_t)k * (size_t)ch.width,
+                            sizeof(float) * (size_t)ch.width);
+            }
+            PointN *fs = &fv.values[0];
             for (int level = 1; level <= r.GetMaxLevel(); ++level) {
-                Point2 *fd = fs + r.GetLevel(level - 1).GetNumFVarValues(0);
-                primvar.InterpolateFaceVarying(level, fs, fd, 0);
+                PointN *fd = fs + r.GetLevel(level - 1).GetNumFVarValues(c);
+                primvar.InterpolateFaceVarying(level, fs, fd, c);
                 fs = fd;
             }
-            if (nfl) pt.ComputeLocalPointValuesFaceVarying(&m->fvar[0], &m->fvar[nfv], 0);
+            if (nfl) pt.ComputeLocalPointValuesFaceVarying(&fv.values[0], &fv.values[nfv], c);
+            m->fvar.push_back(std::move(fv));
         }
         if (!g_error.empty()) {
             set_err(err, err_len, g_error);
@@ -252,18 +282,18 @@ int osd_eval_patch(const osd_mesh *m, int i, float s, float t, float *p, float *
     }
 }
 
-int osd_eval_fvar(const osd_mesh *m, int i, float s, float t, float *st) {
-    if (m->fvar.empty()) return 0;
+int osd_eval_fvar(const osd_mesh *m, int channel, int i, float s, float t, float *out) {
+    if (channel < 0 || (size_t)channel >= m->fvar.size()) return 0;
     try {
+        const FVar &fv = m->fvar[(size_t)channel];
         float wp[20], wu[20], wv[20];
         const Far::PatchTable::PatchHandle &h = m->handles[(size_t)i];
-        m->patches->EvaluateBasisFaceVarying(h, s, t, wp, wu, wv, 0, 0, 0, 0);
-        Far::ConstIndexArray cvs = m->patches->GetPatchFVarValues(h, 0);
-        st[0] = st[1] = 0.0f;
+        m->patches->EvaluateBasisFaceVarying(h, s, t, wp, wu, wv, 0, 0, 0, channel);
+        Far::ConstIndexArray cvs = m->patches->GetPatchFVarValues(h, channel);
+        for (int c = 0; c < fv.width; ++c) out[c] = 0.0f;
         for (int k = 0; k < cvs.size(); ++k) {
-            const float *q = m->fvar[(size_t)cvs[k]].p;
-            st[0] += wp[k] * q[0];
-            st[1] += wp[k] * q[1];
+            const float *q = fv.values[(size_t)cvs[k]].p;
+            for (int c = 0; c < fv.width; ++c) out[c] += wp[k] * q[c];
         }
         return 1;
     } catch (...) {

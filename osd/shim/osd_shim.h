@@ -8,6 +8,18 @@ extern "C" {
 
 typedef struct osd_mesh osd_mesh;
 
+/* Most face-varying channels, and most floats per face-varying value. */
+#define OSD_MAX_FVAR_CHANNELS 2
+#define OSD_MAX_FVAR_WIDTH 4
+
+/* A face-varying channel: `num_values` values of `width` floats, one index per face-vertex. */
+typedef struct {
+    int num_values;
+    int width;                  /* 1..OSD_MAX_FVAR_WIDTH */
+    const float *values;
+    const int *indices;
+} osd_fvar_channel;
+
 /* A Catmull-Clark cage, as Far::TopologyDescriptor takes it, plus options. */
 typedef struct {
     int num_vertices;
@@ -23,9 +35,9 @@ typedef struct {
     int num_holes;
     const int *hole_indices;
     int boundary;               /* Sdc::Options::VtxBoundaryInterpolation */
-    int fvar_interpolation;     /* Sdc::Options::FVarLinearInterpolation */
-    int num_fvar_values;        /* 0: no face-varying channel */
-    const int *fvar_indices;    /* one per face-vertex */
+    int fvar_interpolation;     /* Sdc::Options::FVarLinearInterpolation, every channel's */
+    int num_fvar_channels;      /* 0..OSD_MAX_FVAR_CHANNELS */
+    const osd_fvar_channel *fvar_channels;
     int isolation_level;        /* 1..10 */
 } osd_desc;
 
@@ -39,11 +51,10 @@ typedef struct {
     int regular;       /* 1 for a regular patch, 0 for an end cap */
 } osd_patch;
 
-/* Builds refiner, adaptive refinement, patch table (B-spline end caps) and every point.
- * `points` holds 3 floats per cage vertex, `fvar_values` 2 per face-varying value (or NULL).
- * Returns NULL with a message in `err` on failure. */
-osd_mesh *osd_build(const osd_desc *desc, const float *points, const float *fvar_values,
-                    char *err, int err_len);
+/* Builds refiner, adaptive refinement, patch table (B-spline end caps), every point and every
+ * face-varying channel's refined values. `points` holds 3 floats per cage vertex. Returns NULL
+ * with a message in `err` on failure. */
+osd_mesh *osd_build(const osd_desc *desc, const float *points, char *err, int err_len);
 void osd_free(osd_mesh *m);
 
 int osd_num_patches(const osd_mesh *m);
@@ -58,8 +69,9 @@ void osd_get_patch(const osd_mesh *m, int i, osd_patch *out);
 /* OpenSubdiv's own evaluation of patch i at ptex-face coordinates (s, t): position and
  * derivatives with respect to s and t. */
 int osd_eval_patch(const osd_mesh *m, int i, float s, float t, float *p, float *ds, float *dt);
-/* The face-varying value (st) of patch i at ptex coordinates (s, t). Returns 0 without fvar. */
-int osd_eval_fvar(const osd_mesh *m, int i, float s, float t, float *st);
+/* The value of face-varying channel `channel` (its width floats into `out`) of patch i at ptex
+ * coordinates (s, t). Returns 0 without that channel. */
+int osd_eval_fvar(const osd_mesh *m, int channel, int i, float s, float t, float *out);
 /* Limit position and derivatives at (s, t) of ptex face `ptex` through
  * Far::LimitStencilTableFactory (independent of the patch table above). */
 int osd_limit_stencil(const osd_mesh *m, int ptex, float s, float t, float *p, float *ds,

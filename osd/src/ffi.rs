@@ -8,6 +8,14 @@ pub struct OsdMesh {
 }
 
 #[repr(C)]
+pub struct OsdFvarChannel {
+    pub num_values: c_int,
+    pub width: c_int,
+    pub values: *const c_float,
+    pub indices: *const c_int,
+}
+
+#[repr(C)]
 pub struct OsdDesc {
     pub num_vertices: c_int,
     pub num_faces: c_int,
@@ -23,8 +31,8 @@ pub struct OsdDesc {
     pub hole_indices: *const c_int,
     pub boundary: c_int,
     pub fvar_interpolation: c_int,
-    pub num_fvar_values: c_int,
-    pub fvar_indices: *const c_int,
+    pub num_fvar_channels: c_int,
+    pub fvar_channels: *const OsdFvarChannel,
     pub isolation_level: c_int,
 }
 
@@ -46,7 +54,6 @@ extern "C" {
     pub fn osd_build(
         desc: *const OsdDesc,
         points: *const c_float,
-        fvar_values: *const c_float,
         err: *mut c_char,
         err_len: c_int,
     ) -> *mut OsdMesh;
@@ -73,10 +80,11 @@ extern "C" {
     ) -> c_int;
     pub fn osd_eval_fvar(
         m: *const OsdMesh,
+        channel: c_int,
         i: c_int,
         s: c_float,
         t: c_float,
-        st: *mut c_float,
+        out: *mut c_float,
     ) -> c_int;
     pub fn osd_limit_stencil(
         m: *const OsdMesh,

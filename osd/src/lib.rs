@@ -4,7 +4,7 @@
 //! [`PatchTable::build`] checks a [`Cage`] (indices in range, no degenerate faces, finite
 //! numbers, bounded valence: OpenSubdiv asserts or crashes on some bad input, so nothing
 //! unchecked reaches it), builds a `Far::TopologyRefiner` with its creases, corners, holes,
-//! boundary rule and one face-varying channel, refines it feature-adaptively to
+//! boundary rule and face-varying channels (st, vertex colours), refines it feature-adaptively to
 //! [`ISOLATION_LEVEL`] and makes a `Far::PatchTable` whose irregular regions get
 //! **B-spline-basis end caps**: every patch is a bicubic B-spline patch (16 points, with a
 //! boundary mask for the points past a boundary or infinitely sharp crease), so the renderer
@@ -54,11 +54,12 @@ fn face_varying_code(f: FaceVaryingInterpolation) -> c_int {
     }
 }
 
-/// Face-varying values (texture coordinates): a value table and one index per face-vertex.
+/// Face-varying values of `N` floats (texture coordinates, colours): a value table and one
+/// index per face-vertex.
 #[derive(Debug, Clone, Copy)]
-pub struct FaceVarying<'a> {
+pub struct FaceVarying<'a, const N: usize> {
     /// The values.
-    pub values: &'a [[f32; 2]],
+    pub values: &'a [[f32; N]],
     /// One index into `values` per face-vertex, face after face.
     pub indices: &'a [u32],
 }
@@ -80,10 +81,12 @@ pub struct Cage<'a> {
     pub holes: &'a [u32],
     /// Boundary rule.
     pub boundary: InterpolateBoundary,
-    /// Face-varying rule of `st`.
+    /// Face-varying rule of `st` and `colors`.
     pub face_varying_interpolation: FaceVaryingInterpolation,
     /// Texture coordinates, if any.
-    pub st: Option<FaceVarying<'a>>,
+    pub st: Option<FaceVarying<'a, 2>>,
+    /// Vertex colours (RGBA), if any: a channel of their own, refined as `st` is.
+    pub colors: Option<FaceVarying<'a, 4>>,
 }
 
 /// One patch of the table: a bicubic B-spline patch over a square of a ptex face.
@@ -145,6 +148,9 @@ pub struct PatchTable {
     points: Vec<[f32; 3]>,
     patches: Vec<Patch>,
     warnings: Vec<String>,
+    /// The shim's face-varying channel of st and of the colours, when the cage has them.
+    st_channel: Option<c_int>,
+    color_channel: Option<c_int>,
 }
 
 // SAFETY: after `build` the C++ objects are only read (const member functions), and OpenSubdiv's
@@ -168,15 +174,37 @@ struct Descriptor {
     corners: Vec<c_int>,
     corner_weights: Vec<f32>,
     holes: Vec<c_int>,
-    fvar_indices: Vec<c_int>,
+    /// The face-varying channels (st, then colours, those the cage has).
+    fvar: Vec<Channel>,
     num_vertices: c_int,
-    num_fvar_values: c_int,
     boundary: c_int,
     fvar_interpolation: c_int,
 }
 
+/// One face-varying channel as the shim takes it.
+struct Channel {
+    width: c_int,
+    values: Vec<f32>,
+    indices: Vec<c_int>,
+}
+
 impl Descriptor {
-    fn raw(&self) -> ffi::OsdDesc {
+    /// The shim's view of the channels, which [`Descriptor::raw`] points into.
+    fn channels(&self) -> Vec<ffi::OsdFvarChannel> {
+        self.fvar
+            .iter()
+            .map(|c| ffi::OsdFvarChannel {
+                num_values: c.values.len() as c_int / c.width,
+                width: c.width,
+                values: c.values.as_ptr(),
+                indices: c.indices.as_ptr(),
+            })
+            .collect()
+    }
+
+    /// The shim's descriptor, pointing into `self` and into `channels` (from
+    /// [`Descriptor::channels`]), which must outlive its use.
+    fn raw(&self, channels: &[ffi::OsdFvarChannel]) -> ffi::OsdDesc {
         ffi::OsdDesc {
             num_vertices: self.num_vertices,
             num_faces: self.counts.len() as c_int,
@@ -192,8 +220,8 @@ impl Descriptor {
             hole_indices: self.holes.as_ptr(),
             boundary: self.boundary,
             fvar_interpolation: self.fvar_interpolation,
-            num_fvar_values: self.num_fvar_values,
-            fvar_indices: self.fvar_indices.as_ptr(),
+            num_fvar_channels: channels.len() as c_int,
+            fvar_channels: channels.as_ptr(),
             isolation_level: ISOLATION_LEVEL as c_int,
         }
     }
@@ -318,34 +346,14 @@ fn describe(cage: &Cage) -> Result<(Descriptor, Vec<String>), String> {
         }
         holes.push(h as c_int);
     }
-    let (fvar_indices, num_fvar_values) = match cage.st {
-        None => (Vec::new(), 0),
-        Some(fv) => {
-            if fv.values.len() > limit {
-                return Err("too many st values".into());
-            }
-            if fv.indices.len() != cage.face_vertex_indices.len() {
-                return Err(format!(
-                    "{} st indices for {} face-vertices",
-                    fv.indices.len(),
-                    cage.face_vertex_indices.len()
-                ));
-            }
-            if let Some(&bad) = fv.indices.iter().find(|&&i| i as usize >= fv.values.len()) {
-                return Err(format!(
-                    "st index {bad} is out of range: there are {} values",
-                    fv.values.len()
-                ));
-            }
-            if fv.values.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
-                return Err("an st value is not finite".into());
-            }
-            (
-                fv.indices.iter().map(|&i| i as c_int).collect(),
-                fv.values.len() as c_int,
-            )
-        }
-    };
+    let face_vertices = cage.face_vertex_indices.len();
+    let mut fvar = Vec::new();
+    if let Some(st) = cage.st {
+        fvar.push(channel(st, "st", face_vertices)?);
+    }
+    if let Some(colors) = cage.colors {
+        fvar.push(channel(colors, "colour", face_vertices)?);
+    }
     let desc = Descriptor {
         counts: cage
             .face_vertex_counts
@@ -362,36 +370,62 @@ fn describe(cage: &Cage) -> Result<(Descriptor, Vec<String>), String> {
         corners,
         corner_weights,
         holes,
-        fvar_indices,
+        fvar,
         num_vertices: n as c_int,
-        num_fvar_values,
         boundary: boundary_code(cage.boundary),
         fvar_interpolation: face_varying_code(cage.face_varying_interpolation),
     };
     Ok((desc, warnings))
 }
 
+/// Checks a face-varying channel (`what` its values, for messages) of a cage with
+/// `face_vertices` face-vertices and converts it to the shim's form.
+fn channel<const N: usize>(
+    fv: FaceVarying<N>,
+    what: &str,
+    face_vertices: usize,
+) -> Result<Channel, String> {
+    if fv.values.is_empty() || fv.values.len() > (i32::MAX / 4) as usize / N {
+        return Err(format!(
+            "{} {what} values (1 or more, and fewer)",
+            fv.values.len()
+        ));
+    }
+    if fv.indices.len() != face_vertices {
+        return Err(format!(
+            "{} {what} indices for {face_vertices} face-vertices",
+            fv.indices.len()
+        ));
+    }
+    if let Some(&bad) = fv.indices.iter().find(|&&i| i as usize >= fv.values.len()) {
+        return Err(format!(
+            "{what} index {bad} is out of range: there are {} values",
+            fv.values.len()
+        ));
+    }
+    if fv.values.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
+        return Err(format!("a {what} value is not finite"));
+    }
+    Ok(Channel {
+        width: N as c_int,
+        values: fv.values.as_flattened().to_vec(),
+        indices: fv.indices.iter().map(|&i| i as c_int).collect(),
+    })
+}
+
 impl PatchTable {
     /// Checks the cage, refines it adaptively and builds its patch table and points.
     pub fn build(cage: &Cage) -> Result<PatchTable, String> {
         let (desc, warnings) = describe(cage)?;
-        let raw_desc = desc.raw();
-        let fvar: Vec<f32> = cage
-            .st
-            .map(|fv| fv.values.as_flattened().to_vec())
-            .unwrap_or_default();
+        let channels = desc.channels();
+        let raw_desc = desc.raw(&channels);
         let mut err = [0 as c_char; 512];
-        // SAFETY: every array the descriptor points to was checked above and outlives the
-        // call; `points` holds 3 floats per vertex and `fvar` 2 per value.
+        // SAFETY: every array the descriptor and its channels point to was checked above and
+        // outlives the call; `points` holds 3 floats per vertex.
         let raw = unsafe {
             ffi::osd_build(
                 &raw_desc,
                 cage.points.as_flattened().as_ptr(),
-                if fvar.is_empty() {
-                    std::ptr::null()
-                } else {
-                    fvar.as_ptr()
-                },
                 err.as_mut_ptr(),
                 err.len() as c_int,
             )
@@ -417,6 +451,8 @@ impl PatchTable {
             points,
             patches: Vec::with_capacity(patches.len()),
             warnings,
+            st_channel: cage.st.map(|_| 0),
+            color_channel: cage.colors.map(|_| c_int::from(cage.st.is_some())),
         };
         for p in patches {
             if p.num_cvs != 16 {
@@ -522,17 +558,43 @@ impl PatchTable {
         (ok != 0).then_some(r)
     }
 
-    /// The face-varying value (st) of patch `i` at ptex coordinates (s, t), by OpenSubdiv's
+    /// The texture coordinates of patch `i` at ptex coordinates (s, t), by OpenSubdiv's
     /// face-varying rules; `None` without st.
     pub fn eval_st(&self, i: usize, s: f32, t: f32) -> Option<[f32; 2]> {
+        self.eval_face_varying(self.st_channel?, i, s, t)
+    }
+
+    /// The vertex colour (RGBA) of patch `i` at ptex coordinates (s, t), by OpenSubdiv's
+    /// face-varying rules; `None` without colours.
+    pub fn eval_color(&self, i: usize, s: f32, t: f32) -> Option<[f32; 4]> {
+        self.eval_face_varying(self.color_channel?, i, s, t)
+    }
+
+    /// Face-varying channel `channel` (of `N` floats) of patch `i` at (s, t).
+    fn eval_face_varying<const N: usize>(
+        &self,
+        channel: c_int,
+        i: usize,
+        s: f32,
+        t: f32,
+    ) -> Option<[f32; N]> {
         if i >= self.patches.len() {
             return None;
         }
-        let mut st = [0.0f32; 2];
-        // SAFETY: `i` is a patch of this table; the output holds 2 floats.
-        let ok =
-            unsafe { ffi::osd_eval_fvar(self.raw.as_ptr(), i as c_int, s, t, st.as_mut_ptr()) };
-        (ok != 0).then_some(st)
+        let mut out = [0.0f32; N];
+        // SAFETY: `i` is a patch of this table and `channel` one of its channels, whose
+        // values are `N` floats wide (set in `build`): the output holds them.
+        let ok = unsafe {
+            ffi::osd_eval_fvar(
+                self.raw.as_ptr(),
+                channel,
+                i as c_int,
+                s,
+                t,
+                out.as_mut_ptr(),
+            )
+        };
+        (ok != 0).then_some(out)
     }
 
     /// The limit point at (s, t) of ptex face `ptex` through OpenSubdiv's limit stencils
@@ -573,7 +635,7 @@ pub fn uniform_points(cage: &Cage, level: u32) -> Result<Vec<[f32; 3]>, String> 
         return Err(format!("level {level} is not 1 to 6"));
     }
     let (desc, _) = describe(cage)?;
-    let raw = desc.raw();
+    let raw = desc.raw(&[]);
     let mut err = [0 as c_char; 512];
     let call = |out: &mut Vec<[f32; 3]>, err: &mut [c_char; 512]| {
         // SAFETY: the descriptor's arrays were checked; `out` holds `out.len()` points.
@@ -620,6 +682,7 @@ mod tests {
             boundary: InterpolateBoundary::EdgeAndCorner,
             face_varying_interpolation: FaceVaryingInterpolation::CornersPlus1,
             st: None,
+            colors: None,
         }
     }
 

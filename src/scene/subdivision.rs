@@ -16,15 +16,16 @@
 //! side within such an interval refers to that curve's sub-range. Neighbours therefore place
 //! their boundary vertices on the very same polyline (see [`crate::primitives::edge`]).
 //!
-//! Texture coordinates follow OpenSubdiv's face-varying rules: `st` is the face-varying limit
-//! surface evaluated at each patch's corners (the renderer interpolates st bilinearly across a
-//! patch, see [`Attributes::st`]).
+//! Texture coordinates and vertex colours follow OpenSubdiv's face-varying rules: each is a
+//! face-varying channel (colours given per point, per face or per face-vertex become one, as
+//! st does), its limit evaluated at each patch's corners (the renderer interpolates them
+//! bilinearly across a patch, see [`Attributes::st`] and [`Attributes::color`]).
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::time::{Duration, Instant};
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 use reyes_osd::{Cage, FaceVarying, Patch, PatchTable};
 use reyes_scene::{Basis, SubdivisionMesh};
 
@@ -61,7 +62,7 @@ impl SubdivisionStats {
 }
 
 /// What a cage's patch table depends on besides its points: the topology, the tags and the
-/// face-varying st (which OpenSubdiv refines into the table). Two meshes with equal keys share
+/// face-varying st and colours (which OpenSubdiv refines into the table). Two meshes with equal keys share
 /// one table; their points are refined through it.
 #[derive(Debug, Clone, PartialEq)]
 struct TopologyKey {
@@ -74,6 +75,8 @@ struct TopologyKey {
     face_varying: reyes_scene::FaceVaryingInterpolation,
     st: Option<Vec<[f32; 2]>>,
     st_indices: Option<Vec<u32>>,
+    colors: Option<Vec<Vec4>>,
+    color_indices: Option<Vec<u32>>,
 }
 
 impl TopologyKey {
@@ -88,6 +91,8 @@ impl TopologyKey {
             face_varying: mesh.face_varying_interpolation,
             st: mesh.st.clone(),
             st_indices: mesh.st_indices.clone(),
+            colors: mesh.colors.clone(),
+            color_indices: mesh.color_indices.clone(),
         }
     }
 
@@ -111,6 +116,12 @@ impl TopologyKey {
             }
         }
         self.st_indices.hash(&mut h);
+        if let Some(colors) = &self.colors {
+            for v in colors {
+                v.to_array().map(f32::to_bits).hash(&mut h);
+            }
+        }
+        self.color_indices.hash(&mut h);
         h.finish()
     }
 }
@@ -314,11 +325,12 @@ pub fn bezier_net(points: &[[f32; 3]], patch: &Patch) -> [Vec3; 16] {
     patch_to_bezier(&bspline_net(points, patch), Basis::BSpline, Basis::BSpline)
 }
 
-/// The cage as OpenSubdiv takes it.
+/// The cage as OpenSubdiv takes it, with its face-varying st and colours.
 fn cage<'a>(
     mesh: &'a SubdivisionMesh,
     points: &'a [[f32; 3]],
-    st: Option<(&'a [[f32; 2]], &'a [u32])>,
+    st: Option<&'a FaceVaryingTable<[f32; 2]>>,
+    colors: Option<&'a FaceVaryingTable<[f32; 4]>>,
 ) -> Cage<'a> {
     Cage {
         points,
@@ -330,43 +342,52 @@ fn cage<'a>(
         boundary: mesh.interpolate_boundary,
         face_varying_interpolation: mesh.face_varying_interpolation,
         st: st.map(|(values, indices)| FaceVarying { values, indices }),
+        colors: colors.map(|(values, indices)| FaceVarying { values, indices }),
     }
 }
 
-/// Face-varying st: the values and one index into them per face-vertex.
-type StTable = (Vec<[f32; 2]>, Vec<u32>);
+/// A face-varying channel: the values and one index into them per face-vertex.
+type FaceVaryingTable<T> = (Vec<T>, Vec<u32>);
 
-/// The face-varying st table of the mesh (per-vertex st made face-varying), if it has st.
-fn face_varying_st(mesh: &SubdivisionMesh) -> Result<Option<StTable>, String> {
-    let Some(st) = &mesh.st else {
+/// The face-varying table of a channel of `mesh` (`what`, for messages): `values` indexed by
+/// `indices`, or one per point or per face-vertex made face-varying.
+fn face_varying<T: Clone>(
+    mesh: &SubdivisionMesh,
+    values: Option<&Vec<T>>,
+    indices: Option<&Vec<u32>>,
+    what: &str,
+) -> Result<Option<FaceVaryingTable<T>>, String> {
+    let Some(values) = values else {
         return Ok(None);
     };
-    let indices = match &mesh.st_indices {
+    let indices = match indices {
         Some(ix) => ix.clone(),
-        None if st.len() == mesh.points.len() => mesh.face_vertex_indices.clone(),
-        None if st.len() == mesh.face_vertex_indices.len() => (0..st.len() as u32).collect(),
+        None if values.len() == mesh.points.len() => mesh.face_vertex_indices.clone(),
+        None if values.len() == mesh.face_vertex_indices.len() => {
+            (0..values.len() as u32).collect()
+        }
         None => {
             return Err(format!(
-                "{} st values: neither one per point ({}) nor one per face-vertex ({})",
-                st.len(),
+                "{} {what} values: neither one per point ({}) nor one per face-vertex ({})",
+                values.len(),
                 mesh.points.len(),
                 mesh.face_vertex_indices.len()
             ))
         }
     };
-    Ok(Some((st.clone(), indices)))
+    Ok(Some((values.clone(), indices)))
 }
 
 /// Builds the OpenSubdiv patch table of `mesh` (object space).
 pub fn patch_table(mesh: &SubdivisionMesh) -> Result<PatchTable, String> {
     let points: Vec<[f32; 3]> = mesh.points.iter().map(|p| p.to_array()).collect();
-    let st = face_varying_st(mesh)?;
-    let cage = cage(
-        mesh,
-        &points,
-        st.as_ref().map(|(v, i)| (v.as_slice(), i.as_slice())),
-    );
-    PatchTable::build(&cage)
+    let st = face_varying(mesh, mesh.st.as_ref(), mesh.st_indices.as_ref(), "st")?;
+    let rgba: Option<Vec<[f32; 4]>> = mesh
+        .colors
+        .as_ref()
+        .map(|c| c.iter().map(|c| c.to_array()).collect());
+    let colors = face_varying(mesh, rgba.as_ref(), mesh.color_indices.as_ref(), "colour")?;
+    PatchTable::build(&cage(mesh, &points, st.as_ref(), colors.as_ref()))
 }
 
 /// Appends the camera-space bicubic patches of `mesh` to `out`, with shared edges; returns the
@@ -399,6 +420,7 @@ pub(super) fn subdivision_primitives(
     })?;
     let ptex = Ptex::new(&mesh.face_vertex_counts);
     let has_st = mesh.st.is_some();
+    let has_colors = mesh.colors.is_some();
     let first = out.len();
     let mut places = Vec::with_capacity(table.patches().len());
     let mut nets: Vec<Vec<[Vec3; 16]>> = Vec::with_capacity(table.patches().len());
@@ -420,7 +442,15 @@ pub(super) fn subdivision_primitives(
                 .flatten()
                 .map_or(Vec2::new(s, t), Vec2::from_array)
         });
-        attrs.push(Attributes::new(object, [s0, s1, t0, t1], st, flip));
+        let mut attr = Attributes::new(object, [s0, s1, t0, t1], st, flip);
+        if has_colors {
+            let color: Option<Vec<Vec4>> = corners
+                .iter()
+                .map(|&(s, t)| table.eval_color(i, s, t).map(Vec4::from_array))
+                .collect();
+            attr.color = color.map(|c| [c[0], c[1], c[2], c[3]]);
+        }
+        attrs.push(attr);
         places.push(side_places(mesh, &ptex, patch));
     }
     let edges = shared_edges(&places, &nets, camera, rate);
