@@ -11,7 +11,7 @@ use common::*;
 use glam::{Mat4, Vec3};
 use reyes::film::Image;
 use reyes_scene::{
-    static_samples, Camera, Light, Material, MaterialModel, Primitive, Projection, SceneDescription,
+    Camera, Light, Material, MaterialModel, Primitive, Projection, SceneDescription,
 };
 
 /// Pixels per metre of the top view.
@@ -22,21 +22,7 @@ const HEIGHT: u32 = 120;
 /// An orthographic camera 10 m above the origin looking straight down, image right = +X,
 /// `PX_PER_M` pixels per metre.
 fn top_view() -> Camera {
-    let eye = Vec3::new(0.0, 10.0, 0.0);
-    Camera {
-        projection: Projection::Orthographic {
-            ymag: HEIGHT as f32 / (2.0 * PX_PER_M),
-        },
-        near: 0.1,
-        far: 100.0,
-        camera_to_world: static_samples(
-            glam::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::NEG_Z).inverse(),
-        ),
-        fstop: None,
-        focus_distance: None,
-        focal_length_mm: None,
-        shutter: [0.0, 0.0],
-    }
+    top_down(HEIGHT as f32 / (2.0 * PX_PER_M))
 }
 
 fn matte(name: &str, opacity: f32) -> Material {

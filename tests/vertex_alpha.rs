@@ -8,32 +8,19 @@ use common::{camera_at_origin, constant, object, options, render};
 use glam::{Mat4, Vec3, Vec4};
 use reyes::film::Image;
 use reyes_scene::{
-    static_samples, AlphaMode, Camera, Light, Material, MaterialModel, Primitive, Projection,
-    SceneDescription,
+    AlphaMode, Light, Material, MaterialModel, Primitive, Projection, SceneDescription,
 };
+use std::f32::consts::FRAC_PI_2;
 
-/// A quad from (`x0`, `y0`) to (`x1`, `y1`) at z = 0 facing +Z, white, its vertex alpha 0 along
-/// x = `x0` rising linearly to 1 along x = `x1`; `points` maps (x, y) to its corners.
-fn alpha_ramp(x0: f32, y0: f32, x1: f32, y1: f32, points: impl Fn(f32, f32) -> Vec3) -> Primitive {
-    Primitive::PolygonMesh {
-        points: vec![
-            points(x0, y0),
-            points(x1, y0),
-            points(x1, y1),
-            points(x0, y1),
-        ],
-        face_vertex_counts: vec![4],
-        face_vertex_indices: vec![0, 1, 2, 3],
-        normals: None,
-        st: None,
-        st_indices: None,
-        st1: None,
-        colors: Some(
-            [0.0, 1.0, 1.0, 0.0]
-                .map(|a| Vec4::new(1.0, 1.0, 1.0, a))
-                .to_vec(),
-        ),
+/// A quad from (`x0`, `y0`) to (`x1`, `y1`) at z = 0 facing +Z ([`common::rect`]), white, its
+/// vertex alpha 0 along x = `x0` rising linearly to 1 along x = `x1`.
+fn alpha_ramp(x0: f32, y0: f32, x1: f32, y1: f32) -> Primitive {
+    let mut quad = common::rect(x0, y0, x1, y1);
+    if let Primitive::PolygonMesh { colors, .. } = &mut quad {
+        let alpha = [0.0, 1.0, 1.0, 0.0];
+        *colors = Some(alpha.map(|a| Vec4::new(1.0, 1.0, 1.0, a)).to_vec());
     }
+    quad
 }
 
 fn with_mode(mut m: Material, mode: AlphaMode) -> Material {
@@ -52,7 +39,7 @@ const FRONT_PX_PER_M: f32 = 10.0;
 /// The ramp over the whole frame at depth 2 in front of an opaque blue plane at depth 3, seen
 /// by an orthographic camera looking down −Z; the ramp's material is white with `mode`.
 fn front_scene(mode: AlphaMode) -> SceneDescription {
-    let ramp = alpha_ramp(-4.0, -2.0, 4.0, 2.0, |x, y| Vec3::new(x, y, 0.0));
+    let ramp = alpha_ramp(-4.0, -2.0, 4.0, 2.0);
     let back = common::rect(-5.0, -3.0, 5.0, 3.0);
     let at = |z: f32| Mat4::from_translation(Vec3::new(0.0, 0.0, -z));
     SceneDescription {
@@ -126,35 +113,17 @@ const LIGHT_RUN: f32 = 2.0;
 /// over x ∈ [−3.5, −1.5], alpha 0 to 1 along x, whose shadow falls `LIGHT_RUN` m to the right,
 /// on ground the camera sees.
 fn shadow_scene(ramp: Option<AlphaMode>) -> SceneDescription {
-    let eye = Vec3::new(0.0, 10.0, 0.0);
-    let camera = Camera {
-        projection: Projection::Orthographic {
-            ymag: TOP_HEIGHT as f32 / (2.0 * TOP_PX_PER_M),
-        },
-        near: 0.1,
-        far: 100.0,
-        camera_to_world: static_samples(
-            glam::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::NEG_Z).inverse(),
-        ),
-        fstop: None,
-        focus_distance: None,
-        focal_length_mm: None,
-        shutter: [0.0, 0.0],
-    };
+    let camera = common::top_down(TOP_HEIGHT as f32 / (2.0 * TOP_PX_PER_M));
     let matte = || Material::new("matte", MaterialModel::Matte { color: Vec3::ONE });
-    let flat = |y: f32| move |x: f32, z: f32| Vec3::new(x, y, z);
+    // Quads in the x-y plane laid flat, facing up: (x, y) → (x, height, −y).
+    let flat =
+        |height: f32| Mat4::from_translation(height * Vec3::Y) * Mat4::from_rotation_x(-FRAC_PI_2);
     let ground = common::rect(-4.0, -4.0, 4.0, 4.0);
-    let mut objects = vec![object(
-        "ground",
-        0,
-        Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
-        ground,
-    )];
+    let mut objects = vec![object("ground", 0, flat(0.0), ground)];
     let mut materials = vec![matte()];
     if let Some(mode) = ramp {
-        // Wound to face up (+Y), like the ground.
-        let prim = alpha_ramp(-3.5, 4.0, -1.5, -4.0, flat(RAMP_Y));
-        objects.push(object("ramp", 1, Mat4::IDENTITY, prim));
+        let prim = alpha_ramp(-3.5, -4.0, -1.5, 4.0);
+        objects.push(object("ramp", 1, flat(RAMP_Y), prim));
         materials.push(with_mode(matte(), mode));
     }
     let mut options = options(TOP_WIDTH, TOP_HEIGHT, 4, 1.0);

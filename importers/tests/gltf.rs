@@ -1868,31 +1868,26 @@ fn a_skin_under_a_shutter_is_posed_at_its_ends_and_along_its_joints_turn() {
 fn color_0_alpha_is_read_from_float_and_normalised_integers() {
     let dir = tempfile::tempdir().unwrap();
     let tri = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    // (componentType, bytes of three RGBA colours): alpha 0, one half (or nearly), one.
-    let u8s: Vec<u8> = [[255, 0, 0, 0], [0, 255, 0, 128], [0, 0, 255, 255]].concat();
-    let u16s: Vec<u8> = [
-        [65535u16, 0, 0, 0],
-        [0, 65535, 0, 32768],
-        [0, 0, 65535, 65535],
-    ]
-    .concat()
-    .iter()
-    .flat_map(|v| v.to_le_bytes())
-    .collect();
-    let f32s: Vec<u8> = [
-        [1.0f32, 0.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0, 0.5],
-        [0.0, 0.0, 1.0, 1.0],
-    ]
-    .concat()
-    .iter()
-    .flat_map(|v| v.to_le_bytes())
-    .collect();
-    for (name, component, bytes, half) in [
-        ("u8", 5121, u8s, 128.0 / 255.0),
-        ("u16", 5123, u16s, 32768.0 / 65535.0),
-        ("f32", 5126, f32s, 0.5),
+    // Three RGBA colours, alpha 0, one half and one, encoded as each component type says.
+    let rgba = [
+        1.0f32, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 1.0,
+    ];
+    let encode = |component: u32| -> Vec<u8> {
+        match component {
+            5121 => rgba.iter().map(|x| (x * 255.0).round() as u8).collect(),
+            5123 => rgba
+                .iter()
+                .flat_map(|x| ((x * 65535.0).round() as u16).to_le_bytes())
+                .collect(),
+            _ => rgba.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    };
+    for (name, component, half) in [
+        ("u8", 5121, 128.0 / 255.0),
+        ("u16", 5123, 32768.0 / 65535.0),
+        ("f32", 5126, 0.5),
     ] {
+        let bytes = encode(component);
         let path = write_gltf(dir.path(), name, &tri, None, 4);
         let bin_path = dir.path().join(format!("{name}.bin"));
         let mut bin = std::fs::read(&bin_path).unwrap();

@@ -74,6 +74,23 @@ pub fn look_at(projection: Projection, eye: Vec3, target: Vec3, near: f32, far: 
     }
 }
 
+/// An orthographic camera of half-height `ymag` 10 m above the origin looking straight down,
+/// image right = +X and up = −Z: the view shadow tests measure the ground in.
+pub fn top_down(ymag: f32) -> Camera {
+    Camera {
+        projection: Projection::Orthographic { ymag },
+        near: 0.1,
+        far: 100.0,
+        camera_to_world: static_samples(
+            glam::camera::rh::view::look_at_mat4(10.0 * Vec3::Y, Vec3::ZERO, Vec3::NEG_Z).inverse(),
+        ),
+        fstop: None,
+        focus_distance: None,
+        focal_length_mm: None,
+        shutter: [0.0, 0.0],
+    }
+}
+
 /// A camera at the origin looking down −Z with +Y up.
 pub fn camera_at_origin(projection: Projection, near: f32, far: f32) -> Camera {
     Camera {
