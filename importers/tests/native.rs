@@ -410,6 +410,15 @@ fn polygon_mesh_colours_and_indexed_st() {
             "not 2",
         ],
     );
+    let e = err(&with_primitive(
+        r#"{"type": "polygon_mesh", "points": [[0,0,0],[1,0,0],[1,1,0]],
+            "face_vertex_counts": [3], "face_vertex_indices": [0,1,2],
+            "colors": [[0,0,0],[1,1,1,1.5],[1,1,1]]}"#,
+    ));
+    assert_has(
+        &e,
+        &["objects[0].primitive.colors[1]", "alpha of at most 1"],
+    );
 }
 
 #[test]

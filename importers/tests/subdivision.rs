@@ -129,6 +129,10 @@ fn native_subdivision_mesh_errors_name_the_field() {
             r#", "color_indices": [0]"#,
             "`color_indices` needs `colors`",
         ),
+        (
+            r#", "colors": [[0,0,-1]], "color_indices": [0,0,0,0, 0,0,0,0, 0,0,0,0, 0,0,0,0, 0,0,0,0, 0,0,0,0]"#,
+            "colors[0]",
+        ),
         (r#", "normals": [[0,0,1]]"#, "normals"),
         (r#", "crease_sharpnesses": [1e40]"#, "finite"),
     ] {

@@ -208,6 +208,24 @@ impl<'de, T: Elem> Deserialize<'de> for Array<T> {
 }
 
 impl Ctx {
+    /// Checks vertex colours (`loc` the array's location): components not negative, alpha at
+    /// most 1 (it is an opacity).
+    pub(super) fn check_colors(&self, colors: &[Vec4], loc: &str) -> Res<()> {
+        match colors
+            .iter()
+            .position(|c| c.min_element() < 0.0 || c.w > 1.0)
+        {
+            None => Ok(()),
+            Some(i) => Err(self.err(
+                idx(loc, i),
+                format!(
+                    "colour {} must have no negative component and an alpha of at most 1",
+                    colors[i]
+                ),
+            )),
+        }
+    }
+
     /// Resolves an array: inline as is, or a checked slice of a cached buffer file.
     pub(super) fn array<T: Elem>(&mut self, a: Array<T>, loc: &str) -> Res<Vec<T>> {
         let r = match a {

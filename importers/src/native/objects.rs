@@ -466,6 +466,7 @@ impl Ctx {
                     Some(c) => {
                         let cloc = at(loc, "colors");
                         let colors = self.array(c, &cloc)?;
+                        self.check_colors(&colors, &cloc)?;
                         self.check(
                             colors.len() == points.len(),
                             || cloc.clone(),

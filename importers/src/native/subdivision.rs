@@ -200,6 +200,9 @@ impl Ctx {
             &mesh,
             loc,
         )?;
+        if let Some(colors) = &mesh.colors {
+            self.check_colors(colors, &at(loc, "colors"))?;
+        }
         Ok(mesh)
     }
 
