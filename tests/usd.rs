@@ -228,3 +228,119 @@ fn a_usdz_texture_outlives_the_conversion_folder() {
         "flat image: mean {mean}, spread {spread}"
     );
 }
+
+/// The skinned column of the `usd-skinned-motion-blur` case loaded at time code 5 with the
+/// shutter `[open, close]` in time codes (24 per second), seen through an orthographic camera
+/// down -Z at 80 px per metre, every surface constant white, 8 × 8 samples.
+fn skinned_column(open: f64, close: f64) -> reyes_scene::SceneDescription {
+    use glam::{Mat4, Vec3};
+    let file = common::root().join("tests/cases/scenes/usd-skinned-bend.usda");
+    let shutter = [(open / 24.0) as f32, (close / 24.0) as f32];
+    let load_options = reyes_importers::LoadOptions {
+        frame: Some(5.0),
+        shutter: Some(shutter),
+        ..Default::default()
+    };
+    let (mut desc, _) =
+        reyes_importers::load_scene_with(&file, &load_options).unwrap_or_else(|e| panic!("{e}"));
+    let mut camera = common::camera_at_origin(
+        reyes_scene::Projection::Orthographic { ymag: 1.25 },
+        0.1,
+        100.0,
+    );
+    camera.camera_to_world[0].value = Mat4::from_translation(Vec3::new(-0.45, 1.1, 5.0));
+    camera.shutter = shutter;
+    desc.camera = camera;
+    desc.options = common::options(200, 200, 8, 1.0);
+    desc.materials = vec![common::constant("white", Vec3::ONE)];
+    for o in &mut desc.objects {
+        o.material = Some(0);
+    }
+    desc
+}
+
+/// Where a row of the image at world height `y` crosses the mesh's edges, in world x: the
+/// silhouette's ends on that row for an orthographic view down -Z.
+fn row_span(points: &[glam::Vec3], counts: &[u32], indices: &[u32], y: f32) -> Option<(f32, f32)> {
+    let mut span: Option<(f32, f32)> = None;
+    let mut start = 0usize;
+    for &n in counts {
+        let face = &indices[start..start + n as usize];
+        for (k, &i) in face.iter().enumerate() {
+            let (a, b) = (
+                points[i as usize],
+                points[face[(k + 1) % face.len()] as usize],
+            );
+            if (a.y - y) * (b.y - y) <= 0.0 && a.y != b.y {
+                let x = a.x + (b.x - a.x) * (y - a.y) / (b.y - a.y);
+                let s = span.get_or_insert((x, x));
+                *s = (s.0.min(x), s.1.max(x));
+            }
+        }
+        start += n as usize;
+    }
+    span
+}
+
+#[test]
+fn a_skinned_usd_mesh_moving_inside_the_shutter_streaks_as_far_as_its_posed_points_move() {
+    // The tip joint turns 15° over the frame's shutter (time codes 4.5 to 5.5): the upper half
+    // of the column sweeps sideways. On the image row at 1.6 m, the streak must reach as far
+    // as the mesh, posed at every instant (keys interpolated as the renderer does), reaches.
+    let blurred = skinned_column(4.5, 5.5);
+    let object = &blurred.objects[0];
+    let reyes_scene::Primitive::PolygonMesh {
+        face_vertex_counts,
+        face_vertex_indices,
+        ..
+    } = &object.primitive
+    else {
+        panic!("the column is a polygon mesh");
+    };
+    let keys = &object.deformation;
+    assert_eq!(keys.len(), 3, "keys at 4.5, 5 and 5.5");
+    let row_y = 1.6f32;
+    let mut expected: Option<(f32, f32)> = None;
+    for step in 0..=64 {
+        let t = keys[0].time + (keys[2].time - keys[0].time) * step as f32 / 64.0;
+        let k = if t <= keys[1].time { 0 } else { 1 };
+        let f = (t - keys[k].time) / (keys[k + 1].time - keys[k].time);
+        let posed: Vec<glam::Vec3> = keys[k]
+            .value
+            .points
+            .iter()
+            .zip(&keys[k + 1].value.points)
+            .map(|(a, b)| a.lerp(*b, f))
+            .collect();
+        if let Some((lo, hi)) = row_span(&posed, face_vertex_counts, face_vertex_indices, row_y) {
+            let e = expected.get_or_insert((lo, hi));
+            *e = (e.0.min(lo), e.1.max(hi));
+        }
+    }
+    let (lo, hi) = expected.expect("the row crosses the column");
+    // World x to pixel columns: 80 px per metre, the camera at x = -0.45, 200 px wide.
+    let px = |x: f32| (x + 0.45) * 80.0 + 100.0;
+    let row = ((1.1 + 1.25 - row_y) * 80.0) as usize;
+    let (image, stats) = common::render(&blurred, 2);
+    assert!(stats.moving_grids > 0, "the skin was not blurred");
+    // Any sample hit (8 × 8 a pixel): a streak's ends are covered for an instant only.
+    let (first, last) = common::extent(&image, row, 0.01).expect("the streak crosses the row");
+    let (still, _) = common::render(&skinned_column(5.0, 5.0), 2);
+    let (still_first, still_last) = common::extent(&still, row, 0.02).expect("the still pose");
+    // The still pose is narrower than the sweep by its motion; the streak spans the sweep to
+    // within two pixels at each end (its ends are seen by few samples).
+    let sweep = px(hi) - px(lo);
+    let still_width = (still_last - still_first) as f32;
+    assert!(
+        sweep > still_width + 10.0,
+        "sweep {sweep} px, still {still_width} px"
+    );
+    for (measured, wanted) in [(first as f32, px(lo)), (last as f32 + 1.0, px(hi))] {
+        assert!(
+            (measured - wanted).abs() <= 2.0,
+            "streak [{first}, {last}] against the posed points' [{}, {}] px",
+            px(lo),
+            px(hi)
+        );
+    }
+}

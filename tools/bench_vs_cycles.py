@@ -7,17 +7,31 @@ Run with the Blender venv of the README (it needs bpy, numpy, flip-evaluator and
     cargo build --release
     .venv-blender/bin/python tools/bench_vs_cycles.py --res 1920x1080
 
-For each case it renders a converged Cycles image (--reference-samples, default 1024; kept in
---out-dir and reused), then Cycles at 16, 64 and 256 samples and reyes at several pixel-sample
-counts, and measures each image's error against the converged one over the pixels the subject
-covers (reference alpha > 0.5; a whole-frame mean is dominated by empty background) as masked
-mean FLIP (LDR, sRGB) and RMSE (linear, clamped to [0, 1]). It prints, for each Cycles sample
-count, the cheapest reyes setting with the same or lower masked FLIP, both wall times and their
-ratio. Wall times are whole-process times of a render (scene set-up included) on this machine.
+Its cases are the teapot turntable frame with camera motion blur (issue 12) and a still of the
+Utah teapot OBJ (issue 16), at --res. For each it renders a converged Cycles image
+(--reference-samples, default 1024, another seed), then Cycles at --cycles-samples (default 16
+and 64) and reyes at 2x2 to 8x8 pixel samples, and measures each image's error against the
+converged one over the pixels the subject covers (reference alpha > 0.5: a whole-frame mean is
+dominated by empty background; the cases' alpha, as Cycles renders them, is the subject's
+coverage only when the background is black, as theirs is) as masked mean FLIP (LDR, sRGB) and
+RMSE (linear, clamped to [0, 1]). It prints, for each Cycles sample count, the cheapest reyes
+setting with the same or lower masked FLIP and the time ratio.
+
+Times are both wall and CPU seconds (all threads; Cycles' in its own process, reyes' of the
+child) of a whole render, scene set-up included. The ratio is of CPU seconds, which hold on a
+machine others share (wall times there measure the others' load); on an idle machine both
+renderers keep every core busy, so the wall ratio is about the same.
+
+Cycles renders take long (a converged 1080p frame, tens of minutes on two cores): they are kept
+in --out-dir with their times (NAME-cyclesN.json) and reused, and can be made ahead, under
+nice, while the machine is busy: --references-only renders the converged images,
+--cycles-only the low-sample ones; a last run without either adds reyes and prints the table.
 """
 
 import argparse
 import json
+import os
+import resource
 import subprocess
 import sys
 import time
@@ -33,9 +47,28 @@ import flip_evaluator  # noqa: E402
 import OpenEXR  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-CASES = ["teapot-turntable-motion-blur", "duck-textured", "boxanimated-motion-blur"]
-CYCLES_SAMPLES = [16, 64, 256]
+CASES = ["teapot-turntable-motion-blur", "teapot-obj"]
+CYCLES_SAMPLES = [16, 64]
 REYES_PIXEL_SAMPLES = [2, 3, 4, 6, 8]
+
+
+class Timer:
+    """Wall and CPU seconds of what runs inside a `with` (CPU: this process's threads and the
+    children waited for)."""
+
+    def __enter__(self):
+        self.wall = time.perf_counter()
+        self.cpu = self._cpu()
+        return self
+
+    def __exit__(self, *_):
+        self.wall = time.perf_counter() - self.wall
+        self.cpu = self._cpu() - self.cpu
+
+    @staticmethod
+    def _cpu():
+        own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def read_exr(path):
@@ -77,30 +110,42 @@ def case_at(name, width, height, out_dir):
 
 
 def cycles(case_path, samples, out_dir, tag, seed=0):
-    """Renders with Cycles; the converged reference takes another seed, or the low-sample
-    images (prefixes of its sample sequence) would look closer to it than they are."""
-    start = time.perf_counter()
-    case, scene = blender_reference.build(case_path, samples)
-    scene.cycles.seed = seed
+    """Renders with Cycles, or reuses the image and times kept from an earlier run: (image
+    path, wall s, CPU s). The converged reference takes another seed, or the low-sample images
+    (prefixes of its sample sequence) would look closer to it than they are."""
     out = Path(out_dir) / f"{tag}.exr"
-    settings = scene.render.image_settings
-    settings.file_format = "OPEN_EXR"
-    settings.color_mode = "RGBA"
-    settings.color_depth = "32"
-    scene.render.filepath = str(out)
-    bpy.ops.render.render(write_still=True)
-    return out, time.perf_counter() - start
+    times = Path(out_dir) / f"{tag}.json"
+    if out.exists() and times.exists():
+        kept = json.loads(times.read_text())
+        return out, kept["wall_s"], kept["cpu_s"]
+    with Timer() as timer:
+        case, scene = blender_reference.build(case_path, samples)
+        scene.cycles.seed = seed
+        settings = scene.render.image_settings
+        settings.file_format = "OPEN_EXR"
+        settings.color_mode = "RGBA"
+        settings.color_depth = "32"
+        scene.render.filepath = str(out)
+        bpy.ops.render.render(write_still=True)
+    times.write_text(json.dumps({"samples": samples, "wall_s": timer.wall, "cpu_s": timer.cpu}))
+    return out, timer.wall, timer.cpu
+
+
+def reyes_binary():
+    """The reyes to measure: $REYES_BIN, else the release build in $CARGO_TARGET_DIR or the
+    checkout's target/."""
+    if os.environ.get("REYES_BIN"):
+        return Path(os.environ["REYES_BIN"])
+    return Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "reyes"
 
 
 def reyes(case_path, pixel_samples, out_dir, tag):
+    """Renders with reyes: (image path, wall s, CPU s)."""
     out = Path(out_dir) / f"{tag}.exr"
-    start = time.perf_counter()
-    subprocess.run(
-        [str(ROOT / "target/release/reyes"), "render", "--case", str(case_path), "--pixel-samples", str(pixel_samples), "-q", "-o", str(out)],
-        check=True,
-        stderr=subprocess.DEVNULL,
-    )
-    return out, time.perf_counter() - start
+    command = [str(reyes_binary()), "render", "--case", str(case_path), "--pixel-samples", str(pixel_samples), "-q", "-o", str(out)]
+    with Timer() as timer:
+        subprocess.run(command, check=True, stderr=subprocess.DEVNULL)
+    return out, timer.wall, timer.cpu
 
 
 def main(argv):
@@ -109,6 +154,14 @@ def main(argv):
     parser.add_argument("--reference-samples", type=int, default=1024)
     parser.add_argument("--out-dir", default=str(ROOT / "target/bench-vs-cycles"))
     parser.add_argument("--cases", nargs="*", default=CASES)
+    parser.add_argument("--cycles-samples", nargs="*", type=int, default=CYCLES_SAMPLES)
+    phase = parser.add_mutually_exclusive_group()
+    phase.add_argument(
+        "--references-only",
+        action="store_true",
+        help="render the missing converged references and stop (start these long renders early, under nice)",
+    )
+    phase.add_argument("--cycles-only", action="store_true", help="render the missing low-sample Cycles images and stop")
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.res.split("x"))
     out_dir = Path(args.out_dir)
@@ -116,32 +169,48 @@ def main(argv):
     rows = []
     for name in args.cases:
         case_path = case_at(name, width, height, out_dir)
-        ref_path = out_dir / f"{name}-{args.res}-ref{args.reference_samples}.exr"
+        tag = f"{name}-{args.res}"
+        ref_path = out_dir / f"{tag}-ref{args.reference_samples}.exr"
+        if args.cycles_only:
+            for s in args.cycles_samples:
+                cycles(case_path, s, out_dir, f"{tag}-cycles{s}")
+            continue
         if not ref_path.exists():
-            made, _ = cycles(case_path, args.reference_samples, out_dir, ref_path.stem, seed=1)
+            made, _, _ = cycles(case_path, args.reference_samples, out_dir, ref_path.stem + "-rendering", seed=1)
             made.rename(ref_path)
+        if args.references_only:
+            continue
         reference = read_exr(ref_path)
         ours = []
         for n in REYES_PIXEL_SAMPLES:
-            path, seconds = reyes(case_path, n, out_dir, f"{name}-reyes{n}")
+            path, wall, cpu = reyes(case_path, n, out_dir, f"{tag}-reyes{n}")
             flip, rmse = errors(reference, read_exr(path))
-            ours.append((n, seconds, flip, rmse))
-            print(f"{name}: reyes {n}x{n}: {seconds:.2f} s, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
-        for s in CYCLES_SAMPLES:
-            path, seconds = cycles(case_path, s, out_dir, f"{name}-cycles{s}")
+            ours.append((n, wall, cpu, flip, rmse))
+            print(f"{name}: reyes {n}x{n}: {wall:.2f} s wall, {cpu:.2f} s CPU, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
+        for s in args.cycles_samples:
+            path, wall, cpu = cycles(case_path, s, out_dir, f"{tag}-cycles{s}")
             flip, rmse = errors(reference, read_exr(path))
-            print(f"{name}: Cycles {s}: {seconds:.2f} s, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
-            match = min((o for o in ours if o[2] <= flip), key=lambda o: o[1], default=None)
-            rows.append((name, s, seconds, flip, rmse, match))
-    print("\n| case | Cycles spp | Cycles s | FLIP | RMSE | reyes setting | reyes s | FLIP | RMSE | speed-up |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for name, s, seconds, flip, rmse, match in rows:
-        if match:
-            n, t, f, r = match
-            print(f"| {name} | {s} | {seconds:.1f} | {flip:.4f} | {rmse:.4f} | {n}x{n} | {t:.1f} | {f:.4f} | {r:.4f} | {seconds / t:.1f}x |")
-        else:
-            print(f"| {name} | {s} | {seconds:.1f} | {flip:.4f} | {rmse:.4f} | none as good | | | | |")
+            print(f"{name}: Cycles {s}: {wall:.2f} s wall, {cpu:.2f} s CPU, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
+            match = min((o for o in ours if o[3] <= flip), key=lambda o: o[2], default=None)
+            rows.append((name, s, wall, cpu, flip, rmse, match))
+    if rows:
+        print_table(rows, args.reference_samples)
     return 0
+
+
+def print_table(rows, reference_samples):
+    """The README's table: per case and Cycles sample count, the cheapest reyes setting as good
+    (masked FLIP no higher) and the ratio of CPU seconds."""
+    print(f"\nErrors against Cycles at {reference_samples} samples (another seed), over the subject's pixels.\n")
+    print("| case | Cycles spp | Cycles s wall / CPU | FLIP | RMSE | cheapest reyes as good | reyes s wall / CPU | FLIP | RMSE | speed-up (CPU) |")
+    print("| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |")
+    for name, s, wall, cpu, flip, rmse, match in rows:
+        cycles_cells = f"| {name} | {s} | {wall:.1f} / {cpu:.1f} | {flip:.4f} | {rmse:.4f} |"
+        if match:
+            n, t_wall, t_cpu, f, r = match
+            print(f"{cycles_cells} {n}x{n} | {t_wall:.2f} / {t_cpu:.2f} | {f:.4f} | {r:.4f} | {cpu / t_cpu:.1f}x |")
+        else:
+            print(f"{cycles_cells} none as good | | | | |")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,9 @@ is the camera's shutter:open/close (time-code offsets from the frame), or `--shu
 whose open is the frame when `--frame` is not given); transforms that vary inside it become
 `transform_samples` at the shutter's ends and at every authored time sample between, and mesh
 points (and normals) that vary inside it become the primitive's `point_samples` likewise
-(deformation blur; a mesh whose point count changes over time is posed at the frame).
+(deformation blur; a mesh whose point count changes over time is posed at the frame). Meshes
+skinned with UsdSkel are posed by usd-core at the frame and, likewise, at every key inside the
+shutter (`usd_skin.py`, beside this file).
 
 Units and axes: the scene is Y-up in metres. A Z-up stage is turned (x, y, z) -> (x, z, -y) and
 everything is scaled by metersPerUnit (unauthored means 0.01, as USD says). The scaling is in
@@ -55,6 +57,8 @@ try:
 except ImportError as missing:  # pragma: no cover - exercised by the Rust CLI test
     sys.stderr.write(f"usd2reyes: {missing}: USD support needs usd-core and numpy: {INSTALL_HINT}\n")
     sys.exit(3)
+
+import usd_skin  # noqa: E402  (beside this file; needs pxr)
 
 
 class ConversionError(Exception):
@@ -295,6 +299,7 @@ class Converter:
         self.shutter = (float(shutter[0]), float(shutter[1]))
         self.xform_caches = {}
         self.sample_times_cache = {}
+        self.skins = None
 
     def choose_camera(self, choice):
         """The camera prim `choice` names (an index in traversal order, a prim path or a prim
@@ -434,8 +439,6 @@ class Converter:
             self.warn(prim, f"{prim.GetTypeName()} prims are not supported: skipped")
         elif prim.IsA(UsdGeom.Camera):
             pass
-        elif prim.GetTypeName() in ("Skeleton", "SkelAnimation", "BlendShape"):
-            self.warn(prim, f"{prim.GetTypeName()}: skinning and blend shapes are not applied")
 
     # ----------------------------------------------------------------------------------------
     # Meshes
@@ -561,7 +564,12 @@ class Converter:
             order = None
 
         primvars = self.mesh_primvars(prim, len(points), counts, indices)
-        shapes = self.mesh_shapes(prim, points, primvars)
+        skin = self.skin_of(prim)
+        if skin is None:
+            shapes = self.mesh_shapes(prim, points, primvars)
+        else:
+            points, shapes = self.skinned_shapes(prim, skin, points, indices, primvars)
+        placed = prim if skin is None else skin.skeleton_prim()
         subsets = self.material_subsets(prim, len(counts))
 
         cache_key = self.prototype_key(prim)
@@ -595,8 +603,71 @@ class Converter:
             obj = {"name": self.object_name(prim, name, label), "primitive": primitive}
             if material is not None:
                 obj["material"] = material
-            obj.update(self.transform_fields(prim, placement))
+            obj.update(self.transform_fields(placed, placement))
             self.objects.append(obj)
+
+    # ----------------------------------------------------------------------------------------
+    # Skinning (UsdSkel, tools/usd_skin.py)
+
+    def skin_of(self, prim):
+        """The usd_skin.Skin deforming a mesh prim, or None; the stage's bindings are found on
+        the first call."""
+        if self.skins is None:
+            self.skins, warnings = usd_skin.skins(self.stage)
+            self.warnings.extend(warnings)
+        return self.skins.get(str(prim.GetPath()))
+
+    def skinned_shapes(self, prim, skin, rest, indices, primvars):
+        """A skinned mesh's points posed at the frame, and its shapes (as `mesh_shapes` gives
+        them) posed at the shutter's ends and at every time code between where its animation,
+        influences or points are authored. Authored normals are skinned alike (replaced in
+        `primvars`); uniform or constant ones are dropped with a warning."""
+        mesh = UsdGeom.Mesh(prim)
+        normals = primvars.get("normals")
+
+        def pose(code, rest_points):
+            time = Usd.TimeCode(code) if code is not None else Usd.TimeCode.EarliestTime()
+            try:
+                points, matrices = skin.pose(rest_points, time)
+            except usd_skin.SkinError as e:
+                raise ConversionError(prim.GetPath(), str(e)) from e
+            if normals is None or matrices is None:
+                return points, normals
+            return points, usd_skin.skinned_normals(normals, matrices, indices)
+
+        frame_code = self.time.GetValue() if self.frame is not None else None
+        points, frame_normals = pose(frame_code, rest)
+        if normals is not None:
+            if frame_normals is None:
+                self.warn(prim, f"{normals[2]} normals are not skinned: dropped (smooth normals instead)")
+                del primvars["normals"]
+                normals = None
+            else:
+                primvars["normals"] = frame_normals
+        if self.frame is None or self.shutter[0] == self.shutter[1]:
+            return points, []
+        lo, hi = self.frame + self.shutter[0], self.frame + self.shutter[1]
+        varying, codes = skin.time_codes(lo, hi)
+        for attr in (mesh.GetPointsAttr(),):
+            if attr.ValueMightBeTimeVarying():
+                varying = True
+                codes.update(attr.GetTimeSamplesInInterval(Gf.Interval(lo, hi)))
+        if not varying:
+            return points, []
+        shapes = []
+        for code in sorted(codes | {lo, hi}):
+            rest_points = array_of(mesh.GetPointsAttr(), Usd.TimeCode(code), 3, np.float32)
+            if rest_points is None or rest_points is False or rest_points.shape != rest.shape:
+                self.warn(
+                    prim,
+                    f"points at time code {code} are not the frame's {len(rest)}: the mesh is "
+                    "posed at the frame only (no deformation blur)",
+                )
+                return points, []
+            shape_points, shape_normals = pose(code, rest_points)
+            shapes.append((code, shape_points, shape_normals))
+        still = all(np.array_equal(p, points) for _, p, _ in shapes)
+        return points, [] if still else shapes
 
     def prototype_key(self, prim):
         """The prim whose data an instance proxy shares, so its arrays are written once."""

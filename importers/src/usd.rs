@@ -24,6 +24,9 @@ use std::process::Command;
 /// The converter script, carried inside the binary so an installed `reyes` needs no checkout.
 pub(crate) const SCRIPT: &str = include_str!("../../tools/usd2reyes.py");
 
+/// Its UsdSkel module (skinning and blend shapes), which it imports from beside itself.
+pub(crate) const SKIN_MODULE: &str = include_str!("../../tools/usd_skin.py");
+
 /// How to get `pxr`, named in the error when it is missing.
 pub const INSTALL_HINT: &str = "python3 -m venv .venv-usd && .venv-usd/bin/pip install usd-core \
                                 numpy (in the reyes checkout), or set REYES_PYTHON to a Python \
@@ -192,6 +195,8 @@ pub fn convert_batch(
     let work = tempfile::tempdir().map_err(io(&std::env::temp_dir()))?;
     let script = work.path().join("usd2reyes.py");
     std::fs::write(&script, SCRIPT).map_err(io(&script))?;
+    let skin_module = work.path().join("usd_skin.py");
+    std::fs::write(&skin_module, SKIN_MODULE).map_err(io(&skin_module))?;
     let reports: Vec<PathBuf> = (0..jobs.len())
         .map(|i| work.path().join(format!("report-{i}.json")))
         .collect();

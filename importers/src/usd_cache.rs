@@ -160,6 +160,7 @@ fn key(path: &Path, options: &UsdOptions, job: &UsdJob) -> String {
     json!({
         "reyes": env!("CARGO_PKG_VERSION"),
         "converter": fingerprint(usd::SCRIPT),
+        "skin_module": fingerprint(usd::SKIN_MODULE),
         "stage": stage,
         "frame": job.frame,
         "shutter_seconds": job.shutter_seconds,
@@ -171,7 +172,7 @@ fn key(path: &Path, options: &UsdOptions, job: &UsdJob) -> String {
     .to_string()
 }
 
-/// A fingerprint of the converter script (64-bit FNV-1a of its text), so frames converted by
+/// A fingerprint of a converter script (64-bit FNV-1a of its text), so frames converted by
 /// another version of it are converted again.
 fn fingerprint(text: &str) -> String {
     let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
