@@ -11,10 +11,10 @@ Its cases are the teapot turntable frame with camera motion blur (issue 12) and 
 Utah teapot OBJ (issue 16), at --res. For each it renders a converged Cycles image
 (--reference-samples, default 1024, another seed), then Cycles at --cycles-samples (default 16
 and 64) and reyes at 2x2 to 8x8 pixel samples, and measures each image's error against the
-converged one over the pixels the subject covers (reference alpha > 0.5: a whole-frame mean is
-dominated by empty background; the cases' alpha, as Cycles renders them, is the subject's
-coverage only when the background is black, as theirs is) as masked mean FLIP (LDR, sRGB) and
-RMSE (linear, clamped to [0, 1]). It prints, for each Cycles sample count, the cheapest reyes
+converged one over the pixels the subject covers as masked mean FLIP (LDR, sRGB) and RMSE
+(linear, clamped to [0, 1]). The mask is the alpha > 0.5 of reyes' render at the most pixel
+samples: Cycles renders the cases' black background opaque, so its alpha is 1 everywhere, and a
+whole-frame mean is dominated by the empty background. It prints, for each Cycles sample count, the cheapest reyes
 setting with the same or lower masked FLIP and the time ratio.
 
 Times are both wall and CPU seconds (all threads; Cycles' in its own process, reyes' of the
@@ -85,9 +85,8 @@ def srgb(linear):
     return (np.round(encoded * 255) / 255).astype(np.float32)
 
 
-def errors(reference, test):
-    """(masked mean FLIP, masked RMSE) of test against reference."""
-    mask = reference[..., 3] > 0.5
+def errors(reference, test, mask):
+    """(mean FLIP, RMSE) of test against reference over the pixels of mask."""
     flip_map, _, _ = flip_evaluator.evaluate(
         np.ascontiguousarray(srgb(reference[..., :3])), np.ascontiguousarray(srgb(test[..., :3])), "LDR", applyMagma=False
     )
@@ -181,15 +180,17 @@ def main(argv):
         if args.references_only:
             continue
         reference = read_exr(ref_path)
+        renders = [(n, *reyes(case_path, n, out_dir, f"{tag}-reyes{n}")) for n in REYES_PIXEL_SAMPLES]
+        mask = read_exr(renders[-1][1])[..., 3] > 0.5
+        print(f"{name}: the subject covers {int(mask.sum())} pixels", flush=True)
         ours = []
-        for n in REYES_PIXEL_SAMPLES:
-            path, wall, cpu = reyes(case_path, n, out_dir, f"{tag}-reyes{n}")
-            flip, rmse = errors(reference, read_exr(path))
+        for n, path, wall, cpu in renders:
+            flip, rmse = errors(reference, read_exr(path), mask)
             ours.append((n, wall, cpu, flip, rmse))
             print(f"{name}: reyes {n}x{n}: {wall:.2f} s wall, {cpu:.2f} s CPU, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
         for s in args.cycles_samples:
             path, wall, cpu = cycles(case_path, s, out_dir, f"{tag}-cycles{s}")
-            flip, rmse = errors(reference, read_exr(path))
+            flip, rmse = errors(reference, read_exr(path), mask)
             print(f"{name}: Cycles {s}: {wall:.2f} s wall, {cpu:.2f} s CPU, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
             match = min((o for o in ours if o[3] <= flip), key=lambda o: o[2], default=None)
             rows.append((name, s, wall, cpu, flip, rmse, match))

@@ -565,10 +565,12 @@ class Converter:
 
         primvars = self.mesh_primvars(prim, len(points), counts, indices)
         skin = self.skin_of(prim)
-        if skin is None:
+        skinned = self.skinned_shapes(prim, skin, points, indices, primvars) if skin else None
+        if skinned is None:
+            skin = None
             shapes = self.mesh_shapes(prim, points, primvars)
         else:
-            points, shapes = self.skinned_shapes(prim, skin, points, indices, primvars)
+            points, shapes = skinned
         placed = prim if skin is None else skin.skeleton_prim()
         subsets = self.material_subsets(prim, len(counts))
 
@@ -621,22 +623,25 @@ class Converter:
         """A skinned mesh's points posed at the frame, and its shapes (as `mesh_shapes` gives
         them) posed at the shutter's ends and at every time code between where its animation,
         influences or points are authored. Authored normals are skinned alike (replaced in
-        `primvars`); uniform or constant ones are dropped with a warning."""
+        `primvars`); uniform or constant ones are dropped with a warning. None, with a warning,
+        when UsdSkel cannot pose it at the frame (the mesh is then converted unskinned); a pose
+        that fails inside the shutter leaves the frame's alone (no deformation blur)."""
         mesh = UsdGeom.Mesh(prim)
         normals = primvars.get("normals")
 
         def pose(code, rest_points):
             time = Usd.TimeCode(code) if code is not None else Usd.TimeCode.EarliestTime()
-            try:
-                points, matrices = skin.pose(rest_points, time)
-            except usd_skin.SkinError as e:
-                raise ConversionError(prim.GetPath(), str(e)) from e
+            points, matrices = skin.pose(rest_points, time)
             if normals is None or matrices is None:
                 return points, normals
             return points, usd_skin.skinned_normals(normals, matrices, indices)
 
         frame_code = self.time.GetValue() if self.frame is not None else None
-        points, frame_normals = pose(frame_code, rest)
+        try:
+            points, frame_normals = pose(frame_code, rest)
+        except usd_skin.SkinError as e:
+            self.warn(prim, f"{e}: not skinned")
+            return None
         if normals is not None:
             if frame_normals is None:
                 self.warn(prim, f"{normals[2]} normals are not skinned: dropped (smooth normals instead)")
@@ -648,10 +653,9 @@ class Converter:
             return points, []
         lo, hi = self.frame + self.shutter[0], self.frame + self.shutter[1]
         varying, codes = skin.time_codes(lo, hi)
-        for attr in (mesh.GetPointsAttr(),):
-            if attr.ValueMightBeTimeVarying():
-                varying = True
-                codes.update(attr.GetTimeSamplesInInterval(Gf.Interval(lo, hi)))
+        if mesh.GetPointsAttr().ValueMightBeTimeVarying():
+            varying = True
+            codes.update(mesh.GetPointsAttr().GetTimeSamplesInInterval(Gf.Interval(lo, hi)))
         if not varying:
             return points, []
         shapes = []
@@ -664,7 +668,11 @@ class Converter:
                     "posed at the frame only (no deformation blur)",
                 )
                 return points, []
-            shape_points, shape_normals = pose(code, rest_points)
+            try:
+                shape_points, shape_normals = pose(code, rest_points)
+            except usd_skin.SkinError as e:
+                self.warn(prim, f"{e}: posed at the frame only (no deformation blur)")
+                return points, []
             shapes.append((code, shape_points, shape_normals))
         still = all(np.array_equal(p, points) for _, p, _ in shapes)
         return points, [] if still else shapes

@@ -114,9 +114,15 @@ class Skin:
         if mapper is not None and not mapper.IsNull() and not mapper.IsIdentity():
             xforms = mapper.RemapTransforms(xforms, Vt.Matrix4dArray(), 1)
         joints = np.array(xforms, dtype=np.float64).reshape(-1, 4, 4)[:, :3, :3]
-        joints = np.transpose(np.linalg.inv(joints), (0, 2, 1))
         bind = np.array(self.skinning_query.GetGeomBindTransform(time), dtype=np.float64)[:3, :3]
-        bind = np.linalg.inv(bind).T
+        try:
+            joints = np.transpose(np.linalg.inv(joints), (0, 2, 1))
+            bind = np.linalg.inv(bind).T
+        except np.linalg.LinAlgError as e:
+            raise SkinError(
+                f"a skinning transform or the geomBindTransform at time code {time.GetValue()} is "
+                "singular (a zero scale?): its normals cannot be skinned"
+            ) from e
         indices, weights = self.skinning_query.ComputeJointInfluences(time)
         per = self.skinning_query.GetNumInfluencesPerComponent()
         indices = np.asarray(indices, dtype=np.int64).reshape(-1, per)

@@ -217,3 +217,43 @@ fn skinned_assets_convert_to_usd_skels_rest_pose_in_metres() {
         assert_close(file, &ours, &theirs, 1e-6);
     }
 }
+
+#[test]
+fn a_skin_usd_skel_cannot_pose_is_a_warning_naming_the_prim_and_the_mesh_stays_at_rest() {
+    // The column with a joint index past its skeleton's two joints.
+    let text = std::fs::read_to_string(bending_column()).unwrap();
+    let broken = text.replacen(
+        "int[] primvars:skel:jointIndices = [0, 1,",
+        "int[] primvars:skel:jointIndices = [0, 7,",
+        1,
+    );
+    assert_ne!(broken, text);
+    let dir = tempfile::tempdir().unwrap();
+    let stage = dir.path().join("broken.usda");
+    std::fs::write(&stage, broken).unwrap();
+    let out = dir.path().join("scene.json");
+    let options = UsdOptions {
+        frame: Some(5.0),
+        shutter: Some([-0.5, 0.5]),
+        ..Default::default()
+    };
+    let report = convert(&stage, &out, &options).unwrap();
+    assert!(
+        report
+            .warnings
+            .iter()
+            .any(|w| w.starts_with("/World/Rig/Column: UsdSkel cannot skin")),
+        "{:?}",
+        report.warnings
+    );
+    let scene = reyes_importers::load_scene(&out).unwrap();
+    let object = &scene.objects[0];
+    assert!(object.deformation.is_empty());
+    // At rest the column is upright: no point leaves x, z in [-0.2, 0.2].
+    let Primitive::PolygonMesh { points, .. } = &object.primitive else {
+        panic!("a polygon mesh");
+    };
+    assert!(points
+        .iter()
+        .all(|p| p.x.abs() <= 0.2 + 1e-6 && p.z.abs() <= 0.2 + 1e-6));
+}
