@@ -104,11 +104,63 @@ impl Grid {
         ng.dot(to_eye) < 0.0
     }
 
-    /// Whether every micropolygon faces away from the eye
-    /// ([`Grid::micropolygon_faces_away`]): on a single-sided surface such a grid shows nothing,
-    /// so it need not be shaded.
+    /// Whether every micropolygon faces away from the eye throughout the shutter
+    /// ([`Grid::back_faces`]): on a single-sided surface such a grid shows nothing, so it need
+    /// not be shaded.
     pub fn faces_away(&self, orthographic: bool) -> bool {
-        (0..self.nv).all(|j| (0..self.nu).all(|i| self.micropolygon_faces_away(i, j, orthographic)))
+        if self.motion_p.is_empty() {
+            (0..self.nv)
+                .all(|j| (0..self.nu).all(|i| self.micropolygon_faces_away(i, j, orthographic)))
+        } else {
+            self.back_faces(orthographic).iter().all(|&away| away)
+        }
+    }
+
+    /// Which micropolygons, row by row, face away from the eye at the shading key
+    /// ([`Grid::micropolygon_faces_away`]) and have no corner that faces it at another motion
+    /// key ([`Grid::faces_eye_at_other_keys`]): what a single-sided surface does not render. A
+    /// grid that turns within the shutter so keeps what the camera sees of it at any time.
+    pub fn back_faces(&self, orthographic: bool) -> Vec<bool> {
+        let later = self.faces_eye_at_other_keys(orthographic);
+        let w = self.nu + 1;
+        let mut away = Vec::with_capacity(self.micropolygons());
+        for j in 0..self.nv {
+            for i in 0..self.nu {
+                let a = j * w + i;
+                let seen_later =
+                    !later.is_empty() && [a, a + 1, a + w, a + w + 1].iter().any(|&k| later[k]);
+                away.push(!seen_later && self.micropolygon_faces_away(i, j, orthographic));
+            }
+        }
+        away
+    }
+
+    /// For each vertex of a grid that moves, whether it faces the eye at some motion key other
+    /// than the shading key (each key's positions are in that key's camera space, the eye at
+    /// the origin); empty for a grid that does not move. A key's normals are taken by
+    /// differences across its positions ([`Grid::difference_normals`]), each turned to the side
+    /// the geometric normal has at the shading key. Shading uses it to keep the outward normal
+    /// of a point that is seen from the front at another time of the shutter (a turning object's
+    /// limb), and culling to keep such micropolygons.
+    pub fn faces_eye_at_other_keys(&self, orthographic: bool) -> Vec<bool> {
+        if self.motion_p.is_empty() {
+            return Vec::new();
+        }
+        let side: Vec<f32> = self
+            .difference_normals(&self.p)
+            .iter()
+            .zip(&self.ng)
+            .map(|(d, ng)| if d.dot(*ng) < 0.0 { -1.0 } else { 1.0 })
+            .collect();
+        let mut faces = vec![false; self.len()];
+        for key in &self.motion_p {
+            let normals = self.difference_normals(key);
+            for (k, f) in faces.iter_mut().enumerate() {
+                let to_eye = if orthographic { -Vec3::Z } else { -key[k] };
+                *f |= side[k] * normals[k].dot(to_eye) > 0.0;
+            }
+        }
+        faces
     }
 
     /// Bytes held, for the memory statistics.

@@ -240,3 +240,85 @@ fn motion_and_defocus_together_keep_the_energy_and_widen_the_streak() {
         "defocus does not widen the streak: {a} rows, then {b}"
     );
 }
+
+/// A single-sided matte white sphere of radius 1 at the origin, lit from +X, seen by a 40° camera 4 m away
+/// orbiting it about +Y by `turn` radians over a 0 to 1 s shutter (keyed every 1/8, as the
+/// turntables key it); with `at`, a still frame of the camera at that time instead.
+fn orbited_sphere(turn: f32, at: Option<f32>) -> SceneDescription {
+    let eye = |t: f32| {
+        let a = turn * t;
+        Vec3::new(4.0 * a.sin(), 0.0, 4.0 * a.cos())
+    };
+    let view = |t: f32| glam::camera::rh::view::look_at_mat4(eye(t), Vec3::ZERO, Vec3::Y).inverse();
+    let mut camera = camera_at_origin(Projection::Perspective { yfov_deg: 40.0 }, 0.1, 100.0);
+    camera.camera_to_world = match at {
+        Some(t) => vec![TimeSample {
+            time: t,
+            value: view(t),
+        }],
+        None => (0..=8)
+            .map(|k| TimeSample {
+                time: k as f32 / 8.0,
+                value: view(k as f32 / 8.0),
+            })
+            .collect(),
+    };
+    camera.shutter = match at {
+        Some(t) => [t, t],
+        None => [0.0, 1.0],
+    };
+    // Wound outwards (the shared sphere's quads wind inwards), so a single-sided sphere shows
+    // its outside.
+    let mut mesh = common::uv_sphere(1.0, 24, 48);
+    if let Primitive::PolygonMesh {
+        face_vertex_indices,
+        ..
+    } = &mut mesh
+    {
+        face_vertex_indices.chunks_mut(4).for_each(<[u32]>::reverse);
+    }
+    let sphere = object("sphere", 0, Mat4::IDENTITY, mesh);
+    let mut desc = white_scene(options(64, 64, 6, 1.0), camera, vec![sphere]);
+    let mut matte = reyes_scene::Material::new(
+        "matte",
+        reyes_scene::MaterialModel::Matte { color: Vec3::ONE },
+    );
+    matte.double_sided = false;
+    desc.materials = vec![matte];
+    desc.lights = vec![reyes_scene::Light::Distant {
+        direction: Vec3::NEG_X,
+        irradiance: 3.0,
+        color: Vec3::ONE,
+        shadows: false,
+    }];
+    desc
+}
+
+#[test]
+fn a_turning_camera_sees_the_lit_front_of_the_limb_it_brings_into_view() {
+    // Orbiting a single-sided sphere a quarter turn, the camera sees at the shutter's ends the
+    // limbs that face away from it at the shading time (the middle): they must be kept (not
+    // culled as back faces) and shaded from the front, as the mean of still frames over the
+    // shutter shows them. Culled at the shading time and shaded from inside, the error was 4.6 %
+    // of the mean level; kept, 0.8 %.
+    let turn = std::f32::consts::FRAC_PI_2;
+    let stills: Vec<Image> = (0..=8)
+        .map(|k| render(&orbited_sphere(turn, Some(k as f32 / 8.0)), 2).0)
+        .collect();
+    let (blurred, _) = render(&orbited_sphere(turn, None), 2);
+    // Mean over stills weighted as the trapezoid rule weighs a box shutter.
+    let mean = |p: usize| -> f32 {
+        let w = |k: usize| if k == 0 || k == 8 { 0.5 } else { 1.0 };
+        (0..=8).map(|k| w(k) * stills[k].rgba[p][0]).sum::<f32>() / 8.0
+    };
+    let pixels = blurred.rgba.len();
+    let error: f32 = (0..pixels)
+        .map(|p| (blurred.rgba[p][0] - mean(p)).abs())
+        .sum::<f32>()
+        / pixels as f32;
+    let level: f32 = (0..pixels).map(mean).sum::<f32>() / pixels as f32;
+    assert!(
+        error < 0.02 * level,
+        "mean error {error} against a mean level {level}"
+    );
+}

@@ -107,7 +107,7 @@ impl ShadedGrid {
         aovs: Aovs,
     ) -> ShadedGrid {
         let culled = if surface.cull_back_faces {
-            back_faces(grid, camera.is_orthographic())
+            grid.back_faces(camera.is_orthographic())
         } else {
             Vec::new()
         };
@@ -192,15 +192,4 @@ fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs) -> Vec<f32> {
         }
     }
     aov
-}
-
-/// Which micropolygons of `grid` face away from the eye ([`Grid::micropolygon_faces_away`]).
-fn back_faces(grid: &Grid, orthographic: bool) -> Vec<bool> {
-    let mut culled = Vec::with_capacity(grid.micropolygons());
-    for j in 0..grid.nv {
-        for i in 0..grid.nu {
-            culled.push(grid.micropolygon_faces_away(i, j, orthographic));
-        }
-    }
-    culled
 }
