@@ -1,30 +1,31 @@
-//! Our shadow BVH against Embree 3's on the same triangles: build time and shadow (occlusion)
-//! rays per second on one thread. Run by `tools/bench_bvh.sh` (needs `libembree-dev` and
-//! `--features embree`).
+//! The shadow rays' Embree scene (`reyes::raytrace::Occluders`, as a render builds it): build
+//! time and shadow rays per second on one thread, through opaque surfaces and through the same
+//! surfaces at half opacity (every hit then goes through the occlusion filter). Run by
+//! `tools/bench_bvh.sh`.
 //!
 //! `bench_bvh SCENE... [--grid N]`: each SCENE (any file `reyes render` reads) is tessellated
-//! for shadows as a render at 1920×1080 does (`reyes::raytrace::shadow_triangles`);
-//! `--grid N` adds a bumpy height field of 2·N² triangles. Rays start on random triangles
-//! (nudged off them) and end at a point light above the scene; both BVHs trace the same rays
-//! and must agree on how many are blocked. Embree's build uses all cores (its own threads),
-//! ours one.
+//! for shadows as a render at 1920×1080 does; `--grid N` adds a bumpy height field of 2·N²
+//! triangles (written as an OBJ and read like any other). Rays start on random shadow
+//! triangles (nudged off them) and end at a point light above the scene; both variants trace
+//! the same rays. Embree builds on the calling pool's threads (one here).
 
+use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use cgmath::{Vector3, Vector4};
-use embree::{Device, Geometry, IntersectContext, Scene, TriangleMesh};
 use glam::Vec3;
 use reyes::grid::Grid;
-use reyes::raytrace::{shadow_triangles, Bvh, Ray, Surfaces};
+use reyes::raytrace::{shadow_triangles, Occluders, Surfaces};
 use reyes::scene::Scene as RenderScene;
+use reyes::shading::Visibility;
 
-/// Shadow rays traced per scene and BVH.
+/// Shadow rays traced per scene and variant.
 const RAYS: usize = 2_000_000;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut scenes: Vec<(String, Vec<[Vec3; 3]>)> = Vec::new();
+    let mut files: Vec<(String, std::path::PathBuf)> = Vec::new();
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         if a == "--grid" {
@@ -32,103 +33,66 @@ fn main() -> Result<(), String> {
                 .next()
                 .and_then(|n| n.parse().ok())
                 .ok_or("--grid needs a whole number")?;
-            scenes.push((format!("height field {n}×{n}"), height_field(n)));
+            let path = dir.path().join(format!("height-field-{n}.obj"));
+            write_height_field(&path, n).map_err(|e| format!("{}: {e}", path.display()))?;
+            files.push((format!("height field {n}×{n}"), path));
         } else {
-            scenes.push((name_of(a), scene_triangles(Path::new(a))?));
+            files.push((name_of(a), a.into()));
         }
     }
-    if scenes.is_empty() {
+    if files.is_empty() {
         return Err("usage: bench_bvh SCENE... [--grid N]".into());
     }
-    println!("| scene | BVH | triangles | build ms | shadow rays M/s (1 thread) | blocked |");
-    println!("| --- | --- | ---: | ---: | ---: | ---: |");
-    for (name, tris) in &scenes {
-        let rays = shadow_rays(tris);
-        let t = Instant::now();
-        let bvh = Bvh::build(tris.clone(), vec![0; tris.len()]);
-        let ours_build = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let mut blocked_ours = 0usize;
-        for (o, d, t_max) in &rays {
-            let mut hit = false;
-            bvh.for_each_hit(&Ray::new(*o, *d), 0.0, *t_max, |_, _| {
-                hit = true;
-                false
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| e.to_string())?;
+    println!(
+        "| scene | surfaces | triangles | build ms | shadow rays M/s (1 thread) | blocked | mean transmission |"
+    );
+    println!("| --- | --- | ---: | ---: | ---: | ---: | ---: |");
+    for (name, path) in &files {
+        let mut desc = reyes_importers::load_scene(path).map_err(|e| e.to_string())?;
+        desc.options.resolution = [1920, 1080];
+        let scene = RenderScene::build(&desc).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut rays = Vec::new();
+        for (label, opacity) in [("opaque", 1.0), ("half opacity", 0.5)] {
+            let no_displacement = |_: &mut Grid| {};
+            let objects = scene.objects.len();
+            let surfaces = Surfaces {
+                primitives: &scene.primitives,
+                transmission: vec![Vec3::splat(1.0 - opacity); objects],
+                shaders: scene.objects.iter().map(|o| o.surface.clone()).collect(),
+                camera: &scene.camera,
+                displace: &no_displacement,
+            };
+            if rays.is_empty() {
+                rays = shadow_rays(&shadow_triangles(&surfaces, &vec![false; objects]).triangles);
+            }
+            let t = Instant::now();
+            let occluders = pool
+                .install(|| Occluders::build(&surfaces))
+                .map_err(|e| e.to_string())?;
+            let build = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let (blocked, through) = pool.install(|| {
+                rays.iter().fold((0usize, 0.0f64), |(b, s), (o, d, t_max)| {
+                    let through = occluders.transmission(*o, *d, *t_max).x;
+                    (b + usize::from(through == 0.0), s + through as f64)
+                })
             });
-            blocked_ours += usize::from(hit);
-        }
-        let ours_trace = t.elapsed().as_secs_f64();
-        row(
-            name,
-            "reyes",
-            tris.len(),
-            ours_build,
-            ours_trace,
-            blocked_ours,
-        );
-
-        let device = Device::new();
-        let t = Instant::now();
-        let mut mesh = TriangleMesh::unanimated(&device, tris.len(), 3 * tris.len());
-        {
-            let mut verts = mesh.vertex_buffer.map();
-            for (i, p) in tris.iter().flatten().enumerate() {
-                verts[i] = Vector4::new(p.x, p.y, p.z, 0.0);
-            }
-            let mut index = mesh.index_buffer.map();
-            for i in 0..tris.len() {
-                let k = 3 * i as u32;
-                index[i] = Vector3::new(k, k + 1, k + 2);
-            }
-        }
-        let mut geometry = Geometry::Triangle(mesh);
-        geometry.commit();
-        let mut scene = Scene::new(&device);
-        scene.attach_geometry(geometry);
-        let committed = scene.commit();
-        let embree_build = t.elapsed().as_secs_f64();
-        let mut ctx = IntersectContext::incoherent();
-        let t = Instant::now();
-        let mut blocked_embree = 0usize;
-        for (o, d, t_max) in &rays {
-            let mut ray = embree::Ray::segment(
-                Vector3::new(o.x, o.y, o.z),
-                Vector3::new(d.x, d.y, d.z),
-                0.0,
-                *t_max,
+            let trace = t.elapsed().as_secs_f64();
+            println!(
+                "| {name} | {label} | {} | {:.1} | {:.2} | {:.1} % | {:.3} |",
+                occluders.triangles(),
+                build * 1e3,
+                RAYS as f64 / trace / 1e6,
+                100.0 * blocked as f64 / RAYS as f64,
+                through / RAYS as f64
             );
-            committed.occluded(&mut ctx, &mut ray);
-            // Embree marks a blocked ray by setting its far end to −∞.
-            blocked_embree += usize::from(ray.tfar < 0.0);
-        }
-        let embree_trace = t.elapsed().as_secs_f64();
-        row(
-            name,
-            "Embree 3",
-            tris.len(),
-            embree_build,
-            embree_trace,
-            blocked_embree,
-        );
-        // Edge-on hits may differ; anything more is a bug in one of them.
-        let diff = blocked_ours.abs_diff(blocked_embree);
-        if diff * 1000 > rays.len() {
-            return Err(format!(
-                "{name}: the BVHs disagree on {diff} of {} rays",
-                rays.len()
-            ));
         }
     }
     Ok(())
-}
-
-fn row(name: &str, which: &str, tris: usize, build_s: f64, trace_s: f64, blocked: usize) {
-    println!(
-        "| {name} | {which} | {tris} | {:.1} | {:.2} | {:.1} % |",
-        build_s * 1e3,
-        RAYS as f64 / trace_s / 1e6,
-        100.0 * blocked as f64 / RAYS as f64
-    );
 }
 
 fn name_of(path: &str) -> String {
@@ -137,40 +101,27 @@ fn name_of(path: &str) -> String {
         .map_or(path.into(), |f| f.to_string_lossy().into_owned())
 }
 
-/// The shadow triangles a 1920×1080 render of `path` traces against (no displacement).
-fn scene_triangles(path: &Path) -> Result<Vec<[Vec3; 3]>, String> {
-    let mut desc = reyes_importers::load_scene(path).map_err(|e| e.to_string())?;
-    desc.options.resolution = [1920, 1080];
-    let scene = RenderScene::build(&desc).map_err(|e| format!("{}: {e}", path.display()))?;
-    let no_displacement = |_: &mut Grid| {};
-    let objects = scene.objects.len();
-    let surfaces = Surfaces {
-        primitives: &scene.primitives,
-        transmission: vec![Vec3::ZERO; objects],
-        shaders: scene.objects.iter().map(|o| o.surface.clone()).collect(),
-        camera: &scene.camera,
-        displace: &no_displacement,
-    };
-    Ok(shadow_triangles(&surfaces, &vec![false; objects]).triangles)
-}
-
-/// A bumpy n × n height field (2n² triangles) over [-1, 1]², its bumps about a tenth of its size.
-fn height_field(n: usize) -> Vec<[Vec3; 3]> {
-    let at = |i: usize, j: usize| {
-        let (x, z) = (
-            2.0 * i as f32 / n as f32 - 1.0,
-            2.0 * j as f32 / n as f32 - 1.0,
-        );
-        Vec3::new(x, 0.1 * (7.0 * x).sin() * (5.0 * z).cos(), z + 4.0)
-    };
-    let mut tris = Vec::with_capacity(2 * n * n);
-    for j in 0..n {
-        for i in 0..n {
-            tris.push([at(i, j), at(i + 1, j), at(i, j + 1)]);
-            tris.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+/// Writes a bumpy n × n height field of 2n² triangles over [-1, 1]², its bumps about a tenth
+/// of its size, as an OBJ.
+fn write_height_field(path: &Path, n: usize) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (
+                2.0 * i as f32 / n as f32 - 1.0,
+                2.0 * j as f32 / n as f32 - 1.0,
+            );
+            writeln!(out, "v {x} {} {z}", 0.1 * (7.0 * x).sin() * (5.0 * z).cos())?;
         }
     }
-    tris
+    let k = |i: usize, j: usize| j * (n + 1) + i + 1;
+    for j in 0..n {
+        for i in 0..n {
+            writeln!(out, "f {} {} {}", k(i, j), k(i + 1, j), k(i, j + 1))?;
+            writeln!(out, "f {} {} {}", k(i + 1, j), k(i + 1, j + 1), k(i, j + 1))?;
+        }
+    }
+    out.flush()
 }
 
 /// [`RAYS`] shadow rays (origin, unit direction, length) from random points of random

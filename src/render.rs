@@ -14,7 +14,7 @@ use crate::film::output::{write, ExrChannels, OutputError};
 use crate::film::Image;
 use crate::grid::Grid;
 use crate::hiding::Aovs;
-use crate::raytrace::{Occluders, Surfaces};
+use crate::raytrace::{EmbreeError, Occluders, Surfaces};
 use crate::scene::{Scene, SceneCache, SceneError};
 use crate::shading::{displace, Light, Visibility};
 use crate::stats::{peak_rss_bytes, Stats};
@@ -39,6 +39,9 @@ pub enum RenderError {
     /// An option is outside its limits (which bound the memory a render may take).
     #[error("option {0}")]
     Options(#[from] OptionError),
+    /// The shadow rays' scene could not be built.
+    #[error(transparent)]
+    Shadows(#[from] EmbreeError),
     /// A finished output could not be moved from its temporary name to its own.
     #[error("{path}: cannot write: {message}")]
     Rename {
@@ -124,7 +127,8 @@ pub fn render_scene(
     let total = (o.resolution[0].div_ceil(size) * o.resolution[1].div_ceil(size)) as u64;
     let done = std::sync::atomic::AtomicU64::new(0);
     progress(0, total);
-    let (lights, occluders) = shadowed_lights(scene);
+    // Built in the pool, so Embree builds on as many threads as the buckets render on.
+    let (lights, occluders) = pool.install(|| shadowed_lights(scene))?;
     let t = Instant::now();
     let (frame, mut stats) = pool.install(|| {
         render_buckets(scene, &lights, aovs, &|| {
@@ -151,9 +155,9 @@ pub fn render_scene(
 /// The scene's lights, those with shadows sharing one BVH of the scene built here (once per
 /// frame, before any bucket runs; displaced as the objects' displacement shaders say), and the
 /// BVH for its figures (`None` when no light casts shadows).
-fn shadowed_lights(scene: &Scene) -> (Vec<Light>, Option<Arc<Occluders>>) {
+fn shadowed_lights(scene: &Scene) -> Result<(Vec<Light>, Option<Arc<Occluders>>), EmbreeError> {
     if !scene.lights.iter().any(Light::casts_shadows) {
-        return (scene.lights.clone(), None);
+        return Ok((scene.lights.clone(), None));
     }
     let displace_grid = |grid: &mut Grid| {
         if let Some(d) = &scene.objects[grid.object as usize].displacement {
@@ -171,14 +175,14 @@ fn shadowed_lights(scene: &Scene) -> (Vec<Light>, Option<Arc<Occluders>>) {
         camera: &scene.camera,
         displace: &displace_grid,
     };
-    let occluders = Arc::new(Occluders::build(&surfaces));
+    let occluders = Arc::new(Occluders::build(&surfaces)?);
     let visibility: Arc<dyn Visibility> = occluders.clone();
     let lights = scene
         .lights
         .iter()
         .map(|l| l.clone().with_visibility(&visibility))
         .collect();
-    (lights, Some(occluders))
+    Ok((lights, Some(occluders)))
 }
 
 /// Writes `frame` to every output. EXR files get `Z` and `N.X/N.Y/N.Z` when the output asks.

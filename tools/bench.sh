@@ -11,7 +11,8 @@
 # Environment: RUNS (renders per measurement, best kept; default 3), RES (default 1920x1080),
 # SCALING (0 skips the one-thread renders; default 1), BASELINE_TARGET_DIR (where the baseline
 # is built; default a temporary folder removed at the end, give one to keep the build for the
-# next run), CARGO_TARGET_DIR (as cargo uses it).
+# next run), BASELINE_BIN (a reyes binary already built from BASELINE_REV, used instead of
+# building it), CARGO_TARGET_DIR (as cargo uses it).
 #
 # The baseline is built in a temporary `git worktree` with its own target folder, as
 # tools/bench_pattern.sh does. Figures come from the statistics `reyes render --stats-json`
@@ -36,7 +37,13 @@ release_binary
 new="$tmp/reyes-new"
 cp "$bin" "$new"
 
-baseline_binary "$baseline_rev"
+if [ -n "${BASELINE_BIN:-}" ]; then
+    base="$tmp/reyes-base"
+    cp "$BASELINE_BIN" "$base"
+    base_commit="$(git -C "$root" rev-parse --short "$baseline_rev")"
+else
+    baseline_binary "$baseline_rev"
+fi
 new_commit="$(git -C "$root" rev-parse --short HEAD)"
 
 # name | needs ../shared | reyes render arguments

@@ -1,20 +1,20 @@
 #!/usr/bin/env bash
-# Our shadow BVH (src/raytrace/bvh.rs) against Embree 3's on the same triangles, in one run:
+# The shadow rays' Embree scene as a render builds it (reyes::raytrace::Occluders), in one run:
 # the Utah teapot OBJ and the Cornell box as a 1920×1080 render tessellates them for shadows,
-# and a 1,000,000-triangle height field. Prints per scene and BVH the build time and shadow
-# (occlusion) rays per second on one thread (examples/bench_bvh.rs; 2 M rays each).
+# and a 999,698-triangle height field. Prints per scene its triangles, the build time and
+# shadow rays per second on one thread, through opaque surfaces and through the same surfaces
+# at half opacity (every hit through the occlusion filter) (examples/bench_bvh.rs; 2 M rays
+# each).
 #
 # Usage: tools/bench_bvh.sh      (CARGO_TARGET_DIR as cargo uses it)
-# Needs Embree 3's development files (Debian: apt-get install -y libembree-dev); the renderer
-# itself does not link Embree, so neither the tests nor CI need it. The teapot OBJ comes from
-# ../shared and is skipped with a note when it is absent.
+# The teapot OBJ comes from ../shared and is skipped with a note when it is absent.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 shared="${REYES_SHARED_DIR:-$root/../shared}"
 
-cargo build --release --features embree --example bench_bvh
+cargo build --release --example bench_bvh
 bench="${CARGO_TARGET_DIR:-$root/target}/release/examples/bench_bvh"
 
 scenes=()

@@ -1,19 +1,20 @@
-//! Ray tracing for shadows: the scene as triangles in a BVH, and visibility queries on it.
+//! Ray tracing for shadows: the scene as triangles in an Embree scene, and visibility queries
+//! on it.
 //!
 //! Interface: [`Occluders::build`] tessellates the frame's [`Surfaces`] once per frame (before
-//! the buckets run) and builds the hierarchy; buckets share it read-only. It answers shading's
-//! [`Visibility`] queries: `transmission` says how much light gets through along a segment, the
-//! product of `1 − opacity` over the surfaces it crosses (where an object's opacity varies over
-//! its surface, from its shader at the hit's texture coordinates: texture alpha and cut-outs cut
-//! shadows as they cut the image), and `shadow_origin` moves a shading
-//! point off its surface by the bias that avoids both self-shadowing ("acne") and light leaking
-//! past contact points. Displacement comes in as a function from the caller, so the tracer does
-//! not call shading. [`take_shadow_rays`] hands the calling thread's ray count to the
-//! statistics.
+//! the buckets run) and builds Embree's hierarchy over the triangles; buckets share it
+//! read-only, querying it from any thread. It answers shading's [`Visibility`] queries:
+//! `transmission` says how much light gets through along a segment, the product of
+//! `1 − opacity` over the surfaces it crosses (where an object's opacity varies over its
+//! surface, from its shader at the hit's texture coordinates: texture alpha and cut-outs cut
+//! shadows as they cut the image; [`Occluders::transmission_at`] is the one place a hit's
+//! opacity is looked up), and `shadow_origin` moves a shading point off its surface by the
+//! bias that avoids both self-shadowing ("acne") and light leaking past contact points.
+//! Displacement comes in as a function from the caller, so the tracer does not call shading.
+//! [`take_shadow_rays`] hands the calling thread's ray count to the statistics.
 
-mod bvh;
+mod shadow_scene;
 mod tessellate;
-mod triangle;
 
 use std::cell::Cell;
 use std::time::{Duration, Instant};
@@ -27,10 +28,9 @@ use crate::grid::Grid;
 use crate::primitives::Primitive;
 use crate::shading::{SurfaceShader, Visibility};
 
-pub use bvh::Bvh;
+pub use shadow_scene::{EmbreeError, ShadowScene};
 use tessellate::VARYING;
 pub use tessellate::{footprint, triangles as shadow_triangles, Tessellation, TOLERANCE_PX};
-pub use triangle::Ray;
 
 thread_local! {
     static SHADOW_RAYS: Cell<u64> = const { Cell::new(0) };
@@ -68,15 +68,17 @@ pub struct Surfaces<'a> {
 /// The scene's surfaces as seen by shadow rays.
 #[derive(Debug)]
 pub struct Occluders {
-    bvh: Bvh,
+    scene: ShadowScene,
+    /// Per see-through triangle (Embree's index of it), its tessellation tag.
+    see_through_tags: Vec<u32>,
     /// Per object, the fraction of light its surfaces let through (1 − opacity).
     transmission: Vec<Vec3>,
     /// Per triangle of an object whose opacity varies: the object and its corners' st.
     varying: Vec<(u32, [glam::Vec2; 3])>,
     /// Per object, its shader when its opacity varies over the surface.
     shaders: Vec<Option<Arc<dyn SurfaceShader>>>,
-    /// Whether any object lets light through (else the first hit ends a ray).
-    any_transparent: bool,
+    /// Triangles in the scene.
+    triangles: usize,
     /// Bias in pixels at the shading point's depth.
     bias_px: f32,
     camera: Camera,
@@ -85,8 +87,9 @@ pub struct Occluders {
 }
 
 impl Occluders {
-    /// Tessellates `surfaces` and builds the hierarchy over their triangles.
-    pub fn build(surfaces: &Surfaces) -> Occluders {
+    /// Tessellates `surfaces` and builds the hierarchy over their triangles, on as many
+    /// threads as the calling rayon pool has.
+    pub fn build(surfaces: &Surfaces) -> Result<Occluders, EmbreeError> {
         let t = Instant::now();
         let shaders: Vec<Option<Arc<dyn SurfaceShader>>> = (0..surfaces.transmission.len())
             .map(|o| {
@@ -104,36 +107,52 @@ impl Occluders {
             .iter()
             .map(|t| t.clamp(Vec3::ZERO, Vec3::ONE))
             .collect();
-        Occluders {
-            bvh: Bvh::build(mesh.triangles, mesh.tags),
-            any_transparent: !mesh.varying.is_empty()
-                || transmission.iter().any(|t| t.max_element() > OPAQUE),
+        // Opaque triangles end a ray at their first hit, inside Embree; the others call back.
+        let see_through =
+            |tag: u32| tag & VARYING != 0 || transmission[tag as usize].max_element() > OPAQUE;
+        let (mut opaque, mut clear) = (Vec::new(), Vec::new());
+        let mut see_through_tags = Vec::new();
+        for (t, &tag) in mesh.triangles.iter().zip(&mesh.tags) {
+            if see_through(tag) {
+                clear.push(*t);
+                see_through_tags.push(tag);
+            } else {
+                opaque.push(*t);
+            }
+        }
+        let scene = ShadowScene::build(&opaque, &clear, rayon::current_num_threads())?;
+        Ok(Occluders {
+            scene,
+            see_through_tags,
+            triangles: mesh.triangles.len(),
             varying: mesh.varying,
             shaders,
             transmission,
             bias_px: (mesh.error_px.max(TOLERANCE_PX) + BIAS_MARGIN_PX).min(MAX_BIAS_PX),
             camera: surfaces.camera.clone(),
             build_time: t.elapsed(),
-        }
+        })
     }
 
     /// Number of triangles.
     pub fn triangles(&self) -> usize {
-        self.bvh.len()
+        self.triangles
     }
 
-    /// Bytes held by the hierarchy.
+    /// Bytes held by the hierarchy, its triangles and their opacity data.
     pub fn bytes(&self) -> usize {
-        self.bvh.bytes() + self.varying.len() * std::mem::size_of::<(u32, [glam::Vec2; 3])>()
+        self.scene.bytes()
+            + self.see_through_tags.len() * std::mem::size_of::<u32>()
+            + self.varying.len() * std::mem::size_of::<(u32, [glam::Vec2; 3])>()
     }
 }
 
 impl Occluders {
     /// The fraction of light a triangle with `tag` lets through at barycentric `bary`: its
     /// object's constant transmission, or, where its opacity varies, 1 − its shader's opacity
-    /// at the texture coordinates there.
+    /// at the texture coordinates there. Every see-through hit's opacity comes from here.
     #[inline]
-    fn transmission_at(&self, tag: u32, bary: Vec3) -> Vec3 {
+    pub fn transmission_at(&self, tag: u32, bary: Vec3) -> Vec3 {
         if tag & VARYING == 0 {
             return self.transmission[tag as usize];
         }
@@ -164,20 +183,15 @@ impl Visibility for Occluders {
     /// behind an opaque surface, the product of `1 − opacity` over the surfaces crossed.
     fn transmission(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Vec3 {
         SHADOW_RAYS.with(|c| c.set(c.get() + 1));
-        let ray = Ray::new(origin, dir);
         let mut through = Vec3::ONE;
-        self.bvh.for_each_hit(&ray, 0.0, t_max, |tag, bary| {
-            if self.any_transparent {
-                through *= self.transmission_at(tag, bary);
-            } else {
-                through = Vec3::ZERO;
-            }
+        let blocked = self.scene.occluded(origin, dir, t_max, &mut |i, bary| {
+            through *= self.transmission_at(self.see_through_tags[i as usize], bary);
             through.max_element() > OPAQUE
         });
-        if through.max_element() > OPAQUE {
-            through
-        } else {
+        if blocked || through.max_element() <= OPAQUE {
             Vec3::ZERO
+        } else {
+            through
         }
     }
 }

@@ -58,8 +58,8 @@ pub fn footprint(camera: &Camera, distance: f32) -> f32 {
 }
 
 /// Triangles of the scene, tagged (see [`Tessellation`]); `varying` says per object whether its
-/// opacity varies over the surface. Public for `examples/bench_bvh.rs`, which traces the same
-/// triangles through another BVH.
+/// opacity varies over the surface. Public for `examples/bench_bvh.rs`, which starts its rays
+/// on them.
 pub fn triangles(scene: &Surfaces, varying: &[bool]) -> Tessellation {
     let objects = scene.transmission.len();
     let mut rate = vec![1usize; objects];
