@@ -7,7 +7,7 @@
 //! for shadows as a render at 1920×1080 does; `--grid N` adds a bumpy height field of 2·N²
 //! triangles (written as an OBJ and read like any other). Rays start on random shadow
 //! triangles (nudged off them) and end at a point light above the scene; both variants trace
-//! the same rays. Embree builds on the calling pool's threads (one here).
+//! the same rays. Embree builds on one thread.
 
 use std::io::Write;
 use std::path::Path;
@@ -70,9 +70,7 @@ fn main() -> Result<(), String> {
                 rays = shadow_rays(&shadow_triangles(&surfaces, &vec![false; objects]).triangles);
             }
             let t = Instant::now();
-            let occluders = pool
-                .install(|| Occluders::build(&surfaces))
-                .map_err(|e| e.to_string())?;
+            let occluders = Occluders::build(&surfaces, 1).map_err(|e| e.to_string())?;
             let build = t.elapsed().as_secs_f64();
             let t = Instant::now();
             let (blocked, through) = pool.install(|| {

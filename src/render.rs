@@ -127,8 +127,7 @@ pub fn render_scene(
     let total = (o.resolution[0].div_ceil(size) * o.resolution[1].div_ceil(size)) as u64;
     let done = std::sync::atomic::AtomicU64::new(0);
     progress(0, total);
-    // Built in the pool, so Embree builds on as many threads as the buckets render on.
-    let (lights, occluders) = pool.install(|| shadowed_lights(scene))?;
+    let (lights, occluders) = shadowed_lights(scene, pool.current_num_threads())?;
     let t = Instant::now();
     let (frame, mut stats) = pool.install(|| {
         render_buckets(scene, &lights, aovs, &|| {
@@ -154,8 +153,12 @@ pub fn render_scene(
 
 /// The scene's lights, those with shadows sharing one BVH of the scene built here (once per
 /// frame, before any bucket runs; displaced as the objects' displacement shaders say), and the
-/// BVH for its figures (`None` when no light casts shadows).
-fn shadowed_lights(scene: &Scene) -> Result<(Vec<Light>, Option<Arc<Occluders>>), EmbreeError> {
+/// BVH for its figures (`None` when no light casts shadows). Embree builds it on `threads`
+/// threads (those the buckets render on).
+fn shadowed_lights(
+    scene: &Scene,
+    threads: usize,
+) -> Result<(Vec<Light>, Option<Arc<Occluders>>), EmbreeError> {
     if !scene.lights.iter().any(Light::casts_shadows) {
         return Ok((scene.lights.clone(), None));
     }
@@ -175,7 +178,7 @@ fn shadowed_lights(scene: &Scene) -> Result<(Vec<Light>, Option<Arc<Occluders>>)
         camera: &scene.camera,
         displace: &displace_grid,
     };
-    let occluders = Arc::new(Occluders::build(&surfaces)?);
+    let occluders = Arc::new(Occluders::build(&surfaces, threads)?);
     let visibility: Arc<dyn Visibility> = occluders.clone();
     let lights = scene
         .lights

@@ -87,9 +87,9 @@ pub struct Occluders {
 }
 
 impl Occluders {
-    /// Tessellates `surfaces` and builds the hierarchy over their triangles, on as many
-    /// threads as the calling rayon pool has.
-    pub fn build(surfaces: &Surfaces) -> Result<Occluders, EmbreeError> {
+    /// Tessellates `surfaces` and builds the hierarchy over their triangles on `threads`
+    /// threads.
+    pub fn build(surfaces: &Surfaces, threads: usize) -> Result<Occluders, EmbreeError> {
         let t = Instant::now();
         let shaders: Vec<Option<Arc<dyn SurfaceShader>>> = (0..surfaces.transmission.len())
             .map(|o| {
@@ -120,7 +120,7 @@ impl Occluders {
                 opaque.push(*t);
             }
         }
-        let scene = ShadowScene::build(&opaque, &clear, rayon::current_num_threads())?;
+        let scene = ShadowScene::build(&opaque, &clear, threads)?;
         Ok(Occluders {
             scene,
             see_through_tags,

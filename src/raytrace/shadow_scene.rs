@@ -224,6 +224,11 @@ impl ShadowScene {
         t_max: f32,
         on_see_through: &mut dyn FnMut(u32, Vec3) -> bool,
     ) -> bool {
+        // An empty or undefined segment crosses nothing (Embree leaves such a ray's far end
+        // as it was, which could read as blocked below).
+        if !(t_max > 0.0) || !origin.is_finite() || !dir.is_finite() {
+            return false;
+        }
         let mut query = Query {
             base: RTCIntersectContext {
                 flags: RTCIntersectContextFlags::INCOHERENT,
@@ -250,7 +255,7 @@ impl ShadowScene {
         // expects, and lives until the call returns.
         unsafe { rtcOccluded1(self.scene, &mut query.base, &mut ray) };
         // Embree marks a blocked ray by setting its far end to −∞.
-        ray.tfar < 0.0
+        ray.tfar == f32::NEG_INFINITY
     }
 }
 
@@ -298,8 +303,13 @@ mod tests {
             let blocked = scene.occluded(origin, target - origin, 2.0, &mut |_, _| true);
             assert!(blocked, "ray {i} slipped through the shared edge");
         }
-        // Rays stopping short of the quad, or passing beside it, are not blocked.
+        // Rays stopping short of the quad, or passing beside it, are not blocked, nor are
+        // empty or undefined segments.
         assert!(!scene.occluded(origin, Vec3::Z, 2.5, &mut |_, _| true));
+        for t_max in [0.0, -1.0, f32::NAN] {
+            assert!(!scene.occluded(origin, Vec3::Z, t_max, &mut |_, _| true));
+        }
+        assert!(!scene.occluded(Vec3::NAN, Vec3::Z, 10.0, &mut |_, _| true));
         assert!(!scene.occluded(Vec3::new(5.0, 0.0, 0.0), Vec3::Z, 10.0, &mut |_, _| true));
     }
 
