@@ -226,7 +226,7 @@ impl ShadowScene {
     ) -> bool {
         // An empty or undefined segment crosses nothing (Embree leaves such a ray's far end
         // as it was, which could read as blocked below).
-        if !(t_max > 0.0) || !origin.is_finite() || !dir.is_finite() {
+        if t_max.is_nan() || t_max <= 0.0 || !origin.is_finite() || !dir.is_finite() {
             return false;
         }
         let mut query = Query {
