@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use reyes::grid::Grid;
-use reyes::raytrace::{shadow_triangles, Occluders, Surfaces};
+use reyes::raytrace::{shadow_triangles, Occluders, Surfaces, Varies};
 use reyes::scene::Scene as RenderScene;
 use reyes::shading::Visibility;
 
@@ -67,7 +67,9 @@ fn main() -> Result<(), String> {
                 displace: &no_displacement,
             };
             if rays.is_empty() {
-                rays = shadow_rays(&shadow_triangles(&surfaces, &vec![false; objects]).triangles);
+                rays = shadow_rays(
+                    &shadow_triangles(&surfaces, &vec![Varies::default(); objects]).triangles,
+                );
             }
             let t = Instant::now();
             let occluders = Occluders::build(&surfaces, 1).map_err(|e| e.to_string())?;
