@@ -78,8 +78,7 @@ pub fn footprint(camera: &Camera, distance: f32) -> f32 {
 }
 
 /// Triangles of the scene, tagged (see [`Tessellation`]); `varies` says per object what its
-/// opacity varies with. Public for `examples/bench_bvh.rs`, which traces the same triangles
-/// through another BVH.
+/// opacity varies with. Public for `examples/bench_bvh.rs`, which starts its rays on them.
 pub fn triangles(scene: &Surfaces, varies: &[Varies]) -> Tessellation {
     let objects = scene.transmission.len();
     let mut rate = vec![1usize; objects];
