@@ -1,13 +1,11 @@
 //! The sample buffer of one bucket: every sample of its region, what each one sees, and the
 //! micropolygon sampler that fills it.
 
-use std::cell::OnceCell;
-
 use glam::{Vec2, Vec3, Vec4};
 
 use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
 use super::grid::ShadedGrid;
-use super::micropolygon::Micropolygon;
+use super::lanes::{self, Block, Hits};
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 
@@ -21,8 +19,9 @@ pub enum Interpolation {
 }
 
 /// The samples of one bucket's sample region and what each one sees. Positions are made from
-/// the pattern with the buffer; times and lens positions only when first asked for
-/// ([`SampleBuffer::sample`]), as only grids that move or pass through a lens need them.
+/// the pattern with the buffer; times and lens positions only when asked for
+/// ([`SampleBuffer::times_and_lenses`]), as only grids that move or pass through a lens need
+/// them.
 /// Samples are stored pixel by pixel (row-major), and within a pixel stratum by stratum
 /// (row-major), so the samples that can fall in a raster rectangle are found from the strata it
 /// overlaps.
@@ -44,8 +43,9 @@ pub struct SampleBuffer<'p> {
     pub(super) spp: usize,
     /// Raster position of every sample.
     pub(super) position: Vec<Vec2>,
-    /// Time and lens position of every sample, once asked for.
-    time_lens: OnceCell<Vec<(f32, Vec2)>>,
+    /// Every sample's index in its pixel's pattern, from which its time and lens position are
+    /// made.
+    points: Vec<u16>,
     /// Depth past which the sample sees nothing: its nearest opaque hit, or where the
     /// transparent points in front reach the opacity threshold (infinity when neither).
     /// Transparent points never move it otherwise, so it is what occlusion culling may read.
@@ -99,10 +99,10 @@ impl<'p> SampleBuffer<'p> {
         let [nx, ny] = pattern.strata();
         let spp = pattern.samples_per_pixel();
         let n = width * height * spp;
-        let mut position = Vec::with_capacity(n);
+        let (mut position, mut points) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for y in y0..y0 + height as i32 {
             for x in x0..x0 + width as i32 {
-                pattern.positions(x, y, &mut position);
+                pattern.positions(x, y, &mut position, &mut points);
             }
         }
         SampleBuffer {
@@ -113,7 +113,7 @@ impl<'p> SampleBuffer<'p> {
             strata: [nx as usize, ny as usize],
             spp,
             position,
-            time_lens: OnceCell::new(),
+            points,
             pattern,
             depth: vec![f32::INFINITY; n],
             values: vec![[background.extend(0.0), Vec4::W]; n],
@@ -128,28 +128,23 @@ impl<'p> SampleBuffer<'p> {
 
     /// Sample `s` with its time and lens position (its position as a raster position).
     pub fn sample(&self, s: usize) -> Sample {
-        let (time, lens) = self.times_and_lenses()[s];
-        Sample {
-            position: self.position[s],
-            time,
-            lens,
-        }
+        let pixel = s / self.spp;
+        let (x, y) = (pixel % self.width, pixel / self.width);
+        let mut samples = Vec::with_capacity(self.spp);
+        self.pattern
+            .pixel(self.x0 + x as i32, self.y0 + y as i32, &mut samples);
+        samples[s % self.spp]
     }
 
-    /// Every sample's time and lens position, in buffer order (made on the first call).
-    pub(super) fn times_and_lenses(&self) -> &[(f32, Vec2)] {
-        self.time_lens.get_or_init(|| self.make_times_and_lenses())
-    }
-
-    /// Every sample's time and lens position, from the pattern.
-    fn make_times_and_lenses(&self) -> Vec<(f32, Vec2)> {
+    /// Every sample's time and lens position (0 unless `lens`), in buffer order, from the
+    /// pattern.
+    pub(super) fn times_and_lenses(&self, lens: bool) -> Vec<(f32, Vec2)> {
         let mut out = Vec::with_capacity(self.position.len());
-        let mut pixel = Vec::with_capacity(self.spp);
+        let mut points = self.points.chunks_exact(self.spp);
         for y in self.y0..self.y0 + self.height as i32 {
             for x in self.x0..self.x0 + self.width as i32 {
-                pixel.clear();
-                self.pattern.pixel(x, y, &mut pixel);
-                out.extend(pixel.iter().map(|s| (s.time, s.lens)));
+                let pixel = points.next().expect("a pixel's points");
+                self.pattern.times_and_lenses(x, y, pixel, lens, &mut out);
             }
         }
         out
@@ -269,10 +264,12 @@ impl<'p> SampleBuffer<'p> {
                     continue;
                 }
                 counts.micropolygons += 1;
-                let quad = Micropolygon::new(r, [a, b, c, d]);
+                let corners = [r[a], r[b], r[c], r[d]];
+                let triangles = [[a, b, d], [a, d, c]];
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let (px0, sx0) = (cx0 / nx, cx0 % nx);
                 counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
+                let mut block = Block::EMPTY;
                 for cy in cy0..=cy1 {
                     let (py, sy) = (cy / ny, cy % ny);
                     let row = py * self.width;
@@ -285,15 +282,44 @@ impl<'p> SampleBuffer<'p> {
                             sx = 0;
                             px += 1;
                         }
-                        if let Some((t, bary)) = quad.hit(self.position[s]) {
-                            let z = lerp3(bary, t.v.map(|k| r[k].z));
-                            self.record(grid, s, z, &t.v, bary, flat);
+                        let p = self.position[s];
+                        block.push(s, p.x, p.y, self.depth[s]);
+                        if block.is_full() {
+                            let hits = lanes::cover(&block, self.near, self.far, |k, _| corners[k]);
+                            self.keep_hits(grid, &block, &hits, &triangles, flat);
+                            block.len = 0;
                         }
                     }
+                }
+                if block.len > 0 {
+                    let hits = lanes::cover(&block, self.near, self.far, |k, _| corners[k]);
+                    self.keep_hits(grid, &block, &hits, &triangles, flat);
                 }
             }
         }
         counts
+    }
+
+    /// Keeps the hits a block's test found (see [`SampleBuffer::record`]); `triangles` are the
+    /// grid vertices of the micropolygon's two triangles (a, b, d) and (a, d, c), in the order
+    /// the test names them.
+    #[inline]
+    pub(super) fn keep_hits(
+        &mut self,
+        grid: &ShadedGrid,
+        block: &Block,
+        hits: &Hits,
+        triangles: &[[usize; 3]; 2],
+        flat: Option<usize>,
+    ) {
+        let mut mask = hits.mask;
+        while mask != 0 {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let v = &triangles[usize::from(hits.second[l])];
+            let bary = [0, 1, 2].map(|k| hits.bary[k][l]);
+            self.record(grid, block.sample[l] as usize, hits.z[l], v, bary, flat);
+        }
     }
 
     /// Keeps a hit at depth `z`, barycentric `bary` of the triangle of grid vertices `v`, if it

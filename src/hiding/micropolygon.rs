@@ -1,5 +1,6 @@
-//! Point-in-micropolygon tests: a micropolygon as two triangles of edge functions evaluated so
-//! that neighbours sharing an edge leave no sample uncovered between them.
+//! The point-in-micropolygon test one sample at a time, as the hider ran it before `lanes.rs`:
+//! the reference the block test is checked against bit for bit. A micropolygon is two triangles
+//! of edge functions evaluated so that neighbours sharing an edge leave no sample uncovered.
 
 use glam::{Vec2, Vec3};
 

@@ -17,12 +17,15 @@
 //!
 //! Files: `grid.rs` (the shaded grid), `buffer.rs` (the samples and the sampler), `abuffer.rs`
 //! (the visible-point lists and compositing),
-//! `micropolygon.rs` (point-in-micropolygon tests), `motion.rs` (the five-dimensional sampler for
+//! `lanes.rs` (point-in-micropolygon tests, a block of samples at once), `micropolygon.rs` (the
+//! same test one sample at a time: the reference the block test is checked against), `motion.rs` (the five-dimensional sampler for
 //! grids that move or are seen through a lens), `pattern/` (the samples' coordinates).
 
 mod abuffer;
 mod buffer;
 mod grid;
+mod lanes;
+#[cfg(test)]
 mod micropolygon;
 mod motion;
 pub mod pattern;

@@ -13,9 +13,9 @@
 
 use glam::{Vec2, Vec3};
 
-use super::buffer::{lerp3, mean, Interpolation, SampleBuffer, SampleCounts};
+use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::ShadedGrid;
-use super::micropolygon::Micropolygon;
+use super::lanes::{self, Block, LaneCorners};
 use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
 
@@ -120,7 +120,7 @@ impl TimeBins {
         let n = buf.position.len();
         let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
-        let time_lens = buf.times_and_lenses();
+        let time_lens = buf.times_and_lenses(lens);
         // Each sample's key, walking the buffer pixel by pixel (no division per sample).
         let mut key = Vec::with_capacity(n);
         for row in 0..buf.height {
@@ -145,7 +145,7 @@ impl TimeBins {
         let mut position = vec![Vec2::ZERO; n];
         let mut time = vec![0.0f32; n];
         let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        for (s, (&k, &(t, l))) in key.iter().zip(time_lens).enumerate() {
+        for (s, (&k, &(t, l))) in key.iter().zip(&time_lens).enumerate() {
             let slot = &mut next[k as usize];
             let i = *slot as usize;
             *slot += 1;
@@ -460,6 +460,8 @@ impl SampleBuffer<'_> {
                     }
                 }
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
+                let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
+                let (mut block, mut lane_corners) = (Block::EMPTY, LaneCorners::EMPTY);
                 let mut touched = false;
                 for m in self.interval_range(&grid.keys, track, corners, view) {
                     let Some(reach) = self.interval_bound(grid, track, corners, m, view) else {
@@ -508,21 +510,45 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
-                                    let quad = Micropolygon::new(&moved, [0, 1, 2, 3]);
-                                    if let Some((tri, bary)) = quad.hit(position) {
-                                        let z = lerp3(bary, tri.v.map(|k| moved[k].z));
-                                        let v = tri.v.map(|k| corners[k]);
-                                        self.record(grid, s, z, &v, bary, flat);
+                                    lane_corners.set(block.len, moved);
+                                    block.push(s, position.x, position.y, self.depth[s]);
+                                    if block.is_full() {
+                                        self.keep_moved_hits(
+                                            grid,
+                                            &block,
+                                            &lane_corners,
+                                            &triangles,
+                                            flat,
+                                        );
+                                        block.len = 0;
                                     }
                                 }
                             }
                         }
                     }
                 }
+                if block.len > 0 {
+                    self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                }
                 counts.micropolygons += u64::from(touched);
             }
         }
         counts
+    }
+
+    /// Tests the samples of `block` against the micropolygon whose corners, moved to each
+    /// lane's sample, are `corners`, and keeps the hits.
+    #[inline]
+    fn keep_moved_hits(
+        &mut self,
+        grid: &ShadedGrid,
+        block: &Block,
+        corners: &LaneCorners,
+        triangles: &[[usize; 3]; 2],
+        flat: Option<usize>,
+    ) {
+        let hits = lanes::cover(block, self.near, self.far, |k, l| corners.get(k, l));
+        self.keep_hits(grid, block, &hits, triangles, flat);
     }
 
     /// The time intervals in which the micropolygon with grid vertices `corners` may reach the
@@ -626,6 +652,7 @@ impl SampleBuffer<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hiding::micropolygon::Micropolygon;
     use crate::hiding::pattern::SamplePattern;
 
     fn buffer(pattern: &SamplePattern) -> SampleBuffer<'_> {

@@ -61,21 +61,43 @@ fn for_each_position(
     }
 }
 
+/// The time and lens position of sample `k` of the `n = nx · ny` samples of the pixel whose
+/// hash is `pixel` and whose time and lens permutations are chosen by `seeds`
+/// ([`permutation_seeds`]); the lens position is 0 unless `lens`.
+#[inline]
+fn time_and_lens(
+    pixel: u32,
+    seeds: [u32; 2],
+    k: u32,
+    [nx, ny]: [u32; 2],
+    lens: bool,
+) -> (f32, Vec2) {
+    let n = nx * ny;
+    let jitter = |dim| unit(hash(pixel, k, dim));
+    let time = (permute(k, n, seeds[0]) as f32 + jitter(2)) / n as f32;
+    if !lens {
+        return (time, Vec2::ZERO);
+    }
+    let l = permute(k, n, seeds[1]);
+    let lens = Vec2::new(
+        ((l % nx) as f32 + jitter(3)) / nx as f32,
+        ((l / nx) as f32 + jitter(4)) / ny as f32,
+    );
+    (time, lens)
+}
+
+/// The seeds of the time and the lens permutations of the pixel whose hash is `pixel`.
+fn permutation_seeds(pixel: u32) -> [u32; 2] {
+    [hash(pixel, 0, 10), hash(pixel, 0, 11)]
+}
+
 /// Appends the `nx · ny` samples of pixel (`px`, `py`), sample `k` in stratum
 /// (`k mod nx`, `k div nx`).
 pub(super) fn pixel_samples(px: i32, py: i32, strata: [u32; 2], seed: u32, out: &mut Vec<Sample>) {
-    let [nx, ny] = strata;
-    let n = nx * ny;
     let pixel = pixel_hash(px, py, seed);
-    let (time_seed, lens_seed) = (hash(pixel, 0, 10), hash(pixel, 0, 11));
+    let seeds = permutation_seeds(pixel);
     for_each_position(px, py, strata, pixel, |k, position| {
-        let jitter = |dim| unit(hash(pixel, k, dim));
-        let time = (permute(k, n, time_seed) as f32 + jitter(2)) / n as f32;
-        let l = permute(k, n, lens_seed);
-        let lens = Vec2::new(
-            ((l % nx) as f32 + jitter(3)) / nx as f32,
-            ((l / nx) as f32 + jitter(4)) / ny as f32,
-        );
+        let (time, lens) = time_and_lens(pixel, seeds, k, strata, true);
         out.push(Sample {
             position,
             time,
@@ -84,8 +106,40 @@ pub(super) fn pixel_samples(px: i32, py: i32, strata: [u32; 2], seed: u32, out: 
     });
 }
 
-/// Appends the raster positions of the samples of [`pixel_samples`].
-pub(super) fn positions(px: i32, py: i32, strata: [u32; 2], seed: u32, out: &mut Vec<Vec2>) {
+/// Appends the raster positions of the samples of [`pixel_samples`], and to `points` each
+/// one's index (its stratum).
+pub(super) fn positions(
+    px: i32,
+    py: i32,
+    strata: [u32; 2],
+    seed: u32,
+    out: &mut Vec<Vec2>,
+    points: &mut Vec<u16>,
+) {
     let pixel = pixel_hash(px, py, seed);
-    for_each_position(px, py, strata, pixel, |_, position| out.push(position));
+    for_each_position(px, py, strata, pixel, |k, position| {
+        out.push(position);
+        // At most 256 × 256 strata.
+        points.push(k as u16);
+    });
+}
+
+/// Appends the time and lens position (0 unless `lens`) of the samples of pixel (`px`, `py`)
+/// with indices `points`, as [`pixel_samples`] makes them.
+pub(super) fn times_and_lenses(
+    px: i32,
+    py: i32,
+    strata: [u32; 2],
+    seed: u32,
+    points: &[u16],
+    lens: bool,
+    out: &mut Vec<(f32, Vec2)>,
+) {
+    let pixel = pixel_hash(px, py, seed);
+    let seeds = permutation_seeds(pixel);
+    out.extend(
+        points
+            .iter()
+            .map(|&k| time_and_lens(pixel, seeds, u32::from(k), strata, lens)),
+    );
 }

@@ -99,11 +99,31 @@ impl SamplePattern {
     }
 
     /// Appends the raster positions of [`SamplePattern::pixel`]'s samples to `out`: all that
-    /// still geometry needs, and cheaper.
-    pub fn positions(&self, px: i32, py: i32, out: &mut Vec<Vec2>) {
+    /// still geometry needs, and cheaper; and to `points` each sample's index in the pixel's
+    /// pattern, from which [`SamplePattern::times_and_lenses`] makes the rest.
+    pub fn positions(&self, px: i32, py: i32, out: &mut Vec<Vec2>, points: &mut Vec<u16>) {
         match self.log_strata() {
-            Some(log) => net::positions(px, py, log, self.seed, out),
-            None => jittered::positions(px, py, self.strata, self.seed, out),
+            Some(log) => net::positions(px, py, log, self.seed, out, points),
+            None => jittered::positions(px, py, self.strata, self.seed, out, points),
+        }
+    }
+
+    /// Appends to `out` the time and lens position of each sample of pixel (`px`, `py`) whose
+    /// index is in `points` (as [`SamplePattern::positions`] gives them), the same as
+    /// [`SamplePattern::pixel`] makes; the lens positions are 0 unless `lens`. Only the
+    /// dimensions asked for are made, so a bucket with moving grids and a pinhole makes one
+    /// coordinate per sample, not five.
+    pub fn times_and_lenses(
+        &self,
+        px: i32,
+        py: i32,
+        points: &[u16],
+        lens: bool,
+        out: &mut Vec<(f32, Vec2)>,
+    ) {
+        match self.log_strata() {
+            Some(log) => net::times_and_lenses(px, py, log, self.seed, points, lens, out),
+            None => jittered::times_and_lenses(px, py, self.strata, self.seed, points, lens, out),
         }
     }
 
@@ -253,16 +273,26 @@ mod tests {
     }
 
     #[test]
-    fn positions_alone_are_the_samples_positions() {
-        for strata in [[4, 4], [2, 8], [3, 3], [1, 1]] {
+    fn positions_then_times_and_lenses_are_the_samples() {
+        for strata in [[4, 4], [2, 8], [8, 8], [3, 3], [1, 1], [16, 16]] {
             let pattern = SamplePattern::new(strata, 11);
-            let mut positions = Vec::new();
-            pattern.positions(-3, 8, &mut positions);
-            let want: Vec<Vec2> = samples(&pattern, -3, 8)
-                .iter()
-                .map(|s| s.position)
-                .collect();
-            assert_eq!(positions, want, "{strata:?}");
+            for (px, py) in [(-3, 8), (700, 2)] {
+                let (mut positions, mut points) = (Vec::new(), Vec::new());
+                pattern.positions(px, py, &mut positions, &mut points);
+                let want = samples(&pattern, px, py);
+                let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
+                assert_eq!(positions, got, "{strata:?}");
+                for lens in [false, true] {
+                    let mut made = Vec::new();
+                    pattern.times_and_lenses(px, py, &points, lens, &mut made);
+                    assert_eq!(made.len(), want.len());
+                    for (&(time, l), s) in made.iter().zip(&want) {
+                        assert_eq!(time.to_bits(), s.time.to_bits(), "{strata:?}");
+                        let l_want = if lens { s.lens } else { Vec2::ZERO };
+                        assert_eq!(l, l_want, "{strata:?}");
+                    }
+                }
+            }
         }
     }
 

@@ -81,14 +81,21 @@ fn unreverse(s: [u32; 5]) -> [u32; 5] {
     [x, y, t, u, v]
 }
 
+/// The scrambled, bit-reversed value `s` of one dimension as a fraction, as [`unreverse`]
+/// makes it: for the dimensions made without x and y.
+#[inline]
+fn fraction(s: u32) -> u32 {
+    (s.reverse_bits() & 0xffff_0000) | (s >> 16)
+}
+
 /// The top `bits` bits of `x` (0 when `bits` is 0).
 #[inline]
 fn top(x: u32, bits: u32) -> usize {
     (u64::from(x) >> (32 - bits)) as usize
 }
 
-/// Calls `visit` with the stratum and the scrambled coordinates, as 32-bit fractions (x, y,
-/// time, lens u, lens v), of every sample of pixel (`px`, `py`) for `2^a × 2^b` strata; without
+/// Calls `visit` with the stratum, the point's index in the net and the scrambled coordinates,
+/// as 32-bit fractions (x, y, time, lens u, lens v), of every sample of pixel (`px`, `py`) for `2^a × 2^b` strata; without
 /// `full` only x and y are made (the others are then 0), which is all still geometry needs.
 #[inline(always)]
 fn for_each_sample(
@@ -97,7 +104,7 @@ fn for_each_sample(
     [a, b]: [u32; 2],
     seed: u32,
     full: bool,
-    mut visit: impl FnMut(usize, [u32; 5]),
+    mut visit: impl FnMut(usize, u32, [u32; 5]),
 ) {
     let m = a + b;
     let pixel = pixel_hash(px, py, seed);
@@ -123,7 +130,7 @@ fn for_each_sample(
             }
         });
         let v = unreverse(s);
-        visit((top(v[1], b) << a) | top(v[0], a), v);
+        visit((top(v[1], b) << a) | top(v[0], a), r[0], v);
     }
 }
 
@@ -142,7 +149,7 @@ pub(super) fn pixel_samples(
         Sample::default(),
     );
     let corner = Vec2::new(px as f32, py as f32);
-    for_each_sample(px, py, log_strata, seed, true, |stratum, v| {
+    for_each_sample(px, py, log_strata, seed, true, |stratum, _, v| {
         out[start + stratum] = Sample {
             position: corner + Vec2::new(unit(v[0]), unit(v[1])),
             time: unit(v[2]),
@@ -152,12 +159,64 @@ pub(super) fn pixel_samples(
 }
 
 /// Appends the raster positions of the samples of [`pixel_samples`], without making their times
-/// and lens positions.
-pub(super) fn positions(px: i32, py: i32, log_strata: [u32; 2], seed: u32, out: &mut Vec<Vec2>) {
+/// and lens positions, and to `points` each one's index in the net (what [`times_and_lenses`]
+/// makes the rest from).
+pub(super) fn positions(
+    px: i32,
+    py: i32,
+    log_strata: [u32; 2],
+    seed: u32,
+    out: &mut Vec<Vec2>,
+    points: &mut Vec<u16>,
+) {
+    let n = 1 << (log_strata[0] + log_strata[1]);
     let start = out.len();
-    out.resize(start + (1 << (log_strata[0] + log_strata[1])), Vec2::ZERO);
+    out.resize(start + n, Vec2::ZERO);
+    points.resize(start + n, 0);
     let corner = Vec2::new(px as f32, py as f32);
-    for_each_sample(px, py, log_strata, seed, false, |stratum, v| {
+    for_each_sample(px, py, log_strata, seed, false, |stratum, point, v| {
         out[start + stratum] = corner + Vec2::new(unit(v[0]), unit(v[1]));
+        // At most 2^16 points (256 × 256 strata).
+        points[start + stratum] = point as u16;
     });
+}
+
+/// Appends the time and lens position of the samples of pixel (`px`, `py`) whose indices in the
+/// net are `points` (as [`positions`] gives them), the same as [`pixel_samples`] makes, without
+/// remaking their positions; the lens positions are 0 unless `lens`. Each coordinate is made
+/// from its point's index directly, not by walking the net.
+pub(super) fn times_and_lenses(
+    px: i32,
+    py: i32,
+    log_strata: [u32; 2],
+    seed: u32,
+    points: &[u16],
+    lens: bool,
+    out: &mut Vec<(f32, Vec2)>,
+) {
+    let m = log_strata[0] + log_strata[1];
+    let pixel = pixel_hash(px, py, seed);
+    let seeds: [u32; 3] = std::array::from_fn(|d| hash(pixel, 0, d as u32 + 2));
+    out.extend(points.iter().map(|&point| {
+        let point = u32::from(point);
+        // Time is the index reversed in m bits (the net's third dimension, bit-reversed).
+        let time = (u64::from(point.reverse_bits()) >> (32 - m)) as u32;
+        let time = unit(fraction(scramble(time, seeds[0])));
+        if !lens {
+            return (time, Vec2::ZERO);
+        }
+        // Sobol's dimensions 2 and 3 for this index: the direction numbers of its set bits.
+        let (mut u, mut v, mut bits) = (0u32, 0u32, point);
+        while bits != 0 {
+            let c = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            u ^= DIRECTIONS[1][c];
+            v ^= DIRECTIONS[2][c];
+        }
+        let lens = Vec2::new(
+            unit(fraction(scramble(u, seeds[1]))),
+            unit(fraction(scramble(v, seeds[2]))),
+        );
+        (time, lens)
+    }));
 }
