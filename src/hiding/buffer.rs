@@ -5,7 +5,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
 use super::grid::ShadedGrid;
-use super::lanes::{self, Block, Hits};
+use super::lanes::{self, Block, Hits, Outline};
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 
@@ -264,7 +264,7 @@ impl<'p> SampleBuffer<'p> {
                     continue;
                 }
                 counts.micropolygons += 1;
-                let corners = [r[a], r[b], r[c], r[d]];
+                let outline = Outline::new([r[a], r[b], r[c], r[d]]);
                 let triangles = [[a, b, d], [a, d, c]];
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let (px0, sx0) = (cx0 / nx, cx0 % nx);
@@ -285,14 +285,14 @@ impl<'p> SampleBuffer<'p> {
                         let p = self.position[s];
                         block.push(s, p.x, p.y, self.depth[s]);
                         if block.is_full() {
-                            let hits = lanes::cover(&block, self.near, self.far, |k, _| corners[k]);
+                            let hits = lanes::cover(&block, self.near, self.far, &outline);
                             self.keep_hits(grid, &block, &hits, &triangles, flat);
                             block.len = 0;
                         }
                     }
                 }
                 if block.len > 0 {
-                    let hits = lanes::cover(&block, self.near, self.far, |k, _| corners[k]);
+                    let hits = lanes::cover(&block, self.near, self.far, &outline);
                     self.keep_hits(grid, &block, &hits, &triangles, flat);
                 }
             }
@@ -363,16 +363,20 @@ impl<'p> SampleBuffer<'p> {
         bary: [f32; 3],
         flat: Option<usize>,
     ) -> Vec4 {
-        let mut extra = Vec4::W;
         let stride = self.aov_stride;
-        for c in 0..stride {
+        if stride == 0 {
+            return Vec4::W;
+        }
+        // Built from values, not lane by lane in memory (which stalled the load that follows).
+        let mut values = [0.0f32; 3];
+        for (c, value) in values.iter_mut().enumerate().take(stride) {
             let a = |k: usize| grid.aov[k * stride + c];
-            extra[c] = match flat {
+            *value = match flat {
                 Some(k) => a(k),
                 None => lerp3(bary, [a(v[0]), a(v[1]), a(v[2])]),
             };
         }
-        extra
+        Vec4::new(values[0], values[1], values[2], 1.0)
     }
 
     /// Makes an opaque hit at depth `z` (radiance `color`, AOVs and 1 in `extra`) sample `s`'s

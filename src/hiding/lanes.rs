@@ -61,38 +61,83 @@ impl Block {
     }
 }
 
-/// A moving micropolygon's corners in each lane of a block, each lane's moved to its sample's
-/// time and lens position.
+/// Values an [`Outline`] holds: 5 edges of 4 values, 6 edge signs, 6 depth terms.
+const OUTLINE: usize = 32;
+
+/// A micropolygon laid out for the block test: its five distinct edges in canonical order
+/// (b–d, d–a, a–b of triangle 1 = (a, b, d); d–c, c–a of triangle 2 = (a, d, c), which shares
+/// the diagonal), each as origin and delta, `[ox, oy, dx, dy]`; the sign each triangle's edge
+/// values take (the triangle's orientation times the edge's canonical sign; 0 for a triangle
+/// with no area, which then covers nothing); and each triangle's first depth and its depth
+/// differences. Made once per micropolygon for still grids, once per sample for moving ones.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct LaneCorners {
-    /// Raster x of corners a, b, c, d per lane.
-    x: [Lane<f32>; 4],
-    /// Raster y of the corners per lane.
-    y: [Lane<f32>; 4],
-    /// Depth of the corners per lane.
-    z: [Lane<f32>; 4],
+pub(super) struct Outline([f32; OUTLINE]);
+
+impl Outline {
+    /// The outline of the micropolygon with corners `[a, b, c, d]` (raster x, y and depth).
+    #[inline(always)]
+    pub(super) fn new([a, b, c, d]: [Vec3; 4]) -> Outline {
+        let mut o = [0.0f32; OUTLINE];
+        let mut signs = [0.0f32; 5];
+        for (e, (p, q)) in [(b, d), (d, a), (a, b), (d, c), (c, a)]
+            .into_iter()
+            .enumerate()
+        {
+            let (origin, delta, sign) = canonical(p, q);
+            o[4 * e..4 * e + 4].copy_from_slice(&[origin.x, origin.y, delta.x, delta.y]);
+            signs[e] = sign;
+        }
+        let (s1, s2) = (orientation(a, b, d), orientation(a, d, c));
+        o[20..26].copy_from_slice(&[
+            s1 * signs[0],
+            s1 * signs[1],
+            s1 * signs[2],
+            s2 * signs[3],
+            s2 * signs[4],
+            // Triangle 2's diagonal a → d: the d → a edge's value negated.
+            s2 * -signs[1],
+        ]);
+        o[26..32].copy_from_slice(&[a.z, b.z - a.z, d.z - a.z, a.z, d.z - a.z, c.z - a.z]);
+        Outline(o)
+    }
 }
 
-impl LaneCorners {
-    /// No corners yet.
-    pub(super) const EMPTY: LaneCorners = LaneCorners {
-        x: [[0.0; LANES]; 4],
-        y: [[0.0; LANES]; 4],
-        z: [[0.0; LANES]; 4],
-    };
+/// The outlines of a moving micropolygon in each lane of a block, each lane's made from its
+/// corners moved to its sample's time and lens position; value by value, lane by lane.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LaneOutlines([Lane<f32>; OUTLINE]);
 
-    /// Sets lane `l`'s corners.
+impl LaneOutlines {
+    /// No outlines yet.
+    pub(super) const EMPTY: LaneOutlines = LaneOutlines([[0.0; LANES]; OUTLINE]);
+
+    /// Sets lane `l`'s outline.
     #[inline(always)]
-    pub(super) fn set(&mut self, l: usize, corners: [Vec3; 4]) {
-        for (k, p) in corners.iter().enumerate() {
-            (self.x[k][l], self.y[k][l], self.z[k][l]) = (p.x, p.y, p.z);
+    pub(super) fn set(&mut self, l: usize, outline: &Outline) {
+        for (values, &v) in self.0.iter_mut().zip(&outline.0) {
+            values[l] = v;
         }
     }
+}
 
-    /// Corner `k` in lane `l`.
+/// Where a block's test reads its outline value `i` for lane `l`: one outline for every lane
+/// (still micropolygons) or one per lane (moving ones).
+pub(super) trait Outlines {
+    /// Value `i` of lane `l`'s outline.
+    fn at(&self, i: usize, l: usize) -> f32;
+}
+
+impl Outlines for Outline {
     #[inline(always)]
-    pub(super) fn get(&self, k: usize, l: usize) -> Vec3 {
-        Vec3::new(self.x[k][l], self.y[k][l], self.z[k][l])
+    fn at(&self, i: usize, _: usize) -> f32 {
+        self.0[i]
+    }
+}
+
+impl Outlines for LaneOutlines {
+    #[inline(always)]
+    fn at(&self, i: usize, l: usize) -> f32 {
+        self.0[i][l]
     }
 }
 
@@ -110,25 +155,23 @@ pub(super) struct Hits {
     pub(super) z: Lane<f32>,
 }
 
-/// An edge function in canonical vertex order, as `micropolygon.rs` evaluates it: the value at
-/// (`x`, `y`) of the edge from `a` to `b`.
+/// The edge from `a` to `b` in canonical vertex order, as `micropolygon.rs` makes it: origin,
+/// delta and the sign its values take.
 #[inline(always)]
-fn edge(a: Vec3, b: Vec3, x: f32, y: f32) -> f32 {
-    let forward = a.x < b.x || (a.x == b.x && a.y <= b.y);
-    let (o, sign) = if forward { (a, 1.0) } else { (b, -1.0) };
-    let (dx, dy) = if forward {
-        (b.x - a.x, b.y - a.y)
+fn canonical(a: Vec3, b: Vec3) -> (Vec3, Vec3, f32) {
+    if a.x < b.x || (a.x == b.x && a.y <= b.y) {
+        (a, b - a, 1.0)
     } else {
-        (a.x - b.x, a.y - b.y)
-    };
-    sign * (dx * (y - o.y) - dy * (x - o.x))
+        (b, a - b, -1.0)
+    }
 }
 
 /// The orientation of triangle (`p`, `q`, `r`) (its edge `p → q` at `r`), or 0 when it has no
 /// area on screen (or a coordinate is not finite): such a triangle covers nothing.
 #[inline(always)]
 fn orientation(p: Vec3, q: Vec3, r: Vec3) -> f32 {
-    let area = edge(p, q, r.x, r.y);
+    let (o, d, sign) = canonical(p, q);
+    let area = sign * (d.x * (r.y - o.y) - d.y * (r.x - o.x));
     if area != 0.0 && area.is_finite() {
         area.signum()
     } else {
@@ -136,60 +179,66 @@ fn orientation(p: Vec3, q: Vec3, r: Vec3) -> f32 {
     }
 }
 
-/// Whether oriented edge values `w` put a point inside a triangle of orientation `sign`
-/// (edges included), as `Triangle::inside` decides.
+/// Whether oriented edge values `w` put a point inside their triangle (edges included), as
+/// `Triangle::inside` decides; a triangle with no area has all three 0 and covers nothing.
 #[inline(always)]
-fn inside(sign: f32, w: [f32; 3]) -> bool {
-    sign != 0.0 && !(w[0] < 0.0 || w[1] < 0.0 || w[2] < 0.0) && w[0] + w[1] + w[2] > 0.0
+fn inside(w: [f32; 3]) -> bool {
+    // `|` and `&`, not `||` and `&&`: no branch.
+    !((w[0] < 0.0) | (w[1] < 0.0) | (w[2] < 0.0)) & (w[0] + w[1] + w[2] > 0.0)
 }
 
-/// Tests every filled lane of `block` against the micropolygon whose corners (a, b, c, d) in
-/// lane `l` are `corner(k, l)`, keeping hits with depth in [`near`, `far`] in front of the
-/// lane's depth. Lane by lane the same as `Micropolygon::new(..).hit(p)` and `record`'s depth
-/// test.
+/// Tests every filled lane of `block` against the micropolygon `outlines` gives for it, keeping
+/// hits with depth in [`near`, `far`] in front of the lane's depth. Lane by lane the same as
+/// `Micropolygon::new(..).hit(p)` and `record`'s depth test.
 #[inline(always)]
-pub(super) fn cover(
-    block: &Block,
-    near: f32,
-    far: f32,
-    corner: impl Fn(usize, usize) -> Vec3,
-) -> Hits {
+pub(super) fn cover(block: &Block, near: f32, far: f32, outlines: &impl Outlines) -> Hits {
+    // Step by step over all lanes, each a loop the compiler turns into vector instructions.
+    let o = |i: usize, l: usize| outlines.at(i, l);
+    let (x, y) = (&block.x, &block.y);
+    let mut v = [[0.0f32; LANES]; 5];
+    for (e, v) in v.iter_mut().enumerate() {
+        let i = 4 * e;
+        for l in 0..LANES {
+            v[l] = o(i + 2, l) * (y[l] - o(i + 1, l)) - o(i + 3, l) * (x[l] - o(i, l));
+        }
+    }
+    // Triangle 1's edges are the first three; triangle 2's the next two and the diagonal.
+    let mut w = [[0.0f32; LANES]; 6];
+    for (k, (w, &e)) in w.iter_mut().zip(&[0, 1, 2, 3, 4, 1]).enumerate() {
+        for l in 0..LANES {
+            w[l] = o(20 + k, l) * v[e][l];
+        }
+    }
+    let mut first: Lane<bool> = [false; LANES];
     let mut hit: Lane<bool> = [false; LANES];
-    let mut second: Lane<bool> = [false; LANES];
+    for l in 0..LANES {
+        let in1 = inside([w[0][l], w[1][l], w[2][l]]);
+        let in2 = inside([w[3][l], w[4][l], w[5][l]]);
+        first[l] = in1;
+        hit[l] = (in1 | in2) & (l < block.len);
+    }
     let mut bary = [[0.0f32; LANES]; 3];
     let mut z: Lane<f32> = [0.0; LANES];
     for l in 0..LANES {
-        let [a, b, c, d] = [0, 1, 2, 3].map(|k| corner(k, l));
-        let (x, y) = (block.x[l], block.y[l]);
-        // Triangle 1 is (a, b, d), triangle 2 is (a, d, c); the diagonal's edge function is
-        // shared (both orders of a–d evaluate it from the same canonical end).
-        let (s1, s2) = (orientation(a, b, d), orientation(a, d, c));
-        let diagonal = edge(d, a, x, y);
-        let w1 = [s1 * edge(b, d, x, y), s1 * diagonal, s1 * edge(a, b, x, y)];
-        let w2 = [s2 * edge(d, c, x, y), s2 * edge(c, a, x, y), s2 * -diagonal];
-        let in1 = inside(s1, w1);
-        let in2 = inside(s2, w2);
-        let w = if in1 { w1 } else { w2 };
-        let sum = w[0] + w[1] + w[2];
-        let bc = w.map(|w| w / sum);
-        let zs = if in1 {
-            [a.z, b.z, d.z]
-        } else {
-            [a.z, d.z, c.z]
-        };
-        let depth = zs[0] + bc[1] * (zs[1] - zs[0]) + bc[2] * (zs[2] - zs[0]);
+        let pick = |k: usize| if first[l] { w[k][l] } else { w[k + 3][l] };
+        let wl = [pick(0), pick(1), pick(2)];
+        let sum = wl[0] + wl[1] + wl[2];
+        let bc = wl.map(|w| w / sum);
+        let term = |k: usize| if first[l] { o(26 + k, l) } else { o(29 + k, l) };
+        let depth = term(0) + bc[1] * term(1) + bc[2] * term(2);
         // As `record`: kept unless outside the depth range or not in front.
-        let visible = !(depth < near || depth > far || depth >= block.depth[l]);
-        hit[l] = (in1 || in2) && visible && l < block.len;
-        second[l] = !in1;
+        let visible = !((depth < near) | (depth > far) | (depth >= block.depth[l]));
+        hit[l] &= visible;
         for k in 0..3 {
             bary[k][l] = bc[k];
         }
         z[l] = depth;
     }
     let mut mask = 0u32;
-    for (l, &h) in hit.iter().enumerate() {
-        mask |= u32::from(h) << l;
+    let mut second: Lane<bool> = [false; LANES];
+    for l in 0..LANES {
+        mask |= u32::from(hit[l]) << l;
+        second[l] = !first[l];
     }
     Hits {
         mask,
@@ -234,7 +283,14 @@ mod tests {
             for s in 0..len {
                 block.push(s, rng.next(9), rng.next(9), 0.25 + rng.next(44));
             }
-            let found = cover(&block, near, far, |k, _| raster[k]);
+            let corners = [raster[0], raster[1], raster[2], raster[3]];
+            let found = cover(&block, near, far, &Outline::new(corners));
+            let mut per_lane = LaneOutlines::EMPTY;
+            for l in 0..LANES {
+                per_lane.set(l, &Outline::new(corners));
+            }
+            let found_per_lane = cover(&block, near, far, &per_lane);
+            assert_eq!(found_per_lane.mask, found.mask);
             assert_eq!(found.mask >> len, 0, "bits past the block");
             for l in 0..len {
                 let p = glam::Vec2::new(block.x[l], block.y[l]);

@@ -15,7 +15,7 @@ use glam::{Vec2, Vec3};
 
 use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::ShadedGrid;
-use super::lanes::{self, Block, LaneCorners};
+use super::lanes::{self, Block, LaneOutlines, Outline};
 use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
 
@@ -236,6 +236,13 @@ fn reach_window(
     (t0 <= t1).then_some((t0, t1))
 }
 
+/// The points of `points` at a micropolygon's grid vertices `corners`, indexed one by one (an
+/// array `map` here was a call per micropolygon and bucket, not inlined).
+#[inline(always)]
+fn at_corners(points: &[Vec3], [a, b, c, d]: [usize; 4]) -> [Vec3; 4] {
+    [points[a], points[b], points[c], points[d]]
+}
+
 /// Shirley and Chiu's concentric map of the unit square onto the unit disc (keeps strata).
 fn concentric_disc(u: Vec2) -> Vec2 {
     let o = 2.0 * u - Vec2::ONE;
@@ -380,8 +387,20 @@ struct Sweep {
 impl Sweep {
     /// The sweep from corners `start` to `end`, its extent grown by `grow` pixels (the lens).
     fn new(start: [Vec3; 4], end: [Vec3; 4], grow: f32) -> Sweep {
-        let travel = [0, 1, 2, 3].map(|i| end[i] - start[i]);
-        let xy = |v: &[Vec3; 4]| v.map(|p| p.truncate());
+        let travel = [
+            end[0] - start[0],
+            end[1] - start[1],
+            end[2] - start[2],
+            end[3] - start[3],
+        ];
+        let xy = |v: &[Vec3; 4]| {
+            [
+                v[0].truncate(),
+                v[1].truncate(),
+                v[2].truncate(),
+                v[3].truncate(),
+            ]
+        };
         let (s, d) = (xy(&start), xy(&travel));
         let fold = |v: [Vec2; 4], f: fn(Vec2, Vec2) -> Vec2| f(f(v[0], v[1]), f(v[2], v[3]));
         Sweep {
@@ -422,7 +441,8 @@ impl Sweep {
     /// The corners at fraction `f` of the interval.
     #[inline]
     fn corners_at(&self, f: f32) -> [Vec3; 4] {
-        [0, 1, 2, 3].map(|i| self.start[i] + self.travel[i] * f)
+        let at = |i: usize| self.start[i] + self.travel[i] * f;
+        [at(0), at(1), at(2), at(3)]
     }
 }
 
@@ -461,7 +481,7 @@ impl SampleBuffer<'_> {
                 }
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
-                let (mut block, mut lane_corners) = (Block::EMPTY, LaneCorners::EMPTY);
+                let (mut block, mut lane_outlines) = (Block::EMPTY, LaneOutlines::EMPTY);
                 let mut touched = false;
                 for m in self.interval_range(&grid.keys, track, corners, view) {
                     let Some(reach) = self.interval_bound(grid, track, corners, m, view) else {
@@ -471,7 +491,9 @@ impl SampleBuffer<'_> {
                     // Motion linear inside the interval (no key strictly inside) is swept from
                     // the corners at its ends; otherwise corners are interpolated between keys.
                     let sweep = (!track.kinked[m]).then(|| {
-                        let at = |b: usize| corners.map(|k| track.boundary[b * track.vertices + k]);
+                        let v = track.vertices;
+                        let at =
+                            |b: usize| at_corners(&track.boundary[b * v..(b + 1) * v], corners);
                         Sweep::new(at(m), at(m + 1), reach.coc)
                     });
                     let [px0, py0, px1, py1] = self.pixels_under(&reach.rect);
@@ -510,13 +532,13 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
-                                    lane_corners.set(block.len, moved);
+                                    lane_outlines.set(block.len, &Outline::new(moved));
                                     block.push(s, position.x, position.y, self.depth[s]);
                                     if block.is_full() {
                                         self.keep_moved_hits(
                                             grid,
                                             &block,
-                                            &lane_corners,
+                                            &lane_outlines,
                                             &triangles,
                                             flat,
                                         );
@@ -528,7 +550,7 @@ impl SampleBuffer<'_> {
                     }
                 }
                 if block.len > 0 {
-                    self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                    self.keep_moved_hits(grid, &block, &lane_outlines, &triangles, flat);
                 }
                 counts.micropolygons += u64::from(touched);
             }
@@ -536,18 +558,18 @@ impl SampleBuffer<'_> {
         counts
     }
 
-    /// Tests the samples of `block` against the micropolygon whose corners, moved to each
-    /// lane's sample, are `corners`, and keeps the hits.
+    /// Tests the samples of `block` against the micropolygon whose outlines, from its corners
+    /// moved to each lane's sample, are `outlines`, and keeps the hits.
     #[inline]
     fn keep_moved_hits(
         &mut self,
         grid: &ShadedGrid,
         block: &Block,
-        corners: &LaneCorners,
+        outlines: &LaneOutlines,
         triangles: &[[usize; 3]; 2],
         flat: Option<usize>,
     ) {
-        let hits = lanes::cover(block, self.near, self.far, |k, l| corners.get(k, l));
+        let hits = lanes::cover(block, self.near, self.far, outlines);
         self.keep_hits(grid, block, &hits, triangles, flat);
     }
 
@@ -569,8 +591,8 @@ impl SampleBuffer<'_> {
         let region = self.region();
         let (mut t0, mut t1) = (f32::INFINITY, f32::NEG_INFINITY);
         for (pair, f) in keys.windows(2).zip(track.fractions.windows(2)) {
-            let start = corners.map(|k| pair[0].raster[k]);
-            let end = corners.map(|k| pair[1].raster[k]);
+            let start = at_corners(&pair[0].raster, corners);
+            let end = at_corners(&pair[1].raster, corners);
             if let Some((a, b)) = reach_window(&start, &end, &region, view) {
                 t0 = t0.min(f[0] + a * (f[1] - f[0]));
                 t1 = t1.max(f[0] + b * (f[1] - f[0]));
