@@ -5,7 +5,8 @@ use glam::{Vec2, Vec3, Vec4};
 
 use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
 use super::grid::ShadedGrid;
-use super::lanes::{self, Block, Hits, Outline};
+use super::lanes::{Block, Hits};
+use super::micropolygon::Micropolygon;
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 
@@ -264,12 +265,10 @@ impl<'p> SampleBuffer<'p> {
                     continue;
                 }
                 counts.micropolygons += 1;
-                let outline = Outline::new([r[a], r[b], r[c], r[d]]);
-                let triangles = [[a, b, d], [a, d, c]];
+                let quad = Micropolygon::new(r, [a, b, c, d]);
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let (px0, sx0) = (cx0 / nx, cx0 % nx);
                 counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
-                let mut block = Block::EMPTY;
                 for cy in cy0..=cy1 {
                     let (py, sy) = (cy / ny, cy % ny);
                     let row = py * self.width;
@@ -282,18 +281,11 @@ impl<'p> SampleBuffer<'p> {
                             sx = 0;
                             px += 1;
                         }
-                        let p = self.position[s];
-                        block.push(s, p.x, p.y, self.depth[s]);
-                        if block.is_full() {
-                            let hits = lanes::cover(&block, self.near, self.far, &outline);
-                            self.keep_hits(grid, &block, &hits, &triangles, flat);
-                            block.len = 0;
+                        if let Some((t, bary)) = quad.hit(self.position[s]) {
+                            let z = lerp3(bary, t.v.map(|k| r[k].z));
+                            self.record(grid, s, z, &t.v, bary, flat);
                         }
                     }
-                }
-                if block.len > 0 {
-                    let hits = lanes::cover(&block, self.near, self.far, &outline);
-                    self.keep_hits(grid, &block, &hits, &triangles, flat);
                 }
             }
         }

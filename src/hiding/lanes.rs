@@ -1,4 +1,4 @@
-//! Point-in-micropolygon tests for a block of [`LANES`] samples at once: the same arithmetic
+//! Point-in-micropolygon tests for a block of [`LANES`] samples at once (the moving sampler's): the same arithmetic
 //! as [`Micropolygon::hit`](super::micropolygon::Micropolygon::hit) and the depth test of
 //! `record`, written lane by lane without a branch so the compiler vectorises it, and a mask of
 //! the samples a micropolygon covers in front of what they already see.
@@ -61,83 +61,114 @@ impl Block {
     }
 }
 
-/// Values an [`Outline`] holds: 5 edges of 4 values, 6 edge signs, 6 depth terms.
+/// Values per lane of [`Outlines`]: 5 edges of 4 values, 6 edge signs, 6 depth terms.
 const OUTLINE: usize = 32;
 
-/// A micropolygon laid out for the block test: its five distinct edges in canonical order
-/// (b–d, d–a, a–b of triangle 1 = (a, b, d); d–c, c–a of triangle 2 = (a, d, c), which shares
-/// the diagonal), each as origin and delta, `[ox, oy, dx, dy]`; the sign each triangle's edge
-/// values take (the triangle's orientation times the edge's canonical sign; 0 for a triangle
-/// with no area, which then covers nothing); and each triangle's first depth and its depth
-/// differences. Made once per micropolygon for still grids, once per sample for moving ones.
+/// The corners (a, b, c, d) of a micropolygon in each lane of a block: the same in every lane
+/// for a still one, each lane's moved to its sample's time and lens position for a moving one.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Outline([f32; OUTLINE]);
-
-impl Outline {
-    /// The outline of the micropolygon with corners `[a, b, c, d]` (raster x, y and depth).
-    #[inline(always)]
-    pub(super) fn new([a, b, c, d]: [Vec3; 4]) -> Outline {
-        let mut o = [0.0f32; OUTLINE];
-        let mut signs = [0.0f32; 5];
-        for (e, (p, q)) in [(b, d), (d, a), (a, b), (d, c), (c, a)]
-            .into_iter()
-            .enumerate()
-        {
-            let (origin, delta, sign) = canonical(p, q);
-            o[4 * e..4 * e + 4].copy_from_slice(&[origin.x, origin.y, delta.x, delta.y]);
-            signs[e] = sign;
-        }
-        let (s1, s2) = (orientation(a, b, d), orientation(a, d, c));
-        o[20..26].copy_from_slice(&[
-            s1 * signs[0],
-            s1 * signs[1],
-            s1 * signs[2],
-            s2 * signs[3],
-            s2 * signs[4],
-            // Triangle 2's diagonal a → d: the d → a edge's value negated.
-            s2 * -signs[1],
-        ]);
-        o[26..32].copy_from_slice(&[a.z, b.z - a.z, d.z - a.z, a.z, d.z - a.z, c.z - a.z]);
-        Outline(o)
-    }
+pub(super) struct Corners {
+    /// Raster x of corners a, b, c, d per lane.
+    x: [Lane<f32>; 4],
+    /// Raster y per lane.
+    y: [Lane<f32>; 4],
+    /// Depth per lane.
+    z: [Lane<f32>; 4],
 }
 
-/// The outlines of a moving micropolygon in each lane of a block, each lane's made from its
-/// corners moved to its sample's time and lens position; value by value, lane by lane.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct LaneOutlines([Lane<f32>; OUTLINE]);
+impl Corners {
+    /// No corners yet.
+    pub(super) const EMPTY: Corners = Corners {
+        x: [[0.0; LANES]; 4],
+        y: [[0.0; LANES]; 4],
+        z: [[0.0; LANES]; 4],
+    };
 
-impl LaneOutlines {
-    /// No outlines yet.
-    pub(super) const EMPTY: LaneOutlines = LaneOutlines([[0.0; LANES]; OUTLINE]);
+    /// The same corners in every lane.
+    #[cfg(test)]
+    pub(super) fn splat(corners: [Vec3; 4]) -> Corners {
+        let mut c = Corners::EMPTY;
+        for l in 0..LANES {
+            c.set(l, corners);
+        }
+        c
+    }
 
-    /// Sets lane `l`'s outline.
+    /// Sets lane `l`'s corners.
     #[inline(always)]
-    pub(super) fn set(&mut self, l: usize, outline: &Outline) {
-        for (values, &v) in self.0.iter_mut().zip(&outline.0) {
-            values[l] = v;
+    pub(super) fn set(&mut self, l: usize, corners: [Vec3; 4]) {
+        for (k, p) in corners.iter().enumerate() {
+            (self.x[k][l], self.y[k][l], self.z[k][l]) = (p.x, p.y, p.z);
         }
     }
 }
 
-/// Where a block's test reads its outline value `i` for lane `l`: one outline for every lane
-/// (still micropolygons) or one per lane (moving ones).
-pub(super) trait Outlines {
-    /// Value `i` of lane `l`'s outline.
-    fn at(&self, i: usize, l: usize) -> f32;
-}
+/// A micropolygon per lane laid out for the block test, value by value: its five distinct
+/// edges in canonical order (b–d, d–a, a–b of triangle 1 = (a, b, d); d–c, c–a of triangle
+/// 2 = (a, d, c), which shares the diagonal), each as origin and delta `[ox, oy, dx, dy]`; the
+/// sign each triangle's edge values take (the triangle's orientation times the edge's canonical
+/// sign; 0 for a triangle with no area, which then covers nothing); and each triangle's first
+/// depth and its depth differences.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Outlines([Lane<f32>; OUTLINE]);
 
-impl Outlines for Outline {
+impl Outlines {
+    /// The outlines of the micropolygons `corners` holds, lane by lane without a branch.
     #[inline(always)]
-    fn at(&self, i: usize, _: usize) -> f32 {
-        self.0[i]
-    }
-}
-
-impl Outlines for LaneOutlines {
-    #[inline(always)]
-    fn at(&self, i: usize, l: usize) -> f32 {
-        self.0[i][l]
+    pub(super) fn new(c: &Corners) -> Outlines {
+        let mut o = [[0.0f32; LANES]; OUTLINE];
+        let mut signs = [[0.0f32; LANES]; 5];
+        for (e, &(p, q)) in [(1, 3), (3, 0), (0, 1), (3, 2), (2, 0)].iter().enumerate() {
+            for l in 0..LANES {
+                let (ax, ay, bx, by) = (c.x[p][l], c.y[p][l], c.x[q][l], c.y[q][l]);
+                // `micropolygon.rs`'s canonical order: from the lesser end, (x, y) compared.
+                let forward = (ax < bx) | ((ax == bx) & (ay <= by));
+                o[4 * e][l] = if forward { ax } else { bx };
+                o[4 * e + 1][l] = if forward { ay } else { by };
+                o[4 * e + 2][l] = if forward { bx - ax } else { ax - bx };
+                o[4 * e + 3][l] = if forward { by - ay } else { ay - by };
+                signs[e][l] = if forward { 1.0 } else { -1.0 };
+            }
+        }
+        for l in 0..LANES {
+            // Each triangle's orientation: its first edge's value at its third corner, a → b
+            // at d (edge 2) and a → d at c (edge 1 reversed); none without area.
+            let value = |e: usize, x: f32, y: f32| {
+                o[4 * e + 2][l] * (y - o[4 * e + 1][l]) - o[4 * e + 3][l] * (x - o[4 * e][l])
+            };
+            let area1 = signs[2][l] * value(2, c.x[3][l], c.y[3][l]);
+            let area2 = -signs[1][l] * value(1, c.x[2][l], c.y[2][l]);
+            let [s1, s2] = [area1, area2].map(|area| {
+                let some = (area != 0.0) & area.is_finite();
+                match (some, area > 0.0) {
+                    (false, _) => 0.0,
+                    (true, true) => 1.0,
+                    (true, false) => -1.0,
+                }
+            });
+            let signed = [
+                s1 * signs[0][l],
+                s1 * signs[1][l],
+                s1 * signs[2][l],
+                s2 * signs[3][l],
+                s2 * signs[4][l],
+                // Triangle 2's diagonal a → d: the d → a edge's value negated.
+                s2 * -signs[1][l],
+            ];
+            let z = |k: usize| c.z[k][l];
+            let depths = [
+                z(0),
+                z(1) - z(0),
+                z(3) - z(0),
+                z(0),
+                z(3) - z(0),
+                z(2) - z(0),
+            ];
+            for (i, v) in signed.into_iter().chain(depths).enumerate() {
+                o[20 + i][l] = v;
+            }
+        }
+        Outlines(o)
     }
 }
 
@@ -155,30 +186,6 @@ pub(super) struct Hits {
     pub(super) z: Lane<f32>,
 }
 
-/// The edge from `a` to `b` in canonical vertex order, as `micropolygon.rs` makes it: origin,
-/// delta and the sign its values take.
-#[inline(always)]
-fn canonical(a: Vec3, b: Vec3) -> (Vec3, Vec3, f32) {
-    if a.x < b.x || (a.x == b.x && a.y <= b.y) {
-        (a, b - a, 1.0)
-    } else {
-        (b, a - b, -1.0)
-    }
-}
-
-/// The orientation of triangle (`p`, `q`, `r`) (its edge `p → q` at `r`), or 0 when it has no
-/// area on screen (or a coordinate is not finite): such a triangle covers nothing.
-#[inline(always)]
-fn orientation(p: Vec3, q: Vec3, r: Vec3) -> f32 {
-    let (o, d, sign) = canonical(p, q);
-    let area = sign * (d.x * (r.y - o.y) - d.y * (r.x - o.x));
-    if area != 0.0 && area.is_finite() {
-        area.signum()
-    } else {
-        0.0
-    }
-}
-
 /// Whether oriented edge values `w` put a point inside their triangle (edges included), as
 /// `Triangle::inside` decides; a triangle with no area has all three 0 and covers nothing.
 #[inline(always)]
@@ -191,9 +198,9 @@ fn inside(w: [f32; 3]) -> bool {
 /// hits with depth in [`near`, `far`] in front of the lane's depth. Lane by lane the same as
 /// `Micropolygon::new(..).hit(p)` and `record`'s depth test.
 #[inline(always)]
-pub(super) fn cover(block: &Block, near: f32, far: f32, outlines: &impl Outlines) -> Hits {
+pub(super) fn cover(block: &Block, near: f32, far: f32, outlines: &Outlines) -> Hits {
     // Step by step over all lanes, each a loop the compiler turns into vector instructions.
-    let o = |i: usize, l: usize| outlines.at(i, l);
+    let o = |i: usize, l: usize| outlines.0[i][l];
     let (x, y) = (&block.x, &block.y);
     let mut v = [[0.0f32; LANES]; 5];
     for (e, v) in v.iter_mut().enumerate() {
@@ -284,13 +291,7 @@ mod tests {
                 block.push(s, rng.next(9), rng.next(9), 0.25 + rng.next(44));
             }
             let corners = [raster[0], raster[1], raster[2], raster[3]];
-            let found = cover(&block, near, far, &Outline::new(corners));
-            let mut per_lane = LaneOutlines::EMPTY;
-            for l in 0..LANES {
-                per_lane.set(l, &Outline::new(corners));
-            }
-            let found_per_lane = cover(&block, near, far, &per_lane);
-            assert_eq!(found_per_lane.mask, found.mask);
+            let found = cover(&block, near, far, &Outlines::new(&Corners::splat(corners)));
             assert_eq!(found.mask >> len, 0, "bits past the block");
             for l in 0..len {
                 let p = glam::Vec2::new(block.x[l], block.y[l]);

@@ -1,6 +1,6 @@
-//! The point-in-micropolygon test one sample at a time, as the hider ran it before `lanes.rs`:
-//! the reference the block test is checked against bit for bit. A micropolygon is two triangles
-//! of edge functions evaluated so that neighbours sharing an edge leave no sample uncovered.
+//! Point-in-micropolygon tests one sample at a time (still grids; `lanes.rs` tests moving ones
+//! a block at a time, bit for bit the same): a micropolygon as two triangles of edge functions
+//! evaluated so that neighbours sharing an edge leave no sample uncovered between them.
 
 use glam::{Vec2, Vec3};
 
@@ -71,7 +71,9 @@ pub(super) struct Micropolygon {
 
 impl Micropolygon {
     /// The micropolygon of grid vertices `[a, b, c, d]` ((i,j), (i+1,j), (i,j+1), (i+1,j+1)).
-    #[inline]
+    /// Not inlined: once per micropolygon, and inlined into the sample loop it made that loop
+    /// slower (callgrind, teapot 320×180 at 8×8: 257 M instructions against 196 M).
+    #[inline(never)]
     pub(super) fn new(raster: &[Vec3], [a, b, c, d]: [usize; 4]) -> Micropolygon {
         let tris = [
             Triangle::new(raster, [a, b, d]),

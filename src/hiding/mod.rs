@@ -17,15 +17,14 @@
 //!
 //! Files: `grid.rs` (the shaded grid), `buffer.rs` (the samples and the sampler), `abuffer.rs`
 //! (the visible-point lists and compositing),
-//! `lanes.rs` (point-in-micropolygon tests, a block of samples at once), `micropolygon.rs` (the
-//! same test one sample at a time: the reference the block test is checked against), `motion.rs` (the five-dimensional sampler for
+//! `micropolygon.rs` (point-in-micropolygon tests one sample at a time, for still grids),
+//! `lanes.rs` (the same test for a block of samples at once, for moving grids), `motion.rs` (the five-dimensional sampler for
 //! grids that move or are seen through a lens), `pattern/` (the samples' coordinates).
 
 mod abuffer;
 mod buffer;
 mod grid;
 mod lanes;
-#[cfg(test)]
 mod micropolygon;
 mod motion;
 pub mod pattern;

@@ -15,7 +15,7 @@ use glam::{Vec2, Vec3};
 
 use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::ShadedGrid;
-use super::lanes::{self, Block, LaneOutlines, Outline};
+use super::lanes::{self, Block, Corners, Outlines};
 use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
 
@@ -481,7 +481,7 @@ impl SampleBuffer<'_> {
                 }
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
-                let (mut block, mut lane_outlines) = (Block::EMPTY, LaneOutlines::EMPTY);
+                let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
                 let mut touched = false;
                 for m in self.interval_range(&grid.keys, track, corners, view) {
                     let Some(reach) = self.interval_bound(grid, track, corners, m, view) else {
@@ -532,13 +532,13 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
-                                    lane_outlines.set(block.len, &Outline::new(moved));
+                                    lane_corners.set(block.len, moved);
                                     block.push(s, position.x, position.y, self.depth[s]);
                                     if block.is_full() {
                                         self.keep_moved_hits(
                                             grid,
                                             &block,
-                                            &lane_outlines,
+                                            &lane_corners,
                                             &triangles,
                                             flat,
                                         );
@@ -550,7 +550,7 @@ impl SampleBuffer<'_> {
                     }
                 }
                 if block.len > 0 {
-                    self.keep_moved_hits(grid, &block, &lane_outlines, &triangles, flat);
+                    self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
                 }
                 counts.micropolygons += u64::from(touched);
             }
@@ -558,18 +558,18 @@ impl SampleBuffer<'_> {
         counts
     }
 
-    /// Tests the samples of `block` against the micropolygon whose outlines, from its corners
-    /// moved to each lane's sample, are `outlines`, and keeps the hits.
+    /// Tests the samples of `block` against the micropolygon whose corners, moved to
+    /// each lane's sample, are `corners`, and keeps the hits.
     #[inline]
     fn keep_moved_hits(
         &mut self,
         grid: &ShadedGrid,
         block: &Block,
-        outlines: &LaneOutlines,
+        corners: &Corners,
         triangles: &[[usize; 3]; 2],
         flat: Option<usize>,
     ) {
-        let hits = lanes::cover(block, self.near, self.far, outlines);
+        let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
         self.keep_hits(grid, block, &hits, triangles, flat);
     }
 
