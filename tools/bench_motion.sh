@@ -15,7 +15,9 @@
 # SHADING_RATE (1), NO_INTERVALS=1 adds the blurred frame without interval bounds
 # (--time-intervals 1, minutes at 1080p), BASELINE_TARGET_DIR (where the baseline is built;
 # default a temporary folder; give one to keep the build for the next run), CARGO_TARGET_DIR
-# (as cargo uses it).
+# (as cargo uses it), NEW_BINARY and BASE_BINARY (renderers already built, used instead of
+# building this checkout's and the baseline's: two release builds take half an hour on a
+# loaded 2-core machine; the baseline is then named by BASELINE_REV as given).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,9 +30,18 @@ baseline_rev="${1:-${BASELINE_REV:-main}}"
 scene="${2:-scenes/teapot-motion.json}"
 
 with_temporary_folder
-release_binary
-cp "$bin" "$tmp/reyes-new"
-baseline_binary "$baseline_rev"
+if [ -n "${NEW_BINARY:-}" ]; then
+    cp "$NEW_BINARY" "$tmp/reyes-new"
+else
+    release_binary
+    cp "$bin" "$tmp/reyes-new"
+fi
+if [ -n "${BASE_BINARY:-}" ]; then
+    cp "$BASE_BINARY" "$tmp/reyes-base"
+    base_commit="$(git -C "$root" rev-parse --short "$baseline_rev")"
+else
+    baseline_binary "$baseline_rev"
+fi
 new_commit="$(git -C "$root" rev-parse --short HEAD)"
 
 # name|flags
