@@ -1,0 +1,317 @@
+//! Point-in-micropolygon tests for a block of [`LANES`] samples at once (the moving sampler's): the same arithmetic
+//! as [`Micropolygon::hit`](super::micropolygon::Micropolygon::hit) and the depth test of
+//! `record`, written lane by lane without a branch so the compiler vectorises it, and a mask of
+//! the samples a micropolygon covers in front of what they already see.
+//!
+//! Most candidate samples of a micropolygon miss it, unpredictably, so testing them one by one
+//! spends its time on mispredicted branches; here a block's misses cost a few vector
+//! instructions and only the hits are visited (bit by bit of [`Hits::mask`]). Every value is
+//! computed exactly as the scalar test computes it (the canonical edge order that keeps
+//! neighbours watertight included), so the image does not change.
+
+use glam::Vec3;
+
+/// Samples tested at once: two SSE or one AVX register of `f32`.
+pub(super) const LANES: usize = 8;
+
+/// One value per lane.
+type Lane<T> = [T; LANES];
+
+/// Up to [`LANES`] samples to test against a micropolygon: which samples they are, where, and
+/// how near what they see already is.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Block {
+    /// Lanes filled (the others are never hits).
+    pub(super) len: usize,
+    /// Each lane's sample, as its index in the sample buffer.
+    pub(super) sample: Lane<u32>,
+    /// Each lane's raster x.
+    pub(super) x: Lane<f32>,
+    /// Each lane's raster y.
+    pub(super) y: Lane<f32>,
+    /// Each lane's sample depth: a hit at or beyond it is hidden.
+    pub(super) depth: Lane<f32>,
+}
+
+impl Block {
+    /// An empty block.
+    pub(super) const EMPTY: Block = Block {
+        len: 0,
+        sample: [0; LANES],
+        x: [0.0; LANES],
+        y: [0.0; LANES],
+        depth: [0.0; LANES],
+    };
+
+    /// Adds sample `s` at (`x`, `y`) whose depth is `depth`; the block must not be full.
+    #[inline(always)]
+    pub(super) fn push(&mut self, s: usize, x: f32, y: f32, depth: f32) {
+        let l = self.len;
+        self.sample[l] = s as u32;
+        self.x[l] = x;
+        self.y[l] = y;
+        self.depth[l] = depth;
+        self.len = l + 1;
+    }
+
+    /// Whether every lane is filled.
+    #[inline(always)]
+    pub(super) fn is_full(&self) -> bool {
+        self.len == LANES
+    }
+}
+
+/// Values per lane of [`Outlines`]: 5 edges of 4 values, 6 edge signs, 6 depth terms.
+const OUTLINE: usize = 32;
+
+/// The corners (a, b, c, d) of a micropolygon in each lane of a block: the same in every lane
+/// for a still one, each lane's moved to its sample's time and lens position for a moving one.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Corners {
+    /// Raster x of corners a, b, c, d per lane.
+    x: [Lane<f32>; 4],
+    /// Raster y per lane.
+    y: [Lane<f32>; 4],
+    /// Depth per lane.
+    z: [Lane<f32>; 4],
+}
+
+impl Corners {
+    /// No corners yet.
+    pub(super) const EMPTY: Corners = Corners {
+        x: [[0.0; LANES]; 4],
+        y: [[0.0; LANES]; 4],
+        z: [[0.0; LANES]; 4],
+    };
+
+    /// The same corners in every lane.
+    #[cfg(test)]
+    pub(super) fn splat(corners: [Vec3; 4]) -> Corners {
+        let mut c = Corners::EMPTY;
+        for l in 0..LANES {
+            c.set(l, corners);
+        }
+        c
+    }
+
+    /// Sets lane `l`'s corners.
+    #[inline(always)]
+    pub(super) fn set(&mut self, l: usize, corners: [Vec3; 4]) {
+        for (k, p) in corners.iter().enumerate() {
+            (self.x[k][l], self.y[k][l], self.z[k][l]) = (p.x, p.y, p.z);
+        }
+    }
+}
+
+/// A micropolygon per lane laid out for the block test, value by value: its five distinct
+/// edges in canonical order (b–d, d–a, a–b of triangle 1 = (a, b, d); d–c, c–a of triangle
+/// 2 = (a, d, c), which shares the diagonal), each as origin and delta `[ox, oy, dx, dy]`; the
+/// sign each triangle's edge values take (the triangle's orientation times the edge's canonical
+/// sign; 0 for a triangle with no area, which then covers nothing); and each triangle's first
+/// depth and its depth differences.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Outlines([Lane<f32>; OUTLINE]);
+
+impl Outlines {
+    /// The outlines of the micropolygons `corners` holds, lane by lane without a branch.
+    #[inline(always)]
+    pub(super) fn new(c: &Corners) -> Outlines {
+        let mut o = [[0.0f32; LANES]; OUTLINE];
+        let mut signs = [[0.0f32; LANES]; 5];
+        for (e, &(p, q)) in [(1, 3), (3, 0), (0, 1), (3, 2), (2, 0)].iter().enumerate() {
+            for l in 0..LANES {
+                let (ax, ay, bx, by) = (c.x[p][l], c.y[p][l], c.x[q][l], c.y[q][l]);
+                // `micropolygon.rs`'s canonical order: from the lesser end, (x, y) compared.
+                let forward = (ax < bx) | ((ax == bx) & (ay <= by));
+                o[4 * e][l] = if forward { ax } else { bx };
+                o[4 * e + 1][l] = if forward { ay } else { by };
+                o[4 * e + 2][l] = if forward { bx - ax } else { ax - bx };
+                o[4 * e + 3][l] = if forward { by - ay } else { ay - by };
+                signs[e][l] = if forward { 1.0 } else { -1.0 };
+            }
+        }
+        for l in 0..LANES {
+            // Each triangle's orientation: its first edge's value at its third corner, a → b
+            // at d (edge 2) and a → d at c (edge 1 reversed); none without area.
+            let value = |e: usize, x: f32, y: f32| {
+                o[4 * e + 2][l] * (y - o[4 * e + 1][l]) - o[4 * e + 3][l] * (x - o[4 * e][l])
+            };
+            let area1 = signs[2][l] * value(2, c.x[3][l], c.y[3][l]);
+            let area2 = -signs[1][l] * value(1, c.x[2][l], c.y[2][l]);
+            let [s1, s2] = [area1, area2].map(|area| {
+                let some = (area != 0.0) & area.is_finite();
+                match (some, area > 0.0) {
+                    (false, _) => 0.0,
+                    (true, true) => 1.0,
+                    (true, false) => -1.0,
+                }
+            });
+            let signed = [
+                s1 * signs[0][l],
+                s1 * signs[1][l],
+                s1 * signs[2][l],
+                s2 * signs[3][l],
+                s2 * signs[4][l],
+                // Triangle 2's diagonal a → d: the d → a edge's value negated.
+                s2 * -signs[1][l],
+            ];
+            let z = |k: usize| c.z[k][l];
+            let depths = [
+                z(0),
+                z(1) - z(0),
+                z(3) - z(0),
+                z(0),
+                z(3) - z(0),
+                z(2) - z(0),
+            ];
+            for (i, v) in signed.into_iter().chain(depths).enumerate() {
+                o[20 + i][l] = v;
+            }
+        }
+        Outlines(o)
+    }
+}
+
+/// What a block's test found, per lane.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Hits {
+    /// Bit `l` set when lane `l`'s sample sees the micropolygon in front of its depth, between
+    /// the depth limits.
+    pub(super) mask: u32,
+    /// Whether the hit is in the second triangle (a, d, c) rather than the first (a, b, d).
+    pub(super) second: Lane<bool>,
+    /// Barycentric coordinates of the hit in its triangle.
+    pub(super) bary: [Lane<f32>; 3],
+    /// Depth of the hit.
+    pub(super) z: Lane<f32>,
+}
+
+/// Whether oriented edge values `w` put a point inside their triangle (edges included), as
+/// `Triangle::inside` decides; a triangle with no area has all three 0 and covers nothing.
+#[inline(always)]
+fn inside(w: [f32; 3]) -> bool {
+    // `|` and `&`, not `||` and `&&`: no branch.
+    !((w[0] < 0.0) | (w[1] < 0.0) | (w[2] < 0.0)) & (w[0] + w[1] + w[2] > 0.0)
+}
+
+/// Tests every filled lane of `block` against the micropolygon `outlines` gives for it, keeping
+/// hits with depth in [`near`, `far`] in front of the lane's depth. Lane by lane the same as
+/// `Micropolygon::new(..).hit(p)` and `record`'s depth test.
+#[inline(always)]
+pub(super) fn cover(block: &Block, near: f32, far: f32, outlines: &Outlines) -> Hits {
+    // Step by step over all lanes, each a loop the compiler turns into vector instructions.
+    let o = |i: usize, l: usize| outlines.0[i][l];
+    let (x, y) = (&block.x, &block.y);
+    let mut v = [[0.0f32; LANES]; 5];
+    for (e, v) in v.iter_mut().enumerate() {
+        let i = 4 * e;
+        for l in 0..LANES {
+            v[l] = o(i + 2, l) * (y[l] - o(i + 1, l)) - o(i + 3, l) * (x[l] - o(i, l));
+        }
+    }
+    // Triangle 1's edges are the first three; triangle 2's the next two and the diagonal.
+    let mut w = [[0.0f32; LANES]; 6];
+    for (k, (w, &e)) in w.iter_mut().zip(&[0, 1, 2, 3, 4, 1]).enumerate() {
+        for l in 0..LANES {
+            w[l] = o(20 + k, l) * v[e][l];
+        }
+    }
+    let mut first: Lane<bool> = [false; LANES];
+    let mut hit: Lane<bool> = [false; LANES];
+    for l in 0..LANES {
+        let in1 = inside([w[0][l], w[1][l], w[2][l]]);
+        let in2 = inside([w[3][l], w[4][l], w[5][l]]);
+        first[l] = in1;
+        hit[l] = (in1 | in2) & (l < block.len);
+    }
+    let mut bary = [[0.0f32; LANES]; 3];
+    let mut z: Lane<f32> = [0.0; LANES];
+    for l in 0..LANES {
+        let pick = |k: usize| if first[l] { w[k][l] } else { w[k + 3][l] };
+        let wl = [pick(0), pick(1), pick(2)];
+        let sum = wl[0] + wl[1] + wl[2];
+        let bc = wl.map(|w| w / sum);
+        let term = |k: usize| if first[l] { o(26 + k, l) } else { o(29 + k, l) };
+        let depth = term(0) + bc[1] * term(1) + bc[2] * term(2);
+        // As `record`: kept unless outside the depth range or not in front.
+        let visible = !((depth < near) | (depth > far) | (depth >= block.depth[l]));
+        hit[l] &= visible;
+        for k in 0..3 {
+            bary[k][l] = bc[k];
+        }
+        z[l] = depth;
+    }
+    let mut mask = 0u32;
+    let mut second: Lane<bool> = [false; LANES];
+    for l in 0..LANES {
+        mask |= u32::from(hit[l]) << l;
+        second[l] = !first[l];
+    }
+    Hits {
+        mask,
+        second,
+        bary,
+        z,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hiding::micropolygon::Micropolygon;
+
+    /// A small deterministic generator (xorshift), for coordinates on a coarse lattice so that
+    /// samples land exactly on edges and corners, where the two tests most easily part.
+    struct Lattice(u32);
+
+    impl Lattice {
+        fn next(&mut self, steps: u32) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 17;
+            self.0 ^= self.0 << 5;
+            (self.0 % steps) as f32 * 0.25
+        }
+    }
+
+    #[test]
+    fn a_block_finds_exactly_the_hits_depths_and_barycentrics_of_the_scalar_test() {
+        let mut rng = Lattice(0x1234_5678);
+        let (near, far) = (0.5, 9.0);
+        let (mut hits, mut hidden) = (0, 0);
+        for quad in 0..3000 {
+            // Corners on a 2-pixel lattice (degenerate, bow-tied and repeated corners
+            // included), depths between 0.25 and 10.
+            let raster: Vec<Vec3> = (0..4)
+                .map(|_| Vec3::new(rng.next(9), rng.next(9), 0.25 + rng.next(40)))
+                .collect();
+            let scalar = Micropolygon::new(&raster, [0, 1, 2, 3]);
+            let mut block = Block::EMPTY;
+            let len = 1 + quad % LANES;
+            for s in 0..len {
+                block.push(s, rng.next(9), rng.next(9), 0.25 + rng.next(44));
+            }
+            let corners = [raster[0], raster[1], raster[2], raster[3]];
+            let found = cover(&block, near, far, &Outlines::new(&Corners::splat(corners)));
+            assert_eq!(found.mask >> len, 0, "bits past the block");
+            for l in 0..len {
+                let p = glam::Vec2::new(block.x[l], block.y[l]);
+                let want = scalar.hit(p).and_then(|(t, bary)| {
+                    let z = super::super::buffer::lerp3(bary, t.v.map(|k| raster[k].z));
+                    let visible = !(z < near || z > far || z >= block.depth[l]);
+                    hidden += usize::from(!visible);
+                    visible.then_some((t.v == [0, 3, 2], bary, z))
+                });
+                let bit = found.mask >> l & 1 == 1;
+                assert_eq!(bit, want.is_some(), "quad {raster:?}, sample {p}");
+                if let Some((second, bary, z)) = want {
+                    hits += 1;
+                    assert_eq!(found.second[l], second);
+                    let got = [0, 1, 2].map(|k| found.bary[k][l].to_bits());
+                    assert_eq!(got, bary.map(f32::to_bits), "quad {raster:?}, sample {p}");
+                    assert_eq!(found.z[l].to_bits(), z.to_bits());
+                }
+            }
+        }
+        assert!(hits > 1000 && hidden > 300, "{hits} hits, {hidden} hidden");
+    }
+}
