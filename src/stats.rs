@@ -100,6 +100,11 @@ pub struct Stats {
     pub texture_bytes: usize,
     /// Distinct texture images loaded.
     pub texture_images: usize,
+    /// Filtered texture lookups made by shading and displacement (one per point and texture).
+    pub texture_lookups: u64,
+    /// Trilinear probes those lookups took (over `texture_lookups`: the filter's cost per
+    /// lookup, which follows the footprints' anisotropy).
+    pub texture_probes: u64,
 }
 
 impl Stats {
@@ -123,6 +128,8 @@ impl Stats {
         self.displacement_bound_exceeded += o.displacement_bound_exceeded;
         self.buckets += o.buckets;
         self.shadow_rays += o.shadow_rays;
+        self.texture_lookups += o.texture_lookups;
+        self.texture_probes += o.texture_probes;
         self.split_time += o.split_time;
         self.dice_time += o.dice_time;
         self.shade_time += o.shade_time;
@@ -169,6 +176,11 @@ impl Stats {
     /// Shadow rays traced per micropolygon.
     pub fn shadow_rays_per_micropolygon(&self) -> f64 {
         self.shadow_rays as f64 / self.micropolygons.max(1) as f64
+    }
+
+    /// Trilinear probes per texture lookup (0 without lookups).
+    pub fn texture_probes_per_lookup(&self) -> f64 {
+        self.texture_probes as f64 / self.texture_lookups.max(1) as f64
     }
 
     /// Every counter, timing and warning as one JSON object, plus the derived figures the text
@@ -220,6 +232,8 @@ impl Stats {
             peak_rss_bytes,
             texture_bytes,
             texture_images,
+            texture_lookups,
+            texture_probes,
         } = self;
         let s = Duration::as_secs_f64;
         // In two parts: one `json!` of them all passes the macro's recursion limit.
@@ -271,6 +285,12 @@ impl Stats {
             "micropolygons_per_covered_pixel": self.micropolygons_per_covered_pixel(),
             "shadow_rays_per_micropolygon": self.shadow_rays_per_micropolygon(),
         });
+        // The texture filter's counts, apart too.
+        let textures = serde_json::json!({
+            "texture_lookups": texture_lookups,
+            "texture_probes": texture_probes,
+            "texture_probes_per_lookup": self.texture_probes_per_lookup(),
+        });
         // The hider's figures, apart too.
         let hider = serde_json::json!({
             "visible_points": visible_points,
@@ -280,7 +300,7 @@ impl Stats {
             "peak_list_bytes": peak_list_bytes,
         });
         if let Some(all) = all.as_object_mut() {
-            for part in [skipped, hider] {
+            for part in [skipped, textures, hider] {
                 if let serde_json::Value::Object(more) = part {
                     all.extend(more);
                 }
@@ -421,9 +441,11 @@ impl fmt::Display for Stats {
         if self.texture_images > 0 {
             write!(
                 f,
-                "\ntextures        {:>12}   images, {:.2} MiB",
+                "\ntextures        {:>12}   images, {:.2} MiB; {} lookups, {:.2} probes each",
                 self.texture_images,
-                self.texture_bytes as f64 / (1 << 20) as f64
+                self.texture_bytes as f64 / (1 << 20) as f64,
+                self.texture_lookups,
+                self.texture_probes_per_lookup()
             )?;
         }
         Ok(())
@@ -481,6 +503,8 @@ mod tests {
             peak_rss_bytes: Some(3 << 20),
             texture_bytes: 4096,
             texture_images: 2,
+            texture_lookups: 9000,
+            texture_probes: 18000,
         }
     }
 
@@ -534,6 +558,11 @@ mod tests {
             "micropolygons_unshaded": 1000,
             "diced_micropolygons_per_covered_pixel": 5.0,
         });
+        let textures = json!({
+            "texture_lookups": 9000,
+            "texture_probes": 18000,
+            "texture_probes_per_lookup": 2.0,
+        });
         let hider = json!({
             "visible_points": 6000,
             "visible_point_samples": 4000,
@@ -542,7 +571,7 @@ mod tests {
             "peak_list_bytes": 2048,
         });
         let mut want = want;
-        for part in [skipped, hider] {
+        for part in [skipped, textures, hider] {
             want.as_object_mut()
                 .unwrap()
                 .extend(part.as_object().unwrap().clone());

@@ -17,6 +17,7 @@ use crate::primitives::Primitive;
 use crate::raytrace::take_shadow_rays;
 use crate::shading::{displace, shade_grid, ShadingContext};
 use crate::stats::Stats;
+use crate::texture::take_lookup_counts;
 
 /// The first bucket at or after column `min_x`, row `min_y` that `p` may be seen in. A primitive
 /// crossing the eye plane has no raster bound; it stays where it is (`min_x`, `min_y`) to be
@@ -225,6 +226,7 @@ fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<Pending
         if displace(&mut grid, d.as_ref()) > 0.0 {
             stats.displacement_bound_exceeded += 1;
         }
+        count_texture_lookups(stats);
     }
     let orthographic = scene.camera.is_orthographic();
     if hint.single_sided && grid.faces_away(orthographic) {
@@ -244,6 +246,13 @@ fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<Pending
     })
 }
 
+/// Adds the texture lookups this thread made since it last counted them to `stats`.
+fn count_texture_lookups(stats: &mut Stats) {
+    let counts = take_lookup_counts();
+    stats.texture_lookups += counts.lookups;
+    stats.texture_probes += counts.probes;
+}
+
 /// Shades a prepared grid and hands it to the hider's form.
 fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     let scene = shared.scene;
@@ -259,6 +268,7 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     };
     let surface = shade_grid(&grid, object.surface.as_ref(), &ctx);
     stats.shadow_rays += take_shadow_rays();
+    count_texture_lookups(stats);
     let shaded = ShadedGrid::new(
         &grid,
         raster,

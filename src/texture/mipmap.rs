@@ -214,6 +214,7 @@ impl MipMap {
     /// the major axis at the level of the minor axis.
     pub fn filtered(&self, st: Vec2, a: Vec2, b: Vec2, wrap: [Wrap; 2]) -> Vec4 {
         if !st.is_finite() {
+            super::count_lookups(1, 0);
             return Vec4::ZERO;
         }
         let (w, h) = self.size();
@@ -225,6 +226,7 @@ impl MipMap {
             (b, tb.length(), ta.length())
         };
         if !(major_len.is_finite() && minor_len.is_finite()) {
+            super::count_lookups(1, 1);
             return self.trilinear(st, f32::INFINITY, wrap);
         }
         let minor_len = minor_len.max(major_len / MAX_ANISOTROPY);
@@ -234,6 +236,7 @@ impl MipMap {
             1
         };
         let lod = minor_len.max(1e-6).log2();
+        super::count_lookups(1, probes as u64);
         if probes == 1 {
             return self.trilinear(st, lod, wrap);
         }

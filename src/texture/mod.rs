@@ -12,6 +12,10 @@
 //! is widened to the pixel's extent, solved from the same differences of the raster positions,
 //! so the hider's point samples never see texture detail finer than a pixel.
 //!
+//! Counting: each thread counts the lookups it makes and the trilinear probes they take;
+//! [`take_lookup_counts`] hands the calling thread's counts to the renderer's statistics (as
+//! shadow rays are counted), so counting shares nothing between threads.
+//!
 //! Memory: all textures of a frame together keep under [`TEXTURE_MEMORY_LIMIT`] bytes; a
 //! texture that would pass it loses its finest levels (halving its resolution each time) with
 //! a warning. Texels are stored as read (8-bit sRGB or linear, or 32-bit float for EXR) and
@@ -20,6 +24,7 @@
 mod decode;
 mod mipmap;
 
+use std::cell::Cell;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -30,6 +35,36 @@ pub use decode::{
     decode, decode_texels, Decoded, DecodedFile, Texels, MAX_IMAGE_FILE_BYTES, MAX_TEXELS,
 };
 pub use mipmap::{linear_to_srgb, srgb_to_linear, MipMap, MAX_ANISOTROPY};
+
+thread_local! {
+    /// This thread's lookups and probes since it last took them.
+    static COUNTS: Cell<LookupCounts> = const { Cell::new(LookupCounts { lookups: 0, probes: 0 }) };
+}
+
+/// Texture lookups made and the trilinear probes they took.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LookupCounts {
+    /// Filtered lookups (one per point and texture).
+    pub lookups: u64,
+    /// Trilinear probes those lookups took (each reads 4 texels of one or two levels).
+    pub probes: u64,
+}
+
+/// The calling thread's lookup counts since it last took them, reset to zero.
+pub fn take_lookup_counts() -> LookupCounts {
+    COUNTS.with(|c| c.take())
+}
+
+/// Adds `lookups` lookups taking `probes` probes to the calling thread's counts.
+fn count_lookups(lookups: u64, probes: u64) {
+    COUNTS.with(|c| {
+        let n = c.get();
+        c.set(LookupCounts {
+            lookups: n.lookups + lookups,
+            probes: n.probes + probes,
+        });
+    });
+}
 
 /// Most bytes the textures of one frame may take together (2 GiB).
 pub const TEXTURE_MEMORY_LIMIT: usize = 2 << 30;
