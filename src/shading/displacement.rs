@@ -77,9 +77,8 @@ impl Displacement for DisplacementMap {
                     .map(|(&s, &t)| Vec2::new(s, t))
                     .collect();
                 let fp = footprints(st, grid.nu, grid.nv, &[]);
-                for (i, a) in amount.iter_mut().enumerate() {
-                    let [fa, fb] = fp.filter[i];
-                    *a = to_camera(t.scalar(fp.st[i], fa, fb));
+                for (a, v) in amount.iter_mut().zip(t.scalar_grid(&fp)) {
+                    *a = to_camera(v);
                 }
             }
         }

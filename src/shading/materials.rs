@@ -18,7 +18,7 @@
 
 use std::f32::consts::PI;
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 use reyes_scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
 use super::ggx_energy::MultipleScattering;
@@ -143,12 +143,14 @@ impl<'g> Coordinates<'g> {
         })
     }
 
-    /// `f` of the texture's lookup at every vertex.
-    fn each<T>(&mut self, tex: &Texture, f: impl Fn(&Texture, Vec2, Vec2, Vec2) -> T) -> Vec<T> {
-        let fp = self.set(tex.uv_set);
-        (0..fp.st.len())
-            .map(|i| f(tex, fp.st[i], fp.filter[i][0], fp.filter[i][1]))
-            .collect()
+    /// The texture's RGBA at every vertex (one grid-wide lookup).
+    fn lookup(&mut self, tex: &Texture) -> Vec<Vec4> {
+        tex.lookup_grid(self.set(tex.uv_set))
+    }
+
+    /// The texture's scalar channel at every vertex (one grid-wide lookup).
+    fn scalars(&mut self, tex: &Texture) -> Vec<f32> {
+        tex.scalar_grid(self.set(tex.uv_set))
     }
 }
 
@@ -169,7 +171,7 @@ impl SurfaceShader for StandardSurface {
         let mut base = vec![factor; count];
         let mut opacity = vec![self.opacity; count];
         if let Some(t) = &maps.base_color {
-            let texels = uv.each(t, |t, st, a, b| t.lookup(st, a, b));
+            let texels = uv.lookup(t);
             for ((c, o), x) in base.iter_mut().zip(&mut opacity).zip(texels) {
                 *c *= x.truncate();
                 *o *= x.w;
@@ -181,7 +183,7 @@ impl SurfaceShader for StandardSurface {
             }
         }
         if let Some(t) = &maps.opacity {
-            for (o, x) in opacity.iter_mut().zip(uv.each(t, Texture::scalar)) {
+            for (o, x) in opacity.iter_mut().zip(uv.scalars(t)) {
                 *o *= x;
             }
         }
@@ -218,9 +220,11 @@ impl SurfaceShader for StandardSurface {
                 ..
             } => {
                 let specular = match &maps.specular {
-                    Some(t) => uv.each(t, |t, st, a, b| {
-                        specular_color * t.lookup(st, a, b).truncate()
-                    }),
+                    Some(t) => uv
+                        .lookup(t)
+                        .into_iter()
+                        .map(|x| specular_color * x.truncate())
+                        .collect(),
                     None => vec![specular_color; count],
                 };
                 let exponent = 8.0 / roughness.max(1e-3);
@@ -247,13 +251,13 @@ impl SurfaceShader for StandardSurface {
                 ..
             } => {
                 let scalar = |uv: &mut Coordinates, t: &Option<Texture>, f: f32| match t {
-                    Some(t) => uv.each(t, |t, st, a, b| f * t.scalar(st, a, b)),
+                    Some(t) => uv.scalars(t).into_iter().map(|x| f * x).collect(),
                     None => vec![f; count],
                 };
                 let mut metal = scalar(&mut uv, &maps.metallic, metallic);
                 let mut rough = scalar(&mut uv, &maps.roughness, roughness);
                 if let Some(t) = &maps.metallic_roughness {
-                    let texels = uv.each(t, |t, st, a, b| t.lookup(st, a, b));
+                    let texels = uv.lookup(t);
                     for i in 0..count {
                         if maps.metallic.is_none() {
                             metal[i] = metallic * texels[i].z;
@@ -265,10 +269,7 @@ impl SurfaceShader for StandardSurface {
                 }
                 match &maps.emissive {
                     Some(t) => {
-                        for (c, x) in ci
-                            .iter_mut()
-                            .zip(uv.each(t, |t, st, a, b| t.lookup(st, a, b)))
-                        {
+                        for (c, x) in ci.iter_mut().zip(uv.lookup(t)) {
                             *c = emissive * x.truncate();
                         }
                     }
@@ -341,6 +342,7 @@ impl StandardSurface {
             .collect();
         let derivatives = grid.dpdu.len() == n.len() && grid.dpdv.len() == n.len();
         if let (Some(t), true) = (&self.maps.normal, derivatives) {
+            let texels = uv.lookup(t);
             let fp = uv.set(t.uv_set);
             let scale = self.maps.normal_scale;
             for (i, n) in n.iter_mut().enumerate() {
@@ -359,8 +361,7 @@ impl StandardSurface {
                 if bitangent.dot(-dpdt) < 0.0 {
                     bitangent = -bitangent;
                 }
-                let [fa, fb] = fp.filter[i];
-                let m = t.lookup(fp.st[i], fa, fb).truncate() * 2.0 - Vec3::ONE;
+                let m = texels[i].truncate() * 2.0 - Vec3::ONE;
                 let mapped = tangent * (m.x * scale) + bitangent * (m.y * scale) + normal * m.z;
                 if let Some(mapped) = mapped.try_normalize() {
                     *n = mapped;

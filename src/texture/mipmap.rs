@@ -3,28 +3,15 @@
 //! Coordinates are glTF's: s runs 0 → 1 left to right across the image and t 0 → 1 from the
 //! top row down; texel (i, j) has its centre at ((i + ½)/width, (j + ½)/height). Levels halve
 //! (rounding down, at least 1) until 1 × 1, each texel the box average of the 2 × 2 (edge:
-//! clamped) texels below it, averaged in linear values. Lookups are trilinear at the level
-//! whose texels match the footprint's minor axis, with several trilinear probes spread along
-//! the major axis (up to [`MAX_ANISOTROPY`]) for anisotropic footprints.
+//! clamped) texels below it, averaged in linear values. Lookups are in [`super::filter`].
 //!
 //! Colour images with alpha are filtered with associated (premultiplied) colour, as Cycles
 //! filters them, and lookups give the colour back straight: the colour of clear texels (often
 //! black in cut-out textures) does not bleed into the opaque ones beside them.
 
-use std::sync::LazyLock;
-
-use glam::{Vec2, Vec4};
-use reyes_scene::Wrap;
+use glam::Vec4;
 
 use super::decode::{Decoded, Texels};
-
-/// Most probes along a footprint's major axis; footprints longer than this many times their
-/// width are blurred along the minor axis rather than probed more.
-pub const MAX_ANISOTROPY: f32 = 16.0;
-
-/// sRGB-encoded byte → linear value.
-static SRGB_TO_LINEAR: LazyLock<[f32; 256]> =
-    LazyLock::new(|| std::array::from_fn(|i| srgb_to_linear(i as f32 / 255.0)));
 
 /// The sRGB transfer function's inverse (IEC 61966-2-1).
 pub fn srgb_to_linear(c: f32) -> f32 {
@@ -44,23 +31,24 @@ pub fn linear_to_srgb(c: f32) -> f32 {
     }
 }
 
+/// One level of a pyramid.
 #[derive(Debug)]
-struct Level {
-    width: usize,
-    height: usize,
-    texels: Texels,
+pub(super) struct Level {
+    pub(super) width: usize,
+    pub(super) height: usize,
+    pub(super) texels: Texels,
 }
 
 /// A texture's pyramid of levels, finest first, shared between threads.
 #[derive(Debug)]
 pub struct MipMap {
-    levels: Vec<Level>,
+    pub(super) levels: Vec<Level>,
     /// Bytes are sRGB-encoded in R, G and B (alpha is always linear).
-    srgb: bool,
+    pub(super) srgb: bool,
     /// Whether the image had an alpha channel.
     pub has_alpha: bool,
     /// Colour with alpha: filtered premultiplied, levels stored straight.
-    associated: bool,
+    pub(super) associated: bool,
 }
 
 impl MipMap {
@@ -118,153 +106,15 @@ impl MipMap {
         }
     }
 
-    /// Linear RGBA of texel `i` (row-major) of `level`, premultiplied when the map is
-    /// associated.
-    #[inline]
-    fn texel(&self, level: &Level, i: usize, lut: &[f32; 256]) -> Vec4 {
-        let v = self.straight_texel(level, i, lut);
-        if self.associated {
-            (v.truncate() * v.w).extend(v.w)
-        } else {
-            v
-        }
-    }
-
-    /// Linear straight RGBA of texel `i` (row-major) of `level`.
-    #[inline]
-    fn straight_texel(&self, level: &Level, i: usize, lut: &[f32; 256]) -> Vec4 {
-        match &level.texels {
-            Texels::Floats(t) => Vec4::from_array(t[i]),
-            Texels::Bytes(t) => {
-                let [r, g, b, a] = t[i];
-                if self.srgb {
-                    Vec4::new(
-                        lut[r as usize],
-                        lut[g as usize],
-                        lut[b as usize],
-                        a as f32 / 255.0,
-                    )
-                } else {
-                    Vec4::new(r as f32, g as f32, b as f32, a as f32) / 255.0
-                }
-            }
-        }
-    }
-
-    /// Bilinear lookup in level `l` at (`s`, `t`).
-    fn bilinear(&self, l: usize, st: Vec2, wrap: [Wrap; 2], lut: &[f32; 256]) -> Vec4 {
-        let level = &self.levels[l];
-        let (w, h) = (level.width, level.height);
-        let x = st.x * w as f32 - 0.5;
-        let y = st.y * h as f32 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (xi, yi) = (x0 as i64, y0 as i64);
-        // Inside the image (the usual case) no texel needs wrapping.
-        let (xa, xb, ya, yb) = if xi >= 0 && yi >= 0 && xi + 1 < w as i64 && yi + 1 < h as i64 {
-            let (x, y) = (xi as usize, yi as usize);
-            (x, x + 1, y, y + 1)
-        } else {
-            (
-                wrap_index(xi, w, wrap[0]),
-                wrap_index(xi + 1, w, wrap[0]),
-                wrap_index(yi, h, wrap[1]),
-                wrap_index(yi + 1, h, wrap[1]),
-            )
-        };
-        let a = self.texel(level, ya * w + xa, lut);
-        let b = self.texel(level, ya * w + xb, lut);
-        let c = self.texel(level, yb * w + xa, lut);
-        let d = self.texel(level, yb * w + xb, lut);
-        a.lerp(b, fx).lerp(c.lerp(d, fx), fy)
-    }
-
-    /// Trilinear lookup at (`s`, `t`) and continuous level `lod` (0 is the finest).
-    pub fn trilinear(&self, st: Vec2, lod: f32, wrap: [Wrap; 2]) -> Vec4 {
-        self.straight(self.trilinear_associated(st, lod, wrap))
-    }
-
     /// A filtered value made straight again (colour divided by alpha where associated).
     #[inline]
-    fn straight(&self, v: Vec4) -> Vec4 {
+    pub(super) fn straight(&self, v: Vec4) -> Vec4 {
         if self.associated && v.w > 0.0 {
             (v.truncate() / v.w).extend(v.w)
         } else {
             v
         }
     }
-
-    /// [`MipMap::trilinear`] before the colour is made straight.
-    fn trilinear_associated(&self, st: Vec2, lod: f32, wrap: [Wrap; 2]) -> Vec4 {
-        let top = (self.levels.len() - 1) as f32;
-        let lod = lod.clamp(0.0, top);
-        let l0 = lod.floor();
-        let f = lod - l0;
-        let lut = &*SRGB_TO_LINEAR;
-        let a = self.bilinear(l0 as usize, st, wrap, lut);
-        if f == 0.0 {
-            a
-        } else {
-            a.lerp(self.bilinear(l0 as usize + 1, st, wrap, lut), f)
-        }
-    }
-
-    /// The texture filtered over the footprint with centre `st` and axes `a` and `b` (the
-    /// texture-space vectors one grid step along u and along v spans): trilinear probes along
-    /// the major axis at the level of the minor axis.
-    pub fn filtered(&self, st: Vec2, a: Vec2, b: Vec2, wrap: [Wrap; 2]) -> Vec4 {
-        if !st.is_finite() {
-            super::count_lookups(1, 0);
-            return Vec4::ZERO;
-        }
-        let (w, h) = self.size();
-        let texels = Vec2::new(w as f32, h as f32);
-        let (ta, tb) = (a * texels, b * texels);
-        let (major, major_len, minor_len) = if ta.length_squared() >= tb.length_squared() {
-            (a, ta.length(), tb.length())
-        } else {
-            (b, tb.length(), ta.length())
-        };
-        if !(major_len.is_finite() && minor_len.is_finite()) {
-            super::count_lookups(1, 1);
-            return self.trilinear(st, f32::INFINITY, wrap);
-        }
-        let minor_len = minor_len.max(major_len / MAX_ANISOTROPY);
-        let probes = if minor_len > 0.0 {
-            (major_len / minor_len).ceil().clamp(1.0, MAX_ANISOTROPY) as usize
-        } else {
-            1
-        };
-        let lod = minor_len.max(1e-6).log2();
-        super::count_lookups(1, probes as u64);
-        if probes == 1 {
-            return self.trilinear(st, lod, wrap);
-        }
-        let mut sum = Vec4::ZERO;
-        for k in 0..probes {
-            let x = (k as f32 + 0.5) / probes as f32 - 0.5;
-            sum += self.trilinear_associated(st + major * x, lod, wrap);
-        }
-        self.straight(sum / probes as f32)
-    }
-}
-
-/// Texel index `i` of a row (or column) of `n` wrapped into `0..n`.
-#[inline]
-fn wrap_index(i: i64, n: usize, wrap: Wrap) -> usize {
-    let n = n as i64;
-    (match wrap {
-        Wrap::Repeat => i.rem_euclid(n),
-        Wrap::Clamp => i.clamp(0, n - 1),
-        Wrap::Mirror => {
-            let m = i.rem_euclid(2 * n);
-            if m >= n {
-                2 * n - 1 - m
-            } else {
-                m
-            }
-        }
-    }) as usize
 }
 
 /// The next coarser level: each texel the average of the (up to) 2 × 2 below it, in linear
@@ -351,29 +201,33 @@ fn downsample(level: &Level, srgb: bool, associated: bool) -> Level {
     }
 }
 
+/// An `n` × `n` checker of single black and white texels, for the tests.
+#[cfg(test)]
+pub(super) fn checker(n: usize) -> Decoded {
+    let texels = (0..n * n)
+        .map(|i| {
+            let (x, y) = (i % n, i / n);
+            if (x + y) % 2 == 0 {
+                [255, 255, 255, 255]
+            } else {
+                [0, 0, 0, 255]
+            }
+        })
+        .collect();
+    Decoded {
+        width: n,
+        height: n,
+        texels: Texels::Bytes(texels),
+        has_alpha: false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::super::filter::wrap_index;
     use super::*;
-    use glam::Vec3;
-
-    fn checker(n: usize) -> Decoded {
-        let texels = (0..n * n)
-            .map(|i| {
-                let (x, y) = (i % n, i / n);
-                if (x + y) % 2 == 0 {
-                    [255, 255, 255, 255]
-                } else {
-                    [0, 0, 0, 255]
-                }
-            })
-            .collect();
-        Decoded {
-            width: n,
-            height: n,
-            texels: Texels::Bytes(texels),
-            has_alpha: false,
-        }
-    }
+    use glam::{Vec2, Vec3};
+    use reyes_scene::Wrap;
 
     #[test]
     fn clear_texels_do_not_darken_the_colour_beside_them() {
@@ -481,55 +335,5 @@ mod tests {
         assert_eq!(at(1.25, Wrap::Clamp), 0.0);
         assert_eq!(at(1.25, Wrap::Mirror), 0.0);
         assert_eq!(at(1.75, Wrap::Mirror), 1.0);
-    }
-
-    #[test]
-    fn footprints_pick_levels_and_anisotropic_probes_average_along_the_major_axis() {
-        let m = MipMap::new(checker(64), false);
-        let wrap = [Wrap::Repeat; 2];
-        let st = Vec2::new(19.5 / 64.0, 38.5 / 64.0);
-        // A footprint of one texel at a texel centre reads the checker sharply (0 or 1).
-        let texel = 1.0 / 64.0;
-        let sharp = m.filtered(st, Vec2::new(texel, 0.0), Vec2::new(0.0, texel), wrap);
-        assert!(sharp.x < 0.05 || sharp.x > 0.95, "{sharp}");
-        // A footprint of 8 texels averages it to grey.
-        let wide = m.filtered(
-            st,
-            Vec2::new(8.0 * texel, 0.0),
-            Vec2::new(0.0, 8.0 * texel),
-            wrap,
-        );
-        assert!((wide.x - 0.5).abs() < 0.02, "{wide}");
-        // A footprint 16 texels long and 1 wide also averages to grey (probes along the major
-        // axis), where an isotropic filter at the minor axis would alias and one at the major
-        // axis would blur across too.
-        let thin = m.filtered(
-            st,
-            Vec2::new(16.0 * texel, 0.0),
-            Vec2::new(0.0, texel),
-            wrap,
-        );
-        assert!((thin.x - 0.5).abs() < 0.1, "{thin}");
-        // Level 0 of a stripe image (vertical stripes): a footprint along the stripes keeps them.
-        let stripes = Decoded {
-            width: 64,
-            height: 64,
-            texels: Texels::Bytes(
-                (0..64 * 64)
-                    .map(|i| {
-                        if (i % 64) % 2 == 0 {
-                            [255; 4]
-                        } else {
-                            [0, 0, 0, 255]
-                        }
-                    })
-                    .collect(),
-            ),
-            has_alpha: false,
-        };
-        let m = MipMap::new(stripes, false);
-        let s = Vec2::new(0.5 / 64.0, 0.5);
-        let along = m.filtered(s, Vec2::new(0.0, 16.0 * texel), Vec2::new(texel, 0.0), wrap);
-        assert!(along.x > 0.9, "stripes blurred along their length: {along}");
     }
 }

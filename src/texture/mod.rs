@@ -3,7 +3,9 @@
 //!
 //! Interface: a [`TextureCache`] turns each material slot's [`TextureRef`] into a [`Texture`]
 //! (decoding an image the first time any slot names it in a colour space, sharing it after
-//! that); [`Texture::lookup`] filters it at a texture coordinate over a footprint given by two
+//! that); [`Texture::lookup_grid`] filters it at every vertex of a grid at once (one call per
+//! texture per grid: [`filter`] says how, and how the probes per lookup follow the footprint's
+//! anisotropy), [`Texture::lookup`] at one point, both over footprints given by two
 //! texture-space vectors, after the slot's `KHR_texture_transform` and with its wrap modes.
 //! [`footprints`] computes those vectors for every vertex of a grid from differences of its
 //! texture coordinates between neighbouring vertices (ds/du·du, dt/du·du and ds/dv·dv,
@@ -22,6 +24,7 @@
 //! decoded to linear on lookup.
 
 mod decode;
+pub mod filter;
 mod mipmap;
 
 use std::cell::Cell;
@@ -34,7 +37,8 @@ use reyes_scene::{Channel, ColorSpace, ImageSource, TextureRef, Wrap};
 pub use decode::{
     decode, decode_texels, Decoded, DecodedFile, Texels, MAX_IMAGE_FILE_BYTES, MAX_TEXELS,
 };
-pub use mipmap::{linear_to_srgb, srgb_to_linear, MipMap, MAX_ANISOTROPY};
+pub use filter::{Points, MAX_ANISOTROPY};
+pub use mipmap::{linear_to_srgb, srgb_to_linear, MipMap};
 
 thread_local! {
     /// This thread's lookups and probes since it last took them.
@@ -89,17 +93,70 @@ pub struct Texture {
 impl Texture {
     /// The texture's linear RGBA at texture coordinate `st` over the footprint with axes `a`
     /// and `b` (in the untransformed texture coordinates).
-    #[inline]
     pub fn lookup(&self, st: Vec2, a: Vec2, b: Vec2) -> Vec4 {
-        let m = self.transform;
-        self.map
-            .filtered(self.offset + m * st, m * a, m * b, self.wrap)
+        let mut out = [Vec4::ZERO];
+        self.lookup_points(
+            Points {
+                st: &[st],
+                a: &[a],
+                b: &[b],
+            },
+            &mut out,
+        );
+        out[0]
     }
 
     /// The slot's scalar channel of a lookup.
-    #[inline]
     pub fn scalar(&self, st: Vec2, a: Vec2, b: Vec2) -> f32 {
-        let v = self.lookup(st, a, b);
+        self.channel_of(self.lookup(st, a, b))
+    }
+
+    /// The texture's linear RGBA at every vertex of a grid, over the footprints' filter axes:
+    /// one call per texture and grid, which settles the texture's own work (format, levels,
+    /// wrap modes, transform) once for all its vertices.
+    pub fn lookup_grid(&self, fp: &Footprints) -> Vec<Vec4> {
+        let mut out = vec![Vec4::ZERO; fp.st.len()];
+        self.lookup_points(fp.points(), &mut out);
+        out
+    }
+
+    /// The slot's scalar channel at every vertex of a grid (see [`Texture::lookup_grid`]).
+    pub fn scalar_grid(&self, fp: &Footprints) -> Vec<f32> {
+        self.lookup_grid(fp)
+            .into_iter()
+            .map(|v| self.channel_of(v))
+            .collect()
+    }
+
+    /// Filters `points` (untransformed coordinates) into `out`, counting the lookups.
+    fn lookup_points(&self, points: Points, out: &mut [Vec4]) {
+        let (m, offset) = (self.transform, self.offset);
+        let probes = if m == Mat2::IDENTITY && offset == Vec2::ZERO {
+            self.map.filtered_many(points, self.wrap, out)
+        } else {
+            let moved =
+                |v: &[Vec2], by: Vec2| -> Vec<Vec2> { v.iter().map(|&v| by + m * v).collect() };
+            let (st, a, b) = (
+                moved(points.st, offset),
+                moved(points.a, Vec2::ZERO),
+                moved(points.b, Vec2::ZERO),
+            );
+            self.map.filtered_many(
+                Points {
+                    st: &st,
+                    a: &a,
+                    b: &b,
+                },
+                self.wrap,
+                out,
+            )
+        };
+        count_lookups(out.len() as u64, probes);
+    }
+
+    /// The slot's channel of an RGBA value.
+    #[inline]
+    fn channel_of(&self, v: Vec4) -> f32 {
         match self.channel {
             Channel::R => v.x,
             Channel::G => v.y,
@@ -232,10 +289,22 @@ pub struct Footprints {
     /// Change of the coordinate over one grid step along v: ds/dv·dv, dt/dv·dv.
     pub dv: Vec<Vec2>,
     /// The axes of the area to filter over, per vertex: the texture-space image of one pixel
-    /// (ds/dx, dt/dx and ds/dy, dt/dy, solved from the grid's raster positions) where a grid
-    /// step covers less than a pixel, else the grid steps `du` and `dv` themselves (so vertices
-    /// shaded further apart than a pixel are filtered over their spacing).
-    pub filter: Vec<[Vec2; 2]>,
+    /// (ds/dx, dt/dx in `filter[0]` and ds/dy, dt/dy in `filter[1]`, solved from the grid's
+    /// raster positions) where a grid step covers less than a pixel, else the grid steps `du`
+    /// and `dv` themselves (so vertices shaded further apart than a pixel are filtered over
+    /// their spacing).
+    pub filter: [Vec<Vec2>; 2],
+}
+
+impl Footprints {
+    /// The vertices as points to filter at.
+    pub fn points(&self) -> Points<'_> {
+        Points {
+            st: &self.st,
+            a: &self.filter[0],
+            b: &self.filter[1],
+        }
+    }
 }
 
 /// Central differences of `x` along u and v at every vertex of an `nu` × `nv` grid.
@@ -266,22 +335,24 @@ pub fn footprints(st: Vec<Vec2>, nu: usize, nv: usize, raster: &[Vec3]) -> Footp
     let filter = if raster.len() == st.len() {
         let xy: Vec<Vec2> = raster.iter().map(|r| r.truncate()).collect();
         let (ru, rv) = differences(&xy, nu, nv);
-        (0..st.len())
-            .map(|i| {
-                let (a, b, ru, rv) = (du[i], dv[i], ru[i], rv[i]);
-                // Pixels covered by one grid step: below 1, filter over a pixel instead.
-                let det = ru.x * rv.y - rv.x * ru.y;
-                if det.abs() < 1.0 && det.abs() > 1e-12 {
-                    let dx = (a * rv.y - b * ru.y) / det;
-                    let dy = (b * ru.x - a * rv.x) / det;
-                    [dx, dy]
-                } else {
-                    [a, b]
-                }
-            })
-            .collect()
+        let mut filter = [Vec::with_capacity(st.len()), Vec::with_capacity(st.len())];
+        for i in 0..st.len() {
+            let (a, b, ru, rv) = (du[i], dv[i], ru[i], rv[i]);
+            // Pixels covered by one grid step: below 1, filter over a pixel instead.
+            let det = ru.x * rv.y - rv.x * ru.y;
+            let [fa, fb] = if det.abs() < 1.0 && det.abs() > 1e-12 {
+                let dx = (a * rv.y - b * ru.y) / det;
+                let dy = (b * ru.x - a * rv.x) / det;
+                [dx, dy]
+            } else {
+                [a, b]
+            };
+            filter[0].push(fa);
+            filter[1].push(fb);
+        }
+        filter
     } else {
-        du.iter().zip(&dv).map(|(&a, &b)| [a, b]).collect()
+        [du.clone(), dv.clone()]
     };
     Footprints { st, du, dv, filter }
 }
@@ -300,10 +371,11 @@ mod tests {
             })
             .collect();
         let f = footprints(st.clone(), nu, nv, &[]);
-        for ((a, b), [fa, fb]) in f.du.iter().zip(&f.dv).zip(&f.filter) {
-            assert!((*a - Vec2::new(0.125, 0.0)).length() < 1e-6, "{a}");
-            assert!((*b - Vec2::new(0.0, 1.5)).length() < 1e-6, "{b}");
-            assert_eq!((*a, *b), (*fa, *fb));
+        for i in 0..st.len() {
+            let (a, b) = (f.du[i], f.dv[i]);
+            assert!((a - Vec2::new(0.125, 0.0)).length() < 1e-6, "{a}");
+            assert!((b - Vec2::new(0.0, 1.5)).length() < 1e-6, "{b}");
+            assert_eq!((a, b), (f.filter[0][i], f.filter[1][i]));
         }
         // Steps of 0.25 pixel along u and 2 along v: the footprint along x widens to a whole
         // pixel (4 steps: s changes by 0.5), along y it stays the step (t changes by 1.5 per
@@ -312,7 +384,7 @@ mod tests {
             .flat_map(|j| (0..=nu).map(move |i| Vec3::new(0.25 * i as f32, 2.0 * j as f32, 5.0)))
             .collect();
         let f = footprints(st.clone(), nu, nv, &raster);
-        for [dx, dy] in &f.filter {
+        for (dx, dy) in f.filter[0].iter().zip(&f.filter[1]) {
             assert!((*dx - Vec2::new(0.5, 0.0)).length() < 1e-5, "{dx}");
             assert!((*dy - Vec2::new(0.0, 0.75)).length() < 1e-5, "{dy}");
         }
@@ -322,7 +394,7 @@ mod tests {
             .map(|r| Vec3::new(r.x * 8.0, r.y, r.z))
             .collect();
         let f = footprints(st, nu, nv, &raster);
-        assert_eq!(f.filter[7], [f.du[7], f.dv[7]]);
+        assert_eq!([f.filter[0][7], f.filter[1][7]], [f.du[7], f.dv[7]]);
     }
 
     #[test]
@@ -379,7 +451,7 @@ mod tests {
                 ..Default::default()
             };
             let t = c.bind(r, kind, "m").unwrap();
-            t.lookup(st, Vec2::splat(1e-3), Vec2::splat(1e-3))
+            t.lookup(st, Vec2::new(1e-3, 0.0), Vec2::new(0.0, 1e-3))
                 .truncate()
         };
         let texel = |i: f32, j: f32| Vec2::new((i + 0.5) / 2.0, (j + 0.5) / 2.0);
