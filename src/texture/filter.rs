@@ -1,15 +1,17 @@
 //! Filtered lookups in a [`MipMap`]: a footprint's probes, and lookups for many points at once.
 //!
 //! A footprint is the parallelogram spanned by two texture-space vectors (one pixel's, or one
-//! grid step's, image in the texture). Its ellipse's axes are the singular values of the 2 × 2
-//! matrix of those vectors in texels (closed form), so a sheared footprint is measured by its
-//! true width, not by the lengths of its sides. The lookup takes trilinear probes spread evenly
-//! along the major axis, as many as the major axis is long in minor axes, rounded to the
-//! nearest whole number (1 for a footprint up to 1.5 times as long as it is wide, as
-//! RenderMan's `texture()` and GPUs' anisotropic filtering do), at most [`MAX_ANISOTROPY`];
-//! the level is the one whose texels match the wider of the minor axis and the probes'
-//! spacing, so the probes always overlap and a footprint rounded down to fewer probes is
-//! blurred slightly across rather than aliased along.
+//! grid step's, image in the texture), measured by its sides as pbrt-v4 measures them. The
+//! lookup takes trilinear probes spread evenly along the longer side, as many as it is long in
+//! shorter sides, rounded to the nearest whole number (so 1 for a footprint up to 1.5 times as
+//! long as it is wide, as GPUs' anisotropic filtering and RenderMan's `texture()` spend their
+//! probes), at most [`MAX_ANISOTROPY`], and never closer together than a texel of the finest
+//! level (closer ones would read the same four texels). The level is the one whose texels match
+//! the wider of the shorter side and the probes' spacing, so the probes always overlap and a
+//! footprint rounded down to fewer probes is blurred slightly across rather than aliased along.
+//! (Measuring the footprint's ellipse instead — singular values, which see a sheared
+//! parallelogram's true width — was tried: sharper on sheared footprints but 1.7 times the
+//! probes on the textured teapot, 5.95 against 3.50 per lookup.)
 //!
 //! [`MipMap::filtered_many`] does this for a whole grid's points (structure of arrays in,
 //! colours out): the per-texture work — which texel format and colour decoding, the levels'
@@ -37,6 +39,21 @@ const ROUND_UP_PAST: f32 = 0.5;
 static SRGB_TO_LINEAR: LazyLock<[f32; 256]> =
     LazyLock::new(|| std::array::from_fn(|i| srgb_to_linear(i as f32 / 255.0)));
 
+/// `x` rounded down, inline: `f32::floor` is a library call on x86-64 without SSE4.1 (12 % of
+/// a textured grid's lookup instructions). |x| is clamped to 2³⁰ first (a coordinate that far
+/// out has no fraction left at f32 precision), so the whole part fits an `i32`.
+#[inline]
+fn floor(x: f32) -> f32 {
+    const LIMIT: f32 = (1u32 << 30) as f32;
+    let x = x.clamp(-LIMIT, LIMIT);
+    let whole = x as i32 as f32;
+    if whole > x {
+        whole - 1.0
+    } else {
+        whole
+    }
+}
+
 /// How one footprint is filtered.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Probes {
@@ -53,14 +70,13 @@ pub(super) struct Probes {
 /// of `texels` (width, height) texels.
 pub(super) fn probes(a: Vec2, b: Vec2, texels: Vec2) -> Probes {
     let (ta, tb) = (a * texels, b * texels);
-    // The footprint's ellipse: eigen-decomposition of J·Jᵀ, J = [ta tb].
-    let e = ta.x * ta.x + tb.x * tb.x;
-    let g = ta.y * ta.y + tb.y * tb.y;
-    let f = ta.x * ta.y + tb.x * tb.y;
-    let half_difference = 0.5 * (e - g);
-    let h = (half_difference * half_difference + f * f).sqrt();
-    let major_len = (0.5 * (e + g) + h).sqrt();
-    if !major_len.is_finite() {
+    // The footprint's sides in texels, longer first (as pbrt-v4 measures them).
+    let (major, major_len, minor_len) = if ta.length_squared() >= tb.length_squared() {
+        (a, ta.length(), tb.length())
+    } else {
+        (b, tb.length(), ta.length())
+    };
+    if !(major_len.is_finite() && minor_len.is_finite()) {
         // A footprint without bound: the coarsest level, the whole texture's mean.
         return Probes {
             count: 1,
@@ -68,14 +84,6 @@ pub(super) fn probes(a: Vec2, b: Vec2, texels: Vec2) -> Probes {
             major: Vec2::ZERO,
         };
     }
-    // The minor axis from the area (|det J| = major · minor), exact where the eigenvalue's
-    // difference would cancel.
-    let det = (ta.x * tb.y - tb.x * ta.y).abs();
-    let minor_len = if major_len > 0.0 {
-        det / major_len
-    } else {
-        0.0
-    };
     let minor_len = minor_len.max(major_len / MAX_ANISOTROPY);
     // Probes closer than a texel of the finest level read the same texels, which bilinear
     // interpolation already reconstructs between: a footprint narrower than a texel is probed
@@ -83,21 +91,10 @@ pub(super) fn probes(a: Vec2, b: Vec2, texels: Vec2) -> Probes {
     let count = (major_len / minor_len.max(1.0) + (1.0 - ROUND_UP_PAST))
         .floor()
         .clamp(1.0, MAX_ANISOTROPY);
-    // The major axis' direction: the eigenvector of the larger eigenvalue, (cos θ, sin θ)
-    // with tan 2θ = 2f / (e − g).
-    let direction = if h > 0.0 {
-        let cos2 = (half_difference / h).clamp(-1.0, 1.0);
-        Vec2::new(
-            (0.5 * (1.0 + cos2)).sqrt(),
-            (0.5 * (1.0 - cos2)).sqrt().copysign(f),
-        )
-    } else {
-        Vec2::X
-    };
     Probes {
         count: count as u32,
         lod: minor_len.max(major_len / count).max(1e-6).log2(),
-        major: direction * major_len / texels,
+        major,
     }
 }
 
@@ -200,7 +197,7 @@ impl<F: Format, const ASSOCIATED: bool> Sampler<'_, F, ASSOCIATED> {
         let plane = &self.planes[l];
         let (w, h) = (plane.width, plane.height);
         let xy = st * plane.size - Vec2::splat(0.5);
-        let corner = xy.floor();
+        let corner = Vec2::new(floor(xy.x), floor(xy.y));
         let f = xy - corner;
         let (xi, yi) = (corner.x as i64, corner.y as i64);
         // Inside the image (the usual case) no texel needs wrapping.
@@ -439,15 +436,10 @@ mod tests {
         // Past the cap: 16 probes, the width blurred to a sixteenth of the length.
         let thin = at([64.0, 0.0], [0.0, 1.0]);
         assert_eq!((thin.count, thin.lod), (16, 2.0));
-        // A sheared footprint whose sides are equally long is still thin: its ellipse, not its
-        // sides, decides (sides (32, 0) and (32, 4): 45 long, 2.8 wide).
-        let sheared = at([32.0, 0.0], [32.0, 4.0]);
-        assert_eq!(sheared.count, 16, "{sheared:?}");
-        let along = sheared.major.normalize() * sheared.major.x.signum();
-        assert!(
-            (along - Vec2::new(16.0, 1.0).normalize()).length() < 0.01,
-            "{sheared:?}"
-        );
+        // Just past 1.5 times as long as wide: two probes, the level of the width.
+        let two = at([0.0, 6.4], [4.0, 0.0]);
+        assert_eq!((two.count, two.lod), (2, 2.0));
+        assert_eq!(two.major, Vec2::new(0.0, 6.4 * t));
         // Narrower than a texel: probes a texel apart (closer ones would read the same
         // texels), so a footprint up to 1.5 texels long takes one.
         assert_eq!(at([1.4, 0.0], [0.0, 0.1]).count, 1);
