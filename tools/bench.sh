@@ -32,12 +32,7 @@ shared="${REYES_SHARED_DIR:-$root/../shared}"
 
 with_temporary_folder
 
-release_binary
-new="$tmp/reyes-new"
-cp "$bin" "$new"
-
-baseline_binary "$baseline_rev"
-new_commit="$(git -C "$root" rev-parse --short HEAD)"
+new_and_baseline_binaries "$baseline_rev"
 
 # name | needs ../shared | reyes render arguments
 jobs=(

@@ -64,3 +64,14 @@ best_render() {
     done
     rm -f "$json"
 }
+
+# Builds this checkout's release binary and revision $1's (as `baseline_binary` does), and sets
+# `new` and `base` to copies of them in $tmp (made by `with_temporary_folder`), `base_commit`
+# and `new_commit` to their short hashes.
+new_and_baseline_binaries() {
+    release_binary
+    new="$tmp/reyes-new"
+    cp "$bin" "$new"
+    baseline_binary "$1"
+    new_commit="$(git -C "$root" rev-parse --short HEAD)"
+}
