@@ -576,7 +576,7 @@ fn grazing_textured_plane_matches_a_supersampled_reference() {
     let block_rms = (errors.iter().map(|e| e * e).sum::<f32>() / errors.len() as f32).sqrt();
     let worst = errors.iter().fold(0.0f32, |m, &e| m.max(e));
     println!("4×4-block difference: RMS {block_rms}, worst {worst}");
-    // (Filtered: RMS 0.014, worst 0.08 (0.013 and 0.06 before the probes followed the
+    // (Filtered: RMS 0.0144, worst 0.08 (0.013 and 0.06 before the probes followed the
     // footprint's anisotropy); with the texture point-sampled at its finest level:
     // RMS 0.026, worst 0.12.)
     assert!(

@@ -3,15 +3,14 @@
 //! A footprint is the parallelogram spanned by two texture-space vectors (one pixel's, or one
 //! grid step's, image in the texture), measured by its sides as pbrt-v4 measures them. The
 //! lookup takes trilinear probes spread evenly along the longer side, as many as it is long in
-//! shorter sides, rounded to the nearest whole number (so 1 for a footprint up to 1.5 times as
-//! long as it is wide, as GPUs' anisotropic filtering and RenderMan's `texture()` spend their
-//! probes), at most [`MAX_ANISOTROPY`], and never closer together than a texel of the finest
-//! level (closer ones would read the same four texels). The level is the one whose texels match
-//! the wider of the shorter side and the probes' spacing, so the probes always overlap and a
-//! footprint rounded down to fewer probes is blurred slightly across rather than aliased along.
-//! (Measuring the footprint's ellipse instead — singular values, which see a sheared
-//! parallelogram's true width — was tried: sharper on sheared footprints but 1.7 times the
-//! probes on the textured teapot, 5.95 against 3.50 per lookup.)
+//! shorter sides (rounded up, but 1 for a footprint up to 1.1 times as long as it is wide), at
+//! most [`MAX_ANISOTROPY`], and never closer together than a texel of the finest level (closer
+//! ones would read the same four texels: this is what spares most probes where textures are
+//! magnified). The level is the one whose texels match the shorter side.
+//! (Tried and dropped: measuring the footprint's ellipse — singular values, which see a sheared
+//! parallelogram's true width — took 1.7 times the probes on the textured teapot; rounding the
+//! count to the nearest whole number with the level raised to the probes' spacing blurred a
+//! cut-out's edge past what `tests/transparency.rs` allows.)
 //!
 //! [`MipMap::filtered_many`] does this for a whole grid's points (structure of arrays in,
 //! colours out): the per-texture work — which texel format and colour decoding, the levels'
@@ -32,8 +31,8 @@ use super::mipmap::{srgb_to_linear, Level, MipMap};
 pub const MAX_ANISOTROPY: f32 = 16.0;
 
 /// A footprint longer than this many probe spacings past a whole number of them is probed
-/// once more (½: the nearest whole number of probes).
-const ROUND_UP_PAST: f32 = 0.5;
+/// once more.
+const ROUND_UP_PAST: f32 = 0.1;
 
 /// sRGB-encoded byte → linear value.
 static SRGB_TO_LINEAR: LazyLock<[f32; 256]> =
@@ -93,7 +92,7 @@ pub(super) fn probes(a: Vec2, b: Vec2, texels: Vec2) -> Probes {
         .clamp(1.0, MAX_ANISOTROPY);
     Probes {
         count: count as u32,
-        lod: minor_len.max(major_len / count).max(1e-6).log2(),
+        lod: minor_len.max(1e-6).log2(),
         major,
     }
 }
@@ -421,11 +420,11 @@ mod tests {
         let turned = at([2.0, 2.0], [-2.0, 2.0]);
         assert_eq!(turned.count, 1);
         assert!((turned.lod - 1.5).abs() < 1e-5, "{turned:?}");
-        // Nearly round (up to 1.5 times as long as wide): still one probe, at the level of its
-        // length.
-        let oval = at([5.6, 0.0], [0.0, 4.0]);
-        assert_eq!(oval.count, 1);
-        assert!((oval.lod - 5.6f32.log2()).abs() < 1e-5, "{oval:?}");
+        // Nearly round (up to 1.1 times as long as wide): still one probe, at the level of its
+        // width; 1.4 times: two.
+        let oval = at([4.3, 0.0], [0.0, 4.0]);
+        assert_eq!((oval.count, oval.lod), (1, 2.0));
+        assert_eq!(at([5.6, 0.0], [0.0, 4.0]).count, 2);
         // Four times as long as wide: four probes at the level of the width, along the length.
         let long = at([0.0, 16.0], [4.0, 0.0]);
         assert_eq!((long.count, long.lod), (4, 2.0));
@@ -436,15 +435,11 @@ mod tests {
         // Past the cap: 16 probes, the width blurred to a sixteenth of the length.
         let thin = at([64.0, 0.0], [0.0, 1.0]);
         assert_eq!((thin.count, thin.lod), (16, 2.0));
-        // Just past 1.5 times as long as wide: two probes, the level of the width.
-        let two = at([0.0, 6.4], [4.0, 0.0]);
-        assert_eq!((two.count, two.lod), (2, 2.0));
-        assert_eq!(two.major, Vec2::new(0.0, 6.4 * t));
         // Narrower than a texel: probes a texel apart (closer ones would read the same
-        // texels), so a footprint up to 1.5 texels long takes one.
-        assert_eq!(at([1.4, 0.0], [0.0, 0.1]).count, 1);
+        // texels), so a footprint up to 1.1 texels long takes one.
+        assert_eq!(at([1.05, 0.0], [0.0, 0.1]).count, 1);
         let needle = at([6.0, 0.0], [0.0, 0.1]);
-        assert_eq!((needle.count, needle.lod), (6, 0.0));
+        assert!(needle.count == 6 && needle.lod < 0.0, "{needle:?}");
         // Degenerate footprints: a point reads the finest level, an unbounded one the coarsest.
         assert_eq!(at([0.0, 0.0], [0.0, 0.0]).count, 1);
         assert!(at([0.0, 0.0], [0.0, 0.0]).lod < 0.0);
