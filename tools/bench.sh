@@ -33,18 +33,7 @@ shared="${REYES_SHARED_DIR:-$root/../shared}"
 
 with_temporary_folder
 
-release_binary
-new="$tmp/reyes-new"
-cp "$bin" "$new"
-
-if [ -n "${BASELINE_BIN:-}" ]; then
-    base="$tmp/reyes-base"
-    cp "$BASELINE_BIN" "$base"
-    base_commit="$(git -C "$root" rev-parse --short "$baseline_rev")"
-else
-    baseline_binary "$baseline_rev"
-fi
-new_commit="$(git -C "$root" rev-parse --short HEAD)"
+new_and_baseline_binaries "$baseline_rev"
 
 # name | needs ../shared | reyes render arguments
 jobs=(

@@ -64,3 +64,21 @@ best_render() {
     done
     rm -f "$json"
 }
+
+# Builds this checkout's release binary and revision $1's (as `baseline_binary` does), and sets
+# `new` and `base` to copies of them in $tmp (made by `with_temporary_folder`), `base_commit`
+# and `new_commit` to their short hashes. $BASELINE_BIN, when set, is a binary already built from
+# revision $1, used instead of building it.
+new_and_baseline_binaries() {
+    release_binary
+    new="$tmp/reyes-new"
+    cp "$bin" "$new"
+    if [ -n "${BASELINE_BIN:-}" ]; then
+        base="$tmp/reyes-base"
+        cp "$BASELINE_BIN" "$base"
+        base_commit="$(git -C "$root" rev-parse --short "$1")"
+    else
+        baseline_binary "$1"
+    fi
+    new_commit="$(git -C "$root" rev-parse --short HEAD)"
+}
