@@ -136,31 +136,56 @@ impl Grid {
     }
 
     /// For each vertex of a grid that moves, whether it faces the eye at some motion key other
-    /// than the shading key (each key's positions are in that key's camera space, the eye at
-    /// the origin); empty for a grid that does not move. A key's normals are taken by
-    /// differences across its positions ([`Grid::difference_normals`]), each turned to the side
-    /// the geometric normal has at the shading key. Shading uses it to keep the outward normal
-    /// of a point that is seen from the front at another time of the shutter (a turning object's
-    /// limb), and culling to keep such micropolygons.
+    /// than the shading key ([`Grid::facing_at_other_keys`]); empty for a grid that does not
+    /// move. Shading uses it to keep the front's normal of a point of a single-sided surface
+    /// that is seen from the front at another time of the shutter (a turning object's limb),
+    /// and culling to keep such micropolygons.
     pub fn faces_eye_at_other_keys(&self, orthographic: bool) -> Vec<bool> {
         if self.motion_p.is_empty() {
             return Vec::new();
         }
+        let mut faces = vec![false; self.len()];
+        self.facing_at_other_keys(orthographic, |k, f| faces[k] |= f);
+        faces
+    }
+
+    /// Whether some vertex faces the eye at another motion key otherwise than at the shading
+    /// key ([`Grid::facing_at_other_keys`]): a double-sided grid that does shows the camera
+    /// both its sides within the shutter, so both are shaded.
+    pub fn turns_within_shutter(&self, orthographic: bool) -> bool {
+        if self.motion_p.is_empty() {
+            return false;
+        }
+        let now: Vec<bool> = self
+            .p
+            .iter()
+            .zip(&self.ng)
+            .map(|(&p, ng)| ng.dot(if orthographic { -Vec3::Z } else { -p }) > 0.0)
+            .collect();
+        let mut turns = false;
+        self.facing_at_other_keys(orthographic, |k, f| turns |= f != now[k]);
+        turns
+    }
+
+    /// Calls `visit` with each vertex and whether it faces the eye, at every motion key other
+    /// than the shading key (each key's positions are in that key's camera space, the eye at
+    /// the origin). A key's normals are taken by differences across its positions
+    /// ([`Grid::difference_normals`]), each turned to the side the geometric normal has at the
+    /// shading key.
+    fn facing_at_other_keys(&self, orthographic: bool, mut visit: impl FnMut(usize, bool)) {
         let side: Vec<f32> = self
             .difference_normals(&self.p)
             .iter()
             .zip(&self.ng)
             .map(|(d, ng)| if d.dot(*ng) < 0.0 { -1.0 } else { 1.0 })
             .collect();
-        let mut faces = vec![false; self.len()];
         for key in &self.motion_p {
             let normals = self.difference_normals(key);
-            for (k, f) in faces.iter_mut().enumerate() {
+            for k in 0..key.len() {
                 let to_eye = if orthographic { -Vec3::Z } else { -key[k] };
-                *f |= side[k] * normals[k].dot(to_eye) > 0.0;
+                visit(k, side[k] * normals[k].dot(to_eye) > 0.0);
             }
         }
-        faces
     }
 
     /// Bytes held, for the memory statistics.

@@ -241,10 +241,21 @@ fn motion_and_defocus_together_keep_the_energy_and_widen_the_streak() {
     );
 }
 
-/// A single-sided matte white sphere of radius 1 at the origin, lit from +X, seen by a 40° camera 4 m away
+/// Which sides of the test sphere render, and which way its faces wind.
+#[derive(Debug, Clone, Copy)]
+enum Sides {
+    /// Single-sided, wound outwards.
+    Single,
+    /// Double-sided, wound outwards.
+    DoubleOutwards,
+    /// Double-sided, wound inwards (the winding then says nothing about the side seen).
+    DoubleInwards,
+}
+
+/// A matte white sphere of radius 1 (sided as `sides` says) at the origin, lit from +X, seen by a 40° camera 4 m away
 /// orbiting it about +Y by `turn` radians over a 0 to 1 s shutter (keyed every 1/8, as the
 /// turntables key it); with `at`, a still frame of the camera at that time instead.
-fn orbited_sphere(turn: f32, at: Option<f32>) -> SceneDescription {
+fn orbited_sphere(turn: f32, at: Option<f32>, sides: Sides) -> SceneDescription {
     let eye = |t: f32| {
         let a = turn * t;
         Vec3::new(4.0 * a.sin(), 0.0, 4.0 * a.cos())
@@ -267,13 +278,15 @@ fn orbited_sphere(turn: f32, at: Option<f32>) -> SceneDescription {
         Some(t) => [t, t],
         None => [0.0, 1.0],
     };
-    // Wound outwards (the shared sphere's quads wind inwards), so a single-sided sphere shows
-    // its outside.
+    // The shared sphere's quads wind inwards; reversed, a single-sided sphere shows its outside.
     let mut mesh = common::uv_sphere(1.0, 24, 48);
-    if let Primitive::PolygonMesh {
-        face_vertex_indices,
-        ..
-    } = &mut mesh
+    if let (
+        Primitive::PolygonMesh {
+            face_vertex_indices,
+            ..
+        },
+        Sides::Single | Sides::DoubleOutwards,
+    ) = (&mut mesh, sides)
     {
         face_vertex_indices.chunks_mut(4).for_each(<[u32]>::reverse);
     }
@@ -283,7 +296,7 @@ fn orbited_sphere(turn: f32, at: Option<f32>) -> SceneDescription {
         "matte",
         reyes_scene::MaterialModel::Matte { color: Vec3::ONE },
     );
-    matte.double_sided = false;
+    matte.double_sided = !matches!(sides, Sides::Single);
     desc.materials = vec![matte];
     desc.lights = vec![reyes_scene::Light::Distant {
         direction: Vec3::NEG_X,
@@ -296,29 +309,33 @@ fn orbited_sphere(turn: f32, at: Option<f32>) -> SceneDescription {
 
 #[test]
 fn a_turning_camera_sees_the_lit_front_of_the_limb_it_brings_into_view() {
-    // Orbiting a single-sided sphere a quarter turn, the camera sees at the shutter's ends the
-    // limbs that face away from it at the shading time (the middle): they must be kept (not
-    // culled as back faces) and shaded from the front, as the mean of still frames over the
-    // shutter shows them. Culled at the shading time and shaded from inside, the error was 4.6 %
-    // of the mean level; kept, 0.8 %.
+    // Orbiting a sphere a quarter turn, the camera sees at the shutter's ends the limbs that
+    // face away from it at the shading time (the middle). They must be kept (not culled as back
+    // faces) and shaded from the front, as the mean of still frames over the shutter shows
+    // them: a single-sided surface keeps its front's normal there, a double-sided one is shaded
+    // on both sides and each sample takes the side it sees, whichever way it is wound. Shaded
+    // once with normals turned to the eye at the middle, the error was 4.6 % of the mean level
+    // (single-sided, with the limbs culled too) and 7.6 % (double-sided); now under 1 %.
     let turn = std::f32::consts::FRAC_PI_2;
-    let stills: Vec<Image> = (0..=8)
-        .map(|k| render(&orbited_sphere(turn, Some(k as f32 / 8.0)), 2).0)
-        .collect();
-    let (blurred, _) = render(&orbited_sphere(turn, None), 2);
-    // Mean over stills weighted as the trapezoid rule weighs a box shutter.
-    let mean = |p: usize| -> f32 {
-        let w = |k: usize| if k == 0 || k == 8 { 0.5 } else { 1.0 };
-        (0..=8).map(|k| w(k) * stills[k].rgba[p][0]).sum::<f32>() / 8.0
-    };
-    let pixels = blurred.rgba.len();
-    let error: f32 = (0..pixels)
-        .map(|p| (blurred.rgba[p][0] - mean(p)).abs())
-        .sum::<f32>()
-        / pixels as f32;
-    let level: f32 = (0..pixels).map(mean).sum::<f32>() / pixels as f32;
-    assert!(
-        error < 0.02 * level,
-        "mean error {error} against a mean level {level}"
-    );
+    for sides in [Sides::Single, Sides::DoubleOutwards, Sides::DoubleInwards] {
+        let stills: Vec<Image> = (0..=8)
+            .map(|k| render(&orbited_sphere(turn, Some(k as f32 / 8.0), sides), 2).0)
+            .collect();
+        let (blurred, _) = render(&orbited_sphere(turn, None, sides), 2);
+        // Mean over stills weighted as the trapezoid rule weighs a box shutter.
+        let mean = |p: usize| -> f32 {
+            let w = |k: usize| if k == 0 || k == 8 { 0.5 } else { 1.0 };
+            (0..=8).map(|k| w(k) * stills[k].rgba[p][0]).sum::<f32>() / 8.0
+        };
+        let pixels = blurred.rgba.len();
+        let error: f32 = (0..pixels)
+            .map(|p| (blurred.rgba[p][0] - mean(p)).abs())
+            .sum::<f32>()
+            / pixels as f32;
+        let level: f32 = (0..pixels).map(mean).sum::<f32>() / pixels as f32;
+        assert!(
+            error < 0.02 * level,
+            "{sides:?}: mean error {error} against a mean level {level}"
+        );
+    }
 }

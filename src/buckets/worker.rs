@@ -265,6 +265,7 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
         lights: shared.lights,
         orthographic: scene.camera.is_orthographic(),
         raster: &raster,
+        back_side: false,
     };
     let surface = shade_grid(&grid, object.surface.as_ref(), &ctx);
     stats.shadow_rays += take_shadow_rays();

@@ -137,13 +137,16 @@ impl SampleBuffer<'_> {
         self.opacity_threshold = threshold;
     }
 
-    /// Records a hit of a transparent grid (see [`SampleBuffer::record`]) in sample `s`'s list
+    /// Records a hit of a transparent grid (see [`SampleBuffer::record`]; `colors` are the side
+    /// of its vertices the sample sees) in sample `s`'s list
     /// when it is transparent there, and says whether it was; an opaque one is left to the
     /// caller.
     #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn record_transparent(
         &mut self,
         grid: &ShadedGrid,
+        colors: &[Vec3],
         s: usize,
         z: f32,
         v: &[usize; 3],
@@ -156,7 +159,7 @@ impl SampleBuffer<'_> {
         }
         let hit = Hit {
             depth: z,
-            color: vertex_value(&grid.color, v, bary, flat),
+            color: vertex_value(colors, v, bary, flat),
             opacity,
             extra: self.aovs_at(grid, v, bary, flat),
             object: grid.object,

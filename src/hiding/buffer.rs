@@ -283,7 +283,7 @@ impl<'p> SampleBuffer<'p> {
                         }
                         if let Some((t, bary)) = quad.hit(self.position[s]) {
                             let z = lerp3(bary, t.v.map(|k| r[k].z));
-                            self.record(grid, s, z, &t.v, bary, flat);
+                            self.record(grid, &grid.color, s, z, &t.v, bary, flat);
                         }
                     }
                 }
@@ -294,7 +294,8 @@ impl<'p> SampleBuffer<'p> {
 
     /// Keeps the hits a block's test found (see [`SampleBuffer::record`]); `triangles` are the
     /// grid vertices of the micropolygon's two triangles (a, b, d) and (a, d, c), in the order
-    /// the test names them.
+    /// the test names them; the lanes set in `back` see the grid's other side
+    /// ([`ShadedGrid::back_color`]).
     #[inline]
     pub(super) fn keep_hits(
         &mut self,
@@ -303,6 +304,7 @@ impl<'p> SampleBuffer<'p> {
         hits: &Hits,
         triangles: &[[usize; 3]; 2],
         flat: Option<usize>,
+        back: u32,
     ) {
         let mut mask = hits.mask;
         while mask != 0 {
@@ -310,17 +312,32 @@ impl<'p> SampleBuffer<'p> {
             mask &= mask - 1;
             let v = &triangles[usize::from(hits.second[l])];
             let bary = [0, 1, 2].map(|k| hits.bary[k][l]);
-            self.record(grid, block.sample[l] as usize, hits.z[l], v, bary, flat);
+            let colors = if back & (1 << l) != 0 {
+                &grid.back_color
+            } else {
+                &grid.color
+            };
+            self.record(
+                grid,
+                colors,
+                block.sample[l] as usize,
+                hits.z[l],
+                v,
+                bary,
+                flat,
+            );
         }
     }
 
-    /// Keeps a hit at depth `z`, barycentric `bary` of the triangle of grid vertices `v`, if it
-    /// is in front of the sample's depth: as the nearest hit when opaque, in the sample's list
+    /// Keeps a hit at depth `z`, barycentric `bary` of the triangle of grid vertices `v` (their
+    /// `colors`: the side of the grid the sample sees), if it is in front of the sample's depth: as the nearest hit when opaque, in the sample's list
     /// of visible points when transparent (see `abuffer.rs`).
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn record(
         &mut self,
         grid: &ShadedGrid,
+        colors: &[Vec3],
         s: usize,
         z: f32,
         v: &[usize; 3],
@@ -337,10 +354,10 @@ impl<'p> SampleBuffer<'p> {
                 return;
             }
         }
-        if grid.transparent && self.record_transparent(grid, s, z, v, bary, flat) {
+        if grid.transparent && self.record_transparent(grid, colors, s, z, v, bary, flat) {
             return;
         }
-        let color = vertex_value(&grid.color, v, bary, flat);
+        let color = vertex_value(colors, v, bary, flat);
         let extra = self.aovs_at(grid, v, bary, flat);
         self.keep_opaque(s, z, color, extra);
     }
@@ -431,6 +448,8 @@ mod tests {
                 raster: corners.to_vec(),
             }],
             color: vec![color; 4],
+            back_color: Vec::new(),
+            shading_key: 0,
             opacity: vec![Vec3::ONE; 4],
             cutoff: None,
             transparent: false,

@@ -50,6 +50,13 @@ pub struct ShadedGrid {
     pub keys: Vec<GridKey>,
     /// Outgoing radiance per vertex.
     pub color: Vec<Vec3>,
+    /// Outgoing radiance per vertex of the side that faced away from the eye at the shading
+    /// key, for a double-sided grid that turns within the shutter (empty otherwise): a sample
+    /// that sees a micropolygon turned over from how it faced then takes it (the limb an
+    /// orbiting camera brings into view is seen from the front).
+    pub back_color: Vec<Vec3>,
+    /// Index in `keys` of the shading key: how each micropolygon faced when it was shaded.
+    pub shading_key: usize,
     /// Opacity per vertex: what the alpha test compares, and (when `transparent`) what the
     /// A-buffer composites.
     pub opacity: Vec<Vec3>,
@@ -123,7 +130,12 @@ impl ShadedGrid {
             });
         }
         // Key 0 is the shading key; the hider reads the keys in time order.
+        let shading_time = keys[0].time;
         keys.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let shading_key = keys
+            .iter()
+            .position(|k| k.time == shading_time)
+            .unwrap_or(0);
         let all = || keys.iter().flat_map(|k| k.raster.iter());
         let bound = all().fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
         let depth_min = all().fold(f32::INFINITY, |m, p| m.min(p.z));
@@ -139,6 +151,8 @@ impl ShadedGrid {
             transparent,
             object: grid.object,
             color: surface.color,
+            back_color: surface.back_color,
+            shading_key,
             opacity: surface.opacity,
             cutoff: surface.cutoff,
             culled,
@@ -166,7 +180,7 @@ impl ShadedGrid {
                 .iter()
                 .map(|k| std::mem::size_of::<GridKey>() + k.raster.len() * 12)
                 .sum::<usize>()
-            + self.color.len() * 12
+            + (self.color.len() + self.back_color.len()) * 12
             + self.opacity.len() * 12
             + self.culled.len()
             + self.aov.len() * 4

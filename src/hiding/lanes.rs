@@ -94,6 +94,13 @@ impl Corners {
         c
     }
 
+    /// Twice the signed raster area of lane `l`'s triangle of corners `tri` (indices into
+    /// a, b, c, d): its sign is the way the triangle faces at the lane's sample.
+    pub(super) fn area(&self, l: usize, tri: [usize; 3]) -> f32 {
+        let at = |k: usize| glam::Vec2::new(self.x[tri[k]][l], self.y[tri[k]][l]);
+        (at(1) - at(0)).perp_dot(at(2) - at(0))
+    }
+
     /// Sets lane `l`'s corners.
     #[inline(always)]
     pub(super) fn set(&mut self, l: usize, corners: [Vec3; 4]) {

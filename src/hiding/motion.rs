@@ -346,6 +346,36 @@ fn position_at(keys: &[super::grid::GridKey], fractions: &[f32], k: usize, t: f3
     keys[after - 1].raster[k].lerp(keys[after].raster[k], w)
 }
 
+/// The lanes of `hits` whose triangle (of `triangles`, with `corners` moved to each lane's
+/// sample) faces the other way than it did at the grid's shading key: those samples see the
+/// side of the surface that faced away when it was shaded.
+fn turned_over(
+    grid: &ShadedGrid,
+    corners: &Corners,
+    hits: &lanes::Hits,
+    triangles: &[[usize; 3]; 2],
+) -> u32 {
+    let shading = &grid.keys[grid.shading_key].raster;
+    let mut back = 0;
+    let mut mask = hits.mask;
+    while mask != 0 {
+        let l = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        // Triangles (a, b, d) and (a, d, c) as corners of a, b, c, d.
+        let (tri, which) = if hits.second[l] {
+            ([0, 3, 2], 1)
+        } else {
+            ([0, 1, 3], 0)
+        };
+        let at = |k: usize| shading[triangles[which][k]].truncate();
+        let then = (at(1) - at(0)).perp_dot(at(2) - at(0));
+        if then * corners.area(l, tri) < 0.0 {
+            back |= 1 << l;
+        }
+    }
+    back
+}
+
 /// How many time intervals a grid with `keys` is cut into: enough that no vertex moves more
 /// than about [`PIXELS_PER_INTERVAL`] within one, a power of two up to `max` (a power of two).
 fn interval_count(keys: &[super::grid::GridKey], max: usize) -> usize {
@@ -570,7 +600,12 @@ impl SampleBuffer<'_> {
         flat: Option<usize>,
     ) {
         let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
-        self.keep_hits(grid, block, &hits, triangles, flat);
+        let back = if grid.back_color.is_empty() {
+            0
+        } else {
+            turned_over(grid, corners, &hits, triangles)
+        };
+        self.keep_hits(grid, block, &hits, triangles, flat, back);
     }
 
     /// The time intervals in which the micropolygon with grid vertices `corners` may reach the

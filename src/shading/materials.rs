@@ -201,7 +201,7 @@ impl SurfaceShader for StandardSurface {
             out.color = base;
             return;
         }
-        let normals = self.shading_normals(grid, &mut uv, &view, ctx.orthographic);
+        let normals = self.shading_normals(grid, &mut uv, &view, ctx);
         let mut ci = vec![Vec3::ZERO; count];
         match self.model {
             MaterialModel::Constant { .. } => unreachable!("handled above"),
@@ -333,14 +333,14 @@ impl SurfaceShader for StandardSurface {
 
 impl StandardSurface {
     /// Shading normals, normal-mapped when the material has a normal map, turned towards the
-    /// viewer (through an `orthographic` camera or not) unless the viewer sees their front at
-    /// another time of the shutter.
+    /// viewer (away from it for `ctx.back_side`) unless the viewer sees a single-sided
+    /// surface's front at another time of the shutter.
     fn shading_normals(
         &self,
         grid: &Grid,
         uv: &mut Coordinates,
         view: &[Vec3],
-        orthographic: bool,
+        ctx: &ShadingContext,
     ) -> Vec<Vec3> {
         // The shading normal is first put on the geometric normal's side (user normals need
         // not follow the winding).
@@ -381,18 +381,18 @@ impl StandardSurface {
         // On a single-sided surface, a point of a moving grid that faces the eye at another time
         // of the shutter keeps its front's normal: the camera sees only its front (a turning
         // object's limb coming into view), so turning it would shade the limb from inside. A
-        // double-sided surface has no side to prefer (README, "Not yet").
+        // double-sided surface is shaded on both sides instead (`shade_grid`).
         let seen_later = if self.double_sided {
             Vec::new()
         } else {
-            grid.faces_eye_at_other_keys(orthographic)
+            grid.faces_eye_at_other_keys(ctx.orthographic)
         };
         for (k, ((n, &ng), &v)) in n.iter_mut().zip(&grid.ng).zip(view).enumerate() {
             // Face-forward by the geometric normal: a smooth or normal-mapped normal near a
             // silhouette may face away from the eye on a surface that faces it, and turning it
             // would light (and shadow) the surface from inside.
             let away = ng.dot(v) < 0.0 && !seen_later.get(k).copied().unwrap_or(false);
-            if away || (ng == Vec3::ZERO && n.dot(v) < 0.0) {
+            if (away || (ng == Vec3::ZERO && n.dot(v) < 0.0)) != ctx.back_side {
                 *n = -*n;
             }
         }
@@ -466,6 +466,7 @@ mod tests {
             lights,
             orthographic: false,
             raster: &[],
+            back_side: false,
         };
         shade_grid(g, &StandardSurface::untextured(model), &ctx).color
     }

@@ -27,6 +27,10 @@ pub struct ShadingContext<'a> {
     /// Raster position (x, y in pixels, camera depth) of every grid vertex, for filter
     /// footprints measured in pixels; may be empty (then grid steps are the footprints).
     pub raster: &'a [Vec3],
+    /// Shade the side of each vertex that faces away from the eye (normals turned away from
+    /// it, not towards it): a double-sided grid's other side, for the times of the shutter at
+    /// which the camera sees it.
+    pub back_side: bool,
 }
 
 impl ShadingContext<'_> {
@@ -53,6 +57,11 @@ pub struct SurfaceOutput {
     pub cutoff: Option<f32>,
     /// Micropolygons facing away from the eye are not rendered (single-sided surfaces).
     pub cull_back_faces: bool,
+    /// Set by [`shade_grid`], not the shader: the colour of each vertex's other side (shaded
+    /// with [`ShadingContext::back_side`]) for a double-sided grid that turns within the
+    /// shutter ([`Grid::turns_within_shutter`]), empty otherwise. The hider gives it to the
+    /// samples that see a micropolygon turned over from how it faced when shaded.
+    pub back_color: Vec<Vec3>,
 }
 
 /// What a shader promises about every grid it will shade, so the renderer can skip grids that
@@ -91,11 +100,23 @@ pub trait SurfaceShader: Send + Sync + std::fmt::Debug {
 }
 
 /// Shades `grid` with `shader`, checking the output's lengths (a shader that writes too few
-/// values gets black, opaque vertices rather than a panic later).
+/// values gets black, opaque vertices rather than a panic later); a double-sided grid that
+/// turns within the shutter is shaded a second time on its other side
+/// ([`SurfaceOutput::back_color`]).
 pub fn shade_grid(grid: &Grid, shader: &dyn SurfaceShader, ctx: &ShadingContext) -> SurfaceOutput {
     let mut out = SurfaceOutput::default();
     shader.shade(grid, ctx, &mut out);
     out.color.resize(grid.len(), Vec3::ZERO);
     out.opacity.resize(grid.len(), Vec3::ONE);
+    if !out.cull_back_faces && grid.turns_within_shutter(ctx.orthographic) {
+        let back_side = ShadingContext {
+            back_side: true,
+            ..*ctx
+        };
+        let mut back = SurfaceOutput::default();
+        shader.shade(grid, &back_side, &mut back);
+        back.color.resize(grid.len(), Vec3::ZERO);
+        out.back_color = back.color;
+    }
     out
 }
