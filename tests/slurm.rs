@@ -373,8 +373,16 @@ fn a_task_cancelled_with_scancel_leaves_whole_frames_and_a_resubmission_finishes
         names.sort();
         names
     };
+    // Whole frames only: a frame being written has a longer temporary name.
+    let whole = |dir: &Path| {
+        let names = frames(dir);
+        names
+            .iter()
+            .filter(|n| n.len() == "k.001.png".len())
+            .count()
+    };
     let start = std::time::Instant::now();
-    while frames(farm.path()).len() < 2 {
+    while whole(farm.path()) < 2 {
         assert!(
             start.elapsed() < std::time::Duration::from_secs(120),
             "no frames appeared"

@@ -72,22 +72,23 @@ pub fn resolve_deep(
             let mut total = 0.0;
             for spy in ty - my..=ty + my {
                 for spx in tx - mx..=tx + mx {
-                    let (positions, ..) = buf.pixel_samples(spx, spy);
                     let (kx, ky) = ((tx - spx + mx) as usize, (ty - spy + my) as usize);
-                    for (k, p) in positions.iter().enumerate() {
-                        let w = filter.taps(p.x - spx as f32, 0)[kx]
-                            * filter.taps(p.y - spy as f32, 1)[ky];
-                        if w == 0.0 {
-                            continue;
-                        }
-                        total += w;
-                        buf.seen_points(spx, spy, k, |s| {
-                            let c = s.color * w;
-                            points.push(PixelPoint {
-                                depth: s.depth,
-                                rgba: [c.x, c.y, c.z, s.alpha * w],
+                    for run in buf.pixel_runs(spx, spy) {
+                        for (k, (&x, &y)) in run.x.iter().zip(run.y).enumerate() {
+                            let w = filter.taps(x - spx as f32, 0)[kx]
+                                * filter.taps(y - spy as f32, 1)[ky];
+                            if w == 0.0 {
+                                continue;
+                            }
+                            total += w;
+                            buf.seen_points(run.first + k, |s| {
+                                let c = s.color * w;
+                                points.push(PixelPoint {
+                                    depth: s.depth,
+                                    rgba: [c.x, c.y, c.z, s.alpha * w],
+                                });
                             });
-                        });
+                        }
                     }
                 }
             }

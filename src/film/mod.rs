@@ -109,12 +109,15 @@ pub fn resolve(
         for spx in (x0 - mx)..(x1 + mx) {
             let (tx0, tx1) = ((spx - mx).max(x0), (spx + mx).min(x1 - 1));
             let cols = (tx1 - tx0 + 1) as usize;
-            let (positions, values, depths) = buf.pixel_samples(spx, spy);
             // Offsets of the reached pixels within the taps (clipped at the block's edges).
             let (kx, ky) = ((tx0 - (spx - mx)) as usize, (ty0 - (spy - my)) as usize);
-            for ((p, value), &z) in positions.iter().zip(values).zip(depths) {
-                let wx = &filter.taps(p.x - spx as f32, 0)[kx..kx + cols];
-                let wy = &filter.taps(p.y - spy as f32, 1)[ky..ky + rows];
+            let samples = buf.pixel_runs(spx, spy).flat_map(|run| {
+                let positions = run.x.iter().zip(run.y);
+                positions.zip(run.values).zip(run.depth)
+            });
+            for (((&x, &y), value), &z) in samples {
+                let wx = &filter.taps(x - spx as f32, 0)[kx..kx + cols];
+                let wy = &filter.taps(y - spy as f32, 1)[ky..ky + rows];
                 for (i, &wy) in wy.iter().enumerate() {
                     if wy == 0.0 {
                         continue;

@@ -19,6 +19,8 @@ use std::cell::RefCell;
 
 use glam::{Vec3, Vec4};
 
+#[cfg(doc)]
+use super::buffer::SampleRun;
 use super::buffer::{mean, vertex_value, SampleBuffer};
 use super::grid::ShadedGrid;
 
@@ -322,13 +324,12 @@ pub struct SeenPoint {
 }
 
 impl SampleBuffer<'_> {
-    /// Calls `f` with every point sample `k` of pixel (`x`, `y`) sees, front to back: its
-    /// transparent points, then its opaque hit (or the point that ended its list at the
-    /// threshold, at that point's depth again), each with what it adds to the composite.
-    /// The background adds nothing. Must come before [`SampleBuffer::composite`], which
-    /// consumes the lists.
-    pub fn seen_points(&self, x: i32, y: i32, k: usize, mut f: impl FnMut(SeenPoint)) {
-        let s = ((y - self.y0) as usize * self.width + (x - self.x0) as usize) * self.spp + k;
+    /// Calls `f` with every point sample `s` (its buffer index, as [`SampleRun::first`] counts
+    /// them) sees, front to back: its transparent points, then its opaque hit (or the point
+    /// that ended its list at the threshold, at that point's depth again), each with what it
+    /// adds to the composite. The background adds nothing. Must come before
+    /// [`SampleBuffer::composite`], which consumes the lists.
+    pub fn seen_points(&self, s: usize, mut f: impl FnMut(SeenPoint)) {
         let mut through = Vec3::ONE;
         if let Some(lists) = &self.lists {
             if lists.head[s] != NONE {

@@ -5,8 +5,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
 use super::grid::ShadedGrid;
-use super::lanes::{Block, Hits};
-use super::micropolygon::Micropolygon;
+use super::lanes::{self, Block, Corners, Hits, Outlines, Samples, LANES};
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 
@@ -23,9 +22,12 @@ pub enum Interpolation {
 /// the pattern with the buffer; times and lens positions only when asked for
 /// ([`SampleBuffer::times_and_lenses`]), as only grids that move or pass through a lens need
 /// them.
-/// Samples are stored pixel by pixel (row-major), and within a pixel stratum by stratum
-/// (row-major), so the samples that can fall in a raster rectangle are found from the strata it
-/// overlaps.
+///
+/// Samples are stored by strata across the whole region: row after row of strata (a pixel row
+/// holds `ny` of them), each row the strata of every pixel left to right (`nx` per pixel). The
+/// samples that can fall in a raster rectangle are then those of the strata it overlaps, one
+/// contiguous run per stratum row, which the still sampler tests [`LANES`] at a time; a
+/// pixel's samples are `ny` runs of `nx` ([`SampleBuffer::pixel_runs`]).
 #[derive(Debug)]
 pub struct SampleBuffer<'p> {
     /// Where the samples' coordinates come from.
@@ -42,8 +44,12 @@ pub struct SampleBuffer<'p> {
     pub(super) strata: [usize; 2],
     /// Samples per pixel.
     pub(super) spp: usize,
-    /// Raster position of every sample.
-    pub(super) position: Vec<Vec2>,
+    /// Strata per row of the region: `width · nx`.
+    pub(super) columns: usize,
+    /// Raster x of every sample.
+    pub(super) x: Vec<f32>,
+    /// Raster y of every sample.
+    pub(super) y: Vec<f32>,
     /// Every sample's index in its pixel's pattern, from which its time and lens position are
     /// made.
     points: Vec<u16>,
@@ -72,6 +78,23 @@ pub struct SampleBuffer<'p> {
     pub(super) far: f32,
 }
 
+/// One stratum row of a pixel's samples (see [`SampleBuffer::pixel_runs`]): what the pixel
+/// filter reads of them.
+#[derive(Debug, Clone, Copy)]
+pub struct SampleRun<'a> {
+    /// The buffer index of the run's first sample (the others follow it).
+    pub first: usize,
+    /// Raster x of each sample.
+    pub x: &'a [f32],
+    /// Raster y of each sample.
+    pub y: &'a [f32],
+    /// What each sample carries, laid out for the film (radiance and coverage, then AOVs and
+    /// a constant 1).
+    pub values: &'a [[Vec4; 2]],
+    /// Each sample's depth (infinity where nothing was hit).
+    pub depth: &'a [f32],
+}
+
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SampleCounts {
@@ -97,13 +120,35 @@ impl<'p> SampleBuffer<'p> {
         far: f32,
     ) -> SampleBuffer<'p> {
         assert!(aov_stride <= 3, "a sample carries at most three AOV values");
-        let [nx, ny] = pattern.strata();
+        let [nx, ny] = pattern.strata().map(|n| n as usize);
         let spp = pattern.samples_per_pixel();
         let n = width * height * spp;
-        let (mut position, mut points) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for y in y0..y0 + height as i32 {
-            for x in x0..x0 + width as i32 {
-                pattern.positions(x, y, &mut position, &mut points);
+        let columns = width * nx;
+        let (mut xs, mut ys, mut points) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let (mut pixel, mut pixel_points) = (Vec::with_capacity(spp), Vec::with_capacity(spp));
+        for py in 0..height {
+            for px in 0..width {
+                pixel.clear();
+                pixel_points.clear();
+                pattern.positions(
+                    x0 + px as i32,
+                    y0 + py as i32,
+                    &mut pixel,
+                    &mut pixel_points,
+                );
+                // The pixel's strata rows, each to its place in the region's row of strata.
+                for sy in 0..ny {
+                    let at = (py * ny + sy) * columns + px * nx;
+                    let from = sy * nx..(sy + 1) * nx;
+                    for ((x, y), p) in xs[at..at + nx]
+                        .iter_mut()
+                        .zip(&mut ys[at..at + nx])
+                        .zip(&pixel[from.clone()])
+                    {
+                        (*x, *y) = (p.x, p.y);
+                    }
+                    points[at..at + nx].copy_from_slice(&pixel_points[from]);
+                }
             }
         }
         SampleBuffer {
@@ -111,9 +156,11 @@ impl<'p> SampleBuffer<'p> {
             y0,
             width,
             height,
-            strata: [nx as usize, ny as usize],
+            strata: [nx, ny],
             spp,
-            position,
+            columns,
+            x: xs,
+            y: ys,
             points,
             pattern,
             depth: vec![f32::INFINITY; n],
@@ -129,40 +176,67 @@ impl<'p> SampleBuffer<'p> {
 
     /// Sample `s` with its time and lens position (its position as a raster position).
     pub fn sample(&self, s: usize) -> Sample {
-        let pixel = s / self.spp;
-        let (x, y) = (pixel % self.width, pixel / self.width);
+        let [nx, ny] = self.strata;
+        let (row, column) = (s / self.columns, s % self.columns);
+        let (px, py) = (column / nx, row / ny);
         let mut samples = Vec::with_capacity(self.spp);
         self.pattern
-            .pixel(self.x0 + x as i32, self.y0 + y as i32, &mut samples);
-        samples[s % self.spp]
+            .pixel(self.x0 + px as i32, self.y0 + py as i32, &mut samples);
+        samples[(row % ny) * nx + column % nx]
+    }
+
+    /// The buffer index of the first sample of stratum row `sy` of the region's pixel
+    /// (`px`, `py`) (counted from the region's corner); the row's `nx` samples follow it.
+    #[inline]
+    fn run_start(&self, px: usize, py: usize, sy: usize) -> usize {
+        let [nx, ny] = self.strata;
+        (py * ny + sy) * self.columns + px * nx
     }
 
     /// Every sample's time and lens position (0 unless `lens`), in buffer order, from the
     /// pattern.
     pub(super) fn times_and_lenses(&self, lens: bool) -> Vec<(f32, Vec2)> {
-        let mut out = Vec::with_capacity(self.position.len());
-        let mut points = self.points.chunks_exact(self.spp);
-        for y in self.y0..self.y0 + self.height as i32 {
-            for x in self.x0..self.x0 + self.width as i32 {
-                let pixel = points.next().expect("a pixel's points");
-                self.pattern.times_and_lenses(x, y, pixel, lens, &mut out);
+        let [nx, ny] = self.strata;
+        let mut out = vec![(0.0, Vec2::ZERO); self.x.len()];
+        let (mut points, mut made) = (Vec::with_capacity(self.spp), Vec::with_capacity(self.spp));
+        for py in 0..self.height {
+            for px in 0..self.width {
+                let runs = (0..ny).map(|sy| self.run_start(px, py, sy));
+                points.clear();
+                for at in runs.clone() {
+                    points.extend_from_slice(&self.points[at..at + nx]);
+                }
+                made.clear();
+                let (x, y) = (self.x0 + px as i32, self.y0 + py as i32);
+                self.pattern
+                    .times_and_lenses(x, y, &points, lens, &mut made);
+                for (at, made) in runs.zip(made.chunks_exact(nx)) {
+                    out[at..at + nx].copy_from_slice(made);
+                }
             }
         }
         out
     }
 
-    /// The raster positions of the samples of pixel (`x`, `y`) (raster coordinates, inside the
-    /// region), what they carry, laid out for the film (see the `values` field), and their
-    /// depths (infinity where nothing was hit): what the pixel filter reads.
+    /// The samples of pixel (`x`, `y`) (raster coordinates, inside the region), stratum row by
+    /// stratum row: their raster positions, what they carry, laid out for the film (see the
+    /// `values` field), and their depths (infinity where nothing was hit). What the pixel
+    /// filter reads.
     #[inline]
-    pub fn pixel_samples(&self, x: i32, y: i32) -> (&[Vec2], &[[Vec4; 2]], &[f32]) {
-        let first = ((y - self.y0) as usize * self.width + (x - self.x0) as usize) * self.spp;
-        let samples = first..first + self.spp;
-        (
-            &self.position[samples.clone()],
-            &self.values[samples.clone()],
-            &self.depth[samples],
-        )
+    pub fn pixel_runs(&self, x: i32, y: i32) -> impl Iterator<Item = SampleRun<'_>> + Clone {
+        let (px, py) = ((x - self.x0) as usize, (y - self.y0) as usize);
+        let nx = self.strata[0];
+        (0..self.strata[1]).map(move |sy| {
+            let first = self.run_start(px, py, sy);
+            let run = first..first + nx;
+            SampleRun {
+                first,
+                x: &self.x[run.clone()],
+                y: &self.y[run.clone()],
+                values: &self.values[run.clone()],
+                depth: &self.depth[run],
+            }
+        })
     }
 
     /// What a sample that hits nothing sees.
@@ -218,14 +292,17 @@ impl<'p> SampleBuffer<'p> {
         let py0 = ((bound.min.y.floor() as i32).max(self.y0) - self.y0) as usize;
         let px1 = ((bound.max.x.floor() as i32 - self.x0) as usize).min(self.width - 1);
         let py1 = ((bound.max.y.floor() as i32 - self.y0) as usize).min(self.height - 1);
-        (py0..=py1).all(|py| {
-            let first = (py * self.width + px0) * self.spp;
-            let last = (py * self.width + px1 + 1) * self.spp;
+        let ny = self.strata[1];
+        (py0 * ny..(py1 + 1) * ny).all(|row| {
+            let first = self.run_start(px0, 0, 0) + row * self.columns;
+            let last = self.run_start(px1 + 1, 0, 0) + row * self.columns;
             self.depth[first..last].iter().all(|&z| z <= depth)
         })
     }
 
-    /// Samples every micropolygon of `grid`, keeping the nearest hit per sample.
+    /// Samples every micropolygon of `grid`, keeping the nearest hit per sample: each one
+    /// against the samples of the strata its raster bound overlaps, a stratum row's run
+    /// [`LANES`] at a time.
     pub fn insert_grid(&mut self, grid: &ShadedGrid, interpolation: Interpolation) -> SampleCounts {
         let mut counts = SampleCounts::default();
         let region = self.region();
@@ -234,6 +311,7 @@ impl<'p> SampleBuffer<'p> {
         }
         let w = grid.nu + 1;
         let [nx, ny] = self.strata;
+        let r = grid.still_raster();
         for j in 0..grid.nv {
             for i in 0..grid.nu {
                 if grid.culled.get(j * grid.nu + i) == Some(&true) {
@@ -247,7 +325,6 @@ impl<'p> SampleBuffer<'p> {
                         continue;
                     }
                 }
-                let r = grid.still_raster();
                 let lo = r[a].min(r[b]).min(r[c]).min(r[d]);
                 let hi = r[a].max(r[b]).max(r[c]).max(r[d]);
                 if hi.x < region.min.x
@@ -265,31 +342,44 @@ impl<'p> SampleBuffer<'p> {
                     continue;
                 }
                 counts.micropolygons += 1;
-                let quad = Micropolygon::new(r, [a, b, c, d]);
-                let flat = (interpolation == Interpolation::Constant).then_some(a);
-                let (px0, sx0) = (cx0 / nx, cx0 % nx);
                 counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
+                let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
+                let triangles = [[a, b, d], [a, d, c]];
+                let flat = (interpolation == Interpolation::Constant).then_some(a);
                 for cy in cy0..=cy1 {
-                    let (py, sy) = (cy / ny, cy % ny);
-                    let row = py * self.width;
-                    // Walk the strata of the row without dividing: pixel and stratum counters.
-                    let (mut px, mut sx) = (px0, sx0);
-                    for _ in cx0..=cx1 {
-                        let s = (row + px) * self.spp + sy * nx + sx;
-                        sx += 1;
-                        if sx == nx {
-                            sx = 0;
-                            px += 1;
-                        }
-                        if let Some((t, bary)) = quad.hit(self.position[s]) {
-                            let z = lerp3(bary, t.v.map(|k| r[k].z));
-                            self.record(grid, &grid.color, s, z, &t.v, bary, flat);
+                    let (first, last) = (cy * self.columns + cx0, cy * self.columns + cx1);
+                    for start in (first..=last).step_by(LANES) {
+                        let hits = self.cover_run(start, (last + 1 - start).min(LANES), &outline);
+                        if hits.mask != 0 {
+                            self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
                         }
                     }
                 }
             }
         }
         counts
+    }
+
+    /// Tests the `len` samples from buffer index `start` (at most [`LANES`], one stratum row's
+    /// run) against the still micropolygon `outline`.
+    #[inline(always)]
+    fn cover_run(&self, start: usize, len: usize, outline: &Outlines<1>) -> Hits {
+        // A whole block is read even past the run (the lanes past `len` are never hits) where
+        // the buffer has it; only its very end needs a partial copy.
+        let lanes = |v: &[f32]| -> [f32; LANES] {
+            match v.get(start..start + LANES) {
+                Some(block) => block.try_into().expect("a block of LANES values"),
+                None => std::array::from_fn(|l| v.get(start + l).copied().unwrap_or(0.0)),
+            }
+        };
+        let (x, y, depth) = (lanes(&self.x), lanes(&self.y), lanes(&self.depth));
+        let samples = Samples {
+            x: &x,
+            y: &y,
+            depth: &depth,
+            len,
+        };
+        lanes::cover_samples(&samples, self.near, self.far, outline)
     }
 
     /// Keeps the hits a block's test found (see [`SampleBuffer::record`]); `triangles` are the
@@ -306,26 +396,40 @@ impl<'p> SampleBuffer<'p> {
         flat: Option<usize>,
         back: u32,
     ) {
+        self.keep_hits_at(
+            grid,
+            |l| block.sample[l] as usize,
+            hits,
+            triangles,
+            flat,
+            back,
+        );
+    }
+
+    /// [`SampleBuffer::keep_hits`] for lanes whose samples `sample` gives (lane to buffer
+    /// index).
+    #[inline(always)]
+    fn keep_hits_at(
+        &mut self,
+        grid: &ShadedGrid,
+        sample: impl Fn(usize) -> usize,
+        hits: &Hits,
+        triangles: &[[usize; 3]; 2],
+        flat: Option<usize>,
+        back: u32,
+    ) {
         let mut mask = hits.mask;
         while mask != 0 {
             let l = mask.trailing_zeros() as usize;
             mask &= mask - 1;
-            let v = &triangles[usize::from(hits.second[l])];
+            let v = &triangles[(hits.second >> l & 1) as usize];
             let bary = [0, 1, 2].map(|k| hits.bary[k][l]);
             let colors = if back & (1 << l) != 0 {
                 &grid.back_color
             } else {
                 &grid.color
             };
-            self.record(
-                grid,
-                colors,
-                block.sample[l] as usize,
-                hits.z[l],
-                v,
-                bary,
-                flat,
-            );
+            self.record(grid, colors, sample(l), hits.z[l], v, bary, flat);
         }
     }
 
@@ -465,6 +569,15 @@ mod tests {
         }
     }
 
+    /// Every sample's raster position, in buffer order.
+    fn positions(buf: &SampleBuffer) -> Vec<Vec2> {
+        buf.x
+            .iter()
+            .zip(&buf.y)
+            .map(|(&x, &y)| Vec2::new(x, y))
+            .collect()
+    }
+
     fn buffer(pattern: &SamplePattern, w: usize, h: usize) -> SampleBuffer<'_> {
         SampleBuffer::new(0, 0, w, h, pattern, Vec3::ZERO, 0, 0.01, 100.0)
     }
@@ -493,8 +606,8 @@ mod tests {
                 && e(r[2], r[0]) > 1e-3
         };
         let mut checked = 0;
-        for (s, z) in buf.position.iter().zip(&buf.depth) {
-            if inside(*s) {
+        for (s, z) in positions(&buf).into_iter().zip(&buf.depth) {
+            if inside(s) {
                 checked += 1;
                 assert!((z - 1.0).abs() < 1e-5, "sample {s:?} missed");
             }
@@ -517,7 +630,7 @@ mod tests {
         g.cutoff = Some(0.25);
         let mut buf = buffer(&pattern, 4, 4);
         buf.insert_grid(&g, Interpolation::Smooth);
-        for (p, z) in buf.position.iter().zip(&buf.depth) {
+        for (p, z) in positions(&buf).into_iter().zip(&buf.depth) {
             if p.x < 2.95 {
                 assert_eq!(*z, 1.0, "{p} should be hit");
             } else if p.x > 3.05 {
@@ -540,14 +653,14 @@ mod tests {
     fn samples_carry_the_pattern_time_and_lens() {
         for strata in [[2, 2], [3, 2]] {
             let pattern = SamplePattern::new(strata, 5);
-            let spp = pattern.samples_per_pixel();
             let buf = SampleBuffer::new(-3, 2, 4, 3, &pattern, Vec3::ZERO, 0, 0.01, 100.0);
             let mut want = Vec::new();
             pattern.pixel(-2, 3, &mut want); // pixel (1, 1) of the region
             for (k, want) in want.iter().enumerate() {
-                let s = (4 + 1) * spp + k;
-                assert_eq!(buf.sample(s), *want, "{strata:?}, sample {k}");
-                assert_eq!(buf.pixel_samples(-2, 3).0[k], want.position);
+                let (sx, sy) = (k % strata[0] as usize, k / strata[0] as usize);
+                let run = buf.pixel_runs(-2, 3).nth(sy).expect("a stratum row");
+                assert_eq!(buf.sample(run.first + sx), *want, "{strata:?}, sample {k}");
+                assert_eq!(Vec2::new(run.x[sx], run.y[sx]), want.position);
             }
         }
     }
@@ -577,7 +690,7 @@ mod tests {
         buf.insert_grid(&near, Interpolation::Smooth);
         buf.insert_grid(&far, Interpolation::Smooth);
         let colors: Vec<Vec3> = (0..buf.depth.len()).map(|s| buf.color(s)).collect();
-        for ((s, z), c) in buf.position.iter().zip(&buf.depth).zip(&colors) {
+        for ((s, z), c) in positions(&buf).into_iter().zip(&buf.depth).zip(&colors) {
             if s.x < 2.0 {
                 assert!((z - (1.0 + s.x)).abs() < 1e-4);
                 assert_eq!(*c, Vec3::Y);

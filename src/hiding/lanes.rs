@@ -1,7 +1,10 @@
-//! Point-in-micropolygon tests for a block of [`LANES`] samples at once (the moving sampler's): the same arithmetic
-//! as [`Micropolygon::hit`](super::micropolygon::Micropolygon::hit) and the depth test of
-//! `record`, written lane by lane without a branch so the compiler vectorises it, and a mask of
-//! the samples a micropolygon covers in front of what they already see.
+//! Point-in-micropolygon tests for a block of [`LANES`] samples at once: the same arithmetic as
+//! the scalar specification in `micropolygon.rs` and the depth test of `record`, written lane
+//! by lane without a branch so the compiler vectorises it, and a mask of the samples a
+//! micropolygon covers in front of what they already see. The moving sampler tests a block of
+//! candidates against a micropolygon moved to each one's time and lens position
+//! ([`Outlines`] with a micropolygon per lane); the still sampler tests a run of neighbouring
+//! strata against one micropolygon ([`Outlines<1>`], its outline shared by every lane).
 //!
 //! Most candidate samples of a micropolygon miss it, unpredictably, so testing them one by one
 //! spends its time on mispredicted branches; here a block's misses cost a few vector
@@ -10,8 +13,9 @@
 //! neighbours watertight included), so the image does not change.
 
 use glam::Vec3;
+use wide::{f32x8, CmpGe, CmpGt, CmpLt};
 
-/// Samples tested at once: two SSE or one AVX register of `f32`.
+/// Samples tested at once: two SSE or one AVX register of `f32` ([`f32x8`]).
 pub(super) const LANES: usize = 8;
 
 /// One value per lane.
@@ -64,31 +68,32 @@ impl Block {
 /// Values per lane of [`Outlines`]: 5 edges of 4 values, 6 edge signs, 6 depth terms.
 const OUTLINE: usize = 32;
 
-/// The corners (a, b, c, d) of a micropolygon in each lane of a block: the same in every lane
-/// for a still one, each lane's moved to its sample's time and lens position for a moving one.
+/// The corners (a, b, c, d) of `N` micropolygons: one per lane of a block ([`LANES`], each
+/// moved to its sample's time and lens position), or one shared by all lanes (`N` = 1, a still
+/// micropolygon).
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Corners {
-    /// Raster x of corners a, b, c, d per lane.
-    x: [Lane<f32>; 4],
-    /// Raster y per lane.
-    y: [Lane<f32>; 4],
-    /// Depth per lane.
-    z: [Lane<f32>; 4],
+pub(super) struct Corners<const N: usize = LANES> {
+    /// Raster x of corners a, b, c, d per micropolygon.
+    x: [[f32; N]; 4],
+    /// Raster y per micropolygon.
+    y: [[f32; N]; 4],
+    /// Depth per micropolygon.
+    z: [[f32; N]; 4],
 }
 
-impl Corners {
+impl<const N: usize> Corners<N> {
     /// No corners yet.
-    pub(super) const EMPTY: Corners = Corners {
-        x: [[0.0; LANES]; 4],
-        y: [[0.0; LANES]; 4],
-        z: [[0.0; LANES]; 4],
+    pub(super) const EMPTY: Corners<N> = Corners {
+        x: [[0.0; N]; 4],
+        y: [[0.0; N]; 4],
+        z: [[0.0; N]; 4],
     };
 
-    /// The same corners in every lane.
-    #[cfg(test)]
-    pub(super) fn splat(corners: [Vec3; 4]) -> Corners {
+    /// The same corners for every micropolygon.
+    #[inline(always)]
+    pub(super) fn splat(corners: [Vec3; 4]) -> Corners<N> {
         let mut c = Corners::EMPTY;
-        for l in 0..LANES {
+        for l in 0..N {
             c.set(l, corners);
         }
         c
@@ -110,23 +115,23 @@ impl Corners {
     }
 }
 
-/// A micropolygon per lane laid out for the block test, value by value: its five distinct
+/// `N` micropolygons (one per lane, or one for all) laid out for the block test, value by value: its five distinct
 /// edges in canonical order (b–d, d–a, a–b of triangle 1 = (a, b, d); d–c, c–a of triangle
 /// 2 = (a, d, c), which shares the diagonal), each as origin and delta `[ox, oy, dx, dy]`; the
 /// sign each triangle's edge values take (the triangle's orientation times the edge's canonical
 /// sign; 0 for a triangle with no area, which then covers nothing); and each triangle's first
 /// depth and its depth differences.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Outlines([Lane<f32>; OUTLINE]);
+pub(super) struct Outlines<const N: usize = LANES>([[f32; N]; OUTLINE]);
 
-impl Outlines {
+impl<const N: usize> Outlines<N> {
     /// The outlines of the micropolygons `corners` holds, lane by lane without a branch.
     #[inline(always)]
-    pub(super) fn new(c: &Corners) -> Outlines {
-        let mut o = [[0.0f32; LANES]; OUTLINE];
-        let mut signs = [[0.0f32; LANES]; 5];
+    pub(super) fn new(c: &Corners<N>) -> Outlines<N> {
+        let mut o = [[0.0f32; N]; OUTLINE];
+        let mut signs = [[0.0f32; N]; 5];
         for (e, &(p, q)) in [(1, 3), (3, 0), (0, 1), (3, 2), (2, 0)].iter().enumerate() {
-            for l in 0..LANES {
+            for l in 0..N {
                 let (ax, ay, bx, by) = (c.x[p][l], c.y[p][l], c.x[q][l], c.y[q][l]);
                 // `micropolygon.rs`'s canonical order: from the lesser end, (x, y) compared.
                 let forward = (ax < bx) | ((ax == bx) & (ay <= by));
@@ -137,7 +142,7 @@ impl Outlines {
                 signs[e][l] = if forward { 1.0 } else { -1.0 };
             }
         }
-        for l in 0..LANES {
+        for l in 0..N {
             // Each triangle's orientation: its first edge's value at its third corner, a → b
             // at d (edge 2) and a → d at c (edge 1 reversed); none without area.
             let value = |e: usize, x: f32, y: f32| {
@@ -177,6 +182,15 @@ impl Outlines {
         }
         Outlines(o)
     }
+
+    /// Value `i` of every lane's micropolygon (the one shared by all when `N` is 1).
+    #[inline(always)]
+    fn lanes(&self, i: usize) -> f32x8 {
+        match self.0[i].as_slice().try_into() {
+            Ok(lanes) => f32x8::new(lanes),
+            Err(_) => f32x8::splat(self.0[i][0]),
+        }
+    }
 }
 
 /// What a block's test found, per lane.
@@ -185,80 +199,87 @@ pub(super) struct Hits {
     /// Bit `l` set when lane `l`'s sample sees the micropolygon in front of its depth, between
     /// the depth limits.
     pub(super) mask: u32,
-    /// Whether the hit is in the second triangle (a, d, c) rather than the first (a, b, d).
-    pub(super) second: Lane<bool>,
+    /// Bit `l` set when lane `l`'s hit is in the second triangle (a, d, c) rather than the
+    /// first (a, b, d).
+    pub(super) second: u32,
     /// Barycentric coordinates of the hit in its triangle.
     pub(super) bary: [Lane<f32>; 3],
     /// Depth of the hit.
     pub(super) z: Lane<f32>,
 }
 
-/// Whether oriented edge values `w` put a point inside their triangle (edges included), as
-/// `Triangle::inside` decides; a triangle with no area has all three 0 and covers nothing.
-#[inline(always)]
-fn inside(w: [f32; 3]) -> bool {
-    // `|` and `&`, not `||` and `&&`: no branch.
-    !((w[0] < 0.0) | (w[1] < 0.0) | (w[2] < 0.0)) & (w[0] + w[1] + w[2] > 0.0)
-}
+/// Each lane's index, to mask the lanes past a block's length.
+const LANE_INDEX: f32x8 = f32x8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
 
 /// Tests every filled lane of `block` against the micropolygon `outlines` gives for it, keeping
 /// hits with depth in [`near`, `far`] in front of the lane's depth. Lane by lane the same as
 /// `Micropolygon::new(..).hit(p)` and `record`'s depth test.
 #[inline(always)]
 pub(super) fn cover(block: &Block, near: f32, far: f32, outlines: &Outlines) -> Hits {
-    // Step by step over all lanes, each a loop the compiler turns into vector instructions.
-    let o = |i: usize, l: usize| outlines.0[i][l];
-    let (x, y) = (&block.x, &block.y);
-    let mut v = [[0.0f32; LANES]; 5];
-    for (e, v) in v.iter_mut().enumerate() {
+    let samples = Samples {
+        x: &block.x,
+        y: &block.y,
+        depth: &block.depth,
+        len: block.len,
+    };
+    cover_samples(&samples, near, far, outlines)
+}
+
+/// Up to [`LANES`] samples as [`cover_samples`] reads them: positions and the depths they
+/// already see, wherever they are stored (a moving block's copies, or a run of the sample
+/// buffer's strata).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Samples<'a> {
+    /// Raster x per lane.
+    pub(super) x: &'a Lane<f32>,
+    /// Raster y per lane.
+    pub(super) y: &'a Lane<f32>,
+    /// Depth each lane's sample already sees.
+    pub(super) depth: &'a Lane<f32>,
+    /// Lanes filled (the others are never hits).
+    pub(super) len: usize,
+}
+
+/// [`cover`] for `samples` against `outlines` (a micropolygon per lane, or one for all).
+#[inline(always)]
+pub(super) fn cover_samples<const N: usize>(
+    samples: &Samples,
+    near: f32,
+    far: f32,
+    outlines: &Outlines<N>,
+) -> Hits {
+    let o = |i: usize| outlines.lanes(i);
+    let (x, y) = (f32x8::from(*samples.x), f32x8::from(*samples.y));
+    let v: [f32x8; 5] = std::array::from_fn(|e| {
         let i = 4 * e;
-        for l in 0..LANES {
-            v[l] = o(i + 2, l) * (y[l] - o(i + 1, l)) - o(i + 3, l) * (x[l] - o(i, l));
-        }
-    }
+        o(i + 2) * (y - o(i + 1)) - o(i + 3) * (x - o(i))
+    });
     // Triangle 1's edges are the first three; triangle 2's the next two and the diagonal.
-    let mut w = [[0.0f32; LANES]; 6];
-    for (k, (w, &e)) in w.iter_mut().zip(&[0, 1, 2, 3, 4, 1]).enumerate() {
-        for l in 0..LANES {
-            w[l] = o(20 + k, l) * v[e][l];
-        }
-    }
-    let mut first: Lane<bool> = [false; LANES];
-    let mut hit: Lane<bool> = [false; LANES];
-    for l in 0..LANES {
-        let in1 = inside([w[0][l], w[1][l], w[2][l]]);
-        let in2 = inside([w[3][l], w[4][l], w[5][l]]);
-        first[l] = in1;
-        hit[l] = (in1 | in2) & (l < block.len);
-    }
-    let mut bary = [[0.0f32; LANES]; 3];
-    let mut z: Lane<f32> = [0.0; LANES];
-    for l in 0..LANES {
-        let pick = |k: usize| if first[l] { w[k][l] } else { w[k + 3][l] };
-        let wl = [pick(0), pick(1), pick(2)];
-        let sum = wl[0] + wl[1] + wl[2];
-        let bc = wl.map(|w| w / sum);
-        let term = |k: usize| if first[l] { o(26 + k, l) } else { o(29 + k, l) };
-        let depth = term(0) + bc[1] * term(1) + bc[2] * term(2);
-        // As `record`: kept unless outside the depth range or not in front.
-        let visible = !((depth < near) | (depth > far) | (depth >= block.depth[l]));
-        hit[l] &= visible;
-        for k in 0..3 {
-            bary[k][l] = bc[k];
-        }
-        z[l] = depth;
-    }
-    let mut mask = 0u32;
-    let mut second: Lane<bool> = [false; LANES];
-    for l in 0..LANES {
-        mask |= u32::from(hit[l]) << l;
-        second[l] = !first[l];
-    }
+    let w: [f32x8; 6] = std::array::from_fn(|k| o(20 + k) * v[[0, 1, 2, 3, 4, 1][k]]);
+    let zero = f32x8::ZERO;
+    // Whether oriented edge values put a point inside their triangle (edges included), as
+    // `Triangle::inside` decides; a triangle with no area has all three 0 and covers nothing.
+    let inside = |w: [f32x8; 3]| {
+        !(w[0].cmp_lt(zero) | w[1].cmp_lt(zero) | w[2].cmp_lt(zero))
+            & (w[0] + w[1] + w[2]).cmp_gt(zero)
+    };
+    let first = inside([w[0], w[1], w[2]]);
+    let second = inside([w[3], w[4], w[5]]);
+    let filled = LANE_INDEX.cmp_lt(f32x8::splat(samples.len as f32));
+    let wl: [f32x8; 3] = std::array::from_fn(|k| first.blend(w[k], w[k + 3]));
+    let sum = wl[0] + wl[1] + wl[2];
+    let bary = wl.map(|w| w / sum);
+    let term = |k: usize| first.blend(o(26 + k), o(29 + k));
+    let z = term(0) + bary[1] * term(1) + bary[2] * term(2);
+    // As `record`: kept unless outside the depth range or not in front.
+    let depth = f32x8::from(*samples.depth);
+    let hidden = z.cmp_lt(f32x8::splat(near)) | z.cmp_gt(f32x8::splat(far)) | z.cmp_ge(depth);
+    let hit = (first | second) & filled & !hidden;
     Hits {
-        mask,
-        second,
-        bary,
-        z,
+        mask: hit.move_mask() as u32,
+        second: !first.move_mask() as u32 & ((1 << LANES) - 1),
+        bary: bary.map(f32x8::to_array),
+        z: z.to_array(),
     }
 }
 
@@ -298,7 +319,23 @@ mod tests {
                 block.push(s, rng.next(9), rng.next(9), 0.25 + rng.next(44));
             }
             let corners = [raster[0], raster[1], raster[2], raster[3]];
-            let found = cover(&block, near, far, &Outlines::new(&Corners::splat(corners)));
+            let lanes = Outlines::<LANES>::new(&Corners::splat(corners));
+            let found = cover(&block, near, far, &lanes);
+            // One outline shared by every lane finds the same.
+            let samples = Samples {
+                x: &block.x,
+                y: &block.y,
+                depth: &block.depth,
+                len: block.len,
+            };
+            let shared = cover_samples(
+                &samples,
+                near,
+                far,
+                &Outlines::<1>::new(&Corners::splat(corners)),
+            );
+            assert_eq!(shared.mask, found.mask);
+            assert_eq!(shared.z.map(f32::to_bits), found.z.map(f32::to_bits));
             assert_eq!(found.mask >> len, 0, "bits past the block");
             for l in 0..len {
                 let p = glam::Vec2::new(block.x[l], block.y[l]);
@@ -312,7 +349,7 @@ mod tests {
                 assert_eq!(bit, want.is_some(), "quad {raster:?}, sample {p}");
                 if let Some((second, bary, z)) = want {
                     hits += 1;
-                    assert_eq!(found.second[l], second);
+                    assert_eq!(found.second >> l & 1 == 1, second);
                     let got = [0, 1, 2].map(|k| found.bary[k][l].to_bits());
                     assert_eq!(got, bary.map(f32::to_bits), "quad {raster:?}, sample {p}");
                     assert_eq!(found.z[l].to_bits(), z.to_bits());

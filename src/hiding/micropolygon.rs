@@ -1,6 +1,7 @@
-//! Point-in-micropolygon tests one sample at a time (still grids; `lanes.rs` tests moving ones
-//! a block at a time, bit for bit the same): a micropolygon as two triangles of edge functions
-//! evaluated so that neighbours sharing an edge leave no sample uncovered between them.
+//! Point-in-micropolygon tests one sample at a time, the specification the block test of
+//! `lanes.rs` (which the hider runs) is checked against bit for bit: a micropolygon as two
+//! triangles of edge functions evaluated so that neighbours sharing an edge leave no sample
+//! uncovered between them.
 
 use glam::{Vec2, Vec3};
 
@@ -71,9 +72,6 @@ pub(super) struct Micropolygon {
 
 impl Micropolygon {
     /// The micropolygon of grid vertices `[a, b, c, d]` ((i,j), (i+1,j), (i,j+1), (i+1,j+1)).
-    /// Not inlined: once per micropolygon, and inlined into the sample loop it made that loop
-    /// slower (callgrind, teapot 320×180 at 8×8: 257 M instructions against 196 M).
-    #[inline(never)]
     pub(super) fn new(raster: &[Vec3], [a, b, c, d]: [usize; 4]) -> Micropolygon {
         let tris = [
             Triangle::new(raster, [a, b, d]),

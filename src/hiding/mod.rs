@@ -17,19 +17,20 @@
 //!
 //! Files: `grid.rs` (the shaded grid), `buffer.rs` (the samples and the sampler), `abuffer.rs`
 //! (the visible-point lists and compositing),
-//! `micropolygon.rs` (point-in-micropolygon tests one sample at a time, for still grids),
-//! `lanes.rs` (the same test for a block of samples at once, for moving grids), `motion.rs` (the five-dimensional sampler for
+//! `lanes.rs` (point-in-micropolygon tests for a block of samples at once), `micropolygon.rs`
+//! (the same test one sample at a time: the specification the block test is checked against), `motion.rs` (the five-dimensional sampler for
 //! grids that move or are seen through a lens), `pattern/` (the samples' coordinates).
 
 mod abuffer;
 mod buffer;
 mod grid;
 mod lanes;
+#[cfg(test)]
 mod micropolygon;
 mod motion;
 pub mod pattern;
 
 pub use abuffer::{SeenPoint, VisibleCounts, OPACITY_THRESHOLD};
-pub use buffer::{Interpolation, SampleBuffer, SampleCounts};
+pub use buffer::{Interpolation, SampleBuffer, SampleCounts, SampleRun};
 pub use grid::{project, Aovs, GridKey, ShadedGrid};
 pub use motion::{LensShift, TimeBins, View, MAX_TIME_INTERVALS};

@@ -117,16 +117,18 @@ impl TimeBins {
     /// Sorts the samples of `buf` (a counting sort on row, bin and column); `lens` says whether
     /// their lens positions are needed.
     pub fn new(buf: &SampleBuffer, lens: bool) -> TimeBins {
-        let n = buf.position.len();
+        let n = buf.x.len();
         let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
         let time_lens = buf.times_and_lenses(lens);
-        // Each sample's key, walking the buffer pixel by pixel (no division per sample).
+        let [nx, ny] = buf.strata;
+        // Each sample's key, walking the buffer stratum row by row and each row pixel by pixel
+        // (no division per sample).
         let mut key = Vec::with_capacity(n);
-        for row in 0..buf.height {
+        for row in (0..buf.height).flat_map(|py| std::iter::repeat_n(py, ny)) {
             for column in 0..width {
                 let s = key.len();
-                key.extend(time_lens[s..s + buf.spp].iter().map(|&(t, _)| {
+                key.extend(time_lens[s..s + nx].iter().map(|&(t, _)| {
                     let bin =
                         ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
                     ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
@@ -150,7 +152,7 @@ impl TimeBins {
             let i = *slot as usize;
             *slot += 1;
             index[i] = s as u32;
-            position[i] = buf.position[s];
+            position[i] = Vec2::new(buf.x[s], buf.y[s]);
             time[i] = t;
             if lens {
                 disc[i] = concentric_disc(l);
@@ -362,7 +364,7 @@ fn turned_over(
         let l = mask.trailing_zeros() as usize;
         mask &= mask - 1;
         // Triangles (a, b, d) and (a, d, c) as corners of a, b, c, d.
-        let (tri, which) = if hits.second[l] {
+        let (tri, which) = if hits.second >> l & 1 == 1 {
             ([0, 3, 2], 1)
         } else {
             ([0, 1, 3], 0)
@@ -722,7 +724,7 @@ mod tests {
             let pattern = SamplePattern::new(strata, 9);
             let buf = buffer(&pattern);
             let bins = TimeBins::new(&buf, true);
-            let mut seen = vec![0u32; buf.position.len()];
+            let mut seen = vec![0u32; buf.x.len()];
             for row in 0..buf.height {
                 for bin in 0..MAX_TIME_INTERVALS {
                     for column in 0..buf.width {
