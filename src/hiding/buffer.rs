@@ -8,6 +8,7 @@ use super::grid::ShadedGrid;
 use super::lanes::{self, Block, Corners, Hits, Outlines, Samples, LANES};
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
+use wide::f32x8;
 
 /// What to do with colour inside a micropolygon.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -312,6 +313,8 @@ impl<'p> SampleBuffer<'p> {
         let w = grid.nu + 1;
         let [nx, ny] = self.strata;
         let r = grid.still_raster();
+        // Hits on an opaque grid without an alpha test are kept as they are found.
+        let opaque = !grid.transparent && grid.cutoff.is_none();
         for j in 0..grid.nv {
             for i in 0..grid.nu {
                 if grid.culled.get(j * grid.nu + i) == Some(&true) {
@@ -350,7 +353,12 @@ impl<'p> SampleBuffer<'p> {
                     let (first, last) = (cy * self.columns + cx0, cy * self.columns + cx1);
                     for start in (first..=last).step_by(LANES) {
                         let hits = self.cover_run(start, (last + 1 - start).min(LANES), &outline);
-                        if hits.mask != 0 {
+                        if hits.mask == 0 {
+                            continue;
+                        }
+                        if opaque {
+                            self.keep_opaque_run(grid, start, &hits, [a, b, c, d], flat.is_some());
+                        } else {
                             self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
                         }
                     }
@@ -380,6 +388,54 @@ impl<'p> SampleBuffer<'p> {
             len,
         };
         lanes::cover_samples(&samples, self.near, self.far, outline)
+    }
+
+    /// Keeps the hits `hits` found among the samples from buffer index `start` on the opaque,
+    /// still micropolygon of grid vertices `quad` (a, b, c, d), with no alpha test: as
+    /// [`SampleBuffer::record`] keeps them, with colour and AOVs interpolated for the whole
+    /// block at once (the four corners' values selected per lane by the triangle it hit) and
+    /// only the stores made hit by hit. `flat` takes every value from corner a (constant
+    /// interpolation).
+    #[inline(always)]
+    fn keep_opaque_run(
+        &mut self,
+        grid: &ShadedGrid,
+        start: usize,
+        hits: &Hits,
+        quad: [usize; 4],
+        flat: bool,
+    ) {
+        let [_, b1, b2] = hits.bary;
+        // A value given at corners a, b, c, d at each lane's point, as `vertex_value` and
+        // `lerp3` compute it for triangles (a, b, d) and (a, d, c).
+        let at_lanes = |x: [f32; 4]| -> f32x8 {
+            let x0 = f32x8::splat(x[0]);
+            if flat {
+                return x0;
+            }
+            let x1 = hits.first.blend(f32x8::splat(x[1]), f32x8::splat(x[3]));
+            let x2 = hits.first.blend(f32x8::splat(x[3]), f32x8::splat(x[2]));
+            x0 + (x1 - x0) * b1 + (x2 - x0) * b2
+        };
+        let color: [f32x8; 3] = std::array::from_fn(|c| at_lanes(quad.map(|v| grid.color[v][c])));
+        let stride = self.aov_stride;
+        let aov: [f32x8; 3] = std::array::from_fn(|c| {
+            if c < stride {
+                at_lanes(quad.map(|v| grid.aov[v * stride + c]))
+            } else {
+                f32x8::ZERO
+            }
+        });
+        let (color, aov) = (color.map(f32x8::to_array), aov.map(f32x8::to_array));
+        let z = hits.z.as_array_ref();
+        let mut mask = hits.mask;
+        while mask != 0 {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let rgb = Vec3::new(color[0][l], color[1][l], color[2][l]);
+            let extra = Vec4::new(aov[0][l], aov[1][l], aov[2][l], 1.0);
+            self.keep_opaque(start + l, z[l], rgb, extra);
+        }
     }
 
     /// Keeps the hits a block's test found (see [`SampleBuffer::record`]); `triangles` are the
@@ -423,13 +479,14 @@ impl<'p> SampleBuffer<'p> {
             let l = mask.trailing_zeros() as usize;
             mask &= mask - 1;
             let v = &triangles[(hits.second >> l & 1) as usize];
-            let bary = [0, 1, 2].map(|k| hits.bary[k][l]);
+            let bary = [0, 1, 2].map(|k| hits.bary[k].as_array_ref()[l]);
             let colors = if back & (1 << l) != 0 {
                 &grid.back_color
             } else {
                 &grid.color
             };
-            self.record(grid, colors, sample(l), hits.z[l], v, bary, flat);
+            let z = hits.z.as_array_ref()[l];
+            self.record(grid, colors, sample(l), z, v, bary, flat);
         }
     }
 

@@ -202,10 +202,13 @@ pub(super) struct Hits {
     /// Bit `l` set when lane `l`'s hit is in the second triangle (a, d, c) rather than the
     /// first (a, b, d).
     pub(super) second: u32,
+    /// All bits set in lane `l` when its point is in the first triangle (a, b, d), none when
+    /// not (a select mask for values interpolated over the micropolygon, see `second`).
+    pub(super) first: f32x8,
     /// Barycentric coordinates of the hit in its triangle.
-    pub(super) bary: [Lane<f32>; 3],
+    pub(super) bary: [f32x8; 3],
     /// Depth of the hit.
-    pub(super) z: Lane<f32>,
+    pub(super) z: f32x8,
 }
 
 /// Each lane's index, to mask the lanes past a block's length.
@@ -278,8 +281,9 @@ pub(super) fn cover_samples<const N: usize>(
     Hits {
         mask: hit.move_mask() as u32,
         second: !first.move_mask() as u32 & ((1 << LANES) - 1),
-        bary: bary.map(f32x8::to_array),
-        z: z.to_array(),
+        first,
+        bary,
+        z,
     }
 }
 
@@ -335,7 +339,10 @@ mod tests {
                 &Outlines::<1>::new(&Corners::splat(corners)),
             );
             assert_eq!(shared.mask, found.mask);
-            assert_eq!(shared.z.map(f32::to_bits), found.z.map(f32::to_bits));
+            assert_eq!(
+                shared.z.to_array().map(f32::to_bits),
+                found.z.to_array().map(f32::to_bits)
+            );
             assert_eq!(found.mask >> len, 0, "bits past the block");
             for l in 0..len {
                 let p = glam::Vec2::new(block.x[l], block.y[l]);
@@ -350,9 +357,9 @@ mod tests {
                 if let Some((second, bary, z)) = want {
                     hits += 1;
                     assert_eq!(found.second >> l & 1 == 1, second);
-                    let got = [0, 1, 2].map(|k| found.bary[k][l].to_bits());
+                    let got = [0, 1, 2].map(|k| found.bary[k].as_array_ref()[l].to_bits());
                     assert_eq!(got, bary.map(f32::to_bits), "quad {raster:?}, sample {p}");
-                    assert_eq!(found.z[l].to_bits(), z.to_bits());
+                    assert_eq!(found.z.as_array_ref()[l].to_bits(), z.to_bits());
                 }
             }
         }
