@@ -4,7 +4,7 @@
 use glam::{Vec2, Vec3, Vec4};
 
 use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
-use super::grid::ShadedGrid;
+use super::grid::{ShadedGrid, TileBound, TILE};
 use super::lanes::{self, Block, Corners, Hits, Outlines, Samples, LANES};
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
@@ -95,6 +95,10 @@ pub struct SampleRun<'a> {
     /// Each sample's depth (infinity where nothing was hit).
     pub depth: &'a [f32],
 }
+
+/// A still micropolygon's values at its corners a, b, c, d, channel by channel: radiance r, g,
+/// b, then up to three AOV values (see [`SampleBuffer::keep_opaque_run`]).
+type CornerValues = [[f32; 4]; 6];
 
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
@@ -315,8 +319,20 @@ impl<'p> SampleBuffer<'p> {
         let r = grid.still_raster();
         // Hits on an opaque grid without an alpha test are kept as they are found.
         let opaque = !grid.transparent && grid.cutoff.is_none();
+        // The blocks of micropolygons that may reach the region, visited row by row as before
+        // (the order decides which of two equally near hits a sample keeps).
+        let (near, far) = (self.near, self.far);
+        let reaches = |t: &TileBound| t.rect.overlaps(&region) && t.far >= near && t.near <= far;
+        let live: Vec<bool> = grid.tiles.iter().map(reaches).collect();
+        let blocks_per_row = grid.nu.div_ceil(TILE);
         for j in 0..grid.nv {
-            for i in 0..grid.nu {
+            let row_blocks = &live[(j / TILE) * blocks_per_row..][..blocks_per_row];
+            let columns = row_blocks
+                .iter()
+                .enumerate()
+                .filter(|&(_, &live)| live)
+                .flat_map(|(b, _)| b * TILE..((b + 1) * TILE).min(grid.nu));
+            for i in columns {
                 if grid.culled.get(j * grid.nu + i) == Some(&true) {
                     continue;
                 }
@@ -349,6 +365,7 @@ impl<'p> SampleBuffer<'p> {
                 let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
                 let triangles = [[a, b, d], [a, d, c]];
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
+                let corners = opaque.then(|| self.corner_values(grid, [a, b, c, d]));
                 for cy in cy0..=cy1 {
                     let (first, last) = (cy * self.columns + cx0, cy * self.columns + cx1);
                     for start in (first..=last).step_by(LANES) {
@@ -356,8 +373,8 @@ impl<'p> SampleBuffer<'p> {
                         if hits.mask == 0 {
                             continue;
                         }
-                        if opaque {
-                            self.keep_opaque_run(grid, start, &hits, [a, b, c, d], flat.is_some());
+                        if let Some(corners) = &corners {
+                            self.keep_opaque_run(start, &hits, corners, flat.is_some());
                         } else {
                             self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
                         }
@@ -390,43 +407,35 @@ impl<'p> SampleBuffer<'p> {
         lanes::cover_samples(&samples, self.near, self.far, outline)
     }
 
-    /// Keeps the hits `hits` found among the samples from buffer index `start` on the opaque,
-    /// still micropolygon of grid vertices `quad` (a, b, c, d), with no alpha test: as
+    /// Keeps the hits `hits` found among the samples from buffer index `start` on an opaque,
+    /// still micropolygon with no alpha test whose corners hold `corners`: as
     /// [`SampleBuffer::record`] keeps them, with colour and AOVs interpolated for the whole
     /// block at once (the four corners' values selected per lane by the triangle it hit) and
     /// only the stores made hit by hit. `flat` takes every value from corner a (constant
     /// interpolation).
     #[inline(always)]
-    fn keep_opaque_run(
-        &mut self,
-        grid: &ShadedGrid,
-        start: usize,
-        hits: &Hits,
-        quad: [usize; 4],
-        flat: bool,
-    ) {
+    fn keep_opaque_run(&mut self, start: usize, hits: &Hits, corners: &CornerValues, flat: bool) {
         let [_, b1, b2] = hits.bary;
         // A value given at corners a, b, c, d at each lane's point, as `vertex_value` and
         // `lerp3` compute it for triangles (a, b, d) and (a, d, c).
-        let at_lanes = |x: [f32; 4]| -> f32x8 {
+        let at_lanes = |x: &[f32; 4]| -> [f32; LANES] {
             let x0 = f32x8::splat(x[0]);
             if flat {
-                return x0;
+                return x0.to_array();
             }
             let x1 = hits.first.blend(f32x8::splat(x[1]), f32x8::splat(x[3]));
             let x2 = hits.first.blend(f32x8::splat(x[3]), f32x8::splat(x[2]));
-            x0 + (x1 - x0) * b1 + (x2 - x0) * b2
+            (x0 + (x1 - x0) * b1 + (x2 - x0) * b2).to_array()
         };
-        let color: [f32x8; 3] = std::array::from_fn(|c| at_lanes(quad.map(|v| grid.color[v][c])));
+        let color: [[f32; LANES]; 3] = std::array::from_fn(|c| at_lanes(&corners[c]));
         let stride = self.aov_stride;
-        let aov: [f32x8; 3] = std::array::from_fn(|c| {
+        let aov: [[f32; LANES]; 3] = std::array::from_fn(|c| {
             if c < stride {
-                at_lanes(quad.map(|v| grid.aov[v * stride + c]))
+                at_lanes(&corners[3 + c])
             } else {
-                f32x8::ZERO
+                [0.0; LANES]
             }
         });
-        let (color, aov) = (color.map(f32x8::to_array), aov.map(f32x8::to_array));
         let z = hits.z.as_array_ref();
         let mut mask = hits.mask;
         while mask != 0 {
@@ -436,6 +445,19 @@ impl<'p> SampleBuffer<'p> {
             let extra = Vec4::new(aov[0][l], aov[1][l], aov[2][l], 1.0);
             self.keep_opaque(start + l, z[l], rgb, extra);
         }
+    }
+
+    /// The colour and AOV values (up to three, zero past the buffer's) at the grid vertices
+    /// `quad` (a, b, c, d), channel by channel: what [`SampleBuffer::keep_opaque_run`]
+    /// interpolates.
+    #[inline(always)]
+    fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
+        let stride = self.aov_stride;
+        std::array::from_fn(|c| match c {
+            0..3 => quad.map(|v| grid.color[v][c]),
+            _ if c - 3 < stride => quad.map(|v| grid.aov[v * stride + c - 3]),
+            _ => [0.0; 4],
+        })
     }
 
     /// Keeps the hits a block's test found (see [`SampleBuffer::record`]); `triangles` are the
@@ -621,6 +643,7 @@ mod tests {
             bound,
             lens_bound: bound,
             needs_5d: false,
+            tiles: crate::hiding::grid::tile_bounds(&corners, 1, 1),
             track: None,
             depth_min: corners.iter().fold(f32::INFINITY, |m, p| m.min(p.z)),
         }

@@ -86,11 +86,57 @@ pub struct ShadedGrid {
     pub lens_bound: Rect,
     /// Nearest depth of any vertex at any key.
     pub depth_min: f32,
+    /// For a grid sampled still (not `needs_5d`), the bound of each [`TILE`] × [`TILE`] block
+    /// of its micropolygons, blocks row by row (empty for a moving grid): a bucket skips the
+    /// blocks outside its region instead of bounding each of their micropolygons (a grid
+    /// spans several buckets, and each sees only its part).
+    pub tiles: Vec<TileBound>,
     /// Whether the hider must place samples in time or on the lens: the keys differ, or the
     /// camera has a lens. Otherwise the first key is sampled alone (the fast path).
     pub needs_5d: bool,
     /// The vertices over the shutter, for the five-dimensional sampler (when `needs_5d`).
     pub track: Option<MotionTrack>,
+}
+
+/// Micropolygons along each side of a block of [`ShadedGrid::tiles`].
+pub const TILE: usize = 4;
+
+/// What a block of a still grid's micropolygons covers: its vertices' raster bound and depths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TileBound {
+    /// Raster bound of the block's vertices.
+    pub rect: Rect,
+    /// Nearest depth of the block's vertices.
+    pub near: f32,
+    /// Farthest depth of the block's vertices.
+    pub far: f32,
+}
+
+/// The bounds of the [`TILE`] × [`TILE`] blocks of micropolygons of an `nu` × `nv` grid whose
+/// vertices are at `raster` (see [`ShadedGrid::tiles`]).
+pub fn tile_bounds(raster: &[Vec3], nu: usize, nv: usize) -> Vec<TileBound> {
+    let (tu, tv) = (nu.div_ceil(TILE), nv.div_ceil(TILE));
+    let mut tiles = Vec::with_capacity(tu * tv);
+    for tj in 0..tv {
+        for ti in 0..tu {
+            let mut tile = TileBound {
+                rect: Rect::EMPTY,
+                near: f32::INFINITY,
+                far: f32::NEG_INFINITY,
+            };
+            // The block's vertices: its micropolygons' corners.
+            for j in tj * TILE..=((tj + 1) * TILE).min(nv) {
+                for p in
+                    &raster[j * (nu + 1) + ti * TILE..=j * (nu + 1) + ((ti + 1) * TILE).min(nu)]
+                {
+                    tile.rect = tile.rect.include(p.truncate());
+                    (tile.near, tile.far) = (tile.near.min(p.z), tile.far.max(p.z));
+                }
+            }
+            tiles.push(tile);
+        }
+    }
+    tiles
 }
 
 /// Raster x, y and camera depth of camera-space points in front of the eye plane (what
@@ -161,6 +207,11 @@ impl ShadedGrid {
             bound,
             lens_bound: bound.expanded(coc),
             depth_min,
+            tiles: if needs_5d {
+                Vec::new()
+            } else {
+                tile_bounds(&keys[0].raster, grid.nu, grid.nv)
+            },
             needs_5d,
             track,
             keys,
@@ -184,6 +235,7 @@ impl ShadedGrid {
             + self.opacity.len() * 12
             + self.culled.len()
             + self.aov.len() * 4
+            + self.tiles.len() * std::mem::size_of::<TileBound>()
             + self.track.as_ref().map_or(0, MotionTrack::bytes)
     }
 }
