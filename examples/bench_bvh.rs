@@ -3,11 +3,15 @@
 //! surfaces at half opacity (every hit then goes through the occlusion filter). Run by
 //! `tools/bench_bvh.sh`.
 //!
-//! `bench_bvh SCENE... [--grid N]`: each SCENE (any file `reyes render` reads) is tessellated
-//! for shadows as a render at 1920×1080 does; `--grid N` adds a bumpy height field of 2·N²
-//! triangles (written as an OBJ and read like any other). Rays start on random shadow
-//! triangles (nudged off them) and end at a point light above the scene; both variants trace
-//! the same rays. Embree builds on one thread.
+//! `bench_bvh SCENE... [--case CASE]... [--grid N] [--rays N]`: each SCENE (any file
+//! `reyes render` reads) or reference CASE (as `reyes render --case` reads it: its scene with its
+//! subdivision and camera) is tessellated for shadows as a render at 1920×1080 does; `--grid N`
+//! adds a bumpy height field of 2·N² triangles (written as an OBJ and read like any other);
+//! `--rays N` sets the rays per scene and variant (default 2 M; fewer under `valgrind`). Rays
+//! start on random shadow triangles (nudged off them) and end at a point light above the scene;
+//! both variants trace the same rays. The tessellation and Embree's build run on one thread; MiB
+//! is what the scene holds (`Occluders::bytes`: Embree's hierarchy, the triangle meshes it reads
+//! and the see-through triangles' opacity data).
 
 use std::io::Write;
 use std::path::Path;
@@ -19,40 +23,57 @@ use reyes::raytrace::{shadow_triangles, Occluders, Surfaces, Varies};
 use reyes::scene::Scene as RenderScene;
 use reyes::shading::Visibility;
 
-/// Shadow rays traced per scene and variant.
+/// Shadow rays traced per scene and variant unless `--rays` says.
 const RAYS: usize = 2_000_000;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut files: Vec<(String, std::path::PathBuf)> = Vec::new();
+    // (name, path, whether it is a reference case)
+    let mut files: Vec<(String, std::path::PathBuf, bool)> = Vec::new();
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
     let mut it = args.iter();
+    let mut ray_count = RAYS;
     while let Some(a) = it.next() {
-        if a == "--grid" {
+        if a == "--rays" {
+            ray_count = it
+                .next()
+                .and_then(|n| n.parse().ok())
+                .ok_or("--rays needs a whole number")?;
+        } else if a == "--grid" {
             let n: usize = it
                 .next()
                 .and_then(|n| n.parse().ok())
                 .ok_or("--grid needs a whole number")?;
             let path = dir.path().join(format!("height-field-{n}.obj"));
             write_height_field(&path, n).map_err(|e| format!("{}: {e}", path.display()))?;
-            files.push((format!("height field {n}×{n}"), path));
+            files.push((format!("height field {n}×{n}"), path, false));
+        } else if a == "--case" {
+            let case = it.next().ok_or("--case needs a case file")?;
+            files.push((name_of(case), case.into(), true));
         } else {
-            files.push((name_of(a), a.into()));
+            files.push((name_of(a), a.into(), false));
         }
     }
     if files.is_empty() {
-        return Err("usage: bench_bvh SCENE... [--grid N]".into());
+        return Err("usage: bench_bvh SCENE... [--case CASE]... [--grid N] [--rays N]".into());
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .map_err(|e| e.to_string())?;
     println!(
-        "| scene | surfaces | triangles | build ms | shadow rays M/s (1 thread) | blocked | mean transmission |"
+        "| scene | surfaces | triangles | build ms | MiB | shadow rays M/s (1 thread) | blocked | mean transmission |"
     );
-    println!("| --- | --- | ---: | ---: | ---: | ---: | ---: |");
-    for (name, path) in &files {
-        let mut desc = reyes_importers::load_scene(path).map_err(|e| e.to_string())?;
+    println!("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |");
+    for (name, path, is_case) in &files {
+        let mut desc = if *is_case {
+            let case = reyes_importers::case::read_case(path).map_err(|e| e.to_string())?;
+            reyes_importers::case::case_scene(&case)
+                .map_err(|e| e.to_string())?
+                .0
+        } else {
+            reyes_importers::load_scene(path).map_err(|e| e.to_string())?
+        };
         desc.options.resolution = [1920, 1080];
         let scene = RenderScene::build(&desc).map_err(|e| format!("{}: {e}", path.display()))?;
         let mut rays = Vec::new();
@@ -67,9 +88,8 @@ fn main() -> Result<(), String> {
                 displace: &no_displacement,
             };
             if rays.is_empty() {
-                rays = shadow_rays(
-                    &shadow_triangles(&surfaces, &vec![Varies::default(); objects]).triangles,
-                );
+                let mesh = shadow_triangles(&surfaces, &vec![Varies::default(); objects], 1);
+                rays = shadow_rays(&mesh.triangles().collect::<Vec<_>>(), ray_count);
             }
             let t = Instant::now();
             let occluders = Occluders::build(&surfaces, 1).map_err(|e| e.to_string())?;
@@ -83,12 +103,13 @@ fn main() -> Result<(), String> {
             });
             let trace = t.elapsed().as_secs_f64();
             println!(
-                "| {name} | {label} | {} | {:.1} | {:.2} | {:.1} % | {:.3} |",
+                "| {name} | {label} | {} | {:.1} | {:.1} | {:.2} | {:.1} % | {:.3} |",
                 occluders.triangles(),
                 build * 1e3,
-                RAYS as f64 / trace / 1e6,
-                100.0 * blocked as f64 / RAYS as f64,
-                through / RAYS as f64
+                occluders.bytes() as f64 / (1 << 20) as f64,
+                rays.len() as f64 / trace / 1e6,
+                100.0 * blocked as f64 / rays.len() as f64,
+                through / rays.len() as f64
             );
         }
     }
@@ -124,9 +145,9 @@ fn write_height_field(path: &Path, n: usize) -> std::io::Result<()> {
     out.flush()
 }
 
-/// [`RAYS`] shadow rays (origin, unit direction, length) from random points of random
+/// `count` shadow rays (origin, unit direction, length) from random points of random
 /// triangles to a light above the scene's bound, from a fixed seed.
-fn shadow_rays(tris: &[[Vec3; 3]]) -> Vec<(Vec3, Vec3, f32)> {
+fn shadow_rays(tris: &[[Vec3; 3]], count: usize) -> Vec<(Vec3, Vec3, f32)> {
     let (lo, hi) = tris.iter().flatten().fold(
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
@@ -142,7 +163,7 @@ fn shadow_rays(tris: &[[Vec3; 3]]) -> Vec<(Vec3, Vec3, f32)> {
         state ^= state << 17;
         (state >> 40) as f32 / (1u64 << 24) as f32
     };
-    (0..RAYS)
+    (0..count)
         .map(|_| {
             let [a, b, c] = tris[((random() * tris.len() as f32) as usize).min(tris.len() - 1)];
             let (mut u, mut v) = (random(), random());

@@ -14,6 +14,7 @@
 //! [`take_shadow_rays`] hands the calling thread's ray count to the statistics.
 
 mod shadow_scene;
+mod stitch;
 mod tessellate;
 
 use std::cell::Cell;
@@ -28,7 +29,7 @@ use crate::grid::Grid;
 use crate::primitives::Primitive;
 use crate::shading::{SurfaceShader, Visibility};
 
-pub use shadow_scene::{EmbreeError, ShadowScene};
+pub use shadow_scene::{EmbreeError, Mesh, ShadowScene};
 use tessellate::VARYING;
 pub use tessellate::{
     footprint, triangles as shadow_triangles, Tessellation, Varies, VaryingTriangle, TOLERANCE_PX,
@@ -114,30 +115,19 @@ impl Occluders {
             .zip(0..)
             .map(|(v, o)| (v.st || v.alpha).then(|| surfaces.shaders[o].clone()))
             .collect();
-        let mesh = tessellate::triangles(surfaces, &varies);
+        let mesh = tessellate::triangles(surfaces, &varies, threads);
+        let triangles = mesh.len();
         let transmission: Vec<Vec3> = surfaces
             .transmission
             .iter()
             .map(|t| t.clamp(Vec3::ZERO, Vec3::ONE))
             .collect();
         // Opaque triangles end a ray at their first hit, inside Embree; the others call back.
-        let see_through =
-            |tag: u32| tag & VARYING != 0 || transmission[tag as usize].max_element() > OPAQUE;
-        let (mut opaque, mut clear) = (Vec::new(), Vec::new());
-        let mut see_through_tags = Vec::new();
-        for (t, &tag) in mesh.triangles.iter().zip(&mesh.tags) {
-            if see_through(tag) {
-                clear.push(*t);
-                see_through_tags.push(tag);
-            } else {
-                opaque.push(*t);
-            }
-        }
-        let scene = ShadowScene::build(&opaque, &clear, threads)?;
+        let scene = ShadowScene::build(mesh.opaque, mesh.see_through, threads)?;
         Ok(Occluders {
             scene,
-            see_through_tags,
-            triangles: mesh.triangles.len(),
+            see_through_tags: mesh.see_through_tags,
+            triangles,
             varying: mesh.varying,
             shaders,
             transmission,

@@ -10,9 +10,17 @@
 //! above all, is its own one or two triangles, whatever its size on screen). A displaced
 //! primitive is diced finer, to about [`DISPLACED_EDGE_PX`] pixels a segment, since the
 //! displacement's detail is not in the control net (its bound says only how far it may move
-//! the surface). Every primitive of an object is diced at the object's largest rate, so
-//! neighbouring patches put the same vertices on their shared edges and the triangles have no
-//! cracks for rays to leak through.
+//! the surface).
+//!
+//! Each primitive takes its own rate inside, and each of its edges a rate worked out from that
+//! edge's control points alone, so the patch across the edge finds the same count and puts the
+//! same vertices on it: the triangles have no cracks for rays to leak through, and a
+//! subdivision surface's flat patches are not diced as finely as its most curved one
+//! (`stitch` joins the edges to the inside). A displaced object's primitives all take the
+//! object's largest rate, inside and on every edge, since its edges' shapes are not in their
+//! control points. The triangles are written as meshes whose triangles share each grid's
+//! vertices, opaque ones and see-through ones apart (the shadow scene's two geometries), by as
+//! many threads as the render has.
 //!
 //! A triangle's tag is its object's index, or, for an object whose opacity varies over its
 //! surface, [`VARYING`] plus an index into a table of those triangles' objects and corner
@@ -20,8 +28,11 @@
 
 use glam::{Vec2, Vec3};
 
-use super::Surfaces;
+use super::shadow_scene::Mesh;
+use super::stitch::{self, EdgeRates};
+use super::{Surfaces, OPAQUE};
 use crate::camera::{Camera, Projection};
+use crate::grid::Grid;
 use crate::primitives::Primitive;
 
 /// Largest distance, in pixels at the surface's depth, the triangles may stray from the
@@ -57,16 +68,66 @@ pub struct VaryingTriangle {
     pub alpha: [f32; 3],
 }
 
-/// The scene's triangles as the BVH takes them.
+/// The scene's triangles as the shadow scene takes them: a mesh of the opaque ones (whose first
+/// hit blocks a ray) and one of those that let light through, each grid's triangles sharing
+/// its vertices.
 pub struct Tessellation {
-    /// Triangle corners.
-    pub triangles: Vec<[Vec3; 3]>,
-    /// Per triangle, its object's index, or [`VARYING`] plus its entry in `varying`.
-    pub tags: Vec<u32>,
+    /// Triangles of objects whose opacity is 1 everywhere.
+    pub opaque: Mesh,
+    /// Triangles that let light through (opacity below 1, or varying over the surface).
+    pub see_through: Mesh,
+    /// Per see-through triangle, its object's index, or [`VARYING`] plus its entry in
+    /// `varying`.
+    pub see_through_tags: Vec<u32>,
     /// Per triangle whose opacity varies.
     pub varying: Vec<VaryingTriangle>,
     /// The largest distance from the surface found among them, in pixels at its depth.
     pub error_px: f32,
+}
+
+impl Tessellation {
+    /// No triangles.
+    fn empty() -> Tessellation {
+        Tessellation {
+            opaque: Mesh::default(),
+            see_through: Mesh::default(),
+            see_through_tags: Vec::new(),
+            varying: Vec::new(),
+            error_px: 0.0,
+        }
+    }
+
+    /// Adds `other`'s triangles after this one's.
+    fn append(&mut self, other: Tessellation) {
+        let varying = self.varying.len() as u32;
+        self.see_through_tags
+            .extend(other.see_through_tags.iter().map(|&tag| {
+                if tag & VARYING != 0 {
+                    tag + varying
+                } else {
+                    tag
+                }
+            }));
+        self.varying.extend(other.varying);
+        self.opaque.append(other.opaque);
+        self.see_through.append(other.see_through);
+        self.error_px = self.error_px.max(other.error_px);
+    }
+
+    /// Every triangle's corners, the opaque ones first.
+    pub fn triangles(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
+        self.opaque.triangles().chain(self.see_through.triangles())
+    }
+
+    /// Number of triangles.
+    pub fn len(&self) -> usize {
+        self.opaque.indices.len() + self.see_through.indices.len()
+    }
+
+    /// Whether there are no triangles.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// Metres one pixel spans at `distance` from the eye.
@@ -77,75 +138,187 @@ pub fn footprint(camera: &Camera, distance: f32) -> f32 {
     }
 }
 
-/// Triangles of the scene, tagged (see [`Tessellation`]); `varies` says per object what its
-/// opacity varies with. Public for `examples/bench_bvh.rs`, which starts its rays on them.
-pub fn triangles(scene: &Surfaces, varies: &[Varies]) -> Tessellation {
-    let objects = scene.transmission.len();
-    let mut rate = vec![1usize; objects];
-    let mut patches = vec![0usize; objects];
-    for p in scene.primitives {
-        let o = p.attributes().object as usize;
-        rate[o] = rate[o].max(needed_rate(p, scene, TOLERANCE_PX));
-        patches[o] += 1;
+/// Triangles of the scene, tagged (see [`Tessellation`]), made on `threads` threads (each a
+/// run of the primitives; the runs are joined in order, so the result does not depend on the
+/// count); `varies` says per object what its opacity varies with. Public for
+/// `examples/bench_bvh.rs`, which starts its rays on them.
+pub fn triangles(scene: &Surfaces, varies: &[Varies], threads: usize) -> Tessellation {
+    let rates = rates(scene);
+    let run = scene.primitives.len().div_ceil(threads.max(1)).max(1);
+    let parts: Vec<Tessellation> = std::thread::scope(|s| {
+        let runs: Vec<_> = scene
+            .primitives
+            .chunks(run)
+            .zip(rates.chunks(run))
+            .map(|(primitives, rates)| {
+                s.spawn(move || tessellate(scene, varies, primitives, rates))
+            })
+            .collect();
+        runs.into_iter()
+            .map(|r| r.join().expect("a tessellation thread panicked"))
+            .collect()
+    });
+    let mut parts = parts.into_iter();
+    let mut out = parts.next().unwrap_or_else(Tessellation::empty);
+    for part in parts {
+        out.append(part);
     }
-    let total: usize = (0..objects)
-        .map(|o| 2 * rate[o] * rate[o] * patches[o])
-        .sum();
-    if total > MAX_TRIANGLES {
-        let shrink = (MAX_TRIANGLES as f32 / total as f32).sqrt();
-        for r in &mut rate {
-            *r = ((*r as f32 * shrink) as usize).max(1);
-        }
-    }
-    let mut tris = Vec::new();
-    let mut tags = Vec::new();
-    let mut table = Vec::new();
-    let mut error_px = 0.0f32;
-    for p in scene.primitives {
+    out
+}
+
+/// The triangles of `primitives` (of `scene`), diced at `rates` (one per primitive).
+fn tessellate(
+    scene: &Surfaces,
+    varies: &[Varies],
+    primitives: &[Primitive],
+    rates: &[(usize, EdgeRates)],
+) -> Tessellation {
+    let mut out = Tessellation::empty();
+    for (p, &(asked, edges)) in primitives.iter().zip(rates) {
         let attributes = p.attributes();
         let o = attributes.object;
-        let n = rate[o as usize];
         let v = varies[o as usize];
         // Only primitives whose colours have alpha below 1 carry it (no work where none has).
         let alpha = v.alpha
             && attributes
                 .color
                 .is_some_and(|c| c.iter().any(|c| c.w < 1.0));
-        error_px = error_px.max(chord_error(p, n) / footprint(scene.camera, nearest(p)));
-        let mut grid = p.dice(n, n);
-        (scene.displace)(&mut grid);
-        let w = n + 1;
-        let st = |k: usize| Vec2::new(grid.s[k], grid.t[k]);
-        let corner_alpha = |k: usize| if alpha { grid.color[k].w } else { 1.0 };
-        let varying = (v.st || alpha) && grid.s.len() == grid.p.len();
-        for j in 0..n {
-            for i in 0..n {
-                let k = |a: usize, b: usize| (j + b) * w + i + a;
-                for c in [[k(0, 0), k(1, 0), k(0, 1)], [k(1, 0), k(1, 1), k(0, 1)]] {
-                    let t = c.map(|k| grid.p[k]);
-                    if (t[1] - t[0]).cross(t[2] - t[0]).length_squared() > 0.0 {
-                        tris.push(t);
-                        if varying {
-                            tags.push(VARYING | table.len() as u32);
-                            table.push(VaryingTriangle {
-                                object: o,
-                                st: c.map(st),
-                                alpha: c.map(corner_alpha),
-                            });
-                        } else {
-                            tags.push(o);
-                        }
-                    }
+        out.error_px = out
+            .error_px
+            .max(chord_error(p, asked) / footprint(scene.camera, nearest(p)));
+        let n = stitch::inner_rate(asked, edges);
+        let mut grids = vec![(p.dice(n, n), None)];
+        if edges != [n; 4] {
+            // Each edge's vertices from a grid one segment across at the edge's own count;
+            // (grid, which vertices of it, in the edge's order).
+            for (side, &e) in edges.iter().enumerate() {
+                let (grid, pick): (_, fn(usize, usize) -> usize) = match side {
+                    0 => (p.dice(e, 1), |_, t| t),
+                    1 => (p.dice(1, e), |_, t| 2 * t + 1),
+                    2 => (p.dice(e, 1), |e, t| e + 1 + t),
+                    _ => (p.dice(1, e), |_, t| 2 * t),
+                };
+                grids.push((grid, Some((e, pick))));
+            }
+        }
+        for (grid, _) in &mut grids {
+            (scene.displace)(grid);
+        }
+        // Every vertex in stitch's order: (its grid, its index there).
+        let corners: Vec<(&Grid, usize)> = grids
+            .iter()
+            .flat_map(|(grid, pick)| {
+                let count = pick.map_or(grid.p.len(), |(e, _)| e + 1);
+                (0..count).map(move |t| (grid, pick.map_or(t, |(e, pick)| pick(e, t))))
+            })
+            .collect();
+        let varying = (v.st || alpha) && grids.iter().all(|(g, _)| g.s.len() == g.p.len());
+        let clear = varying || scene.transmission[o as usize].max_element() > OPAQUE;
+        let mesh = if clear {
+            &mut out.see_through
+        } else {
+            &mut out.opaque
+        };
+        // Each vertex a triangle uses, in the mesh once (a polygon's triangle leaves its
+        // collapsed corner out).
+        let mut index = vec![u32::MAX; corners.len()];
+        for c in stitch::triangles(n, edges) {
+            let t = c.map(|i| corners[i as usize]);
+            let [a, b, d] = t.map(|(g, k)| g.p[k]);
+            if (b - a).cross(d - a).length_squared() == 0.0 {
+                continue;
+            }
+            let c = c.map(|i| {
+                let i = i as usize;
+                if index[i] == u32::MAX {
+                    index[i] = mesh.vertices.len() as u32;
+                    mesh.vertices.push(corners[i].0.p[corners[i].1].to_array());
                 }
+                index[i]
+            });
+            mesh.indices.push(c);
+            if !clear {
+                continue;
+            }
+            if varying {
+                out.see_through_tags
+                    .push(VARYING | out.varying.len() as u32);
+                out.varying.push(VaryingTriangle {
+                    object: o,
+                    st: t.map(|(g, k)| Vec2::new(g.s[k], g.t[k])),
+                    alpha: t.map(|(g, k)| if alpha { g.color[k].w } else { 1.0 }),
+                });
+            } else {
+                out.see_through_tags.push(o);
             }
         }
     }
-    Tessellation {
-        triangles: tris,
-        tags,
-        varying: table,
-        error_px,
+    out
+}
+
+/// Per primitive, its segments per side inside and along each edge ([`stitch`]'s bottom,
+/// right, top, left). A displaced primitive takes its object's largest rate inside and on every
+/// edge (the displacement's detail is not in the edges' control points, so two neighbours
+/// could not agree on an edge from them); the others their own, each edge's from the edge
+/// alone. Rates are lowered alike everywhere when the scene would pass [`MAX_TRIANGLES`].
+fn rates(scene: &Surfaces) -> Vec<(usize, EdgeRates)> {
+    let displaced = |p: &Primitive| p.attributes().displacement_bound > 0.0;
+    let mut object_rate = vec![1usize; scene.transmission.len()];
+    for p in scene.primitives.iter().filter(|p| displaced(p)) {
+        let o = p.attributes().object as usize;
+        object_rate[o] = object_rate[o].max(needed_rate(p, scene, TOLERANCE_PX));
     }
+    let mut rates: Vec<(usize, EdgeRates)> = scene
+        .primitives
+        .iter()
+        .map(|p| {
+            if displaced(p) {
+                let n = object_rate[p.attributes().object as usize];
+                (n, [n; 4])
+            } else {
+                (
+                    needed_rate(p, scene, TOLERANCE_PX),
+                    edge_rates(p, scene, TOLERANCE_PX),
+                )
+            }
+        })
+        .collect();
+    let total: usize = rates.iter().map(|(n, _)| 2 * n * n).sum();
+    if total > MAX_TRIANGLES {
+        let shrink = (MAX_TRIANGLES as f32 / total as f32).sqrt();
+        let lower = |r: &mut usize| *r = ((*r as f32 * shrink) as usize).max(1);
+        for (n, edges) in &mut rates {
+            lower(n);
+            edges.iter_mut().for_each(lower);
+        }
+    }
+    rates
+}
+
+/// Segments along each of `p`'s edges (bottom, right, top, left) that keep the edge within
+/// `tolerance_px` pixels of its polyline, from the edge's own four control points (in either
+/// order the same), so the patch across it finds the same count: a bilinear patch's edges are
+/// straight, one segment.
+fn edge_rates(p: &Primitive, scene: &Surfaces, tolerance_px: f32) -> EdgeRates {
+    let Primitive::Bicubic(b) = p else {
+        return [1; 4];
+    };
+    let k = &b.keys[0];
+    let at = |i: usize, j: usize| k[j * 4 + i];
+    let edge = |c: [Vec3; 4]| {
+        let near = c.iter().map(|q| q.length()).fold(f32::INFINITY, f32::min);
+        let tol = tolerance_px * footprint(scene.camera, near);
+        let bend = (c[0] - 2.0 * c[1] + c[2])
+            .length()
+            .max((c[1] - 2.0 * c[2] + c[3]).length());
+        segments(curve_segments(0.75 * bend, tol))
+    };
+    [
+        edge(std::array::from_fn(|i| at(i, 0))),
+        edge(std::array::from_fn(|j| at(3, j))),
+        edge(std::array::from_fn(|i| at(i, 3))),
+        edge(std::array::from_fn(|j| at(0, j))),
+    ]
 }
 
 /// Distance from the eye to the nearest control point (the primitive's own scale of detail).
@@ -165,15 +338,21 @@ fn needed_rate(p: &Primitive, scene: &Surfaces, tolerance_px: f32) -> usize {
     } else {
         1.0
     };
-    let e1 = chord_error(p, 1);
-    // The error falls as 1/n².
-    let curved = if e1 > tol {
+    segments(curve_segments(chord_error(p, 1), tol).max(displaced))
+}
+
+/// Segments (a whole number, unclamped) that bring a one-segment error `e1` within `tol`: the
+/// error falls as 1/n².
+fn curve_segments(e1: f32, tol: f32) -> f32 {
+    if e1 > tol {
         (e1 / tol).sqrt().ceil()
     } else {
         1.0
-    };
-    // NaN (a degenerate projection) takes the most.
-    let n = curved.max(displaced);
+    }
+}
+
+/// `n` segments as a count from 1 to [`MAX_RATE`]; NaN (a degenerate projection) takes the most.
+fn segments(n: f32) -> usize {
     if n.is_nan() {
         MAX_RATE
     } else {
@@ -222,7 +401,7 @@ fn non_planarity(k: &[Vec3; 4]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::primitives::{Attributes, BilinearPatch, DiceRate};
+    use crate::primitives::{Attributes, BicubicPatch, BilinearPatch, DiceRate};
 
     fn bilinear(c: [Vec3; 4]) -> Primitive {
         let cam = Camera::test_perspective(64, 64, 60.0);
@@ -264,5 +443,75 @@ mod tests {
         assert!(e >= off - 1e-5 && e < 2.0 * off, "{e} vs {off}");
         // Halving the segments' length quarters the bound.
         assert!((chord_error(&bilinear(twisted), 2) - e / 4.0).abs() < 1e-6);
+    }
+
+    /// A bicubic patch over x in [x0, x0 + 1], y in [-0.5, 0.5] at depth 5, its control point
+    /// (i, j) pushed towards the eye by `bulge(i, j)`.
+    fn bicubic(cam: &Camera, x0: f32, bulge: impl Fn(usize, usize) -> f32) -> Primitive {
+        let net = std::array::from_fn(|k| {
+            let (i, j) = (k % 4, k / 4);
+            Vec3::new(x0 + i as f32 / 3.0, j as f32 / 3.0 - 0.5, 5.0 - bulge(i, j))
+        });
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
+        Primitive::Bicubic(BicubicPatch::new(vec![net], attr, cam, DiceRate::new(1.0)))
+    }
+
+    #[test]
+    fn neighbours_curved_unlike_share_their_edge_vertices() {
+        let cam = Camera::test_perspective(64, 64, 60.0);
+        let middle = |j: usize| if j == 1 || j == 2 { 0.3 } else { 0.0 };
+        // They share the curve x = 0 (the left one's u = 1, the right one's u = 0), bent
+        // towards the eye; the right one bulges more inside.
+        let left = bicubic(&cam, -1.0, |i, j| if i == 3 { middle(j) } else { 0.0 });
+        let right = bicubic(&cam, 0.0, |i, j| {
+            if i == 0 {
+                middle(j)
+            } else if i < 3 {
+                3.0 * middle(j)
+            } else {
+                0.0
+            }
+        });
+        let primitives = [left, right];
+        let no_displacement = |_: &mut Grid| {};
+        let surfaces = Surfaces {
+            primitives: &primitives,
+            transmission: vec![Vec3::ZERO],
+            shaders: Vec::new(),
+            camera: &cam,
+            displace: &no_displacement,
+        };
+        let rates = rates(&surfaces);
+        let varies = [Varies::default()];
+        let each: Vec<Tessellation> = (0..2)
+            .map(|k| tessellate(&surfaces, &varies, &primitives[k..=k], &rates[k..=k]))
+            .collect();
+        // The shared edge has more than one segment, the same count on both sides, and the
+        // right patch is diced finer inside than the left.
+        assert!(
+            rates[0].1[1] > 1 && rates[0].1[1] == rates[1].1[3],
+            "{rates:?}"
+        );
+        assert!(rates[1].0 > rates[0].0, "{rates:?}");
+        assert!(each[1].len() > each[0].len());
+        let on_edge = |t: &Tessellation| {
+            let mut v: Vec<[u32; 3]> = t
+                .opaque
+                .vertices
+                .iter()
+                .filter(|p| p[0] == 0.0)
+                .map(|p| p.map(f32::to_bits))
+                .collect();
+            v.sort_unstable();
+            v
+        };
+        assert_eq!(on_edge(&each[0]).len(), rates[0].1[1] + 1);
+        assert_eq!(on_edge(&each[0]), on_edge(&each[1]));
+        // Both threads' runs joined: every triangle of both, indices into the joined vertices.
+        let both = triangles(&surfaces, &varies, 2);
+        assert_eq!(both.len(), each[0].len() + each[1].len());
+        let joined: Vec<[Vec3; 3]> = both.triangles().collect();
+        let apart: Vec<[Vec3; 3]> = each.iter().flat_map(|t| t.triangles()).collect();
+        assert_eq!(joined, apart);
     }
 }
