@@ -502,7 +502,9 @@ mod tests {
                 .filter(|p| p[0] == 0.0)
                 .map(|p| p.map(f32::to_bits))
                 .collect();
+            // The corners are in two edges' vertices each.
             v.sort_unstable();
+            v.dedup();
             v
         };
         assert_eq!(on_edge(&each[0]).len(), rates[0].1[1] + 1);
