@@ -36,9 +36,10 @@ pub struct EmbreeError(String);
 const NO_GEOMETRY: u32 = u32::MAX;
 
 /// Triangles with shared corners, as Embree reads them in place (no copy): corner positions
-/// and three indices into them per triangle. A diced grid's triangles share its vertices, so
-/// this holds about a sixth of the bytes of three corners per triangle.
-#[derive(Debug, Default, Clone)]
+/// and three indices into them per triangle. A diced grid's triangles share its vertices (up to
+/// six triangles a vertex), so a curved patch's take about half the bytes of three corners per
+/// triangle.
+#[derive(Debug, Default)]
 pub struct Mesh {
     /// Corner positions.
     pub vertices: Vec<[f32; 3]>,
@@ -183,9 +184,10 @@ impl ShadowScene {
             shadows.attach(0, false)?;
             shadows.see_through = shadows.attach(1, true)?;
             rtcCommitScene(scene);
+            // (Reading the error clears it: its code is kept from this one read.)
             match rtcGetDeviceError(device) {
                 RTCError::NONE => Ok(shadows),
-                _ => Err(shadows.error("commit")),
+                code => Err(EmbreeError(format!("commit ({code:?})"))),
             }
         }
     }
@@ -234,7 +236,7 @@ impl ShadowScene {
             rtcReleaseGeometry(geometry);
             match rtcGetDeviceError(self.device) {
                 RTCError::NONE => Ok(id),
-                _ => Err(self.error("geometry")),
+                code => Err(EmbreeError(format!("geometry ({code:?})"))),
             }
         }
     }

@@ -296,16 +296,24 @@ fn rates(scene: &Surfaces) -> Vec<(usize, EdgeRates)> {
 }
 
 /// Segments along each of `p`'s edges (bottom, right, top, left) that keep the edge within
-/// `tolerance_px` pixels of its polyline, from the edge's own four control points (in either
-/// order the same), so the patch across it finds the same count: a bilinear patch's edges are
-/// straight, one segment.
+/// `tolerance_px` pixels of its polyline, from the edge's own four control points (taken in one
+/// order whichever way the patch runs, as the camera's edge curves are), so the patch across it
+/// finds the same count: a bilinear patch's edges are straight, one segment.
 fn edge_rates(p: &Primitive, scene: &Surfaces, tolerance_px: f32) -> EdgeRates {
     let Primitive::Bicubic(b) = p else {
         return [1; 4];
     };
     let k = &b.keys[0];
     let at = |i: usize, j: usize| k[j * 4 + i];
-    let edge = |c: [Vec3; 4]| {
+    let edge = |mut c: [Vec3; 4]| {
+        // In one order whichever way the patch runs along it, so both sides round alike.
+        if c.iter()
+            .rev()
+            .map(|p| p.to_array())
+            .lt(c.iter().map(|p| p.to_array()))
+        {
+            c.reverse();
+        }
         let near = c.iter().map(|q| q.length()).fold(f32::INFINITY, f32::min);
         let tol = tolerance_px * footprint(scene.camera, near);
         let bend = (c[0] - 2.0 * c[1] + c[2])
