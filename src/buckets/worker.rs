@@ -139,8 +139,8 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     buf.set_opacity_threshold(o.opacity_threshold);
     to_sample
         .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
-    // Samples sorted by time, made when the first grid that moves or is defocused comes.
-    let mut bins = None;
+    // Samples sorted by time, made when the first grid that moves or is defocused reaches them.
+    let mut bins: Option<TimeBins> = None;
     // What is sampled so far hides what is behind it only while every grid sampled is known to
     // be opaque (a transparent one must never act as an occluder).
     let mut occluders_opaque = true;
@@ -158,14 +158,17 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
             });
             occluders_opaque &= pending.opaque;
             let c = if g.needs_5d {
-                let bins =
-                    bins.get_or_insert_with(|| TimeBins::new(&buf, shared.view.lens.is_some()));
                 stats.moving_grids += 1;
                 stats.motion_keys += g.keys.len() as u64;
                 stats.time_intervals += g.track.as_ref().map_or(0, |t| t.intervals() as u64);
-                buf.insert_moving_grid(g, interpolation, &shared.view, bins)
+                buf.insert_moving_grid(g, interpolation, &shared.view, &mut bins)
             } else {
-                buf.insert_grid(g, interpolation)
+                let c = buf.insert_grid(g, interpolation);
+                if let Some(bins) = bins.as_mut().filter(|_| c.tests > 0) {
+                    // The moving sampler's depth tiles do not see the still sampler's hits.
+                    bins.depths_fell();
+                }
+                c
             };
             stats.sample_tests += c.tests;
             stats.micropolygon_visits += c.micropolygons;

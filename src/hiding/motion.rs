@@ -10,12 +10,19 @@
 //! confusion) and tested against the samples of the pixels under that bound whose time falls in
 //! the interval. Samples are binned by time once per bucket ([`TimeBins`]), so those are found
 //! without scanning the rest.
+//!
+//! Most of a moving grid's micropolygons are hidden behind nearer ones sampled before them
+//! (grids come nearest first), so per square tile of pixels and time bin the farthest depth its
+//! samples already see is kept ([`TimeBins`] again): a grid's time interval, or one
+//! micropolygon's, whose nearest depth is no nearer than that of every tile and bin under its
+//! bound is skipped before its samples are scanned. Only samples that see something nearer are
+//! skipped, so the image is the same.
 
 use glam::{Vec2, Vec3};
 
 use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::ShadedGrid;
-use super::lanes::{self, Block, Corners, Outlines};
+use super::lanes::{self, Block, Corners, Outlines, LANES};
 use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
 
@@ -28,6 +35,10 @@ const MASK_CHUNK: usize = 64;
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
 const PIXELS_PER_INTERVAL: f32 = 2.0;
+
+/// Pixels on a side of the square tiles whose farthest depth per time bin [`TimeBins`] keeps:
+/// smaller tiles cull more tightly but cost more to look up and to keep current.
+const TILE: usize = 4;
 
 /// What the hider needs of the camera to place a sample in time and on the lens.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,6 +107,11 @@ impl View {
 /// column by column, so the samples of one bin under a run of pixels in a row are one
 /// contiguous run. Each sorted sample keeps its buffer index, position, time and (through a
 /// lens) position on the unit disc, side by side for the tests that read them.
+///
+/// Per tile of [`TILE`] × [`TILE`] pixels and bin it also keeps the farthest depth its samples
+/// see (their buffer `depth`), for the occlusion tests: a sample's depth only falls, so a value
+/// computed before some hits is still a bound, only looser; the cells where hits fell are listed
+/// and computed again before the next grid is sampled.
 #[derive(Debug)]
 pub struct TimeBins {
     /// Pixels per row of the region.
@@ -111,6 +127,15 @@ pub struct TimeBins {
     time: Vec<f32>,
     /// Each sorted sample's lens position on the unit disc (empty for a pinhole).
     disc: Vec<Vec2>,
+    /// Tiles per row of the region.
+    tile_columns: usize,
+    /// Per (tile row, bin, tile column) cell, the farthest depth its samples see, as of its last
+    /// computation: a bound on what they see now.
+    far: Vec<f32>,
+    /// Per cell, whether hits may have brought its samples nearer since `far` was computed.
+    stale: Vec<bool>,
+    /// The cells flagged in `stale`, each once.
+    stale_cells: Vec<u32>,
 }
 
 impl TimeBins {
@@ -156,14 +181,103 @@ impl TimeBins {
                 disc[i] = concentric_disc(l);
             }
         }
-        TimeBins {
+        let tile_columns = width.div_ceil(TILE);
+        let cells = buf.height.div_ceil(TILE) * MAX_TIME_INTERVALS * tile_columns;
+        let mut bins = TimeBins {
             width,
             start,
             index,
             position,
             time,
             disc,
+            tile_columns,
+            far: vec![f32::INFINITY; cells],
+            stale: vec![false; cells],
+            stale_cells: Vec::new(),
+        };
+        // Grids sampled before (still ones) may have brought samples nearer already.
+        if buf.depth.iter().any(|z| z.is_finite()) {
+            bins.depths_fell();
         }
+        bins
+    }
+
+    /// The cell of the tile at tile row `row`, tile column `column`, and bin `bin`.
+    #[inline]
+    fn cell(&self, row: usize, bin: usize, column: usize) -> usize {
+        (row * MAX_TIME_INTERVALS + bin) * self.tile_columns + column
+    }
+
+    /// Notes that samples of cell `cell` may see something nearer now.
+    #[inline]
+    fn touch(&mut self, cell: usize) {
+        if !self.stale[cell] {
+            self.stale[cell] = true;
+            self.stale_cells.push(cell as u32);
+        }
+    }
+
+    /// Notes that the lanes `hits` (bit by bit) of a block whose lanes lie in cells `cells` may
+    /// have brought their samples nearer.
+    #[inline]
+    fn touch_lanes(&mut self, mut hits: u32, cells: &[u32; LANES]) {
+        while hits != 0 {
+            self.touch(cells[hits.trailing_zeros() as usize] as usize);
+            hits &= hits - 1;
+        }
+    }
+
+    /// Notes that any sample may see something nearer now (a grid was sampled without these
+    /// bins, a still one).
+    pub fn depths_fell(&mut self) {
+        self.stale_cells.clear();
+        self.stale.fill(true);
+        self.stale_cells.extend(0..self.far.len() as u32);
+    }
+
+    /// Computes the farthest depth again in every cell whose samples may see something nearer
+    /// now; `depth` is the buffer's.
+    fn refresh(&mut self, depth: &[f32], height: usize) {
+        let (columns, width) = (self.tile_columns, self.width);
+        for c in std::mem::take(&mut self.stale_cells) {
+            let c = c as usize;
+            let column = c % columns;
+            let bin = c / columns % MAX_TIME_INTERVALS;
+            let row = c / columns / MAX_TIME_INTERVALS;
+            let (first, last) = (column * TILE, (column * TILE + TILE).min(width) - 1);
+            let mut far = 0.0f32;
+            for py in row * TILE..(row * TILE + TILE).min(height) {
+                for &s in &self.index[self.run(py, bin, first, last)] {
+                    far = far.max(depth[s as usize]);
+                }
+            }
+            self.far[c] = far;
+            self.stale[c] = false;
+        }
+    }
+
+    /// Whether every sample of the region's pixels `[px0, py0, px1, py1]` (inclusive) whose
+    /// time falls in bins `bins` already sees something no farther than `near` (judged by the
+    /// tiles over them).
+    #[inline]
+    fn hidden(
+        &self,
+        [px0, py0, px1, py1]: [usize; 4],
+        bins: std::ops::Range<usize>,
+        near: f32,
+    ) -> bool {
+        for row in py0 / TILE..=py1 / TILE {
+            for bin in bins.clone() {
+                let cell = self.cell(row, bin, 0);
+                if self.far[cell + px0 / TILE..=cell + px1 / TILE]
+                    .iter()
+                    .any(|&far| far > near)
+                {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Where, in the sorted arrays, the samples of region row `row` and bin `bin` under columns
@@ -278,6 +392,9 @@ pub struct MotionTrack {
     /// Per interval, whether a key lies strictly inside it (then positions inside it are
     /// interpolated between the keys, not the boundaries).
     kinked: Vec<bool>,
+    /// Per interval, where the whole grid can be over it: what a bucket reads to skip the
+    /// intervals that miss its region or are hidden there.
+    spans: Vec<Reach>,
 }
 
 impl MotionTrack {
@@ -291,7 +408,7 @@ impl MotionTrack {
             let t = m as f32 / intervals as f32;
             boundary.extend((0..vertices).map(|k| position_at(keys, &fractions, k, t)));
         }
-        let kinked = (0..intervals)
+        let kinked: Vec<bool> = (0..intervals)
             .map(|m| {
                 let (t0, t1) = (
                     m as f32 / intervals as f32,
@@ -300,12 +417,30 @@ impl MotionTrack {
                 fractions.iter().any(|&f| f > t0 && f < t1)
             })
             .collect();
+        let spans = (0..intervals)
+            .map(|m| {
+                let every = |points: &[Vec3]| Reach::of(points.iter().copied(), view);
+                let span = every(&boundary[m * vertices..(m + 2) * vertices]);
+                if !kinked[m] {
+                    return span;
+                }
+                let (t0, t1) = (
+                    m as f32 / intervals as f32,
+                    (m + 1) as f32 / intervals as f32,
+                );
+                keys.iter()
+                    .zip(&fractions)
+                    .filter(|(_, &f)| f > t0 && f < t1)
+                    .fold(span, |span, (key, _)| span.union(every(&key.raster)))
+            })
+            .collect();
         MotionTrack {
             fractions,
             intervals,
             vertices,
             boundary,
             kinked,
+            spans,
         }
     }
 
@@ -316,7 +451,10 @@ impl MotionTrack {
 
     /// Bytes held, for the memory statistics.
     pub fn bytes(&self) -> usize {
-        self.boundary.len() * 12 + self.fractions.len() * 4 + self.kinked.len()
+        self.boundary.len() * 12
+            + self.fractions.len() * 4
+            + self.kinked.len()
+            + self.spans.len() * std::mem::size_of::<Reach>()
     }
 
     /// Vertex `k`'s raster position at shutter fraction `t`, inside interval `m`.
@@ -391,14 +529,54 @@ fn interval_count(keys: &[super::grid::GridKey], max: usize) -> usize {
     wanted.next_power_of_two().min(max)
 }
 
-/// Where a micropolygon can be over one time interval.
+/// Where a micropolygon (or a whole grid) can be over one time interval.
+#[derive(Debug, Clone, Copy)]
 struct Reach {
     /// Its raster bound, grown by the circle of confusion.
     rect: Rect,
     /// Its nearest depth: samples already nearer cannot see it.
     near: f32,
+    /// Its farthest depth.
+    far: f32,
     /// The largest lens shift of its corners, in pixels.
     coc: f32,
+}
+
+impl Reach {
+    /// Where `points` (raster x, y and depth) can be seen through `view`'s lens.
+    fn of(points: impl Iterator<Item = Vec3>, view: &View) -> Reach {
+        let (mut bound, mut near, mut far) = (Rect::EMPTY, f32::INFINITY, f32::NEG_INFINITY);
+        for p in points {
+            bound = bound.include(p.truncate());
+            (near, far) = (near.min(p.z), far.max(p.z));
+        }
+        Reach::grown(bound, near, far, view)
+    }
+
+    /// A raster bound over depths `near` to `far`, grown by the circle of confusion.
+    fn grown(bound: Rect, near: f32, far: f32, view: &View) -> Reach {
+        // The circle of confusion is largest at the nearest or farthest depth.
+        let coc = view.coc(near).abs().max(view.coc(far).abs());
+        Reach {
+            rect: bound.expanded(coc),
+            near,
+            far,
+            coc,
+        }
+    }
+
+    /// Where either can be.
+    fn union(self, other: Reach) -> Reach {
+        Reach {
+            rect: Rect {
+                min: self.rect.min.min(other.rect.min),
+                max: self.rect.max.max(other.rect.max),
+            },
+            near: self.near.min(other.near),
+            far: self.far.max(other.far),
+            coc: self.coc.max(other.coc),
+        }
+    }
 }
 
 /// A micropolygon moving linearly over one time interval: its corners at the start and how far
@@ -479,19 +657,26 @@ impl Sweep {
 impl SampleBuffer<'_> {
     /// Samples every micropolygon of a grid that moves over the shutter or is seen through a
     /// lens, at each sample's time and lens position, keeping the nearest hit per sample.
+    /// `bins` are the bucket's samples sorted by time, made here when the first grid that
+    /// reaches the region needs them.
     pub fn insert_moving_grid(
         &mut self,
         grid: &ShadedGrid,
         interpolation: Interpolation,
         view: &View,
-        bins: &TimeBins,
+        bins: &mut Option<TimeBins>,
     ) -> SampleCounts {
         let mut counts = SampleCounts::default();
-        let region = self.region();
         let Some(track) = &grid.track else {
             return counts;
         };
-        if !grid.lens_bound.overlaps(&region) {
+        if !grid.lens_bound.overlaps(&self.region()) || self.live_intervals(track, None) == 0 {
+            return counts;
+        }
+        let bins = bins.get_or_insert_with(|| TimeBins::new(self, view.lens.is_some()));
+        bins.refresh(&self.depth, self.height);
+        let live = self.live_intervals(track, Some(bins));
+        if live == 0 {
             return counts;
         }
         let intervals = track.intervals;
@@ -512,12 +697,22 @@ impl SampleBuffer<'_> {
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
                 let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
+                // Each lane's depth tile, to note where hits fell.
+                let mut lane_cells = [0u32; LANES];
                 let mut touched = false;
                 for m in self.interval_range(&grid.keys, track, corners, view) {
+                    if live >> m & 1 == 0 {
+                        continue;
+                    }
                     let Some(reach) = self.interval_bound(grid, track, corners, m, view) else {
                         continue;
                     };
                     touched = true;
+                    let pixels = self.pixels_under(&reach.rect);
+                    let bin_range = m * bins_per..(m + 1) * bins_per;
+                    if bins.hidden(pixels, bin_range.clone(), reach.near) {
+                        continue;
+                    }
                     // Motion linear inside the interval (no key strictly inside) is swept from
                     // the corners at its ends; otherwise corners are interpolated between keys.
                     let sweep = (!track.kinked[m]).then(|| {
@@ -526,10 +721,11 @@ impl SampleBuffer<'_> {
                             |b: usize| at_corners(&track.boundary[b * v..(b + 1) * v], corners);
                         Sweep::new(at(m), at(m + 1), reach.coc)
                     });
-                    let [px0, py0, px1, py1] = self.pixels_under(&reach.rect);
+                    let [px0, py0, px1, py1] = pixels;
                     for py in py0..=py1 {
-                        for bin in m * bins_per..(m + 1) * bins_per {
+                        for bin in bin_range.clone() {
                             let run = bins.run(py, bin, px0, px1);
+                            let cells = bins.cell(py / TILE, bin, 0);
                             for first in run.clone().step_by(MASK_CHUNK) {
                                 let chunk = first..(first + MASK_CHUNK).min(run.end);
                                 // The candidates the sweep may cover, found without a branch
@@ -562,16 +758,19 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
+                                    let column = (position.x - self.x0 as f32) as usize;
+                                    lane_cells[block.len] = (cells + column / TILE) as u32;
                                     lane_corners.set(block.len, moved);
                                     block.push(s, position.x, position.y, self.depth[s]);
                                     if block.is_full() {
-                                        self.keep_moved_hits(
+                                        let hits = self.keep_moved_hits(
                                             grid,
                                             &block,
                                             &lane_corners,
                                             &triangles,
                                             flat,
                                         );
+                                        bins.touch_lanes(hits, &lane_cells);
                                         block.len = 0;
                                     }
                                 }
@@ -580,7 +779,8 @@ impl SampleBuffer<'_> {
                     }
                 }
                 if block.len > 0 {
-                    self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                    let hits = self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                    bins.touch_lanes(hits, &lane_cells);
                 }
                 counts.micropolygons += u64::from(touched);
             }
@@ -589,7 +789,7 @@ impl SampleBuffer<'_> {
     }
 
     /// Tests the samples of `block` against the micropolygon whose corners, moved to
-    /// each lane's sample, are `corners`, and keeps the hits.
+    /// each lane's sample, are `corners`, and keeps the hits; returns their lanes (bit by bit).
     #[inline]
     fn keep_moved_hits(
         &mut self,
@@ -598,7 +798,7 @@ impl SampleBuffer<'_> {
         corners: &Corners,
         triangles: &[[usize; 3]; 2],
         flat: Option<usize>,
-    ) {
+    ) -> u32 {
         let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
         let back = if grid.back_color.is_empty() {
             0
@@ -606,6 +806,7 @@ impl SampleBuffer<'_> {
             turned_over(grid, corners, &hits, triangles)
         };
         self.keep_hits(grid, block, &hits, triangles, flat, back);
+        hits.mask
     }
 
     /// The time intervals in which the micropolygon with grid vertices `corners` may reach the
@@ -681,14 +882,31 @@ impl SampleBuffer<'_> {
         if z1 < self.near || z0 > self.far {
             return None;
         }
-        // The circle of confusion is largest at the nearest or farthest depth.
-        let coc = view.coc(z0).abs().max(view.coc(z1).abs());
-        let rect = bound.expanded(coc);
-        rect.overlaps(&self.region()).then_some(Reach {
-            rect,
-            near: z0,
-            coc,
-        })
+        let reach = Reach::grown(bound, z0, z1, view);
+        reach.rect.overlaps(&self.region()).then_some(reach)
+    }
+
+    /// The time intervals (bit `m` for interval `m`) in which some micropolygon of the grid
+    /// `track` follows may be seen in the region: its bound over the interval overlaps the
+    /// region within the depth range, and (when `bins` are given) not every sample under it in
+    /// those times already sees something nearer.
+    fn live_intervals(&self, track: &MotionTrack, bins: Option<&TimeBins>) -> u64 {
+        let region = self.region();
+        let bins_per = MAX_TIME_INTERVALS / track.intervals;
+        let mut live = 0u64;
+        for (m, span) in track.spans.iter().enumerate() {
+            if span.far < self.near || span.near > self.far || !span.rect.overlaps(&region) {
+                continue;
+            }
+            if let Some(bins) = bins {
+                let pixels = self.pixels_under(&span.rect);
+                if bins.hidden(pixels, m * bins_per..(m + 1) * bins_per, span.near) {
+                    continue;
+                }
+            }
+            live |= 1 << m;
+        }
+        live
     }
 
     /// The region's pixels (columns x0..=x1, rows y0..=y1, region coordinates) whose samples a
