@@ -18,7 +18,7 @@
 //! bound is skipped before its samples are scanned. Only samples that see something nearer are
 //! skipped, so the image is the same.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::ShadedGrid;
@@ -31,6 +31,11 @@ pub const MAX_TIME_INTERVALS: usize = reyes_scene::limits::MAX_TIME_INTERVALS as
 
 /// Candidates screened at once by [`Sweep::cover_mask`] (the bits of its mask).
 const MASK_CHUNK: usize = 64;
+
+/// Candidates [`Sweep::cover_mask`] screens in one step (one vector of four). The sorted
+/// arrays of [`TimeBins`] it reads hold this many entries more than there are samples, so a
+/// step that starts at a sample may read past the last one.
+const MASK_STEP: usize = 4;
 
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
@@ -105,8 +110,9 @@ impl View {
 /// A bucket's samples sorted for the hider: row by row, then by which of
 /// [`MAX_TIME_INTERVALS`] equal parts of the shutter their time falls in (their bin), then
 /// column by column, so the samples of one bin under a run of pixels in a row are one
-/// contiguous run. Each sorted sample keeps its buffer index, position, time and (through a
-/// lens) position on the unit disc, side by side for the tests that read them.
+/// contiguous run. Each sorted sample keeps its buffer index, position (x and y apart, four of
+/// them screened at once), time, tile column and (through a lens) position on the unit disc,
+/// side by side for the tests that read them.
 ///
 /// Per tile of [`TILE`] × [`TILE`] pixels and bin it also keeps the farthest depth its samples
 /// see (their buffer `depth`), for the occlusion tests: a sample's depth only falls, so a value
@@ -121,10 +127,14 @@ pub struct TimeBins {
     start: Vec<u32>,
     /// Each sorted sample's index in the sample buffer.
     index: Vec<u32>,
-    /// Each sorted sample's raster position.
-    position: Vec<Vec2>,
-    /// Each sorted sample's time as a fraction of the shutter.
+    /// Each sorted sample's raster x, then [`MASK_STEP`] entries of padding.
+    x: Vec<f32>,
+    /// Each sorted sample's raster y, then padding as `x`.
+    y: Vec<f32>,
+    /// Each sorted sample's time as a fraction of the shutter, then padding as `x`.
     time: Vec<f32>,
+    /// Each sorted sample's tile column.
+    tile_column: Vec<u16>,
     /// Each sorted sample's lens position on the unit disc (empty for a pinhole).
     disc: Vec<Vec2>,
     /// Tiles per row of the region.
@@ -142,43 +152,49 @@ impl TimeBins {
     /// Sorts the samples of `buf` (a counting sort on row, bin and column); `lens` says whether
     /// their lens positions are needed.
     pub fn new(buf: &SampleBuffer, lens: bool) -> TimeBins {
-        let n = buf.position.len();
-        let width = buf.width;
+        let (n, width, spp) = (buf.position.len(), buf.width, buf.spp);
         let keys = buf.height * MAX_TIME_INTERVALS * width;
         let time_lens = buf.times_and_lenses(lens);
-        // Each sample's key, walking the buffer pixel by pixel (no division per sample).
-        let mut key = Vec::with_capacity(n);
-        for row in 0..buf.height {
-            for column in 0..width {
-                let s = key.len();
-                key.extend(time_lens[s..s + buf.spp].iter().map(|&(t, _)| {
-                    let bin =
-                        ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
-                    ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
-                }));
-            }
-        }
+        // Each sample's bin, then how many samples each key (row, bin, column) holds.
+        // Through `i32`, a cheaper conversion than to `usize`; the same bin.
+        let bin = |t: f32| {
+            ((t * MAX_TIME_INTERVALS as f32) as i32).clamp(0, MAX_TIME_INTERVALS as i32 - 1)
+                as usize
+        };
         let mut start = vec![0u32; keys + 1];
-        for &k in &key {
-            start[k as usize + 1] += 1;
+        // The buffer walked pixel by pixel (no division per sample).
+        let pixels = || (0..buf.height).flat_map(|row| (0..width).map(move |column| (row, column)));
+        for ((row, column), pixel) in pixels().zip(time_lens.chunks_exact(spp)) {
+            let base = row * MAX_TIME_INTERVALS * width + column + 1;
+            for &(t, _) in pixel {
+                start[base + bin(t) * width] += 1;
+            }
         }
         for k in 0..keys {
             start[k + 1] += start[k];
         }
         let mut next = start.clone();
         let mut index = vec![0u32; n];
-        let mut position = vec![Vec2::ZERO; n];
-        let mut time = vec![0.0f32; n];
+        let (mut x, mut y) = (vec![0.0f32; n + MASK_STEP], vec![0.0f32; n + MASK_STEP]);
+        let mut time = vec![0.0f32; n + MASK_STEP];
+        let mut tile_column = vec![0u16; n];
         let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        for (s, (&k, &(t, l))) in key.iter().zip(&time_lens).enumerate() {
-            let slot = &mut next[k as usize];
-            let i = *slot as usize;
-            *slot += 1;
-            index[i] = s as u32;
-            position[i] = buf.position[s];
-            time[i] = t;
-            if lens {
-                disc[i] = concentric_disc(l);
+        let samples = time_lens
+            .chunks_exact(spp)
+            .zip(buf.position.chunks_exact(spp));
+        for (p, ((row, column), (pixel, positions))) in pixels().zip(samples).enumerate() {
+            let base = row * MAX_TIME_INTERVALS * width + column;
+            for (k, (&(t, l), &position)) in pixel.iter().zip(positions).enumerate() {
+                let slot = &mut next[base + bin(t) * width];
+                let i = *slot as usize;
+                *slot += 1;
+                index[i] = (p * spp + k) as u32;
+                (x[i], y[i]) = (position.x, position.y);
+                time[i] = t;
+                tile_column[i] = (column / TILE) as u16;
+                if lens {
+                    disc[i] = concentric_disc(l);
+                }
             }
         }
         let tile_columns = width.div_ceil(TILE);
@@ -187,8 +203,10 @@ impl TimeBins {
             width,
             start,
             index,
-            position,
+            x,
+            y,
             time,
+            tile_column,
             disc,
             tile_columns,
             far: vec![f32::INFINITY; cells],
@@ -200,6 +218,12 @@ impl TimeBins {
             bins.depths_fell();
         }
         bins
+    }
+
+    /// Sorted sample `i`'s raster position.
+    #[cfg(test)]
+    fn position(&self, i: usize) -> Vec2 {
+        Vec2::new(self.x[i], self.y[i])
     }
 
     /// The cell of the tile at tile row `row`, tile column `column`, and bin `bin`.
@@ -289,67 +313,6 @@ impl TimeBins {
     }
 }
 
-/// The times t in [0, 1] at which `x + t·dx` is at most `limit` (`below`) or at least it.
-fn window(x: f32, dx: f32, limit: f32, below: bool) -> (f32, f32) {
-    let (inside_now, growing) = if below {
-        (x <= limit, dx > 0.0)
-    } else {
-        (x >= limit, dx < 0.0)
-    };
-    if dx == 0.0 || !dx.is_finite() {
-        return if inside_now || !dx.is_finite() {
-            (0.0, 1.0)
-        } else {
-            (1.0, 0.0)
-        };
-    }
-    let t = (limit - x) / dx;
-    if growing {
-        // Moving out of the half-line: inside until t.
-        (0.0, t)
-    } else {
-        // Moving into it: inside from t.
-        (t, 1.0)
-    }
-}
-
-/// The fractions `t` in [0, 1] of a linear move of a micropolygon's corners from `start` to
-/// `end` at which its raster extent, grown by the largest circle of confusion at its corners,
-/// may overlap `region`, or `None` when it never does. Per axis the extent at `t` lies within
-/// [least start + t · least travel, greatest start + t · greatest travel].
-fn reach_window(
-    start: &[Vec3; 4],
-    end: &[Vec3; 4],
-    region: &Rect,
-    view: &View,
-) -> Option<(f32, f32)> {
-    let coc = start
-        .iter()
-        .chain(end)
-        .fold(0.0f32, |c, p| c.max(view.coc(p.z).abs()));
-    let (mut t0, mut t1) = (0.0f32, 1.0f32);
-    for axis in 0..2 {
-        let (mut a, mut b, mut c, mut d) = (
-            f32::INFINITY,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NEG_INFINITY,
-        );
-        for (p, q) in start.iter().zip(end) {
-            let (x, dx) = (p[axis], q[axis] - p[axis]);
-            (a, b, c, d) = (a.min(x), b.min(dx), c.max(x), d.max(dx));
-        }
-        let (r0, r1) = (region.min[axis] - coc, region.max[axis] + coc);
-        let (lo, hi) = window(a, b, r1, true);
-        t0 = t0.max(lo);
-        t1 = t1.min(hi);
-        let (lo, hi) = window(c, d, r0, false);
-        t0 = t0.max(lo);
-        t1 = t1.min(hi);
-    }
-    (t0 <= t1).then_some((t0, t1))
-}
-
 /// The points of `points` at a micropolygon's grid vertices `corners`, indexed one by one (an
 /// array `map` here was a call per micropolygon and bucket, not inlined).
 #[inline(always)]
@@ -392,14 +355,19 @@ pub struct MotionTrack {
     /// Per interval, whether a key lies strictly inside it (then positions inside it are
     /// interpolated between the keys, not the boundaries).
     kinked: Vec<bool>,
-    /// Per interval, where the whole grid can be over it: what a bucket reads to skip the
-    /// intervals that miss its region or are hidden there.
+    /// Per micropolygon (row by row) and interval, where it can be over the interval (its
+    /// corners at the interval's ends and at keys inside): made once for every bucket, which
+    /// then only compares it with its region and depths.
+    reach: Vec<Reach>,
+    /// Per interval, where the whole grid can be over it (the union of its micropolygons'):
+    /// what a bucket reads to skip the intervals that miss its region or are hidden there.
     spans: Vec<Reach>,
 }
 
 impl MotionTrack {
-    /// The track of a grid with motion keys `keys` (time, raster positions) seen by `view`.
-    pub fn new(keys: &[super::grid::GridKey], view: &View) -> MotionTrack {
+    /// The track of a grid of `nu` micropolygons per row with motion keys `keys` (time, raster
+    /// positions) seen by `view`.
+    pub fn new(keys: &[super::grid::GridKey], nu: usize, view: &View) -> MotionTrack {
         let fractions: Vec<f32> = keys.iter().map(|k| view.fraction(k.time)).collect();
         let intervals = interval_count(keys, view.max_intervals);
         let vertices = keys[0].raster.len();
@@ -417,21 +385,33 @@ impl MotionTrack {
                 fractions.iter().any(|&f| f > t0 && f < t1)
             })
             .collect();
-        let spans = (0..intervals)
-            .map(|m| {
-                let every = |points: &[Vec3]| Reach::of(points.iter().copied(), view);
-                let span = every(&boundary[m * vertices..(m + 2) * vertices]);
-                if !kinked[m] {
-                    return span;
-                }
+        let mut reach =
+            Vec::with_capacity(nu * (vertices / (nu + 1)).saturating_sub(1) * intervals);
+        let w = nu + 1;
+        for a in (0..vertices.saturating_sub(w)).filter(|a| a % w != nu) {
+            let corners = [a, a + 1, a + w, a + w + 1];
+            reach.extend((0..intervals).map(|m| {
+                let at =
+                    |b: usize| at_corners(&boundary[b * vertices..(b + 1) * vertices], corners);
                 let (t0, t1) = (
                     m as f32 / intervals as f32,
                     (m + 1) as f32 / intervals as f32,
                 );
-                keys.iter()
+                let inside = keys
+                    .iter()
                     .zip(&fractions)
-                    .filter(|(_, &f)| f > t0 && f < t1)
-                    .fold(span, |span, (key, _)| span.union(every(&key.raster)))
+                    .filter(|_| kinked[m])
+                    .filter(move |(_, &f)| f > t0 && f < t1)
+                    .flat_map(move |(key, _)| at_corners(&key.raster, corners));
+                Reach::of(at(m).into_iter().chain(at(m + 1)).chain(inside), view)
+            }));
+        }
+        let spans = (0..intervals)
+            .map(|m| {
+                reach[m..]
+                    .iter()
+                    .step_by(intervals)
+                    .fold(Reach::NONE, |span, r| span.union(*r))
             })
             .collect();
         MotionTrack {
@@ -440,6 +420,7 @@ impl MotionTrack {
             vertices,
             boundary,
             kinked,
+            reach,
             spans,
         }
     }
@@ -454,7 +435,7 @@ impl MotionTrack {
         self.boundary.len() * 12
             + self.fractions.len() * 4
             + self.kinked.len()
-            + self.spans.len() * std::mem::size_of::<Reach>()
+            + (self.reach.len() + self.spans.len()) * std::mem::size_of::<Reach>()
     }
 
     /// Vertex `k`'s raster position at shutter fraction `t`, inside interval `m`.
@@ -543,6 +524,14 @@ struct Reach {
 }
 
 impl Reach {
+    /// Nowhere.
+    const NONE: Reach = Reach {
+        rect: Rect::EMPTY,
+        near: f32::INFINITY,
+        far: f32::NEG_INFINITY,
+        coc: 0.0,
+    };
+
     /// Where `points` (raster x, y and depth) can be seen through `view`'s lens.
     fn of(points: impl Iterator<Item = Vec3>, view: &View) -> Reach {
         let (mut bound, mut near, mut far) = (Rect::EMPTY, f32::INFINITY, f32::NEG_INFINITY);
@@ -586,10 +575,12 @@ impl Reach {
 struct Sweep {
     start: [Vec3; 4],
     travel: [Vec3; 4],
-    low: Vec2,
-    low_rate: Vec2,
-    high: Vec2,
-    high_rate: Vec2,
+    /// The extent's least x and y at the interval's start and their rates, and the greatest,
+    /// each in every lane for [`Sweep::cover_mask`].
+    low: [Vec4; 2],
+    low_rate: [Vec4; 2],
+    high: [Vec4; 2],
+    high_rate: [Vec4; 2],
 }
 
 impl Sweep {
@@ -611,19 +602,21 @@ impl Sweep {
         };
         let (s, d) = (xy(&start), xy(&travel));
         let fold = |v: [Vec2; 4], f: fn(Vec2, Vec2) -> Vec2| f(f(v[0], v[1]), f(v[2], v[3]));
+        let lanes = |v: Vec2| [Vec4::splat(v.x), Vec4::splat(v.y)];
         Sweep {
             start,
             travel,
-            low: fold(s, Vec2::min) - Vec2::splat(grow),
-            low_rate: fold(d, Vec2::min),
-            high: fold(s, Vec2::max) + Vec2::splat(grow),
-            high_rate: fold(d, Vec2::max),
+            low: lanes(fold(s, Vec2::min) - Vec2::splat(grow)),
+            low_rate: lanes(fold(d, Vec2::min)),
+            high: lanes(fold(s, Vec2::max) + Vec2::splat(grow)),
+            high_rate: lanes(fold(d, Vec2::max)),
         }
     }
 
     /// Bit `k` set for each sorted sample `chunk.start + k` of `bins` (at most [`MASK_CHUNK`]
     /// of them) that the sweep may cover, its time taken as a fraction of interval
-    /// `m` of `intervals`: the same arithmetic, without a branch per sample.
+    /// `m` of `intervals`: the same arithmetic, without a branch per sample, [`MASK_STEP`]
+    /// samples at once.
     #[inline]
     fn cover_mask(
         &self,
@@ -632,18 +625,26 @@ impl Sweep {
         intervals: usize,
         m: usize,
     ) -> u64 {
-        let (n, m) = (intervals as f32, m as f32);
-        let time = &bins.time[chunk.clone()];
-        let position = &bins.position[chunk];
+        let (n, m) = (Vec4::splat(intervals as f32), Vec4::splat(m as f32));
+        let [low_x, low_y] = self.low;
+        let [low_rate_x, low_rate_y] = self.low_rate;
+        let [high_x, high_y] = self.high;
+        let [high_rate_x, high_rate_y] = self.high_rate;
+        let len = chunk.len();
         let mut mask = 0u64;
-        for (k, (&t, &p)) in time.iter().zip(position).enumerate() {
+        for k in (0..len).step_by(MASK_STEP) {
+            let at = chunk.start + k;
+            let step = |v: &[f32]| Vec4::from_slice(&v[at..at + MASK_STEP]);
+            let (t, x, y) = (step(&bins.time), step(&bins.x), step(&bins.y));
             let f = t * n - m;
-            let low = self.low + self.low_rate * f;
-            let high = self.high + self.high_rate * f;
-            let inside = (p.x >= low.x) & (p.y >= low.y) & (p.x <= high.x) & (p.y <= high.y);
-            mask |= u64::from(inside) << k;
+            let inside = x.cmpge(low_x + low_rate_x * f)
+                & y.cmpge(low_y + low_rate_y * f)
+                & x.cmple(high_x + high_rate_x * f)
+                & y.cmple(high_y + high_rate_y * f);
+            mask |= u64::from(inside.bitmask()) << k;
         }
-        mask
+        // The lanes past the chunk (padding, or the next run's samples) are dropped.
+        mask & (u64::MAX >> (MASK_CHUNK - len))
     }
 
     /// The corners at fraction `f` of the interval.
@@ -681,7 +682,12 @@ impl SampleBuffer<'_> {
         }
         let intervals = track.intervals;
         let bins_per = MAX_TIME_INTERVALS / intervals;
-        let w = grid.nu + 1;
+        let (w, v) = (grid.nu + 1, track.vertices);
+        let region = self.region();
+        // Reused from micropolygon to micropolygon: only the filled lanes are read.
+        let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
+        // Each lane's depth tile, to note where hits fell.
+        let mut lane_cells = [0u32; LANES];
         for j in 0..grid.nv {
             for i in 0..grid.nu {
                 if grid.culled.get(j * grid.nu + i) == Some(&true) {
@@ -696,17 +702,18 @@ impl SampleBuffer<'_> {
                 }
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
-                let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
-                // Each lane's depth tile, to note where hits fell.
-                let mut lane_cells = [0u32; LANES];
                 let mut touched = false;
-                for m in self.interval_range(&grid.keys, track, corners, view) {
-                    if live >> m & 1 == 0 {
+                // The intervals where some of the grid is seen here, each bounded for this
+                // micropolygon from its corners at the interval's ends.
+                let reaches = &track.reach[(j * grid.nu + i) * intervals..][..intervals];
+                let mut left = live;
+                while left != 0 {
+                    let m = left.trailing_zeros() as usize;
+                    left &= left - 1;
+                    let reach = &reaches[m];
+                    if !self.may_see(reach, &region) {
                         continue;
                     }
-                    let Some(reach) = self.interval_bound(grid, track, corners, m, view) else {
-                        continue;
-                    };
                     touched = true;
                     let pixels = self.pixels_under(&reach.rect);
                     let bin_range = m * bins_per..(m + 1) * bins_per;
@@ -716,7 +723,6 @@ impl SampleBuffer<'_> {
                     // Motion linear inside the interval (no key strictly inside) is swept from
                     // the corners at its ends; otherwise corners are interpolated between keys.
                     let sweep = (!track.kinked[m]).then(|| {
-                        let v = track.vertices;
                         let at =
                             |b: usize| at_corners(&track.boundary[b * v..(b + 1) * v], corners);
                         Sweep::new(at(m), at(m + 1), reach.coc)
@@ -725,27 +731,31 @@ impl SampleBuffer<'_> {
                     for py in py0..=py1 {
                         for bin in bin_range.clone() {
                             let run = bins.run(py, bin, px0, px1);
-                            let cells = bins.cell(py / TILE, bin, 0);
-                            for first in run.clone().step_by(MASK_CHUNK) {
+                            let cells = bins.cell(py / TILE, bin, 0) as u32;
+                            let mut first = run.start;
+                            while first < run.end {
                                 let chunk = first..(first + MASK_CHUNK).min(run.end);
                                 // The candidates the sweep may cover, found without a branch
                                 // per sample (then visited bit by bit).
                                 let mut mask = match &sweep {
-                                    Some(sweep) => sweep.cover_mask(bins, chunk, intervals, m),
+                                    Some(sweep) => {
+                                        sweep.cover_mask(bins, chunk.clone(), intervals, m)
+                                    }
                                     None => u64::MAX >> (MASK_CHUNK - chunk.len()),
                                 };
                                 while mask != 0 {
                                     let i = first + mask.trailing_zeros() as usize;
                                     mask &= mask - 1;
-                                    let (t, position) = (bins.time[i], bins.position[i]);
-                                    let f = t * intervals as f32 - m as f32;
                                     let s = bins.index[i] as usize;
                                     // Already nearer than anything the micropolygon reaches here.
                                     if self.depth[s] <= reach.near {
                                         continue;
                                     }
+                                    let t = bins.time[i];
                                     let mut moved = match &sweep {
-                                        Some(sweep) => sweep.corners_at(f),
+                                        Some(sweep) => {
+                                            sweep.corners_at(t * intervals as f32 - m as f32)
+                                        }
                                         None => {
                                             corners.map(|k| track.position(&grid.keys, k, m, t))
                                         }
@@ -758,10 +768,9 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
-                                    let column = (position.x - self.x0 as f32) as usize;
-                                    lane_cells[block.len] = (cells + column / TILE) as u32;
+                                    lane_cells[block.len] = cells + u32::from(bins.tile_column[i]);
                                     lane_corners.set(block.len, moved);
-                                    block.push(s, position.x, position.y, self.depth[s]);
+                                    block.push(s, bins.x[i], bins.y[i], self.depth[s]);
                                     if block.is_full() {
                                         let hits = self.keep_moved_hits(
                                             grid,
@@ -774,6 +783,7 @@ impl SampleBuffer<'_> {
                                         block.len = 0;
                                     }
                                 }
+                                first = chunk.end;
                             }
                         }
                     }
@@ -781,6 +791,7 @@ impl SampleBuffer<'_> {
                 if block.len > 0 {
                     let hits = self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
                     bins.touch_lanes(hits, &lane_cells);
+                    block.len = 0;
                 }
                 counts.micropolygons += u64::from(touched);
             }
@@ -809,81 +820,11 @@ impl SampleBuffer<'_> {
         hits.mask
     }
 
-    /// The time intervals in which the micropolygon with grid vertices `corners` may reach the
-    /// region: between each pair of consecutive keys its motion is linear, so when it reaches
-    /// the region is solved from its corners' start and travel per axis, and the intervals
-    /// spanning those times are kept. A bucket so visits only the few intervals of a long
-    /// streak that cross it.
-    fn interval_range(
-        &self,
-        keys: &[super::grid::GridKey],
-        track: &MotionTrack,
-        corners: [usize; 4],
-        view: &View,
-    ) -> std::ops::Range<usize> {
-        if keys.len() < 2 {
-            return 0..track.intervals;
-        }
-        let region = self.region();
-        let (mut t0, mut t1) = (f32::INFINITY, f32::NEG_INFINITY);
-        for (pair, f) in keys.windows(2).zip(track.fractions.windows(2)) {
-            let start = at_corners(&pair[0].raster, corners);
-            let end = at_corners(&pair[1].raster, corners);
-            if let Some((a, b)) = reach_window(&start, &end, &region, view) {
-                t0 = t0.min(f[0] + a * (f[1] - f[0]));
-                t1 = t1.max(f[0] + b * (f[1] - f[0]));
-            }
-        }
-        if t0 > t1 || t0.is_nan() || t1.is_nan() {
-            return 0..0;
-        }
-        let n = track.intervals as f32;
-        // A hair wider than the solution, against rounding.
-        let first = ((t0 * n).floor() as usize).saturating_sub(1);
-        let last = (((t1 * n).ceil() as usize) + 1).min(track.intervals);
-        first..last
-    }
-
-    /// Where the micropolygon with grid vertices `corners` can be over time interval `m` (its
-    /// corners at the interval's ends and at keys inside, grown by their largest circle of
-    /// confusion), or `None` when it cannot reach the region's samples or the depth range.
-    fn interval_bound(
-        &self,
-        grid: &ShadedGrid,
-        track: &MotionTrack,
-        corners: [usize; 4],
-        m: usize,
-        view: &View,
-    ) -> Option<Reach> {
-        let mut bound = Rect::EMPTY;
-        let (mut z0, mut z1) = (f32::INFINITY, f32::NEG_INFINITY);
-        let mut include = |p: Vec3| {
-            bound = bound.include(p.truncate());
-            (z0, z1) = (z0.min(p.z), z1.max(p.z));
-        };
-        for b in [m, m + 1] {
-            for k in corners {
-                include(track.boundary[b * track.vertices + k]);
-            }
-        }
-        if track.kinked[m] {
-            let (t0, t1) = (
-                m as f32 / track.intervals as f32,
-                (m + 1) as f32 / track.intervals as f32,
-            );
-            for (key, &f) in grid.keys.iter().zip(&track.fractions) {
-                if f > t0 && f < t1 {
-                    for k in corners {
-                        include(key.raster[k]);
-                    }
-                }
-            }
-        }
-        if z1 < self.near || z0 > self.far {
-            return None;
-        }
-        let reach = Reach::grown(bound, z0, z1, view);
-        reach.rect.overlaps(&self.region()).then_some(reach)
+    /// Whether `reach` may be seen in `region` (the buffer's): it overlaps the region within
+    /// the depth range.
+    #[inline]
+    fn may_see(&self, reach: &Reach, region: &Rect) -> bool {
+        reach.far >= self.near && reach.near <= self.far && reach.rect.overlaps(region)
     }
 
     /// The time intervals (bit `m` for interval `m`) in which some micropolygon of the grid
@@ -895,7 +836,7 @@ impl SampleBuffer<'_> {
         let bins_per = MAX_TIME_INTERVALS / track.intervals;
         let mut live = 0u64;
         for (m, span) in track.spans.iter().enumerate() {
-            if span.far < self.near || span.near > self.far || !span.rect.overlaps(&region) {
+            if !self.may_see(span, &region) {
                 continue;
             }
             if let Some(bins) = bins {
@@ -913,8 +854,9 @@ impl SampleBuffer<'_> {
     /// raster bound overlapping the region may cover.
     fn pixels_under(&self, bound: &Rect) -> [usize; 4] {
         // Truncating a non-negative offset is its floor; the clamps keep it in the region.
-        let column = |x: f32| ((x - self.x0 as f32).max(0.0) as usize).min(self.width - 1);
-        let row = |y: f32| ((y - self.y0 as f32).max(0.0) as usize).min(self.height - 1);
+        // Through `i32`, a cheaper conversion than to `usize` (the clamps keep it the same).
+        let column = |x: f32| ((x - self.x0 as f32).max(0.0) as i32 as usize).min(self.width - 1);
+        let row = |y: f32| ((y - self.y0 as f32).max(0.0) as i32 as usize).min(self.height - 1);
         [
             column(bound.min.x),
             row(bound.min.y),
@@ -948,7 +890,7 @@ mod tests {
                             let s = bins.index[i] as usize;
                             seen[s] += 1;
                             let sample = buf.sample(s);
-                            assert_eq!(bins.position[i], sample.position);
+                            assert_eq!(bins.position(i), sample.position);
                             assert_eq!(bins.time[i], sample.time);
                             assert_eq!(bins.disc[i], concentric_disc(sample.lens));
                             let pixel = sample.position.floor();
@@ -996,7 +938,7 @@ mod tests {
                 if (0.0..=1.0).contains(&f) {
                     let moved = sweep.corners_at(f);
                     if Micropolygon::new(&moved, [0, 1, 2, 3])
-                        .hit(bins.position[i])
+                        .hit(bins.position(i))
                         .is_some()
                     {
                         covered += 1;
@@ -1009,6 +951,54 @@ mod tests {
         // About 4 px² × 64 samples per pixel / 4 intervals are covered; most others are screened.
         assert!(covered > 40, "{covered}");
         assert!(kept < 4 * covered, "{kept} kept for {covered} covered");
+    }
+
+    #[test]
+    fn depth_tiles_keep_the_farthest_depth_of_their_samples_and_hide_only_what_is_behind() {
+        let pattern = SamplePattern::new([4, 4], 5);
+        let mut buf = buffer(&pattern);
+        let mut bins = TimeBins::new(&buf, false);
+        let (width, height) = (buf.width, buf.height);
+        let everything = [0, 0, width - 1, height - 1];
+        // Nothing seen yet: nothing is hidden.
+        assert!(!bins.hidden(everything, 0..MAX_TIME_INTERVALS, 1e30));
+        // Every sample sees depth 5 but one, which sees 10.
+        let far_one = 37;
+        for (s, z) in buf.depth.iter_mut().enumerate() {
+            *z = if s == far_one { 10.0 } else { 5.0 };
+        }
+        bins.depths_fell();
+        bins.refresh(&buf.depth, height);
+        // Each cell's bound is the farthest depth of its samples (0 with none).
+        let mut want = vec![0.0f32; bins.far.len()];
+        for i in 0..bins.index.len() {
+            let (x, y) = (bins.x[i] - buf.x0 as f32, bins.y[i] - buf.y0 as f32);
+            let bin = (bins.time[i] * MAX_TIME_INTERVALS as f32) as usize;
+            let cell = bins.cell(y as usize / TILE, bin, x as usize / TILE);
+            want[cell] = want[cell].max(buf.depth[bins.index[i] as usize]);
+        }
+        assert_eq!(bins.far, want);
+        assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 10.0));
+        assert!(!bins.hidden(everything, 0..MAX_TIME_INTERVALS, 9.0));
+        // Away from the far sample's pixel and bin, depth 5 hides.
+        let far = buf.sample(far_one);
+        let bin = (far.time * MAX_TIME_INTERVALS as f32) as usize;
+        let others = (0..MAX_TIME_INTERVALS).filter(|&b| b != bin);
+        assert!(others
+            .clone()
+            .all(|b| bins.hidden(everything, b..b + 1, 5.0)));
+        assert!(!bins.hidden(everything, bin..bin + 1, 5.0));
+        // A hit brings it nearer: once its cell is touched and refreshed, depth 5 hides there.
+        buf.depth[far_one] = 4.0;
+        let i = bins
+            .index
+            .iter()
+            .position(|&s| s as usize == far_one)
+            .unwrap();
+        let row = (far.position.y - buf.y0 as f32) as usize / TILE;
+        bins.touch(bins.cell(row, bin, usize::from(bins.tile_column[i])));
+        bins.refresh(&buf.depth, height);
+        assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 5.0));
     }
 
     #[test]
