@@ -631,17 +631,27 @@ impl Sweep {
         let [high_x, high_y] = self.high;
         let [high_rate_x, high_rate_y] = self.high_rate;
         let len = chunk.len();
+        // Whole steps (the arrays' padding holds the last one's excess).
+        let steps = chunk.start..chunk.start + len.next_multiple_of(MASK_STEP);
+        let (time, x, y) = (
+            &bins.time[steps.clone()],
+            &bins.x[steps.clone()],
+            &bins.y[steps],
+        );
         let mut mask = 0u64;
-        for k in (0..len).step_by(MASK_STEP) {
-            let at = chunk.start + k;
-            let step = |v: &[f32]| Vec4::from_slice(&v[at..at + MASK_STEP]);
-            let (t, x, y) = (step(&bins.time), step(&bins.x), step(&bins.y));
+        let lanes = time.chunks_exact(MASK_STEP).zip(x.chunks_exact(MASK_STEP));
+        for (k, ((t, x), y)) in lanes.zip(y.chunks_exact(MASK_STEP)).enumerate() {
+            let (t, x, y) = (
+                Vec4::from_slice(t),
+                Vec4::from_slice(x),
+                Vec4::from_slice(y),
+            );
             let f = t * n - m;
             let inside = x.cmpge(low_x + low_rate_x * f)
                 & y.cmpge(low_y + low_rate_y * f)
                 & x.cmple(high_x + high_rate_x * f)
                 & y.cmple(high_y + high_rate_y * f);
-            mask |= u64::from(inside.bitmask()) << k;
+            mask |= u64::from(inside.bitmask()) << (k * MASK_STEP);
         }
         // The lanes past the chunk (padding, or the next run's samples) are dropped.
         mask & (u64::MAX >> (MASK_CHUNK - len))
