@@ -142,7 +142,7 @@ impl ShadedGrid {
         let coc = all().fold(0.0f32, |m, p| m.max(camera.coc_radius_px(p.z)));
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         let needs_5d = moving || camera.lens.is_some();
-        let track = needs_5d.then(|| MotionTrack::new(&keys, grid.nu, view));
+        let track = needs_5d.then(|| MotionTrack::new(&keys, view));
         let transparent =
             surface.cutoff.is_none() && surface.opacity.iter().any(|o| o.min_element() < 1.0);
         ShadedGrid {

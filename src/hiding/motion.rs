@@ -152,23 +152,28 @@ impl TimeBins {
     /// Sorts the samples of `buf` (a counting sort on row, bin and column); `lens` says whether
     /// their lens positions are needed.
     pub fn new(buf: &SampleBuffer, lens: bool) -> TimeBins {
-        let (n, width, spp) = (buf.position.len(), buf.width, buf.spp);
+        let n = buf.position.len();
+        let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
         let time_lens = buf.times_and_lenses(lens);
-        // Each sample's bin, then how many samples each key (row, bin, column) holds.
-        // Through `i32`, a cheaper conversion than to `usize`; the same bin.
-        let bin = |t: f32| {
-            ((t * MAX_TIME_INTERVALS as f32) as i32).clamp(0, MAX_TIME_INTERVALS as i32 - 1)
-                as usize
-        };
-        let mut start = vec![0u32; keys + 1];
-        // The buffer walked pixel by pixel (no division per sample).
-        let pixels = || (0..buf.height).flat_map(|row| (0..width).map(move |column| (row, column)));
-        for ((row, column), pixel) in pixels().zip(time_lens.chunks_exact(spp)) {
-            let base = row * MAX_TIME_INTERVALS * width + column + 1;
-            for &(t, _) in pixel {
-                start[base + bin(t) * width] += 1;
+        // Each sample's key and tile column, walking the buffer pixel by pixel (no division per
+        // sample).
+        let mut key = Vec::with_capacity(n);
+        let mut tile = Vec::with_capacity(n);
+        for row in 0..buf.height {
+            for column in 0..width {
+                let s = key.len();
+                key.extend(time_lens[s..s + buf.spp].iter().map(|&(t, _)| {
+                    let bin =
+                        ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
+                    ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
+                }));
+                tile.resize(key.len(), (column / TILE) as u16);
             }
+        }
+        let mut start = vec![0u32; keys + 1];
+        for &k in &key {
+            start[k as usize + 1] += 1;
         }
         for k in 0..keys {
             start[k + 1] += start[k];
@@ -179,22 +184,16 @@ impl TimeBins {
         let mut time = vec![0.0f32; n + MASK_STEP];
         let mut tile_column = vec![0u16; n];
         let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        let samples = time_lens
-            .chunks_exact(spp)
-            .zip(buf.position.chunks_exact(spp));
-        for (p, ((row, column), (pixel, positions))) in pixels().zip(samples).enumerate() {
-            let base = row * MAX_TIME_INTERVALS * width + column;
-            for (k, (&(t, l), &position)) in pixel.iter().zip(positions).enumerate() {
-                let slot = &mut next[base + bin(t) * width];
-                let i = *slot as usize;
-                *slot += 1;
-                index[i] = (p * spp + k) as u32;
-                (x[i], y[i]) = (position.x, position.y);
-                time[i] = t;
-                tile_column[i] = (column / TILE) as u16;
-                if lens {
-                    disc[i] = concentric_disc(l);
-                }
+        for (s, ((&k, &(t, l)), &tile)) in key.iter().zip(&time_lens).zip(&tile).enumerate() {
+            let slot = &mut next[k as usize];
+            let i = *slot as usize;
+            *slot += 1;
+            index[i] = s as u32;
+            (x[i], y[i]) = (buf.position[s].x, buf.position[s].y);
+            time[i] = t;
+            tile_column[i] = tile;
+            if lens {
+                disc[i] = concentric_disc(l);
             }
         }
         let tile_columns = width.div_ceil(TILE);
@@ -355,19 +354,14 @@ pub struct MotionTrack {
     /// Per interval, whether a key lies strictly inside it (then positions inside it are
     /// interpolated between the keys, not the boundaries).
     kinked: Vec<bool>,
-    /// Per micropolygon (row by row) and interval, where it can be over the interval (its
-    /// corners at the interval's ends and at keys inside): made once for every bucket, which
-    /// then only compares it with its region and depths.
-    reach: Vec<Reach>,
-    /// Per interval, where the whole grid can be over it (the union of its micropolygons'):
-    /// what a bucket reads to skip the intervals that miss its region or are hidden there.
+    /// Per interval, where the whole grid can be over it: what a bucket reads to skip the
+    /// intervals that miss its region or are hidden there.
     spans: Vec<Reach>,
 }
 
 impl MotionTrack {
-    /// The track of a grid of `nu` micropolygons per row with motion keys `keys` (time, raster
-    /// positions) seen by `view`.
-    pub fn new(keys: &[super::grid::GridKey], nu: usize, view: &View) -> MotionTrack {
+    /// The track of a grid with motion keys `keys` (time, raster positions) seen by `view`.
+    pub fn new(keys: &[super::grid::GridKey], view: &View) -> MotionTrack {
         let fractions: Vec<f32> = keys.iter().map(|k| view.fraction(k.time)).collect();
         let intervals = interval_count(keys, view.max_intervals);
         let vertices = keys[0].raster.len();
@@ -385,33 +379,18 @@ impl MotionTrack {
                 fractions.iter().any(|&f| f > t0 && f < t1)
             })
             .collect();
-        let mut reach =
-            Vec::with_capacity(nu * (vertices / (nu + 1)).saturating_sub(1) * intervals);
-        let w = nu + 1;
-        for a in (0..vertices.saturating_sub(w)).filter(|a| a % w != nu) {
-            let corners = [a, a + 1, a + w, a + w + 1];
-            reach.extend((0..intervals).map(|m| {
-                let at =
-                    |b: usize| at_corners(&boundary[b * vertices..(b + 1) * vertices], corners);
+        let spans = (0..intervals)
+            .map(|m| {
+                let every = |points: &[Vec3]| Reach::of(points.iter().copied(), view);
+                let span = every(&boundary[m * vertices..(m + 2) * vertices]);
                 let (t0, t1) = (
                     m as f32 / intervals as f32,
                     (m + 1) as f32 / intervals as f32,
                 );
-                let inside = keys
-                    .iter()
+                keys.iter()
                     .zip(&fractions)
-                    .filter(|_| kinked[m])
-                    .filter(move |(_, &f)| f > t0 && f < t1)
-                    .flat_map(move |(key, _)| at_corners(&key.raster, corners));
-                Reach::of(at(m).into_iter().chain(at(m + 1)).chain(inside), view)
-            }));
-        }
-        let spans = (0..intervals)
-            .map(|m| {
-                reach[m..]
-                    .iter()
-                    .step_by(intervals)
-                    .fold(Reach::NONE, |span, r| span.union(*r))
+                    .filter(|(_, &f)| kinked[m] && f > t0 && f < t1)
+                    .fold(span, |span, (key, _)| span.union(every(&key.raster)))
             })
             .collect();
         MotionTrack {
@@ -420,7 +399,6 @@ impl MotionTrack {
             vertices,
             boundary,
             kinked,
-            reach,
             spans,
         }
     }
@@ -435,7 +413,46 @@ impl MotionTrack {
         self.boundary.len() * 12
             + self.fractions.len() * 4
             + self.kinked.len()
-            + (self.reach.len() + self.spans.len()) * std::mem::size_of::<Reach>()
+            + self.spans.len() * std::mem::size_of::<Reach>()
+    }
+
+    /// Where the micropolygon with grid vertices `corners` can be over interval `m` (of a grid
+    /// whose motion keys are `keys`): its corners at the interval's ends and at the keys inside
+    /// it, grown by their largest circle of confusion through `view`.
+    #[inline(always)]
+    fn reach(
+        &self,
+        keys: &[super::grid::GridKey],
+        corners: [usize; 4],
+        m: usize,
+        view: &View,
+    ) -> Reach {
+        let v = self.vertices;
+        let start = at_corners(&self.boundary[m * v..(m + 1) * v], corners);
+        let end = at_corners(&self.boundary[(m + 1) * v..(m + 2) * v], corners);
+        // Straight-line code: a loop here was not unrolled.
+        let mut extent = Extent::at(start[0]);
+        extent.include(start[1]);
+        extent.include(start[2]);
+        extent.include(start[3]);
+        extent.include(end[0]);
+        extent.include(end[1]);
+        extent.include(end[2]);
+        extent.include(end[3]);
+        if self.kinked[m] {
+            let (t0, t1) = (
+                m as f32 / self.intervals as f32,
+                (m + 1) as f32 / self.intervals as f32,
+            );
+            for (key, &f) in keys.iter().zip(&self.fractions) {
+                if f > t0 && f < t1 {
+                    for p in at_corners(&key.raster, corners) {
+                        extent.include(p);
+                    }
+                }
+            }
+        }
+        extent.reach(view)
     }
 
     /// Vertex `k`'s raster position at shutter fraction `t`, inside interval `m`.
@@ -510,6 +527,51 @@ fn interval_count(keys: &[super::grid::GridKey], max: usize) -> usize {
     wanted.next_power_of_two().min(max)
 }
 
+/// The least and greatest raster x, y and depth of some points, grown point by point with plain
+/// comparisons: the standard `min` and `max`, which pass over NaN, cost most of a
+/// micropolygon's bound per interval. A NaN coordinate is passed over here too, or (in the
+/// first point) leaves the bound overlapping nothing; its micropolygon covers no sample either
+/// way.
+#[derive(Debug, Clone, Copy)]
+struct Extent {
+    low: [f32; 3],
+    high: [f32; 3],
+}
+
+impl Extent {
+    /// The extent of `p` alone.
+    #[inline(always)]
+    fn at(p: Vec3) -> Extent {
+        Extent {
+            low: p.to_array(),
+            high: p.to_array(),
+        }
+    }
+
+    /// Grows it to hold `p`.
+    #[inline(always)]
+    fn include(&mut self, p: Vec3) {
+        let least = |a: f32, b: f32| if a < b { a } else { b };
+        let most = |a: f32, b: f32| if a > b { a } else { b };
+        let [x, y, z] = self.low;
+        self.low = [least(p.x, x), least(p.y, y), least(p.z, z)];
+        let [x, y, z] = self.high;
+        self.high = [most(p.x, x), most(p.y, y), most(p.z, z)];
+    }
+
+    /// Where its points can be seen through `view`'s lens.
+    #[inline(always)]
+    fn reach(self, view: &View) -> Reach {
+        let [x0, y0, near] = self.low;
+        let [x1, y1, far] = self.high;
+        let bound = Rect {
+            min: Vec2::new(x0, y0),
+            max: Vec2::new(x1, y1),
+        };
+        Reach::grown(bound, near, far, view)
+    }
+}
+
 /// Where a micropolygon (or a whole grid) can be over one time interval.
 #[derive(Debug, Clone, Copy)]
 struct Reach {
@@ -524,14 +586,6 @@ struct Reach {
 }
 
 impl Reach {
-    /// Nowhere.
-    const NONE: Reach = Reach {
-        rect: Rect::EMPTY,
-        near: f32::INFINITY,
-        far: f32::NEG_INFINITY,
-        coc: 0.0,
-    };
-
     /// Where `points` (raster x, y and depth) can be seen through `view`'s lens.
     fn of(points: impl Iterator<Item = Vec3>, view: &View) -> Reach {
         let (mut bound, mut near, mut far) = (Rect::EMPTY, f32::INFINITY, f32::NEG_INFINITY);
@@ -715,13 +769,12 @@ impl SampleBuffer<'_> {
                 let mut touched = false;
                 // The intervals where some of the grid is seen here, each bounded for this
                 // micropolygon from its corners at the interval's ends.
-                let reaches = &track.reach[(j * grid.nu + i) * intervals..][..intervals];
                 let mut left = live;
                 while left != 0 {
                     let m = left.trailing_zeros() as usize;
                     left &= left - 1;
-                    let reach = &reaches[m];
-                    if !self.may_see(reach, &region) {
+                    let reach = track.reach(&grid.keys, corners, m, view);
+                    if !self.may_see(&reach, &region) {
                         continue;
                     }
                     touched = true;
