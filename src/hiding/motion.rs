@@ -10,12 +10,19 @@
 //! confusion) and tested against the samples of the pixels under that bound whose time falls in
 //! the interval. Samples are binned by time once per bucket ([`TimeBins`]), so those are found
 //! without scanning the rest.
+//!
+//! Most of a moving grid's micropolygons are hidden behind nearer ones sampled before them
+//! (grids come nearest first), so per square tile of pixels and time bin the farthest depth its
+//! samples already see is kept ([`TimeBins`] again): a grid's time interval, or one
+//! micropolygon's, whose nearest depth is no nearer than that of every tile and bin under its
+//! bound is skipped before its samples are scanned. Only samples that see something nearer are
+//! skipped, so the image is the same.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::ShadedGrid;
-use super::lanes::{self, Block, Corners, Outlines};
+use super::lanes::{self, Block, Corners, Outlines, LANES};
 use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
 
@@ -25,9 +32,18 @@ pub const MAX_TIME_INTERVALS: usize = reyes_scene::limits::MAX_TIME_INTERVALS as
 /// Candidates screened at once by [`Sweep::cover_mask`] (the bits of its mask).
 const MASK_CHUNK: usize = 64;
 
+/// Candidates [`Sweep::cover_mask`] screens in one step (one vector of four). The sorted
+/// arrays of [`TimeBins`] it reads hold this many entries more than there are samples, so a
+/// step that starts at a sample may read past the last one.
+const MASK_STEP: usize = 4;
+
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
 const PIXELS_PER_INTERVAL: f32 = 2.0;
+
+/// Pixels on a side of the square tiles whose farthest depth per time bin [`TimeBins`] keeps:
+/// smaller tiles cull more tightly but cost more to look up and to keep current.
+const TILE: usize = 4;
 
 /// What the hider needs of the camera to place a sample in time and on the lens.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,8 +110,14 @@ impl View {
 /// A bucket's samples sorted for the hider: row by row, then by which of
 /// [`MAX_TIME_INTERVALS`] equal parts of the shutter their time falls in (their bin), then
 /// column by column, so the samples of one bin under a run of pixels in a row are one
-/// contiguous run. Each sorted sample keeps its buffer index, position, time and (through a
-/// lens) position on the unit disc, side by side for the tests that read them.
+/// contiguous run. Each sorted sample keeps its buffer index, position (x and y apart, four of
+/// them screened at once), time, tile column and (through a lens) position on the unit disc,
+/// side by side for the tests that read them.
+///
+/// Per tile of [`TILE`] × [`TILE`] pixels and bin it also keeps the farthest depth its samples
+/// see (their buffer `depth`), for the occlusion tests: a sample's depth only falls, so a value
+/// computed before some hits is still a bound, only looser; the cells where hits fell are listed
+/// and computed again before the next grid is sampled.
 #[derive(Debug)]
 pub struct TimeBins {
     /// Pixels per row of the region.
@@ -105,12 +127,25 @@ pub struct TimeBins {
     start: Vec<u32>,
     /// Each sorted sample's index in the sample buffer.
     index: Vec<u32>,
-    /// Each sorted sample's raster position.
-    position: Vec<Vec2>,
-    /// Each sorted sample's time as a fraction of the shutter.
+    /// Each sorted sample's raster x, then [`MASK_STEP`] entries of padding.
+    x: Vec<f32>,
+    /// Each sorted sample's raster y, then padding as `x`.
+    y: Vec<f32>,
+    /// Each sorted sample's time as a fraction of the shutter, then padding as `x`.
     time: Vec<f32>,
+    /// Each sorted sample's tile column.
+    tile_column: Vec<u16>,
     /// Each sorted sample's lens position on the unit disc (empty for a pinhole).
     disc: Vec<Vec2>,
+    /// Tiles per row of the region.
+    tile_columns: usize,
+    /// Per (tile row, bin, tile column) cell, the farthest depth its samples see, as of its last
+    /// computation: a bound on what they see now.
+    far: Vec<f32>,
+    /// Per cell, whether hits may have brought its samples nearer since `far` was computed.
+    stale: Vec<bool>,
+    /// The cells flagged in `stale`, each once.
+    stale_cells: Vec<u32>,
 }
 
 impl TimeBins {
@@ -122,9 +157,10 @@ impl TimeBins {
         let keys = buf.height * MAX_TIME_INTERVALS * width;
         let time_lens = buf.times_and_lenses(lens);
         let [nx, ny] = buf.strata;
-        // Each sample's key, walking the buffer stratum row by row and each row pixel by pixel
-        // (no division per sample).
+        // Each sample's key and tile column, walking the buffer stratum row by row and each row
+        // pixel by pixel (no division per sample).
         let mut key = Vec::with_capacity(n);
+        let mut tile = Vec::with_capacity(n);
         for row in (0..buf.height).flat_map(|py| std::iter::repeat_n(py, ny)) {
             for column in 0..width {
                 let s = key.len();
@@ -133,6 +169,7 @@ impl TimeBins {
                         ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
                     ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
                 }));
+                tile.resize(key.len(), (column / TILE) as u16);
             }
         }
         let mut start = vec![0u32; keys + 1];
@@ -144,28 +181,127 @@ impl TimeBins {
         }
         let mut next = start.clone();
         let mut index = vec![0u32; n];
-        let mut position = vec![Vec2::ZERO; n];
-        let mut time = vec![0.0f32; n];
+        let (mut x, mut y) = (vec![0.0f32; n + MASK_STEP], vec![0.0f32; n + MASK_STEP]);
+        let mut time = vec![0.0f32; n + MASK_STEP];
+        let mut tile_column = vec![0u16; n];
         let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        for (s, (&k, &(t, l))) in key.iter().zip(&time_lens).enumerate() {
+        for (s, ((&k, &(t, l)), &tile)) in key.iter().zip(&time_lens).zip(&tile).enumerate() {
             let slot = &mut next[k as usize];
             let i = *slot as usize;
             *slot += 1;
             index[i] = s as u32;
-            position[i] = Vec2::new(buf.x[s], buf.y[s]);
+            (x[i], y[i]) = (buf.x[s], buf.y[s]);
             time[i] = t;
+            tile_column[i] = tile;
             if lens {
                 disc[i] = concentric_disc(l);
             }
         }
-        TimeBins {
+        let tile_columns = width.div_ceil(TILE);
+        let cells = buf.height.div_ceil(TILE) * MAX_TIME_INTERVALS * tile_columns;
+        let mut bins = TimeBins {
             width,
             start,
             index,
-            position,
+            x,
+            y,
             time,
+            tile_column,
             disc,
+            tile_columns,
+            far: vec![f32::INFINITY; cells],
+            stale: vec![false; cells],
+            stale_cells: Vec::new(),
+        };
+        // Grids sampled before (still ones) may have brought samples nearer already.
+        if buf.depth.iter().any(|z| z.is_finite()) {
+            bins.depths_fell();
         }
+        bins
+    }
+
+    /// Sorted sample `i`'s raster position.
+    #[cfg(test)]
+    fn position(&self, i: usize) -> Vec2 {
+        Vec2::new(self.x[i], self.y[i])
+    }
+
+    /// The cell of the tile at tile row `row`, tile column `column`, and bin `bin`.
+    #[inline]
+    fn cell(&self, row: usize, bin: usize, column: usize) -> usize {
+        (row * MAX_TIME_INTERVALS + bin) * self.tile_columns + column
+    }
+
+    /// Notes that samples of cell `cell` may see something nearer now.
+    #[inline]
+    fn touch(&mut self, cell: usize) {
+        if !self.stale[cell] {
+            self.stale[cell] = true;
+            self.stale_cells.push(cell as u32);
+        }
+    }
+
+    /// Notes that the lanes `hits` (bit by bit) of a block whose lanes lie in cells `cells` may
+    /// have brought their samples nearer.
+    #[inline]
+    fn touch_lanes(&mut self, mut hits: u32, cells: &[u32; LANES]) {
+        while hits != 0 {
+            self.touch(cells[hits.trailing_zeros() as usize] as usize);
+            hits &= hits - 1;
+        }
+    }
+
+    /// Notes that any sample may see something nearer now (a grid was sampled without these
+    /// bins, a still one).
+    pub fn depths_fell(&mut self) {
+        self.stale_cells.clear();
+        self.stale.fill(true);
+        self.stale_cells.extend(0..self.far.len() as u32);
+    }
+
+    /// Computes the farthest depth again in every cell whose samples may see something nearer
+    /// now; `depth` is the buffer's.
+    fn refresh(&mut self, depth: &[f32], height: usize) {
+        let (columns, width) = (self.tile_columns, self.width);
+        for c in std::mem::take(&mut self.stale_cells) {
+            let c = c as usize;
+            let column = c % columns;
+            let bin = c / columns % MAX_TIME_INTERVALS;
+            let row = c / columns / MAX_TIME_INTERVALS;
+            let (first, last) = (column * TILE, (column * TILE + TILE).min(width) - 1);
+            let mut far = 0.0f32;
+            for py in row * TILE..(row * TILE + TILE).min(height) {
+                for &s in &self.index[self.run(py, bin, first, last)] {
+                    far = far.max(depth[s as usize]);
+                }
+            }
+            self.far[c] = far;
+            self.stale[c] = false;
+        }
+    }
+
+    /// Whether every sample of the region's pixels `[px0, py0, px1, py1]` (inclusive) whose
+    /// time falls in bins `bins` already sees something no farther than `near` (judged by the
+    /// tiles over them).
+    #[inline]
+    fn hidden(
+        &self,
+        [px0, py0, px1, py1]: [usize; 4],
+        bins: std::ops::Range<usize>,
+        near: f32,
+    ) -> bool {
+        for row in py0 / TILE..=py1 / TILE {
+            for bin in bins.clone() {
+                let cell = self.cell(row, bin, 0);
+                if self.far[cell + px0 / TILE..=cell + px1 / TILE]
+                    .iter()
+                    .any(|&far| far > near)
+                {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Where, in the sorted arrays, the samples of region row `row` and bin `bin` under columns
@@ -175,67 +311,6 @@ impl TimeBins {
         let key = (row * MAX_TIME_INTERVALS + bin) * self.width;
         self.start[key + first] as usize..self.start[key + last + 1] as usize
     }
-}
-
-/// The times t in [0, 1] at which `x + t·dx` is at most `limit` (`below`) or at least it.
-fn window(x: f32, dx: f32, limit: f32, below: bool) -> (f32, f32) {
-    let (inside_now, growing) = if below {
-        (x <= limit, dx > 0.0)
-    } else {
-        (x >= limit, dx < 0.0)
-    };
-    if dx == 0.0 || !dx.is_finite() {
-        return if inside_now || !dx.is_finite() {
-            (0.0, 1.0)
-        } else {
-            (1.0, 0.0)
-        };
-    }
-    let t = (limit - x) / dx;
-    if growing {
-        // Moving out of the half-line: inside until t.
-        (0.0, t)
-    } else {
-        // Moving into it: inside from t.
-        (t, 1.0)
-    }
-}
-
-/// The fractions `t` in [0, 1] of a linear move of a micropolygon's corners from `start` to
-/// `end` at which its raster extent, grown by the largest circle of confusion at its corners,
-/// may overlap `region`, or `None` when it never does. Per axis the extent at `t` lies within
-/// [least start + t · least travel, greatest start + t · greatest travel].
-fn reach_window(
-    start: &[Vec3; 4],
-    end: &[Vec3; 4],
-    region: &Rect,
-    view: &View,
-) -> Option<(f32, f32)> {
-    let coc = start
-        .iter()
-        .chain(end)
-        .fold(0.0f32, |c, p| c.max(view.coc(p.z).abs()));
-    let (mut t0, mut t1) = (0.0f32, 1.0f32);
-    for axis in 0..2 {
-        let (mut a, mut b, mut c, mut d) = (
-            f32::INFINITY,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NEG_INFINITY,
-        );
-        for (p, q) in start.iter().zip(end) {
-            let (x, dx) = (p[axis], q[axis] - p[axis]);
-            (a, b, c, d) = (a.min(x), b.min(dx), c.max(x), d.max(dx));
-        }
-        let (r0, r1) = (region.min[axis] - coc, region.max[axis] + coc);
-        let (lo, hi) = window(a, b, r1, true);
-        t0 = t0.max(lo);
-        t1 = t1.min(hi);
-        let (lo, hi) = window(c, d, r0, false);
-        t0 = t0.max(lo);
-        t1 = t1.min(hi);
-    }
-    (t0 <= t1).then_some((t0, t1))
 }
 
 /// The points of `points` at a micropolygon's grid vertices `corners`, indexed one by one (an
@@ -280,6 +355,9 @@ pub struct MotionTrack {
     /// Per interval, whether a key lies strictly inside it (then positions inside it are
     /// interpolated between the keys, not the boundaries).
     kinked: Vec<bool>,
+    /// Per interval, where the whole grid can be over it: what a bucket reads to skip the
+    /// intervals that miss its region or are hidden there.
+    spans: Vec<Reach>,
 }
 
 impl MotionTrack {
@@ -293,7 +371,7 @@ impl MotionTrack {
             let t = m as f32 / intervals as f32;
             boundary.extend((0..vertices).map(|k| position_at(keys, &fractions, k, t)));
         }
-        let kinked = (0..intervals)
+        let kinked: Vec<bool> = (0..intervals)
             .map(|m| {
                 let (t0, t1) = (
                     m as f32 / intervals as f32,
@@ -302,12 +380,27 @@ impl MotionTrack {
                 fractions.iter().any(|&f| f > t0 && f < t1)
             })
             .collect();
+        let spans = (0..intervals)
+            .map(|m| {
+                let every = |points: &[Vec3]| Reach::of(points.iter().copied(), view);
+                let span = every(&boundary[m * vertices..(m + 2) * vertices]);
+                let (t0, t1) = (
+                    m as f32 / intervals as f32,
+                    (m + 1) as f32 / intervals as f32,
+                );
+                keys.iter()
+                    .zip(&fractions)
+                    .filter(|(_, &f)| kinked[m] && f > t0 && f < t1)
+                    .fold(span, |span, (key, _)| span.union(every(&key.raster)))
+            })
+            .collect();
         MotionTrack {
             fractions,
             intervals,
             vertices,
             boundary,
             kinked,
+            spans,
         }
     }
 
@@ -318,7 +411,49 @@ impl MotionTrack {
 
     /// Bytes held, for the memory statistics.
     pub fn bytes(&self) -> usize {
-        self.boundary.len() * 12 + self.fractions.len() * 4 + self.kinked.len()
+        self.boundary.len() * 12
+            + self.fractions.len() * 4
+            + self.kinked.len()
+            + self.spans.len() * std::mem::size_of::<Reach>()
+    }
+
+    /// Where the micropolygon with grid vertices `corners` can be over interval `m` (of a grid
+    /// whose motion keys are `keys`): its corners at the interval's ends and at the keys inside
+    /// it, grown by their largest circle of confusion through `view`.
+    #[inline(always)]
+    fn reach(
+        &self,
+        keys: &[super::grid::GridKey],
+        corners: [usize; 4],
+        m: usize,
+        view: &View,
+    ) -> Reach {
+        let v = self.vertices;
+        let start = at_corners(&self.boundary[m * v..(m + 1) * v], corners);
+        let end = at_corners(&self.boundary[(m + 1) * v..(m + 2) * v], corners);
+        // Straight-line code: a loop here was not unrolled.
+        let mut extent = Extent::at(start[0]);
+        extent.include(start[1]);
+        extent.include(start[2]);
+        extent.include(start[3]);
+        extent.include(end[0]);
+        extent.include(end[1]);
+        extent.include(end[2]);
+        extent.include(end[3]);
+        if self.kinked[m] {
+            let (t0, t1) = (
+                m as f32 / self.intervals as f32,
+                (m + 1) as f32 / self.intervals as f32,
+            );
+            for (key, &f) in keys.iter().zip(&self.fractions) {
+                if f > t0 && f < t1 {
+                    for p in at_corners(&key.raster, corners) {
+                        extent.include(p);
+                    }
+                }
+            }
+        }
+        extent.reach(view)
     }
 
     /// Vertex `k`'s raster position at shutter fraction `t`, inside interval `m`.
@@ -393,14 +528,99 @@ fn interval_count(keys: &[super::grid::GridKey], max: usize) -> usize {
     wanted.next_power_of_two().min(max)
 }
 
-/// Where a micropolygon can be over one time interval.
+/// The least and greatest raster x, y and depth of some points, grown point by point with plain
+/// comparisons: the standard `min` and `max`, which pass over NaN, cost most of a
+/// micropolygon's bound per interval. A NaN coordinate is passed over here too, or (in the
+/// first point) leaves the bound overlapping nothing; its micropolygon covers no sample either
+/// way.
+#[derive(Debug, Clone, Copy)]
+struct Extent {
+    low: [f32; 3],
+    high: [f32; 3],
+}
+
+impl Extent {
+    /// The extent of `p` alone.
+    #[inline(always)]
+    fn at(p: Vec3) -> Extent {
+        Extent {
+            low: p.to_array(),
+            high: p.to_array(),
+        }
+    }
+
+    /// Grows it to hold `p`.
+    #[inline(always)]
+    fn include(&mut self, p: Vec3) {
+        let least = |a: f32, b: f32| if a < b { a } else { b };
+        let most = |a: f32, b: f32| if a > b { a } else { b };
+        let [x, y, z] = self.low;
+        self.low = [least(p.x, x), least(p.y, y), least(p.z, z)];
+        let [x, y, z] = self.high;
+        self.high = [most(p.x, x), most(p.y, y), most(p.z, z)];
+    }
+
+    /// Where its points can be seen through `view`'s lens.
+    #[inline(always)]
+    fn reach(self, view: &View) -> Reach {
+        let [x0, y0, near] = self.low;
+        let [x1, y1, far] = self.high;
+        let bound = Rect {
+            min: Vec2::new(x0, y0),
+            max: Vec2::new(x1, y1),
+        };
+        Reach::grown(bound, near, far, view)
+    }
+}
+
+/// Where a micropolygon (or a whole grid) can be over one time interval.
+#[derive(Debug, Clone, Copy)]
 struct Reach {
     /// Its raster bound, grown by the circle of confusion.
     rect: Rect,
     /// Its nearest depth: samples already nearer cannot see it.
     near: f32,
+    /// Its farthest depth.
+    far: f32,
     /// The largest lens shift of its corners, in pixels.
     coc: f32,
+}
+
+impl Reach {
+    /// Where `points` (raster x, y and depth) can be seen through `view`'s lens.
+    fn of(points: impl Iterator<Item = Vec3>, view: &View) -> Reach {
+        let (mut bound, mut near, mut far) = (Rect::EMPTY, f32::INFINITY, f32::NEG_INFINITY);
+        for p in points {
+            bound = bound.include(p.truncate());
+            (near, far) = (near.min(p.z), far.max(p.z));
+        }
+        Reach::grown(bound, near, far, view)
+    }
+
+    /// A raster bound over depths `near` to `far`, grown by the circle of confusion.
+    fn grown(bound: Rect, near: f32, far: f32, view: &View) -> Reach {
+        // The circle of confusion is largest at the nearest or farthest depth.
+        let coc = view.coc(near).abs().max(view.coc(far).abs());
+        Reach {
+            rect: bound.expanded(coc),
+            near,
+            far,
+            coc,
+        }
+    }
+
+    /// Where either can be.
+    fn union(self, other: Reach) -> Reach {
+        Reach {
+            rect: Rect {
+                min: self.rect.min.min(other.rect.min),
+                max: self.rect.max.max(other.rect.max),
+            },
+            near: self.near.min(other.near),
+            far: self.far.max(other.far),
+            coc: self.coc.max(other.coc),
+        }
+    }
 }
 
 /// A micropolygon moving linearly over one time interval: its corners at the start and how far
@@ -410,10 +630,12 @@ struct Reach {
 struct Sweep {
     start: [Vec3; 4],
     travel: [Vec3; 4],
-    low: Vec2,
-    low_rate: Vec2,
-    high: Vec2,
-    high_rate: Vec2,
+    /// The extent's least x and y at the interval's start and their rates, and the greatest,
+    /// each in every lane for [`Sweep::cover_mask`].
+    low: [Vec4; 2],
+    low_rate: [Vec4; 2],
+    high: [Vec4; 2],
+    high_rate: [Vec4; 2],
 }
 
 impl Sweep {
@@ -435,19 +657,21 @@ impl Sweep {
         };
         let (s, d) = (xy(&start), xy(&travel));
         let fold = |v: [Vec2; 4], f: fn(Vec2, Vec2) -> Vec2| f(f(v[0], v[1]), f(v[2], v[3]));
+        let lanes = |v: Vec2| [Vec4::splat(v.x), Vec4::splat(v.y)];
         Sweep {
             start,
             travel,
-            low: fold(s, Vec2::min) - Vec2::splat(grow),
-            low_rate: fold(d, Vec2::min),
-            high: fold(s, Vec2::max) + Vec2::splat(grow),
-            high_rate: fold(d, Vec2::max),
+            low: lanes(fold(s, Vec2::min) - Vec2::splat(grow)),
+            low_rate: lanes(fold(d, Vec2::min)),
+            high: lanes(fold(s, Vec2::max) + Vec2::splat(grow)),
+            high_rate: lanes(fold(d, Vec2::max)),
         }
     }
 
     /// Bit `k` set for each sorted sample `chunk.start + k` of `bins` (at most [`MASK_CHUNK`]
     /// of them) that the sweep may cover, its time taken as a fraction of interval
-    /// `m` of `intervals`: the same arithmetic, without a branch per sample.
+    /// `m` of `intervals`: the same arithmetic, without a branch per sample, [`MASK_STEP`]
+    /// samples at once.
     #[inline]
     fn cover_mask(
         &self,
@@ -456,18 +680,36 @@ impl Sweep {
         intervals: usize,
         m: usize,
     ) -> u64 {
-        let (n, m) = (intervals as f32, m as f32);
-        let time = &bins.time[chunk.clone()];
-        let position = &bins.position[chunk];
+        let (n, m) = (Vec4::splat(intervals as f32), Vec4::splat(m as f32));
+        let [low_x, low_y] = self.low;
+        let [low_rate_x, low_rate_y] = self.low_rate;
+        let [high_x, high_y] = self.high;
+        let [high_rate_x, high_rate_y] = self.high_rate;
+        let len = chunk.len();
+        // Whole steps (the arrays' padding holds the last one's excess).
+        let steps = chunk.start..chunk.start + len.next_multiple_of(MASK_STEP);
+        let (time, x, y) = (
+            &bins.time[steps.clone()],
+            &bins.x[steps.clone()],
+            &bins.y[steps],
+        );
         let mut mask = 0u64;
-        for (k, (&t, &p)) in time.iter().zip(position).enumerate() {
+        let lanes = time.chunks_exact(MASK_STEP).zip(x.chunks_exact(MASK_STEP));
+        for (k, ((t, x), y)) in lanes.zip(y.chunks_exact(MASK_STEP)).enumerate() {
+            let (t, x, y) = (
+                Vec4::from_slice(t),
+                Vec4::from_slice(x),
+                Vec4::from_slice(y),
+            );
             let f = t * n - m;
-            let low = self.low + self.low_rate * f;
-            let high = self.high + self.high_rate * f;
-            let inside = (p.x >= low.x) & (p.y >= low.y) & (p.x <= high.x) & (p.y <= high.y);
-            mask |= u64::from(inside) << k;
+            let inside = x.cmpge(low_x + low_rate_x * f)
+                & y.cmpge(low_y + low_rate_y * f)
+                & x.cmple(high_x + high_rate_x * f)
+                & y.cmple(high_y + high_rate_y * f);
+            mask |= u64::from(inside.bitmask()) << (k * MASK_STEP);
         }
-        mask
+        // The lanes past the chunk (padding, or the next run's samples) are dropped.
+        mask & (u64::MAX >> (MASK_CHUNK - len))
     }
 
     /// The corners at fraction `f` of the interval.
@@ -481,24 +723,36 @@ impl Sweep {
 impl SampleBuffer<'_> {
     /// Samples every micropolygon of a grid that moves over the shutter or is seen through a
     /// lens, at each sample's time and lens position, keeping the nearest hit per sample.
+    /// `bins` are the bucket's samples sorted by time, made here when the first grid that
+    /// reaches the region needs them.
     pub fn insert_moving_grid(
         &mut self,
         grid: &ShadedGrid,
         interpolation: Interpolation,
         view: &View,
-        bins: &TimeBins,
+        bins: &mut Option<TimeBins>,
     ) -> SampleCounts {
         let mut counts = SampleCounts::default();
-        let region = self.region();
         let Some(track) = &grid.track else {
             return counts;
         };
-        if !grid.lens_bound.overlaps(&region) {
+        if !grid.lens_bound.overlaps(&self.region()) || self.live_intervals(track, None) == 0 {
+            return counts;
+        }
+        let bins = bins.get_or_insert_with(|| TimeBins::new(self, view.lens.is_some()));
+        bins.refresh(&self.depth, self.height);
+        let live = self.live_intervals(track, Some(bins));
+        if live == 0 {
             return counts;
         }
         let intervals = track.intervals;
         let bins_per = MAX_TIME_INTERVALS / intervals;
-        let w = grid.nu + 1;
+        let (w, v) = (grid.nu + 1, track.vertices);
+        let region = self.region();
+        // Reused from micropolygon to micropolygon: only the filled lanes are read.
+        let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
+        // Each lane's depth tile, to note where hits fell.
+        let mut lane_cells = [0u32; LANES];
         for j in 0..grid.nv {
             for i in 0..grid.nu {
                 if grid.culled.get(j * grid.nu + i) == Some(&true) {
@@ -513,45 +767,59 @@ impl SampleBuffer<'_> {
                 }
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
-                let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
                 let mut touched = false;
-                for m in self.interval_range(&grid.keys, track, corners, view) {
-                    let Some(reach) = self.interval_bound(grid, track, corners, m, view) else {
+                // The intervals where some of the grid is seen here, each bounded for this
+                // micropolygon from its corners at the interval's ends.
+                let mut left = live;
+                while left != 0 {
+                    let m = left.trailing_zeros() as usize;
+                    left &= left - 1;
+                    let reach = track.reach(&grid.keys, corners, m, view);
+                    if !self.may_see(&reach, &region) {
                         continue;
-                    };
+                    }
                     touched = true;
+                    let pixels = self.pixels_under(&reach.rect);
+                    let bin_range = m * bins_per..(m + 1) * bins_per;
+                    if bins.hidden(pixels, bin_range.clone(), reach.near) {
+                        continue;
+                    }
                     // Motion linear inside the interval (no key strictly inside) is swept from
                     // the corners at its ends; otherwise corners are interpolated between keys.
                     let sweep = (!track.kinked[m]).then(|| {
-                        let v = track.vertices;
                         let at =
                             |b: usize| at_corners(&track.boundary[b * v..(b + 1) * v], corners);
                         Sweep::new(at(m), at(m + 1), reach.coc)
                     });
-                    let [px0, py0, px1, py1] = self.pixels_under(&reach.rect);
+                    let [px0, py0, px1, py1] = pixels;
                     for py in py0..=py1 {
-                        for bin in m * bins_per..(m + 1) * bins_per {
+                        for bin in bin_range.clone() {
                             let run = bins.run(py, bin, px0, px1);
-                            for first in run.clone().step_by(MASK_CHUNK) {
+                            let cells = bins.cell(py / TILE, bin, 0) as u32;
+                            let mut first = run.start;
+                            while first < run.end {
                                 let chunk = first..(first + MASK_CHUNK).min(run.end);
                                 // The candidates the sweep may cover, found without a branch
                                 // per sample (then visited bit by bit).
                                 let mut mask = match &sweep {
-                                    Some(sweep) => sweep.cover_mask(bins, chunk, intervals, m),
+                                    Some(sweep) => {
+                                        sweep.cover_mask(bins, chunk.clone(), intervals, m)
+                                    }
                                     None => u64::MAX >> (MASK_CHUNK - chunk.len()),
                                 };
                                 while mask != 0 {
                                     let i = first + mask.trailing_zeros() as usize;
                                     mask &= mask - 1;
-                                    let (t, position) = (bins.time[i], bins.position[i]);
-                                    let f = t * intervals as f32 - m as f32;
                                     let s = bins.index[i] as usize;
                                     // Already nearer than anything the micropolygon reaches here.
                                     if self.depth[s] <= reach.near {
                                         continue;
                                     }
+                                    let t = bins.time[i];
                                     let mut moved = match &sweep {
-                                        Some(sweep) => sweep.corners_at(f),
+                                        Some(sweep) => {
+                                            sweep.corners_at(t * intervals as f32 - m as f32)
+                                        }
                                         None => {
                                             corners.map(|k| track.position(&grid.keys, k, m, t))
                                         }
@@ -564,25 +832,30 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
+                                    lane_cells[block.len] = cells + u32::from(bins.tile_column[i]);
                                     lane_corners.set(block.len, moved);
-                                    block.push(s, position.x, position.y, self.depth[s]);
+                                    block.push(s, bins.x[i], bins.y[i], self.depth[s]);
                                     if block.is_full() {
-                                        self.keep_moved_hits(
+                                        let hits = self.keep_moved_hits(
                                             grid,
                                             &block,
                                             &lane_corners,
                                             &triangles,
                                             flat,
                                         );
+                                        bins.touch_lanes(hits, &lane_cells);
                                         block.len = 0;
                                     }
                                 }
+                                first = chunk.end;
                             }
                         }
                     }
                 }
                 if block.len > 0 {
-                    self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                    let hits = self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                    bins.touch_lanes(hits, &lane_cells);
+                    block.len = 0;
                 }
                 counts.micropolygons += u64::from(touched);
             }
@@ -591,7 +864,7 @@ impl SampleBuffer<'_> {
     }
 
     /// Tests the samples of `block` against the micropolygon whose corners, moved to
-    /// each lane's sample, are `corners`, and keeps the hits.
+    /// each lane's sample, are `corners`, and keeps the hits; returns their lanes (bit by bit).
     #[inline]
     fn keep_moved_hits(
         &mut self,
@@ -600,7 +873,7 @@ impl SampleBuffer<'_> {
         corners: &Corners,
         triangles: &[[usize; 3]; 2],
         flat: Option<usize>,
-    ) {
+    ) -> u32 {
         let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
         let back = if grid.back_color.is_empty() {
             0
@@ -608,97 +881,46 @@ impl SampleBuffer<'_> {
             turned_over(grid, corners, &hits, triangles)
         };
         self.keep_hits(grid, block, &hits, triangles, flat, back);
+        hits.mask
     }
 
-    /// The time intervals in which the micropolygon with grid vertices `corners` may reach the
-    /// region: between each pair of consecutive keys its motion is linear, so when it reaches
-    /// the region is solved from its corners' start and travel per axis, and the intervals
-    /// spanning those times are kept. A bucket so visits only the few intervals of a long
-    /// streak that cross it.
-    fn interval_range(
-        &self,
-        keys: &[super::grid::GridKey],
-        track: &MotionTrack,
-        corners: [usize; 4],
-        view: &View,
-    ) -> std::ops::Range<usize> {
-        if keys.len() < 2 {
-            return 0..track.intervals;
-        }
+    /// Whether `reach` may be seen in `region` (the buffer's): it overlaps the region within
+    /// the depth range.
+    #[inline]
+    fn may_see(&self, reach: &Reach, region: &Rect) -> bool {
+        reach.far >= self.near && reach.near <= self.far && reach.rect.overlaps(region)
+    }
+
+    /// The time intervals (bit `m` for interval `m`) in which some micropolygon of the grid
+    /// `track` follows may be seen in the region: its bound over the interval overlaps the
+    /// region within the depth range, and (when `bins` are given) not every sample under it in
+    /// those times already sees something nearer.
+    fn live_intervals(&self, track: &MotionTrack, bins: Option<&TimeBins>) -> u64 {
         let region = self.region();
-        let (mut t0, mut t1) = (f32::INFINITY, f32::NEG_INFINITY);
-        for (pair, f) in keys.windows(2).zip(track.fractions.windows(2)) {
-            let start = at_corners(&pair[0].raster, corners);
-            let end = at_corners(&pair[1].raster, corners);
-            if let Some((a, b)) = reach_window(&start, &end, &region, view) {
-                t0 = t0.min(f[0] + a * (f[1] - f[0]));
-                t1 = t1.max(f[0] + b * (f[1] - f[0]));
+        let bins_per = MAX_TIME_INTERVALS / track.intervals;
+        let mut live = 0u64;
+        for (m, span) in track.spans.iter().enumerate() {
+            if !self.may_see(span, &region) {
+                continue;
             }
-        }
-        if t0 > t1 || t0.is_nan() || t1.is_nan() {
-            return 0..0;
-        }
-        let n = track.intervals as f32;
-        // A hair wider than the solution, against rounding.
-        let first = ((t0 * n).floor() as usize).saturating_sub(1);
-        let last = (((t1 * n).ceil() as usize) + 1).min(track.intervals);
-        first..last
-    }
-
-    /// Where the micropolygon with grid vertices `corners` can be over time interval `m` (its
-    /// corners at the interval's ends and at keys inside, grown by their largest circle of
-    /// confusion), or `None` when it cannot reach the region's samples or the depth range.
-    fn interval_bound(
-        &self,
-        grid: &ShadedGrid,
-        track: &MotionTrack,
-        corners: [usize; 4],
-        m: usize,
-        view: &View,
-    ) -> Option<Reach> {
-        let mut bound = Rect::EMPTY;
-        let (mut z0, mut z1) = (f32::INFINITY, f32::NEG_INFINITY);
-        let mut include = |p: Vec3| {
-            bound = bound.include(p.truncate());
-            (z0, z1) = (z0.min(p.z), z1.max(p.z));
-        };
-        for b in [m, m + 1] {
-            for k in corners {
-                include(track.boundary[b * track.vertices + k]);
-            }
-        }
-        if track.kinked[m] {
-            let (t0, t1) = (
-                m as f32 / track.intervals as f32,
-                (m + 1) as f32 / track.intervals as f32,
-            );
-            for (key, &f) in grid.keys.iter().zip(&track.fractions) {
-                if f > t0 && f < t1 {
-                    for k in corners {
-                        include(key.raster[k]);
-                    }
+            if let Some(bins) = bins {
+                let pixels = self.pixels_under(&span.rect);
+                if bins.hidden(pixels, m * bins_per..(m + 1) * bins_per, span.near) {
+                    continue;
                 }
             }
+            live |= 1 << m;
         }
-        if z1 < self.near || z0 > self.far {
-            return None;
-        }
-        // The circle of confusion is largest at the nearest or farthest depth.
-        let coc = view.coc(z0).abs().max(view.coc(z1).abs());
-        let rect = bound.expanded(coc);
-        rect.overlaps(&self.region()).then_some(Reach {
-            rect,
-            near: z0,
-            coc,
-        })
+        live
     }
 
     /// The region's pixels (columns x0..=x1, rows y0..=y1, region coordinates) whose samples a
     /// raster bound overlapping the region may cover.
     fn pixels_under(&self, bound: &Rect) -> [usize; 4] {
         // Truncating a non-negative offset is its floor; the clamps keep it in the region.
-        let column = |x: f32| ((x - self.x0 as f32).max(0.0) as usize).min(self.width - 1);
-        let row = |y: f32| ((y - self.y0 as f32).max(0.0) as usize).min(self.height - 1);
+        // Through `i32`, a cheaper conversion than to `usize` (the clamps keep it the same).
+        let column = |x: f32| ((x - self.x0 as f32).max(0.0) as i32 as usize).min(self.width - 1);
+        let row = |y: f32| ((y - self.y0 as f32).max(0.0) as i32 as usize).min(self.height - 1);
         [
             column(bound.min.x),
             row(bound.min.y),
@@ -732,7 +954,7 @@ mod tests {
                             let s = bins.index[i] as usize;
                             seen[s] += 1;
                             let sample = buf.sample(s);
-                            assert_eq!(bins.position[i], sample.position);
+                            assert_eq!(bins.position(i), sample.position);
                             assert_eq!(bins.time[i], sample.time);
                             assert_eq!(bins.disc[i], concentric_disc(sample.lens));
                             let pixel = sample.position.floor();
@@ -780,7 +1002,7 @@ mod tests {
                 if (0.0..=1.0).contains(&f) {
                     let moved = sweep.corners_at(f);
                     if Micropolygon::new(&moved, [0, 1, 2, 3])
-                        .hit(bins.position[i])
+                        .hit(bins.position(i))
                         .is_some()
                     {
                         covered += 1;
@@ -793,6 +1015,54 @@ mod tests {
         // About 4 px² × 64 samples per pixel / 4 intervals are covered; most others are screened.
         assert!(covered > 40, "{covered}");
         assert!(kept < 4 * covered, "{kept} kept for {covered} covered");
+    }
+
+    #[test]
+    fn depth_tiles_keep_the_farthest_depth_of_their_samples_and_hide_only_what_is_behind() {
+        let pattern = SamplePattern::new([4, 4], 5);
+        let mut buf = buffer(&pattern);
+        let mut bins = TimeBins::new(&buf, false);
+        let (width, height) = (buf.width, buf.height);
+        let everything = [0, 0, width - 1, height - 1];
+        // Nothing seen yet: nothing is hidden.
+        assert!(!bins.hidden(everything, 0..MAX_TIME_INTERVALS, 1e30));
+        // Every sample sees depth 5 but one, which sees 10.
+        let far_one = 37;
+        for (s, z) in buf.depth.iter_mut().enumerate() {
+            *z = if s == far_one { 10.0 } else { 5.0 };
+        }
+        bins.depths_fell();
+        bins.refresh(&buf.depth, height);
+        // Each cell's bound is the farthest depth of its samples (0 with none).
+        let mut want = vec![0.0f32; bins.far.len()];
+        for i in 0..bins.index.len() {
+            let (x, y) = (bins.x[i] - buf.x0 as f32, bins.y[i] - buf.y0 as f32);
+            let bin = (bins.time[i] * MAX_TIME_INTERVALS as f32) as usize;
+            let cell = bins.cell(y as usize / TILE, bin, x as usize / TILE);
+            want[cell] = want[cell].max(buf.depth[bins.index[i] as usize]);
+        }
+        assert_eq!(bins.far, want);
+        assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 10.0));
+        assert!(!bins.hidden(everything, 0..MAX_TIME_INTERVALS, 9.0));
+        // Away from the far sample's pixel and bin, depth 5 hides.
+        let far = buf.sample(far_one);
+        let bin = (far.time * MAX_TIME_INTERVALS as f32) as usize;
+        let others = (0..MAX_TIME_INTERVALS).filter(|&b| b != bin);
+        assert!(others
+            .clone()
+            .all(|b| bins.hidden(everything, b..b + 1, 5.0)));
+        assert!(!bins.hidden(everything, bin..bin + 1, 5.0));
+        // A hit brings it nearer: once its cell is touched and refreshed, depth 5 hides there.
+        buf.depth[far_one] = 4.0;
+        let i = bins
+            .index
+            .iter()
+            .position(|&s| s as usize == far_one)
+            .unwrap();
+        let row = (far.position.y - buf.y0 as f32) as usize / TILE;
+        bins.touch(bins.cell(row, bin, usize::from(bins.tile_column[i])));
+        bins.refresh(&buf.depth, height);
+        assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 5.0));
     }
 
     #[test]
