@@ -14,6 +14,7 @@ pub mod output;
 pub use filter::Filter;
 
 use glam::{Vec3, Vec4};
+use wide::f32x8;
 
 use crate::hiding::SampleBuffer;
 
@@ -86,7 +87,9 @@ impl Image {
 /// inside `buf` shrunk by the filter's margin. Every sample is splatted onto the pixels it
 /// reaches, with separable weights; a pixel receives its samples in raster order whichever
 /// bucket computes it, so the result does not depend on the bucket size. A pixel that no hit
-/// reaches is exactly the background with zero coverage, as [`Image::background`] makes it.
+/// reaches is exactly the background with zero coverage, as [`Image::background`] makes it; the
+/// samples of pixels that reach only such pixels are not weighed at all (most of a frame
+/// around a small subject).
 pub fn resolve(
     buf: &SampleBuffer,
     filter: &Filter,
@@ -98,42 +101,48 @@ pub fn resolve(
     let n = width * height;
     let stride = buf.aov_stride();
     let [mx, my] = filter.margin();
+    let reached = reached_by_hits(buf, [mx, my], x0, y0, width, height);
     // Per pixel: the weighted sum of its samples' values (radiance, coverage, AOVs, weight).
-    let mut acc = vec![[Vec4::ZERO; 2]; n];
+    let mut acc = vec![f32x8::ZERO; n];
     let mut depth = vec![f32::INFINITY; n];
     let (x1, y1) = (x0 + width as i32, y0 + height as i32);
     for spy in (y0 - my)..(y1 + my) {
         // The output rows and columns this pixel's samples reach.
         let (ty0, ty1) = ((spy - my).max(y0), (spy + my).min(y1 - 1));
         let rows = (ty1 - ty0 + 1) as usize;
+        let row0 = (ty0 - y0) as usize;
         for spx in (x0 - mx)..(x1 + mx) {
             let (tx0, tx1) = ((spx - mx).max(x0), (spx + mx).min(x1 - 1));
             let cols = (tx1 - tx0 + 1) as usize;
+            let col0 = (tx0 - x0) as usize;
+            let reaches = (row0..row0 + rows)
+                .any(|row| reached[row * width + col0..][..cols].contains(&true));
+            if !reaches {
+                continue;
+            }
             // Offsets of the reached pixels within the taps (clipped at the block's edges).
             let (kx, ky) = ((tx0 - (spx - mx)) as usize, (ty0 - (spy - my)) as usize);
-            let samples = buf.pixel_runs(spx, spy).flat_map(|run| {
-                let positions = run.x.iter().zip(run.y);
-                positions.zip(run.values).zip(run.depth)
-            });
-            for (((&x, &y), value), &z) in samples {
-                let wx = &filter.taps(x - spx as f32, 0)[kx..kx + cols];
-                let wy = &filter.taps(y - spy as f32, 1)[ky..ky + rows];
-                for (i, &wy) in wy.iter().enumerate() {
-                    if wy == 0.0 {
-                        continue;
-                    }
-                    let row = (ty0 - y0) as usize + i;
-                    let first = row * width + (tx0 - x0) as usize;
-                    let targets = acc[first..first + cols].iter_mut();
-                    let depths = depth[first..first + cols].iter_mut();
-                    for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
-                        if wx == 0.0 {
+            for run in buf.pixel_runs(spx, spy) {
+                for (((&x, &y), value), &z) in
+                    run.x.iter().zip(run.y).zip(run.values).zip(run.depth)
+                {
+                    let wx = &filter.taps(x - spx as f32, 0)[kx..kx + cols];
+                    let wy = &filter.taps(y - spy as f32, 1)[ky..ky + rows];
+                    let value = lanes(value);
+                    for (i, &wy) in wy.iter().enumerate() {
+                        if wy == 0.0 {
                             continue;
                         }
-                        *nearest = nearest.min(z);
-                        let w = wx * wy;
-                        target[0] += value[0] * w;
-                        target[1] += value[1] * w;
+                        let first = (row0 + i) * width + col0;
+                        let targets = acc[first..first + cols].iter_mut();
+                        let depths = depth[first..first + cols].iter_mut();
+                        for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
+                            if wx == 0.0 {
+                                continue;
+                            }
+                            *nearest = nearest.min(z);
+                            *target += value * f32x8::splat(wx * wy);
+                        }
                     }
                 }
             }
@@ -141,21 +150,60 @@ pub fn resolve(
     }
     let mut out = Image::new(width, height, stride);
     let background = buf.background().extend(0.0).to_array();
-    for (t, [main, extra]) in acc.iter().enumerate() {
+    for (t, sum) in acc.iter().enumerate() {
         if depth[t] == f32::INFINITY {
             // No hit reached this pixel: exactly the background, as an empty bucket gives.
             out.rgba[t] = background;
             continue;
         }
-        let inv = if extra.w != 0.0 { 1.0 / extra.w } else { 0.0 };
-        out.rgba[t] = (*main * inv).to_array();
-        for (o, v) in out.aov[t * stride..(t + 1) * stride]
-            .iter_mut()
-            .zip(extra.to_array())
-        {
-            *o = v * inv;
-        }
+        let [.., w] = sum.to_array();
+        let inv = if w != 0.0 { 1.0 / w } else { 0.0 };
+        let v = (*sum * f32x8::splat(inv)).to_array();
+        out.rgba[t].copy_from_slice(&v[..4]);
+        out.aov[t * stride..(t + 1) * stride].copy_from_slice(&v[4..4 + stride]);
     }
     out.depth = depth;
     out
+}
+
+/// A sample's values (radiance and coverage, AOVs and 1) as one eight-wide vector, so weighing
+/// them is one multiply and one add (lane by lane the same arithmetic as two `Vec4`s).
+#[inline(always)]
+fn lanes(value: &[Vec4; 2]) -> f32x8 {
+    let [a, b] = value.map(|v| v.to_array());
+    f32x8::new([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]])
+}
+
+/// For each pixel of the block `x0..x0+width`, `y0..y0+height`: whether a pixel of samples within
+/// its filter's `margin` has a sample that hit something. Where none does, every sample the
+/// pixel's filter weighs missed and the pixel is the background.
+fn reached_by_hits(
+    buf: &SampleBuffer,
+    [mx, my]: [i32; 2],
+    x0: i32,
+    y0: i32,
+    width: usize,
+    height: usize,
+) -> Vec<bool> {
+    // Whether each pixel of samples under the block and its margin saw anything, then that
+    // spread over the margin along x and then y (separable, as the filter's reach is a box).
+    let (sw, sh) = (width + 2 * mx as usize, height + 2 * my as usize);
+    let mut hit = Vec::with_capacity(sw * sh);
+    for spy in y0 - my..y0 - my + sh as i32 {
+        for spx in x0 - mx..x0 - mx + sw as i32 {
+            let seen = buf
+                .pixel_runs(spx, spy)
+                .any(|run| run.depth.iter().any(|&z| z != f32::INFINITY));
+            hit.push(seen);
+        }
+    }
+    let (mx, my) = (mx as usize, my as usize);
+    let across: Vec<bool> = (0..sh)
+        .flat_map(|r| (0..width).map(move |c| (r, c)))
+        .map(|(r, c)| hit[r * sw + c..][..2 * mx + 1].contains(&true))
+        .collect();
+    (0..height)
+        .flat_map(|r| (0..width).map(move |c| (r, c)))
+        .map(|(r, c)| (r..=r + 2 * my).any(|k| across[k * width + c]))
+        .collect()
 }

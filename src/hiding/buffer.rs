@@ -125,30 +125,14 @@ impl<'p> SampleBuffer<'p> {
         let n = width * height * spp;
         let columns = width * nx;
         let (mut xs, mut ys, mut points) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
-        let (mut pixel, mut pixel_points) = (Vec::with_capacity(spp), Vec::with_capacity(spp));
         for py in 0..height {
             for px in 0..width {
-                pixel.clear();
-                pixel_points.clear();
-                pattern.positions(
-                    x0 + px as i32,
-                    y0 + py as i32,
-                    &mut pixel,
-                    &mut pixel_points,
-                );
-                // The pixel's strata rows, each to its place in the region's row of strata.
-                for sy in 0..ny {
-                    let at = (py * ny + sy) * columns + px * nx;
-                    let from = sy * nx..(sy + 1) * nx;
-                    for ((x, y), p) in xs[at..at + nx]
-                        .iter_mut()
-                        .zip(&mut ys[at..at + nx])
-                        .zip(&pixel[from.clone()])
-                    {
-                        (*x, *y) = (p.x, p.y);
-                    }
-                    points[at..at + nx].copy_from_slice(&pixel_points[from]);
-                }
+                let (x, y) = (x0 + px as i32, y0 + py as i32);
+                // Each sample straight to its place in the region's rows of strata.
+                pattern.positions(x, y, |sx, sy, p, point| {
+                    let at = (py * ny + sy) * columns + px * nx + sx;
+                    (xs[at], ys[at], points[at]) = (p.x, p.y, point);
+                });
             }
         }
         SampleBuffer {

@@ -36,15 +36,15 @@ fn permute(mut i: u32, n: u32, seed: u32) -> u32 {
     }
 }
 
-/// Calls `visit` with the index and raster position of every sample of pixel (`px`, `py`),
-/// whose hash is `pixel`, stratum by stratum.
+/// Calls `visit` with the stratum (column, row), index and raster position of every sample of
+/// pixel (`px`, `py`), whose hash is `pixel`, stratum by stratum.
 #[inline(always)]
 fn for_each_position(
     px: i32,
     py: i32,
     [nx, ny]: [u32; 2],
     pixel: u32,
-    mut visit: impl FnMut(u32, Vec2),
+    mut visit: impl FnMut(usize, usize, u32, Vec2),
 ) {
     let corner = Vec2::new(px as f32, py as f32);
     let scale = Vec2::new(1.0 / nx as f32, 1.0 / ny as f32);
@@ -53,6 +53,8 @@ fn for_each_position(
         for sx in 0..nx {
             let jitter = Vec2::new(unit(hash(pixel, k, 0)), unit(hash(pixel, k, 1)));
             visit(
+                sx as usize,
+                sy as usize,
                 k,
                 corner + (Vec2::new(sx as f32, sy as f32) + jitter) * scale,
             );
@@ -96,7 +98,7 @@ fn permutation_seeds(pixel: u32) -> [u32; 2] {
 pub(super) fn pixel_samples(px: i32, py: i32, strata: [u32; 2], seed: u32, out: &mut Vec<Sample>) {
     let pixel = pixel_hash(px, py, seed);
     let seeds = permutation_seeds(pixel);
-    for_each_position(px, py, strata, pixel, |k, position| {
+    for_each_position(px, py, strata, pixel, |_, _, k, position| {
         let (time, lens) = time_and_lens(pixel, seeds, k, strata, true);
         out.push(Sample {
             position,
@@ -106,21 +108,20 @@ pub(super) fn pixel_samples(px: i32, py: i32, strata: [u32; 2], seed: u32, out: 
     });
 }
 
-/// Appends the raster positions of the samples of [`pixel_samples`], and to `points` each
-/// one's index (its stratum).
+/// Calls `visit` with the stratum (column, row), raster position and index of every sample of
+/// [`pixel_samples`], without making their times and lens positions.
+#[inline]
 pub(super) fn positions(
     px: i32,
     py: i32,
     strata: [u32; 2],
     seed: u32,
-    out: &mut Vec<Vec2>,
-    points: &mut Vec<u16>,
+    mut visit: impl FnMut(usize, usize, Vec2, u16),
 ) {
     let pixel = pixel_hash(px, py, seed);
-    for_each_position(px, py, strata, pixel, |k, position| {
-        out.push(position);
+    for_each_position(px, py, strata, pixel, |sx, sy, k, position| {
         // At most 256 × 256 strata.
-        points.push(k as u16);
+        visit(sx, sy, position, k as u16);
     });
 }
 

@@ -98,13 +98,16 @@ impl SamplePattern {
         }
     }
 
-    /// Appends the raster positions of [`SamplePattern::pixel`]'s samples to `out`: all that
-    /// still geometry needs, and cheaper; and to `points` each sample's index in the pixel's
-    /// pattern, from which [`SamplePattern::times_and_lenses`] makes the rest.
-    pub fn positions(&self, px: i32, py: i32, out: &mut Vec<Vec2>, points: &mut Vec<u16>) {
+    /// Calls `visit` with the stratum (column, row), raster position and index in the pixel's
+    /// pattern of each of [`SamplePattern::pixel`]'s samples, in no set order: positions are
+    /// all that still geometry needs, and cheaper to make alone; the index is what
+    /// [`SamplePattern::times_and_lenses`] makes the rest from. The caller stores each sample
+    /// where it wants it (a bucket: in its region's rows of strata), with no copy between.
+    #[inline]
+    pub fn positions(&self, px: i32, py: i32, visit: impl FnMut(usize, usize, Vec2, u16)) {
         match self.log_strata() {
-            Some(log) => net::positions(px, py, log, self.seed, out, points),
-            None => jittered::positions(px, py, self.strata, self.seed, out, points),
+            Some(log) => net::positions(px, py, log, self.seed, visit),
+            None => jittered::positions(px, py, self.strata, self.seed, visit),
         }
     }
 
@@ -277,8 +280,13 @@ mod tests {
         for strata in [[4, 4], [2, 8], [8, 8], [3, 3], [1, 1], [16, 16]] {
             let pattern = SamplePattern::new(strata, 11);
             for (px, py) in [(-3, 8), (700, 2)] {
-                let (mut positions, mut points) = (Vec::new(), Vec::new());
-                pattern.positions(px, py, &mut positions, &mut points);
+                let n = pattern.samples_per_pixel();
+                let (mut positions, mut points) = (vec![Vec2::NAN; n], vec![u16::MAX; n]);
+                pattern.positions(px, py, |sx, sy, position, point| {
+                    let k = sy * strata[0] as usize + sx;
+                    assert!(points[k] == u16::MAX, "{strata:?}: stratum {k} twice");
+                    (positions[k], points[k]) = (position, point);
+                });
                 let want = samples(&pattern, px, py);
                 let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
                 assert_eq!(positions, got, "{strata:?}");

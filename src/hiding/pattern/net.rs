@@ -95,15 +95,14 @@ fn top(x: u32, bits: u32) -> usize {
 }
 
 /// Calls `visit` with the stratum, the point's index in the net and the scrambled coordinates,
-/// as 32-bit fractions (x, y, time, lens u, lens v), of every sample of pixel (`px`, `py`) for `2^a × 2^b` strata; without
-/// `full` only x and y are made (the others are then 0), which is all still geometry needs.
+/// as 32-bit fractions (x, y, time, lens u, lens v), of every sample of pixel (`px`, `py`) for
+/// `2^a × 2^b` strata.
 #[inline(always)]
 fn for_each_sample(
     px: i32,
     py: i32,
     [a, b]: [u32; 2],
     seed: u32,
-    full: bool,
     mut visit: impl FnMut(usize, u32, [u32; 5]),
 ) {
     let m = a + b;
@@ -121,18 +120,26 @@ fn for_each_sample(
             r[3] ^= DIRECTIONS[1][c as usize];
             r[4] ^= DIRECTIONS[2][c as usize];
         }
-        let dims = if full { 5 } else { 2 };
-        let s: [u32; 5] = std::array::from_fn(|d| {
-            if d < dims {
-                scramble(r[d], seeds[d])
-            } else {
-                0
-            }
-        });
-        let v = unreverse(s);
+        let v = unreverse(std::array::from_fn(|d| scramble(r[d], seeds[d])));
         visit((top(v[1], b) << a) | top(v[0], a), r[0], v);
     }
 }
+
+/// Points of the net whose positions [`positions`] makes at once (one AVX register of `u32`).
+const LANES: usize = 8;
+
+/// Sobol's y (dimension 1, bit-reversed) of the points 0 to [`LANES`] − 1: a block of points
+/// `base + l` (`base` a multiple of [`LANES`]) has y `y(base) ^ LOW_Y[l]`, as y is linear in
+/// the index's bits.
+const LOW_Y: [u32; LANES] = {
+    let mut y = [0u32; LANES];
+    let mut l = 1;
+    while l < LANES {
+        y[l] = y[l & (l - 1)] ^ DIRECTIONS[0][l.trailing_zeros() as usize];
+        l += 1;
+    }
+    y
+};
 
 /// Appends the samples of pixel (`px`, `py`) for `2^a × 2^b` strata (`log_strata` = [a, b]),
 /// sample `k` in stratum (`k mod 2^a`, `k div 2^a`).
@@ -149,7 +156,7 @@ pub(super) fn pixel_samples(
         Sample::default(),
     );
     let corner = Vec2::new(px as f32, py as f32);
-    for_each_sample(px, py, log_strata, seed, true, |stratum, _, v| {
+    for_each_sample(px, py, log_strata, seed, |stratum, _, v| {
         out[start + stratum] = Sample {
             position: corner + Vec2::new(unit(v[0]), unit(v[1])),
             time: unit(v[2]),
@@ -158,27 +165,46 @@ pub(super) fn pixel_samples(
     });
 }
 
-/// Appends the raster positions of the samples of [`pixel_samples`], without making their times
-/// and lens positions, and to `points` each one's index in the net (what [`times_and_lenses`]
-/// makes the rest from).
+/// Calls `visit` with the stratum (column, row), raster position and index in the net of every
+/// sample of [`pixel_samples`], without making their times and lens positions (what
+/// [`times_and_lenses`] makes from the index). Each point's coordinates come from its index,
+/// not from a walk, so [`LANES`] points are scrambled at once; the values are those of
+/// [`pixel_samples`] bit for bit.
+#[inline(always)]
 pub(super) fn positions(
     px: i32,
     py: i32,
-    log_strata: [u32; 2],
+    [a, b]: [u32; 2],
     seed: u32,
-    out: &mut Vec<Vec2>,
-    points: &mut Vec<u16>,
+    mut visit: impl FnMut(usize, usize, Vec2, u16),
 ) {
-    let n = 1 << (log_strata[0] + log_strata[1]);
-    let start = out.len();
-    out.resize(start + n, Vec2::ZERO);
-    points.resize(start + n, 0);
+    let n = 1u32 << (a + b);
+    let pixel = pixel_hash(px, py, seed);
+    let (sx, sy) = (hash(pixel, 0, 0), hash(pixel, 0, 1));
     let corner = Vec2::new(px as f32, py as f32);
-    for_each_sample(px, py, log_strata, seed, false, |stratum, point, v| {
-        out[start + stratum] = corner + Vec2::new(unit(v[0]), unit(v[1]));
-        // At most 2^16 points (256 × 256 strata).
-        points[start + stratum] = point as u16;
-    });
+    for base in (0..n).step_by(LANES) {
+        // y of the block's first point: the direction numbers of its set bits.
+        let (mut y0, mut bits) = (0u32, base);
+        while bits != 0 {
+            y0 ^= DIRECTIONS[0][bits.trailing_zeros() as usize];
+            bits &= bits - 1;
+        }
+        // x is the index itself (bit-reversed); both scrambled and turned into fractions as
+        // `unreverse` does, lane by lane.
+        let x: [u32; LANES] = std::array::from_fn(|l| scramble(base | l as u32, sx));
+        let y: [u32; LANES] = std::array::from_fn(|l| scramble(y0 ^ LOW_Y[l], sy));
+        let r: [u32; LANES] =
+            std::array::from_fn(|l| ((x[l] & 0xffff) | (y[l] << 16)).reverse_bits());
+        let fx: [u32; LANES] = std::array::from_fn(|l| (r[l] & 0xffff_0000) | (x[l] >> 16));
+        let fy: [u32; LANES] = std::array::from_fn(|l| (r[l] << 16) | (y[l] >> 16));
+        let ux: [f32; LANES] = std::array::from_fn(|l| corner.x + unit(fx[l]));
+        let uy: [f32; LANES] = std::array::from_fn(|l| corner.y + unit(fy[l]));
+        for l in 0..LANES.min(n as usize) {
+            // At most 2^16 points (256 × 256 strata).
+            let point = (base | l as u32) as u16;
+            visit(top(fx[l], a), top(fy[l], b), Vec2::new(ux[l], uy[l]), point);
+        }
+    }
 }
 
 /// Appends the time and lens position of the samples of pixel (`px`, `py`) whose indices in the
