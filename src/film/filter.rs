@@ -2,12 +2,16 @@
 //! width 2 reaches one pixel either side of the centre).
 
 use reyes_scene::{FilterKind, PixelFilter};
+use wide::f32x8;
 
 /// Entries per axis of the filter's lookup table, over offsets 0 to the radius.
 const TABLE_SIZE: usize = 512;
 
 /// Offsets per pixel at which [`Filter::taps`] tabulates a sample's weights.
 const TAP_STEPS: usize = 2048;
+
+/// Samples whose tap rows [`Filter::tap_rows`] finds at once (one AVX register).
+pub const TAP_LANES: usize = 8;
 
 /// A filter ready to weigh samples by their offset from a pixel centre. Weights come from a
 /// table per axis (linearly interpolated), since a pixel weighs many samples.
@@ -98,10 +102,39 @@ impl Filter {
     /// reaches several pixels, and one row serves them all.
     #[inline]
     pub fn taps(&self, offset: f32, axis: usize) -> &[f32] {
-        let n = 2 * self.margin[axis] as usize + 1;
         let i = ((offset * TAP_STEPS as f32 + 0.5) as usize).min(TAP_STEPS);
-        let first = self.tap_start[axis] + i * n;
-        &self.taps[first..first + n]
+        self.tap_row(self.tap_start[axis] + i * self.tap_count(axis), axis)
+    }
+
+    /// Where [`Filter::taps`]'s rows for up to [`TAP_LANES`] samples at raster coordinates
+    /// `coords` along `axis`, in the pixel starting at `corner`, begin (for
+    /// [`Filter::tap_row`]; lanes past `coords` are for offset 0): the same rows, found for a
+    /// run of samples at once.
+    #[inline]
+    pub fn tap_rows(&self, coords: &[f32], corner: f32, axis: usize) -> [usize; TAP_LANES] {
+        let mut lanes = [corner; TAP_LANES];
+        lanes[..coords.len()].copy_from_slice(coords);
+        let offset = f32x8::new(lanes) - f32x8::splat(corner);
+        let steps = offset * f32x8::splat(TAP_STEPS as f32) + f32x8::splat(0.5);
+        // Clamped first, so truncating is what `taps` does by a saturating cast and `min`.
+        let i = steps
+            .max(f32x8::ZERO)
+            .min(f32x8::splat(TAP_STEPS as f32))
+            .trunc_int();
+        let (n, start) = (self.tap_count(axis), self.tap_start[axis]);
+        i.to_array().map(|i| start + i as usize * n)
+    }
+
+    /// The row of taps along `axis` at `first` (from [`Filter::tap_rows`]).
+    #[inline]
+    pub fn tap_row(&self, first: usize, axis: usize) -> &[f32] {
+        &self.taps[first..first + self.tap_count(axis)]
+    }
+
+    /// Taps per row along `axis`: the pixels −margin..=margin.
+    #[inline]
+    fn tap_count(&self, axis: usize) -> usize {
+        2 * self.margin[axis] as usize + 1
     }
 }
 
@@ -204,6 +237,13 @@ mod tests {
                     assert!((w - exact).abs() < 1e-3, "{kind:?} at {offset}, pixel {k}");
                 }
                 assert_eq!(f.taps(offset, 1), taps, "{kind:?}: y as x");
+                // Found eight at a time, in a pixel far from the origin: the same rows.
+                let corner = 1917.0;
+                let coords = [corner + offset, corner, corner + 0.5, corner + 0.99];
+                let rows = f.tap_rows(&coords, corner, 0);
+                for (c, row) in coords.iter().zip(rows) {
+                    assert_eq!(f.tap_row(row, 0), f.taps(c - corner, 0), "{kind:?} at {c}");
+                }
             }
         }
         // Axes of different widths: each its own taps.

@@ -12,6 +12,7 @@ pub mod filter;
 pub mod output;
 
 pub use filter::Filter;
+use filter::TAP_LANES;
 
 use glam::{Vec3, Vec4};
 use wide::f32x8;
@@ -122,27 +123,18 @@ pub fn resolve(
             }
             // Offsets of the reached pixels within the taps (clipped at the block's edges).
             let (kx, ky) = ((tx0 - (spx - mx)) as usize, (ty0 - (spy - my)) as usize);
+            let corner = (spx as f32, spy as f32);
             for run in buf.pixel_runs(spx, spy) {
-                for (((&x, &y), value), &z) in
-                    run.x.iter().zip(run.y).zip(run.values).zip(run.depth)
-                {
-                    let wx = &filter.taps(x - spx as f32, 0)[kx..kx + cols];
-                    let wy = &filter.taps(y - spy as f32, 1)[ky..ky + rows];
-                    let value = lanes(value);
-                    for (i, &wy) in wy.iter().enumerate() {
-                        if wy == 0.0 {
-                            continue;
-                        }
-                        let first = (row0 + i) * width + col0;
-                        let targets = acc[first..first + cols].iter_mut();
-                        let depths = depth[first..first + cols].iter_mut();
-                        for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
-                            if wx == 0.0 {
-                                continue;
-                            }
-                            *nearest = nearest.min(z);
-                            *target += value * f32x8::splat(wx * wy);
-                        }
+                for at in (0..run.x.len()).step_by(TAP_LANES) {
+                    let end = (at + TAP_LANES).min(run.x.len());
+                    // The chunk's tap rows, found for its samples at once.
+                    let rx = filter.tap_rows(&run.x[at..end], corner.0, 0);
+                    let ry = filter.tap_rows(&run.y[at..end], corner.1, 1);
+                    let values = run.values[at..end].iter().zip(&run.depth[at..end]);
+                    for ((&rx, &ry), (value, &z)) in rx.iter().zip(&ry).zip(values) {
+                        let wx = &filter.tap_row(rx, 0)[kx..kx + cols];
+                        let wy = &filter.tap_row(ry, 1)[ky..ky + rows];
+                        splat(&mut acc, &mut depth, width, [row0, col0], wx, wy, value, z);
                     }
                 }
             }
@@ -164,6 +156,39 @@ pub fn resolve(
     }
     out.depth = depth;
     out
+}
+
+/// Adds a sample's `value`, weighted by `wx` (along the row) times `wy` (down the column), to the
+/// pixels from `corner` (row, column) of `acc` (a block `width` pixels wide), and makes its
+/// depth `z` their nearest if it is; pixels of weight 0 are left alone.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn splat(
+    acc: &mut [f32x8],
+    depth: &mut [f32],
+    width: usize,
+    [row0, col0]: [usize; 2],
+    wx: &[f32],
+    wy: &[f32],
+    value: &[Vec4; 2],
+    z: f32,
+) {
+    let value = lanes(value);
+    for (i, &wy) in wy.iter().enumerate() {
+        if wy == 0.0 {
+            continue;
+        }
+        let first = (row0 + i) * width + col0;
+        let targets = acc[first..first + wx.len()].iter_mut();
+        let depths = depth[first..first + wx.len()].iter_mut();
+        for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
+            if wx == 0.0 {
+                continue;
+            }
+            *nearest = nearest.min(z);
+            *target += value * f32x8::splat(wx * wy);
+        }
+    }
 }
 
 /// A sample's values (radiance and coverage, AOVs and 1) as one eight-wide vector, so weighing
