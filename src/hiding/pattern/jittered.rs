@@ -4,7 +4,7 @@
 
 use glam::Vec2;
 
-use super::{hash, pixel_hash, unit, Sample};
+use super::{hash, pixel_hash, unit, Sample, LANES};
 
 /// Element `i` of a random permutation of `0..n` chosen by `seed`, computed on its own (no
 /// table): a hash that is a bijection on the smallest power-of-two range holding `n`, walked
@@ -48,17 +48,19 @@ fn for_each_position(
 ) {
     let corner = Vec2::new(px as f32, py as f32);
     let scale = Vec2::new(1.0 / nx as f32, 1.0 / ny as f32);
-    let mut k = 0;
-    for sy in 0..ny {
-        for sx in 0..nx {
-            let jitter = Vec2::new(unit(hash(pixel, k, 0)), unit(hash(pixel, k, 1)));
-            visit(
-                sx as usize,
-                sy as usize,
-                k,
-                corner + (Vec2::new(sx as f32, sy as f32) + jitter) * scale,
-            );
-            k += 1;
+    let (mut sx, mut sy) = (0, 0);
+    for base in (0..nx * ny).step_by(LANES) {
+        // The jitter of [`LANES`] samples hashed at once (vectorised), then placed one by one.
+        let hx: [u32; LANES] = std::array::from_fn(|l| hash(pixel, base + l as u32, 0));
+        let hy: [u32; LANES] = std::array::from_fn(|l| hash(pixel, base + l as u32, 1));
+        for l in 0..LANES.min((nx * ny - base) as usize) {
+            let jitter = Vec2::new(unit(hx[l]), unit(hy[l]));
+            let position = corner + (Vec2::new(sx as f32, sy as f32) + jitter) * scale;
+            visit(sx as usize, sy as usize, base + l as u32, position);
+            sx += 1;
+            if sx == nx {
+                (sx, sy) = (0, sy + 1);
+            }
         }
     }
 }

@@ -17,6 +17,10 @@ mod net;
 
 use glam::Vec2;
 
+/// Samples whose positions are made at once, lane by lane (one AVX register of `u32`): the
+/// hashes and scrambles vectorise.
+const LANES: usize = 8;
+
 /// One sample's coordinates in the dimensions the hider integrates over.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {

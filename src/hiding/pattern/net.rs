@@ -14,7 +14,7 @@
 
 use glam::Vec2;
 
-use super::{hash, pixel_hash, unit, Sample};
+use super::{hash, pixel_hash, unit, Sample, LANES};
 
 /// Sobol's direction numbers for one dimension from its primitive polynomial (degree `s`,
 /// inner coefficients `a`) and initial numbers `m`, as Joe and Kuo tabulate them; bit-reversed,
@@ -124,9 +124,6 @@ fn for_each_sample(
         visit((top(v[1], b) << a) | top(v[0], a), r[0], v);
     }
 }
-
-/// Points of the net whose positions [`positions`] makes at once (one AVX register of `u32`).
-const LANES: usize = 8;
 
 /// Sobol's y (dimension 1, bit-reversed) of the points 0 to [`LANES`] − 1: a block of points
 /// `base + l` (`base` a multiple of [`LANES`]) has y `y(base) ^ LOW_Y[l]`, as y is linear in
