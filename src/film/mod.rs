@@ -185,7 +185,11 @@ fn splat(
             if wx == 0.0 {
                 continue;
             }
-            *nearest = nearest.min(z);
+            // What `min` gives (`nearest` starts infinite and is never NaN, and a NaN `z` is
+            // passed over either way), one instruction instead of three.
+            if z < *nearest {
+                *nearest = z;
+            }
             *target += value * f32x8::splat(wx * wy);
         }
     }
