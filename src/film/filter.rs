@@ -102,18 +102,31 @@ impl Filter {
     /// reaches several pixels, and one row serves them all.
     #[inline]
     pub fn taps(&self, offset: f32, axis: usize) -> &[f32] {
+        self.tap_row(self.tap_row_start(offset, axis), axis)
+    }
+
+    /// Where in the table [`Filter::taps`]'s row for `offset` along `axis` begins.
+    #[inline]
+    fn tap_row_start(&self, offset: f32, axis: usize) -> usize {
         let i = ((offset * TAP_STEPS as f32 + 0.5) as usize).min(TAP_STEPS);
-        self.tap_row(self.tap_start[axis] + i * self.tap_count(axis), axis)
+        self.tap_start[axis] + i * self.tap_count(axis)
     }
 
     /// Where [`Filter::taps`]'s rows for up to [`TAP_LANES`] samples at raster coordinates
     /// `coords` along `axis`, in the pixel starting at `corner`, begin (for
-    /// [`Filter::tap_row`]; lanes past `coords` are for offset 0): the same rows, found for a
-    /// run of samples at once.
+    /// [`Filter::tap_row`]; lanes past `coords` are left 0): the same rows, found for a
+    /// run of samples at once. A whole run of [`TAP_LANES`] is one vector; a shorter one
+    /// (4 × 4 strata) goes sample by sample, as filling a vector from it in memory stalls the
+    /// load that follows (it costs more than it saves).
     #[inline]
     pub fn tap_rows(&self, coords: &[f32], corner: f32, axis: usize) -> [usize; TAP_LANES] {
-        let mut lanes = [corner; TAP_LANES];
-        lanes[..coords.len()].copy_from_slice(coords);
+        let Ok(&lanes) = <&[f32; TAP_LANES]>::try_from(coords) else {
+            let mut rows = [0; TAP_LANES];
+            for (row, &c) in rows.iter_mut().zip(coords) {
+                *row = self.tap_row_start(c - corner, axis);
+            }
+            return rows;
+        };
         let offset = f32x8::new(lanes) - f32x8::splat(corner);
         let steps = offset * f32x8::splat(TAP_STEPS as f32) + f32x8::splat(0.5);
         // Clamped first, so truncating is what `taps` does by a saturating cast and `min`.
@@ -239,10 +252,17 @@ mod tests {
                 assert_eq!(f.taps(offset, 1), taps, "{kind:?}: y as x");
                 // Found eight at a time, in a pixel far from the origin: the same rows.
                 let corner = 1917.0;
-                let coords = [corner + offset, corner, corner + 0.5, corner + 0.99];
-                let rows = f.tap_rows(&coords, corner, 0);
-                for (c, row) in coords.iter().zip(rows) {
-                    assert_eq!(f.tap_row(row, 0), f.taps(c - corner, 0), "{kind:?} at {c}");
+                let coords = [0.0, 0.5, 0.99, 0.2, 0.7, 0.01, 0.45, 0.6].map(|d| corner + d);
+                let coords = [offset + corner, coords[1], coords[2], coords[3]]
+                    .into_iter()
+                    .chain(coords[4..].iter().copied())
+                    .collect::<Vec<f32>>();
+                // A whole run (one vector) and a short one (sample by sample).
+                for run in [&coords[..], &coords[..3]] {
+                    let rows = f.tap_rows(run, corner, 0);
+                    for (c, &row) in run.iter().zip(&rows) {
+                        assert_eq!(f.tap_row(row, 0), f.taps(c - corner, 0), "{kind:?} at {c}");
+                    }
                 }
             }
         }

@@ -186,10 +186,8 @@ fn splat(
                 continue;
             }
             // What `min` gives (`nearest` starts infinite and is never NaN, and a NaN `z` is
-            // passed over either way), one instruction instead of three.
-            if z < *nearest {
-                *nearest = z;
-            }
+            // passed over either way) as one `minss`, stored without a branch.
+            *nearest = if z < *nearest { z } else { *nearest };
             *target += value * f32x8::splat(wx * wy);
         }
     }
