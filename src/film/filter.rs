@@ -252,11 +252,7 @@ mod tests {
                 assert_eq!(f.taps(offset, 1), taps, "{kind:?}: y as x");
                 // Found eight at a time, in a pixel far from the origin: the same rows.
                 let corner = 1917.0;
-                let coords = [0.0, 0.5, 0.99, 0.2, 0.7, 0.01, 0.45, 0.6].map(|d| corner + d);
-                let coords = [offset + corner, coords[1], coords[2], coords[3]]
-                    .into_iter()
-                    .chain(coords[4..].iter().copied())
-                    .collect::<Vec<f32>>();
+                let coords = [offset, 0.5, 0.99, 0.2, 0.7, 0.01, 0.45, 0.6].map(|d| corner + d);
                 // A whole run (one vector) and a short one (sample by sample).
                 for run in [&coords[..], &coords[..3]] {
                     let rows = f.tap_rows(run, corner, 0);
