@@ -2,12 +2,16 @@
 //! width 2 reaches one pixel either side of the centre).
 
 use reyes_scene::{FilterKind, PixelFilter};
+use wide::f32x8;
 
 /// Entries per axis of the filter's lookup table, over offsets 0 to the radius.
 const TABLE_SIZE: usize = 512;
 
 /// Offsets per pixel at which [`Filter::taps`] tabulates a sample's weights.
 const TAP_STEPS: usize = 2048;
+
+/// Samples whose tap rows [`Filter::tap_rows`] finds at once (one AVX register).
+pub const TAP_LANES: usize = 8;
 
 /// A filter ready to weigh samples by their offset from a pixel centre. Weights come from a
 /// table per axis (linearly interpolated), since a pixel weighs many samples.
@@ -98,10 +102,52 @@ impl Filter {
     /// reaches several pixels, and one row serves them all.
     #[inline]
     pub fn taps(&self, offset: f32, axis: usize) -> &[f32] {
-        let n = 2 * self.margin[axis] as usize + 1;
+        self.tap_row(self.tap_row_start(offset, axis), axis)
+    }
+
+    /// Where in the table [`Filter::taps`]'s row for `offset` along `axis` begins.
+    #[inline]
+    fn tap_row_start(&self, offset: f32, axis: usize) -> usize {
         let i = ((offset * TAP_STEPS as f32 + 0.5) as usize).min(TAP_STEPS);
-        let first = self.tap_start[axis] + i * n;
-        &self.taps[first..first + n]
+        self.tap_start[axis] + i * self.tap_count(axis)
+    }
+
+    /// Where [`Filter::taps`]'s rows for up to [`TAP_LANES`] samples at raster coordinates
+    /// `coords` along `axis`, in the pixel starting at `corner`, begin (for
+    /// [`Filter::tap_row`]; lanes past `coords` are left 0): the same rows, found for a
+    /// run of samples at once. A whole run of [`TAP_LANES`] is one vector; a shorter one
+    /// (4 × 4 strata) goes sample by sample, as filling a vector from it in memory stalls the
+    /// load that follows (it costs more than it saves).
+    #[inline]
+    pub fn tap_rows(&self, coords: &[f32], corner: f32, axis: usize) -> [usize; TAP_LANES] {
+        let Ok(&lanes) = <&[f32; TAP_LANES]>::try_from(coords) else {
+            let mut rows = [0; TAP_LANES];
+            for (row, &c) in rows.iter_mut().zip(coords) {
+                *row = self.tap_row_start(c - corner, axis);
+            }
+            return rows;
+        };
+        let offset = f32x8::new(lanes) - f32x8::splat(corner);
+        let steps = offset * f32x8::splat(TAP_STEPS as f32) + f32x8::splat(0.5);
+        // Clamped first, so truncating is what `taps` does by a saturating cast and `min`.
+        let i = steps
+            .max(f32x8::ZERO)
+            .min(f32x8::splat(TAP_STEPS as f32))
+            .trunc_int();
+        let (n, start) = (self.tap_count(axis), self.tap_start[axis]);
+        i.to_array().map(|i| start + i as usize * n)
+    }
+
+    /// The row of taps along `axis` at `first` (from [`Filter::tap_rows`]).
+    #[inline]
+    pub fn tap_row(&self, first: usize, axis: usize) -> &[f32] {
+        &self.taps[first..first + self.tap_count(axis)]
+    }
+
+    /// Taps per row along `axis`: the pixels −margin..=margin.
+    #[inline]
+    fn tap_count(&self, axis: usize) -> usize {
+        2 * self.margin[axis] as usize + 1
     }
 }
 
@@ -204,6 +250,16 @@ mod tests {
                     assert!((w - exact).abs() < 1e-3, "{kind:?} at {offset}, pixel {k}");
                 }
                 assert_eq!(f.taps(offset, 1), taps, "{kind:?}: y as x");
+                // Found eight at a time, in a pixel far from the origin: the same rows.
+                let corner = 1917.0;
+                let coords = [offset, 0.5, 0.99, 0.2, 0.7, 0.01, 0.45, 0.6].map(|d| corner + d);
+                // A whole run (one vector) and a short one (sample by sample).
+                for run in [&coords[..], &coords[..3]] {
+                    let rows = f.tap_rows(run, corner, 0);
+                    for (c, &row) in run.iter().zip(&rows) {
+                        assert_eq!(f.tap_row(row, 0), f.taps(c - corner, 0), "{kind:?} at {c}");
+                    }
+                }
             }
         }
         // Axes of different widths: each its own taps.
