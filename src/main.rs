@@ -93,6 +93,10 @@ enum Command {
 /// read, render or write failed and 2 for a usage error (as clap's own usage errors do), so
 /// scripts can tell a mistyped command from a failed render.
 fn main() -> ExitCode {
+    if let Err(message) = cpu_supports_build() {
+        eprintln!("error: {message}");
+        return ExitCode::from(1);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cli::render::run_render(*args),
@@ -116,4 +120,34 @@ fn main() -> ExitCode {
             failure.exit_code()
         }
     }
+}
+
+/// Whether this CPU has what the binary was built for: on x86-64 that is x86-64-v3
+/// (`.cargo/config.toml`), and an older CPU would otherwise stop at the first AVX2 instruction
+/// with a bare "illegal instruction" (checked before any vector code runs).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+fn cpu_supports_build() -> Result<(), String> {
+    use std::arch::x86_64::__cpuid_count;
+    let features = __cpuid_count(1, 0).ecx;
+    let extended = __cpuid_count(7, 0).ebx;
+    let (fma, avx2, bmi2) = (
+        features >> 12 & 1 == 1,
+        extended >> 5 & 1 == 1,
+        extended >> 8 & 1 == 1,
+    );
+    if fma && avx2 && bmi2 {
+        return Ok(());
+    }
+    Err(
+        "this build of reyes needs an x86-64-v3 CPU (AVX2, FMA and BMI2: Intel Haswell, AMD \
+         Excavator or later) and this CPU lacks them; build it for this machine with \
+         RUSTFLAGS=\"-C target-cpu=native\" cargo build --release"
+            .into(),
+    )
+}
+
+/// Builds for other targets need no check.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+fn cpu_supports_build() -> Result<(), String> {
+    Ok(())
 }
