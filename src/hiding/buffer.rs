@@ -633,6 +633,119 @@ mod tests {
         }
     }
 
+    /// An `nu` × `nv` grid over raster (0.3, 0.4) to (`size`, `size`), sheared and at depths
+    /// between 2 and 3, each vertex with its own colour and three AOV values.
+    fn mesh_grid(nu: usize, nv: usize, size: f32) -> ShadedGrid {
+        let raster: Vec<Vec3> = (0..=nv)
+            .flat_map(|j| {
+                (0..=nu).map(move |i| {
+                    let (u, v) = (i as f32 / nu as f32, j as f32 / nv as f32);
+                    Vec3::new(0.3 + u * size + 0.7 * v, 0.4 + v * size, 2.0 + u * v)
+                })
+            })
+            .collect();
+        let n = raster.len();
+        let mut g = quad_grid([Vec3::ZERO; 4], Vec3::ZERO);
+        g.nu = nu;
+        g.nv = nv;
+        g.bound = raster
+            .iter()
+            .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
+        g.lens_bound = g.bound;
+        g.depth_min = 2.0;
+        g.tiles = crate::hiding::grid::tile_bounds(&raster, nu, nv);
+        g.color = (0..n)
+            .map(|k| Vec3::new(k as f32 * 0.01, 1.0 - k as f32 * 0.007, 0.5))
+            .collect();
+        g.opacity = vec![Vec3::ONE; n];
+        g.aov = (0..3 * n).map(|k| (k as f32 * 0.37).sin()).collect();
+        g.aov_stride = 3;
+        g.keys[0].raster = raster;
+        g
+    }
+
+    /// The depths and values of every sample of `buf`, as bits.
+    fn seen(buf: &SampleBuffer) -> Vec<[u32; 9]> {
+        buf.depth
+            .iter()
+            .zip(&buf.values)
+            .map(|(z, [a, b])| {
+                let v = [*z, a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w];
+                v.map(f32::to_bits)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn opaque_blocks_keep_what_record_keeps_bit_for_bit() {
+        // An opaque grid's hits are kept a block at a time; the same grid marked transparent
+        // (but opaque everywhere) goes through `record` hit by hit.
+        let pattern = SamplePattern::new([8, 8], 2);
+        for interpolation in [Interpolation::Smooth, Interpolation::Constant] {
+            let opaque = mesh_grid(7, 5, 9.0);
+            let mut through_record = mesh_grid(7, 5, 9.0);
+            through_record.transparent = true;
+            let mut fast = SampleBuffer::new(0, 0, 11, 11, &pattern, Vec3::ZERO, 3, 0.01, 100.0);
+            let mut slow = SampleBuffer::new(0, 0, 11, 11, &pattern, Vec3::ZERO, 3, 0.01, 100.0);
+            fast.insert_grid(&opaque, interpolation);
+            slow.insert_grid(&through_record, interpolation);
+            assert!(slow.lists.is_none(), "no sample kept a transparent point");
+            let (fast, slow) = (seen(&fast), seen(&slow));
+            let hit = fast
+                .iter()
+                .filter(|v| v[0] != f32::INFINITY.to_bits())
+                .count();
+            assert!(hit > 4000, "{hit} samples hit");
+            let colours: std::collections::HashSet<u32> = fast.iter().map(|v| v[1]).collect();
+            assert!(
+                colours.len() > 30,
+                "{} colours: not interpolated",
+                colours.len()
+            );
+            assert!(
+                fast == slow,
+                "{interpolation:?}: the block path kept other values"
+            );
+        }
+    }
+
+    #[test]
+    fn blocks_outside_the_region_are_skipped_without_changing_a_sample() {
+        // A 10 × 9 grid over 20 pixels, sampled by a region of 6 × 5 pixels inside it: its
+        // blocks' bounds skip most micropolygons, and every sample sees what it saw without.
+        let pattern = SamplePattern::new([4, 4], 7);
+        let grid = mesh_grid(10, 9, 20.0);
+        let region = Rect {
+            min: Vec2::new(7.0, 9.0),
+            max: Vec2::new(13.0, 14.0),
+        };
+        let skipped = grid
+            .tiles
+            .iter()
+            .filter(|t| !t.rect.overlaps(&region))
+            .count();
+        assert!(
+            skipped >= 3 && skipped < grid.tiles.len(),
+            "{skipped} blocks skipped"
+        );
+        let mut every_block = mesh_grid(10, 9, 20.0);
+        for t in &mut every_block.tiles {
+            t.rect = every_block.bound;
+        }
+        let sample = |g: &ShadedGrid| {
+            let mut buf = SampleBuffer::new(7, 9, 6, 5, &pattern, Vec3::ZERO, 3, 0.01, 100.0);
+            let counts = buf.insert_grid(g, Interpolation::Smooth);
+            (seen(&buf), counts.micropolygons)
+        };
+        let ((culled, visited), (all, _)) = (sample(&grid), sample(&every_block));
+        assert!(visited > 10, "{visited} micropolygons visited");
+        assert!(
+            culled.iter().all(|v| v[0] != f32::INFINITY.to_bits()),
+            "a sample missed"
+        );
+        assert!(culled == all, "skipping blocks changed what a sample sees");
+    }
+
     /// Every sample's raster position, in buffer order.
     fn positions(buf: &SampleBuffer) -> Vec<Vec2> {
         buf.x
