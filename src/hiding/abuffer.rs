@@ -436,7 +436,7 @@ mod tests {
                 if h.opacity.min_element() < threshold {
                     buf.insert_transparent(0, *h);
                 } else {
-                    buf.keep_opaque(0, h.depth, h.color, h.extra);
+                    buf.keep_opaque(0, h.depth, [h.color.extend(1.0), h.extra]);
                 }
             }
         }

@@ -411,23 +411,38 @@ impl<'p> SampleBuffer<'p> {
             let x2 = hits.first.blend(f32x8::splat(x[3]), f32x8::splat(x[2]));
             (x0 + (x1 - x0) * b1 + (x2 - x0) * b2).to_array()
         };
-        let color: [[f32; LANES]; 3] = std::array::from_fn(|c| at_lanes(&corners[c]));
+        let channel = |c: usize| f32x8::from(at_lanes(&corners[c]));
         let stride = self.aov_stride;
-        let aov: [[f32; LANES]; 3] = std::array::from_fn(|c| {
+        let aov = |c: usize| {
             if c < stride {
-                at_lanes(&corners[3 + c])
+                channel(3 + c)
             } else {
-                [0.0; LANES]
+                f32x8::ZERO
             }
-        });
+        };
+        // Lane by lane, what `values` holds: radiance and coverage 1, AOVs and 1 (the block's
+        // eight channels turned into eight samples' records at once).
+        let records = f32x8::transpose([
+            channel(0),
+            channel(1),
+            channel(2),
+            f32x8::ONE,
+            aov(0),
+            aov(1),
+            aov(2),
+            f32x8::ONE,
+        ]);
         let z = hits.z.as_array_ref();
         let mut mask = hits.mask;
         while mask != 0 {
             let l = mask.trailing_zeros() as usize;
             mask &= mask - 1;
-            let rgb = Vec3::new(color[0][l], color[1][l], color[2][l]);
-            let extra = Vec4::new(aov[0][l], aov[1][l], aov[2][l], 1.0);
-            self.keep_opaque(start + l, z[l], rgb, extra);
+            let record = records[l].as_array_ref();
+            let values = [
+                Vec4::from_slice(&record[..4]),
+                Vec4::from_slice(&record[4..]),
+            ];
+            self.keep_opaque(start + l, z[l], values);
         }
     }
 
@@ -437,9 +452,10 @@ impl<'p> SampleBuffer<'p> {
     #[inline(always)]
     fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
         let stride = self.aov_stride;
+        // `from_fn` rather than `quad.map`, which was left a call per value.
         std::array::from_fn(|c| match c {
-            0..3 => quad.map(|v| grid.color[v][c]),
-            _ if c - 3 < stride => quad.map(|v| grid.aov[v * stride + c - 3]),
+            0..3 => std::array::from_fn(|k| grid.color[quad[k]][c]),
+            _ if c - 3 < stride => std::array::from_fn(|k| grid.aov[quad[k] * stride + c - 3]),
             _ => [0.0; 4],
         })
     }
@@ -526,7 +542,7 @@ impl<'p> SampleBuffer<'p> {
         }
         let color = vertex_value(colors, v, bary, flat);
         let extra = self.aovs_at(grid, v, bary, flat);
-        self.keep_opaque(s, z, color, extra);
+        self.keep_opaque(s, z, [color.extend(1.0), extra]);
     }
 
     /// The AOV values at barycentric `bary` of the triangle of grid vertices `v` (or at vertex
@@ -555,12 +571,13 @@ impl<'p> SampleBuffer<'p> {
         Vec4::new(values[0], values[1], values[2], 1.0)
     }
 
-    /// Makes an opaque hit at depth `z` (radiance `color`, AOVs and 1 in `extra`) sample `s`'s
-    /// nearest, which hides the points of the sample's list behind it.
-    #[inline]
-    pub(super) fn keep_opaque(&mut self, s: usize, z: f32, color: Vec3, extra: Vec4) {
+    /// Makes an opaque hit at depth `z` carrying `values` (radiance and coverage 1, AOVs and 1,
+    /// as [`SampleBuffer::values`] holds them) sample `s`'s nearest, which hides the points of
+    /// the sample's list behind it.
+    #[inline(always)]
+    pub(super) fn keep_opaque(&mut self, s: usize, z: f32, values: [Vec4; 2]) {
         self.depth[s] = z;
-        self.values[s] = [color.extend(1.0), extra];
+        self.values[s] = values;
         if let Some(lists) = &mut self.lists {
             lists.cut_behind(s, z);
         }

@@ -65,8 +65,23 @@ impl Block {
     }
 }
 
-/// Values per lane of [`Outlines`]: 5 edges of 4 values, 6 edge signs, 6 depth terms.
-const OUTLINE: usize = 32;
+/// Values per lane of [`Outlines`]: 5 edge origins, 6 oriented edges' 2 slopes, 6 depth terms.
+const OUTLINE: usize = 28;
+
+/// The edge whose origin each oriented edge of [`Outlines`] is measured from: triangle 1's
+/// three, triangle 2's two, and its diagonal, edge 1 reversed.
+const ORIGIN: [usize; 6] = [0, 1, 2, 3, 4, 1];
+
+/// `a · b + c` as the block test computes it (fused where the build has FMA, as [`f32x8`]'s
+/// `mul_add` is), for the scalar code that must agree with it bit for bit.
+#[inline(always)]
+pub(super) fn mul_add(a: f32, b: f32, c: f32) -> f32 {
+    if cfg!(target_feature = "fma") {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
 
 /// The corners (a, b, c, d) of `N` micropolygons: one per lane of a block ([`LANES`], each
 /// moved to its sample's time and lens position), or one shared by all lanes (`N` = 1, a still
@@ -115,12 +130,14 @@ impl<const N: usize> Corners<N> {
     }
 }
 
-/// `N` micropolygons (one per lane, or one for all) laid out for the block test, value by value: its five distinct
-/// edges in canonical order (b–d, d–a, a–b of triangle 1 = (a, b, d); d–c, c–a of triangle
-/// 2 = (a, d, c), which shares the diagonal), each as origin and delta `[ox, oy, dx, dy]`; the
-/// sign each triangle's edge values take (the triangle's orientation times the edge's canonical
-/// sign; 0 for a triangle with no area, which then covers nothing); and each triangle's first
-/// depth and its depth differences.
+/// `N` micropolygons (one per lane, or one for all) laid out for the block test, value by
+/// value: the origins (lesser ends, so that neighbours sharing an edge compute exactly opposite
+/// values) of its five distinct edges b–d, d–a, a–b, d–c, c–a, as `[ox, oy]`; then the three
+/// edge functions of each of its triangles (a, b, d) and (a, d, c), which share the diagonal,
+/// as the slopes `[a, b]` of `a · (y − oy) + b · (x − ox)` from their edge's origin
+/// ([`ORIGIN`]): the edge's `[dx, −dy]` in canonical order times the way it runs and the
+/// triangle's orientation (0 for a triangle with no area, which then covers nothing); then
+/// each triangle's first depth and its depth differences.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Outlines<const N: usize = LANES>([[f32; N]; OUTLINE]);
 
@@ -128,59 +145,69 @@ impl<const N: usize> Outlines<N> {
     /// The outlines of the micropolygons `corners` holds, lane by lane without a branch.
     #[inline(always)]
     pub(super) fn new(c: &Corners<N>) -> Outlines<N> {
-        let mut o = [[0.0f32; N]; OUTLINE];
-        let mut signs = [[0.0f32; N]; 5];
-        for (e, &(p, q)) in [(1, 3), (3, 0), (0, 1), (3, 2), (2, 0)].iter().enumerate() {
-            for l in 0..N {
-                let (ax, ay, bx, by) = (c.x[p][l], c.y[p][l], c.x[q][l], c.y[q][l]);
-                // `micropolygon.rs`'s canonical order: from the lesser end, (x, y) compared.
-                let forward = (ax < bx) | ((ax == bx) & (ay <= by));
-                o[4 * e][l] = if forward { ax } else { bx };
-                o[4 * e + 1][l] = if forward { ay } else { by };
-                o[4 * e + 2][l] = if forward { bx - ax } else { ax - bx };
-                o[4 * e + 3][l] = if forward { by - ay } else { ay - by };
-                signs[e][l] = if forward { 1.0 } else { -1.0 };
-            }
-        }
-        for l in 0..N {
-            // Each triangle's orientation: its first edge's value at its third corner, a → b
-            // at d (edge 2) and a → d at c (edge 1 reversed); none without area.
-            let value = |e: usize, x: f32, y: f32| {
-                o[4 * e + 2][l] * (y - o[4 * e + 1][l]) - o[4 * e + 3][l] * (x - o[4 * e][l])
+        let lanes: [[f32; OUTLINE]; N] = std::array::from_fn(|l| Self::lane(c, l));
+        Outlines(std::array::from_fn(|i| {
+            std::array::from_fn(|l| lanes[l][i])
+        }))
+    }
+
+    /// Lane `l`'s outline, value by value (see [`Outlines`]).
+    #[inline(always)]
+    fn lane(c: &Corners<N>, l: usize) -> [f32; OUTLINE] {
+        // The five distinct edges b–d, d–a, a–b (triangle 1), d–c, c–a (triangle 2): each
+        // one's origin and delta in canonical order, and +1 or −1 for its direction.
+        let edges: [([f32; 4], f32); 5] = std::array::from_fn(|e| {
+            let (p, q) = [(1, 3), (3, 0), (0, 1), (3, 2), (2, 0)][e];
+            let (ax, ay, bx, by) = (c.x[p][l], c.y[p][l], c.x[q][l], c.y[q][l]);
+            // `micropolygon.rs`'s canonical order: from the lesser end, (x, y) compared.
+            let forward = (ax < bx) | ((ax == bx) & (ay <= by));
+            let edge = if forward {
+                [ax, ay, bx - ax, by - ay]
+            } else {
+                [bx, by, ax - bx, ay - by]
             };
-            let area1 = signs[2][l] * value(2, c.x[3][l], c.y[3][l]);
-            let area2 = -signs[1][l] * value(1, c.x[2][l], c.y[2][l]);
-            let [s1, s2] = [area1, area2].map(|area| {
-                let some = (area != 0.0) & area.is_finite();
-                match (some, area > 0.0) {
-                    (false, _) => 0.0,
-                    (true, true) => 1.0,
-                    (true, false) => -1.0,
-                }
-            });
-            let signed = [
-                s1 * signs[0][l],
-                s1 * signs[1][l],
-                s1 * signs[2][l],
-                s2 * signs[3][l],
-                s2 * signs[4][l],
-                // Triangle 2's diagonal a → d: the d → a edge's value negated.
-                s2 * -signs[1][l],
-            ];
-            let z = |k: usize| c.z[k][l];
-            let depths = [
-                z(0),
-                z(1) - z(0),
-                z(3) - z(0),
-                z(0),
-                z(3) - z(0),
-                z(2) - z(0),
-            ];
-            for (i, v) in signed.into_iter().chain(depths).enumerate() {
-                o[20 + i][l] = v;
+            (edge, if forward { 1.0 } else { -1.0 })
+        });
+        // An edge's function times `s` at corner `k`, as the block test evaluates it.
+        let eval = |([ox, oy, dx, dy], sign): ([f32; 4], f32), s: f32, k: usize| {
+            let (a, b) = (s * sign * dx, s * sign * -dy);
+            mul_add(a, c.y[k][l] - oy, b * (c.x[k][l] - ox))
+        };
+        // Each triangle's orientation: its edge a → b at d, and a → d (edge d–a reversed)
+        // at c; none without area.
+        let area1 = eval(edges[2], 1.0, 3);
+        let area2 = eval(edges[1], -1.0, 2);
+        let orientation = |area: f32| {
+            let some = (area != 0.0) & area.is_finite();
+            match (some, area > 0.0) {
+                (false, _) => 0.0,
+                (true, true) => 1.0,
+                (true, false) => -1.0,
             }
+        };
+        let (s1, s2) = (orientation(area1), orientation(area2));
+        let mut o = [0.0f32; OUTLINE];
+        for (e, (edge, _)) in edges.iter().enumerate() {
+            o[2 * e] = edge[0];
+            o[2 * e + 1] = edge[1];
         }
-        Outlines(o)
+        let turns = [s1, s1, s1, s2, s2, -s2];
+        for (k, (&e, s)) in ORIGIN.iter().zip(turns).enumerate() {
+            let ([_, _, dx, dy], sign) = edges[e];
+            o[10 + 2 * k] = s * sign * dx;
+            o[10 + 2 * k + 1] = s * sign * -dy;
+        }
+        let z = |k: usize| c.z[k][l];
+        let depths = [
+            z(0),
+            z(1) - z(0),
+            z(3) - z(0),
+            z(0),
+            z(3) - z(0),
+            z(2) - z(0),
+        ];
+        o[22..].copy_from_slice(&depths);
+        o
     }
 
     /// Value `i` of every lane's micropolygon (the one shared by all when `N` is 1).
@@ -253,12 +280,14 @@ pub(super) fn cover_samples<const N: usize>(
 ) -> Hits {
     let o = |i: usize| outlines.lanes(i);
     let (x, y) = (f32x8::from(*samples.x), f32x8::from(*samples.y));
-    let v: [f32x8; 5] = std::array::from_fn(|e| {
-        let i = 4 * e;
-        o(i + 2) * (y - o(i + 1)) - o(i + 3) * (x - o(i))
+    // Each distinct edge's sample offsets from its origin.
+    let dy: [f32x8; 5] = std::array::from_fn(|e| y - o(2 * e + 1));
+    let dx: [f32x8; 5] = std::array::from_fn(|e| x - o(2 * e));
+    // Triangle 1's oriented edge values are the first three; triangle 2's the next three.
+    let w: [f32x8; 6] = std::array::from_fn(|k| {
+        let (e, i) = (ORIGIN[k], 10 + 2 * k);
+        o(i).mul_add(dy[e], o(i + 1) * dx[e])
     });
-    // Triangle 1's edges are the first three; triangle 2's the next two and the diagonal.
-    let w: [f32x8; 6] = std::array::from_fn(|k| o(20 + k) * v[[0, 1, 2, 3, 4, 1][k]]);
     let zero = f32x8::ZERO;
     // Whether oriented edge values put a point inside their triangle (edges included), as
     // `Triangle::inside` decides; a triangle with no area has all three 0 and covers nothing.
@@ -271,8 +300,9 @@ pub(super) fn cover_samples<const N: usize>(
     let filled = LANE_INDEX.cmp_lt(f32x8::splat(samples.len as f32));
     let wl: [f32x8; 3] = std::array::from_fn(|k| first.blend(w[k], w[k + 3]));
     let sum = wl[0] + wl[1] + wl[2];
-    let bary = wl.map(|w| w / sum);
-    let term = |k: usize| first.blend(o(26 + k), o(29 + k));
+    let inverse = f32x8::ONE / sum;
+    let bary = wl.map(|w| w * inverse);
+    let term = |k: usize| first.blend(o(22 + k), o(25 + k));
     let z = term(0) + bary[1] * term(1) + bary[2] * term(2);
     // As `record`: kept unless outside the depth range or not in front.
     let depth = f32x8::from(*samples.depth);

@@ -5,12 +5,15 @@
 
 use glam::{Vec2, Vec3};
 
+use super::lanes::mul_add;
+
 /// One triangle of a micropolygon, ready for point tests.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Triangle {
     /// The grid vertices of its corners.
     pub(super) v: [usize; 3],
-    edges: [Edge; 3],
+    /// Its edges' functions, oriented so that they are positive inside.
+    edges: [Oriented; 3],
     sign: f32,
 }
 
@@ -24,18 +27,21 @@ impl Triangle {
             Edge::new(q[2], q[0]),
             Edge::new(q[0], q[1]),
         ];
-        let area = edges[2].eval(q[2]);
-        (area != 0.0 && area.is_finite()).then(|| Triangle {
-            v,
-            edges,
-            sign: area.signum(),
+        let area = edges[2].oriented(1.0).eval(q[2]);
+        (area != 0.0 && area.is_finite()).then(|| {
+            let sign = area.signum();
+            Triangle {
+                v,
+                edges: edges.map(|e| e.oriented(sign)),
+                sign,
+            }
         })
     }
 
     /// Barycentric coordinates of `p` if it is inside (edges included).
     #[inline]
     fn hit(&self, p: Vec2) -> Option<[f32; 3]> {
-        let w = self.edges.map(|e| self.sign * e.eval(p));
+        let w = self.edges.map(|e| e.eval(p));
         Self::inside(w)
     }
 
@@ -45,7 +51,7 @@ impl Triangle {
         let mut w = [wk; 3];
         for (i, e) in self.edges.iter().enumerate() {
             if i != k {
-                w[i] = self.sign * e.eval(p);
+                w[i] = e.eval(p);
             }
         }
         Self::inside(w)
@@ -57,7 +63,9 @@ impl Triangle {
             return None;
         }
         let sum = w[0] + w[1] + w[2];
-        (sum > 0.0).then(|| [w[0] / sum, w[1] / sum, w[2] / sum])
+        // One division, as the block test makes it (a division costs several multiplies).
+        let inverse = 1.0 / sum;
+        (sum > 0.0).then(|| w.map(|w| w * inverse))
     }
 }
 
@@ -92,7 +100,7 @@ impl Micropolygon {
         if let (Some(diag), [Some(t1), Some(t2)]) = (self.diagonal, &self.tris) {
             // Triangle (a, d, c) has a → d as edge 2; (a, b, d) has d → a, exactly opposite,
             // as edge 1 (canonical evaluation).
-            let e = t2.sign * diag.eval(p);
+            let e = diag.oriented(t2.sign).eval(p);
             if e > 0.0 {
                 return t2.hit_knowing(p, 2, e).map(|b| (t2, b));
             }
@@ -111,31 +119,52 @@ impl Micropolygon {
 /// compute exactly opposite values and a sample on the edge is inside at least one of them.
 #[derive(Debug, Clone, Copy)]
 struct Edge {
+    /// The edge's lesser end ((x, y) compared): where it is evaluated from.
     origin: Vec2,
+    /// From the lesser end to the other.
     delta: Vec2,
+    /// +1 when the edge runs in canonical order (from its lesser end), −1 when against it.
     sign: f32,
 }
 
 impl Edge {
     #[inline]
     fn new(a: Vec2, b: Vec2) -> Edge {
-        if (a.x, a.y) <= (b.x, b.y) {
-            Edge {
-                origin: a,
-                delta: b - a,
-                sign: 1.0,
-            }
-        } else {
-            Edge {
-                origin: b,
-                delta: a - b,
-                sign: -1.0,
-            }
+        let forward = (a.x, a.y) <= (b.x, b.y);
+        let (origin, delta) = if forward { (a, b - a) } else { (b, a - b) };
+        Edge {
+            origin,
+            delta,
+            sign: if forward { 1.0 } else { -1.0 },
         }
     }
 
+    /// The edge's function times `sign` (a triangle's orientation: 1, −1, or 0 for none).
+    #[inline]
+    fn oriented(&self, sign: f32) -> Oriented {
+        let s = sign * self.sign;
+        Oriented {
+            origin: self.origin,
+            slope: [s * self.delta.x, s * -self.delta.y],
+        }
+    }
+}
+
+/// An edge function with its orientation folded in: `a · (y − oy) + b · (x − ox)` from the
+/// edge's canonical origin, the first product fused with the sum as the block test does it.
+/// Negating `a` and `b` negates the value exactly, so two triangles sharing an edge still see
+/// exactly opposite values; measuring from a corner keeps the products small, so the edges
+/// through a corner still meet there to within rounding of a pixel's fraction.
+#[derive(Debug, Clone, Copy)]
+struct Oriented {
+    origin: Vec2,
+    slope: [f32; 2],
+}
+
+impl Oriented {
     #[inline]
     fn eval(&self, p: Vec2) -> f32 {
-        self.sign * (self.delta.x * (p.y - self.origin.y) - self.delta.y * (p.x - self.origin.x))
+        let [a, b] = self.slope;
+        mul_add(a, p.y - self.origin.y, b * (p.x - self.origin.x))
     }
 }
