@@ -68,6 +68,10 @@ pub struct Stats {
     pub hide_time: Duration,
     /// Time spent filtering samples into pixels (summed over threads).
     pub filter_time: Duration,
+    /// Time buckets spent waiting for a grid that another bucket was shading at the time
+    /// (summed over threads; in neither `shade_time` nor `hide_time`): what a grid shaded once
+    /// for every bucket it touches costs the threads in step with each other.
+    pub shade_wait_time: Duration,
     /// Time building the scene's primitives.
     pub setup_time: Duration,
     /// Patches made from subdivision meshes (part of `primitives`).
@@ -135,6 +139,7 @@ impl Stats {
         self.shade_time += o.shade_time;
         self.hide_time += o.hide_time;
         self.filter_time += o.filter_time;
+        self.shade_wait_time += o.shade_wait_time;
         self.visible_points += o.visible_points;
         self.visible_point_samples += o.visible_point_samples;
         self.max_visible_points = self.max_visible_points.max(o.max_visible_points);
@@ -218,6 +223,7 @@ impl Stats {
             shade_time,
             hide_time,
             filter_time,
+            shade_wait_time,
             setup_time,
             subdivision_patches,
             patch_table_time,
@@ -278,6 +284,7 @@ impl Stats {
             "shade_time_s": s(shade_time),
             "hide_time_s": s(hide_time),
             "filter_time_s": s(filter_time),
+            "shade_wait_time_s": s(shade_wait_time),
             "warnings": warnings,
             "micropolygons_per_second": self.micropolygons_per_second(),
             "shading_rate_per_thread": self.shading_rate_per_thread(),
@@ -407,14 +414,15 @@ impl fmt::Display for Stats {
         }
         writeln!(
             f,
-            "time            setup {:.1} ms, render {:.1} ms wall; per stage (thread time): split {:.1}, dice {:.1}, shade {:.1}, hide {:.1}, filter {:.1} ms",
+            "time            setup {:.1} ms, render {:.1} ms wall; per stage (thread time): split {:.1}, dice {:.1}, shade {:.1}, hide {:.1}, filter {:.1} ms; waiting for another bucket's shading {:.1} ms",
             ms(self.setup_time),
             ms(self.render_time),
             ms(self.split_time),
             ms(self.dice_time),
             ms(self.shade_time),
             ms(self.hide_time),
-            ms(self.filter_time)
+            ms(self.filter_time),
+            ms(self.shade_wait_time)
         )?;
         writeln!(
             f,
@@ -489,6 +497,7 @@ mod tests {
             shade_time: Duration::from_millis(30),
             hide_time: Duration::from_millis(40),
             filter_time: Duration::from_millis(50),
+            shade_wait_time: Duration::from_millis(6),
             setup_time: Duration::from_millis(60),
             subdivision_patches: 24,
             patch_table_time: Duration::from_millis(4),
@@ -545,6 +554,7 @@ mod tests {
             "shade_time_s": 0.03,
             "hide_time_s": 0.04,
             "filter_time_s": 0.05,
+            "shade_wait_time_s": 0.006,
             "warnings": ["first", "second"],
             "micropolygons_per_second": 8000.0,
             "shading_rate_per_thread": 80000.0,

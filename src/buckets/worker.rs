@@ -145,10 +145,12 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     // be opaque (a transparent one must never act as an occluder).
     let mut occluders_opaque = true;
     let shade_before = stats.shade_time;
+    let mut waits = std::time::Duration::ZERO;
     for (_, pending) in to_sample {
         if occluders_opaque && buf.occludes(&pending.bound, pending.depth_min) {
             stats.grids_occluded += 1;
         } else {
+            let (asked, shading) = (Instant::now(), stats.shade_time);
             let g = pending.get_or_shade(|prepared| {
                 let bytes = prepared.bytes();
                 let shaded = shade(shared, prepared, &mut stats);
@@ -156,6 +158,10 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
                 shared.memory.free_grid(bytes);
                 shaded
             });
+            // Another bucket shading it at the time: waited for, neither shading nor hiding.
+            let waited = asked.elapsed().saturating_sub(stats.shade_time - shading);
+            stats.shade_wait_time += waited;
+            waits += waited;
             occluders_opaque &= pending.opaque;
             let c = if g.needs_5d {
                 stats.moving_grids += 1;
@@ -192,7 +198,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     // Grids shaded here on their first visit count as shading, not hiding.
     let shaded_here = stats.shade_time - shade_before;
     let deep_here = stats.filter_time - filter_before;
-    stats.hide_time += t.elapsed().saturating_sub(shaded_here + deep_here);
+    stats.hide_time += t.elapsed().saturating_sub(shaded_here + deep_here + waits);
     let t = Instant::now();
     let mut block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
     block.deep = deep;
