@@ -73,6 +73,9 @@ pub struct SampleBuffer<'p> {
     pub(super) opacity_threshold: f32,
     /// What a sample that hits nothing sees.
     pub(super) background: Vec3,
+    /// Which of a still grid's blocks of micropolygons reach the region, for the grid being
+    /// sampled (see [`SampleBuffer::insert_grid`]).
+    live_tiles: Vec<bool>,
     /// Nearest depth seen (hither).
     pub(super) near: f32,
     /// Farthest depth seen (yon).
@@ -158,6 +161,7 @@ impl<'p> SampleBuffer<'p> {
             aov_stride,
             opacity_threshold: OPACITY_THRESHOLD,
             background,
+            live_tiles: Vec::new(),
             near,
             far,
         }
@@ -307,7 +311,10 @@ impl<'p> SampleBuffer<'p> {
         // (the order decides which of two equally near hits a sample keeps).
         let (near, far) = (self.near, self.far);
         let reaches = |t: &TileBound| t.rect.overlaps(&region) && t.far >= near && t.near <= far;
-        let live: Vec<bool> = grid.tiles.iter().map(reaches).collect();
+        // Kept in the buffer between grids, so a grid's visit allocates nothing.
+        let mut live = std::mem::take(&mut self.live_tiles);
+        live.clear();
+        live.extend(grid.tiles.iter().map(reaches));
         let blocks_per_row = grid.nu.div_ceil(TILE);
         for j in 0..grid.nv {
             let row_blocks = &live[(j / TILE) * blocks_per_row..][..blocks_per_row];
@@ -366,6 +373,7 @@ impl<'p> SampleBuffer<'p> {
                 }
             }
         }
+        self.live_tiles = live;
         counts
     }
 
