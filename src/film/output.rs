@@ -3,15 +3,15 @@
 
 use std::path::Path;
 
-use exr::prelude::{
-    AnyChannel, AnyChannels, Blocks, Compression, Encoding, FlatSamples, Layer, LayerAttributes,
-    LineOrder, SmallVec, WritableImage,
-};
-
 use exr::math::Vec2;
-use exr::meta::attribute::IntegerBounds;
+use exr::meta::attribute::{ChannelDescription, SampleType, Text};
+use exr::meta::header::Header;
+use exr::meta::BlockDescription;
+use exr::prelude::{Compression, ImageAttributes, LayerAttributes, LineOrder, SmallVec};
 
 use super::Image;
+
+mod zip;
 
 /// A frame could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -77,58 +77,71 @@ pub fn write(
     }
 }
 
-fn samples(values: Vec<f32>, half: bool) -> FlatSamples {
-    if half {
-        FlatSamples::F16(
-            values
-                .into_iter()
-                .map(exr::prelude::f16::from_f32)
-                .collect(),
-        )
-    } else {
-        FlatSamples::F32(values)
-    }
-}
-
 fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputError> {
-    let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
-    for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
-        let v = frame.rgba.iter().map(|p| p[c]).collect();
-        list.push(AnyChannel::new(*name, samples(v, ch.half)));
-    }
+    let rgba = frame.rgba.as_flattened();
+    let plane = |name, half, values, stride, offset| zip::Plane {
+        name,
+        half,
+        values,
+        stride,
+        offset,
+    };
+    let mut planes: Vec<zip::Plane> = ["R", "G", "B", "A"]
+        .into_iter()
+        .enumerate()
+        .map(|(c, name)| plane(name, ch.half, rgba, 4, c))
+        .collect();
     if ch.z {
         // Depth stays 32-bit: halves lose too much of it.
-        list.push(AnyChannel::new("Z", FlatSamples::F32(frame.depth.clone())));
+        planes.push(plane("Z", false, &frame.depth, 1, 0));
     }
     for (c, name) in ch.aov_names.iter().enumerate() {
-        let v = (0..frame.width * frame.height)
-            .map(|k| frame.aov[k * frame.aov_stride + c])
-            .collect();
-        list.push(AnyChannel::new(name.as_str(), samples(v, ch.half)));
+        planes.push(plane(name, ch.half, &frame.aov, frame.aov_stride, c));
+    }
+    planes.sort_by_key(|p| p.name);
+    let error = |message: String| OutputError::Exr {
+        path: path.display().to_string(),
+        message,
+    };
+    let mut names = SmallVec::new();
+    for p in &planes {
+        let name = Text::new_or_none(p.name)
+            .ok_or_else(|| error(format!("channel name {:?} is not Latin-1", p.name)))?;
+        let sample = if p.half {
+            SampleType::F16
+        } else {
+            SampleType::F32
+        };
+        names.push(ChannelDescription::named(name, sample));
     }
     // A crop window's pixels are the data window, placed in the whole frame's display window.
-    let attributes = LayerAttributes {
-        layer_position: Vec2(frame.origin[0] as i32, frame.origin[1] as i32),
-        ..LayerAttributes::default()
-    };
-    let layer = Layer::new(
-        (frame.width, frame.height),
-        attributes,
-        // ZIP over 16 scanlines (OpenEXR's usual choice for renders), blocks stored in order, so
-        // compressing in parallel still gives the same file for the same image.
-        Encoding {
-            compression: Compression::ZIP16,
-            blocks: Blocks::ScanLines,
-            line_order: LineOrder::Increasing,
-        },
-        AnyChannels::sort(list),
-    );
-    let mut image = exr::prelude::Image::from_layer(layer);
-    image.attributes.display_window =
-        IntegerBounds::from_dimensions((frame.full_size[0], frame.full_size[1]));
-    image.write().to_file(path).map_err(|e| OutputError::Exr {
-        path: path.display().to_string(),
-        message: e.to_string(),
+    let header = Header::new(Text::default(), (frame.width, frame.height), names)
+        // ZIP over 16 scanlines (OpenEXR's usual choice for renders), blocks stored in order.
+        .with_encoding(
+            Compression::ZIP16,
+            BlockDescription::ScanLines,
+            LineOrder::Increasing,
+        )
+        .with_attributes(LayerAttributes {
+            layer_position: Vec2(frame.origin[0] as i32, frame.origin[1] as i32),
+            ..LayerAttributes::default()
+        })
+        .with_shared_attributes(ImageAttributes::with_size((
+            frame.full_size[0],
+            frame.full_size[1],
+        )));
+    let file = std::fs::File::create(path).map_err(|e| error(e.to_string()))?;
+    let first_row = frame.origin[1] as i32;
+    exr::block::write(
+        std::io::BufWriter::new(file),
+        std::iter::once(header).collect(),
+        true,
+        |_, writer| zip::write_blocks(&planes, frame.width, frame.height, first_row, writer),
+    )
+    .map_err(|e| {
+        // Leave no file that only looks like an EXR.
+        let _ = std::fs::remove_file(path);
+        error(e.to_string())
     })
 }
 
