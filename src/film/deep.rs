@@ -23,7 +23,7 @@ use std::path::Path;
 use reyes_deep_exr::{DeepExrError, DeepImage, DeepSample, DeepWriter, Window};
 
 use super::Filter;
-use crate::hiding::SampleBuffer;
+use crate::hiding::{SampleBuffer, SampleRun};
 
 /// Points of one pixel closer in depth than this fraction of their depth to the point before
 /// them are one surface and merge into one deep sample (a slanted surface's samples spread
@@ -63,11 +63,27 @@ pub fn resolve_deep(
     height: usize,
 ) -> DeepImage {
     let [mx, my] = filter.margin();
+    // A pixel whose filter reaches no sample that sees a point (an opaque hit or a transparent
+    // one) has no deep samples: its samples are not weighed at all.
+    let sees = |run: &SampleRun| {
+        (0..run.depth.len()).any(|k| {
+            let mut seen = run.depth[k].is_finite();
+            if !seen {
+                buf.seen_points(run.first + k, |_| seen = true);
+            }
+            seen
+        })
+    };
+    let reached = super::reached_by(buf, sees, [mx, my], x0, y0, width, height);
     let mut counts = Vec::with_capacity(width * height);
     let mut samples = Vec::new();
     let mut points: Vec<PixelPoint> = Vec::new();
-    for ty in y0..y0 + height as i32 {
-        for tx in x0..x0 + width as i32 {
+    for (ty, reached) in (y0..y0 + height as i32).zip(reached.chunks_exact(width)) {
+        for (tx, &reached) in (x0..x0 + width as i32).zip(reached) {
+            if !reached {
+                counts.push(0);
+                continue;
+            }
             points.clear();
             let mut total = 0.0;
             for spy in ty - my..=ty + my {

@@ -17,7 +17,7 @@ use filter::TAP_LANES;
 use glam::{Vec3, Vec4};
 use wide::f32x8;
 
-use crate::hiding::SampleBuffer;
+use crate::hiding::{SampleBuffer, SampleRun};
 
 /// Filtered pixels of one bucket (or a whole frame), row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +102,8 @@ pub fn resolve(
     let n = width * height;
     let stride = buf.aov_stride();
     let [mx, my] = filter.margin();
-    let reached = reached_by_hits(buf, [mx, my], x0, y0, width, height);
+    let hit = |run: &SampleRun| run.depth.iter().any(|&z| z != f32::INFINITY);
+    let reached = reached_by(buf, hit, [mx, my], x0, y0, width, height);
     // Per pixel: the weighted sum of its samples' values (radiance, coverage, AOVs, weight).
     let mut acc = vec![f32x8::ZERO; n];
     let mut depth = vec![f32::INFINITY; n];
@@ -202,10 +203,12 @@ fn lanes(value: &[Vec4; 2]) -> f32x8 {
 }
 
 /// For each pixel of the block `x0..x0+width`, `y0..y0+height`: whether a pixel of samples within
-/// its filter's `margin` has a sample that hit something. Where none does, every sample the
-/// pixel's filter weighs missed and the pixel is the background.
-fn reached_by_hits(
+/// its filter's `margin` has a run of samples that `seen` says saw something (for the flat
+/// film, an opaque hit). Where none does, every sample the pixel's filter weighs missed and the
+/// pixel is the background.
+pub(super) fn reached_by(
     buf: &SampleBuffer,
+    seen: impl Fn(&SampleRun) -> bool,
     [mx, my]: [i32; 2],
     x0: i32,
     y0: i32,
@@ -218,10 +221,7 @@ fn reached_by_hits(
     let mut hit = Vec::with_capacity(sw * sh);
     for spy in y0 - my..y0 - my + sh as i32 {
         for spx in x0 - mx..x0 - mx + sw as i32 {
-            let seen = buf
-                .pixel_runs(spx, spy)
-                .any(|run| run.depth.iter().any(|&z| z != f32::INFINITY));
-            hit.push(seen);
+            hit.push(buf.pixel_runs(spx, spy).any(|run| seen(&run)));
         }
     }
     let (mx, my) = (mx as usize, my as usize);

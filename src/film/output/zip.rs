@@ -47,68 +47,74 @@ impl Plane<'_> {
         }
     }
 
-    /// Writes row `y`'s samples (of a `width`-pixel image) into `out` as little-endian bytes.
-    fn fill_row(&self, y: usize, width: usize, out: &mut [u8]) {
+    /// Writes row `y`'s samples (of a `width`-pixel image) as the predictor splits them: the
+    /// even bytes of their little-endian bytes into `even`, the odd ones into `odd` (every
+    /// sample has an even number of bytes and starts at an even offset, so a sample's bytes
+    /// alternate between the halves).
+    fn split_row(&self, y: usize, width: usize, even: &mut [u8], odd: &mut [u8]) {
         let row = self.values[y * width * self.stride..].chunks(self.stride);
-        for (sample, pixel) in out.chunks_exact_mut(self.bytes()).zip(row) {
+        let n = self.bytes() / 2;
+        let halves = even.chunks_exact_mut(n).zip(odd.chunks_exact_mut(n));
+        for ((e, o), pixel) in halves.zip(row) {
             let v = pixel[self.offset];
             if self.half {
-                sample.copy_from_slice(&f16::from_f32(v).to_le_bytes());
+                [e[0], o[0]] = f16::from_f32(v).to_le_bytes();
             } else {
-                sample.copy_from_slice(&v.to_le_bytes());
+                [e[0], o[0], e[1], o[1]] = v.to_le_bytes();
             }
         }
     }
 }
 
-/// The uncompressed bytes of the block of rows `rows` (every row's channels in the order of
-/// `planes`, which must be sorted by name).
-fn block_bytes(planes: &[Plane], width: usize, rows: std::ops::Range<usize>) -> Vec<u8> {
-    let row_bytes: usize = planes.iter().map(|p| p.bytes() * width).sum();
-    let mut out = vec![0; row_bytes * rows.len()];
-    for (y, row) in rows.zip(out.chunks_exact_mut(row_bytes)) {
-        let mut rest = row;
+/// The block of rows `rows` (every row's channels in the order of `planes`, which must be
+/// sorted by name) split as OpenEXR's ZIP predictor splits it: the even bytes of the
+/// uncompressed block, then its odd bytes.
+fn split_block(planes: &[Plane], width: usize, rows: std::ops::Range<usize>) -> Vec<u8> {
+    let row_half: usize = planes.iter().map(|p| p.bytes() / 2 * width).sum();
+    let mut out = vec![0; 2 * row_half * rows.len()];
+    let (even, odd) = out.split_at_mut(row_half * rows.len());
+    let halves = even
+        .chunks_exact_mut(row_half)
+        .zip(odd.chunks_exact_mut(row_half));
+    for (y, (mut e, mut o)) in rows.zip(halves) {
         for plane in planes {
-            let (this, next) = rest.split_at_mut(plane.bytes() * width);
-            plane.fill_row(y, width, this);
-            rest = next;
+            let n = plane.bytes() / 2 * width;
+            let (e_now, e_next) = e.split_at_mut(n);
+            let (o_now, o_next) = o.split_at_mut(n);
+            plane.split_row(y, width, e_now, o_now);
+            (e, o) = (e_next, o_next);
         }
     }
     out
 }
 
-/// OpenEXR's ZIP predictor: the even bytes, then the odd ones, each stored as its
-/// difference to the byte before it plus 128.
-fn predict(raw: &[u8]) -> Vec<u8> {
-    let mut split = vec![0; raw.len()];
-    let (even, odd) = split.split_at_mut(raw.len().div_ceil(2));
-    for (i, pair) in raw.chunks(2).enumerate() {
-        even[i] = pair[0];
-        if let Some(&b) = pair.get(1) {
-            odd[i] = b;
-        }
-    }
+/// The rest of OpenEXR's ZIP predictor: each byte of the split block stored as its
+/// difference to the one before it plus 128 (the first as it is).
+fn differences(split: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(split.len());
     out.extend(split.first());
-    out.extend(
-        split
-            .windows(2)
-            .map(|w| w[1].wrapping_sub(w[0]).wrapping_add(128)),
-    );
+    let pairs = split.iter().zip(split.iter().skip(1));
+    out.extend(pairs.map(|(a, b)| b.wrapping_sub(*a).wrapping_add(128)));
     out
+}
+
+/// The uncompressed block back from its split halves.
+fn interleave(split: &[u8]) -> Vec<u8> {
+    let (even, odd) = split.split_at(split.len() / 2);
+    even.iter().zip(odd).flat_map(|(e, o)| [*e, *o]).collect()
 }
 
 /// A block's bytes as stored: deflated, or raw when deflating does not make them smaller (as
 /// OpenEXR reads a chunk as raw exactly when its size is the uncompressed one).
-fn compress(compressor: &mut Compressor, raw: Vec<u8>) -> Vec<u8> {
-    let predicted = predict(&raw);
+fn compress(compressor: &mut Compressor, split: &[u8]) -> Vec<u8> {
+    let predicted = differences(split);
     let mut out = vec![0; compressor.zlib_compress_bound(predicted.len())];
     match compressor.zlib_compress(&predicted, &mut out) {
-        Ok(n) if n < raw.len() => {
+        Ok(n) if n < split.len() => {
             out.truncate(n);
             out
         }
-        _ => raw,
+        _ => interleave(split),
     }
 }
 
@@ -129,7 +135,7 @@ pub fn write_blocks(
             || Compressor::new(level),
             |compressor, b| {
                 let rows = b * ROWS..((b + 1) * ROWS).min(height);
-                compress(compressor, block_bytes(planes, width, rows))
+                compress(compressor, &split_block(planes, width, rows))
             },
         )
         .collect();
@@ -151,9 +157,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn predictor_matches_openexr_on_an_odd_length() {
-        // Even bytes 10, 30, 50 then odd 20, 40; differences plus 128, the first kept.
-        assert_eq!(predict(&[10, 20, 30, 40, 50]), [10, 148, 148, 98, 148]);
-        assert!(predict(&[]).is_empty());
+    fn predictor_matches_openexr() {
+        // One pixel of two channels, "A" a half (bytes 0x00 0x3c) and "B" a float 1.0
+        // (bytes 00 00 80 3f): uncompressed 00 3c 00 00 80 3f, even bytes 00 00 80, odd 3c 00 3f.
+        let (a, b) = ([1.0], [1.0]);
+        let plane = |name, half, values| Plane {
+            name,
+            half,
+            values,
+            stride: 1,
+            offset: 0,
+        };
+        let split = split_block(&[plane("A", true, &a), plane("B", false, &b)], 1, 0..1);
+        assert_eq!(split, [0x00, 0x00, 0x80, 0x3c, 0x00, 0x3f]);
+        assert_eq!(interleave(&split), [0x00, 0x3c, 0x00, 0x00, 0x80, 0x3f]);
+        // 0 as it is, then 0 - 0, 0x80 - 0, 0x3c - 0x80, 0 - 0x3c and 0x3f - 0, each plus 128
+        // modulo 256.
+        assert_eq!(differences(&split), [0x00, 0x80, 0x00, 0x3c, 0x44, 0xbf]);
+        assert!(differences(&[]).is_empty());
     }
 }
