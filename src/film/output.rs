@@ -250,4 +250,108 @@ mod tests {
         assert_eq!(png.get_pixel(0, 0).0[3], 0);
         assert!(write(&f, &dir.path().join("a.tif"), &ch, true).is_err());
     }
+
+    /// Every sample of `channel` in the EXR at `path`, as f32 bits, and the data window's
+    /// position.
+    fn read_back(path: &Path) -> (Vec2<i32>, Vec<(String, Vec<u32>)>) {
+        let img = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+        let layer = &img.layer_data[0];
+        let channels = layer.channel_data.list.iter();
+        let bits = channels
+            .map(|c| {
+                let values = c.sample_data.values_as_f32().map(f32::to_bits).collect();
+                (c.name.to_string(), values)
+            })
+            .collect();
+        (layer.attributes.layer_position, bits)
+    }
+
+    #[test]
+    fn exr_keeps_every_bit_across_blocks_crops_and_halves() {
+        // 37 rows: two whole ZIP blocks and a short one; noise on the left (which deflates to
+        // more than it is, so some blocks are stored raw) and flat colour on the right.
+        let (w, h) = (23, 37);
+        let mut f = Image::new(w, h, 3);
+        f.origin = [5, 11];
+        f.full_size = [40, 60];
+        let mut state = 0x9e37_79b9_u32;
+        let mut noise = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state % 20_000) as f32 / 10.0 - 1000.0
+        };
+        for y in 0..h {
+            for x in 0..w {
+                let p = y * w + x;
+                let top = y < 16;
+                f.rgba[p] = if x < 12 && top {
+                    [noise(), noise(), noise(), noise()]
+                } else {
+                    [0.5, 0.25, 0.125, 1.0]
+                };
+                f.depth[p] = if top { noise() } else { 3.0 };
+                for c in 0..3 {
+                    f.aov[p * 3 + c] = noise();
+                }
+            }
+        }
+        let dir = tempfile::tempdir().unwrap();
+        for half in [false, true] {
+            let ch = ExrChannels {
+                z: true,
+                aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
+                half,
+            };
+            let path = dir.path().join(format!("half-{half}.exr"));
+            write(&f, &path, &ch, true).unwrap();
+            let (origin, channels) = read_back(&path);
+            assert_eq!(origin, Vec2(5, 11));
+            let names: Vec<&str> = channels.iter().map(|(n, _)| n.as_str()).collect();
+            assert_eq!(names, ["A", "B", "G", "N.X", "N.Y", "N.Z", "R", "Z"]);
+            let stored = |v: f32, is_half: bool| {
+                if is_half {
+                    exr::prelude::f16::from_f32(v).to_f32().to_bits()
+                } else {
+                    v.to_bits()
+                }
+            };
+            for (name, bits) in &channels {
+                let expected: Vec<u32> = (0..w * h)
+                    .map(|p| match name.as_str() {
+                        "R" => stored(f.rgba[p][0], half),
+                        "G" => stored(f.rgba[p][1], half),
+                        "B" => stored(f.rgba[p][2], half),
+                        "A" => stored(f.rgba[p][3], half),
+                        "Z" => stored(f.depth[p], false),
+                        n => {
+                            let c = ["N.X", "N.Y", "N.Z"].iter().position(|a| a == &n).unwrap();
+                            stored(f.aov[p * 3 + c], half)
+                        }
+                    })
+                    .collect();
+                assert_eq!(bits, &expected, "channel {name}, half {half}");
+            }
+        }
+    }
+
+    #[test]
+    fn exr_of_a_flat_frame_is_compressed() {
+        // 8 float channels of 64 x 64 pixels hold 128 KiB; one colour deflates to far less.
+        let mut f = Image::new(64, 64, 3);
+        f.rgba.fill([0.5, 0.25, 0.125, 1.0]);
+        let ch = ExrChannels {
+            z: true,
+            aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
+            half: false,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("flat.exr");
+        write(&f, &path, &ch, true).unwrap();
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(size < 4096, "{size} bytes");
+        let (_, channels) = read_back(&path);
+        let (_, r) = channels.iter().find(|(n, _)| n == "R").unwrap();
+        assert!(r.iter().all(|&b| b == 0.5f32.to_bits()));
+    }
 }

@@ -66,12 +66,13 @@ impl Plane<'_> {
     }
 }
 
-/// The block of rows `rows` (every row's channels in the order of `planes`, which must be
-/// sorted by name) split as OpenEXR's ZIP predictor splits it: the even bytes of the
-/// uncompressed block, then its odd bytes.
-fn split_block(planes: &[Plane], width: usize, rows: std::ops::Range<usize>) -> Vec<u8> {
+/// Writes the block of rows `rows` (every row's channels in the order of `planes`, which must
+/// be sorted by name) into `out` as OpenEXR's ZIP predictor splits it: the even bytes of the
+/// uncompressed block, then its odd bytes. `out` keeps its storage from block to block (every
+/// byte is written, so only its growth is zeroed).
+fn split_block(planes: &[Plane], width: usize, rows: std::ops::Range<usize>, out: &mut Vec<u8>) {
     let row_half: usize = planes.iter().map(|p| p.bytes() / 2 * width).sum();
-    let mut out = vec![0; 2 * row_half * rows.len()];
+    out.resize(2 * row_half * rows.len(), 0);
     let (even, odd) = out.split_at_mut(row_half * rows.len());
     let halves = even
         .chunks_exact_mut(row_half)
@@ -85,17 +86,15 @@ fn split_block(planes: &[Plane], width: usize, rows: std::ops::Range<usize>) -> 
             (e, o) = (e_next, o_next);
         }
     }
-    out
 }
 
 /// The rest of OpenEXR's ZIP predictor: each byte of the split block stored as its
-/// difference to the one before it plus 128 (the first as it is).
-fn differences(split: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(split.len());
+/// difference to the one before it plus 128 (the first as it is), into `out`.
+fn differences(split: &[u8], out: &mut Vec<u8>) {
+    out.clear();
     out.extend(split.first());
     let pairs = split.iter().zip(split.iter().skip(1));
     out.extend(pairs.map(|(a, b)| b.wrapping_sub(*a).wrapping_add(128)));
-    out
 }
 
 /// The uncompressed block back from its split halves.
@@ -104,17 +103,42 @@ fn interleave(split: &[u8]) -> Vec<u8> {
     even.iter().zip(odd).flat_map(|(e, o)| [*e, *o]).collect()
 }
 
-/// A block's bytes as stored: deflated, or raw when deflating does not make them smaller (as
-/// OpenEXR reads a chunk as raw exactly when its size is the uncompressed one).
-fn compress(compressor: &mut Compressor, split: &[u8]) -> Vec<u8> {
-    let predicted = differences(split);
-    let mut out = vec![0; compressor.zlib_compress_bound(predicted.len())];
-    match compressor.zlib_compress(&predicted, &mut out) {
-        Ok(n) if n < split.len() => {
-            out.truncate(n);
-            out
+/// What a thread compressing blocks keeps from one block to the next.
+struct Scratch {
+    compressor: Compressor,
+    split: Vec<u8>,
+    predicted: Vec<u8>,
+    deflated: Vec<u8>,
+}
+
+impl Scratch {
+    /// Empty buffers and a compressor at [`LEVEL`].
+    fn new() -> Scratch {
+        Scratch {
+            compressor: Compressor::new(
+                CompressionLvl::new(LEVEL).expect("libdeflate has level 4"),
+            ),
+            split: Vec::new(),
+            predicted: Vec::new(),
+            deflated: Vec::new(),
         }
-        _ => interleave(split),
+    }
+
+    /// The bytes of the block of rows `rows` as stored: deflated, or raw when deflating does
+    /// not make them smaller (as OpenEXR reads a chunk as raw exactly when its size is the
+    /// uncompressed one).
+    fn block(&mut self, planes: &[Plane], width: usize, rows: std::ops::Range<usize>) -> Vec<u8> {
+        split_block(planes, width, rows, &mut self.split);
+        differences(&self.split, &mut self.predicted);
+        let bound = self.compressor.zlib_compress_bound(self.predicted.len());
+        self.deflated.resize(bound, 0);
+        let deflated = self
+            .compressor
+            .zlib_compress(&self.predicted, &mut self.deflated);
+        match deflated {
+            Ok(n) if n < self.split.len() => self.deflated[..n].to_vec(),
+            _ => interleave(&self.split),
+        }
     }
 }
 
@@ -128,16 +152,11 @@ pub fn write_blocks(
     first_row: i32,
     writer: &mut impl ChunksWriter,
 ) -> UnitResult {
-    let level = CompressionLvl::new(LEVEL).expect("level 4 is one of libdeflate's");
     let blocks: Vec<Vec<u8>> = (0..height.div_ceil(ROWS))
         .into_par_iter()
-        .map_init(
-            || Compressor::new(level),
-            |compressor, b| {
-                let rows = b * ROWS..((b + 1) * ROWS).min(height);
-                compress(compressor, &split_block(planes, width, rows))
-            },
-        )
+        .map_init(Scratch::new, |scratch, b| {
+            scratch.block(planes, width, b * ROWS..((b + 1) * ROWS).min(height))
+        })
         .collect();
     for (b, pixels) in blocks.into_iter().enumerate() {
         let chunk = Chunk {
@@ -168,12 +187,50 @@ mod tests {
             stride: 1,
             offset: 0,
         };
-        let split = split_block(&[plane("A", true, &a), plane("B", false, &b)], 1, 0..1);
+        let mut split = Vec::new();
+        split_block(
+            &[plane("A", true, &a), plane("B", false, &b)],
+            1,
+            0..1,
+            &mut split,
+        );
         assert_eq!(split, [0x00, 0x00, 0x80, 0x3c, 0x00, 0x3f]);
         assert_eq!(interleave(&split), [0x00, 0x3c, 0x00, 0x00, 0x80, 0x3f]);
         // 0 as it is, then 0 - 0, 0x80 - 0, 0x3c - 0x80, 0 - 0x3c and 0x3f - 0, each plus 128
         // modulo 256.
-        assert_eq!(differences(&split), [0x00, 0x80, 0x00, 0x3c, 0x44, 0xbf]);
-        assert!(differences(&[]).is_empty());
+        let mut predicted = vec![7];
+        differences(&split, &mut predicted);
+        assert_eq!(predicted, [0x00, 0x80, 0x00, 0x3c, 0x44, 0xbf]);
+        differences(&[], &mut predicted);
+        assert!(predicted.is_empty());
+    }
+
+    #[test]
+    fn blocks_that_deflate_to_more_are_stored_raw() {
+        // Random bits (exponents below 128, so no NaN) do not deflate; a constant does.
+        let mut state = 0x2545_f491_u32;
+        let noise: Vec<f32> = (0..64 * ROWS)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                f32::from_bits(state & 0xbfff_ffff)
+            })
+            .collect();
+        let flat = vec![0.5f32; 64 * ROWS];
+        let mut scratch = Scratch::new();
+        for (values, raw) in [(&noise, true), (&flat, false)] {
+            let plane = Plane {
+                name: "R",
+                half: false,
+                values,
+                stride: 1,
+                offset: 0,
+            };
+            let stored = scratch.block(&[plane], 64, 0..ROWS);
+            let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+            assert_eq!(stored == bytes, raw);
+            assert!(stored.len() <= bytes.len());
+        }
     }
 }
