@@ -3,15 +3,15 @@
 
 use std::path::Path;
 
-use exr::prelude::{
-    AnyChannel, AnyChannels, Blocks, Compression, Encoding, FlatSamples, Layer, LayerAttributes,
-    LineOrder, SmallVec, WritableImage,
-};
-
 use exr::math::Vec2;
-use exr::meta::attribute::IntegerBounds;
+use exr::meta::attribute::{ChannelDescription, SampleType, Text};
+use exr::meta::header::Header;
+use exr::meta::BlockDescription;
+use exr::prelude::{Compression, ImageAttributes, LayerAttributes, LineOrder, SmallVec};
 
 use super::Image;
+
+mod zip;
 
 /// A frame could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -77,58 +77,71 @@ pub fn write(
     }
 }
 
-fn samples(values: Vec<f32>, half: bool) -> FlatSamples {
-    if half {
-        FlatSamples::F16(
-            values
-                .into_iter()
-                .map(exr::prelude::f16::from_f32)
-                .collect(),
-        )
-    } else {
-        FlatSamples::F32(values)
-    }
-}
-
 fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputError> {
-    let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
-    for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
-        let v = frame.rgba.iter().map(|p| p[c]).collect();
-        list.push(AnyChannel::new(*name, samples(v, ch.half)));
-    }
+    let rgba = frame.rgba.as_flattened();
+    let plane = |name, half, values, stride, offset| zip::Plane {
+        name,
+        half,
+        values,
+        stride,
+        offset,
+    };
+    let mut planes: Vec<zip::Plane> = ["R", "G", "B", "A"]
+        .into_iter()
+        .enumerate()
+        .map(|(c, name)| plane(name, ch.half, rgba, 4, c))
+        .collect();
     if ch.z {
         // Depth stays 32-bit: halves lose too much of it.
-        list.push(AnyChannel::new("Z", FlatSamples::F32(frame.depth.clone())));
+        planes.push(plane("Z", false, &frame.depth, 1, 0));
     }
     for (c, name) in ch.aov_names.iter().enumerate() {
-        let v = (0..frame.width * frame.height)
-            .map(|k| frame.aov[k * frame.aov_stride + c])
-            .collect();
-        list.push(AnyChannel::new(name.as_str(), samples(v, ch.half)));
+        planes.push(plane(name, ch.half, &frame.aov, frame.aov_stride, c));
+    }
+    planes.sort_by_key(|p| p.name);
+    let error = |message: String| OutputError::Exr {
+        path: path.display().to_string(),
+        message,
+    };
+    let mut names = SmallVec::new();
+    for p in &planes {
+        let name = Text::new_or_none(p.name)
+            .ok_or_else(|| error(format!("channel name {:?} is not Latin-1", p.name)))?;
+        let sample = if p.half {
+            SampleType::F16
+        } else {
+            SampleType::F32
+        };
+        names.push(ChannelDescription::named(name, sample));
     }
     // A crop window's pixels are the data window, placed in the whole frame's display window.
-    let attributes = LayerAttributes {
-        layer_position: Vec2(frame.origin[0] as i32, frame.origin[1] as i32),
-        ..LayerAttributes::default()
-    };
-    let layer = Layer::new(
-        (frame.width, frame.height),
-        attributes,
-        // ZIP over 16 scanlines (OpenEXR's usual choice for renders), blocks stored in order, so
-        // compressing in parallel still gives the same file for the same image.
-        Encoding {
-            compression: Compression::ZIP16,
-            blocks: Blocks::ScanLines,
-            line_order: LineOrder::Increasing,
-        },
-        AnyChannels::sort(list),
-    );
-    let mut image = exr::prelude::Image::from_layer(layer);
-    image.attributes.display_window =
-        IntegerBounds::from_dimensions((frame.full_size[0], frame.full_size[1]));
-    image.write().to_file(path).map_err(|e| OutputError::Exr {
-        path: path.display().to_string(),
-        message: e.to_string(),
+    let header = Header::new(Text::default(), (frame.width, frame.height), names)
+        // ZIP over 16 scanlines (OpenEXR's usual choice for renders), blocks stored in order.
+        .with_encoding(
+            Compression::ZIP16,
+            BlockDescription::ScanLines,
+            LineOrder::Increasing,
+        )
+        .with_attributes(LayerAttributes {
+            layer_position: Vec2(frame.origin[0] as i32, frame.origin[1] as i32),
+            ..LayerAttributes::default()
+        })
+        .with_shared_attributes(ImageAttributes::with_size((
+            frame.full_size[0],
+            frame.full_size[1],
+        )));
+    let file = std::fs::File::create(path).map_err(|e| error(e.to_string()))?;
+    let first_row = frame.origin[1] as i32;
+    exr::block::write(
+        std::io::BufWriter::new(file),
+        std::iter::once(header).collect(),
+        true,
+        |_, writer| zip::write_blocks(&planes, frame.width, frame.height, first_row, writer),
+    )
+    .map_err(|e| {
+        // Leave no file that only looks like an EXR.
+        let _ = std::fs::remove_file(path);
+        error(e.to_string())
     })
 }
 
@@ -236,5 +249,109 @@ mod tests {
         assert_eq!(png.get_pixel(1, 1).0, [137, 188, 255, 255]);
         assert_eq!(png.get_pixel(0, 0).0[3], 0);
         assert!(write(&f, &dir.path().join("a.tif"), &ch, true).is_err());
+    }
+
+    /// Every sample of `channel` in the EXR at `path`, as f32 bits, and the data window's
+    /// position.
+    fn read_back(path: &Path) -> (Vec2<i32>, Vec<(String, Vec<u32>)>) {
+        let img = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+        let layer = &img.layer_data[0];
+        let channels = layer.channel_data.list.iter();
+        let bits = channels
+            .map(|c| {
+                let values = c.sample_data.values_as_f32().map(f32::to_bits).collect();
+                (c.name.to_string(), values)
+            })
+            .collect();
+        (layer.attributes.layer_position, bits)
+    }
+
+    #[test]
+    fn exr_keeps_every_bit_across_blocks_crops_and_halves() {
+        // 37 rows: two whole ZIP blocks and a short one; noise on the left (which deflates to
+        // more than it is, so some blocks are stored raw) and flat colour on the right.
+        let (w, h) = (23, 37);
+        let mut f = Image::new(w, h, 3);
+        f.origin = [5, 11];
+        f.full_size = [40, 60];
+        let mut state = 0x9e37_79b9_u32;
+        let mut noise = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state % 20_000) as f32 / 10.0 - 1000.0
+        };
+        for y in 0..h {
+            for x in 0..w {
+                let p = y * w + x;
+                let top = y < 16;
+                f.rgba[p] = if x < 12 && top {
+                    [noise(), noise(), noise(), noise()]
+                } else {
+                    [0.5, 0.25, 0.125, 1.0]
+                };
+                f.depth[p] = if top { noise() } else { 3.0 };
+                for c in 0..3 {
+                    f.aov[p * 3 + c] = noise();
+                }
+            }
+        }
+        let dir = tempfile::tempdir().unwrap();
+        for half in [false, true] {
+            let ch = ExrChannels {
+                z: true,
+                aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
+                half,
+            };
+            let path = dir.path().join(format!("half-{half}.exr"));
+            write(&f, &path, &ch, true).unwrap();
+            let (origin, channels) = read_back(&path);
+            assert_eq!(origin, Vec2(5, 11));
+            let names: Vec<&str> = channels.iter().map(|(n, _)| n.as_str()).collect();
+            assert_eq!(names, ["A", "B", "G", "N.X", "N.Y", "N.Z", "R", "Z"]);
+            let stored = |v: f32, is_half: bool| {
+                if is_half {
+                    exr::prelude::f16::from_f32(v).to_f32().to_bits()
+                } else {
+                    v.to_bits()
+                }
+            };
+            for (name, bits) in &channels {
+                let expected: Vec<u32> = (0..w * h)
+                    .map(|p| match name.as_str() {
+                        "R" => stored(f.rgba[p][0], half),
+                        "G" => stored(f.rgba[p][1], half),
+                        "B" => stored(f.rgba[p][2], half),
+                        "A" => stored(f.rgba[p][3], half),
+                        "Z" => stored(f.depth[p], false),
+                        n => {
+                            let c = ["N.X", "N.Y", "N.Z"].iter().position(|a| a == &n).unwrap();
+                            stored(f.aov[p * 3 + c], half)
+                        }
+                    })
+                    .collect();
+                assert_eq!(bits, &expected, "channel {name}, half {half}");
+            }
+        }
+    }
+
+    #[test]
+    fn exr_of_a_flat_frame_is_compressed() {
+        // 8 float channels of 64 x 64 pixels hold 128 KiB; one colour deflates to far less.
+        let mut f = Image::new(64, 64, 3);
+        f.rgba.fill([0.5, 0.25, 0.125, 1.0]);
+        let ch = ExrChannels {
+            z: true,
+            aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
+            half: false,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("flat.exr");
+        write(&f, &path, &ch, true).unwrap();
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(size < 4096, "{size} bytes");
+        let (_, channels) = read_back(&path);
+        let (_, r) = channels.iter().find(|(n, _)| n == "R").unwrap();
+        assert!(r.iter().all(|&b| b == 0.5f32.to_bits()));
     }
 }
