@@ -207,6 +207,25 @@ impl<'p> SampleBuffer<'p> {
         out
     }
 
+    /// Every sample's time, in buffer order, the same as [`SampleBuffer::times_and_lenses`]
+    /// makes them and cheaper: several at once, straight into place (what the moving sampler
+    /// needs through a pinhole).
+    pub(super) fn times(&self) -> Vec<f32> {
+        let [nx, ny] = self.strata;
+        let mut out = vec![0.0; self.x.len()];
+        for py in 0..self.height {
+            for px in 0..self.width {
+                let (x, y) = (self.x0 + px as i32, self.y0 + py as i32);
+                for sy in 0..ny {
+                    let run = self.run_start(px, py, sy)..self.run_start(px, py, sy) + nx;
+                    self.pattern
+                        .times(x, y, &self.points[run.clone()], &mut out[run]);
+                }
+            }
+        }
+        out
+    }
+
     /// The samples of pixel (`x`, `y`) (raster coordinates, inside the region), stratum row by
     /// stratum row: their raster positions, what they carry, laid out for the film (see the
     /// `values` field), and their depths (infinity where nothing was hit). What the pixel

@@ -155,48 +155,64 @@ impl TimeBins {
         let n = buf.x.len();
         let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
-        let time_lens = buf.times_and_lenses(lens);
+        let times = buf.times();
         let [nx, ny] = buf.strata;
         // Each sample's key and tile column, walking the buffer stratum row by row and each row
-        // pixel by pixel (no division per sample).
+        // pixel by pixel (no division per sample). Each key is counted two entries on, so that
+        // after the running sum `start[k + 1]` is where key k's samples go, and placing them
+        // moves it to where key k + 1's begin: `start[..=keys]` is then the sorted runs'
+        // starts, with no copy of the counts to place by.
+        let mut start = vec![0u32; keys + 2];
         let mut key = Vec::with_capacity(n);
-        let mut tile = Vec::with_capacity(n);
-        for row in (0..buf.height).flat_map(|py| std::iter::repeat_n(py, ny)) {
-            for column in 0..width {
-                let s = key.len();
-                key.extend(time_lens[s..s + nx].iter().map(|&(t, _)| {
-                    let bin =
-                        ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
-                    ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
+        for (r, row) in times.chunks_exact(buf.columns).enumerate() {
+            let row_key = r / ny * MAX_TIME_INTERVALS * width;
+            for (column, run) in row.chunks_exact(nx).enumerate() {
+                key.extend(run.iter().map(|&t| {
+                    let bin = ((t * MAX_TIME_INTERVALS as f32) as u32)
+                        .min(MAX_TIME_INTERVALS as u32 - 1) as usize;
+                    (row_key + bin * width + column) as u32
                 }));
-                tile.resize(key.len(), (column / TILE) as u16);
             }
         }
-        let mut start = vec![0u32; keys + 1];
         for &k in &key {
-            start[k as usize + 1] += 1;
+            start[k as usize + 2] += 1;
         }
-        for k in 0..keys {
-            start[k + 1] += start[k];
+        for k in 2..keys + 2 {
+            start[k] += start[k - 1];
         }
-        let mut next = start.clone();
+        // Placed walking the buffer as above, so each sample's tile column is known.
         let mut index = vec![0u32; n];
-        let (mut x, mut y) = (vec![0.0f32; n + MASK_STEP], vec![0.0f32; n + MASK_STEP]);
-        let mut time = vec![0.0f32; n + MASK_STEP];
         let mut tile_column = vec![0u16; n];
-        let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        for (s, ((&k, &(t, l)), &tile)) in key.iter().zip(&time_lens).zip(&tile).enumerate() {
-            let slot = &mut next[k as usize];
-            let i = *slot as usize;
-            *slot += 1;
-            index[i] = s as u32;
-            (x[i], y[i]) = (buf.x[s], buf.y[s]);
-            time[i] = t;
-            tile_column[i] = tile;
-            if lens {
-                disc[i] = concentric_disc(l);
+        let mut s = 0;
+        for column in (0..buf.height * ny).flat_map(|_| 0..width) {
+            let tile = (column / TILE) as u16;
+            for &k in &key[s..s + nx] {
+                let slot = &mut start[k as usize + 1];
+                let i = *slot as usize;
+                *slot += 1;
+                index[i] = s as u32;
+                tile_column[i] = tile;
+                s += 1;
             }
         }
+        start.pop();
+        // Each sorted sample's values gathered from the buffer's (padded as the fields say).
+        let sorted = |v: &[f32]| -> Vec<f32> {
+            let mut out = Vec::with_capacity(n + MASK_STEP);
+            out.extend(index.iter().map(|&s| v[s as usize]));
+            out.extend([0.0; MASK_STEP]);
+            out
+        };
+        let (x, y, time) = (sorted(&buf.x), sorted(&buf.y), sorted(&times));
+        let disc = if lens {
+            let lenses = buf.times_and_lenses(true);
+            index
+                .iter()
+                .map(|&s| concentric_disc(lenses[s as usize].1))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let tile_columns = width.div_ceil(TILE);
         let cells = buf.height.div_ceil(TILE) * MAX_TIME_INTERVALS * tile_columns;
         let mut bins = TimeBins {

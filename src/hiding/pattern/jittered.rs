@@ -146,3 +146,20 @@ pub(super) fn times_and_lenses(
             .map(|&k| time_and_lens(pixel, seeds, u32::from(k), strata, lens)),
     );
 }
+
+/// Writes into `out` the time of each sample of pixel (`px`, `py`) with indices `points`, as
+/// [`times_and_lenses`] makes them.
+pub(super) fn times(
+    px: i32,
+    py: i32,
+    strata: [u32; 2],
+    seed: u32,
+    points: &[u16],
+    out: &mut [f32],
+) {
+    let pixel = pixel_hash(px, py, seed);
+    let seeds = permutation_seeds(pixel);
+    for (&k, out) in points.iter().zip(out) {
+        *out = time_and_lens(pixel, seeds, u32::from(k), strata, false).0;
+    }
+}

@@ -134,6 +134,17 @@ impl SamplePattern {
         }
     }
 
+    /// Writes into `out` the time of each sample of pixel (`px`, `py`) whose index is in
+    /// `points` (one each), the same as [`SamplePattern::times_and_lenses`] makes them and
+    /// cheaper (several at once): what a bucket needs whose grids move through a pinhole.
+    #[inline]
+    pub fn times(&self, px: i32, py: i32, points: &[u16], out: &mut [f32]) {
+        match self.log_strata() {
+            Some(log) => net::times(px, py, log, self.seed, points, out),
+            None => jittered::times(px, py, self.strata, self.seed, points, out),
+        }
+    }
+
     /// The base-2 logarithms of the strata when both are powers of two (the net's case).
     fn log_strata(&self) -> Option<[u32; 2]> {
         let [nx, ny] = self.strata;
@@ -294,6 +305,11 @@ mod tests {
                 let want = samples(&pattern, px, py);
                 let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
                 assert_eq!(positions, got, "{strata:?}");
+                let mut times = vec![f32::NAN; n];
+                pattern.times(px, py, &points, &mut times);
+                for (time, s) in times.iter().zip(&want) {
+                    assert_eq!(time.to_bits(), s.time.to_bits(), "{strata:?}");
+                }
                 for lens in [false, true] {
                     let mut made = Vec::new();
                     pattern.times_and_lenses(px, py, &points, lens, &mut made);

@@ -222,9 +222,7 @@ pub(super) fn times_and_lenses(
     let seeds: [u32; 3] = std::array::from_fn(|d| hash(pixel, 0, d as u32 + 2));
     out.extend(points.iter().map(|&point| {
         let point = u32::from(point);
-        // Time is the index reversed in m bits (the net's third dimension, bit-reversed).
-        let time = (u64::from(point.reverse_bits()) >> (32 - m)) as u32;
-        let time = unit(fraction(scramble(time, seeds[0])));
+        let time = time(point, m, seeds[0]);
         if !lens {
             return (time, Vec2::ZERO);
         }
@@ -242,4 +240,34 @@ pub(super) fn times_and_lenses(
         );
         (time, lens)
     }));
+}
+
+/// The time of the point with index `point` in a net of 2^`m` points whose time scramble is
+/// `seed`: the index reversed in m bits (the net's third dimension, bit-reversed), scrambled.
+#[inline(always)]
+fn time(point: u32, m: u32, seed: u32) -> f32 {
+    let reversed = (u64::from(point.reverse_bits()) >> (32 - m)) as u32;
+    unit(fraction(scramble(reversed, seed)))
+}
+
+/// Writes into `out` the time of each sample of pixel (`px`, `py`) whose index in the net is
+/// in `points` (one each), the same as [`times_and_lenses`] makes them: [`LANES`] points at
+/// once, so the bit reversals and the scramble vectorise (a bucket whose grids move through a
+/// pinhole needs only these).
+#[inline]
+pub(super) fn times(
+    px: i32,
+    py: i32,
+    log_strata: [u32; 2],
+    seed: u32,
+    points: &[u16],
+    out: &mut [f32],
+) {
+    let m = log_strata[0] + log_strata[1];
+    let seed = hash(pixel_hash(px, py, seed), 0, 2);
+    for (points, out) in points.chunks(LANES).zip(out.chunks_mut(LANES)) {
+        let p: [u32; LANES] = std::array::from_fn(|l| points.get(l).map_or(0, |&p| p.into()));
+        let t: [f32; LANES] = std::array::from_fn(|l| time(p[l], m, seed));
+        out.copy_from_slice(&t[..out.len()]);
+    }
 }
