@@ -213,14 +213,21 @@ impl<'p> SampleBuffer<'p> {
     pub(super) fn times(&self) -> Vec<f32> {
         let [nx, ny] = self.strata;
         let mut out = vec![0.0; self.x.len()];
-        for py in 0..self.height {
+        // Pixel row by pixel row: a pixel's stratum rows are `columns` apart in each.
+        let rows = self.points.chunks_exact(ny * self.columns);
+        for (py, (points, out)) in rows
+            .zip(out.chunks_exact_mut(ny * self.columns))
+            .enumerate()
+        {
             for px in 0..self.width {
+                let runs = points
+                    .chunks_exact(self.columns)
+                    .map(|row| &row[px * nx..][..nx]);
+                let outs = out
+                    .chunks_exact_mut(self.columns)
+                    .map(|row| &mut row[px * nx..][..nx]);
                 let (x, y) = (self.x0 + px as i32, self.y0 + py as i32);
-                for sy in 0..ny {
-                    let run = self.run_start(px, py, sy)..self.run_start(px, py, sy) + nx;
-                    self.pattern
-                        .times(x, y, &self.points[run.clone()], &mut out[run]);
-                }
+                self.pattern.times(x, y, runs.zip(outs));
             }
         }
         out

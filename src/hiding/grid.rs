@@ -124,19 +124,23 @@ pub fn tile_bounds(raster: &[Vec3], nu: usize, nv: usize) -> Vec<TileBound> {
                 near: f32::INFINITY,
                 far: f32::NEG_INFINITY,
             };
-            // The block's vertices: its micropolygons' corners.
-            for j in tj * TILE..=((tj + 1) * TILE).min(nv) {
-                for p in
-                    &raster[j * (nu + 1) + ti * TILE..=j * (nu + 1) + ((ti + 1) * TILE).min(nu)]
-                {
-                    tile.rect = tile.rect.include(p.truncate());
-                    (tile.near, tile.far) = (tile.near.min(p.z), tile.far.max(p.z));
-                }
+            for p in block_vertices(nu, nv, ti, tj).map(|k| raster[k]) {
+                tile.rect = tile.rect.include(p.truncate());
+                (tile.near, tile.far) = (tile.near.min(p.z), tile.far.max(p.z));
             }
             tiles.push(tile);
         }
     }
     tiles
+}
+
+/// The vertices of block (`ti`, `tj`) of the [`TILE`] × [`TILE`] blocks of micropolygons of an
+/// `nu` × `nv` grid (its micropolygons' corners, as indices of the grid's vertices): what a
+/// block's bound is made from, for still grids ([`tile_bounds`]) and moving ones alike.
+pub fn block_vertices(nu: usize, nv: usize, ti: usize, tj: usize) -> impl Iterator<Item = usize> {
+    let columns = ti * TILE..=((ti + 1) * TILE).min(nu);
+    (tj * TILE..=((tj + 1) * TILE).min(nv))
+        .flat_map(move |j| columns.clone().map(move |i| j * (nu + 1) + i))
 }
 
 /// Raster x, y and camera depth of camera-space points in front of the eye plane (what
@@ -188,7 +192,7 @@ impl ShadedGrid {
         let coc = all().fold(0.0f32, |m, p| m.max(camera.coc_radius_px(p.z)));
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         let needs_5d = moving || camera.lens.is_some();
-        let track = needs_5d.then(|| MotionTrack::new(&keys, view));
+        let track = needs_5d.then(|| MotionTrack::new(&keys, grid.nu, grid.nv, view));
         let transparent =
             surface.cutoff.is_none() && surface.opacity.iter().any(|o| o.min_element() < 1.0);
         ShadedGrid {

@@ -21,7 +21,7 @@
 use glam::{Vec2, Vec3, Vec4};
 
 use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
-use super::grid::ShadedGrid;
+use super::grid::{self, GridKey, ShadedGrid};
 use super::lanes::{self, Block, Corners, Outlines, LANES};
 use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
@@ -230,7 +230,12 @@ impl TimeBins {
             stale_cells: Vec::new(),
         };
         // Grids sampled before (still ones) may have brought samples nearer already.
-        if buf.depth.iter().any(|z| z.is_finite()) {
+        // (The nearest depth found branch-free, eight at a time, rather than a search.)
+        let nearest = buf
+            .depth
+            .iter()
+            .fold(f32::INFINITY, |m, &z| if z < m { z } else { m });
+        if nearest < f32::INFINITY {
             bins.depths_fell();
         }
         bins
@@ -374,11 +379,20 @@ pub struct MotionTrack {
     /// Per interval, where the whole grid can be over it: what a bucket reads to skip the
     /// intervals that miss its region or are hidden there.
     spans: Vec<Reach>,
+    /// Per block of [`grid::TILE`] × [`grid::TILE`] micropolygons (blocks row by row) and
+    /// interval, where the block's micropolygons can be over it (`intervals` entries per
+    /// block): a bucket skips the blocks and intervals that miss its region or are hidden
+    /// there before bounding each micropolygon (a micropolygon crosses a bucket in a few of
+    /// the intervals).
+    blocks: Vec<Reach>,
+    /// Blocks per row of `blocks`.
+    blocks_per_row: usize,
 }
 
 impl MotionTrack {
-    /// The track of a grid with motion keys `keys` (time, raster positions) seen by `view`.
-    pub fn new(keys: &[super::grid::GridKey], view: &View) -> MotionTrack {
+    /// The track of a grid of `nu` × `nv` micropolygons with motion keys `keys` (time, raster
+    /// positions) seen by `view`.
+    pub fn new(keys: &[GridKey], nu: usize, nv: usize, view: &View) -> MotionTrack {
         let fractions: Vec<f32> = keys.iter().map(|k| view.fraction(k.time)).collect();
         let intervals = interval_count(keys, view.max_intervals);
         let vertices = keys[0].raster.len();
@@ -396,28 +410,53 @@ impl MotionTrack {
                 fractions.iter().any(|&f| f > t0 && f < t1)
             })
             .collect();
-        let spans = (0..intervals)
-            .map(|m| {
-                let every = |points: &[Vec3]| Reach::of(points.iter().copied(), view);
-                let span = every(&boundary[m * vertices..(m + 2) * vertices]);
-                let (t0, t1) = (
-                    m as f32 / intervals as f32,
-                    (m + 1) as f32 / intervals as f32,
-                );
-                keys.iter()
-                    .zip(&fractions)
-                    .filter(|(_, &f)| kinked[m] && f > t0 && f < t1)
-                    .fold(span, |span, (key, _)| span.union(every(&key.raster)))
-            })
-            .collect();
-        MotionTrack {
+        let blocks_per_row = nu.div_ceil(grid::TILE);
+        let mut track = MotionTrack {
             fractions,
             intervals,
             vertices,
             boundary,
             kinked,
-            spans,
+            spans: Vec::new(),
+            blocks: Vec::with_capacity(blocks_per_row * nv.div_ceil(grid::TILE) * intervals),
+            blocks_per_row,
+        };
+        let every: Vec<usize> = (0..vertices).collect();
+        track.spans = (0..intervals)
+            .map(|m| track.span(keys, m, &every, view))
+            .collect();
+        for tj in 0..nv.div_ceil(grid::TILE) {
+            for ti in 0..blocks_per_row {
+                let block: Vec<usize> = grid::block_vertices(nu, nv, ti, tj).collect();
+                for m in 0..intervals {
+                    let span = track.span(keys, m, &block, view);
+                    track.blocks.push(span);
+                }
+            }
         }
+        track
+    }
+
+    /// Where the grid vertices `vertices` (indices) can be over interval `m` (of a grid whose
+    /// motion keys are `keys`): at the interval's ends and at the keys inside it, grown by
+    /// their largest circle of confusion through `view`.
+    fn span(&self, keys: &[GridKey], m: usize, vertices: &[usize], view: &View) -> Reach {
+        let v = self.vertices;
+        let (t0, t1) = (
+            m as f32 / self.intervals as f32,
+            (m + 1) as f32 / self.intervals as f32,
+        );
+        let ends = [m, m + 1].map(|b| &self.boundary[b * v..(b + 1) * v]);
+        let inside = keys
+            .iter()
+            .zip(&self.fractions)
+            .filter(|&(_, &f)| f > t0 && f < t1)
+            .map(|(key, _)| &key.raster[..]);
+        let sets: Vec<&[Vec3]> = ends.into_iter().chain(inside).collect();
+        let points = sets
+            .iter()
+            .flat_map(|p| vertices.iter().map(move |&k| p[k]));
+        Reach::of(points, view)
     }
 
     /// How many time intervals the shutter is cut into.
@@ -430,20 +469,14 @@ impl MotionTrack {
         self.boundary.len() * 12
             + self.fractions.len() * 4
             + self.kinked.len()
-            + self.spans.len() * std::mem::size_of::<Reach>()
+            + (self.spans.len() + self.blocks.len()) * std::mem::size_of::<Reach>()
     }
 
     /// Where the micropolygon with grid vertices `corners` can be over interval `m` (of a grid
     /// whose motion keys are `keys`): its corners at the interval's ends and at the keys inside
     /// it, grown by their largest circle of confusion through `view`.
     #[inline(always)]
-    fn reach(
-        &self,
-        keys: &[super::grid::GridKey],
-        corners: [usize; 4],
-        m: usize,
-        view: &View,
-    ) -> Reach {
+    fn reach(&self, keys: &[GridKey], corners: [usize; 4], m: usize, view: &View) -> Reach {
         let v = self.vertices;
         let start = at_corners(&self.boundary[m * v..(m + 1) * v], corners);
         let end = at_corners(&self.boundary[(m + 1) * v..(m + 2) * v], corners);
@@ -474,7 +507,7 @@ impl MotionTrack {
 
     /// Vertex `k`'s raster position at shutter fraction `t`, inside interval `m`.
     #[inline]
-    fn position(&self, keys: &[super::grid::GridKey], k: usize, m: usize, t: f32) -> Vec3 {
+    fn position(&self, keys: &[GridKey], k: usize, m: usize, t: f32) -> Vec3 {
         if self.kinked[m] {
             return position_at(keys, &self.fractions, k, t);
         }
@@ -486,7 +519,7 @@ impl MotionTrack {
 
 /// Where vertex `k` is on screen at shutter fraction `t`, before the lens: its keys' raster
 /// positions interpolated piecewise linearly (`fractions` are the keys' times).
-fn position_at(keys: &[super::grid::GridKey], fractions: &[f32], k: usize, t: f32) -> Vec3 {
+fn position_at(keys: &[GridKey], fractions: &[f32], k: usize, t: f32) -> Vec3 {
     let after = fractions.partition_point(|&f| f <= t);
     if after == 0 {
         return keys[0].raster[k];
@@ -531,7 +564,7 @@ fn turned_over(
 
 /// How many time intervals a grid with `keys` is cut into: enough that no vertex moves more
 /// than about [`PIXELS_PER_INTERVAL`] within one, a power of two up to `max` (a power of two).
-fn interval_count(keys: &[super::grid::GridKey], max: usize) -> usize {
+fn interval_count(keys: &[GridKey], max: usize) -> usize {
     let mut motion = 0.0f32;
     for pair in keys.windows(2) {
         let mut longest = 0.0f32;
@@ -622,19 +655,6 @@ impl Reach {
             near,
             far,
             coc,
-        }
-    }
-
-    /// Where either can be.
-    fn union(self, other: Reach) -> Reach {
-        Reach {
-            rect: Rect {
-                min: self.rect.min.min(other.rect.min),
-                max: self.rect.max.max(other.rect.max),
-            },
-            near: self.near.min(other.near),
-            far: self.far.max(other.far),
-            coc: self.coc.max(other.coc),
         }
     }
 }
@@ -752,15 +772,24 @@ impl SampleBuffer<'_> {
         let Some(track) = &grid.track else {
             return counts;
         };
-        if !grid.lens_bound.overlaps(&self.region()) || self.live_intervals(track, None) == 0 {
+        let every = u64::MAX >> (64 - track.intervals);
+        if !grid.lens_bound.overlaps(&self.region())
+            || self.live_intervals(&track.spans, every, None) == 0
+        {
             return counts;
         }
         let bins = bins.get_or_insert_with(|| TimeBins::new(self, view.lens.is_some()));
         bins.refresh(&self.depth, self.height);
-        let live = self.live_intervals(track, Some(bins));
+        let live = self.live_intervals(&track.spans, every, Some(bins));
         if live == 0 {
             return counts;
         }
+        // Per block of micropolygons, the intervals where some of it may be seen here.
+        let block_live: Vec<u64> = track
+            .blocks
+            .chunks_exact(track.intervals)
+            .map(|spans| self.live_intervals(spans, live, Some(bins)))
+            .collect();
         let intervals = track.intervals;
         let bins_per = MAX_TIME_INTERVALS / intervals;
         let (w, v) = (grid.nu + 1, track.vertices);
@@ -769,8 +798,15 @@ impl SampleBuffer<'_> {
         let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
         // Each lane's depth tile, to note where hits fell.
         let mut lane_cells = [0u32; LANES];
+        // Micropolygons row by row (the order decides which of two equally near hits a sample
+        // keeps), each row's only in the blocks live here.
         for j in 0..grid.nv {
-            for i in 0..grid.nu {
+            let row = &block_live[j / grid::TILE * track.blocks_per_row..][..track.blocks_per_row];
+            let columns = row.iter().enumerate().filter(|&(_, &live)| live != 0);
+            let columns = columns.flat_map(|(b, &live)| {
+                (b * grid::TILE..((b + 1) * grid::TILE).min(grid.nu)).map(move |i| (i, live))
+            });
+            for (i, live) in columns {
                 if grid.culled.get(j * grid.nu + i) == Some(&true) {
                     continue;
                 }
@@ -784,7 +820,7 @@ impl SampleBuffer<'_> {
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
                 let mut touched = false;
-                // The intervals where some of the grid is seen here, each bounded for this
+                // The intervals where some of its block is seen here, each bounded for this
                 // micropolygon from its corners at the interval's ends.
                 let mut left = live;
                 while left != 0 {
@@ -907,15 +943,19 @@ impl SampleBuffer<'_> {
         reach.far >= self.near && reach.near <= self.far && reach.rect.overlaps(region)
     }
 
-    /// The time intervals (bit `m` for interval `m`) in which some micropolygon of the grid
-    /// `track` follows may be seen in the region: its bound over the interval overlaps the
-    /// region within the depth range, and (when `bins` are given) not every sample under it in
-    /// those times already sees something nearer.
-    fn live_intervals(&self, track: &MotionTrack, bins: Option<&TimeBins>) -> u64 {
+    /// The time intervals (bit `m` for interval `m`, among those set in `candidates`) in
+    /// which what `spans` bounds per interval (a grid, or a block of its micropolygons) may be
+    /// seen in the region: its bound over the interval overlaps the region within the depth
+    /// range, and (when `bins` are given) not every sample under it in those times already
+    /// sees something nearer.
+    fn live_intervals(&self, spans: &[Reach], candidates: u64, bins: Option<&TimeBins>) -> u64 {
         let region = self.region();
-        let bins_per = MAX_TIME_INTERVALS / track.intervals;
-        let mut live = 0u64;
-        for (m, span) in track.spans.iter().enumerate() {
+        let bins_per = MAX_TIME_INTERVALS / spans.len();
+        let (mut live, mut left) = (0u64, candidates);
+        while left != 0 {
+            let m = left.trailing_zeros() as usize;
+            left &= left - 1;
+            let span = &spans[m];
             if !self.may_see(span, &region) {
                 continue;
             }

@@ -147,19 +147,20 @@ pub(super) fn times_and_lenses(
     );
 }
 
-/// Writes into `out` the time of each sample of pixel (`px`, `py`) with indices `points`, as
-/// [`times_and_lenses`] makes them.
-pub(super) fn times(
+/// Writes the times of samples of pixel (`px`, `py`) into `runs` (runs of sample indices and
+/// where their times go), as [`times_and_lenses`] makes them.
+pub(super) fn times<'a>(
     px: i32,
     py: i32,
     strata: [u32; 2],
     seed: u32,
-    points: &[u16],
-    out: &mut [f32],
+    runs: impl Iterator<Item = (&'a [u16], &'a mut [f32])>,
 ) {
     let pixel = pixel_hash(px, py, seed);
     let seeds = permutation_seeds(pixel);
-    for (&k, out) in points.iter().zip(out) {
-        *out = time_and_lens(pixel, seeds, u32::from(k), strata, false).0;
+    for (points, out) in runs {
+        for (&k, out) in points.iter().zip(out) {
+            *out = time_and_lens(pixel, seeds, u32::from(k), strata, false).0;
+        }
     }
 }

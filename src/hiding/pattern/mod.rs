@@ -134,14 +134,21 @@ impl SamplePattern {
         }
     }
 
-    /// Writes into `out` the time of each sample of pixel (`px`, `py`) whose index is in
-    /// `points` (one each), the same as [`SamplePattern::times_and_lenses`] makes them and
-    /// cheaper (several at once): what a bucket needs whose grids move through a pinhole.
+    /// Writes the times of samples of pixel (`px`, `py`) into `runs`, each a run of their
+    /// indices (as [`SamplePattern::positions`] gives them) and where their times go: the same
+    /// as [`SamplePattern::times_and_lenses`] makes and cheaper (several at once, the pixel's
+    /// hash made once for all its runs), what a bucket needs whose grids move through a
+    /// pinhole.
     #[inline]
-    pub fn times(&self, px: i32, py: i32, points: &[u16], out: &mut [f32]) {
+    pub fn times<'a>(
+        &self,
+        px: i32,
+        py: i32,
+        runs: impl Iterator<Item = (&'a [u16], &'a mut [f32])>,
+    ) {
         match self.log_strata() {
-            Some(log) => net::times(px, py, log, self.seed, points, out),
-            None => jittered::times(px, py, self.strata, self.seed, points, out),
+            Some(log) => net::times(px, py, log, self.seed, runs),
+            None => jittered::times(px, py, self.strata, self.seed, runs),
         }
     }
 
@@ -305,8 +312,10 @@ mod tests {
                 let want = samples(&pattern, px, py);
                 let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
                 assert_eq!(positions, got, "{strata:?}");
+                // In runs of every length up to 3, as a bucket's stratum rows give them.
                 let mut times = vec![f32::NAN; n];
-                pattern.times(px, py, &points, &mut times);
+                let runs = points.chunks(3).zip(times.chunks_mut(3));
+                pattern.times(px, py, runs);
                 for (time, s) in times.iter().zip(&want) {
                     assert_eq!(time.to_bits(), s.time.to_bits(), "{strata:?}");
                 }

@@ -246,28 +246,33 @@ pub(super) fn times_and_lenses(
 /// `seed`: the index reversed in m bits (the net's third dimension, bit-reversed), scrambled.
 #[inline(always)]
 fn time(point: u32, m: u32, seed: u32) -> f32 {
-    let reversed = (u64::from(point.reverse_bits()) >> (32 - m)) as u32;
+    // With m = 0 the only point is 0, whose reversal is 0 shifted by any amount.
+    let reversed = point.reverse_bits().wrapping_shr(32 - m);
     unit(fraction(scramble(reversed, seed)))
 }
 
-/// Writes into `out` the time of each sample of pixel (`px`, `py`) whose index in the net is
-/// in `points` (one each), the same as [`times_and_lenses`] makes them: [`LANES`] points at
-/// once, so the bit reversals and the scramble vectorise (a bucket whose grids move through a
-/// pinhole needs only these).
+/// Writes the times of samples of pixel (`px`, `py`) into `runs`, each a run of sample indices
+/// in the net and where their times go, the same as [`times_and_lenses`] makes them:
+/// [`LANES`] points at once, so the bit reversals and the scramble vectorise (a bucket whose
+/// grids move through a pinhole needs only these).
 #[inline]
-pub(super) fn times(
+pub(super) fn times<'a>(
     px: i32,
     py: i32,
     log_strata: [u32; 2],
     seed: u32,
-    points: &[u16],
-    out: &mut [f32],
+    runs: impl Iterator<Item = (&'a [u16], &'a mut [f32])>,
 ) {
     let m = log_strata[0] + log_strata[1];
     let seed = hash(pixel_hash(px, py, seed), 0, 2);
-    for (points, out) in points.chunks(LANES).zip(out.chunks_mut(LANES)) {
-        let p: [u32; LANES] = std::array::from_fn(|l| points.get(l).map_or(0, |&p| p.into()));
-        let t: [f32; LANES] = std::array::from_fn(|l| time(p[l], m, seed));
-        out.copy_from_slice(&t[..out.len()]);
+    for (points, out) in runs {
+        for (points, out) in points.chunks(LANES).zip(out.chunks_mut(LANES)) {
+            let mut p = [0u32; LANES];
+            for (p, &point) in p.iter_mut().zip(points) {
+                *p = point.into();
+            }
+            let t: [f32; LANES] = std::array::from_fn(|l| time(p[l], m, seed));
+            out.copy_from_slice(&t[..out.len()]);
+        }
     }
 }
