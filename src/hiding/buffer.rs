@@ -98,7 +98,7 @@ pub struct SampleRun<'a> {
 
 /// A still micropolygon's values at its corners a, b, c, d, channel by channel: radiance r, g,
 /// b, then up to three AOV values (see [`SampleBuffer::keep_opaque_run`]).
-type CornerValues = [[f32; 4]; 6];
+pub(super) type CornerValues = [[f32; 4]; 6];
 
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
@@ -384,7 +384,7 @@ impl<'p> SampleBuffer<'p> {
                             continue;
                         }
                         if let Some(corners) = &corners {
-                            self.keep_opaque_run(start, &hits, corners, flat.is_some());
+                            self.keep_opaque_run(|l| start + l, &hits, corners, flat.is_some());
                         } else {
                             self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
                         }
@@ -417,14 +417,21 @@ impl<'p> SampleBuffer<'p> {
         lanes::cover_samples(&samples, self.near, self.far, outline)
     }
 
-    /// Keeps the hits `hits` found among the samples from buffer index `start` on an opaque,
-    /// still micropolygon with no alpha test whose corners hold `corners`: as
+    /// Keeps the hits `hits` found among the samples `sample` gives per lane (lane to buffer
+    /// index: a run of strata from a start, or a moving block's samples) on an opaque
+    /// micropolygon with no alpha test whose corners hold `corners`: as
     /// [`SampleBuffer::record`] keeps them, with colour and AOVs interpolated for the whole
     /// block at once (the four corners' values selected per lane by the triangle it hit) and
     /// only the stores made hit by hit. `flat` takes every value from corner a (constant
     /// interpolation).
     #[inline(always)]
-    fn keep_opaque_run(&mut self, start: usize, hits: &Hits, corners: &CornerValues, flat: bool) {
+    pub(super) fn keep_opaque_run(
+        &mut self,
+        sample: impl Fn(usize) -> usize,
+        hits: &Hits,
+        corners: &CornerValues,
+        flat: bool,
+    ) {
         let [_, b1, b2] = hits.bary;
         // A value given at corners a, b, c, d at each lane's point, as `vertex_value` and
         // `lerp3` compute it for triangles (a, b, d) and (a, d, c).
@@ -453,7 +460,7 @@ impl<'p> SampleBuffer<'p> {
             mask &= mask - 1;
             let rgb = Vec3::new(color[0][l], color[1][l], color[2][l]);
             let extra = Vec4::new(aov[0][l], aov[1][l], aov[2][l], 1.0);
-            self.keep_opaque(start + l, z[l], rgb, extra);
+            self.keep_opaque(sample(l), z[l], rgb, extra);
         }
     }
 
@@ -461,7 +468,7 @@ impl<'p> SampleBuffer<'p> {
     /// `quad` (a, b, c, d), channel by channel: what [`SampleBuffer::keep_opaque_run`]
     /// interpolates.
     #[inline(always)]
-    fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
+    pub(super) fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
         let stride = self.aov_stride;
         std::array::from_fn(|c| match c {
             0..3 => quad.map(|v| grid.color[v][c]),

@@ -20,7 +20,7 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
+use super::buffer::{mean, CornerValues, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::{self, GridKey, ShadedGrid};
 use super::lanes::{self, Block, Corners, Outlines, LANES};
 use crate::camera::{thin_lens_shift, Camera, Projection};
@@ -820,6 +820,7 @@ impl SampleBuffer<'_> {
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
                 let mut touched = false;
+                let mut values = None;
                 // The intervals where some of its block is seen here, each bounded for this
                 // micropolygon from its corners at the interval's ends.
                 let mut left = live;
@@ -894,6 +895,7 @@ impl SampleBuffer<'_> {
                                             &lane_corners,
                                             &triangles,
                                             flat,
+                                            &mut values,
                                         );
                                         bins.touch_lanes(hits, &lane_cells);
                                         block.len = 0;
@@ -905,7 +907,14 @@ impl SampleBuffer<'_> {
                     }
                 }
                 if block.len > 0 {
-                    let hits = self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                    let hits = self.keep_moved_hits(
+                        grid,
+                        &block,
+                        &lane_corners,
+                        &triangles,
+                        flat,
+                        &mut values,
+                    );
                     bins.touch_lanes(hits, &lane_cells);
                     block.len = 0;
                 }
@@ -917,6 +926,9 @@ impl SampleBuffer<'_> {
 
     /// Tests the samples of `block` against the micropolygon whose corners, moved to
     /// each lane's sample, are `corners`, and keeps the hits; returns their lanes (bit by bit).
+    /// On an opaque grid with no alpha test, hits that see the side shaded take colour and
+    /// AOVs for the whole block at once from the micropolygon's corner values (`values`, made
+    /// at its first hits), as the still sampler does.
     #[inline]
     fn keep_moved_hits(
         &mut self,
@@ -925,6 +937,7 @@ impl SampleBuffer<'_> {
         corners: &Corners,
         triangles: &[[usize; 3]; 2],
         flat: Option<usize>,
+        values: &mut Option<CornerValues>,
     ) -> u32 {
         let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
         let back = if grid.back_color.is_empty() {
@@ -932,7 +945,15 @@ impl SampleBuffer<'_> {
         } else {
             turned_over(grid, corners, &hits, triangles)
         };
-        self.keep_hits(grid, block, &hits, triangles, flat, back);
+        if back == 0 && !grid.transparent && grid.cutoff.is_none() {
+            // Corners a, b, c, d from triangles (a, b, d) and (a, d, c).
+            let [[a, b, d], [_, _, c]] = *triangles;
+            let values = values.get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
+            let sample = |l: usize| block.sample[l] as usize;
+            self.keep_opaque_run(sample, &hits, values, flat.is_some());
+        } else {
+            self.keep_hits(grid, block, &hits, triangles, flat, back);
+        }
         hits.mask
     }
 
