@@ -18,7 +18,8 @@
 //! bound is skipped before its samples are scanned. Only samples that see something nearer are
 //! skipped, so the image is the same.
 
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3};
+use wide::{f32x8, CmpGe, CmpLe};
 
 use super::buffer::{mean, CornerValues, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::{self, GridKey, ShadedGrid};
@@ -32,10 +33,10 @@ pub const MAX_TIME_INTERVALS: usize = reyes_scene::limits::MAX_TIME_INTERVALS as
 /// Candidates screened at once by [`Sweep::cover_mask`] (the bits of its mask).
 const MASK_CHUNK: usize = 64;
 
-/// Candidates [`Sweep::cover_mask`] screens in one step (one vector of four). The sorted
+/// Candidates [`Sweep::cover_mask`] screens in one step (one AVX vector of eight). The sorted
 /// arrays of [`TimeBins`] it reads hold this many entries more than there are samples, so a
 /// step that starts at a sample may read past the last one.
-const MASK_STEP: usize = 4;
+const MASK_STEP: usize = 8;
 
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
@@ -110,7 +111,7 @@ impl View {
 /// A bucket's samples sorted for the hider: row by row, then by which of
 /// [`MAX_TIME_INTERVALS`] equal parts of the shutter their time falls in (their bin), then
 /// column by column, so the samples of one bin under a run of pixels in a row are one
-/// contiguous run. Each sorted sample keeps its buffer index, position (x and y apart, four of
+/// contiguous run. Each sorted sample keeps its buffer index, position (x and y apart, eight of
 /// them screened at once), time, tile column and (through a lens) position on the unit disc,
 /// side by side for the tests that read them.
 ///
@@ -668,10 +669,10 @@ struct Sweep {
     travel: [Vec3; 4],
     /// The extent's least x and y at the interval's start and their rates, and the greatest,
     /// each in every lane for [`Sweep::cover_mask`].
-    low: [Vec4; 2],
-    low_rate: [Vec4; 2],
-    high: [Vec4; 2],
-    high_rate: [Vec4; 2],
+    low: [f32x8; 2],
+    low_rate: [f32x8; 2],
+    high: [f32x8; 2],
+    high_rate: [f32x8; 2],
 }
 
 impl Sweep {
@@ -693,7 +694,7 @@ impl Sweep {
         };
         let (s, d) = (xy(&start), xy(&travel));
         let fold = |v: [Vec2; 4], f: fn(Vec2, Vec2) -> Vec2| f(f(v[0], v[1]), f(v[2], v[3]));
-        let lanes = |v: Vec2| [Vec4::splat(v.x), Vec4::splat(v.y)];
+        let lanes = |v: Vec2| [f32x8::splat(v.x), f32x8::splat(v.y)];
         Sweep {
             start,
             travel,
@@ -716,7 +717,7 @@ impl Sweep {
         intervals: usize,
         m: usize,
     ) -> u64 {
-        let (n, m) = (Vec4::splat(intervals as f32), Vec4::splat(m as f32));
+        let (n, m) = (f32x8::splat(intervals as f32), f32x8::splat(m as f32));
         let [low_x, low_y] = self.low;
         let [low_rate_x, low_rate_y] = self.low_rate;
         let [high_x, high_y] = self.high;
@@ -732,17 +733,14 @@ impl Sweep {
         let mut mask = 0u64;
         let lanes = time.chunks_exact(MASK_STEP).zip(x.chunks_exact(MASK_STEP));
         for (k, ((t, x), y)) in lanes.zip(y.chunks_exact(MASK_STEP)).enumerate() {
-            let (t, x, y) = (
-                Vec4::from_slice(t),
-                Vec4::from_slice(x),
-                Vec4::from_slice(y),
-            );
+            let lanes = |v: &[f32]| f32x8::new(v.try_into().expect("a step of MASK_STEP values"));
+            let (t, x, y) = (lanes(t), lanes(x), lanes(y));
             let f = t * n - m;
-            let inside = x.cmpge(low_x + low_rate_x * f)
-                & y.cmpge(low_y + low_rate_y * f)
-                & x.cmple(high_x + high_rate_x * f)
-                & y.cmple(high_y + high_rate_y * f);
-            mask |= u64::from(inside.bitmask()) << (k * MASK_STEP);
+            let inside = x.cmp_ge(low_x + low_rate_x * f)
+                & y.cmp_ge(low_y + low_rate_y * f)
+                & x.cmp_le(high_x + high_rate_x * f)
+                & y.cmp_le(high_y + high_rate_y * f);
+            mask |= u64::from(inside.move_mask() as u32) << (k * MASK_STEP);
         }
         // The lanes past the chunk (padding, or the next run's samples) are dropped.
         mask & (u64::MAX >> (MASK_CHUNK - len))
