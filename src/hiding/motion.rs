@@ -754,6 +754,15 @@ impl Sweep {
     }
 }
 
+/// The micropolygon a moving grid's sampler is at, as its hits are kept: the grid vertices of
+/// its triangles (a, b, d) and (a, d, c), the vertex whose values constant interpolation takes,
+/// and its corner values once made (for an opaque grid's blocks of hits).
+struct Quad {
+    triangles: [[usize; 3]; 2],
+    flat: Option<usize>,
+    values: Option<CornerValues>,
+}
+
 impl SampleBuffer<'_> {
     /// Samples every micropolygon of a grid that moves over the shutter or is seen through a
     /// lens, at each sample's time and lens position, keeping the nearest hit per sample.
@@ -815,10 +824,12 @@ impl SampleBuffer<'_> {
                         continue;
                     }
                 }
-                let flat = (interpolation == Interpolation::Constant).then_some(a);
-                let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
+                let mut quad = Quad {
+                    triangles: [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]],
+                    flat: (interpolation == Interpolation::Constant).then_some(a),
+                    values: None,
+                };
                 let mut touched = false;
-                let mut values = None;
                 // The intervals where some of its block is seen here, each bounded for this
                 // micropolygon from its corners at the interval's ends.
                 let mut left = live;
@@ -889,11 +900,9 @@ impl SampleBuffer<'_> {
                                     if block.is_full() {
                                         let hits = self.keep_moved_hits(
                                             grid,
+                                            &mut quad,
                                             &block,
                                             &lane_corners,
-                                            &triangles,
-                                            flat,
-                                            &mut values,
                                         );
                                         bins.touch_lanes(hits, &lane_cells);
                                         block.len = 0;
@@ -905,14 +914,7 @@ impl SampleBuffer<'_> {
                     }
                 }
                 if block.len > 0 {
-                    let hits = self.keep_moved_hits(
-                        grid,
-                        &block,
-                        &lane_corners,
-                        &triangles,
-                        flat,
-                        &mut values,
-                    );
+                    let hits = self.keep_moved_hits(grid, &mut quad, &block, &lane_corners);
                     bins.touch_lanes(hits, &lane_cells);
                     block.len = 0;
                 }
@@ -922,22 +924,21 @@ impl SampleBuffer<'_> {
         counts
     }
 
-    /// Tests the samples of `block` against the micropolygon whose corners, moved to
-    /// each lane's sample, are `corners`, and keeps the hits; returns their lanes (bit by bit).
-    /// On an opaque grid with no alpha test, hits that see the side shaded take colour and
-    /// AOVs for the whole block at once from the micropolygon's corner values (`values`, made
-    /// at its first hits), as the still sampler does.
+    /// Tests the samples of `block` against `quad`, whose corners, moved to each lane's
+    /// sample, are `corners`, and keeps the hits; returns their lanes (bit by bit). On an opaque
+    /// grid with no alpha test, hits that see the side shaded take colour and AOVs for the
+    /// whole block at once from the micropolygon's corner values (made at its first hits), as
+    /// the still sampler does.
     #[inline]
     fn keep_moved_hits(
         &mut self,
         grid: &ShadedGrid,
+        quad: &mut Quad,
         block: &Block,
         corners: &Corners,
-        triangles: &[[usize; 3]; 2],
-        flat: Option<usize>,
-        values: &mut Option<CornerValues>,
     ) -> u32 {
         let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
+        let triangles = &quad.triangles;
         let back = if grid.back_color.is_empty() {
             0
         } else {
@@ -946,11 +947,13 @@ impl SampleBuffer<'_> {
         if back == 0 && !grid.transparent && grid.cutoff.is_none() {
             // Corners a, b, c, d from triangles (a, b, d) and (a, d, c).
             let [[a, b, d], [_, _, c]] = *triangles;
-            let values = values.get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
+            let values = quad
+                .values
+                .get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
             let sample = |l: usize| block.sample[l] as usize;
-            self.keep_opaque_run(sample, &hits, values, flat.is_some());
+            self.keep_opaque_run(sample, &hits, values, quad.flat.is_some());
         } else {
-            self.keep_hits(grid, block, &hits, triangles, flat, back);
+            self.keep_hits(grid, block, &hits, triangles, quad.flat, back);
         }
         hits.mask
     }
