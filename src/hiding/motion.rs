@@ -1144,6 +1144,66 @@ mod tests {
     }
 
     #[test]
+    fn a_blocks_bound_holds_each_of_its_micropolygons_in_every_interval() {
+        // A 6 × 5 grid (blocks of 4 × 4 and smaller at its edges) that moves, turns, shrinks
+        // and changes depth over three keys, one of them inside an interval, seen through a
+        // lens: every micropolygon's reach in an interval lies in its block's.
+        let (nu, nv) = (6, 5);
+        let key = |time: f32, shift: Vec3, scale: f32| GridKey {
+            time,
+            raster: (0..=nv)
+                .flat_map(|j| {
+                    (0..=nu).map(move |i| {
+                        let (u, v) = (i as f32, j as f32);
+                        Vec3::new(u * scale + 0.3 * v, v * scale - 0.2 * u, 2.0 + 0.1 * u) + shift
+                    })
+                })
+                .collect(),
+        };
+        let keys = [
+            key(0.0, Vec3::ZERO, 1.0),
+            key(0.3, Vec3::new(9.0, -4.0, 1.5), 1.4),
+            key(1.0, Vec3::new(31.0, 3.0, 0.5), 0.7),
+        ];
+        let view = View {
+            shutter: [0.0, 1.0],
+            lens: Some(LensShift {
+                scale: 40.0,
+                inv_focus: 0.3,
+            }),
+            max_intervals: 8,
+        };
+        let track = MotionTrack::new(&keys, nu, nv, &view);
+        let n = track.intervals;
+        assert!(n >= 4 && track.kinked.iter().any(|&k| k), "{n} intervals");
+        assert_eq!(track.blocks.len(), 2 * 2 * n);
+        let mut checked = 0;
+        for j in 0..nv {
+            for i in 0..nu {
+                let a = j * (nu + 1) + i;
+                let corners = [a, a + 1, a + nu + 1, a + nu + 2];
+                let block = j / grid::TILE * track.blocks_per_row + i / grid::TILE;
+                for m in 0..n {
+                    let (mp, span) = (
+                        track.reach(&keys, corners, m, &view),
+                        track.blocks[block * n + m],
+                    );
+                    let inside = mp.rect.min.cmpge(span.rect.min).all()
+                        && mp.rect.max.cmple(span.rect.max).all()
+                        && mp.near >= span.near
+                        && mp.far <= span.far;
+                    assert!(
+                        inside,
+                        "micropolygon ({i}, {j}), interval {m}: {mp:?} outside {span:?}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, nu * nv * n);
+    }
+
+    #[test]
     fn the_concentric_map_keeps_the_disc_and_its_centre() {
         assert_eq!(concentric_disc(Vec2::splat(0.5)), Vec2::ZERO);
         for (x, y) in [(0.0, 0.0), (1.0, 0.5), (0.3, 0.9), (0.99, 0.01)] {
