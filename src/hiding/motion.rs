@@ -758,8 +758,11 @@ impl Sweep {
 /// its triangles (a, b, d) and (a, d, c), the vertex whose values constant interpolation takes,
 /// and its corner values once made (for an opaque grid's blocks of hits).
 struct Quad {
+    /// Grid vertices of triangles (a, b, d) and (a, d, c), in the order the block test names them.
     triangles: [[usize; 3]; 2],
+    /// Vertex a, under constant interpolation.
     flat: Option<usize>,
+    /// Colour and AOVs at a, b, c, d, made at the micropolygon's first opaque hits.
     values: Option<CornerValues>,
 }
 
