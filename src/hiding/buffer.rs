@@ -101,7 +101,7 @@ pub struct SampleRun<'a> {
 
 /// A still micropolygon's values at its corners a, b, c, d, channel by channel: radiance r, g,
 /// b, then up to three AOV values (see [`SampleBuffer::keep_opaque_run`]).
-type CornerValues = [[f32; 4]; 6];
+pub(super) type CornerValues = [[f32; 4]; 6];
 
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
@@ -206,6 +206,32 @@ impl<'p> SampleBuffer<'p> {
                 for (at, made) in runs.zip(made.chunks_exact(nx)) {
                     out[at..at + nx].copy_from_slice(made);
                 }
+            }
+        }
+        out
+    }
+
+    /// Every sample's time, in buffer order, the same as [`SampleBuffer::times_and_lenses`]
+    /// makes them and cheaper: several at once, straight into place (what the moving sampler
+    /// needs through a pinhole).
+    pub(super) fn times(&self) -> Vec<f32> {
+        let [nx, ny] = self.strata;
+        let mut out = vec![0.0; self.x.len()];
+        // Pixel row by pixel row: a pixel's stratum rows are `columns` apart in each.
+        let rows = self.points.chunks_exact(ny * self.columns);
+        for (py, (points, out)) in rows
+            .zip(out.chunks_exact_mut(ny * self.columns))
+            .enumerate()
+        {
+            for px in 0..self.width {
+                let runs = points
+                    .chunks_exact(self.columns)
+                    .map(|row| &row[px * nx..][..nx]);
+                let outs = out
+                    .chunks_exact_mut(self.columns)
+                    .map(|row| &mut row[px * nx..][..nx]);
+                let (x, y) = (self.x0 + px as i32, self.y0 + py as i32);
+                self.pattern.times(x, y, runs.zip(outs));
             }
         }
         out
@@ -365,7 +391,7 @@ impl<'p> SampleBuffer<'p> {
                             continue;
                         }
                         if let Some(corners) = &corners {
-                            self.keep_opaque_run(start, &hits, corners, flat.is_some());
+                            self.keep_opaque_run(|l| start + l, &hits, corners, flat.is_some());
                         } else {
                             self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
                         }
@@ -399,14 +425,21 @@ impl<'p> SampleBuffer<'p> {
         lanes::cover_samples(&samples, self.near, self.far, outline)
     }
 
-    /// Keeps the hits `hits` found among the samples from buffer index `start` on an opaque,
-    /// still micropolygon with no alpha test whose corners hold `corners`: as
+    /// Keeps the hits `hits` found among the samples `sample` gives per lane (lane to buffer
+    /// index: a run of strata from a start, or a moving block's samples) on an opaque
+    /// micropolygon with no alpha test whose corners hold `corners`: as
     /// [`SampleBuffer::record`] keeps them, with colour and AOVs interpolated for the whole
     /// block at once (the four corners' values selected per lane by the triangle it hit) and
     /// only the stores made hit by hit. `flat` takes every value from corner a (constant
     /// interpolation).
     #[inline(always)]
-    fn keep_opaque_run(&mut self, start: usize, hits: &Hits, corners: &CornerValues, flat: bool) {
+    pub(super) fn keep_opaque_run(
+        &mut self,
+        sample: impl Fn(usize) -> usize,
+        hits: &Hits,
+        corners: &CornerValues,
+        flat: bool,
+    ) {
         let [_, b1, b2] = hits.bary;
         // A value given at corners a, b, c, d at each lane's point, as `vertex_value` and
         // `lerp3` compute it for triangles (a, b, d) and (a, d, c).
@@ -450,7 +483,7 @@ impl<'p> SampleBuffer<'p> {
                 Vec4::from_slice(&record[..4]),
                 Vec4::from_slice(&record[4..]),
             ];
-            self.keep_opaque(start + l, z[l], values);
+            self.keep_opaque(sample(l), z[l], values);
         }
     }
 
@@ -458,7 +491,7 @@ impl<'p> SampleBuffer<'p> {
     /// `quad` (a, b, c, d), channel by channel: what [`SampleBuffer::keep_opaque_run`]
     /// interpolates.
     #[inline(always)]
-    fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
+    pub(super) fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
         let stride = self.aov_stride;
         // `from_fn` rather than `quad.map`, which was left a call per value.
         std::array::from_fn(|c| match c {

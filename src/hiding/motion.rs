@@ -18,10 +18,11 @@
 //! bound is skipped before its samples are scanned. Only samples that see something nearer are
 //! skipped, so the image is the same.
 
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3};
+use wide::{f32x8, CmpGe, CmpLe};
 
-use super::buffer::{mean, Interpolation, SampleBuffer, SampleCounts};
-use super::grid::ShadedGrid;
+use super::buffer::{mean, CornerValues, Interpolation, SampleBuffer, SampleCounts};
+use super::grid::{self, GridKey, ShadedGrid};
 use super::lanes::{self, Block, Corners, Outlines, LANES};
 use crate::camera::{thin_lens_shift, Camera, Projection};
 use crate::math::Rect;
@@ -32,10 +33,10 @@ pub const MAX_TIME_INTERVALS: usize = reyes_scene::limits::MAX_TIME_INTERVALS as
 /// Candidates screened at once by [`Sweep::cover_mask`] (the bits of its mask).
 const MASK_CHUNK: usize = 64;
 
-/// Candidates [`Sweep::cover_mask`] screens in one step (one vector of four). The sorted
+/// Candidates [`Sweep::cover_mask`] screens in one step (one AVX vector of eight). The sorted
 /// arrays of [`TimeBins`] it reads hold this many entries more than there are samples, so a
 /// step that starts at a sample may read past the last one.
-const MASK_STEP: usize = 4;
+const MASK_STEP: usize = 8;
 
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
@@ -110,7 +111,7 @@ impl View {
 /// A bucket's samples sorted for the hider: row by row, then by which of
 /// [`MAX_TIME_INTERVALS`] equal parts of the shutter their time falls in (their bin), then
 /// column by column, so the samples of one bin under a run of pixels in a row are one
-/// contiguous run. Each sorted sample keeps its buffer index, position (x and y apart, four of
+/// contiguous run. Each sorted sample keeps its buffer index, position (x and y apart, eight of
 /// them screened at once), time, tile column and (through a lens) position on the unit disc,
 /// side by side for the tests that read them.
 ///
@@ -155,48 +156,64 @@ impl TimeBins {
         let n = buf.x.len();
         let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
-        let time_lens = buf.times_and_lenses(lens);
+        let times = buf.times();
         let [nx, ny] = buf.strata;
         // Each sample's key and tile column, walking the buffer stratum row by row and each row
-        // pixel by pixel (no division per sample).
+        // pixel by pixel (no division per sample). Each key is counted two entries on, so that
+        // after the running sum `start[k + 1]` is where key k's samples go, and placing them
+        // moves it to where key k + 1's begin: `start[..=keys]` is then the sorted runs'
+        // starts, with no copy of the counts to place by.
+        let mut start = vec![0u32; keys + 2];
         let mut key = Vec::with_capacity(n);
-        let mut tile = Vec::with_capacity(n);
-        for row in (0..buf.height).flat_map(|py| std::iter::repeat_n(py, ny)) {
-            for column in 0..width {
-                let s = key.len();
-                key.extend(time_lens[s..s + nx].iter().map(|&(t, _)| {
-                    let bin =
-                        ((t * MAX_TIME_INTERVALS as f32) as usize).min(MAX_TIME_INTERVALS - 1);
-                    ((row * MAX_TIME_INTERVALS + bin) * width + column) as u32
+        for (r, row) in times.chunks_exact(buf.columns).enumerate() {
+            let row_key = r / ny * MAX_TIME_INTERVALS * width;
+            for (column, run) in row.chunks_exact(nx).enumerate() {
+                key.extend(run.iter().map(|&t| {
+                    let bin = ((t * MAX_TIME_INTERVALS as f32) as u32)
+                        .min(MAX_TIME_INTERVALS as u32 - 1) as usize;
+                    (row_key + bin * width + column) as u32
                 }));
-                tile.resize(key.len(), (column / TILE) as u16);
             }
         }
-        let mut start = vec![0u32; keys + 1];
         for &k in &key {
-            start[k as usize + 1] += 1;
+            start[k as usize + 2] += 1;
         }
-        for k in 0..keys {
-            start[k + 1] += start[k];
+        for k in 2..keys + 2 {
+            start[k] += start[k - 1];
         }
-        let mut next = start.clone();
+        // Placed walking the buffer as above, so each sample's tile column is known.
         let mut index = vec![0u32; n];
-        let (mut x, mut y) = (vec![0.0f32; n + MASK_STEP], vec![0.0f32; n + MASK_STEP]);
-        let mut time = vec![0.0f32; n + MASK_STEP];
         let mut tile_column = vec![0u16; n];
-        let mut disc = vec![Vec2::ZERO; if lens { n } else { 0 }];
-        for (s, ((&k, &(t, l)), &tile)) in key.iter().zip(&time_lens).zip(&tile).enumerate() {
-            let slot = &mut next[k as usize];
-            let i = *slot as usize;
-            *slot += 1;
-            index[i] = s as u32;
-            (x[i], y[i]) = (buf.x[s], buf.y[s]);
-            time[i] = t;
-            tile_column[i] = tile;
-            if lens {
-                disc[i] = concentric_disc(l);
+        let mut s = 0;
+        for column in (0..buf.height * ny).flat_map(|_| 0..width) {
+            let tile = (column / TILE) as u16;
+            for &k in &key[s..s + nx] {
+                let slot = &mut start[k as usize + 1];
+                let i = *slot as usize;
+                *slot += 1;
+                index[i] = s as u32;
+                tile_column[i] = tile;
+                s += 1;
             }
         }
+        start.pop();
+        // Each sorted sample's values gathered from the buffer's (padded as the fields say).
+        let sorted = |v: &[f32]| -> Vec<f32> {
+            let mut out = Vec::with_capacity(n + MASK_STEP);
+            out.extend(index.iter().map(|&s| v[s as usize]));
+            out.extend([0.0; MASK_STEP]);
+            out
+        };
+        let (x, y, time) = (sorted(&buf.x), sorted(&buf.y), sorted(&times));
+        let disc = if lens {
+            let lenses = buf.times_and_lenses(true);
+            index
+                .iter()
+                .map(|&s| concentric_disc(lenses[s as usize].1))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let tile_columns = width.div_ceil(TILE);
         let cells = buf.height.div_ceil(TILE) * MAX_TIME_INTERVALS * tile_columns;
         let mut bins = TimeBins {
@@ -214,7 +231,12 @@ impl TimeBins {
             stale_cells: Vec::new(),
         };
         // Grids sampled before (still ones) may have brought samples nearer already.
-        if buf.depth.iter().any(|z| z.is_finite()) {
+        // (The nearest depth found branch-free, eight at a time, rather than a search.)
+        let nearest = buf
+            .depth
+            .iter()
+            .fold(f32::INFINITY, |m, &z| if z < m { z } else { m });
+        if nearest < f32::INFINITY {
             bins.depths_fell();
         }
         bins
@@ -358,11 +380,20 @@ pub struct MotionTrack {
     /// Per interval, where the whole grid can be over it: what a bucket reads to skip the
     /// intervals that miss its region or are hidden there.
     spans: Vec<Reach>,
+    /// Per block of [`grid::TILE`] × [`grid::TILE`] micropolygons (blocks row by row) and
+    /// interval, where the block's micropolygons can be over it (`intervals` entries per
+    /// block): a bucket skips the blocks and intervals that miss its region or are hidden
+    /// there before bounding each micropolygon (a micropolygon crosses a bucket in a few of
+    /// the intervals).
+    blocks: Vec<Reach>,
+    /// Blocks per row of `blocks`.
+    blocks_per_row: usize,
 }
 
 impl MotionTrack {
-    /// The track of a grid with motion keys `keys` (time, raster positions) seen by `view`.
-    pub fn new(keys: &[super::grid::GridKey], view: &View) -> MotionTrack {
+    /// The track of a grid of `nu` × `nv` micropolygons with motion keys `keys` (time, raster
+    /// positions) seen by `view`.
+    pub fn new(keys: &[GridKey], nu: usize, nv: usize, view: &View) -> MotionTrack {
         let fractions: Vec<f32> = keys.iter().map(|k| view.fraction(k.time)).collect();
         let intervals = interval_count(keys, view.max_intervals);
         let vertices = keys[0].raster.len();
@@ -380,28 +411,53 @@ impl MotionTrack {
                 fractions.iter().any(|&f| f > t0 && f < t1)
             })
             .collect();
-        let spans = (0..intervals)
-            .map(|m| {
-                let every = |points: &[Vec3]| Reach::of(points.iter().copied(), view);
-                let span = every(&boundary[m * vertices..(m + 2) * vertices]);
-                let (t0, t1) = (
-                    m as f32 / intervals as f32,
-                    (m + 1) as f32 / intervals as f32,
-                );
-                keys.iter()
-                    .zip(&fractions)
-                    .filter(|(_, &f)| kinked[m] && f > t0 && f < t1)
-                    .fold(span, |span, (key, _)| span.union(every(&key.raster)))
-            })
-            .collect();
-        MotionTrack {
+        let blocks_per_row = nu.div_ceil(grid::TILE);
+        let mut track = MotionTrack {
             fractions,
             intervals,
             vertices,
             boundary,
             kinked,
-            spans,
+            spans: Vec::new(),
+            blocks: Vec::with_capacity(blocks_per_row * nv.div_ceil(grid::TILE) * intervals),
+            blocks_per_row,
+        };
+        let every: Vec<usize> = (0..vertices).collect();
+        track.spans = (0..intervals)
+            .map(|m| track.span(keys, m, &every, view))
+            .collect();
+        for tj in 0..nv.div_ceil(grid::TILE) {
+            for ti in 0..blocks_per_row {
+                let block: Vec<usize> = grid::block_vertices(nu, nv, ti, tj).collect();
+                for m in 0..intervals {
+                    let span = track.span(keys, m, &block, view);
+                    track.blocks.push(span);
+                }
+            }
         }
+        track
+    }
+
+    /// Where the grid vertices `vertices` (indices) can be over interval `m` (of a grid whose
+    /// motion keys are `keys`): at the interval's ends and at the keys inside it, grown by
+    /// their largest circle of confusion through `view`.
+    fn span(&self, keys: &[GridKey], m: usize, vertices: &[usize], view: &View) -> Reach {
+        let v = self.vertices;
+        let (t0, t1) = (
+            m as f32 / self.intervals as f32,
+            (m + 1) as f32 / self.intervals as f32,
+        );
+        let ends = [m, m + 1].map(|b| &self.boundary[b * v..(b + 1) * v]);
+        let inside = keys
+            .iter()
+            .zip(&self.fractions)
+            .filter(|&(_, &f)| f > t0 && f < t1)
+            .map(|(key, _)| &key.raster[..]);
+        let sets: Vec<&[Vec3]> = ends.into_iter().chain(inside).collect();
+        let points = sets
+            .iter()
+            .flat_map(|p| vertices.iter().map(move |&k| p[k]));
+        Reach::of(points, view)
     }
 
     /// How many time intervals the shutter is cut into.
@@ -414,20 +470,14 @@ impl MotionTrack {
         self.boundary.len() * 12
             + self.fractions.len() * 4
             + self.kinked.len()
-            + self.spans.len() * std::mem::size_of::<Reach>()
+            + (self.spans.len() + self.blocks.len()) * std::mem::size_of::<Reach>()
     }
 
     /// Where the micropolygon with grid vertices `corners` can be over interval `m` (of a grid
     /// whose motion keys are `keys`): its corners at the interval's ends and at the keys inside
     /// it, grown by their largest circle of confusion through `view`.
     #[inline(always)]
-    fn reach(
-        &self,
-        keys: &[super::grid::GridKey],
-        corners: [usize; 4],
-        m: usize,
-        view: &View,
-    ) -> Reach {
+    fn reach(&self, keys: &[GridKey], corners: [usize; 4], m: usize, view: &View) -> Reach {
         let v = self.vertices;
         let start = at_corners(&self.boundary[m * v..(m + 1) * v], corners);
         let end = at_corners(&self.boundary[(m + 1) * v..(m + 2) * v], corners);
@@ -458,7 +508,7 @@ impl MotionTrack {
 
     /// Vertex `k`'s raster position at shutter fraction `t`, inside interval `m`.
     #[inline]
-    fn position(&self, keys: &[super::grid::GridKey], k: usize, m: usize, t: f32) -> Vec3 {
+    fn position(&self, keys: &[GridKey], k: usize, m: usize, t: f32) -> Vec3 {
         if self.kinked[m] {
             return position_at(keys, &self.fractions, k, t);
         }
@@ -470,7 +520,7 @@ impl MotionTrack {
 
 /// Where vertex `k` is on screen at shutter fraction `t`, before the lens: its keys' raster
 /// positions interpolated piecewise linearly (`fractions` are the keys' times).
-fn position_at(keys: &[super::grid::GridKey], fractions: &[f32], k: usize, t: f32) -> Vec3 {
+fn position_at(keys: &[GridKey], fractions: &[f32], k: usize, t: f32) -> Vec3 {
     let after = fractions.partition_point(|&f| f <= t);
     if after == 0 {
         return keys[0].raster[k];
@@ -515,7 +565,7 @@ fn turned_over(
 
 /// How many time intervals a grid with `keys` is cut into: enough that no vertex moves more
 /// than about [`PIXELS_PER_INTERVAL`] within one, a power of two up to `max` (a power of two).
-fn interval_count(keys: &[super::grid::GridKey], max: usize) -> usize {
+fn interval_count(keys: &[GridKey], max: usize) -> usize {
     let mut motion = 0.0f32;
     for pair in keys.windows(2) {
         let mut longest = 0.0f32;
@@ -608,19 +658,6 @@ impl Reach {
             coc,
         }
     }
-
-    /// Where either can be.
-    fn union(self, other: Reach) -> Reach {
-        Reach {
-            rect: Rect {
-                min: self.rect.min.min(other.rect.min),
-                max: self.rect.max.max(other.rect.max),
-            },
-            near: self.near.min(other.near),
-            far: self.far.max(other.far),
-            coc: self.coc.max(other.coc),
-        }
-    }
 }
 
 /// A micropolygon moving linearly over one time interval: its corners at the start and how far
@@ -632,10 +669,10 @@ struct Sweep {
     travel: [Vec3; 4],
     /// The extent's least x and y at the interval's start and their rates, and the greatest,
     /// each in every lane for [`Sweep::cover_mask`].
-    low: [Vec4; 2],
-    low_rate: [Vec4; 2],
-    high: [Vec4; 2],
-    high_rate: [Vec4; 2],
+    low: [f32x8; 2],
+    low_rate: [f32x8; 2],
+    high: [f32x8; 2],
+    high_rate: [f32x8; 2],
 }
 
 impl Sweep {
@@ -657,7 +694,7 @@ impl Sweep {
         };
         let (s, d) = (xy(&start), xy(&travel));
         let fold = |v: [Vec2; 4], f: fn(Vec2, Vec2) -> Vec2| f(f(v[0], v[1]), f(v[2], v[3]));
-        let lanes = |v: Vec2| [Vec4::splat(v.x), Vec4::splat(v.y)];
+        let lanes = |v: Vec2| [f32x8::splat(v.x), f32x8::splat(v.y)];
         Sweep {
             start,
             travel,
@@ -680,7 +717,7 @@ impl Sweep {
         intervals: usize,
         m: usize,
     ) -> u64 {
-        let (n, m) = (Vec4::splat(intervals as f32), Vec4::splat(m as f32));
+        let (n, m) = (f32x8::splat(intervals as f32), f32x8::splat(m as f32));
         let [low_x, low_y] = self.low;
         let [low_rate_x, low_rate_y] = self.low_rate;
         let [high_x, high_y] = self.high;
@@ -696,17 +733,14 @@ impl Sweep {
         let mut mask = 0u64;
         let lanes = time.chunks_exact(MASK_STEP).zip(x.chunks_exact(MASK_STEP));
         for (k, ((t, x), y)) in lanes.zip(y.chunks_exact(MASK_STEP)).enumerate() {
-            let (t, x, y) = (
-                Vec4::from_slice(t),
-                Vec4::from_slice(x),
-                Vec4::from_slice(y),
-            );
+            let lanes = |v: &[f32]| f32x8::new(v.try_into().expect("a step of MASK_STEP values"));
+            let (t, x, y) = (lanes(t), lanes(x), lanes(y));
             let f = t * n - m;
-            let inside = x.cmpge(low_x + low_rate_x * f)
-                & y.cmpge(low_y + low_rate_y * f)
-                & x.cmple(high_x + high_rate_x * f)
-                & y.cmple(high_y + high_rate_y * f);
-            mask |= u64::from(inside.bitmask()) << (k * MASK_STEP);
+            let inside = x.cmp_ge(low_x + low_rate_x * f)
+                & y.cmp_ge(low_y + low_rate_y * f)
+                & x.cmp_le(high_x + high_rate_x * f)
+                & y.cmp_le(high_y + high_rate_y * f);
+            mask |= u64::from(inside.move_mask() as u32) << (k * MASK_STEP);
         }
         // The lanes past the chunk (padding, or the next run's samples) are dropped.
         mask & (u64::MAX >> (MASK_CHUNK - len))
@@ -718,6 +752,18 @@ impl Sweep {
         let at = |i: usize| self.start[i] + self.travel[i] * f;
         [at(0), at(1), at(2), at(3)]
     }
+}
+
+/// The micropolygon a moving grid's sampler is at, as its hits are kept: the grid vertices of
+/// its triangles (a, b, d) and (a, d, c), the vertex whose values constant interpolation takes,
+/// and its corner values once made (for an opaque grid's blocks of hits).
+struct Quad {
+    /// Grid vertices of triangles (a, b, d) and (a, d, c), in the order the block test names them.
+    triangles: [[usize; 3]; 2],
+    /// Vertex a, under constant interpolation.
+    flat: Option<usize>,
+    /// Colour and AOVs at a, b, c, d, made at the micropolygon's first opaque hits.
+    values: Option<CornerValues>,
 }
 
 impl SampleBuffer<'_> {
@@ -736,15 +782,24 @@ impl SampleBuffer<'_> {
         let Some(track) = &grid.track else {
             return counts;
         };
-        if !grid.lens_bound.overlaps(&self.region()) || self.live_intervals(track, None) == 0 {
+        let every = u64::MAX >> (64 - track.intervals);
+        if !grid.lens_bound.overlaps(&self.region())
+            || self.live_intervals(&track.spans, every, None) == 0
+        {
             return counts;
         }
         let bins = bins.get_or_insert_with(|| TimeBins::new(self, view.lens.is_some()));
         bins.refresh(&self.depth, self.height);
-        let live = self.live_intervals(track, Some(bins));
+        let live = self.live_intervals(&track.spans, every, Some(bins));
         if live == 0 {
             return counts;
         }
+        // Per block of micropolygons, the intervals where some of it may be seen here.
+        let block_live: Vec<u64> = track
+            .blocks
+            .chunks_exact(track.intervals)
+            .map(|spans| self.live_intervals(spans, live, Some(bins)))
+            .collect();
         let intervals = track.intervals;
         let bins_per = MAX_TIME_INTERVALS / intervals;
         let (w, v) = (grid.nu + 1, track.vertices);
@@ -753,8 +808,15 @@ impl SampleBuffer<'_> {
         let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
         // Each lane's depth tile, to note where hits fell.
         let mut lane_cells = [0u32; LANES];
+        // Micropolygons row by row (the order decides which of two equally near hits a sample
+        // keeps), each row's only in the blocks live here.
         for j in 0..grid.nv {
-            for i in 0..grid.nu {
+            let row = &block_live[j / grid::TILE * track.blocks_per_row..][..track.blocks_per_row];
+            let columns = row.iter().enumerate().filter(|&(_, &live)| live != 0);
+            let columns = columns.flat_map(|(b, &live)| {
+                (b * grid::TILE..((b + 1) * grid::TILE).min(grid.nu)).map(move |i| (i, live))
+            });
+            for (i, live) in columns {
                 if grid.culled.get(j * grid.nu + i) == Some(&true) {
                     continue;
                 }
@@ -765,10 +827,13 @@ impl SampleBuffer<'_> {
                         continue;
                     }
                 }
-                let flat = (interpolation == Interpolation::Constant).then_some(a);
-                let triangles = [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]];
+                let mut quad = Quad {
+                    triangles: [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]],
+                    flat: (interpolation == Interpolation::Constant).then_some(a),
+                    values: None,
+                };
                 let mut touched = false;
-                // The intervals where some of the grid is seen here, each bounded for this
+                // The intervals where some of its block is seen here, each bounded for this
                 // micropolygon from its corners at the interval's ends.
                 let mut left = live;
                 while left != 0 {
@@ -838,10 +903,9 @@ impl SampleBuffer<'_> {
                                     if block.is_full() {
                                         let hits = self.keep_moved_hits(
                                             grid,
+                                            &mut quad,
                                             &block,
                                             &lane_corners,
-                                            &triangles,
-                                            flat,
                                         );
                                         bins.touch_lanes(hits, &lane_cells);
                                         block.len = 0;
@@ -853,7 +917,7 @@ impl SampleBuffer<'_> {
                     }
                 }
                 if block.len > 0 {
-                    let hits = self.keep_moved_hits(grid, &block, &lane_corners, &triangles, flat);
+                    let hits = self.keep_moved_hits(grid, &mut quad, &block, &lane_corners);
                     bins.touch_lanes(hits, &lane_cells);
                     block.len = 0;
                 }
@@ -863,24 +927,37 @@ impl SampleBuffer<'_> {
         counts
     }
 
-    /// Tests the samples of `block` against the micropolygon whose corners, moved to
-    /// each lane's sample, are `corners`, and keeps the hits; returns their lanes (bit by bit).
+    /// Tests the samples of `block` against `quad`, whose corners, moved to each lane's
+    /// sample, are `corners`, and keeps the hits; returns their lanes (bit by bit). On an opaque
+    /// grid with no alpha test, hits that see the side shaded take colour and AOVs for the
+    /// whole block at once from the micropolygon's corner values (made at its first hits), as
+    /// the still sampler does.
     #[inline]
     fn keep_moved_hits(
         &mut self,
         grid: &ShadedGrid,
+        quad: &mut Quad,
         block: &Block,
         corners: &Corners,
-        triangles: &[[usize; 3]; 2],
-        flat: Option<usize>,
     ) -> u32 {
         let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
+        let triangles = &quad.triangles;
         let back = if grid.back_color.is_empty() {
             0
         } else {
             turned_over(grid, corners, &hits, triangles)
         };
-        self.keep_hits(grid, block, &hits, triangles, flat, back);
+        if back == 0 && !grid.transparent && grid.cutoff.is_none() {
+            // Corners a, b, c, d from triangles (a, b, d) and (a, d, c).
+            let [[a, b, d], [_, _, c]] = *triangles;
+            let values = quad
+                .values
+                .get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
+            let sample = |l: usize| block.sample[l] as usize;
+            self.keep_opaque_run(sample, &hits, values, quad.flat.is_some());
+        } else {
+            self.keep_hits(grid, block, &hits, triangles, quad.flat, back);
+        }
         hits.mask
     }
 
@@ -891,15 +968,19 @@ impl SampleBuffer<'_> {
         reach.far >= self.near && reach.near <= self.far && reach.rect.overlaps(region)
     }
 
-    /// The time intervals (bit `m` for interval `m`) in which some micropolygon of the grid
-    /// `track` follows may be seen in the region: its bound over the interval overlaps the
-    /// region within the depth range, and (when `bins` are given) not every sample under it in
-    /// those times already sees something nearer.
-    fn live_intervals(&self, track: &MotionTrack, bins: Option<&TimeBins>) -> u64 {
+    /// The time intervals (bit `m` for interval `m`, among those set in `candidates`) in
+    /// which what `spans` bounds per interval (a grid, or a block of its micropolygons) may be
+    /// seen in the region: its bound over the interval overlaps the region within the depth
+    /// range, and (when `bins` are given) not every sample under it in those times already
+    /// sees something nearer.
+    fn live_intervals(&self, spans: &[Reach], candidates: u64, bins: Option<&TimeBins>) -> u64 {
         let region = self.region();
-        let bins_per = MAX_TIME_INTERVALS / track.intervals;
-        let mut live = 0u64;
-        for (m, span) in track.spans.iter().enumerate() {
+        let bins_per = MAX_TIME_INTERVALS / spans.len();
+        let (mut live, mut left) = (0u64, candidates);
+        while left != 0 {
+            let m = left.trailing_zeros() as usize;
+            left &= left - 1;
+            let span = &spans[m];
             if !self.may_see(span, &region) {
                 continue;
             }
@@ -1063,6 +1144,66 @@ mod tests {
         bins.touch(bins.cell(row, bin, usize::from(bins.tile_column[i])));
         bins.refresh(&buf.depth, height);
         assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 5.0));
+    }
+
+    #[test]
+    fn a_blocks_bound_holds_each_of_its_micropolygons_in_every_interval() {
+        // A 6 × 5 grid (blocks of 4 × 4 and smaller at its edges) that moves, turns, shrinks
+        // and changes depth over three keys, one of them inside an interval, seen through a
+        // lens: every micropolygon's reach in an interval lies in its block's.
+        let (nu, nv) = (6, 5);
+        let key = |time: f32, shift: Vec3, scale: f32| GridKey {
+            time,
+            raster: (0..=nv)
+                .flat_map(|j| {
+                    (0..=nu).map(move |i| {
+                        let (u, v) = (i as f32, j as f32);
+                        Vec3::new(u * scale + 0.3 * v, v * scale - 0.2 * u, 2.0 + 0.1 * u) + shift
+                    })
+                })
+                .collect(),
+        };
+        let keys = [
+            key(0.0, Vec3::ZERO, 1.0),
+            key(0.3, Vec3::new(9.0, -4.0, 1.5), 1.4),
+            key(1.0, Vec3::new(31.0, 3.0, 0.5), 0.7),
+        ];
+        let view = View {
+            shutter: [0.0, 1.0],
+            lens: Some(LensShift {
+                scale: 40.0,
+                inv_focus: 0.3,
+            }),
+            max_intervals: 8,
+        };
+        let track = MotionTrack::new(&keys, nu, nv, &view);
+        let n = track.intervals;
+        assert!(n >= 4 && track.kinked.iter().any(|&k| k), "{n} intervals");
+        assert_eq!(track.blocks.len(), 2 * 2 * n);
+        let mut checked = 0;
+        for j in 0..nv {
+            for i in 0..nu {
+                let a = j * (nu + 1) + i;
+                let corners = [a, a + 1, a + nu + 1, a + nu + 2];
+                let block = j / grid::TILE * track.blocks_per_row + i / grid::TILE;
+                for m in 0..n {
+                    let (mp, span) = (
+                        track.reach(&keys, corners, m, &view),
+                        track.blocks[block * n + m],
+                    );
+                    let inside = mp.rect.min.cmpge(span.rect.min).all()
+                        && mp.rect.max.cmple(span.rect.max).all()
+                        && mp.near >= span.near
+                        && mp.far <= span.far;
+                    assert!(
+                        inside,
+                        "micropolygon ({i}, {j}), interval {m}: {mp:?} outside {span:?}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, nu * nv * n);
     }
 
     #[test]

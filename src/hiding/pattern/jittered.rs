@@ -146,3 +146,21 @@ pub(super) fn times_and_lenses(
             .map(|&k| time_and_lens(pixel, seeds, u32::from(k), strata, lens)),
     );
 }
+
+/// Writes the times of samples of pixel (`px`, `py`) into `runs` (runs of sample indices and
+/// where their times go), as [`times_and_lenses`] makes them.
+pub(super) fn times<'a>(
+    px: i32,
+    py: i32,
+    strata: [u32; 2],
+    seed: u32,
+    runs: impl Iterator<Item = (&'a [u16], &'a mut [f32])>,
+) {
+    let pixel = pixel_hash(px, py, seed);
+    let seeds = permutation_seeds(pixel);
+    for (points, out) in runs {
+        for (&k, out) in points.iter().zip(out) {
+            *out = time_and_lens(pixel, seeds, u32::from(k), strata, false).0;
+        }
+    }
+}

@@ -134,6 +134,24 @@ impl SamplePattern {
         }
     }
 
+    /// Writes the times of samples of pixel (`px`, `py`) into `runs`, each a run of their
+    /// indices (as [`SamplePattern::positions`] gives them) and where their times go: the same
+    /// as [`SamplePattern::times_and_lenses`] makes and cheaper (several at once, the pixel's
+    /// hash made once for all its runs), what a bucket needs whose grids move through a
+    /// pinhole.
+    #[inline]
+    pub fn times<'a>(
+        &self,
+        px: i32,
+        py: i32,
+        runs: impl Iterator<Item = (&'a [u16], &'a mut [f32])>,
+    ) {
+        match self.log_strata() {
+            Some(log) => net::times(px, py, log, self.seed, runs),
+            None => jittered::times(px, py, self.strata, self.seed, runs),
+        }
+    }
+
     /// The base-2 logarithms of the strata when both are powers of two (the net's case).
     fn log_strata(&self) -> Option<[u32; 2]> {
         let [nx, ny] = self.strata;
@@ -294,6 +312,13 @@ mod tests {
                 let want = samples(&pattern, px, py);
                 let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
                 assert_eq!(positions, got, "{strata:?}");
+                // In runs of every length up to 3, as a bucket's stratum rows give them.
+                let mut times = vec![f32::NAN; n];
+                let runs = points.chunks(3).zip(times.chunks_mut(3));
+                pattern.times(px, py, runs);
+                for (time, s) in times.iter().zip(&want) {
+                    assert_eq!(time.to_bits(), s.time.to_bits(), "{strata:?}");
+                }
                 for lens in [false, true] {
                     let mut made = Vec::new();
                     pattern.times_and_lenses(px, py, &points, lens, &mut made);

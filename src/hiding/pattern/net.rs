@@ -222,9 +222,7 @@ pub(super) fn times_and_lenses(
     let seeds: [u32; 3] = std::array::from_fn(|d| hash(pixel, 0, d as u32 + 2));
     out.extend(points.iter().map(|&point| {
         let point = u32::from(point);
-        // Time is the index reversed in m bits (the net's third dimension, bit-reversed).
-        let time = (u64::from(point.reverse_bits()) >> (32 - m)) as u32;
-        let time = unit(fraction(scramble(time, seeds[0])));
+        let time = time(point, m, seeds[0]);
         if !lens {
             return (time, Vec2::ZERO);
         }
@@ -242,4 +240,39 @@ pub(super) fn times_and_lenses(
         );
         (time, lens)
     }));
+}
+
+/// The time of the point with index `point` in a net of 2^`m` points whose time scramble is
+/// `seed`: the index reversed in m bits (the net's third dimension, bit-reversed), scrambled.
+#[inline(always)]
+fn time(point: u32, m: u32, seed: u32) -> f32 {
+    // With m = 0 the only point is 0, whose reversal is 0 shifted by any amount.
+    let reversed = point.reverse_bits().wrapping_shr(32 - m);
+    unit(fraction(scramble(reversed, seed)))
+}
+
+/// Writes the times of samples of pixel (`px`, `py`) into `runs`, each a run of sample indices
+/// in the net and where their times go, the same as [`times_and_lenses`] makes them:
+/// [`LANES`] points at once, so the bit reversals and the scramble vectorise (a bucket whose
+/// grids move through a pinhole needs only these).
+#[inline]
+pub(super) fn times<'a>(
+    px: i32,
+    py: i32,
+    log_strata: [u32; 2],
+    seed: u32,
+    runs: impl Iterator<Item = (&'a [u16], &'a mut [f32])>,
+) {
+    let m = log_strata[0] + log_strata[1];
+    let seed = hash(pixel_hash(px, py, seed), 0, 2);
+    for (points, out) in runs {
+        for (points, out) in points.chunks(LANES).zip(out.chunks_mut(LANES)) {
+            let mut p = [0u32; LANES];
+            for (p, &point) in p.iter_mut().zip(points) {
+                *p = point.into();
+            }
+            let t: [f32; LANES] = std::array::from_fn(|l| time(p[l], m, seed));
+            out.copy_from_slice(&t[..out.len()]);
+        }
+    }
 }
