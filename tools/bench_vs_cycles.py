@@ -10,12 +10,15 @@ Run with the Blender venv of the README (it needs bpy, numpy, flip-evaluator and
 Its cases are the teapot turntable frame with camera motion blur (issue 12) and a still of the
 Utah teapot OBJ (issue 16), at --res. For each it renders a converged Cycles image
 (--reference-samples, default 1024, another seed), then Cycles at --cycles-samples (default 16
-and 64) and reyes at 2x2 to 8x8 pixel samples, and measures each image's error against the
+and 64) and reyes at 2x2 to 16x16 pixel samples (--pixel-samples) at shading rates 1, 2 and 4
+(--shading-rates: where hiding, not shading, is the cost, as under the turntable's blur, coarser
+micropolygons may reach an error for less), and measures each image's error against the
 converged one over the pixels the subject covers as masked mean FLIP (LDR, sRGB) and RMSE
 (linear, clamped to [0, 1]). The mask is the alpha > 0.5 of reyes' render at the most pixel
-samples: Cycles renders the cases' black background opaque, so its alpha is 1 everywhere, and a
-whole-frame mean is dominated by the empty background. It prints, for each Cycles sample count, the cheapest reyes
-setting with the same or lower masked FLIP and the time ratio.
+samples and the finest rate: Cycles renders the cases' black background opaque, so its alpha is
+1 everywhere, and a whole-frame mean is dominated by the empty background. It prints, for each
+Cycles sample count, the cheapest reyes setting with the same or lower masked FLIP and the time
+ratio, then the same by RMSE.
 
 Times are both wall and CPU seconds (all threads; Cycles' in its own process, reyes' of the
 child) of a whole render, scene set-up included. The ratio is of CPU seconds, which hold on a
@@ -49,7 +52,8 @@ import OpenEXR  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ["teapot-turntable-motion-blur", "teapot-obj"]
 CYCLES_SAMPLES = [16, 64]
-REYES_PIXEL_SAMPLES = [2, 3, 4, 6, 8]
+REYES_PIXEL_SAMPLES = [2, 3, 4, 6, 8, 12, 16]
+REYES_SHADING_RATES = [1, 2, 4]
 
 
 class Timer:
@@ -138,10 +142,16 @@ def reyes_binary():
     return Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "reyes"
 
 
-def reyes(case_path, pixel_samples, out_dir, tag):
+def label(pixel_samples, shading_rate):
+    """A reyes setting as the table names it: `8x8`, or `8x8 sr 4` off shading rate 1."""
+    return f"{pixel_samples}x{pixel_samples}" + ("" if shading_rate == 1 else f" sr {shading_rate:g}")
+
+
+def reyes(case_path, pixel_samples, shading_rate, out_dir, tag):
     """Renders with reyes: (image path, wall s, CPU s)."""
-    out = Path(out_dir) / f"{tag}.exr"
-    command = [str(reyes_binary()), "render", "--case", str(case_path), "--pixel-samples", str(pixel_samples), "-q", "-o", str(out)]
+    out = Path(out_dir) / f"{tag}-reyes{pixel_samples}{'' if shading_rate == 1 else f'-sr{shading_rate:g}'}.exr"
+    command = [str(reyes_binary()), "render", "--case", str(case_path), "--pixel-samples", str(pixel_samples)]
+    command += ["--shading-rate", str(shading_rate), "-q", "-o", str(out)]
     with Timer() as timer:
         subprocess.run(command, check=True, stderr=subprocess.DEVNULL)
     return out, timer.wall, timer.cpu
@@ -154,6 +164,8 @@ def main(argv):
     parser.add_argument("--out-dir", default=str(ROOT / "target/bench-vs-cycles"))
     parser.add_argument("--cases", nargs="*", default=CASES)
     parser.add_argument("--cycles-samples", nargs="*", type=int, default=CYCLES_SAMPLES)
+    parser.add_argument("--pixel-samples", nargs="*", type=int, default=REYES_PIXEL_SAMPLES, help="reyes' N (NxN)")
+    parser.add_argument("--shading-rates", nargs="*", type=float, default=REYES_SHADING_RATES)
     phase = parser.add_mutually_exclusive_group()
     phase.add_argument(
         "--references-only",
@@ -180,20 +192,23 @@ def main(argv):
         if args.references_only:
             continue
         reference = read_exr(ref_path)
-        renders = [(n, *reyes(case_path, n, out_dir, f"{tag}-reyes{n}")) for n in REYES_PIXEL_SAMPLES]
-        mask = read_exr(renders[-1][1])[..., 3] > 0.5
+        settings = [(n, r) for r in sorted(args.shading_rates) for n in sorted(args.pixel_samples)]
+        renders = [(label(n, r), *reyes(case_path, n, r, out_dir, tag)) for n, r in settings]
+        # The most samples at the finest rate: the render whose coverage is surest.
+        mask = read_exr(renders[len(args.pixel_samples) - 1][1])[..., 3] > 0.5
         print(f"{name}: the subject covers {int(mask.sum())} pixels", flush=True)
         ours = []
-        for n, path, wall, cpu in renders:
+        for setting, path, wall, cpu in renders:
             flip, rmse = errors(reference, read_exr(path), mask)
-            ours.append((n, wall, cpu, flip, rmse))
-            print(f"{name}: reyes {n}x{n}: {wall:.2f} s wall, {cpu:.2f} s CPU, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
+            ours.append((setting, wall, cpu, flip, rmse))
+            print(f"{name}: reyes {setting}: {wall:.2f} s wall, {cpu:.2f} s CPU, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
         for s in args.cycles_samples:
             path, wall, cpu = cycles(case_path, s, out_dir, f"{tag}-cycles{s}")
             flip, rmse = errors(reference, read_exr(path), mask)
             print(f"{name}: Cycles {s}: {wall:.2f} s wall, {cpu:.2f} s CPU, FLIP {flip:.4f}, RMSE {rmse:.4f}", flush=True)
-            match = min((o for o in ours if o[3] <= flip), key=lambda o: o[2], default=None)
-            rows.append((name, s, wall, cpu, flip, rmse, match))
+            by_flip = min((o for o in ours if o[3] <= flip), key=lambda o: o[2], default=None)
+            by_rmse = min((o for o in ours if o[4] <= rmse), key=lambda o: o[2], default=None)
+            rows.append((name, s, wall, cpu, flip, rmse, by_flip, by_rmse))
     if rows:
         print_table(rows, args.reference_samples)
     return 0
@@ -201,17 +216,26 @@ def main(argv):
 
 def print_table(rows, reference_samples):
     """The README's table: per case and Cycles sample count, the cheapest reyes setting as good
-    (masked FLIP no higher) and the ratio of CPU seconds."""
+    (masked FLIP no higher) and the ratio of CPU seconds; then the same by RMSE."""
     print(f"\nErrors against Cycles at {reference_samples} samples (another seed), over the subject's pixels.\n")
     print("| case | Cycles spp | Cycles s wall / CPU | FLIP | RMSE | cheapest reyes as good | reyes s wall / CPU | FLIP | RMSE | speed-up (CPU) |")
     print("| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |")
-    for name, s, wall, cpu, flip, rmse, match in rows:
-        cycles_cells = f"| {name} | {s} | {wall:.1f} / {cpu:.1f} | {flip:.4f} | {rmse:.4f} |"
-        if match:
-            n, t_wall, t_cpu, f, r = match
-            print(f"{cycles_cells} {n}x{n} | {t_wall:.2f} / {t_cpu:.2f} | {f:.4f} | {r:.4f} | {cpu / t_cpu:.1f}x |")
-        else:
-            print(f"{cycles_cells} none as good | | | | |")
+    for name, s, wall, cpu, flip, rmse, by_flip, _ in rows:
+        print(f"| {name} | {s} | {wall:.1f} / {cpu:.1f} | {flip:.4f} | {rmse:.4f} | {match_cells(by_flip, cpu)}")
+    print("\nThe same by RMSE (the cheapest reyes setting with an RMSE no higher):\n")
+    print("| case | Cycles spp | Cycles CPU s | RMSE | cheapest reyes as good | reyes CPU s | FLIP | RMSE | speed-up (CPU) |")
+    print("| --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |")
+    for name, s, _, cpu, _, rmse, _, by_rmse in rows:
+        print(f"| {name} | {s} | {cpu:.1f} | {rmse:.4f} | {match_cells(by_rmse, cpu, wall=False)}")
+
+
+def match_cells(match, cycles_cpu, wall=True):
+    """The table cells of a matching reyes render, or of none."""
+    if not match:
+        return "none as good | | | | |"
+    setting, t_wall, t_cpu, f, r = match
+    times = f"{t_wall:.2f} / {t_cpu:.2f}" if wall else f"{t_cpu:.2f}"
+    return f"{setting} | {times} | {f:.4f} | {r:.4f} | {cycles_cpu / t_cpu:.1f}x |"
 
 
 if __name__ == "__main__":
