@@ -4,7 +4,8 @@
 //! The orbit is about the vertical (+Y) axis through a pivot, counter-clockwise seen from +Y
 //! (+Z towards +X), 2π·(frame − 1)/frames at frame `frame`, so frame 1 is the start and frame
 //! frames + 1 would equal it (a seamless loop). Over a shutter the orbit is sampled at its ends
-//! and every 1/8 between ([`crate::motion::shutter_times`]), so motion blur follows the arc.
+//! and every 1/8 between, finer when that turns more than 1° a step
+//! ([`crate::motion::orbit_step`]), so motion blur follows the arc.
 //!
 //! [`Turntable`] frames an asset for one: the asset is posed once; its camera is made by the
 //! `"auto"` rule of the reference cases at the chosen elevation (the bounding sphere fills the
@@ -87,8 +88,8 @@ fn sample_at(samples: &TimeSamples<Mat4>, time: f32) -> Mat4 {
 }
 
 /// `samples` turned about `pivot` by `angle_at(frame)` (`sign` +1 or −1) at each time the
-/// orbit is sampled over `timeline`'s shutter (its ends, every 1/8 between, and the samples'
-/// own times inside).
+/// orbit is sampled over `timeline`'s shutter (its ends, every 1/8 between or finer, see
+/// [`motion::orbit_step`], and the samples' own times inside).
 fn orbited(
     samples: &TimeSamples<Mat4>,
     pivot: Vec3,
@@ -97,7 +98,9 @@ fn orbited(
     angle_at: &dyn Fn(f32) -> f32,
 ) -> TimeSamples<Mat4> {
     let own = samples.iter().map(|s| s.time);
-    motion::shutter_times(timeline.seconds, own, true)
+    let [open, close] = timeline.frames;
+    let step = motion::orbit_step(angle_at(close) - angle_at(open));
+    motion::shutter_times(timeline.seconds, own, Some(step))
         .iter()
         .map(|&time| TimeSample {
             time,

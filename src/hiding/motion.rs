@@ -96,14 +96,34 @@ impl View {
         }
     }
 
-    /// A grid key's time as a fraction of the shutter (0 when the shutter is closed).
+    /// A grid key's time as a fraction of the shutter (0 when the shutter is closed), put on
+    /// the boundary of the finest time intervals it lies a rounding error from
+    /// ([`ON_BOUNDARY`]).
     fn fraction(&self, time: f32) -> f32 {
         let [open, close] = self.shutter;
         if close > open {
-            ((time - open) / (close - open)).clamp(0.0, 1.0)
+            on_boundary(((time - open) / (close - open)).clamp(0.0, 1.0))
         } else {
             0.0
         }
+    }
+}
+
+/// How near a key's shutter fraction may be to a boundary of the finest time intervals to be
+/// taken as on it. Keys placed on boundaries (a turntable's orbit, sampled in eighths or finer)
+/// come out up to 6e-8 off once their times in seconds are made fractions of the shutter, and
+/// a key strictly inside an interval bends it: no linear sweep, every candidate tested (a
+/// third more sample tests on the 1080p turntable frame at 33 keys).
+const ON_BOUNDARY: f32 = 1e-5;
+
+/// `f`, or the boundary `m / MAX_TIME_INTERVALS` it is within [`ON_BOUNDARY`] of.
+fn on_boundary(f: f32) -> f32 {
+    let n = MAX_TIME_INTERVALS as f32;
+    let boundary = (f * n).round() / n;
+    if (f - boundary).abs() < ON_BOUNDARY {
+        boundary
+    } else {
+        f
     }
 }
 
@@ -938,6 +958,32 @@ mod tests {
 
     fn buffer(pattern: &SamplePattern) -> SampleBuffer<'_> {
         SampleBuffer::new(-3, 5, 7, 6, pattern, Vec3::ZERO, 0, 0.01, 100.0)
+    }
+
+    #[test]
+    fn keys_a_rounding_error_off_interval_boundaries_bend_no_interval() {
+        // A turntable's 33 keys over a shutter in seconds, as the importer makes them.
+        let (open, close) = (2.0f32 / 24.0, 4.0f32 / 24.0);
+        let view = View {
+            shutter: [open, close],
+            lens: None,
+            max_intervals: MAX_TIME_INTERVALS,
+        };
+        let keys: Vec<crate::hiding::grid::GridKey> = (0..=32)
+            .map(|i| crate::hiding::grid::GridKey {
+                time: open + (close - open) * i as f32 / 32.0,
+                raster: vec![Vec3::new(100.0 * i as f32, 0.0, 1.0); 4],
+            })
+            .collect();
+        assert!(keys
+            .iter()
+            .any(|k| (k.time - open) / (close - open) * 32.0 % 1.0 != 0.0));
+        let track = MotionTrack::new(&keys, &view);
+        assert_eq!(track.intervals(), MAX_TIME_INTERVALS);
+        assert!(track.kinked.iter().all(|&k| !k), "{:?}", track.kinked);
+        // A key well inside an interval still bends it.
+        assert_eq!(on_boundary(0.5 + 0.25 / 32.0), 0.5 + 0.25 / 32.0);
+        assert_eq!(on_boundary(0.5 + 6e-8), 0.5);
     }
 
     #[test]

@@ -25,8 +25,8 @@ type Bound = Option<(Vec3, Vec3)>;
 /// code, its transforms sampled over the shutter in time codes (one frame is one time code);
 /// native scenes keep their own samples, in seconds where frame f is (f − 1)/24; OBJ and
 /// patch files have nothing that moves. The camera's shutter is the case's in the scene's
-/// seconds, and a turntable's orbit is sampled over it (its ends and every 1/8 between), so
-/// the camera blurs along the orbit.
+/// seconds, and a turntable's orbit is sampled over it (its ends and every 1/8 between, finer
+/// for more than 1° a step), so the camera blurs along the orbit.
 ///
 /// The warnings are the scene reader's and what the case asks for that is not rendered yet
 /// (bounces); they do not repeat [`Case::warnings`]. A missing scene file is an error naming

@@ -48,7 +48,8 @@ impl Reader<'_> {
                 && times[0] < close
                 && times[times.len() - 1] > open
         });
-        Ok(motion::shutter_times(shutter, keys, turning))
+        let step = turning.then_some(motion::MAX_TURNING_STEP);
+        Ok(motion::shutter_times(shutter, keys, step))
     }
 
     /// The indices of the animations `choice` plays (see
