@@ -340,6 +340,34 @@ mod tests {
     }
 
     #[test]
+    fn an_orbit_over_a_long_shutter_is_sampled_close_enough_to_stay_on_its_arc() {
+        // The turntable case's frame: 24 frames a turn, a shutter of two frames (30°).
+        let timeline = Timeline {
+            frames: [3.0, 5.0],
+            seconds: [2.0 / 24.0, 4.0 / 24.0],
+        };
+        let eye = Mat4::from_translation(Vec3::new(0.0, 1.0, 10.0));
+        let own = vec![TimeSample {
+            time: 0.0,
+            value: eye,
+        }];
+        let samples = orbited(&own, Vec3::ZERO, timeline, 1.0, &|f| angle_at(24, f));
+        assert_eq!(samples.len(), 33, "1/32 of the shutter, under 1° each");
+        // Halfway between two samples, where a straight line strays most from the arc, the
+        // camera stays within 0.004 % of the orbit's radius (eighths: 0.054 %).
+        for pair in samples.windows(2) {
+            let mid = 0.5 * (pair[0].time + pair[1].time);
+            let on_chord = 0.5 * (pair[0].value.w_axis + pair[1].value.w_axis).truncate();
+            let on_arc = about_y(Vec3::ZERO, angle_at(24, timeline.frame_at(mid)))
+                .transform_point3(Vec3::new(0.0, 1.0, 10.0));
+            assert!(
+                (on_chord - on_arc).length() < 4e-5 * 10.0,
+                "{on_chord} {on_arc}"
+            );
+        }
+    }
+
+    #[test]
     fn timelines_map_frames_and_seconds_both_ways() {
         let t = Timeline {
             frames: [3.75, 4.25],
