@@ -112,8 +112,8 @@ impl View {
 /// How near a key's shutter fraction may be to a boundary of the finest time intervals to be
 /// taken as on it. Keys placed on boundaries (a turntable's orbit, sampled in eighths or finer)
 /// come out up to 6e-8 off once their times in seconds are made fractions of the shutter, and
-/// a key strictly inside an interval bends it: no linear sweep, every candidate tested (a
-/// third more sample tests on the 1080p turntable frame at 33 keys).
+/// a key strictly inside an interval bends it: no linear sweep, every candidate tested (the
+/// 1080p turntable frame at 8×8 with 33 keys: 98 M sample tests, 41 M with keys put on it).
 const ON_BOUNDARY: f32 = 1e-5;
 
 /// `f`, or the boundary `m / MAX_TIME_INTERVALS` it is within [`ON_BOUNDARY`] of.
