@@ -4,7 +4,8 @@
 //! The orbit is about the vertical (+Y) axis through a pivot, counter-clockwise seen from +Y
 //! (+Z towards +X), 2π·(frame − 1)/frames at frame `frame`, so frame 1 is the start and frame
 //! frames + 1 would equal it (a seamless loop). Over a shutter the orbit is sampled at its ends
-//! and every 1/8 between ([`crate::motion::shutter_times`]), so motion blur follows the arc.
+//! and every 1/8 between, finer when that turns more than 1° a step
+//! ([`crate::motion::orbit_step`]), so motion blur follows the arc.
 //!
 //! [`Turntable`] frames an asset for one: the asset is posed once; its camera is made by the
 //! `"auto"` rule of the reference cases at the chosen elevation (the bounding sphere fills the
@@ -87,8 +88,8 @@ fn sample_at(samples: &TimeSamples<Mat4>, time: f32) -> Mat4 {
 }
 
 /// `samples` turned about `pivot` by `angle_at(frame)` (`sign` +1 or −1) at each time the
-/// orbit is sampled over `timeline`'s shutter (its ends, every 1/8 between, and the samples'
-/// own times inside).
+/// orbit is sampled over `timeline`'s shutter (its ends, every 1/8 between or finer, see
+/// [`motion::orbit_step`], and the samples' own times inside).
 fn orbited(
     samples: &TimeSamples<Mat4>,
     pivot: Vec3,
@@ -97,7 +98,9 @@ fn orbited(
     angle_at: &dyn Fn(f32) -> f32,
 ) -> TimeSamples<Mat4> {
     let own = samples.iter().map(|s| s.time);
-    motion::shutter_times(timeline.seconds, own, true)
+    let [open, close] = timeline.frames;
+    let step = motion::orbit_step(angle_at(close) - angle_at(open));
+    motion::shutter_times(timeline.seconds, own, Some(step))
         .iter()
         .map(|&time| TimeSample {
             time,
@@ -334,6 +337,34 @@ mod tests {
         let pivot = Vec3::new(1.0, 2.0, 3.0);
         let q = about_y(pivot, 1.0).transform_point3(pivot);
         assert!((q - pivot).length() < 1e-6);
+    }
+
+    #[test]
+    fn an_orbit_over_a_long_shutter_is_sampled_close_enough_to_stay_on_its_arc() {
+        // The turntable case's frame: 24 frames a turn, a shutter of two frames (30°).
+        let timeline = Timeline {
+            frames: [3.0, 5.0],
+            seconds: [2.0 / 24.0, 4.0 / 24.0],
+        };
+        let eye = Mat4::from_translation(Vec3::new(0.0, 1.0, 10.0));
+        let own = vec![TimeSample {
+            time: 0.0,
+            value: eye,
+        }];
+        let samples = orbited(&own, Vec3::ZERO, timeline, 1.0, &|f| angle_at(24, f));
+        assert_eq!(samples.len(), 33, "1/32 of the shutter, under 1° each");
+        // Halfway between two samples, where a straight line strays most from the arc, the
+        // camera stays within 0.004 % of the orbit's radius (eighths: 0.054 %).
+        for pair in samples.windows(2) {
+            let mid = 0.5 * (pair[0].time + pair[1].time);
+            let on_chord = 0.5 * (pair[0].value.w_axis + pair[1].value.w_axis).truncate();
+            let on_arc = about_y(Vec3::ZERO, angle_at(24, timeline.frame_at(mid)))
+                .transform_point3(Vec3::new(0.0, 1.0, 10.0));
+            assert!(
+                (on_chord - on_arc).length() < 4e-5 * 10.0,
+                "{on_chord} {on_arc}"
+            );
+        }
     }
 
     #[test]
