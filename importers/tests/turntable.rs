@@ -64,11 +64,12 @@ fn turning_the_object_keeps_the_camera_still_and_blur_samples_the_arc() {
         two.camera.camera_to_world[0].value
     );
     // Over a shutter of half a frame of a 4-frame turn (a 45° sweep): its ends and every
-    // eighth between, each a rotation of the object.
+    // 64th between (the eighths halved until a step turns at most 1°, so the hider's straight
+    // paths between samples keep to the arc), each a rotation of the object.
     let samples = &two.objects[0].object_to_world;
-    assert_eq!(samples.len(), 9);
+    assert_eq!(samples.len(), 65);
     assert!(samples.windows(2).all(|w| w[0].time < w[1].time));
-    assert_eq!(two.camera.shutter, [samples[0].time, samples[8].time]);
+    assert_eq!(two.camera.shutter, [samples[0].time, samples[64].time]);
     assert!(Turntable::new(
         teapot(),
         TurntableOptions {

@@ -1059,7 +1059,7 @@ mod tests {
         assert!(keys
             .iter()
             .any(|k| (k.time - open) / (close - open) * 32.0 % 1.0 != 0.0));
-        let track = MotionTrack::new(&keys, &view);
+        let track = MotionTrack::new(&keys, 1, 1, &view);
         assert_eq!(track.intervals(), MAX_TIME_INTERVALS);
         assert!(track.kinked.iter().all(|&k| !k), "{:?}", track.kinked);
         // A key well inside an interval still bends it.
