@@ -339,3 +339,34 @@ fn a_turning_camera_sees_the_lit_front_of_the_limb_it_brings_into_view() {
         );
     }
 }
+
+#[test]
+fn a_turning_camera_sees_the_normals_of_the_limb_it_brings_into_view_turned_towards_it() {
+    // The `N` AOV of the limbs the orbiting camera sees only near the shutter's ends: a sample
+    // that sees a double-sided grid's other side takes that side's normal (turned away from
+    // the eye at the shading time, so towards the eye that sees it then), as the mean of still
+    // frames shows it. With the shading side's normal there the limbs' normals pointed into the
+    // sphere: a summed error of 15 % of the normals' summed magnitude, 2.2 % now.
+    let turn = std::f32::consts::FRAC_PI_2;
+    let normals = |desc: &SceneDescription| {
+        let aovs = reyes::hiding::Aovs { normal: true };
+        let (image, _) = reyes::render::render(desc, aovs, Some(2), &|_, _| {}).unwrap();
+        assert_eq!(image.aov_stride, 3);
+        image.aov
+    };
+    for sides in [Sides::DoubleOutwards, Sides::DoubleInwards] {
+        let stills: Vec<Vec<f32>> = (0..=8)
+            .map(|k| normals(&orbited_sphere(turn, Some(k as f32 / 8.0), sides)))
+            .collect();
+        let blurred = normals(&orbited_sphere(turn, None, sides));
+        let w = |k: usize| if k == 0 || k == 8 { 0.5 } else { 1.0 };
+        let mean = |i: usize| (0..=8).map(|k| w(k) * stills[k][i]).sum::<f32>() / 8.0;
+        let values = blurred.len();
+        let error: f32 = (0..values).map(|i| (blurred[i] - mean(i)).abs()).sum();
+        let level: f32 = (0..values).map(|i| mean(i).abs()).sum();
+        assert!(
+            error < 0.04 * level,
+            "{sides:?}: summed normal error {error} against a summed level {level}"
+        );
+    }
+}

@@ -139,8 +139,8 @@ impl SampleBuffer<'_> {
         self.opacity_threshold = threshold;
     }
 
-    /// Records a hit of a transparent grid (see [`SampleBuffer::record`]; `colors` are the side
-    /// of its vertices the sample sees) in sample `s`'s list
+    /// Records a hit of a transparent grid (see [`SampleBuffer::record`]; on its other side
+    /// when `back`) in sample `s`'s list
     /// when it is transparent there, and says whether it was; an opaque one is left to the
     /// caller.
     #[inline(never)]
@@ -148,7 +148,7 @@ impl SampleBuffer<'_> {
     pub(super) fn record_transparent(
         &mut self,
         grid: &ShadedGrid,
-        colors: &[Vec3],
+        back: bool,
         s: usize,
         z: f32,
         v: &[usize; 3],
@@ -159,11 +159,12 @@ impl SampleBuffer<'_> {
         if opacity.min_element() >= self.opacity_threshold {
             return false;
         }
+        let (colors, aov) = grid.side(back);
         let hit = Hit {
             depth: z,
             color: vertex_value(colors, v, bary, flat),
             opacity,
-            extra: self.aovs_at(grid, v, bary, flat),
+            extra: self.aovs_at(aov, v, bary, flat),
             object: grid.object,
         };
         self.insert_transparent(s, hit);

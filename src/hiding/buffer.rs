@@ -543,25 +543,22 @@ impl<'p> SampleBuffer<'p> {
             mask &= mask - 1;
             let v = &triangles[(hits.second >> l & 1) as usize];
             let bary = [0, 1, 2].map(|k| hits.bary[k].as_array_ref()[l]);
-            let colors = if back & (1 << l) != 0 {
-                &grid.back_color
-            } else {
-                &grid.color
-            };
             let z = hits.z.as_array_ref()[l];
-            self.record(grid, colors, sample(l), z, v, bary, flat);
+            let back = back & (1 << l) != 0;
+            self.record(grid, back, sample(l), z, v, bary, flat);
         }
     }
 
-    /// Keeps a hit at depth `z`, barycentric `bary` of the triangle of grid vertices `v` (their
-    /// `colors`: the side of the grid the sample sees), if it is in front of the sample's depth: as the nearest hit when opaque, in the sample's list
-    /// of visible points when transparent (see `abuffer.rs`).
+    /// Keeps a hit at depth `z`, barycentric `bary` of the triangle of grid vertices `v` (on
+    /// the grid's other side when `back`: [`ShadedGrid::side`]), if it is in front of the
+    /// sample's depth: as the nearest hit when opaque, in the sample's list of visible points
+    /// when transparent (see `abuffer.rs`).
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn record(
         &mut self,
         grid: &ShadedGrid,
-        colors: &[Vec3],
+        back: bool,
         s: usize,
         z: f32,
         v: &[usize; 3],
@@ -578,20 +575,21 @@ impl<'p> SampleBuffer<'p> {
                 return;
             }
         }
-        if grid.transparent && self.record_transparent(grid, colors, s, z, v, bary, flat) {
+        if grid.transparent && self.record_transparent(grid, back, s, z, v, bary, flat) {
             return;
         }
+        let (colors, aov) = grid.side(back);
         let color = vertex_value(colors, v, bary, flat);
-        let extra = self.aovs_at(grid, v, bary, flat);
+        let extra = self.aovs_at(aov, v, bary, flat);
         self.keep_opaque(s, z, [color.extend(1.0), extra]);
     }
 
-    /// The AOV values at barycentric `bary` of the triangle of grid vertices `v` (or at vertex
-    /// `flat`), then 1.
+    /// The AOV values `aov` holds per vertex (a side's: [`ShadedGrid::side`]) at barycentric
+    /// `bary` of the triangle of grid vertices `v` (or at vertex `flat`), then 1.
     #[inline(always)]
     pub(super) fn aovs_at(
         &self,
-        grid: &ShadedGrid,
+        aov: &[f32],
         v: &[usize; 3],
         bary: [f32; 3],
         flat: Option<usize>,
@@ -603,7 +601,7 @@ impl<'p> SampleBuffer<'p> {
         // Built from values, not lane by lane in memory (which stalled the load that follows).
         let mut values = [0.0f32; 3];
         for (c, value) in values.iter_mut().enumerate().take(stride) {
-            let a = |k: usize| grid.aov[k * stride + c];
+            let a = |k: usize| aov[k * stride + c];
             *value = match flat {
                 Some(k) => a(k),
                 None => lerp3(bary, [a(v[0]), a(v[1]), a(v[2])]),
@@ -674,6 +672,7 @@ mod tests {
             }],
             color: vec![color; 4],
             back_color: Vec::new(),
+            back_aov: Vec::new(),
             shading_key: 0,
             opacity: vec![Vec3::ONE; 4],
             cutoff: None,

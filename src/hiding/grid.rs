@@ -55,6 +55,10 @@ pub struct ShadedGrid {
     /// that sees a micropolygon turned over from how it faced then takes it (the limb an
     /// orbiting camera brings into view is seen from the front).
     pub back_color: Vec<Vec3>,
+    /// AOV values per vertex of that other side (`aov_stride` each; empty when `back_color`
+    /// is): the normal turned away from the eye at the shading key, which is the one facing a
+    /// sample that sees the other side.
+    pub back_aov: Vec<f32>,
     /// Index in `keys` of the shading key: how each micropolygon faced when it was shaded.
     pub shading_key: usize,
     /// Opacity per vertex: what the alpha test compares, and (when `transparent`) what the
@@ -195,6 +199,13 @@ impl ShadedGrid {
         let track = needs_5d.then(|| MotionTrack::new(&keys, grid.nu, grid.nv, view));
         let transparent =
             surface.cutoff.is_none() && surface.opacity.iter().any(|o| o.min_element() < 1.0);
+        let aov = aov_values(grid, camera, aovs);
+        // Every AOV is a normal turned to the eye; the other side's is turned away.
+        let back_aov = if surface.back_color.is_empty() {
+            Vec::new()
+        } else {
+            aov.iter().map(|v| -v).collect()
+        };
         ShadedGrid {
             nu: grid.nu,
             nv: grid.nv,
@@ -202,11 +213,12 @@ impl ShadedGrid {
             object: grid.object,
             color: surface.color,
             back_color: surface.back_color,
+            back_aov,
             shading_key,
             opacity: surface.opacity,
             cutoff: surface.cutoff,
             culled,
-            aov: aov_values(grid, camera, aovs),
+            aov,
             aov_stride: aovs.stride(),
             bound,
             lens_bound: bound.expanded(coc),
@@ -219,6 +231,16 @@ impl ShadedGrid {
             needs_5d,
             track,
             keys,
+        }
+    }
+
+    /// The colours and AOV values of the side a sample sees: the one facing the eye at the
+    /// shading key, or (`back`) the other ([`ShadedGrid::back_color`]).
+    pub fn side(&self, back: bool) -> (&[Vec3], &[f32]) {
+        if back {
+            (&self.back_color, &self.back_aov)
+        } else {
+            (&self.color, &self.aov)
         }
     }
 
@@ -238,7 +260,7 @@ impl ShadedGrid {
             + (self.color.len() + self.back_color.len()) * 12
             + self.opacity.len() * 12
             + self.culled.len()
-            + self.aov.len() * 4
+            + (self.aov.len() + self.back_aov.len()) * 4
             + self.tiles.len() * std::mem::size_of::<TileBound>()
             + self.track.as_ref().map_or(0, MotionTrack::bytes)
     }
