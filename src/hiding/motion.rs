@@ -415,7 +415,7 @@ impl MotionTrack {
     /// positions) seen by `view`.
     pub fn new(keys: &[GridKey], nu: usize, nv: usize, view: &View) -> MotionTrack {
         let fractions: Vec<f32> = keys.iter().map(|k| view.fraction(k.time)).collect();
-        let intervals = interval_count(keys, view.max_intervals);
+        let intervals = interval_count(keys, &fractions, view.max_intervals);
         let vertices = keys[0].raster.len();
         let mut boundary = Vec::with_capacity((intervals + 1) * vertices);
         for m in 0..=intervals {
@@ -583,9 +583,13 @@ fn turned_over(
     back
 }
 
-/// How many time intervals a grid with `keys` is cut into: enough that no vertex moves more
-/// than about [`PIXELS_PER_INTERVAL`] within one, a power of two up to `max` (a power of two).
-fn interval_count(keys: &[GridKey], max: usize) -> usize {
+/// How many time intervals a grid with `keys` (at shutter fractions `fractions`) is cut into:
+/// enough that no vertex moves more than about [`PIXELS_PER_INTERVAL`] within one, a power of
+/// two up to `max` (a power of two); and more, up to `max`, when that puts every key on an
+/// interval's boundary. A key inside an interval bends it: there every candidate sample is
+/// tested and each one's corners are found among the keys (a turntable's orbit keyed every
+/// 1/32 of the shutter bent every interval of a grid cut into 16 or fewer).
+fn interval_count(keys: &[GridKey], fractions: &[f32], max: usize) -> usize {
     let mut motion = 0.0f32;
     for pair in keys.windows(2) {
         let mut longest = 0.0f32;
@@ -595,7 +599,17 @@ fn interval_count(keys: &[GridKey], max: usize) -> usize {
         motion += longest;
     }
     let wanted = (motion / PIXELS_PER_INTERVAL).ceil().clamp(1.0, max as f32) as usize;
-    wanted.next_power_of_two().min(max)
+    let count = wanted.next_power_of_two().min(max);
+    let on_boundaries = |n: usize| fractions.iter().all(|&f| (f * n as f32).fract() == 0.0);
+    let mut aligned = count;
+    while aligned < max && !on_boundaries(aligned) {
+        aligned *= 2;
+    }
+    if on_boundaries(aligned) {
+        aligned
+    } else {
+        count
+    }
 }
 
 /// The least and greatest raster x, y and depth of some points, grown point by point with plain
@@ -1065,6 +1079,34 @@ mod tests {
         // A key well inside an interval still bends it.
         assert_eq!(on_boundary(0.5 + 0.25 / 32.0), 0.5 + 0.25 / 32.0);
         assert_eq!(on_boundary(0.5 + 6e-8), 0.5);
+    }
+
+    #[test]
+    fn keys_on_a_finer_grid_of_the_shutter_than_the_motion_asks_get_an_interval_each() {
+        let view = View {
+            shutter: [0.0, 1.0],
+            lens: None,
+            max_intervals: MAX_TIME_INTERVALS,
+        };
+        // A slow grid (a pixel over the shutter, one interval by its motion) keyed every 1/8,
+        // then at times off any power-of-two grid.
+        let track = |times: &[f32]| {
+            let keys: Vec<crate::hiding::grid::GridKey> = times
+                .iter()
+                .map(|&t| crate::hiding::grid::GridKey {
+                    time: t,
+                    raster: vec![Vec3::new(10.0 + t, 5.0, 1.0); 4],
+                })
+                .collect();
+            MotionTrack::new(&keys, 1, 1, &view)
+        };
+        let eighths: Vec<f32> = (0..=8).map(|k| k as f32 / 8.0).collect();
+        let aligned = track(&eighths);
+        assert_eq!(aligned.intervals(), 8);
+        assert!(aligned.kinked.iter().all(|&k| !k), "{:?}", aligned.kinked);
+        let off = track(&[0.0, 0.3, 1.0]);
+        assert_eq!(off.intervals(), 1);
+        assert_eq!(off.kinked, [true]);
     }
 
     #[test]
