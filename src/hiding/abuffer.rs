@@ -398,11 +398,13 @@ impl VisibleLists {
 }
 
 impl Drop for SampleBuffer<'_> {
-    /// A buffer dropped before compositing still hands its lists back to the pool.
+    /// A buffer hands its arrays back to the thread for the next bucket, and its lists too
+    /// when dropped before compositing.
     fn drop(&mut self) {
         if let Some(lists) = self.lists.take() {
             lists.give_back();
         }
+        super::buffer::Storage::give_back(self);
     }
 }
 

@@ -82,6 +82,41 @@ pub struct SampleBuffer<'p> {
     pub(super) far: f32,
 }
 
+/// A sample buffer's arrays kept between buckets on the thread (as the lists' storage is, see
+/// `abuffer.rs`), so a bucket neither allocates them nor clears what it overwrites anyway.
+#[derive(Debug, Default)]
+pub(super) struct Storage {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    points: Vec<u16>,
+    depth: Vec<f32>,
+    values: Vec<[Vec4; 2]>,
+}
+
+thread_local! {
+    /// The thread's sample storage between buckets.
+    static STORAGE: std::cell::Cell<Storage> = std::cell::Cell::new(Storage::default());
+}
+
+impl Storage {
+    /// The thread's kept storage (empty the first time).
+    fn take() -> Storage {
+        STORAGE.with(std::cell::Cell::take)
+    }
+
+    /// The arrays of `buf`, handed back to the thread for its next bucket.
+    pub(super) fn give_back(buf: &mut SampleBuffer) {
+        let storage = Storage {
+            x: std::mem::take(&mut buf.x),
+            y: std::mem::take(&mut buf.y),
+            points: std::mem::take(&mut buf.points),
+            depth: std::mem::take(&mut buf.depth),
+            values: std::mem::take(&mut buf.values),
+        };
+        STORAGE.with(|kept| kept.set(storage));
+    }
+}
+
 /// One stratum row of a pixel's samples (see [`SampleBuffer::pixel_runs`]): what the pixel
 /// filter reads of them.
 #[derive(Debug, Clone, Copy)]
@@ -132,7 +167,17 @@ impl<'p> SampleBuffer<'p> {
         let spp = pattern.samples_per_pixel();
         let n = width * height * spp;
         let columns = width * nx;
-        let (mut xs, mut ys, mut points) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let mut storage = Storage::take();
+        let (mut xs, mut ys, mut points) = (storage.x, storage.y, storage.points);
+        // Every slot is written below (each stratum of each pixel once), so kept storage of
+        // the same size is not cleared first.
+        xs.resize(n, 0.0);
+        ys.resize(n, 0.0);
+        points.resize(n, 0);
+        storage.depth.clear();
+        storage.depth.resize(n, f32::INFINITY);
+        storage.values.clear();
+        storage.values.resize(n, [background.extend(0.0), Vec4::W]);
         for py in 0..height {
             for px in 0..width {
                 let (x, y) = (x0 + px as i32, y0 + py as i32);
@@ -155,8 +200,8 @@ impl<'p> SampleBuffer<'p> {
             y: ys,
             points,
             pattern,
-            depth: vec![f32::INFINITY; n],
-            values: vec![[background.extend(0.0), Vec4::W]; n],
+            depth: storage.depth,
+            values: storage.values,
             lists: None,
             aov_stride,
             opacity_threshold: OPACITY_THRESHOLD,
