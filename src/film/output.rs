@@ -52,7 +52,7 @@ pub struct ExrChannels {
     pub z: bool,
     /// Names of the frame's AOV channels, one per value in `Image::aov` (e.g. `N.X`).
     pub aov_names: Vec<String>,
-    /// Store 16-bit halves.
+    /// Store RGBA and the AOVs as 16-bit halves (`Z` stays 32-bit).
     pub half: bool,
 }
 
@@ -78,6 +78,22 @@ pub fn write(
 }
 
 fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputError> {
+    let pixels = frame.width * frame.height;
+    let consistent = frame.rgba.len() == pixels
+        && frame.depth.len() == pixels
+        && frame.aov.len() == pixels * frame.aov_stride
+        && ch.aov_names.len() <= frame.aov_stride;
+    if !consistent {
+        return Err(OutputError::Exr {
+            path: path.display().to_string(),
+            message: format!(
+                "the frame's buffers do not match its {}×{} pixels and {} AOV channel names",
+                frame.width,
+                frame.height,
+                ch.aov_names.len()
+            ),
+        });
+    }
     let rgba = frame.rgba.as_flattened();
     let plane = |name, half, values, stride, offset| zip::Plane {
         name,
@@ -251,7 +267,7 @@ mod tests {
         assert!(write(&f, &dir.path().join("a.tif"), &ch, true).is_err());
     }
 
-    /// Every sample of `channel` in the EXR at `path`, as f32 bits, and the data window's
+    /// Every channel's samples in the EXR at `path` (name, f32 bits), and the data window's
     /// position.
     fn read_back(path: &Path) -> (Vec2<i32>, Vec<(String, Vec<u32>)>) {
         let img = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
@@ -333,6 +349,21 @@ mod tests {
                 assert_eq!(bits, &expected, "channel {name}, half {half}");
             }
         }
+    }
+
+    #[test]
+    fn an_exr_asked_for_more_aov_channels_than_the_frame_holds_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = Image::new(4, 3, 1);
+        let ch = ExrChannels {
+            z: true,
+            aov_names: vec!["N.X".into(), "N.Y".into()],
+            half: false,
+        };
+        let path = dir.path().join("a.exr");
+        let err = write(&f, &path, &ch, true).unwrap_err().to_string();
+        assert!(err.contains("a.exr") && err.contains("AOV"), "{err}");
+        assert!(!path.exists());
     }
 
     #[test]

@@ -144,7 +144,9 @@ impl Scratch {
 
 /// Compresses the `height` rows of `planes` (sorted by name) into ZIP blocks in parallel and
 /// hands them, top to bottom, to `writer` as the chunks of the file's only layer, whose data
-/// window starts at row `first_row` of the frame.
+/// window starts at row `first_row` of the frame. Blocks are compressed a batch of a few per
+/// thread at a time and written before the next batch, so the compressed file is never held
+/// whole (an image of incompressible blocks would hold its size again).
 pub fn write_blocks(
     planes: &[Plane],
     width: usize,
@@ -152,21 +154,25 @@ pub fn write_blocks(
     first_row: i32,
     writer: &mut impl ChunksWriter,
 ) -> UnitResult {
-    let blocks: Vec<Vec<u8>> = (0..height.div_ceil(ROWS))
-        .into_par_iter()
-        .map_init(Scratch::new, |scratch, b| {
-            scratch.block(planes, width, b * ROWS..((b + 1) * ROWS).min(height))
-        })
-        .collect();
-    for (b, pixels) in blocks.into_iter().enumerate() {
-        let chunk = Chunk {
-            layer_index: 0,
-            compressed_block: CompressedBlock::ScanLine(CompressedScanLineBlock {
-                y_coordinate: first_row + (b * ROWS) as i32,
-                compressed_pixels_le: pixels,
-            }),
-        };
-        writer.write_chunk(b, chunk)?;
+    let count = height.div_ceil(ROWS);
+    let batch = 4 * rayon::current_num_threads().max(1);
+    for first in (0..count).step_by(batch) {
+        let blocks: Vec<Vec<u8>> = (first..(first + batch).min(count))
+            .into_par_iter()
+            .map_init(Scratch::new, |scratch, b| {
+                scratch.block(planes, width, b * ROWS..((b + 1) * ROWS).min(height))
+            })
+            .collect();
+        for (b, pixels) in (first..).zip(blocks) {
+            let chunk = Chunk {
+                layer_index: 0,
+                compressed_block: CompressedBlock::ScanLine(CompressedScanLineBlock {
+                    y_coordinate: first_row + (b * ROWS) as i32,
+                    compressed_pixels_le: pixels,
+                }),
+            };
+            writer.write_chunk(b, chunk)?;
+        }
     }
     Ok(())
 }
