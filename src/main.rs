@@ -97,6 +97,14 @@ fn main() -> ExitCode {
         eprintln!("error: {message}");
         return ExitCode::from(1);
     }
+    run()
+}
+
+/// The command itself, kept out of `main` so that as little compiled code as possible (whose
+/// instructions the build's target features allow) runs before the CPU check; this lowers
+/// the risk of an illegal instruction before the check but cannot rule it out.
+#[inline(never)]
+fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => cli::render::run_render(*args),
@@ -127,21 +135,38 @@ fn main() -> ExitCode {
 /// with a bare "illegal instruction" (checked before any vector code runs).
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 fn cpu_supports_build() -> Result<(), String> {
-    use std::arch::x86_64::__cpuid_count;
-    let features = __cpuid_count(1, 0).ecx;
-    let extended = __cpuid_count(7, 0).ebx;
-    let (fma, avx2, bmi2) = (
-        features >> 12 & 1 == 1,
-        extended >> 5 & 1 == 1,
-        extended >> 8 & 1 == 1,
-    );
-    if fma && avx2 && bmi2 {
+    use std::arch::x86_64::{__cpuid, __cpuid_count, _xgetbv};
+    let bit = |word: u32, b: u32| word >> b & 1 == 1;
+    let leaves = __cpuid(0).eax;
+    let extended_leaves = __cpuid(0x8000_0000).eax;
+    let basic = __cpuid_count(1, 0).ecx;
+    let structured = if leaves >= 7 {
+        __cpuid_count(7, 0).ebx
+    } else {
+        0
+    };
+    let extended = if extended_leaves >= 0x8000_0001 {
+        __cpuid(0x8000_0001).ecx
+    } else {
+        0
+    };
+    // x86-64-v3: FMA, MOVBE, AVX and F16C (leaf 1), BMI1, AVX2 and BMI2 (leaf 7), LZCNT
+    // (0x80000001); and the system must save the AVX registers (OSXSAVE, then XCR0's SSE and
+    // AVX state bits), or a CPU that has AVX still faults on it.
+    let cpu = [12, 22, 28, 29].iter().all(|&b| bit(basic, b))
+        && [3, 5, 8].iter().all(|&b| bit(structured, b))
+        && bit(extended, 5);
+    // SAFETY: XGETBV exists when OSXSAVE is set, which `&&` checks first; reading XCR0 has
+    // no other requirement.
+    let saved = bit(basic, 27) && unsafe { _xgetbv(0) } & 6 == 6;
+    if cpu && saved {
         return Ok(());
     }
     Err(
-        "this build of reyes needs an x86-64-v3 CPU (AVX2, FMA and BMI2: Intel Haswell, AMD \
-         Excavator or later) and this CPU lacks them; build it for this machine with \
-         RUSTFLAGS=\"-C target-cpu=native\" cargo build --release"
+        "this build of reyes needs an x86-64-v3 CPU (AVX2, FMA, BMI1/2, F16C, LZCNT, MOVBE, with \
+         AVX enabled by the system: Intel Haswell, AMD Excavator or later) and this one lacks \
+         them; build it for this machine with RUSTFLAGS=\"-C target-cpu=native\" cargo build \
+         --release"
             .into(),
     )
 }
