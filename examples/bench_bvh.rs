@@ -38,7 +38,8 @@ fn main() -> Result<(), String> {
             ray_count = it
                 .next()
                 .and_then(|n| n.parse().ok())
-                .ok_or("--rays needs a whole number")?;
+                .filter(|&n: &usize| n > 0)
+                .ok_or("--rays needs a whole number above 0")?;
         } else if a == "--grid" {
             let n: usize = it
                 .next()

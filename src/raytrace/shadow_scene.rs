@@ -154,6 +154,15 @@ impl ShadowScene {
         see_through: Mesh,
         threads: usize,
     ) -> Result<ShadowScene, EmbreeError> {
+        // Embree reads every index's vertex unchecked: a mesh made wrong is refused here.
+        for mesh in [&opaque, &see_through] {
+            let n = mesh.vertices.len();
+            if mesh.indices.iter().flatten().any(|&i| i as usize >= n) {
+                return Err(EmbreeError(format!(
+                    "a triangle indexes past its mesh's {n} vertices"
+                )));
+            }
+        }
         let config = CString::new(format!("threads={}", threads.max(1))).expect("no NUL");
         // SAFETY: plain Embree calls on handles made here; every buffer is written within the
         // size it was made with; errors are checked before the scene is used.
@@ -200,8 +209,8 @@ impl ShadowScene {
             return Ok(NO_GEOMETRY);
         }
         // SAFETY: the buffers are the mesh's own arrays, which the scene keeps unchanged until
-        // it is released; the vertex count leaves out the padding `padded` added, which
-        // Embree's 16-byte loads of the last vertex read.
+        // it is released; the counts leave out the padding `padded` added, which Embree's
+        // 16-byte loads of the last vertex and the last index triple read.
         unsafe {
             let geometry = rtcNewGeometry(self.device, RTCGeometryType::TRIANGLE);
             if geometry.is_null() {
@@ -225,7 +234,7 @@ impl ShadowScene {
                 mesh.indices.as_ptr() as *const c_void,
                 0,
                 12,
-                mesh.indices.len(),
+                mesh.indices.len() - 1,
             );
             if filtered {
                 rtcSetGeometryOccludedFilterFunction(geometry, Some(filter_see_through));
@@ -301,11 +310,12 @@ impl ShadowScene {
     }
 }
 
-/// `mesh` with one more vertex at the end (Embree reads each vertex with a 16-byte load, so
-/// the last one needs 4 readable bytes after it).
+/// `mesh` with one more vertex and one more index triple at the end (Embree 3 asks that the
+/// last element of a shared buffer be readable 16 bytes on: it reads them with 16-byte loads).
 fn padded(mut mesh: Mesh) -> Mesh {
     if !mesh.indices.is_empty() {
         mesh.vertices.push([0.0; 3]);
+        mesh.indices.push([0; 3]);
     }
     mesh
 }
@@ -346,6 +356,18 @@ mod tests {
             }
         }
         t
+    }
+
+    #[test]
+    fn a_mesh_indexing_past_its_vertices_is_refused() {
+        let bad = Mesh {
+            vertices: vec![[0.0; 3]; 3],
+            indices: vec![[0, 1, 3]],
+        };
+        let Err(err) = ShadowScene::build(bad, Mesh::default(), 1) else {
+            panic!("a bad index was accepted");
+        };
+        assert!(err.to_string().contains("3 vertices"), "{err}");
     }
 
     #[test]

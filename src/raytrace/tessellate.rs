@@ -350,7 +350,8 @@ fn needed_rate(p: &Primitive, scene: &Surfaces, tolerance_px: f32) -> usize {
 }
 
 /// Segments (a whole number, unclamped) that bring a one-segment error `e1` within `tol`: the
-/// error falls as 1/n².
+/// error falls as 1/n². A NaN error (NaN control points) gives one segment: its triangles
+/// cover nothing either way.
 fn curve_segments(e1: f32, tol: f32) -> f32 {
     if e1 > tol {
         (e1 / tol).sqrt().ceil()
