@@ -27,12 +27,15 @@ pub const MAX_ORBIT_STEP: f32 = std::f32::consts::PI / 180.0;
 
 /// The gap between samples, as a fraction of the shutter, for an orbit that turns `angle`
 /// radians over it: [`MAX_TURNING_STEP`], halved until each step turns at most
-/// [`MAX_ORBIT_STEP`] (halved, so the samples fall on boundaries of the hider's time
-/// intervals, which halve the shutter too).
+/// [`MAX_ORBIT_STEP`], but never below one of the hider's time intervals
+/// (`1 / MAX_TIME_INTERVALS`): halved, so the samples fall on the intervals' boundaries, which
+/// halve the shutter too. A sample inside an interval would bend it (every candidate sample
+/// tested there, each one's corners found among the samples), so an orbit of more than 32° in
+/// one shutter keeps samples 1/32 of it apart, a little over 1°.
 pub fn orbit_step(angle: f32) -> f32 {
+    let finest = 1.0 / reyes_scene::limits::MAX_TIME_INTERVALS as f32;
     let mut step = MAX_TURNING_STEP;
-    // A step under 1/1024 of the shutter only arises for several turns in one shutter.
-    while step * angle.abs() > MAX_ORBIT_STEP && step > 1.0 / 1024.0 {
+    while step * angle.abs() > MAX_ORBIT_STEP && step > finest {
         step *= 0.5;
     }
     step
@@ -123,10 +126,13 @@ mod tests {
         assert_eq!(orbit_step(degrees(7.9)), MAX_TURNING_STEP);
         assert_eq!(orbit_step(degrees(30.0)), 1.0 / 32.0);
         assert_eq!(orbit_step(degrees(-30.0)), 1.0 / 32.0);
+        // Never finer than the hider's time intervals, so every sample is on their boundaries.
+        assert_eq!(orbit_step(degrees(45.0)), 1.0 / 32.0);
+        assert_eq!(orbit_step(degrees(720.0)), 1.0 / 32.0);
         for turn in [1.0f32, 9.0, 45.0, 90.0, 360.0] {
             let step = orbit_step(degrees(turn));
             assert!(
-                step * degrees(turn) <= MAX_ORBIT_STEP * (1.0 + 1e-6),
+                step * degrees(turn) <= MAX_ORBIT_STEP * (1.0 + 1e-6) || step == 1.0 / 32.0,
                 "{turn}°"
             );
             assert!(2.0 * step * degrees(turn) > MAX_ORBIT_STEP || step == MAX_TURNING_STEP);

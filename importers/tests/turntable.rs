@@ -64,12 +64,13 @@ fn turning_the_object_keeps_the_camera_still_and_blur_samples_the_arc() {
         two.camera.camera_to_world[0].value
     );
     // Over a shutter of half a frame of a 4-frame turn (a 45° sweep): its ends and every
-    // 64th between (the eighths halved until a step turns at most 1°, so the hider's straight
-    // paths between samples keep to the arc), each a rotation of the object.
+    // 32nd between (the eighths halved towards 1° a step, so the hider's straight paths
+    // between samples keep to the arc, but no finer than its 32 time intervals), each a
+    // rotation of the object.
     let samples = &two.objects[0].object_to_world;
-    assert_eq!(samples.len(), 65);
+    assert_eq!(samples.len(), 33);
     assert!(samples.windows(2).all(|w| w[0].time < w[1].time));
-    assert_eq!(two.camera.shutter, [samples[0].time, samples[64].time]);
+    assert_eq!(two.camera.shutter, [samples[0].time, samples[32].time]);
     assert!(Turntable::new(
         teapot(),
         TurntableOptions {

@@ -251,7 +251,8 @@ impl TimeBins {
             stale_cells: Vec::new(),
         };
         // Grids sampled before (still ones) may have brought samples nearer already.
-        // (The nearest depth found branch-free, eight at a time, rather than a search.)
+        // (Whether any sample has a hit yet, as a fold over every depth: no early exit, so
+        // no branch per sample.)
         let nearest = buf
             .depth
             .iter()
