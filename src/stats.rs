@@ -27,6 +27,12 @@ pub struct Stats {
     pub grids_hidden_unshaded: u64,
     /// Micropolygons of the grids diced but not shaded (the two counts above).
     pub micropolygons_unshaded: u64,
+    /// Primitives ready to dice but never diced, because every bucket they touch found their
+    /// bound hidden behind opaque surfaces it had already sampled (or none's samples reach
+    /// them).
+    pub grids_hidden_undiced: u64,
+    /// Micropolygons those primitives would have been diced into.
+    pub micropolygons_undiced: u64,
     /// Grid vertices shaded.
     pub shaded_vertices: u64,
     /// Point-in-micropolygon tests.
@@ -68,7 +74,7 @@ pub struct Stats {
     pub hide_time: Duration,
     /// Time spent filtering samples into pixels (summed over threads).
     pub filter_time: Duration,
-    /// Time buckets spent waiting for a grid that another bucket was shading at the time, and
+    /// Time buckets spent waiting for a grid that another bucket was dicing or shading at the time, and
     /// handing a grid over (its lock and memory accounting; summed over threads; in neither
     /// `shade_time` nor `hide_time`): what a grid shaded once for every bucket it touches costs
     /// the threads in step with each other.
@@ -123,6 +129,8 @@ impl Stats {
         self.grids_backfacing += o.grids_backfacing;
         self.grids_hidden_unshaded += o.grids_hidden_unshaded;
         self.micropolygons_unshaded += o.micropolygons_unshaded;
+        self.grids_hidden_undiced += o.grids_hidden_undiced;
+        self.micropolygons_undiced += o.micropolygons_undiced;
         self.shaded_vertices += o.shaded_vertices;
         self.sample_tests += o.sample_tests;
         self.grids_occluded += o.grids_occluded;
@@ -205,6 +213,8 @@ impl Stats {
             grids_backfacing,
             grids_hidden_unshaded,
             micropolygons_unshaded,
+            grids_hidden_undiced,
+            micropolygons_undiced,
             shaded_vertices,
             sample_tests,
             grids_occluded,
@@ -248,6 +258,8 @@ impl Stats {
             "grids_backfacing": grids_backfacing,
             "grids_hidden_unshaded": grids_hidden_unshaded,
             "micropolygons_unshaded": micropolygons_unshaded,
+            "grids_hidden_undiced": grids_hidden_undiced,
+            "micropolygons_undiced": micropolygons_undiced,
             "diced_micropolygons_per_covered_pixel": self.diced_micropolygons_per_covered_pixel(),
         });
         let mut all = serde_json::json!({
@@ -362,6 +374,13 @@ impl fmt::Display for Stats {
                 self.micropolygons_unshaded
             )?;
         }
+        if self.grids_hidden_undiced > 0 {
+            writeln!(
+                f,
+                "                {:>12}   never diced (hidden; {} micropolygons)",
+                self.grids_hidden_undiced, self.micropolygons_undiced
+            )?;
+        }
         if self.moving_grids > 0 {
             let per_visit = |n: u64| n as f64 / self.moving_grids as f64;
             writeln!(
@@ -415,7 +434,7 @@ impl fmt::Display for Stats {
         }
         writeln!(
             f,
-            "time            setup {:.1} ms, render {:.1} ms wall; per stage (thread time): split {:.1}, dice {:.1}, shade {:.1}, hide {:.1}, filter {:.1} ms; waiting for another bucket's shading {:.1} ms",
+            "time            setup {:.1} ms, render {:.1} ms wall; per stage (thread time): split {:.1}, dice {:.1}, shade {:.1}, hide {:.1}, filter {:.1} ms; waiting for another bucket's dicing or shading {:.1} ms",
             ms(self.setup_time),
             ms(self.render_time),
             ms(self.split_time),
@@ -479,6 +498,8 @@ mod tests {
             grids_backfacing: 4,
             grids_hidden_unshaded: 5,
             micropolygons_unshaded: 1000,
+            grids_hidden_undiced: 6,
+            micropolygons_undiced: 700,
             shaded_vertices: 4500,
             sample_tests: 12000,
             grids_occluded: 3,
@@ -567,6 +588,8 @@ mod tests {
             "grids_backfacing": 4,
             "grids_hidden_unshaded": 5,
             "micropolygons_unshaded": 1000,
+            "grids_hidden_undiced": 6,
+            "micropolygons_undiced": 700,
             "diced_micropolygons_per_covered_pixel": 5.0,
         });
         let textures = json!({

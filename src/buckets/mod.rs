@@ -4,11 +4,11 @@
 //!
 //! Every primitive waits in the queue of the first bucket (in row order) whose samples its
 //! raster bound may cover. That bucket splits it; halves that start in the same bucket are
-//! worked on at once, the others go to their own first bucket. Diced grids wholly facing away on
-//! single-sided surfaces are dropped; the others are shaded at most once (`pending.rs`: by the
-//! first bucket that finds them not hidden, nearest first), sampled by every bucket they touch
-//! (the current one now, the later ones through their queues) and freed when the last one is
-//! done. Since pieces only ever move right and down, a bucket may
+//! worked on at once, the others go to their own first bucket. A primitive small enough to dice
+//! is diced and shaded at most once (`pending.rs`: by the first bucket that finds it not hidden,
+//! nearest first; a grid wholly facing away on a single-sided surface is then dropped), sampled
+//! by every bucket it touches (the current one now, the later ones through their queues) and
+//! freed when the last one is done. Since pieces only ever move right and down, a bucket may
 //! start once the bucket to its left and the one above it are done; buckets run on rayon's pool
 //! in that wavefront order. Each bucket owns its samples and pixels, so nothing on the hot path
 //! is shared, and the image does not depend on bucket size or thread count.

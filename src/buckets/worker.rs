@@ -1,12 +1,12 @@
 //! One bucket's work: split, dice, displace, shade, hide, filter.
 
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use reyes_scene::ShadingInterpolation;
 
-use super::pending::{PendingGrid, Prepared};
+use super::pending::{Extent, PendingGrid, Prepared, Undiced};
 use super::Shared;
 use crate::dicing::{decide, Decision};
 use crate::film::deep::{resolve_deep, DeepFrame};
@@ -87,19 +87,20 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
                 stats.split_time += t.elapsed();
             }
             Decision::Dice { nu, nv } => {
-                let t = Instant::now();
-                let grid = p.dice(nu as usize, nv as usize);
-                stats.dice_time += t.elapsed();
-                stats.grids += 1;
-                let Some(pending) = prepare(shared, grid, &mut stats) else {
+                let undiced = Undiced {
+                    primitive: p,
+                    nu: nu as usize,
+                    nv: nv as usize,
+                };
+                let Some(pending) = pend(shared, undiced, &mut stats) else {
                     continue;
                 };
-                let Some([x0, y0, x1, y1]) = shared.layout.touched(&pending.bound, bx, by) else {
-                    count_unshaded(&pending, &mut stats);
+                let Some([x0, y0, x1, y1]) = shared.layout.touched(&pending.extent.bound, bx, by)
+                else {
+                    release(shared, Arc::new(pending), &mut stats);
                     continue;
                 };
                 let pending = Arc::new(pending);
-                shared.memory.add_grid(pending.bytes());
                 let id = origin();
                 for y in y0..=y1 {
                     for x in x0..=x1 {
@@ -137,31 +138,21 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
         scene.camera.far,
     );
     buf.set_opacity_threshold(o.opacity_threshold);
-    to_sample
-        .sort_unstable_by(|(a, ga), (b, gb)| ga.depth_min.total_cmp(&gb.depth_min).then(a.cmp(b)));
+    to_sample.sort_unstable_by(|(a, ga), (b, gb)| {
+        let depth = |g: &PendingGrid| g.extent.depth_min;
+        depth(ga).total_cmp(&depth(gb)).then(a.cmp(b))
+    });
     // Samples sorted by time, made when the first grid that moves or is defocused reaches them.
     let mut bins: Option<TimeBins> = None;
     // What is sampled so far hides what is behind it only while every grid sampled is known to
     // be opaque (a transparent one must never act as an occluder).
     let mut occluders_opaque = true;
-    let shade_before = stats.shade_time;
-    let mut waits = std::time::Duration::ZERO;
+    let busy_before = stats.dice_time + stats.shade_time;
+    let mut waits = Duration::ZERO;
     for (_, pending) in to_sample {
-        if occluders_opaque && buf.occludes(&pending.bound, pending.depth_min) {
-            stats.grids_occluded += 1;
-        } else {
-            let (asked, shading) = (Instant::now(), stats.shade_time);
-            let g = pending.get_or_shade(|prepared| {
-                let bytes = prepared.bytes();
-                let shaded = shade(shared, prepared, &mut stats);
-                shared.memory.add_grid(shaded.bytes());
-                shared.memory.free_grid(bytes);
-                shaded
-            });
-            // Another bucket shading it at the time: waited for, neither shading nor hiding.
-            let waited = asked.elapsed().saturating_sub(stats.shade_time - shading);
-            stats.shade_wait_time += waited;
-            waits += waited;
+        let occluded = |e: &Extent| occluders_opaque && buf.occludes(&e.bound, e.depth_min);
+        let seen = seen_and_shaded(shared, &pending, occluded, &mut stats, &mut waits);
+        if let Some(g) = seen {
             occluders_opaque &= pending.opaque;
             let c = if g.needs_5d {
                 stats.moving_grids += 1;
@@ -195,8 +186,8 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     stats.visible_point_samples += seen.samples;
     stats.max_visible_points = seen.max_points;
     stats.peak_list_bytes = seen.list_bytes;
-    // Grids shaded here on their first visit count as shading, not hiding.
-    let shaded_here = stats.shade_time - shade_before;
+    // Grids diced and shaded here on their first visit count as dicing and shading, not hiding.
+    let shaded_here = stats.dice_time + stats.shade_time - busy_before;
     let deep_here = stats.filter_time - filter_before;
     stats.hide_time += t.elapsed().saturating_sub(shaded_here + deep_here + waits);
     let t = Instant::now();
@@ -206,8 +197,57 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     (block, stats)
 }
 
+/// The shaded form of `pending` if this bucket may see it: `None` when `occluded` says its
+/// extent is hidden behind what the bucket has sampled (first the primitive's, before dicing,
+/// then the diced grid's own, before shading; each hidden visit is counted) or it was dropped
+/// when diced. Dices and shades it if no bucket has yet; time spent waiting for another bucket
+/// doing so goes to `waits`.
+fn seen_and_shaded<'g>(
+    shared: &Shared,
+    pending: &'g PendingGrid,
+    occluded: impl Fn(&Extent) -> bool,
+    stats: &mut Stats,
+    waits: &mut Duration,
+) -> Option<&'g ShadedGrid> {
+    let visible = |stats: &mut Stats, e: &Extent| {
+        let hidden = occluded(e);
+        stats.grids_occluded += u64::from(hidden);
+        !hidden
+    };
+    if !visible(stats, &pending.extent) {
+        return None;
+    }
+    let diced = waiting_for(stats, waits, |stats| {
+        pending.get_or_dice(|undiced| dice(shared, undiced, stats))
+    })?;
+    if diced != pending.extent && !visible(stats, &diced) {
+        return None;
+    }
+    Some(waiting_for(stats, waits, |stats| {
+        pending.get_or_shade(|prepared| shade(shared, prepared, stats))
+    }))
+}
+
+/// Runs `work`, which may wait for another bucket dicing or shading the same grid, and counts
+/// the time it waited (its time less its own dicing and shading) in `stats` and `waits`: time
+/// that is neither shading nor hiding.
+fn waiting_for<T>(
+    stats: &mut Stats,
+    waits: &mut Duration,
+    work: impl FnOnce(&mut Stats) -> T,
+) -> T {
+    let (asked, busy) = (Instant::now(), stats.dice_time + stats.shade_time);
+    let out = work(stats);
+    let waited = asked
+        .elapsed()
+        .saturating_sub(stats.dice_time + stats.shade_time - busy);
+    stats.shade_wait_time += waited;
+    *waits += waited;
+    out
+}
+
 /// Drops this bucket's hold on `pending`; the last holder frees its memory and counts it if no
-/// bucket ever shaded it.
+/// bucket ever diced or shaded it.
 fn release(shared: &Shared, pending: Arc<PendingGrid>, stats: &mut Stats) {
     if let Some(g) = Arc::into_inner(pending) {
         shared.memory.free_grid(g.bytes());
@@ -215,18 +255,55 @@ fn release(shared: &Shared, pending: Arc<PendingGrid>, stats: &mut Stats) {
     }
 }
 
-/// Counts a grid no bucket shaded (hidden in every bucket it touches, or in none's samples).
+/// Counts a grid no bucket diced or shaded (hidden in every bucket it touches, or in none's
+/// samples). One dropped when diced was counted then.
 fn count_unshaded(g: &PendingGrid, stats: &mut Stats) {
-    if !g.is_shaded() {
+    let n = g.micropolygons as u64;
+    if !g.is_diced() {
+        stats.grids_hidden_undiced += 1;
+        stats.micropolygons_undiced += n;
+    } else if g.is_kept() && !g.is_shaded() {
         stats.grids_hidden_unshaded += 1;
-        stats.micropolygons_unshaded += g.micropolygons as u64;
+        stats.micropolygons_unshaded += n;
     }
 }
 
-/// Displaces and projects a grid. A grid wholly facing away on a single-sided surface is dropped
-/// (`None`); one that moves or is seen through a lens is shaded at once (the hider's bound of it
-/// needs its shaded form); any other waits to be shaded until a bucket finds it not hidden.
-fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<PendingGrid> {
+/// The pending grid of a primitive ready to dice. One that neither moves nor is seen through a
+/// lens waits undiced until a bucket finds its bound not hidden; any other is diced and shaded
+/// at once (the hider's bound of it needs its shaded form), or dropped (`None`) when it wholly
+/// faces away on a single-sided surface.
+fn pend(shared: &Shared, undiced: Undiced, stats: &mut Stats) -> Option<PendingGrid> {
+    let scene = shared.scene;
+    let p = &undiced.primitive;
+    let opaque = scene.objects[p.attributes().object as usize]
+        .surface
+        .coverage_hint()
+        .opaque;
+    if !p.moves() && scene.camera.lens.is_none() {
+        if let Some(bound) = p.raster_bound(&scene.camera) {
+            let depth_min = p.bound().min.z;
+            let extent = Extent { bound, depth_min };
+            return Some(PendingGrid::undiced(undiced, extent, opaque));
+        }
+    }
+    let prepared = dice(shared, undiced, stats)?;
+    Some(PendingGrid::shaded(shade(shared, prepared, stats), opaque))
+}
+
+/// Dices a primitive and prepares its grid ([`prepare`]), counting both and the grid's memory.
+fn dice(shared: &Shared, undiced: Undiced, stats: &mut Stats) -> Option<Prepared> {
+    let t = Instant::now();
+    let grid = undiced.primitive.dice(undiced.nu, undiced.nv);
+    stats.dice_time += t.elapsed();
+    stats.grids += 1;
+    let prepared = prepare(shared, grid, stats)?;
+    shared.memory.add_grid(prepared.bytes());
+    Some(prepared)
+}
+
+/// Displaces and projects a grid; a grid wholly facing away on a single-sided surface is
+/// dropped (`None`).
+fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<Prepared> {
     let scene = shared.scene;
     let t = Instant::now();
     let object = &scene.objects[grid.object as usize];
@@ -245,14 +322,8 @@ fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<Pending
         return None;
     }
     let raster = project(&grid.p, &scene.camera);
-    let still = grid.motion_p.is_empty() && scene.camera.lens.is_none();
     stats.shade_time += t.elapsed();
-    let prepared = Prepared { grid, raster };
-    Some(if still {
-        PendingGrid::deferred(prepared, hint.opaque)
-    } else {
-        PendingGrid::shaded(shade(shared, prepared, stats), hint.opaque)
-    })
+    Some(Prepared { grid, raster })
 }
 
 /// Adds the texture lookups this thread made since it last counted them to `stats`.
@@ -262,10 +333,11 @@ fn count_texture_lookups(stats: &mut Stats) {
     stats.texture_probes += counts.probes;
 }
 
-/// Shades a prepared grid and hands it to the hider's form.
+/// Shades a prepared grid and hands it to the hider's form (in the memory count too).
 fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     let scene = shared.scene;
     let t = Instant::now();
+    let bytes = prepared.bytes();
     let Prepared { grid, raster } = prepared;
     stats.micropolygons += grid.micropolygons() as u64;
     stats.shaded_vertices += grid.len() as u64;
@@ -288,6 +360,8 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
         &object.key_times,
         shared.aovs,
     );
+    shared.memory.add_grid(shaded.bytes());
+    shared.memory.free_grid(bytes);
     stats.shade_time += t.elapsed();
     shaded
 }

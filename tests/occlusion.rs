@@ -1,0 +1,78 @@
+//! Hidden surfaces cost no dicing: a primitive whose bound lies wholly behind opaque surfaces
+//! already sampled in every bucket it touches is never diced, and the image is the one the
+//! visible surfaces alone make.
+
+mod common;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use reyes::stats::Stats;
+use reyes_scene::{Object, Projection, SceneDescription};
+
+/// A white wall 3 m in front of a perspective camera at the origin, filling its view, and,
+/// when `with_sphere`, a sphere of radius 1 m at 6 m, wholly behind the wall; optionally a
+/// second sphere beside the wall's edge, partly seen.
+fn scene(with_sphere: bool, wall_half_width: f32) -> SceneDescription {
+    let at = |x: f32, z: f32| Mat4::from_translation(Vec3::new(x, 0.0, z));
+    let mut objects: Vec<Object> = vec![object(
+        "wall",
+        0,
+        at(0.0, -3.0),
+        rect(-wall_half_width, -4.0, wall_half_width, 4.0),
+    )];
+    if with_sphere {
+        objects.push(object("sphere", 0, at(0.5, -6.0), uv_sphere(1.0, 12, 24)));
+    }
+    white_scene(
+        options(96, 64, 2, 1.0),
+        camera_at_origin(Projection::Perspective { yfov_deg: 60.0 }, 0.1, 100.0),
+        objects,
+    )
+}
+
+/// Grids the render decided to dice, whether or not it then diced them.
+fn grids_decided(stats: &Stats) -> u64 {
+    stats.grids + stats.grids_hidden_undiced
+}
+
+#[test]
+fn a_sphere_behind_a_wall_is_never_diced() {
+    let (wall, wall_stats) = render(&scene(false, 8.0), 2);
+    let (both, stats) = render(&scene(true, 8.0), 2);
+    // The sphere alone, without the wall, makes this many grids (its own back half hides
+    // some of them, so count those decided, diced or not).
+    let mut sphere_only = scene(true, 8.0);
+    sphere_only.objects.remove(0);
+    let (_, sphere_stats) = render(&sphere_only, 2);
+    let sphere_grids = grids_decided(&sphere_stats);
+    assert!(sphere_grids > 4, "the sphere makes {sphere_grids} grids");
+    assert_eq!(
+        stats.grids, wall_stats.grids,
+        "only the wall's grids are diced"
+    );
+    assert_eq!(stats.grids_hidden_undiced, sphere_grids);
+    assert_eq!(stats.micropolygons, wall_stats.micropolygons);
+    assert_eq!(stats.grids_hidden_unshaded, 0);
+    assert_eq!(both.rgba, wall.rgba, "the hidden sphere changes no pixel");
+}
+
+#[test]
+fn a_sphere_partly_behind_a_wall_is_diced_where_seen() {
+    // The wall covers x < 0.5 m at 3 m; the sphere at x = 0.5 m, 6 m away, shows its right
+    // part past the wall's edge: its grids there are diced and shaded, those behind are not.
+    let (image, stats) = render(&scene(true, 0.25), 2);
+    let mut sphere_only = scene(true, 0.25);
+    sphere_only.objects.remove(0);
+    let (_, sphere_stats) = render(&sphere_only, 2);
+    assert!(stats.grids_hidden_undiced > sphere_stats.grids_hidden_undiced);
+    // Every grid is decided alike with or without the wall: the wall adds its own.
+    let (_, wall_stats) = render(&scene(false, 0.25), 2);
+    assert_eq!(
+        grids_decided(&stats),
+        grids_decided(&sphere_stats) + grids_decided(&wall_stats)
+    );
+    // The sphere's part right of the wall is drawn: the image's right half holds more than
+    // the wall.
+    let covered = alpha_sum(&image);
+    assert!(covered > alpha_sum(&render(&scene(false, 0.25), 2).0) + 50.0);
+}
