@@ -337,7 +337,12 @@ fn a_killed_sequence_leaves_only_whole_frames_and_resumes_with_skip_existing() {
     let dir = tempfile::tempdir().unwrap();
     interrupt_run(dir.path(), 3, "KILL");
     let written = whole_frames(dir.path());
-    assert!(written.len() >= 3 && written.len() < 400);
+    assert!(
+        written.len() >= 3 && written.len() < 400,
+        "{} whole frames after the kill: {:?}",
+        written.len(),
+        names(dir.path())
+    );
     for frame in &written {
         let image = image::open(frame).unwrap_or_else(|e| panic!("{}: {e}", frame.display()));
         assert_eq!((image.width(), image.height()), (160, 120));

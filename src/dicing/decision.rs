@@ -30,6 +30,11 @@ pub enum Decision {
 /// then is degenerate (or absurdly large) and is culled rather than split forever.
 pub const MAX_SPLIT_DEPTH: u8 = 48;
 
+/// What a grid costs besides its micropolygons, counted in micropolygons shaded and sampled:
+/// a triangle is cut into a trapezoid and a smaller triangle only where that saves more
+/// micropolygons than this.
+pub const GRID_COST_MICROPOLYGONS: u32 = 8;
+
 /// The settings the decision depends on.
 #[derive(Debug, Clone)]
 pub struct DiceSettings {
@@ -51,6 +56,13 @@ pub struct DiceSettings {
 /// of its polyline's, except on an undisplaced triangle's straight sides); a blurred primitive's rate is coarsened by
 /// the motion factor ([`DiceRate::blurred`]). Grids over `max_grid_size` split across their
 /// longer direction instead.
+///
+/// An undisplaced triangle diced whole has as many micropolygons in each row as its base
+/// needs, up to its apex: twice its area in micropolygons. Cut halfway to the apex (a split
+/// along v), its lower half is a trapezoid whose rows shrink only to half the base (4/3 of its
+/// area) and its upper half a triangle half the size, cut again while that pays
+/// ([`GRID_COST_MICROPOLYGONS`]): the pieces hold about 4/3 of the triangle's area in
+/// micropolygons.
 pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Decision {
     let bound = prim.bound();
     if !bound.is_finite() || camera.depth_culled(&bound) {
@@ -90,7 +102,7 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
     // rows towards the apex then follow its height, not its slanted sides' polylines. (Quads
     // keep their sides' vertices: a large floor split into pieces lost the sharpness of a hard
     // spot light's edge on its far pieces without them.)
-    let free_sides = attr.displacement_bound <= 0.0 && prim.is_triangle();
+    let free_sides = attr.displacement_bound <= 0.0 && attr.triangle;
     let needs = |s: usize| {
         if free_sides && e[s].is_straight() {
             1
@@ -101,9 +113,7 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
     let rate = settings.rate.blurred(prim.blur_px(camera));
     let nu = rate.segments(lu, 1 << 16).max(needs(0)).max(needs(2));
     let nv = rate.segments(lv, 1 << 16).max(needs(1)).max(needs(3));
-    if (nu as u64) * (nv as u64) <= limit as u64 {
-        Decision::Dice { nu, nv }
-    } else {
+    if (nu as u64) * (nv as u64) > limit as u64 {
         let direction = if nu >= nv {
             SplitDirection::U
         } else {
@@ -113,7 +123,23 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
             direction,
             eye_split: false,
         }
+    } else if free_sides && prim.is_triangle() && halving_saves(nu, nv) {
+        Decision::Split {
+            direction: SplitDirection::V,
+            eye_split: false,
+        }
+    } else {
+        Decision::Dice { nu, nv }
     }
+}
+
+/// Whether a triangle diced at `nu` × `nv` (`nu` along its base) makes more micropolygons than
+/// its halves would, cut halfway to its apex, by more than a grid's cost: the trapezoid
+/// `nu` × `nv`/2 and the triangle `nu`/2 × `nv`/2.
+fn halving_saves(nu: u32, nv: u32) -> bool {
+    let half = |n: u32| n.div_ceil(2);
+    let halves = nu * half(nv) + half(nu) * half(nv);
+    halves + GRID_COST_MICROPOLYGONS < nu * nv
 }
 
 #[cfg(test)]
@@ -179,7 +205,7 @@ mod tests {
     }
 
     #[test]
-    fn triangles_dice_by_their_height_unless_displaced() {
+    fn triangles_dice_by_their_height_in_halves_unless_displaced() {
         let cam = Camera::test_perspective(100, 100, 90.0);
         // A right triangle with 10 px legs, diced from a leg: 10 along it and 10 (its height)
         // towards the apex, not the hypotenuse's 15.
@@ -189,18 +215,33 @@ mod tests {
             Vec3::new(0.0, 1.0, 5.0),
         );
         let st = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::Y];
-        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
+        let mut attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], st, false);
+        attr.triangle = true;
+        let rate = DiceRate::new(1.0);
         let mut tri = Primitive::Bilinear(BilinearPatch::new(
             vec![[a, b, c, c]],
             None,
             attr,
             &cam,
-            DiceRate::new(1.0),
+            rate,
         ));
+        // Whole, it would be 10 × 10: twice its 50 px² in micropolygons. Cut halfway to the
+        // apex, the trapezoid is 10 × 5 and the triangle above it 5 × 5 (25 micropolygons
+        // saved), which is too small to pay for another cut.
+        let s = settings(100.0, 100.0);
         assert_eq!(
-            decide(&tri, &cam, &settings(100.0, 100.0)),
-            Decision::Dice { nu: 10, nv: 10 }
+            decide(&tri, &cam, &s),
+            Decision::Split {
+                direction: SplitDirection::V,
+                eye_split: false
+            }
         );
+        let [trapezoid, top] = tri.split(SplitDirection::V, false, &cam, rate);
+        assert_eq!(
+            decide(&trapezoid, &cam, &s),
+            Decision::Dice { nu: 10, nv: 5 }
+        );
+        assert_eq!(decide(&top, &cam, &s), Decision::Dice { nu: 5, nv: 5 });
         // Displaced, its sides need a vertex at each of their polyline's: the hypotenuse's 15.
         tri.attributes_mut().displacement_bound = 0.01;
         assert_eq!(

@@ -92,10 +92,11 @@ impl BilinearPatch {
     }
 
     /// Longest raster length of the sides along u and along v over all keys. A triangle
-    /// (collapsed at its corners (0,1) = (1,1)) is measured along v by its height over the
-    /// base v = 0 rather than its longer slanted side: its micropolygons are then about the
-    /// shading rate in area (skewed along the slanted sides), where the slanted side's length
-    /// made a right triangle diced from a leg √2 times as many.
+    /// (collapsed at its corners (0,1) = (1,1)), or a piece of one (its row v = 1 parallel to
+    /// its base v = 0), is measured along v by its height over the base rather than its longer
+    /// slanted side: its micropolygons are then about the shading rate in area (skewed along
+    /// the slanted sides), where the slanted side's length made a right triangle diced from a
+    /// leg √2 times as many.
     pub fn net_lengths(&self, camera: &Camera) -> (f32, f32) {
         let mut lu = 0.0f32;
         let mut lv = 0.0f32;
@@ -103,8 +104,12 @@ impl BilinearPatch {
             let len = |a: usize, b: usize| camera.raster_polyline_length(&[c[a], c[b]]);
             lu = lu.max(len(0, 1)).max(len(2, 3));
             let side = len(0, 2).max(len(1, 3));
-            let height = if c[2] == c[3] {
-                raster_height(camera, c[0], c[1], c[2]).map_or(side, |h| h.min(side))
+            let height = if self.attr.triangle {
+                let over_base = |p: Vec3| raster_height(camera, c[0], c[1], p);
+                match (over_base(c[2]), over_base(c[3])) {
+                    (Some(h2), Some(h3)) => h2.max(h3).min(side),
+                    _ => side,
+                }
             } else {
                 side
             };

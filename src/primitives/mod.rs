@@ -117,6 +117,10 @@ pub struct Attributes {
     pub flip_normals: bool,
     /// How far displacement may move the surface, in camera-space units.
     pub displacement_bound: f32,
+    /// Whether it is a polygon mesh's triangle (a bilinear patch collapsed at its corners
+    /// (0,1) = (1,1), its base v = 0 one side) or a piece split from one: planar, its rows
+    /// parallel to the base, its sides straight.
+    pub triangle: bool,
 }
 
 impl Attributes {
@@ -132,6 +136,7 @@ impl Attributes {
             splits: 0,
             flip_normals,
             displacement_bound: 0.0,
+            triangle: false,
         }
     }
 
@@ -296,12 +301,13 @@ impl Primitive {
         (du, dv)
     }
 
-    /// Whether it is a triangle: a bilinear patch whose last two corners coincide at every
-    /// motion key (what polygons other than quads become).
+    /// Whether it is a whole triangle, not a trapezoid split from one: a polygon mesh's
+    /// triangle (a bilinear patch whose last two corners coincide at every motion key) or the
+    /// part of one towards its apex.
     pub fn is_triangle(&self) -> bool {
         match self {
             Primitive::Bicubic(_) => false,
-            Primitive::Bilinear(p) => p.keys.iter().all(|c| c[2] == c[3]),
+            Primitive::Bilinear(p) => p.attr.triangle && p.keys.iter().all(|c| c[2] == c[3]),
         }
     }
 

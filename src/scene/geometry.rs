@@ -191,6 +191,7 @@ pub fn primitives(
                         (0..4).map(|j| st_at(first + c[j], vertex[j])).collect();
                     let tex = tex.map_or(UNIT_ST, |t| [t[0], t[1], t[2], t[3]]);
                     let mut a = attr([0.0, 1.0, 0.0, 1.0], tex);
+                    a.triangle = c[2] == c[3];
                     a.st1 = st1.map(|s| vertex.map(|i| Vec2::from_array(s[i])));
                     a.color = colors.map(|col| vertex.map(|i| col[i]));
                     out.push(Primitive::Bilinear(BilinearPatch::new(
