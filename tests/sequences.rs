@@ -286,6 +286,11 @@ fn skip_existing_renders_only_the_missing_frames() {
     assert_eq!(before, after, "a skipped frame is not written again");
 }
 
+/// Frames of the long turntable the interruption tests stop: at about 15 ms a frame, long
+/// enough that it cannot end before the signal even on a loaded machine (400 frames once did,
+/// the test's own process not polling for the six seconds they took).
+const LONG_RUN_FRAMES: u32 = 20_000;
+
 /// Starts a long turntable into `dir`, waits until `frames_before` frames are written, then
 /// sends `signal` (`KILL` or `INT`) and returns the exit status.
 fn interrupt_run(dir: &Path, frames_before: usize, signal: &str) -> std::process::ExitStatus {
@@ -296,7 +301,7 @@ fn interrupt_run(dir: &Path, frames_before: usize, signal: &str) -> std::process
             "turntable",
             s(&bpt),
             "--frames",
-            "400",
+            &LONG_RUN_FRAMES.to_string(),
             "-o",
             s(&pattern),
             "-q",
@@ -338,7 +343,7 @@ fn a_killed_sequence_leaves_only_whole_frames_and_resumes_with_skip_existing() {
     interrupt_run(dir.path(), 3, "KILL");
     let written = whole_frames(dir.path());
     assert!(
-        written.len() >= 3 && written.len() < 400,
+        written.len() >= 3 && written.len() < LONG_RUN_FRAMES as usize,
         "{} whole frames after the kill: {:?}",
         written.len(),
         names(dir.path())
@@ -348,7 +353,7 @@ fn a_killed_sequence_leaves_only_whole_frames_and_resumes_with_skip_existing() {
         assert_eq!((image.width(), image.height()), (160, 120));
     }
     // Resuming renders what is missing, here the next few frames (`--frame-range`).
-    let first_missing = (1..=400)
+    let first_missing = (1..=LONG_RUN_FRAMES)
         .find(|f| !dir.path().join(format!("k.{f:03}.png")).exists())
         .unwrap();
     let range = format!("1-{}", first_missing + 1);
@@ -358,7 +363,7 @@ fn a_killed_sequence_leaves_only_whole_frames_and_resumes_with_skip_existing() {
         "turntable",
         s(&bpt),
         "--frames",
-        "400",
+        &LONG_RUN_FRAMES.to_string(),
         "--frame-range",
         &range,
         "-o",
