@@ -344,3 +344,71 @@ fn a_skinned_usd_mesh_moving_inside_the_shutter_streaks_as_far_as_its_posed_poin
         );
     }
 }
+
+/// The frame rate ffprobe reads from `video` (`"12/1"`).
+fn frame_rate(video: &Path) -> String {
+    let out = std::process::Command::new("ffprobe")
+        .args(["-v", "error", "-select_streams", "v:0"])
+        .args(["-show_entries", "stream=r_frame_rate", "-of", "csv=p=0"])
+        .arg(video)
+        .output()
+        .expect("ffprobe runs");
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+#[test]
+fn a_usd_sequence_video_plays_at_the_stage_frame_rate() {
+    if std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_err()
+    {
+        eprintln!("skipped: ffmpeg is not on PATH (Debian's ffmpeg package)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let stage = dir.path().join("moving_cube.usda");
+    std::fs::write(
+        &stage,
+        r#"#usda 1.0
+(
+    startTimeCode = 1
+    endTimeCode = 3
+    framesPerSecond = 12
+    timeCodesPerSecond = 12
+    upAxis = "Y"
+    metersPerUnit = 1
+)
+def Xform "World"
+{
+    def Cube "box"
+    {
+        double size = 1
+        double3 xformOp:translate.timeSamples = { 1: (0, 0, 0), 3: (0.5, 0, 0) }
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+}
+"#,
+    )
+    .unwrap();
+    let render = |video: &Path, extra: &[&str]| {
+        let frames = dir.path().join("f.#.png");
+        let mut args = vec!["render", stage.to_str().unwrap(), "--frames", "all"];
+        args.extend(["-o", frames.to_str().unwrap(), "-q", "--res", "46x34"]);
+        args.extend(["--pixel-samples", "1", "--video", video.to_str().unwrap()]);
+        args.extend(extra);
+        let out = common::reyes(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    // The stage's framesPerSecond, not 24; --video-fps still says otherwise.
+    let own = dir.path().join("own.mp4");
+    render(&own, &[]);
+    assert_eq!(frame_rate(&own), "12/1");
+    let asked = dir.path().join("asked.mp4");
+    render(&asked, &["--video-fps", "30"]);
+    assert_eq!(frame_rate(&asked), "30/1");
+}

@@ -12,7 +12,7 @@
 //! animations' keys at 24 frames per second, a USD stage's start and end time codes, a native
 //! scene's time samples.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::path::{Path, PathBuf};
 
 use crate::gltf::{GltfFile, GltfOptions};
@@ -73,12 +73,13 @@ fn usd_jobs(frames: &[FrameTime]) -> Vec<usd::UsdJob> {
 /// once per run): bounds the converted scenes held at once.
 pub const USD_BATCH: usize = 8;
 
-/// A USD sequence's frames: those [`Sequence::plan`] announced, and the converted ones not
-/// yet taken.
+/// A USD sequence's frames: those [`Sequence::plan`] announced, the converted ones not yet
+/// taken, and the stage's playback rate once a frame is converted.
 #[derive(Default)]
 struct UsdFrames {
     planned: RefCell<Vec<FrameTime>>,
     converted: RefCell<Vec<(FrameTime, SceneDescription, Vec<String>)>>,
+    frames_per_second: Cell<Option<f64>>,
 }
 
 /// A scene file opened for posing at any frame.
@@ -247,12 +248,27 @@ impl Sequence {
         let cache = self.options.usd_cache.as_deref();
         let mut scenes = usd_cache::read_batch(cache, &self.path, &options, &jobs)?.into_iter();
         let (scene, report) = scenes.next().expect("one scene per job");
+        frames.frames_per_second.set(Some(report.frames_per_second));
         *converted = batch[1..]
             .iter()
             .zip(scenes)
             .map(|(t, (scene, report))| (*t, scene, report.warnings))
             .collect();
         Ok((scene, report.warnings))
+    }
+
+    /// The playback rate the file gives, once a frame has been posed: a USD stage's
+    /// framesPerSecond (USD's 24 where it is not authored), when it is above 0 and at most
+    /// 1000 as `--video-fps` must be. `None` for the other formats, which have none, and
+    /// before any frame.
+    pub fn frames_per_second(&self) -> Option<f64> {
+        match &self.source {
+            Source::Usd(frames) => frames
+                .frames_per_second
+                .get()
+                .filter(|fps| *fps > 0.0 && *fps <= 1000.0),
+            _ => None,
+        }
     }
 
     /// The converter's options for this sequence's USD stage.

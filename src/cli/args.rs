@@ -154,7 +154,8 @@ pub struct RenderArgs {
     pub convert_only: bool,
     #[command(flatten)]
     pub movie: MovieArgs,
-    /// Frames per second of the --video (default 24; the frames' own times are unchanged).
+    /// Frames per second of the --video (default: a USD stage's framesPerSecond, else 24; the
+    /// frames' own times are unchanged).
     #[arg(long, value_name = "FPS", requires = "video", value_parser = super::turntable::parse_fps)]
     pub video_fps: Option<f32>,
     #[command(flatten)]

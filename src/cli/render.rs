@@ -188,7 +188,9 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     match movie {
         Some(movie) => movie.make(
             &numbers,
-            args.video_fps.unwrap_or(FRAMES_PER_SECOND),
+            args.video_fps
+                .or(sequence.frames_per_second().map(|fps| fps as f32))
+                .unwrap_or(FRAMES_PER_SECOND),
             args.image.quiet,
         ),
         None => Ok(()),
