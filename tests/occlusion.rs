@@ -1,13 +1,14 @@
 //! Hidden surfaces cost no dicing: a primitive whose bound lies wholly behind opaque surfaces
 //! already sampled in every bucket it touches is never diced, and the image is the one the
-//! visible surfaces alone make.
+//! visible surfaces alone make; also when it moves over the shutter and is seen through a
+//! lens.
 
 mod common;
 
 use common::*;
 use glam::{Mat4, Vec3};
 use reyes::stats::Stats;
-use reyes_scene::{Object, Projection, SceneDescription};
+use reyes_scene::{Object, Projection, SceneDescription, TimeSample};
 
 /// A white wall 3 m in front of a perspective camera at the origin, filling its view, and,
 /// when `with_sphere`, a sphere of radius 1 m at 6 m, wholly behind the wall; optionally a
@@ -75,4 +76,38 @@ fn a_sphere_partly_behind_a_wall_is_diced_where_seen() {
     // the wall.
     let covered = alpha_sum(&image);
     assert!(covered > alpha_sum(&render(&scene(false, 0.25), 2).0) + 50.0);
+}
+
+#[test]
+fn a_moving_sphere_behind_a_wall_seen_through_a_lens_is_never_diced() {
+    let blurred = |with_sphere: bool| {
+        let mut desc = scene(with_sphere, 8.0);
+        desc.camera.shutter = [0.0, 1.0];
+        desc.camera.fstop = Some(2.0);
+        desc.camera.focus_distance = Some(4.0);
+        desc.camera.focal_length_mm = Some(50.0);
+        if let Some(sphere) = desc.objects.get_mut(1) {
+            // Half a metre across the shutter, still behind the wall.
+            let key = |time: f32, x: f32| TimeSample {
+                time,
+                value: Mat4::from_translation(Vec3::new(x, 0.0, -6.0)),
+            };
+            sphere.object_to_world = vec![key(0.0, 0.25), key(1.0, 0.75)];
+        }
+        desc
+    };
+    let (wall, wall_stats) = render(&blurred(false), 2);
+    let (both, stats) = render(&blurred(true), 2);
+    assert!(stats.moving_grids > 0, "sampled in time and on the lens");
+    assert_eq!(
+        stats.grids, wall_stats.grids,
+        "only the wall's grids are diced"
+    );
+    assert!(
+        stats.grids_hidden_undiced > 4,
+        "{}",
+        stats.grids_hidden_undiced
+    );
+    assert_eq!(stats.micropolygons, wall_stats.micropolygons);
+    assert_eq!(both.rgba, wall.rgba, "the hidden sphere changes no pixel");
 }

@@ -1,11 +1,14 @@
-//! A grid on its way to the buckets that sample it, diced and shaded at most once: at once when
-//! the hider needs its shaded form to bound it (it moves, or is seen through a lens), else diced
-//! by the first bucket that finds its primitive's bound not hidden behind what it has already
-//! sampled, shaded by the first that finds the diced grid's own bound not hidden, or never.
+//! A grid on its way to the buckets that sample it, diced and shaded at most once: diced by the
+//! first bucket that finds its primitive's bound (over the shutter, grown by the circle of
+//! confusion) not hidden behind what it has already sampled, shaded by the first that finds the
+//! diced grid's own bound not hidden (a still grid's; one that moves or is seen through a lens
+//! keeps its primitive's until shaded), or never.
 //!
 //! Buckets sample their grids nearest first, so a grid wholly behind surfaces already sampled
 //! in every bucket it touches is never diced (or, when only its tighter diced bound is hidden,
-//! never shaded): the hidden-grid test, before dicing and before shading. Which bucket dices
+//! never shaded): the hidden-grid test, before dicing and before shading. A depth already
+//! sampled is nearer than anything the grid holds at any time, so the test holds for samples at
+//! every time and lens position. Which bucket dices
 //! or shades a grid may depend on the threads' timing, but not whether it is diced or shaded,
 //! nor what they give: the image stays the same whatever the bucket size and thread count.
 
@@ -25,6 +28,9 @@ pub(super) struct Prepared {
     pub grid: Grid,
     /// Its vertices' raster positions and depths at the shading key.
     pub raster: Vec<Vec3>,
+    /// Whether it neither moves nor is seen through a lens: then what its shading-key
+    /// positions cover is all it may cover.
+    pub still: bool,
 }
 
 impl Prepared {
@@ -33,16 +39,29 @@ impl Prepared {
         self.grid.bytes() + self.raster.len() * 12
     }
 
-    /// The raster bound of its vertices and their nearest depth: what the hidden-grid test
-    /// needs of it.
-    fn extent(&self) -> Extent {
+    /// The raster bound of its vertices and their nearest depth, what the hidden-grid test
+    /// needs of it; `None` when it moves or is seen through a lens (its shading key's
+    /// positions do not bound it).
+    fn extent(&self) -> Option<Extent> {
+        if !self.still {
+            return None;
+        }
         let bound = self
             .raster
             .iter()
             .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
         let depth_min = self.raster.iter().fold(f32::INFINITY, |m, p| m.min(p.z));
-        Extent { bound, depth_min }
+        Some(Extent { bound, depth_min })
     }
+}
+
+/// What dicing a pending grid gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Diced {
+    /// Nothing of it can be seen (it wholly faces away on a single-sided surface): dropped.
+    Dropped,
+    /// Kept, with the grid's own extent where that bounds it ([`Prepared::extent`]).
+    Kept(Option<Extent>),
 }
 
 /// Where a grid may be seen: its raster bound and its nearest depth.
@@ -85,8 +104,8 @@ pub(super) struct PendingGrid {
     /// Its micropolygons, for the statistics.
     pub micropolygons: usize,
     waiting: Mutex<Option<Waiting>>,
-    /// Once diced: the grid's own extent, or `None` when it was dropped (wholly facing away).
-    diced: OnceLock<Option<Extent>>,
+    /// Once diced: whether it was kept, and its own extent.
+    diced: OnceLock<Diced>,
     shaded: OnceLock<ShadedGrid>,
 }
 
@@ -102,13 +121,13 @@ impl PendingGrid {
             opaque,
             micropolygons: grid.nu * grid.nv,
             waiting: Mutex::new(None),
-            diced: OnceLock::from(Some(extent)),
+            diced: OnceLock::from(Diced::Kept(None)),
             shaded: OnceLock::from(grid),
         }
     }
 
-    /// A primitive that neither moves nor is seen through a lens, to be diced when a bucket
-    /// first finds `extent` (the primitive's) not hidden.
+    /// A primitive to be diced when a bucket first finds `extent` (the primitive's) not
+    /// hidden.
     pub fn undiced(undiced: Undiced, extent: Extent, opaque: bool) -> PendingGrid {
         PendingGrid {
             extent,
@@ -120,23 +139,25 @@ impl PendingGrid {
         }
     }
 
-    /// The diced grid's extent, dicing it with `dice` if no bucket has yet; `None` when `dice`
-    /// dropped it (nothing of it can be seen).
-    pub fn get_or_dice(&self, dice: impl FnOnce(Undiced) -> Option<Prepared>) -> Option<Extent> {
+    /// What dicing gave, dicing it with `dice` if no bucket has yet (`dice` gives `None` for
+    /// a grid it drops).
+    pub fn get_or_dice(&self, dice: impl FnOnce(Undiced) -> Option<Prepared>) -> Diced {
         *self.diced.get_or_init(|| {
             let mut waiting = self.waiting.lock().expect("pending grid lock");
             let Some(Waiting::Undiced(undiced)) = waiting.take() else {
                 unreachable!("a grid not diced holds its primitive");
             };
-            let prepared = dice(undiced)?;
+            let Some(prepared) = dice(undiced) else {
+                return Diced::Dropped;
+            };
             let extent = prepared.extent();
             *waiting = Some(Waiting::Prepared(prepared));
-            Some(extent)
+            Diced::Kept(extent)
         })
     }
 
     /// The shaded grid, shading it with `shade` if no bucket has yet. Only for a grid diced
-    /// and not dropped ([`PendingGrid::get_or_dice`] gave an extent).
+    /// and kept ([`PendingGrid::get_or_dice`] gave [`Diced::Kept`]).
     pub fn get_or_shade(&self, shade: impl FnOnce(Prepared) -> ShadedGrid) -> &ShadedGrid {
         self.shaded.get_or_init(|| {
             let waiting = self.waiting.lock().expect("pending grid lock").take();
@@ -154,7 +175,7 @@ impl PendingGrid {
 
     /// Whether it was diced and kept: neither dropped nor left undiced.
     pub fn is_kept(&self) -> bool {
-        matches!(self.diced.get(), Some(Some(_)))
+        matches!(self.diced.get(), Some(Diced::Kept(_)))
     }
 
     /// Whether it has been shaded.

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 use reyes_scene::ShadingInterpolation;
 
-use super::pending::{Extent, PendingGrid, Prepared, Undiced};
+use super::pending::{Diced, Extent, PendingGrid, Prepared, Undiced};
 use super::Shared;
 use crate::dicing::{decide, Decision};
 use crate::film::deep::{resolve_deep, DeepFrame};
@@ -219,9 +219,14 @@ fn seen_and_shaded<'g>(
     }
     let diced = waiting_for(stats, waits, |stats| {
         pending.get_or_dice(|undiced| dice(shared, undiced, stats))
-    })?;
-    if diced != pending.extent && !visible(stats, &diced) {
+    });
+    let Diced::Kept(own) = diced else {
         return None;
+    };
+    if let Some(own) = own.filter(|own| *own != pending.extent) {
+        if !visible(stats, &own) {
+            return None;
+        }
     }
     Some(waiting_for(stats, waits, |stats| {
         pending.get_or_shade(|prepared| shade(shared, prepared, stats))
@@ -268,10 +273,10 @@ fn count_unshaded(g: &PendingGrid, stats: &mut Stats) {
     }
 }
 
-/// The pending grid of a primitive ready to dice. One that neither moves nor is seen through a
-/// lens waits undiced until a bucket finds its bound not hidden; any other is diced and shaded
-/// at once (the hider's bound of it needs its shaded form), or dropped (`None`) when it wholly
-/// faces away on a single-sided surface.
+/// The pending grid of a primitive ready to dice: it waits undiced until a bucket finds its
+/// bound (over all its motion keys, through the lens) not hidden. One with no raster bound
+/// (which the dice decision does not pass on) would be diced and shaded at once, or dropped
+/// (`None`) when it wholly faces away on a single-sided surface.
 fn pend(shared: &Shared, undiced: Undiced, stats: &mut Stats) -> Option<PendingGrid> {
     let scene = shared.scene;
     let p = &undiced.primitive;
@@ -279,12 +284,10 @@ fn pend(shared: &Shared, undiced: Undiced, stats: &mut Stats) -> Option<PendingG
         .surface
         .coverage_hint()
         .opaque;
-    if !p.moves() && scene.camera.lens.is_none() {
-        if let Some(bound) = p.raster_bound(&scene.camera) {
-            let depth_min = p.bound().min.z;
-            let extent = Extent { bound, depth_min };
-            return Some(PendingGrid::undiced(undiced, extent, opaque));
-        }
+    if let Some(bound) = p.raster_bound(&scene.camera) {
+        let depth_min = p.bound().min.z;
+        let extent = Extent { bound, depth_min };
+        return Some(PendingGrid::undiced(undiced, extent, opaque));
     }
     let prepared = dice(shared, undiced, stats)?;
     Some(PendingGrid::shaded(shade(shared, prepared, stats), opaque))
@@ -322,8 +325,13 @@ fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<Prepare
         return None;
     }
     let raster = project(&grid.p, &scene.camera);
+    let still = grid.motion_p.is_empty() && scene.camera.lens.is_none();
     stats.shade_time += t.elapsed();
-    Some(Prepared { grid, raster })
+    Some(Prepared {
+        grid,
+        raster,
+        still,
+    })
 }
 
 /// Adds the texture lookups this thread made since it last counted them to `stats`.
@@ -338,7 +346,7 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     let scene = shared.scene;
     let t = Instant::now();
     let bytes = prepared.bytes();
-    let Prepared { grid, raster } = prepared;
+    let Prepared { grid, raster, .. } = prepared;
     stats.micropolygons += grid.micropolygons() as u64;
     stats.shaded_vertices += grid.len() as u64;
     let object = &scene.objects[grid.object as usize];

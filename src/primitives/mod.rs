@@ -229,14 +229,6 @@ impl Primitive {
         }
     }
 
-    /// Whether it has more than one motion key: its grids then move over the shutter.
-    pub fn moves(&self) -> bool {
-        match self {
-            Primitive::Bicubic(p) => p.keys.len() > 1,
-            Primitive::Bilinear(p) => p.keys.len() > 1,
-        }
-    }
-
     /// Camera-space bound over all motion keys, grown by the displacement bound.
     pub fn bound(&self) -> Bound3 {
         Bound3::from_points(self.hull()).expanded(self.attributes().displacement_bound)
