@@ -90,6 +90,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         path: output.clone(),
         aovs: Vec::new(),
         half_float: false,
+        compression: Default::default(),
     }];
     write_outputs(&frame, &outputs, desc.options.background)?;
     println!("{stats}\nwrote {}", output.display());

@@ -207,6 +207,7 @@ pub fn write_outputs(
                 Vec::new()
             },
             half: out.half_float,
+            compression: out.compression,
         };
         let partial = partial_path(&out.path);
         let shown = out.path.display().to_string();

@@ -120,6 +120,7 @@ fn render_help_lists_every_flag() {
         "--output",
         "--max-grid-size",
         "--half",
+        "--exr-compression",
         "--quiet",
         "-q",
         "--subdivide",
@@ -152,6 +153,41 @@ fn renders_a_png_of_the_requested_size() {
         .filter(|p| p.0[0] > 0 || p.0[1] > 0 || p.0[2] > 0)
         .count();
     assert!(lit > 64 * 48 / 20, "only {lit} non-black pixels in the PNG");
+}
+
+#[test]
+fn exr_compression_is_chosen_by_openexr_names() {
+    let dir = tempdir();
+    let size = |name: &str| {
+        let path = dir.path().join(format!("{name}.exr"));
+        render_small("scenes/teapot.json", &path, &["--exr-compression", name]);
+        let layers = exr::prelude::read_all_flat_layers_from_file(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let compression = layers.layer_data[0].encoding.compression;
+        (std::fs::metadata(&path).unwrap().len(), compression)
+    };
+    use exr::prelude::Compression;
+    let (zip, zips, none) = (size("zip"), size("zips"), size("none"));
+    assert_eq!(
+        (zip.1, zips.1, none.1),
+        (
+            Compression::ZIP16,
+            Compression::ZIP1,
+            Compression::Uncompressed
+        )
+    );
+    // 64×48 pixels of 8 float channels stored: 98,304 bytes and the header; ZIP less.
+    assert!(
+        none.0 > 98_304 && zips.0 < none.0 && zip.0 < zips.0,
+        "{zip:?} {zips:?} {none:?}"
+    );
+    let bad = reyes(&["render", "scenes/teapot.json", "--exr-compression", "piz"]);
+    assert_failure(
+        "--exr-compression piz",
+        &bad,
+        USAGE,
+        &["piz", "none, zips, zip"],
+    );
 }
 
 #[test]

@@ -63,6 +63,7 @@ fn output(path: &Path, aovs: &[&str]) -> Output {
         path: path.to_path_buf(),
         aovs: aovs.iter().map(|a| a.to_string()).collect(),
         half_float: false,
+        compression: Default::default(),
     }
 }
 

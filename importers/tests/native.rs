@@ -5,8 +5,8 @@ mod common;
 
 use glam::{Mat4, Quat, Vec3};
 use reyes_importers::scene::{
-    AlphaMode, Channel, ColorSpace, FilterKind, ImageSource, Light, MaterialModel, Options,
-    Primitive, Projection, ShadingInterpolation, Wrap,
+    AlphaMode, Channel, ColorSpace, ExrCompression, FilterKind, ImageSource, Light, MaterialModel,
+    Options, Primitive, Projection, ShadingInterpolation, Wrap,
 };
 use reyes_importers::{defaults, load_scene, load_scene_str, ImportError};
 use std::path::{Path, PathBuf};
@@ -158,8 +158,27 @@ fn options_are_read() {
     assert_eq!(o.outputs[0].path, PathBuf::from("scenes/out/a.exr"));
     assert_eq!(o.outputs[0].aovs, ["Z", "N"]);
     assert!(o.outputs[0].half_float);
+    assert_eq!(o.outputs[0].compression, ExrCompression::Zip);
     assert_eq!(o.outputs[1].path, PathBuf::from("scenes/renders/../b.png"));
     assert!(!o.outputs[1].half_float);
+
+    // OpenEXR's names for a flat EXR's compression; refused on a PNG and when unknown.
+    let outputs = |entry: &str| {
+        format!(r#"{{"format": "reyes-scene/1", "options": {{"outputs": [{entry}]}}}}"#)
+    };
+    for (name, want) in ExrCompression::ALL {
+        let s = load(&outputs(&format!(
+            r#"{{"path": "a.exr", "compression": "{name}"}}"#
+        )));
+        assert_eq!(s.options.outputs[0].compression, want);
+    }
+    let e = err(&outputs(r#"{"path": "a.exr", "compression": "piz"}"#));
+    assert!(
+        e.contains("outputs[0].compression") && e.contains("none, zips, zip"),
+        "{e}"
+    );
+    let e = err(&outputs(r#"{"path": "a.png", "compression": "zip"}"#));
+    assert!(e.contains("compression needs an .exr output"), "{e}");
 
     let s = load(
         r#"{"format": "reyes-scene/1", "options": {"pixel_samples": [2, 5],

@@ -13,7 +13,7 @@ use reyes_importers::subdivision::Subdivision;
 use reyes_importers::LoadOptions;
 use reyes_scene::limits::{self, Budget};
 use reyes_scene::time::frame_to_seconds;
-use reyes_scene::{FilterKind, PixelFilter};
+use reyes_scene::{ExrCompression, FilterKind, PixelFilter};
 
 /// Choices an asset file leaves open.
 #[derive(Args)]
@@ -203,6 +203,11 @@ pub struct ImageArgs {
     /// Write EXR channels as 16-bit halves.
     #[arg(long)]
     pub half: bool,
+    /// How flat EXR outputs' scanline blocks are compressed, by OpenEXR's names: `zip` (16
+    /// rows a block, the default), `zips` (one row a block) or `none` (fastest to write,
+    /// largest). Applies to every flat EXR output, the scene's own too.
+    #[arg(long, value_name = "NAME", value_parser = parse_exr_compression)]
+    pub exr_compression: Option<ExrCompression>,
     /// No progress bar and no statistics.
     #[arg(short, long)]
     pub quiet: bool,
@@ -242,6 +247,16 @@ impl RenderArgs {
             .or(self.scene.as_deref())
             .expect("clap requires a scene or a case")
     }
+}
+
+/// `--exr-compression`: one of OpenEXR's names we write.
+fn parse_exr_compression(s: &str) -> Result<ExrCompression, String> {
+    ExrCompression::named(s).ok_or_else(|| {
+        format!(
+            "unknown compression `{s}`; the compressions are {}",
+            ExrCompression::names()
+        )
+    })
 }
 
 /// A number that must be finite (`--frame`): `inf`, `nan` and values past the type's range

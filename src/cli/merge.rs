@@ -8,6 +8,7 @@ use exr::prelude::{read_all_flat_layers_from_file, FlatSamples};
 use reyes::film::Image;
 use reyes::render::write_outputs;
 use reyes_scene::limits::MAX_PIXELS;
+use reyes_scene::ExrCompression;
 use reyes_scene::Output;
 
 use super::Failure;
@@ -187,6 +188,7 @@ pub fn run_merge(tiles: &[PathBuf], outputs: &[PathBuf]) -> Result<(), Failure> 
             path: path.clone(),
             aovs: aovs.clone(),
             half_float: first.half,
+            compression: ExrCompression::default(),
         })
         .collect();
     write_outputs(&frame, &outputs, [0.0; 3]).map_err(|e| Failure::Failed(e.to_string()))?;

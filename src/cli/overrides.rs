@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use reyes_scene::crop;
 use reyes_scene::limits::{check_options, Budget};
-use reyes_scene::{Output, SceneDescription};
+use reyes_scene::{ExrCompression, Output, SceneDescription};
 
 use super::args::ImageArgs;
 
@@ -101,12 +101,12 @@ pub fn apply_lens(desc: &mut SceneDescription, args: &ImageArgs) -> Result<(), S
 
 /// Sets the outputs: `given` (`-o`, repeatable) when there are any, else the scene's own, else
 /// `STEM.exr` and `STEM.png` here, `STEM.####.*` when `numbered` (a sequence's frames). Each
-/// output gets the Z and N channels (EXR) and `--half`. A name that is neither .exr nor .png
-/// is refused.
+/// output made here gets the Z and N channels (EXR) and `--half`; every one gets
+/// `--exr-compression` when it is given. A name that is neither .exr nor .png is refused.
 pub fn set_outputs(
     desc: &mut SceneDescription,
     given: &[PathBuf],
-    half: bool,
+    image: &ImageArgs,
     input: &Path,
     numbered: bool,
 ) -> Result<(), String> {
@@ -114,7 +114,8 @@ pub fn set_outputs(
     let output = |path: PathBuf| Output {
         path,
         aovs: vec!["Z".into(), "N".into()],
-        half_float: half,
+        half_float: image.half,
+        compression: ExrCompression::default(),
     };
     if !given.is_empty() {
         o.outputs = given.iter().cloned().map(output).collect();
@@ -128,6 +129,11 @@ pub fn set_outputs(
             .iter()
             .map(|ext| output(PathBuf::from(format!("{stem}{number}.{ext}"))))
             .collect();
+    }
+    if let Some(compression) = image.exr_compression {
+        for out in &mut o.outputs {
+            out.compression = compression;
+        }
     }
     for out in &o.outputs {
         let ext = out

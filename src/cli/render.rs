@@ -121,7 +121,7 @@ fn apply_all(
     overrides::set_outputs(
         desc,
         &args.output,
-        args.image.half,
+        &args.image,
         args.input(),
         args.frames.is_some(),
     )

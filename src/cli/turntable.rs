@@ -150,7 +150,7 @@ pub fn run_turntable(args: TurntableArgs) -> Result<(), Failure> {
     } else {
         args.output.clone()
     };
-    overrides::set_outputs(&mut asset, &outputs, args.image.half, &args.file, true)
+    overrides::set_outputs(&mut asset, &outputs, &args.image, &args.file, true)
         .map_err(Failure::Usage)?;
     let movie = video::plan(&args.movie, &asset.options.outputs).map_err(Failure::Usage)?;
     let turntable_options = TurntableOptions {

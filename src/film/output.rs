@@ -10,6 +10,7 @@ use exr::meta::BlockDescription;
 use exr::prelude::{Compression, ImageAttributes, LayerAttributes, LineOrder, SmallVec};
 
 use super::Image;
+use reyes_scene::ExrCompression;
 
 mod zip;
 
@@ -45,7 +46,7 @@ pub enum OutputError {
     },
 }
 
-/// Which channels an EXR file gets besides RGBA, and their names.
+/// Which channels an EXR file gets besides RGBA, their names, and how they are stored.
 #[derive(Debug, Clone, Default)]
 pub struct ExrChannels {
     /// Write the `Z` channel (camera depth).
@@ -54,6 +55,8 @@ pub struct ExrChannels {
     pub aov_names: Vec<String>,
     /// Store RGBA and the AOVs as 16-bit halves (`Z` stays 32-bit).
     pub half: bool,
+    /// How the scanline blocks are compressed.
+    pub compression: ExrCompression,
 }
 
 /// Writes `frame` to `path`, choosing the format by the extension (`.deep.exr` is deep). PNG
@@ -131,10 +134,15 @@ fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
         names.push(ChannelDescription::named(name, sample));
     }
     // A crop window's pixels are the data window, placed in the whole frame's display window.
+    let (compression, blocks) = match ch.compression {
+        ExrCompression::Zip => (Compression::ZIP16, zip::Blocks::ZIP),
+        ExrCompression::Zips => (Compression::ZIP1, zip::Blocks::ZIPS),
+        ExrCompression::None => (Compression::Uncompressed, zip::Blocks::NONE),
+    };
     let header = Header::new(Text::default(), (frame.width, frame.height), names)
-        // ZIP over 16 scanlines (OpenEXR's usual choice for renders), blocks stored in order.
+        // Scanline blocks stored in order.
         .with_encoding(
-            Compression::ZIP16,
+            compression,
             BlockDescription::ScanLines,
             LineOrder::Increasing,
         )
@@ -152,7 +160,10 @@ fn write_exr(frame: &Image, path: &Path, ch: &ExrChannels) -> Result<(), OutputE
         std::io::BufWriter::new(file),
         std::iter::once(header).collect(),
         true,
-        |_, writer| zip::write_blocks(&planes, frame.width, frame.height, first_row, writer),
+        |_, writer| {
+            let size = (frame.width, frame.height);
+            zip::write_blocks(&planes, size, first_row, blocks, writer)
+        },
     )
     .map_err(|e| {
         // Leave no file that only looks like an EXR.
@@ -242,6 +253,7 @@ mod tests {
             z: true,
             aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
             half: false,
+            compression: ExrCompression::Zip,
         };
         let exr_path = dir.path().join("a.exr");
         write(&f, &exr_path, &ch, true).unwrap();
@@ -313,13 +325,17 @@ mod tests {
             }
         }
         let dir = tempfile::tempdir().unwrap();
-        for half in [false, true] {
+        let choices = [false, true]
+            .into_iter()
+            .flat_map(|half| ExrCompression::ALL.map(|(_, c)| (half, c)));
+        for (half, compression) in choices {
             let ch = ExrChannels {
                 z: true,
                 aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
                 half,
+                compression,
             };
-            let path = dir.path().join(format!("half-{half}.exr"));
+            let path = dir.path().join(format!("half-{half}-{compression:?}.exr"));
             write(&f, &path, &ch, true).unwrap();
             let (origin, channels) = read_back(&path);
             assert_eq!(origin, Vec2(5, 11));
@@ -346,7 +362,7 @@ mod tests {
                         }
                     })
                     .collect();
-                assert_eq!(bits, &expected, "channel {name}, half {half}");
+                assert_eq!(bits, &expected, "{name}, half {half}, {compression:?}");
             }
         }
     }
@@ -359,6 +375,7 @@ mod tests {
             z: true,
             aov_names: vec!["N.X".into(), "N.Y".into()],
             half: false,
+            compression: ExrCompression::Zip,
         };
         let path = dir.path().join("a.exr");
         let err = write(&f, &path, &ch, true).unwrap_err().to_string();
@@ -375,14 +392,31 @@ mod tests {
             z: true,
             aov_names: vec!["N.X".into(), "N.Y".into(), "N.Z".into()],
             half: false,
+            compression: ExrCompression::Zip,
         };
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("flat.exr");
-        write(&f, &path, &ch, true).unwrap();
-        let size = std::fs::metadata(&path).unwrap().len();
-        assert!(size < 4096, "{size} bytes");
-        let (_, channels) = read_back(&path);
-        let (_, r) = channels.iter().find(|(n, _)| n == "R").unwrap();
-        assert!(r.iter().all(|&b| b == 0.5f32.to_bits()));
+        let size = |compression| {
+            let path = dir.path().join(format!("flat-{compression:?}.exr"));
+            let ch = ExrChannels {
+                compression,
+                ..ch.clone()
+            };
+            write(&f, &path, &ch, true).unwrap();
+            let (_, channels) = read_back(&path);
+            let (_, r) = channels.iter().find(|(n, _)| n == "R").unwrap();
+            assert!(r.iter().all(|&b| b == 0.5f32.to_bits()));
+            std::fs::metadata(&path).unwrap().len()
+        };
+        let (zip, zips, none) = (
+            size(ExrCompression::Zip),
+            size(ExrCompression::Zips),
+            size(ExrCompression::None),
+        );
+        assert!(zip < 4096, "{zip} bytes");
+        // One row a block deflates less well; stored, the 128 KiB are all there.
+        assert!(
+            zip < zips && zips < none && none > 128 * 1024,
+            "{zip} {zips} {none}"
+        );
     }
 }

@@ -172,6 +172,41 @@ pub struct Output {
     pub aovs: Vec<String>,
     /// Store EXR channels as 16-bit halves instead of 32-bit floats.
     pub half_float: bool,
+    /// How a flat EXR's scanline blocks are compressed.
+    pub compression: ExrCompression,
+}
+
+/// How a flat EXR's scanline blocks are compressed, by OpenEXR's names (what RenderMan's and
+/// Nuke's EXR writers call their `compression` choice). Each is lossless.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ExrCompression {
+    /// Stored as they are (`none`): the fastest to write, the largest file.
+    None,
+    /// ZIP over one scanline a block (`zips`): any row reads alone.
+    Zips,
+    /// ZIP over 16 scanlines a block (`zip`): OpenEXR's, RenderMan's and Blender's usual
+    /// choice, and the smallest of the three.
+    #[default]
+    Zip,
+}
+
+impl ExrCompression {
+    /// Every choice, by its name.
+    pub const ALL: [(&'static str, ExrCompression); 3] = [
+        ("none", ExrCompression::None),
+        ("zips", ExrCompression::Zips),
+        ("zip", ExrCompression::Zip),
+    ];
+
+    /// The choice named `name` (OpenEXR's lower-case name), if it is one.
+    pub fn named(name: &str) -> Option<ExrCompression> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|&(_, c)| c)
+    }
+
+    /// The names, for messages: `none, zips, zip`.
+    pub fn names() -> String {
+        Self::ALL.map(|(n, _)| n).join(", ")
+    }
 }
 
 /// A value at one instant; lists of these are how everything that moves is described.

@@ -5,7 +5,9 @@ use super::{at, idx, Ctx, Res};
 use crate::files::References;
 use crate::scene::crop::crop_window_pixels;
 use crate::scene::limits::check_options;
-use crate::scene::{FilterKind, Options, Output, PixelFilter, ShadingInterpolation};
+use crate::scene::{
+    ExrCompression, FilterKind, Options, Output, PixelFilter, ShadingInterpolation,
+};
 
 impl Ctx {
     /// The `options` object at `loc`, with defaults filled in and every value checked against
@@ -128,10 +130,26 @@ impl Ctx {
                 return Err(self.err(aloc(), "AOVs need an .exr output"));
             }
         }
+        let compression = match o.compression.as_deref() {
+            None => ExrCompression::default(),
+            Some(_) if !exr => {
+                return Err(self.err(at(loc, "compression"), "compression needs an .exr output"))
+            }
+            Some(name) => ExrCompression::named(name).ok_or_else(|| {
+                self.err(
+                    at(loc, "compression"),
+                    format!(
+                        "unknown compression `{name}`; the compressions are {}",
+                        ExrCompression::names()
+                    ),
+                )
+            })?,
+        };
         Ok(Output {
             path,
             aovs: o.aovs,
             half_float: o.half_float,
+            compression,
         })
     }
 }

@@ -165,6 +165,8 @@ pub(super) struct RawOutput {
     pub(super) aovs: Vec<String>,
     #[serde(default)]
     pub(super) half_float: bool,
+    #[serde(default)]
+    pub(super) compression: Option<String>,
 }
 
 #[derive(Deserialize)]

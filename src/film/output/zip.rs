@@ -1,9 +1,10 @@
 //! ZIP-compressed scanline blocks of a flat EXR, made here rather than by the `exr` crate:
 //! its ZIP deflates with miniz_oxide at level 4 and took a quarter of a 1080p teapot render's
-//! CPU time. Each block of 16 rows is laid out as OpenEXR's ZIP wants it (every row's
-//! channels in name order, little-endian samples, bytes split into even and odd halves, each
-//! byte stored as its difference to the one before plus 128) and deflated by libdeflate at
-//! level 4 (OpenEXR's own compressor and default level since 3.2), the blocks in parallel.
+//! CPU time. Each block of 16 rows (ZIP; one row for ZIPS) is laid out as OpenEXR's ZIP wants
+//! it (every row's channels in name order, little-endian samples, bytes split into even and odd
+//! halves, each byte stored as its difference to the one before plus 128) and deflated by
+//! libdeflate at level 4 (OpenEXR's own compressor and default level since 3.2), the blocks in
+//! parallel; uncompressed files get one-row blocks stored as they are.
 //! The `exr` crate still writes the header, the offset table and the chunks, so the file is
 //! the one it would write but for the deflate stream inside each chunk.
 
@@ -16,6 +17,34 @@ use rayon::prelude::*;
 
 /// Rows per ZIP block (OpenEXR's `ZIP_COMPRESSION`; `ZIPS` has one).
 pub const ROWS: usize = 16;
+
+/// How the file's blocks are made: rows per block, and whether they are deflated (OpenEXR's
+/// ZIP, `ZIPS` and uncompressed scanlines).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Blocks {
+    /// Scanlines per block.
+    pub rows: usize,
+    /// Whether a block is deflated (ZIP) or stored as it is.
+    pub deflate: bool,
+}
+
+impl Blocks {
+    /// OpenEXR's `ZIP_COMPRESSION`: 16 rows a block, deflated.
+    pub const ZIP: Blocks = Blocks {
+        rows: ROWS,
+        deflate: true,
+    };
+    /// OpenEXR's `ZIPS_COMPRESSION`: one row a block, deflated.
+    pub const ZIPS: Blocks = Blocks {
+        rows: 1,
+        deflate: true,
+    };
+    /// OpenEXR's `NO_COMPRESSION`: one row a block, stored as it is.
+    pub const NONE: Blocks = Blocks {
+        rows: 1,
+        deflate: false,
+    };
+}
 
 /// libdeflate's level: OpenEXR's default ZIP level, which libdeflate compresses about twice
 /// as fast as miniz_oxide does at the same level, for files 0.3 % larger on the teapot.
@@ -124,11 +153,20 @@ impl Scratch {
         }
     }
 
-    /// The bytes of the block of rows `rows` as stored: deflated, or raw when deflating does
-    /// not make them smaller (as OpenEXR reads a chunk as raw exactly when its size is the
-    /// uncompressed one).
-    fn block(&mut self, planes: &[Plane], width: usize, rows: std::ops::Range<usize>) -> Vec<u8> {
+    /// The bytes of the block of rows `rows` as stored: deflated when `deflate` asks and that
+    /// makes them smaller, else raw (as OpenEXR reads a chunk as raw exactly when its size is
+    /// the uncompressed one).
+    fn block(
+        &mut self,
+        planes: &[Plane],
+        width: usize,
+        rows: std::ops::Range<usize>,
+        deflate: bool,
+    ) -> Vec<u8> {
         split_block(planes, width, rows, &mut self.split);
+        if !deflate {
+            return interleave(&self.split);
+        }
         differences(&self.split, &mut self.predicted);
         let bound = self.compressor.zlib_compress_bound(self.predicted.len());
         self.deflated.resize(bound, 0);
@@ -142,32 +180,34 @@ impl Scratch {
     }
 }
 
-/// Compresses the `height` rows of `planes` (sorted by name) into ZIP blocks in parallel and
-/// hands them, top to bottom, to `writer` as the chunks of the file's only layer, whose data
-/// window starts at row `first_row` of the frame. Blocks are compressed a batch of a few per
-/// thread at a time and written before the next batch, so the compressed file is never held
+/// Lays out the `height` rows of `planes` (sorted by name) in blocks as `blocks` says, in
+/// parallel, and hands them, top to bottom, to `writer` as the chunks of the file's only layer,
+/// whose data window starts at row `first_row` of the frame. Blocks are made a batch of a few
+/// per thread at a time and written before the next batch, so the compressed file is never held
 /// whole (an image of incompressible blocks would hold its size again).
 pub fn write_blocks(
     planes: &[Plane],
-    width: usize,
-    height: usize,
+    (width, height): (usize, usize),
     first_row: i32,
+    blocks: Blocks,
     writer: &mut impl ChunksWriter,
 ) -> UnitResult {
-    let count = height.div_ceil(ROWS);
+    let rows = blocks.rows.max(1);
+    let count = height.div_ceil(rows);
     let batch = 4 * rayon::current_num_threads().max(1);
     for first in (0..count).step_by(batch) {
-        let blocks: Vec<Vec<u8>> = (first..(first + batch).min(count))
+        let made: Vec<Vec<u8>> = (first..(first + batch).min(count))
             .into_par_iter()
             .map_init(Scratch::new, |scratch, b| {
-                scratch.block(planes, width, b * ROWS..((b + 1) * ROWS).min(height))
+                let span = b * rows..((b + 1) * rows).min(height);
+                scratch.block(planes, width, span, blocks.deflate)
             })
             .collect();
-        for (b, pixels) in (first..).zip(blocks) {
+        for (b, pixels) in (first..).zip(made) {
             let chunk = Chunk {
                 layer_index: 0,
                 compressed_block: CompressedBlock::ScanLine(CompressedScanLineBlock {
-                    y_coordinate: first_row + (b * ROWS) as i32,
+                    y_coordinate: first_row + (b * rows) as i32,
                     compressed_pixels_le: pixels,
                 }),
             };
@@ -233,7 +273,7 @@ mod tests {
                 stride: 1,
                 offset: 0,
             };
-            let stored = scratch.block(&[plane], 64, 0..ROWS);
+            let stored = scratch.block(&[plane], 64, 0..ROWS, true);
             let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
             assert_eq!(stored == bytes, raw);
             assert!(stored.len() <= bytes.len());
