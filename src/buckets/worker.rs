@@ -172,7 +172,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
                 let c = buf.insert_grid(g, interpolation);
                 if let Some(bins) = bins.as_mut().filter(|_| c.tests > 0) {
                     // The moving sampler's depth tiles do not see the still sampler's hits.
-                    bins.depths_fell();
+                    bins.depths_fell_under(&buf, &g.bound);
                 }
                 c
             };

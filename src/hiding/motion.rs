@@ -19,7 +19,7 @@
 //! skipped, so the image is the same.
 
 use glam::{Vec2, Vec3};
-use wide::{f32x8, CmpGe, CmpLe};
+use wide::{f32x8, i32x8, CmpGe, CmpLe};
 
 use super::buffer::{mean, CornerValues, Interpolation, SampleBuffer, SampleCounts};
 use super::grid::{self, GridKey, ShadedGrid};
@@ -41,6 +41,11 @@ const MASK_STEP: usize = 8;
 /// Raster motion, in pixels, a micropolygon may make within one time interval: finer intervals
 /// give tighter bounds but more of them to visit.
 const PIXELS_PER_INTERVAL: f32 = 2.0;
+
+/// Bits of a sample time's fraction of the shutter that [`Sorted::place_stratified`] reads: the
+/// pattern's times are multiples of 2^−24, and scaling by 2^24 keeps any `f32` time in [0, 1)
+/// exact, so its floor's top bits are its stratum and bin exactly.
+const FRACTION_BITS: u32 = 24;
 
 /// Pixels on a side of the square tiles whose farthest depth per time bin [`TimeBins`] keeps:
 /// smaller tiles cull more tightly but cost more to look up and to keep current.
@@ -169,21 +174,110 @@ pub struct TimeBins {
     stale_cells: Vec<u32>,
 }
 
-impl TimeBins {
-    /// Sorts the samples of `buf` (a counting sort on row, bin and column); `lens` says whether
-    /// their lens positions are needed.
-    pub fn new(buf: &SampleBuffer, lens: bool) -> TimeBins {
+/// A bucket's samples in the order of [`TimeBins`]: where each (row, bin, column)'s run starts
+/// (one more entry at the end), and each sorted sample's buffer index, position, time (the
+/// three padded by [`MASK_STEP`] entries) and tile column. Kept on the thread between buckets
+/// ([`Sorted::take`]), as the sample buffer's arrays are, so a bucket neither allocates them nor
+/// clears what it overwrites anyway.
+#[derive(Debug, Default)]
+struct Sorted {
+    start: Vec<u32>,
+    index: Vec<u32>,
+    x: Vec<f32>,
+    y: Vec<f32>,
+    time: Vec<f32>,
+    tile_column: Vec<u16>,
+}
+
+thread_local! {
+    /// The thread's sorted arrays between buckets.
+    static KEPT: std::cell::Cell<Sorted> = std::cell::Cell::new(Sorted::default());
+}
+
+impl Sorted {
+    /// The thread's kept arrays (empty the first time), with `buf`'s samples sorted into them
+    /// by [`Sorted::place_stratified`] where it can, else by [`Sorted::place_counted`].
+    fn take(buf: &SampleBuffer, times: &[f32]) -> Sorted {
+        let mut sorted = KEPT.with(std::cell::Cell::take);
+        if !sorted.place_stratified(buf, times) {
+            sorted.place_counted(buf, times);
+        }
+        sorted
+    }
+
+    /// Hands the arrays back to the thread for its next bucket.
+    fn give_back(self) {
+        KEPT.with(|kept| kept.set(self));
+    }
+
+    /// Sizes the arrays for `n` samples and `keys` sort keys; what they held before is left
+    /// where it will be overwritten (or, past the samples, is padding that is never used).
+    fn resize(&mut self, n: usize, keys: usize) {
+        self.start.resize(keys + 1, 0);
+        self.index.resize(n, 0);
+        self.x.resize(n + MASK_STEP, 0.0);
+        self.y.resize(n + MASK_STEP, 0.0);
+        self.time.resize(n + MASK_STEP, 0.0);
+        self.tile_column.resize(n, 0);
+    }
+
+    /// The samples of `buf`, whose times are `times`, placed straight from their times when
+    /// `spp` is a power of two no less than the bins and each pixel's times hold exactly one
+    /// sample in every `1/spp` of the shutter: every (pixel, bin) then holds `spp / bins`
+    /// samples, so a sample's place follows from its pixel and the `1/spp` stratum its time is
+    /// in, with nothing to count. The power-of-two nets' times are stratified so; it is
+    /// checked here, not assumed: `None` when some pixel's are not (or `spp` is not such a
+    /// power: 4×4 samples leave half the bins of a pixel empty).
+    fn place_stratified(&mut self, buf: &SampleBuffer, times: &[f32]) -> bool {
+        let (n, spp) = (buf.x.len(), buf.spp);
+        if !spp.is_power_of_two()
+            || spp < MAX_TIME_INTERVALS
+            || spp > 1 << FRACTION_BITS
+            || n > i32::MAX as usize
+        {
+            return false;
+        }
+        let per = spp / MAX_TIME_INTERVALS;
+        self.resize(n, buf.height * MAX_TIME_INTERVALS * buf.width);
+        for (k, start) in self.start.iter_mut().enumerate() {
+            *start = (k * per) as u32;
+        }
+        // As slices, so their bounds stay in registers (not read again after each store).
+        let (index, tile_column) = (&mut self.index[..n], &mut self.tile_column[..n]);
+        let (x, y, time) = (&mut self.x[..n], &mut self.y[..n], &mut self.time[..n]);
+        let (buf_x, buf_y) = (&buf.x[..n], &buf.y[..n]);
+        stratified_slots(buf, times, |s, slot, column| {
+            index[slot] = s as u32;
+            x[slot] = buf_x[s];
+            y[slot] = buf_y[s];
+            time[slot] = times[s];
+            tile_column[slot] = (column / TILE) as u16;
+        });
+        // Every sample still where it was put: no two share a slot, so the slots (each below
+        // `n`) are a permutation.
+        let mut placed = true;
+        stratified_slots(buf, times, |s, slot, _| {
+            placed &= index[slot] == s as u32;
+        });
+        placed
+    }
+
+    /// The samples of `buf`, whose times are `times`, by a counting sort on (row, bin, column):
+    /// for any pattern.
+    fn place_counted(&mut self, buf: &SampleBuffer, times: &[f32]) {
         let n = buf.x.len();
         let width = buf.width;
         let keys = buf.height * MAX_TIME_INTERVALS * width;
-        let times = buf.times();
         let [nx, ny] = buf.strata;
+        self.resize(n, keys);
         // Each sample's key and tile column, walking the buffer stratum row by row and each row
         // pixel by pixel (no division per sample). Each key is counted two entries on, so that
         // after the running sum `start[k + 1]` is where key k's samples go, and placing them
         // moves it to where key k + 1's begin: `start[..=keys]` is then the sorted runs'
         // starts, with no copy of the counts to place by.
-        let mut start = vec![0u32; keys + 2];
+        let start = &mut self.start;
+        start.clear();
+        start.resize(keys + 2, 0);
         let mut key = Vec::with_capacity(n);
         for (r, row) in times.chunks_exact(buf.columns).enumerate() {
             let row_key = r / ny * MAX_TIME_INTERVALS * width;
@@ -202,8 +296,6 @@ impl TimeBins {
             start[k] += start[k - 1];
         }
         // Placed walking the buffer as above, so each sample's tile column is known.
-        let mut index = vec![0u32; n];
-        let mut tile_column = vec![0u16; n];
         let mut s = 0;
         for column in (0..buf.height * ny).flat_map(|_| 0..width) {
             let tile = (column / TILE) as u16;
@@ -211,20 +303,78 @@ impl TimeBins {
                 let slot = &mut start[k as usize + 1];
                 let i = *slot as usize;
                 *slot += 1;
-                index[i] = s as u32;
-                tile_column[i] = tile;
+                self.index[i] = s as u32;
+                self.tile_column[i] = tile;
                 s += 1;
             }
         }
         start.pop();
-        // Each sorted sample's values gathered from the buffer's (padded as the fields say).
-        let sorted = |v: &[f32]| -> Vec<f32> {
-            let mut out = Vec::with_capacity(n + MASK_STEP);
-            out.extend(index.iter().map(|&s| v[s as usize]));
-            out.extend([0.0; MASK_STEP]);
-            out
-        };
-        let (x, y, time) = (sorted(&buf.x), sorted(&buf.y), sorted(&times));
+        // Each sorted sample's values gathered from the buffer's (the padding left as it is).
+        let index = &self.index;
+        for (out, v) in [
+            (&mut self.x, &buf.x[..]),
+            (&mut self.y, &buf.y),
+            (&mut self.time, times),
+        ] {
+            for (out, &s) in out.iter_mut().zip(index) {
+                *out = v[s as usize];
+            }
+        }
+    }
+}
+
+/// Calls `visit` with each sample of `buf` (whose times are `times`; a power of two samples per
+/// pixel, at least the bins), its slot in the order of [`TimeBins`] if placed by the `1/spp`
+/// stratum its time is in ([`Sorted::place_stratified`]), and its pixel column; eight
+/// samples' slots are made at once.
+#[inline(always)]
+fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usize, usize, usize)) {
+    let (width, [nx, ny]) = (buf.width, buf.strata);
+    let per = buf.spp / MAX_TIME_INTERVALS;
+    // A time's stratum and bin are the top bits of its `FRACTION_BITS`-bit fraction: scaling
+    // by a power of two is exact, then the floor (saturated, NaN to 0, kept in the shutter).
+    let (to_stratum, to_bin) = (
+        FRACTION_BITS - buf.spp.trailing_zeros(),
+        FRACTION_BITS - MAX_TIME_INTERVALS.trailing_zeros(),
+    );
+    let (log_nx, log_per) = (nx.trailing_zeros(), per.trailing_zeros());
+    let scale = f32x8::splat((1 << FRACTION_BITS) as f32);
+    let (least, most) = (i32x8::splat(0), i32x8::splat((1 << FRACTION_BITS) - 1));
+    let sub = i32x8::splat(per as i32 - 1);
+    let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+    for (r, row) in times.chunks_exact(buf.columns).enumerate() {
+        let row_key = i32x8::splat((r / ny * MAX_TIME_INTERVALS * width) as i32);
+        for (k, chunk) in row.chunks(LANES).enumerate() {
+            let mut t = [0.0; LANES];
+            t[..chunk.len()].copy_from_slice(chunk);
+            let fraction = (f32x8::new(t) * scale).trunc_int().max(least).min(most);
+            let column = (i32x8::splat((k * LANES) as i32) + lane) >> log_nx;
+            let key = row_key + (fraction >> to_bin) * width as i32 + column;
+            let slot = (key << log_per) | ((fraction >> to_stratum) & sub);
+            let (slot, column) = (slot.to_array(), column.to_array());
+            let first = r * buf.columns + k * LANES;
+            for l in 0..chunk.len() {
+                visit(first + l, slot[l] as usize, column[l] as usize);
+            }
+        }
+    }
+}
+
+impl TimeBins {
+    /// Sorts the samples of `buf` by row, bin and column (placed by their time strata where
+    /// the pattern stratifies time finely enough, else by a counting sort); `lens` says whether
+    /// their lens positions are needed.
+    pub fn new(buf: &SampleBuffer, lens: bool) -> TimeBins {
+        let width = buf.width;
+        let times = buf.times();
+        let Sorted {
+            start,
+            index,
+            x,
+            y,
+            time,
+            tile_column,
+        } = Sorted::take(buf, &times);
         let disc = if lens {
             let lenses = buf.times_and_lenses(true);
             index
@@ -296,10 +446,28 @@ impl TimeBins {
 
     /// Notes that any sample may see something nearer now (a grid was sampled without these
     /// bins, a still one).
-    pub fn depths_fell(&mut self) {
+    fn depths_fell(&mut self) {
         self.stale_cells.clear();
         self.stale.fill(true);
         self.stale_cells.extend(0..self.far.len() as u32);
+    }
+
+    /// Notes that the samples of `buf`'s pixels under raster bound `bound` may see something
+    /// nearer now, in every bin (a still grid within `bound` was sampled without these bins):
+    /// only the tiles under it are computed again, not the whole region's.
+    pub fn depths_fell_under(&mut self, buf: &SampleBuffer, bound: &Rect) {
+        if !bound.overlaps(&buf.region()) {
+            return;
+        }
+        let [px0, py0, px1, py1] = buf.pixels_under(bound);
+        for row in py0 / TILE..=py1 / TILE {
+            for bin in 0..MAX_TIME_INTERVALS {
+                let cell = self.cell(row, bin, 0);
+                for c in cell + px0 / TILE..=cell + px1 / TILE {
+                    self.touch(c);
+                }
+            }
+        }
     }
 
     /// Computes the farthest depth again in every cell whose samples may see something nearer
@@ -353,6 +521,21 @@ impl TimeBins {
     fn run(&self, row: usize, bin: usize, first: usize, last: usize) -> std::ops::Range<usize> {
         let key = (row * MAX_TIME_INTERVALS + bin) * self.width;
         self.start[key + first] as usize..self.start[key + last + 1] as usize
+    }
+}
+
+impl Drop for TimeBins {
+    /// Hands the sorted arrays back to the thread for its next bucket.
+    fn drop(&mut self) {
+        Sorted {
+            start: std::mem::take(&mut self.start),
+            index: std::mem::take(&mut self.index),
+            x: std::mem::take(&mut self.x),
+            y: std::mem::take(&mut self.y),
+            time: std::mem::take(&mut self.time),
+            tile_column: std::mem::take(&mut self.tile_column),
+        }
+        .give_back();
     }
 }
 
@@ -420,65 +603,57 @@ impl MotionTrack {
         let vertices = keys[0].raster.len();
         let mut boundary = Vec::with_capacity((intervals + 1) * vertices);
         for m in 0..=intervals {
-            let t = m as f32 / intervals as f32;
-            boundary.extend((0..vertices).map(|k| position_at(keys, &fractions, k, t)));
+            // The keys around a boundary are found once for all its vertices.
+            let segment = Segment::at(&fractions, m as f32 / intervals as f32);
+            boundary.extend((0..vertices).map(|k| segment.position(keys, k)));
         }
-        let kinked: Vec<bool> = (0..intervals)
-            .map(|m| {
-                let (t0, t1) = (
-                    m as f32 / intervals as f32,
-                    (m + 1) as f32 / intervals as f32,
-                );
-                fractions.iter().any(|&f| f > t0 && f < t1)
-            })
+        let inside = |m: usize| {
+            let (t0, t1) = (
+                m as f32 / intervals as f32,
+                (m + 1) as f32 / intervals as f32,
+            );
+            keys.iter()
+                .zip(&fractions)
+                .filter(move |&(_, &f)| f > t0 && f < t1)
+                .map(|(key, _)| &key.raster[..])
+        };
+        let kinked: Vec<bool> = (0..intervals).map(|m| inside(m).next().is_some()).collect();
+        // Each block's extent at each boundary (boundary after boundary), from which its
+        // extent over an interval is the union of those at the interval's ends (and, in a
+        // bent interval, its vertices at the keys inside).
+        let (blocks_per_row, block_rows) = (nu.div_ceil(grid::TILE), nv.div_ceil(grid::TILE));
+        let count = blocks_per_row * block_rows;
+        let block = |b: usize| grid::block_vertices(nu, nv, b % blocks_per_row, b / blocks_per_row);
+        let extent_of =
+            |points: &[Vec3], b: usize| block(b).fold(Extent::EMPTY, |e, k| e.with(points[k]));
+        let ends: Vec<Extent> = boundary
+            .chunks_exact(vertices)
+            .flat_map(|points| (0..count).map(move |b| extent_of(points, b)))
             .collect();
-        let blocks_per_row = nu.div_ceil(grid::TILE);
-        let mut track = MotionTrack {
+        let mut blocks = Vec::with_capacity(count * intervals);
+        let mut whole = vec![Extent::EMPTY; intervals];
+        for b in 0..count {
+            for (m, whole) in whole.iter_mut().enumerate() {
+                let mut extent = ends[m * count + b].union(ends[(m + 1) * count + b]);
+                if kinked[m] {
+                    for points in inside(m) {
+                        extent = extent.union(extent_of(points, b));
+                    }
+                }
+                *whole = whole.union(extent);
+                blocks.push(extent.reach(view));
+            }
+        }
+        MotionTrack {
             fractions,
             intervals,
             vertices,
             boundary,
             kinked,
-            spans: Vec::new(),
-            blocks: Vec::with_capacity(blocks_per_row * nv.div_ceil(grid::TILE) * intervals),
+            spans: whole.into_iter().map(|e| e.reach(view)).collect(),
+            blocks,
             blocks_per_row,
-        };
-        let every: Vec<usize> = (0..vertices).collect();
-        track.spans = (0..intervals)
-            .map(|m| track.span(keys, m, &every, view))
-            .collect();
-        for tj in 0..nv.div_ceil(grid::TILE) {
-            for ti in 0..blocks_per_row {
-                let block: Vec<usize> = grid::block_vertices(nu, nv, ti, tj).collect();
-                for m in 0..intervals {
-                    let span = track.span(keys, m, &block, view);
-                    track.blocks.push(span);
-                }
-            }
         }
-        track
-    }
-
-    /// Where the grid vertices `vertices` (indices) can be over interval `m` (of a grid whose
-    /// motion keys are `keys`): at the interval's ends and at the keys inside it, grown by
-    /// their largest circle of confusion through `view`.
-    fn span(&self, keys: &[GridKey], m: usize, vertices: &[usize], view: &View) -> Reach {
-        let v = self.vertices;
-        let (t0, t1) = (
-            m as f32 / self.intervals as f32,
-            (m + 1) as f32 / self.intervals as f32,
-        );
-        let ends = [m, m + 1].map(|b| &self.boundary[b * v..(b + 1) * v]);
-        let inside = keys
-            .iter()
-            .zip(&self.fractions)
-            .filter(|&(_, &f)| f > t0 && f < t1)
-            .map(|(key, _)| &key.raster[..]);
-        let sets: Vec<&[Vec3]> = ends.into_iter().chain(inside).collect();
-        let points = sets
-            .iter()
-            .flat_map(|p| vertices.iter().map(move |&k| p[k]));
-        Reach::of(points, view)
     }
 
     /// How many time intervals the shutter is cut into.
@@ -494,14 +669,29 @@ impl MotionTrack {
             + (self.spans.len() + self.blocks.len()) * std::mem::size_of::<Reach>()
     }
 
-    /// Where the micropolygon with grid vertices `corners` can be over interval `m` (of a grid
-    /// whose motion keys are `keys`): its corners at the interval's ends and at the keys inside
-    /// it, grown by their largest circle of confusion through `view`.
+    /// The corners `corners` (grid vertices) at the start and the end of interval `m`.
     #[inline(always)]
-    fn reach(&self, keys: &[GridKey], corners: [usize; 4], m: usize, view: &View) -> Reach {
+    fn ends(&self, corners: [usize; 4], m: usize) -> [[Vec3; 4]; 2] {
         let v = self.vertices;
-        let start = at_corners(&self.boundary[m * v..(m + 1) * v], corners);
-        let end = at_corners(&self.boundary[(m + 1) * v..(m + 2) * v], corners);
+        [
+            at_corners(&self.boundary[m * v..(m + 1) * v], corners),
+            at_corners(&self.boundary[(m + 1) * v..(m + 2) * v], corners),
+        ]
+    }
+
+    /// Where the micropolygon with grid vertices `corners`, there at the ends of interval `m`
+    /// ([`MotionTrack::ends`]), can be over that interval (of a grid whose motion keys are
+    /// `keys`): its corners at the interval's ends and at the keys inside it, grown by their
+    /// largest circle of confusion through `view`.
+    #[inline(always)]
+    fn reach(
+        &self,
+        keys: &[GridKey],
+        corners: [usize; 4],
+        [start, end]: &[[Vec3; 4]; 2],
+        m: usize,
+        view: &View,
+    ) -> Reach {
         // Straight-line code: a loop here was not unrolled.
         let mut extent = Extent::at(start[0]);
         extent.include(start[1]);
@@ -542,16 +732,43 @@ impl MotionTrack {
 /// Where vertex `k` is on screen at shutter fraction `t`, before the lens: its keys' raster
 /// positions interpolated piecewise linearly (`fractions` are the keys' times).
 fn position_at(keys: &[GridKey], fractions: &[f32], k: usize, t: f32) -> Vec3 {
-    let after = fractions.partition_point(|&f| f <= t);
-    if after == 0 {
-        return keys[0].raster[k];
+    Segment::at(fractions, t).position(keys, k)
+}
+
+/// Where a shutter fraction lies among a grid's motion keys: before the first or after the
+/// last (that key's positions hold), or between two (interpolated by a weight), found once for
+/// every vertex at that time.
+#[derive(Debug, Clone, Copy)]
+enum Segment {
+    /// At key `k`'s positions.
+    Key(usize),
+    /// Between keys `k` and `k + 1`, the weight of `k + 1`.
+    Between(usize, f32),
+}
+
+impl Segment {
+    /// The segment of keys at shutter fractions `fractions` that holds fraction `t`.
+    fn at(fractions: &[f32], t: f32) -> Segment {
+        let after = fractions.partition_point(|&f| f <= t);
+        if after == 0 {
+            return Segment::Key(0);
+        }
+        if after == fractions.len() {
+            return Segment::Key(after - 1);
+        }
+        let (f0, f1) = (fractions[after - 1], fractions[after]);
+        let w = if f1 > f0 { (t - f0) / (f1 - f0) } else { 0.0 };
+        Segment::Between(after - 1, w)
     }
-    if after == keys.len() {
-        return keys[after - 1].raster[k];
+
+    /// Vertex `k`'s raster position there, of a grid whose motion keys are `keys`.
+    #[inline]
+    fn position(self, keys: &[GridKey], k: usize) -> Vec3 {
+        match self {
+            Segment::Key(key) => keys[key].raster[k],
+            Segment::Between(key, w) => keys[key].raster[k].lerp(keys[key + 1].raster[k], w),
+        }
     }
-    let (f0, f1) = (fractions[after - 1], fractions[after]);
-    let w = if f1 > f0 { (t - f0) / (f1 - f0) } else { 0.0 };
-    keys[after - 1].raster[k].lerp(keys[after].raster[k], w)
 }
 
 /// The lanes of `hits` whose triangle (of `triangles`, with `corners` moved to each lane's
@@ -625,6 +842,30 @@ struct Extent {
 }
 
 impl Extent {
+    /// The extent of no point (it overlaps nothing).
+    const EMPTY: Extent = Extent {
+        low: [f32::INFINITY; 3],
+        high: [f32::NEG_INFINITY; 3],
+    };
+
+    /// It grown to hold `p` (as [`Extent::include`]).
+    #[inline(always)]
+    fn with(mut self, p: Vec3) -> Extent {
+        self.include(p);
+        self
+    }
+
+    /// The extent of its points and `other`'s.
+    #[inline(always)]
+    fn union(self, other: Extent) -> Extent {
+        let ([a, b, c], [d, e, f]) = (self.low, other.low);
+        let ([g, h, i], [j, k, l]) = (self.high, other.high);
+        Extent {
+            low: [least(a, d), least(b, e), least(c, f)],
+            high: [most(g, j), most(h, k), most(i, l)],
+        }
+    }
+
     /// The extent of `p` alone.
     #[inline(always)]
     fn at(p: Vec3) -> Extent {
@@ -637,8 +878,6 @@ impl Extent {
     /// Grows it to hold `p`.
     #[inline(always)]
     fn include(&mut self, p: Vec3) {
-        let least = |a: f32, b: f32| if a < b { a } else { b };
-        let most = |a: f32, b: f32| if a > b { a } else { b };
         let [x, y, z] = self.low;
         self.low = [least(p.x, x), least(p.y, y), least(p.z, z)];
         let [x, y, z] = self.high;
@@ -658,6 +897,26 @@ impl Extent {
     }
 }
 
+/// The lesser of `a` and `b` by a plain comparison (`b` when `a` is NaN), cheaper than `min`.
+#[inline(always)]
+fn least(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The greater of `a` and `b` by a plain comparison (`b` when `a` is NaN), cheaper than `max`.
+#[inline(always)]
+fn most(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Where a micropolygon (or a whole grid) can be over one time interval.
 #[derive(Debug, Clone, Copy)]
 struct Reach {
@@ -672,16 +931,6 @@ struct Reach {
 }
 
 impl Reach {
-    /// Where `points` (raster x, y and depth) can be seen through `view`'s lens.
-    fn of(points: impl Iterator<Item = Vec3>, view: &View) -> Reach {
-        let (mut bound, mut near, mut far) = (Rect::EMPTY, f32::INFINITY, f32::NEG_INFINITY);
-        for p in points {
-            bound = bound.include(p.truncate());
-            (near, far) = (near.min(p.z), far.max(p.z));
-        }
-        Reach::grown(bound, near, far, view)
-    }
-
     /// A raster bound over depths `near` to `far`, grown by the circle of confusion.
     fn grown(bound: Rect, near: f32, far: f32, view: &View) -> Reach {
         // The circle of confusion is largest at the nearest or farthest depth.
@@ -702,17 +951,17 @@ impl Reach {
 struct Sweep {
     start: [Vec3; 4],
     travel: [Vec3; 4],
-    /// The extent's least x and y at the interval's start and their rates, and the greatest,
-    /// each in every lane for [`Sweep::cover_mask`].
-    low: [f32x8; 2],
-    low_rate: [f32x8; 2],
-    high: [f32x8; 2],
-    high_rate: [f32x8; 2],
+    /// The extent's least x and y at the interval's start and their rates, and the greatest.
+    low: Vec2,
+    low_rate: Vec2,
+    high: Vec2,
+    high_rate: Vec2,
 }
 
 impl Sweep {
     /// The sweep from corners `start` to `end`, its extent grown by `grow` pixels (the lens).
-    fn new(start: [Vec3; 4], end: [Vec3; 4], grow: f32) -> Sweep {
+    #[inline(always)]
+    fn new([start, end]: [[Vec3; 4]; 2], grow: f32) -> Sweep {
         let travel = [
             end[0] - start[0],
             end[1] - start[1],
@@ -729,14 +978,13 @@ impl Sweep {
         };
         let (s, d) = (xy(&start), xy(&travel));
         let fold = |v: [Vec2; 4], f: fn(Vec2, Vec2) -> Vec2| f(f(v[0], v[1]), f(v[2], v[3]));
-        let lanes = |v: Vec2| [f32x8::splat(v.x), f32x8::splat(v.y)];
         Sweep {
             start,
             travel,
-            low: lanes(fold(s, Vec2::min) - Vec2::splat(grow)),
-            low_rate: lanes(fold(d, Vec2::min)),
-            high: lanes(fold(s, Vec2::max) + Vec2::splat(grow)),
-            high_rate: lanes(fold(d, Vec2::max)),
+            low: fold(s, Vec2::min) - Vec2::splat(grow),
+            low_rate: fold(d, Vec2::min),
+            high: fold(s, Vec2::max) + Vec2::splat(grow),
+            high_rate: fold(d, Vec2::max),
         }
     }
 
@@ -753,10 +1001,11 @@ impl Sweep {
         m: usize,
     ) -> u64 {
         let (n, m) = (f32x8::splat(intervals as f32), f32x8::splat(m as f32));
-        let [low_x, low_y] = self.low;
-        let [low_rate_x, low_rate_y] = self.low_rate;
-        let [high_x, high_y] = self.high;
-        let [high_rate_x, high_rate_y] = self.high_rate;
+        let lanes = |v: Vec2| [f32x8::splat(v.x), f32x8::splat(v.y)];
+        let [low_x, low_y] = lanes(self.low);
+        let [low_rate_x, low_rate_y] = lanes(self.low_rate);
+        let [high_x, high_y] = lanes(self.high);
+        let [high_rate_x, high_rate_y] = lanes(self.high_rate);
         let len = chunk.len();
         // Whole steps (the arrays' padding holds the last one's excess).
         let steps = chunk.start..chunk.start + len.next_multiple_of(MASK_STEP);
@@ -837,7 +1086,7 @@ impl SampleBuffer<'_> {
             .collect();
         let intervals = track.intervals;
         let bins_per = MAX_TIME_INTERVALS / intervals;
-        let (w, v) = (grid.nu + 1, track.vertices);
+        let w = grid.nu + 1;
         let region = self.region();
         // Reused from micropolygon to micropolygon: only the filled lanes are read.
         let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
@@ -874,7 +1123,8 @@ impl SampleBuffer<'_> {
                 while left != 0 {
                     let m = left.trailing_zeros() as usize;
                     left &= left - 1;
-                    let reach = track.reach(&grid.keys, corners, m, view);
+                    let ends = track.ends(corners, m);
+                    let reach = track.reach(&grid.keys, corners, &ends, m, view);
                     if !self.may_see(&reach, &region) {
                         continue;
                     }
@@ -886,11 +1136,7 @@ impl SampleBuffer<'_> {
                     }
                     // Motion linear inside the interval (no key strictly inside) is swept from
                     // the corners at its ends; otherwise corners are interpolated between keys.
-                    let sweep = (!track.kinked[m]).then(|| {
-                        let at =
-                            |b: usize| at_corners(&track.boundary[b * v..(b + 1) * v], corners);
-                        Sweep::new(at(m), at(m + 1), reach.coc)
-                    });
+                    let sweep = (!track.kinked[m]).then(|| Sweep::new(ends, reach.coc));
                     let [px0, py0, px1, py1] = pixels;
                     for py in py0..=py1 {
                         for bin in bin_range.clone() {
@@ -1112,7 +1358,8 @@ mod tests {
 
     #[test]
     fn time_bins_hold_every_sample_once_under_its_row_bin_and_column() {
-        for strata in [[4, 4], [3, 2]] {
+        // 8 × 8 and 4 × 8 placed by their time strata, the others counted.
+        for strata in [[8, 8], [4, 8], [4, 4], [3, 2]] {
             let pattern = SamplePattern::new(strata, 9);
             let buf = buffer(&pattern);
             let bins = TimeBins::new(&buf, true);
@@ -1144,6 +1391,41 @@ mod tests {
     }
 
     #[test]
+    fn samples_are_placed_by_time_strata_only_when_every_pixel_has_one_per_stratum() {
+        let pattern = SamplePattern::new([8, 8], 2);
+        let buf = buffer(&pattern);
+        let times = buf.times();
+        let (mut placed, mut counted) = (Sorted::default(), Sorted::default());
+        assert!(placed.place_stratified(&buf, &times));
+        counted.place_counted(&buf, &times);
+        // The same runs, each with the same samples (in another order inside a run).
+        assert_eq!(placed.start, counted.start);
+        for run in placed.start.windows(2) {
+            let run = run[0] as usize..run[1] as usize;
+            let mut a = placed.index[run.clone()].to_vec();
+            let mut b = counted.index[run.clone()].to_vec();
+            a.sort_unstable();
+            b.sort_unstable();
+            assert_eq!(a, b);
+            for i in run {
+                let s = placed.index[i] as usize;
+                assert_eq!(
+                    [placed.x[i], placed.y[i], placed.time[i]],
+                    [buf.x[s], buf.y[s], times[s]]
+                );
+            }
+        }
+        // Two samples of a pixel in one 1/64 of the shutter: counted instead.
+        let mut clash = times.clone();
+        clash[1] = clash[0];
+        assert!(!Sorted::default().place_stratified(&buf, &clash));
+        // 16 samples cannot fill 32 bins.
+        let pattern = SamplePattern::new([4, 4], 2);
+        let buf = buffer(&pattern);
+        assert!(!Sorted::default().place_stratified(&buf, &buf.times()));
+    }
+
+    #[test]
     fn the_cover_mask_keeps_every_sample_the_moving_micropolygon_covers() {
         let pattern = SamplePattern::new([8, 8], 3);
         let buf = buffer(&pattern);
@@ -1152,7 +1434,7 @@ mod tests {
         let start =
             [(-2.5, 6.0), (-0.5, 6.2), (-2.3, 8.0), (-0.4, 8.1)].map(|(x, y)| Vec3::new(x, y, 1.0));
         let end = start.map(|p| p + Vec3::new(6.0, 1.0, 0.0));
-        let sweep = Sweep::new(start, end, 0.0);
+        let sweep = Sweep::new([start, end], 0.0);
         let (intervals, m) = (4, 1);
         let (mut covered, mut kept) = (0, 0);
         // Chunks of every length up to a whole mask, ending where the sorted samples end.
@@ -1236,6 +1518,46 @@ mod tests {
     }
 
     #[test]
+    fn a_still_grid_refreshes_the_depth_tiles_under_its_bound_to_what_all_would_give() {
+        // 8 × 8 samples: every cell holds some.
+        let pattern = SamplePattern::new([8, 8], 5);
+        let mut buf = SampleBuffer::new(-3, 5, 12, 10, &pattern, Vec3::ZERO, 0, 0.01, 100.0);
+        let mut bins = TimeBins::new(&buf, false);
+        bins.refresh(&buf.depth, buf.height);
+        // A still grid over the top left tile and parts of its neighbours (past the region's
+        // edge too) brings the samples it covers to depth 3.
+        let bound = Rect {
+            min: Vec2::new(-3.5, 4.0),
+            max: Vec2::new(1.2, 9.5),
+        };
+        let mut hit = 0;
+        for s in 0..buf.x.len() {
+            let p = Vec2::new(buf.x[s], buf.y[s]);
+            if p.cmpge(bound.min).all() && p.cmple(bound.max).all() {
+                buf.depth[s] = 3.0;
+                hit += 1;
+            }
+        }
+        assert!(hit > 16 * 64, "{hit}");
+        bins.depths_fell_under(&buf, &bound);
+        let touched = bins.stale_cells.len();
+        bins.refresh(&buf.depth, buf.height);
+        // Fewer cells than the region's, and the bounds every cell's refresh would give.
+        assert!(touched < bins.far.len(), "{touched} of {}", bins.far.len());
+        let mut all = TimeBins::new(&buf, false);
+        all.refresh(&buf.depth, buf.height);
+        assert_eq!(bins.far, all.far);
+        assert!(bins.far.iter().any(|&f| f == 3.0));
+        // A bound outside the region touches nothing.
+        let away = Rect {
+            min: Vec2::new(100.0, 100.0),
+            max: Vec2::new(101.0, 101.0),
+        };
+        bins.depths_fell_under(&buf, &away);
+        assert!(bins.stale_cells.is_empty());
+    }
+
+    #[test]
     fn a_blocks_bound_holds_each_of_its_micropolygons_in_every_interval() {
         // A 6 × 5 grid (blocks of 4 × 4 and smaller at its edges) that moves, turns, shrinks
         // and changes depth over three keys, one of them inside an interval, seen through a
@@ -1277,7 +1599,7 @@ mod tests {
                 let block = j / grid::TILE * track.blocks_per_row + i / grid::TILE;
                 for m in 0..n {
                     let (mp, span) = (
-                        track.reach(&keys, corners, m, &view),
+                        track.reach(&keys, corners, &track.ends(corners, m), m, &view),
                         track.blocks[block * n + m],
                     );
                     let inside = mp.rect.min.cmpge(span.rect.min).all()
