@@ -246,18 +246,18 @@ impl Sorted {
         let (index, tile_column) = (&mut self.index[..n], &mut self.tile_column[..n]);
         let (x, y, time) = (&mut self.x[..n], &mut self.y[..n], &mut self.time[..n]);
         let (buf_x, buf_y) = (&buf.x[..n], &buf.y[..n]);
+        // Each sample put in a slot none took before it: the slots (each below `n`) are then
+        // a permutation.
+        const FREE: u32 = u32::MAX;
+        index.fill(FREE);
+        let mut placed = true;
         stratified_slots(buf, times, |s, slot, column| {
+            placed &= index[slot] == FREE;
             index[slot] = s as u32;
             x[slot] = buf_x[s];
             y[slot] = buf_y[s];
             time[slot] = times[s];
             tile_column[slot] = (column / TILE) as u16;
-        });
-        // Every sample still where it was put: no two share a slot, so the slots (each below
-        // `n`) are a permutation.
-        let mut placed = true;
-        stratified_slots(buf, times, |s, slot, _| {
-            placed &= index[slot] == s as u32;
         });
         placed
     }
@@ -539,11 +539,15 @@ impl Drop for TimeBins {
     }
 }
 
-/// The points of `points` at a micropolygon's grid vertices `corners`, indexed one by one (an
-/// array `map` here was a call per micropolygon and bucket, not inlined).
+/// The points of `points` at a micropolygon's grid vertices `corners` (a, b, c, d, where b is
+/// a + 1 and d is c + 1: a vertex and the next along its row, in two rows), read as two pairs,
+/// so two bounds checks where four indices took four (an array `map` here was a call per
+/// micropolygon and bucket, not inlined).
 #[inline(always)]
 fn at_corners(points: &[Vec3], [a, b, c, d]: [usize; 4]) -> [Vec3; 4] {
-    [points[a], points[b], points[c], points[d]]
+    debug_assert!(b == a + 1 && d == c + 1, "corners {:?}", [a, b, c, d]);
+    let (top, bottom) = (&points[a..a + 2], &points[c..c + 2]);
+    [top[0], top[1], bottom[0], bottom[1]]
 }
 
 /// Shirley and Chiu's concentric map of the unit square onto the unit disc (keeps strata).
