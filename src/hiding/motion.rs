@@ -775,16 +775,19 @@ impl Segment {
     }
 }
 
-/// The lanes of `hits` whose triangle (of `triangles`, with `corners` moved to each lane's
+/// The lanes of `hits` whose triangle (of `quad`'s, with `corners` moved to each lane's
 /// sample) faces the other way than it did at the grid's shading key: those samples see the
 /// side of the surface that faced away when it was shaded.
-fn turned_over(
-    grid: &ShadedGrid,
-    corners: &Corners,
-    hits: &lanes::Hits,
-    triangles: &[[usize; 3]; 2],
-) -> u32 {
-    let shading = &grid.keys[grid.shading_key].raster;
+fn turned_over(grid: &ShadedGrid, quad: &mut Quad, corners: &Corners, hits: &lanes::Hits) -> u32 {
+    // How each triangle faced at the shading key (twice its signed area), made once per
+    // micropolygon rather than per hit.
+    let then = *quad.shaded_facing.get_or_insert_with(|| {
+        let shading = &grid.keys[grid.shading_key].raster;
+        quad.triangles.map(|tri| {
+            let at = |k: usize| shading[tri[k]].truncate();
+            (at(1) - at(0)).perp_dot(at(2) - at(0))
+        })
+    });
     let mut back = 0;
     let mut mask = hits.mask;
     while mask != 0 {
@@ -796,9 +799,7 @@ fn turned_over(
         } else {
             ([0, 1, 3], 0)
         };
-        let at = |k: usize| shading[triangles[which][k]].truncate();
-        let then = (at(1) - at(0)).perp_dot(at(2) - at(0));
-        if then * corners.area(l, tri) < 0.0 {
+        if then[which] * corners.area(l, tri) < 0.0 {
             back |= 1 << l;
         }
     }
@@ -1052,6 +1053,9 @@ struct Quad {
     flat: Option<usize>,
     /// Colour and AOVs at a, b, c, d, made at the micropolygon's first opaque hits.
     values: Option<CornerValues>,
+    /// Twice the signed raster area of each triangle at the grid's shading key (how it faced
+    /// when shaded), made at the micropolygon's first hits on a grid with a back side.
+    shaded_facing: Option<[f32; 2]>,
 }
 
 impl SampleBuffer<'_> {
@@ -1119,6 +1123,7 @@ impl SampleBuffer<'_> {
                     triangles: [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]],
                     flat: (interpolation == Interpolation::Constant).then_some(a),
                     values: None,
+                    shaded_facing: None,
                 };
                 let mut touched = false;
                 // The intervals where some of its block is seen here, each bounded for this
@@ -1226,12 +1231,12 @@ impl SampleBuffer<'_> {
         corners: &Corners,
     ) -> u32 {
         let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
-        let triangles = &quad.triangles;
         let back = if grid.back_color.is_empty() {
             0
         } else {
-            turned_over(grid, corners, &hits, triangles)
+            turned_over(grid, quad, corners, &hits)
         };
+        let triangles = &quad.triangles;
         if back == 0 && !grid.transparent && grid.cutoff.is_none() {
             // Corners a, b, c, d from triangles (a, b, d) and (a, d, c).
             let [[a, b, d], [_, _, c]] = *triangles;
