@@ -1002,10 +1002,10 @@ impl Sweep {
         &self,
         bins: &TimeBins,
         chunk: std::ops::Range<usize>,
-        intervals: usize,
-        m: usize,
+        intervals: f32,
+        m: f32,
     ) -> u64 {
-        let (n, m) = (f32x8::splat(intervals as f32), f32x8::splat(m as f32));
+        let (n, m) = (f32x8::splat(intervals), f32x8::splat(m));
         let lanes = |v: Vec2| [f32x8::splat(v.x), f32x8::splat(v.y)];
         let [low_x, low_y] = lanes(self.low);
         let [low_rate_x, low_rate_y] = lanes(self.low_rate);
@@ -1146,6 +1146,9 @@ impl SampleBuffer<'_> {
                     // Motion linear inside the interval (no key strictly inside) is swept from
                     // the corners at its ends; otherwise corners are interpolated between keys.
                     let sweep = (!track.kinked[m]).then(|| Sweep::new(ends, reach.coc));
+                    // As floats once, not per candidate (a conversion from `usize` is several
+                    // instructions).
+                    let (n_f, m_f) = (intervals as f32, m as f32);
                     let [px0, py0, px1, py1] = pixels;
                     for py in py0..=py1 {
                         for bin in bin_range.clone() {
@@ -1157,9 +1160,7 @@ impl SampleBuffer<'_> {
                                 // The candidates the sweep may cover, found without a branch
                                 // per sample (then visited bit by bit).
                                 let mut mask = match &sweep {
-                                    Some(sweep) => {
-                                        sweep.cover_mask(bins, chunk.clone(), intervals, m)
-                                    }
+                                    Some(sweep) => sweep.cover_mask(bins, chunk.clone(), n_f, m_f),
                                     None => u64::MAX >> (MASK_CHUNK - chunk.len()),
                                 };
                                 while mask != 0 {
@@ -1172,9 +1173,7 @@ impl SampleBuffer<'_> {
                                     }
                                     let t = bins.time[i];
                                     let mut moved = match &sweep {
-                                        Some(sweep) => {
-                                            sweep.corners_at(t * intervals as f32 - m as f32)
-                                        }
+                                        Some(sweep) => sweep.corners_at(t * n_f - m_f),
                                         None => {
                                             corners.map(|k| track.position(&grid.keys, k, m, t))
                                         }
@@ -1454,7 +1453,7 @@ mod tests {
                 break;
             }
             let chunk = first..(first + len).min(n);
-            let mask = sweep.cover_mask(&bins, chunk.clone(), intervals, m);
+            let mask = sweep.cover_mask(&bins, chunk.clone(), intervals as f32, m as f32);
             assert_eq!(mask >> chunk.len(), 0, "bits past the chunk");
             for (k, i) in chunk.clone().enumerate() {
                 let f = bins.time[i] * intervals as f32 - m as f32;
