@@ -231,8 +231,7 @@ impl Sorted {
     fn place_stratified(&mut self, buf: &SampleBuffer, times: &[f32]) -> bool {
         let (n, spp) = (buf.x.len(), buf.spp);
         if !spp.is_power_of_two()
-            || spp < MAX_TIME_INTERVALS
-            || spp > 1 << FRACTION_BITS
+            || !(MAX_TIME_INTERVALS..=1 << FRACTION_BITS).contains(&spp)
             || n > i32::MAX as usize
         {
             return false;
@@ -1555,7 +1554,7 @@ mod tests {
         let mut all = TimeBins::new(&buf, false);
         all.refresh(&buf.depth, buf.height);
         assert_eq!(bins.far, all.far);
-        assert!(bins.far.iter().any(|&f| f == 3.0));
+        assert!(bins.far.contains(&3.0));
         // A bound outside the region touches nothing.
         let away = Rect {
             min: Vec2::new(100.0, 100.0),
