@@ -148,19 +148,8 @@ fn on_boundary(f: f32) -> f32 {
 pub struct TimeBins {
     /// Pixels per row of the region.
     width: usize,
-    /// Per (row, bin, column), where its samples start in the sorted arrays (one more entry at
-    /// the end).
-    start: Vec<u32>,
-    /// Each sorted sample's index in the sample buffer.
-    index: Vec<u32>,
-    /// Each sorted sample's raster x, then [`MASK_STEP`] entries of padding.
-    x: Vec<f32>,
-    /// Each sorted sample's raster y, then padding as `x`.
-    y: Vec<f32>,
-    /// Each sorted sample's time as a fraction of the shutter, then padding as `x`.
-    time: Vec<f32>,
-    /// Each sorted sample's tile column.
-    tile_column: Vec<u16>,
+    /// The samples in order, and where each (row, bin, column)'s start.
+    sorted: Sorted,
     /// Each sorted sample's lens position on the unit disc (empty for a pinhole).
     disc: Vec<Vec2>,
     /// Tiles per row of the region.
@@ -181,11 +170,17 @@ pub struct TimeBins {
 /// clears what it overwrites anyway.
 #[derive(Debug, Default)]
 struct Sorted {
+    /// Per (row, bin, column), where its samples start (one more entry at the end).
     start: Vec<u32>,
+    /// Each sorted sample's index in the sample buffer.
     index: Vec<u32>,
+    /// Each sorted sample's raster x, then [`MASK_STEP`] entries of padding.
     x: Vec<f32>,
+    /// Each sorted sample's raster y, then padding as `x`.
     y: Vec<f32>,
+    /// Each sorted sample's time as a fraction of the shutter, then padding as `x`.
     time: Vec<f32>,
+    /// Each sorted sample's tile column.
     tile_column: Vec<u16>,
 }
 
@@ -366,17 +361,11 @@ impl TimeBins {
     pub fn new(buf: &SampleBuffer, lens: bool) -> TimeBins {
         let width = buf.width;
         let times = buf.times();
-        let Sorted {
-            start,
-            index,
-            x,
-            y,
-            time,
-            tile_column,
-        } = Sorted::take(buf, &times);
+        let sorted = Sorted::take(buf, &times);
         let disc = if lens {
             let lenses = buf.times_and_lenses(true);
-            index
+            sorted
+                .index
                 .iter()
                 .map(|&s| concentric_disc(lenses[s as usize].1))
                 .collect()
@@ -387,12 +376,7 @@ impl TimeBins {
         let cells = buf.height.div_ceil(TILE) * MAX_TIME_INTERVALS * tile_columns;
         let mut bins = TimeBins {
             width,
-            start,
-            index,
-            x,
-            y,
-            time,
-            tile_column,
+            sorted,
             disc,
             tile_columns,
             far: vec![f32::INFINITY; cells],
@@ -415,7 +399,7 @@ impl TimeBins {
     /// Sorted sample `i`'s raster position.
     #[cfg(test)]
     fn position(&self, i: usize) -> Vec2 {
-        Vec2::new(self.x[i], self.y[i])
+        Vec2::new(self.sorted.x[i], self.sorted.y[i])
     }
 
     /// The cell of the tile at tile row `row`, tile column `column`, and bin `bin`.
@@ -481,7 +465,7 @@ impl TimeBins {
             let (first, last) = (column * TILE, (column * TILE + TILE).min(width) - 1);
             let mut far = 0.0f32;
             for py in row * TILE..(row * TILE + TILE).min(height) {
-                for &s in &self.index[self.run(py, bin, first, last)] {
+                for &s in &self.sorted.index[self.run(py, bin, first, last)] {
                     far = far.max(depth[s as usize]);
                 }
             }
@@ -519,22 +503,14 @@ impl TimeBins {
     #[inline]
     fn run(&self, row: usize, bin: usize, first: usize, last: usize) -> std::ops::Range<usize> {
         let key = (row * MAX_TIME_INTERVALS + bin) * self.width;
-        self.start[key + first] as usize..self.start[key + last + 1] as usize
+        self.sorted.start[key + first] as usize..self.sorted.start[key + last + 1] as usize
     }
 }
 
 impl Drop for TimeBins {
     /// Hands the sorted arrays back to the thread for its next bucket.
     fn drop(&mut self) {
-        Sorted {
-            start: std::mem::take(&mut self.start),
-            index: std::mem::take(&mut self.index),
-            x: std::mem::take(&mut self.x),
-            y: std::mem::take(&mut self.y),
-            time: std::mem::take(&mut self.time),
-            tile_column: std::mem::take(&mut self.tile_column),
-        }
-        .give_back();
+        std::mem::take(&mut self.sorted).give_back();
     }
 }
 
@@ -1014,9 +990,9 @@ impl Sweep {
         // Whole steps (the arrays' padding holds the last one's excess).
         let steps = chunk.start..chunk.start + len.next_multiple_of(MASK_STEP);
         let (time, x, y) = (
-            &bins.time[steps.clone()],
-            &bins.x[steps.clone()],
-            &bins.y[steps],
+            &bins.sorted.time[steps.clone()],
+            &bins.sorted.x[steps.clone()],
+            &bins.sorted.y[steps],
         );
         let mut mask = 0u64;
         let lanes = time.chunks_exact(MASK_STEP).zip(x.chunks_exact(MASK_STEP));
@@ -1165,12 +1141,12 @@ impl SampleBuffer<'_> {
                                 while mask != 0 {
                                     let i = first + mask.trailing_zeros() as usize;
                                     mask &= mask - 1;
-                                    let s = bins.index[i] as usize;
+                                    let s = bins.sorted.index[i] as usize;
                                     // Already nearer than anything the micropolygon reaches here.
                                     if self.depth[s] <= reach.near {
                                         continue;
                                     }
-                                    let t = bins.time[i];
+                                    let t = bins.sorted.time[i];
                                     let mut moved = match &sweep {
                                         Some(sweep) => sweep.corners_at(t * n_f - m_f),
                                         None => {
@@ -1185,9 +1161,15 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
-                                    lane_cells[block.len] = cells + u32::from(bins.tile_column[i]);
+                                    lane_cells[block.len] =
+                                        cells + u32::from(bins.sorted.tile_column[i]);
                                     lane_corners.set(block.len, moved);
-                                    block.push(s, bins.x[i], bins.y[i], self.depth[s]);
+                                    block.push(
+                                        s,
+                                        bins.sorted.x[i],
+                                        bins.sorted.y[i],
+                                        self.depth[s],
+                                    );
                                     if block.is_full() {
                                         let hits = self.keep_moved_hits(
                                             grid,
@@ -1375,11 +1357,11 @@ mod tests {
                 for bin in 0..MAX_TIME_INTERVALS {
                     for column in 0..buf.width {
                         for i in bins.run(row, bin, column, column) {
-                            let s = bins.index[i] as usize;
+                            let s = bins.sorted.index[i] as usize;
                             seen[s] += 1;
                             let sample = buf.sample(s);
                             assert_eq!(bins.position(i), sample.position);
-                            assert_eq!(bins.time[i], sample.time);
+                            assert_eq!(bins.sorted.time[i], sample.time);
                             assert_eq!(bins.disc[i], concentric_disc(sample.lens));
                             let pixel = sample.position.floor();
                             assert_eq!(pixel.x as i32, buf.x0 + column as i32, "{strata:?}");
@@ -1445,7 +1427,7 @@ mod tests {
         let (intervals, m) = (4, 1);
         let (mut covered, mut kept) = (0, 0);
         // Chunks of every length up to a whole mask, ending where the sorted samples end.
-        let n = bins.index.len();
+        let n = bins.sorted.index.len();
         let mut first = 0;
         for len in (1..=MASK_CHUNK).cycle() {
             if first >= n {
@@ -1455,7 +1437,7 @@ mod tests {
             let mask = sweep.cover_mask(&bins, chunk.clone(), intervals as f32, m as f32);
             assert_eq!(mask >> chunk.len(), 0, "bits past the chunk");
             for (k, i) in chunk.clone().enumerate() {
-                let f = bins.time[i] * intervals as f32 - m as f32;
+                let f = bins.sorted.time[i] * intervals as f32 - m as f32;
                 let bit = mask >> k & 1 == 1;
                 kept += usize::from(bit);
                 if (0.0..=1.0).contains(&f) {
@@ -1494,11 +1476,14 @@ mod tests {
         bins.refresh(&buf.depth, height);
         // Each cell's bound is the farthest depth of its samples (0 with none).
         let mut want = vec![0.0f32; bins.far.len()];
-        for i in 0..bins.index.len() {
-            let (x, y) = (bins.x[i] - buf.x0 as f32, bins.y[i] - buf.y0 as f32);
-            let bin = (bins.time[i] * MAX_TIME_INTERVALS as f32) as usize;
+        for i in 0..bins.sorted.index.len() {
+            let (x, y) = (
+                bins.sorted.x[i] - buf.x0 as f32,
+                bins.sorted.y[i] - buf.y0 as f32,
+            );
+            let bin = (bins.sorted.time[i] * MAX_TIME_INTERVALS as f32) as usize;
             let cell = bins.cell(y as usize / TILE, bin, x as usize / TILE);
-            want[cell] = want[cell].max(buf.depth[bins.index[i] as usize]);
+            want[cell] = want[cell].max(buf.depth[bins.sorted.index[i] as usize]);
         }
         assert_eq!(bins.far, want);
         assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 10.0));
@@ -1514,12 +1499,13 @@ mod tests {
         // A hit brings it nearer: once its cell is touched and refreshed, depth 5 hides there.
         buf.depth[far_one] = 4.0;
         let i = bins
+            .sorted
             .index
             .iter()
             .position(|&s| s as usize == far_one)
             .unwrap();
         let row = (far.position.y - buf.y0 as f32) as usize / TILE;
-        bins.touch(bins.cell(row, bin, usize::from(bins.tile_column[i])));
+        bins.touch(bins.cell(row, bin, usize::from(bins.sorted.tile_column[i])));
         bins.refresh(&buf.depth, height);
         assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 5.0));
     }
