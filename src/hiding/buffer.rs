@@ -429,17 +429,18 @@ impl<'p> SampleBuffer<'p> {
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
                 let corners = opaque.then(|| self.corner_values(grid, [a, b, c, d]));
                 for cy in cy0..=cy1 {
-                    let (first, last) = (cy * self.columns + cx0, cy * self.columns + cx1);
-                    for start in (first..=last).step_by(LANES) {
-                        let hits = self.cover_run(start, (last + 1 - start).min(LANES), &outline);
-                        if hits.mask == 0 {
-                            continue;
+                    let row = cy * self.columns;
+                    let (mut start, end) = (row + cx0, row + cx1 + 1);
+                    while start < end {
+                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
+                        if hits.mask != 0 {
+                            if let Some(corners) = &corners {
+                                self.keep_opaque_block(start, &hits, corners, flat.is_some());
+                            } else {
+                                self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
+                            }
                         }
-                        if let Some(corners) = &corners {
-                            self.keep_opaque_run(|l| start + l, &hits, corners, flat.is_some());
-                        } else {
-                            self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
-                        }
+                        start += LANES;
                     }
                 }
             }
@@ -453,14 +454,20 @@ impl<'p> SampleBuffer<'p> {
     #[inline(always)]
     fn cover_run(&self, start: usize, len: usize, outline: &Outlines<1>) -> Hits {
         // A whole block is read even past the run (the lanes past `len` are never hits) where
-        // the buffer has it; only its very end needs a partial copy.
+        // the buffer has it; only its very end needs a partial copy. The three arrays cut to
+        // one length, so that one comparison checks all three reads.
+        let n = self.depth.len();
+        let (x, y, depth) = (&self.x[..n], &self.y[..n], &self.depth[..n]);
         let lanes = |v: &[f32]| -> [f32; LANES] {
-            match v.get(start..start + LANES) {
-                Some(block) => block.try_into().expect("a block of LANES values"),
-                None => std::array::from_fn(|l| v.get(start + l).copied().unwrap_or(0.0)),
+            if start + LANES <= n {
+                v[start..start + LANES]
+                    .try_into()
+                    .expect("a block of LANES values")
+            } else {
+                std::array::from_fn(|l| v.get(start + l).copied().unwrap_or(0.0))
             }
         };
-        let (x, y, depth) = (lanes(&self.x), lanes(&self.y), lanes(&self.depth));
+        let (x, y, depth) = (lanes(x), lanes(y), lanes(depth));
         let samples = Samples {
             x: &x,
             y: &y,
@@ -468,6 +475,35 @@ impl<'p> SampleBuffer<'p> {
             len,
         };
         lanes::cover_samples(&samples, self.near, self.far, outline)
+    }
+
+    /// [`SampleBuffer::keep_opaque_run`] for the block of samples from buffer index `start`
+    /// (a still micropolygon's run): where no sample has a list and the block is wholly in the
+    /// buffer, its depths and records are cut out once and only the stores are made hit by
+    /// hit, with no check per hit.
+    #[inline(always)]
+    fn keep_opaque_block(&mut self, start: usize, hits: &Hits, corners: &CornerValues, flat: bool) {
+        let in_buffer = start + LANES <= self.depth.len() && start + LANES <= self.values.len();
+        if self.lists.is_some() || !in_buffer {
+            self.keep_opaque_run(|l| start + l, hits, corners, flat);
+            return;
+        }
+        let records = self.opaque_records(hits, corners, flat);
+        let z = hits.z.as_array_ref();
+        let depth = &mut self.depth[start..start + LANES];
+        let values = &mut self.values[start..start + LANES];
+        let mut mask = hits.mask;
+        while mask != 0 {
+            // Masked to a lane index, so the stores need no check.
+            let l = mask.trailing_zeros() as usize & (LANES - 1);
+            mask &= mask - 1;
+            let record = records[l].as_array_ref();
+            depth[l] = z[l];
+            values[l] = [
+                Vec4::from_slice(&record[..4]),
+                Vec4::from_slice(&record[4..]),
+            ];
+        }
     }
 
     /// Keeps the hits `hits` found among the samples `sample` gives per lane (lane to buffer
@@ -485,9 +521,31 @@ impl<'p> SampleBuffer<'p> {
         corners: &CornerValues,
         flat: bool,
     ) {
+        let records = self.opaque_records(hits, corners, flat);
+        let z = hits.z.as_array_ref();
+        let mut mask = hits.mask;
+        while mask != 0 {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let record = records[l].as_array_ref();
+            let values = [
+                Vec4::from_slice(&record[..4]),
+                Vec4::from_slice(&record[4..]),
+            ];
+            self.keep_opaque(sample(l), z[l], values);
+        }
+    }
+
+    /// The records ([`SampleBuffer::values`]) of a block's lanes on an opaque micropolygon
+    /// whose corners hold `corners`, lane by lane (meaningful at its hits only): colour and
+    /// AOVs interpolated for the whole block at once, the four corners' values selected per
+    /// lane by the triangle it hit, as `vertex_value` and `lerp3` compute them; `flat` takes
+    /// every value from corner a (constant interpolation).
+    #[inline(always)]
+    fn opaque_records(&self, hits: &Hits, corners: &CornerValues, flat: bool) -> [f32x8; LANES] {
         let [_, b1, b2] = hits.bary;
-        // A value given at corners a, b, c, d at each lane's point, as `vertex_value` and
-        // `lerp3` compute it for triangles (a, b, d) and (a, d, c).
+        // A value given at corners a, b, c, d at each lane's point, for triangles (a, b, d)
+        // and (a, d, c).
         let at_lanes = |x: &[f32; 4]| -> [f32; LANES] {
             let x0 = f32x8::splat(x[0]);
             if flat {
@@ -508,7 +566,7 @@ impl<'p> SampleBuffer<'p> {
         };
         // Lane by lane, what `values` holds: radiance and coverage 1, AOVs and 1 (the block's
         // eight channels turned into eight samples' records at once).
-        let records = f32x8::transpose([
+        f32x8::transpose([
             channel(0),
             channel(1),
             channel(2),
@@ -517,19 +575,7 @@ impl<'p> SampleBuffer<'p> {
             aov(1),
             aov(2),
             f32x8::ONE,
-        ]);
-        let z = hits.z.as_array_ref();
-        let mut mask = hits.mask;
-        while mask != 0 {
-            let l = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            let record = records[l].as_array_ref();
-            let values = [
-                Vec4::from_slice(&record[..4]),
-                Vec4::from_slice(&record[4..]),
-            ];
-            self.keep_opaque(sample(l), z[l], values);
-        }
+        ])
     }
 
     /// The colour and AOV values (up to three, zero past the buffer's) at the grid vertices
