@@ -178,13 +178,19 @@ impl<'p> SampleBuffer<'p> {
         storage.depth.resize(n, f32::INFINITY);
         storage.values.clear();
         storage.values.resize(n, [background.extend(0.0), Vec4::W]);
+        // A pixel's samples lie in a window of its stratum rows: from its first sample to its
+        // last, `columns` apart. Cut to that window, the three arrays take one check per sample.
+        let window = (ny - 1) * columns + nx;
         for py in 0..height {
             for px in 0..width {
                 let (x, y) = (x0 + px as i32, y0 + py as i32);
+                let first = py * ny * columns + px * nx;
+                let (wx, wy) = (&mut xs[first..][..window], &mut ys[first..][..window]);
+                let wp = &mut points[first..][..window];
                 // Each sample straight to its place in the region's rows of strata.
                 pattern.positions(x, y, |sx, sy, p, point| {
-                    let at = (py * ny + sy) * columns + px * nx + sx;
-                    (xs[at], ys[at], points[at]) = (p.x, p.y, point);
+                    let at = sy * columns + sx;
+                    (wx[at], wy[at], wp[at]) = (p.x, p.y, point);
                 });
             }
         }
@@ -360,7 +366,10 @@ impl<'p> SampleBuffer<'p> {
         (py0 * ny..(py1 + 1) * ny).all(|row| {
             let first = self.run_start(px0, 0, 0) + row * self.columns;
             let last = self.run_start(px1 + 1, 0, 0) + row * self.columns;
-            self.depth[first..last].iter().all(|&z| z <= depth)
+            // Chunk by chunk without a branch inside one, so each chunk's test vectorises.
+            self.depth[first..last]
+                .chunks(4 * LANES)
+                .all(|chunk| chunk.iter().fold(true, |all, &z| all & (z <= depth)))
         })
     }
 
