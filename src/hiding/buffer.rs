@@ -5,7 +5,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
 use super::grid::{ShadedGrid, TileBound, TILE};
-use super::lanes::{self, Block, Corners, Hits, Outlines, Samples, LANES};
+use super::lanes::{self, mul_add, Block, Corners, Hits, Outlines, Samples, LANES};
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 use wide::f32x8;
@@ -134,9 +134,11 @@ pub struct SampleRun<'a> {
     pub depth: &'a [f32],
 }
 
-/// A still micropolygon's values at its corners a, b, c, d, channel by channel: radiance r, g,
-/// b, then up to three AOV values (see [`SampleBuffer::keep_opaque_run`]).
-pub(super) type CornerValues = [[f32; 4]; 6];
+/// A micropolygon's values at its corners, channel by channel (radiance r, g, b, then up to
+/// three AOV values): each channel's value at corner a, then its differences b − a, c − a and
+/// d − a, each in every lane; made at a micropolygon's first block of opaque hits for all the
+/// blocks that interpolate them (see [`SampleBuffer::keep_opaque_run`]).
+pub(super) type CornerValues = [[f32x8; 4]; 6];
 
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
@@ -348,7 +350,8 @@ impl<'p> SampleBuffer<'p> {
         if b < a {
             return (1, 0);
         }
-        (a as usize, b as usize)
+        // Both in 0..pixels · n now, so through `i32`, which converts in fewer instructions.
+        (a as i32 as usize, b as i32 as usize)
     }
 
     /// Whether every sample in the pixels under `bound` already sees something no farther than
@@ -436,17 +439,21 @@ impl<'p> SampleBuffer<'p> {
                 let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
                 let triangles = [[a, b, d], [a, d, c]];
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
-                let corners = opaque.then(|| self.corner_values(grid, [a, b, c, d]));
+                // Made at the first block of hits (many micropolygons have none: hidden).
+                let mut corners = None;
                 for cy in cy0..=cy1 {
                     let row = cy * self.columns;
                     let (mut start, end) = (row + cx0, row + cx1 + 1);
                     while start < end {
                         let hits = self.cover_run(start, (end - start).min(LANES), &outline);
                         if hits.mask != 0 {
-                            if let Some(corners) = &corners {
+                            if opaque {
+                                let corners = corners
+                                    .get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
                                 self.keep_opaque_block(start, &hits, corners, flat.is_some());
                             } else {
-                                self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
+                                let sample = |l| start + l;
+                                self.keep_hits_at(grid, sample, &hits, &triangles, flat, 0);
                             }
                         }
                         start += LANES;
@@ -553,18 +560,17 @@ impl<'p> SampleBuffer<'p> {
     #[inline(always)]
     fn opaque_records(&self, hits: &Hits, corners: &CornerValues, flat: bool) -> [f32x8; LANES] {
         let [_, b1, b2] = hits.bary;
-        // A value given at corners a, b, c, d at each lane's point, for triangles (a, b, d)
-        // and (a, d, c).
-        let at_lanes = |x: &[f32; 4]| -> [f32; LANES] {
-            let x0 = f32x8::splat(x[0]);
+        // A value given at corner a and by its differences to b, c, d at each lane's point,
+        // as `lerp3` computes it for triangles (a, b, d) and (a, d, c).
+        let channel = |c: usize| {
+            let [x0, db, dc, dd] = corners[c];
             if flat {
-                return x0.to_array();
+                return x0;
             }
-            let x1 = hits.first.blend(f32x8::splat(x[1]), f32x8::splat(x[3]));
-            let x2 = hits.first.blend(f32x8::splat(x[3]), f32x8::splat(x[2]));
-            (x0 + (x1 - x0) * b1 + (x2 - x0) * b2).to_array()
+            let d1 = hits.first.blend(db, dd);
+            let d2 = hits.first.blend(dd, dc);
+            d2.mul_add(b2, d1.mul_add(b1, x0))
         };
-        let channel = |c: usize| f32x8::from(at_lanes(&corners[c]));
         let stride = self.aov_stride;
         let aov = |c: usize| {
             if c < stride {
@@ -588,16 +594,20 @@ impl<'p> SampleBuffer<'p> {
     }
 
     /// The colour and AOV values (up to three, zero past the buffer's) at the grid vertices
-    /// `quad` (a, b, c, d), channel by channel: what [`SampleBuffer::keep_opaque_run`]
-    /// interpolates.
+    /// `quad` (a, b, c, d), channel by channel, as [`CornerValues`] holds them: what
+    /// [`SampleBuffer::keep_opaque_run`] interpolates.
     #[inline(always)]
     pub(super) fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
         let stride = self.aov_stride;
+        // The differences from corner a, as `lerp3` takes them.
+        let from_a = |x: [f32; 4]| [x[0], x[1] - x[0], x[2] - x[0], x[3] - x[0]].map(f32x8::splat);
         // `from_fn` rather than `quad.map`, which was left a call per value.
         std::array::from_fn(|c| match c {
-            0..3 => std::array::from_fn(|k| grid.color[quad[k]][c]),
-            _ if c - 3 < stride => std::array::from_fn(|k| grid.aov[quad[k] * stride + c - 3]),
-            _ => [0.0; 4],
+            0..3 => from_a(std::array::from_fn(|k| grid.color[quad[k]][c])),
+            _ if c - 3 < stride => {
+                from_a(std::array::from_fn(|k| grid.aov[quad[k] * stride + c - 3]))
+            }
+            _ => [f32x8::ZERO; 4],
         })
     }
 
@@ -724,8 +734,7 @@ impl<'p> SampleBuffer<'p> {
 }
 
 /// The per-vertex value `x` at barycentric `bary` of the triangle of grid vertices `v`, or at
-/// vertex `flat` (constant interpolation); written as a vertex plus weighted differences, so a
-/// constant is reproduced exactly.
+/// vertex `flat` (constant interpolation), channel by channel as [`lerp3`].
 #[inline(always)]
 pub(super) fn vertex_value(
     x: &[Vec3],
@@ -733,19 +742,22 @@ pub(super) fn vertex_value(
     bary: [f32; 3],
     flat: Option<usize>,
 ) -> Vec3 {
-    let [_, b1, b2] = bary;
     match flat {
         Some(k) => x[k],
-        None => x[v[0]] + (x[v[1]] - x[v[0]]) * b1 + (x[v[2]] - x[v[0]]) * b2,
+        None => {
+            let [p, q, r] = v.map(|k| x[k].to_array());
+            Vec3::from_array(std::array::from_fn(|c| lerp3(bary, [p[c], q[c], r[c]])))
+        }
     }
 }
 
 /// The value at barycentric `bary` of a triangle whose vertices hold `x`, written as a vertex
-/// plus weighted differences, so a constant is reproduced exactly.
+/// plus weighted differences, so a constant is reproduced exactly; the products fused with the
+/// sums as the block test and the opaque blocks compute them (one rounding each).
 #[inline]
 pub(super) fn lerp3(bary: [f32; 3], x: [f32; 3]) -> f32 {
     let [_, b1, b2] = bary;
-    x[0] + b1 * (x[1] - x[0]) + b2 * (x[2] - x[0])
+    mul_add(x[2] - x[0], b2, mul_add(x[1] - x[0], b1, x[0]))
 }
 
 /// The mean of an opacity's channels, what the alpha test compares.

@@ -238,8 +238,22 @@ pub(super) struct Hits {
     pub(super) z: f32x8,
 }
 
-/// Each lane's index, to mask the lanes past a block's length.
-const LANE_INDEX: f32x8 = f32x8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+/// For each block length, all bits set in the lanes it fills and none past it.
+const FILLED: [f32x8; LANES + 1] = {
+    let mut masks = [f32x8::ZERO; LANES + 1];
+    let mut len = 0;
+    while len <= LANES {
+        let mut lanes = [0.0f32; LANES];
+        let mut l = 0;
+        while l < len {
+            lanes[l] = f32::from_bits(u32::MAX);
+            l += 1;
+        }
+        masks[len] = f32x8::new(lanes);
+        len += 1;
+    }
+    masks
+};
 
 /// Tests every filled lane of `block` against the micropolygon `outlines` gives for it, keeping
 /// hits with depth in [`near`, `far`] in front of the lane's depth. Lane by lane the same as
@@ -290,20 +304,25 @@ pub(super) fn cover_samples<const N: usize>(
     });
     let zero = f32x8::ZERO;
     // Whether oriented edge values put a point inside their triangle (edges included), as
-    // `Triangle::inside` decides; a triangle with no area has all three 0 and covers nothing.
+    // `Triangle::inside` decides (a triangle with no area has all three 0 and covers
+    // nothing), and their sum.
     let inside = |w: [f32x8; 3]| {
-        !(w[0].cmp_lt(zero) | w[1].cmp_lt(zero) | w[2].cmp_lt(zero))
-            & (w[0] + w[1] + w[2]).cmp_gt(zero)
+        let sum = w[0] + w[1] + w[2];
+        let inside =
+            !(w[0].cmp_lt(zero) | w[1].cmp_lt(zero) | w[2].cmp_lt(zero)) & sum.cmp_gt(zero);
+        (inside, sum)
     };
-    let first = inside([w[0], w[1], w[2]]);
-    let second = inside([w[3], w[4], w[5]]);
-    let filled = LANE_INDEX.cmp_lt(f32x8::splat(samples.len as f32));
+    let (first, sum1) = inside([w[0], w[1], w[2]]);
+    let (second, sum2) = inside([w[3], w[4], w[5]]);
+    let filled = FILLED[samples.len.min(LANES)];
     let wl: [f32x8; 3] = std::array::from_fn(|k| first.blend(w[k], w[k + 3]));
-    let sum = wl[0] + wl[1] + wl[2];
+    // The hit triangle's sum, as `Triangle::inside` adds it.
+    let sum = first.blend(sum1, sum2);
     let inverse = f32x8::ONE / sum;
     let bary = wl.map(|w| w * inverse);
     let term = |k: usize| first.blend(o(22 + k), o(25 + k));
-    let z = term(0) + bary[1] * term(1) + bary[2] * term(2);
+    // As `lerp3`: the depth differences weighted and fused onto the first depth.
+    let z = term(2).mul_add(bary[2], term(1).mul_add(bary[1], term(0)));
     // As `record`: kept unless outside the depth range or not in front.
     let depth = f32x8::from(*samples.depth);
     let hidden = z.cmp_lt(f32x8::splat(near)) | z.cmp_gt(f32x8::splat(far)) | z.cmp_ge(depth);
