@@ -5,7 +5,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use super::abuffer::{VisibleLists, OPACITY_THRESHOLD};
 use super::grid::{ShadedGrid, TileBound, TILE};
-use super::lanes::{self, Block, Corners, Hits, Outlines, Samples, LANES};
+use super::lanes::{self, mul_add, Block, Corners, Hits, Outlines, Samples, LANES};
 use super::pattern::{Sample, SamplePattern};
 use crate::math::Rect;
 use wide::f32x8;
@@ -134,9 +134,11 @@ pub struct SampleRun<'a> {
     pub depth: &'a [f32],
 }
 
-/// A still micropolygon's values at its corners a, b, c, d, channel by channel: radiance r, g,
-/// b, then up to three AOV values (see [`SampleBuffer::keep_opaque_run`]).
-pub(super) type CornerValues = [[f32; 4]; 6];
+/// A micropolygon's values at its corners, channel by channel (radiance r, g, b, then up to
+/// three AOV values): each channel's value at corner a, then its differences b − a, c − a and
+/// d − a, each in every lane; made at a micropolygon's first block of opaque hits for all the
+/// blocks that interpolate them (see [`SampleBuffer::keep_opaque_run`]).
+pub(super) type CornerValues = [[f32x8; 4]; 6];
 
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
@@ -178,13 +180,19 @@ impl<'p> SampleBuffer<'p> {
         storage.depth.resize(n, f32::INFINITY);
         storage.values.clear();
         storage.values.resize(n, [background.extend(0.0), Vec4::W]);
+        // A pixel's samples lie in a window of its stratum rows: from its first sample to its
+        // last, `columns` apart. Cut to that window, the three arrays take one check per sample.
+        let window = (ny - 1) * columns + nx;
         for py in 0..height {
             for px in 0..width {
                 let (x, y) = (x0 + px as i32, y0 + py as i32);
+                let first = py * ny * columns + px * nx;
+                let (wx, wy) = (&mut xs[first..][..window], &mut ys[first..][..window]);
+                let wp = &mut points[first..][..window];
                 // Each sample straight to its place in the region's rows of strata.
                 pattern.positions(x, y, |sx, sy, p, point| {
-                    let at = (py * ny + sy) * columns + px * nx + sx;
-                    (xs[at], ys[at], points[at]) = (p.x, p.y, point);
+                    let at = sy * columns + sx;
+                    (wx[at], wy[at], wp[at]) = (p.x, p.y, point);
                 });
             }
         }
@@ -342,7 +350,8 @@ impl<'p> SampleBuffer<'p> {
         if b < a {
             return (1, 0);
         }
-        (a as usize, b as usize)
+        // Both in 0..pixels · n now, so through `i32`, which converts in fewer instructions.
+        (a as i32 as usize, b as i32 as usize)
     }
 
     /// Whether every sample in the pixels under `bound` already sees something no farther than
@@ -360,7 +369,10 @@ impl<'p> SampleBuffer<'p> {
         (py0 * ny..(py1 + 1) * ny).all(|row| {
             let first = self.run_start(px0, 0, 0) + row * self.columns;
             let last = self.run_start(px1 + 1, 0, 0) + row * self.columns;
-            self.depth[first..last].iter().all(|&z| z <= depth)
+            // Chunk by chunk without a branch inside one, so each chunk's test vectorises.
+            self.depth[first..last]
+                .chunks(4 * LANES)
+                .all(|chunk| chunk.iter().fold(true, |all, &z| all & (z <= depth)))
         })
     }
 
@@ -427,19 +439,24 @@ impl<'p> SampleBuffer<'p> {
                 let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
                 let triangles = [[a, b, d], [a, d, c]];
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
-                let corners = opaque.then(|| self.corner_values(grid, [a, b, c, d]));
+                // Made at the first block of hits (many micropolygons have none: hidden).
+                let mut corners = None;
                 for cy in cy0..=cy1 {
-                    let (first, last) = (cy * self.columns + cx0, cy * self.columns + cx1);
-                    for start in (first..=last).step_by(LANES) {
-                        let hits = self.cover_run(start, (last + 1 - start).min(LANES), &outline);
-                        if hits.mask == 0 {
-                            continue;
+                    let row = cy * self.columns;
+                    let (mut start, end) = (row + cx0, row + cx1 + 1);
+                    while start < end {
+                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
+                        if hits.mask != 0 {
+                            if opaque {
+                                let corners = corners
+                                    .get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
+                                self.keep_opaque_block(start, &hits, corners, flat.is_some());
+                            } else {
+                                let sample = |l| start + l;
+                                self.keep_hits_at(grid, sample, &hits, &triangles, flat, 0);
+                            }
                         }
-                        if let Some(corners) = &corners {
-                            self.keep_opaque_run(|l| start + l, &hits, corners, flat.is_some());
-                        } else {
-                            self.keep_hits_at(grid, |l| start + l, &hits, &triangles, flat, 0);
-                        }
+                        start += LANES;
                     }
                 }
             }
@@ -453,14 +470,20 @@ impl<'p> SampleBuffer<'p> {
     #[inline(always)]
     fn cover_run(&self, start: usize, len: usize, outline: &Outlines<1>) -> Hits {
         // A whole block is read even past the run (the lanes past `len` are never hits) where
-        // the buffer has it; only its very end needs a partial copy.
+        // the buffer has it; only its very end needs a partial copy. The three arrays cut to
+        // one length, so that one comparison checks all three reads.
+        let n = self.depth.len();
+        let (x, y, depth) = (&self.x[..n], &self.y[..n], &self.depth[..n]);
         let lanes = |v: &[f32]| -> [f32; LANES] {
-            match v.get(start..start + LANES) {
-                Some(block) => block.try_into().expect("a block of LANES values"),
-                None => std::array::from_fn(|l| v.get(start + l).copied().unwrap_or(0.0)),
+            if start + LANES <= n {
+                v[start..start + LANES]
+                    .try_into()
+                    .expect("a block of LANES values")
+            } else {
+                std::array::from_fn(|l| v.get(start + l).copied().unwrap_or(0.0))
             }
         };
-        let (x, y, depth) = (lanes(&self.x), lanes(&self.y), lanes(&self.depth));
+        let (x, y, depth) = (lanes(x), lanes(y), lanes(depth));
         let samples = Samples {
             x: &x,
             y: &y,
@@ -468,6 +491,35 @@ impl<'p> SampleBuffer<'p> {
             len,
         };
         lanes::cover_samples(&samples, self.near, self.far, outline)
+    }
+
+    /// [`SampleBuffer::keep_opaque_run`] for the block of samples from buffer index `start`
+    /// (a still micropolygon's run): where no sample has a list and the block is wholly in the
+    /// buffer, its depths and records are cut out once and only the stores are made hit by
+    /// hit, with no check per hit.
+    #[inline(always)]
+    fn keep_opaque_block(&mut self, start: usize, hits: &Hits, corners: &CornerValues, flat: bool) {
+        let in_buffer = start + LANES <= self.depth.len() && start + LANES <= self.values.len();
+        if self.lists.is_some() || !in_buffer {
+            self.keep_opaque_run(|l| start + l, hits, corners, flat);
+            return;
+        }
+        let records = self.opaque_records(hits, corners, flat);
+        let z = hits.z.as_array_ref();
+        let depth = &mut self.depth[start..start + LANES];
+        let values = &mut self.values[start..start + LANES];
+        let mut mask = hits.mask;
+        while mask != 0 {
+            // Masked to a lane index, so the stores need no check.
+            let l = mask.trailing_zeros() as usize & (LANES - 1);
+            mask &= mask - 1;
+            let record = records[l].as_array_ref();
+            depth[l] = z[l];
+            values[l] = [
+                Vec4::from_slice(&record[..4]),
+                Vec4::from_slice(&record[4..]),
+            ];
+        }
     }
 
     /// Keeps the hits `hits` found among the samples `sample` gives per lane (lane to buffer
@@ -485,39 +537,7 @@ impl<'p> SampleBuffer<'p> {
         corners: &CornerValues,
         flat: bool,
     ) {
-        let [_, b1, b2] = hits.bary;
-        // A value given at corners a, b, c, d at each lane's point, as `vertex_value` and
-        // `lerp3` compute it for triangles (a, b, d) and (a, d, c).
-        let at_lanes = |x: &[f32; 4]| -> [f32; LANES] {
-            let x0 = f32x8::splat(x[0]);
-            if flat {
-                return x0.to_array();
-            }
-            let x1 = hits.first.blend(f32x8::splat(x[1]), f32x8::splat(x[3]));
-            let x2 = hits.first.blend(f32x8::splat(x[3]), f32x8::splat(x[2]));
-            (x0 + (x1 - x0) * b1 + (x2 - x0) * b2).to_array()
-        };
-        let channel = |c: usize| f32x8::from(at_lanes(&corners[c]));
-        let stride = self.aov_stride;
-        let aov = |c: usize| {
-            if c < stride {
-                channel(3 + c)
-            } else {
-                f32x8::ZERO
-            }
-        };
-        // Lane by lane, what `values` holds: radiance and coverage 1, AOVs and 1 (the block's
-        // eight channels turned into eight samples' records at once).
-        let records = f32x8::transpose([
-            channel(0),
-            channel(1),
-            channel(2),
-            f32x8::ONE,
-            aov(0),
-            aov(1),
-            aov(2),
-            f32x8::ONE,
-        ]);
+        let records = self.opaque_records(hits, corners, flat);
         let z = hits.z.as_array_ref();
         let mut mask = hits.mask;
         while mask != 0 {
@@ -532,17 +552,62 @@ impl<'p> SampleBuffer<'p> {
         }
     }
 
+    /// The records ([`SampleBuffer::values`]) of a block's lanes on an opaque micropolygon
+    /// whose corners hold `corners`, lane by lane (meaningful at its hits only): colour and
+    /// AOVs interpolated for the whole block at once, the four corners' values selected per
+    /// lane by the triangle it hit, as `vertex_value` and `lerp3` compute them; `flat` takes
+    /// every value from corner a (constant interpolation).
+    #[inline(always)]
+    fn opaque_records(&self, hits: &Hits, corners: &CornerValues, flat: bool) -> [f32x8; LANES] {
+        let [_, b1, b2] = hits.bary;
+        // A value given at corner a and by its differences to b, c, d at each lane's point,
+        // as `lerp3` computes it for triangles (a, b, d) and (a, d, c).
+        let channel = |c: usize| {
+            let [x0, db, dc, dd] = corners[c];
+            if flat {
+                return x0;
+            }
+            let d1 = hits.first.blend(db, dd);
+            let d2 = hits.first.blend(dd, dc);
+            d2.mul_add(b2, d1.mul_add(b1, x0))
+        };
+        let stride = self.aov_stride;
+        let aov = |c: usize| {
+            if c < stride {
+                channel(3 + c)
+            } else {
+                f32x8::ZERO
+            }
+        };
+        // Lane by lane, what `values` holds: radiance and coverage 1, AOVs and 1 (the block's
+        // eight channels turned into eight samples' records at once).
+        f32x8::transpose([
+            channel(0),
+            channel(1),
+            channel(2),
+            f32x8::ONE,
+            aov(0),
+            aov(1),
+            aov(2),
+            f32x8::ONE,
+        ])
+    }
+
     /// The colour and AOV values (up to three, zero past the buffer's) at the grid vertices
-    /// `quad` (a, b, c, d), channel by channel: what [`SampleBuffer::keep_opaque_run`]
-    /// interpolates.
+    /// `quad` (a, b, c, d), channel by channel, as [`CornerValues`] holds them: what
+    /// [`SampleBuffer::keep_opaque_run`] interpolates.
     #[inline(always)]
     pub(super) fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
         let stride = self.aov_stride;
+        // The differences from corner a, as `lerp3` takes them.
+        let from_a = |x: [f32; 4]| [x[0], x[1] - x[0], x[2] - x[0], x[3] - x[0]].map(f32x8::splat);
         // `from_fn` rather than `quad.map`, which was left a call per value.
         std::array::from_fn(|c| match c {
-            0..3 => std::array::from_fn(|k| grid.color[quad[k]][c]),
-            _ if c - 3 < stride => std::array::from_fn(|k| grid.aov[quad[k] * stride + c - 3]),
-            _ => [0.0; 4],
+            0..3 => from_a(std::array::from_fn(|k| grid.color[quad[k]][c])),
+            _ if c - 3 < stride => {
+                from_a(std::array::from_fn(|k| grid.aov[quad[k] * stride + c - 3]))
+            }
+            _ => [f32x8::ZERO; 4],
         })
     }
 
@@ -669,8 +734,7 @@ impl<'p> SampleBuffer<'p> {
 }
 
 /// The per-vertex value `x` at barycentric `bary` of the triangle of grid vertices `v`, or at
-/// vertex `flat` (constant interpolation); written as a vertex plus weighted differences, so a
-/// constant is reproduced exactly.
+/// vertex `flat` (constant interpolation), channel by channel as [`lerp3`].
 #[inline(always)]
 pub(super) fn vertex_value(
     x: &[Vec3],
@@ -678,19 +742,22 @@ pub(super) fn vertex_value(
     bary: [f32; 3],
     flat: Option<usize>,
 ) -> Vec3 {
-    let [_, b1, b2] = bary;
     match flat {
         Some(k) => x[k],
-        None => x[v[0]] + (x[v[1]] - x[v[0]]) * b1 + (x[v[2]] - x[v[0]]) * b2,
+        None => {
+            let [p, q, r] = v.map(|k| x[k].to_array());
+            Vec3::from_array(std::array::from_fn(|c| lerp3(bary, [p[c], q[c], r[c]])))
+        }
     }
 }
 
 /// The value at barycentric `bary` of a triangle whose vertices hold `x`, written as a vertex
-/// plus weighted differences, so a constant is reproduced exactly.
+/// plus weighted differences, so a constant is reproduced exactly; the products fused with the
+/// sums as the block test and the opaque blocks compute them (one rounding each).
 #[inline]
 pub(super) fn lerp3(bary: [f32; 3], x: [f32; 3]) -> f32 {
     let [_, b1, b2] = bary;
-    x[0] + b1 * (x[1] - x[0]) + b2 * (x[2] - x[0])
+    mul_add(x[2] - x[0], b2, mul_add(x[1] - x[0], b1, x[0]))
 }
 
 /// The mean of an opacity's channels, what the alpha test compares.
