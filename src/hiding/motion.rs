@@ -1026,7 +1026,8 @@ struct Quad {
     triangles: [[usize; 3]; 2],
     /// Vertex a, under constant interpolation.
     flat: Option<usize>,
-    /// Colour and AOVs at a, b, c, d, made at the micropolygon's first opaque hits.
+    /// Colour and AOVs at corner a and their differences to b, c and d ([`CornerValues`]),
+    /// made at the micropolygon's first opaque hits.
     values: Option<CornerValues>,
     /// Twice the signed raster area of each triangle at the grid's shading key (how it faced
     /// when shaded), made at the micropolygon's first hits on a grid with a back side.
