@@ -29,6 +29,7 @@ use crate::grid::Grid;
 use crate::primitives::Primitive;
 use crate::shading::{SurfaceShader, Visibility};
 
+use shadow_scene::PACKET;
 pub use shadow_scene::{EmbreeError, Mesh, ShadowScene};
 use tessellate::VARYING;
 pub use tessellate::{
@@ -187,14 +188,38 @@ impl Visibility for Occluders {
     fn transmission(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Vec3 {
         SHADOW_RAYS.with(|c| c.set(c.get() + 1));
         let mut through = Vec3::ONE;
-        let blocked = self.scene.occluded(origin, dir, t_max, &mut |i, bary| {
+        let blocked = self.scene.occluded(origin, dir, t_max, &mut |_, i, bary| {
             through *= self.transmission_at(self.see_through_tags[i as usize], bary);
             through.max_element() > OPAQUE
         });
-        if blocked || through.max_element() <= OPAQUE {
-            Vec3::ZERO
-        } else {
-            through
+        let_through(blocked, through)
+    }
+
+    /// The segments traced [`PACKET`] at a time, as Embree's packets: a grid's rays towards
+    /// one light start close together and head nearly the same way, so they share most of
+    /// their traversal.
+    fn transmissions(&self, rays: &[(Vec3, Vec3, f32)], out: &mut [Vec3]) {
+        for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
+            SHADOW_RAYS.with(|c| c.set(c.get() + rays.len() as u64));
+            let mut through = [Vec3::ONE; PACKET];
+            let blocked = self.scene.occluded_packet(rays, &mut |lane, i, bary| {
+                let t = &mut through[lane];
+                *t *= self.transmission_at(self.see_through_tags[i as usize], bary);
+                t.max_element() > OPAQUE
+            });
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = let_through(blocked[k], through[k]);
+            }
         }
+    }
+}
+
+/// What a shadow ray lets through: nothing when it was blocked or what it crossed let almost
+/// nothing through, else the product of the crossed surfaces' transmissions.
+fn let_through(blocked: bool, through: Vec3) -> Vec3 {
+    if blocked || through.max_element() <= OPAQUE {
+        Vec3::ZERO
+    } else {
+        through
     }
 }

@@ -19,11 +19,11 @@ use std::sync::atomic::{AtomicIsize, Ordering};
 
 use ::embree::sys::{
     rtcAttachGeometry, rtcCommitGeometry, rtcCommitScene, rtcGetDeviceError, rtcNewDevice,
-    rtcNewGeometry, rtcNewScene, rtcOccluded1, rtcReleaseDevice, rtcReleaseGeometry,
+    rtcNewGeometry, rtcNewScene, rtcOccluded1, rtcOccluded8, rtcReleaseDevice, rtcReleaseGeometry,
     rtcReleaseScene, rtcSetDeviceMemoryMonitorFunction, rtcSetGeometryOccludedFilterFunction,
     rtcSetSceneBuildQuality, rtcSetSceneFlags, rtcSetSharedGeometryBuffer, RTCBufferType,
     RTCBuildQuality, RTCDevice, RTCError, RTCFilterFunctionNArguments, RTCFormat, RTCGeometryType,
-    RTCIntersectContext, RTCIntersectContextFlags, RTCRay, RTCScene, RTCSceneFlags,
+    RTCIntersectContext, RTCIntersectContextFlags, RTCRay, RTCRay8, RTCScene, RTCSceneFlags,
 };
 use glam::Vec3;
 
@@ -97,12 +97,45 @@ impl std::fmt::Debug for ShadowScene {
     }
 }
 
+/// Rays traced together by [`ShadowScene::occluded_packet`]: Embree's eight-wide packets.
+pub const PACKET: usize = 8;
+
+/// What the see-through filter hands back for a hit: the query's ray (its lane in a packet, 0
+/// for a single ray), the triangle's index and the hit's barycentric weights; it returns
+/// whether the ray gets through.
+pub type SeeThrough<'a> = &'a mut dyn FnMut(usize, u32, Vec3) -> bool;
+
 /// A ray query's context: Embree's, then the callback the occlusion filter calls (Embree hands
 /// the filter the context pointer the query was given, so it can be cast back).
 #[repr(C)]
 struct Query<'a> {
     base: RTCIntersectContext,
-    on_see_through: &'a mut dyn FnMut(u32, Vec3) -> bool,
+    on_see_through: SeeThrough<'a>,
+}
+
+impl<'a> Query<'a> {
+    /// A query of rays Embree may take as `flags` says (coherent or not) calling
+    /// `on_see_through` for see-through hits.
+    fn new(flags: RTCIntersectContextFlags, on_see_through: SeeThrough<'a>) -> Query<'a> {
+        Query {
+            base: RTCIntersectContext {
+                flags,
+                filter: None,
+                instID: [u32::MAX; 1],
+            },
+            on_see_through,
+        }
+    }
+}
+
+/// A packet's valid mask, aligned as Embree reads it (32 bytes for eight lanes).
+#[repr(C, align(32))]
+struct Valid([i32; PACKET]);
+
+/// Whether a segment is one Embree can trace: an empty or undefined segment crosses nothing
+/// (Embree leaves such a ray's far end as it was, which could read as blocked).
+fn traceable(origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+    t_max > 0.0 && origin.is_finite() && dir.is_finite()
 }
 
 /// Counts the device's allocations into the `AtomicIsize` behind `user` (Embree calls it from
@@ -119,17 +152,21 @@ unsafe extern "C" fn monitor(
     true
 }
 
-/// The see-through geometry's occlusion filter: hands each hit (triangle index, barycentric
-/// weights of its corners) to the query's callback and rejects the hit, so traversal goes on,
-/// when the callback says the ray gets through.
+/// The see-through geometry's occlusion filter: hands each hit (the ray's lane in its query,
+/// triangle index, barycentric weights of its corners) to the query's callback and rejects the
+/// hit, so traversal goes on, when the callback says the ray gets through. Embree may call it
+/// with fewer rays than the query traced, so a ray's lane is read from its `id`, which the
+/// query set to it.
 unsafe extern "C" fn filter_see_through(args: *const RTCFilterFunctionNArguments) {
     // SAFETY: Embree passes valid arguments for `N` rays; the context is the `Query` that
-    // `ShadowScene::occluded` made for this (single-ray) query.
+    // `ShadowScene::occluded` or `occluded_packet` made for this query.
     unsafe {
         let args = &*args;
         let query = &mut *(args.context as *mut Query);
         let n = args.N as usize;
         let hit = args.hit as *const f32;
+        // RTCRayN is a structure of arrays too: org, tnear, dir, time, tfar, mask, id, flags.
+        let ids = (args.ray as *const u32).add(10 * n);
         for i in 0..n {
             let valid = args.valid.add(i);
             if *valid == 0 {
@@ -139,7 +176,8 @@ unsafe extern "C" fn filter_see_through(args: *const RTCFilterFunctionNArguments
             let u = *hit.add(3 * n + i);
             let v = *hit.add(4 * n + i);
             let prim = *(hit.add(5 * n + i) as *const u32);
-            if (query.on_see_through)(prim, Vec3::new(1.0 - u - v, u, v)) {
+            let lane = *ids.add(i) as usize;
+            if (query.on_see_through)(lane, prim, Vec3::new(1.0 - u - v, u, v)) {
                 *valid = 0;
             }
         }
@@ -273,21 +311,12 @@ impl ShadowScene {
         origin: Vec3,
         dir: Vec3,
         t_max: f32,
-        on_see_through: &mut dyn FnMut(u32, Vec3) -> bool,
+        on_see_through: SeeThrough,
     ) -> bool {
-        // An empty or undefined segment crosses nothing (Embree leaves such a ray's far end
-        // as it was, which could read as blocked below).
-        if t_max.is_nan() || t_max <= 0.0 || !origin.is_finite() || !dir.is_finite() {
+        if !traceable(origin, dir, t_max) {
             return false;
         }
-        let mut query = Query {
-            base: RTCIntersectContext {
-                flags: RTCIntersectContextFlags::INCOHERENT,
-                filter: None,
-                instID: [u32::MAX; 1],
-            },
-            on_see_through,
-        };
+        let mut query = Query::new(RTCIntersectContextFlags::INCOHERENT, on_see_through);
         let mut ray = RTCRay {
             org_x: origin.x,
             org_y: origin.y,
@@ -307,6 +336,49 @@ impl ShadowScene {
         unsafe { rtcOccluded1(self.scene, &mut query.base, &mut ray) };
         // Embree marks a blocked ray by setting its far end to −∞.
         ray.tfar == f32::NEG_INFINITY
+    }
+
+    /// [`ShadowScene::occluded`] for up to [`PACKET`] segments `(origin, dir, t_max)` at once,
+    /// traced as one packet: rays that start close together and head the same way (a grid's
+    /// towards one light) share their traversal. Lane `k` of the answer is segment `k`'s;
+    /// `on_see_through` is told each hit's lane.
+    pub fn occluded_packet(
+        &self,
+        rays: &[(Vec3, Vec3, f32)],
+        on_see_through: SeeThrough,
+    ) -> [bool; PACKET] {
+        let mut valid = Valid([0; PACKET]);
+        let mut packet = RTCRay8 {
+            org_x: [0.0; PACKET],
+            org_y: [0.0; PACKET],
+            org_z: [0.0; PACKET],
+            tnear: [0.0; PACKET],
+            dir_x: [0.0; PACKET],
+            dir_y: [0.0; PACKET],
+            dir_z: [1.0; PACKET],
+            time: [0.0; PACKET],
+            tfar: [0.0; PACKET],
+            mask: [u32::MAX; PACKET],
+            id: std::array::from_fn(|k| k as u32),
+            flags: [0; PACKET],
+        };
+        for (k, &(origin, dir, t_max)) in rays.iter().enumerate().take(PACKET) {
+            if !traceable(origin, dir, t_max) {
+                continue;
+            }
+            valid.0[k] = -1;
+            [packet.org_x[k], packet.org_y[k], packet.org_z[k]] = origin.to_array();
+            [packet.dir_x[k], packet.dir_y[k], packet.dir_z[k]] = dir.to_array();
+            packet.tfar[k] = t_max;
+        }
+        if valid.0.iter().all(|&v| v == 0) {
+            return [false; PACKET];
+        }
+        let mut query = Query::new(RTCIntersectContextFlags::COHERENT, on_see_through);
+        // SAFETY: as for `occluded`; the valid mask and the packet are aligned as Embree
+        // asks (32 bytes) and live until the call returns.
+        unsafe { rtcOccluded8(valid.0.as_ptr(), self.scene, &mut query.base, &mut packet) };
+        std::array::from_fn(|k| valid.0[k] != 0 && packet.tfar[k] == f32::NEG_INFINITY)
     }
 }
 
@@ -384,17 +456,17 @@ mod tests {
         let origin = Vec3::new(0.01, -0.02, 0.0);
         for i in 0..=200 {
             let target = p10.lerp(p01, i as f32 / 200.0);
-            let blocked = scene.occluded(origin, target - origin, 2.0, &mut |_, _| true);
+            let blocked = scene.occluded(origin, target - origin, 2.0, &mut |_, _, _| true);
             assert!(blocked, "ray {i} slipped through the shared edge");
         }
         // Rays stopping short of the quad, or passing beside it, are not blocked, nor are
         // empty or undefined segments.
-        assert!(!scene.occluded(origin, Vec3::Z, 2.5, &mut |_, _| true));
+        assert!(!scene.occluded(origin, Vec3::Z, 2.5, &mut |_, _, _| true));
         for t_max in [0.0, -1.0, f32::NAN] {
-            assert!(!scene.occluded(origin, Vec3::Z, t_max, &mut |_, _| true));
+            assert!(!scene.occluded(origin, Vec3::Z, t_max, &mut |_, _, _| true));
         }
-        assert!(!scene.occluded(Vec3::NAN, Vec3::Z, 10.0, &mut |_, _| true));
-        assert!(!scene.occluded(Vec3::new(5.0, 0.0, 0.0), Vec3::Z, 10.0, &mut |_, _| true));
+        assert!(!scene.occluded(Vec3::NAN, Vec3::Z, 10.0, &mut |_, _, _| true));
+        assert!(!scene.occluded(Vec3::new(5.0, 0.0, 0.0), Vec3::Z, 10.0, &mut |_, _, _| true));
     }
 
     #[test]
@@ -410,7 +482,7 @@ mod tests {
             let y = 0.02 + 0.96 * (k as f32 * 0.414_213_5).fract();
             let origin = Vec3::new(x, y, 0.0);
             let mut hits = Vec::new();
-            let mut record = |i: u32, bary: Vec3| {
+            let mut record = |_, i: u32, bary: Vec3| {
                 let [a, b, c] = glass[i as usize];
                 hits.push((i < front, a * bary.x + b * bary.y + c * bary.z));
                 true
@@ -424,14 +496,53 @@ mod tests {
                 assert!((h.1 - Vec3::new(x, y, z)).length() < 1e-4, "ray {k}: {h:?}");
             }
             // On to the opaque sheet: blocked.
-            assert!(scene.occluded(origin, Vec3::Z, 4.0, &mut |_, _| true));
+            assert!(scene.occluded(origin, Vec3::Z, 4.0, &mut |_, _, _| true));
             // A callback that stops at the first pane blocks the ray there, after one call.
             let mut calls = 0;
-            assert!(scene.occluded(origin, Vec3::Z, 2.5, &mut |_, _| {
+            assert!(scene.occluded(origin, Vec3::Z, 2.5, &mut |_, _, _| {
                 calls += 1;
                 false
             }));
             assert_eq!(calls, 1);
         }
+    }
+
+    #[test]
+    fn a_packet_answers_as_its_rays_do_one_by_one() {
+        // An opaque sheet at z = 3 and a see-through one at z = 1.5, both over x, y in 0..1;
+        // rays from z = 0 up to 2 or 4, inside and beside the sheets, and undefined ones.
+        let glass = sheet(7, 1.5);
+        let scene = ShadowScene::build(mesh(&sheet(5, 3.0)), mesh(&glass), 1).unwrap();
+        let rays: Vec<(Vec3, Vec3, f32)> = (0..29)
+            .map(|k| {
+                let x = -0.3 + 1.6 * (k as f32 * 0.618_034).fract();
+                let y = 0.05 + 0.9 * (k as f32 * 0.414_213_5).fract();
+                let t_max = match k % 7 {
+                    0 => f32::NAN,
+                    1 | 2 => 2.0,
+                    _ => 4.0,
+                };
+                (Vec3::new(x, y, 0.0), Vec3::Z, t_max)
+            })
+            .collect();
+        // The see-through pane lets rays through on odd triangles only.
+        let pass = |i: u32| i % 2 == 1;
+        for chunk in rays.chunks(PACKET) {
+            let mut lanes = Vec::new();
+            let packet = scene.occluded_packet(chunk, &mut |lane, i, _| {
+                lanes.push(lane);
+                pass(i)
+            });
+            assert!(lanes.iter().all(|&l| l < chunk.len()), "{lanes:?}");
+            for (k, &(origin, dir, t_max)) in chunk.iter().enumerate() {
+                let alone = scene.occluded(origin, dir, t_max, &mut |_, i, _| pass(i));
+                assert_eq!(packet[k], alone, "ray {k} of its packet: {:?}", chunk[k]);
+            }
+            assert!(packet[chunk.len()..].iter().all(|&b| !b));
+        }
+        let blocked = rays
+            .iter()
+            .filter(|r| scene.occluded(r.0, r.1, r.2, &mut |_, i, _| pass(i)));
+        assert!(blocked.count() > 5, "the rays test something");
     }
 }

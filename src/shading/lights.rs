@@ -267,9 +267,7 @@ impl Light {
     #[inline]
     pub fn illuminate(&self, p: Vec3, n: Vec3) -> impl Iterator<Item = (Vec3, Vec3)> + '_ {
         let (count, refine) = self.sample_count();
-        let scramble = SampleSequence::scrambled(hash(
-            p.x.to_bits() ^ hash(p.y.to_bits() ^ hash(p.z.to_bits() ^ self.salt)),
-        ));
+        let scramble = self.scramble(p);
         if count == 1 {
             let one = self.shadowed(p, n, scramble.at(0)).map(|(l, e, _)| (l, e));
             return Illumination::One(one);
@@ -293,6 +291,48 @@ impl Light {
         Illumination::Many(lit.into_iter())
     }
 
+    /// [`Light::illuminate`] at every point `p[i]` with normal `n[i]`, handing each sample to
+    /// `lit(i, direction, irradiance)` in the order `illuminate` gives them, point by point. A
+    /// light without extent takes one sample a point, and their shadow rays are traced
+    /// together ([`Visibility::transmissions`]): a grid's rays towards one light start close
+    /// together and head nearly the same way.
+    pub fn illuminate_grid(&self, p: &[Vec3], n: &[Vec3], mut lit: impl FnMut(usize, Vec3, Vec3)) {
+        let occ = match &self.visibility {
+            Some(occ) if self.sample_count().0 == 1 => occ.as_ref(),
+            _ => {
+                for (i, (&p, &n)) in p.iter().zip(n).enumerate() {
+                    for (l, e) in self.illuminate(p, n) {
+                        lit(i, l, e);
+                    }
+                }
+                return;
+            }
+        };
+        let mut above = Vec::with_capacity(p.len());
+        let mut rays = Vec::with_capacity(p.len());
+        for (i, (&p, &n)) in p.iter().zip(n).enumerate() {
+            let Some(s) = self.sample(p, n, self.scramble(p).at(0)) else {
+                continue;
+            };
+            if s.l.dot(n) > 0.0 {
+                rays.push(shadow_ray(occ, p, n, &s));
+                above.push((i, s.l, s.e));
+            }
+        }
+        let mut through = vec![Vec3::ZERO; rays.len()];
+        occ.transmissions(&rays, &mut through);
+        for ((i, l, e), t) in above.into_iter().zip(through) {
+            lit(i, l, e * t);
+        }
+    }
+
+    /// The (0, 2)-sequence of this light's samples at `p`, scrambled by the point and light.
+    fn scramble(&self, p: Vec3) -> SampleSequence {
+        SampleSequence::scrambled(hash(
+            p.x.to_bits() ^ hash(p.y.to_bits() ^ hash(p.z.to_bits() ^ self.salt)),
+        ))
+    }
+
     /// One sample for `u` in [0, 1)², when it lies above the horizon of `n`: the direction,
     /// the irradiance it delivers (shadowed, unweighted) and the fraction of it that got
     /// through ([`Vec3::ONE`] without shadows).
@@ -304,15 +344,8 @@ impl Light {
         }
         let mut through = Vec3::ONE;
         if let Some(occ) = &self.visibility {
-            // Off the surface along the normal, then as far again towards the light: a
-            // point on a concave edge (where two walls meet) lies on the other surface's
-            // plane too, which the normal's offset alone keeps it on, so its ray would hit
-            // that surface at once and shadow a band as wide as a micropolygon.
-            let off = occ.shadow_origin(p, n);
-            let origin = off + s.l * (off - p).length();
-            // Stop short of the light's own surface.
-            let t_max = (s.distance - (origin - p).length()) * (1.0 - 1e-4);
-            through = occ.transmission(origin, s.l, t_max);
+            let (origin, dir, t_max) = shadow_ray(occ.as_ref(), p, n, &s);
+            through = occ.transmission(origin, dir, t_max);
         }
         Some((s.l, s.e * through, through))
     }
@@ -394,6 +427,20 @@ fn planar(
         disk,
         power,
     ))
+}
+
+/// The shadow ray of sample `s` at `p` (unit normal `n`, on the light's side) as `occ` places
+/// it: origin, direction and length. Off the surface along the normal, then as far again
+/// towards the light: a point on a concave edge (where two walls meet) lies on the other
+/// surface's plane too, which the normal's offset alone keeps it on, so its ray would hit that
+/// surface at once and shadow a band as wide as a micropolygon. It stops short of the light's
+/// own surface.
+#[inline]
+fn shadow_ray(occ: &dyn Visibility, p: Vec3, n: Vec3, s: &LightSample) -> (Vec3, Vec3, f32) {
+    let off = occ.shadow_origin(p, n);
+    let origin = off + s.l * (off - p).length();
+    let t_max = (s.distance - (origin - p).length()) * (1.0 - 1e-4);
+    (origin, s.l, t_max)
 }
 
 /// What [`Light::illuminate`] yields: one sample of a light without extent (no allocation),

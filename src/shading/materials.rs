@@ -207,11 +207,9 @@ impl SurfaceShader for StandardSurface {
             MaterialModel::Constant { .. } => unreachable!("handled above"),
             MaterialModel::Matte { .. } => {
                 for light in ctx.lights {
-                    for i in 0..count {
-                        for (l, e) in light.illuminate(grid.p[i], normals[i]) {
-                            ci[i] += base[i] * (e * (normals[i].dot(l).max(0.0) / PI));
-                        }
-                    }
+                    light.illuminate_grid(&grid.p, &normals, |i, l, e| {
+                        ci[i] += base[i] * (e * (normals[i].dot(l).max(0.0) / PI));
+                    });
                 }
             }
             MaterialModel::Plastic {
@@ -232,18 +230,16 @@ impl SurfaceShader for StandardSurface {
                 let exponent = 8.0 / roughness.max(1e-3);
                 let norm = (exponent + 8.0) / (8.0 * PI);
                 for light in ctx.lights {
-                    for i in 0..count {
-                        for (l, e) in light.illuminate(grid.p[i], normals[i]) {
-                            let n = normals[i];
-                            let cos = n.dot(l);
-                            if cos <= 0.0 {
-                                continue;
-                            }
-                            let h = (l + view[i]).normalize_or_zero();
-                            let spec = norm * n.dot(h).max(0.0).powf(exponent);
-                            ci[i] += (base[i] * (kd / PI) + specular[i] * (ks * spec)) * (e * cos);
+                    light.illuminate_grid(&grid.p, &normals, |i, l, e| {
+                        let n = normals[i];
+                        let cos = n.dot(l);
+                        if cos <= 0.0 {
+                            return;
                         }
-                    }
+                        let h = (l + view[i]).normalize_or_zero();
+                        let spec = norm * n.dot(h).max(0.0).powf(exponent);
+                        ci[i] += (base[i] * (kd / PI) + specular[i] * (ks * spec)) * (e * cos);
+                    });
                 }
             }
             MaterialModel::MetallicRoughness {
@@ -281,14 +277,12 @@ impl SurfaceShader for StandardSurface {
                     .map(|i| MetallicRoughness::new(base[i], metal[i], rough[i]))
                     .collect();
                 for light in ctx.lights {
-                    for i in 0..count {
-                        for (l, e) in light.illuminate(grid.p[i], normals[i]) {
-                            let cos = normals[i].dot(l);
-                            if cos > 0.0 {
-                                ci[i] += brdfs[i].eval(normals[i], view[i], l) * (e * cos);
-                            }
+                    light.illuminate_grid(&grid.p, &normals, |i, l, e| {
+                        let cos = normals[i].dot(l);
+                        if cos > 0.0 {
+                            ci[i] += brdfs[i].eval(normals[i], view[i], l) * (e * cos);
                         }
-                    }
+                    });
                 }
             }
         }

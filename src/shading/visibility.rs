@@ -15,4 +15,12 @@ pub trait Visibility: Send + Sync + std::fmt::Debug {
     /// Fraction of light (per channel) that gets from `origin` to `origin + dir · t_max`: 0
     /// behind an opaque surface, the product of `1 − opacity` over the surfaces crossed.
     fn transmission(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Vec3;
+
+    /// [`Visibility::transmission`] of each segment `(origin, dir, t_max)` of `rays`, into
+    /// `out` (as long): the same answers, traced together where the tracer can.
+    fn transmissions(&self, rays: &[(Vec3, Vec3, f32)], out: &mut [Vec3]) {
+        for (o, &(origin, dir, t_max)) in out.iter_mut().zip(rays) {
+            *o = self.transmission(origin, dir, t_max);
+        }
+    }
 }
