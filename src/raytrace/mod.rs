@@ -4,7 +4,8 @@
 //! Interface: [`Occluders::build`] tessellates the frame's [`Surfaces`] once per frame (before
 //! the buckets run) and builds Embree's hierarchy over the triangles; buckets share it
 //! read-only, querying it from any thread. It answers shading's [`Visibility`] queries:
-//! `transmission` says how much light gets through along a segment, the product of
+//! `transmission` (and `transmissions`, for many segments traced in Embree's packets) says how
+//! much light gets through along a segment, the product of
 //! `1 − opacity` over the surfaces it crosses (where an object's opacity varies over its
 //! surface, from its shader at the hit's texture coordinates and vertex alpha: texture alpha,
 //! vertex alpha and cut-outs cut shadows as they cut the image; [`Occluders::transmission_at`] is the one place a hit's

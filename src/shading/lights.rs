@@ -4,8 +4,10 @@
 //! Interface: [`Light::illuminate`] gives, for a shading point and its normal, the directions
 //! light arrives from and the irradiance each delivers (already shadowed): one sample for point,
 //! spot and distant lights, `light_samples` stratified samples for sphere, rect, disk and dome
-//! lights. Shadows come from the frame's [`Visibility`] when the light has one
-//! ([`Light::with_visibility`]), so materials never see how shadows are computed.
+//! lights; [`Light::illuminate_grid`] does so for a grid's points at once, tracing the shadow
+//! rays of a light without extent together. Shadows come from the frame's [`Visibility`] when
+//! the light has one ([`Light::with_visibility`]), so materials never see how shadows are
+//! computed.
 
 use std::f32::consts::PI;
 use std::sync::Arc;
