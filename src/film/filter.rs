@@ -13,6 +13,10 @@ const TAP_STEPS: usize = 2048;
 /// Samples whose tap rows [`Filter::tap_rows`] finds at once (one AVX register).
 pub const TAP_LANES: usize = 8;
 
+/// [`Filter::pair`] of a tap row whose three taps all weigh something (a sample exactly
+/// halfway between two pixel centres under a filter that does not vanish at its radius).
+pub const THREE_TAPS: u8 = u8::MAX;
+
 /// A filter ready to weigh samples by their offset from a pixel centre. Weights come from a
 /// table per axis (linearly interpolated), since a pixel weighs many samples.
 #[derive(Debug, Clone)]
@@ -29,6 +33,10 @@ pub struct Filter {
     taps: Vec<f32>,
     /// Where each axis's rows start in `taps`.
     tap_start: [usize; 2],
+    /// For a filter reaching one pixel either way on both axes: at each tap row's start in
+    /// `taps`, which two adjacent taps of its three hold every weight (0: the first two, 1:
+    /// the last two), or [`THREE_TAPS`]. Empty for wider filters.
+    pairs: Vec<u8>,
 }
 
 impl Filter {
@@ -47,6 +55,7 @@ impl Filter {
             tables,
             taps: Vec::new(),
             tap_start: [0, 0],
+            pairs: Vec::new(),
         };
         let axes = if f.width[0] == f.width[1] { 1 } else { 2 };
         let taps: Vec<f32> = (0..axes)
@@ -61,8 +70,32 @@ impl Filter {
         if axes == 2 {
             filter.tap_start[1] = (TAP_STEPS + 1) * (2 * filter.margin[0] as usize + 1);
         }
+        if filter.margin == [1, 1] {
+            filter.pairs = vec![0; taps.len()];
+            for (row, pair) in taps.chunks_exact(3).zip(filter.pairs.chunks_exact_mut(3)) {
+                pair[0] = match (row[0] == 0.0, row[2] == 0.0) {
+                    (true, _) => 1,
+                    (false, true) => 0,
+                    (false, false) => THREE_TAPS,
+                };
+            }
+        }
         filter.taps = taps;
         filter
+    }
+
+    /// Whether every tap row has its weights in two adjacent taps but a few ([`Filter::pair`]
+    /// says which): a filter reaching one pixel either way, so a sample weighs at most 2 × 2
+    /// pixels, found without a test per pixel.
+    pub fn in_pairs(&self) -> bool {
+        !self.pairs.is_empty()
+    }
+
+    /// For the tap row at `first` (from [`Filter::tap_rows`]) of a filter [`Filter::in_pairs`],
+    /// where its two weighing taps start in it (0 or 1), or [`THREE_TAPS`].
+    #[inline]
+    pub fn pair(&self, first: usize) -> u8 {
+        self.pairs[first]
     }
 
     /// Half-widths in x and y, in pixels.
@@ -235,6 +268,35 @@ mod tests {
         assert_eq!(filter(FilterKind::Box, 1.0).margin(), [0, 0]);
         assert_eq!(filter(FilterKind::BlackmanHarris, 3.0).margin(), [1, 1]);
         assert_eq!(filter(FilterKind::Gaussian, 2.0).margin(), [1, 1]);
+    }
+
+    #[test]
+    fn a_filter_reaching_one_pixel_either_way_weighs_two_adjacent_taps() {
+        // The Gaussian of width 2 is e^-2 at its radius, so a sample exactly halfway between
+        // two pixel centres weighs three; the triangle vanishes there and never does.
+        for (kind, three) in [(FilterKind::Gaussian, 1), (FilterKind::Triangle, 0)] {
+            let f = filter(kind, 2.0);
+            assert!(f.in_pairs(), "{kind:?}");
+            let mut rows_of_three = 0;
+            for i in 0..=TAP_STEPS {
+                let first = f.tap_row_start(i as f32 / TAP_STEPS as f32, 0);
+                let taps = f.tap_row(first, 0);
+                match f.pair(first) {
+                    THREE_TAPS => {
+                        rows_of_three += 1;
+                        assert!(taps.iter().all(|&w| w != 0.0), "{kind:?} row {i}");
+                    }
+                    // The pair holds every weight: the tap outside it weighs nothing.
+                    0 => assert_eq!(taps[2], 0.0, "{kind:?} row {i}"),
+                    1 => assert_eq!(taps[0], 0.0, "{kind:?} row {i}"),
+                    other => panic!("{kind:?} row {i}: pair {other}"),
+                }
+            }
+            assert_eq!(rows_of_three, three, "{kind:?}");
+        }
+        // Wider or narrower filters are splatted tap by tap.
+        assert!(!filter(FilterKind::CatmullRom, 4.0).in_pairs());
+        assert!(!filter(FilterKind::Box, 1.0).in_pairs());
     }
 
     #[test]

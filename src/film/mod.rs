@@ -12,7 +12,7 @@ pub mod filter;
 pub mod output;
 
 pub use filter::Filter;
-use filter::TAP_LANES;
+use filter::{TAP_LANES, THREE_TAPS};
 
 use glam::{Vec3, Vec4};
 use wide::f32x8;
@@ -99,14 +99,18 @@ pub fn resolve(
     width: usize,
     height: usize,
 ) -> Image {
-    let n = width * height;
     let stride = buf.aov_stride();
     let [mx, my] = filter.margin();
     let hit = |run: &SampleRun| run.depth.iter().any(|&z| z != f32::INFINITY);
     let reached = reached_by(buf, hit, [mx, my], x0, y0, width, height);
-    // Per pixel: the weighted sum of its samples' values (radiance, coverage, AOVs, weight).
-    let mut acc = vec![f32x8::ZERO; n];
-    let mut depth = vec![f32::INFINITY; n];
+    // Per pixel of the block grown by twice the margin on every side (every pixel a sample of
+    // the block's reach weighs, so a splat needs no clipping): the weighted sum of its samples'
+    // values (radiance, coverage, AOVs, weight) and their nearest depth.
+    let (gx, gy) = (2 * mx as usize, 2 * my as usize);
+    let pitch = width + 2 * gx;
+    let mut acc = vec![f32x8::ZERO; pitch * (height + 2 * gy)];
+    let mut depth = vec![f32::INFINITY; acc.len()];
+    let pairs = filter.in_pairs();
     let (x1, y1) = (x0 + width as i32, y0 + height as i32);
     for spy in (y0 - my)..(y1 + my) {
         // The output rows and columns this pixel's samples reach.
@@ -122,8 +126,9 @@ pub fn resolve(
             if !reaches {
                 continue;
             }
-            // Offsets of the reached pixels within the taps (clipped at the block's edges).
-            let (kx, ky) = ((tx0 - (spx - mx)) as usize, (ty0 - (spy - my)) as usize);
+            // The pixel −margin, −margin from this one, in the grown block.
+            let first =
+                (spy - my - y0 + gy as i32) as usize * pitch + (spx - mx - x0 + gx as i32) as usize;
             let corner = (spx as f32, spy as f32);
             for run in buf.pixel_runs(spx, spy) {
                 for at in (0..run.x.len()).step_by(TAP_LANES) {
@@ -133,9 +138,21 @@ pub fn resolve(
                     let ry = filter.tap_rows(&run.y[at..end], corner.1, 1);
                     let values = run.values[at..end].iter().zip(&run.depth[at..end]);
                     for ((&rx, &ry), (value, &z)) in rx.iter().zip(&ry).zip(values) {
-                        let wx = &filter.tap_row(rx, 0)[kx..kx + cols];
-                        let wy = &filter.tap_row(ry, 1)[ky..ky + rows];
-                        splat(&mut acc, &mut depth, width, [row0, col0], wx, wy, value, z);
+                        let (px, py) = if pairs {
+                            (filter.pair(rx), filter.pair(ry))
+                        } else {
+                            (THREE_TAPS, THREE_TAPS)
+                        };
+                        let (wx, wy) = (filter.tap_row(rx, 0), filter.tap_row(ry, 1));
+                        if px == THREE_TAPS || py == THREE_TAPS {
+                            splat(&mut acc, &mut depth, pitch, first, wx, wy, value, z);
+                        } else {
+                            let (px, py) = (px as usize, py as usize);
+                            let at = first + py * pitch + px;
+                            let pair = |w: &[f32], k: usize| [w[k], w[k + 1]];
+                            let (wx, wy) = (pair(wx, px), pair(wy, py));
+                            splat(&mut acc, &mut depth, pitch, at, &wx, &wy, value, z);
+                        }
                     }
                 }
             }
@@ -143,32 +160,38 @@ pub fn resolve(
     }
     let mut out = Image::new(width, height, stride);
     let background = buf.background().extend(0.0).to_array();
-    for (t, sum) in acc.iter().enumerate() {
-        if depth[t] == f32::INFINITY {
-            // No hit reached this pixel: exactly the background, as an empty bucket gives.
-            out.rgba[t] = background;
-            continue;
+    for y in 0..height {
+        let grown = (y + gy) * pitch + gx;
+        for x in 0..width {
+            let (t, g) = (y * width + x, grown + x);
+            if depth[g] == f32::INFINITY {
+                // No hit reached this pixel: exactly the background, as an empty bucket gives.
+                out.rgba[t] = background;
+                continue;
+            }
+            let [.., w] = acc[g].to_array();
+            let inv = if w != 0.0 { 1.0 / w } else { 0.0 };
+            let v = (acc[g] * f32x8::splat(inv)).to_array();
+            out.rgba[t].copy_from_slice(&v[..4]);
+            out.aov[t * stride..(t + 1) * stride].copy_from_slice(&v[4..4 + stride]);
+            out.depth[t] = depth[g];
         }
-        let [.., w] = sum.to_array();
-        let inv = if w != 0.0 { 1.0 / w } else { 0.0 };
-        let v = (*sum * f32x8::splat(inv)).to_array();
-        out.rgba[t].copy_from_slice(&v[..4]);
-        out.aov[t * stride..(t + 1) * stride].copy_from_slice(&v[4..4 + stride]);
     }
-    out.depth = depth;
     out
 }
 
 /// Adds a sample's `value`, weighted by `wx` (along the row) times `wy` (down the column), to the
-/// pixels from `corner` (row, column) of `acc` (a block `width` pixels wide), and makes its
-/// depth `z` their nearest if it is; pixels of weight 0 are left alone.
+/// pixels from `first` on of `acc` (rows `pitch` apart), and makes its depth `z` their nearest
+/// if it is; pixels of weight 0 are left alone. Two taps a row (a filter
+/// [`Filter::in_pairs`]) make the loops short enough to unroll, with no test a pixel that
+/// mispredicts.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn splat(
     acc: &mut [f32x8],
     depth: &mut [f32],
-    width: usize,
-    [row0, col0]: [usize; 2],
+    pitch: usize,
+    first: usize,
     wx: &[f32],
     wy: &[f32],
     value: &[Vec4; 2],
@@ -179,9 +202,9 @@ fn splat(
         if wy == 0.0 {
             continue;
         }
-        let first = (row0 + i) * width + col0;
-        let targets = acc[first..first + wx.len()].iter_mut();
-        let depths = depth[first..first + wx.len()].iter_mut();
+        let row = first + i * pitch;
+        let targets = acc[row..row + wx.len()].iter_mut();
+        let depths = depth[row..row + wx.len()].iter_mut();
         for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
             if wx == 0.0 {
                 continue;
