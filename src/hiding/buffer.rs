@@ -140,6 +140,17 @@ pub struct SampleRun<'a> {
 /// blocks that interpolate them (see [`SampleBuffer::keep_opaque_run`]).
 pub(super) type CornerValues = [[f32x8; 4]; 6];
 
+/// A lane's record ([`SampleBuffer::opaque_records`]) as a sample's values: radiance and
+/// coverage, then the AOVs and the constant 1.
+#[inline(always)]
+fn record_values(record: &f32x8) -> [Vec4; 2] {
+    let record = record.as_array_ref();
+    [
+        Vec4::from_slice(&record[..4]),
+        Vec4::from_slice(&record[4..]),
+    ]
+}
+
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SampleCounts {
@@ -363,8 +374,11 @@ impl<'p> SampleBuffer<'p> {
         }
         let px0 = ((bound.min.x.floor() as i32).max(self.x0) - self.x0) as usize;
         let py0 = ((bound.min.y.floor() as i32).max(self.y0) - self.y0) as usize;
-        let px1 = ((bound.max.x.floor() as i32 - self.x0) as usize).min(self.width - 1);
-        let py1 = ((bound.max.y.floor() as i32 - self.y0) as usize).min(self.height - 1);
+        // Saturating: a bound far past the region (2^31 px) must not overflow a negative origin.
+        let px1 =
+            ((bound.max.x.floor() as i32).saturating_sub(self.x0) as usize).min(self.width - 1);
+        let py1 =
+            ((bound.max.y.floor() as i32).saturating_sub(self.y0) as usize).min(self.height - 1);
         let ny = self.strata[1];
         (py0 * ny..(py1 + 1) * ny).all(|row| {
             let first = self.run_start(px0, 0, 0) + row * self.columns;
@@ -513,12 +527,8 @@ impl<'p> SampleBuffer<'p> {
             // Masked to a lane index, so the stores need no check.
             let l = mask.trailing_zeros() as usize & (LANES - 1);
             mask &= mask - 1;
-            let record = records[l].as_array_ref();
             depth[l] = z[l];
-            values[l] = [
-                Vec4::from_slice(&record[..4]),
-                Vec4::from_slice(&record[4..]),
-            ];
+            values[l] = record_values(&records[l]);
         }
     }
 
@@ -543,12 +553,7 @@ impl<'p> SampleBuffer<'p> {
         while mask != 0 {
             let l = mask.trailing_zeros() as usize;
             mask &= mask - 1;
-            let record = records[l].as_array_ref();
-            let values = [
-                Vec4::from_slice(&record[..4]),
-                Vec4::from_slice(&record[4..]),
-            ];
-            self.keep_opaque(sample(l), z[l], values);
+            self.keep_opaque(sample(l), z[l], record_values(&records[l]));
         }
     }
 

@@ -221,7 +221,7 @@ impl Sorted {
     /// sample in every `1/spp` of the shutter: every (pixel, bin) then holds `spp / bins`
     /// samples, so a sample's place follows from its pixel and the `1/spp` stratum its time is
     /// in, with nothing to count. The power-of-two nets' times are stratified so; it is
-    /// checked here, not assumed: `None` when some pixel's are not (or `spp` is not such a
+    /// checked here, not assumed: `false` when some pixel's are not (or `spp` is not such a
     /// power: 4×4 samples leave half the bins of a pixel empty).
     fn place_stratified(&mut self, buf: &SampleBuffer, times: &[f32]) -> bool {
         let (n, spp) = (buf.x.len(), buf.spp);
@@ -1352,6 +1352,12 @@ mod tests {
         for strata in [[8, 8], [4, 8], [4, 4], [3, 2]] {
             let pattern = SamplePattern::new(strata, 9);
             let buf = buffer(&pattern);
+            let stratified = strata[0] * strata[1] >= MAX_TIME_INTERVALS as u32;
+            let placed = Sorted::default().place_stratified(&buf, &buf.times());
+            assert_eq!(
+                placed, stratified,
+                "{strata:?}: which way the bins are made"
+            );
             let bins = TimeBins::new(&buf, true);
             let mut seen = vec![0u32; buf.x.len()];
             for row in 0..buf.height {
