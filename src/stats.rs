@@ -74,8 +74,8 @@ pub struct Stats {
     pub hide_time: Duration,
     /// Time spent filtering samples into pixels (summed over threads).
     pub filter_time: Duration,
-    /// Time buckets spent waiting for a grid that another bucket was dicing or shading at the time, and
-    /// handing a grid over (its lock and memory accounting; summed over threads; in neither
+    /// Time buckets spent waiting for a grid that another bucket was dicing or shading at the
+    /// time, and handing a grid over (its lock and memory accounting; summed over threads; in neither
     /// `shade_time` nor `hide_time`): what a grid shaded once for every bucket it touches costs
     /// the threads in step with each other.
     pub shade_wait_time: Duration,

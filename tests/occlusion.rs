@@ -10,9 +10,9 @@ use glam::{Mat4, Vec3};
 use reyes::stats::Stats;
 use reyes_scene::{Object, Projection, SceneDescription, TimeSample};
 
-/// A white wall 3 m in front of a perspective camera at the origin, filling its view, and,
-/// when `with_sphere`, a sphere of radius 1 m at 6 m, wholly behind the wall; optionally a
-/// second sphere beside the wall's edge, partly seen.
+/// A white wall 3 m in front of a perspective camera at the origin, `wall_half_width` either
+/// side of its axis (8 m fills the view), and, when `with_sphere`, a sphere of radius 1 m at
+/// 6 m, half a metre right of the axis: wholly behind a full wall, partly past a narrow one.
 fn scene(with_sphere: bool, wall_half_width: f32) -> SceneDescription {
     let at = |x: f32, z: f32| Mat4::from_translation(Vec3::new(x, 0.0, z));
     let mut objects: Vec<Object> = vec![object(

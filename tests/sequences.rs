@@ -296,7 +296,7 @@ const LONG_RUN_FRAMES: u32 = 20_000;
 fn interrupt_run(dir: &Path, frames_before: usize, signal: &str) -> std::process::ExitStatus {
     let pattern = dir.join("k.###.png");
     let bpt = common::scene_path("teapot.bpt");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_reyes"))
+    let child = Command::new(env!("CARGO_BIN_EXE_reyes"))
         .args([
             "turntable",
             s(&bpt),
@@ -311,21 +311,30 @@ fn interrupt_run(dir: &Path, frames_before: usize, signal: &str) -> std::process
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
+    // A failed assertion below must not leave the long run going for minutes.
+    struct KillOnDrop(std::process::Child);
+    impl Drop for KillOnDrop {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let mut child = KillOnDrop(child);
     let start = Instant::now();
     while whole_frames(dir).len() < frames_before {
         assert!(
             start.elapsed() < Duration::from_secs(120),
             "no frames appeared"
         );
-        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        assert!(child.0.try_wait().unwrap().is_none(), "the run ended early");
         std::thread::sleep(Duration::from_millis(20));
     }
     let kill = Command::new("kill")
-        .args([&format!("-{signal}"), &child.id().to_string()])
+        .args([&format!("-{signal}"), &child.0.id().to_string()])
         .status()
         .unwrap();
     assert!(kill.success());
-    child.wait().unwrap()
+    child.0.wait().unwrap()
 }
 
 /// The numbered frames in `dir` (not temporary files), each required to be a whole PNG.

@@ -200,6 +200,7 @@ impl Visibility for Occluders {
     /// one light start close together and head nearly the same way, so they share most of
     /// their traversal.
     fn transmissions(&self, rays: &[(Vec3, Vec3, f32)], out: &mut [Vec3]) {
+        debug_assert_eq!(rays.len(), out.len());
         for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
             SHADOW_RAYS.with(|c| c.set(c.get() + rays.len() as u64));
             let mut through = [Vec3::ONE; PACKET];

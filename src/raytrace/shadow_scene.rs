@@ -347,6 +347,7 @@ impl ShadowScene {
         rays: &[(Vec3, Vec3, f32)],
         on_see_through: SeeThrough,
     ) -> [bool; PACKET] {
+        debug_assert!(rays.len() <= PACKET, "{} rays for one packet", rays.len());
         let mut valid = Valid([0; PACKET]);
         let mut packet = RTCRay8 {
             org_x: [0.0; PACKET],
@@ -528,12 +529,23 @@ mod tests {
         // The see-through pane lets rays through on odd triangles only.
         let pass = |i: u32| i % 2 == 1;
         for chunk in rays.chunks(PACKET) {
-            let mut lanes = Vec::new();
-            let packet = scene.occluded_packet(chunk, &mut |lane, i, _| {
-                lanes.push(lane);
+            let mut hits = Vec::new();
+            let packet = scene.occluded_packet(chunk, &mut |lane, i, bary| {
+                let [a, b, c] = glass[i as usize];
+                hits.push((lane, a * bary.x + b * bary.y + c * bary.z));
                 pass(i)
             });
-            assert!(lanes.iter().all(|&l| l < chunk.len()), "{lanes:?}");
+            // Each see-through hit is told its own ray: the pane is hit straight above the
+            // ray's origin.
+            for &(lane, at) in &hits {
+                let (origin, ..) = chunk[lane];
+                let off = (at - Vec3::new(origin.x, origin.y, 1.5)).length();
+                assert!(off < 1e-4, "lane {lane}: hit at {at}, ray from {origin}");
+            }
+            assert!(
+                !hits.is_empty() || chunk.len() < PACKET,
+                "the packet crosses the pane"
+            );
             for (k, &(origin, dir, t_max)) in chunk.iter().enumerate() {
                 let alone = scene.occluded(origin, dir, t_max, &mut |_, i, _| pass(i));
                 assert_eq!(packet[k], alone, "ray {k} of its packet: {:?}", chunk[k]);

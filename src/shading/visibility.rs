@@ -19,6 +19,7 @@ pub trait Visibility: Send + Sync + std::fmt::Debug {
     /// [`Visibility::transmission`] of each segment `(origin, dir, t_max)` of `rays`, into
     /// `out` (as long): the same answers, traced together where the tracer can.
     fn transmissions(&self, rays: &[(Vec3, Vec3, f32)], out: &mut [Vec3]) {
+        debug_assert_eq!(rays.len(), out.len());
         for (o, &(origin, dir, t_max)) in out.iter_mut().zip(rays) {
             *o = self.transmission(origin, dir, t_max);
         }
