@@ -13,6 +13,7 @@ use crate::film::deep::{resolve_deep, DeepFrame};
 use crate::film::{resolve, Image};
 use crate::grid::Grid;
 use crate::hiding::{project, Interpolation, SampleBuffer, ShadedGrid, TimeBins};
+use crate::math::Rect;
 use crate::primitives::Primitive;
 use crate::raytrace::take_shadow_rays;
 use crate::shading::{displace, shade_grid, ShadingContext};
@@ -150,8 +151,9 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     let busy_before = stats.dice_time + stats.shade_time;
     let mut waits = Duration::ZERO;
     for (_, pending) in to_sample {
+        let region = buf.region();
         let occluded = |e: &Extent| occluders_opaque && buf.occludes(&e.bound, e.depth_min);
-        let seen = seen_and_shaded(shared, &pending, occluded, &mut stats, &mut waits);
+        let seen = seen_and_shaded(shared, &pending, region, occluded, &mut stats, &mut waits);
         if let Some(g) = seen {
             occluders_opaque &= pending.opaque;
             let c = if g.needs_5d {
@@ -197,19 +199,24 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     (block, stats)
 }
 
-/// The shaded form of `pending` if this bucket may see it: `None` when `occluded` says its
-/// extent is hidden behind what the bucket has sampled (first the primitive's, before dicing,
-/// then the diced grid's own, before shading; each hidden visit is counted) or it was dropped
-/// when diced. Dices and shades it if no bucket has yet; time spent waiting for another bucket
+/// The shaded form of `pending` if this bucket may see it: `None` when its extent misses the
+/// bucket's sample `region`, or `occluded` says it is hidden behind what the bucket has
+/// sampled (first the primitive's extent, before dicing, then the diced grid's own, before
+/// shading; each hidden visit is counted), or it was dropped when diced. Dices and shades it if no bucket has yet; time spent waiting for another bucket
 /// doing so goes to `waits`.
 fn seen_and_shaded<'g>(
     shared: &Shared,
     pending: &'g PendingGrid,
+    region: Rect,
     occluded: impl Fn(&Extent) -> bool,
     stats: &mut Stats,
     waits: &mut Duration,
 ) -> Option<&'g ShadedGrid> {
     let visible = |stats: &mut Stats, e: &Extent| {
+        // Missing the region is not being hidden: the visit is not counted as one.
+        if !e.bound.overlaps(&region) {
+            return false;
+        }
         let hidden = occluded(e);
         stats.grids_occluded += u64::from(hidden);
         !hidden
