@@ -50,7 +50,7 @@ pub struct Stats {
     /// Micropolygon visits by buckets (a micropolygon near a bucket edge is visited by each
     /// bucket whose samples it may cover).
     pub micropolygon_visits: u64,
-    /// Grids whose displacement went past the declared bound.
+    /// Grids whose displacement asked to go past the declared bound (and was clamped to it).
     pub displacement_bound_exceeded: u64,
     /// Buckets rendered.
     pub buckets: u64,
@@ -408,7 +408,7 @@ impl fmt::Display for Stats {
         if self.displacement_bound_exceeded > 0 {
             writeln!(
                 f,
-                "WARNING: {} grids displaced past their displacement bound",
+                "WARNING: {} grids displaced past their displacement bound (clamped to it)",
                 self.displacement_bound_exceeded
             )?;
         }

@@ -89,11 +89,20 @@ impl Displacement for DisplacementMap {
 /// edges' polylines, and recomputes the normals from the moved positions. Every motion key
 /// moves by the same amount along its own normal: the shading key's normal turned as the
 /// surface turned between the keys (measured by the normals of the grid's positions at each
-/// key). Returns how far the largest move went past the declared bound (0 when it stayed
-/// inside), for the statistics to warn about.
+/// key). A move past the shader's declared bound is clamped to it, so the surface never leaves
+/// the bound that culled and bucketed it (a part poking out could otherwise be judged hidden
+/// before it was diced, or miss a bucket). Returns how far the largest move asked to go past
+/// the bound (0 when it stayed inside), for the statistics to warn about.
 pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
     let mut amount = vec![0.0; grid.p.len()];
     shader.displace(grid, &mut amount);
+    let bound = shader.bound();
+    let largest = amount.iter().fold(0.0f32, |m, a| m.max(a.abs()));
+    if largest > bound {
+        for a in &mut amount {
+            *a = a.clamp(-bound, bound);
+        }
+    }
     // Along the shading normal, as RenderMan displaces: with a mesh's vertex normals the
     // vertices its faces share move alike.
     let n = grid.n.clone();
@@ -121,8 +130,7 @@ pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
     }
     grid.follow_boundary_polylines();
     grid.recompute_normals_from_positions();
-    let largest = amount.iter().fold(0.0f32, |m, a| m.max(a.abs()));
-    (largest - shader.bound()).max(0.0)
+    (largest - bound).max(0.0)
 }
 
 #[cfg(test)]
@@ -280,7 +288,7 @@ mod tests {
         assert!(((g.p[mid] - before[mid]).length() - 0.25).abs() < 1e-5);
         // Normals tilt: at u = ¼ the surface slopes, so the normal has an x component.
         assert!(g.n[4 * 9 + 2].x.abs() > 0.1, "{}", g.n[4 * 9 + 2]);
-        // A shader that exceeds its bound is reported.
+        // A shader that exceeds its bound is reported, and clamped to the bound.
         #[derive(Debug)]
         struct Liar;
         impl Displacement for Liar {
@@ -291,6 +299,8 @@ mod tests {
                 amount.fill(0.3);
             }
         }
+        let before = g.p.clone();
         assert!((displace(&mut g, &Liar) - 0.2).abs() < 1e-6);
+        assert!(((g.p[mid] - before[mid]).length() - 0.1).abs() < 1e-5);
     }
 }
