@@ -1,8 +1,7 @@
 //! A grid on its way to the buckets that sample it, diced and shaded at most once: diced by the
 //! first bucket that finds its primitive's bound (over the shutter, grown by the circle of
 //! confusion) not hidden behind what it has already sampled, shaded by the first that finds the
-//! diced grid's own bound not hidden (a still grid's; one that moves or is seen through a lens
-//! keeps its primitive's until shaded), or never.
+//! diced grid's own bound (likewise over its keys and through the lens) not hidden, or never.
 //!
 //! Buckets sample their grids nearest first, so a grid wholly behind surfaces already sampled
 //! in every bucket it touches is never diced (or, when only its tighter diced bound is hidden,
@@ -26,32 +25,17 @@ use crate::primitives::Primitive;
 pub(super) struct Prepared {
     /// The displaced grid.
     pub grid: Grid,
-    /// Its vertices' raster positions and depths at the shading key.
-    pub raster: Vec<Vec3>,
-    /// Whether it neither moves nor is seen through a lens: then what its shading-key
-    /// positions cover is all it may cover.
-    pub still: bool,
+    /// Its vertices' raster positions and depths at each key, the shading key first.
+    pub rasters: Vec<Vec<Vec3>>,
+    /// Where it may be seen over the shutter, through the lens: what the hidden-grid test
+    /// asks of it before shading.
+    pub extent: Extent,
 }
 
 impl Prepared {
     /// Bytes held, for the memory statistics.
     pub fn bytes(&self) -> usize {
-        self.grid.bytes() + self.raster.len() * 12
-    }
-
-    /// The raster bound of its vertices and their nearest depth, what the hidden-grid test
-    /// needs of it; `None` when it moves or is seen through a lens (its shading key's
-    /// positions do not bound it).
-    fn extent(&self) -> Option<Extent> {
-        if !self.still {
-            return None;
-        }
-        let bound = self
-            .raster
-            .iter()
-            .fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
-        let depth_min = self.raster.iter().fold(f32::INFINITY, |m, p| m.min(p.z));
-        Some(Extent { bound, depth_min })
+        self.grid.bytes() + self.rasters.iter().map(|r| r.len() * 12).sum::<usize>()
     }
 }
 
@@ -60,7 +44,8 @@ impl Prepared {
 pub(super) enum Diced {
     /// Nothing of it can be seen (it wholly faces away on a single-sided surface): dropped.
     Dropped,
-    /// Kept, with the grid's own extent where that bounds it ([`Prepared::extent`]).
+    /// Kept, with the grid's own extent ([`Prepared::extent`]; `None` for one shaded before
+    /// it was pending).
     Kept(Option<Extent>),
 }
 
@@ -150,9 +135,9 @@ impl PendingGrid {
             let Some(prepared) = dice(undiced) else {
                 return Diced::Dropped;
             };
-            let extent = prepared.extent();
+            let extent = prepared.extent;
             *waiting = Some(Waiting::Prepared(prepared));
-            Diced::Kept(extent)
+            Diced::Kept(Some(extent))
         })
     }
 

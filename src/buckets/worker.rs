@@ -12,7 +12,7 @@ use crate::dicing::{decide, Decision};
 use crate::film::deep::{resolve_deep, DeepFrame};
 use crate::film::{resolve, Image};
 use crate::grid::Grid;
-use crate::hiding::{project, Interpolation, SampleBuffer, ShadedGrid, TimeBins};
+use crate::hiding::{project, Interpolation, KeysExtent, SampleBuffer, ShadedGrid, TimeBins};
 use crate::math::Rect;
 use crate::primitives::Primitive;
 use crate::raytrace::take_shadow_rays;
@@ -331,13 +331,21 @@ fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<Prepare
         stats.shade_time += t.elapsed();
         return None;
     }
-    let raster = project(&grid.p, &scene.camera);
-    let still = grid.motion_p.is_empty() && scene.camera.lens.is_none();
+    let camera = &scene.camera;
+    let rasters: Vec<Vec<Vec3>> = std::iter::once(&grid.p)
+        .chain(&grid.motion_p)
+        .map(|p| project(p, camera))
+        .collect();
+    let keys = KeysExtent::new(rasters.iter().map(Vec::as_slice), camera);
+    let extent = Extent {
+        bound: keys.lens_bound,
+        depth_min: keys.depth_min,
+    };
     stats.shade_time += t.elapsed();
     Some(Prepared {
         grid,
-        raster,
-        still,
+        rasters,
+        extent,
     })
 }
 
@@ -353,14 +361,14 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     let scene = shared.scene;
     let t = Instant::now();
     let bytes = prepared.bytes();
-    let Prepared { grid, raster, .. } = prepared;
+    let Prepared { grid, rasters, .. } = prepared;
     stats.micropolygons += grid.micropolygons() as u64;
     stats.shaded_vertices += grid.len() as u64;
     let object = &scene.objects[grid.object as usize];
     let ctx = ShadingContext {
         lights: shared.lights,
         orthographic: scene.camera.is_orthographic(),
-        raster: &raster,
+        raster: &rasters[0],
         back_side: false,
     };
     let surface = shade_grid(&grid, object.surface.as_ref(), &ctx);
@@ -368,7 +376,7 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     count_texture_lookups(stats);
     let shaded = ShadedGrid::new(
         &grid,
-        raster,
+        rasters,
         surface,
         &scene.camera,
         &shared.view,

@@ -147,6 +147,36 @@ pub fn block_vertices(nu: usize, nv: usize, ti: usize, tj: usize) -> impl Iterat
         .flat_map(move |j| columns.clone().map(move |i| j * (nu + 1) + i))
 }
 
+/// Where a grid may be seen over its keys: what the hider bounds it by, and what the
+/// hidden-grid test asks of a diced grid before shading it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeysExtent {
+    /// Raster bound of every vertex at every key (positions between keys are interpolated,
+    /// so they lie inside it).
+    pub bound: Rect,
+    /// `bound` grown by the largest circle of confusion of its vertices: what it may cover
+    /// through the lens.
+    pub lens_bound: Rect,
+    /// Nearest depth of any vertex at any key.
+    pub depth_min: f32,
+}
+
+impl KeysExtent {
+    /// The extent of a grid whose vertices are at `rasters` (one slice per key), seen through
+    /// `camera`.
+    pub fn new<'a>(rasters: impl Iterator<Item = &'a [Vec3]> + Clone, camera: &Camera) -> Self {
+        let all = || rasters.clone().flatten();
+        let bound = all().fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
+        let depth_min = all().fold(f32::INFINITY, |m, p| m.min(p.z));
+        let coc = all().fold(0.0f32, |m, p| m.max(camera.coc_radius_px(p.z)));
+        KeysExtent {
+            bound,
+            lens_bound: bound.expanded(coc),
+            depth_min,
+        }
+    }
+}
+
 /// Raster x, y and camera depth of camera-space points in front of the eye plane (what
 /// shading's texture footprints are measured in, and the shading key of a grid).
 pub fn project(points: &[Vec3], camera: &Camera) -> Vec<Vec3> {
@@ -154,13 +184,14 @@ pub fn project(points: &[Vec3], camera: &Camera) -> Vec<Vec3> {
 }
 
 impl ShadedGrid {
-    /// The hider's view of `grid`, shaded as `surface` says, through `camera`. `raster` is the
-    /// grid's shading-key positions already projected ([`project`], as shading needed them);
-    /// `view` is how the hider places samples in time and on the lens; `times` are its motion keys' times (one per key of the grid); `aovs` says which extra
-    /// channels to carry.
+    /// The hider's view of `grid`, shaded as `surface` says, through `camera`. `rasters` are
+    /// the grid's positions at each of its keys already projected ([`project`], as shading
+    /// and the hidden-grid test needed them), the shading key first; `view` is how the hider
+    /// places samples in time and on the lens; `times` are the keys' times (one per key);
+    /// `aovs` says which extra channels to carry.
     pub fn new(
         grid: &Grid,
-        raster: Vec<Vec3>,
+        rasters: Vec<Vec<Vec3>>,
         surface: SurfaceOutput,
         camera: &Camera,
         view: &View,
@@ -172,17 +203,16 @@ impl ShadedGrid {
         } else {
             Vec::new()
         };
+        debug_assert_eq!(rasters.len(), 1 + grid.motion_p.len(), "a raster per key");
         let time = |k: usize| times.get(k).copied().unwrap_or(camera.shading_time);
-        let mut keys = vec![GridKey {
-            time: time(0),
-            raster,
-        }];
-        for (k, p) in grid.motion_p.iter().enumerate() {
-            keys.push(GridKey {
-                time: time(k + 1),
-                raster: project(p, camera),
-            });
-        }
+        let mut keys: Vec<GridKey> = rasters
+            .into_iter()
+            .enumerate()
+            .map(|(k, raster)| GridKey {
+                time: time(k),
+                raster,
+            })
+            .collect();
         // Key 0 is the shading key; the hider reads the keys in time order.
         let shading_time = keys[0].time;
         keys.sort_by(|a, b| a.time.total_cmp(&b.time));
@@ -190,10 +220,7 @@ impl ShadedGrid {
             .iter()
             .position(|k| k.time == shading_time)
             .unwrap_or(0);
-        let all = || keys.iter().flat_map(|k| k.raster.iter());
-        let bound = all().fold(Rect::EMPTY, |r, p| r.include(p.truncate()));
-        let depth_min = all().fold(f32::INFINITY, |m, p| m.min(p.z));
-        let coc = all().fold(0.0f32, |m, p| m.max(camera.coc_radius_px(p.z)));
+        let extent = KeysExtent::new(keys.iter().map(|k| k.raster.as_slice()), camera);
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         let needs_5d = moving || camera.lens.is_some();
         let track = needs_5d.then(|| MotionTrack::new(&keys, grid.nu, grid.nv, view));
@@ -220,9 +247,9 @@ impl ShadedGrid {
             culled,
             aov,
             aov_stride: aovs.stride(),
-            bound,
-            lens_bound: bound.expanded(coc),
-            depth_min,
+            bound: extent.bound,
+            lens_bound: extent.lens_bound,
+            depth_min: extent.depth_min,
             tiles: if needs_5d {
                 Vec::new()
             } else {
