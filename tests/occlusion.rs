@@ -154,7 +154,10 @@ fn a_moving_grid_whose_own_bound_is_hidden_is_diced_but_never_shaded() {
     };
     let mut bulge_only = with_bulge(true);
     bulge_only.objects.remove(0);
-    assert!(alpha_sum(&render(&bulge_only, 2).0) > 100.0, "the patch is in view");
+    assert!(
+        alpha_sum(&render(&bulge_only, 2).0) > 100.0,
+        "the patch is in view"
+    );
     let (wall, wall_stats) = render(&with_bulge(false), 2);
     let (both, stats) = render(&with_bulge(true), 2);
     assert!(stats.moving_grids > 0, "sampled in time and on the lens");

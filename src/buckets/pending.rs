@@ -44,9 +44,8 @@ impl Prepared {
 pub(super) enum Diced {
     /// Nothing of it can be seen (it wholly faces away on a single-sided surface): dropped.
     Dropped,
-    /// Kept, with the grid's own extent ([`Prepared::extent`]; `None` for one shaded before
-    /// it was pending).
-    Kept(Option<Extent>),
+    /// Kept, with the grid's own extent ([`Prepared::extent`]).
+    Kept(Extent),
 }
 
 /// Where a grid may be seen: its raster bound and its nearest depth.
@@ -95,22 +94,6 @@ pub(super) struct PendingGrid {
 }
 
 impl PendingGrid {
-    /// A grid shaded already.
-    pub fn shaded(grid: ShadedGrid, opaque: bool) -> PendingGrid {
-        let extent = Extent {
-            bound: grid.lens_bound,
-            depth_min: grid.depth_min,
-        };
-        PendingGrid {
-            extent,
-            opaque,
-            micropolygons: grid.nu * grid.nv,
-            waiting: Mutex::new(None),
-            diced: OnceLock::from(Diced::Kept(None)),
-            shaded: OnceLock::from(grid),
-        }
-    }
-
     /// A primitive to be diced when a bucket first finds `extent` (the primitive's) not
     /// hidden.
     pub fn undiced(undiced: Undiced, extent: Extent, opaque: bool) -> PendingGrid {
@@ -137,7 +120,7 @@ impl PendingGrid {
             };
             let extent = prepared.extent;
             *waiting = Some(Waiting::Prepared(prepared));
-            Diced::Kept(Some(extent))
+            Diced::Kept(extent)
         })
     }
 

@@ -87,15 +87,13 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
                 }
                 stats.split_time += t.elapsed();
             }
-            Decision::Dice { nu, nv } => {
+            Decision::Dice { nu, nv, bound } => {
                 let undiced = Undiced {
                     primitive: p,
                     nu: nu as usize,
                     nv: nv as usize,
                 };
-                let Some(pending) = pend(shared, undiced, &mut stats) else {
-                    continue;
-                };
+                let pending = pend(shared, undiced, bound);
                 let Some([x0, y0, x1, y1]) = shared.layout.touched(&pending.extent.bound, bx, by)
                 else {
                     release(shared, Arc::new(pending), &mut stats);
@@ -230,10 +228,8 @@ fn seen_and_shaded<'g>(
     let Diced::Kept(own) = diced else {
         return None;
     };
-    if let Some(own) = own.filter(|own| *own != pending.extent) {
-        if !visible(stats, &own) {
-            return None;
-        }
+    if own != pending.extent && !visible(stats, &own) {
+        return None;
     }
     Some(waiting_for(stats, waits, |stats| {
         pending.get_or_shade(|prepared| shade(shared, prepared, stats))
@@ -280,24 +276,20 @@ fn count_unshaded(g: &PendingGrid, stats: &mut Stats) {
     }
 }
 
-/// The pending grid of a primitive ready to dice: it waits undiced until a bucket finds its
-/// bound (over all its motion keys, through the lens) not hidden. One with no raster bound
-/// (which the dice decision does not pass on) would be diced and shaded at once, or dropped
-/// (`None`) when it wholly faces away on a single-sided surface.
-fn pend(shared: &Shared, undiced: Undiced, stats: &mut Stats) -> Option<PendingGrid> {
-    let scene = shared.scene;
+/// The pending grid of a primitive ready to dice, whose raster bound (over all its motion
+/// keys, through the lens) is `bound`: it waits undiced until a bucket finds that bound not
+/// hidden.
+fn pend(shared: &Shared, undiced: Undiced, bound: Rect) -> PendingGrid {
     let p = &undiced.primitive;
-    let opaque = scene.objects[p.attributes().object as usize]
+    let opaque = shared.scene.objects[p.attributes().object as usize]
         .surface
         .coverage_hint()
         .opaque;
-    if let Some(bound) = p.raster_bound(&scene.camera) {
-        let depth_min = p.bound().min.z;
-        let extent = Extent { bound, depth_min };
-        return Some(PendingGrid::undiced(undiced, extent, opaque));
-    }
-    let prepared = dice(shared, undiced, stats)?;
-    Some(PendingGrid::shaded(shade(shared, prepared, stats), opaque))
+    let extent = Extent {
+        bound,
+        depth_min: p.bound().min.z,
+    };
+    PendingGrid::undiced(undiced, extent, opaque)
 }
 
 /// Dices a primitive and prepares its grid ([`prepare`]), counting both and the grid's memory.

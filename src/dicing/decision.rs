@@ -5,7 +5,7 @@ use crate::math::Rect;
 use crate::primitives::{DiceRate, Primitive, SplitDirection};
 
 /// What to do with a primitive.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Decision {
     /// Nothing of it can be seen: drop it.
     Cull,
@@ -22,6 +22,9 @@ pub enum Decision {
         nu: u32,
         /// Micropolygons along v.
         nv: u32,
+        /// Its raster bound (over the shutter, through the lens), which the decision needed
+        /// and the hidden-grid test asks of it before dicing.
+        bound: Rect,
     },
 }
 
@@ -129,7 +132,11 @@ pub fn decide(prim: &Primitive, camera: &Camera, settings: &DiceSettings) -> Dec
             eye_split: false,
         }
     } else {
-        Decision::Dice { nu, nv }
+        Decision::Dice {
+            nu,
+            nv,
+            bound: raster,
+        }
     }
 }
 
@@ -147,6 +154,14 @@ mod tests {
     use super::*;
     use crate::primitives::{Attributes, BilinearPatch};
     use glam::{Vec2, Vec3};
+
+    /// The micropolygons along u and v of a decision to dice.
+    fn rates(d: Decision) -> Option<(u32, u32)> {
+        match d {
+            Decision::Dice { nu, nv, .. } => Some((nu, nv)),
+            _ => None,
+        }
+    }
 
     fn settings(w: f32, h: f32) -> DiceSettings {
         DiceSettings {
@@ -184,8 +199,8 @@ mod tests {
         // 0.08 m at 5 m with a 50 px focal length: 0.8 px across → one micropolygon.
         let small = quad(&cam, 5.0, 5.0, 0.04);
         assert_eq!(
-            decide(&small, &cam, &settings(100.0, 100.0)),
-            Decision::Dice { nu: 1, nv: 1 }
+            rates(decide(&small, &cam, &settings(100.0, 100.0))),
+            Some((1, 1))
         );
         // 2 m at 5 m: 20 px → 20 × 20 = 400 micropolygons > 256: split.
         let big = quad(&cam, 5.0, 5.0, 1.0);
@@ -198,9 +213,17 @@ mod tests {
         ));
         // 1 m: 10 px → 10 × 10 (the shading rate, not the next power of two).
         let mid = quad(&cam, 5.0, 5.0, 0.5);
+        let Decision::Dice { bound, .. } = decide(&mid, &cam, &settings(100.0, 100.0)) else {
+            panic!("diced");
+        };
         assert_eq!(
-            decide(&mid, &cam, &settings(100.0, 100.0)),
-            Decision::Dice { nu: 10, nv: 10 }
+            Some(bound),
+            mid.raster_bound(&cam),
+            "the bound it was decided by"
+        );
+        assert_eq!(
+            rates(decide(&mid, &cam, &settings(100.0, 100.0))),
+            Some((10, 10))
         );
     }
 
@@ -237,16 +260,13 @@ mod tests {
             }
         );
         let [trapezoid, top] = tri.split(SplitDirection::V, false, &cam, rate);
-        assert_eq!(
-            decide(&trapezoid, &cam, &s),
-            Decision::Dice { nu: 10, nv: 5 }
-        );
-        assert_eq!(decide(&top, &cam, &s), Decision::Dice { nu: 5, nv: 5 });
+        assert_eq!(rates(decide(&trapezoid, &cam, &s)), Some((10, 5)));
+        assert_eq!(rates(decide(&top, &cam, &s)), Some((5, 5)));
         // Displaced, its sides need a vertex at each of their polyline's: the hypotenuse's 15.
         tri.attributes_mut().displacement_bound = 0.01;
         assert_eq!(
-            decide(&tri, &cam, &settings(100.0, 100.0)),
-            Decision::Dice { nu: 10, nv: 15 }
+            rates(decide(&tri, &cam, &settings(100.0, 100.0))),
+            Some((10, 15))
         );
     }
 
