@@ -92,7 +92,8 @@ pub struct Stats {
     pub render_time: Duration,
     /// Most bytes of shaded grids alive at once (waiting for later buckets or being sampled).
     pub peak_grid_bytes: usize,
-    /// Most primitives waiting in bucket queues at once.
+    /// Most primitives waiting at once: in bucket queues, or ready to dice and waiting for a
+    /// bucket to find them not hidden.
     pub peak_queued_primitives: usize,
     /// Points the hider's samples saw, summed over every sample of every bucket (its margin
     /// included): transparent points in front plus the opaque hit behind them.

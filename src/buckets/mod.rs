@@ -194,6 +194,11 @@ pub fn render_buckets(
     stats.merge(&totals.into_inner().expect("stats lock"));
     stats.peak_grid_bytes = shared.memory.peak_grid_bytes.load(Ordering::Relaxed);
     stats.peak_queued_primitives = shared.memory.peak_queued.load(Ordering::Relaxed);
+    debug_assert_eq!(
+        shared.memory.queued.load(Ordering::Relaxed),
+        0,
+        "every queued or pending primitive is accounted for"
+    );
     (frame.into_inner().expect("frame lock"), stats)
 }
 

@@ -259,6 +259,9 @@ fn waiting_for<T>(
 fn release(shared: &Shared, pending: Arc<PendingGrid>, stats: &mut Stats) {
     if let Some(g) = Arc::into_inner(pending) {
         shared.memory.free_grid(g.bytes());
+        if !g.is_diced() {
+            shared.memory.dequeue(1);
+        }
         count_unshaded(&g, stats);
     }
 }
@@ -289,11 +292,14 @@ fn pend(shared: &Shared, undiced: Undiced, bound: Rect) -> PendingGrid {
         bound,
         depth_min: p.bound().min.z,
     };
+    // It waits as a primitive until diced (or released undiced): counted as one queued.
+    shared.memory.queue(1);
     PendingGrid::undiced(undiced, extent, opaque)
 }
 
 /// Dices a primitive and prepares its grid ([`prepare`]), counting both and the grid's memory.
 fn dice(shared: &Shared, undiced: Undiced, stats: &mut Stats) -> Option<Prepared> {
+    shared.memory.dequeue(1);
     let t = Instant::now();
     let grid = undiced.primitive.dice(undiced.nu, undiced.nv);
     stats.dice_time += t.elapsed();
