@@ -149,22 +149,34 @@ impl Grid {
         faces
     }
 
-    /// Whether some vertex faces the eye at another motion key otherwise than at the shading
-    /// key ([`Grid::facing_at_other_keys`]): a double-sided grid that does shows the camera
-    /// both its sides within the shutter, so both are shaded.
+    /// Whether some micropolygon's triangle faces the eye at another motion key otherwise than
+    /// at the shading key: a double-sided grid that does shows the camera both its sides within
+    /// the shutter, so both are shaded. It is the test the hider makes per sample (a triangle's
+    /// winding against the shading key's, the same triangles (a, b, d) and (a, d, c) of
+    /// corners a, b, c, d), at the keys: a limb turning into view within a micropolygon or two
+    /// of a grid's edge, where no vertex normal yet turns, is seen from its outer side too.
     pub fn turns_within_shutter(&self, orthographic: bool) -> bool {
         if self.motion_p.is_empty() {
             return false;
         }
-        let now: Vec<bool> = self
-            .p
-            .iter()
-            .zip(&self.ng)
-            .map(|(&p, ng)| ng.dot(if orthographic { -Vec3::Z } else { -p }) > 0.0)
-            .collect();
-        let mut turns = false;
-        self.facing_at_other_keys(orthographic, |k, f| turns |= f != now[k]);
-        turns
+        // Twice the triangle's area seen from the eye: its sign is its winding in raster.
+        let facing = |p: &[Vec3], [a, b, c]: [usize; 3]| {
+            let to_eye = if orthographic { -Vec3::Z } else { -p[a] };
+            (p[b] - p[a]).cross(p[c] - p[a]).dot(to_eye)
+        };
+        let w = self.nu + 1;
+        (0..self.nv).any(|j| {
+            (0..self.nu).any(|i| {
+                let a = j * w + i;
+                let (b, c, d) = (a + 1, a + w, a + w + 1);
+                [[a, b, d], [a, d, c]].into_iter().any(|tri| {
+                    let then = facing(&self.p, tri);
+                    self.motion_p
+                        .iter()
+                        .any(|key| then * facing(key, tri) < 0.0)
+                })
+            })
+        })
     }
 
     /// Calls `visit` with each vertex and whether it faces the eye, at every motion key other

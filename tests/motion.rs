@@ -313,9 +313,10 @@ fn a_turning_camera_sees_the_lit_front_of_the_limb_it_brings_into_view() {
     // face away from it at the shading time (the middle). They must be kept (not culled as back
     // faces) and shaded from the front, as the mean of still frames over the shutter shows
     // them: a single-sided surface keeps its front's normal there, a double-sided one is shaded
-    // on both sides and each sample takes the side it sees, whichever way it is wound. Shaded
-    // once with normals turned to the eye at the middle, the error was 4.6 % of the mean level
-    // (single-sided, with the limbs culled too) and 7.6 % (double-sided); now under 1 %.
+    // on both sides (outside and inside) and each sample takes the side its micropolygon shows
+    // it, whichever way it is wound. Shaded once with normals turned to the eye at the middle,
+    // the error was 4.6 % of the mean level (single-sided, with the limbs culled too) and 7.6 %
+    // (double-sided); 0.77 % now.
     let turn = std::f32::consts::FRAC_PI_2;
     for sides in [Sides::Single, Sides::DoubleOutwards, Sides::DoubleInwards] {
         let stills: Vec<Image> = (0..=8)
@@ -334,7 +335,7 @@ fn a_turning_camera_sees_the_lit_front_of_the_limb_it_brings_into_view() {
             / pixels as f32;
         let level: f32 = (0..pixels).map(mean).sum::<f32>() / pixels as f32;
         assert!(
-            error < 0.02 * level,
+            error < 0.012 * level,
             "{sides:?}: mean error {error} against a mean level {level}"
         );
     }
@@ -343,10 +344,11 @@ fn a_turning_camera_sees_the_lit_front_of_the_limb_it_brings_into_view() {
 #[test]
 fn a_turning_camera_sees_the_normals_of_the_limb_it_brings_into_view_turned_towards_it() {
     // The `N` AOV of the limbs the orbiting camera sees only near the shutter's ends: a sample
-    // that sees a double-sided grid's other side takes that side's normal (turned away from
-    // the eye at the shading time, so towards the eye that sees it then), as the mean of still
+    // that sees a double-sided grid's inside takes the inside's normal, as the mean of still
     // frames shows it. With the shading side's normal there the limbs' normals pointed into the
-    // sphere: a summed error of 15 % of the normals' summed magnitude, 2.2 % now.
+    // sphere: a summed error of 15 % of the normals' summed magnitude; 2.2 % with each vertex's
+    // sides chosen by how it faced the eye at the shading time (a micropolygon at the limb then
+    // mixed vertices of both); 0.75 % with outside and inside.
     let turn = std::f32::consts::FRAC_PI_2;
     let normals = |desc: &SceneDescription| {
         let aovs = reyes::hiding::Aovs { normal: true };
@@ -365,7 +367,7 @@ fn a_turning_camera_sees_the_normals_of_the_limb_it_brings_into_view_turned_towa
         let error: f32 = (0..values).map(|i| (blurred[i] - mean(i)).abs()).sum();
         let level: f32 = (0..values).map(|i| mean(i).abs()).sum();
         assert!(
-            error < 0.04 * level,
+            error < 0.015 * level,
             "{sides:?}: summed normal error {error} against a summed level {level}"
         );
     }

@@ -16,7 +16,7 @@ use crate::hiding::{project, Interpolation, KeysExtent, SampleBuffer, ShadedGrid
 use crate::math::Rect;
 use crate::primitives::Primitive;
 use crate::raytrace::take_shadow_rays;
-use crate::shading::{displace, shade_grid, ShadingContext};
+use crate::shading::{displace, shade_grid, ShadingContext, Side};
 use crate::stats::Stats;
 use crate::texture::take_lookup_counts;
 
@@ -367,7 +367,7 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
         lights: shared.lights,
         orthographic: scene.camera.is_orthographic(),
         raster: &rasters[0],
-        back_side: false,
+        side: Side::Facing,
     };
     let surface = shade_grid(&grid, object.surface.as_ref(), &ctx);
     stats.shadow_rays += take_shadow_rays();

@@ -790,7 +790,7 @@ mod tests {
             color: vec![color; 4],
             back_color: Vec::new(),
             back_aov: Vec::new(),
-            shading_key: 0,
+            outside_winding: 0.0,
             opacity: vec![Vec3::ONE; 4],
             cutoff: None,
             transparent: false,

@@ -50,17 +50,18 @@ pub struct ShadedGrid {
     pub keys: Vec<GridKey>,
     /// Outgoing radiance per vertex.
     pub color: Vec<Vec3>,
-    /// Outgoing radiance per vertex of the side that faced away from the eye at the shading
-    /// key, for a double-sided grid that turns within the shutter (empty otherwise): a sample
-    /// that sees a micropolygon turned over from how it faced then takes it (the limb an
-    /// orbiting camera brings into view is seen from the front).
+    /// Outgoing radiance per vertex of the grid's inside, for a double-sided grid that turns
+    /// within the shutter (empty otherwise; `color` is then its outside's): a sample that sees
+    /// a micropolygon's triangle show its inside takes it ([`ShadedGrid::outside_winding`]),
+    /// so the limb an orbiting camera brings into view is seen from the side it shows then.
     pub back_color: Vec<Vec3>,
-    /// AOV values per vertex of that other side (`aov_stride` each; empty when `back_color`
-    /// is): the normal turned away from the eye at the shading key, which is the one facing a
-    /// sample that sees the other side.
+    /// AOV values per vertex of the inside (`aov_stride` each; empty when `back_color` is):
+    /// the normal turned to the inside.
     pub back_aov: Vec<f32>,
-    /// Index in `keys` of the shading key: how each micropolygon faced when it was shaded.
-    pub shading_key: usize,
+    /// For a grid with an inside (`back_color`), the sign of twice the raster area of its
+    /// micropolygons' triangles (a, b, d) and (a, d, c) where they show the camera their
+    /// outside, the side the geometric normal points to (0 for a grid without).
+    pub outside_winding: f32,
     /// Opacity per vertex: what the alpha test compares, and (when `transparent`) what the
     /// A-buffer composites.
     pub opacity: Vec<Vec3>,
@@ -213,25 +214,26 @@ impl ShadedGrid {
                 raster,
             })
             .collect();
-        // Key 0 is the shading key; the hider reads the keys in time order.
-        let shading_time = keys[0].time;
+        let two_sided = !surface.back_color.is_empty();
+        let outside_winding = if two_sided {
+            outside_winding(grid, &keys[0].raster, camera.is_orthographic())
+        } else {
+            0.0
+        };
+        // The hider reads the keys in time order.
         keys.sort_by(|a, b| a.time.total_cmp(&b.time));
-        let shading_key = keys
-            .iter()
-            .position(|k| k.time == shading_time)
-            .unwrap_or(0);
         let extent = KeysExtent::new(keys.iter().map(|k| k.raster.as_slice()), camera);
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         let needs_5d = moving || camera.lens.is_some();
         let track = needs_5d.then(|| MotionTrack::new(&keys, grid.nu, grid.nv, view));
         let transparent =
             surface.cutoff.is_none() && surface.opacity.iter().any(|o| o.min_element() < 1.0);
-        let aov = aov_values(grid, camera, aovs);
-        // Every AOV is a normal turned to the eye; the other side's is turned away.
-        let back_aov = if surface.back_color.is_empty() {
-            Vec::new()
-        } else {
+        let aov = aov_values(grid, camera, aovs, two_sided);
+        // Every AOV is a normal on the outside; the inside's is turned the other way.
+        let back_aov = if two_sided {
             aov.iter().map(|v| -v).collect()
+        } else {
+            Vec::new()
         };
         ShadedGrid {
             nu: grid.nu,
@@ -241,7 +243,7 @@ impl ShadedGrid {
             color: surface.color,
             back_color: surface.back_color,
             back_aov,
-            shading_key,
+            outside_winding,
             opacity: surface.opacity,
             cutoff: surface.cutoff,
             culled,
@@ -293,22 +295,50 @@ impl ShadedGrid {
     }
 }
 
-/// The AOV values `aovs` asks for at every vertex of `grid`: the world-space normal, turned to
-/// face the camera.
-fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs) -> Vec<f32> {
+/// The extra channels of every vertex: the world-space shading normal, turned towards the eye,
+/// or for a grid with two sides (`two_sided`) put on its outside, the geometric normal's side.
+fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs, two_sided: bool) -> Vec<f32> {
     let mut aov = Vec::new();
     if aovs.normal {
         let to_world = Mat3::from_mat4(camera.camera_to_world);
         aov.reserve(grid.len() * 3);
-        for (n, p) in grid.n.iter().zip(&grid.p) {
-            let view = if camera.is_orthographic() {
+        for ((n, ng), p) in grid.n.iter().zip(&grid.ng).zip(&grid.p) {
+            let side = if two_sided {
+                *ng
+            } else if camera.is_orthographic() {
                 -Vec3::Z
             } else {
                 -*p
             };
-            let n = if n.dot(view) < 0.0 { -*n } else { *n };
+            let n = if n.dot(side) < 0.0 { -*n } else { *n };
             aov.extend_from_slice(&(to_world * n).normalize_or_zero().to_array());
         }
     }
     aov
+}
+
+/// [`ShadedGrid::outside_winding`] of a grid whose vertices are at `raster` at the shading key:
+/// every triangle votes by its signed raster area times how squarely its outside faces the eye,
+/// so those seen edge-on at the limb count for nothing.
+fn outside_winding(grid: &Grid, raster: &[Vec3], orthographic: bool) -> f32 {
+    let w = grid.nu + 1;
+    let at = |k: usize| raster[k].truncate();
+    let mut vote = 0.0f64;
+    for j in 0..grid.nv {
+        for i in 0..grid.nu {
+            let a = j * w + i;
+            let (b, c, d) = (a + 1, a + w, a + w + 1);
+            for [x, y, z] in [[a, b, d], [a, d, c]] {
+                let area = (at(y) - at(x)).perp_dot(at(z) - at(x));
+                let to_eye = if orthographic { -Vec3::Z } else { -grid.p[x] };
+                let ng = grid.ng[x] + grid.ng[y] + grid.ng[z];
+                vote += f64::from(area * ng.dot(to_eye.normalize_or_zero()));
+            }
+        }
+    }
+    if vote < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
 }

@@ -750,31 +750,22 @@ impl Segment {
     }
 }
 
-/// The lanes of `hits` whose triangle (of `quad`'s, with `corners` moved to each lane's
-/// sample) faces the other way than it did at the grid's shading key: those samples see the
-/// side of the surface that faced away when it was shaded.
-fn turned_over(grid: &ShadedGrid, quad: &mut Quad, corners: &Corners, hits: &lanes::Hits) -> u32 {
-    // How each triangle faced at the shading key (twice its signed area), made once per
-    // micropolygon rather than per hit.
-    let then = *quad.shaded_facing.get_or_insert_with(|| {
-        let shading = &grid.keys[grid.shading_key].raster;
-        quad.triangles.map(|tri| {
-            let at = |k: usize| shading[tri[k]].truncate();
-            (at(1) - at(0)).perp_dot(at(2) - at(0))
-        })
-    });
+/// The lanes of `hits` whose triangle (of the micropolygon with `corners` moved to each lane's
+/// sample) shows the camera its inside ([`ShadedGrid::outside_winding`]): those samples see the
+/// grid's other side.
+fn inside_seen(grid: &ShadedGrid, corners: &Corners, hits: &lanes::Hits) -> u32 {
     let mut back = 0;
     let mut mask = hits.mask;
     while mask != 0 {
         let l = mask.trailing_zeros() as usize;
         mask &= mask - 1;
         // Triangles (a, b, d) and (a, d, c) as corners of a, b, c, d.
-        let (tri, which) = if hits.second >> l & 1 == 1 {
-            ([0, 3, 2], 1)
+        let tri = if hits.second >> l & 1 == 1 {
+            [0, 3, 2]
         } else {
-            ([0, 1, 3], 0)
+            [0, 1, 3]
         };
-        if then[which] * corners.area(l, tri) < 0.0 {
+        if grid.outside_winding * corners.area(l, tri) < 0.0 {
             back |= 1 << l;
         }
     }
@@ -1029,9 +1020,6 @@ struct Quad {
     /// Colour and AOVs at corner a and their differences to b, c and d ([`CornerValues`]),
     /// made at the micropolygon's first opaque hits.
     values: Option<CornerValues>,
-    /// Twice the signed raster area of each triangle at the grid's shading key (how it faced
-    /// when shaded), made at the micropolygon's first hits on a grid with a back side.
-    shaded_facing: Option<[f32; 2]>,
 }
 
 impl SampleBuffer<'_> {
@@ -1099,7 +1087,6 @@ impl SampleBuffer<'_> {
                     triangles: [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]],
                     flat: (interpolation == Interpolation::Constant).then_some(a),
                     values: None,
-                    shaded_facing: None,
                 };
                 let mut touched = false;
                 // The intervals where some of its block is seen here, each bounded for this
@@ -1215,7 +1202,7 @@ impl SampleBuffer<'_> {
         let back = if grid.back_color.is_empty() {
             0
         } else {
-            turned_over(grid, quad, corners, &hits)
+            inside_seen(grid, corners, &hits)
         };
         let triangles = &quad.triangles;
         if back == 0 && !grid.transparent && grid.cutoff.is_none() {

@@ -23,7 +23,7 @@ use glam::{Vec2, Vec3, Vec4};
 use reyes_scene::{AlphaMode, Channel, Material, MaterialModel, MaterialTextures};
 
 use super::ggx_energy::MultipleScattering;
-use super::surface::{CoverageHint, ShadingContext, SurfaceOutput, SurfaceShader};
+use super::surface::{CoverageHint, ShadingContext, Side, SurfaceOutput, SurfaceShader};
 use crate::grid::Grid;
 use crate::texture::{footprints, Footprints, SlotKind, Texture, TextureCache};
 
@@ -326,9 +326,9 @@ impl SurfaceShader for StandardSurface {
 }
 
 impl StandardSurface {
-    /// Shading normals, normal-mapped when the material has a normal map, turned towards the
-    /// viewer (away from it for `ctx.back_side`) unless the viewer sees a single-sided
-    /// surface's front at another time of the shutter.
+    /// Shading normals, normal-mapped when the material has a normal map, turned to the side
+    /// `ctx.side` names: for [`Side::Facing`], towards the viewer unless the viewer sees a
+    /// single-sided surface's front at another time of the shutter.
     fn shading_normals(
         &self,
         grid: &Grid,
@@ -385,8 +385,15 @@ impl StandardSurface {
             // Face-forward by the geometric normal: a smooth or normal-mapped normal near a
             // silhouette may face away from the eye on a surface that faces it, and turning it
             // would light (and shadow) the surface from inside.
-            let away = ng.dot(v) < 0.0 && !seen_later.get(k).copied().unwrap_or(false);
-            if (away || (ng == Vec3::ZERO && n.dot(v) < 0.0)) != ctx.back_side {
+            let turn = match ctx.side {
+                Side::Facing => {
+                    let away = ng.dot(v) < 0.0 && !seen_later.get(k).copied().unwrap_or(false);
+                    away || (ng == Vec3::ZERO && n.dot(v) < 0.0)
+                }
+                Side::Outside => false,
+                Side::Inside => true,
+            };
+            if turn {
                 *n = -*n;
             }
         }
@@ -460,7 +467,7 @@ mod tests {
             lights,
             orthographic: false,
             raster: &[],
-            back_side: false,
+            side: Side::Facing,
         };
         shade_grid(g, &StandardSurface::untextured(model), &ctx).color
     }

@@ -21,5 +21,5 @@ pub use displacement::{displace, Displacement, DisplacementMap};
 pub use dome::LatLong;
 pub use lights::{Light, DEFAULT_LIGHT_SAMPLES};
 pub use materials::StandardSurface;
-pub use surface::{shade_grid, CoverageHint, ShadingContext, SurfaceOutput, SurfaceShader};
+pub use surface::{shade_grid, CoverageHint, ShadingContext, Side, SurfaceOutput, SurfaceShader};
 pub use visibility::Visibility;

@@ -27,10 +27,23 @@ pub struct ShadingContext<'a> {
     /// Raster position (x, y in pixels, camera depth) of every grid vertex, for filter
     /// footprints measured in pixels; may be empty (then grid steps are the footprints).
     pub raster: &'a [Vec3],
-    /// Shade the side of each vertex that faces away from the eye (normals turned away from
-    /// it, not towards it): a double-sided grid's other side, for the times of the shutter at
-    /// which the camera sees it.
-    pub back_side: bool,
+    /// Which side of the surface to shade at each vertex.
+    pub side: Side,
+}
+
+/// Which side of a surface shading lights: the normal it turns each vertex's shading normal to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The side each vertex shows the eye (by its geometric normal): what the camera sees of
+    /// a grid that does not turn within the shutter.
+    Facing,
+    /// The side the geometric normal points to, whichever way it faces the eye.
+    Outside,
+    /// The other side. A double-sided grid that turns within the shutter is shaded on both,
+    /// and each sample takes the one its micropolygon's triangle shows at the sample's time:
+    /// a vertex near the limb then has the colour of the side the camera sees there, not of
+    /// the one it showed at the shading key.
+    Inside,
 }
 
 impl ShadingContext<'_> {
@@ -57,10 +70,10 @@ pub struct SurfaceOutput {
     pub cutoff: Option<f32>,
     /// Micropolygons facing away from the eye are not rendered (single-sided surfaces).
     pub cull_back_faces: bool,
-    /// Set by [`shade_grid`], not the shader: the colour of each vertex's other side (shaded
-    /// with [`ShadingContext::back_side`]) for a double-sided grid that turns within the
-    /// shutter ([`Grid::turns_within_shutter`]), empty otherwise. The hider gives it to the
-    /// samples that see a micropolygon turned over from how it faced when shaded.
+    /// Set by [`shade_grid`], not the shader: for a double-sided grid that turns within the
+    /// shutter ([`Grid::turns_within_shutter`]), the colour of each vertex's inside
+    /// ([`Side::Inside`]; `color` is then its outside's), empty otherwise. The hider gives it
+    /// to the samples that see a micropolygon's inside.
     pub back_color: Vec<Vec3>,
 }
 
@@ -100,23 +113,25 @@ pub trait SurfaceShader: Send + Sync + std::fmt::Debug {
 }
 
 /// Shades `grid` with `shader`, checking the output's lengths (a shader that writes too few
-/// values gets black, opaque vertices rather than a panic later); a double-sided grid that
-/// turns within the shutter is shaded a second time on its other side
-/// ([`SurfaceOutput::back_color`]).
+/// values gets black, opaque vertices rather than a panic later). `ctx.side` is
+/// [`Side::Facing`]; a double-sided grid that turns within the shutter is shaded on its outside
+/// and then its inside instead ([`SurfaceOutput::back_color`]).
 pub fn shade_grid(grid: &Grid, shader: &dyn SurfaceShader, ctx: &ShadingContext) -> SurfaceOutput {
-    let mut out = SurfaceOutput::default();
-    shader.shade(grid, ctx, &mut out);
-    out.color.resize(grid.len(), Vec3::ZERO);
-    out.opacity.resize(grid.len(), Vec3::ONE);
-    if !out.cull_back_faces && grid.turns_within_shutter(ctx.orthographic) {
-        let back_side = ShadingContext {
-            back_side: true,
-            ..*ctx
-        };
-        let mut back = SurfaceOutput::default();
-        shader.shade(grid, &back_side, &mut back);
-        back.color.resize(grid.len(), Vec3::ZERO);
-        out.back_color = back.color;
+    let shade = |side: Side| {
+        let mut out = SurfaceOutput::default();
+        shader.shade(grid, &ShadingContext { side, ..*ctx }, &mut out);
+        out.color.resize(grid.len(), Vec3::ZERO);
+        out.opacity.resize(grid.len(), Vec3::ONE);
+        out
+    };
+    if shader.coverage_hint().single_sided || !grid.turns_within_shutter(ctx.orthographic) {
+        return shade(Side::Facing);
     }
-    out
+    let mut outside = shade(Side::Outside);
+    if outside.cull_back_faces {
+        // Single-sided after all (its hint did not promise it): the camera sees the front.
+        return shade(Side::Facing);
+    }
+    outside.back_color = shade(Side::Inside).color;
+    outside
 }
