@@ -137,9 +137,8 @@ impl Grid {
 
     /// For each vertex of a grid that moves, whether it faces the eye at some motion key other
     /// than the shading key ([`Grid::facing_at_other_keys`]); empty for a grid that does not
-    /// move. Shading uses it to keep the front's normal of a point of a single-sided surface
-    /// that is seen from the front at another time of the shutter (a turning object's limb),
-    /// and culling to keep such micropolygons.
+    /// move. Culling keeps the micropolygons of a single-sided surface with such a corner (a
+    /// turning object's limb, seen from the front at another time of the shutter).
     pub fn faces_eye_at_other_keys(&self, orthographic: bool) -> Vec<bool> {
         if self.motion_p.is_empty() {
             return Vec::new();

@@ -327,8 +327,7 @@ impl SurfaceShader for StandardSurface {
 
 impl StandardSurface {
     /// Shading normals, normal-mapped when the material has a normal map, turned to the side
-    /// `ctx.side` names: for [`Side::Facing`], towards the viewer unless the viewer sees a
-    /// single-sided surface's front at another time of the shutter.
+    /// `ctx.side` names (a single-sided surface's always to its outside).
     fn shading_normals(
         &self,
         grid: &Grid,
@@ -372,24 +371,22 @@ impl StandardSurface {
                 }
             }
         }
-        // On a single-sided surface, a point of a moving grid that faces the eye at another time
-        // of the shutter keeps its front's normal: the camera sees only its front (a turning
-        // object's limb coming into view), so turning it would shade the limb from inside. A
-        // double-sided surface is shaded on both sides instead (`shade_grid`).
-        let seen_later = if self.double_sided {
-            Vec::new()
+        // A single-sided surface is seen only from its front, so its normals stay on the
+        // geometric normal's side: a vertex of it facing away from the eye at the shading key
+        // belongs to a culled back face, to the silhouette of a front face, or to a limb that
+        // faces the eye at another time of the shutter, each lit from outside. A double-sided
+        // one is turned as `ctx.side` says.
+        let side = if self.double_sided {
+            ctx.side
         } else {
-            grid.faces_eye_at_other_keys(ctx.orthographic)
+            Side::Outside
         };
-        for (k, ((n, &ng), &v)) in n.iter_mut().zip(&grid.ng).zip(view).enumerate() {
+        for ((n, &ng), &v) in n.iter_mut().zip(&grid.ng).zip(view) {
             // Face-forward by the geometric normal: a smooth or normal-mapped normal near a
             // silhouette may face away from the eye on a surface that faces it, and turning it
             // would light (and shadow) the surface from inside.
-            let turn = match ctx.side {
-                Side::Facing => {
-                    let away = ng.dot(v) < 0.0 && !seen_later.get(k).copied().unwrap_or(false);
-                    away || (ng == Vec3::ZERO && n.dot(v) < 0.0)
-                }
+            let turn = match side {
+                Side::Facing => ng.dot(v) < 0.0 || (ng == Vec3::ZERO && n.dot(v) < 0.0),
                 Side::Outside => false,
                 Side::Inside => true,
             };

@@ -35,9 +35,10 @@ pub struct ShadingContext<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
     /// The side each vertex shows the eye (by its geometric normal): what the camera sees of
-    /// a grid that does not turn within the shutter.
+    /// a double-sided grid that does not turn within the shutter.
     Facing,
-    /// The side the geometric normal points to, whichever way it faces the eye.
+    /// The side the geometric normal points to, whichever way it faces the eye (a
+    /// single-sided surface's only side).
     Outside,
     /// The other side. A double-sided grid that turns within the shutter is shaded on both,
     /// and each sample takes the one its micropolygon's triangle shows at the sample's time:
