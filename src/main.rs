@@ -54,6 +54,10 @@ enum Command {
         /// The frame to write (.exr and/or .png; repeat for several).
         #[arg(short, long = "output", value_name = "FILE", required = true)]
         output: Vec<PathBuf>,
+        /// How the frame's EXR is compressed (`zip`, `zips` or `none`, as `render` takes it);
+        /// by default as the first tile was.
+        #[arg(long, value_name = "NAME", value_parser = cli::args::parse_exr_compression)]
+        exr_compression: Option<reyes_scene::ExrCompression>,
     },
     /// Convert a USD stage to a native scene (JSON plus a .bin buffer beside it) for inspection
     /// and editing.
@@ -110,7 +114,11 @@ fn run() -> ExitCode {
         Command::Render(args) => cli::render::run_render(*args),
         Command::Turntable(args) => cli::turntable::run_turntable(*args),
         Command::Submit(args) => cli::submit::run_submit(*args),
-        Command::Merge { tiles, output } => cli::merge::run_merge(&tiles, &output),
+        Command::Merge {
+            tiles,
+            output,
+            exr_compression,
+        } => cli::merge::run_merge(&tiles, &output, exr_compression),
         Command::Info { file, asset, json } => cli::info::run_info(&file, &asset, json),
         Command::Convert {
             file,

@@ -1,7 +1,8 @@
 //! Crop windows and `reyes merge`: tiles of a frame rendered with `--crop` are the frame's own
 //! pixels (filter margins, motion blur and the lens included), their EXRs carry the frame as
 //! the display window and the tile as the data window, and merging them gives the frame's
-//! file byte for byte; gaps, overlaps and mismatched tiles are refused.
+//! file byte for byte (compressed as the tiles were, or as asked); gaps, overlaps and
+//! mismatched tiles are refused.
 
 mod common;
 
@@ -73,6 +74,47 @@ fn tiles_merge_into_the_frame_byte_for_byte() {
             "{name}: the merged tiles differ from the frame"
         );
     }
+}
+
+#[test]
+fn the_merged_frame_is_compressed_as_its_tiles_unless_asked() {
+    use exr::prelude::Compression;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::scene_path("teapot.json");
+    let zips = ["--exr-compression", "zips"];
+    let full = dir.path().join("full.exr");
+    render(&scene, &full, &zips);
+    let mut tiles = Vec::new();
+    for (k, c) in [["0", "0", "64", "20"], ["0", "20", "64", "48"]]
+        .iter()
+        .enumerate()
+    {
+        let tile = dir.path().join(format!("tile{k}.exr"));
+        let mut args = zips.to_vec();
+        args.push("--crop");
+        args.extend(c);
+        render(&scene, &tile, &args);
+        tiles.push(tile);
+    }
+    let merge = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["merge"];
+        args.extend(tiles.iter().map(|t| s(t)));
+        args.extend(["-o", s(out)]);
+        args.extend(extra);
+        let o = reyes(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let image = exr::prelude::read_all_flat_layers_from_file(out).unwrap();
+        image.layer_data[0].encoding.compression
+    };
+    let kept = dir.path().join("kept.exr");
+    assert_eq!(merge(&kept, &[]), Compression::ZIP1, "the tiles' own");
+    assert!(
+        std::fs::read(&kept).unwrap() == std::fs::read(&full).unwrap(),
+        "the merged ZIPS tiles differ from the ZIPS frame"
+    );
+    let none = dir.path().join("none.exr");
+    let asked = merge(&none, &["--exr-compression", "none"]);
+    assert_eq!(asked, Compression::Uncompressed, "as asked");
 }
 
 #[test]

@@ -250,7 +250,7 @@ impl RenderArgs {
 }
 
 /// `--exr-compression`: one of OpenEXR's names we write.
-fn parse_exr_compression(s: &str) -> Result<ExrCompression, String> {
+pub fn parse_exr_compression(s: &str) -> Result<ExrCompression, String> {
     ExrCompression::named(s).ok_or_else(|| {
         format!(
             "unknown compression `{s}`; the compressions are {}",

@@ -1,10 +1,11 @@
 //! `reyes merge TILE... -o FRAME.exr`: tiles of one frame (EXRs rendered with `--crop`, each a
 //! data window inside the frame's display window) assembled into the frame, checked to cover
-//! every pixel exactly once with matching headers, and written as EXR and PNG.
+//! every pixel exactly once with matching headers, and written as EXR and PNG (the EXR
+//! compressed as the first tile was, unless asked otherwise).
 
 use std::path::{Path, PathBuf};
 
-use exr::prelude::{read_all_flat_layers_from_file, FlatSamples};
+use exr::prelude::{read_all_flat_layers_from_file, Compression, FlatSamples};
 use reyes::film::Image;
 use reyes::render::write_outputs;
 use reyes_scene::limits::MAX_PIXELS;
@@ -20,7 +21,18 @@ struct Tile {
     size: [usize; 2],
     frame: [usize; 2],
     half: bool,
+    /// How its blocks were compressed, as the frame is written by default.
+    compression: ExrCompression,
     channels: Vec<(String, Vec<f32>)>,
+}
+
+/// The compression we write nearest to a tile's: its own where we write it, else ZIP.
+fn ours(compression: Compression) -> ExrCompression {
+    match compression {
+        Compression::Uncompressed => ExrCompression::None,
+        Compression::ZIP1 => ExrCompression::Zips,
+        _ => ExrCompression::Zip,
+    }
 }
 
 /// Reads a tile: one flat layer inside a display window that starts at 0, 0.
@@ -91,12 +103,18 @@ fn read_tile(path: &Path) -> Result<Tile, Failure> {
         size,
         frame,
         half,
+        compression: ours(layer.encoding.compression),
         channels,
     })
 }
 
-/// `reyes merge`: the frame the tiles make, written to every output (.exr, .png).
-pub fn run_merge(tiles: &[PathBuf], outputs: &[PathBuf]) -> Result<(), Failure> {
+/// `reyes merge`: the frame the tiles make, written to every output (.exr, .png); its EXR
+/// compressed as `compression` says, else as the first tile was.
+pub fn run_merge(
+    tiles: &[PathBuf],
+    outputs: &[PathBuf],
+    compression: Option<ExrCompression>,
+) -> Result<(), Failure> {
     if let Some(bad) = outputs.iter().find(|o| {
         !o.extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("exr") || e.eq_ignore_ascii_case("png"))
@@ -188,7 +206,7 @@ pub fn run_merge(tiles: &[PathBuf], outputs: &[PathBuf]) -> Result<(), Failure> 
             path: path.clone(),
             aovs: aovs.clone(),
             half_float: first.half,
-            compression: ExrCompression::default(),
+            compression: compression.unwrap_or(first.compression),
         })
         .collect();
     write_outputs(&frame, &outputs, [0.0; 3]).map_err(|e| Failure::Failed(e.to_string()))?;
