@@ -228,8 +228,9 @@ impl ShadedGrid {
         let track = needs_5d.then(|| MotionTrack::new(&keys, grid.nu, grid.nv, view));
         let transparent =
             surface.cutoff.is_none() && surface.opacity.iter().any(|o| o.min_element() < 1.0);
-        let aov = aov_values(grid, camera, aovs, two_sided);
-        // Every AOV is a normal on the outside; the inside's is turned the other way.
+        // A single-sided surface shows only its outside; a grid with two sides keeps its
+        // outside's AOVs with its colour, and its inside's are turned the other way.
+        let aov = aov_values(grid, camera, aovs, two_sided || surface.cull_back_faces);
         let back_aov = if two_sided {
             aov.iter().map(|v| -v).collect()
         } else {
@@ -296,14 +297,14 @@ impl ShadedGrid {
 }
 
 /// The extra channels of every vertex: the world-space shading normal, turned towards the eye,
-/// or for a grid with two sides (`two_sided`) put on its outside, the geometric normal's side.
-fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs, two_sided: bool) -> Vec<f32> {
+/// or (`outside`) put on the surface's outside, the geometric normal's side.
+fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs, outside: bool) -> Vec<f32> {
     let mut aov = Vec::new();
     if aovs.normal {
         let to_world = Mat3::from_mat4(camera.camera_to_world);
         aov.reserve(grid.len() * 3);
         for ((n, ng), p) in grid.n.iter().zip(&grid.ng).zip(&grid.p) {
-            let side = if two_sided {
+            let side = if outside {
                 *ng
             } else if camera.is_orthographic() {
                 -Vec3::Z
