@@ -10,12 +10,23 @@ const TABLE_SIZE: usize = 512;
 /// Offsets per pixel at which [`Filter::taps`] tabulates a sample's weights.
 const TAP_STEPS: usize = 2048;
 
-/// Samples whose tap rows [`Filter::tap_rows`] finds at once (one AVX register).
+/// Samples whose tap steps [`Filter::steps`] finds at once (one AVX register).
 pub const TAP_LANES: usize = 8;
 
-/// [`Filter::pair`] of a tap row whose three taps all weigh something (a sample exactly
+/// [`Pair::shift`] of a tap row whose three taps all weigh something (a sample exactly
 /// halfway between two pixel centres under a filter that does not vanish at its radius).
-pub const THREE_TAPS: u8 = u8::MAX;
+pub const THREE_TAPS: u32 = u32::MAX;
+
+/// For a filter reaching one pixel either way ([`Filter::in_pairs`]), a tap row as the film
+/// splats it: the two adjacent taps that hold every weight, so a sample weighs 2 × 2 pixels
+/// found without a test per pixel, read in one load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair {
+    /// Which of the row's three taps the pair starts at (0 or 1), or [`THREE_TAPS`].
+    pub shift: u32,
+    /// The pair's weights (0 when `shift` is [`THREE_TAPS`]: the row is then read whole).
+    pub weights: [f32; 2],
+}
 
 /// A filter ready to weigh samples by their offset from a pixel centre. Weights come from a
 /// table per axis (linearly interpolated), since a pixel weighs many samples.
@@ -33,10 +44,9 @@ pub struct Filter {
     taps: Vec<f32>,
     /// Where each axis's rows start in `taps`.
     tap_start: [usize; 2],
-    /// For a filter reaching one pixel either way on both axes: at each tap row's start in
-    /// `taps`, which two adjacent taps of its three hold every weight (0: the first two, 1:
-    /// the last two), or [`THREE_TAPS`]. Empty for wider filters.
-    pairs: Vec<u8>,
+    /// For a filter reaching one pixel either way on both axes: each tap row of `taps` as a
+    /// [`Pair`], in the same order. Empty for wider filters.
+    pairs: Vec<Pair>,
 }
 
 impl Filter {
@@ -71,31 +81,39 @@ impl Filter {
             filter.tap_start[1] = (TAP_STEPS + 1) * (2 * filter.margin[0] as usize + 1);
         }
         if filter.margin == [1, 1] {
-            filter.pairs = vec![0; taps.len()];
-            for (row, pair) in taps.chunks_exact(3).zip(filter.pairs.chunks_exact_mut(3)) {
-                pair[0] = match (row[0] == 0.0, row[2] == 0.0) {
-                    (true, _) => 1,
-                    (false, true) => 0,
-                    (false, false) => THREE_TAPS,
-                };
-            }
+            let pair = |row: &[f32]| match (row[0] == 0.0, row[2] == 0.0) {
+                (true, _) => Pair {
+                    shift: 1,
+                    weights: [row[1], row[2]],
+                },
+                (false, true) => Pair {
+                    shift: 0,
+                    weights: [row[0], row[1]],
+                },
+                (false, false) => Pair {
+                    shift: THREE_TAPS,
+                    weights: [0.0; 2],
+                },
+            };
+            filter.pairs = taps.chunks_exact(3).map(pair).collect();
         }
         filter.taps = taps;
         filter
     }
 
     /// Whether every tap row has its weights in two adjacent taps but a few ([`Filter::pair`]
-    /// says which): a filter reaching one pixel either way, so a sample weighs at most 2 × 2
+    /// gives them): a filter reaching one pixel either way, so a sample weighs at most 2 × 2
     /// pixels, found without a test per pixel.
     pub fn in_pairs(&self) -> bool {
         !self.pairs.is_empty()
     }
 
-    /// For the tap row at `first` (from [`Filter::tap_rows`]) of a filter [`Filter::in_pairs`],
-    /// where its two weighing taps start in it (0 or 1), or [`THREE_TAPS`].
+    /// For a filter [`Filter::in_pairs`], the tap row along `axis` at `step` (from
+    /// [`Filter::steps`]) as a [`Pair`].
     #[inline]
-    pub fn pair(&self, first: usize) -> u8 {
-        self.pairs[first]
+    pub fn pair(&self, step: usize, axis: usize) -> Pair {
+        // Rows of three taps: a row's pair is at its start in `taps` over 3.
+        self.pairs[self.tap_start[axis] / 3 + step]
     }
 
     /// Half-widths in x and y, in pixels.
@@ -135,46 +153,45 @@ impl Filter {
     /// reaches several pixels, and one row serves them all.
     #[inline]
     pub fn taps(&self, offset: f32, axis: usize) -> &[f32] {
-        self.tap_row(self.tap_row_start(offset, axis), axis)
+        self.tap_row(Self::step(offset), axis)
     }
 
-    /// Where in the table [`Filter::taps`]'s row for `offset` along `axis` begins.
+    /// The tap step (0 to `TAP_STEPS`) nearest `offset` (0 to 1) in its pixel.
     #[inline]
-    fn tap_row_start(&self, offset: f32, axis: usize) -> usize {
-        let i = ((offset * TAP_STEPS as f32 + 0.5) as usize).min(TAP_STEPS);
-        self.tap_start[axis] + i * self.tap_count(axis)
+    fn step(offset: f32) -> usize {
+        ((offset * TAP_STEPS as f32 + 0.5) as usize).min(TAP_STEPS)
     }
 
-    /// Where [`Filter::taps`]'s rows for up to [`TAP_LANES`] samples at raster coordinates
-    /// `coords` along `axis`, in the pixel starting at `corner`, begin (for
-    /// [`Filter::tap_row`]; lanes past `coords` are left 0): the same rows, found for a
+    /// The tap steps of up to [`TAP_LANES`] samples at raster coordinates `coords` (along
+    /// either axis) in the pixel starting at `corner` (for [`Filter::tap_row`] and
+    /// [`Filter::pair`]; lanes past `coords` are left 0): what [`Filter::taps`] finds, for a
     /// run of samples at once. A whole run of [`TAP_LANES`] is one vector; a shorter one
     /// (4 × 4 strata) goes sample by sample, as filling a vector from it in memory stalls the
     /// load that follows (it costs more than it saves).
     #[inline]
-    pub fn tap_rows(&self, coords: &[f32], corner: f32, axis: usize) -> [usize; TAP_LANES] {
+    pub fn steps(coords: &[f32], corner: f32) -> [usize; TAP_LANES] {
         let Ok(&lanes) = <&[f32; TAP_LANES]>::try_from(coords) else {
-            let mut rows = [0; TAP_LANES];
-            for (row, &c) in rows.iter_mut().zip(coords) {
-                *row = self.tap_row_start(c - corner, axis);
+            let mut steps = [0; TAP_LANES];
+            for (step, &c) in steps.iter_mut().zip(coords) {
+                *step = Self::step(c - corner);
             }
-            return rows;
+            return steps;
         };
         let offset = f32x8::new(lanes) - f32x8::splat(corner);
         let steps = offset * f32x8::splat(TAP_STEPS as f32) + f32x8::splat(0.5);
-        // Clamped first, so truncating is what `taps` does by a saturating cast and `min`.
+        // Clamped first, so truncating is what `step` does by a saturating cast and `min`.
         let i = steps
             .max(f32x8::ZERO)
             .min(f32x8::splat(TAP_STEPS as f32))
             .trunc_int();
-        let (n, start) = (self.tap_count(axis), self.tap_start[axis]);
-        i.to_array().map(|i| start + i as usize * n)
+        i.to_array().map(|i| i as usize)
     }
 
-    /// The row of taps along `axis` at `first` (from [`Filter::tap_rows`]).
+    /// The row of taps along `axis` at `step` (from [`Filter::steps`]).
     #[inline]
-    pub fn tap_row(&self, first: usize, axis: usize) -> &[f32] {
-        &self.taps[first..first + self.tap_count(axis)]
+    pub fn tap_row(&self, step: usize, axis: usize) -> &[f32] {
+        let n = self.tap_count(axis);
+        &self.taps[self.tap_start[axis] + step * n..][..n]
     }
 
     /// Taps per row along `axis`: the pixels −margin..=margin.
@@ -278,21 +295,41 @@ mod tests {
             let f = filter(kind, 2.0);
             assert!(f.in_pairs(), "{kind:?}");
             let mut rows_of_three = 0;
-            for i in 0..=TAP_STEPS {
-                let first = f.tap_row_start(i as f32 / TAP_STEPS as f32, 0);
-                let taps = f.tap_row(first, 0);
-                match f.pair(first) {
+            for step in 0..=TAP_STEPS {
+                let taps = f.tap_row(step, 0);
+                let pair = f.pair(step, 0);
+                assert_eq!(f.pair(step, 1), pair, "{kind:?} row {step}: y as x");
+                match pair.shift {
                     THREE_TAPS => {
                         rows_of_three += 1;
-                        assert!(taps.iter().all(|&w| w != 0.0), "{kind:?} row {i}");
+                        assert!(taps.iter().all(|&w| w != 0.0), "{kind:?} row {step}");
                     }
                     // The pair holds every weight: the tap outside it weighs nothing.
-                    0 => assert_eq!(taps[2], 0.0, "{kind:?} row {i}"),
-                    1 => assert_eq!(taps[0], 0.0, "{kind:?} row {i}"),
-                    other => panic!("{kind:?} row {i}: pair {other}"),
+                    0 | 1 => {
+                        let k = pair.shift as usize;
+                        assert_eq!(pair.weights, [taps[k], taps[k + 1]], "{kind:?} {step}");
+                        assert_eq!(taps[2 - 2 * k], 0.0, "{kind:?} row {step}");
+                    }
+                    other => panic!("{kind:?} row {step}: shift {other}"),
                 }
             }
             assert_eq!(rows_of_three, three, "{kind:?}");
+        }
+        // Axes of different widths, both reaching one pixel: each axis its own pairs (the
+        // wider one weighs three pixels for samples within a quarter pixel of the centre).
+        let f = Filter::new(&PixelFilter {
+            kind: FilterKind::Triangle,
+            width: [2.0, 2.5],
+        });
+        assert!(f.in_pairs());
+        assert_eq!(f.pair(TAP_STEPS / 2, 1).shift, THREE_TAPS);
+        assert_ne!(f.pair(TAP_STEPS / 2, 0).shift, THREE_TAPS);
+        for step in [0, 100, 1800, TAP_STEPS] {
+            for axis in [0, 1] {
+                let (pair, taps) = (f.pair(step, axis), f.tap_row(step, axis));
+                let k = pair.shift as usize;
+                assert_eq!(pair.weights, [taps[k], taps[k + 1]], "axis {axis}, {step}");
+            }
         }
         // Wider or narrower filters are splatted tap by tap.
         assert!(!filter(FilterKind::CatmullRom, 4.0).in_pairs());
@@ -317,9 +354,9 @@ mod tests {
                 let coords = [offset, 0.5, 0.99, 0.2, 0.7, 0.01, 0.45, 0.6].map(|d| corner + d);
                 // A whole run (one vector) and a short one (sample by sample).
                 for run in [&coords[..], &coords[..3]] {
-                    let rows = f.tap_rows(run, corner, 0);
-                    for (c, &row) in run.iter().zip(&rows) {
-                        assert_eq!(f.tap_row(row, 0), f.taps(c - corner, 0), "{kind:?} at {c}");
+                    let steps = Filter::steps(run, corner);
+                    for (c, &step) in run.iter().zip(&steps) {
+                        assert_eq!(f.tap_row(step, 0), f.taps(c - corner, 0), "{kind:?} at {c}");
                     }
                 }
             }

@@ -130,29 +130,25 @@ pub fn resolve(
             let first =
                 (spy - my - y0 + gy as i32) as usize * pitch + (spx - mx - x0 + gx as i32) as usize;
             let corner = (spx as f32, spy as f32);
-            for run in buf.pixel_runs(spx, spy) {
+            let runs = buf.pixel_runs(spx, spy);
+            if pairs {
+                let mut window = Window::load(&acc, &depth, pitch, first);
+                for run in runs {
+                    window.add(filter, &run, corner);
+                }
+                window.store(&mut acc, &mut depth, pitch, first);
+                continue;
+            }
+            for run in runs {
                 for at in (0..run.x.len()).step_by(TAP_LANES) {
                     let end = (at + TAP_LANES).min(run.x.len());
                     // The chunk's tap rows, found for its samples at once.
-                    let rx = filter.tap_rows(&run.x[at..end], corner.0, 0);
-                    let ry = filter.tap_rows(&run.y[at..end], corner.1, 1);
+                    let sx = Filter::steps(&run.x[at..end], corner.0);
+                    let sy = Filter::steps(&run.y[at..end], corner.1);
                     let values = run.values[at..end].iter().zip(&run.depth[at..end]);
-                    for ((&rx, &ry), (value, &z)) in rx.iter().zip(&ry).zip(values) {
-                        let (px, py) = if pairs {
-                            (filter.pair(rx), filter.pair(ry))
-                        } else {
-                            (THREE_TAPS, THREE_TAPS)
-                        };
-                        let (wx, wy) = (filter.tap_row(rx, 0), filter.tap_row(ry, 1));
-                        if px == THREE_TAPS || py == THREE_TAPS {
-                            splat(&mut acc, &mut depth, pitch, first, wx, wy, value, z);
-                        } else {
-                            let (px, py) = (px as usize, py as usize);
-                            let at = first + py * pitch + px;
-                            let pair = |w: &[f32], k: usize| [w[k], w[k + 1]];
-                            let (wx, wy) = (pair(wx, px), pair(wy, py));
-                            splat(&mut acc, &mut depth, pitch, at, &wx, &wy, value, z);
-                        }
+                    for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
+                        let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
+                        splat(&mut acc, &mut depth, pitch, first, wx, wy, lanes(value), z);
                     }
                 }
             }
@@ -180,11 +176,71 @@ pub fn resolve(
     out
 }
 
+/// The 3 × 3 pixels a sample weighs under a filter reaching one pixel either way
+/// ([`Filter::in_pairs`]): the sums of the block's pixels around one pixel of samples, copied
+/// out before its samples are splatted and back after. The same sums in the same order as
+/// splatting into the block, with no bounds to check or rows to step per sample.
+struct Window {
+    acc: [f32x8; 9],
+    depth: [f32; 9],
+}
+
+impl Window {
+    /// The 3 × 3 pixels of the block `acc` and `depth` (rows `pitch` apart) from `first` on.
+    #[inline(always)]
+    fn load(acc: &[f32x8], depth: &[f32], pitch: usize, first: usize) -> Window {
+        let mut window = Window {
+            acc: [f32x8::ZERO; 9],
+            depth: [0.0; 9],
+        };
+        for r in 0..3 {
+            let row = first + r * pitch;
+            window.acc[3 * r..3 * r + 3].copy_from_slice(&acc[row..row + 3]);
+            window.depth[3 * r..3 * r + 3].copy_from_slice(&depth[row..row + 3]);
+        }
+        window
+    }
+
+    /// Puts the window back where [`Window::load`] took it from.
+    #[inline(always)]
+    fn store(&self, acc: &mut [f32x8], depth: &mut [f32], pitch: usize, first: usize) {
+        for r in 0..3 {
+            let row = first + r * pitch;
+            acc[row..row + 3].copy_from_slice(&self.acc[3 * r..3 * r + 3]);
+            depth[row..row + 3].copy_from_slice(&self.depth[3 * r..3 * r + 3]);
+        }
+    }
+
+    /// Splats the samples of `run` (in the pixel whose corner is `corner`) in order: each onto
+    /// its pair of taps along x and y (2 × 2 pixels), or its rows of three.
+    #[inline(always)]
+    fn add(&mut self, filter: &Filter, run: &SampleRun, corner: (f32, f32)) {
+        for at in (0..run.x.len()).step_by(TAP_LANES) {
+            let end = (at + TAP_LANES).min(run.x.len());
+            let sx = Filter::steps(&run.x[at..end], corner.0);
+            let sy = Filter::steps(&run.y[at..end], corner.1);
+            let values = run.values[at..end].iter().zip(&run.depth[at..end]);
+            for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
+                let (px, py) = (filter.pair(sx, 0), filter.pair(sy, 1));
+                let value = lanes(value);
+                let (acc, depth) = (&mut self.acc, &mut self.depth);
+                if px.shift == THREE_TAPS || py.shift == THREE_TAPS {
+                    let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
+                    splat(acc, depth, 3, 0, wx, wy, value, z);
+                } else {
+                    // Masked to 0 or 1 (what a pair's shift is), so the window's bounds hold.
+                    let first = (py.shift & 1) as usize * 3 + (px.shift & 1) as usize;
+                    splat(acc, depth, 3, first, &px.weights, &py.weights, value, z);
+                }
+            }
+        }
+    }
+}
+
 /// Adds a sample's `value`, weighted by `wx` (along the row) times `wy` (down the column), to the
 /// pixels from `first` on of `acc` (rows `pitch` apart), and makes its depth `z` their nearest
-/// if it is; pixels of weight 0 are left alone. Two taps a row (a filter
-/// [`Filter::in_pairs`]) make the loops short enough to unroll, with no test a pixel that
-/// mispredicts.
+/// if it is; pixels of weight 0 are left alone. Two taps a row (a [`filter::Pair`]) make the
+/// loops short enough to unroll, with no test a pixel that mispredicts.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn splat(
@@ -194,10 +250,9 @@ fn splat(
     first: usize,
     wx: &[f32],
     wy: &[f32],
-    value: &[Vec4; 2],
+    value: f32x8,
     z: f32,
 ) {
-    let value = lanes(value);
     for (i, &wy) in wy.iter().enumerate() {
         if wy == 0.0 {
             continue;
