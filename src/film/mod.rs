@@ -90,7 +90,8 @@ impl Image {
 /// bucket computes it, so the result does not depend on the bucket size. A pixel that no hit
 /// reaches is exactly the background with zero coverage, as [`Image::background`] makes it; the
 /// samples of pixels that reach only such pixels are not weighed at all (most of a frame
-/// around a small subject).
+/// around a small subject). Over a black background a sample that saw nothing adds only its
+/// weight ([`Sums`]): most of a motion streak's samples cost little more than that.
 pub fn resolve(
     buf: &SampleBuffer,
     filter: &Filter,
@@ -104,12 +105,12 @@ pub fn resolve(
     let hit = |run: &SampleRun| run.depth.iter().any(|&z| z != f32::INFINITY);
     let reached = reached_by(buf, hit, [mx, my], x0, y0, width, height);
     // Per pixel of the block grown by twice the margin on every side (every pixel a sample of
-    // the block's reach weighs, so a splat needs no clipping): the weighted sum of its samples'
-    // values (radiance, coverage, AOVs, weight) and their nearest depth.
+    // the block's reach weighs, so a splat needs no clipping).
     let (gx, gy) = (2 * mx as usize, 2 * my as usize);
     let pitch = width + 2 * gx;
-    let mut acc = vec![f32x8::ZERO; pitch * (height + 2 * gy)];
-    let mut depth = vec![f32::INFINITY; acc.len()];
+    let mut sums = Sums::new(pitch * (height + 2 * gy));
+    // Samples that saw nothing carry zeros but for their weight (and the background).
+    let empty_weighs_only = buf.background() == Vec3::ZERO;
     let pairs = filter.in_pairs();
     let (x1, y1) = (x0 + width as i32, y0 + height as i32);
     for spy in (y0 - my)..(y1 + my) {
@@ -132,11 +133,11 @@ pub fn resolve(
             let corner = (spx as f32, spy as f32);
             let runs = buf.pixel_runs(spx, spy);
             if pairs {
-                let mut window = Window::load(&acc, &depth, pitch, first);
+                let mut window = Window::load(&sums, pitch, first);
                 for run in runs {
-                    window.add(filter, &run, corner);
+                    window.add(filter, &run, corner, empty_weighs_only);
                 }
-                window.store(&mut acc, &mut depth, pitch, first);
+                window.store(&mut sums, pitch, first);
                 continue;
             }
             for run in runs {
@@ -148,7 +149,11 @@ pub fn resolve(
                     let values = run.values[at..end].iter().zip(&run.depth[at..end]);
                     for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
                         let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
-                        splat(&mut acc, &mut depth, pitch, first, wx, wy, lanes(value), z);
+                        weigh(&mut sums.weight, pitch, first, wx, wy);
+                        if z != f32::INFINITY || !empty_weighs_only {
+                            let (acc, depth) = (&mut sums.acc, &mut sums.depth);
+                            splat(acc, depth, pitch, first, wx, wy, lanes(value), z);
+                        }
                     }
                 }
             }
@@ -160,61 +165,97 @@ pub fn resolve(
         let grown = (y + gy) * pitch + gx;
         for x in 0..width {
             let (t, g) = (y * width + x, grown + x);
-            if depth[g] == f32::INFINITY {
+            if sums.depth[g] == f32::INFINITY {
                 // No hit reached this pixel: exactly the background, as an empty bucket gives.
                 out.rgba[t] = background;
                 continue;
             }
-            let [.., w] = acc[g].to_array();
+            let w = sums.weight[g];
             let inv = if w != 0.0 { 1.0 / w } else { 0.0 };
-            let v = (acc[g] * f32x8::splat(inv)).to_array();
+            let v = (sums.acc[g] * f32x8::splat(inv)).to_array();
             out.rgba[t].copy_from_slice(&v[..4]);
             out.aov[t * stride..(t + 1) * stride].copy_from_slice(&v[4..4 + stride]);
-            out.depth[t] = depth[g];
+            out.depth[t] = sums.depth[g];
         }
     }
     out
 }
 
+/// What the pixels of a block gather from the samples they weigh: each one's weighted values
+/// (radiance, coverage, AOVs; the last lane is not read), total weight and nearest depth among
+/// its samples of non-zero weight.
+///
+/// Weights are summed apart from values, so that a sample whose values are all zeros (one that
+/// saw nothing, over a black background) adds only its weight: every value's sum is what it
+/// would be with it, bit for bit (a sum starts at +0, so it is never −0, and adding a zero of
+/// either sign leaves it as it is), and its depth (infinite) is nobody's nearest.
+struct Sums {
+    acc: Vec<f32x8>,
+    weight: Vec<f32>,
+    depth: Vec<f32>,
+}
+
+impl Sums {
+    /// Nothing gathered yet by `n` pixels.
+    fn new(n: usize) -> Sums {
+        Sums {
+            acc: vec![f32x8::ZERO; n],
+            weight: vec![0.0; n],
+            depth: vec![f32::INFINITY; n],
+        }
+    }
+}
+
 /// The 3 × 3 pixels a sample weighs under a filter reaching one pixel either way
-/// ([`Filter::in_pairs`]): the sums of the block's pixels around one pixel of samples, copied
-/// out before its samples are splatted and back after. The same sums in the same order as
-/// splatting into the block, with no bounds to check or rows to step per sample.
+/// ([`Filter::in_pairs`]): the [`Sums`] of the block's pixels around one pixel of samples,
+/// copied out before its samples are splatted and back after. The same sums in the same order
+/// as splatting into the block, with no bounds to check or rows to step per sample.
 struct Window {
     acc: [f32x8; 9],
+    weight: [f32; 9],
     depth: [f32; 9],
 }
 
 impl Window {
-    /// The 3 × 3 pixels of the block `acc` and `depth` (rows `pitch` apart) from `first` on.
+    /// The 3 × 3 pixels of `sums` (rows `pitch` apart) from `first` on.
     #[inline(always)]
-    fn load(acc: &[f32x8], depth: &[f32], pitch: usize, first: usize) -> Window {
+    fn load(sums: &Sums, pitch: usize, first: usize) -> Window {
         let mut window = Window {
             acc: [f32x8::ZERO; 9],
+            weight: [0.0; 9],
             depth: [0.0; 9],
         };
         for r in 0..3 {
-            let row = first + r * pitch;
-            window.acc[3 * r..3 * r + 3].copy_from_slice(&acc[row..row + 3]);
-            window.depth[3 * r..3 * r + 3].copy_from_slice(&depth[row..row + 3]);
+            let (row, own) = (first + r * pitch, 3 * r..3 * r + 3);
+            window.acc[own.clone()].copy_from_slice(&sums.acc[row..row + 3]);
+            window.weight[own.clone()].copy_from_slice(&sums.weight[row..row + 3]);
+            window.depth[own].copy_from_slice(&sums.depth[row..row + 3]);
         }
         window
     }
 
     /// Puts the window back where [`Window::load`] took it from.
     #[inline(always)]
-    fn store(&self, acc: &mut [f32x8], depth: &mut [f32], pitch: usize, first: usize) {
+    fn store(&self, sums: &mut Sums, pitch: usize, first: usize) {
         for r in 0..3 {
-            let row = first + r * pitch;
-            acc[row..row + 3].copy_from_slice(&self.acc[3 * r..3 * r + 3]);
-            depth[row..row + 3].copy_from_slice(&self.depth[3 * r..3 * r + 3]);
+            let (row, own) = (first + r * pitch, 3 * r..3 * r + 3);
+            sums.acc[row..row + 3].copy_from_slice(&self.acc[own.clone()]);
+            sums.weight[row..row + 3].copy_from_slice(&self.weight[own.clone()]);
+            sums.depth[row..row + 3].copy_from_slice(&self.depth[own]);
         }
     }
 
-    /// Splats the samples of `run` (in the pixel whose corner is `corner`) in order: each onto
-    /// its pair of taps along x and y (2 × 2 pixels), or its rows of three.
+    /// Splats the samples of `run` (in the pixel whose corner is `corner`) in order, each onto
+    /// its pair of taps along x and y (2 × 2 pixels) or its rows of three: its weight, and its
+    /// values if it saw something (always unless `empty_weighs_only`).
     #[inline(always)]
-    fn add(&mut self, filter: &Filter, run: &SampleRun, corner: (f32, f32)) {
+    fn add(
+        &mut self,
+        filter: &Filter,
+        run: &SampleRun,
+        corner: (f32, f32),
+        empty_weighs_only: bool,
+    ) {
         for at in (0..run.x.len()).step_by(TAP_LANES) {
             let end = (at + TAP_LANES).min(run.x.len());
             let sx = Filter::steps(&run.x[at..end], corner.0);
@@ -222,25 +263,45 @@ impl Window {
             let values = run.values[at..end].iter().zip(&run.depth[at..end]);
             for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
                 let (px, py) = (filter.pair(sx, 0), filter.pair(sy, 1));
-                let value = lanes(value);
-                let (acc, depth) = (&mut self.acc, &mut self.depth);
+                let seen = z != f32::INFINITY || !empty_weighs_only;
+                let (acc, weight, depth) = (&mut self.acc, &mut self.weight, &mut self.depth);
                 if px.shift == THREE_TAPS || py.shift == THREE_TAPS {
                     let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
-                    splat(acc, depth, 3, 0, wx, wy, value, z);
-                } else {
-                    // Masked to 0 or 1 (what a pair's shift is), so the window's bounds hold.
-                    let first = (py.shift & 1) as usize * 3 + (px.shift & 1) as usize;
-                    splat(acc, depth, 3, first, &px.weights, &py.weights, value, z);
+                    weigh(weight, 3, 0, wx, wy);
+                    if seen {
+                        splat(acc, depth, 3, 0, wx, wy, lanes(value), z);
+                    }
+                    continue;
+                }
+                // Masked to 0 or 1 (what a pair's shift is), so the window's bounds hold.
+                let first = (py.shift & 1) as usize * 3 + (px.shift & 1) as usize;
+                let (wx, wy) = (&px.weights, &py.weights);
+                weigh(weight, 3, first, wx, wy);
+                if seen {
+                    splat(acc, depth, 3, first, wx, wy, lanes(value), z);
                 }
             }
         }
     }
 }
 
-/// Adds a sample's `value`, weighted by `wx` (along the row) times `wy` (down the column), to the
-/// pixels from `first` on of `acc` (rows `pitch` apart), and makes its depth `z` their nearest
-/// if it is; pixels of weight 0 are left alone. Two taps a row (a [`filter::Pair`]) make the
-/// loops short enough to unroll, with no test a pixel that mispredicts.
+/// Adds a sample's weight, `wx` (along the row) times `wy` (down the column), to the pixels
+/// from `first` on of `weight` (rows `pitch` apart). A tap of weight 0 adds a zero, which
+/// changes no sum.
+#[inline(always)]
+fn weigh(weight: &mut [f32], pitch: usize, first: usize, wx: &[f32], wy: &[f32]) {
+    for (i, &wy) in wy.iter().enumerate() {
+        let row = first + i * pitch;
+        for (sum, &wx) in weight[row..row + wx.len()].iter_mut().zip(wx) {
+            *sum += wx * wy;
+        }
+    }
+}
+
+/// Adds a sample's `value` weighted as [`weigh`] weighs it to the pixels from `first` on of
+/// `acc` (rows `pitch` apart), and makes its depth `z` their nearest if it is; pixels of weight
+/// 0 are left alone. Two taps a row (a [`filter::Pair`]) make the loops short enough to unroll,
+/// with no test a pixel that mispredicts.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn splat(
