@@ -266,7 +266,13 @@ impl Window {
                 let seen = z != f32::INFINITY || !empty_weighs_only;
                 let (acc, weight, depth) = (&mut self.acc, &mut self.weight, &mut self.depth);
                 if px.shift == THREE_TAPS || py.shift == THREE_TAPS {
-                    let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
+                    // Rows of three (a filter reaching one pixel either way), as arrays so
+                    // the loops over them unroll.
+                    let three = |step, axis| -> [f32; 3] {
+                        let row = filter.tap_row(step, axis);
+                        std::array::from_fn(|k| row[k])
+                    };
+                    let (wx, wy) = (&three(sx, 0), &three(sy, 1));
                     weigh(weight, 3, 0, wx, wy);
                     if seen {
                         splat(acc, depth, 3, 0, wx, wy, lanes(value), z);
