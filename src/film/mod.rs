@@ -149,11 +149,10 @@ pub fn resolve(
                     let values = run.values[at..end].iter().zip(&run.depth[at..end]);
                     for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
                         let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
-                        weigh(&mut sums.weight, pitch, first, wx, wy);
-                        if z != f32::INFINITY || !empty_weighs_only {
-                            let (acc, depth) = (&mut sums.acc, &mut sums.depth);
-                            splat(acc, depth, pitch, first, wx, wy, lanes(value), z);
-                        }
+                        let seen = (z != f32::INFINITY || !empty_weighs_only).then(|| lanes(value));
+                        let targets =
+                            (&mut sums.acc[..], &mut sums.weight[..], &mut sums.depth[..]);
+                        splat(targets, pitch, first, wx, wy, seen, z);
                     }
                 }
             }
@@ -263,8 +262,8 @@ impl Window {
             let values = run.values[at..end].iter().zip(&run.depth[at..end]);
             for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
                 let (px, py) = (filter.pair(sx, 0), filter.pair(sy, 1));
-                let seen = z != f32::INFINITY || !empty_weighs_only;
-                let (acc, weight, depth) = (&mut self.acc, &mut self.weight, &mut self.depth);
+                let seen = (z != f32::INFINITY || !empty_weighs_only).then(|| lanes(value));
+                let targets = (&mut self.acc[..], &mut self.weight[..], &mut self.depth[..]);
                 if px.shift == THREE_TAPS || py.shift == THREE_TAPS {
                     // Rows of three (a filter reaching one pixel either way), as arrays so
                     // the loops over them unroll.
@@ -272,65 +271,48 @@ impl Window {
                         let row = filter.tap_row(step, axis);
                         std::array::from_fn(|k| row[k])
                     };
-                    let (wx, wy) = (&three(sx, 0), &three(sy, 1));
-                    weigh(weight, 3, 0, wx, wy);
-                    if seen {
-                        splat(acc, depth, 3, 0, wx, wy, lanes(value), z);
-                    }
+                    splat(targets, 3, 0, &three(sx, 0), &three(sy, 1), seen, z);
                     continue;
                 }
                 // Masked to 0 or 1 (what a pair's shift is), so the window's bounds hold.
                 let first = (py.shift & 1) as usize * 3 + (px.shift & 1) as usize;
-                let (wx, wy) = (&px.weights, &py.weights);
-                weigh(weight, 3, first, wx, wy);
-                if seen {
-                    splat(acc, depth, 3, first, wx, wy, lanes(value), z);
-                }
+                splat(targets, 3, first, &px.weights, &py.weights, seen, z);
             }
         }
     }
 }
 
 /// Adds a sample's weight, `wx` (along the row) times `wy` (down the column), to the pixels
-/// from `first` on of `weight` (rows `pitch` apart). A tap of weight 0 adds a zero, which
-/// changes no sum.
-#[inline(always)]
-fn weigh(weight: &mut [f32], pitch: usize, first: usize, wx: &[f32], wy: &[f32]) {
-    for (i, &wy) in wy.iter().enumerate() {
-        let row = first + i * pitch;
-        for (sum, &wx) in weight[row..row + wx.len()].iter_mut().zip(wx) {
-            *sum += wx * wy;
-        }
-    }
-}
-
-/// Adds a sample's `value` weighted as [`weigh`] weighs it to the pixels from `first` on of
-/// `acc` (rows `pitch` apart), and makes its depth `z` their nearest if it is; pixels of weight
-/// 0 are left alone. Two taps a row (a [`filter::Pair`]) make the loops short enough to unroll,
+/// from `first` on of `weight` (rows `pitch` apart), and, if it saw something (`seen`, its
+/// values), those values so weighted to `acc`, making its depth `z` their nearest in `depth`
+/// if it is; pixels of weight 0 are left alone (a tap of weight 0 adds a zero weight, which
+/// changes no sum). Two taps a row (a [`filter::Pair`]) make the loops short enough to unroll,
 /// with no test a pixel that mispredicts.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn splat(
-    acc: &mut [f32x8],
-    depth: &mut [f32],
+    (acc, weight, depth): (&mut [f32x8], &mut [f32], &mut [f32]),
     pitch: usize,
     first: usize,
     wx: &[f32],
     wy: &[f32],
-    value: f32x8,
+    seen: Option<f32x8>,
     z: f32,
 ) {
     for (i, &wy) in wy.iter().enumerate() {
-        if wy == 0.0 {
+        // A wide filter's row of weight 0 is passed over whole; the short rows of pairs and
+        // threes (unrolled) cost less added than tested.
+        if wy == 0.0 && wx.len() > 3 {
             continue;
         }
         let row = first + i * pitch;
+        let sums = weight[row..row + wx.len()].iter_mut();
         let targets = acc[row..row + wx.len()].iter_mut();
         let depths = depth[row..row + wx.len()].iter_mut();
-        for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
-            if wx == 0.0 {
+        for (((sum, target), nearest), &wx) in sums.zip(targets).zip(depths).zip(wx) {
+            *sum += wx * wy;
+            let Some(value) = seen.filter(|_| wx != 0.0 && wy != 0.0) else {
                 continue;
-            }
+            };
             // What `min` gives (`nearest` starts infinite and is never NaN, and a NaN `z` is
             // passed over either way) as one `minss`, stored without a branch.
             *nearest = if z < *nearest { z } else { *nearest };
