@@ -361,3 +361,122 @@ pub(super) fn reached_by(
         .map(|(r, c)| (r..=r + 2 * my).any(|k| across[k * width + c]))
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hiding::pattern::SamplePattern;
+    use reyes_scene::{FilterKind, PixelFilter};
+
+    /// The pixels `x0..x0+width`, `y0..y0+height` of `buf` filtered the plain way: per pixel,
+    /// every sample within the filter's reach, pixel of samples by pixel in raster order and
+    /// each in its run's order, weighed by its taps ([`Filter::taps`]) when neither is 0, and
+    /// the sums divided by the weight; the background where no hit is weighed.
+    fn plainly(buf: &SampleBuffer, filter: &Filter, x0: i32, y0: i32, w: usize, h: usize) -> Image {
+        let ([mx, my], stride) = (filter.margin(), buf.aov_stride());
+        let mut out = Image::new(w, h, stride);
+        for (t, (py, px)) in (y0..y0 + h as i32)
+            .flat_map(|py| (x0..x0 + w as i32).map(move |px| (py, px)))
+            .enumerate()
+        {
+            let (mut sums, mut nearest) = ([0.0f32; 8], f32::INFINITY);
+            for spy in py - my..=py + my {
+                for spx in px - mx..=px + mx {
+                    for run in buf.pixel_runs(spx, spy) {
+                        for k in 0..run.x.len() {
+                            let wx =
+                                filter.taps(run.x[k] - spx as f32, 0)[(px - spx + mx) as usize];
+                            let wy =
+                                filter.taps(run.y[k] - spy as f32, 1)[(py - spy + my) as usize];
+                            if wx == 0.0 || wy == 0.0 {
+                                continue;
+                            }
+                            let v = lanes(&run.values[k]).to_array();
+                            for (sum, v) in sums.iter_mut().zip(v) {
+                                *sum += v * (wx * wy);
+                            }
+                            nearest = nearest.min(run.depth[k]);
+                        }
+                    }
+                }
+            }
+            if nearest == f32::INFINITY {
+                out.rgba[t] = buf.background().extend(0.0).to_array();
+                continue;
+            }
+            let inv = if sums[7] != 0.0 { 1.0 / sums[7] } else { 0.0 };
+            let v = sums.map(|s| s * inv);
+            out.rgba[t].copy_from_slice(&v[..4]);
+            out.aov[t * stride..(t + 1) * stride].copy_from_slice(&v[4..4 + stride]);
+            out.depth[t] = nearest;
+        }
+        out
+    }
+
+    /// Every value of `image` as bits (so NaNs and signed zeros compare too).
+    fn bits(image: &Image) -> Vec<u32> {
+        let rgba = image.rgba.iter().flatten();
+        rgba.chain(&image.depth)
+            .chain(&image.aov)
+            .map(|v| v.to_bits())
+            .collect()
+    }
+
+    #[test]
+    fn samples_that_saw_nothing_weigh_as_plain_filtering_weighs_them_bit_for_bit() {
+        // Pairs of taps (gaussian 2, and triangle 2, whose pairs hold zeros), rows of three
+        // (blackman-harris 3) and wide rows (catmull-rom 4, negative lobes), over black and
+        // over a coloured background, with about half the samples seeing something (a streak's
+        // pixels) and some pixels none.
+        let pattern = SamplePattern::new([8, 8], 3);
+        let filters = [
+            (FilterKind::Gaussian, 2.0),
+            (FilterKind::Triangle, 2.0),
+            (FilterKind::BlackmanHarris, 3.0),
+            (FilterKind::CatmullRom, 4.0),
+        ];
+        for (kind, width) in filters {
+            let filter = Filter::new(&PixelFilter {
+                kind,
+                width: [width, width],
+            });
+            assert_eq!(filter.in_pairs(), width < 4.0, "{kind:?}");
+            let [mx, my] = filter.margin();
+            for background in [Vec3::ZERO, Vec3::new(0.2, 0.1, 0.05)] {
+                let (w, h) = (9, 7);
+                let (bw, bh) = (w + 2 * mx as usize, h + 2 * my as usize);
+                let mut buf =
+                    SampleBuffer::new(-5, 11, bw, bh, &pattern, background, 2, 0.01, 100.0);
+                let mut seen = 0;
+                for s in 0..bw * bh * 64 {
+                    let x = (s as u32).wrapping_mul(0x9e37_79b9) >> 8;
+                    // The five left pixels of samples (8 of each stratum row of bw · 8) see nothing.
+                    if x % 2 == 0 || s % (bw * 8) < 40 {
+                        continue;
+                    }
+                    let f = (x % 1000) as f32 / 1000.0;
+                    let values = [
+                        Vec4::new(f, 1.0 - f, 0.5 * f, 1.0),
+                        Vec4::new(-f, f, 0.0, 1.0),
+                    ];
+                    buf.see(s, 1.0 + f, values);
+                    seen += 1;
+                }
+                assert!(seen > bw * bh * 10, "{seen} samples saw something");
+                let (x0, y0) = (-5 + mx, 11 + my);
+                let fast = resolve(&buf, &filter, x0, y0, w, h);
+                let plain = plainly(&buf, &filter, x0, y0, w, h);
+                let covered = fast.rgba.iter().filter(|p| p[3] > 0.0).count();
+                assert!(covered > w * h / 2, "{kind:?}: {covered} pixels covered");
+                assert!(
+                    fast.depth.iter().any(|z| z.is_infinite()),
+                    "{kind:?}: none empty"
+                );
+                assert!(
+                    bits(&fast) == bits(&plain),
+                    "{kind:?} over {background}: not plain filtering's values"
+                );
+            }
+        }
+    }
+}

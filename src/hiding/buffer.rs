@@ -725,6 +725,14 @@ impl<'p> SampleBuffer<'p> {
         Vec4::new(values[0], values[1], values[2], 1.0)
     }
 
+    /// Makes sample `s` see an opaque point at depth `z` carrying `values` (laid out as
+    /// [`SampleRun::values`] holds them): for the film's tests, which need samples that saw
+    /// something without sampling grids.
+    #[cfg(test)]
+    pub(crate) fn see(&mut self, s: usize, z: f32, values: [Vec4; 2]) {
+        self.keep_opaque(s, z, values);
+    }
+
     /// Makes an opaque hit at depth `z` carrying `values` (radiance and coverage 1, AOVs and 1,
     /// as [`SampleBuffer::values`] holds them) sample `s`'s nearest, which hides the points of
     /// the sample's list behind it.
