@@ -141,20 +141,11 @@ pub fn resolve(
                 continue;
             }
             for run in runs {
-                for at in (0..run.x.len()).step_by(TAP_LANES) {
-                    let end = (at + TAP_LANES).min(run.x.len());
-                    // The chunk's tap rows, found for its samples at once.
-                    let sx = Filter::steps(&run.x[at..end], corner.0);
-                    let sy = Filter::steps(&run.y[at..end], corner.1);
-                    let values = run.values[at..end].iter().zip(&run.depth[at..end]);
-                    for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
-                        let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
-                        let seen = (z != f32::INFINITY || !empty_weighs_only).then(|| lanes(value));
-                        let targets =
-                            (&mut sums.acc[..], &mut sums.weight[..], &mut sums.depth[..]);
-                        splat(targets, pitch, first, wx, wy, seen, z);
-                    }
-                }
+                each_sample(&run, corner, empty_weighs_only, |sx, sy, seen, z| {
+                    let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
+                    let targets = (&mut sums.acc[..], &mut sums.weight[..], &mut sums.depth[..]);
+                    splat(targets, pitch, first, wx, wy, seen, z);
+                });
             }
         }
     }
@@ -255,29 +246,44 @@ impl Window {
         corner: (f32, f32),
         empty_weighs_only: bool,
     ) {
-        for at in (0..run.x.len()).step_by(TAP_LANES) {
-            let end = (at + TAP_LANES).min(run.x.len());
-            let sx = Filter::steps(&run.x[at..end], corner.0);
-            let sy = Filter::steps(&run.y[at..end], corner.1);
-            let values = run.values[at..end].iter().zip(&run.depth[at..end]);
-            for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
-                let (px, py) = (filter.pair(sx, 0), filter.pair(sy, 1));
-                let seen = (z != f32::INFINITY || !empty_weighs_only).then(|| lanes(value));
-                let targets = (&mut self.acc[..], &mut self.weight[..], &mut self.depth[..]);
-                if px.shift == THREE_TAPS || py.shift == THREE_TAPS {
-                    // Rows of three (a filter reaching one pixel either way), as arrays so
-                    // the loops over them unroll.
-                    let three = |step, axis| -> [f32; 3] {
-                        let row = filter.tap_row(step, axis);
-                        std::array::from_fn(|k| row[k])
-                    };
-                    splat(targets, 3, 0, &three(sx, 0), &three(sy, 1), seen, z);
-                    continue;
-                }
-                // Masked to 0 or 1 (what a pair's shift is), so the window's bounds hold.
-                let first = (py.shift & 1) as usize * 3 + (px.shift & 1) as usize;
-                splat(targets, 3, first, &px.weights, &py.weights, seen, z);
+        each_sample(run, corner, empty_weighs_only, |sx, sy, seen, z| {
+            let (px, py) = (filter.pair(sx, 0), filter.pair(sy, 1));
+            let targets = (&mut self.acc[..], &mut self.weight[..], &mut self.depth[..]);
+            if px.shift == THREE_TAPS || py.shift == THREE_TAPS {
+                // Rows of three (a filter reaching one pixel either way), as arrays so the
+                // loops over them unroll.
+                let three = |step, axis| -> [f32; 3] {
+                    let row = filter.tap_row(step, axis);
+                    std::array::from_fn(|k| row[k])
+                };
+                splat(targets, 3, 0, &three(sx, 0), &three(sy, 1), seen, z);
+                return;
             }
+            // Masked to 0 or 1 (what a pair's shift is), so the window's bounds hold.
+            let first = (py.shift & 1) as usize * 3 + (px.shift & 1) as usize;
+            splat(targets, 3, first, &px.weights, &py.weights, seen, z);
+        });
+    }
+}
+
+/// Calls `visit` with each sample of `run` (in the pixel whose corner is `corner`) in order:
+/// its tap steps along x and y ([`Filter::steps`], found for up to [`TAP_LANES`] samples at
+/// once), its values if it saw something (always unless `empty_weighs_only`) and its depth.
+#[inline(always)]
+fn each_sample(
+    run: &SampleRun,
+    corner: (f32, f32),
+    empty_weighs_only: bool,
+    mut visit: impl FnMut(usize, usize, Option<f32x8>, f32),
+) {
+    for at in (0..run.x.len()).step_by(TAP_LANES) {
+        let end = (at + TAP_LANES).min(run.x.len());
+        let sx = Filter::steps(&run.x[at..end], corner.0);
+        let sy = Filter::steps(&run.y[at..end], corner.1);
+        let values = run.values[at..end].iter().zip(&run.depth[at..end]);
+        for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
+            let seen = (z != f32::INFINITY || !empty_weighs_only).then(|| lanes(value));
+            visit(sx, sy, seen, z);
         }
     }
 }
