@@ -91,7 +91,8 @@ impl Image {
 /// reaches is exactly the background with zero coverage, as [`Image::background`] makes it; the
 /// samples of pixels that reach only such pixels are not weighed at all (most of a frame
 /// around a small subject). Over a black background a sample that saw nothing adds only its
-/// weight ([`Sums`]): most of a motion streak's samples cost little more than that.
+/// weight (weights are summed apart from values): most of a motion streak's samples cost
+/// little more than that.
 pub fn resolve(
     buf: &SampleBuffer,
     filter: &Filter,
