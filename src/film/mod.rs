@@ -90,7 +90,9 @@ impl Image {
 /// bucket computes it, so the result does not depend on the bucket size. A pixel that no hit
 /// reaches is exactly the background with zero coverage, as [`Image::background`] makes it; the
 /// samples of pixels that reach only such pixels are not weighed at all (most of a frame
-/// around a small subject).
+/// around a small subject). Over a black background a sample that saw nothing adds only its
+/// weight (weights are summed apart from values): most of a motion streak's samples cost
+/// little more than that.
 pub fn resolve(
     buf: &SampleBuffer,
     filter: &Filter,
@@ -104,12 +106,12 @@ pub fn resolve(
     let hit = |run: &SampleRun| run.depth.iter().any(|&z| z != f32::INFINITY);
     let reached = reached_by(buf, hit, [mx, my], x0, y0, width, height);
     // Per pixel of the block grown by twice the margin on every side (every pixel a sample of
-    // the block's reach weighs, so a splat needs no clipping): the weighted sum of its samples'
-    // values (radiance, coverage, AOVs, weight) and their nearest depth.
+    // the block's reach weighs, so a splat needs no clipping).
     let (gx, gy) = (2 * mx as usize, 2 * my as usize);
     let pitch = width + 2 * gx;
-    let mut acc = vec![f32x8::ZERO; pitch * (height + 2 * gy)];
-    let mut depth = vec![f32::INFINITY; acc.len()];
+    let mut sums = Sums::new(pitch * (height + 2 * gy));
+    // Samples that saw nothing carry zeros but for their weight (and the background).
+    let empty_weighs_only = buf.background() == Vec3::ZERO;
     let pairs = filter.in_pairs();
     let (x1, y1) = (x0 + width as i32, y0 + height as i32);
     for spy in (y0 - my)..(y1 + my) {
@@ -130,31 +132,21 @@ pub fn resolve(
             let first =
                 (spy - my - y0 + gy as i32) as usize * pitch + (spx - mx - x0 + gx as i32) as usize;
             let corner = (spx as f32, spy as f32);
-            for run in buf.pixel_runs(spx, spy) {
-                for at in (0..run.x.len()).step_by(TAP_LANES) {
-                    let end = (at + TAP_LANES).min(run.x.len());
-                    // The chunk's tap rows, found for its samples at once.
-                    let rx = filter.tap_rows(&run.x[at..end], corner.0, 0);
-                    let ry = filter.tap_rows(&run.y[at..end], corner.1, 1);
-                    let values = run.values[at..end].iter().zip(&run.depth[at..end]);
-                    for ((&rx, &ry), (value, &z)) in rx.iter().zip(&ry).zip(values) {
-                        let (px, py) = if pairs {
-                            (filter.pair(rx), filter.pair(ry))
-                        } else {
-                            (THREE_TAPS, THREE_TAPS)
-                        };
-                        let (wx, wy) = (filter.tap_row(rx, 0), filter.tap_row(ry, 1));
-                        if px == THREE_TAPS || py == THREE_TAPS {
-                            splat(&mut acc, &mut depth, pitch, first, wx, wy, value, z);
-                        } else {
-                            let (px, py) = (px as usize, py as usize);
-                            let at = first + py * pitch + px;
-                            let pair = |w: &[f32], k: usize| [w[k], w[k + 1]];
-                            let (wx, wy) = (pair(wx, px), pair(wy, py));
-                            splat(&mut acc, &mut depth, pitch, at, &wx, &wy, value, z);
-                        }
-                    }
+            let runs = buf.pixel_runs(spx, spy);
+            if pairs {
+                let mut window = Window::load(&sums, pitch, first);
+                for run in runs {
+                    window.add(filter, &run, corner, empty_weighs_only);
                 }
+                window.store(&mut sums, pitch, first);
+                continue;
+            }
+            for run in runs {
+                each_sample(&run, corner, empty_weighs_only, |sx, sy, seen, z| {
+                    let (wx, wy) = (filter.tap_row(sx, 0), filter.tap_row(sy, 1));
+                    let targets = (&mut sums.acc[..], &mut sums.weight[..], &mut sums.depth[..]);
+                    splat(targets, pitch, first, wx, wy, seen, z);
+                });
             }
         }
     }
@@ -164,51 +156,170 @@ pub fn resolve(
         let grown = (y + gy) * pitch + gx;
         for x in 0..width {
             let (t, g) = (y * width + x, grown + x);
-            if depth[g] == f32::INFINITY {
+            if sums.depth[g] == f32::INFINITY {
                 // No hit reached this pixel: exactly the background, as an empty bucket gives.
                 out.rgba[t] = background;
                 continue;
             }
-            let [.., w] = acc[g].to_array();
+            let w = sums.weight[g];
             let inv = if w != 0.0 { 1.0 / w } else { 0.0 };
-            let v = (acc[g] * f32x8::splat(inv)).to_array();
+            let v = (sums.acc[g] * f32x8::splat(inv)).to_array();
             out.rgba[t].copy_from_slice(&v[..4]);
             out.aov[t * stride..(t + 1) * stride].copy_from_slice(&v[4..4 + stride]);
-            out.depth[t] = depth[g];
+            out.depth[t] = sums.depth[g];
         }
     }
     out
 }
 
-/// Adds a sample's `value`, weighted by `wx` (along the row) times `wy` (down the column), to the
-/// pixels from `first` on of `acc` (rows `pitch` apart), and makes its depth `z` their nearest
-/// if it is; pixels of weight 0 are left alone. Two taps a row (a filter
-/// [`Filter::in_pairs`]) make the loops short enough to unroll, with no test a pixel that
-/// mispredicts.
+/// What the pixels of a block gather from the samples they weigh: each one's weighted values
+/// (radiance, coverage, AOVs; the last lane is not read), total weight and nearest depth among
+/// its samples of non-zero weight.
+///
+/// Weights are summed apart from values, so that a sample whose values are all zeros (one that
+/// saw nothing, over a black background) adds only its weight: every value's sum is what it
+/// would be with it, bit for bit (a sum starts at +0, so it is never −0, and adding a zero of
+/// either sign leaves it as it is), and its depth (infinite) is nobody's nearest.
+struct Sums {
+    acc: Vec<f32x8>,
+    weight: Vec<f32>,
+    depth: Vec<f32>,
+}
+
+impl Sums {
+    /// Nothing gathered yet by `n` pixels.
+    fn new(n: usize) -> Sums {
+        Sums {
+            acc: vec![f32x8::ZERO; n],
+            weight: vec![0.0; n],
+            depth: vec![f32::INFINITY; n],
+        }
+    }
+}
+
+/// The 3 × 3 pixels a sample weighs under a filter reaching one pixel either way
+/// ([`Filter::in_pairs`]): the [`Sums`] of the block's pixels around one pixel of samples,
+/// copied out before its samples are splatted and back after. The same sums in the same order
+/// as splatting into the block, with no bounds to check or rows to step per sample.
+struct Window {
+    acc: [f32x8; 9],
+    weight: [f32; 9],
+    depth: [f32; 9],
+}
+
+impl Window {
+    /// The 3 × 3 pixels of `sums` (rows `pitch` apart) from `first` on.
+    #[inline(always)]
+    fn load(sums: &Sums, pitch: usize, first: usize) -> Window {
+        let mut window = Window {
+            acc: [f32x8::ZERO; 9],
+            weight: [0.0; 9],
+            depth: [0.0; 9],
+        };
+        for r in 0..3 {
+            let (row, own) = (first + r * pitch, 3 * r..3 * r + 3);
+            window.acc[own.clone()].copy_from_slice(&sums.acc[row..row + 3]);
+            window.weight[own.clone()].copy_from_slice(&sums.weight[row..row + 3]);
+            window.depth[own].copy_from_slice(&sums.depth[row..row + 3]);
+        }
+        window
+    }
+
+    /// Puts the window back where [`Window::load`] took it from.
+    #[inline(always)]
+    fn store(&self, sums: &mut Sums, pitch: usize, first: usize) {
+        for r in 0..3 {
+            let (row, own) = (first + r * pitch, 3 * r..3 * r + 3);
+            sums.acc[row..row + 3].copy_from_slice(&self.acc[own.clone()]);
+            sums.weight[row..row + 3].copy_from_slice(&self.weight[own.clone()]);
+            sums.depth[row..row + 3].copy_from_slice(&self.depth[own]);
+        }
+    }
+
+    /// Splats the samples of `run` (in the pixel whose corner is `corner`) in order, each onto
+    /// its pair of taps along x and y (2 × 2 pixels) or its rows of three: its weight, and its
+    /// values if it saw something (always unless `empty_weighs_only`).
+    #[inline(always)]
+    fn add(
+        &mut self,
+        filter: &Filter,
+        run: &SampleRun,
+        corner: (f32, f32),
+        empty_weighs_only: bool,
+    ) {
+        each_sample(run, corner, empty_weighs_only, |sx, sy, seen, z| {
+            let (px, py) = (filter.pair(sx, 0), filter.pair(sy, 1));
+            let targets = (&mut self.acc[..], &mut self.weight[..], &mut self.depth[..]);
+            if px.shift == THREE_TAPS || py.shift == THREE_TAPS {
+                // Rows of three (a filter reaching one pixel either way), as arrays so the
+                // loops over them unroll.
+                let three = |step, axis| -> [f32; 3] {
+                    let row = filter.tap_row(step, axis);
+                    std::array::from_fn(|k| row[k])
+                };
+                splat(targets, 3, 0, &three(sx, 0), &three(sy, 1), seen, z);
+                return;
+            }
+            // Masked to 0 or 1 (what a pair's shift is), so the window's bounds hold.
+            let first = (py.shift & 1) as usize * 3 + (px.shift & 1) as usize;
+            splat(targets, 3, first, &px.weights, &py.weights, seen, z);
+        });
+    }
+}
+
+/// Calls `visit` with each sample of `run` (in the pixel whose corner is `corner`) in order:
+/// its tap steps along x and y ([`Filter::steps`], found for up to [`TAP_LANES`] samples at
+/// once), its values if it saw something (always unless `empty_weighs_only`) and its depth.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+fn each_sample(
+    run: &SampleRun,
+    corner: (f32, f32),
+    empty_weighs_only: bool,
+    mut visit: impl FnMut(usize, usize, Option<f32x8>, f32),
+) {
+    for at in (0..run.x.len()).step_by(TAP_LANES) {
+        let end = (at + TAP_LANES).min(run.x.len());
+        let sx = Filter::steps(&run.x[at..end], corner.0);
+        let sy = Filter::steps(&run.y[at..end], corner.1);
+        let values = run.values[at..end].iter().zip(&run.depth[at..end]);
+        for ((&sx, &sy), (value, &z)) in sx.iter().zip(&sy).zip(values) {
+            let seen = (z != f32::INFINITY || !empty_weighs_only).then(|| lanes(value));
+            visit(sx, sy, seen, z);
+        }
+    }
+}
+
+/// Adds a sample's weight, `wx` (along the row) times `wy` (down the column), to the pixels
+/// from `first` on of `weight` (rows `pitch` apart), and, if it saw something (`seen`, its
+/// values), those values so weighted to `acc`, making its depth `z` their nearest in `depth`
+/// if it is; pixels of weight 0 are left alone (a tap of weight 0 adds a zero weight, which
+/// changes no sum). Two taps a row (a [`filter::Pair`]) make the loops short enough to unroll,
+/// with no test a pixel that mispredicts.
+#[inline(always)]
 fn splat(
-    acc: &mut [f32x8],
-    depth: &mut [f32],
+    (acc, weight, depth): (&mut [f32x8], &mut [f32], &mut [f32]),
     pitch: usize,
     first: usize,
     wx: &[f32],
     wy: &[f32],
-    value: &[Vec4; 2],
+    seen: Option<f32x8>,
     z: f32,
 ) {
-    let value = lanes(value);
     for (i, &wy) in wy.iter().enumerate() {
-        if wy == 0.0 {
+        // A wide filter's row of weight 0 is passed over whole; the short rows of pairs and
+        // threes (unrolled) cost less added than tested.
+        if wy == 0.0 && wx.len() > 3 {
             continue;
         }
         let row = first + i * pitch;
+        let sums = weight[row..row + wx.len()].iter_mut();
         let targets = acc[row..row + wx.len()].iter_mut();
         let depths = depth[row..row + wx.len()].iter_mut();
-        for ((target, nearest), &wx) in targets.zip(depths).zip(wx) {
-            if wx == 0.0 {
+        for (((sum, target), nearest), &wx) in sums.zip(targets).zip(depths).zip(wx) {
+            *sum += wx * wy;
+            let Some(value) = seen.filter(|_| wx != 0.0 && wy != 0.0) else {
                 continue;
-            }
+            };
             // What `min` gives (`nearest` starts infinite and is never NaN, and a NaN `z` is
             // passed over either way) as one `minss`, stored without a branch.
             *nearest = if z < *nearest { z } else { *nearest };
@@ -256,4 +367,123 @@ pub(super) fn reached_by(
         .flat_map(|r| (0..width).map(move |c| (r, c)))
         .map(|(r, c)| (r..=r + 2 * my).any(|k| across[k * width + c]))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hiding::pattern::SamplePattern;
+    use reyes_scene::{FilterKind, PixelFilter};
+
+    /// The pixels `x0..x0+width`, `y0..y0+height` of `buf` filtered the plain way: per pixel,
+    /// every sample within the filter's reach, pixel of samples by pixel in raster order and
+    /// each in its run's order, weighed by its taps ([`Filter::taps`]) when neither is 0, and
+    /// the sums divided by the weight; the background where no hit is weighed.
+    fn plainly(buf: &SampleBuffer, filter: &Filter, x0: i32, y0: i32, w: usize, h: usize) -> Image {
+        let ([mx, my], stride) = (filter.margin(), buf.aov_stride());
+        let mut out = Image::new(w, h, stride);
+        for (t, (py, px)) in (y0..y0 + h as i32)
+            .flat_map(|py| (x0..x0 + w as i32).map(move |px| (py, px)))
+            .enumerate()
+        {
+            let (mut sums, mut nearest) = ([0.0f32; 8], f32::INFINITY);
+            for spy in py - my..=py + my {
+                for spx in px - mx..=px + mx {
+                    for run in buf.pixel_runs(spx, spy) {
+                        for k in 0..run.x.len() {
+                            let wx =
+                                filter.taps(run.x[k] - spx as f32, 0)[(px - spx + mx) as usize];
+                            let wy =
+                                filter.taps(run.y[k] - spy as f32, 1)[(py - spy + my) as usize];
+                            if wx == 0.0 || wy == 0.0 {
+                                continue;
+                            }
+                            let v = lanes(&run.values[k]).to_array();
+                            for (sum, v) in sums.iter_mut().zip(v) {
+                                *sum += v * (wx * wy);
+                            }
+                            nearest = nearest.min(run.depth[k]);
+                        }
+                    }
+                }
+            }
+            if nearest == f32::INFINITY {
+                out.rgba[t] = buf.background().extend(0.0).to_array();
+                continue;
+            }
+            let inv = if sums[7] != 0.0 { 1.0 / sums[7] } else { 0.0 };
+            let v = sums.map(|s| s * inv);
+            out.rgba[t].copy_from_slice(&v[..4]);
+            out.aov[t * stride..(t + 1) * stride].copy_from_slice(&v[4..4 + stride]);
+            out.depth[t] = nearest;
+        }
+        out
+    }
+
+    /// Every value of `image` as bits (so NaNs and signed zeros compare too).
+    fn bits(image: &Image) -> Vec<u32> {
+        let rgba = image.rgba.iter().flatten();
+        rgba.chain(&image.depth)
+            .chain(&image.aov)
+            .map(|v| v.to_bits())
+            .collect()
+    }
+
+    #[test]
+    fn samples_that_saw_nothing_weigh_as_plain_filtering_weighs_them_bit_for_bit() {
+        // Pairs of taps (gaussian 2, and triangle 2, whose pairs hold zeros), rows of three
+        // (blackman-harris 3) and wide rows (catmull-rom 4, negative lobes), over black and
+        // over a coloured background, with about half the samples seeing something (a streak's
+        // pixels) and some pixels none.
+        let pattern = SamplePattern::new([8, 8], 3);
+        let filters = [
+            (FilterKind::Gaussian, 2.0),
+            (FilterKind::Triangle, 2.0),
+            (FilterKind::BlackmanHarris, 3.0),
+            (FilterKind::CatmullRom, 4.0),
+        ];
+        for (kind, width) in filters {
+            let filter = Filter::new(&PixelFilter {
+                kind,
+                width: [width, width],
+            });
+            assert_eq!(filter.in_pairs(), width < 4.0, "{kind:?}");
+            let [mx, my] = filter.margin();
+            for background in [Vec3::ZERO, Vec3::new(0.2, 0.1, 0.05)] {
+                let (w, h) = (9, 7);
+                let (bw, bh) = (w + 2 * mx as usize, h + 2 * my as usize);
+                let mut buf =
+                    SampleBuffer::new(-5, 11, bw, bh, &pattern, background, 2, 0.01, 100.0);
+                let mut seen = 0;
+                for s in 0..bw * bh * 64 {
+                    let x = (s as u32).wrapping_mul(0x9e37_79b9) >> 8;
+                    // The five left pixels of samples (8 of each stratum row of bw · 8) see nothing.
+                    if x % 2 == 0 || s % (bw * 8) < 40 {
+                        continue;
+                    }
+                    let f = (x % 1000) as f32 / 1000.0;
+                    let values = [
+                        Vec4::new(f, 1.0 - f, 0.5 * f, 1.0),
+                        Vec4::new(-f, f, 0.0, 1.0),
+                    ];
+                    buf.see(s, 1.0 + f, values);
+                    seen += 1;
+                }
+                assert!(seen > bw * bh * 10, "{seen} samples saw something");
+                let (x0, y0) = (-5 + mx, 11 + my);
+                let fast = resolve(&buf, &filter, x0, y0, w, h);
+                let plain = plainly(&buf, &filter, x0, y0, w, h);
+                let covered = fast.rgba.iter().filter(|p| p[3] > 0.0).count();
+                assert!(covered > w * h / 2, "{kind:?}: {covered} pixels covered");
+                assert!(
+                    fast.depth.iter().any(|z| z.is_infinite()),
+                    "{kind:?}: none empty"
+                );
+                assert!(
+                    bits(&fast) == bits(&plain),
+                    "{kind:?} over {background}: not plain filtering's values"
+                );
+            }
+        }
+    }
 }
