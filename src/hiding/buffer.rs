@@ -441,6 +441,13 @@ impl<'p> SampleBuffer<'p> {
         let w = grid.nu + 1;
         let [nx, ny] = self.strata;
         let r = grid.still_raster();
+        // The samples' positions are read only by the blocks' tests: taken out of the buffer
+        // for the grid's visit and read through slices of the depths' length, so a block's
+        // reads take one check (the arrays in the buffer might have changed with any store of
+        // a hit, as far as the compiler can tell, and were checked again block by block).
+        let (xs, ys) = (std::mem::take(&mut self.x), std::mem::take(&mut self.y));
+        let n = self.depth.len();
+        let positions = [&xs[..n], &ys[..n]];
         // Hits on an opaque grid without an alpha test are kept as they are found.
         let opaque = !grid.transparent && grid.cutoff.is_none();
         // The blocks of micropolygons that may reach the region, visited row by row as before
@@ -498,7 +505,8 @@ impl<'p> SampleBuffer<'p> {
                     let row = cy * self.columns;
                     let (mut start, end) = (row + cx0, row + cx1 + 1);
                     while start < end {
-                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
+                        let len = (end - start).min(LANES);
+                        let hits = self.cover_run(positions, start, len, &outline);
                         if hits.mask != 0 {
                             if opaque {
                                 let corners = corners
@@ -515,20 +523,26 @@ impl<'p> SampleBuffer<'p> {
             }
         }
         self.live_tiles = live;
+        (self.x, self.y) = (xs, ys);
         counts
     }
 
     /// Tests the `len` samples from buffer index `start` (at most [`LANES`], one stratum row's
-    /// run) against the still micropolygon `outline`.
+    /// run) at raster `positions` (x and y, as long as the depths) against the still
+    /// micropolygon `outline`.
     #[inline(always)]
-    fn cover_run(&self, start: usize, len: usize, outline: &Outlines<1>) -> Hits {
+    fn cover_run(
+        &self,
+        [x, y]: [&[f32]; 2],
+        start: usize,
+        len: usize,
+        outline: &Outlines<1>,
+    ) -> Hits {
         // A whole block is read even past the run (the lanes past `len` are never hits) where
-        // the buffer has it; only its very end needs a partial copy. The three arrays cut to
-        // one length, so that one comparison checks all three reads.
-        let n = self.depth.len();
-        let (x, y, depth) = (&self.x[..n], &self.y[..n], &self.depth[..n]);
+        // the buffer has it; only its very end needs a partial copy.
+        let depth = &self.depth[..x.len()];
         let lanes = |v: &[f32]| -> [f32; LANES] {
-            if start + LANES <= n {
+            if start + LANES <= v.len() {
                 v[start..start + LANES]
                     .try_into()
                     .expect("a block of LANES values")
