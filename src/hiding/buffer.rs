@@ -134,60 +134,21 @@ pub struct SampleRun<'a> {
     pub depth: &'a [f32],
 }
 
-/// A micropolygon's records at its corners, as [`SampleBuffer::values`] holds a sample's
-/// (radiance, coverage 1, up to three AOV values, 1; eight channels, one vector): corner a's,
-/// then the differences b − a, c − a and d − a; made at a micropolygon's first block of opaque
-/// hits for all the blocks that interpolate them (see [`SampleBuffer::keep_opaque_run`]).
-pub(super) type CornerValues = [f32x8; 4];
+/// A micropolygon's values at its corners, channel by channel (radiance r, g, b, then up to
+/// three AOV values): each channel's value at corner a, then its differences b − a, c − a and
+/// d − a, each in every lane; made at a micropolygon's first block of opaque hits for all the
+/// blocks that interpolate them (see [`SampleBuffer::keep_opaque_run`]).
+pub(super) type CornerValues = [[f32x8; 4]; 6];
 
-/// What turns a block's hits on an opaque micropolygon into records, hit by hit: all eight
-/// channels of a hit interpolated at once, with the corner differences chosen by the triangle
-/// it is in, as `vertex_value` and `lerp3` compute them channel by channel for triangles
-/// (a, b, d) and (a, d, c). A block's hits are a few of its lanes, and each is one vector's
-/// work.
-struct OpaqueRecords<'h> {
-    /// The block's hits.
-    hits: &'h Hits,
-    /// Corner a's record.
-    a: f32x8,
-    /// The differences weighted by the first and the second barycentric, for a hit in the
-    /// first triangle and for one in the second.
-    by_triangle: [[f32x8; 2]; 2],
-    /// Every record is corner a's (constant interpolation).
-    flat: bool,
-}
-
-impl<'h> OpaqueRecords<'h> {
-    /// The records of `hits` on a micropolygon whose corners hold `corners`.
-    #[inline(always)]
-    fn new(hits: &'h Hits, corners: &CornerValues, flat: bool) -> OpaqueRecords<'h> {
-        let [a, db, dc, dd] = *corners;
-        OpaqueRecords {
-            hits,
-            a,
-            by_triangle: [[db, dd], [dd, dc]],
-            flat,
-        }
-    }
-
-    /// The record of the hit in lane `l`, as a sample's values: radiance and coverage, then
-    /// the AOVs and the constant 1.
-    #[inline(always)]
-    fn record(&self, l: usize) -> [Vec4; 2] {
-        let record = if self.flat {
-            self.a
-        } else {
-            let [d1, d2] = self.by_triangle[(self.hits.second >> l & 1) as usize];
-            let b1 = f32x8::splat(self.hits.bary[1].as_array_ref()[l]);
-            let b2 = f32x8::splat(self.hits.bary[2].as_array_ref()[l]);
-            d2.mul_add(b2, d1.mul_add(b1, self.a))
-        };
-        let record = record.as_array_ref();
-        [
-            Vec4::from_slice(&record[..4]),
-            Vec4::from_slice(&record[4..]),
-        ]
-    }
+/// A lane's record ([`SampleBuffer::opaque_records`]) as a sample's values: radiance and
+/// coverage, then the AOVs and the constant 1.
+#[inline(always)]
+fn record_values(record: &f32x8) -> [Vec4; 2] {
+    let record = record.as_array_ref();
+    [
+        Vec4::from_slice(&record[..4]),
+        Vec4::from_slice(&record[4..]),
+    ]
 }
 
 /// Counts from sampling one grid.
@@ -562,8 +523,8 @@ impl<'p> SampleBuffer<'p> {
 
     /// [`SampleBuffer::keep_opaque_run`] for the block of samples from buffer index `start`
     /// (a still micropolygon's run): where no sample has a list and the block is wholly in the
-    /// buffer, its depths and records are cut out once and the hits are stored with no check
-    /// per hit.
+    /// buffer, its depths and records are cut out once and only the stores are made hit by
+    /// hit, with no check per hit.
     #[inline(always)]
     fn keep_opaque_block(&mut self, start: usize, hits: &Hits, corners: &CornerValues, flat: bool) {
         let in_buffer = start + LANES <= self.depth.len() && start + LANES <= self.values.len();
@@ -571,7 +532,7 @@ impl<'p> SampleBuffer<'p> {
             self.keep_opaque_run(|l| start + l, hits, corners, flat);
             return;
         }
-        let records = OpaqueRecords::new(hits, corners, flat);
+        let records = self.opaque_records(hits, corners, flat);
         let z = hits.z.as_array_ref();
         let depth = &mut self.depth[start..start + LANES];
         let values = &mut self.values[start..start + LANES];
@@ -581,15 +542,16 @@ impl<'p> SampleBuffer<'p> {
             let l = mask.trailing_zeros() as usize & (LANES - 1);
             mask &= mask - 1;
             depth[l] = z[l];
-            values[l] = records.record(l);
+            values[l] = record_values(&records[l]);
         }
     }
 
     /// Keeps the hits `hits` found among the samples `sample` gives per lane (lane to buffer
     /// index: a run of strata from a start, or a moving block's samples) on an opaque
     /// micropolygon with no alpha test whose corners hold `corners`: as
-    /// [`SampleBuffer::record`] keeps them, with colour and AOVs interpolated all at once for
-    /// each hit ([`OpaqueRecords`]). `flat` takes every value from corner a (constant
+    /// [`SampleBuffer::record`] keeps them, with colour and AOVs interpolated for the whole
+    /// block at once (the four corners' values selected per lane by the triangle it hit) and
+    /// only the stores made hit by hit. `flat` takes every value from corner a (constant
     /// interpolation).
     #[inline(always)]
     pub(super) fn keep_opaque_run(
@@ -599,30 +561,73 @@ impl<'p> SampleBuffer<'p> {
         corners: &CornerValues,
         flat: bool,
     ) {
-        let records = OpaqueRecords::new(hits, corners, flat);
+        let records = self.opaque_records(hits, corners, flat);
         let z = hits.z.as_array_ref();
         let mut mask = hits.mask;
         while mask != 0 {
             let l = mask.trailing_zeros() as usize;
             mask &= mask - 1;
-            self.keep_opaque(sample(l), z[l], records.record(l));
+            self.keep_opaque(sample(l), z[l], record_values(&records[l]));
         }
     }
 
-    /// The records of the grid vertices `quad` (a, b, c, d) as [`CornerValues`] holds them
-    /// (AOVs past the buffer's zero): what [`SampleBuffer::keep_opaque_run`] interpolates.
+    /// The records ([`SampleBuffer::values`]) of a block's lanes on an opaque micropolygon
+    /// whose corners hold `corners`, lane by lane (meaningful at its hits only): colour and
+    /// AOVs interpolated for the whole block at once, the four corners' values selected per
+    /// lane by the triangle it hit, as `vertex_value` and `lerp3` compute them; `flat` takes
+    /// every value from corner a (constant interpolation).
+    #[inline(always)]
+    fn opaque_records(&self, hits: &Hits, corners: &CornerValues, flat: bool) -> [f32x8; LANES] {
+        let [_, b1, b2] = hits.bary;
+        // A value given at corner a and by its differences to b, c, d at each lane's point,
+        // as `lerp3` computes it for triangles (a, b, d) and (a, d, c).
+        let channel = |c: usize| {
+            let [x0, db, dc, dd] = corners[c];
+            if flat {
+                return x0;
+            }
+            let d1 = hits.first.blend(db, dd);
+            let d2 = hits.first.blend(dd, dc);
+            d2.mul_add(b2, d1.mul_add(b1, x0))
+        };
+        let stride = self.aov_stride;
+        let aov = |c: usize| {
+            if c < stride {
+                channel(3 + c)
+            } else {
+                f32x8::ZERO
+            }
+        };
+        // Lane by lane, what `values` holds: radiance and coverage 1, AOVs and 1 (the block's
+        // eight channels turned into eight samples' records at once).
+        f32x8::transpose([
+            channel(0),
+            channel(1),
+            channel(2),
+            f32x8::ONE,
+            aov(0),
+            aov(1),
+            aov(2),
+            f32x8::ONE,
+        ])
+    }
+
+    /// The colour and AOV values (up to three, zero past the buffer's) at the grid vertices
+    /// `quad` (a, b, c, d), channel by channel, as [`CornerValues`] holds them: what
+    /// [`SampleBuffer::keep_opaque_run`] interpolates.
     #[inline(always)]
     pub(super) fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
         let stride = self.aov_stride;
-        let record = |k: usize| {
-            let c = grid.color[k];
-            let mut record = [c.x, c.y, c.z, 1.0, 0.0, 0.0, 0.0, 1.0];
-            record[4..4 + stride].copy_from_slice(&grid.aov[k * stride..][..stride]);
-            f32x8::from(record)
-        };
         // The differences from corner a, as `lerp3` takes them.
-        let [a, b, c, d] = quad.map(record);
-        [a, b - a, c - a, d - a]
+        let from_a = |x: [f32; 4]| [x[0], x[1] - x[0], x[2] - x[0], x[3] - x[0]].map(f32x8::splat);
+        // `from_fn` rather than `quad.map`, which was left a call per value.
+        std::array::from_fn(|c| match c {
+            0..3 => from_a(std::array::from_fn(|k| grid.color[quad[k]][c])),
+            _ if c - 3 < stride => {
+                from_a(std::array::from_fn(|k| grid.aov[quad[k] * stride + c - 3]))
+            }
+            _ => [f32x8::ZERO; 4],
+        })
     }
 
     /// Keeps the hits a block's test found (see [`SampleBuffer::record`]); `triangles` are the

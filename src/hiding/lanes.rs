@@ -229,6 +229,9 @@ pub(super) struct Hits {
     /// Bit `l` set when lane `l`'s hit is in the second triangle (a, d, c) rather than the
     /// first (a, b, d).
     pub(super) second: u32,
+    /// All bits set in lane `l` when its point is in the first triangle (a, b, d), none when
+    /// not (a select mask for values interpolated over the micropolygon, see `second`).
+    pub(super) first: f32x8,
     /// Barycentric coordinates of the hit in its triangle.
     pub(super) bary: [f32x8; 3],
     /// Depth of the hit.
@@ -240,6 +243,7 @@ impl Hits {
     const NONE: Hits = Hits {
         mask: 0,
         second: 0,
+        first: f32x8::ZERO,
         bary: [f32x8::ZERO; 3],
         z: f32x8::ZERO,
     };
@@ -343,6 +347,7 @@ pub(super) fn cover_samples<const N: usize>(
     Hits {
         mask: hit.move_mask() as u32,
         second: !first.move_mask() as u32 & ((1 << LANES) - 1),
+        first,
         bary,
         z,
     }
