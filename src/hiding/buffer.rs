@@ -402,13 +402,6 @@ impl<'p> SampleBuffer<'p> {
         let w = grid.nu + 1;
         let [nx, ny] = self.strata;
         let r = grid.still_raster();
-        // The samples' positions are read only by the blocks' tests: taken out of the buffer
-        // for the grid's visit and read through slices of the depths' length, so a block's
-        // reads take one check (the arrays in the buffer might have changed with any store of
-        // a hit, as far as the compiler can tell, and were checked again block by block).
-        let (xs, ys) = (std::mem::take(&mut self.x), std::mem::take(&mut self.y));
-        let n = self.depth.len();
-        let positions = [&xs[..n], &ys[..n]];
         // Hits on an opaque grid without an alpha test are kept as they are found.
         let opaque = !grid.transparent && grid.cutoff.is_none();
         // The blocks of micropolygons that may reach the region, visited row by row as before
@@ -466,12 +459,12 @@ impl<'p> SampleBuffer<'p> {
                     let row = cy * self.columns;
                     let (mut start, end) = (row + cx0, row + cx1 + 1);
                     while start < end {
-                        let len = (end - start).min(LANES);
-                        let hits = self.cover_run(positions, start, len, &outline);
+                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
                         if hits.mask != 0 {
                             if opaque {
-                                let corners = corners
-                                    .get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
+                                let corners = corners.get_or_insert_with(|| {
+                                    self.corner_values(grid, [a, b, c, d], false)
+                                });
                                 self.keep_opaque_block(start, &hits, corners, flat.is_some());
                             } else {
                                 let sample = |l| start + l;
@@ -484,26 +477,20 @@ impl<'p> SampleBuffer<'p> {
             }
         }
         self.live_tiles = live;
-        (self.x, self.y) = (xs, ys);
         counts
     }
 
     /// Tests the `len` samples from buffer index `start` (at most [`LANES`], one stratum row's
-    /// run) at raster `positions` (x and y, as long as the depths) against the still
-    /// micropolygon `outline`.
+    /// run) against the still micropolygon `outline`.
     #[inline(always)]
-    fn cover_run(
-        &self,
-        [x, y]: [&[f32]; 2],
-        start: usize,
-        len: usize,
-        outline: &Outlines<1>,
-    ) -> Hits {
+    fn cover_run(&self, start: usize, len: usize, outline: &Outlines<1>) -> Hits {
         // A whole block is read even past the run (the lanes past `len` are never hits) where
-        // the buffer has it; only its very end needs a partial copy.
-        let depth = &self.depth[..x.len()];
+        // the buffer has it; only its very end needs a partial copy. The three arrays cut to
+        // one length, so that one comparison checks all three reads.
+        let n = self.depth.len();
+        let (x, y, depth) = (&self.x[..n], &self.y[..n], &self.depth[..n]);
         let lanes = |v: &[f32]| -> [f32; LANES] {
-            if start + LANES <= v.len() {
+            if start + LANES <= n {
                 v[start..start + LANES]
                     .try_into()
                     .expect("a block of LANES values")
@@ -613,19 +600,24 @@ impl<'p> SampleBuffer<'p> {
     }
 
     /// The colour and AOV values (up to three, zero past the buffer's) at the grid vertices
-    /// `quad` (a, b, c, d), channel by channel, as [`CornerValues`] holds them: what
-    /// [`SampleBuffer::keep_opaque_run`] interpolates.
+    /// `quad` (a, b, c, d) of the grid's side `back` names ([`ShadedGrid::side`]), channel by
+    /// channel, as [`CornerValues`] holds them: what [`SampleBuffer::keep_opaque_run`]
+    /// interpolates.
     #[inline(always)]
-    pub(super) fn corner_values(&self, grid: &ShadedGrid, quad: [usize; 4]) -> CornerValues {
+    pub(super) fn corner_values(
+        &self,
+        grid: &ShadedGrid,
+        quad: [usize; 4],
+        back: bool,
+    ) -> CornerValues {
         let stride = self.aov_stride;
+        let (color, aov) = grid.side(back);
         // The differences from corner a, as `lerp3` takes them.
         let from_a = |x: [f32; 4]| [x[0], x[1] - x[0], x[2] - x[0], x[3] - x[0]].map(f32x8::splat);
         // `from_fn` rather than `quad.map`, which was left a call per value.
         std::array::from_fn(|c| match c {
-            0..3 => from_a(std::array::from_fn(|k| grid.color[quad[k]][c])),
-            _ if c - 3 < stride => {
-                from_a(std::array::from_fn(|k| grid.aov[quad[k] * stride + c - 3]))
-            }
+            0..3 => from_a(std::array::from_fn(|k| color[quad[k]][c])),
+            _ if c - 3 < stride => from_a(std::array::from_fn(|k| aov[quad[k] * stride + c - 3])),
             _ => [f32x8::ZERO; 4],
         })
     }

@@ -238,17 +238,6 @@ pub(super) struct Hits {
     pub(super) z: f32x8,
 }
 
-impl Hits {
-    /// No sample hit (the other values are zero).
-    const NONE: Hits = Hits {
-        mask: 0,
-        second: 0,
-        first: f32x8::ZERO,
-        bary: [f32x8::ZERO; 3],
-        z: f32x8::ZERO,
-    };
-}
-
 /// For each block length, all bits set in the lanes it fills and none past it.
 const FILLED: [f32x8; LANES + 1] = {
     let mut masks = [f32x8::ZERO; LANES + 1];
@@ -326,12 +315,6 @@ pub(super) fn cover_samples<const N: usize>(
     let (first, sum1) = inside([w[0], w[1], w[2]]);
     let (second, sum2) = inside([w[3], w[4], w[5]]);
     let filled = FILLED[samples.len.min(LANES)];
-    let covered = (first | second) & filled;
-    // Many blocks under a micropolygon's bound have no sample inside it: they skip the
-    // division, the depths and the records.
-    if covered.move_mask() == 0 {
-        return Hits::NONE;
-    }
     let wl: [f32x8; 3] = std::array::from_fn(|k| first.blend(w[k], w[k + 3]));
     // The hit triangle's sum, as `Triangle::inside` adds it.
     let sum = first.blend(sum1, sum2);
@@ -343,7 +326,7 @@ pub(super) fn cover_samples<const N: usize>(
     // As `record`: kept unless outside the depth range or not in front.
     let depth = f32x8::from(*samples.depth);
     let hidden = z.cmp_lt(f32x8::splat(near)) | z.cmp_gt(f32x8::splat(far)) | z.cmp_ge(depth);
-    let hit = covered & !hidden;
+    let hit = (first | second) & filled & !hidden;
     Hits {
         mask: hit.move_mask() as u32,
         second: !first.move_mask() as u32 & ((1 << LANES) - 1),

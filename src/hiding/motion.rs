@@ -1017,9 +1017,10 @@ struct Quad {
     triangles: [[usize; 3]; 2],
     /// Vertex a, under constant interpolation.
     flat: Option<usize>,
-    /// Colour and AOVs at corner a and their differences to b, c and d ([`CornerValues`]),
-    /// made at the micropolygon's first opaque hits.
-    values: Option<CornerValues>,
+    /// Colour and AOVs at corner a and their differences to b, c and d ([`CornerValues`]), of
+    /// the grid's colours and (for a grid with two sides) its inside's, each made at the
+    /// micropolygon's first block of opaque hits that all see that side.
+    values: [Option<CornerValues>; 2],
 }
 
 impl SampleBuffer<'_> {
@@ -1086,7 +1087,7 @@ impl SampleBuffer<'_> {
                 let mut quad = Quad {
                     triangles: [[a, a + 1, a + w + 1], [a, a + w + 1, a + w]],
                     flat: (interpolation == Interpolation::Constant).then_some(a),
-                    values: None,
+                    values: [None, None],
                 };
                 let mut touched = false;
                 // The intervals where some of its block is seen here, each bounded for this
@@ -1205,12 +1206,13 @@ impl SampleBuffer<'_> {
             inside_seen(grid, corners, &hits)
         };
         let triangles = &quad.triangles;
-        if back == 0 && !grid.transparent && grid.cutoff.is_none() {
+        // A block whose hits all see one side takes the opaque run with that side's values.
+        let inside = back != 0 && back == hits.mask;
+        if (back == 0 || inside) && !grid.transparent && grid.cutoff.is_none() {
             // Corners a, b, c, d from triangles (a, b, d) and (a, d, c).
             let [[a, b, d], [_, _, c]] = *triangles;
-            let values = quad
-                .values
-                .get_or_insert_with(|| self.corner_values(grid, [a, b, c, d]));
+            let values = quad.values[usize::from(inside)]
+                .get_or_insert_with(|| self.corner_values(grid, [a, b, c, d], inside));
             let sample = |l: usize| block.sample[l] as usize;
             self.keep_opaque_run(sample, &hits, values, quad.flat.is_some());
         } else {
