@@ -152,8 +152,10 @@ impl Grid {
     /// at the shading key: a double-sided grid that does shows the camera both its sides within
     /// the shutter, so both are shaded. It is the test the hider makes per sample (a triangle's
     /// winding against the shading key's, the same triangles (a, b, d) and (a, d, c) of
-    /// corners a, b, c, d), at the keys: a limb turning into view within a micropolygon or two
-    /// of a grid's edge, where no vertex normal yet turns, is seen from its outer side too.
+    /// corners a, b, c, d), made at the keys: a limb turning into view within a micropolygon or
+    /// two of a grid's edge, where no vertex normal yet turns, is seen from its outer side too.
+    /// A triangle with no area at the shading key, or one that turns and turns back between
+    /// two keys, is not counted.
     pub fn turns_within_shutter(&self, orthographic: bool) -> bool {
         if self.motion_p.is_empty() {
             return false;

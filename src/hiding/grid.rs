@@ -216,7 +216,7 @@ impl ShadedGrid {
             .collect();
         let two_sided = !surface.back_color.is_empty();
         let outside_winding = if two_sided {
-            outside_winding(grid, &keys[0].raster, camera.is_orthographic())
+            outside_winding(grid, camera)
         } else {
             0.0
         };
@@ -264,8 +264,8 @@ impl ShadedGrid {
         }
     }
 
-    /// The colours and AOV values of the side a sample sees: the one facing the eye at the
-    /// shading key, or (`back`) the other ([`ShadedGrid::back_color`]).
+    /// The colours and AOV values of the side a sample sees: the grid's own (for a grid with
+    /// two sides, its outside's), or (`back`) its inside's ([`ShadedGrid::back_color`]).
     pub fn side(&self, back: bool) -> (&[Vec3], &[f32]) {
         if back {
             (&self.back_color, &self.back_aov)
@@ -318,28 +318,74 @@ fn aov_values(grid: &Grid, camera: &Camera, aovs: Aovs, outside: bool) -> Vec<f3
     aov
 }
 
-/// [`ShadedGrid::outside_winding`] of a grid whose vertices are at `raster` at the shading key:
-/// every triangle votes by its signed raster area times how squarely its outside faces the eye,
-/// so those seen edge-on at the limb count for nothing.
-fn outside_winding(grid: &Grid, raster: &[Vec3], orthographic: bool) -> f32 {
+/// [`ShadedGrid::outside_winding`] of `grid` seen through `camera`: whether its triangles'
+/// windings follow its geometric normals, by a vote of every triangle in camera space (so a
+/// grid seen edge-on decides as well as one seen square-on), times how projecting turns a
+/// winding that faces the eye ([`facing_winding`]).
+fn outside_winding(grid: &Grid, camera: &Camera) -> f32 {
     let w = grid.nu + 1;
-    let at = |k: usize| raster[k].truncate();
+    let p = &grid.p;
     let mut vote = 0.0f64;
     for j in 0..grid.nv {
         for i in 0..grid.nu {
             let a = j * w + i;
             let (b, c, d) = (a + 1, a + w, a + w + 1);
             for [x, y, z] in [[a, b, d], [a, d, c]] {
-                let area = (at(y) - at(x)).perp_dot(at(z) - at(x));
-                let to_eye = if orthographic { -Vec3::Z } else { -grid.p[x] };
-                let ng = grid.ng[x] + grid.ng[y] + grid.ng[z];
-                vote += f64::from(area * ng.dot(to_eye.normalize_or_zero()));
+                let winding = (p[y] - p[x]).cross(p[z] - p[x]);
+                vote += f64::from(winding.dot(grid.ng[x] + grid.ng[y] + grid.ng[z]));
             }
         }
     }
-    if vote < 0.0 {
+    let follows = if vote < 0.0 { -1.0 } else { 1.0 };
+    follows * facing_winding(camera)
+}
+
+/// The sign of twice the raster area of a triangle (a, b, c) whose (b − a) × (c − a) faces the
+/// eye, as `camera` projects it.
+fn facing_winding(camera: &Camera) -> f32 {
+    // At depth 1, (0, 0), (0, 1), (1, 0): the winding (0, 0, −1) faces the eye at the origin
+    // (and along −z, orthographically).
+    let at = |x: f32, y: f32| camera.project(Vec3::new(x, y, 1.0)).truncate();
+    let (a, b, c) = (at(0.0, 0.0), at(0.0, 1.0), at(1.0, 0.0));
+    if (b - a).perp_dot(c - a) < 0.0 {
         -1.0
     } else {
         1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives::{Attributes, BilinearPatch, DiceRate};
+    use glam::{Mat3, Vec2};
+
+    /// A 2 m square 5 m in front of `camera`, turned by `turn` radians about the vertical axis
+    /// through its centre (0: square-on, π/2: edge-on), diced 4 × 4.
+    fn square(turn: f32, camera: &Camera) -> Grid {
+        let r = Mat3::from_rotation_y(turn);
+        let c = [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
+            .map(|(x, y)| r * Vec3::new(x, y, 0.0) + Vec3::new(0.0, 0.0, 5.0));
+        let attr = Attributes::new(0, [0.0, 1.0, 0.0, 1.0], [Vec2::ZERO; 4], false);
+        BilinearPatch::new(vec![c], None, attr, camera, DiceRate::new(1.0)).dice(4, 4)
+    }
+
+    #[test]
+    fn the_outside_winding_is_the_one_a_triangle_facing_the_eye_has_at_every_turn() {
+        let camera = Camera::test_perspective(64, 64, 60.0);
+        let square_on = square(0.0, &camera);
+        let winding = outside_winding(&square_on, &camera);
+        // Square-on, the triangle (a, b, d) of the first micropolygon winds as the outside
+        // winding says exactly when its geometric normal faces the eye.
+        let raster = project(&square_on.p, &camera);
+        let at = |k: usize| raster[k].truncate();
+        let area = (at(1) - at(0)).perp_dot(at(6) - at(0));
+        let faces = square_on.ng[0].dot(-square_on.p[0]) > 0.0;
+        assert_eq!(winding * area > 0.0, faces);
+        // Turned through edge-on and past it, the square keeps its outside's winding, edge-on
+        // too (where every raster area is about zero).
+        for turn in [0.7, std::f32::consts::FRAC_PI_2, 2.2, 3.0] {
+            assert_eq!(outside_winding(&square(turn, &camera), &camera), winding, "{turn}");
+        }
     }
 }

@@ -96,7 +96,8 @@ impl Displacement for DisplacementMap {
 pub fn displace(grid: &mut Grid, shader: &dyn Displacement) -> f32 {
     let mut amount = vec![0.0; grid.p.len()];
     shader.displace(grid, &mut amount);
-    let bound = shader.bound();
+    // A shader's bound is a size: a negative (or NaN) one bounds nothing.
+    let bound = shader.bound().max(0.0);
     let largest = amount.iter().fold(0.0f32, |m, a| m.max(a.abs()));
     if largest > bound {
         for a in &mut amount {
