@@ -385,7 +385,11 @@ mod tests {
         // Turned through edge-on and past it, the square keeps its outside's winding, edge-on
         // too (where every raster area is about zero).
         for turn in [0.7, std::f32::consts::FRAC_PI_2, 2.2, 3.0] {
-            assert_eq!(outside_winding(&square(turn, &camera), &camera), winding, "{turn}");
+            assert_eq!(
+                outside_winding(&square(turn, &camera), &camera),
+                winding,
+                "{turn}"
+            );
         }
     }
 }
