@@ -13,10 +13,8 @@
 
 use std::sync::{Mutex, OnceLock};
 
-use glam::Vec3;
-
 use crate::grid::Grid;
-use crate::hiding::ShadedGrid;
+use crate::hiding::{ProjectedKeys, ShadedGrid};
 use crate::math::Rect;
 use crate::primitives::Primitive;
 
@@ -25,17 +23,23 @@ use crate::primitives::Primitive;
 pub(super) struct Prepared {
     /// The displaced grid.
     pub grid: Grid,
-    /// Its vertices' raster positions and depths at each key, the shading key first.
-    pub rasters: Vec<Vec<Vec3>>,
-    /// Where it may be seen over the shutter, through the lens: what the hidden-grid test
-    /// asks of it before shading.
-    pub extent: Extent,
+    /// Its keys projected, and where they reach over the shutter, through the lens: what the
+    /// hidden-grid test asks of it before shading, and the hider's bounds once shaded.
+    pub projected: ProjectedKeys,
 }
 
 impl Prepared {
+    /// Its extent for the hidden-grid test.
+    pub fn extent(&self) -> Extent {
+        Extent {
+            bound: self.projected.extent.lens_bound,
+            depth_min: self.projected.extent.depth_min,
+        }
+    }
+
     /// Bytes held, for the memory statistics.
     pub fn bytes(&self) -> usize {
-        self.grid.bytes() + self.rasters.iter().map(|r| r.len() * 12).sum::<usize>()
+        self.grid.bytes() + self.projected.bytes()
     }
 }
 
@@ -118,7 +122,7 @@ impl PendingGrid {
             let Some(prepared) = dice(undiced) else {
                 return Diced::Dropped;
             };
-            let extent = prepared.extent;
+            let extent = prepared.extent();
             *waiting = Some(Waiting::Prepared(prepared));
             Diced::Kept(extent)
         })

@@ -12,7 +12,7 @@ use crate::dicing::{decide, Decision};
 use crate::film::deep::{resolve_deep, DeepFrame};
 use crate::film::{resolve, Image};
 use crate::grid::Grid;
-use crate::hiding::{project, Interpolation, KeysExtent, SampleBuffer, ShadedGrid, TimeBins};
+use crate::hiding::{Interpolation, ProjectedKeys, SampleBuffer, ShadedGrid, TimeBins};
 use crate::math::Rect;
 use crate::primitives::Primitive;
 use crate::raytrace::take_shadow_rays;
@@ -329,22 +329,9 @@ fn prepare(shared: &Shared, mut grid: Grid, stats: &mut Stats) -> Option<Prepare
         stats.shade_time += t.elapsed();
         return None;
     }
-    let camera = &scene.camera;
-    let rasters: Vec<Vec<Vec3>> = std::iter::once(&grid.p)
-        .chain(&grid.motion_p)
-        .map(|p| project(p, camera))
-        .collect();
-    let keys = KeysExtent::new(rasters.iter().map(Vec::as_slice), camera);
-    let extent = Extent {
-        bound: keys.lens_bound,
-        depth_min: keys.depth_min,
-    };
+    let projected = ProjectedKeys::new(&grid, &scene.camera);
     stats.shade_time += t.elapsed();
-    Some(Prepared {
-        grid,
-        rasters,
-        extent,
-    })
+    Some(Prepared { grid, projected })
 }
 
 /// Adds the texture lookups this thread made since it last counted them to `stats`.
@@ -359,14 +346,14 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     let scene = shared.scene;
     let t = Instant::now();
     let bytes = prepared.bytes();
-    let Prepared { grid, rasters, .. } = prepared;
+    let Prepared { grid, projected } = prepared;
     stats.micropolygons += grid.micropolygons() as u64;
     stats.shaded_vertices += grid.len() as u64;
     let object = &scene.objects[grid.object as usize];
     let ctx = ShadingContext {
         lights: shared.lights,
         orthographic: scene.camera.is_orthographic(),
-        raster: &rasters[0],
+        raster: &projected.rasters[0],
         side: Side::Facing,
     };
     let surface = shade_grid(&grid, object.surface.as_ref(), &ctx);
@@ -374,7 +361,7 @@ fn shade(shared: &Shared, prepared: Prepared, stats: &mut Stats) -> ShadedGrid {
     count_texture_lookups(stats);
     let shaded = ShadedGrid::new(
         &grid,
-        rasters,
+        projected,
         surface,
         &scene.camera,
         &shared.view,

@@ -178,6 +178,33 @@ impl KeysExtent {
     }
 }
 
+/// A grid's vertices projected at each of its keys, the shading key first, and where they
+/// reach: what shading's footprints, the hidden-grid test and the hider all need, made once.
+#[derive(Debug, Clone)]
+pub struct ProjectedKeys {
+    /// Raster positions and depths per key ([`project`]).
+    pub rasters: Vec<Vec<Vec3>>,
+    /// Their extent.
+    pub extent: KeysExtent,
+}
+
+impl ProjectedKeys {
+    /// `grid`'s keys seen through `camera`.
+    pub fn new(grid: &Grid, camera: &Camera) -> ProjectedKeys {
+        let rasters: Vec<Vec<Vec3>> = std::iter::once(&grid.p)
+            .chain(&grid.motion_p)
+            .map(|p| project(p, camera))
+            .collect();
+        let extent = KeysExtent::new(rasters.iter().map(Vec::as_slice), camera);
+        ProjectedKeys { rasters, extent }
+    }
+
+    /// Bytes held, for the memory statistics.
+    pub fn bytes(&self) -> usize {
+        self.rasters.iter().map(|r| r.len() * 12).sum()
+    }
+}
+
 /// Raster x, y and camera depth of camera-space points in front of the eye plane (what
 /// shading's texture footprints are measured in, and the shading key of a grid).
 pub fn project(points: &[Vec3], camera: &Camera) -> Vec<Vec3> {
@@ -185,14 +212,14 @@ pub fn project(points: &[Vec3], camera: &Camera) -> Vec<Vec3> {
 }
 
 impl ShadedGrid {
-    /// The hider's view of `grid`, shaded as `surface` says, through `camera`. `rasters` are
-    /// the grid's positions at each of its keys already projected ([`project`], as shading
-    /// and the hidden-grid test needed them), the shading key first; `view` is how the hider
+    /// The hider's view of `grid`, shaded as `surface` says, through `camera`. `projected`
+    /// holds the grid's keys already projected (as shading and the hidden-grid test needed
+    /// them); `view` is how the hider
     /// places samples in time and on the lens; `times` are the keys' times (one per key);
     /// `aovs` says which extra channels to carry.
     pub fn new(
         grid: &Grid,
-        rasters: Vec<Vec<Vec3>>,
+        projected: ProjectedKeys,
         surface: SurfaceOutput,
         camera: &Camera,
         view: &View,
@@ -204,6 +231,7 @@ impl ShadedGrid {
         } else {
             Vec::new()
         };
+        let ProjectedKeys { rasters, extent } = projected;
         debug_assert_eq!(rasters.len(), 1 + grid.motion_p.len(), "a raster per key");
         let time = |k: usize| times.get(k).copied().unwrap_or(camera.shading_time);
         let mut keys: Vec<GridKey> = rasters
@@ -222,7 +250,6 @@ impl ShadedGrid {
         };
         // The hider reads the keys in time order.
         keys.sort_by(|a, b| a.time.total_cmp(&b.time));
-        let extent = KeysExtent::new(keys.iter().map(|k| k.raster.as_slice()), camera);
         let moving = keys[1..].iter().any(|k| k.raster != keys[0].raster);
         let needs_5d = moving || camera.lens.is_some();
         let track = needs_5d.then(|| MotionTrack::new(&keys, grid.nu, grid.nv, view));

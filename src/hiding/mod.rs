@@ -32,5 +32,5 @@ pub mod pattern;
 
 pub use abuffer::{SeenPoint, VisibleCounts, OPACITY_THRESHOLD};
 pub use buffer::{Interpolation, SampleBuffer, SampleCounts, SampleRun};
-pub use grid::{project, Aovs, GridKey, KeysExtent, ShadedGrid};
+pub use grid::{project, Aovs, GridKey, KeysExtent, ProjectedKeys, ShadedGrid};
 pub use motion::{LensShift, TimeBins, View, MAX_TIME_INTERVALS};
