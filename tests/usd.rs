@@ -358,12 +358,14 @@ fn frame_rate(video: &Path) -> String {
 
 #[test]
 fn a_usd_sequence_video_plays_at_the_stage_frame_rate() {
-    if std::process::Command::new("ffmpeg")
-        .arg("-version")
-        .output()
-        .is_err()
-    {
-        eprintln!("skipped: ffmpeg is not on PATH (Debian's ffmpeg package)");
+    let runs = |tool: &str| {
+        std::process::Command::new(tool)
+            .arg("-version")
+            .output()
+            .is_ok()
+    };
+    if !runs("ffmpeg") || !runs("ffprobe") {
+        eprintln!("skipped: ffmpeg or ffprobe is not on PATH (Debian's ffmpeg package)");
         return;
     }
     let dir = tempfile::tempdir().unwrap();
