@@ -313,10 +313,7 @@ impl Light {
         let mut above = Vec::with_capacity(p.len());
         let mut rays = Vec::with_capacity(p.len());
         for (i, (&p, &n)) in p.iter().zip(n).enumerate() {
-            let Some(s) = self.sample(p, n, self.scramble(p).at(0)) else {
-                continue;
-            };
-            if s.l.dot(n) > 0.0 {
+            if let Some(s) = self.sample_above(p, n, self.scramble(p).at(0)) {
                 rays.push(shadow_ray(occ, p, n, &s));
                 above.push((i, s.l, s.e));
             }
@@ -340,16 +337,21 @@ impl Light {
     /// through ([`Vec3::ONE`] without shadows).
     #[inline]
     fn shadowed(&self, p: Vec3, n: Vec3, u: Vec2) -> Option<(Vec3, Vec3, Vec3)> {
-        let s = self.sample(p, n, u)?;
-        if s.l.dot(n) <= 0.0 {
-            return None;
-        }
+        let s = self.sample_above(p, n, u)?;
         let mut through = Vec3::ONE;
         if let Some(occ) = &self.visibility {
             let (origin, dir, t_max) = shadow_ray(occ.as_ref(), p, n, &s);
             through = occ.transmission(origin, dir, t_max);
         }
         Some((s.l, s.e * through, through))
+    }
+
+    /// One unshadowed sample for `u` in [0, 1)² that can light a surface of normal `n`: above
+    /// its horizon. Both the point-by-point and the grid paths take their samples here, so
+    /// they light and shadow the same points.
+    #[inline]
+    fn sample_above(&self, p: Vec3, n: Vec3, u: Vec2) -> Option<LightSample> {
+        self.sample(p, n, u).filter(|s| s.l.dot(n) > 0.0)
     }
 
     /// One unshadowed sample for `u` in [0, 1)².
@@ -475,6 +477,77 @@ mod tests {
     /// Mean of the irradiance times cosine over the samples: what a white surface receives.
     fn received(l: &Light, p: Vec3, n: Vec3) -> f32 {
         l.illuminate(p, n).map(|(dir, e)| e.x * dir.dot(n)).sum()
+    }
+
+    /// Shadows every ray that starts at negative x, lets half through at x in [0, 1).
+    #[derive(Debug)]
+    struct HalfSpace;
+
+    impl Visibility for HalfSpace {
+        fn shadow_origin(&self, p: Vec3, n: Vec3) -> Vec3 {
+            p + n * 1e-3
+        }
+
+        fn transmission(&self, origin: Vec3, _dir: Vec3, _t_max: f32) -> Vec3 {
+            match origin.x {
+                x if x < 0.0 => Vec3::ZERO,
+                x if x < 1.0 => Vec3::splat(0.5),
+                _ => Vec3::ONE,
+            }
+        }
+    }
+
+    #[test]
+    fn a_grid_is_lit_as_its_points_are_one_by_one() {
+        let visibility: Arc<dyn Visibility> = Arc::new(HalfSpace);
+        let spot = light(desc::Light::Spot {
+            position: Vec3::new(0.5, 3.0, 0.2),
+            direction: -Vec3::Y,
+            power_w: 300.0,
+            outer_deg: 40.0,
+            blend: 0.2,
+            color: Vec3::new(1.0, 0.8, 0.6),
+            radius: 0.0,
+            shadows: true,
+        })
+        .with_visibility(&visibility);
+        // Points across the shadow's edges and the cone's, some facing away from the light.
+        let p: Vec<Vec3> = (0..40)
+            .map(|k| {
+                Vec3::new(
+                    -2.0 + 0.1 * k as f32,
+                    0.01 * k as f32,
+                    0.05 * (k % 7) as f32,
+                )
+            })
+            .collect();
+        let n: Vec<Vec3> = (0..40)
+            .map(|k| {
+                if k % 5 == 4 {
+                    -Vec3::Y
+                } else {
+                    Vec3::new(0.1, 1.0, 0.0).normalize()
+                }
+            })
+            .collect();
+        let mut grid = Vec::new();
+        spot.illuminate_grid(&p, &n, |i, l, e| grid.push((i, l, e)));
+        let one_by_one: Vec<_> = p
+            .iter()
+            .zip(&n)
+            .enumerate()
+            .flat_map(|(i, (&p, &n))| spot.illuminate(p, n).map(move |(l, e)| (i, l, e)))
+            .collect();
+        assert_eq!(grid, one_by_one);
+        // The set is not trivial: lit, half-lit and shadowed points, and skipped ones.
+        let level = |v: f32| grid.iter().filter(|(_, _, e)| e.x == v).count();
+        assert!(level(0.0) > 0 && grid.iter().any(|(_, _, e)| e.x > 0.0));
+        assert!(
+            grid.len() < p.len(),
+            "points facing away or outside the cone are skipped"
+        );
+        let half = grid.iter().filter(|(i, _, _)| (20..30).contains(i)).count();
+        assert!(half > 0, "points in the half-shadow are lit");
     }
 
     #[test]
