@@ -1318,7 +1318,7 @@ class Converter:
                 ref["offset"] = offset
 
     def texture_path(self, where, asset):
-        resolved = asset.resolvedPath
+        resolved = asset.resolvedPath or self.windows_path(where, asset.path)
         if not resolved:
             self.warn(where, f"texture {asset.path} cannot be found: ignored")
             return None
@@ -1341,6 +1341,22 @@ class Converter:
         if resolved.startswith(self.out_dir + os.sep):
             return os.path.relpath(resolved, self.out_dir)
         return resolved
+
+    def windows_path(self, where, path):
+        """A relative asset path written with Windows separators (`.\\textures\\a.png`, as
+        some exporters write them), found beside one of the stage's layers with `/` in their
+        place; None when it is not such a path or no such file exists."""
+        if "\\" not in path:
+            return None
+        posix = path.replace("\\", "/")
+        for layer in self.stage.GetUsedLayers():
+            if layer.anonymous or not layer.realPath:
+                continue
+            candidate = layer.ComputeAbsolutePath(posix)
+            if candidate and os.path.isfile(candidate):
+                self.warn(where, f"texture {path}: its backslashes are read as path separators")
+                return candidate
+        return None
 
     # ----------------------------------------------------------------------------------------
     # Cameras

@@ -994,3 +994,29 @@ fn subdivision_meshes_carry_display_colors_face_varying_as_authored() {
         serde_json::json!([0.5, 0.5, 0.5])
     );
 }
+
+#[test]
+fn textures_named_with_windows_separators_are_found_beside_the_layer() {
+    if common::shared("assets").is_none() {
+        return;
+    }
+    // tinyusdz's cubes name their textures `.\textures\checkerboard.png` and `.\textures\01.jpg`.
+    for (file, texture) in [
+        ("texturedcube.usda", "textures/checkerboard.png"),
+        ("texturedcube.usdc", "textures/01.jpg"),
+    ] {
+        let c = converted(&format!("tinyusdz/models/{file}"));
+        let material = &c.json["materials"][0];
+        let path = material["base_color_texture"]["path"]
+            .as_str()
+            .unwrap_or_else(|| panic!("{file}: no base colour texture in {material}"));
+        assert!(path.ends_with(texture), "{file}: {path}");
+        assert!(Path::new(path).is_file(), "{file}: {path}");
+        let warned = c.report.warnings.iter().any(|w| w.contains("backslashes"));
+        assert!(
+            warned,
+            "{file}: the reading of backslashes is said: {:?}",
+            c.report.warnings
+        );
+    }
+}
