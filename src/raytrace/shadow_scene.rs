@@ -18,12 +18,13 @@ use std::ffi::{c_void, CString};
 use std::sync::atomic::{AtomicIsize, Ordering};
 
 use ::embree::sys::{
-    rtcAttachGeometry, rtcCommitGeometry, rtcCommitScene, rtcGetDeviceError, rtcNewDevice,
-    rtcNewGeometry, rtcNewScene, rtcOccluded1, rtcOccluded8, rtcReleaseDevice, rtcReleaseGeometry,
-    rtcReleaseScene, rtcSetDeviceMemoryMonitorFunction, rtcSetGeometryOccludedFilterFunction,
-    rtcSetSceneBuildQuality, rtcSetSceneFlags, rtcSetSharedGeometryBuffer, RTCBufferType,
-    RTCBuildQuality, RTCDevice, RTCError, RTCFilterFunctionNArguments, RTCFormat, RTCGeometryType,
-    RTCIntersectContext, RTCIntersectContextFlags, RTCRay, RTCRay8, RTCScene, RTCSceneFlags,
+    rtcAttachGeometry, rtcCommitGeometry, rtcCommitScene, rtcGetDeviceError, rtcGetDeviceProperty,
+    rtcNewDevice, rtcNewGeometry, rtcNewScene, rtcOccluded1, rtcOccluded8, rtcReleaseDevice,
+    rtcReleaseGeometry, rtcReleaseScene, rtcSetDeviceMemoryMonitorFunction,
+    rtcSetGeometryOccludedFilterFunction, rtcSetSceneBuildQuality, rtcSetSceneFlags,
+    rtcSetSharedGeometryBuffer, RTCBufferType, RTCBuildQuality, RTCDevice, RTCDeviceProperty,
+    RTCError, RTCFilterFunctionNArguments, RTCFormat, RTCGeometryType, RTCIntersectContext,
+    RTCIntersectContextFlags, RTCRay, RTCRay8, RTCScene, RTCSceneFlags,
 };
 use glam::Vec3;
 
@@ -81,6 +82,10 @@ pub struct ShadowScene {
     /// Bytes Embree holds for this device (its memory monitor's running total), boxed so the
     /// monitor's pointer to it stays put.
     allocated: Box<AtomicIsize>,
+    /// Whether the library traces eight-wide packets (an Embree built without ray packets, or
+    /// for a CPU without AVX, refuses `rtcOccluded8`): without them a packet's rays are traced
+    /// one by one.
+    packets: bool,
 }
 
 // SAFETY: a committed Embree scene is immutable and Embree's ray queries on it are thread-safe;
@@ -222,6 +227,8 @@ impl ShadowScene {
                 meshes: [opaque, see_through].map(padded),
                 see_through: NO_GEOMETRY,
                 allocated,
+                packets: rtcGetDeviceProperty(device, RTCDeviceProperty::NATIVE_RAY8_SUPPORTED)
+                    != 0,
             };
             if scene.is_null() {
                 return Err(shadows.error("no scene"));
@@ -348,6 +355,15 @@ impl ShadowScene {
         on_see_through: SeeThrough,
     ) -> [bool; PACKET] {
         debug_assert!(rays.len() <= PACKET, "{} rays for one packet", rays.len());
+        if !self.packets {
+            return std::array::from_fn(|k| {
+                rays.get(k).is_some_and(|&(origin, dir, t_max)| {
+                    self.occluded(origin, dir, t_max, &mut |_, i, bary| {
+                        on_see_through(k, i, bary)
+                    })
+                })
+            });
+        }
         let mut valid = Valid([0; PACKET]);
         let mut packet = RTCRay8 {
             org_x: [0.0; PACKET],
@@ -513,7 +529,17 @@ mod tests {
         // An opaque sheet at z = 3 and a see-through one at z = 1.5, both over x, y in 0..1;
         // rays from z = 0 up to 2 or 4, inside and beside the sheets, and undefined ones.
         let glass = sheet(7, 1.5);
-        let scene = ShadowScene::build(mesh(&sheet(5, 3.0)), mesh(&glass), 1).unwrap();
+        let built = ShadowScene::build(mesh(&sheet(5, 3.0)), mesh(&glass), 1).unwrap();
+        assert!(built.packets, "this machine's Embree traces packets");
+        // And as a library without packets answers them, one ray at a time.
+        let mut single = ShadowScene::build(mesh(&sheet(5, 3.0)), mesh(&glass), 1).unwrap();
+        single.packets = false;
+        for scene in [built, single] {
+            packet_answers_as_single_rays(&scene, &glass);
+        }
+    }
+
+    fn packet_answers_as_single_rays(scene: &ShadowScene, glass: &[[Vec3; 3]]) {
         let rays: Vec<(Vec3, Vec3, f32)> = (0..29)
             .map(|k| {
                 let x = -0.3 + 1.6 * (k as f32 * 0.618_034).fract();
