@@ -323,7 +323,8 @@ impl ShadowScene {
         if !traceable(origin, dir, t_max) {
             return false;
         }
-        let mut query = Query::new(RTCIntersectContextFlags::INCOHERENT, on_see_through);
+        let mut once = told_once(on_see_through);
+        let mut query = Query::new(RTCIntersectContextFlags::INCOHERENT, &mut once);
         let mut ray = RTCRay {
             org_x: origin.x,
             org_y: origin.y,
@@ -391,11 +392,27 @@ impl ShadowScene {
         if valid.0.iter().all(|&v| v == 0) {
             return [false; PACKET];
         }
-        let mut query = Query::new(RTCIntersectContextFlags::COHERENT, on_see_through);
+        let mut once = told_once(on_see_through);
+        let mut query = Query::new(RTCIntersectContextFlags::COHERENT, &mut once);
         // SAFETY: as for `occluded`; the valid mask and the packet are aligned as Embree
         // asks (32 bytes) and live until the call returns.
         unsafe { rtcOccluded8(valid.0.as_ptr(), self.scene, &mut query.base, &mut packet) };
         std::array::from_fn(|k| valid.0[k] != 0 && packet.tfar[k] == f32::NEG_INFINITY)
+    }
+}
+
+/// `on_see_through` told each see-through triangle at most once per ray. Embree's packet
+/// traversal may report a hit it rejected again (one ray in seven through a glass box, in
+/// `shadow_scene::tests`), and a ray's transmission is the product over the triangles it
+/// crosses, each once; a repeat is let through, as its first report was or the ray has ended.
+fn told_once(on_see_through: SeeThrough<'_>) -> impl FnMut(usize, u32, Vec3) -> bool + '_ {
+    let mut told: Vec<(usize, u32)> = Vec::new();
+    move |lane, i, bary| {
+        if told.contains(&(lane, i)) {
+            return true;
+        }
+        told.push((lane, i));
+        on_see_through(lane, i, bary)
     }
 }
 
@@ -556,9 +573,11 @@ mod tests {
         let pass = |i: u32| i % 2 == 1;
         for chunk in rays.chunks(PACKET) {
             let mut hits = Vec::new();
+            let mut lanes = Vec::new();
             let packet = scene.occluded_packet(chunk, &mut |lane, i, bary| {
                 let [a, b, c] = glass[i as usize];
                 hits.push((lane, a * bary.x + b * bary.y + c * bary.z));
+                lanes.push((lane, i));
                 pass(i)
             });
             // Each see-through hit is told its own ray: the pane is hit straight above the
@@ -573,8 +592,22 @@ mod tests {
                 "the packet crosses the pane"
             );
             for (k, &(origin, dir, t_max)) in chunk.iter().enumerate() {
-                let alone = scene.occluded(origin, dir, t_max, &mut |_, i, _| pass(i));
+                let mut crossed = Vec::new();
+                let alone = scene.occluded(origin, dir, t_max, &mut |_, i, _| {
+                    crossed.push(i);
+                    pass(i)
+                });
                 assert_eq!(packet[k], alone, "ray {k} of its packet: {:?}", chunk[k]);
+                // The same see-through triangles, each told once, as the ray alone crosses:
+                // a transmission is their product.
+                let mut in_packet: Vec<u32> = lanes
+                    .iter()
+                    .filter(|&&(lane, _)| lane == k)
+                    .map(|&(_, i)| i)
+                    .collect();
+                in_packet.sort_unstable();
+                crossed.sort_unstable();
+                assert_eq!(in_packet, crossed, "ray {k} of its packet: {:?}", chunk[k]);
             }
             assert!(packet[chunk.len()..].iter().all(|&b| !b));
         }
@@ -582,5 +615,71 @@ mod tests {
             .iter()
             .filter(|r| scene.occluded(r.0, r.1, r.2, &mut |_, i, _| pass(i)));
         assert!(blocked.count() > 5, "the rays test something");
+    }
+
+    /// The twelve triangles of the unit cube's faces.
+    fn cube() -> Vec<[Vec3; 3]> {
+        let corner = |k: usize| Vec3::new((k & 1) as f32, (k >> 1 & 1) as f32, (k >> 2) as f32);
+        // Each face's corners in order round it, by their index bits (x, y, z).
+        let faces = [
+            [0, 1, 3, 2],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 3, 7, 6],
+            [0, 2, 6, 4],
+            [1, 3, 7, 5],
+        ];
+        faces
+            .iter()
+            .flat_map(|f| {
+                let [a, b, c, d] = f.map(corner);
+                [[a, b, c], [a, c, d]]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_packet_tells_each_crossed_see_through_triangle_once_as_its_rays_alone() {
+        // Rays from below a see-through cube to points above it, eight from each origin: each
+        // enters and leaves it once. Embree's packets report some of those hits twice, which
+        // would square their transmission.
+        let scene = ShadowScene::build(Mesh::default(), mesh(&cube()), 1).unwrap();
+        let mut state = 12345u32;
+        let mut random = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32
+        };
+        let mut crossings = 0;
+        for _ in 0..500 {
+            let origin = Vec3::new(-1.0 + 3.0 * random(), -0.5, -1.0 + 3.0 * random());
+            let rays: Vec<(Vec3, Vec3, f32)> = (0..PACKET)
+                .map(|_| {
+                    let to = Vec3::new(0.2 + 0.6 * random(), 3.0, 0.2 + 0.6 * random()) - origin;
+                    (origin, to.normalize(), to.length())
+                })
+                .collect();
+            let mut told = Vec::new();
+            let blocked = scene.occluded_packet(&rays, &mut |lane, i, _| {
+                told.push((lane, i));
+                true
+            });
+            assert_eq!(blocked, [false; PACKET]);
+            for (k, &(origin, dir, t_max)) in rays.iter().enumerate() {
+                let mut alone = Vec::new();
+                assert!(!scene.occluded(origin, dir, t_max, &mut |_, i, _| {
+                    alone.push(i);
+                    true
+                }));
+                let mut in_packet: Vec<u32> =
+                    told.iter().filter(|t| t.0 == k).map(|t| t.1).collect();
+                in_packet.sort_unstable();
+                alone.sort_unstable();
+                assert_eq!(in_packet, alone, "ray {k}: {:?}", rays[k]);
+                crossings += alone.len();
+            }
+        }
+        assert!(crossings > 2000, "the rays cross the cube: {crossings}");
     }
 }
