@@ -1,11 +1,11 @@
 //! Lights in camera space, in the units of the scene description (Blender's, converted as
 //! Cycles converts them), with their shadows.
 //!
-//! Interface: [`Light::illuminate`] gives, for a shading point and its normal, the directions
-//! light arrives from and the irradiance each delivers (already shadowed): one sample for point,
-//! spot and distant lights, `light_samples` stratified samples for sphere, rect, disk and dome
-//! lights; [`Light::illuminate_grid`] does so for a grid's points at once, tracing the shadow
-//! rays of a light without extent together. Shadows come from the frame's [`Visibility`] when
+//! Interface: [`Light::illuminate_grid`] gives, for a grid's shading points and their normals,
+//! the directions light arrives from and the irradiance each delivers (already shadowed): one
+//! sample for point, spot and distant lights, `light_samples` stratified samples for sphere,
+//! rect, disk and dome lights, the grid's shadow rays traced together ([`Light::illuminate`]
+//! for one point). Shadows come from the frame's [`Visibility`] when
 //! the light has one ([`Light::with_visibility`]), so materials never see how shadows are
 //! computed.
 
@@ -257,72 +257,96 @@ impl Light {
         }
     }
 
-    /// The light arriving at `p`, whose unit normal facing the viewer is `n`: for each sample,
-    /// the unit direction towards the light and the irradiance it delivers on a surface facing
-    /// it (no cosine term; shadowed; divided by the number of samples). Directions below the
-    /// horizon of `n` are not given: they light nothing, and skipping them saves shadow rays.
+    /// The light arriving at each point `p[i]`, whose unit normal facing the viewer is `n[i]`,
+    /// handed to `lit(i, direction, irradiance)` point by point: for each sample, the unit
+    /// direction towards the light and the irradiance it delivers on a surface facing it (no
+    /// cosine term; shadowed; divided by the number of samples). Directions below the horizon
+    /// of `n[i]`, and samples the light does not reach, are not given: they light nothing, and
+    /// skipping those below the horizon saves shadow rays.
     ///
-    /// Lights with extent take `light_samples` samples of a (0, 2)-sequence scrambled per point
-    /// and light; where those disagree (some shadowed or below the horizon, others not: a
-    /// penumbra) the point takes the sequence on to [`PENUMBRA_REFINEMENT`] times as many,
-    /// which keeps the set stratified (README, "Lights": measured on `area-light-soft-shadow`).
-    #[inline]
-    pub fn illuminate(&self, p: Vec3, n: Vec3) -> impl Iterator<Item = (Vec3, Vec3)> + '_ {
+    /// Point, spot and distant lights take one sample a point. Lights with extent take
+    /// `light_samples` samples of a (0, 2)-sequence scrambled per point and light; where those
+    /// disagree (some shadowed or below the horizon, others not: a penumbra) the point takes
+    /// the sequence on to [`PENUMBRA_REFINEMENT`] times as many, which keeps the set stratified
+    /// (README, "Lights": measured on `area-light-soft-shadow`). Each pass's shadow rays are
+    /// traced together ([`Visibility::transmissions`]): a grid's rays towards one light start
+    /// close together and head nearly the same way.
+    pub fn illuminate_grid(&self, p: &[Vec3], n: &[Vec3], mut lit: impl FnMut(usize, Vec3, Vec3)) {
         let (count, refine) = self.sample_count();
-        let scramble = self.scramble(p);
-        if count == 1 {
-            let one = self.shadowed(p, n, scramble.at(0)).map(|(l, e, _)| (l, e));
-            return Illumination::One(one);
+        let first = self.samples_at(p, n, (0..p.len()).map(|i| (i, 0..count)));
+        let per_point = count as usize;
+        let seen = |s: &Option<Shadowed>| s.as_ref().map_or(Vec3::ZERO, |s| s.through);
+        let in_penumbra =
+            |samples: &[Option<Shadowed>]| samples.iter().any(|s| seen(s) != seen(&samples[0]));
+        let refined: Vec<usize> = if refine {
+            (0..p.len())
+                .filter(|&i| in_penumbra(&first[i * per_point..][..per_point]))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let total = count.saturating_mul(PENUMBRA_REFINEMENT);
+        let more = self.samples_at(p, n, refined.iter().map(|&i| (i, count..total)));
+        let mut more = more.chunks_exact((total - count) as usize);
+        let mut refined = refined.into_iter().peekable();
+        for (i, taken) in first.chunks_exact(per_point).enumerate() {
+            let extra = refined.next_if_eq(&i).and_then(|_| more.next());
+            let weight = 1.0 / (taken.len() + extra.map_or(0, <[_]>::len)) as f32;
+            for s in taken.iter().chain(extra.into_iter().flatten()).flatten() {
+                let e = s.e * s.through;
+                if e.max_element() > 0.0 {
+                    lit(i, s.l, e * weight);
+                }
+            }
         }
-        let mut taken: Vec<_> = (0..count)
-            .map(|k| self.shadowed(p, n, scramble.at(k)))
-            .collect();
-        let seen = |s: &Option<(Vec3, Vec3, Vec3)>| s.map_or(Vec3::ZERO, |(_, _, t)| t);
-        let partly_seen = taken.iter().any(|s| seen(s) != seen(&taken[0]));
-        if refine && partly_seen {
-            let total = count.saturating_mul(PENUMBRA_REFINEMENT);
-            taken.extend((count..total).map(|k| self.shadowed(p, n, scramble.at(k))));
-        }
-        let weight = 1.0 / taken.len() as f32;
-        let lit: Vec<_> = taken
-            .into_iter()
-            .flatten()
-            .filter(|(_, e, _)| e.max_element() > 0.0)
-            .map(|(l, e, _)| (l, e * weight))
-            .collect();
-        Illumination::Many(lit.into_iter())
     }
 
-    /// [`Light::illuminate`] at every point `p[i]` with normal `n[i]`, handing each sample to
-    /// `lit(i, direction, irradiance)` in the order `illuminate` gives them, point by point. A
-    /// light without extent takes one sample a point, and their shadow rays are traced
-    /// together ([`Visibility::transmissions`]): a grid's rays towards one light start close
-    /// together and head nearly the same way.
-    pub fn illuminate_grid(&self, p: &[Vec3], n: &[Vec3], mut lit: impl FnMut(usize, Vec3, Vec3)) {
-        let occ = match &self.visibility {
-            Some(occ) if self.sample_count().0 == 1 => occ.as_ref(),
-            _ => {
-                for (i, (&p, &n)) in p.iter().zip(n).enumerate() {
-                    for (l, e) in self.illuminate(p, n) {
-                        lit(i, l, e);
-                    }
+    /// [`Light::illuminate_grid`] at one point `p` with normal `n`: for a shader that works point
+    /// by point (a grid's points at once trace their shadow rays together).
+    pub fn illuminate(&self, p: Vec3, n: Vec3) -> impl Iterator<Item = (Vec3, Vec3)> {
+        let mut lit = Vec::new();
+        self.illuminate_grid(&[p], &[n], |_, l, e| lit.push((l, e)));
+        lit.into_iter()
+    }
+
+    /// For each `(i, ks)` of `wanted`, the samples `ks` of the sequence at point `p[i]` with
+    /// normal `n[i]`, in that order: `None` below the horizon, else shadowed, every shadow ray
+    /// of the call traced together.
+    fn samples_at(
+        &self,
+        p: &[Vec3],
+        n: &[Vec3],
+        wanted: impl Iterator<Item = (usize, std::ops::Range<u32>)>,
+    ) -> Vec<Option<Shadowed>> {
+        let mut taken = Vec::new();
+        let mut rays = Vec::new();
+        let mut traced = Vec::new();
+        for (i, ks) in wanted {
+            let (p, n) = (p[i], n[i]);
+            let scramble = self.scramble(p);
+            for k in ks {
+                let s = self.sample_above(p, n, scramble.at(k));
+                if let (Some(s), Some(occ)) = (&s, &self.visibility) {
+                    traced.push(taken.len());
+                    rays.push(shadow_ray(occ.as_ref(), p, n, s));
                 }
-                return;
-            }
-        };
-        let mut above = Vec::with_capacity(p.len());
-        let mut rays = Vec::with_capacity(p.len());
-        for (i, (&p, &n)) in p.iter().zip(n).enumerate() {
-            if let Some(s) = self.sample_above(p, n, self.scramble(p).at(0)) {
-                rays.push(shadow_ray(occ, p, n, &s));
-                above.push((i, s.l, s.e));
+                taken.push(s.map(|s| Shadowed {
+                    l: s.l,
+                    e: s.e,
+                    through: Vec3::ONE,
+                }));
             }
         }
-        let mut through = vec![Vec3::ZERO; rays.len()];
-        occ.transmissions(&rays, &mut through);
-        for ((i, l, e), t) in above.into_iter().zip(through) {
-            lit(i, l, e * t);
+        if let Some(occ) = &self.visibility {
+            let mut through = vec![Vec3::ZERO; rays.len()];
+            occ.transmissions(&rays, &mut through);
+            for (at, t) in traced.into_iter().zip(through) {
+                if let Some(s) = &mut taken[at] {
+                    s.through = t;
+                }
+            }
         }
+        taken
     }
 
     /// The (0, 2)-sequence of this light's samples at `p`, scrambled by the point and light.
@@ -330,20 +354,6 @@ impl Light {
         SampleSequence::scrambled(hash(
             p.x.to_bits() ^ hash(p.y.to_bits() ^ hash(p.z.to_bits() ^ self.salt)),
         ))
-    }
-
-    /// One sample for `u` in [0, 1)², when it lies above the horizon of `n`: the direction,
-    /// the irradiance it delivers (shadowed, unweighted) and the fraction of it that got
-    /// through ([`Vec3::ONE`] without shadows).
-    #[inline]
-    fn shadowed(&self, p: Vec3, n: Vec3, u: Vec2) -> Option<(Vec3, Vec3, Vec3)> {
-        let s = self.sample_above(p, n, u)?;
-        let mut through = Vec3::ONE;
-        if let Some(occ) = &self.visibility {
-            let (origin, dir, t_max) = shadow_ray(occ.as_ref(), p, n, &s);
-            through = occ.transmission(origin, dir, t_max);
-        }
-        Some((s.l, s.e * through, through))
     }
 
     /// One unshadowed sample for `u` in [0, 1)² that can light a surface of normal `n`: above
@@ -447,23 +457,14 @@ fn shadow_ray(occ: &dyn Visibility, p: Vec3, n: Vec3, s: &LightSample) -> (Vec3,
     (origin, s.l, t_max)
 }
 
-/// What [`Light::illuminate`] yields: one sample of a light without extent (no allocation),
-/// or the lit samples of one with extent.
-enum Illumination {
-    One(Option<(Vec3, Vec3)>),
-    Many(std::vec::IntoIter<(Vec3, Vec3)>),
-}
-
-impl Iterator for Illumination {
-    type Item = (Vec3, Vec3);
-
-    #[inline]
-    fn next(&mut self) -> Option<(Vec3, Vec3)> {
-        match self {
-            Illumination::One(one) => one.take(),
-            Illumination::Many(many) => many.next(),
-        }
-    }
+/// One sample of a light at a shading point: the direction towards it, the irradiance it
+/// delivers unshadowed, and the fraction of that which gets through ([`Vec3::ONE`] without
+/// shadows).
+#[derive(Debug, Clone, Copy)]
+struct Shadowed {
+    l: Vec3,
+    e: Vec3,
+    through: Vec3,
 }
 
 #[cfg(test)]
@@ -479,7 +480,8 @@ mod tests {
         l.illuminate(p, n).map(|(dir, e)| e.x * dir.dot(n)).sum()
     }
 
-    /// Shadows every ray that starts at negative x, lets half through at x in [0, 1).
+    /// Shadows every ray that starts at negative x; lets half of those through that start at x
+    /// in [0, 1) heading towards −x, and all the others.
     #[derive(Debug)]
     struct HalfSpace;
 
@@ -488,20 +490,49 @@ mod tests {
             p + n * 1e-3
         }
 
-        fn transmission(&self, origin: Vec3, _dir: Vec3, _t_max: f32) -> Vec3 {
+        fn transmission(&self, origin: Vec3, dir: Vec3, _t_max: f32) -> Vec3 {
             match origin.x {
                 x if x < 0.0 => Vec3::ZERO,
-                x if x < 1.0 => Vec3::splat(0.5),
+                x if x < 1.0 && dir.x < 0.0 => Vec3::splat(0.5),
                 _ => Vec3::ONE,
             }
         }
     }
 
+    /// The light at one point taken ray by ray, as the renderer first did: the specification
+    /// the grid path is checked against.
+    fn one_point(l: &Light, p: Vec3, n: Vec3) -> Vec<(Vec3, Vec3)> {
+        let (count, refine) = l.sample_count();
+        let scramble = l.scramble(p);
+        let shadowed = |k: u32| {
+            l.sample_above(p, n, scramble.at(k)).map(|s| {
+                let through = l.visibility.as_ref().map_or(Vec3::ONE, |occ| {
+                    let (origin, dir, t_max) = shadow_ray(occ.as_ref(), p, n, &s);
+                    occ.transmission(origin, dir, t_max)
+                });
+                (s.l, s.e * through, through)
+            })
+        };
+        let mut taken: Vec<_> = (0..count).map(shadowed).collect();
+        let seen = |s: &Option<(Vec3, Vec3, Vec3)>| s.map_or(Vec3::ZERO, |(_, _, t)| t);
+        if refine && taken.iter().any(|s| seen(s) != seen(&taken[0])) {
+            taken.extend((count..count * PENUMBRA_REFINEMENT).map(shadowed));
+        }
+        let weight = 1.0 / taken.len() as f32;
+        taken
+            .into_iter()
+            .flatten()
+            .filter(|(_, e, _)| e.max_element() > 0.0)
+            .map(|(l, e, _)| (l, e * weight))
+            .collect()
+    }
+
     #[test]
     fn a_grid_is_lit_as_its_points_are_one_by_one() {
         let visibility: Arc<dyn Visibility> = Arc::new(HalfSpace);
-        let spot = light(desc::Light::Spot {
-            position: Vec3::new(0.5, 3.0, 0.2),
+        let above = Vec3::new(0.5, 3.0, 0.2);
+        let spot = desc::Light::Spot {
+            position: above,
             direction: -Vec3::Y,
             power_w: 300.0,
             outer_deg: 40.0,
@@ -509,8 +540,23 @@ mod tests {
             color: Vec3::new(1.0, 0.8, 0.6),
             radius: 0.0,
             shadows: true,
-        })
-        .with_visibility(&visibility);
+        };
+        let sphere = desc::Light::Point {
+            position: above,
+            power_w: 300.0,
+            color: Vec3::ONE,
+            radius: 0.4,
+            shadows: true,
+        };
+        let rect = desc::Light::Rect {
+            transform: Mat4::from_translation(above)
+                * Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+            width: 1.0,
+            height: 0.5,
+            power_w: 300.0,
+            color: Vec3::ONE,
+            shadows: true,
+        };
         // Points across the shadow's edges and the cone's, some facing away from the light.
         let p: Vec<Vec3> = (0..40)
             .map(|k| {
@@ -530,24 +576,28 @@ mod tests {
                 }
             })
             .collect();
-        let mut grid = Vec::new();
-        spot.illuminate_grid(&p, &n, |i, l, e| grid.push((i, l, e)));
-        let one_by_one: Vec<_> = p
-            .iter()
-            .zip(&n)
-            .enumerate()
-            .flat_map(|(i, (&p, &n))| spot.illuminate(p, n).map(move |(l, e)| (i, l, e)))
-            .collect();
-        assert_eq!(grid, one_by_one);
-        // The set is not trivial: lit, half-lit and shadowed points, and skipped ones.
-        let level = |v: f32| grid.iter().filter(|(_, _, e)| e.x == v).count();
-        assert!(level(0.0) > 0 && grid.iter().any(|(_, _, e)| e.x > 0.0));
-        assert!(
-            grid.len() < p.len(),
-            "points facing away or outside the cone are skipped"
-        );
-        let half = grid.iter().filter(|(i, _, _)| (20..30).contains(i)).count();
-        assert!(half > 0, "points in the half-shadow are lit");
+        for (name, desc, samples) in [("spot", spot, 1), ("sphere", sphere, 8), ("rect", rect, 8)] {
+            let light = light(desc).with_samples(8).with_visibility(&visibility);
+            let mut grid = Vec::new();
+            light.illuminate_grid(&p, &n, |i, l, e| grid.push((i, l, e)));
+            let mut want = Vec::new();
+            for (i, (&p, &n)) in p.iter().zip(&n).enumerate() {
+                want.extend(one_point(&light, p, n).into_iter().map(|(l, e)| (i, l, e)));
+            }
+            assert_eq!(grid, want, "{name}");
+            // The set is not trivial: points lit and points shadowed or facing away (skipped);
+            // with extent, points in the penumbra taking four times the samples.
+            let at = |i: usize| grid.iter().filter(|s| s.0 == i).count();
+            assert!(grid.iter().all(|s| s.2.max_element() > 0.0), "{name}");
+            assert!(
+                (0..20).all(|i| at(i) == 0),
+                "{name}: shadowed points are unlit"
+            );
+            assert!((20..40).any(|i| at(i) > 0), "{name}");
+            assert!((20..40).any(|i| at(i) == 0), "{name}: facing away");
+            let most = (0..40).map(at).max().unwrap();
+            assert_eq!(most, samples * if samples > 1 { 4 } else { 1 }, "{name}");
+        }
     }
 
     #[test]
@@ -600,8 +650,7 @@ mod tests {
         });
         let r = deg.to_radians();
         let p = Vec3::new(r.sin(), -r.cos(), 0.0);
-        let first = l.illuminate(p, -p).next().map(|(_, e)| e.x);
-        first
+        l.illuminate(p, -p).next().map(|(_, e)| e.x)
     }
 
     #[test]
