@@ -542,29 +542,6 @@ fn work_budgets_refuse_bombs_at_once() {
     s.write("ngon.obj", obj);
     let o = s.run("50,000-gon", &render_args("ngon.obj", &[]));
     rendered("50,000-gon", &o, &s.asset, "out.png", &[]);
-    // A point past what single precision can square (once split without end), in the file and
-    // through a transform, is refused at once; one far but within reach renders.
-    let pyramid = |apex: &str| {
-        format!("v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv 0 2 {apex}\nf 1 2 3 4\nf 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n")
-    };
-    s.write("far.obj", pyramid("1e20"));
-    s.write("near.obj", pyramid("1e15"));
-    s.write("unit.obj", pyramid("0"));
-    let scaled = r#"{"format": "reyes-scene/1", "objects": [{"include": "unit.obj",
-        "transform": {"translation": [0, 0, -1e20]}}],
-        "camera": {"look_at": {"eye": [0, 0, 10], "target": [0, 0, 0]}}}"#;
-    s.write("scaled.json", scaled);
-    for file in ["far.obj", "scaled.json"] {
-        let o = s.run(file, &render_args(file, &[]));
-        refused(file, &o, 1, &[file, "single-precision"]);
-        assert!(
-            o.elapsed < Duration::from_secs(10),
-            "{file}: {:?}",
-            o.elapsed
-        );
-    }
-    let o = s.run("near.obj", &render_args("near.obj", &[]));
-    rendered("near.obj", &o, &s.asset, "out.png", &[]);
 }
 
 #[test]

@@ -96,31 +96,6 @@ fn shading_key_first(times: Vec<f32>, shading_time: f32) -> Vec<f32> {
     keys
 }
 
-/// How far from the camera, in scene units along any axis, a surface may reach. Bounds,
-/// dicing and shading square distances in single precision, which overflows past about 1.8e19:
-/// a surface beyond this is refused rather than split without end.
-pub const MAX_REACH: f32 = 1e18;
-
-/// Refuses `primitives` (one object's, in camera space) when any control point lies past
-/// [`MAX_REACH`].
-fn within_reach(primitives: &[crate::primitives::Primitive]) -> Result<(), String> {
-    let far = primitives
-        .iter()
-        .map(|p| {
-            let b = p.bound();
-            b.min.abs().max(b.max.abs()).max_element()
-        })
-        .fold(0.0f32, f32::max);
-    if far > MAX_REACH {
-        return Err(format!(
-            "its surface reaches {far:.1e} scene units from the camera, past the {MAX_REACH:.0e} \
-             that single-precision arithmetic can place (are its points or transform in the \
-             wrong units?)"
-        ));
-    }
-    Ok(())
-}
-
 /// A scene description that cannot be rendered.
 #[derive(Debug, thiserror::Error)]
 #[error("object '{object}': {message}")]
@@ -208,10 +183,6 @@ impl Scene {
                 &mut cache.patch_tables,
             )
             .map_err(|message| SceneError {
-                object: obj.name.clone(),
-                message,
-            })?;
-            within_reach(&primitives[first..]).map_err(|message| SceneError {
                 object: obj.name.clone(),
                 message,
             })?;
