@@ -143,7 +143,7 @@ pub fn render_scene(
     }
     stats.subdivision_patches = scene.subdivision.patches;
     stats.patch_table_time = scene.subdivision.patch_table_time;
-    stats.warnings.clone_from(&scene.warnings);
+    stats.warnings.splice(0..0, scene.warnings.iter().cloned());
     stats.texture_bytes = scene.texture_bytes;
     stats.texture_images = scene.texture_images;
     stats.covered_pixels = frame.rgba.iter().map(|p| p[3] as f64).sum();

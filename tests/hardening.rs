@@ -542,6 +542,36 @@ fn work_budgets_refuse_bombs_at_once() {
     s.write("ngon.obj", obj);
     let o = s.run("50,000-gon", &render_args("ngon.obj", &[]));
     rendered("50,000-gon", &o, &s.asset, "out.png", &[]);
+    // A spike 1e20 long seen from beside it, two metres off, far from the origin: single
+    // precision leaves its pieces near the camera no smaller on screen however often they are
+    // split. The split budget ends that, with a warning; framed from afar, it renders whole.
+    s.write(
+        "spike.obj",
+        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv 0 2 1e20\n\
+         f 1 2 3 4\nf 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n",
+    );
+    let beside = r#"{"format": "reyes-scene/1", "objects": [{"include": "spike.obj"}],
+        "camera": {"look_at": {"eye": [1.79, 1.46, 5e10], "target": [1.0, 0.83, 5e10]}}}"#;
+    let afar = r#"{"format": "reyes-scene/1", "objects": [{"include": "spike.obj"}],
+        "camera": {"look_at": {"eye": [0, 1, 10], "target": [0, 0, 0]}}}"#;
+    s.write("beside.json", beside);
+    s.write("afar.json", afar);
+    for (file, words) in [
+        ("beside.json", &["splitting stopped"][..]),
+        ("spike.obj", &["splitting stopped"][..]),
+        ("afar.json", &[][..]),
+    ] {
+        let o = s.run(file, &render_args(file, &[]));
+        rendered(file, &o, &s.asset, "out.png", words);
+        assert!(
+            o.elapsed < Duration::from_secs(20),
+            "{file}: {:?}",
+            o.elapsed
+        );
+        if words.is_empty() {
+            assert!(!o.stderr.contains("splitting"), "{file}: {}", o.stderr);
+        }
+    }
 }
 
 #[test]

@@ -72,6 +72,10 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
                 stats.culled += 1;
                 stats.split_time += t.elapsed();
             }
+            Decision::Split { .. } if !shared.may_split() => {
+                stats.culled += 1;
+                stats.split_time += t.elapsed();
+            }
             Decision::Split {
                 direction,
                 eye_split,
