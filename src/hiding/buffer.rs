@@ -151,6 +151,12 @@ fn record_values(record: &f32x8) -> [Vec4; 2] {
     ]
 }
 
+/// How far below its corners' nearest depth a micropolygon's interpolated depth may round,
+/// relative to the sum of the magnitudes of its corners' nearest and farthest depths: four
+/// times the rounding of the block test's barycentrics and fused depth interpolation (about
+/// 2^-20), see [`SampleBuffer::hidden_under`].
+const HIDDEN_MARGIN: f32 = 1.0 / (1 << 18) as f32;
+
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SampleCounts {
@@ -450,6 +456,9 @@ impl<'p> SampleBuffer<'p> {
                 }
                 counts.micropolygons += 1;
                 counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
+                if self.hidden_under((cx0, cx1), (cy0, cy1), lo.z, hi.z) {
+                    continue;
+                }
                 let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
                 let triangles = [[a, b, d], [a, d, c]];
                 let flat = (interpolation == Interpolation::Constant).then_some(a);
@@ -478,6 +487,25 @@ impl<'p> SampleBuffer<'p> {
         }
         self.live_tiles = live;
         counts
+    }
+
+    /// Whether every sample of the strata columns `cx` and rows `cy` (inclusive ranges) already
+    /// sees something no farther than any point of a micropolygon whose corners' depths lie in
+    /// `lo..=hi`: then the micropolygon hides nowhere there and its samples need no test (the
+    /// test would find each one hidden). Its interpolated depths may fall below `lo` by
+    /// rounding (a few units in the last place of the corners' largest depth), so the
+    /// comparison is made that much nearer, and the image is the same as testing every
+    /// sample. Row by row, stopping at the first row with a sample that sees farther (a
+    /// micropolygon in front usually stops at its first row).
+    #[inline(always)]
+    fn hidden_under(&self, cx: (usize, usize), cy: (usize, usize), lo: f32, hi: f32) -> bool {
+        let nearest = lo - (lo.abs() + hi.abs()) * HIDDEN_MARGIN;
+        (cy.0..=cy.1).all(|row| {
+            let first = row * self.columns;
+            self.depth[first + cx.0..=first + cx.1]
+                .iter()
+                .fold(true, |all, &z| all & (z <= nearest))
+        })
     }
 
     /// Tests the `len` samples from buffer index `start` (at most [`LANES`], one stratum row's
