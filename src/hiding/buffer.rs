@@ -157,6 +157,19 @@ fn record_values(record: &f32x8) -> [Vec4; 2] {
 /// 2^-20), see [`SampleBuffer::hidden_under`].
 const HIDDEN_MARGIN: f32 = 1.0 / (1 << 18) as f32;
 
+/// A still micropolygon as its hits are kept: the grid vertices of its corners (a, b, c, d),
+/// whether its grid's hits are kept as they are found (opaque, no alpha test), and the vertex
+/// whose values it carries under constant interpolation.
+#[derive(Debug, Clone, Copy)]
+struct Quad {
+    /// Grid vertices a, b, c, d.
+    corners: [usize; 4],
+    /// Whether hits are opaque without an alpha test.
+    opaque: bool,
+    /// Corner a under constant interpolation, else `None`.
+    flat: Option<usize>,
+}
+
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SampleCounts {
@@ -419,6 +432,9 @@ impl<'p> SampleBuffer<'p> {
         live.clear();
         live.extend(grid.tiles.iter().map(reaches));
         let blocks_per_row = grid.nu.div_ceil(TILE);
+        // A micropolygon's tested blocks with hits, kept once all are tested (made once per
+        // grid: a micropolygon rarely has more).
+        let mut tested = [(0, Hits::NONE); 16];
         for j in 0..grid.nv {
             let row_blocks = &live[(j / TILE) * blocks_per_row..][..blocks_per_row];
             let columns = row_blocks
@@ -460,33 +476,62 @@ impl<'p> SampleBuffer<'p> {
                     continue;
                 }
                 let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
-                let triangles = [[a, b, d], [a, d, c]];
-                let flat = (interpolation == Interpolation::Constant).then_some(a);
+                let quad = Quad {
+                    corners: [a, b, c, d],
+                    opaque,
+                    flat: (interpolation == Interpolation::Constant).then_some(a),
+                };
                 // Made at the first block of hits (many micropolygons have none: hidden).
                 let mut corners = None;
+                // Every block is tested before any of its hits is kept: a micropolygon's blocks
+                // hold disjoint samples, so a hit kept cannot change another block's test, and
+                // the tests, free of branches on one another's results, overlap. Only blocks
+                // with hits are kept (the count moves without a branch).
+                let mut found = 0;
                 for cy in cy0..=cy1 {
                     let row = cy * self.columns;
                     let (mut start, end) = (row + cx0, row + cx1 + 1);
                     while start < end {
-                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
-                        if hits.mask != 0 {
-                            if opaque {
-                                let corners = corners.get_or_insert_with(|| {
-                                    self.corner_values(grid, [a, b, c, d], false)
-                                });
-                                self.keep_opaque_block(start, &hits, corners, flat.is_some());
-                            } else {
-                                let sample = |l| start + l;
-                                self.keep_hits_at(grid, sample, &hits, &triangles, flat, 0);
-                            }
+                        if found == tested.len() {
+                            self.keep_tested(grid, &tested, quad, &mut corners);
+                            found = 0;
                         }
+                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
+                        tested[found] = (start, hits);
+                        found += usize::from(hits.mask != 0);
                         start += LANES;
                     }
                 }
+                self.keep_tested(grid, &tested[..found], quad, &mut corners);
             }
         }
         self.live_tiles = live;
         counts
+    }
+
+    /// Keeps the hits of the blocks `tested` (each block's first sample, a run of strata, and
+    /// what its test found) on the still micropolygon `quad` of `grid`; `corners` are its
+    /// corner values, made here at its first block of hits on an opaque grid.
+    #[inline(always)]
+    fn keep_tested(
+        &mut self,
+        grid: &ShadedGrid,
+        tested: &[(usize, Hits)],
+        quad: Quad,
+        corners: &mut Option<CornerValues>,
+    ) {
+        let [a, b, c, d] = quad.corners;
+        for (start, hits) in tested {
+            let start = *start;
+            if quad.opaque {
+                let corners =
+                    corners.get_or_insert_with(|| self.corner_values(grid, quad.corners, false));
+                self.keep_opaque_block(start, hits, corners, quad.flat.is_some());
+            } else {
+                let triangles = [[a, b, d], [a, d, c]];
+                self.keep_hits_at(grid, |l| start + l, hits, &triangles, quad.flat, 0);
+            }
+        }
     }
 
     /// Whether every sample of the strata columns `cx` and rows `cy` (inclusive ranges) already
@@ -495,17 +540,13 @@ impl<'p> SampleBuffer<'p> {
     /// test would find each one hidden). Its interpolated depths may fall below `lo` by
     /// rounding (a few units in the last place of the corners' largest depth), so the
     /// comparison is made that much nearer, and the image is the same as testing every
-    /// sample. Row by row, stopping at the first row with a sample that sees farther (a
-    /// micropolygon in front usually stops at its first row).
+    /// sample. Sample by sample, stopping at the first that sees farther (for a micropolygon in
+    /// front, usually the first).
     #[inline(always)]
     fn hidden_under(&self, cx: (usize, usize), cy: (usize, usize), lo: f32, hi: f32) -> bool {
         let nearest = lo - (lo.abs() + hi.abs()) * HIDDEN_MARGIN;
-        (cy.0..=cy.1).all(|row| {
-            let first = row * self.columns;
-            self.depth[first + cx.0..=first + cx.1]
-                .iter()
-                .fold(true, |all, &z| all & (z <= nearest))
-        })
+        let depths = |row: usize| &self.depth[row * self.columns..][cx.0..=cx.1];
+        (cy.0..=cy.1).all(|row| depths(row).iter().all(|&z| z <= nearest))
     }
 
     /// Tests the `len` samples from buffer index `start` (at most [`LANES`], one stratum row's

@@ -238,6 +238,17 @@ pub(super) struct Hits {
     pub(super) z: f32x8,
 }
 
+impl Hits {
+    /// No hits: a placeholder where blocks' results are kept.
+    pub(super) const NONE: Hits = Hits {
+        mask: 0,
+        second: 0,
+        first: f32x8::ZERO,
+        bary: [f32x8::ZERO; 3],
+        z: f32x8::ZERO,
+    };
+}
+
 /// For each block length, all bits set in the lanes it fills and none past it.
 const FILLED: [f32x8; LANES + 1] = {
     let mut masks = [f32x8::ZERO; LANES + 1];
