@@ -148,10 +148,10 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     let mut occluders_opaque = true;
     let busy_before = stats.dice_time + stats.shade_time;
     let mut waits = Duration::ZERO;
-    for (_, pending) in to_sample {
+    for (_, pending) in &to_sample {
         let region = buf.region();
         let occluded = |e: &Extent| occluders_opaque && buf.occludes(&e.bound, e.depth_min);
-        let seen = seen_and_shaded(shared, &pending, region, occluded, &mut stats, &mut waits);
+        let seen = seen_and_shaded(shared, pending, region, occluded, &mut stats, &mut waits);
         if let Some(g) = seen {
             occluders_opaque &= pending.opaque;
             let c = if g.needs_5d {
@@ -170,7 +170,6 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
             stats.sample_tests += c.tests;
             stats.micropolygon_visits += c.micropolygons;
         }
-        release(shared, pending, &mut stats);
     }
     // Deep pixels read the visible-point lists, which compositing consumes (filtering time,
     // not hiding).
@@ -190,6 +189,11 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
     let shaded_here = stats.dice_time + stats.shade_time - busy_before;
     let deep_here = stats.filter_time - filter_before;
     stats.hide_time += t.elapsed().saturating_sub(shaded_here + deep_here + waits);
+    // Released once the hide time is taken: freeing a grid's memory (when this bucket is its
+    // last holder) is not hiding.
+    for (_, pending) in to_sample {
+        release(shared, pending, &mut stats);
+    }
     let t = Instant::now();
     let mut block = resolve(&buf, &shared.filter, px.x0, px.y0, px.width, px.height);
     block.deep = deep;

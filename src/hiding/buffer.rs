@@ -1100,6 +1100,51 @@ mod tests {
     }
 
     #[test]
+    fn a_micropolygon_behind_every_sample_under_it_is_not_tested_and_changes_nothing() {
+        // A square at depth 1 over the whole 4 × 4 region, then a grid just behind it: the
+        // second grid's micropolygons are all hidden, found so without a block test, and every
+        // sample keeps what the first made it see.
+        let pattern = SamplePattern::new([4, 4], 3);
+        let square = |z: f32, color: Vec3| {
+            let corners = [[0.0, 0.0], [4.0, 0.0], [0.0, 4.0], [4.0, 4.0]];
+            quad_grid(corners.map(|[x, y]| Vec3::new(x, y, z)), color)
+        };
+        let mut buf = buffer(&pattern, 4, 4);
+        buf.insert_grid(&square(1.0, Vec3::X), Interpolation::Smooth);
+        let before = seen(&buf);
+        let (all_x, all_y) = ((0, 15), (0, 15));
+        // Just behind: hidden everywhere. At the same depth, within rounding: tested.
+        assert!(buf.hidden_under(all_x, all_y, 1.001, 1.002));
+        assert!(!buf.hidden_under(all_x, all_y, 1.0, 1.0));
+        assert!(!buf.hidden_under(all_x, all_y, 0.999, 1.002));
+        let mut behind = mesh_grid(3, 3, 3.0);
+        behind.keys[0].raster.iter_mut().for_each(|p| p.z += 0.5);
+        behind.depth_min = 2.5;
+        let counts = buf.insert_grid(&behind, Interpolation::Smooth);
+        assert!(
+            counts.micropolygons == 9 && counts.tests > 100,
+            "{counts:?}"
+        );
+        assert!(
+            seen(&buf) == before,
+            "a hidden micropolygon changed a sample"
+        );
+        // A sample (stratum row 8, column 8: near (2.1, 2.1), under the grid) that sees
+        // nothing makes the micropolygon over it tested, and seen there.
+        let s = 8 * buf.columns + 8;
+        buf.depth[s] = f32::INFINITY;
+        assert!(!buf.hidden_under(all_x, all_y, 1.001, 1.002));
+        buf.insert_grid(&behind, Interpolation::Smooth);
+        assert!(buf.depth[s] > 2.4 && buf.depth[s] < 4.0, "{}", buf.depth[s]);
+        let changed = seen(&buf)
+            .iter()
+            .zip(&before)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert_eq!(changed, 1, "only the sample that saw nothing changes");
+    }
+
+    #[test]
     fn nearest_hit_wins_and_depth_is_interpolated() {
         let pattern = SamplePattern::new([4, 4], 0);
         let mut buf = buffer(&pattern, 4, 4);
