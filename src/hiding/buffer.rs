@@ -151,6 +151,25 @@ fn record_values(record: &f32x8) -> [Vec4; 2] {
     ]
 }
 
+/// How far below its corners' nearest depth a micropolygon's interpolated depth may round,
+/// relative to the sum of the magnitudes of its corners' nearest and farthest depths: four
+/// times the rounding of the block test's barycentrics and fused depth interpolation (about
+/// 2^-20), see [`SampleBuffer::hidden_under`].
+const HIDDEN_MARGIN: f32 = 1.0 / (1 << 18) as f32;
+
+/// A still micropolygon as its hits are kept: the grid vertices of its corners (a, b, c, d),
+/// whether its grid's hits are kept as they are found (opaque, no alpha test), and the vertex
+/// whose values it carries under constant interpolation.
+#[derive(Debug, Clone, Copy)]
+struct Quad {
+    /// Grid vertices a, b, c, d.
+    corners: [usize; 4],
+    /// Whether hits are opaque without an alpha test.
+    opaque: bool,
+    /// Corner a under constant interpolation, else `None`.
+    flat: Option<usize>,
+}
+
 /// Counts from sampling one grid.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SampleCounts {
@@ -413,6 +432,9 @@ impl<'p> SampleBuffer<'p> {
         live.clear();
         live.extend(grid.tiles.iter().map(reaches));
         let blocks_per_row = grid.nu.div_ceil(TILE);
+        // A micropolygon's tested blocks with hits, kept once all are tested (made once per
+        // grid: a micropolygon rarely has more).
+        let mut tested = [(0, Hits::NONE); 16];
         for j in 0..grid.nv {
             let row_blocks = &live[(j / TILE) * blocks_per_row..][..blocks_per_row];
             let columns = row_blocks
@@ -450,34 +472,81 @@ impl<'p> SampleBuffer<'p> {
                 }
                 counts.micropolygons += 1;
                 counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
+                if self.hidden_under((cx0, cx1), (cy0, cy1), lo.z, hi.z) {
+                    continue;
+                }
                 let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
-                let triangles = [[a, b, d], [a, d, c]];
-                let flat = (interpolation == Interpolation::Constant).then_some(a);
+                let quad = Quad {
+                    corners: [a, b, c, d],
+                    opaque,
+                    flat: (interpolation == Interpolation::Constant).then_some(a),
+                };
                 // Made at the first block of hits (many micropolygons have none: hidden).
                 let mut corners = None;
+                // Every block is tested before any of its hits is kept: a micropolygon's blocks
+                // hold disjoint samples, so a hit kept cannot change another block's test, and
+                // the tests, free of branches on one another's results, overlap. Only blocks
+                // with hits are kept (the count moves without a branch).
+                let mut found = 0;
                 for cy in cy0..=cy1 {
                     let row = cy * self.columns;
                     let (mut start, end) = (row + cx0, row + cx1 + 1);
                     while start < end {
-                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
-                        if hits.mask != 0 {
-                            if opaque {
-                                let corners = corners.get_or_insert_with(|| {
-                                    self.corner_values(grid, [a, b, c, d], false)
-                                });
-                                self.keep_opaque_block(start, &hits, corners, flat.is_some());
-                            } else {
-                                let sample = |l| start + l;
-                                self.keep_hits_at(grid, sample, &hits, &triangles, flat, 0);
-                            }
+                        if found == tested.len() {
+                            self.keep_tested(grid, &tested, quad, &mut corners);
+                            found = 0;
                         }
+                        let hits = self.cover_run(start, (end - start).min(LANES), &outline);
+                        tested[found] = (start, hits);
+                        found += usize::from(hits.mask != 0);
                         start += LANES;
                     }
                 }
+                self.keep_tested(grid, &tested[..found], quad, &mut corners);
             }
         }
         self.live_tiles = live;
         counts
+    }
+
+    /// Keeps the hits of the blocks `tested` (each block's first sample, a run of strata, and
+    /// what its test found) on the still micropolygon `quad` of `grid`; `corners` are its
+    /// corner values, made here at its first block of hits on an opaque grid.
+    #[inline(always)]
+    fn keep_tested(
+        &mut self,
+        grid: &ShadedGrid,
+        tested: &[(usize, Hits)],
+        quad: Quad,
+        corners: &mut Option<CornerValues>,
+    ) {
+        let [a, b, c, d] = quad.corners;
+        for (start, hits) in tested {
+            let start = *start;
+            if quad.opaque {
+                let corners =
+                    corners.get_or_insert_with(|| self.corner_values(grid, quad.corners, false));
+                self.keep_opaque_block(start, hits, corners, quad.flat.is_some());
+            } else {
+                let triangles = [[a, b, d], [a, d, c]];
+                self.keep_hits_at(grid, |l| start + l, hits, &triangles, quad.flat, 0);
+            }
+        }
+    }
+
+    /// Whether every sample of the strata columns `cx` and rows `cy` (inclusive ranges) already
+    /// sees something no farther than any point of a micropolygon whose corners' depths lie in
+    /// `lo..=hi`: then the micropolygon hides nowhere there and its samples need no test (the
+    /// test would find each one hidden). Its interpolated depths may fall below `lo` by
+    /// rounding (a few units in the last place of the corners' largest depth), so the
+    /// comparison is made that much nearer, and the image is the same as testing every
+    /// sample. Sample by sample, stopping at the first that sees farther (for a micropolygon in
+    /// front, usually the first).
+    #[inline(always)]
+    fn hidden_under(&self, cx: (usize, usize), cy: (usize, usize), lo: f32, hi: f32) -> bool {
+        let nearest = lo - (lo.abs() + hi.abs()) * HIDDEN_MARGIN;
+        let depths = |row: usize| &self.depth[row * self.columns..][cx.0..=cx.1];
+        (cy.0..=cy.1).all(|row| depths(row).iter().all(|&z| z <= nearest))
     }
 
     /// Tests the `len` samples from buffer index `start` (at most [`LANES`], one stratum row's
@@ -1028,6 +1097,51 @@ mod tests {
                 assert_eq!(Vec2::new(run.x[sx], run.y[sx]), want.position);
             }
         }
+    }
+
+    #[test]
+    fn a_micropolygon_behind_every_sample_under_it_is_not_tested_and_changes_nothing() {
+        // A square at depth 1 over the whole 4 × 4 region, then a grid just behind it: the
+        // second grid's micropolygons are all hidden, found so without a block test, and every
+        // sample keeps what the first made it see.
+        let pattern = SamplePattern::new([4, 4], 3);
+        let square = |z: f32, color: Vec3| {
+            let corners = [[0.0, 0.0], [4.0, 0.0], [0.0, 4.0], [4.0, 4.0]];
+            quad_grid(corners.map(|[x, y]| Vec3::new(x, y, z)), color)
+        };
+        let mut buf = buffer(&pattern, 4, 4);
+        buf.insert_grid(&square(1.0, Vec3::X), Interpolation::Smooth);
+        let before = seen(&buf);
+        let (all_x, all_y) = ((0, 15), (0, 15));
+        // Just behind: hidden everywhere. At the same depth, within rounding: tested.
+        assert!(buf.hidden_under(all_x, all_y, 1.001, 1.002));
+        assert!(!buf.hidden_under(all_x, all_y, 1.0, 1.0));
+        assert!(!buf.hidden_under(all_x, all_y, 0.999, 1.002));
+        let mut behind = mesh_grid(3, 3, 3.0);
+        behind.keys[0].raster.iter_mut().for_each(|p| p.z += 0.5);
+        behind.depth_min = 2.5;
+        let counts = buf.insert_grid(&behind, Interpolation::Smooth);
+        assert!(
+            counts.micropolygons == 9 && counts.tests > 100,
+            "{counts:?}"
+        );
+        assert!(
+            seen(&buf) == before,
+            "a hidden micropolygon changed a sample"
+        );
+        // A sample (stratum row 8, column 8: near (2.1, 2.1), under the grid) that sees
+        // nothing makes the micropolygon over it tested, and seen there.
+        let s = 8 * buf.columns + 8;
+        buf.depth[s] = f32::INFINITY;
+        assert!(!buf.hidden_under(all_x, all_y, 1.001, 1.002));
+        buf.insert_grid(&behind, Interpolation::Smooth);
+        assert!(buf.depth[s] > 2.4 && buf.depth[s] < 4.0, "{}", buf.depth[s]);
+        let changed = seen(&buf)
+            .iter()
+            .zip(&before)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert_eq!(changed, 1, "only the sample that saw nothing changes");
     }
 
     #[test]
