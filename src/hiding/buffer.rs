@@ -471,10 +471,10 @@ impl<'p> SampleBuffer<'p> {
                     continue;
                 }
                 counts.micropolygons += 1;
-                counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
                 if self.hidden_under((cx0, cx1), (cy0, cy1), lo.z, hi.z) {
                     continue;
                 }
+                counts.tests += ((cy1 - cy0 + 1) * (cx1 - cx0 + 1)) as u64;
                 let outline = Outlines::<1>::new(&Corners::splat([r[a], r[b], r[c], r[d]]));
                 let quad = Quad {
                     corners: [a, b, c, d],
@@ -1122,8 +1122,8 @@ mod tests {
         behind.depth_min = 2.5;
         let counts = buf.insert_grid(&behind, Interpolation::Smooth);
         assert!(
-            counts.micropolygons == 9 && counts.tests > 100,
-            "{counts:?}"
+            counts.micropolygons == 9 && counts.tests == 0,
+            "visited, and none of its samples tested: {counts:?}"
         );
         assert!(
             seen(&buf) == before,
