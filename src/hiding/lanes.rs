@@ -209,7 +209,74 @@ impl<const N: usize> Outlines<N> {
         o[22..].copy_from_slice(&depths);
         o
     }
+}
 
+impl Outlines {
+    /// [`Outlines::new`] for a block of moving micropolygons (one per lane), made for every
+    /// lane at once: the same operations on the same values, bit for bit, in eight-wide
+    /// arithmetic read straight from the corners' lanes, rather than lane by lane and then
+    /// transposed (which cost the moving sampler about 750 instructions a block, most of them
+    /// shuffles).
+    #[inline(always)]
+    pub(super) fn wide(c: &Corners) -> Outlines {
+        use wide::{CmpEq, CmpLe, CmpNe};
+        let (x, y, z): ([f32x8; 4], [f32x8; 4], [f32x8; 4]) = (
+            std::array::from_fn(|k| f32x8::from(c.x[k])),
+            std::array::from_fn(|k| f32x8::from(c.y[k])),
+            std::array::from_fn(|k| f32x8::from(c.z[k])),
+        );
+        let (one, zero) = (f32x8::ONE, f32x8::ZERO);
+        // Negation as the scalar `-` makes it, flipping the sign bit (`f32x8`'s `-` is a
+        // subtraction from +0, which turns −0 into +0).
+        let neg = |v: f32x8| v ^ f32x8::splat(-0.0);
+        // As `lane`: each distinct edge's origin and delta in canonical order, and its sign.
+        let edges: [([f32x8; 4], f32x8); 5] = std::array::from_fn(|e| {
+            let (p, q) = [(1, 3), (3, 0), (0, 1), (3, 2), (2, 0)][e];
+            let (ax, ay, bx, by) = (x[p], y[p], x[q], y[q]);
+            let forward = ax.cmp_lt(bx) | (ax.cmp_eq(bx) & ay.cmp_le(by));
+            let edge = [
+                forward.blend(ax, bx),
+                forward.blend(ay, by),
+                forward.blend(bx - ax, ax - bx),
+                forward.blend(by - ay, ay - by),
+            ];
+            (edge, forward.blend(one, neg(one)))
+        });
+        let eval = |([ox, oy, dx, dy], sign): ([f32x8; 4], f32x8), s: f32x8, k: usize| {
+            let (a, b) = (s * sign * dx, s * sign * neg(dy));
+            a.mul_add(y[k] - oy, b * (x[k] - ox))
+        };
+        let orientation = |area: f32x8| {
+            let some = area.cmp_ne(zero) & area.is_finite();
+            some.blend(area.cmp_gt(zero).blend(one, neg(one)), zero)
+        };
+        let s1 = orientation(eval(edges[2], one, 3));
+        let s2 = orientation(eval(edges[1], neg(one), 2));
+        let mut o = [zero; OUTLINE];
+        for (e, (edge, _)) in edges.iter().enumerate() {
+            o[2 * e] = edge[0];
+            o[2 * e + 1] = edge[1];
+        }
+        let turns = [s1, s1, s1, s2, s2, neg(s2)];
+        for (k, (&e, s)) in ORIGIN.iter().zip(turns).enumerate() {
+            let ([_, _, dx, dy], sign) = edges[e];
+            o[10 + 2 * k] = s * sign * dx;
+            o[10 + 2 * k + 1] = s * sign * neg(dy);
+        }
+        let depths = [
+            z[0],
+            z[1] - z[0],
+            z[3] - z[0],
+            z[0],
+            z[3] - z[0],
+            z[2] - z[0],
+        ];
+        o[22..].copy_from_slice(&depths);
+        Outlines(std::array::from_fn(|i| o[i].to_array()))
+    }
+}
+
+impl<const N: usize> Outlines<N> {
     /// Value `i` of every lane's micropolygon (the one shared by all when `N` is 1).
     #[inline(always)]
     fn lanes(&self, i: usize) -> f32x8 {
@@ -413,5 +480,35 @@ mod tests {
             }
         }
         assert!(hits > 1000 && hidden > 300, "{hits} hits, {hidden} hidden");
+    }
+
+    #[test]
+    fn wide_outlines_are_the_lane_by_lane_ones_bit_for_bit() {
+        let mut rng = Lattice(0x9e37_79b9);
+        // Lattice corners (shared edges, repeated corners, no area), then some not finite.
+        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0];
+        for block in 0..2000 {
+            let mut corners = Corners::EMPTY;
+            for l in 0..LANES {
+                let mut value = |steps: u32| {
+                    let v = rng.next(steps) - 1.0;
+                    if block % 7 == 0 && rng.next(16) == 0.0 {
+                        specials[rng.next(20) as usize % specials.len()]
+                    } else {
+                        v
+                    }
+                };
+                let quad: [Vec3; 4] =
+                    std::array::from_fn(|_| Vec3::new(value(9), value(9), value(40)));
+                corners.set(l, quad);
+            }
+            let (wide, plain) = (Outlines::wide(&corners), Outlines::<LANES>::new(&corners));
+            // Any NaN is as good as another (neither test's payload is kept).
+            let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan();
+            for (i, (w, p)) in wide.0.iter().zip(&plain.0).enumerate() {
+                let all = w.iter().zip(p).all(|(&a, &b)| same(a, b));
+                assert!(all, "value {i}, block {block}: {w:?} against {p:?}");
+            }
+        }
     }
 }

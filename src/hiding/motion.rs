@@ -1199,7 +1199,7 @@ impl SampleBuffer<'_> {
         block: &Block,
         corners: &Corners,
     ) -> u32 {
-        let hits = lanes::cover(block, self.near, self.far, &Outlines::new(corners));
+        let hits = lanes::cover(block, self.near, self.far, &Outlines::wide(corners));
         let back = if grid.back_color.is_empty() {
             0
         } else {
