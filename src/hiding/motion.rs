@@ -133,12 +133,13 @@ fn on_boundary(f: f32) -> f32 {
     }
 }
 
-/// A bucket's samples sorted for the hider: row by row, then by which of
-/// [`MAX_TIME_INTERVALS`] equal parts of the shutter their time falls in (their bin), then
-/// column by column, so the samples of one bin under a run of pixels in a row are one
-/// contiguous run. Each sorted sample keeps its buffer index, position (x and y apart, eight of
-/// them screened at once), time, tile column and (through a lens) position on the unit disc,
-/// side by side for the tests that read them.
+/// A bucket's samples sorted for the hider: by which of [`MAX_TIME_INTERVALS`] equal parts of
+/// the shutter their time falls in (their bin), then row by row, then column by column, so the
+/// samples of one bin under a run of pixels in a row are one contiguous run, and those under
+/// the same columns of the next row follow after the row's other columns (a bound nearly as
+/// wide as the region covers its rows in one run). Each sorted sample keeps its buffer index,
+/// position (x and y apart, eight of them screened at once), time, depth tile and (through a
+/// lens) position on the unit disc, side by side for the tests that read them.
 ///
 /// Per tile of [`TILE`] × [`TILE`] pixels and bin it also keeps the farthest depth its samples
 /// see (their buffer `depth`), for the occlusion tests: a sample's depth only falls, so a value
@@ -148,7 +149,9 @@ fn on_boundary(f: f32) -> f32 {
 pub struct TimeBins {
     /// Pixels per row of the region.
     width: usize,
-    /// The samples in order, and where each (row, bin, column)'s start.
+    /// Pixel rows of the region.
+    height: usize,
+    /// The samples in order, and where each (bin, row, column)'s start.
     sorted: Sorted,
     /// Each sorted sample's lens position on the unit disc (empty for a pinhole).
     disc: Vec<Vec2>,
@@ -163,14 +166,14 @@ pub struct TimeBins {
     stale_cells: Vec<u32>,
 }
 
-/// A bucket's samples in the order of [`TimeBins`]: where each (row, bin, column)'s run starts
+/// A bucket's samples in the order of [`TimeBins`]: where each (bin, row, column)'s run starts
 /// (one more entry at the end), and each sorted sample's buffer index, position, time (the
-/// three padded by [`MASK_STEP`] entries) and tile column. Kept on the thread between buckets
+/// three padded by [`MASK_STEP`] entries) and depth tile. Kept on the thread between buckets
 /// ([`Sorted::take`]), as the sample buffer's arrays are, so a bucket neither allocates them nor
 /// clears what it overwrites anyway.
 #[derive(Debug, Default)]
 struct Sorted {
-    /// Per (row, bin, column), where its samples start (one more entry at the end).
+    /// Per (bin, row, column), where its samples start (one more entry at the end).
     start: Vec<u32>,
     /// Each sorted sample's index in the sample buffer.
     index: Vec<u32>,
@@ -180,8 +183,8 @@ struct Sorted {
     y: Vec<f32>,
     /// Each sorted sample's time as a fraction of the shutter, then padding as `x`.
     time: Vec<f32>,
-    /// Each sorted sample's tile column.
-    tile_column: Vec<u16>,
+    /// Each sorted sample's depth tile: its cell in [`TimeBins`]' `far`.
+    cell: Vec<u32>,
 }
 
 thread_local! {
@@ -213,7 +216,7 @@ impl Sorted {
         self.x.resize(n + MASK_STEP, 0.0);
         self.y.resize(n + MASK_STEP, 0.0);
         self.time.resize(n + MASK_STEP, 0.0);
-        self.tile_column.resize(n, 0);
+        self.cell.resize(n, 0);
     }
 
     /// The samples of `buf`, whose times are `times`, placed straight from their times when
@@ -237,7 +240,7 @@ impl Sorted {
             *start = (k * per) as u32;
         }
         // As slices, so their bounds stay in registers (not read again after each store).
-        let (index, tile_column) = (&mut self.index[..n], &mut self.tile_column[..n]);
+        let (index, cells) = (&mut self.index[..n], &mut self.cell[..n]);
         let (x, y, time) = (&mut self.x[..n], &mut self.y[..n], &mut self.time[..n]);
         let (buf_x, buf_y) = (&buf.x[..n], &buf.y[..n]);
         // Each sample put in a slot none took before it: the slots (each below `n`) are then
@@ -245,26 +248,27 @@ impl Sorted {
         const FREE: u32 = u32::MAX;
         index.fill(FREE);
         let mut placed = true;
-        stratified_slots(buf, times, |s, slot, column| {
+        stratified_slots(buf, times, |s, slot, cell| {
             placed &= index[slot] == FREE;
             index[slot] = s as u32;
             x[slot] = buf_x[s];
             y[slot] = buf_y[s];
             time[slot] = times[s];
-            tile_column[slot] = (column / TILE) as u16;
+            cells[slot] = cell;
         });
         placed
     }
 
-    /// The samples of `buf`, whose times are `times`, by a counting sort on (row, bin, column):
+    /// The samples of `buf`, whose times are `times`, by a counting sort on (bin, row, column):
     /// for any pattern.
     fn place_counted(&mut self, buf: &SampleBuffer, times: &[f32]) {
         let n = buf.x.len();
-        let width = buf.width;
-        let keys = buf.height * MAX_TIME_INTERVALS * width;
+        let (width, height) = (buf.width, buf.height);
+        let keys = height * MAX_TIME_INTERVALS * width;
         let [nx, ny] = buf.strata;
+        let tile_columns = width.div_ceil(TILE);
         self.resize(n, keys);
-        // Each sample's key and tile column, walking the buffer stratum row by row and each row
+        // Each sample's key and depth tile, walking the buffer stratum row by row and each row
         // pixel by pixel (no division per sample). Each key is counted two entries on, so that
         // after the running sum `start[k + 1]` is where key k's samples go, and placing them
         // moves it to where key k + 1's begin: `start[..=keys]` is then the sorted runs'
@@ -272,15 +276,17 @@ impl Sorted {
         let start = &mut self.start;
         start.clear();
         start.resize(keys + 2, 0);
-        let mut key = Vec::with_capacity(n);
+        let (mut key, mut cell) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for (r, row) in times.chunks_exact(buf.columns).enumerate() {
-            let row_key = r / ny * MAX_TIME_INTERVALS * width;
+            let py = r / ny;
             for (column, run) in row.chunks_exact(nx).enumerate() {
-                key.extend(run.iter().map(|&t| {
+                for &t in run {
                     let bin = ((t * MAX_TIME_INTERVALS as f32) as u32)
                         .min(MAX_TIME_INTERVALS as u32 - 1) as usize;
-                    (row_key + bin * width + column) as u32
-                }));
+                    key.push(((bin * height + py) * width + column) as u32);
+                    let tile = (py / TILE * MAX_TIME_INTERVALS + bin) * tile_columns;
+                    cell.push((tile + column / TILE) as u32);
+                }
             }
         }
         for &k in &key {
@@ -289,18 +295,12 @@ impl Sorted {
         for k in 2..keys + 2 {
             start[k] += start[k - 1];
         }
-        // Placed walking the buffer as above, so each sample's tile column is known.
-        let mut s = 0;
-        for column in (0..buf.height * ny).flat_map(|_| 0..width) {
-            let tile = (column / TILE) as u16;
-            for &k in &key[s..s + nx] {
-                let slot = &mut start[k as usize + 1];
-                let i = *slot as usize;
-                *slot += 1;
-                self.index[i] = s as u32;
-                self.tile_column[i] = tile;
-                s += 1;
-            }
+        for (s, (&k, &cell)) in key.iter().zip(&cell).enumerate() {
+            let slot = &mut start[k as usize + 1];
+            let i = *slot as usize;
+            *slot += 1;
+            self.index[i] = s as u32;
+            self.cell[i] = cell;
         }
         start.pop();
         // Each sorted sample's values gathered from the buffer's (the padding left as it is).
@@ -319,11 +319,12 @@ impl Sorted {
 
 /// Calls `visit` with each sample of `buf` (whose times are `times`; a power of two samples per
 /// pixel, at least the bins), its slot in the order of [`TimeBins`] if placed by the `1/spp`
-/// stratum its time is in ([`Sorted::place_stratified`]), and its pixel column; eight
-/// samples' slots are made at once.
+/// stratum its time is in ([`Sorted::place_stratified`]), and its depth tile (its cell in
+/// [`TimeBins`]' `far`); eight samples' slots are made at once.
 #[inline(always)]
-fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usize, usize, usize)) {
-    let (width, [nx, ny]) = (buf.width, buf.strata);
+fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usize, usize, u32)) {
+    let (width, height, [nx, ny]) = (buf.width, buf.height, buf.strata);
+    let tile_columns = i32x8::splat(width.div_ceil(TILE) as i32);
     let per = buf.spp / MAX_TIME_INTERVALS;
     // A time's stratum and bin are the top bits of its `FRACTION_BITS`-bit fraction: scaling
     // by a power of two is exact, then the floor (saturated, NaN to 0, kept in the shutter).
@@ -336,19 +337,24 @@ fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usi
     let (least, most) = (i32x8::splat(0), i32x8::splat((1 << FRACTION_BITS) - 1));
     let sub = i32x8::splat(per as i32 - 1);
     let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+    let bin_rows = i32x8::splat((height * width) as i32);
+    let tile_rows = i32x8::splat(MAX_TIME_INTERVALS as i32) * tile_columns;
     for (r, row) in times.chunks_exact(buf.columns).enumerate() {
-        let row_key = i32x8::splat((r / ny * MAX_TIME_INTERVALS * width) as i32);
+        let row_key = i32x8::splat((r / ny * width) as i32);
+        let tile_row = i32x8::splat((r / ny / TILE) as i32) * tile_rows;
         for (k, chunk) in row.chunks(LANES).enumerate() {
             let mut t = [0.0; LANES];
             t[..chunk.len()].copy_from_slice(chunk);
             let fraction = (f32x8::new(t) * scale).trunc_int().max(least).min(most);
             let column = (i32x8::splat((k * LANES) as i32) + lane) >> log_nx;
-            let key = row_key + (fraction >> to_bin) * width as i32 + column;
+            let bin = fraction >> to_bin;
+            let key = bin * bin_rows + row_key + column;
             let slot = (key << log_per) | ((fraction >> to_stratum) & sub);
-            let (slot, column) = (slot.to_array(), column.to_array());
+            let cell = tile_row + bin * tile_columns + (column >> TILE.trailing_zeros());
+            let (slot, cell) = (slot.to_array(), cell.to_array());
             let first = r * buf.columns + k * LANES;
             for l in 0..chunk.len() {
-                visit(first + l, slot[l] as usize, column[l] as usize);
+                visit(first + l, slot[l] as usize, cell[l] as u32);
             }
         }
     }
@@ -376,6 +382,7 @@ impl TimeBins {
         let cells = buf.height.div_ceil(TILE) * MAX_TIME_INTERVALS * tile_columns;
         let mut bins = TimeBins {
             width,
+            height: buf.height,
             sorted,
             disc,
             tile_columns,
@@ -502,7 +509,7 @@ impl TimeBins {
     /// `first..=last` are.
     #[inline]
     fn run(&self, row: usize, bin: usize, first: usize, last: usize) -> std::ops::Range<usize> {
-        let key = (row * MAX_TIME_INTERVALS + bin) * self.width;
+        let key = (bin * self.height + row) * self.width;
         self.sorted.start[key + first] as usize..self.sorted.start[key + last + 1] as usize
     }
 }
@@ -1009,6 +1016,87 @@ impl Sweep {
     }
 }
 
+/// Columns of the region a bound may leave out and still have its rows' candidates screened
+/// as one run (in the order of [`TimeBins`], the samples of the columns it leaves out lie
+/// between one row's candidates and the next's): a run costs about a hundred instructions to
+/// set up and visit, screening a sample about three.
+const MERGE_COLUMNS: usize = 4;
+
+/// One bin's candidates under a bound's region pixels `[x0, y0, x1, y1]` (inclusive): a run
+/// per row (its samples under columns `x0..=x1`), or, where the bound leaves out at most
+/// [`MERGE_COLUMNS`] of the region's columns, one span from the first row's run to the last's,
+/// screened as one run, of which [`Rows::within`] keeps the rows' samples only.
+struct Rows {
+    /// The bin.
+    bin: usize,
+    /// The bound's pixels.
+    pixels: [usize; 4],
+    /// Whether the rows are one span.
+    merged: bool,
+    /// The first row not yet in a span.
+    next: usize,
+    /// In a merged span, the first row whose run [`Rows::within`] has not yet passed.
+    marking: usize,
+}
+
+impl Rows {
+    /// The rows of bin `bin` under `pixels` in a region `width` pixels wide, before their
+    /// first span; `merge` says whether they may be one span.
+    #[inline]
+    fn new(bin: usize, pixels: [usize; 4], width: usize, merge: bool) -> Rows {
+        let [x0, y0, x1, y1] = pixels;
+        Rows {
+            bin,
+            pixels,
+            merged: merge && y1 > y0 && width - (x1 - x0 + 1) <= MERGE_COLUMNS,
+            next: y0,
+            marking: y0,
+        }
+    }
+
+    /// The next span of sorted samples (a row's run, or all the rows' when merged); `None`
+    /// after the last.
+    #[inline]
+    fn span(&mut self, bins: &TimeBins) -> Option<std::ops::Range<usize>> {
+        let [x0, _, x1, y1] = self.pixels;
+        if self.next > y1 {
+            return None;
+        }
+        let run = bins.run(self.next, self.bin, x0, x1);
+        if !self.merged {
+            self.next += 1;
+            return Some(run);
+        }
+        let last = bins.run(y1, self.bin, x0, x1);
+        self.next = y1 + 1;
+        Some(run.start..last.end)
+    }
+
+    /// Bit `k` set for each sorted sample `chunk.start + k` (at most [`MASK_CHUNK`]) in the
+    /// current span's rows' runs (all of them but in a merged span); the span's chunks are
+    /// taken in order.
+    #[inline]
+    fn within(&mut self, bins: &TimeBins, chunk: &std::ops::Range<usize>) -> u64 {
+        if !self.merged {
+            return u64::MAX;
+        }
+        let [x0, _, x1, _] = self.pixels;
+        let mut bits = 0u64;
+        while self.marking < self.next {
+            let run = bins.run(self.marking, self.bin, x0, x1);
+            let (a, b) = (run.start.max(chunk.start), run.end.min(chunk.end));
+            if a < b {
+                bits |= (u64::MAX >> (MASK_CHUNK - (b - a))) << (a - chunk.start);
+            }
+            if run.end > chunk.end {
+                break;
+            }
+            self.marking += 1;
+        }
+        bits
+    }
+}
+
 /// The micropolygon a moving grid's sampler is at, as its hits are kept: the grid vertices of
 /// its triangles (a, b, d) and (a, d, c), the vertex whose values constant interpolation takes,
 /// and its corner values once made (for an opaque grid's blocks of hits).
@@ -1113,20 +1201,23 @@ impl SampleBuffer<'_> {
                     // As floats once, not per candidate (a conversion from `usize` is several
                     // instructions).
                     let (n_f, m_f) = (intervals as f32, m as f32);
-                    let [px0, py0, px1, py1] = pixels;
-                    for py in py0..=py1 {
-                        for bin in bin_range.clone() {
-                            let run = bins.run(py, bin, px0, px1);
-                            let cells = bins.cell(py / TILE, bin, 0) as u32;
-                            let mut first = run.start;
-                            while first < run.end {
-                                let chunk = first..(first + MASK_CHUNK).min(run.end);
+                    for bin in bin_range.clone() {
+                        // Rows merged only where candidates are screened (a bent interval tests
+                        // every one).
+                        let mut rows = Rows::new(bin, pixels, self.width, sweep.is_some());
+                        while let Some(span) = rows.span(bins) {
+                            let mut first = span.start;
+                            while first < span.end {
+                                let chunk = first..(first + MASK_CHUNK).min(span.end);
                                 // The candidates the sweep may cover, found without a branch
-                                // per sample (then visited bit by bit).
-                                let mut mask = match &sweep {
-                                    Some(sweep) => sweep.cover_mask(bins, chunk.clone(), n_f, m_f),
-                                    None => u64::MAX >> (MASK_CHUNK - chunk.len()),
-                                };
+                                // per sample (then visited bit by bit), of the rows' runs.
+                                let mut mask = rows.within(bins, &chunk)
+                                    & match &sweep {
+                                        Some(sweep) => {
+                                            sweep.cover_mask(bins, chunk.clone(), n_f, m_f)
+                                        }
+                                        None => u64::MAX >> (MASK_CHUNK - chunk.len()),
+                                    };
                                 while mask != 0 {
                                     let i = first + mask.trailing_zeros() as usize;
                                     mask &= mask - 1;
@@ -1150,8 +1241,7 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
-                                    lane_cells[block.len] =
-                                        cells + u32::from(bins.sorted.tile_column[i]);
+                                    lane_cells[block.len] = bins.sorted.cell[i];
                                     lane_corners.set(block.len, moved);
                                     block.push(
                                         s,
@@ -1358,6 +1448,8 @@ mod tests {
                             let sample = buf.sample(s);
                             assert_eq!(bins.position(i), sample.position);
                             assert_eq!(bins.sorted.time[i], sample.time);
+                            let cell = bins.cell(row / TILE, bin, column / TILE);
+                            assert_eq!(bins.sorted.cell[i] as usize, cell);
                             assert_eq!(bins.disc[i], concentric_disc(sample.lens));
                             let pixel = sample.position.floor();
                             assert_eq!(pixel.x as i32, buf.x0 + column as i32, "{strata:?}");
@@ -1455,6 +1547,45 @@ mod tests {
     }
 
     #[test]
+    fn merged_rows_screen_exactly_the_candidates_of_their_rows_runs() {
+        for strata in [[8, 8], [4, 4], [3, 2]] {
+            let pattern = SamplePattern::new(strata, 3);
+            let buf = buffer(&pattern);
+            let bins = TimeBins::new(&buf, false);
+            let (width, height) = (buf.width, buf.height);
+            let mut merged = 0;
+            for bin in [0, 7, MAX_TIME_INTERVALS - 1] {
+                for (x0, x1) in [(0, width - 1), (1, width - 2), (2, width - 1), (3, 4)] {
+                    for (y0, y1) in [(0, height - 1), (1, 3), (2, 2)] {
+                        let pixels = [x0, y0, x1, y1];
+                        let want: Vec<usize> = (y0..=y1)
+                            .flat_map(|row| bins.run(row, bin, x0, x1))
+                            .collect();
+                        let mut rows = Rows::new(bin, pixels, width, true);
+                        merged += usize::from(rows.merged);
+                        let mut got = Vec::new();
+                        while let Some(span) = rows.span(&bins) {
+                            let mut first = span.start;
+                            while first < span.end {
+                                let chunk = first..(first + MASK_CHUNK).min(span.end);
+                                let mut mask = rows.within(&bins, &chunk)
+                                    & u64::MAX >> (MASK_CHUNK - chunk.len());
+                                while mask != 0 {
+                                    got.push(first + mask.trailing_zeros() as usize);
+                                    mask &= mask - 1;
+                                }
+                                first = chunk.end;
+                            }
+                        }
+                        assert_eq!(got, want, "{strata:?}, bin {bin}, pixels {pixels:?}");
+                    }
+                }
+            }
+            assert!(merged > 10, "{strata:?}: {merged} merged");
+        }
+    }
+
+    #[test]
     fn depth_tiles_keep_the_farthest_depth_of_their_samples_and_hide_only_what_is_behind() {
         let pattern = SamplePattern::new([4, 4], 5);
         let mut buf = buffer(&pattern);
@@ -1501,7 +1632,11 @@ mod tests {
             .position(|&s| s as usize == far_one)
             .unwrap();
         let row = (far.position.y - buf.y0 as f32) as usize / TILE;
-        bins.touch(bins.cell(row, bin, usize::from(bins.sorted.tile_column[i])));
+        assert_eq!(
+            bins.sorted.cell[i] as usize,
+            bins.cell(row, bin, (far.position.x - buf.x0 as f32) as usize / TILE)
+        );
+        bins.touch(bins.sorted.cell[i] as usize);
         bins.refresh(&buf.depth, height);
         assert!(bins.hidden(everything, 0..MAX_TIME_INTERVALS, 5.0));
     }
