@@ -418,20 +418,7 @@ impl TimeBins {
     /// Notes that samples of cell `cell` may see something nearer now.
     #[inline]
     fn touch(&mut self, cell: usize) {
-        if !self.stale[cell] {
-            self.stale[cell] = true;
-            self.stale_cells.push(cell as u32);
-        }
-    }
-
-    /// Notes that the lanes `hits` (bit by bit) of a block whose lanes lie in cells `cells` may
-    /// have brought their samples nearer.
-    #[inline]
-    fn touch_lanes(&mut self, mut hits: u32, cells: &[u32; LANES]) {
-        while hits != 0 {
-            self.touch(cells[hits.trailing_zeros() as usize] as usize);
-            hits &= hits - 1;
-        }
+        touch(&mut self.stale, &mut self.stale_cells, cell);
     }
 
     /// Notes that any sample may see something nearer now (a grid was sampled without these
@@ -518,6 +505,36 @@ impl Drop for TimeBins {
     /// Hands the sorted arrays back to the thread for its next bucket.
     fn drop(&mut self) {
         std::mem::take(&mut self.sorted).give_back();
+    }
+}
+
+/// Notes in [`TimeBins`]' `stale` and `stale_cells` that samples of cell `cell` may see
+/// something nearer now ([`TimeBins::touch`]): on the two fields alone, so the sampler may
+/// read the sorted samples meanwhile.
+#[inline]
+fn touch(stale: &mut [bool], stale_cells: &mut Vec<u32>, cell: usize) {
+    if !stale[cell] {
+        stale[cell] = true;
+        stale_cells.push(cell as u32);
+    }
+}
+
+/// [`touch`]es the cells `cells` of the lanes `hits` (bit by bit) of a block: its hits may
+/// have brought their samples nearer.
+#[inline]
+fn touch_lanes(
+    stale: &mut [bool],
+    stale_cells: &mut Vec<u32>,
+    mut hits: u32,
+    cells: &[u32; LANES],
+) {
+    while hits != 0 {
+        touch(
+            stale,
+            stale_cells,
+            cells[hits.trailing_zeros() as usize] as usize,
+        );
+        hits &= hits - 1;
     }
 }
 
@@ -1149,6 +1166,15 @@ impl SampleBuffer<'_> {
         let bins_per = MAX_TIME_INTERVALS / intervals;
         let w = grid.nu + 1;
         let region = self.region();
+        // The sorted samples' values a candidate reads, cut to one length so that one check
+        // covers every read of a candidate.
+        let n = bins.sorted.index.len();
+        let (index, time, cell) = (
+            &bins.sorted.index[..n],
+            &bins.sorted.time[..n],
+            &bins.sorted.cell[..n],
+        );
+        let (sorted_x, sorted_y) = (&bins.sorted.x[..n], &bins.sorted.y[..n]);
         // Reused from micropolygon to micropolygon: only the filled lanes are read.
         let (mut block, mut lane_corners) = (Block::EMPTY, Corners::EMPTY);
         // Each lane's depth tile, to note where hits fell.
@@ -1221,12 +1247,12 @@ impl SampleBuffer<'_> {
                                 while mask != 0 {
                                     let i = first + mask.trailing_zeros() as usize;
                                     mask &= mask - 1;
-                                    let s = bins.sorted.index[i] as usize;
+                                    let s = index[i] as usize;
                                     // Already nearer than anything the micropolygon reaches here.
                                     if self.depth[s] <= reach.near {
                                         continue;
                                     }
-                                    let t = bins.sorted.time[i];
+                                    let t = time[i];
                                     let mut moved = match &sweep {
                                         Some(sweep) => sweep.corners_at(t * n_f - m_f),
                                         None => {
@@ -1241,14 +1267,9 @@ impl SampleBuffer<'_> {
                                             (p.x, p.y) = (p.x + shift.x, p.y + shift.y);
                                         }
                                     }
-                                    lane_cells[block.len] = bins.sorted.cell[i];
+                                    lane_cells[block.len] = cell[i];
                                     lane_corners.set(block.len, moved);
-                                    block.push(
-                                        s,
-                                        bins.sorted.x[i],
-                                        bins.sorted.y[i],
-                                        self.depth[s],
-                                    );
+                                    block.push(s, sorted_x[i], sorted_y[i], self.depth[s]);
                                     if block.is_full() {
                                         let hits = self.keep_moved_hits(
                                             grid,
@@ -1256,7 +1277,12 @@ impl SampleBuffer<'_> {
                                             &block,
                                             &lane_corners,
                                         );
-                                        bins.touch_lanes(hits, &lane_cells);
+                                        touch_lanes(
+                                            &mut bins.stale,
+                                            &mut bins.stale_cells,
+                                            hits,
+                                            &lane_cells,
+                                        );
                                         block.len = 0;
                                     }
                                 }
@@ -1267,7 +1293,7 @@ impl SampleBuffer<'_> {
                 }
                 if block.len > 0 {
                     let hits = self.keep_moved_hits(grid, &mut quad, &block, &lane_corners);
-                    bins.touch_lanes(hits, &lane_cells);
+                    touch_lanes(&mut bins.stale, &mut bins.stale_cells, hits, &lane_cells);
                     block.len = 0;
                 }
                 counts.micropolygons += u64::from(touched);
