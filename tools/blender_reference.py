@@ -34,7 +34,8 @@ also the traps of a naive Blender set-up:
 - the auto camera frames the meshes as posed at the frame (skins, shape keys, mesh caches),
   by their cage points;
 - native scene files (`reyes-scene/1`) are rebuilt here: bicubic patches (every RenderMan
-  basis) and bilinear patches tessellated finely with analytic normals, polygon meshes, the
+  basis, 32 quads a side at 320x240 and as many more as the frame is larger: 192 at
+  1920x1080) and bilinear patches tessellated with analytic normals, polygon meshes, the
   native materials and `include`s.
 """
 
@@ -57,9 +58,11 @@ Y_UP_TO_Z_UP = Matrix(((1, 0, 0, 0), (0, 0, -1, 0), (0, 1, 0, 0), (0, 0, 0, 1)))
 # How reyes turns a patch file on its own (Newell's Z-up teapot) into the Y-up world:
 # (x, y, z) -> (x, z, -y).
 Z_UP_TO_Y_UP = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]], float)
-# Quads per patch side when tessellating bicubic patches: fine enough that the facets are well
-# under a pixel at 320x240 for the bundled scenes.
+# Quads per patch side when tessellating bicubic patches in a 320x240 frame (the cases' size):
+# the teapot's facets are about a pixel wide there (median 1.2, at most 4). Larger frames scale
+# it (patch_tessellation).
 PATCH_TESSELLATION = 32
+PATCH_TESSELLATION_FRAME = (320, 240)
 # Catmull-Clark level standing in for the limit surface (the case format says 4).
 SUBDIVISION_LEVEL = 4
 
@@ -446,7 +449,7 @@ def bicubic_grid(geometry, mu, mv, n):
     def evaluate(uu, vv, du=False, dv=False):
         pu = dpowers(uu) if du else powers(uu)
         pv = dpowers(vv) if dv else powers(vv)
-        return np.einsum("...i,...j,ijk->...k", pu, pv, coeff)
+        return (pv[..., :, None] * np.tensordot(pu, coeff, axes=(-1, 0))).sum(axis=-2)
 
     uu, vv = np.meshgrid(t, t, indexing="xy")  # [v][u]
     points = evaluate(uu, vv)
@@ -465,22 +468,36 @@ def bicubic_grid(geometry, mu, mv, n):
 
 
 def grid_faces(n, offset):
-    faces = []
-    for j in range(n):
-        for i in range(n):
-            a = offset + j * (n + 1) + i
-            faces.append((a, a + 1, a + n + 2, a + n + 1))
-    return faces
+    """The n x n quads of an (n+1) x (n+1) grid of points numbered from offset, u fastest: an
+    (n*n, 4) array."""
+    a = offset + (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]).ravel()
+    return np.stack([a, a + 1, a + n + 2, a + n + 1], axis=-1)
 
 
-def patches_mesh(patches, mu, mv, n=PATCH_TESSELLATION):
+def patch_tessellation():
+    """Quads per patch side for the scene's frame: PATCH_TESSELLATION at 320x240 (so the cases'
+    references keep their geometry), and in proportion to the frame beyond it, so a patch's
+    facets stay as many pixels wide (the larger ratio, whichever way the camera fits its field
+    of view). Cycles shades a facet with normals interpolated linearly and draws its silhouette
+    as chords: at 1920x1080, 32 quads left the teapot's front-facing facets 5.5 pixels wide at
+    the median and up to 18 (192 quads: 0.9 and 3), and its still differed from one at 128
+    quads by more than reyes' does (README, "bench_vs_cycles")."""
+    render = bpy.context.scene.render
+    w, h = PATCH_TESSELLATION_FRAME
+    scale = max(render.resolution_x / w, render.resolution_y / h, 1.0)
+    return math.ceil(PATCH_TESSELLATION * scale)
+
+
+def patches_mesh(patches, mu, mv, n=None):
+    """One mesh of the patches, n quads a side each (default: patch_tessellation())."""
+    n = n or patch_tessellation()
     points, normals, faces = [], [], []
     for geometry in patches:
         p, nrm = bicubic_grid(geometry, mu, mv, n)
-        faces.extend(grid_faces(n, sum(len(x) for x in points)))
+        faces.append(grid_faces(n, sum(len(x) for x in points)))
         points.append(p)
         normals.append(nrm)
-    return np.concatenate(points), np.concatenate(normals), faces
+    return np.concatenate(points), np.concatenate(normals), np.concatenate(faces)
 
 
 def bases_of(spec, where):
@@ -527,24 +544,34 @@ def read_patch_file(path):
     return [verts[idx] for idx in indices]
 
 
-def mesh_object(name, points, faces, normals=None, st=None, matrix=np.eye(4)):
-    """A Blender mesh object from glTF-frame object-space data and object-to-world matrix."""
+def mesh_object(name, points, counts, indices, normals=None, st=None, matrix=np.eye(4)):
+    """A Blender mesh object from glTF-frame object-space data (faces as vertex counts and the
+    concatenated vertex indices) and object-to-world matrix. Built with foreach_set from arrays,
+    not from_pydata's tuples: a finely tessellated patch mesh has millions of loops."""
+    counts = np.asarray(counts, np.int64)
+    indices = np.asarray(indices, np.int64)
+    if counts.sum() != len(indices) or (counts < 3).any() or (len(indices) and not 0 <= indices.min() <= indices.max() < len(points)):
+        raise CaseError(f"{name}: the faces' vertex counts and indices do not agree with each other or the {len(points)} points")
     mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata([tuple(p) for p in points], [], [tuple(f) for f in faces])
-    mesh.update()
+    mesh.vertices.add(len(points))
+    mesh.vertices.foreach_set("co", np.asarray(points, np.float32).ravel())
+    mesh.loops.add(len(indices))
+    mesh.polygons.add(len(counts))
+    mesh.polygons.foreach_set("loop_start", (np.cumsum(counts) - counts).astype(np.int32))
+    mesh.polygons.foreach_set("vertices", indices.astype(np.int32))
+    mesh.update(calc_edges=True)
     mesh.validate()
     if normals is not None:
-        for poly in mesh.polygons:
-            poly.use_smooth = True
-        mesh.normals_split_custom_set_from_vertices([tuple(v) for v in normals])
+        mesh.shade_smooth()
+        mesh.normals_split_custom_set_from_vertices(np.asarray(normals, np.float32).reshape(-1, 3))
     else:
-        for poly in mesh.polygons:
-            poly.use_smooth = False
+        mesh.shade_flat()
     if st is not None:
         uv = mesh.uv_layers.new(name="st")
-        for loop in mesh.loops:
-            s, t = st[loop.vertex_index]
-            uv.data[loop.index].uv = (s, 1.0 - t)
+        loop_vertices = np.empty(len(mesh.loops), np.int32)
+        mesh.loops.foreach_get("vertex_index", loop_vertices)
+        uvs = np.asarray(st, np.float32)[loop_vertices] * (1, -1) + (0, 1)
+        uv.data.foreach_set("uv", uvs.astype(np.float32).ravel())
     ob = bpy.data.objects.new(name, mesh)
     bpy.context.scene.collection.objects.link(ob)
     ob.matrix_world = Y_UP_TO_Z_UP @ Matrix(matrix.tolist())
@@ -553,6 +580,7 @@ def mesh_object(name, points, faces, normals=None, st=None, matrix=np.eye(4)):
 
 def native_primitive(name, spec, base_dir, matrix, where):
     kind = spec.get("type")
+    tessellation = None  # patch_tessellation()'s
     if kind == "patch_file":
         patches = read_patch_file(Path(base_dir) / spec["path"])
         mu = mv = BASES["bezier"][0]
@@ -573,25 +601,19 @@ def native_primitive(name, spec, base_dir, matrix, where):
             rows = [(1 - b) * ((1 - w)[:, None] * c[0] + w[:, None] * c[1]) + b * ((1 - w)[:, None] * c[2] + w[:, None] * c[3]) for b in w]
             patches.append(np.concatenate(rows))
         mu = mv = BASES["bezier"][0]
-        points, normals, faces = patches_mesh(patches, mu, mv, n=8)
-        ob = mesh_object(name, points, faces, normals, matrix=matrix)
-        ob["control_points"] = control.flatten().tolist()
-        return ob
+        # Flat but for a twist: a few quads do.
+        tessellation = 8
     elif kind == "polygon_mesh":
         points = read_array(spec["points"], base_dir, "vec3", where)
         counts = read_array(spec["face_vertex_counts"], base_dir, "u32", where)
         indices = read_array(spec["face_vertex_indices"], base_dir, "u32", where)
-        faces, at = [], 0
-        for c in counts:
-            faces.append(tuple(int(i) for i in indices[at : at + c]))
-            at += c
         normals = read_array(spec["normals"], base_dir, "vec3", where) if "normals" in spec else None
         st = read_array(spec["st"], base_dir, "vec2", where) if "st" in spec else None
-        return mesh_object(name, points, faces, normals, st, matrix)
+        return mesh_object(name, points, counts, indices, normals, st, matrix)
     else:
         raise CaseError(f"{where}: primitive type {kind!r} is not supported by this script")
-    points, normals, faces = patches_mesh(patches, mu, mv)
-    ob = mesh_object(name, points, faces, normals, matrix=matrix)
+    points, normals, quads = patches_mesh(patches, mu, mv, tessellation)
+    ob = mesh_object(name, points, np.full(len(quads), 4), quads.ravel(), normals, matrix=matrix)
     # The auto camera frames control points, as reyes does.
     ob["control_points"] = np.asarray(control).flatten().tolist()
     return ob
