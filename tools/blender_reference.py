@@ -474,23 +474,23 @@ def grid_faces(n, offset):
     return np.stack([a, a + 1, a + n + 2, a + n + 1], axis=-1)
 
 
-def patch_tessellation():
-    """Quads per patch side for the scene's frame: PATCH_TESSELLATION at 320x240 (so the cases'
-    references keep their geometry), and in proportion to the frame beyond it, so a patch's
-    facets stay as many pixels wide (the larger ratio, whichever way the camera fits its field
-    of view). Cycles shades a facet with normals interpolated linearly and draws its silhouette
-    as chords: at 1920x1080, 32 quads left the teapot's front-facing facets 5.5 pixels wide at
-    the median and up to 18 (192 quads: 0.9 and 3), and its still differed from one at 128
-    quads by more than reyes' does (README, "bench_vs_cycles")."""
-    render = bpy.context.scene.render
+def patch_tessellation(width, height):
+    """Quads per patch side for a width x height frame: PATCH_TESSELLATION at 320x240 (so the
+    cases' references keep their geometry), and in proportion to the frame beyond it (the larger
+    ratio, whichever way the camera fits its field of view), so a patch's facets stay as many
+    pixels wide. Cycles shades a facet with normals interpolated linearly and draws its
+    silhouette as chords: at 1920x1080, 32 quads left the teapot's front-facing facets 5.5
+    pixels wide at the median and up to 18 (192 quads: 0.9 and 3), and its still differed from
+    one at 128 quads by more than reyes' does (README, "bench_vs_cycles")."""
     w, h = PATCH_TESSELLATION_FRAME
-    scale = max(render.resolution_x / w, render.resolution_y / h, 1.0)
-    return math.ceil(PATCH_TESSELLATION * scale)
+    return math.ceil(PATCH_TESSELLATION * max(width / w, height / h, 1.0))
 
 
 def patches_mesh(patches, mu, mv, n=None):
-    """One mesh of the patches, n quads a side each (default: patch_tessellation())."""
-    n = n or patch_tessellation()
+    """One mesh of the patches, n quads a side each (default: patch_tessellation() of the
+    scene's frame)."""
+    render = bpy.context.scene.render
+    n = n or patch_tessellation(render.resolution_x, render.resolution_y)
     points, normals, faces = [], [], []
     for geometry in patches:
         p, nrm = bicubic_grid(geometry, mu, mv, n)
