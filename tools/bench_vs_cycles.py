@@ -26,9 +26,12 @@ machine others share (wall times there measure the others' load); on an idle mac
 renderers keep every core busy, so the wall ratio is about the same.
 
 Cycles renders take long (a converged 1080p frame, tens of minutes on two cores): they are kept
-in --out-dir with their times (NAME-cyclesN.json) and reused, and can be made ahead, under
-nice, while the machine is busy: --references-only renders the converged images,
---cycles-only the low-sample ones; a last run without either adds reyes and prints the table.
+in --out-dir with their times and the patch tessellation they were made with (NAME-cyclesN.json)
+and reused, with a warning where the reference script would tessellate the case's patches
+otherwise now (it scales the count with the frame: see blender_reference.patch_tessellation).
+They can be made ahead, under nice, while the machine is busy: --references-only renders the
+converged images, --cycles-only the low-sample ones; a last run without either adds reyes and
+prints the table.
 """
 
 import argparse
@@ -112,13 +115,32 @@ def case_at(name, width, height, out_dir):
     return path
 
 
+def tessellation_of(case_path):
+    """Quads per patch side the reference script gives the case's bicubic patches, or None for
+    a scene of no patches (glTF, OBJ, USD)."""
+    case = json.loads(Path(case_path).read_text())
+    if Path(case["scene"]).suffix.lower() not in (".json", ".bpt", ""):
+        return None
+    return blender_reference.patch_tessellation(*case["resolution"])
+
+
+def warn_if_stale(image, times, tessellation):
+    """Warns when a kept Cycles image was made with another patch tessellation than the
+    reference script's now (images kept from before it was recorded had 32 at every size)."""
+    made = json.loads(times.read_text()).get("patch_tessellation", 32)
+    if tessellation is not None and made != tessellation:
+        print(f"{image}: kept from a run with {made} quads a patch side, not {tessellation}: delete it (and {times.name}) to render it again", file=sys.stderr)
+
+
 def cycles(case_path, samples, out_dir, tag, seed=0):
     """Renders with Cycles, or reuses the image and times kept from an earlier run: (image
     path, wall s, CPU s). The converged reference takes another seed, or the low-sample images
     (prefixes of its sample sequence) would look closer to it than they are."""
     out = Path(out_dir) / f"{tag}.exr"
     times = Path(out_dir) / f"{tag}.json"
+    tessellation = tessellation_of(case_path)
     if out.exists() and times.exists():
+        warn_if_stale(out, times, tessellation)
         kept = json.loads(times.read_text())
         return out, kept["wall_s"], kept["cpu_s"]
     with Timer() as timer:
@@ -130,7 +152,7 @@ def cycles(case_path, samples, out_dir, tag, seed=0):
         settings.color_depth = "32"
         scene.render.filepath = str(out)
         bpy.ops.render.render(write_still=True)
-    times.write_text(json.dumps({"samples": samples, "wall_s": timer.wall, "cpu_s": timer.cpu}))
+    times.write_text(json.dumps({"samples": samples, "wall_s": timer.wall, "cpu_s": timer.cpu, "patch_tessellation": tessellation}))
     return out, timer.wall, timer.cpu
 
 
@@ -186,9 +208,12 @@ def main(argv):
             for s in args.cycles_samples:
                 cycles(case_path, s, out_dir, f"{tag}-cycles{s}")
             continue
+        ref_times = out_dir / f"{ref_path.stem}-rendering.json"
         if not ref_path.exists():
             made, _, _ = cycles(case_path, args.reference_samples, out_dir, ref_path.stem + "-rendering", seed=1)
             made.rename(ref_path)
+        elif ref_times.exists():
+            warn_if_stale(ref_path, ref_times, tessellation_of(case_path))
         if args.references_only:
             continue
         reference = read_exr(ref_path)
