@@ -63,6 +63,14 @@ Z_UP_TO_Y_UP = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]
 # it (patch_tessellation).
 PATCH_TESSELLATION = 32
 PATCH_TESSELLATION_FRAME = (320, 240)
+# Cycles' motion steps (2^(n - 1) transform samples over the shutter, moved between in straight
+# lines): 4 (8 samples) for objects, whose deforming meshes keep a copy of their points per
+# sample; 7 (64) for the camera, which costs nothing. An orbiting camera sampled 8 times over a
+# 30 degree shutter cuts its arc by chords 3.75 degrees long, which darkens and shortens the
+# streaks (0.018 in FLIP on the turntable's silhouettes at 1080p); reyes keys an orbit at most
+# 1 degree apart.
+MOTION_STEPS = 4
+CAMERA_MOTION_STEPS = 7
 # Catmull-Clark level standing in for the limit surface (the case format says 4).
 SUBDIVISION_LEVEL = 4
 
@@ -1093,7 +1101,7 @@ def setup_motion_blur(scene, case):
     for ob in bpy.data.objects:
         if ob.type in ("MESH", "CAMERA", "EMPTY"):
             ob.cycles.use_motion_blur = True
-            ob.cycles.motion_steps = 4
+            ob.cycles.motion_steps = CAMERA_MOTION_STEPS if ob.type == "CAMERA" else MOTION_STEPS
 
 
 def apply_subdivision(case):
