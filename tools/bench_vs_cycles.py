@@ -26,7 +26,7 @@ machine others share (wall times there measure the others' load); on an idle mac
 renderers keep every core busy, so the wall ratio is about the same.
 
 Cycles renders take long (a converged 1080p frame, tens of minutes on two cores): they are kept
-in --out-dir with their times and the patch tessellation they were made with (NAME-cyclesN.json)
+in --out-dir with their times, the patch tessellation and camera motion steps they were made with (NAME-cyclesN.json)
 and reused, with a warning where the reference script would tessellate the case's patches
 otherwise now (it scales the count with the frame: see blender_reference.patch_tessellation).
 They can be made ahead, under nice, while the machine is busy: --references-only renders the
@@ -125,11 +125,16 @@ def tessellation_of(case_path):
 
 
 def warn_if_stale(image, times, tessellation):
-    """Warns when a kept Cycles image was made with another patch tessellation than the
-    reference script's now (images kept from before it was recorded had 32 at every size)."""
-    made = json.loads(times.read_text()).get("patch_tessellation", 32)
+    """Warns when a kept Cycles image was made with another patch tessellation or camera
+    motion steps than the reference script's now (images kept from before they were recorded
+    had 32 quads at every size and 4 steps)."""
+    kept = json.loads(times.read_text())
+    made = kept.get("patch_tessellation", 32)
     if tessellation is not None and made != tessellation:
         print(f"{image}: kept from a run with {made} quads a patch side, not {tessellation}: delete it (and {times.name}) to render it again", file=sys.stderr)
+    steps = kept.get("camera_motion_steps", 4)
+    if steps != blender_reference.CAMERA_MOTION_STEPS:
+        print(f"{image}: kept from a run with {steps} camera motion steps, not {blender_reference.CAMERA_MOTION_STEPS}: delete it (and {times.name}) to render it again", file=sys.stderr)
 
 
 def cycles(case_path, samples, out_dir, tag, seed=0):
@@ -152,7 +157,8 @@ def cycles(case_path, samples, out_dir, tag, seed=0):
         settings.color_depth = "32"
         scene.render.filepath = str(out)
         bpy.ops.render.render(write_still=True)
-    times.write_text(json.dumps({"samples": samples, "wall_s": timer.wall, "cpu_s": timer.cpu, "patch_tessellation": tessellation}))
+    times.write_text(json.dumps({"samples": samples, "wall_s": timer.wall, "cpu_s": timer.cpu, "patch_tessellation": tessellation,
+                                 "camera_motion_steps": blender_reference.CAMERA_MOTION_STEPS}))
     return out, timer.wall, timer.cpu
 
 
