@@ -137,22 +137,23 @@ impl Shared<'_> {
     }
 }
 
-/// Splits a frame may make per pixel of its sample region at shading rate 1 (and more at finer
-/// rates, in proportion), and at least [`MIN_SPLIT_BUDGET`]. A frame needs about two splits
-/// per grid it dices or finds hidden, a small fraction of a split per pixel (the teapot at
-/// 1920×1080: 5,711, or 0.003 a pixel; one split a pixel is grids of 128 micropolygons 64
-/// layers deep); a surface too large for single precision near the camera can instead split
-/// without end, its halves no smaller on screen than the whole, which the budget stops (in
-/// about 5 s at 1920×1080).
-const SPLITS_PER_PIXEL: f64 = 1.0;
+/// Layers of surface, each covering the whole frame in grids of `max_grid_size`, a frame's split
+/// budget allows, and at least [`MIN_SPLIT_BUDGET`] splits. A frame needs about two splits per
+/// grid it dices or finds hidden, a small fraction of a split per pixel (the teapot at
+/// 1920×1080: 5,711, or 0.003 a pixel); a surface too large for single precision near the
+/// camera can instead split without end, its halves no smaller on screen than the whole,
+/// which the budget stops (in about 5 s at 1920×1080 with grids of 256).
+const SPLIT_BUDGET_LAYERS: f64 = 128.0;
 
 /// The least split budget of a frame, however small.
 const MIN_SPLIT_BUDGET: u64 = 1 << 20;
 
-/// The split budget of a frame whose sample region is `pixels` pixels at `shading_rate`.
-fn split_budget(pixels: u64, shading_rate: f32) -> u64 {
-    let budget = SPLITS_PER_PIXEL * pixels as f64 / f64::from(shading_rate.max(1e-3));
-    (budget as u64).max(MIN_SPLIT_BUDGET)
+/// The split budget of a frame whose sample region is `pixels` pixels at `shading_rate`, diced
+/// into grids of at most `max_grid_size` micropolygons: [`SPLIT_BUDGET_LAYERS`] layers of
+/// grids, two splits a grid.
+fn split_budget(pixels: u64, shading_rate: f32, max_grid_size: u32) -> u64 {
+    let grids = pixels as f64 / f64::from(shading_rate.max(1e-3)) / f64::from(max_grid_size.max(1));
+    ((2.0 * SPLIT_BUDGET_LAYERS * grids) as u64).max(MIN_SPLIT_BUDGET)
 }
 
 /// Renders `scene` lit by `lights` (the scene's, with this frame's shadows) bucket by bucket on
@@ -194,6 +195,7 @@ pub fn render_buckets(
         splits_left: AtomicU64::new(split_budget(
             layout.sample_region().area() as u64,
             o.shading_rate,
+            o.max_grid_size,
         )),
         unsplit: AtomicU64::new(0),
     };
@@ -239,7 +241,11 @@ pub fn render_buckets(
             "{unsplit} pieces were not rendered: splitting stopped at the frame's budget of {} \
              splits (a surface too large for single precision near the camera? points far \
              from the rest, or in the wrong units?)",
-            split_budget(layout.sample_region().area() as u64, o.shading_rate)
+            split_budget(
+                layout.sample_region().area() as u64,
+                o.shading_rate,
+                o.max_grid_size
+            )
         ));
     }
     stats.peak_grid_bytes = shared.memory.peak_grid_bytes.load(Ordering::Relaxed);

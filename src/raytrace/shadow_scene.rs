@@ -82,9 +82,10 @@ pub struct ShadowScene {
     /// Bytes Embree holds for this device (its memory monitor's running total), boxed so the
     /// monitor's pointer to it stays put.
     allocated: Box<AtomicIsize>,
-    /// Whether the library traces eight-wide packets (an Embree built without ray packets, or
-    /// for a CPU without AVX, refuses `rtcOccluded8`): without them a packet's rays are traced
-    /// one by one.
+    /// Whether the library traces eight-wide packets natively (one built without ray packets
+    /// refuses `rtcOccluded8`, and without native support it is only emulated, with no promise
+    /// that callbacks keep the packet's order): without them a packet's rays are traced one by
+    /// one.
     packets: bool,
 }
 
@@ -406,12 +407,14 @@ impl ShadowScene {
 /// `shadow_scene::tests`), and a ray's transmission is the product over the triangles it
 /// crosses, each once; a repeat is let through, as its first report was or the ray has ended.
 fn told_once(on_see_through: SeeThrough<'_>) -> impl FnMut(usize, u32, Vec3) -> bool + '_ {
-    let mut told: Vec<(usize, u32)> = Vec::new();
+    // Per lane, so a packet's lanes do not scan one another's crossings.
+    let mut told: [Vec<u32>; PACKET] = Default::default();
     move |lane, i, bary| {
-        if told.contains(&(lane, i)) {
+        let told = &mut told[lane % PACKET];
+        if told.contains(&i) {
             return true;
         }
-        told.push((lane, i));
+        told.push(i);
         on_see_through(lane, i, bary)
     }
 }
