@@ -57,7 +57,13 @@ pub fn stop_cleanly_on_interrupt() {
     let _ = ctrlc::set_handler(|| {
         let _writing = WRITING.lock();
         eprintln!("\ninterrupted: the frame in flight was not written");
-        std::process::exit(130);
+        // `_exit`, not `exit`: the render's threads are still running, and `exit` would run
+        // the C libraries' exit handlers under them (Embree's task scheduler tearing down
+        // while a worker traces a shadow ray), which can end the process by a signal instead
+        // of status 130. Nothing is left to flush: outputs are whole or not begun, and
+        // standard error is unbuffered.
+        // SAFETY: `_exit` only ends the process.
+        unsafe { libc::_exit(130) };
     });
 }
 
