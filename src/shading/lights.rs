@@ -29,6 +29,11 @@ pub const DEFAULT_LIGHT_SAMPLES: u32 = 16;
 /// 0.0015 RMS for 1.6 times the shadow rays; 16 reaches only 0.0014 for 3.9 times.
 pub const PENUMBRA_REFINEMENT: u32 = 4;
 
+/// Most light samples (with their shadow rays) one pass of [`Light::illuminate_grid`] holds:
+/// enough points for full packets of rays, few enough that a grid of 289 points at 1024 light
+/// samples does not hold 26 MB of them at once (about 1.5 MB here).
+pub const SAMPLES_PER_PASS: usize = 16 * 1024;
+
 /// What emits, in camera space.
 #[derive(Debug, Clone)]
 enum Emitter {
@@ -270,17 +275,49 @@ impl Light {
     /// the sequence on to [`PENUMBRA_REFINEMENT`] times as many, which keeps the set stratified
     /// (README, "Lights": measured on `area-light-soft-shadow`). Each pass's shadow rays are
     /// traced together ([`Visibility::transmissions`]): a grid's rays towards one light start
-    /// close together and head nearly the same way.
+    /// close together and head nearly the same way. The points are lit a run at a time, so a
+    /// pass holds at most [`SAMPLES_PER_PASS`] samples (or one point's) whatever the grid's
+    /// size and the light's sample count.
     pub fn illuminate_grid(&self, p: &[Vec3], n: &[Vec3], mut lit: impl FnMut(usize, Vec3, Vec3)) {
         let (count, refine) = self.sample_count();
-        let first = self.samples_at(p, n, (0..p.len()).map(|i| (i, 0..count)));
+        let most = if refine {
+            count.saturating_mul(PENUMBRA_REFINEMENT)
+        } else {
+            count
+        };
+        let run = (SAMPLES_PER_PASS / most.max(1) as usize).max(1);
+        for start in (0..p.len()).step_by(run) {
+            self.illuminate_run(
+                p,
+                n,
+                start..(start + run).min(p.len()),
+                (count, refine),
+                &mut lit,
+            );
+        }
+    }
+
+    /// [`Light::illuminate_grid`] for the points `points` of `p`, taking `count` samples a
+    /// point and refining penumbrae if `refine`.
+    fn illuminate_run(
+        &self,
+        p: &[Vec3],
+        n: &[Vec3],
+        points: std::ops::Range<usize>,
+        (count, refine): (u32, bool),
+        lit: &mut impl FnMut(usize, Vec3, Vec3),
+    ) {
+        let first = self.samples_at(p, n, points.clone().map(|i| (i, 0..count)));
         let per_point = count as usize;
         let seen = |s: &Option<Shadowed>| s.as_ref().map_or(Vec3::ZERO, |s| s.through);
         let in_penumbra =
             |samples: &[Option<Shadowed>]| samples.iter().any(|s| seen(s) != seen(&samples[0]));
         let refined: Vec<usize> = if refine {
-            (0..p.len())
-                .filter(|&i| in_penumbra(&first[i * per_point..][..per_point]))
+            first
+                .chunks_exact(per_point)
+                .zip(points.clone())
+                .filter(|(samples, _)| in_penumbra(samples))
+                .map(|(_, i)| i)
                 .collect()
         } else {
             Vec::new()
@@ -289,7 +326,7 @@ impl Light {
         let more = self.samples_at(p, n, refined.iter().map(|&i| (i, count..total)));
         let mut more = more.chunks_exact((total - count) as usize);
         let mut refined = refined.into_iter().peekable();
-        for (i, taken) in first.chunks_exact(per_point).enumerate() {
+        for (i, taken) in points.zip(first.chunks_exact(per_point)) {
             let extra = refined.next_if_eq(&i).and_then(|_| more.next());
             let weight = 1.0 / (taken.len() + extra.map_or(0, <[_]>::len)) as f32;
             for s in taken.iter().chain(extra.into_iter().flatten()).flatten() {
@@ -576,8 +613,18 @@ mod tests {
                 }
             })
             .collect();
-        for (name, desc, samples) in [("spot", spot, 1), ("sphere", sphere, 8), ("rect", rect, 8)] {
-            let light = light(desc).with_samples(8).with_visibility(&visibility);
+        // At 1024 light samples a pass holds a few points (`SAMPLES_PER_PASS`): the grid is
+        // lit in several runs, and must be lit just the same.
+        assert!(SAMPLES_PER_PASS / (1024 * PENUMBRA_REFINEMENT as usize) < p.len() / 4);
+        for (name, desc, light_samples, samples) in [
+            ("spot", spot, 8, 1),
+            ("sphere", sphere.clone(), 8, 8),
+            ("rect", rect, 8, 8),
+            ("sphere lit in runs", sphere, 1024, 1024),
+        ] {
+            let light = light(desc)
+                .with_samples(light_samples)
+                .with_visibility(&visibility);
             let mut grid = Vec::new();
             light.illuminate_grid(&p, &n, |i, l, e| grid.push((i, l, e)));
             let mut want = Vec::new();
