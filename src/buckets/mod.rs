@@ -13,11 +13,12 @@
 //! in that wavefront order. Each bucket owns its samples and pixels, so nothing on the hot path
 //! is shared, and the image does not depend on bucket size or thread count.
 
+mod budget;
 mod layout;
 mod pending;
 mod worker;
 
-use std::sync::atomic::{AtomicU64, AtomicU8, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 pub use layout::{BucketLayout, PixelRect};
@@ -31,6 +32,7 @@ use crate::primitives::Primitive;
 use crate::scene::Scene;
 use crate::shading::Light;
 use crate::stats::Stats;
+use budget::SplitBudget;
 use pending::PendingGrid;
 
 /// Live-memory accounting shared by the buckets.
@@ -104,27 +106,11 @@ struct Shared<'a> {
     aovs: Aovs,
     queues: Vec<Mutex<Queue>>,
     memory: Memory,
-    /// Splits the frame may still make ([`split_budget`]); past it a primitive to split is
-    /// culled and counted in `unsplit`.
-    splits_left: AtomicU64,
-    /// Primitives culled because the split budget was spent.
-    unsplit: AtomicU64,
+    /// The splits the frame and each object may still make.
+    splits: SplitBudget,
 }
 
 impl Shared<'_> {
-    /// Whether the frame's split budget allows one more split (and spends it); a primitive
-    /// it refuses is counted as culled for the budget's warning.
-    fn may_split(&self) -> bool {
-        let allowed = self
-            .splits_left
-            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| n.checked_sub(1))
-            .is_ok();
-        if !allowed {
-            self.unsplit.fetch_add(1, Ordering::Relaxed);
-        }
-        allowed
-    }
-
     fn push_primitive(&self, bucket: usize, origin: Origin, p: Primitive) {
         self.memory.queue(1);
         let mut q = self.queues[bucket].lock().expect("queue lock");
@@ -135,25 +121,6 @@ impl Shared<'_> {
         let mut q = self.queues[bucket].lock().expect("queue lock");
         q.grids.push((origin, g));
     }
-}
-
-/// Layers of surface, each covering the whole frame in grids of `max_grid_size`, a frame's split
-/// budget allows, and at least [`MIN_SPLIT_BUDGET`] splits. A frame needs about two splits per
-/// grid it dices or finds hidden, a small fraction of a split per pixel (the teapot at
-/// 1920×1080: 5,711, or 0.003 a pixel); a surface too large for single precision near the
-/// camera can instead split without end, its halves no smaller on screen than the whole,
-/// which the budget stops (in about 5 s at 1920×1080 with grids of 256).
-const SPLIT_BUDGET_LAYERS: f64 = 128.0;
-
-/// The least split budget of a frame, however small.
-const MIN_SPLIT_BUDGET: u64 = 1 << 20;
-
-/// The split budget of a frame whose sample region is `pixels` pixels at `shading_rate`, diced
-/// into grids of at most `max_grid_size` micropolygons: [`SPLIT_BUDGET_LAYERS`] layers of
-/// grids, two splits a grid.
-fn split_budget(pixels: u64, shading_rate: f32, max_grid_size: u32) -> u64 {
-    let grids = pixels as f64 / f64::from(shading_rate.max(1e-3)) / f64::from(max_grid_size.max(1));
-    ((2.0 * SPLIT_BUDGET_LAYERS * grids) as u64).max(MIN_SPLIT_BUDGET)
 }
 
 /// Renders `scene` lit by `lights` (the scene's, with this frame's shadows) bucket by bucket on
@@ -192,12 +159,12 @@ pub fn render_buckets(
         aovs,
         queues: (0..layout.count()).map(|_| Mutex::default()).collect(),
         memory: Memory::default(),
-        splits_left: AtomicU64::new(split_budget(
+        splits: SplitBudget::new(
             layout.sample_region().area() as u64,
             o.shading_rate,
             o.max_grid_size,
-        )),
-        unsplit: AtomicU64::new(0),
+            scene.objects.len(),
+        ),
     };
     for (i, p) in scene.primitives.iter().enumerate() {
         match worker::first_bucket(&shared, p, 0, 0) {
@@ -235,19 +202,8 @@ pub fn render_buckets(
         rayon::scope(|s| spawn(s, 0, &run, &waiting, &layout));
     }
     stats.merge(&totals.into_inner().expect("stats lock"));
-    let unsplit = shared.unsplit.load(Ordering::Relaxed);
-    if unsplit > 0 {
-        stats.warnings.push(format!(
-            "{unsplit} pieces were not rendered: splitting stopped at the frame's budget of {} \
-             splits (a surface too large for single precision near the camera? points far \
-             from the rest, or in the wrong units?)",
-            split_budget(
-                layout.sample_region().area() as u64,
-                o.shading_rate,
-                o.max_grid_size
-            )
-        ));
-    }
+    let names = scene.objects.iter().map(|o| o.name.as_str());
+    stats.warnings.extend(shared.splits.warnings(names));
     stats.peak_grid_bytes = shared.memory.peak_grid_bytes.load(Ordering::Relaxed);
     stats.peak_queued_primitives = shared.memory.peak_queued.load(Ordering::Relaxed);
     debug_assert_eq!(

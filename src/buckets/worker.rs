@@ -72,7 +72,7 @@ pub(super) fn render_bucket(shared: &Shared, bx: usize, by: usize) -> (Image, St
                 stats.culled += 1;
                 stats.split_time += t.elapsed();
             }
-            Decision::Split { .. } if !shared.may_split() => {
+            Decision::Split { .. } if !shared.splits.may_split(p.attributes().object) => {
                 stats.culled += 1;
                 stats.split_time += t.elapsed();
             }

@@ -1,0 +1,139 @@
+//! The split budget: how many splits a frame, and each object in it, may make.
+//!
+//! A surface too large for single precision near the camera can split without end, its halves
+//! no smaller on screen than the whole. The budget stops that: the frame may make
+//! [`SPLIT_BUDGET_LAYERS`] layers of grids' worth of splits, and each object a
+//! [`OBJECT_SHARE`]th of that, so one runaway object stops at its share while the others still
+//! render whole (unless that many runaways spend the frame's budget). A piece refused is
+//! culled and counted against its object, for a warning that names it.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Layers of surface, each covering the whole frame in grids of `max_grid_size`, a frame's split
+/// budget allows, and at least [`MIN_SPLIT_BUDGET`] splits. A frame needs about two splits per
+/// grid it dices or finds hidden, a small fraction of a split per pixel (the teapot at
+/// 1920×1080: 5,711, or 0.003 a pixel).
+const SPLIT_BUDGET_LAYERS: f64 = 128.0;
+
+/// The least split budget of a frame, however small.
+const MIN_SPLIT_BUDGET: u64 = 1 << 20;
+
+/// Each object's share of the frame's split budget: one object that splits without end stops
+/// at a quarter of it.
+const OBJECT_SHARE: u64 = 4;
+
+/// The splits a frame's objects may still make, shared by the buckets.
+#[derive(Debug)]
+pub(super) struct SplitBudget {
+    /// The frame's whole budget, for the warning.
+    frame: u64,
+    /// Splits the frame may still make.
+    frame_left: AtomicU64,
+    /// Per scene object, the splits its surfaces may still make.
+    object_left: Vec<AtomicU64>,
+    /// Per scene object, its pieces culled because a budget was spent.
+    refused: Vec<AtomicU64>,
+}
+
+impl SplitBudget {
+    /// The budget of a frame whose sample region is `pixels` pixels at `shading_rate`, diced
+    /// into grids of at most `max_grid_size` micropolygons ([`SPLIT_BUDGET_LAYERS`] layers of
+    /// grids, two splits a grid), for `objects` scene objects.
+    pub(super) fn new(
+        pixels: u64,
+        shading_rate: f32,
+        max_grid_size: u32,
+        objects: usize,
+    ) -> SplitBudget {
+        let grids =
+            pixels as f64 / f64::from(shading_rate.max(1e-3)) / f64::from(max_grid_size.max(1));
+        let frame = ((2.0 * SPLIT_BUDGET_LAYERS * grids) as u64).max(MIN_SPLIT_BUDGET);
+        SplitBudget {
+            frame,
+            frame_left: AtomicU64::new(frame),
+            object_left: (0..objects)
+                .map(|_| AtomicU64::new(frame / OBJECT_SHARE))
+                .collect(),
+            refused: (0..objects).map(|_| AtomicU64::new(0)).collect(),
+        }
+    }
+
+    /// Whether the budgets of `object` and of the frame allow one more split (and spend it);
+    /// a piece refused is counted against `object` for [`SplitBudget::warnings`].
+    pub(super) fn may_split(&self, object: u32) -> bool {
+        let spend = |left: &AtomicU64| {
+            left.fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| n.checked_sub(1))
+                .is_ok()
+        };
+        let object = object as usize;
+        let allowed = spend(&self.object_left[object]) && spend(&self.frame_left);
+        if !allowed {
+            self.refused[object].fetch_add(1, Ordering::Relaxed);
+        }
+        allowed
+    }
+
+    /// A warning for each object some of whose pieces were not rendered, named by `names` (the
+    /// scene objects' names, in order).
+    pub(super) fn warnings<'a>(&self, names: impl Iterator<Item = &'a str>) -> Vec<String> {
+        names
+            .zip(&self.refused)
+            .filter_map(|(name, refused)| {
+                let refused = refused.load(Ordering::Relaxed);
+                (refused > 0).then(|| {
+                    format!(
+                        "{name}: {refused} pieces were not rendered: splitting stopped at the \
+                         object's budget of {} splits (the frame's: {}; a surface too large for \
+                         single precision near the camera? points far from the rest, or in the \
+                         wrong units?)",
+                        self.frame / OBJECT_SHARE,
+                        self.frame
+                    )
+                })
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_runaway_object_stops_at_its_share_and_the_others_go_on() {
+        // The least budget: 2^20 splits for the frame, 2^18 for each object.
+        let budget = SplitBudget::new(100, 1.0, 256, 6);
+        let share = MIN_SPLIT_BUDGET / OBJECT_SHARE;
+        let spent = |object: u32, n: u64| (0..n).filter(|_| budget.may_split(object)).count();
+        // Object 0 runs away: it gets its share and no more.
+        assert_eq!(spent(0, share + 10) as u64, share);
+        // The others are not touched by it.
+        assert_eq!(spent(1, 1000), 1000);
+        // Three more runaways spend the rest of the frame's budget between them...
+        for object in 2..5 {
+            spent(object, share);
+        }
+        // ...and a sixth object then gets nothing.
+        assert_eq!(spent(5, 10), 0);
+        let names = ["runaway", "fine", "two", "three", "four", "late"];
+        let warnings = budget.warnings(names.into_iter());
+        assert_eq!(warnings.len(), 3, "{warnings:?}");
+        assert!(
+            warnings[0].starts_with("runaway: 10 pieces"),
+            "{warnings:?}"
+        );
+        assert!(warnings[1].starts_with("four: 1000 pieces"), "{warnings:?}");
+        assert!(warnings[2].starts_with("late: 10 pieces"), "{warnings:?}");
+    }
+
+    #[test]
+    fn the_budget_grows_with_the_frame_and_finer_dicing() {
+        let frame = |pixels, rate, grid| SplitBudget::new(pixels, rate, grid, 1).frame;
+        assert_eq!(frame(100, 1.0, 256), MIN_SPLIT_BUDGET);
+        // 1920×1080 at rate 1 in grids of 256: 8,100 grids, 128 layers of them, two splits each.
+        let hd = frame(1920 * 1080, 1.0, 256);
+        assert_eq!(hd, (2.0 * 128.0 * 1920.0 * 1080.0 / 256.0) as u64);
+        assert_eq!(frame(1920 * 1080, 0.25, 256), 4 * hd);
+        assert_eq!(frame(1920 * 1080, 1.0, 64), 4 * hd);
+    }
+}
