@@ -77,6 +77,9 @@ fn refused(what: &str, o: &Outcome, code: i32, words: &[&str]) {
         o.stderr
     );
     assert!(o.stderr.starts_with("error: "), "{what}: {}", o.stderr);
+    // One message, not a source line's indentation carried into it.
+    let first = o.stderr.lines().next().unwrap_or_default();
+    assert!(!first.contains("  "), "{what}: a run of spaces in: {first}");
     for w in words {
         assert!(o.stderr.contains(w), "{what}: `{w}` not in: {}", o.stderr);
     }
@@ -658,6 +661,26 @@ fn command_line_mutations_are_parsed_or_refused_cleanly() {
         let o = s.run(&format!("{flags:?}"), &render_args("t.gltf", flags));
         refused(&format!("{flags:?}"), &o, 2, &[]);
     }
+    // A case says its frame and camera: the flags that would choose them are refused.
+    s.write("case.json", "{}");
+    let o = s.run(
+        "--case with --frames",
+        &[
+            "render",
+            "--case",
+            "case.json",
+            "--frames",
+            "1-3",
+            "-o",
+            "out.png",
+        ],
+    );
+    refused(
+        "--case with --frames",
+        &o,
+        2,
+        &["--frames", "do not apply with --case"],
+    );
     let o = s.run(
         "convert --frame nan",
         &["convert", "x.usda", "--frame", "nan", "-o", "x.json"],

@@ -244,7 +244,8 @@ fn load_case_input(args: &RenderArgs, case: &Path) -> Result<(SceneDescription, 
         || args.frames.is_some()
     {
         return Err(Failure::Usage(format!(
-            "{}: --scene, --camera, --frame, --frames, --up and --scale do not apply with              --case: the case says which frame and camera to render",
+            "{}: --scene, --camera, --animation, --frame, --frames, --up and --scale do not \
+             apply with --case: the case says which frame and camera to render",
             case.display()
         )));
     }
