@@ -85,7 +85,8 @@ fn frames_to_render(args: &RenderArgs, sequence: &Sequence) -> Result<Vec<Option
             let range = sequence.frame_range().map_err(|e| e.to_string())?;
             let Some((first, last)) = range else {
                 return Err(Failure::Usage(format!(
-                    "{}: --frames all: the file has no frame range of its own (nothing in it                      is animated): give the frames, as --frames 1-48",
+                    "{}: --frames all: the file has no frame range of its own (nothing in it \
+                     is animated): give the frames, as --frames 1-48",
                     args.input().display()
                 )));
             };

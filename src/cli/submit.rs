@@ -265,7 +265,8 @@ fn submit_tiled(args: &SubmitArgs, tiles: [u32; 2], cwd: &Path) -> Result<(), Fa
         return Ok(());
     }
     Err(Failure::Failed(format!(
-        "job {array_id}: the frame was not written ({}); tiles missing: {} (logs in {};          resubmit the same command to render only those)",
+        "job {array_id}: the frame was not written ({}); tiles missing: {} (logs in {}; \
+         resubmit the same command to render only those)",
         missing.join(", "),
         if missing_tiles.is_empty() {
             "none".to_string()
