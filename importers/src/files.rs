@@ -135,6 +135,85 @@ fn wrap(path: &Path, kind: Kind, source: std::io::Error) -> ImportError {
     }
 }
 
+/// Extensions of the files [`Sequence::open`](crate::sequence::Sequence::open) reads, as a
+/// folder given in a scene file's place is searched for them.
+const SCENE_EXTENSIONS: [&str; 9] = [
+    "json", "gltf", "glb", "obj", "usd", "usda", "usdc", "usdz", "bpt",
+];
+
+/// Folders below a folder given as a scene that are searched for scene files to suggest.
+const FOLDER_SEARCH_DEPTH: usize = 2;
+
+/// Most folder entries read while searching (a large tree is not walked whole).
+const FOLDER_SEARCH_ENTRIES: usize = 4096;
+
+/// Most scene files a folder's error suggests.
+const FOLDER_SUGGESTIONS: usize = 6;
+
+/// Refuses a folder given where a scene file belongs, naming the scene files found in it (a
+/// downloaded sample asset is a folder such as `Fox/` holding `glTF/Fox.gltf` and
+/// `glTF-Binary/Fox.glb`); anything else passes, to be read or refused by its reader.
+pub fn refuse_folder(path: &Path) -> Result<(), ImportError> {
+    if !path.is_dir() {
+        return Ok(());
+    }
+    let mut found = Vec::new();
+    let mut folders = vec![(path.to_path_buf(), 0)];
+    let mut read = 0;
+    'walk: while let Some((folder, depth)) = folders.pop() {
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            if read == FOLDER_SEARCH_ENTRIES {
+                break 'walk;
+            }
+            read += 1;
+            let (p, Ok(kind)) = (entry.path(), entry.file_type()) else {
+                continue;
+            };
+            if kind.is_dir() && depth < FOLDER_SEARCH_DEPTH {
+                folders.push((p, depth + 1));
+            } else if kind.is_file() && has_scene_extension(&p) {
+                found.push(p);
+            }
+        }
+    }
+    found.sort();
+    let message = if found.is_empty() {
+        format!(
+            "a folder, not a scene file, and no scene file ({}) is in it or {FOLDER_SEARCH_DEPTH} \
+             folders below",
+            SCENE_EXTENSIONS.map(|e| format!(".{e}")).join(", ")
+        )
+    } else {
+        let more = found.len().saturating_sub(FOLDER_SUGGESTIONS);
+        let names: Vec<String> = (found.iter().take(FOLDER_SUGGESTIONS))
+            .map(|f| f.strip_prefix(path).unwrap_or(f).display().to_string())
+            .collect();
+        let more = if more > 0 {
+            format!(" and {more} more")
+        } else {
+            String::new()
+        };
+        format!(
+            "a folder, not a scene file: give one of the scene files in it: {}{more}",
+            names.join(", ")
+        )
+    };
+    Err(ImportError::Io {
+        path: path.to_path_buf(),
+        source: io_error(std::io::ErrorKind::InvalidInput, message),
+    })
+}
+
+/// Whether `path` ends in one of [`SCENE_EXTENSIONS`] (in any case).
+fn has_scene_extension(path: &Path) -> bool {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .is_some_and(|e| SCENE_EXTENSIONS.contains(&e.as_str()))
+}
+
 /// Whether an asset's references may leave its folder tree (`--allow-external-files`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum References {
@@ -217,6 +296,32 @@ fn lexical(path: &Path) -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_folder_given_as_a_scene_is_refused_with_the_scene_files_in_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        for (folder, file) in [
+            ("glTF", "Fox.gltf"),
+            ("glTF-Binary", "Fox.GLB"),
+            ("glTF", "Texture.png"),
+            ("a/b/c", "deep.obj"),
+            ("textures", "Texture.png"),
+        ] {
+            std::fs::create_dir_all(root.join(folder)).unwrap();
+            std::fs::write(root.join(folder).join(file), "").unwrap();
+        }
+        let e = refuse_folder(root).unwrap_err().to_string();
+        assert!(e.starts_with(&root.display().to_string()), "{e}");
+        assert!(
+            e.ends_with("give one of the scene files in it: glTF/Fox.gltf, glTF-Binary/Fox.GLB"),
+            "{e}: the scene files two folders deep, not the texture nor deeper files"
+        );
+        let e = refuse_folder(&root.join("textures")).unwrap_err().to_string();
+        assert!(e.contains("no scene file (.json, .gltf"), "{e}");
+        assert!(refuse_folder(&root.join("glTF/Fox.gltf")).is_ok());
+        assert!(refuse_folder(&root.join("missing.gltf")).is_ok());
+    }
 
     #[test]
     fn devices_and_oversized_files_are_refused_unopened() {

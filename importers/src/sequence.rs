@@ -98,6 +98,7 @@ impl Sequence {
         path: &Path,
         options: &LoadOptions,
     ) -> Result<(Sequence, Vec<String>), ImportError> {
+        crate::files::refuse_folder(path)?;
         if let Some(shutter) = options.shutter {
             motion::check_shutter(shutter, path, "options.shutter")?;
         }
