@@ -696,5 +696,10 @@ fn command_line_mutations_are_parsed_or_refused_cleanly() {
     refused("missing", &o, 1, &["missing.gltf", "No such file"]);
     s.link("dir.gltf", Path::new("/"));
     let o = s.run("a folder", &render_args("dir.gltf", &[]));
-    refused("a folder", &o, 1, &["dir.gltf", "a folder, not a scene file"]);
+    refused(
+        "a folder",
+        &o,
+        1,
+        &["dir.gltf", "a folder, not a scene file"],
+    );
 }

@@ -104,6 +104,15 @@ PREVIEW_DEFAULTS = {
 # (importers/scene/src/limits.rs, DEFAULT_MAX_OBJECTS).
 DEFAULT_MAX_OBJECTS = 1_000_000
 
+# How near (relative to the code) two time codes may be to be taken as one: single precision
+# keeps about seven digits of a sample's time in seconds.
+CODE_EPSILON = 1e-6
+
+# Steps a shutter is cut into where accelerations (or an instancer's angular velocities) move
+# points along a curve: the renderer interpolates between samples in straight lines and turns
+# rotations as rotations, so quarters follow a fall or a spin of up to a turn closely.
+ACCELERATION_STEPS = 4
+
 # Most prims composing a stage may make, per object of the budget (a production stage has a
 # handful of prims, xforms, materials and shaders, for each gprim).
 MAX_PRIMS_PER_OBJECT = 10
@@ -216,6 +225,17 @@ def rigid(row):
         if scales[i] > 0:
             row[i, :3] /= scales[i]
     return row, scales
+
+
+def distinct_codes(codes):
+    """Time codes in order, each once: a code a rounding error from the one before it (a shutter
+    end given in seconds, beside the authored sample it means) is dropped, so no two samples
+    share a time once made seconds in single precision."""
+    out = []
+    for code in sorted(codes):
+        if not out or code - out[-1] > CODE_EPSILON * max(1.0, abs(code)):
+            out.append(code)
+    return out
 
 
 def values_of(attr, time):
@@ -362,7 +382,7 @@ class Converter:
                 moving = True
                 times.update(t for t in xf.GetTimeSamplesInInterval(Gf.Interval(lo, hi)))
             p = p.GetParent()
-        codes = sorted(times | {lo, hi}) if moving else [self.time.GetValue()]
+        codes = distinct_codes(times | {lo, hi}) if moving else [self.time.GetValue()]
         self.sample_times_cache[key] = codes
         return codes
 
@@ -376,12 +396,17 @@ class Converter:
 
     def transform_fields(self, prim, placement=None, rigid_units=False):
         """The object's `transform` or `transform_samples` fields. `placement` (a row matrix to
-        USD world, used for point-instanced prims) replaces the prim's own world transform;
-        `rigid_units` keeps metres out of the matrix."""
+        USD world, or a list of (time code, row matrix) over the shutter, used for
+        point-instanced prims) replaces the prim's own world transform; `rigid_units` keeps
+        metres out of the matrix."""
+        if placement is None:
+            placed = [(code, self.world(prim, code)) for code in self.sample_codes(prim)]
+        elif isinstance(placement, list):
+            placed = placement
+        else:
+            placed = [(self.sample_codes(prim)[0], placement)]
         samples = []
-        codes = self.sample_codes(prim) if placement is None else [self.sample_codes(prim)[0]]
-        for code in codes:
-            m = self.world(prim, code) if placement is None else placement
+        for code, m in placed:
             m = m @ self.to_world
             if rigid_units:
                 m = self.from_metres @ m
@@ -483,12 +508,22 @@ class Converter:
         normals_pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
         normals = normals_pv.GetAttr() if normals_pv and normals_pv.HasValue() else UsdGeom.Mesh(prim).GetNormalsAttr()
         codes = set()
-        varying = False
+        varying = self.moves_by_velocity(prim)
         for attr in (UsdGeom.Mesh(prim).GetPointsAttr(), normals):
             if attr and attr.ValueMightBeTimeVarying():
                 varying = True
                 codes.update(attr.GetTimeSamplesInInterval(Gf.Interval(lo, hi)))
-        return sorted(codes | {lo, hi}) if varying else []
+        if varying and UsdGeom.Mesh(prim).GetAccelerationsAttr().HasAuthoredValue():
+            # Accelerations bend the path: sampled in quarters of the shutter.
+            codes.update(lo + (hi - lo) * k / ACCELERATION_STEPS for k in range(1, ACCELERATION_STEPS))
+        return distinct_codes(codes | {lo, hi}) if varying else []
+
+    def moves_by_velocity(self, prim):
+        """Whether a mesh's points move by authored `velocities` (USD's velocity blur, as
+        simulations write it): its points at a time are then those of the frame's sample moved
+        by velocity (and acceleration), as `UsdGeomPointBased.ComputePointsAtTime` evaluates
+        them, even where the point count changes from sample to sample."""
+        return UsdGeom.Mesh(prim).GetVelocitiesAttr().HasAuthoredValue()
 
     def mesh_shapes(self, prim, points, primvars):
         """The mesh's shape at each of its `shape_codes`: (time code, points, normals primvar or
@@ -499,21 +534,27 @@ class Converter:
         if not codes:
             return []
         mesh = UsdGeom.Mesh(prim)
+        by_velocity = self.moves_by_velocity(prim)
         shapes = []
         for code in codes:
             t = Usd.TimeCode(code)
-            pts = array_of(mesh.GetPointsAttr(), t, 3, np.float32)
+            if by_velocity:
+                moved = mesh.ComputePointsAtTime(t, self.time)
+                pts = np.asarray(moved, dtype=np.float32).reshape(-1, 3) if moved is not None else None
+            else:
+                pts = array_of(mesh.GetPointsAttr(), t, 3, np.float32)
             if pts is None or pts is False or pts.shape != points.shape:
-                self.warn(
-                    prim,
-                    f"points at time code {code} are not the frame's {len(points)}: the mesh is "
-                    "posed at the frame only (no deformation blur)",
+                cause = "velocities do not fit the frame's points" if by_velocity else (
+                    f"points at time code {code} are not the frame's {len(points)}"
                 )
+                self.warn(prim, f"{cause}: the mesh is posed at the frame only (no deformation blur)")
                 return []
             if not np.isfinite(pts).all():
                 bad = int(np.argwhere(~np.isfinite(pts))[0][0])
                 raise ConversionError(prim.GetPath(), f"points[{bad}] at time code {code} is not finite")
-            shapes.append((code, pts, self.normals_primvar(prim, t) if "normals" in primvars else None))
+            # Moved by velocity, the frame's normals are kept (a sample's may not even fit).
+            normals_at = self.time if by_velocity else t
+            shapes.append((code, pts, self.normals_primvar(prim, normals_at) if "normals" in primvars else None))
         if "normals" in primvars:
             frame_normals = primvars["normals"]
             fits = all(
@@ -659,7 +700,7 @@ class Converter:
         if not varying:
             return points, []
         shapes = []
-        for code in sorted(codes | {lo, hi}):
+        for code in distinct_codes(codes | {lo, hi}):
             rest_points = array_of(mesh.GetPointsAttr(), Usd.TimeCode(code), 3, np.float32)
             if rest_points is None or rest_points is False or rest_points.shape != rest.shape:
                 self.warn(
@@ -1003,6 +1044,7 @@ class Converter:
             self.warn(prim, "point instancer without instances: skipped")
             return
         matrices = np.asarray([row_matrix(m) for m in xforms])
+        moving = self.instance_motion(prim, len(matrices))
         proto_indices = np.asarray(proto_indices, dtype=np.int64)
         if len(proto_indices) != len(matrices):
             raise ConversionError(prim.GetPath(), "protoIndices and instance transforms differ in length")
@@ -1040,13 +1082,64 @@ class Converter:
                 for p, rel in gprims:
                     # Prototype-relative, then the instance's transform (which includes the
                     # prototype root's own), then the instancer's world transform.
-                    placement = rel @ matrices[instance] @ instancer_world
+                    if moving is None:
+                        placement = rel @ matrices[instance] @ instancer_world
+                    else:
+                        placement = [(code, rel @ m[instance] @ world) for code, m, world in moving]
                     inner = p.GetPath().MakeRelativePath(proto.GetPath().GetParentPath())
                     name = f"{prim.GetPath()}[{instance}]/{inner}"
                     if p.IsA(UsdGeom.Mesh):
                         self.convert_mesh(p, placement, name)
                     else:
                         self.convert_implicit(p, placement, name)
+
+    def instance_motion(self, prim, count):
+        """A point instancer's instances over the shutter, as (time code, the instances' row
+        matrices, the instancer's world row matrix) at the shutter's ends and every authored
+        sample between (of the instancer's own transform and of its positions, orientations,
+        scales, velocities, angular velocities and accelerations), evaluated as
+        `UsdGeomPointInstancer.ComputeInstanceTransformsAtTimes` does (velocity and angular
+        velocity blur included); None when nothing moves, the shutter is closed, or the
+        instances at some time are not the frame's `count` (with a warning)."""
+        if self.frame is None or self.shutter[0] == self.shutter[1]:
+            return None
+        lo, hi = self.frame + self.shutter[0], self.frame + self.shutter[1]
+        instancer = UsdGeom.PointInstancer(prim)
+        codes = {lo, hi} | set(self.sample_codes(prim))
+        moving = len(self.sample_codes(prim)) > 1
+        attrs = [
+            instancer.GetPositionsAttr(),
+            instancer.GetOrientationsAttr(),
+            instancer.GetScalesAttr(),
+            instancer.GetVelocitiesAttr(),
+            instancer.GetAngularVelocitiesAttr(),
+            instancer.GetAccelerationsAttr(),
+        ]
+        for attr in attrs:
+            if attr.ValueMightBeTimeVarying():
+                moving = True
+                codes.update(attr.GetTimeSamplesInInterval(Gf.Interval(lo, hi)))
+        for attr in attrs[3:]:
+            moving |= attr.HasAuthoredValue()
+        if not moving:
+            return None
+        if instancer.GetAccelerationsAttr().HasAuthoredValue() or instancer.GetAngularVelocitiesAttr().HasAuthoredValue():
+            # Accelerations bend the path and spins turn: sampled in quarters of the shutter.
+            codes.update(lo + (hi - lo) * k / ACCELERATION_STEPS for k in range(1, ACCELERATION_STEPS))
+        codes = distinct_codes(codes)
+        per_time = instancer.ComputeInstanceTransformsAtTimes(
+            [Usd.TimeCode(c) for c in codes],
+            self.time,
+            UsdGeom.PointInstancer.IncludeProtoXform,
+            UsdGeom.PointInstancer.IgnoreMask,
+        )
+        if len(per_time) != len(codes) or any(len(xforms) != count for xforms in per_time):
+            self.warn(prim, "the instances over the shutter are not the frame's: placed at the frame only (no motion blur)")
+            return None
+        return [
+            (code, np.asarray([row_matrix(m) for m in xforms]), self.world(prim, code))
+            for code, xforms in zip(codes, per_time)
+        ]
 
     # ----------------------------------------------------------------------------------------
     # Materials

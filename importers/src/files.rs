@@ -317,7 +317,9 @@ mod tests {
             e.ends_with("give one of the scene files in it: glTF/Fox.gltf, glTF-Binary/Fox.GLB"),
             "{e}: the scene files two folders deep, not the texture nor deeper files"
         );
-        let e = refuse_folder(&root.join("textures")).unwrap_err().to_string();
+        let e = refuse_folder(&root.join("textures"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no scene file (.json, .gltf"), "{e}");
         assert!(refuse_folder(&root.join("glTF/Fox.gltf")).is_ok());
         assert!(refuse_folder(&root.join("missing.gltf")).is_ok());

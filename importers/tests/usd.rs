@@ -1020,3 +1020,108 @@ fn textures_named_with_windows_separators_are_found_beside_the_layer() {
         );
     }
 }
+
+/// USD's velocity blur: the test stage pairs each object whose motion is authored as dense
+/// time samples (`Reference`) with one whose motion comes from velocities, accelerations or
+/// angular velocities (`Pointer`); over the shutter both must move alike.
+#[test]
+fn velocities_accelerations_and_spins_move_meshes_and_instances_over_the_shutter() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
+    let file =
+        assets().join("openusd/usdImagingGL-testenv/testUsdImagingGLVelocityMotion/scene.usda");
+    let c = convert_with(
+        &file,
+        &UsdOptions {
+            frame: Some(1.0),
+            shutter: Some([0.0, 0.5]),
+            ..Default::default()
+        },
+    );
+    assert!(c.report.warnings.is_empty(), "{:?}", c.report.warnings);
+    // Each sample's time (seconds) and what it places: an instance's matrix, or a mesh's first
+    // two points.
+    let motion = |name: &str| -> Vec<(f64, Vec<f64>)> {
+        let object = c.object(name);
+        if let Some(samples) = object["transform_samples"].as_array() {
+            return samples
+                .iter()
+                .map(|s| {
+                    let m = s["matrix"].as_array().unwrap();
+                    (
+                        s["time"].as_f64().unwrap(),
+                        m.iter().map(|v| v.as_f64().unwrap()).collect(),
+                    )
+                })
+                .collect();
+        }
+        let samples = object["primitive"]["point_samples"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{name} does not move"));
+        samples
+            .iter()
+            .map(|s| {
+                let p = c.vec3s(&s["points"]);
+                (
+                    s["time"].as_f64().unwrap(),
+                    p[..6].iter().map(|&v| v as f64).collect(),
+                )
+            })
+            .collect()
+    };
+    for (reference, pointer) in [
+        (
+            "/World/PointsVelocity/Reference",
+            "/World/PointsVelocity/Pointer",
+        ),
+        (
+            "/World/PointsAcceleration/Reference",
+            "/World/PointsAcceleration/Pointer",
+        ),
+        (
+            "/World/PositionsVelocity/Reference[0]/Reference",
+            "/World/PositionsVelocity/Pointer[0]/Pointer",
+        ),
+        (
+            "/World/PositionsAcceleration/Reference[0]/Reference",
+            "/World/PositionsAcceleration/Pointer[0]/Pointer",
+        ),
+        (
+            "/World/OrientationsVelocity/Reference[0]/Reference",
+            "/World/OrientationsVelocity/Pointer[0]/Pointer",
+        ),
+    ] {
+        let (want, got) = (motion(reference), motion(pointer));
+        // How far it moves over the shutter (matrices are in metres, the meshes' points in the
+        // stage's centimetres).
+        let apart = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        };
+        let travel = apart(&want[0].1, &want.last().unwrap().1);
+        assert!(travel > 1e-3, "{reference} is still");
+        // The shutter's ends at time codes 1 and 1.5, alike to 2 % of the travel (the
+        // reference's half-precision orientations and 3-decimal points).
+        for (w, g) in [
+            (&want[0], &got[0]),
+            (want.last().unwrap(), got.last().unwrap()),
+        ] {
+            assert!(
+                (w.0 - g.0).abs() < 1e-9,
+                "{pointer}: times {} and {}",
+                w.0,
+                g.0
+            );
+            assert!(
+                apart(&w.1, &g.1) < 0.02 * travel,
+                "{pointer} at {}: {:?} against {:?}",
+                g.0,
+                g.1,
+                w.1
+            );
+        }
+    }
+}
