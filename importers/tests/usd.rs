@@ -1125,3 +1125,53 @@ fn velocities_accelerations_and_spins_move_meshes_and_instances_over_the_shutter
         }
     }
 }
+
+/// A simulation's mesh whose point count changes from sample to sample still blurs when it
+/// carries velocities: the frame's points move by them.
+#[test]
+fn velocities_blur_a_mesh_whose_point_count_changes() {
+    let Some(_) = common::shared("assets") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let stage = dir.path().join("sim.usda");
+    std::fs::write(
+        &stage,
+        "#usda 1.0\n(\n    framesPerSecond = 24\n    metersPerUnit = 1\n    upAxis = \"Y\"\n)\n\
+         def Mesh \"Sim\"\n{\n\
+         point3f[] points.timeSamples = { 1: [(0,0,0), (1,0,0), (0,1,0)], \
+         2: [(0,0,0), (1,0,0), (0,1,0), (1,1,0), (2,1,0), (1,2,0)] }\n\
+         vector3f[] velocities.timeSamples = { 1: [(24,0,0), (24,0,0), (24,0,0)], \
+         2: [(0,0,0), (0,0,0), (0,0,0), (0,0,0), (0,0,0), (0,0,0)] }\n\
+         int[] faceVertexCounts.timeSamples = { 1: [3], 2: [3, 3] }\n\
+         int[] faceVertexIndices.timeSamples = { 1: [0, 1, 2], 2: [0, 1, 2, 3, 4, 5] }\n\
+         uniform token subdivisionScheme = \"none\"\n}\n",
+    )
+    .unwrap();
+    let c = convert_with(
+        &stage,
+        &UsdOptions {
+            frame: Some(1.0),
+            shutter: Some([0.0, 0.5]),
+            ..Default::default()
+        },
+    );
+    assert!(c.report.warnings.is_empty(), "{:?}", c.report.warnings);
+    let samples = c.object("/Sim")["primitive"]["point_samples"]
+        .as_array()
+        .expect("point samples")
+        .clone();
+    assert_eq!(samples.len(), 2);
+    // Half a frame at 24 m/s is 0.5 m along x, for each of the frame's three points.
+    let (start, end) = (
+        c.vec3s(&samples[0]["points"]),
+        c.vec3s(&samples[1]["points"]),
+    );
+    assert_eq!(start.len(), 9);
+    for (a, b) in start.chunks_exact(3).zip(end.chunks_exact(3)) {
+        assert!(
+            close(f64::from(b[0] - a[0]), 0.5) && a[1] == b[1] && a[2] == b[2],
+            "{a:?} {b:?}"
+        );
+    }
+}
