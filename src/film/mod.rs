@@ -398,7 +398,7 @@ mod tests {
                             if wx == 0.0 || wy == 0.0 {
                                 continue;
                             }
-                            let v = lanes(&run.values[k]).to_array();
+                            let v = lanes(&buf.value(run.first + k)).to_array();
                             for (sum, v) in sums.iter_mut().zip(v) {
                                 *sum += v * (wx * wy);
                             }

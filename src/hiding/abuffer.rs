@@ -295,7 +295,7 @@ impl SampleBuffer<'_> {
             // A list ended by the threshold has its last point at the sample's depth: that
             // point stands for what is behind, and is counted once.
             seen += behind * u64::from(last != self.depth[s]);
-            let [back, _] = self.values[s];
+            let [back, _] = self.value(s);
             let t = mean(through);
             let rgb = color + through * back.truncate();
             let alpha = (1.0 - t) + t * back.w;
@@ -444,7 +444,7 @@ mod tests {
             }
         }
         let counts = buf.composite();
-        (buf.values[0], buf.depth[0], counts)
+        (buf.value(0), buf.depth[0], counts)
     }
 
     #[test]

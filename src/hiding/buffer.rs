@@ -58,11 +58,15 @@ pub struct SampleBuffer<'p> {
     /// transparent points in front reach the opacity threshold (infinity when neither).
     /// Transparent points never move it otherwise, so it is what occlusion culling may read.
     pub(super) depth: Vec<f32>,
-    /// What the nearest opaque hit carries, laid out for the film: radiance (r, g, b; the
-    /// background when nothing was hit), coverage (1 or 0), up to three AOV values, and a
-    /// constant 1 (so weighting a sample's values also sums its weight). Once composited
-    /// ([`SampleBuffer::composite`]), what the sample's transparent points and that hit make
-    /// together.
+    /// What the nearest opaque hit carries, laid out for the film: radiance (r, g, b),
+    /// coverage (1), up to three AOV values, and a constant 1 (so weighting a sample's values
+    /// also sums its weight). Once composited ([`SampleBuffer::composite`]), what the sample's
+    /// transparent points and that hit make together. Where `depth` is infinite (nothing
+    /// seen) a sample's values are `missed` over a background that is not black, and over a
+    /// black one whatever an earlier bucket left: the film weighs a missed sample's values
+    /// only when the background is not black (`film::resolve`) and every other reader goes
+    /// through [`SampleBuffer::value`], so a bucket over black fills no 32 bytes per sample it
+    /// may never hit.
     pub(super) values: Vec<[Vec4; 2]>,
     /// The transparent points in front of each sample's depth (`None` until the first one).
     pub(super) lists: Option<VisibleLists>,
@@ -73,6 +77,9 @@ pub struct SampleBuffer<'p> {
     pub(super) opacity_threshold: f32,
     /// What a sample that hits nothing sees.
     pub(super) background: Vec3,
+    /// What a sample that hits nothing carries, laid out as `values`: the background with
+    /// coverage 0, AOVs 0 and the constant 1.
+    missed: [Vec4; 2],
     /// Which of a still grid's blocks of micropolygons reach the region, for the grid being
     /// sampled (see [`SampleBuffer::insert_grid`]).
     live_tiles: Vec<bool>,
@@ -128,7 +135,8 @@ pub struct SampleRun<'a> {
     /// Raster y of each sample.
     pub y: &'a [f32],
     /// What each sample carries, laid out for the film (radiance and coverage, then AOVs and
-    /// a constant 1).
+    /// a constant 1); for a sample that saw nothing, only over a background that is not black
+    /// (see [`SampleBuffer::value`]).
     pub values: &'a [[Vec4; 2]],
     /// Each sample's depth (infinity where nothing was hit).
     pub depth: &'a [f32],
@@ -208,8 +216,13 @@ impl<'p> SampleBuffer<'p> {
         points.resize(n, 0);
         storage.depth.clear();
         storage.depth.resize(n, f32::INFINITY);
-        storage.values.clear();
-        storage.values.resize(n, [background.extend(0.0), Vec4::W]);
+        // Over black, values are read only where a hit made the depth finite, which writes
+        // them too (see the `values` field).
+        let missed = [background.extend(0.0), Vec4::W];
+        if background != Vec3::ZERO {
+            storage.values.clear();
+        }
+        storage.values.resize(n, missed);
         // A pixel's samples lie in a window of its stratum rows: from its first sample to its
         // last, `columns` apart. Cut to that window, the three arrays take one check per sample.
         let window = (ny - 1) * columns + nx;
@@ -244,6 +257,7 @@ impl<'p> SampleBuffer<'p> {
             aov_stride,
             opacity_threshold: OPACITY_THRESHOLD,
             background,
+            missed,
             live_tiles: Vec::new(),
             near,
             far,
@@ -353,7 +367,18 @@ impl<'p> SampleBuffer<'p> {
 
     /// Radiance seen by sample `s`.
     pub fn color(&self, s: usize) -> Vec3 {
-        self.values[s][0].truncate()
+        self.value(s)[0].truncate()
+    }
+
+    /// What sample `s` carries (laid out as `values`): its values if it saw something, else
+    /// what a missed sample carries (the background).
+    #[inline(always)]
+    pub fn value(&self, s: usize) -> [Vec4; 2] {
+        if self.depth[s] == f32::INFINITY {
+            self.missed
+        } else {
+            self.values[s]
+        }
     }
 
     /// The raster rectangle the region's samples lie in.
@@ -923,11 +948,10 @@ mod tests {
 
     /// The depths and values of every sample of `buf`, as bits.
     fn seen(buf: &SampleBuffer) -> Vec<[u32; 9]> {
-        buf.depth
-            .iter()
-            .zip(&buf.values)
-            .map(|(z, [a, b])| {
-                let v = [*z, a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w];
+        (0..buf.depth.len())
+            .map(|s| {
+                let ([a, b], z) = (buf.value(s), buf.depth[s]);
+                let v = [z, a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w];
                 v.map(f32::to_bits)
             })
             .collect()
