@@ -1169,6 +1169,36 @@ mod tests {
     }
 
     #[test]
+    fn a_missed_sample_carries_the_background_whatever_an_earlier_bucket_left() {
+        // An earlier bucket on this thread hits most of its samples, and its storage is kept
+        // for the next: a sample that then sees nothing still reads as the background, and
+        // over a background that is not black (where the film weighs missed samples' values
+        // as they are stored) its stored values are the background too.
+        let pattern = SamplePattern::new([4, 4], 1);
+        for background in [Vec3::ZERO, Vec3::new(0.2, 0.3, 0.4)] {
+            let mut earlier = SampleBuffer::new(0, 0, 6, 6, &pattern, background, 3, 0.01, 100.0);
+            earlier.insert_grid(&mesh_grid(4, 4, 5.0), Interpolation::Smooth);
+            let hit = earlier.depth.iter().filter(|z| z.is_finite()).count();
+            assert!(hit > 300, "{hit} samples hit");
+            drop(earlier);
+            let buf = SampleBuffer::new(0, 0, 6, 6, &pattern, background, 3, 0.01, 100.0);
+            let missed = [background.extend(0.0), Vec4::W];
+            let n = buf.depth.len();
+            assert!((0..n).all(|s| buf.depth[s] == f32::INFINITY && buf.value(s) == missed));
+            assert!((0..n).all(|s| buf.color(s) == background));
+            let left = buf.values.iter().filter(|v| **v != missed).count();
+            if background == Vec3::ZERO {
+                assert!(
+                    left >= hit,
+                    "only {left} values left over: the test shows nothing"
+                );
+            } else {
+                assert_eq!(left, 0, "a stored value is not the background");
+            }
+        }
+    }
+
+    #[test]
     fn nearest_hit_wins_and_depth_is_interpolated() {
         let pattern = SamplePattern::new([4, 4], 0);
         let mut buf = buffer(&pattern, 4, 4);
