@@ -320,7 +320,9 @@ impl Sorted {
 /// Calls `visit` with each sample of `buf` (whose times are `times`; a power of two samples per
 /// pixel, at least the bins), its slot in the order of [`TimeBins`] if placed by the `1/spp`
 /// stratum its time is in ([`Sorted::place_stratified`]), and its depth tile (its cell in
-/// [`TimeBins`]' `far`); eight samples' slots are made at once.
+/// [`TimeBins`]' `far`). Eight samples' slots are made at once, a whole stratum row's before
+/// any is visited: read back lane by lane straight after its vector was stored, a slot waited
+/// for the store (a fifth of the bins' time in `perf`, its first lane's load).
 #[inline(always)]
 fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usize, usize, u32)) {
     let (width, height, [nx, ny]) = (buf.width, buf.height, buf.strata);
@@ -339,23 +341,30 @@ fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usi
     let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
     let bin_rows = i32x8::splat((height * width) as i32);
     let tile_rows = i32x8::splat(MAX_TIME_INTERVALS as i32) * tile_columns;
+    // One stratum row's slots and cells, in whole vectors.
+    let padded = buf.columns.next_multiple_of(LANES);
+    let (mut slots, mut cells) = (vec![0; padded], vec![0; padded]);
     for (r, row) in times.chunks_exact(buf.columns).enumerate() {
         let row_key = i32x8::splat((r / ny * width) as i32);
         let tile_row = i32x8::splat((r / ny / TILE) as i32) * tile_rows;
-        for (k, chunk) in row.chunks(LANES).enumerate() {
+        let vectors = slots
+            .chunks_exact_mut(LANES)
+            .zip(cells.chunks_exact_mut(LANES));
+        for (k, (chunk, (slot, cell))) in row.chunks(LANES).zip(vectors).enumerate() {
             let mut t = [0.0; LANES];
             t[..chunk.len()].copy_from_slice(chunk);
             let fraction = (f32x8::new(t) * scale).trunc_int().max(least).min(most);
             let column = (i32x8::splat((k * LANES) as i32) + lane) >> log_nx;
             let bin = fraction >> to_bin;
             let key = bin * bin_rows + row_key + column;
-            let slot = (key << log_per) | ((fraction >> to_stratum) & sub);
-            let cell = tile_row + bin * tile_columns + (column >> TILE.trailing_zeros());
-            let (slot, cell) = (slot.to_array(), cell.to_array());
-            let first = r * buf.columns + k * LANES;
-            for l in 0..chunk.len() {
-                visit(first + l, slot[l] as usize, cell[l] as u32);
-            }
+            slot.copy_from_slice(&((key << log_per) | ((fraction >> to_stratum) & sub)).to_array());
+            let tile = tile_row + bin * tile_columns + (column >> TILE.trailing_zeros());
+            cell.copy_from_slice(&tile.to_array());
+        }
+        let first = r * buf.columns;
+        let row = slots[..buf.columns].iter().zip(&cells[..buf.columns]);
+        for (l, (&slot, &cell)) in row.enumerate() {
+            visit(first + l, slot as usize, cell as u32);
         }
     }
 }
