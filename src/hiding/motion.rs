@@ -320,9 +320,9 @@ impl Sorted {
 /// Calls `visit` with each sample of `buf` (whose times are `times`; a power of two samples per
 /// pixel, at least the bins), its slot in the order of [`TimeBins`] if placed by the `1/spp`
 /// stratum its time is in ([`Sorted::place_stratified`]), and its depth tile (its cell in
-/// [`TimeBins`]' `far`). Eight samples' slots are made at once, a whole stratum row's before
-/// any is visited: read back lane by lane straight after its vector was stored, a slot waited
-/// for the store (a fifth of the bins' time in `perf`, its first lane's load).
+/// [`TimeBins`]' `far`). Eight samples' slots are made at once, and a whole stratum row's are
+/// stored before any is visited: read back lane by lane straight after their vector's store,
+/// the first lane's load waited for the store to finish (a fifth of the bins' `perf` samples).
 #[inline(always)]
 fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usize, usize, u32)) {
     let (width, height, [nx, ny]) = (buf.width, buf.height, buf.strata);
@@ -341,7 +341,7 @@ fn stratified_slots(buf: &SampleBuffer, times: &[f32], mut visit: impl FnMut(usi
     let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
     let bin_rows = i32x8::splat((height * width) as i32);
     let tile_rows = i32x8::splat(MAX_TIME_INTERVALS as i32) * tile_columns;
-    // One stratum row's slots and cells, in whole vectors.
+    // One stratum row's slots and cells, stored a vector at a time.
     let padded = buf.columns.next_multiple_of(LANES);
     let (mut slots, mut cells) = (vec![0; padded], vec![0; padded]);
     for (r, row) in times.chunks_exact(buf.columns).enumerate() {
