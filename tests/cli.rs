@@ -126,6 +126,7 @@ fn render_help_lists_every_flag() {
         "--subdivide",
         "--stats-json",
         "--filter",
+        "--seed",
     ]) {
         assert!(
             help.contains(flag),
@@ -534,6 +535,47 @@ fn shutter_and_lens_flags_reach_the_hider() {
     assert!(sampled_in_5d(&good, &["--fstop", "1", "--focus-distance", "1"]) > 0);
 }
 
+/// `--seed` moves the sample pattern: a moving quad's streak (sampled in x, y and time) comes
+/// out bit for bit the same under one seed, differs under another in pixels of the streak only,
+/// and the default is the scene's own seed (0 here), as `--seed 0` is.
+#[test]
+fn seed_flag_moves_the_samples_and_repeats_bit_for_bit() {
+    let dir = tempdir();
+    let moving = write(dir.path(), "moving.json", MOVING.as_bytes());
+    let render = |name: &str, extra: &[&str]| {
+        let exr = dir.path().join(name);
+        let mut args = vec!["render", path_str(&moving), "-o", path_str(&exr), "-q"];
+        args.extend_from_slice(extra);
+        let out = reyes(&args);
+        assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
+        let image = read_exr(&exr);
+        (image.channel("R").to_vec(), image.channel("A").to_vec())
+    };
+    let (first, alpha) = render("a.exr", &["--seed", "7"]);
+    let (again, _) = render("b.exr", &["--seed", "7"]);
+    let (other, _) = render("c.exr", &["--seed", "8"]);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&first), bits(&again), "one seed, two renders");
+    let streak = alpha.iter().filter(|&&a| a > 0.0 && a < 1.0).count();
+    let differ: Vec<usize> = (0..first.len()).filter(|&i| first[i] != other[i]).collect();
+    assert!(
+        differ.len() * 2 > streak,
+        "seeds 7 and 8 differ in {} pixels of a {streak}-pixel streak",
+        differ.len()
+    );
+    assert!(
+        differ.iter().all(|&i| alpha[i] > 0.0 || other[i] != 0.0),
+        "another seed changed pixels the quad never reaches"
+    );
+    let (default, _) = render("d.exr", &[]);
+    let (zero, _) = render("e.exr", &["--seed", "0"]);
+    assert_eq!(
+        bits(&default),
+        bits(&zero),
+        "the scene's seed is the default"
+    );
+}
+
 /// `--stats-json` writes the render statistics as one JSON object, with `-q` too: counters as
 /// integers (the buckets the resolution and bucket size imply), times in seconds, warnings as an
 /// array and the derived figures of the text report.
@@ -764,6 +806,8 @@ fn bad_flag_values_fail_cleanly() {
         (&["--res", "64"][..], "64"),
         (&["--threads", "0"][..], "--threads"),
         (&["--pixel-samples", "0"][..], "--pixel-samples"),
+        (&["--seed", "-1"][..], "--seed"),
+        (&["--seed", "4294967296"][..], "--seed"),
         (&["--shading-rate=-1"][..], "--shading-rate -1"),
         (&["--shading-rate", "nan"][..], "--shading-rate NaN"),
         (&["--shading-rate", "0"][..], "--shading-rate 0"),

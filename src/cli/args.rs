@@ -172,6 +172,11 @@ pub struct ImageArgs {
     /// Stratified samples per pixel: N (N×N) or NxM.
     #[arg(long, value_name = "N", value_parser = parse_pixel_samples)]
     pub pixel_samples: Option<[u32; 2]>,
+    /// Seed of the sample pattern (default: the scene's, else 0): another seed moves every
+    /// pixel sample, so two renders differ only by their noise; the same seed gives the same
+    /// image bit for bit.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u32>,
     /// Target micropolygon area in pixels (RenderMan's ShadingRate; at least 0.01).
     #[arg(long, value_name = "R", allow_negative_numbers = true)]
     pub shading_rate: Option<f32>,

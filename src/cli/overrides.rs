@@ -23,6 +23,9 @@ pub fn apply_options(desc: &mut SceneDescription, args: &ImageArgs) -> Result<()
     if let Some(p) = args.pixel_samples {
         o.pixel_samples = p;
     }
+    if let Some(seed) = args.seed {
+        o.seed = seed;
+    }
     if let Some(r) = args.shading_rate {
         o.shading_rate = r;
     }
