@@ -806,7 +806,7 @@ fn bad_flag_values_fail_cleanly() {
         (&["--res", "64"][..], "64"),
         (&["--threads", "0"][..], "--threads"),
         (&["--pixel-samples", "0"][..], "--pixel-samples"),
-        (&["--seed", "-1"][..], "--seed"),
+        (&["--seed=-1"][..], "--seed"),
         (&["--seed", "4294967296"][..], "--seed"),
         (&["--shading-rate=-1"][..], "--shading-rate -1"),
         (&["--shading-rate", "nan"][..], "--shading-rate NaN"),
