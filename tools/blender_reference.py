@@ -23,6 +23,8 @@ also the traps of a naive Blender set-up:
   interpolates quaternion channels one by one;
 - motion blur: a box shutter curve, and every mesh, camera and empty blurred with 4 motion
   steps (a skinned or mesh-cached mesh deforms over the shutter: Cycles' deformation blur);
+  Blender's shutter is made 0.8 % longer and its frame moved by a few thousandths of a frame,
+  so that the times Cycles' shutter table gives rays cover the case's shutter (cycles_shutter);
 - the background is seen by camera rays only and lights nothing;
 - USD gprims bound to no material that author displayColor get the default surface with
   its base colour read from the colour attribute Blender's importer makes of it (constant or
@@ -71,6 +73,8 @@ PATCH_TESSELLATION_FRAME = (320, 240)
 # 1 degree apart.
 MOTION_STEPS = 4
 CAMERA_MOTION_STEPS = 7
+# Entries of Cycles' shutter table (SHUTTER_TABLE_SIZE): see cycles_shutter.
+SHUTTER_TABLE_SIZE = 256
 # Catmull-Clark level standing in for the limit surface (the case format says 4).
 SUBDIVISION_LEVEL = 4
 
@@ -1085,14 +1089,40 @@ def add_light(scene, spec, i):
             aim_minus_z(ob, spec["direction"])
 
 
+def cycles_shutter(shutter, position):
+    """(Blender's motion_blur_shutter, the frame's offset in frames) that make Cycles sample the
+    case's shutter: `shutter` frames long, opening at the frame (`start`), around it (`center`)
+    or closing at it (`end`).
+
+    Cycles takes a ray's time from a table of n = SHUTTER_TABLE_SIZE entries inverting the
+    shutter curve's CDF (scene/camera.cpp, util/math_cdf.cpp: entry i is (n-1)(i+1/2)/n^2 for a
+    box curve, read with linear interpolation at u(n-1)), so a uniform sample u becomes the
+    shutter fraction ((n-1)^2 u + (n-1)/2) / n^2: [0.0019, 0.9942] for n = 256, a shutter 0.78 %
+    short and shifted towards its opening (measured: a bar moving across a view over a box
+    shutter streaks from 0.0020 to 0.9940 of its path). On the turntable that made the reference
+    integrate a different interval than the case's and reyes': it put most of the masked FLIP
+    between them (docs/benchmarks.md, sixth session). Blender's shutter is therefore n^2/(n-1)^2
+    as long and opens (n-1)/(2n^2) of it before the case's opening."""
+    n = SHUTTER_TABLE_SIZE
+    contracted = (n - 1) ** 2 / n**2
+    opening = (n - 1) / (2 * n**2)
+    longer = shutter / contracted
+    # Blender's shutter opens at the frame (start), half its length before (center) or all of it.
+    before = {"start": 0.0, "center": 0.5, "end": 1.0}[position]
+    return longer, before * (longer - shutter) - opening * longer
+
+
 def setup_motion_blur(scene, case):
+    """Turns Cycles' motion blur on as the case says and returns how many frames after the
+    case's frame Blender's frame must be (cycles_shutter; 0 without blur)."""
     blur = case.get("motion_blur")
     render = scene.render
     render.use_motion_blur = bool(blur)
     if not blur:
-        return
-    render.motion_blur_shutter = float(blur["shutter"])
-    render.motion_blur_position = {"start": "START", "center": "CENTER", "end": "END"}[blur.get("position", "center")]
+        return 0.0
+    position = blur.get("position", "center")
+    render.motion_blur_shutter, frame_shift = cycles_shutter(float(blur["shutter"]), position)
+    render.motion_blur_position = {"start": "START", "center": "CENTER", "end": "END"}[position]
     curve = render.motion_blur_shutter_curve
     # A box shutter: the curve is flat at 1.
     for point in curve.curves[0].points:
@@ -1102,6 +1132,7 @@ def setup_motion_blur(scene, case):
         if ob.type in ("MESH", "CAMERA", "EMPTY"):
             ob.cycles.use_motion_blur = True
             ob.cycles.motion_steps = CAMERA_MOTION_STEPS if ob.type == "CAMERA" else MOTION_STEPS
+    return frame_shift
 
 
 def apply_subdivision(case):
@@ -1246,7 +1277,8 @@ def build(case_path, samples_override=None):
     setup_camera(scene, case, frame_offset)
     for i, light in enumerate(case.get("lights", [])):
         add_light(scene, light, i)
-    setup_motion_blur(scene, case)
+    frame += setup_motion_blur(scene, case)
+    whole = math.floor(frame)
     scene.frame_set(int(whole), subframe=frame - whole)
     return case, scene
 
