@@ -28,7 +28,10 @@ renderers keep every core busy, so the wall ratio is about the same.
 Cycles renders take long (a converged 1080p frame, tens of minutes on two cores): they are kept
 in --out-dir with their times, the patch tessellation and camera motion steps they were made with (NAME-cyclesN.json)
 and reused, with a warning where the reference script would tessellate the case's patches
-otherwise now (it scales the count with the frame: see blender_reference.patch_tessellation).
+otherwise now (it scales the count with the frame: see blender_reference.patch_tessellation),
+or where a blurred case's images predate the script's compensation of Cycles' shutter table
+(blender_reference.cycles_shutter: before it, Cycles' rays covered [0.0019, 0.9942] of the
+shutter, which put most of the turntable's masked FLIP between reyes and the reference).
 They can be made ahead, under nice, while the machine is busy: --references-only renders the
 converged images, --cycles-only the low-sample ones; a last run without either adds reyes and
 prints the table.
@@ -124,11 +127,19 @@ def tessellation_of(case_path):
     return blender_reference.patch_tessellation(*case["resolution"])
 
 
-def warn_if_stale(image, times, tessellation):
+def blurred(case_path):
+    """Whether the case renders motion blur (its Cycles images then depend on the shutter)."""
+    return bool(json.loads(Path(case_path).read_text()).get("motion_blur"))
+
+
+def warn_if_stale(image, times, tessellation, motion_blur):
     """Warns when a kept Cycles image was made with another patch tessellation or camera
     motion steps than the reference script's now (images kept from before they were recorded
-    had 32 quads at every size and 4 steps)."""
+    had 32 quads at every size and 4 steps), or, for a blurred case, before the script
+    compensated Cycles' shorter shutter (blender_reference.cycles_shutter)."""
     kept = json.loads(times.read_text())
+    if motion_blur and not kept.get("shutter_compensated", False):
+        print(f"{image}: kept from a run whose Cycles shutter covered [0.0019, 0.9942] of the case's: delete it (and {times.name}) to render it again", file=sys.stderr)
     made = kept.get("patch_tessellation", 32)
     if tessellation is not None and made != tessellation:
         print(f"{image}: kept from a run with {made} quads a patch side, not {tessellation}: delete it (and {times.name}) to render it again", file=sys.stderr)
@@ -145,7 +156,7 @@ def cycles(case_path, samples, out_dir, tag, seed=0):
     times = Path(out_dir) / f"{tag}.json"
     tessellation = tessellation_of(case_path)
     if out.exists() and times.exists():
-        warn_if_stale(out, times, tessellation)
+        warn_if_stale(out, times, tessellation, blurred(case_path))
         kept = json.loads(times.read_text())
         return out, kept["wall_s"], kept["cpu_s"]
     with Timer() as timer:
@@ -158,7 +169,7 @@ def cycles(case_path, samples, out_dir, tag, seed=0):
         scene.render.filepath = str(out)
         bpy.ops.render.render(write_still=True)
     times.write_text(json.dumps({"samples": samples, "wall_s": timer.wall, "cpu_s": timer.cpu, "patch_tessellation": tessellation,
-                                 "camera_motion_steps": blender_reference.CAMERA_MOTION_STEPS}))
+                                 "camera_motion_steps": blender_reference.CAMERA_MOTION_STEPS, "shutter_compensated": True}))
     return out, timer.wall, timer.cpu
 
 
@@ -219,7 +230,7 @@ def main(argv):
             made, _, _ = cycles(case_path, args.reference_samples, out_dir, ref_path.stem + "-rendering", seed=1)
             made.rename(ref_path)
         elif ref_times.exists():
-            warn_if_stale(ref_path, ref_times, tessellation_of(case_path))
+            warn_if_stale(ref_path, ref_times, tessellation_of(case_path), blurred(case_path))
         if args.references_only:
             continue
         reference = read_exr(ref_path)
