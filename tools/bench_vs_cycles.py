@@ -10,7 +10,7 @@ Run with the Blender venv of the README (it needs bpy, numpy, flip-evaluator and
 Its cases are the teapot turntable frame with camera motion blur (issue 12) and a still of the
 Utah teapot OBJ (issue 16), at --res. For each it renders a converged Cycles image
 (--reference-samples, default 1024, another seed), then Cycles at --cycles-samples (default 16
-and 64) and reyes at 2x2 to 16x16 pixel samples (--pixel-samples) at shading rates 1, 2 and 4
+and 64) and reyes at 2x2 to 16x16 pixel samples (--pixel-samples, N or NxM: 8x16 among them) at shading rates 1, 2 and 4
 (--shading-rates: where hiding, not shading, is the cost, as under the turntable's blur, coarser
 micropolygons may reach an error for less), and measures each image's error against the
 converged one over the pixels the subject covers as masked mean FLIP (LDR, sRGB) and RMSE
@@ -58,7 +58,10 @@ import OpenEXR  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ["teapot-turntable-motion-blur", "teapot-obj"]
 CYCLES_SAMPLES = [16, 64]
-REYES_PIXEL_SAMPLES = [2, 3, 4, 6, 8, 12, 16]
+# reyes' strata per pixel, N (NxN) or NxM: powers of two per side are Owen-scrambled nets
+# (src/hiding/pattern/), which converge faster than the jittered strata of other counts (on the
+# turntable 12x12, 144 samples, is noisier than 8x8), so 8x16 (128) stands between 8x8 and 16x16.
+REYES_PIXEL_SAMPLES = ["2", "3", "4", "6", "8", "8x16", "16"]
 REYES_SHADING_RATES = [1, 2, 4]
 
 
@@ -181,9 +184,16 @@ def reyes_binary():
     return Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "reyes"
 
 
+def strata(pixel_samples):
+    """`N` or `NxM` as reyes' --pixel-samples takes it, as (N, M)."""
+    nx, _, ny = pixel_samples.partition("x")
+    return int(nx), int(ny or nx)
+
+
 def label(pixel_samples, shading_rate):
-    """A reyes setting as the table names it: `8x8`, or `8x8 sr 4` off shading rate 1."""
-    return f"{pixel_samples}x{pixel_samples}" + ("" if shading_rate == 1 else f" sr {shading_rate:g}")
+    """A reyes setting as the table names it: `8x8`, `8x16`, or `8x8 sr 4` off shading rate 1."""
+    nx, ny = strata(pixel_samples)
+    return f"{nx}x{ny}" + ("" if shading_rate == 1 else f" sr {shading_rate:g}")
 
 
 def reyes(case_path, pixel_samples, shading_rate, out_dir, tag):
@@ -203,7 +213,7 @@ def main(argv):
     parser.add_argument("--out-dir", default=str(ROOT / "target/bench-vs-cycles"))
     parser.add_argument("--cases", nargs="*", default=CASES)
     parser.add_argument("--cycles-samples", nargs="*", type=int, default=CYCLES_SAMPLES)
-    parser.add_argument("--pixel-samples", nargs="*", type=int, default=REYES_PIXEL_SAMPLES, help="reyes' N (NxN)")
+    parser.add_argument("--pixel-samples", nargs="*", default=REYES_PIXEL_SAMPLES, help="reyes' N (NxN) or NxM")
     parser.add_argument("--shading-rates", nargs="*", type=float, default=REYES_SHADING_RATES)
     phase = parser.add_mutually_exclusive_group()
     phase.add_argument(
@@ -234,7 +244,8 @@ def main(argv):
         if args.references_only:
             continue
         reference = read_exr(ref_path)
-        settings = [(n, r) for r in sorted(args.shading_rates) for n in sorted(args.pixel_samples)]
+        by_count = sorted(args.pixel_samples, key=lambda n: strata(n)[0] * strata(n)[1])
+        settings = [(n, r) for r in sorted(args.shading_rates) for n in by_count]
         renders = [(label(n, r), *reyes(case_path, n, r, out_dir, tag)) for n, r in settings]
         # The most samples at the finest rate: the render whose coverage is surest.
         mask = read_exr(renders[len(args.pixel_samples) - 1][1])[..., 3] > 0.5
