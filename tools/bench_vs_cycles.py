@@ -14,10 +14,10 @@ and 64) and reyes at 2x2 to 16x16 pixel samples (--pixel-samples, N or NxM: 8x16
 at shading rates 1, 2 and 4 (--shading-rates: where hiding, not shading, is the cost, as under
 the turntable's blur, coarser micropolygons may reach an error for less), and measures each
 image's error against the converged one over the pixels the subject covers as masked mean FLIP
-(LDR, sRGB) and RMSE
-(linear, clamped to [0, 1]). The mask is the alpha > 0.5 of reyes' render at the most pixel
-samples and the finest rate: Cycles renders the cases' black background opaque, so its alpha is
-1 everywhere, and a whole-frame mean is dominated by the empty background. It prints, for each
+(LDR, sRGB) and RMSE (linear, clamped to [0, 1]). The mask is the alpha > 0.5 of reyes' render
+at the most pixel samples and the finest rate: Cycles renders the cases' black background
+opaque, so its alpha is 1 everywhere, and a whole-frame mean is dominated by the empty
+background. It prints, for each
 Cycles sample count, the cheapest reyes setting with the same or lower masked FLIP and the time
 ratio, then the same by RMSE.
 
