@@ -10,13 +10,14 @@ Run with the Blender venv of the README (it needs bpy, numpy, flip-evaluator and
 Its cases are the teapot turntable frame with camera motion blur (issue 12) and a still of the
 Utah teapot OBJ (issue 16), at --res. For each it renders a converged Cycles image
 (--reference-samples, default 1024, another seed), then Cycles at --cycles-samples (default 16
-and 64) and reyes at 2x2 to 16x16 pixel samples (--pixel-samples) at shading rates 1, 2 and 4
-(--shading-rates: where hiding, not shading, is the cost, as under the turntable's blur, coarser
-micropolygons may reach an error for less), and measures each image's error against the
-converged one over the pixels the subject covers as masked mean FLIP (LDR, sRGB) and RMSE
-(linear, clamped to [0, 1]). The mask is the alpha > 0.5 of reyes' render at the most pixel
-samples and the finest rate: Cycles renders the cases' black background opaque, so its alpha is
-1 everywhere, and a whole-frame mean is dominated by the empty background. It prints, for each
+and 64) and reyes at 2x2 to 16x16 pixel samples (--pixel-samples, N or NxM: 8x16 among them)
+at shading rates 1, 2 and 4 (--shading-rates: where hiding, not shading, is the cost, as under
+the turntable's blur, coarser micropolygons may reach an error for less), and measures each
+image's error against the converged one over the pixels the subject covers as masked mean FLIP
+(LDR, sRGB) and RMSE (linear, clamped to [0, 1]). The mask is the alpha > 0.5 of reyes' render
+at the most pixel samples and the finest rate: Cycles renders the cases' black background
+opaque, so its alpha is 1 everywhere, and a whole-frame mean is dominated by the empty
+background. It prints, for each
 Cycles sample count, the cheapest reyes setting with the same or lower masked FLIP and the time
 ratio, then the same by RMSE.
 
@@ -28,7 +29,10 @@ renderers keep every core busy, so the wall ratio is about the same.
 Cycles renders take long (a converged 1080p frame, tens of minutes on two cores): they are kept
 in --out-dir with their times, the patch tessellation and camera motion steps they were made with (NAME-cyclesN.json)
 and reused, with a warning where the reference script would tessellate the case's patches
-otherwise now (it scales the count with the frame: see blender_reference.patch_tessellation).
+otherwise now (it scales the count with the frame: see blender_reference.patch_tessellation),
+or where a blurred case's images predate the script's compensation of Cycles' shutter table
+(blender_reference.cycles_shutter: before it, Cycles' rays covered [0.0019, 0.9942] of the
+shutter, which put most of the turntable's masked FLIP between reyes and the reference).
 They can be made ahead, under nice, while the machine is busy: --references-only renders the
 converged images, --cycles-only the low-sample ones; a last run without either adds reyes and
 prints the table.
@@ -55,7 +59,10 @@ import OpenEXR  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ["teapot-turntable-motion-blur", "teapot-obj"]
 CYCLES_SAMPLES = [16, 64]
-REYES_PIXEL_SAMPLES = [2, 3, 4, 6, 8, 12, 16]
+# reyes' strata per pixel, N (NxN) or NxM: powers of two per side are Owen-scrambled nets
+# (src/hiding/pattern/), which converge faster than the jittered strata of other counts (on the
+# turntable 12x12, 144 samples, is noisier than 8x8), so 8x16 (128) stands between 8x8 and 16x16.
+REYES_PIXEL_SAMPLES = ["2", "3", "4", "6", "8", "8x16", "16"]
 REYES_SHADING_RATES = [1, 2, 4]
 
 
@@ -124,11 +131,19 @@ def tessellation_of(case_path):
     return blender_reference.patch_tessellation(*case["resolution"])
 
 
-def warn_if_stale(image, times, tessellation):
+def blurred(case_path):
+    """Whether the case renders motion blur (its Cycles images then depend on the shutter)."""
+    return bool(json.loads(Path(case_path).read_text()).get("motion_blur"))
+
+
+def warn_if_stale(image, times, tessellation, motion_blur):
     """Warns when a kept Cycles image was made with another patch tessellation or camera
     motion steps than the reference script's now (images kept from before they were recorded
-    had 32 quads at every size and 4 steps)."""
+    had 32 quads at every size and 4 steps), or, for a blurred case, before the script
+    compensated Cycles' shorter shutter (blender_reference.cycles_shutter)."""
     kept = json.loads(times.read_text())
+    if motion_blur and not kept.get("shutter_compensated", False):
+        print(f"{image}: kept from a run whose Cycles shutter covered [0.0019, 0.9942] of the case's: delete it (and {times.name}) to render it again", file=sys.stderr)
     made = kept.get("patch_tessellation", 32)
     if tessellation is not None and made != tessellation:
         print(f"{image}: kept from a run with {made} quads a patch side, not {tessellation}: delete it (and {times.name}) to render it again", file=sys.stderr)
@@ -145,7 +160,7 @@ def cycles(case_path, samples, out_dir, tag, seed=0):
     times = Path(out_dir) / f"{tag}.json"
     tessellation = tessellation_of(case_path)
     if out.exists() and times.exists():
-        warn_if_stale(out, times, tessellation)
+        warn_if_stale(out, times, tessellation, blurred(case_path))
         kept = json.loads(times.read_text())
         return out, kept["wall_s"], kept["cpu_s"]
     with Timer() as timer:
@@ -158,7 +173,7 @@ def cycles(case_path, samples, out_dir, tag, seed=0):
         scene.render.filepath = str(out)
         bpy.ops.render.render(write_still=True)
     times.write_text(json.dumps({"samples": samples, "wall_s": timer.wall, "cpu_s": timer.cpu, "patch_tessellation": tessellation,
-                                 "camera_motion_steps": blender_reference.CAMERA_MOTION_STEPS}))
+                                 "camera_motion_steps": blender_reference.CAMERA_MOTION_STEPS, "shutter_compensated": True}))
     return out, timer.wall, timer.cpu
 
 
@@ -170,9 +185,16 @@ def reyes_binary():
     return Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "reyes"
 
 
+def strata(pixel_samples):
+    """`N` or `NxM` as reyes' --pixel-samples takes it, as (N, M)."""
+    nx, _, ny = pixel_samples.partition("x")
+    return int(nx), int(ny or nx)
+
+
 def label(pixel_samples, shading_rate):
-    """A reyes setting as the table names it: `8x8`, or `8x8 sr 4` off shading rate 1."""
-    return f"{pixel_samples}x{pixel_samples}" + ("" if shading_rate == 1 else f" sr {shading_rate:g}")
+    """A reyes setting as the table names it: `8x8`, `8x16`, or `8x8 sr 4` off shading rate 1."""
+    nx, ny = strata(pixel_samples)
+    return f"{nx}x{ny}" + ("" if shading_rate == 1 else f" sr {shading_rate:g}")
 
 
 def reyes(case_path, pixel_samples, shading_rate, out_dir, tag):
@@ -192,7 +214,7 @@ def main(argv):
     parser.add_argument("--out-dir", default=str(ROOT / "target/bench-vs-cycles"))
     parser.add_argument("--cases", nargs="*", default=CASES)
     parser.add_argument("--cycles-samples", nargs="*", type=int, default=CYCLES_SAMPLES)
-    parser.add_argument("--pixel-samples", nargs="*", type=int, default=REYES_PIXEL_SAMPLES, help="reyes' N (NxN)")
+    parser.add_argument("--pixel-samples", nargs="*", default=REYES_PIXEL_SAMPLES, help="reyes' N (NxN) or NxM")
     parser.add_argument("--shading-rates", nargs="*", type=float, default=REYES_SHADING_RATES)
     phase = parser.add_mutually_exclusive_group()
     phase.add_argument(
@@ -219,11 +241,12 @@ def main(argv):
             made, _, _ = cycles(case_path, args.reference_samples, out_dir, ref_path.stem + "-rendering", seed=1)
             made.rename(ref_path)
         elif ref_times.exists():
-            warn_if_stale(ref_path, ref_times, tessellation_of(case_path))
+            warn_if_stale(ref_path, ref_times, tessellation_of(case_path), blurred(case_path))
         if args.references_only:
             continue
         reference = read_exr(ref_path)
-        settings = [(n, r) for r in sorted(args.shading_rates) for n in sorted(args.pixel_samples)]
+        by_count = sorted(args.pixel_samples, key=lambda n: strata(n)[0] * strata(n)[1])
+        settings = [(n, r) for r in sorted(args.shading_rates) for n in by_count]
         renders = [(label(n, r), *reyes(case_path, n, r, out_dir, tag)) for n, r in settings]
         # The most samples at the finest rate: the render whose coverage is surest.
         mask = read_exr(renders[len(args.pixel_samples) - 1][1])[..., 3] > 0.5
