@@ -1065,3 +1065,58 @@ fn one_gltf_animation_plays_the_first_by_default() {
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o.stderr).contains("Survey"), "{}", text(&o.stderr));
 }
+
+/// `--shutter` on a case replaces the case's shutter before the case's motion is sampled: the
+/// turntable's orbit is keyed over the shutter rendered, so a longer shutter sweeps farther
+/// (not the case's sweep held at its ends), and an off-centre one costs what the centred one
+/// does (keys off the hider's interval boundaries would bend its intervals: 5 times the sample
+/// tests).
+#[test]
+fn a_case_takes_the_shutter_flag_before_its_motion_is_sampled() {
+    let dir = tempdir();
+    let case =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/teapot-turntable-motion-blur.json");
+    let json_path = dir.path().join("stats.json");
+    let render = |name: &str, shutter: [&str; 2]| {
+        let exr = dir.path().join(name);
+        let args = [
+            "render",
+            "--case",
+            path_str(&case),
+            "-o",
+            path_str(&exr),
+            "--res",
+            "160x90",
+            "--pixel-samples",
+            "4",
+            "-q",
+            "--shutter",
+            shutter[0],
+            shutter[1],
+            "--stats-json",
+            path_str(&json_path),
+        ];
+        let out = reyes(&args);
+        assert!(out.status.success(), "{shutter:?}: {}", text(&out.stderr));
+        let stats: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json_path).expect("stats")).unwrap();
+        let alpha = read_exr(&exr).channel("A").to_vec();
+        let covered = alpha.iter().filter(|&&a| a > 0.0).count();
+        (
+            covered,
+            stats["sample_tests"].as_u64().expect("sample_tests"),
+        )
+    };
+    // The case's own shutter is two frames, centred (30° of the orbit).
+    let (case_covered, case_tests) = render("case.exr", ["-1", "1"]);
+    let (wide_covered, _) = render("wide.exr", ["-3", "3"]);
+    assert!(
+        wide_covered as f64 > 1.05 * case_covered as f64,
+        "a 90° sweep covers {wide_covered} pixels, the case's 30° {case_covered}"
+    );
+    let (_, off_tests) = render("off.exr", ["-0.9", "1.1"]);
+    assert!(
+        (off_tests as f64) < 1.2 * case_tests as f64,
+        "an off-centre shutter made {off_tests} sample tests, the centred one {case_tests}"
+    );
+}

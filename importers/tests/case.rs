@@ -5,8 +5,8 @@ mod common;
 
 use glam::{Mat3, Vec3};
 use reyes_importers::case::{
-    case_scene, parse_case, read_case, Case, CaseCamera, CaseFilter, CaseMaterials,
-    ShutterPosition, Subdivision, DEFAULT_DIFFUSE_MATERIAL,
+    case_scene, parse_case, read_case, Case, CaseCamera, CaseFilter, CaseMaterials, Subdivision,
+    DEFAULT_DIFFUSE_MATERIAL,
 };
 use reyes_importers::defaults;
 use reyes_importers::scene::{FilterKind, Light, MaterialModel, Projection, SceneDescription};
@@ -216,8 +216,7 @@ fn example_specifics() {
     let blur = read("boxanimated-motion-blur.json");
     assert_eq!(blur.frame, Some(16.0));
     let m = blur.motion_blur.unwrap();
-    assert_eq!(m.shutter_frames, 1.0);
-    assert_eq!(m.position, ShutterPosition::Center);
+    assert_eq!(m.offsets, [-0.5, 0.5], "a shutter of one frame, centred");
     let t = 15.0 / 24.0;
     assert!((blur.time() - t).abs() < 1e-6);
     let [open, close] = blur.shutter();

@@ -26,8 +26,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, Stri
     Ok(scene)
 }
 
-/// The shutter `--shutter` asks for, in seconds around the frame at `frame_time`, checked.
-fn shutter_seconds(args: &RenderArgs, frame_time: f32) -> Result<Option<[f32; 2]>, String> {
+/// The shutter `--shutter` asks for, in frames from the frame, checked.
+fn shutter_frames(args: &RenderArgs) -> Result<Option<[f32; 2]>, String> {
     let Some(s) = &args.shutter else {
         return Ok(None);
     };
@@ -37,10 +37,12 @@ fn shutter_seconds(args: &RenderArgs, frame_time: f32) -> Result<Option<[f32; 2]
             "--shutter {open} {close}: must be two finite numbers of frames, open ≤ close"
         ));
     }
-    Ok(Some([
-        frame_time + frames_to_seconds(open),
-        frame_time + frames_to_seconds(close),
-    ]))
+    Ok(Some([open, close]))
+}
+
+/// The shutter `--shutter` asks for, in seconds around the frame at `frame_time`, checked.
+fn shutter_seconds(args: &RenderArgs, frame_time: f32) -> Result<Option<[f32; 2]>, String> {
+    Ok(shutter_frames(args)?.map(|s| s.map(|frames| frame_time + frames_to_seconds(frames))))
 }
 
 /// Applies the shutter flags to the camera. `frame_time` is the time in seconds of the frame
@@ -61,9 +63,14 @@ fn apply_shutter(
 }
 
 /// Loads a reference case's scene with the case applied, printing warnings; also the time of
-/// the case's frame.
-fn load_case(path: &Path) -> Result<(SceneDescription, f32), String> {
-    let case = reyes_importers::case::read_case(path).map_err(|e| e.to_string())?;
+/// the case's frame. A `shutter` (frames from the frame, `--shutter`) replaces the case's
+/// before the case is applied, so what moves (a turntable's orbit, an animation) is sampled
+/// over the shutter rendered, not only over the case's.
+fn load_case(path: &Path, shutter: Option<[f32; 2]>) -> Result<(SceneDescription, f32), String> {
+    let mut case = reyes_importers::case::read_case(path).map_err(|e| e.to_string())?;
+    if let Some(offsets) = shutter {
+        case.motion_blur = Some(reyes_importers::case::MotionBlur { offsets });
+    }
     let (scene, warnings) = reyes_importers::case::case_scene(&case).map_err(|e| e.to_string())?;
     let prefix = format!("{}: ", path.display());
     for w in case.warnings.iter().chain(&warnings) {
@@ -250,7 +257,8 @@ fn load_case_input(args: &RenderArgs, case: &Path) -> Result<(SceneDescription, 
             case.display()
         )));
     }
-    let (mut desc, frame_time) = load_case(case)?;
+    let shutter = shutter_frames(args).map_err(Failure::Usage)?;
+    let (mut desc, frame_time) = load_case(case, shutter)?;
     if a.subdivide {
         let mut warnings = Vec::new();
         subdivision::apply(&mut desc, Subdivision::CatmullClark, &mut warnings);

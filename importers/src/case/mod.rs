@@ -141,21 +141,10 @@ pub enum CaseMaterials {
 /// A case's `motion_blur`: a box shutter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionBlur {
-    /// Shutter length in frames.
-    pub shutter_frames: f32,
-    /// Where the shutter sits relative to the frame's instant.
-    pub position: ShutterPosition,
-}
-
-/// Where a shutter interval sits relative to the frame's instant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ShutterPosition {
-    /// Opens at the frame.
-    Start,
-    /// Centred on the frame (the default).
-    Center,
-    /// Closes at the frame.
-    End,
+    /// When the shutter opens and closes, in frames from the frame's instant (the case's
+    /// `shutter` length placed by its `position`: `[0, s]` at the start, `[−s/2, s/2]` centred,
+    /// `[−s, 0]` at the end; or any interval `--shutter` gives).
+    pub offsets: [f32; 2],
 }
 
 /// A case's `depth_of_field`: a thin lens with a circular aperture.
@@ -225,17 +214,7 @@ impl Case {
     /// case gives the shutter in frames and each kind of scene turns frames into its own time
     /// (a USD frame is one time code).
     pub fn shutter_offsets(&self) -> [f32; 2] {
-        match self.motion_blur {
-            None => [0.0, 0.0],
-            Some(MotionBlur {
-                shutter_frames: len,
-                position,
-            }) => match position {
-                ShutterPosition::Start => [0.0, len],
-                ShutterPosition::Center => [-0.5 * len, 0.5 * len],
-                ShutterPosition::End => [-len, 0.0],
-            },
-        }
+        self.motion_blur.map_or([0.0, 0.0], |m| m.offsets)
     }
 
     /// Shutter open and close as (fractional) frames: the frame plus

@@ -8,7 +8,7 @@ use super::raw::{
 };
 use super::{
     Case, CaseAnimation, CaseCamera, CaseFilter, CaseMaterials, DepthOfField, MotionBlur,
-    ShutterPosition, Subdivision, Tolerance, Turntable, DEFAULT_SENSOR_HEIGHT_MM, FORMAT,
+    Subdivision, Tolerance, Turntable, DEFAULT_SENSOR_HEIGHT_MM, FORMAT,
 };
 use crate::scene::{spot_blend_from_cone, Light};
 use crate::ImportError;
@@ -386,13 +386,14 @@ impl Parser<'_> {
         }
     }
 
-    /// `motion_blur`: a shutter length that is not negative and where it sits.
+    /// `motion_blur`: a shutter length that is not negative, placed where it sits.
     fn motion_blur(&mut self, m: &RawMotionBlur) -> Result<MotionBlur, ImportError> {
         self.unknown("motion_blur.", &m.extra);
-        let position = match m.position.as_deref() {
-            None | Some("center") => ShutterPosition::Center,
-            Some("start") => ShutterPosition::Start,
-            Some("end") => ShutterPosition::End,
+        let len = self.non_negative(m.shutter, "motion_blur.shutter")?;
+        let offsets = match m.position.as_deref() {
+            None | Some("center") => [-0.5 * len, 0.5 * len],
+            Some("start") => [0.0, len],
+            Some("end") => [-len, 0.0],
             Some(other) => {
                 return Err(self.invalid(
                     "motion_blur.position",
@@ -400,10 +401,7 @@ impl Parser<'_> {
                 ))
             }
         };
-        Ok(MotionBlur {
-            shutter_frames: self.non_negative(m.shutter, "motion_blur.shutter")?,
-            position,
-        })
+        Ok(MotionBlur { offsets })
     }
 
     /// `depth_of_field`: a positive f-stop and focus distance.
