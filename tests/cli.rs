@@ -1120,3 +1120,94 @@ fn a_case_takes_the_shutter_flag_before_its_motion_is_sampled() {
         "an off-centre shutter made {off_tests} sample tests, the centred one {case_tests}"
     );
 }
+
+/// `--shutter` on a USD stage is in time codes around the frame's time code, at the stage's
+/// rate: the converter samples the motion there and the camera's shutter is the one it placed
+/// (it had been turned into seconds on glTF's time line, one frame early, and a case's USD
+/// scene lost its blur to a camera shutter a frame before its keys).
+#[test]
+fn usd_shutter_flags_are_time_codes_around_the_frame() {
+    let Some(stage) = shared(
+        "assets",
+        "usd/usd-wg-assets/test_assets/_common/animated_cube_translation.usda",
+    ) else {
+        return;
+    };
+    let dir = tempdir();
+    let cache = dir.path().join("cache");
+    let exr = dir.path().join("a.exr");
+    let out = reyes(&[
+        "render",
+        &stage,
+        "--frame",
+        "50",
+        "--shutter",
+        "-0.5",
+        "0.5",
+        "-o",
+        path_str(&exr),
+        "--res",
+        "64x48",
+        "-q",
+        "--usd-cache",
+        path_str(&cache),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let scene = walk(&cache)
+        .into_iter()
+        .find(|p| p.ends_with("scene.json"))
+        .expect("a converted frame");
+    let scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(scene).unwrap()).unwrap();
+    // The cube moves 1 cm a time code (100 cm by code 100, 24 codes a second, in metres).
+    let samples = scene["objects"][0]["transform_samples"]
+        .as_array()
+        .expect("samples");
+    let at = |i: usize, f: &str| samples[i][f].as_f64().unwrap();
+    let x = |i: usize| samples[i]["matrix"][12].as_f64().unwrap();
+    let last = samples.len() - 1;
+    assert!(
+        (at(0, "time") - 49.5 / 24.0).abs() < 1e-6 && (at(last, "time") - 50.5 / 24.0).abs() < 1e-6
+    );
+    assert!(
+        (x(0) - 0.495).abs() < 1e-6 && (x(last) - 0.505).abs() < 1e-6,
+        "{samples:?}"
+    );
+    // And a case's USD scene keeps its blur when `--shutter` repeats the case's own.
+    let case = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/cases/usd-animated-translate-motion-blur.json");
+    let render = |name: &str, extra: &[&str]| {
+        let exr = dir.path().join(name);
+        let mut args = vec![
+            "render",
+            "--case",
+            path_str(&case),
+            "-o",
+            path_str(&exr),
+            "--res",
+            "64x48",
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        let out = reyes(&args);
+        assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
+        std::fs::read(&exr).unwrap()
+    };
+    let own = render("own.exr", &[]);
+    assert_eq!(render("flag.exr", &["--shutter", "-0.5", "0.5"]), own);
+    assert_ne!(render("still.exr", &["--no-motion-blur"]), own);
+}
+
+/// Every file under `dir`, depth first.
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = entry.path();
+        if p.is_dir() {
+            files.extend(walk(&p));
+        } else {
+            files.push(p);
+        }
+    }
+    files
+}

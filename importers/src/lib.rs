@@ -89,6 +89,11 @@ pub struct LoadOptions {
     ///
     /// The loaded camera's `shutter` is this interval in every case.
     pub shutter: Option<[f32; 2]>,
+    /// USD: the shutter in frames from the frame (`--shutter`), which the converter takes as
+    /// time codes from the frame's time code (the stage's own rate then makes them seconds);
+    /// it replaces every frame's `shutter` in seconds, whose 24 frames per second from frame 1
+    /// are glTF's time line, not a stage's. Default: none.
+    pub usd_shutter_frames: Option<[f32; 2]>,
     /// glTF and OBJ: whether the files an asset names (buffers, images, MTL libraries, texture
     /// maps) may lie outside its folder tree (`--allow-external-files`); default: they may
     /// not ([`files::confine`]).

@@ -58,13 +58,14 @@ enum Source {
     Usd(UsdFrames),
 }
 
-/// The converter's jobs for `frames`: each one's time code and shutter in seconds.
-fn usd_jobs(frames: &[FrameTime]) -> Vec<usd::UsdJob> {
+/// The converter's jobs for `frames`: each one's time code and shutter in seconds (none when
+/// `in_frames`: the options give the shutter in frames from each frame).
+fn usd_jobs(frames: &[FrameTime], in_frames: bool) -> Vec<usd::UsdJob> {
     frames
         .iter()
         .map(|t| usd::UsdJob {
             frame: t.frame,
-            shutter_seconds: t.shutter.map(|s| s.map(f64::from)),
+            shutter_seconds: t.shutter.filter(|_| !in_frames).map(|s| s.map(f64::from)),
         })
         .collect()
 }
@@ -245,7 +246,7 @@ impl Sequence {
             .chain(planned.iter().skip(next).take(USD_BATCH - 1).copied())
             .collect();
         let options = self.usd_options();
-        let jobs = usd_jobs(&batch);
+        let jobs = usd_jobs(&batch, self.options.usd_shutter_frames.is_some());
         let cache = self.options.usd_cache.as_deref();
         let mut scenes = usd_cache::read_batch(cache, &self.path, &options, &jobs)?.into_iter();
         let (scene, report) = scenes.next().expect("one scene per job");
@@ -277,7 +278,7 @@ impl Sequence {
         usd::UsdOptions {
             frame: None,
             camera: self.options.camera.as_ref().map(usd::camera_arg),
-            shutter: None,
+            shutter: self.options.usd_shutter_frames.map(|s| s.map(f64::from)),
             max_objects: Some(self.options.budget.max_objects),
         }
     }
@@ -310,7 +311,12 @@ impl Sequence {
         let mut warnings: Vec<String> = Vec::new();
         let mut done = 0;
         for batch in frames.chunks(USD_BATCH) {
-            let scenes = cache.read_batch(&self.path, &options, &usd_jobs(batch), Refresh::All)?;
+            let scenes = cache.read_batch(
+                &self.path,
+                &options,
+                &usd_jobs(batch, self.options.usd_shutter_frames.is_some()),
+                Refresh::All,
+            )?;
             for (_, report) in scenes {
                 for w in report.warnings {
                     if !warnings.contains(&w) {

@@ -96,6 +96,7 @@ impl AssetArgs {
             },
             frame: self.frame.map(f64::from),
             shutter: None,
+            usd_shutter_frames: None,
             references: if self.allow_external_files {
                 References::External
             } else {

@@ -45,28 +45,23 @@ fn shutter_seconds(args: &RenderArgs, frame_time: f32) -> Result<Option<[f32; 2]
     Ok(shutter_frames(args)?.map(|s| s.map(|frames| frame_time + frames_to_seconds(frames))))
 }
 
-/// Applies the shutter flags to the camera. `frame_time` is the time in seconds of the frame
-/// rendered, which `--shutter` is relative to.
-fn apply_shutter(
-    desc: &mut SceneDescription,
-    args: &RenderArgs,
-    frame_time: f32,
-) -> Result<(), String> {
+/// Applies the shutter flags to the camera: `shutter` (`--shutter` in seconds, where the reader
+/// has not already placed it: a case and a USD stage have) and `--no-motion-blur`.
+fn apply_shutter(desc: &mut SceneDescription, args: &RenderArgs, shutter: Option<[f32; 2]>) {
     let camera = &mut desc.camera;
-    if let Some(shutter) = shutter_seconds(args, frame_time)? {
+    if let Some(shutter) = shutter {
         camera.shutter = shutter;
     }
     if args.no_motion_blur {
         camera.shutter[1] = camera.shutter[0];
     }
-    Ok(())
 }
 
-/// Loads a reference case's scene with the case applied, printing warnings; also the time of
-/// the case's frame. A `shutter` (frames from the frame, `--shutter`) replaces the case's
-/// before the case is applied, so what moves (a turntable's orbit, an animation) is sampled
-/// over the shutter rendered, not only over the case's.
-fn load_case(path: &Path, shutter: Option<[f32; 2]>) -> Result<(SceneDescription, f32), String> {
+/// Loads a reference case's scene with the case applied, printing warnings. A `shutter`
+/// (frames from the frame, `--shutter`) replaces the case's before the case is applied, so
+/// what moves (a turntable's orbit, an animation) is sampled over the shutter rendered, not
+/// only over the case's.
+fn load_case(path: &Path, shutter: Option<[f32; 2]>) -> Result<SceneDescription, String> {
     let mut case = reyes_importers::case::read_case(path).map_err(|e| e.to_string())?;
     if let Some(offsets) = shutter {
         case.motion_blur = Some(reyes_importers::case::MotionBlur { offsets });
@@ -77,7 +72,7 @@ fn load_case(path: &Path, shutter: Option<[f32; 2]>) -> Result<(SceneDescription
         // Some warnings name the case file already.
         eprintln!("warning: {prefix}{}", w.strip_prefix(&prefix).unwrap_or(w));
     }
-    Ok((scene, case.time()))
+    Ok(scene)
 }
 
 /// The frames `reyes render` renders: `--frames` (with `all` the file's own range), else the
@@ -105,7 +100,7 @@ fn frames_to_render(args: &RenderArgs, sequence: &Sequence) -> Result<Vec<Option
 
 /// When frame `frame` is (`None`: `--frame`, or the file's default), with the `--shutter`
 /// flag's interval around it, as the readers take it.
-fn frame_time(args: &RenderArgs, frame: Option<i32>) -> Result<(FrameTime, f32), Failure> {
+fn frame_time(args: &RenderArgs, frame: Option<i32>) -> Result<FrameTime, Failure> {
     let frame = frame.map(|f| f as f32).or(args.asset.frame);
     let frame_time = frame.map_or(0.0, frame_to_seconds);
     let when = FrameTime {
@@ -114,16 +109,17 @@ fn frame_time(args: &RenderArgs, frame: Option<i32>) -> Result<(FrameTime, f32),
         // The readers sample what moves inside the shutter (glTF keyframes, USD time samples).
         shutter: shutter_seconds(args, frame_time).map_err(Failure::Usage)?,
     };
-    Ok((when, frame_time))
+    Ok(when)
 }
 
-/// Applies every command-line override to a frame's scene.
+/// Applies every command-line override to a frame's scene; `shutter` is `--shutter` in
+/// seconds where the reader has not placed it already (see [`apply_shutter`]).
 fn apply_all(
     desc: &mut SceneDescription,
     args: &RenderArgs,
-    frame_time: f32,
+    shutter: Option<[f32; 2]>,
 ) -> Result<(), Failure> {
-    apply_shutter(desc, args, frame_time).map_err(Failure::Usage)?;
+    apply_shutter(desc, args, shutter);
     overrides::apply_lens(desc, &args.image).map_err(Failure::Usage)?;
     overrides::apply_options(desc, &args.image).map_err(Failure::Usage)?;
     overrides::set_outputs(
@@ -160,14 +156,20 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     let settings = RunSettings::new(args.input(), &args.image);
     sequence::stop_cleanly_on_interrupt();
     if let Some(case) = &args.case {
-        let (mut desc, frame_time) = load_case_input(&args, case)?;
-        apply_all(&mut desc, &args, frame_time)?;
+        // The case took `--shutter` before it was applied (`load_case`).
+        let mut desc = load_case_input(&args, case)?;
+        apply_all(&mut desc, &args, None)?;
         let mut desc = Some(desc);
         return run_frames(&[None], &settings, &mut |_| {
             Ok(desc.take().expect("one frame"))
         });
     }
-    let options = args.asset.load_options().map_err(Failure::Usage)?;
+    let mut options = args.asset.load_options().map_err(Failure::Usage)?;
+    // A USD stage takes `--shutter` in time codes from its frame, at its own rate.
+    let usd = reyes_importers::usd::is_usd(args.input());
+    if usd {
+        options.usd_shutter_frames = shutter_frames(&args).map_err(Failure::Usage)?;
+    }
     let (sequence, warnings) = Sequence::open(args.input(), &options).map_err(|e| e.to_string())?;
     let mut printed = Warnings::default();
     printed.print(args.input(), warnings);
@@ -175,7 +177,7 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     video::check_ffmpeg(&args.movie).map_err(Failure::Usage)?;
     let whens = frames
         .iter()
-        .map(|&f| frame_time(&args, f).map(|(when, _)| when))
+        .map(|&f| frame_time(&args, f))
         .collect::<Result<Vec<_>, _>>()?;
     if args.convert_only {
         return convert_only(&args, &sequence, &whens);
@@ -183,10 +185,11 @@ pub fn run_render(args: RenderArgs) -> Result<(), Failure> {
     sequence.plan(&whens);
     let mut movie = None;
     run_frames(&frames, &settings, &mut |frame| {
-        let (when, frame_time) = frame_time(&args, frame)?;
+        let when = frame_time(&args, frame)?;
         let (mut desc, warnings) = sequence.scene_at(&when).map_err(|e| e.to_string())?;
         printed.print(args.input(), warnings);
-        apply_all(&mut desc, &args, frame_time)?;
+        // A stage's camera holds the shutter the converter placed in its own seconds.
+        apply_all(&mut desc, &args, if usd { None } else { when.shutter })?;
         if movie.is_none() {
             movie = Some(video::plan(&args.movie, &desc.options.outputs).map_err(Failure::Usage)?);
         }
@@ -240,8 +243,8 @@ fn convert_only(
 }
 
 /// A reference case's scene (which fixes frame and camera, so the asset flags that choose them
-/// are refused, and is one frame), with the time of its frame.
-fn load_case_input(args: &RenderArgs, case: &Path) -> Result<(SceneDescription, f32), Failure> {
+/// are refused, and is one frame).
+fn load_case_input(args: &RenderArgs, case: &Path) -> Result<SceneDescription, Failure> {
     let a = &args.asset;
     if a.scene.is_some()
         || a.camera.is_some()
@@ -258,7 +261,7 @@ fn load_case_input(args: &RenderArgs, case: &Path) -> Result<(SceneDescription, 
         )));
     }
     let shutter = shutter_frames(args).map_err(Failure::Usage)?;
-    let (mut desc, frame_time) = load_case(case, shutter)?;
+    let mut desc = load_case(case, shutter)?;
     if a.subdivide {
         let mut warnings = Vec::new();
         subdivision::apply(&mut desc, Subdivision::CatmullClark, &mut warnings);
@@ -266,5 +269,5 @@ fn load_case_input(args: &RenderArgs, case: &Path) -> Result<(SceneDescription, 
             eprintln!("warning: {w}");
         }
     }
-    Ok((desc, frame_time))
+    Ok(desc)
 }
