@@ -226,6 +226,9 @@ impl<'p> SampleBuffer<'p> {
         // A pixel's samples lie in a window of its stratum rows: from its first sample to its
         // last, `columns` apart. Cut to that window, the three arrays take one check per sample.
         let window = (ny - 1) * columns + nx;
+        // A window's slots are sample indices in the region, which fit in `u32` (as the
+        // moving sampler's indices do).
+        let slot_columns = columns as u32;
         for py in 0..height {
             for px in 0..width {
                 let (x, y) = (x0 + px as i32, y0 + py as i32);
@@ -233,8 +236,7 @@ impl<'p> SampleBuffer<'p> {
                 let (wx, wy) = (&mut xs[first..][..window], &mut ys[first..][..window]);
                 let wp = &mut points[first..][..window];
                 // Each sample straight to its place in the region's rows of strata.
-                pattern.positions(x, y, |sx, sy, p, point| {
-                    let at = sy * columns + sx;
+                pattern.positions(x, y, slot_columns, |at, p, point| {
                     (wx[at], wy[at], wp[at]) = (p.x, p.y, point);
                 });
             }

@@ -102,16 +102,26 @@ impl SamplePattern {
         }
     }
 
-    /// Calls `visit` with the stratum (column, row), raster position and index in the pixel's
-    /// pattern of each of [`SamplePattern::pixel`]'s samples, in no set order: positions are
-    /// all that still geometry needs, and cheaper to make alone; the index is what
-    /// [`SamplePattern::times_and_lenses`] makes the rest from. The caller stores each sample
-    /// where it wants it (a bucket: in its region's rows of strata), with no copy between.
+    /// Calls `visit` with the slot, raster position and index in the pixel's pattern of each of
+    /// [`SamplePattern::pixel`]'s samples, in no set order: positions are all that still
+    /// geometry needs, and cheaper to make alone; the index is what
+    /// [`SamplePattern::times_and_lenses`] makes the rest from. A sample's slot is its stratum
+    /// row times `columns` plus its stratum column (a bucket's rows of strata are `columns`
+    /// apart; `columns` ≥ the strata in x, and the slots fit in `u32`, as the buffer's sample
+    /// indices do), so the caller stores each sample where it wants it with no copy between.
     #[inline]
-    pub fn positions(&self, px: i32, py: i32, visit: impl FnMut(usize, usize, Vec2, u16)) {
+    pub fn positions(
+        &self,
+        px: i32,
+        py: i32,
+        columns: u32,
+        mut visit: impl FnMut(usize, Vec2, u16),
+    ) {
         match self.log_strata() {
-            Some(log) => net::positions(px, py, log, self.seed, visit),
-            None => jittered::positions(px, py, self.strata, self.seed, visit),
+            Some(log) => net::positions(px, py, log, self.seed, columns, visit),
+            None => jittered::positions(px, py, self.strata, self.seed, |sx, sy, p, point| {
+                visit(sy * columns as usize + sx, p, point)
+            }),
         }
     }
 
@@ -304,8 +314,7 @@ mod tests {
             for (px, py) in [(-3, 8), (700, 2)] {
                 let n = pattern.samples_per_pixel();
                 let (mut positions, mut points) = (vec![Vec2::NAN; n], vec![u16::MAX; n]);
-                pattern.positions(px, py, |sx, sy, position, point| {
-                    let k = sy * strata[0] as usize + sx;
+                pattern.positions(px, py, strata[0], |k, position, point| {
                     assert!(points[k] == u16::MAX, "{strata:?}: stratum {k} twice");
                     (positions[k], points[k]) = (position, point);
                 });

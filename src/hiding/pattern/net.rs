@@ -88,10 +88,11 @@ fn fraction(s: u32) -> u32 {
     (s.reverse_bits() & 0xffff_0000) | (s >> 16)
 }
 
-/// The top `bits` bits of `x` (0 when `bits` is 0).
+/// The top `bits` bits of `x` (0 when `bits` is 0), by two shifts that each stay below 32, so
+/// that it vectorises lane by lane (a 64-bit shift did not).
 #[inline]
-fn top(x: u32, bits: u32) -> usize {
-    (u64::from(x) >> (32 - bits)) as usize
+fn top(x: u32, bits: u32) -> u32 {
+    (x >> 1) >> (31 - bits)
 }
 
 /// Calls `visit` with the stratum, the point's index in the net and the scrambled coordinates,
@@ -121,7 +122,7 @@ fn for_each_sample(
             r[4] ^= DIRECTIONS[2][c as usize];
         }
         let v = unreverse(std::array::from_fn(|d| scramble(r[d], seeds[d])));
-        visit((top(v[1], b) << a) | top(v[0], a), r[0], v);
+        visit(((top(v[1], b) << a) | top(v[0], a)) as usize, r[0], v);
     }
 }
 
@@ -162,18 +163,19 @@ pub(super) fn pixel_samples(
     });
 }
 
-/// Calls `visit` with the stratum (column, row), raster position and index in the net of every
-/// sample of [`pixel_samples`], without making their times and lens positions (what
-/// [`times_and_lenses`] makes from the index). Each point's coordinates come from its index,
-/// not from a walk, so [`LANES`] points are scrambled at once; the values are those of
-/// [`pixel_samples`] bit for bit.
+/// Calls `visit` with the slot (stratum row times `columns` plus stratum column), raster
+/// position and index in the net of every sample of [`pixel_samples`], without making their
+/// times and lens positions (what [`times_and_lenses`] makes from the index). Each point's
+/// coordinates come from its index, not from a walk, so [`LANES`] points are scrambled, and
+/// their slots made, at once; the values are those of [`pixel_samples`] bit for bit.
 #[inline(always)]
 pub(super) fn positions(
     px: i32,
     py: i32,
     [a, b]: [u32; 2],
     seed: u32,
-    mut visit: impl FnMut(usize, usize, Vec2, u16),
+    columns: u32,
+    mut visit: impl FnMut(usize, Vec2, u16),
 ) {
     let n = 1u32 << (a + b);
     let pixel = pixel_hash(px, py, seed);
@@ -196,10 +198,18 @@ pub(super) fn positions(
         let fy: [u32; LANES] = std::array::from_fn(|l| (r[l] << 16) | (y[l] >> 16));
         let ux: [f32; LANES] = std::array::from_fn(|l| corner.x + unit(fx[l]));
         let uy: [f32; LANES] = std::array::from_fn(|l| corner.y + unit(fy[l]));
-        for l in 0..LANES.min(n as usize) {
-            // At most 2^16 points (256 × 256 strata).
+        // The slots lane by lane too (vectorised: two shifts, a multiply and an add).
+        let slot: [u32; LANES] = std::array::from_fn(|l| top(fy[l], b) * columns + top(fx[l], a));
+        // At most 2^16 points (256 × 256 strata).
+        let mut place = |l: usize| {
             let point = (base | l as u32) as u16;
-            visit(top(fx[l], a), top(fy[l], b), Vec2::new(ux[l], uy[l]), point);
+            visit(slot[l] as usize, Vec2::new(ux[l], uy[l]), point);
+        };
+        // A whole block in a loop of fixed length, which unrolls.
+        if n as usize >= LANES {
+            (0..LANES).for_each(place);
+        } else {
+            (0..n as usize).for_each(&mut place);
         }
     }
 }
