@@ -181,6 +181,11 @@ pub(super) fn positions(
     let pixel = pixel_hash(px, py, seed);
     let (sx, sy) = (hash(pixel, 0, 0), hash(pixel, 0, 1));
     let corner = Vec2::new(px as f32, py as f32);
+    // The block's indices and their (unscrambled, bit-reversed) y, carried from block to block:
+    // made from constants in every block, the first lanes' scrambles were simplified apart
+    // from the rest and the vector split up.
+    let (mut index, mut y_index): ([u32; LANES], _) = (std::array::from_fn(|l| l as u32), LOW_Y);
+    let mut y_prev = 0;
     for base in (0..n).step_by(LANES) {
         // y of the block's first point: the direction numbers of its set bits.
         let (mut y0, mut bits) = (0u32, base);
@@ -188,10 +193,12 @@ pub(super) fn positions(
             y0 ^= DIRECTIONS[0][bits.trailing_zeros() as usize];
             bits &= bits - 1;
         }
+        y_index = std::array::from_fn(|l| y_index[l] ^ y0 ^ y_prev);
+        y_prev = y0;
         // x is the index itself (bit-reversed); both scrambled and turned into fractions as
         // `unreverse` does, lane by lane.
-        let x: [u32; LANES] = std::array::from_fn(|l| scramble(base | l as u32, sx));
-        let y: [u32; LANES] = std::array::from_fn(|l| scramble(y0 ^ LOW_Y[l], sy));
+        let x: [u32; LANES] = std::array::from_fn(|l| scramble(index[l], sx));
+        let y: [u32; LANES] = std::array::from_fn(|l| scramble(y_index[l], sy));
         let r: [u32; LANES] =
             std::array::from_fn(|l| ((x[l] & 0xffff) | (y[l] << 16)).reverse_bits());
         let fx: [u32; LANES] = std::array::from_fn(|l| (r[l] & 0xffff_0000) | (x[l] >> 16));
@@ -200,11 +207,10 @@ pub(super) fn positions(
         let uy: [f32; LANES] = std::array::from_fn(|l| corner.y + unit(fy[l]));
         // The slots lane by lane too (vectorised: two shifts, a multiply and an add).
         let slot: [u32; LANES] = std::array::from_fn(|l| top(fy[l], b) * columns + top(fx[l], a));
-        // At most 2^16 points (256 × 256 strata).
-        let mut place = |l: usize| {
-            let point = (base | l as u32) as u16;
-            visit(slot[l] as usize, Vec2::new(ux[l], uy[l]), point);
-        };
+        // At most 2^16 points (256 × 256 strata); lane by lane, so each is stored from its lane.
+        let point: [u16; LANES] = std::array::from_fn(|l| index[l] as u16);
+        index = std::array::from_fn(|l| index[l] + LANES as u32);
+        let mut place = |l: usize| visit(slot[l] as usize, Vec2::new(ux[l], uy[l]), point[l]);
         // A whole block in a loop of fixed length, which unrolls.
         if n as usize >= LANES {
             (0..LANES).for_each(place);
