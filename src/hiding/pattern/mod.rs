@@ -318,6 +318,17 @@ mod tests {
                     assert!(points[k] == u16::MAX, "{strata:?}: stratum {k} twice");
                     (positions[k], points[k]) = (position, point);
                 });
+                // Rows of strata `columns` apart, as a bucket lays them out: the same samples
+                // at slot (row · columns + column).
+                let columns = strata[0] * 3 + 1;
+                let mut slots = vec![None; ((strata[1] - 1) * columns + strata[0]) as usize];
+                pattern.positions(px, py, columns, |at, position, point| {
+                    assert!(slots[at].replace((position, point)).is_none(), "{strata:?}");
+                });
+                for (k, &want) in positions.iter().zip(&points).enumerate() {
+                    let at = k / strata[0] as usize * columns as usize + k % strata[0] as usize;
+                    assert_eq!(slots[at], Some(want), "{strata:?}: stratum {k}");
+                }
                 let want = samples(&pattern, px, py);
                 let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
                 assert_eq!(positions, got, "{strata:?}");

@@ -292,3 +292,20 @@ pub(super) fn times<'a>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn top_is_the_top_bits() {
+        let mut values = vec![0, 1, 0x7fff_ffff, 0x8000_0000, 0xffff_fffe, u32::MAX];
+        values.extend((0..1000).map(super::super::mix));
+        for x in values {
+            for bits in 0..=16 {
+                let want = (u64::from(x) >> (32 - bits)) as u32;
+                assert_eq!(top(x, bits), want, "{x:#x}, {bits} bits");
+            }
+        }
+    }
+}
