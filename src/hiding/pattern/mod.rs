@@ -325,9 +325,13 @@ mod tests {
                 pattern.positions(px, py, columns, |at, position, point| {
                     assert!(slots[at].replace((position, point)).is_none(), "{strata:?}");
                 });
-                for (k, &want) in positions.iter().zip(&points).enumerate() {
+                for (k, (&position, &point)) in positions.iter().zip(&points).enumerate() {
                     let at = k / strata[0] as usize * columns as usize + k % strata[0] as usize;
-                    assert_eq!(slots[at], Some(want), "{strata:?}: stratum {k}");
+                    assert_eq!(
+                        slots[at],
+                        Some((position, point)),
+                        "{strata:?}: stratum {k}"
+                    );
                 }
                 let want = samples(&pattern, px, py);
                 let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
