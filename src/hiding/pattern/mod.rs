@@ -102,16 +102,26 @@ impl SamplePattern {
         }
     }
 
-    /// Calls `visit` with the stratum (column, row), raster position and index in the pixel's
-    /// pattern of each of [`SamplePattern::pixel`]'s samples, in no set order: positions are
-    /// all that still geometry needs, and cheaper to make alone; the index is what
-    /// [`SamplePattern::times_and_lenses`] makes the rest from. The caller stores each sample
-    /// where it wants it (a bucket: in its region's rows of strata), with no copy between.
+    /// Calls `visit` with the slot, raster position and index in the pixel's pattern of each of
+    /// [`SamplePattern::pixel`]'s samples, in no set order: positions are all that still
+    /// geometry needs, and cheaper to make alone; the index is what
+    /// [`SamplePattern::times_and_lenses`] makes the rest from. A sample's slot is its stratum
+    /// row times `columns` plus its stratum column (a bucket's rows of strata are `columns`
+    /// apart; `columns` ≥ the strata in x, and the slots fit in `u32`, as the buffer's sample
+    /// indices do), so the caller stores each sample where it wants it with no copy between.
     #[inline]
-    pub fn positions(&self, px: i32, py: i32, visit: impl FnMut(usize, usize, Vec2, u16)) {
+    pub fn positions(
+        &self,
+        px: i32,
+        py: i32,
+        columns: u32,
+        mut visit: impl FnMut(usize, Vec2, u16),
+    ) {
         match self.log_strata() {
-            Some(log) => net::positions(px, py, log, self.seed, visit),
-            None => jittered::positions(px, py, self.strata, self.seed, visit),
+            Some(log) => net::positions(px, py, log, self.seed, columns, visit),
+            None => jittered::positions(px, py, self.strata, self.seed, |sx, sy, p, point| {
+                visit(sy * columns as usize + sx, p, point)
+            }),
         }
     }
 
@@ -304,11 +314,25 @@ mod tests {
             for (px, py) in [(-3, 8), (700, 2)] {
                 let n = pattern.samples_per_pixel();
                 let (mut positions, mut points) = (vec![Vec2::NAN; n], vec![u16::MAX; n]);
-                pattern.positions(px, py, |sx, sy, position, point| {
-                    let k = sy * strata[0] as usize + sx;
+                pattern.positions(px, py, strata[0], |k, position, point| {
                     assert!(points[k] == u16::MAX, "{strata:?}: stratum {k} twice");
                     (positions[k], points[k]) = (position, point);
                 });
+                // Rows of strata `columns` apart, as a bucket lays them out: the same samples
+                // at slot (row · columns + column).
+                let columns = strata[0] * 3 + 1;
+                let mut slots = vec![None; ((strata[1] - 1) * columns + strata[0]) as usize];
+                pattern.positions(px, py, columns, |at, position, point| {
+                    assert!(slots[at].replace((position, point)).is_none(), "{strata:?}");
+                });
+                for (k, (&position, &point)) in positions.iter().zip(&points).enumerate() {
+                    let at = k / strata[0] as usize * columns as usize + k % strata[0] as usize;
+                    assert_eq!(
+                        slots[at],
+                        Some((position, point)),
+                        "{strata:?}: stratum {k}"
+                    );
+                }
                 let want = samples(&pattern, px, py);
                 let got: Vec<Vec2> = want.iter().map(|s| s.position).collect();
                 assert_eq!(positions, got, "{strata:?}");

@@ -88,10 +88,11 @@ fn fraction(s: u32) -> u32 {
     (s.reverse_bits() & 0xffff_0000) | (s >> 16)
 }
 
-/// The top `bits` bits of `x` (0 when `bits` is 0).
+/// The top `bits` bits of `x` (0 when `bits` is 0), by two shifts that each stay below 32, so
+/// that it vectorises lane by lane (a 64-bit shift did not).
 #[inline]
-fn top(x: u32, bits: u32) -> usize {
-    (u64::from(x) >> (32 - bits)) as usize
+fn top(x: u32, bits: u32) -> u32 {
+    (x >> 1) >> (31 - bits)
 }
 
 /// Calls `visit` with the stratum, the point's index in the net and the scrambled coordinates,
@@ -121,7 +122,7 @@ fn for_each_sample(
             r[4] ^= DIRECTIONS[2][c as usize];
         }
         let v = unreverse(std::array::from_fn(|d| scramble(r[d], seeds[d])));
-        visit((top(v[1], b) << a) | top(v[0], a), r[0], v);
+        visit(((top(v[1], b) << a) | top(v[0], a)) as usize, r[0], v);
     }
 }
 
@@ -162,23 +163,29 @@ pub(super) fn pixel_samples(
     });
 }
 
-/// Calls `visit` with the stratum (column, row), raster position and index in the net of every
-/// sample of [`pixel_samples`], without making their times and lens positions (what
-/// [`times_and_lenses`] makes from the index). Each point's coordinates come from its index,
-/// not from a walk, so [`LANES`] points are scrambled at once; the values are those of
-/// [`pixel_samples`] bit for bit.
+/// Calls `visit` with the slot (stratum row times `columns` plus stratum column), raster
+/// position and index in the net of every sample of [`pixel_samples`], without making their
+/// times and lens positions (what [`times_and_lenses`] makes from the index). Each point's
+/// coordinates come from its index, not from a walk, so [`LANES`] points are scrambled, and
+/// their slots made, at once; the values are those of [`pixel_samples`] bit for bit.
 #[inline(always)]
 pub(super) fn positions(
     px: i32,
     py: i32,
     [a, b]: [u32; 2],
     seed: u32,
-    mut visit: impl FnMut(usize, usize, Vec2, u16),
+    columns: u32,
+    mut visit: impl FnMut(usize, Vec2, u16),
 ) {
     let n = 1u32 << (a + b);
     let pixel = pixel_hash(px, py, seed);
     let (sx, sy) = (hash(pixel, 0, 0), hash(pixel, 0, 1));
     let corner = Vec2::new(px as f32, py as f32);
+    // The block's indices and their (unscrambled, bit-reversed) y, carried from block to block:
+    // made from constants in every block, the first lanes' scrambles were simplified apart
+    // from the rest and the vector split up.
+    let (mut index, mut y_index): ([u32; LANES], _) = (std::array::from_fn(|l| l as u32), LOW_Y);
+    let mut y_prev = 0;
     for base in (0..n).step_by(LANES) {
         // y of the block's first point: the direction numbers of its set bits.
         let (mut y0, mut bits) = (0u32, base);
@@ -186,20 +193,29 @@ pub(super) fn positions(
             y0 ^= DIRECTIONS[0][bits.trailing_zeros() as usize];
             bits &= bits - 1;
         }
+        y_index = std::array::from_fn(|l| y_index[l] ^ y0 ^ y_prev);
+        y_prev = y0;
         // x is the index itself (bit-reversed); both scrambled and turned into fractions as
         // `unreverse` does, lane by lane.
-        let x: [u32; LANES] = std::array::from_fn(|l| scramble(base | l as u32, sx));
-        let y: [u32; LANES] = std::array::from_fn(|l| scramble(y0 ^ LOW_Y[l], sy));
+        let x: [u32; LANES] = std::array::from_fn(|l| scramble(index[l], sx));
+        let y: [u32; LANES] = std::array::from_fn(|l| scramble(y_index[l], sy));
         let r: [u32; LANES] =
             std::array::from_fn(|l| ((x[l] & 0xffff) | (y[l] << 16)).reverse_bits());
         let fx: [u32; LANES] = std::array::from_fn(|l| (r[l] & 0xffff_0000) | (x[l] >> 16));
         let fy: [u32; LANES] = std::array::from_fn(|l| (r[l] << 16) | (y[l] >> 16));
         let ux: [f32; LANES] = std::array::from_fn(|l| corner.x + unit(fx[l]));
         let uy: [f32; LANES] = std::array::from_fn(|l| corner.y + unit(fy[l]));
-        for l in 0..LANES.min(n as usize) {
-            // At most 2^16 points (256 × 256 strata).
-            let point = (base | l as u32) as u16;
-            visit(top(fx[l], a), top(fy[l], b), Vec2::new(ux[l], uy[l]), point);
+        // The slots lane by lane too (vectorised: two shifts, a multiply and an add).
+        let slot: [u32; LANES] = std::array::from_fn(|l| top(fy[l], b) * columns + top(fx[l], a));
+        // At most 2^16 points (256 × 256 strata); lane by lane, so each is stored from its lane.
+        let point: [u16; LANES] = std::array::from_fn(|l| index[l] as u16);
+        index = std::array::from_fn(|l| index[l] + LANES as u32);
+        let mut place = |l: usize| visit(slot[l] as usize, Vec2::new(ux[l], uy[l]), point[l]);
+        // A whole block in a loop of fixed length, which unrolls.
+        if n as usize >= LANES {
+            (0..LANES).for_each(place);
+        } else {
+            (0..n as usize).for_each(&mut place);
         }
     }
 }
@@ -273,6 +289,23 @@ pub(super) fn times<'a>(
             }
             let t: [f32; LANES] = std::array::from_fn(|l| time(p[l], m, seed));
             out.copy_from_slice(&t[..out.len()]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn top_is_the_top_bits() {
+        let mut values = vec![0, 1, 0x7fff_ffff, 0x8000_0000, 0xffff_fffe, u32::MAX];
+        values.extend((0..1000).map(super::super::mix));
+        for x in values {
+            for bits in 0..=16 {
+                let want = (u64::from(x) >> (32 - bits)) as u32;
+                assert_eq!(top(x, bits), want, "{x:#x}, {bits} bits");
+            }
         }
     }
 }
