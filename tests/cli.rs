@@ -1079,25 +1079,16 @@ fn a_case_takes_the_shutter_flag_before_its_motion_is_sampled() {
     let json_path = dir.path().join("stats.json");
     let render = |name: &str, shutter: [&str; 2]| {
         let exr = dir.path().join(name);
-        let args = [
-            "render",
-            "--case",
-            path_str(&case),
-            "-o",
-            path_str(&exr),
-            "--res",
-            "160x90",
+        let extra = [
             "--pixel-samples",
             "4",
-            "-q",
             "--shutter",
             shutter[0],
             shutter[1],
             "--stats-json",
             path_str(&json_path),
         ];
-        let out = reyes(&args);
-        assert!(out.status.success(), "{shutter:?}: {}", text(&out.stderr));
+        render_case(&case, &exr, "160x90", &extra);
         let stats: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json_path).expect("stats")).unwrap();
         let alpha = read_exr(&exr).channel("A").to_vec();
@@ -1178,24 +1169,30 @@ fn usd_shutter_flags_are_time_codes_around_the_frame() {
         .join("tests/cases/usd-animated-translate-motion-blur.json");
     let render = |name: &str, extra: &[&str]| {
         let exr = dir.path().join(name);
-        let mut args = vec![
-            "render",
-            "--case",
-            path_str(&case),
-            "-o",
-            path_str(&exr),
-            "--res",
-            "64x48",
-            "-q",
-        ];
-        args.extend_from_slice(extra);
-        let out = reyes(&args);
-        assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
+        render_case(&case, &exr, "64x48", extra);
         std::fs::read(&exr).unwrap()
     };
     let own = render("own.exr", &[]);
     assert_eq!(render("flag.exr", &["--shutter", "-0.5", "0.5"]), own);
     assert_ne!(render("still.exr", &["--no-motion-blur"]), own);
+}
+
+/// Renders the case `case` to `exr` at `res`, quietly, with `extra` arguments, and asserts
+/// that the render succeeds.
+fn render_case(case: &Path, exr: &Path, res: &str, extra: &[&str]) {
+    let mut args = vec![
+        "render",
+        "--case",
+        path_str(case),
+        "-o",
+        path_str(exr),
+        "--res",
+        res,
+        "-q",
+    ];
+    args.extend_from_slice(extra);
+    let out = reyes(&args);
+    assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
 }
 
 /// Every file under `dir`, depth first.

@@ -30,6 +30,19 @@ fn convert_with(path: &Path, options: &UsdOptions) -> Converted {
     Converted { json, dir, report }
 }
 
+/// The stage at `path` converted at time code `frame` with the shutter `shutter` (time codes
+/// from it).
+fn convert_at(path: &Path, frame: f64, shutter: [f64; 2]) -> Converted {
+    convert_with(
+        path,
+        &UsdOptions {
+            frame: Some(frame),
+            shutter: Some(shutter),
+            ..Default::default()
+        },
+    )
+}
+
 fn converted(relative: &str) -> Converted {
     convert_with(&assets().join(relative), &UsdOptions::default())
 }
@@ -327,14 +340,7 @@ fn animated_transforms_equal_the_file_at_chosen_times() {
         assert!(close(m[12], x_cm * 0.01), "frame {frame}: {m:?}");
     }
     // A shutter over the frame samples both ends, at seconds = time code / 24.
-    let c = convert_with(
-        &file,
-        &UsdOptions {
-            frame: Some(50.0),
-            shutter: Some([0.0, 0.5]),
-            ..Default::default()
-        },
-    );
+    let c = convert_at(&file, 50.0, [0.0, 0.5]);
     let samples = c.object("/World/animatedCube")["transform_samples"]
         .as_array()
         .unwrap()
@@ -399,14 +405,7 @@ fn time_sampled_points_and_normals_inside_the_shutter_become_point_samples() {
     // Points and face-varying normals sampled at every time code 1 to 10; the normals being
     // face-varying, each face-vertex is its own point (24), in every sample alike.
     let file = assets().join("openusd/usdrecord-testenv/RecordTest/AnimCube.usda");
-    let c = convert_with(
-        &file,
-        &UsdOptions {
-            frame: Some(2.0),
-            shutter: Some([0.0, 1.5]),
-            ..Default::default()
-        },
-    );
+    let c = convert_at(&file, 2.0, [0.0, 1.5]);
     assert!(c.report.warnings.is_empty(), "{:?}", c.report.warnings);
     let primitive = &c.object("/AnimCube/Geom/Cube")["primitive"];
     let samples = primitive["point_samples"]
@@ -485,14 +484,7 @@ def Mesh "growing"
 "#;
     let file = dir.path().join("cage.usda");
     std::fs::write(&file, stage).unwrap();
-    let c = convert_with(
-        &file,
-        &UsdOptions {
-            frame: Some(0.0),
-            shutter: Some([0.0, 10.0]),
-            ..Default::default()
-        },
-    );
+    let c = convert_at(&file, 0.0, [0.0, 10.0]);
     let primitive = &c.object("/cage")["primitive"];
     assert_eq!(primitive["type"], "subdivision_mesh");
     let samples = primitive["point_samples"].as_array().unwrap();
@@ -1031,14 +1023,7 @@ fn velocities_accelerations_and_spins_move_meshes_and_instances_over_the_shutter
     };
     let file =
         assets().join("openusd/usdImagingGL-testenv/testUsdImagingGLVelocityMotion/scene.usda");
-    let c = convert_with(
-        &file,
-        &UsdOptions {
-            frame: Some(1.0),
-            shutter: Some([0.0, 0.5]),
-            ..Default::default()
-        },
-    );
+    let c = convert_at(&file, 1.0, [0.0, 0.5]);
     assert!(c.report.warnings.is_empty(), "{:?}", c.report.warnings);
     // Each sample's time (seconds) and what it places: an instance's matrix, or a mesh's first
     // two points.
@@ -1148,14 +1133,7 @@ fn velocities_blur_a_mesh_whose_point_count_changes() {
          uniform token subdivisionScheme = \"none\"\n}\n",
     )
     .unwrap();
-    let c = convert_with(
-        &stage,
-        &UsdOptions {
-            frame: Some(1.0),
-            shutter: Some([0.0, 0.5]),
-            ..Default::default()
-        },
-    );
+    let c = convert_at(&stage, 1.0, [0.0, 0.5]);
     assert!(c.report.warnings.is_empty(), "{:?}", c.report.warnings);
     let samples = c.object("/Sim")["primitive"]["point_samples"]
         .as_array()
