@@ -227,6 +227,12 @@ def rigid(row):
     return row, scales
 
 
+def quarters(lo, hi):
+    """The time codes cutting the shutter [lo, hi] into ACCELERATION_STEPS equal parts (its
+    ends excluded), for paths that bend."""
+    return [lo + (hi - lo) * k / ACCELERATION_STEPS for k in range(1, ACCELERATION_STEPS)]
+
+
 def distinct_codes(codes):
     """Time codes in order, each once: a code a rounding error from the one before it (a shutter
     end given in seconds, beside the authored sample it means) is dropped, so no two samples
@@ -363,6 +369,13 @@ class Converter:
     def seconds(self, time_code):
         return time_code / self.tcps
 
+    def open_shutter(self):
+        """The shutter's open and close in time codes, or None when there is no frame or the
+        shutter is closed (nothing is sampled in time)."""
+        if self.frame is None or self.shutter[0] == self.shutter[1]:
+            return None
+        return self.frame + self.shutter[0], self.frame + self.shutter[1]
+
     def sample_codes(self, prim):
         """The time codes at which `prim`'s world transform is sampled: the frame alone when
         nothing above it moves within the shutter, else the shutter's ends and every authored
@@ -372,7 +385,7 @@ class Converter:
         key = prim.GetPath()
         if key in self.sample_times_cache:
             return self.sample_times_cache[key]
-        lo, hi = self.frame + self.shutter[0], self.frame + self.shutter[1]
+        lo, hi = self.open_shutter()
         times = set()
         moving = False
         p = prim
@@ -502,9 +515,10 @@ class Converter:
         """The time codes at which a mesh's shape is sampled for deformation blur: the shutter's
         ends and every authored points or normals time sample between, when either varies;
         none when the shutter is closed or nothing is time-sampled (the frame's shape alone)."""
-        if self.frame is None or self.shutter[0] == self.shutter[1]:
+        span = self.open_shutter()
+        if span is None:
             return []
-        lo, hi = self.frame + self.shutter[0], self.frame + self.shutter[1]
+        lo, hi = span
         normals_pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
         normals = normals_pv.GetAttr() if normals_pv and normals_pv.HasValue() else UsdGeom.Mesh(prim).GetNormalsAttr()
         codes = set()
@@ -515,7 +529,7 @@ class Converter:
                 codes.update(attr.GetTimeSamplesInInterval(Gf.Interval(lo, hi)))
         if varying and UsdGeom.Mesh(prim).GetAccelerationsAttr().HasAuthoredValue():
             # Accelerations bend the path: sampled in quarters of the shutter.
-            codes.update(lo + (hi - lo) * k / ACCELERATION_STEPS for k in range(1, ACCELERATION_STEPS))
+            codes.update(quarters(lo, hi))
         return distinct_codes(codes | {lo, hi}) if varying else []
 
     def moves_by_velocity(self, prim):
@@ -535,6 +549,16 @@ class Converter:
             return []
         mesh = UsdGeom.Mesh(prim)
         by_velocity = self.moves_by_velocity(prim)
+        if by_velocity:
+            velocities = values_of(mesh.GetVelocitiesAttr(), self.time)
+            if velocities is None or len(velocities) != len(points):
+                count = 0 if velocities is None else len(velocities)
+                self.warn(
+                    prim,
+                    f"{count} velocities for {len(points)} points at the frame: the mesh is posed at "
+                    "the frame only (no deformation blur)",
+                )
+                return []
         shapes = []
         for code in codes:
             t = Usd.TimeCode(code)
@@ -544,10 +568,11 @@ class Converter:
             else:
                 pts = array_of(mesh.GetPointsAttr(), t, 3, np.float32)
             if pts is None or pts is False or pts.shape != points.shape:
-                cause = "velocities do not fit the frame's points" if by_velocity else (
-                    f"points at time code {code} are not the frame's {len(points)}"
+                self.warn(
+                    prim,
+                    f"points at time code {code} are not the frame's {len(points)}: the mesh is "
+                    "posed at the frame only (no deformation blur)",
                 )
-                self.warn(prim, f"{cause}: the mesh is posed at the frame only (no deformation blur)")
                 return []
             if not np.isfinite(pts).all():
                 bad = int(np.argwhere(~np.isfinite(pts))[0][0])
@@ -690,9 +715,10 @@ class Converter:
                 normals = None
             else:
                 primvars["normals"] = frame_normals
-        if self.frame is None or self.shutter[0] == self.shutter[1]:
+        span = self.open_shutter()
+        if span is None:
             return points, []
-        lo, hi = self.frame + self.shutter[0], self.frame + self.shutter[1]
+        lo, hi = span
         varying, codes = skin.time_codes(lo, hi)
         if mesh.GetPointsAttr().ValueMightBeTimeVarying():
             varying = True
@@ -1101,11 +1127,12 @@ class Converter:
         `UsdGeomPointInstancer.ComputeInstanceTransformsAtTimes` does (velocity and angular
         velocity blur included); None when nothing moves, the shutter is closed, or the
         instances at some time are not the frame's `count` (with a warning)."""
-        if self.frame is None or self.shutter[0] == self.shutter[1]:
+        span = self.open_shutter()
+        if span is None:
             return None
-        lo, hi = self.frame + self.shutter[0], self.frame + self.shutter[1]
+        lo, hi = span
         instancer = UsdGeom.PointInstancer(prim)
-        codes = {lo, hi} | set(self.sample_codes(prim))
+        codes = {lo, hi} | {c for c in self.sample_codes(prim) if lo <= c <= hi}
         moving = len(self.sample_codes(prim)) > 1
         attrs = [
             instancer.GetPositionsAttr(),
@@ -1125,7 +1152,7 @@ class Converter:
             return None
         if instancer.GetAccelerationsAttr().HasAuthoredValue() or instancer.GetAngularVelocitiesAttr().HasAuthoredValue():
             # Accelerations bend the path and spins turn: sampled in quarters of the shutter.
-            codes.update(lo + (hi - lo) * k / ACCELERATION_STEPS for k in range(1, ACCELERATION_STEPS))
+            codes.update(quarters(lo, hi))
         codes = distinct_codes(codes)
         per_time = instancer.ComputeInstanceTransformsAtTimes(
             [Usd.TimeCode(c) for c in codes],

@@ -31,9 +31,14 @@ pub(super) struct SplitBudget {
     frame_left: AtomicU64,
     /// Per scene object, the splits its surfaces may still make.
     object_left: Vec<AtomicU64>,
-    /// Per scene object, its pieces culled because a budget was spent.
+    /// Per scene object, its pieces culled because its own share was spent.
     refused: Vec<AtomicU64>,
+    /// Per scene object, its pieces culled because the frame's budget was spent.
+    refused_by_frame: Vec<AtomicU64>,
 }
+
+/// Objects a frame's budget warning names one by one; the rest are counted.
+const NAMED_OBJECTS: usize = 8;
 
 impl SplitBudget {
     /// The budget of a frame whose sample region is `pixels` pixels at `shading_rate`, diced
@@ -55,6 +60,7 @@ impl SplitBudget {
                 .map(|_| AtomicU64::new(frame / OBJECT_SHARE))
                 .collect(),
             refused: (0..objects).map(|_| AtomicU64::new(0)).collect(),
+            refused_by_frame: (0..objects).map(|_| AtomicU64::new(0)).collect(),
         }
     }
 
@@ -66,32 +72,54 @@ impl SplitBudget {
                 .is_ok()
         };
         let object = object as usize;
-        let allowed = spend(&self.object_left[object]) && spend(&self.frame_left);
-        if !allowed {
+        if !spend(&self.object_left[object]) {
             self.refused[object].fetch_add(1, Ordering::Relaxed);
+            return false;
         }
-        allowed
+        if !spend(&self.frame_left) {
+            self.refused_by_frame[object].fetch_add(1, Ordering::Relaxed);
+            return false;
+        }
+        true
     }
 
-    /// A warning for each object some of whose pieces were not rendered, named by `names` (the
-    /// scene objects' names, in order).
+    /// The warnings for the objects some of whose pieces were not rendered, named by `names`
+    /// (the scene objects' names, in order): one for each object that spent its share, then
+    /// one for those the frame's budget stopped, naming the first [`NAMED_OBJECTS`].
     pub(super) fn warnings<'a>(&self, names: impl Iterator<Item = &'a str>) -> Vec<String> {
-        names
-            .zip(&self.refused)
-            .filter_map(|(name, refused)| {
-                let refused = refused.load(Ordering::Relaxed);
-                (refused > 0).then(|| {
-                    format!(
-                        "{name}: {refused} pieces were not rendered: splitting stopped at the \
-                         object's budget of {} splits (the frame's: {}; a surface too large for \
-                         single precision near the camera? points far from the rest, or in the \
-                         wrong units?)",
-                        self.frame / OBJECT_SHARE,
-                        self.frame
-                    )
-                })
-            })
-            .collect()
+        let cause = "a surface too large for single precision near the camera? points far from \
+                     the rest, or in the wrong units?";
+        let mut warnings = Vec::new();
+        let (mut late, mut late_pieces) = (Vec::new(), 0);
+        for ((name, own), frame) in names.zip(&self.refused).zip(&self.refused_by_frame) {
+            let (own, frame) = (own.load(Ordering::Relaxed), frame.load(Ordering::Relaxed));
+            if own > 0 {
+                warnings.push(format!(
+                    "{name}: {own} pieces were not rendered: splitting stopped at the object's \
+                     budget of {} splits ({cause})",
+                    self.frame / OBJECT_SHARE
+                ));
+            }
+            if frame > 0 {
+                late.push(name);
+                late_pieces += frame;
+            }
+        }
+        if !late.is_empty() {
+            let more = late.len().saturating_sub(NAMED_OBJECTS);
+            let more = if more > 0 {
+                format!(" and {more} more objects")
+            } else {
+                String::new()
+            };
+            warnings.push(format!(
+                "{late_pieces} pieces of {}{more} were not rendered: the frame's budget of {} \
+                 splits was spent by the objects above",
+                late[..late.len().min(NAMED_OBJECTS)].join(", "),
+                self.frame
+            ));
+        }
+        warnings
     }
 }
 
@@ -117,13 +145,22 @@ mod tests {
         assert_eq!(spent(5, 10), 0);
         let names = ["runaway", "fine", "two", "three", "four", "late"];
         let warnings = budget.warnings(names.into_iter());
-        assert_eq!(warnings.len(), 3, "{warnings:?}");
-        assert!(
-            warnings[0].starts_with("runaway: 10 pieces"),
-            "{warnings:?}"
-        );
-        assert!(warnings[1].starts_with("four: 1000 pieces"), "{warnings:?}");
-        assert!(warnings[2].starts_with("late: 10 pieces"), "{warnings:?}");
+        assert_eq!(warnings.len(), 2, "{warnings:?}");
+        let own = "runaway: 10 pieces were not rendered: splitting stopped at the object's budget";
+        assert!(warnings[0].starts_with(own), "{warnings:?}");
+        let frame = "1010 pieces of four, late were not rendered: the frame's budget";
+        assert!(warnings[1].starts_with(frame), "{warnings:?}");
+        // Past the objects named, the rest are counted.
+        let many = SplitBudget::new(100, 1.0, 256, 20);
+        for object in 0..4 {
+            (0..share).for_each(|_| assert!(many.may_split(object)));
+        }
+        (4..20).for_each(|object| assert!(!many.may_split(object)));
+        let names: Vec<String> = (0..20).map(|i| format!("o{i}")).collect();
+        let warnings = many.warnings(names.iter().map(String::as_str));
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        let counted = "16 pieces of o4, o5, o6, o7, o8, o9, o10, o11 and 8 more objects";
+        assert!(warnings[0].starts_with(counted), "{warnings:?}");
     }
 
     #[test]

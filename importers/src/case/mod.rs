@@ -209,8 +209,9 @@ impl Case {
         frame_to_seconds(self.frame_number())
     }
 
-    /// Shutter open and close in frames relative to the frame: `[0, len]`, `[−len/2, len/2]`
-    /// or `[−len, 0]` as `position` says, `[0, 0]` without motion blur. It exists because the
+    /// Shutter open and close in frames relative to the frame: the `motion_blur` offsets (the
+    /// case's length placed by its `position`, or the interval `--shutter` gave), `[0, 0]`
+    /// without motion blur. It exists because the
     /// case gives the shutter in frames and each kind of scene turns frames into its own time
     /// (a USD frame is one time code).
     pub fn shutter_offsets(&self) -> [f32; 2] {
