@@ -181,9 +181,15 @@ pub fn refuse_folder(path: &Path) -> Result<(), ImportError> {
     }
     found.sort();
     let message = if found.is_empty() {
+        // Stopped at the cap, the walk may have missed some.
+        let searched = if read == FOLDER_SEARCH_ENTRIES {
+            format!(" (in the first {FOLDER_SEARCH_ENTRIES} entries read)")
+        } else {
+            String::new()
+        };
         format!(
             "a folder, not a scene file, and no scene file ({}) is in it or {FOLDER_SEARCH_DEPTH} \
-             folders below",
+             folders below{searched}",
             SCENE_EXTENSIONS.map(|e| format!(".{e}")).join(", ")
         )
     } else {
